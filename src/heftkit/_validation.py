@@ -1,0 +1,56 @@
+"""Small argument checks shared by every stage; each raises a named heftkit error."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from heftkit.errors import ConfigError, InvalidValueError, ShapeError
+
+__all__ = ["as_array", "check_finite", "check_positive"]
+
+
+def as_array(
+    value: ArrayLike, shape: tuple[int | None, ...], name: str, *, finite: bool = True
+) -> NDArray[np.float64]:
+    """Convert ``value`` to a float64 array and check its shape (``None`` = any length).
+
+    Raises
+    ------
+    ShapeError
+        If the number of dimensions or a fixed dimension does not match.
+    InvalidValueError
+        If ``finite`` and the array holds NaN or infinity.
+    """
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidValueError(f"{name} must be numeric: {exc}") from None
+    expected = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+    if arr.ndim != len(shape) or any(
+        s is not None and a != s for a, s in zip(arr.shape, shape, strict=True)
+    ):
+        raise ShapeError(f"{name} must have shape {expected}, got {arr.shape}")
+    if finite:
+        check_finite(arr, name)
+    return arr
+
+
+def check_finite(arr: NDArray[Any], name: str) -> None:
+    """Raise :class:`InvalidValueError` naming the first non-finite entry of ``arr``."""
+    bad = ~np.isfinite(arr)
+    if np.any(bad):
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise InvalidValueError(
+            f"{name} holds {int(bad.sum())} non-finite value(s), first at index {idx}: {arr[idx]!r}"
+        )
+
+
+def check_positive(value: float, name: str, *, allow_zero: bool = False) -> None:
+    """Raise :class:`ConfigError` unless ``value`` is a finite number > 0 (>= 0 if allowed)."""
+    ok = np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
+    if not ok:
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ConfigError(f"{name} must be finite and {bound}, got {value!r}")

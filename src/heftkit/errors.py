@@ -1,0 +1,57 @@
+"""The exception hierarchy of heftkit.
+
+Every error the library raises on purpose is a :class:`HeftkitError`, so callers can catch
+one type. The children also derive from the matching builtin (``ValueError``...) so code that
+already catches those keeps working. The CLI turns any :class:`HeftkitError` into exit code 2
+and one line naming the problem.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConfigError",
+    "DataFormatError",
+    "HeftkitError",
+    "InsufficientDataError",
+    "InvalidValueError",
+    "KernelRangeError",
+    "NotFittedError",
+    "NumericalError",
+    "ShapeError",
+]
+
+
+class HeftkitError(Exception):
+    """Base class of every error heftkit raises on purpose."""
+
+
+class ConfigError(HeftkitError, ValueError):
+    """A configuration field has an invalid value (the message names the field and value)."""
+
+
+class ShapeError(HeftkitError, ValueError):
+    """An array argument has the wrong shape (the message gives expected and actual shape)."""
+
+
+class InvalidValueError(HeftkitError, ValueError):
+    """An argument holds an invalid value: NaN, infinite, out of range, non-unit quaternion."""
+
+
+class DataFormatError(HeftkitError, ValueError):
+    """An input file does not follow its documented format (missing column, bad number...)."""
+
+
+class InsufficientDataError(HeftkitError, ValueError):
+    """Too little usable data to compute the requested result."""
+
+
+class NotFittedError(HeftkitError, AttributeError):
+    """A fitted attribute or query was used before ``fit``/``update`` was called."""
+
+
+class NumericalError(HeftkitError, ArithmeticError):
+    """A numerical procedure failed (e.g. a Cholesky factor lost positive definiteness)."""
+
+
+class KernelRangeError(HeftkitError, ValueError):
+    """A compactly supported kernel was evaluated beyond the range where it is a covariance."""
