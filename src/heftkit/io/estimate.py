@@ -1,0 +1,71 @@
+"""Reading the ``heftkit estimate`` JSON (EST.json) back into a :class:`PayloadEstimate`."""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any
+
+from heftkit.errors import DataFormatError, HeftkitError
+from heftkit.estimation.result import STANDARD_GRAVITY_MPS2, PayloadEstimate
+
+__all__ = ["CONTRACT_FIELDS", "parse_estimate", "read_estimate_json"]
+
+#: Fields every EST.json must hold.
+CONTRACT_FIELDS = (
+    "mass_kg",
+    "mass_std_kg",
+    "com_m",
+    "com_cov_m2",
+    "force_bias_n",
+    "torque_bias_nm",
+    "n_samples",
+    "n_used",
+    "n_rejected",
+    "warnings",
+)
+
+
+def parse_estimate(obj: Any, source: str = "estimate") -> PayloadEstimate:
+    """Validate a decoded EST.json object and build the estimate.
+
+    Raises
+    ------
+    DataFormatError
+        If a contract field is missing or has the wrong type or shape.
+    """
+    if not isinstance(obj, dict):
+        raise DataFormatError(f"{source}: expected a JSON object, got {type(obj).__name__}")
+    missing = [k for k in CONTRACT_FIELDS if k not in obj]
+    if missing:
+        raise DataFormatError(f"{source}: missing field(s) {', '.join(missing)}")
+    extras = {k: v for k, v in obj.items() if k not in CONTRACT_FIELDS and k != "gravity_mps2"}
+    try:
+        return PayloadEstimate(
+            mass_kg=float(obj["mass_kg"]),
+            mass_std_kg=float(obj["mass_std_kg"]),
+            com_m=obj["com_m"],
+            com_cov_m2=obj["com_cov_m2"],
+            force_bias_n=obj["force_bias_n"],
+            torque_bias_nm=obj["torque_bias_nm"],
+            n_samples=int(obj["n_samples"]),
+            n_used=int(obj["n_used"]),
+            n_rejected=int(obj["n_rejected"]),
+            warnings=tuple(str(w) for w in obj["warnings"]),
+            gravity_mps2=float(obj.get("gravity_mps2", STANDARD_GRAVITY_MPS2)),
+            extras=extras,
+        )
+    except HeftkitError as exc:
+        raise DataFormatError(f"{source}: {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise DataFormatError(f"{source}: {exc}") from None
+
+
+def read_estimate_json(path: str | os.PathLike[str]) -> PayloadEstimate:
+    """Read EST.json as written by ``heftkit estimate``."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            obj = json.load(fh)
+    except json.JSONDecodeError as exc:
+        raise DataFormatError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
+    return parse_estimate(obj, str(path))
