@@ -1,0 +1,240 @@
+"""CONTACTS.csv: touches on an object's surface and points known to be outside it.
+
+The contract (``docs/formats-contacts.md``; external tools depend on it):
+
+* a header row naming the columns; ``x,y,z,nx,ny,nz,kind`` are required, others ignored;
+* ``kind`` is ``contact`` (a point on the surface with its outward unit normal ``nx,ny,nz``)
+  or ``free`` (a point known to lie outside the object; the normal columns are left empty and
+  ignored);
+* metres, one frame for every row.
+
+:func:`read_contacts` validates everything and names the offending line (1 = the header);
+:func:`write_contacts` writes the same format atomically.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from heftkit._validation import as_array
+from heftkit.errors import DataFormatError, InsufficientDataError, ShapeError
+from heftkit.io.atomic import atomic_write_text
+
+__all__ = [
+    "CONTACT_COLUMNS",
+    "CONTACT_KINDS",
+    "MIN_CONTACTS",
+    "NORMAL_TOLERANCE",
+    "ContactSet",
+    "format_contacts",
+    "parse_contacts",
+    "read_contacts",
+    "write_contacts",
+]
+
+#: Required columns of CONTACTS.csv, in the order the writer emits them.
+CONTACT_COLUMNS: tuple[str, ...] = ("x", "y", "z", "nx", "ny", "nz", "kind")
+#: Valid values of the ``kind`` column.
+CONTACT_KINDS: tuple[str, ...] = ("contact", "free")
+#: Fewest contact rows a file must hold (a surface needs at least a few touches).
+MIN_CONTACTS = 4
+#: Largest accepted deviation of a contact normal's length from 1 (relative).
+NORMAL_TOLERANCE = 1e-3
+
+
+@dataclass(frozen=True)
+class ContactSet:
+    """Touches and free-space points in one frame (metres)."""
+
+    contacts_m: NDArray[np.float64]
+    """Contact points on the surface (n, 3), m."""
+    normals: NDArray[np.float64]
+    """Outward unit normals (n, 3) at the contacts."""
+    free_m: NDArray[np.float64]
+    """Points known to be outside the object (k, 3), m; may be empty (0, 3)."""
+
+    def __post_init__(self) -> None:
+        contacts = as_array(self.contacts_m, (None, 3), "contacts_m")
+        normals = as_array(self.normals, (None, 3), "normals")
+        if len(normals) != len(contacts):
+            raise ShapeError(
+                f"normals must have shape ({len(contacts)}, 3) like contacts_m, got {normals.shape}"
+            )
+        free = np.asarray(self.free_m, dtype=np.float64)
+        free = as_array(free.reshape(-1, 3) if free.size == 0 else free, (None, 3), "free_m")
+        object.__setattr__(self, "contacts_m", contacts)
+        object.__setattr__(self, "normals", normals)
+        object.__setattr__(self, "free_m", free)
+
+    @property
+    def n_contacts(self) -> int:
+        """Number of contact rows."""
+        return len(self.contacts_m)
+
+    @property
+    def n_free(self) -> int:
+        """Number of free-space rows."""
+        return len(self.free_m)
+
+
+def _number(text: str, column: str, line: int) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise DataFormatError(f"line {line}: column {column!r} is not a number: {text!r}") from None
+    if not np.isfinite(value):
+        raise DataFormatError(f"line {line}: column {column!r} is not finite: {text!r}")
+    return value
+
+
+def parse_contacts(
+    text: str,
+    *,
+    source: str = "CONTACTS.csv",
+    min_contacts: int = MIN_CONTACTS,
+    normal_tolerance: float = NORMAL_TOLERANCE,
+) -> ContactSet:
+    """Parse CONTACTS.csv text (see :func:`read_contacts`); ``source`` names it in errors."""
+    reader = csv.reader(io.StringIO(text))
+    header: list[str] | None = None
+    for row in reader:
+        if any(cell.strip() for cell in row):
+            header = [cell.strip().lower() for cell in row]
+            break
+    if header is None:
+        raise DataFormatError(
+            f"{source}: empty file, expected a header row {','.join(CONTACT_COLUMNS)}"
+        )
+    missing = [c for c in CONTACT_COLUMNS if c not in header]
+    if missing:
+        raise DataFormatError(
+            f"{source}: missing column(s) {', '.join(missing)}; header is {','.join(header)}"
+        )
+    col = {name: header.index(name) for name in CONTACT_COLUMNS}
+    contacts: list[list[float]] = []
+    normals: list[list[float]] = []
+    free: list[list[float]] = []
+    for row in reader:
+        line = reader.line_num
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) < len(header):
+            raise DataFormatError(
+                f"{source} line {line}: {len(row)} field(s), the header has {len(header)}"
+            )
+        kind = row[col["kind"]].strip().lower()
+        if kind not in CONTACT_KINDS:
+            raise DataFormatError(
+                f"{source} line {line}: unknown kind {row[col['kind']]!r}; valid kinds: "
+                f"{', '.join(CONTACT_KINDS)}"
+            )
+        point = [_number(row[col[c]], c, line) for c in ("x", "y", "z")]
+        if kind == "free":
+            free.append(point)
+            continue
+        cells = [row[col[c]].strip() for c in ("nx", "ny", "nz")]
+        if not all(cells):
+            raise DataFormatError(
+                f"{source} line {line}: contact row without a full normal nx,ny,nz"
+            )
+        normal = [_number(cell, c, line) for cell, c in zip(cells, ("nx", "ny", "nz"), strict=True)]
+        length = float(np.linalg.norm(normal))
+        if abs(length - 1.0) > normal_tolerance:
+            raise DataFormatError(
+                f"{source} line {line}: contact normal has length {length:.6g}, expected a unit "
+                f"vector (1 ± {normal_tolerance:g})"
+            )
+        contacts.append(point)
+        normals.append(normal)
+    if len(contacts) < min_contacts:
+        raise InsufficientDataError(
+            f"{source}: {len(contacts)} contact row(s), at least {min_contacts} are needed"
+        )
+    return ContactSet(
+        np.array(contacts), np.array(normals), np.array(free, dtype=float).reshape(-1, 3)
+    )
+
+
+def read_contacts(
+    path: str | os.PathLike[str],
+    *,
+    min_contacts: int = MIN_CONTACTS,
+    normal_tolerance: float = NORMAL_TOLERANCE,
+) -> ContactSet:
+    """Read and validate a CONTACTS.csv file.
+
+    Parameters
+    ----------
+    path
+        The CSV file.
+    min_contacts
+        Fewest ``contact`` rows accepted (default :data:`MIN_CONTACTS` = 4).
+    normal_tolerance
+        Largest accepted ``|‖n‖ − 1|`` of a contact normal (default 1e-3).
+
+    Returns
+    -------
+    ContactSet
+        Contacts (n, 3) m with unit normals (n, 3), and free points (k, 3) m. Normals are
+        used as written (not renormalised beyond the tolerance check).
+
+    Raises
+    ------
+    DataFormatError
+        Empty file, missing column, unknown kind, a non-numeric or non-finite number, or a
+        missing or non-unit normal on a contact row; the message names the line.
+    InsufficientDataError
+        Fewer than ``min_contacts`` contact rows.
+    OSError
+        If the file cannot be read.
+    """
+    with open(path, encoding="utf-8", newline="") as fh:
+        text = fh.read()
+    return parse_contacts(
+        text, source=str(path), min_contacts=min_contacts, normal_tolerance=normal_tolerance
+    )
+
+
+def format_contacts(
+    contacts_m: ArrayLike | ContactSet,
+    normals: ArrayLike | None = None,
+    free_m: ArrayLike | None = None,
+) -> str:
+    """CONTACTS.csv text for contacts (n, 3) m, normals (n, 3), free points (k, 3) m."""
+    data = (
+        contacts_m
+        if isinstance(contacts_m, ContactSet)
+        else ContactSet(
+            np.asarray(contacts_m, dtype=float),
+            np.asarray(normals if normals is not None else np.empty((0, 3)), dtype=float),
+            np.asarray(free_m if free_m is not None else np.empty((0, 3)), dtype=float),
+        )
+    )
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(CONTACT_COLUMNS)
+    for p, n in zip(data.contacts_m, data.normals, strict=True):
+        writer.writerow([*(repr(float(v)) for v in p), *(repr(float(v)) for v in n), "contact"])
+    for p in data.free_m:
+        writer.writerow([*(repr(float(v)) for v in p), "", "", "", "free"])
+    return buf.getvalue()
+
+
+def write_contacts(
+    path: str | os.PathLike[str],
+    contacts_m: ArrayLike | ContactSet,
+    normals: ArrayLike | None = None,
+    free_m: ArrayLike | None = None,
+) -> None:
+    """Write CONTACTS.csv atomically: a :class:`ContactSet`, or contacts, normals, free points.
+
+    Values are written with full float precision (``repr``), so reading the file back gives
+    the same numbers bit for bit.
+    """
+    atomic_write_text(path, format_contacts(contacts_m, normals, free_m))
