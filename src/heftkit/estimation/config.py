@@ -1,0 +1,179 @@
+"""Configuration of the payload estimators: frozen dataclasses, units and defaults per field."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from heftkit._validation import check_positive
+from heftkit.errors import ConfigError
+from heftkit.estimation.result import STANDARD_GRAVITY_MPS2
+
+__all__ = [
+    "BIAS_MODES",
+    "BiasMode",
+    "HeteroscedasticCOMConfig",
+    "NormalGammaConfig",
+    "PayloadConfig",
+    "PayloadPrior",
+    "QuasiStaticConfig",
+    "RobustConfig",
+]
+
+BiasMode = Literal["estimate", "none"]
+#: Valid values of :attr:`PayloadConfig.bias`.
+BIAS_MODES: tuple[str, ...] = ("estimate", "none")
+
+
+def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
+    for name in names:
+        check_positive(
+            float(getattr(obj, name)), f"{type(obj).__name__}.{name}", allow_zero=allow_zero
+        )
+
+
+@dataclass(frozen=True)
+class PayloadPrior:
+    """Gaussian prior of the joint payload model (mass, COM, sensor bias)."""
+
+    mass_mean_kg: float = 10.0
+    """Prior mean of the mass, kg (weak: see ``mass_std_kg``)."""
+    mass_std_kg: float = 100.0
+    """Prior standard deviation of the mass, kg. Default 100 kg: practically flat."""
+    com_std_m: float = 1.0
+    """Prior standard deviation of each COM coordinate about the sensor origin, m (objects up
+    to ~1 m). The prior on mass × COM uses the mass found from the forces."""
+    force_bias_std_n: float = 5.0
+    """Prior standard deviation of each force-bias component, N."""
+    torque_bias_std_nm: float = 0.5
+    """Prior standard deviation of each torque-bias component, N·m."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "mass_std_kg", "com_std_m", "force_bias_std_n", "torque_bias_std_nm")
+
+
+@dataclass(frozen=True)
+class QuasiStaticConfig:
+    """Selection of quasi-static samples (the wrist not rotating, so no inertial forces)."""
+
+    max_angular_rate_rad_s: float = 0.01
+    """A sample is static when the wrist's angular rate stays below this, rad/s."""
+    settle_s: float = 0.15
+    """The angular rate must stay below the threshold this long before and after, s."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "max_angular_rate_rad_s")
+        _positive(self, "settle_s", allow_zero=True)
+
+
+@dataclass(frozen=True)
+class RobustConfig:
+    """Outlier handling: hard rejection of gross errors and a Student-t likelihood."""
+
+    reject_sigma: float = 6.0
+    """Samples whose standardised residual exceeds this many σ are rejected."""
+    reject_dilate_s: float = 0.1
+    """Rejections spread this far either side in time (a kick's edges), s."""
+    student_t_dof: float = 4.0
+    """Degrees of freedom ν of the Student-t likelihood (stochastic per-sample precision
+    ``λ_i ~ Gamma(ν/2, ν/2)``); smaller is more robust."""
+    max_iterations: int = 20
+    """Iterations of the EM (iteratively re-weighted) fit."""
+    tolerance: float = 1e-9
+    """Relative change of the parameters at which EM stops."""
+    min_force_noise_n: float = 1e-3
+    """Floor of the estimated force noise σ_f, N (a perfect synthetic log would give 0)."""
+    min_torque_noise_nm: float = 1e-4
+    """Floor of the estimated torque noise σ_τ, N·m."""
+    correct_autocorrelation: bool = True
+    """Inflate the covariance by the residuals' lag-1 autocorrelation (1 + ρ)/(1 − ρ), so a
+    low-pass-filtered sensor does not give an overconfident posterior."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "reject_sigma", "student_t_dof", "tolerance")
+        _positive(
+            self, "min_force_noise_n", "min_torque_noise_nm", "reject_dilate_s", allow_zero=True
+        )
+        if self.max_iterations < 1:
+            raise ConfigError(
+                f"RobustConfig.max_iterations must be >= 1, got {self.max_iterations}"
+            )
+
+
+@dataclass(frozen=True)
+class PayloadConfig:
+    """Configuration of :class:`~heftkit.estimation.JointPayloadEstimator`."""
+
+    gravity_mps2: float = STANDARD_GRAVITY_MPS2
+    """Magnitude of gravity, m/s²; world gravity is along −z."""
+    bias: BiasMode = "estimate"
+    """``"estimate"`` the F/T offsets jointly, or ``"none"`` for a tared sensor."""
+    prior: PayloadPrior = field(default_factory=PayloadPrior)
+    """Gaussian prior of the parameters."""
+    quasi_static: QuasiStaticConfig = field(default_factory=QuasiStaticConfig)
+    """Quasi-static sample selection."""
+    robust: RobustConfig = field(default_factory=RobustConfig)
+    """Outlier handling."""
+    force_noise_n: float = 0.3
+    """Force noise σ_f per axis, N: the starting value of batch fits (which re-estimate it)
+    and the fixed value of online updates."""
+    torque_noise_nm: float = 0.02
+    """Torque noise σ_τ per axis, N·m (as ``force_noise_n``)."""
+    poorly_observed_ratio: float = 0.3
+    """A COM direction whose posterior std exceeds this share of its prior std is reported as
+    poorly observed."""
+    poorly_observed_std_m: float = 0.01
+    """...and only if that std also exceeds this, m."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "gravity_mps2", "force_noise_n", "torque_noise_nm")
+        _positive(self, "poorly_observed_ratio", "poorly_observed_std_m")
+        if self.bias not in BIAS_MODES:
+            raise ConfigError(
+                f"PayloadConfig.bias must be one of {', '.join(BIAS_MODES)}, got {self.bias!r}"
+            )
+
+
+@dataclass(frozen=True)
+class HeteroscedasticCOMConfig:
+    """The paper's heteroscedastic COM model (Section III-A) with stochastic precision."""
+
+    sigma_perp_m: float = 0.005
+    """Std of a single COM measurement μ_m orthogonal to gravity, m ("constant small")."""
+    sigma_par_m: float = 2.0
+    """Std along gravity, m ("constant large": the direction a wrench cannot see)."""
+    prior_mean_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Prior mean μ0 of the COM, m."""
+    prior_std_m: float = 1.0
+    """Prior std of each COM coordinate (Λ0 = prior_std² I), m."""
+    student_t_dof: float = 4.0
+    """ν of the per-measurement Gamma precision (footnote 1's stochastic precision)."""
+    scale_prior_shape: float = 2.0
+    """Shape α0 of the Gamma prior on the global precision scale."""
+    min_force_n: float = 1.0
+    """Wrenches with ‖f‖ below this carry no COM information and are skipped, N."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "sigma_perp_m", "sigma_par_m", "prior_std_m", "student_t_dof")
+        _positive(self, "scale_prior_shape", "min_force_n")
+        if len(self.prior_mean_m) != 3:
+            raise ConfigError(f"prior_mean_m must have 3 entries, got {len(self.prior_mean_m)}")
+
+
+@dataclass(frozen=True)
+class NormalGammaConfig:
+    """Normal-Gamma prior NG(μ0, κ0, α0, β0) on the weight ‖f‖ (paper Section III-B)."""
+
+    mu0_n: float = 100.0
+    """Prior mean weight μ0, N."""
+    kappa0: float = 1e-3
+    """Prior pseudo-count of the mean κ0 (small: weak)."""
+    alpha0: float = 1.0
+    """Gamma shape α0 of the precision."""
+    beta0_n2: float = 1.0
+    """Gamma rate β0 of the precision, N²."""
+    gravity_mps2: float = STANDARD_GRAVITY_MPS2
+    """Gravity used to turn weight into mass, m/s²."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "kappa0", "alpha0", "beta0_n2", "gravity_mps2")

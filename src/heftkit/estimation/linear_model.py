@@ -1,0 +1,117 @@
+"""The static wrench model, linear in (mass, mass × COM, force bias, torque bias).
+
+At rest the payload exerts on the sensor, in the sensor frame,
+
+    f = m g_s + b_f
+    τ = c × (m g_s) + b_τ = −[g_s]× h + b_τ,      h = m c,
+
+with ``g_s = R_world_sensorᵀ (0, 0, −g)``. Given the orientation, the wrench is linear in
+θ = (m, h, b_f, b_τ), so a Gaussian prior on θ gives an exact Gaussian posterior (Bayesian
+linear regression; Bishop, *Pattern Recognition and Machine Learning*, 2006, §3.3). The
+mass and COM follow from θ by c = h/m, whose covariance is propagated to first order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit._validation import as_array
+
+__all__ = [
+    "N_PARAMS",
+    "PARAMETER_NAMES",
+    "com_from_params",
+    "design_matrices",
+    "information",
+    "parameter_names",
+]
+
+#: Names of θ's entries when the bias is estimated.
+PARAMETER_NAMES: tuple[str, ...] = (
+    "mass_kg",
+    "mass_com_x_kg_m",
+    "mass_com_y_kg_m",
+    "mass_com_z_kg_m",
+    "force_bias_x_n",
+    "force_bias_y_n",
+    "force_bias_z_n",
+    "torque_bias_x_nm",
+    "torque_bias_y_nm",
+    "torque_bias_z_nm",
+)
+
+#: Number of parameters with (True) and without (False) bias.
+N_PARAMS = {True: 10, False: 4}
+
+
+def parameter_names(with_bias: bool) -> tuple[str, ...]:
+    """Names of θ's entries."""
+    return PARAMETER_NAMES[: N_PARAMS[with_bias]]
+
+
+def design_matrices(g_sensor_mps2: NDArray[np.float64], with_bias: bool) -> NDArray[np.float64]:
+    """Stacked design matrices A_i (n, 6, p) with ``(f_i, τ_i) = A_i θ`` at rest.
+
+    Parameters
+    ----------
+    g_sensor_mps2
+        Gravity vectors in the sensor frame (n, 3), m/s².
+    with_bias
+        Include the six bias parameters (p = 10) or not (p = 4).
+    """
+    g = as_array(g_sensor_mps2, (None, 3), "g_sensor_mps2")
+    n = g.shape[0]
+    p = N_PARAMS[with_bias]
+    A = np.zeros((n, 6, p))
+    A[:, 0:3, 0] = g
+    # τ = −[g]× h : rows of −[g]×
+    gx, gy, gz = g[:, 0], g[:, 1], g[:, 2]
+    A[:, 3, 2], A[:, 3, 3] = gz, -gy
+    A[:, 4, 1], A[:, 4, 3] = -gz, gx
+    A[:, 5, 1], A[:, 5, 2] = gy, -gx
+    if with_bias:
+        A[:, 0:3, 4:7] = np.eye(3)
+        A[:, 3:6, 7:10] = np.eye(3)
+    return A
+
+
+def information(
+    A: NDArray[np.float64],
+    y: NDArray[np.float64] | None,
+    precision_diag: NDArray[np.float64],
+    weights: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Data information ``Σ w_i A_iᵀ W A_i`` (p, p) and vector ``Σ w_i A_iᵀ W y_i`` (p,).
+
+    Parameters
+    ----------
+    A
+        Design matrices (n, 6, p).
+    y
+        Wrenches (n, 6) ordered (f, τ), or None to skip the vector.
+    precision_diag
+        Diagonal of W (6,): 1/σ² per channel.
+    weights
+        Per-sample precision multipliers w_i (n,); ones if None.
+    """
+    w = np.ones(A.shape[0]) if weights is None else weights
+    WA = A * (precision_diag[None, :, None] * w[:, None, None])
+    info = np.einsum("nki,nkj->ij", WA, A, optimize=True)
+    vec = None if y is None else np.einsum("nki,nk->i", WA, y, optimize=True)
+    return info, vec
+
+
+def com_from_params(
+    theta: NDArray[np.float64], cov: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """COM c = h/m (3,) and its first-order covariance (3, 3) from θ and Cov(θ).
+
+    The Jacobian of c with respect to (m, h) is ``[−h/m², I/m]``.
+    """
+    m = float(theta[0])
+    h = theta[1:4]
+    J = np.zeros((3, theta.shape[0]))
+    J[:, 0] = -h / m**2
+    J[:, 1:4] = np.eye(3) / m
+    return h / m, J @ cov @ J.T

@@ -1,0 +1,467 @@
+"""Joint Bayesian estimation of mass, COM and F/T sensor bias (the default estimator).
+
+The static wrench is linear in θ = (m, m·c, b_f, b_τ) once the sensor orientation is known
+(:mod:`heftkit.estimation.linear_model`), so with a Gaussian prior the posterior is exact.
+This goes beyond the paper (Section III), which ignores the sensor offset: an untared
+sensor's few newtons of bias would otherwise masquerade as mass and its tenths of N·m as COM.
+
+Batch :meth:`JointPayloadEstimator.fit` runs the pipeline a real log needs: invalid rows
+dropped, quasi-static samples kept, a robust start from per-dwell medians, gross errors
+(kicks, spikes) rejected and widened in time, then an EM fit of a Student-t likelihood
+with the noise levels re-estimated. :meth:`JointPayloadEstimator.update` is the online
+form: one sample at a time, fixed noise levels, Student-t weights against the running
+estimate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import linalg
+from scipy.spatial.transform import Rotation
+
+from heftkit._validation import as_array
+from heftkit.errors import InsufficientDataError, NotFittedError
+from heftkit.estimation.config import PayloadConfig
+from heftkit.estimation.linear_model import (
+    N_PARAMS,
+    com_from_params,
+    design_matrices,
+    information,
+    parameter_names,
+)
+from heftkit.estimation.observability import observability_warnings
+from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation.robust import (
+    dilate_in_time,
+    lag1_autocorrelation,
+    quasi_static_mask,
+    segments,
+    student_t_weights,
+)
+from heftkit.estimation.samples import WORLD_GRAVITY_DIRECTION, WrenchSamples
+
+__all__ = ["FitDiagnostics", "JointPayloadEstimator"]
+
+_MAD_TO_STD = 1.4826
+
+
+@dataclass(frozen=True)
+class FitDiagnostics:
+    """What the batch fit did with the samples."""
+
+    n_invalid: int
+    """Rows with a non-finite field."""
+    n_moving: int
+    """Valid rows taken while the wrist rotated."""
+    n_outliers: int
+    """Quasi-static rows rejected as gross errors (kicks, spikes)."""
+    n_dwell: int
+    """Number of quasi-static dwell segments."""
+    force_noise_n: float
+    """Estimated force noise σ_f, N."""
+    torque_noise_nm: float
+    """Estimated torque noise σ_τ, N·m."""
+    autocorrelation: float
+    """Lag-1 autocorrelation of the residuals (covariance inflated by (1+ρ)/(1−ρ))."""
+    iterations: int
+    """EM iterations run."""
+
+
+class JointPayloadEstimator:
+    """Bayesian linear regression of mass, COM and sensor bias from wrist F/T samples.
+
+    Parameters
+    ----------
+    config
+        Estimator configuration; ``config.bias == "none"`` drops the bias parameters.
+
+    Attributes
+    ----------
+    theta_ : ndarray (p,)
+        Posterior mean of θ (names in :attr:`parameter_names_`).
+    theta_cov_ : ndarray (p, p)
+        Posterior covariance of θ.
+    estimate_ : PayloadEstimate
+        Mass, COM, biases and their uncertainty.
+    diagnostics_ : FitDiagnostics
+        Batch fits only: rejection counts, noise levels.
+    """
+
+    def __init__(self, config: PayloadConfig | None = None) -> None:
+        self.config = config or PayloadConfig()
+        self.with_bias = self.config.bias == "estimate"
+        self.parameter_names_ = parameter_names(self.with_bias)
+        self._reset_online()
+
+    # ------------------------------------------------------------------ priors
+    def _prior(self, mass_scale_kg: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Prior mean θ0 (p,) and precision Λ0⁻¹ (p, p); the mass×COM prior scales with
+        ``mass_scale_kg``."""
+        pr = self.config.prior
+        p = N_PARAMS[self.with_bias]
+        mean = np.zeros(p)
+        mean[0] = pr.mass_mean_kg
+        std = np.empty(p)
+        std[0] = pr.mass_std_kg
+        std[1:4] = pr.com_std_m * max(mass_scale_kg, 1e-3)
+        if self.with_bias:
+            std[4:7] = pr.force_bias_std_n
+            std[7:10] = pr.torque_bias_std_nm
+        return mean, np.diag(1.0 / std**2)
+
+    def _precision_diag(self, sigma_f: float, sigma_t: float) -> NDArray[np.float64]:
+        return np.array([sigma_f**-2] * 3 + [sigma_t**-2] * 3)
+
+    # ------------------------------------------------------------------ batch
+    def fit(self, samples: WrenchSamples) -> JointPayloadEstimator:
+        """Fit to a whole log (see the module docstring for the steps).
+
+        Raises
+        ------
+        InsufficientDataError
+            If no valid row, no quasi-static sample, or fewer usable samples than needed.
+        """
+        cfg, rob = self.config, self.config.robust
+        n_total = len(samples)
+        valid = samples.valid_mask
+        if not np.any(valid):
+            raise InsufficientDataError(f"none of the {n_total} samples is valid (all hold NaN)")
+        s = samples.subset(valid)
+        static = quasi_static_mask(s.t_s, s.quat_world_sensor_wxyz, cfg.quasi_static)
+        if int(static.sum()) < 2:
+            raise InsufficientDataError(
+                f"only {int(static.sum())} of {len(s)} valid samples are quasi-static "
+                f"(wrist rate < {cfg.quasi_static.max_angular_rate_rad_s} rad/s for "
+                f"{cfg.quasi_static.settle_s} s)"
+            )
+        t = s.t_s[static]
+        y = np.hstack([s.force_n[static], s.torque_nm[static]])
+        g_s = cfg.gravity_mps2 * s.gravity_unit_sensor()[static]
+        A = design_matrices(g_s, self.with_bias)
+        labels = segments(static)[static]
+
+        mass_scale = float(np.median(np.linalg.norm(y[:, :3], axis=1))) / cfg.gravity_mps2
+        prior_mean, prior_prec = self._prior(mass_scale)
+
+        theta = self._segment_median_start(A, y, labels, prior_mean, prior_prec)
+        sigma_f, sigma_t = self._robust_scale(A, y, theta)
+        keep = np.ones(y.shape[0], dtype=bool)
+        weights = np.ones(y.shape[0])
+        iterations = 0
+        for _round in range(2):
+            r = y - np.einsum("nkp,p->nk", A, theta)
+            z = np.maximum(
+                np.abs(r[:, :3]).max(axis=1) / sigma_f, np.abs(r[:, 3:]).max(axis=1) / sigma_t
+            )
+            keep = ~dilate_in_time(z > rob.reject_sigma, t, rob.reject_dilate_s)
+            if int(keep.sum()) < 2:
+                raise InsufficientDataError(
+                    f"only {int(keep.sum())} samples remain after outlier rejection"
+                )
+            theta, sigma_f, sigma_t, weights, it = self._em(
+                A[keep], y[keep], theta, sigma_f, sigma_t, prior_mean, prior_prec
+            )
+            iterations += it
+
+        r = y[keep] - np.einsum("nkp,p->nk", A[keep], theta)
+        z = r / np.array([sigma_f] * 3 + [sigma_t] * 3)
+        rho = lag1_autocorrelation(z, labels[keep]) if rob.correct_autocorrelation else 0.0
+        rho = min(max(rho, 0.0), 0.99)
+        inflation = (1.0 + rho) / (1.0 - rho)
+        theta, cov, post_prec, vec = self._sandwich(
+            A[keep], y[keep], weights, sigma_f, sigma_t, inflation, prior_mean, prior_prec
+        )
+
+        self.diagnostics_ = FitDiagnostics(
+            n_invalid=int(n_total - valid.sum()),
+            n_moving=int(len(s) - static.sum()),
+            n_outliers=int((~keep).sum()),
+            n_dwell=int(labels.max() + 1),
+            force_noise_n=sigma_f,
+            torque_noise_nm=sigma_t,
+            autocorrelation=rho,
+            iterations=iterations,
+        )
+        dwell_quats = _dwell_quaternions(s.quat_world_sensor_wxyz[static][keep], labels[keep])
+        self._store(
+            theta,
+            cov,
+            prior_prec,
+            n_samples=n_total,
+            n_used=int(keep.sum()),
+            extras={
+                "rejected": {
+                    "invalid": self.diagnostics_.n_invalid,
+                    "moving": self.diagnostics_.n_moving,
+                    "outlier": self.diagnostics_.n_outliers,
+                },
+                "noise": {
+                    "force_std_n": sigma_f,
+                    "torque_std_nm": sigma_t,
+                    "lag1_autocorrelation": rho,
+                },
+                "dwell_quats_wxyz": dwell_quats.tolist(),
+                "samples_per_dwell": float(keep.sum()) / max(len(dwell_quats), 1),
+            },
+        )
+        # Online updates may continue from the batch posterior.
+        self._info = post_prec.copy()
+        self._vec = vec
+        self._theta_online = theta.copy()
+        self._n_online = int(keep.sum())
+        return self
+
+    def _segment_median_start(
+        self,
+        A: NDArray[np.float64],
+        y: NDArray[np.float64],
+        labels: NDArray[np.int64],
+        prior_mean: NDArray[np.float64],
+        prior_prec: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """A start immune to spikes and kicks: fit the per-dwell medians."""
+        n_seg = int(labels.max()) + 1
+        A_med = np.stack([np.median(A[labels == k], axis=0) for k in range(n_seg)])
+        y_med = np.stack([np.median(y[labels == k], axis=0) for k in range(n_seg)])
+        W = self._precision_diag(self.config.force_noise_n, self.config.torque_noise_nm)
+        info, vec = information(A_med, y_med, W)
+        assert vec is not None
+        return np.asarray(
+            linalg.solve(prior_prec + info, prior_prec @ prior_mean + vec, assume_a="pos")
+        )
+
+    def _sandwich(
+        self,
+        A: NDArray[np.float64],
+        y: NDArray[np.float64],
+        weights: NDArray[np.float64],
+        sigma_f: float,
+        sigma_t: float,
+        inflation: float,
+        prior_mean: NDArray[np.float64],
+        prior_prec: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Final mean and an honest covariance of the robust fit.
+
+        The Student-t weights make the fit an M-estimator, whose covariance is the sandwich
+        ``H⁻¹ M H⁻¹`` with ``H = Λ0⁻¹ + Σ w_i A_iᵀ W A_i`` and ``M = Λ0⁻¹ + κ Σ g_i g_iᵀ``,
+        ``g_i = w_i A_iᵀ W r_i`` (Huber, *Robust Statistics*, 1981, §6.2); κ is the
+        autocorrelation inflation, and H is the observed information (below). Using the
+        weighted information alone is overconfident on Gaussian noise.
+        """
+        W = self._precision_diag(sigma_f, sigma_t)
+        info, vec = information(A, y, W, weights)
+        assert vec is not None
+        H = prior_prec + info
+        cho = linalg.cho_factor(H)
+        theta = np.asarray(linalg.cho_solve(cho, prior_prec @ prior_mean + vec))
+        r = y - np.einsum("nkp,p->nk", A, theta)
+        g = np.einsum("nkp,nk->np", A, r * W[None, :] * weights[:, None])
+        gg = g.T @ g
+        M = prior_prec + inflation * gg
+        # Observed information of the Student-t likelihood: the weights fall as the residual
+        # grows, which flattens the estimating equation by 2/(ν + 6) Σ g_i g_iᵀ.
+        H_obs = H - 2.0 / (self.config.robust.student_t_dof + 6.0) * gg
+        try:
+            cho_obs = linalg.cho_factor(H_obs)
+        except linalg.LinAlgError:
+            cho_obs = cho
+        H_inv = linalg.cho_solve(cho_obs, np.eye(theta.shape[0]))
+        cov = H_inv @ M @ H_inv
+        return theta, cov, H, vec + prior_prec @ prior_mean
+
+    def _robust_scale(
+        self, A: NDArray[np.float64], y: NDArray[np.float64], theta: NDArray[np.float64]
+    ) -> tuple[float, float]:
+        """Noise σ_f, σ_τ from the median absolute deviation of the residuals."""
+        rob = self.config.robust
+        r = y - np.einsum("nkp,p->nk", A, theta)
+        rf, rt = r[:, :3], r[:, 3:]
+        sf = _MAD_TO_STD * float(np.median(np.abs(rf - np.median(rf, axis=0))))
+        st = _MAD_TO_STD * float(np.median(np.abs(rt - np.median(rt, axis=0))))
+        return max(sf, rob.min_force_noise_n), max(st, rob.min_torque_noise_nm)
+
+    def _em(
+        self,
+        A: NDArray[np.float64],
+        y: NDArray[np.float64],
+        theta: NDArray[np.float64],
+        sigma_f: float,
+        sigma_t: float,
+        prior_mean: NDArray[np.float64],
+        prior_prec: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], float, float, NDArray[np.float64], int]:
+        """EM for the Student-t likelihood: weights, parameters, noise levels."""
+        rob = self.config.robust
+        weights = np.ones(y.shape[0])
+        it = 0
+        for it in range(1, rob.max_iterations + 1):  # noqa: B007 (it is reported)
+            r = y - np.einsum("nkp,p->nk", A, theta)
+            d2 = (r[:, :3] ** 2).sum(axis=1) / sigma_f**2 + (r[:, 3:] ** 2).sum(axis=1) / sigma_t**2
+            weights = student_t_weights(d2, rob.student_t_dof, 6)
+            sigma_f = max(
+                float(np.sqrt((weights * (r[:, :3] ** 2).sum(axis=1)).sum() / (3 * y.shape[0]))),
+                rob.min_force_noise_n,
+            )
+            sigma_t = max(
+                float(np.sqrt((weights * (r[:, 3:] ** 2).sum(axis=1)).sum() / (3 * y.shape[0]))),
+                rob.min_torque_noise_nm,
+            )
+            info, vec = information(A, y, self._precision_diag(sigma_f, sigma_t), weights)
+            assert vec is not None
+            new = np.asarray(
+                linalg.solve(prior_prec + info, prior_prec @ prior_mean + vec, assume_a="pos")
+            )
+            change = float(np.max(np.abs(new - theta)) / (np.max(np.abs(new)) + 1e-12))
+            theta = new
+            if change < rob.tolerance:
+                break
+        return theta, sigma_f, sigma_t, weights, it
+
+    # ------------------------------------------------------------------ online
+    def _reset_online(self) -> None:
+        prior_mean, prior_prec = self._prior(self.config.prior.mass_mean_kg)
+        self._info = prior_prec.copy()
+        self._vec = prior_prec @ prior_mean
+        self._prior_prec = prior_prec
+        self._theta_online = prior_mean.copy()
+        self._n_online = 0
+        self._W_online = self._precision_diag(
+            self.config.force_noise_n, self.config.torque_noise_nm
+        )
+
+    def update(
+        self, force_n: ArrayLike, torque_nm: ArrayLike, quat_wxyz: ArrayLike
+    ) -> JointPayloadEstimator:
+        """Add one quasi-static sample (online use).
+
+        Parameters
+        ----------
+        force_n, torque_nm
+            The wrench (3,) each, sensor frame, N and N·m.
+        quat_wxyz
+            Sensor orientation in the world, unit quaternion (w, x, y, z) (4,).
+
+        The sample's Student-t weight is computed against the running estimate with the
+        configured noise levels; the caller selects quasi-static samples.
+        """
+        y = np.concatenate(
+            [as_array(force_n, (3,), "force_n"), as_array(torque_nm, (3,), "torque_nm")]
+        )
+        q = as_array(quat_wxyz, (4,), "quat_wxyz")
+        g_s = self.config.gravity_mps2 * Rotation.from_quat(q, scalar_first=True).inv().apply(
+            WORLD_GRAVITY_DIRECTION
+        )
+        A = design_matrices(g_s[None, :], self.with_bias)[0]
+        W = self._W_online
+        if self._n_online > 0:
+            r = y - A @ self._theta_online
+            w = float(student_t_weights(np.array(r @ (W * r)), self.config.robust.student_t_dof, 6))
+        else:
+            w = 1.0
+        WA = (w * W)[:, None] * A
+        self._info += A.T @ WA
+        self._vec += WA.T @ y
+        self._n_online += 1
+        self._theta_online = np.linalg.solve(self._info, self._vec)
+        self._online_dirty = True
+        return self
+
+    @property
+    def n_updates_(self) -> int:
+        """Samples absorbed so far (batch and online)."""
+        return self._n_online
+
+    def _finalise_online(self) -> None:
+        if self._n_online == 0:
+            raise NotFittedError("JointPayloadEstimator has no data: call fit() or update() first")
+        cov = np.linalg.inv(self._info)
+        self._store(
+            self._theta_online,
+            cov,
+            self._prior_prec,
+            n_samples=self._n_online,
+            n_used=self._n_online,
+            extras={},
+        )
+        self._online_dirty = False
+
+    # ------------------------------------------------------------------ results
+    def _store(
+        self,
+        theta: NDArray[np.float64],
+        cov: NDArray[np.float64],
+        prior_prec: NDArray[np.float64],
+        *,
+        n_samples: int,
+        n_used: int,
+        extras: dict[str, object],
+    ) -> None:
+        cfg = self.config
+        self.theta_ = theta
+        self.theta_cov_ = 0.5 * (cov + cov.T)
+        com, com_cov = com_from_params(theta, self.theta_cov_)
+        prior_com_var = float(1.0 / prior_prec[1, 1]) / max(theta[0], 1e-9) ** 2
+        warnings = observability_warnings(
+            com_cov,
+            prior_com_var,
+            theta_cov=self.theta_cov_,
+            prior_prec=prior_prec,
+            with_bias=self.with_bias,
+            ratio=cfg.poorly_observed_ratio,
+            min_std_m=cfg.poorly_observed_std_m,
+        )
+        diag = getattr(self, "diagnostics_", None)
+        if diag is not None and extras:
+            if diag.n_outliers:
+                warnings.append(
+                    f"{diag.n_outliers} quasi-static samples rejected as gross errors "
+                    "(kicks, spikes)"
+                )
+            if diag.n_invalid:
+                warnings.append(f"{diag.n_invalid} rows with non-finite values skipped")
+        extras = dict(extras)
+        extras["posterior"] = {
+            "parameter_names": list(self.parameter_names_),
+            "mean": theta.tolist(),
+            "cov": self.theta_cov_.tolist(),
+        }
+        self.estimate_ = PayloadEstimate(
+            mass_kg=float(theta[0]),
+            mass_std_kg=float(np.sqrt(self.theta_cov_[0, 0])),
+            com_m=com,
+            com_cov_m2=com_cov,
+            force_bias_n=theta[4:7].copy() if self.with_bias else None,
+            torque_bias_nm=theta[7:10].copy() if self.with_bias else None,
+            n_samples=n_samples,
+            n_used=n_used,
+            n_rejected=n_samples - n_used,
+            warnings=tuple(warnings),
+            gravity_mps2=cfg.gravity_mps2,
+            extras=extras,
+        )
+
+    def result(self) -> PayloadEstimate:
+        """The current estimate (after ``fit`` and/or ``update``)."""
+        if getattr(self, "_online_dirty", False):
+            self._finalise_online()
+        if not hasattr(self, "estimate_"):
+            raise NotFittedError("JointPayloadEstimator has no data: call fit() or update() first")
+        return self.estimate_
+
+
+def _dwell_quaternions(
+    quat_wxyz: NDArray[np.float64], labels: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """Mean orientation (w, x, y, z) of each dwell segment (k, 4)."""
+    out = []
+    for k in np.unique(labels[labels >= 0]):
+        out.append(
+            Rotation.from_quat(quat_wxyz[labels == k], scalar_first=True)
+            .mean()
+            .as_quat(scalar_first=True)
+        )
+    return np.asarray(out).reshape(-1, 4)

@@ -1,0 +1,96 @@
+"""Sample selection for real logs: quasi-static detection, gross-error rejection, Student-t
+weights and the residuals' autocorrelation."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from heftkit.estimation.config import QuasiStaticConfig
+
+__all__ = [
+    "angular_rate",
+    "dilate_in_time",
+    "lag1_autocorrelation",
+    "quasi_static_mask",
+    "segments",
+    "student_t_weights",
+]
+
+
+def angular_rate(t_s: NDArray[np.float64], quat_wxyz: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angular rate (n,) of the sensor, rad/s, from consecutive quaternions (w, x, y, z).
+
+    The rate of a sample is the larger of those of the intervals before and after it.
+    """
+    n = t_s.shape[0]
+    if n < 2:
+        return np.zeros(n)
+    rot = Rotation.from_quat(quat_wxyz, scalar_first=True)
+    step = (rot[:-1].inv() * rot[1:]).magnitude()
+    dt = np.diff(t_s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rate = np.where(dt > 0, step / np.where(dt > 0, dt, 1.0), np.where(step > 0, np.inf, 0.0))
+    out = np.empty(n)
+    out[0], out[-1] = rate[0], rate[-1]
+    out[1:-1] = np.maximum(rate[:-1], rate[1:])
+    return np.asarray(out)
+
+
+def dilate_in_time(
+    mask: NDArray[np.bool_], t_s: NDArray[np.float64], radius_s: float
+) -> NDArray[np.bool_]:
+    """Grow a boolean mask by ``radius_s`` either side in time (t_s sorted)."""
+    if radius_s <= 0 or not np.any(mask):
+        return mask.copy()
+    idx = np.flatnonzero(mask)
+    lo = np.searchsorted(t_s, t_s[idx] - radius_s, side="left")
+    hi = np.searchsorted(t_s, t_s[idx] + radius_s, side="right")
+    delta = np.zeros(t_s.shape[0] + 1, dtype=np.int64)
+    np.add.at(delta, lo, 1)
+    np.add.at(delta, hi, -1)
+    return np.asarray(np.cumsum(delta[:-1]) > 0)
+
+
+def quasi_static_mask(
+    t_s: NDArray[np.float64], quat_wxyz: NDArray[np.float64], config: QuasiStaticConfig
+) -> NDArray[np.bool_]:
+    """Samples (n,) at which the wrist has been still for ``settle_s`` before and after.
+
+    While the wrist rotates the payload's inertia adds forces the static model does not
+    have; those samples are left out.
+    """
+    moving = angular_rate(t_s, quat_wxyz) > config.max_angular_rate_rad_s
+    if config.settle_s > 0 and t_s.shape[0] > 1:
+        moving = dilate_in_time(moving, t_s, config.settle_s)
+    return np.asarray(~moving)
+
+
+def segments(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """Label (n,) of the contiguous run of True each sample belongs to; −1 where False."""
+    starts = mask & ~np.concatenate([[False], mask[:-1]])
+    labels = np.cumsum(starts) - 1
+    return np.where(mask, labels, -1).astype(np.int64)
+
+
+def student_t_weights(
+    mahalanobis_sq: NDArray[np.float64], dof: float, dim: int
+) -> NDArray[np.float64]:
+    """E-step weights ``(ν + d)/(ν + r²)`` of a Student-t likelihood written as a Gaussian
+    with Gamma(ν/2, ν/2) per-sample precision (Lange, Little & Taylor, JASA 1989)."""
+    return np.asarray((dof + dim) / (dof + mahalanobis_sq))
+
+
+def lag1_autocorrelation(residuals: NDArray[np.float64], labels: NDArray[np.int64]) -> float:
+    """Lag-1 autocorrelation of standardised residuals (n, k), pooled over channels and over
+    consecutive pairs within the same segment label."""
+    if residuals.shape[0] < 3:
+        return 0.0
+    same = (labels[1:] == labels[:-1]) & (labels[1:] >= 0)
+    if not np.any(same):
+        return 0.0
+    r = residuals - residuals.mean(axis=0)
+    num = float(np.sum(r[1:][same] * r[:-1][same]))
+    den = float(np.sum(r * r))
+    return num / den if den > 0 else 0.0
