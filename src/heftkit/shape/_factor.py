@@ -1,0 +1,196 @@
+"""A growable lower Cholesky factor ``K = L Lᵀ`` with O(n² k) row appends.
+
+Appending k rows to a factored n×n matrix needs only ``L21 = (L⁻¹ K12)ᵀ`` (a triangular solve,
+n² k flops) and the factor of the k×k Schur complement ``K22 − L21 L21ᵀ`` (Golub & Van Loan,
+*Matrix Computations*, 4th ed., Sec. 4.2). The factor lives in a preallocated buffer whose
+capacity doubles, so an append never copies the n² existing entries.
+
+Every new pivot is checked: in exact arithmetic the Schur complement of a kernel matrix plus a
+diagonal noise ``s_i`` has pivots ``l_ii² >= s_i``; a pivot far below that means rounding has
+taken over, and :class:`~heftkit.errors.NumericalError` is raised instead of returning a
+factor that silently lost positive definiteness.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+from heftkit.errors import NumericalError
+
+__all__ = ["IncrementalCholesky"]
+
+#: Initial row capacity of the factor buffer.
+_INITIAL_CAPACITY = 256
+#: Block size of the blocked forward substitution on the buffer.
+_BLOCK = 256
+
+
+class IncrementalCholesky:
+    """Lower Cholesky factor of a symmetric positive-definite matrix that grows by rows.
+
+    Parameters
+    ----------
+    pivot_tolerance : float
+        A pivot must satisfy ``l_ii² >= pivot_tolerance · min_pivot_sq_i`` where
+        ``min_pivot_sq_i`` (the diagonal noise) is passed with each block of rows.
+    """
+
+    def __init__(self, pivot_tolerance: float) -> None:
+        self.pivot_tolerance = float(pivot_tolerance)
+        self._buf: NDArray[np.float64] = np.zeros((_INITIAL_CAPACITY, _INITIAL_CAPACITY), order="F")
+        self.n = 0
+
+    # -- access -------------------------------------------------------------------------
+    @property
+    def L(self) -> NDArray[np.float64]:
+        """The factor, shape (n, n): a view into the buffer (lower triangle; upper is zero)."""
+        return self._buf[: self.n, : self.n]
+
+    def _reserve(self, n_total: int) -> None:
+        cap = self._buf.shape[0]
+        if n_total <= cap:
+            return
+        while cap < n_total:
+            cap *= 2
+        new = np.zeros((cap, cap), order="F")
+        new[: self.n, : self.n] = self.L
+        self._buf = new
+
+    # -- building -----------------------------------------------------------------------
+    def reset(self, K: NDArray[np.float64], min_pivot_sq: NDArray[np.float64]) -> None:
+        """Factor ``K`` (n, n) from scratch (LAPACK potrf), replacing the current factor."""
+        n = K.shape[0]
+        self.n = 0
+        self._reserve(n)
+        try:
+            L = sla.cholesky(K, lower=True, check_finite=False)
+        except np.linalg.LinAlgError as exc:
+            raise NumericalError(
+                f"Cholesky factorisation of the {n}x{n} kernel matrix failed: {exc}"
+            ) from None
+        self._check_pivots(np.diag(L), min_pivot_sq, 0)
+        self._buf[:n, :n] = L
+        self.n = n
+
+    def append(
+        self,
+        K12: NDArray[np.float64],
+        K22: NDArray[np.float64],
+        min_pivot_sq: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Extend the factor by k rows.
+
+        Parameters
+        ----------
+        K12 : ndarray, shape (n, k)
+            Covariance between the existing and the new rows.
+        K22 : ndarray, shape (k, k)
+            Covariance of the new rows, noise included.
+        min_pivot_sq : ndarray, shape (k,)
+            Lower bound on the squared pivots in exact arithmetic (the new rows' noise).
+
+        Returns
+        -------
+        L21 : ndarray, shape (k, n)
+            The new off-diagonal rows of the factor.
+        L22 : ndarray, shape (k, k)
+            The new diagonal block (lower triangular).
+        """
+        n = self.n
+        k = K22.shape[0]
+        W = self.solve(K12) if n else np.zeros((0, k))  # (n, k) = L⁻¹ K12
+        S = K22 - W.T @ W
+        try:
+            L22 = np.linalg.cholesky(S)
+        except np.linalg.LinAlgError:
+            raise NumericalError(
+                f"Cholesky update lost positive definiteness at row {n}: the Schur complement "
+                f"of the {k} new rows has min diagonal {float(np.min(np.diag(S))):.3g}"
+            ) from None
+        self._check_pivots(np.diag(L22), min_pivot_sq, n)
+        self._reserve(n + k)
+        self._buf[n : n + k, :n] = W.T
+        self._buf[n : n + k, n : n + k] = L22
+        self.n = n + k
+        return self._buf[n : n + k, :n], self._buf[n : n + k, n : n + k]
+
+    def delete(self, rows: NDArray[np.intp]) -> None:
+        """Remove rows/columns ``rows`` of the factored matrix.
+
+        The rows before the first removed one are untouched; the trailing kept block is
+        refactored from its Schur complement ``L_t L_tᵀ`` (O(m³) for m trailing rows).
+        """
+        rows = np.unique(np.asarray(rows, dtype=np.intp))
+        if rows.size == 0:
+            return
+        n = self.n
+        i0 = int(rows[0])
+        keep_tail = np.setdiff1d(np.arange(i0, n), rows)
+        L = self.L
+        tail = L[np.ix_(keep_tail, np.arange(i0, n))]  # (m, n - i0)
+        left = L[np.ix_(keep_tail, np.arange(i0))]  # (m, i0)
+        S = tail @ tail.T
+        m = keep_tail.size
+        if m:
+            try:
+                L33 = np.linalg.cholesky(S)
+            except np.linalg.LinAlgError:
+                raise NumericalError(
+                    f"Cholesky downdate lost positive definiteness after removing rows "
+                    f"{rows.tolist()}"
+                ) from None
+        self._buf[i0:n, :n] = 0.0
+        if m:
+            self._buf[i0 : i0 + m, :i0] = left
+            self._buf[i0 : i0 + m, i0 : i0 + m] = L33
+        self.n = i0 + m
+
+    def _check_pivots(
+        self, pivots: NDArray[np.float64], min_pivot_sq: NDArray[np.float64], offset: int
+    ) -> None:
+        bad = pivots**2 < self.pivot_tolerance * min_pivot_sq
+        if np.any(bad) or not np.all(np.isfinite(pivots)):
+            i = int(np.argmax(bad | ~np.isfinite(pivots)))
+            raise NumericalError(
+                f"Cholesky factor lost accuracy at row {offset + i}: pivot² "
+                f"{float(pivots[i] ** 2):.3g} below {self.pivot_tolerance} x its noise floor "
+                f"{float(min_pivot_sq[i]):.3g} (duplicate or near-duplicate training points "
+                f"with too little noise?)"
+            )
+
+    # -- solving ------------------------------------------------------------------------
+    def solve(self, B: NDArray[np.floating]) -> NDArray[np.float64]:
+        """``L⁻¹ B`` for B of shape (n,) or (n, m).
+
+        A blocked forward substitution over the buffer: each diagonal block is copied
+        (≤ 256², cheap) and the off-diagonal updates are BLAS products on strided views, so
+        the n² factor is never copied.
+        """
+        n = self.n
+        X = np.array(B, dtype=np.float64, copy=True, order="F")
+        buf = self._buf
+        for s in range(0, n, _BLOCK):
+            e = min(s + _BLOCK, n)
+            if s:
+                X[s:e] -= buf[s:e, :s] @ X[:s]
+            X[s:e] = sla.solve_triangular(
+                buf[s:e, s:e], X[s:e], lower=True, check_finite=False, overwrite_b=True
+            )
+        return X
+
+    def solve_T(self, B: NDArray[np.floating]) -> NDArray[np.float64]:
+        """``L⁻ᵀ B`` for B of shape (n,) or (n, m) (blocked back substitution)."""
+        n = self.n
+        X = np.array(B, dtype=np.float64, copy=True, order="F")
+        buf = self._buf
+        starts = list(range(0, n, _BLOCK))
+        for s in reversed(starts):
+            e = min(s + _BLOCK, n)
+            if e < n:
+                X[s:e] -= buf[e:n, s:e].T @ X[e:n]
+            X[s:e] = sla.solve_triangular(
+                buf[s:e, s:e], X[s:e], lower=True, trans="T", check_finite=False, overwrite_b=True
+            )
+        return X

@@ -1,0 +1,83 @@
+"""The valid domain of a GPIS and point-cloud subsampling.
+
+The domain is a ball of radius ρ = R/2: no two points inside it are farther apart than R, so
+the thin-plate kernel is a valid covariance on any set of training and query points in it.
+It is built around the padded bounding box of the surface data (contacts, cloud), so the box
+(the suggested meshing domain) and the exterior boundary sphere S both lie inside it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit.errors import KernelRangeError
+from heftkit.shape.config import GPISConfig
+
+__all__ = ["Domain", "make_domain", "voxel_subsample"]
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Geometry of a fitted GPIS, m (input frame)."""
+
+    center: NDArray[np.float64]
+    """Centre of the domain ball and of S (3,)."""
+    radius: float
+    """Radius ρ of the domain ball; the kernel range is R = 2ρ."""
+    s_radius: float
+    """Radius of the exterior boundary sphere S (<= radius)."""
+    bounds: NDArray[np.float64]
+    """Padded data box (2, 3): [min corner, max corner]."""
+
+
+def make_domain(points: NDArray[np.float64], cfg: GPISConfig) -> Domain:
+    """Domain around surface points (m, 3) following ``cfg`` (padding, S radius, R)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    pad = max(cfg.pad_fraction * float(np.linalg.norm(hi - lo)), cfg.min_pad_m)
+    bounds = np.vstack([lo - pad, hi + pad])
+    center = bounds.mean(axis=0)
+    half_diag = 0.5 * float(np.linalg.norm(bounds[1] - bounds[0]))
+    s_radius = cfg.boundary_scale * half_diag
+    radius = s_radius * (1.0 + cfg.R_margin)
+    if cfg.R_m is not None:
+        radius = 0.5 * float(cfg.R_m)
+        if s_radius > radius:
+            raise KernelRangeError(
+                f"fixed kernel range R_m = {cfg.R_m:.6g} m is too small for the data: the "
+                f"boundary sphere has radius {s_radius:.6g} m and needs R >= {2 * s_radius:.6g} m"
+            )
+    return Domain(center=center, radius=radius, s_radius=s_radius, bounds=bounds)
+
+
+def voxel_subsample(
+    points: NDArray[np.float64], voxel_m: float, max_points: int
+) -> NDArray[np.float64]:
+    """One point (the voxel centroid) per occupied voxel; the voxel doubles until <= max.
+
+    Parameters
+    ----------
+    points : ndarray, shape (p, 3)
+        Surface points, m.
+    voxel_m : float
+        Initial voxel edge, m.
+    max_points : int
+        Most points returned.
+
+    Returns
+    -------
+    ndarray, shape (m, 3)
+        Voxel centroids, m, m <= max_points.
+    """
+    voxel = float(voxel_m)
+    origin = points.min(axis=0)
+    while True:
+        keys = np.floor((points - origin) / voxel).astype(np.int64)
+        _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+        if counts.size <= max_points:
+            sums = np.zeros((counts.size, 3))
+            np.add.at(sums, inverse.ravel(), points)
+            return sums / counts[:, None]
+        voxel *= 2.0

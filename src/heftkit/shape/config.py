@@ -1,0 +1,126 @@
+"""Configuration of the shape GP (:class:`~heftkit.shape.gpis.GPIS`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from heftkit._validation import check_positive
+from heftkit.errors import ConfigError
+
+__all__ = ["GPISConfig"]
+
+PriorMean = Literal["zero", "sphere"]
+
+
+@dataclass(frozen=True)
+class GPISConfig:
+    """Settings of the GP implicit surface; every length in metres, every variance in m².
+
+    The implicit function φ is signed-distance-like: its values are metres, > 0 outside.
+    """
+
+    epsilon_m: float = 0.01
+    """Normal offset ε, m: each contact x adds φ(x ± ε n) = ±ε (paper Sec. IV). Default 0.01."""
+    boundary_value: float | None = None
+    """Value σ of φ on the exterior boundary points S, m. None (default): the prior mean's
+    value there (the distance of S to the prior sphere), so S pins the far field without
+    bending the surface; with ``prior_mean="zero"`` None means the radius of S."""
+    n_boundary: int = 48
+    """Number of exterior boundary points S, spread evenly (Fibonacci) on a sphere. 48."""
+    boundary_scale: float = 1.0
+    """Radius of the sphere S as a multiple of the half-diagonal of the padded data box. 1.0."""
+    pad_fraction: float = 0.15
+    """Padding of the data bounding box on each side, as a fraction of its diagonal; the
+    padded box is :attr:`GPIS.bounds_m_`, the suggested meshing domain. 0.15."""
+    min_pad_m: float = 0.02
+    """Least padding of the data box on each side, m. 0.02."""
+    R_margin: float = 0.02
+    """The domain ball (radius R/2) is this fraction larger than the ball through S and the
+    corners of the padded box. 0.02."""
+    R_m: float | None = None
+    """Fixed kernel range R, m; None (default) chooses it from the geometry. When given, the
+    domain radius is R/2 and the data must fit in it."""
+    prior_mean: PriorMean = "sphere"
+    """Prior mean of φ: ``"sphere"`` (signed distance to a sphere fitted to the contacts and
+    normals, default) or ``"zero"`` (the paper's zero-mean GP)."""
+    noise_contact: float = 1e-6
+    """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
+    noise_normal: float = 4e-6
+    """Noise variance of the two normal points x ± εn (φ = ±ε), m². 4e-6."""
+    noise_boundary: float = 1e-4
+    """Noise variance of the boundary points S, m². 1e-4."""
+    noise_cloud: float = 1e-5
+    """Noise variance of a point-cloud surface point (φ = 0), m². 1e-5."""
+    jitter: float = 1e-10
+    """Added to the kernel diagonal, relative to the prior variance R³/12. 1e-10."""
+    pivot_tolerance: float = 0.5
+    """A new Cholesky pivot must satisfy ``l_ii² >= pivot_tolerance · (noise_i + jitter)``
+    (exact arithmetic gives ``>= noise_i + jitter``); otherwise NumericalError. 0.5."""
+    normal_tolerance: float = 1e-3
+    """Contact normals must have unit length within this absolute tolerance. 1e-3."""
+    min_contacts: int = 4
+    """Fewest contacts :meth:`GPIS.fit` accepts (InsufficientDataError below). 4."""
+    free_inclusion_prob: float = 0.05
+    """A free point enters as an inequality site when the posterior probability that φ <= 0
+    there exceeds this. 0.05."""
+    free_max_sites: int = 200
+    """Most free-space sites kept in the factor. 200."""
+    free_sweeps: int = 3
+    """Passes of site inclusion over the pending free points per fit/update. 3."""
+    free_margin_m: float = 0.0
+    """Free points are evidence for φ > free_margin_m, m. 0.0."""
+    free_min_precision: float = 1e-3
+    """Sites whose precision, relative to the inverse posterior variance, is below this add
+    too little to be worth a row and are skipped. 1e-3."""
+    cloud_voxel_m: float = 0.01
+    """Voxel size of the point-cloud subsampling grid, m (one point per voxel). 0.01."""
+    cloud_max_points: int = 400
+    """Most point-cloud points kept after voxel subsampling (the voxel grows until they
+    fit). 400."""
+    chunk_bytes: int = 64 * 2**20
+    """Memory per query chunk for one (chunk, n) float64 matrix, bytes. 64 MiB."""
+    float32_variance: bool = False
+    """Compute the predictive variance's triangular product in float32 (about 2x faster,
+    absolute variance error ~1e-7 · R³/12). False."""
+
+    def __post_init__(self) -> None:
+        for name in (
+            "epsilon_m",
+            "boundary_scale",
+            "noise_contact",
+            "noise_normal",
+            "noise_boundary",
+            "noise_cloud",
+            "cloud_voxel_m",
+        ):
+            check_positive(float(getattr(self, name)), name)
+        for name in ("pad_fraction", "min_pad_m", "R_margin", "jitter", "free_margin_m"):
+            check_positive(float(getattr(self, name)), name, allow_zero=True)
+        if self.boundary_value is not None:
+            check_positive(float(self.boundary_value), "boundary_value")
+        if self.R_m is not None:
+            check_positive(float(self.R_m), "R_m")
+        if self.boundary_scale < 1.0:
+            raise ConfigError(f"boundary_scale must be >= 1, got {self.boundary_scale!r}")
+        for name, low in (
+            ("n_boundary", 4),
+            ("min_contacts", 1),
+            ("free_max_sites", 0),
+            ("free_sweeps", 0),
+            ("cloud_max_points", 1),
+            ("chunk_bytes", 1024),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+                raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
+        for name in ("pivot_tolerance", "free_inclusion_prob"):
+            value = float(getattr(self, name))
+            if not (0.0 < value < 1.0):
+                raise ConfigError(f"{name} must lie in (0, 1), got {value!r}")
+        check_positive(float(self.normal_tolerance), "normal_tolerance")
+        check_positive(float(self.free_min_precision), "free_min_precision")
+        if self.prior_mean not in ("zero", "sphere"):
+            raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")

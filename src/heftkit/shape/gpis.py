@@ -1,0 +1,617 @@
+"""Gaussian-process implicit surface (GPIS) of a touched object (paper Sec. IV).
+
+φ(x) > 0 outside, < 0 inside, = 0 on the surface. Training data (paper Sec. IV):
+
+* exterior boundary points S on a sphere around the data, φ(S) = σ;
+* each contact x with outward normal n: φ(x) = 0 and φ(x ± ε n) = ±ε;
+* point-cloud surface points (voxel-subsampled): φ = 0;
+* free space (points known to be outside): the inequality φ > δ, entered as expectation-
+  propagation sites only where the current posterior disagrees (see :mod:`._prior`).
+
+The GP has the thin-plate covariance (:class:`~heftkit.shape.kernels.ThinPlateKernel`) on top
+of a prior mean (a sphere's signed distance by default). With ``K = L Lᵀ`` the kernel matrix
+of the n training inputs plus noise, ``z = L⁻¹ (y − m(X))`` and ``V = L⁻¹ K(X, Q)``:
+
+    μ(Q) = m(Q) + Vᵀ z,         σ²(Q) = k(0) − colsum(V ∘ V)         (paper Eqs. 1-2)
+
+Both extend by appending rows to L, z and V, which is what :meth:`GPIS.add_contacts` and the
+watched query set (:meth:`GPIS.watch`) do in O(n² k) and O(n q k).
+
+Domain rule: the kernel range is R = 2ρ and every training and query point must lie in the
+ball of radius ρ (:attr:`GPIS.domain_radius_m_`) about :attr:`GPIS.center_m_`; then no two
+points are farther apart than R and the kernel is a valid covariance. Queries outside the
+ball raise :class:`~heftkit.errors.KernelRangeError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import ndtr
+
+from heftkit._validation import as_array
+from heftkit.errors import (
+    InsufficientDataError,
+    InvalidValueError,
+    KernelRangeError,
+    NotFittedError,
+)
+from heftkit.shape._factor import IncrementalCholesky
+from heftkit.shape._geometry import make_domain, voxel_subsample
+from heftkit.shape._prior import fibonacci_sphere, fit_sphere, free_space_site, sphere_mean
+from heftkit.shape._watch import QueryCache
+from heftkit.shape.config import GPISConfig
+from heftkit.shape.kernels import ThinPlateKernel, sq_distances
+
+__all__ = ["GPIS", "GPISPrediction"]
+
+#: Row kinds of the training set.
+KIND_BOUNDARY, KIND_CONTACT, KIND_NORMAL, KIND_CLOUD, KIND_FREE = range(5)
+
+#: A block of training rows: inputs (k, 3), targets (k,), noise (k,), kinds (k,), contact ids.
+_Rows = tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.int8],
+    NDArray[np.intp],
+]
+
+
+def _rows(X: NDArray[np.float64], y: NDArray[np.float64], noise: float, kind: int) -> _Rows:
+    k = X.shape[0]
+    return (
+        X,
+        np.asarray(y, dtype=np.float64),
+        np.full(k, noise),
+        np.full(k, kind, dtype=np.int8),
+        np.full(k, -1, dtype=np.intp),
+    )
+
+
+def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
+    if value is None:
+        return np.zeros((0, 3))
+    return as_array(value, (None, 3), name)
+
+
+@dataclass(frozen=True)
+class GPISPrediction:
+    """Posterior of φ at q query points."""
+
+    mean: NDArray[np.float64]
+    """Posterior mean μ (q,), m (> 0 outside)."""
+    var: NDArray[np.float64] | None = None
+    """Posterior variance σ² of the latent φ (q,), m² (noise-free, >= 0); None if not asked."""
+    grad: NDArray[np.float64] | None = None
+    """Gradient of μ (q, 3), dimensionless (the outward normal direction); None if not asked."""
+
+
+class GPIS:
+    """Gaussian-process implicit surface with contacts, normals, free space and updates.
+
+    Parameters
+    ----------
+    config : GPISConfig, optional
+        Settings; defaults to ``GPISConfig()``.
+
+    Attributes
+    ----------
+    R_ : float
+        Kernel range, m.
+    center_m_ : ndarray, shape (3,)
+        Centre of the valid domain, m (input frame).
+    domain_radius_m_ : float
+        Radius of the valid domain ball, m (= R_/2).
+    bounds_m_ : ndarray, shape (2, 3)
+        Padded data box ``[min, max]``, m: a meshing domain that lies inside the ball.
+    n_train_ : int
+        Training rows in the factor (boundary, contacts ×3, cloud, free-space sites).
+    n_contacts_ : int
+        Contacts in the model.
+    n_free_sites_ : int
+        Free points that entered as inequality sites.
+    n_free_pending_ : int
+        Free points held but currently satisfied by the posterior (no row).
+    contacts_m_, normals_ : ndarray, shape (n_contacts_, 3)
+        The contacts and their outward unit normals, input frame.
+    prior_center_m_ : ndarray, shape (3,)
+        Centre of the prior-mean sphere, m (input frame).
+    prior_radius_m_ : float
+        Radius of the prior-mean sphere, m (0 for ``prior_mean="zero"``).
+    """
+
+    def __init__(self, config: GPISConfig | None = None) -> None:
+        self.config = GPISConfig() if config is None else config
+        self._fitted = False
+
+    # ================================================================ fitted attributes
+    def _require_fit(self) -> None:
+        if not self._fitted:
+            raise NotFittedError("GPIS is not fitted: call fit(contacts_m, normals) first")
+
+    @property
+    def R_(self) -> float:
+        self._require_fit()
+        return self._kernel.R
+
+    @property
+    def center_m_(self) -> NDArray[np.float64]:
+        self._require_fit()
+        return self._domain.center.copy()
+
+    @property
+    def domain_radius_m_(self) -> float:
+        self._require_fit()
+        return self._domain.radius
+
+    @property
+    def bounds_m_(self) -> NDArray[np.float64]:
+        self._require_fit()
+        return self._domain.bounds.copy()
+
+    @property
+    def n_train_(self) -> int:
+        self._require_fit()
+        return self._n
+
+    @property
+    def n_contacts_(self) -> int:
+        self._require_fit()
+        return len(self._contacts)
+
+    @property
+    def n_free_sites_(self) -> int:
+        self._require_fit()
+        return int(np.count_nonzero(self._kind[: self._n] == KIND_FREE))
+
+    @property
+    def n_free_pending_(self) -> int:
+        self._require_fit()
+        return self._free.n_query
+
+    @property
+    def contacts_m_(self) -> NDArray[np.float64]:
+        self._require_fit()
+        return np.array([c for c, _ in self._contacts]).reshape(-1, 3) + self._domain.center
+
+    @property
+    def normals_(self) -> NDArray[np.float64]:
+        self._require_fit()
+        return np.array([nrm for _, nrm in self._contacts]).reshape(-1, 3)
+
+    @property
+    def prior_center_m_(self) -> NDArray[np.float64]:
+        self._require_fit()
+        return self._prior_c + self._domain.center
+
+    @property
+    def prior_radius_m_(self) -> float:
+        self._require_fit()
+        return self._prior_r
+
+    @property
+    def training_points_m_(self) -> NDArray[np.float64]:
+        """Training inputs (n_train_, 3) in the input frame, m (boundary points first)."""
+        self._require_fit()
+        return self._X[: self._n] + self._domain.center
+
+    @property
+    def training_values_(self) -> NDArray[np.float64]:
+        """Training targets (n_train_,), m (free-space sites hold their EP pseudo-value)."""
+        self._require_fit()
+        return self._y[: self._n].copy()
+
+    # ================================================================ fitting
+    def fit(
+        self,
+        contacts_m: ArrayLike,
+        normals: ArrayLike,
+        free_m: ArrayLike | None = None,
+        cloud_m: ArrayLike | None = None,
+    ) -> GPIS:
+        """Fit the GPIS from scratch.
+
+        Parameters
+        ----------
+        contacts_m : array_like, shape (n, 3)
+            Contact points on the surface, m.
+        normals : array_like, shape (n, 3)
+            Outward unit surface normals at the contacts.
+        free_m : array_like, shape (k, 3), optional
+            Points known to lie outside the object (probing motions without contact), m.
+        cloud_m : array_like, shape (p, 3), optional
+            Surface points from a depth sensor, m; voxel-subsampled to bound n.
+
+        Returns
+        -------
+        GPIS
+            ``self``.
+
+        Raises
+        ------
+        InsufficientDataError
+            Fewer than ``config.min_contacts`` contacts.
+        ShapeError, InvalidValueError
+            Wrong shapes, NaN, non-unit normals.
+        KernelRangeError
+            With a fixed ``config.R_m`` too small for the data.
+        """
+        cfg = self.config
+        contacts, nrm = self._check_contacts(contacts_m, normals)
+        if contacts.shape[0] < cfg.min_contacts:
+            raise InsufficientDataError(
+                f"GPIS needs at least {cfg.min_contacts} contacts, got {contacts.shape[0]}"
+            )
+        free = _optional_points(free_m, "free_m")
+        cloud = _optional_points(cloud_m, "cloud_m")
+        if cloud.shape[0]:
+            cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
+        self._domain = make_domain(np.vstack([contacts, cloud]), cfg)
+        self._kernel = ThinPlateKernel(2.0 * self._domain.radius)
+        c = self._domain.center
+        contacts_c, cloud_c = contacts - c, cloud - c
+        self._k0 = self._kernel.variance
+        self._jitter = cfg.jitter * self._k0
+
+        if cfg.prior_mean == "sphere":
+            self._prior_c, self._prior_r = fit_sphere(contacts_c, nrm, self._domain.s_radius)
+        else:
+            self._prior_c, self._prior_r = np.zeros(3), 0.0
+
+        S = fibonacci_sphere(cfg.n_boundary, self._domain.s_radius)
+        if cfg.boundary_value is None:
+            s_val = self._prior_at(S) if cfg.prior_mean == "sphere" else None
+            y_s = s_val if s_val is not None else np.full(len(S), self._domain.s_radius)
+        else:
+            y_s = np.full(len(S), float(cfg.boundary_value))
+        rows = [_rows(S, y_s, cfg.noise_boundary, KIND_BOUNDARY)]
+        self._contacts: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+        for x, n_ in zip(contacts_c, nrm, strict=True):
+            rows.append(self._contact_rows(x, n_, len(self._contacts)))
+            self._contacts.append((x, n_))
+        if cloud_c.shape[0]:
+            rows.append(_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, KIND_CLOUD))
+        X, y, noise, kind, group = (np.concatenate([r[i] for r in rows]) for i in range(5))
+
+        self._n = 0
+        self._X = np.empty((0, 3))
+        self._y = np.empty(0)
+        self._noise = np.empty(0)
+        self._kind = np.empty(0, dtype=np.int8)
+        self._group = np.empty(0, dtype=np.intp)
+        self._store_rows(X, y, noise, kind, group)
+        K = self._kernel(X, check=True)
+        K[np.diag_indices_from(K)] += noise + self._jitter
+        self._factor = IncrementalCholesky(cfg.pivot_tolerance)
+        self._factor.reset(K, noise + self._jitter)
+        self._z = self._factor.solve(y - self._prior_at(X))
+        self._alpha: NDArray[np.float64] | None = None
+        self._watch: QueryCache | None = None
+        self._free = QueryCache.empty()
+        self._fitted = True
+        if free.shape[0]:
+            self._add_free_points(free)
+        return self
+
+    def add_contacts(self, points_m: ArrayLike, normals: ArrayLike) -> GPIS:
+        """Add contacts by extending the Cholesky factor (O(n² k), no refactorisation).
+
+        Parameters
+        ----------
+        points_m : array_like, shape (k, 3)
+            New contact points, m.
+        normals : array_like, shape (k, 3)
+            Their outward unit normals.
+
+        Raises
+        ------
+        KernelRangeError
+            A contact outside the domain ball (refit with all contacts instead).
+        NumericalError
+            The factor lost positive definiteness.
+        """
+        self._require_fit()
+        pts, nrm = self._check_contacts(points_m, normals)
+        self._check_domain(pts, "new contact")
+        pts_c = pts - self._domain.center
+        rows: list[_Rows] = []
+        for x, n_ in zip(pts_c, nrm, strict=True):
+            rows.append(self._contact_rows(x, n_, len(self._contacts)))
+            self._contacts.append((x, n_))
+        self._append_rows(*(np.concatenate([r[i] for r in rows]) for i in range(5)))
+        self._absorb_free()
+        return self
+
+    def add_free(self, points_m: ArrayLike) -> GPIS:
+        """Add points known to lie outside the object (negative information).
+
+        Points outside the boundary sphere S carry no information and are dropped; the
+        others are held and enter as inequality sites whenever the posterior puts more than
+        ``config.free_inclusion_prob`` probability on φ <= δ there (now or after later
+        updates).
+        """
+        self._require_fit()
+        pts = as_array(points_m, (None, 3), "free_m")
+        self._add_free_points(pts)
+        return self
+
+    def remove_contact(self, index: int) -> GPIS:
+        """Remove contact ``index`` (e.g. a suspect touch) and its normal points.
+
+        The factor rows before the contact stay; the trailing block is refactored (O(m³) for
+        m trailing rows). Cached query sets are rebuilt (O(n² q)).
+        """
+        self._require_fit()
+        n_c = len(self._contacts)
+        if not (0 <= index < n_c):
+            raise InvalidValueError(f"contact index must lie in [0, {n_c}), got {index}")
+        if n_c - 1 < self.config.min_contacts:
+            raise InsufficientDataError(
+                f"removing contact {index} would leave {n_c - 1} contacts, fewer than "
+                f"{self.config.min_contacts}"
+            )
+        rows = np.flatnonzero(self._group[: self._n] == index)
+        self._factor.delete(rows)
+        keep = np.setdiff1d(np.arange(self._n), rows)
+        X, y, noise = self._X[keep], self._y[keep], self._noise[keep]
+        kind, group = self._kind[keep], self._group[keep]
+        group[group > index] -= 1
+        self._n = 0
+        self._store_rows(X, y, noise, kind, group)
+        del self._contacts[index]
+        self._z = self._factor.solve(y - self._prior_at(X))
+        self._alpha = None
+        self._free = QueryCache.build(
+            self._free.Q, self._factor, self._kernel, X, self._z, self._prior_at
+        )
+        if self._watch is not None:
+            self._watch = QueryCache.build(
+                self._watch.Q, self._factor, self._kernel, X, self._z, self._prior_at
+            )
+        return self
+
+    # ================================================================ queries
+    def in_domain(self, query_m: ArrayLike) -> NDArray[np.bool_]:
+        """Boolean mask (q,): which query points lie in the valid domain ball."""
+        self._require_fit()
+        q = as_array(query_m, (None, 3), "query_m")
+        d = np.linalg.norm(q - self._domain.center, axis=1)
+        mask: NDArray[np.bool_] = d <= self._domain.radius * (1.0 + 1e-12)
+        return mask
+
+    def predict(
+        self, query_m: ArrayLike, *, return_var: bool = True, return_grad: bool = False
+    ) -> GPISPrediction:
+        """Posterior mean (and variance, gradient of the mean) of φ at query points.
+
+        Parameters
+        ----------
+        query_m : array_like, shape (q, 3)
+            Query points, m; must lie in the domain ball (see :meth:`in_domain`).
+        return_var, return_grad : bool
+            Also return the latent variance (q,) / the mean's gradient (q, 3).
+
+        Raises
+        ------
+        KernelRangeError
+            A query point outside the domain ball.
+        """
+        self._require_fit()
+        q = as_array(query_m, (None, 3), "query_m")
+        self._check_domain(q, "query point")
+        qc = q - self._domain.center
+        nq = qc.shape[0]
+        mean = np.empty(nq)
+        var = np.empty(nq) if return_var else None
+        grad = np.empty((nq, 3)) if return_grad else None
+        alpha = self._get_alpha()
+        X = self._X[: self._n]
+        R = self._kernel.R
+        chunk = max(1, self.config.chunk_bytes // (8 * max(self._n, 1)))
+        for s in range(0, nq, chunk):
+            e = min(s + chunk, nq)
+            Qb = qc[s:e]
+            d2 = sq_distances(Qb, X)
+            d = np.sqrt(d2)
+            Kq = d * (1.0 / 6.0)
+            Kq -= R / 4.0
+            Kq *= d2
+            Kq += R**3 / 12.0
+            del d2
+            m_val, m_grad = self._prior_at_grad(Qb, return_grad)
+            mean[s:e] = m_val + Kq @ alpha
+            if grad is not None:
+                grad[s:e] = self._kernel.weighted_gradient(Qb, X, alpha, d)
+                if m_grad is not None:
+                    grad[s:e] += m_grad
+            del d
+            if var is not None:
+                V = self._factor.solve(Kq.T)
+                var[s:e] = self._k0 - np.einsum("ij,ij->j", V, V)
+        if var is not None:
+            np.maximum(var, 0.0, out=var)
+        return GPISPrediction(mean=mean, var=var, grad=grad)
+
+    def watch(self, query_m: ArrayLike) -> GPIS:
+        """Cache ``L⁻¹ K(X, Q)`` for a fixed query set (particles, a meshing grid).
+
+        Afterwards every update (:meth:`add_contacts`, :meth:`add_free`) refreshes the mean
+        and variance at the watched points in one O(n q k) pass;
+        :meth:`watched_prediction` reads them. Memory: 8 n q bytes.
+        """
+        self._require_fit()
+        q = as_array(query_m, (None, 3), "query_m")
+        self._check_domain(q, "watched point")
+        self._watch = QueryCache.build(
+            q - self._domain.center,
+            self._factor,
+            self._kernel,
+            self._X[: self._n],
+            self._z,
+            self._prior_at,
+        )
+        return self
+
+    def watched_prediction(self) -> GPISPrediction:
+        """Mean and variance at the watched points (see :meth:`watch`), kept up to date."""
+        self._require_fit()
+        if self._watch is None:
+            raise NotFittedError("no watched query set: call watch(query_m) first")
+        return GPISPrediction(mean=self._watch.mean.copy(), var=self._watch.variance())
+
+    # ================================================================ internals
+    def _check_contacts(
+        self, contacts_m: ArrayLike, normals: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        pts = as_array(contacts_m, (None, 3), "contacts_m")
+        nrm = as_array(normals, (pts.shape[0], 3), "normals")
+        norms = np.linalg.norm(nrm, axis=1)
+        bad = np.abs(norms - 1.0) > self.config.normal_tolerance
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise InvalidValueError(
+                f"normals must be unit vectors (tolerance {self.config.normal_tolerance}); "
+                f"normal {i} has length {norms[i]:.6g}"
+            )
+        return pts, nrm / norms[:, None]
+
+    def _check_domain(self, pts: NDArray[np.float64], what: str) -> None:
+        if pts.shape[0] == 0:
+            return
+        d = np.linalg.norm(pts - self._domain.center, axis=1)
+        i = int(np.argmax(d))
+        if d[i] > self._domain.radius * (1.0 + 1e-12):
+            raise KernelRangeError(
+                f"{what} {i} at {pts[i].tolist()} lies {d[i]:.6g} m from the GPIS centre "
+                f"{self._domain.center.tolist()}, outside the valid domain radius "
+                f"{self._domain.radius:.6g} m (kernel range R = {self._kernel.R:.6g} m)"
+            )
+
+    def _contact_rows(self, x: NDArray[np.float64], n_: NDArray[np.float64], index: int) -> _Rows:
+        cfg = self.config
+        eps = cfg.epsilon_m
+        return (
+            np.vstack([x, x + eps * n_, x - eps * n_]),
+            np.array([0.0, eps, -eps]),
+            np.array([cfg.noise_contact, cfg.noise_normal, cfg.noise_normal]),
+            np.array([KIND_CONTACT, KIND_NORMAL, KIND_NORMAL], dtype=np.int8),
+            np.full(3, index, dtype=np.intp),
+        )
+
+    def _prior_at(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._prior_at_grad(x, False)[0]
+
+    def _prior_at_grad(
+        self, x: NDArray[np.float64], grad: bool
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        if self.config.prior_mean == "zero":
+            return np.zeros(x.shape[0]), (np.zeros((x.shape[0], 3)) if grad else None)
+        return sphere_mean(x, self._prior_c, self._prior_r, grad=grad)
+
+    def _store_rows(
+        self,
+        X: NDArray[np.float64],
+        y: NDArray[np.float64],
+        noise: NDArray[np.float64],
+        kind: NDArray[np.int8],
+        group: NDArray[np.intp],
+    ) -> None:
+        n, k = self._n, X.shape[0]
+        if n + k > self._X.shape[0]:
+            cap = max(2 * self._X.shape[0], n + k, 64)
+            for name in ("_X", "_y", "_noise", "_kind", "_group"):
+                old = getattr(self, name)
+                new = np.zeros((cap, *old.shape[1:]), dtype=old.dtype)
+                new[:n] = old[:n]
+                setattr(self, name, new)
+        self._X[n : n + k] = X
+        self._y[n : n + k] = y
+        self._noise[n : n + k] = noise
+        self._kind[n : n + k] = kind
+        self._group[n : n + k] = group
+        self._n = n + k
+
+    def _append_rows(
+        self,
+        X_new: NDArray[np.float64],
+        y_new: NDArray[np.float64],
+        noise_new: NDArray[np.float64],
+        kind: NDArray[np.int8],
+        group: NDArray[np.intp],
+    ) -> None:
+        """Append training rows: factor, z and every cached query set in O(n² k + n q k)."""
+        X_old = self._X[: self._n]
+        K12 = self._kernel(X_old, X_new, check=False)
+        K22 = self._kernel(X_new, check=False)
+        K22[np.diag_indices_from(K22)] += noise_new + self._jitter
+        L21, L22 = self._factor.append(K12, K22, noise_new + self._jitter)
+        r_new = y_new - self._prior_at(X_new)
+        z_new = sla.solve_triangular(L22, r_new - L21 @ self._z, lower=True, check_finite=False)
+        self._store_rows(X_new, y_new, noise_new, kind, group)
+        self._z = np.concatenate([self._z, z_new])
+        self._alpha = None
+        for cache in (self._free, self._watch):
+            if cache is not None and cache.n_query:
+                cache.extend(self._kernel, X_new, L21, L22, z_new)
+
+    def _get_alpha(self) -> NDArray[np.float64]:
+        if self._alpha is None:
+            self._alpha = self._factor.solve_T(self._z)
+        return self._alpha
+
+    # -- free space ---------------------------------------------------------------------
+    def _add_free_points(self, pts: NDArray[np.float64]) -> None:
+        pts_c = pts - self._domain.center
+        inside = np.linalg.norm(pts_c, axis=1) < self._domain.s_radius
+        pts_c = pts_c[inside]
+        if pts_c.shape[0] == 0:
+            return
+        new = QueryCache.build(
+            pts_c, self._factor, self._kernel, self._X[: self._n], self._z, self._prior_at
+        )
+        self._free = self._free.concat(new)
+        self._absorb_free()
+
+    def _absorb_free(self) -> None:
+        """Turn violated free points into EP sites, one at a time (ADF), a few sweeps."""
+        cfg = self.config
+        cache = self._free
+        for _ in range(cfg.free_sweeps):
+            if cache.n_query == 0:
+                return
+            var = cache.variance()
+            s = np.sqrt(np.maximum(var, 1e-300))
+            p_in = ndtr((cfg.free_margin_m - cache.mean) / s)
+            order = np.argsort(-p_in)
+            used = np.zeros(cache.n_query, dtype=bool)
+            for j in order[p_in[order] > cfg.free_inclusion_prob]:
+                if self.n_free_sites_ >= cfg.free_max_sites:
+                    break
+                mu_j = cache.mean[j : j + 1]
+                var_j = cache.variance_at(j)
+                if var_j[0] <= 1e-14 * self._k0:
+                    continue
+                if (
+                    ndtr((cfg.free_margin_m - mu_j[0]) / np.sqrt(var_j[0]))
+                    <= cfg.free_inclusion_prob
+                ):
+                    continue
+                value, noise, rel = free_space_site(mu_j, var_j, cfg.free_margin_m)
+                if rel[0] < cfg.free_min_precision:
+                    continue
+                noise = np.maximum(noise, cfg.noise_contact)
+                self._append_rows(
+                    cache.Q[j : j + 1].copy(),
+                    value,
+                    noise,
+                    np.array([KIND_FREE], dtype=np.int8),
+                    np.array([-1], dtype=np.intp),
+                )
+                used[j] = True
+            if not used.any():
+                return
+            cache.drop(used)
