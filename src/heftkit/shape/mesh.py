@@ -1,0 +1,249 @@
+"""The zero level set of an implicit surface model as a triangle mesh, with per-vertex σ.
+
+The posterior mean μ of the model is sampled on a regular grid over a box and its zero level
+set extracted by marching cubes (Lorensen & Cline 1987; Lewiner et al. 2003, as implemented by
+:func:`skimage.measure.marching_cubes`). The mean is evaluated only where the surface can be:
+a coarse grid (every ``coarse_step``-th node) flags the coarse cells whose corners change
+sign, the flags are dilated by one cell, and the fine grid is evaluated inside the flagged
+cells only; elsewhere the coarse values are interpolated trilinearly, which keeps their sign,
+so no surface appears there. ``coarse_step=1`` evaluates every node. The predictive standard
+deviation σ is then evaluated at the mesh vertices only.
+
+The mesh is in the model's input frame (metres), its triangles face outwards (towards μ > 0),
+the vertex attribute ``"sigma"`` holds σ (m) and the vertex colours map σ through a colour map
+(warm = uncertain, as in the paper's Figs. 5-6), so PLY/GLB viewers show the uncertainty.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import trimesh
+from matplotlib import colormaps
+from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import binary_dilation, map_coordinates
+from skimage.measure import marching_cubes
+
+from heftkit._validation import as_array
+from heftkit.errors import ConfigError, InsufficientDataError, InvalidValueError
+from heftkit.io.atomic import atomic_path
+
+__all__ = [
+    "MESH_FORMATS",
+    "ImplicitModel",
+    "MeshConfig",
+    "export_mesh",
+    "extract_mesh",
+    "grid_axes",
+]
+
+#: File extensions :func:`export_mesh` writes.
+MESH_FORMATS: tuple[str, ...] = (".ply", ".obj", ".glb")
+
+
+class _Prediction(Protocol):
+    @property
+    def mean(self) -> NDArray[np.float64]: ...
+
+    @property
+    def var(self) -> NDArray[np.float64] | None: ...
+
+
+class ImplicitModel(Protocol):
+    """Anything with a GPIS-like ``predict`` (e.g. :class:`heftkit.shape.GPIS`)."""
+
+    def predict(self, query_m: Any, return_var: bool = ..., return_grad: bool = ...) -> Any:
+        """Posterior of φ at points (q, 3): ``.mean`` (q,) and, if asked, ``.var`` (q,)."""
+        ...
+
+
+@dataclass(frozen=True)
+class MeshConfig:
+    """Settings of :func:`extract_mesh`."""
+
+    resolution: int = 64
+    """Grid nodes along each axis; default 64 (a 64³ grid)."""
+    coarse_step: int = 4
+    """Spacing of the coarse pre-pass in fine nodes; 1 evaluates every node. Default 4."""
+    chunk_points: int = 65_536
+    """Query points per ``predict`` call (bounds memory for any model). Default 65536."""
+    with_sigma: bool = True
+    """Evaluate σ at the vertices (attribute ``"sigma"`` and vertex colours). Default True."""
+    colormap: str = "inferno"
+    """Matplotlib colour map for σ (low → high); default ``"inferno"``."""
+    sigma_color_max_m: float | None = None
+    """σ mapped to the top of the colour map, m; None (default) = the largest vertex σ."""
+
+    def __post_init__(self) -> None:
+        for name, low in (("resolution", 4), ("coarse_step", 1), ("chunk_points", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+                raise ConfigError(f"MeshConfig.{name} must be an integer >= {low}, got {value!r}")
+        if self.colormap not in colormaps:
+            raise ConfigError(
+                f"MeshConfig.colormap: unknown matplotlib colour map {self.colormap!r}"
+            )
+        if self.sigma_color_max_m is not None and not (
+            np.isfinite(self.sigma_color_max_m) and self.sigma_color_max_m > 0
+        ):
+            raise ConfigError(
+                "MeshConfig.sigma_color_max_m must be finite and > 0, "
+                f"got {self.sigma_color_max_m!r}"
+            )
+
+
+def grid_axes(bounds_m: NDArray[np.float64], resolution: int) -> list[NDArray[np.float64]]:
+    """The node coordinates along x, y, z: ``resolution`` evenly spaced values each, m."""
+    return [np.linspace(bounds_m[0, a], bounds_m[1, a], resolution) for a in range(3)]
+
+
+def _predict_mean(
+    model: ImplicitModel, points: NDArray[np.float64], chunk: int
+) -> NDArray[np.float64]:
+    out = np.empty(len(points))
+    for start in range(0, len(points), chunk):
+        stop = min(start + chunk, len(points))
+        pred = model.predict(points[start:stop], return_var=False, return_grad=False)
+        out[start:stop] = np.asarray(pred.mean, dtype=float)
+    return out
+
+
+def _grid_points(axes: list[NDArray[np.float64]], idx: NDArray[np.intp]) -> NDArray[np.float64]:
+    """Coordinates (k, 3) of grid nodes given as index triples (k, 3)."""
+    return np.column_stack([axes[a][idx[:, a]] for a in range(3)])
+
+
+def _sample_grid(
+    model: ImplicitModel, axes: list[NDArray[np.float64]], cfg: MeshConfig
+) -> NDArray[np.float64]:
+    """φ's mean on the full grid, evaluated exactly near the surface (see module doc)."""
+    n = cfg.resolution
+    if cfg.coarse_step == 1 or n <= 2 * cfg.coarse_step:
+        all_idx = np.indices((n, n, n)).reshape(3, -1).T
+        return _predict_mean(model, _grid_points(axes, all_idx), cfg.chunk_points).reshape(n, n, n)
+    ci = np.unique(np.r_[np.arange(0, n, cfg.coarse_step), n - 1])
+    m = len(ci)
+    cidx = np.stack(np.meshgrid(ci, ci, ci, indexing="ij"), axis=-1).reshape(-1, 3)
+    coarse = _predict_mean(model, _grid_points(axes, cidx), cfg.chunk_points).reshape(m, m, m)
+    positive = coarse > 0
+    corners = [
+        positive[i : m - 1 + i, j : m - 1 + j, k : m - 1 + k]
+        for i in (0, 1)
+        for j in (0, 1)
+        for k in (0, 1)
+    ]
+    flagged = np.logical_or.reduce(corners) & ~np.logical_and.reduce(corners)
+    flagged = binary_dilation(flagged, structure=np.ones((3, 3, 3), dtype=bool))
+    # Fine node i lies in coarse cell lo[i]; a node on a coarse boundary also in cell hi[i].
+    cell_lo = np.clip(np.searchsorted(ci, np.arange(n), side="right") - 1, 0, m - 2)
+    on_boundary = np.isin(np.arange(n), ci[1:-1])
+    cell_hi = np.where(on_boundary, cell_lo - 1, cell_lo)
+    needed = np.zeros((n, n, n), dtype=bool)
+    for a in (cell_lo, cell_hi):
+        for b in (cell_lo, cell_hi):
+            for c in (cell_lo, cell_hi):
+                needed |= flagged[np.ix_(a, b, c)]
+    # Trilinear fill from the coarse grid (fractional coarse coordinates per fine node).
+    frac = np.interp(np.arange(n), ci, np.arange(m))
+    coords = np.stack(np.meshgrid(frac, frac, frac, indexing="ij"))
+    values: NDArray[np.float64] = map_coordinates(coarse, coords, order=1)
+    fine_idx = np.argwhere(needed)
+    values[needed] = _predict_mean(model, _grid_points(axes, fine_idx), cfg.chunk_points)
+    return values
+
+
+def _colours(sigma: NDArray[np.float64], cfg: MeshConfig) -> NDArray[np.uint8]:
+    top = cfg.sigma_color_max_m or float(np.max(sigma)) or 1.0
+    rgba = colormaps[cfg.colormap](np.clip(sigma / top, 0.0, 1.0))
+    return np.asarray(np.round(255 * rgba), dtype=np.uint8)
+
+
+def extract_mesh(
+    model: ImplicitModel,
+    bounds_m: ArrayLike | None = None,
+    config: MeshConfig | None = None,
+) -> trimesh.Trimesh:
+    """The zero level set of ``model``'s posterior mean inside a box, as a triangle mesh.
+
+    Parameters
+    ----------
+    model
+        A fitted implicit model with ``predict(query_m (q, 3), return_var, return_grad)``
+        returning ``.mean`` (q,) and ``.var`` (q,) (φ > 0 outside, < 0 inside).
+    bounds_m
+        (2, 3) box [min, max] to mesh, m; None uses ``model.bounds_m_`` (the GPIS's
+        suggested meshing box).
+    config
+        Grid resolution and σ colouring (:class:`MeshConfig` defaults when None).
+
+    Returns
+    -------
+    trimesh.Trimesh
+        Outward-facing triangles in the model's frame, m; ``vertex_attributes["sigma"]``
+        (v,) posterior σ of φ at each vertex (m), and σ-coloured vertex colours, when
+        ``config.with_sigma``.
+
+    Raises
+    ------
+    InsufficientDataError
+        If the mean has no zero crossing in the box (all inside or all outside).
+    InvalidValueError
+        If the box is degenerate or the model returns non-finite values.
+    """
+    cfg = config or MeshConfig()
+    box = as_array(bounds_m if bounds_m is not None else model.bounds_m_, (2, 3), "bounds_m")  # type: ignore[attr-defined]
+    if np.any(box[1] <= box[0]):
+        raise InvalidValueError(f"bounds_m must have max > min on every axis, got {box.tolist()}")
+    axes = grid_axes(box, cfg.resolution)
+    values = _sample_grid(model, axes, cfg)
+    if not np.all(np.isfinite(values)):
+        raise InvalidValueError("the model returned non-finite mean values on the grid")
+    lo, hi = float(values.min()), float(values.max())
+    if not (lo < 0.0 < hi):
+        raise InsufficientDataError(
+            f"the implicit surface has no zero crossing in bounds {box.round(4).tolist()} "
+            f"(mean ranges over [{lo:.4g}, {hi:.4g}] m); nothing to mesh"
+        )
+    spacing = tuple(float(ax[1] - ax[0]) for ax in axes)
+    verts, faces, _, _ = marching_cubes(
+        values, level=0.0, spacing=spacing, gradient_direction="ascent"
+    )
+    mesh = trimesh.Trimesh(vertices=verts + box[0], faces=faces, process=False)
+    if mesh.volume < 0:  # keep triangles facing out whatever skimage's winding convention
+        mesh.invert()
+    if cfg.with_sigma:
+        pred = model.predict(np.asarray(mesh.vertices), return_var=True, return_grad=False)
+        if pred.var is None:
+            raise InvalidValueError("the model returned no variance although return_var=True")
+        sigma = np.sqrt(np.maximum(np.asarray(pred.var, dtype=float), 0.0))
+        mesh.vertex_attributes["sigma"] = sigma
+        mesh.visual.vertex_colors = _colours(sigma, cfg)
+    return mesh
+
+
+def export_mesh(mesh: trimesh.Trimesh, path: str | os.PathLike[str]) -> None:
+    """Write ``mesh`` atomically as PLY, OBJ or GLB, chosen by the file extension.
+
+    PLY keeps the ``"sigma"`` vertex attribute as a float property besides the colours; OBJ
+    and GLB carry the σ colours.
+
+    Raises
+    ------
+    ConfigError
+        If the extension is not one of :data:`MESH_FORMATS`.
+    """
+    suffix = Path(path).suffix.lower()
+    if suffix not in MESH_FORMATS:
+        raise ConfigError(
+            f"unknown mesh format {Path(path).suffix or '(no extension)'!r} for {str(path)!r}; "
+            f"valid: {', '.join(MESH_FORMATS)}"
+        )
+    with atomic_path(path, suffix=suffix) as tmp:
+        if suffix == ".obj":
+            mesh.export(tmp, file_type="obj", include_color=True, include_normals=True)
+        else:
+            mesh.export(tmp, file_type=suffix[1:])
