@@ -28,7 +28,8 @@ def as_array(
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise InvalidValueError(f"{name} must be numeric: {exc}") from None
-    expected = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+    dims = ", ".join("n" if s is None else str(s) for s in shape)
+    expected = f"({dims},)" if len(shape) == 1 else f"({dims})"
     if arr.ndim != len(shape) or any(
         s is not None and a != s for a, s in zip(arr.shape, shape, strict=True)
     ):

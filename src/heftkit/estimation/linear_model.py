@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import linalg
 
 from heftkit._validation import as_array
 
@@ -25,6 +26,8 @@ __all__ = [
     "design_matrices",
     "information",
     "parameter_names",
+    "spd_inverse",
+    "spd_solve",
 ]
 
 #: Names of θ's entries when the bias is estimated.
@@ -115,3 +118,28 @@ def com_from_params(
     J[:, 0] = -h / m**2
     J[:, 1:4] = np.eye(3) / m
     return h / m, J @ cov @ J.T
+
+
+def _scaled_cholesky(
+    H: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], tuple[NDArray[np.float64], bool]]:
+    d = 1.0 / np.sqrt(np.diag(H))
+    return d, linalg.cho_factor(H * d[:, None] * d[None, :])
+
+
+def spd_solve(H: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Solve ``H x = b`` for a symmetric positive definite H (p, p).
+
+    Jacobi-scaled Cholesky: the prior (kg², (kg·m)², N², (N·m)²) and the data make entries
+    of H differ by many orders of magnitude; scaling to a unit diagonal first keeps the
+    factorisation accurate. Raises ``numpy.linalg.LinAlgError`` if H is not positive definite.
+    """
+    d, cho = _scaled_cholesky(H)
+    return np.asarray(d * linalg.cho_solve(cho, d * b))
+
+
+def spd_inverse(H: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Inverse of a symmetric positive definite H (p, p), Jacobi-scaled (see spd_solve)."""
+    d, cho = _scaled_cholesky(H)
+    inv = linalg.cho_solve(cho, np.eye(H.shape[0]))
+    return np.asarray(inv * d[:, None] * d[None, :])

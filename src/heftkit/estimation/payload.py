@@ -19,7 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import linalg
 from scipy.spatial.transform import Rotation
 
 from heftkit._validation import as_array
@@ -31,6 +30,8 @@ from heftkit.estimation.linear_model import (
     design_matrices,
     information,
     parameter_names,
+    spd_inverse,
+    spd_solve,
 )
 from heftkit.estimation.observability import observability_warnings
 from heftkit.estimation.result import PayloadEstimate
@@ -129,7 +130,7 @@ class JointPayloadEstimator:
         valid = samples.valid_mask
         if not np.any(valid):
             raise InsufficientDataError(f"none of the {n_total} samples is valid (all hold NaN)")
-        s = samples.subset(valid)
+        s = samples.subset(valid).sorted_by_time()
         static = quasi_static_mask(s.t_s, s.quat_world_sensor_wxyz, cfg.quasi_static)
         if int(static.sum()) < 2:
             raise InsufficientDataError(
@@ -226,12 +227,12 @@ class JointPayloadEstimator:
         n_seg = int(labels.max()) + 1
         A_med = np.stack([np.median(A[labels == k], axis=0) for k in range(n_seg)])
         y_med = np.stack([np.median(y[labels == k], axis=0) for k in range(n_seg)])
+        # The median of n Gaussian samples has variance (π/2) σ²/n.
+        counts = np.bincount(labels, minlength=n_seg).astype(float)
         W = self._precision_diag(self.config.force_noise_n, self.config.torque_noise_nm)
-        info, vec = information(A_med, y_med, W)
+        info, vec = information(A_med, y_med, W, counts * 2.0 / np.pi)
         assert vec is not None
-        return np.asarray(
-            linalg.solve(prior_prec + info, prior_prec @ prior_mean + vec, assume_a="pos")
-        )
+        return np.asarray(spd_solve(prior_prec + info, prior_prec @ prior_mean + vec))
 
     def _sandwich(
         self,
@@ -256,8 +257,7 @@ class JointPayloadEstimator:
         info, vec = information(A, y, W, weights)
         assert vec is not None
         H = prior_prec + info
-        cho = linalg.cho_factor(H)
-        theta = np.asarray(linalg.cho_solve(cho, prior_prec @ prior_mean + vec))
+        theta = spd_solve(H, prior_prec @ prior_mean + vec)
         r = y - np.einsum("nkp,p->nk", A, theta)
         g = np.einsum("nkp,nk->np", A, r * W[None, :] * weights[:, None])
         gg = g.T @ g
@@ -266,10 +266,9 @@ class JointPayloadEstimator:
         # grows, which flattens the estimating equation by 2/(ν + 6) Σ g_i g_iᵀ.
         H_obs = H - 2.0 / (self.config.robust.student_t_dof + 6.0) * gg
         try:
-            cho_obs = linalg.cho_factor(H_obs)
-        except linalg.LinAlgError:
-            cho_obs = cho
-        H_inv = linalg.cho_solve(cho_obs, np.eye(theta.shape[0]))
+            H_inv = spd_inverse(H_obs)
+        except np.linalg.LinAlgError:
+            H_inv = spd_inverse(H)
         cov = H_inv @ M @ H_inv
         return theta, cov, H, vec + prior_prec @ prior_mean
 
@@ -312,9 +311,7 @@ class JointPayloadEstimator:
             )
             info, vec = information(A, y, self._precision_diag(sigma_f, sigma_t), weights)
             assert vec is not None
-            new = np.asarray(
-                linalg.solve(prior_prec + info, prior_prec @ prior_mean + vec, assume_a="pos")
-            )
+            new = np.asarray(spd_solve(prior_prec + info, prior_prec @ prior_mean + vec))
             change = float(np.max(np.abs(new - theta)) / (np.max(np.abs(new)) + 1e-12))
             theta = new
             if change < rob.tolerance:
@@ -366,7 +363,7 @@ class JointPayloadEstimator:
         self._info += A.T @ WA
         self._vec += WA.T @ y
         self._n_online += 1
-        self._theta_online = np.linalg.solve(self._info, self._vec)
+        self._theta_online = spd_solve(self._info, self._vec)
         self._online_dirty = True
         return self
 
@@ -378,7 +375,7 @@ class JointPayloadEstimator:
     def _finalise_online(self) -> None:
         if self._n_online == 0:
             raise NotFittedError("JointPayloadEstimator has no data: call fit() or update() first")
-        cov = np.linalg.inv(self._info)
+        cov = spd_inverse(self._info)
         self._store(
             self._theta_online,
             cov,

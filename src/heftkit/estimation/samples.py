@@ -23,12 +23,12 @@ class WrenchSamples:
     """A stream of wrist F/T samples with the sensor orientation, in the sensor frame.
 
     Rows may hold NaN (dropped sensor packets); estimators reject such rows and count them.
-    Construction fails only on structural problems (shapes, time running backwards,
-    quaternions that are finite but not unit).
+    Construction fails only on structural problems (shapes, quaternions that are finite
+    but not unit).
     """
 
     t_s: NDArray[np.float64]
-    """Sample times (n,), s; non-decreasing where finite."""
+    """Sample times (n,), s. Estimators sort by time; the order of rows does not matter."""
     force_n: NDArray[np.float64]
     """Force the payload exerts on the sensor (n, 3), sensor frame, N."""
     torque_nm: NDArray[np.float64]
@@ -53,12 +53,6 @@ class WrenchSamples:
             )
         q = q.copy()
         q[finite_q] /= norms[finite_q, None]
-        tf = t[np.isfinite(t)]
-        if tf.size > 1 and np.any(np.diff(tf) < 0):
-            i = int(np.flatnonzero(np.diff(tf) < 0)[0])
-            raise InvalidValueError(
-                f"t_s must not decrease: {tf[i]!r} is followed by {tf[i + 1]!r}"
-            )
         object.__setattr__(self, "t_s", t)
         object.__setattr__(self, "force_n", f)
         object.__setattr__(self, "torque_nm", tau)
@@ -87,6 +81,16 @@ class WrenchSamples:
             & np.all(np.isfinite(self.force_n), axis=1)
             & np.all(np.isfinite(self.torque_nm), axis=1)
             & np.all(np.isfinite(self.quat_world_sensor_wxyz), axis=1)
+        )
+
+    def sorted_by_time(self) -> WrenchSamples:
+        """The samples in time order (stable; rows with NaN time go last)."""
+        order = np.argsort(self.t_s, kind="stable")
+        return WrenchSamples(
+            self.t_s[order],
+            self.force_n[order],
+            self.torque_nm[order],
+            self.quat_world_sensor_wxyz[order],
         )
 
     def subset(self, mask: NDArray[np.bool_]) -> WrenchSamples:

@@ -1,0 +1,79 @@
+"""``heftkit simulate-log``: write a synthetic wrist F/T log and its ground truth."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from heftkit.cli._common import fail, parse_floats
+from heftkit.io.atomic import atomic_write_json
+from heftkit.io.wrench_log import write_wrench_log
+from heftkit.sim.logs import KickConfig, PayloadTruth, PoseSchedule, SensorNoise, simulate_log
+
+__all__ = ["register"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``simulate-log`` sub-command."""
+    p: argparse.ArgumentParser = sub.add_parser(
+        "simulate-log",
+        help="write a simulated wrist F/T log (LOG.csv) and its ground truth",
+        description="Simulate a payload held in one hand and probed through tilted dwell "
+        "poses, with inertial effects, noise, bias, kicks, spikes and dropped rows.",
+    )
+    p.add_argument("--mass", type=float, default=12.0, help="payload mass, kg")
+    p.add_argument("--com", default="0.10,0.05,-0.20", help="COM in the sensor frame, m: x,y,z")
+    p.add_argument("--force-bias", default="1.5,-2.0,0.8", help="force bias, N: x,y,z")
+    p.add_argument("--torque-bias", default="0.10,-0.05,0.15", help="torque bias, N·m: x,y,z")
+    p.add_argument("--poses", type=int, default=6, help="dwell poses incl. the start pose")
+    p.add_argument("--tilt-deg", type=float, default=35.0, help="tilt of the other poses, deg")
+    p.add_argument("--dwell-s", type=float, default=3.0, help="time per pose, s")
+    p.add_argument("--move-s", type=float, default=2.0, help="time per move, s")
+    p.add_argument("--rate-hz", type=float, default=100.0, help="sample rate, Hz")
+    p.add_argument("--force-noise", type=float, default=0.3, help="force noise std, N")
+    p.add_argument("--torque-noise", type=float, default=0.02, help="torque noise std, N·m")
+    p.add_argument("--kicks", type=int, default=0, help="number of kicks (20-60 N, 0.2 s)")
+    p.add_argument("--spike-rate", type=float, default=0.0, help="share of garbage samples")
+    p.add_argument("--nan-rate", type=float, default=0.0, help="share of dropped (NaN) rows")
+    p.add_argument("--gravity", type=float, default=9.80665, help="gravity, m/s²")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--out", metavar="LOG.csv", required=True, help="log to write")
+    p.add_argument("--truth", metavar="TRUTH.json", help="ground truth to write")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``simulate-log``."""
+    if not args.mass > 0:
+        fail(f"--mass must be > 0, got {args.mass}")
+    payload = PayloadTruth(
+        mass_kg=args.mass,
+        com_m=np.array(parse_floats(args.com, 3, "--com")),
+        force_bias_n=np.array(parse_floats(args.force_bias, 3, "--force-bias")),
+        torque_bias_nm=np.array(parse_floats(args.torque_bias, 3, "--torque-bias")),
+    )
+    log = simulate_log(
+        payload,
+        PoseSchedule(
+            n_poses=args.poses,
+            tilt_deg=args.tilt_deg,
+            dwell_s=args.dwell_s,
+            move_s=args.move_s,
+            rate_hz=args.rate_hz,
+        ),
+        SensorNoise(
+            force_std_n=args.force_noise,
+            torque_std_nm=args.torque_noise,
+            spike_rate=args.spike_rate,
+            nan_rate=args.nan_rate,
+        ),
+        KickConfig(n_kicks=args.kicks),
+        gravity_mps2=args.gravity,
+        seed=args.seed,
+    )
+    write_wrench_log(args.out, log.samples)
+    if args.truth:
+        atomic_write_json(args.truth, log.truth.to_json_dict())
+    return 0
