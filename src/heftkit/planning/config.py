@@ -1,0 +1,216 @@
+"""Configuration of the support planner: frozen dataclasses, a docstring (unit, default) per field.
+
+Every constant the planning algorithms use lives here; the algorithms hold no magic numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from heftkit._validation import check_positive
+from heftkit.errors import ConfigError
+
+__all__ = [
+    "FORCE_MODELS",
+    "REFINEMENTS",
+    "UNCERTAINTY_MODES",
+    "WRENCH_REFERENCES",
+    "DecisionConfig",
+    "ForceModel",
+    "HeuristicConfig",
+    "PlannerConfig",
+    "RefinementConfig",
+    "RefinementMode",
+    "UncertaintyConfig",
+    "UncertaintyMode",
+    "WrenchReference",
+]
+
+ForceModel = Literal["minimax", "internal_free", "half_weight"]
+#: Valid values of :attr:`PlannerConfig.force_model`.
+FORCE_MODELS: tuple[str, ...] = ("minimax", "internal_free", "half_weight")
+
+WrenchReference = Literal["max", "ee2"]
+#: Valid values of :attr:`HeuristicConfig.wrench_reference`.
+WRENCH_REFERENCES: tuple[str, ...] = ("max", "ee2")
+
+UncertaintyMode = Literal["unscented", "samples", "none"]
+#: Valid values of :attr:`UncertaintyConfig.mode`.
+UNCERTAINTY_MODES: tuple[str, ...] = ("unscented", "samples", "none")
+
+RefinementMode = Literal["none", "cross_entropy"]
+#: Valid values of :attr:`RefinementConfig.mode`.
+REFINEMENTS: tuple[str, ...] = ("none", "cross_entropy")
+
+
+def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
+    for name in names:
+        check_positive(
+            float(getattr(obj, name)), f"{type(obj).__name__}.{name}", allow_zero=allow_zero
+        )
+
+
+def _choice(obj: object, name: str, allowed: tuple[str, ...]) -> None:
+    value = getattr(obj, name)
+    if value not in allowed:
+        raise ConfigError(f"{type(obj).__name__}.{name} must be one of {allowed}, got {value!r}")
+
+
+def _int_at_least(obj: object, name: str, low: int) -> None:
+    value = getattr(obj, name)
+    if not isinstance(value, int) or isinstance(value, bool) or value < low:
+        raise ConfigError(f"{type(obj).__name__}.{name} must be an integer >= {low}, got {value!r}")
+
+
+def _unit_interval(obj: object, name: str, *, open_low: bool = False) -> None:
+    value = float(getattr(obj, name))
+    ok = (0.0 < value <= 1.0) if open_low else (0.0 <= value <= 1.0)
+    if not ok:
+        bound = "(0, 1]" if open_low else "[0, 1]"
+        raise ConfigError(f"{type(obj).__name__}.{name} must lie in {bound}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class HeuristicConfig:
+    """Constants (C1, C2) of the paper's three heuristics (Section V A–C), each positive."""
+
+    shape_c1: float = 2500.0
+    """C1 of ``h_shape`` on the squared GPIS mean ``μ(x)²``, 1/m² (μ read as a signed distance
+    near the surface). Default 2500: ``μ = 1 cm`` scores e^{-0.25} ≈ 0.78."""
+    shape_c2: float = 2500.0
+    """C2 of ``h_shape`` on the GPIS predictive variance ``σ(x)²`` in the GPIS's units
+    (m² for a distance-like implicit function). Default 2500: ``σ = 1 cm`` scores 0.78."""
+    wrench_c1: float = 4.0
+    """C1 of ``h_we`` on the squared imbalance ``(1 − ‖w_r¹‖/‖w_r²‖)²`` (dimensionless).
+    Default 4: a 50 % imbalance scores e^{-1}."""
+    wrench_c2: float = 25.0
+    """C2 of ``h_we`` on ``(1 − ‖w‖/‖w‖_min)²`` (dimensionless): how fast the score falls as the
+    norm exceeds the smallest over the set. Default 25: 20 % above the minimum scores e^{-1}."""
+    wrench_reference: WrenchReference = "max"
+    """Which norm the minimisation term of ``h_we`` compares with its set minimum: ``"ee2"`` is
+    the paper's ``‖w_r²‖``; ``"max"`` (default) the larger of the two hands' norms. With the
+    frictionless-contact EE2 wrench (see :mod:`heftkit.planning.statics`) ``‖w_r²‖`` is the
+    pushing force itself, whose minimum (0, not helping at all) is no goal."""
+    mass_c1: float = 100.0
+    """C1 of ``h_m`` on the trace of the COM covariance ``Tr Λ``, 1/m². Default 100: a 3 cm
+    standard deviation on every axis scores e^{-0.27}."""
+    mass_c2: float = 0.2
+    """C2 of ``h_m`` on the weight's standard deviation ``σ``, 1/N. Default 0.2: 1 N scores
+    e^{-0.2} ≈ 0.82."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "shape_c1", "shape_c2", "wrench_c1", "wrench_c2", "mass_c1", "mass_c2")
+        _choice(self, "wrench_reference", WRENCH_REFERENCES)
+
+
+@dataclass(frozen=True)
+class UncertaintyConfig:
+    """How the COM and weight posteriors are propagated into expected wrench norms."""
+
+    mode: UncertaintyMode = "unscented"
+    """``"unscented"`` (default): 2·4+1 sigma points of (COM, mass); ``"samples"``: Monte
+    Carlo draws; ``"none"``: the posterior mean only (the paper)."""
+    kappa: float = 1.0
+    """Unscented-transform spread κ ≥ 0 (Julier & Uhlmann 1997); κ ≥ 0 keeps every weight
+    non-negative, so an expected norm stays convex in the force magnitude. Default 1."""
+    n_samples: int = 64
+    """Monte Carlo draws when ``mode == "samples"``. Default 64."""
+
+    def __post_init__(self) -> None:
+        _choice(self, "mode", UNCERTAINTY_MODES)
+        _positive(self, "kappa", allow_zero=True)
+        _int_at_least(self, "n_samples", 1)
+
+
+@dataclass(frozen=True)
+class RefinementConfig:
+    """The dynamic particle set (the paper's future work): cross-entropy refinement."""
+
+    mode: RefinementMode = "cross_entropy"
+    """``"cross_entropy"`` (default) or ``"none"`` (the paper's fixed set)."""
+    n_iterations: int = 6
+    """Refinement iterations after the initial set; the particle budget is split evenly over
+    the initial set and these iterations, so the GPIS evaluations equal a fixed set's."""
+    elite_fraction: float = 0.05
+    """Fraction of the evaluated particles kept as elites each iteration, (0, 1]."""
+    initial_scale_m: float = 0.05
+    """Standard deviation of the Gaussian moves around elites in the first iteration, m."""
+    scale_decay: float = 0.6
+    """Factor the move scale shrinks by each iteration, (0, 1]."""
+    snap_to_surface: bool = True
+    """Move each new particle onto the GPIS mean surface with one Newton step
+    ``x ← x − μ ∇μ / ‖∇μ‖²`` before it is evaluated."""
+    max_snap_m: float = 0.05
+    """Largest accepted Newton snap, m; longer steps are shortened to this length."""
+
+    def __post_init__(self) -> None:
+        _choice(self, "mode", REFINEMENTS)
+        _int_at_least(self, "n_iterations", 1)
+        _unit_interval(self, "elite_fraction", open_low=True)
+        _unit_interval(self, "scale_decay", open_low=True)
+        _positive(self, "initial_scale_m", "max_snap_m")
+
+
+@dataclass(frozen=True)
+class DecisionConfig:
+    """The Fig. 8 decision and the choice of the next probe."""
+
+    h_threshold: float = 0.75
+    """``h_th``: grasp only when the best combined heuristic (in [0, 1]) reaches this."""
+    surface_band_m: float = 0.01
+    """A particle counts as "on the mean surface" for the next shape probe when ``|μ|`` is at
+    most this, m."""
+    probe_wrench_quantile: float = 0.5
+    """The next shape probe is the most uncertain on-surface particle among those whose
+    ``h_we`` reaches this quantile of the on-surface particles' ``h_we`` (probe where a good
+    support could be), [0, 1]; 0 means the most uncertain anywhere on the mean surface."""
+
+    def __post_init__(self) -> None:
+        _unit_interval(self, "h_threshold")
+        _unit_interval(self, "probe_wrench_quantile")
+        _positive(self, "surface_band_m")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Everything the :class:`~heftkit.planning.planner.SupportPlanner` needs."""
+
+    n_particles: int = 10000
+    """Particle budget: GPIS evaluations of one plan (the fixed set's size). Default 10 000."""
+    force_model: ForceModel = "minimax"
+    """Support force: ``"minimax"`` (default) along the estimated inward normal with the
+    magnitude minimising the larger expected wrench norm; ``"internal_free"`` the minimum-norm
+    (no internal force) split via the grasp-matrix pseudo-inverse; ``"half_weight"`` the paper's
+    half of the weight, pushing against gravity."""
+    torque_length_m: float = 1.0
+    """Length turning torque into force in the ``"internal_free"`` metric ‖f‖² + ‖τ‖²/L², m."""
+    golden_iterations: int = 40
+    """Golden-section iterations of the ``"minimax"`` force search (bracket shrinks 0.618×)."""
+    min_normal_gradient: float = 1e-9
+    """Particles whose ‖∇μ‖ is below this have no usable normal and are scored zero."""
+    seed: int = 0
+    """Seed of the planner's random generator (particles, resampling, moves)."""
+    heuristics: HeuristicConfig = field(default_factory=HeuristicConfig)
+    """Heuristic constants."""
+    uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
+    """Posterior propagation."""
+    refinement: RefinementConfig = field(default_factory=RefinementConfig)
+    """Dynamic particle set."""
+    decision: DecisionConfig = field(default_factory=DecisionConfig)
+    """Fig. 8 decision and next probe."""
+
+    def __post_init__(self) -> None:
+        _int_at_least(self, "n_particles", 2)
+        _choice(self, "force_model", FORCE_MODELS)
+        _positive(self, "torque_length_m", "min_normal_gradient")
+        _int_at_least(self, "golden_iterations", 1)
+        _int_at_least(self, "seed", 0)
+        for name, cls in (
+            ("heuristics", HeuristicConfig),
+            ("uncertainty", UncertaintyConfig),
+            ("refinement", RefinementConfig),
+            ("decision", DecisionConfig),
+        ):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"PlannerConfig.{name} must be a {cls.__name__}")

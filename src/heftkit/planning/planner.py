@@ -1,0 +1,354 @@
+"""The support planner: particles, statics, heuristics, resampling and the Fig. 8 decision.
+
+One call to :meth:`SupportPlanner.plan` runs paper Sec. V end to end:
+
+1. particles uniform in the workspace box (∩ the GPIS's valid domain), plus optional seeds
+   (e.g. the probed contacts, known surface points);
+2. at each particle the GPIS mean, variance and gradient; the inward normal ``−∇μ/‖∇μ‖``;
+   the support force and both hands' expected wrench norms
+   (:func:`~heftkit.planning.support.choose_support_forces`, posterior propagated by
+   :func:`~heftkit.planning.uncertainty.payload_hypotheses`);
+3. the three heuristics and their combination, low-variance resampling;
+4. optionally cross-entropy refinement (:mod:`heftkit.planning.refinement`), with the same
+   total number of surface evaluations as the fixed set;
+5. the best particle by combined heuristic; the Fig. 8 decision over the elite set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from heftkit._validation import as_array
+from heftkit.errors import InsufficientDataError, InvalidValueError
+from heftkit.estimation.result import PayloadEstimate
+from heftkit.planning.config import PlannerConfig
+from heftkit.planning.decision import (
+    Action,
+    NextProbe,
+    decide,
+    next_com_probe,
+    next_shape_probe,
+)
+from heftkit.planning.heuristics import HeuristicValues, combine_heuristics
+from heftkit.planning.particles import Workspace, sample_particles
+from heftkit.planning.refinement import elite_indices, propose_moves
+from heftkit.planning.resampling import low_variance_resample
+from heftkit.planning.statics import gravity_wrench, wrench_norms
+from heftkit.planning.support import SupportForces, choose_support_forces
+from heftkit.planning.surface import (
+    DomainAware,
+    SurfaceModel,
+    SurfaceSample,
+    evaluate_surface,
+    inward_normals,
+)
+from heftkit.planning.uncertainty import PayloadHypotheses, payload_hypotheses
+
+__all__ = ["ParticleEvaluation", "SupportPlan", "SupportPlanner"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ParticleEvaluation:
+    """Everything known about a set of p evaluated particles (EE1 frame)."""
+
+    points_m: Array
+    """Particles (p, 3), m."""
+    surface: SurfaceSample
+    """GPIS mean (p,), variance (p,) and gradient (p, 3)."""
+    inward_normals: Array
+    """Unit inward normals (p, 3)."""
+    valid: NDArray[np.bool_]
+    """Mask (p,): the gradient gives a usable normal."""
+    forces: SupportForces
+    """Chosen support forces and expected wrench norms."""
+
+    def __len__(self) -> int:
+        return len(self.points_m)
+
+    @staticmethod
+    def concat(parts: list[ParticleEvaluation]) -> ParticleEvaluation:
+        """Stack evaluations of disjoint particle sets."""
+
+        def cat(get: Any) -> Array:
+            return np.concatenate([get(p) for p in parts])
+
+        return ParticleEvaluation(
+            points_m=cat(lambda p: p.points_m),
+            surface=SurfaceSample(
+                mean=cat(lambda p: p.surface.mean),
+                var=cat(lambda p: p.surface.var),
+                grad=cat(lambda p: p.surface.grad),
+            ),
+            inward_normals=cat(lambda p: p.inward_normals),
+            valid=np.concatenate([p.valid for p in parts]),
+            forces=SupportForces(
+                magnitudes_n=cat(lambda p: p.forces.magnitudes_n),
+                forces_n=cat(lambda p: p.forces.forces_n),
+                norm_ee1=cat(lambda p: p.forces.norm_ee1),
+                norm_ee2=cat(lambda p: p.forces.norm_ee2),
+            ),
+        )
+
+
+@dataclass(frozen=True)
+class SupportPlan:
+    """The planner's answer; :meth:`to_json_dict` is the PLAN.json contract."""
+
+    support_point_m: Array
+    """Chosen EE2 contact point (3,) in EE1, m."""
+    support_normal: Array
+    """Estimated **outward** unit surface normal (3,) there."""
+    support_force_n: Array
+    """Force (3,) EE2 applies to the object, in EE1, N."""
+    initial_wrench_norm_ee1: float
+    """EE1's wrench norm holding alone, ``‖m g‖ + ‖c × m g‖`` at the posterior mean."""
+    predicted_wrench_norm_ee1: float
+    """Expected EE1 wrench norm with the support (over the COM/weight posterior)."""
+    predicted_wrench_norm_ee2: float
+    """EE2's wrench norm ``‖f₂‖`` (frictionless contact, origin at the support point)."""
+    confidence: float
+    """Best combined heuristic, [0, 1]."""
+    decision: Action
+    """``"grasp"``, ``"probe_com"`` or ``"probe_shape"`` (Fig. 8)."""
+    next_probe: NextProbe | None
+    """Where to probe next when not grasping, else None."""
+    h_shape: float
+    """Shape heuristic of the chosen particle."""
+    h_wrench: float
+    """Wrench-equality heuristic of the chosen particle."""
+    h_mass: float
+    """COM/weight heuristic (the same for every particle)."""
+    com_fraction: float
+    """Fraction of the elite set with ``α < 0``."""
+    gpis_mean: float
+    """GPIS mean at the chosen point."""
+    gpis_std: float
+    """GPIS standard deviation at the chosen point."""
+    n_evaluated: int
+    """Particles evaluated on the surface model."""
+    domain_fraction: float
+    """Fraction of the workspace box inside the surface model's valid domain."""
+    force_model: str
+    """Force model used."""
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """The PLAN.json object: contract fields first, then diagnostics."""
+        return {
+            "support_point_m": self.support_point_m.tolist(),
+            "support_normal": self.support_normal.tolist(),
+            "support_force_n": self.support_force_n.tolist(),
+            "initial_wrench_norm_ee1": self.initial_wrench_norm_ee1,
+            "predicted_wrench_norm_ee1": self.predicted_wrench_norm_ee1,
+            "predicted_wrench_norm_ee2": self.predicted_wrench_norm_ee2,
+            "confidence": self.confidence,
+            "decision": self.decision,
+            "next_probe": None if self.next_probe is None else self.next_probe.to_json_dict(),
+            "frame": "EE1",
+            "heuristics": {"shape": self.h_shape, "wrench": self.h_wrench, "mass": self.h_mass},
+            "com_fraction": self.com_fraction,
+            "gpis_mean": self.gpis_mean,
+            "gpis_std": self.gpis_std,
+            "n_evaluated": self.n_evaluated,
+            "domain_fraction": self.domain_fraction,
+            "force_model": self.force_model,
+        }
+
+
+class SupportPlanner:
+    """Choose where EE2 supports a held object (paper Sec. V, extended; module docstring).
+
+    After :meth:`plan`, ``pool_`` holds every evaluated particle, ``heuristics_`` their
+    heuristics and ``best_index_`` the chosen one.
+    """
+
+    def __init__(self, config: PlannerConfig | None = None) -> None:
+        self.config = config or PlannerConfig()
+        self.pool_: ParticleEvaluation | None = None
+        self.heuristics_: HeuristicValues | None = None
+        self.best_index_: int | None = None
+
+    def evaluate(
+        self,
+        points_m: Array,
+        surface: SurfaceSample,
+        hypotheses: PayloadHypotheses,
+        gravity_mps2: Array,
+    ) -> ParticleEvaluation:
+        """Normals, support forces and expected norms at particles with known surface values."""
+        cfg = self.config
+        n_in, valid = inward_normals(surface.grad, cfg.min_normal_gradient)
+        forces = choose_support_forces(
+            points_m,
+            n_in,
+            hypotheses,
+            gravity_mps2,
+            force_model=cfg.force_model,
+            golden_iterations=cfg.golden_iterations,
+            torque_length_m=cfg.torque_length_m,
+        )
+        return ParticleEvaluation(points_m, surface, n_in, valid, forces)
+
+    def score(self, evaluation: ParticleEvaluation, estimate: PayloadEstimate) -> HeuristicValues:
+        """The three heuristics over the set (particles without a normal score 0)."""
+        v = evaluation.valid
+        if not np.any(v):
+            raise InsufficientDataError("no particle has a usable surface normal")
+        h = combine_heuristics(
+            evaluation.surface.mean[v],
+            evaluation.surface.var[v],
+            evaluation.forces.norm_ee1[v],
+            evaluation.forces.norm_ee2[v],
+            estimate.com_cov_m2,
+            estimate.weight_std_n,
+            self.config.heuristics,
+        )
+        shape, wrench, combined = (np.zeros(len(v)) for _ in range(3))
+        shape[v], wrench[v], combined[v] = h.shape, h.wrench, h.combined
+        return HeuristicValues(shape=shape, wrench=wrench, mass=h.mass, combined=combined)
+
+    def step(
+        self,
+        points_m: Array,
+        surface: SurfaceSample,
+        hypotheses: PayloadHypotheses,
+        estimate: PayloadEstimate,
+        gravity_mps2: Array,
+        rng: np.random.Generator,
+    ) -> tuple[ParticleEvaluation, HeuristicValues, NDArray[np.intp]]:
+        """One paper planning step on a fixed set: statics, heuristics, LVS resampling."""
+        ev = self.evaluate(points_m, surface, hypotheses, gravity_mps2)
+        h = self.score(ev, estimate)
+        return ev, h, low_variance_resample(h.combined, rng=rng)
+
+    def plan(
+        self,
+        estimate: PayloadEstimate,
+        surface_model: SurfaceModel,
+        gravity_mps2: ArrayLike,
+        workspace: Workspace,
+        seeds_m: ArrayLike | None = None,
+    ) -> SupportPlan:
+        """Plan EE2's support for a held object.
+
+        Parameters
+        ----------
+        estimate
+            COM/weight posterior in the EE1 frame.
+        surface_model
+            Fitted implicit surface (e.g. a GPIS) in the EE1 frame.
+        gravity_mps2
+            Gravity vector (3,) in EE1, m/s² (the weight is ``mass_kg · ‖g‖`` along it).
+        workspace
+            Box of reachable EE2 contact points in EE1.
+        seeds_m
+            Extra candidate points (k, 3) (e.g. the probed contacts); those inside the
+            workspace and domain join the initial set.
+        """
+        cfg = self.config
+        g = as_array(gravity_mps2, (3,), "gravity_mps2")
+        if not np.linalg.norm(g) > 0:
+            raise InvalidValueError("gravity_mps2 must not be the zero vector")
+        if estimate.mass_kg <= 0:
+            raise InvalidValueError(f"estimated mass must be > 0, got {estimate.mass_kg!r} kg")
+        rng = np.random.default_rng(cfg.seed)
+        hyp = payload_hypotheses(estimate, cfg.uncertainty, rng)
+        ref = cfg.refinement
+        n_iter = ref.n_iterations if ref.mode == "cross_entropy" else 0
+        n_initial = max(1, cfg.n_particles // (n_iter + 1))
+        points, fraction = sample_particles(workspace, n_initial, rng, surface_model)
+        if seeds_m is not None:
+            seeds = as_array(seeds_m, (None, 3), "seeds_m")
+            points = np.vstack([points, self._admissible(seeds, workspace, surface_model)])
+        parts = [self.evaluate(points, evaluate_surface(surface_model, points), hyp, g)]
+        pool = parts[0]
+        n_move = (cfg.n_particles - n_initial) // max(n_iter, 1)
+        for it in range(n_iter):
+            h = self.score(pool, estimate)
+            elite = elite_indices(h.combined, ref.elite_fraction, pool.valid)
+            new = propose_moves(
+                pool.points_m[elite],
+                pool.surface.mean[elite],
+                pool.surface.grad[elite],
+                h.combined[elite],
+                n_move,
+                ref.initial_scale_m * ref.scale_decay**it,
+                rng,
+                snap=ref.snap_to_surface,
+                max_snap_m=ref.max_snap_m,
+                min_gradient=cfg.min_normal_gradient,
+            )
+            new = self._admissible(workspace.clip(new), workspace, surface_model)
+            if len(new):
+                parts.append(self.evaluate(new, evaluate_surface(surface_model, new), hyp, g))
+                pool = ParticleEvaluation.concat(parts)
+        h = self.score(pool, estimate)
+        best = int(np.argmax(h.combined))
+        self.pool_, self.heuristics_, self.best_index_ = pool, h, best
+        return self._answer(estimate, g, pool, h, best, fraction, rng)
+
+    @staticmethod
+    def _admissible(points: Array, workspace: Workspace, model: object) -> Array:
+        keep = workspace.contains(points)
+        if isinstance(model, DomainAware) and len(points):
+            keep &= np.asarray(model.in_domain(points), dtype=bool)
+        return points[keep]
+
+    def _answer(
+        self,
+        estimate: PayloadEstimate,
+        g: Array,
+        pool: ParticleEvaluation,
+        h: HeuristicValues,
+        best: int,
+        fraction: float,
+        rng: np.random.Generator,
+    ) -> SupportPlan:
+        cfg = self.config
+        confidence = float(np.clip(h.combined[best], 0.0, 1.0))
+        elite = elite_indices(h.combined, cfg.refinement.elite_fraction, pool.valid)
+        counts = np.bincount(
+            low_variance_resample(h.combined[elite], rng=rng), minlength=len(elite)
+        )
+        action, com_fraction = decide(
+            confidence, h.shape[elite], h.mass, cfg.decision.h_threshold, counts
+        )
+        probe: NextProbe | None = None
+        if action == "probe_com":
+            probe = next_com_probe(estimate.com_m, estimate.com_cov_m2)
+        elif action == "probe_shape":
+            v = pool.valid
+            probe = next_shape_probe(
+                pool.points_m[v],
+                pool.surface.mean[v],
+                pool.surface.var[v],
+                pool.inward_normals[v],
+                h.wrench[v],
+                cfg.decision,
+            )
+        w_g = gravity_wrench(estimate.mass_kg, estimate.com_m, g)
+        return SupportPlan(
+            support_point_m=pool.points_m[best].copy(),
+            support_normal=-pool.inward_normals[best],
+            support_force_n=pool.forces.forces_n[best].copy(),
+            initial_wrench_norm_ee1=float(wrench_norms(w_g)),
+            predicted_wrench_norm_ee1=float(pool.forces.norm_ee1[best]),
+            predicted_wrench_norm_ee2=float(pool.forces.norm_ee2[best]),
+            confidence=confidence,
+            decision=action,
+            next_probe=probe,
+            h_shape=float(h.shape[best]),
+            h_wrench=float(h.wrench[best]),
+            h_mass=float(h.mass),
+            com_fraction=com_fraction,
+            gpis_mean=float(pool.surface.mean[best]),
+            gpis_std=float(np.sqrt(pool.surface.var[best])),
+            n_evaluated=len(pool),
+            domain_fraction=fraction,
+            force_model=cfg.force_model,
+        )

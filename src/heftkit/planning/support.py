@@ -1,0 +1,225 @@
+"""The support force EE2 applies at each candidate point, and the wrench norms that follow.
+
+Three force models (see :attr:`heftkit.planning.config.PlannerConfig.force_model`):
+
+``"minimax"``
+    A frictionless contact transmits only a push along the inward normal ``u``:
+    ``f₂ = s u, s ≥ 0``. The magnitude minimises the larger of the two expected norms,
+    ``max(E‖w_r¹(s)‖, s)``. ``E‖w_r¹(s)‖`` is a weighted sum of ``‖a − s u‖ + ‖c − s d‖``
+    (convex in ``s``) and ``s`` is increasing, so the maximum is convex: a golden-section
+    search over ``[0, E‖w_r¹(0)‖]`` (the optimum cannot exceed the norm at ``s = 0``),
+    vectorised over all particles at once on per-particle scalar coefficients.
+``"internal_free"``
+    The minimum-norm load distribution through the grasp-matrix pseudo-inverse: with
+    ``G = [I₆, (u, d)]`` mapping EE1's wrench and EE2's push to the object, the solution
+    ``G⁺(−w_g¹)`` of ``min ‖w_r¹‖²_M + s²`` (metric ``‖f‖² + ‖τ‖²/L²``) is orthogonal to
+    ``null(G)``, the squeeze the two hands could exert on each other, so it holds no internal
+    force (Erhart & Hirche, "Internal force analysis and load distribution for cooperative
+    multi-robot manipulation", IEEE T-RO 31(5), 2015). Closed form, clipped to ``s ≥ 0``.
+``"half_weight"``
+    The paper's model: EE2 pushes against gravity with half the (mean) weight.
+
+Expectations over the COM/weight posterior use :class:`PayloadHypotheses`; with the single
+mean hypothesis they reduce to the paper's point-estimate statics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from heftkit._validation import as_array
+from heftkit.errors import ConfigError, InvalidValueError
+from heftkit.planning.config import FORCE_MODELS, ForceModel
+from heftkit.planning.uncertainty import PayloadHypotheses
+
+__all__ = ["NormalForceProblem", "SupportForces", "best_probed_contact", "choose_support_forces"]
+
+Array = NDArray[np.float64]
+
+#: Golden ratio conjugate (√5 − 1)/2, the bracket's shrink factor per iteration.
+_GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+
+
+@dataclass(frozen=True)
+class NormalForceProblem:
+    """Scalar coefficients of ``‖w_r¹(s)‖`` for a push ``s u`` at each particle.
+
+    For hypothesis ``k`` (mass ``m``, COM ``c``) and particle ``p`` (point ``x``, unit push
+    direction ``u``, lever ``d = x × u``): ``a = −m g``, ``b = −c × m g`` and
+    ``‖w_r¹(s)‖ = √(A0 − 2 s A1 + s²) + √(B0 − 2 s B1 + s² D)``.
+    """
+
+    A0: Array
+    """``‖a‖²`` (k,), N²."""
+    A1: Array
+    """``⟨a, u⟩`` (p, k), N."""
+    B0: Array
+    """``‖b‖²`` (k,), N²·m²."""
+    B1: Array
+    """``⟨b, d⟩`` (p, k), N·m²."""
+    D: Array
+    """``‖d‖²`` (p,), m²."""
+    weights: Array
+    """Hypothesis weights (k,)."""
+
+    @classmethod
+    def build(
+        cls,
+        points_m: ArrayLike,
+        directions: ArrayLike,
+        hypotheses: PayloadHypotheses,
+        gravity_mps2: ArrayLike,
+    ) -> NormalForceProblem:
+        """Coefficients for points (p, 3), unit directions (p, 3), gravity (3,) m/s² in EE1."""
+        x = as_array(points_m, (None, 3), "points_m")
+        u = as_array(directions, (len(x), 3), "directions")
+        g = as_array(gravity_mps2, (3,), "gravity_mps2")
+        a = -hypotheses.masses_kg[:, None] * g[None, :]
+        b = np.cross(hypotheses.coms_m, a)
+        d = np.cross(x, u)
+        return cls(
+            A0=np.einsum("ki,ki->k", a, a),
+            A1=u @ a.T,
+            B0=np.einsum("ki,ki->k", b, b),
+            B1=d @ b.T,
+            D=np.einsum("pi,pi->p", d, d),
+            weights=hypotheses.weights,
+        )
+
+    def norm_ee1(self, s: Array) -> Array:
+        """Expected ``E‖w_r¹(s)‖`` (p,) for push magnitudes ``s`` (p,), N."""
+        s2 = s * s
+        sc = s[:, None]
+        f2 = self.A0[None, :] - 2.0 * sc * self.A1 + s2[:, None]
+        t2 = self.B0[None, :] - 2.0 * sc * self.B1 + (s2 * self.D)[:, None]
+        per = np.sqrt(np.maximum(f2, 0.0)) + np.sqrt(np.maximum(t2, 0.0))
+        return np.asarray(per @ self.weights, dtype=np.float64)
+
+    def minimax(self, iterations: int) -> Array:
+        """Magnitudes (p,) minimising ``max(E‖w_r¹(s)‖, s)`` over ``s ≥ 0`` (golden section)."""
+        lo = np.zeros(len(self.D))
+        hi = self.norm_ee1(lo)
+
+        def cost(s: Array) -> Array:
+            return np.maximum(self.norm_ee1(s), s)
+
+        c = hi - _GOLDEN * (hi - lo)
+        d = lo + _GOLDEN * (hi - lo)
+        fc, fd = cost(c), cost(d)
+        for _ in range(iterations):
+            left = fc < fd
+            lo = np.where(left, lo, c)
+            hi = np.where(left, d, hi)
+            new = np.where(left, hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo))
+            fnew = cost(new)
+            c, d = np.where(left, new, d), np.where(left, c, new)
+            fc, fd = np.where(left, fnew, fd), np.where(left, fc, fnew)
+        return 0.5 * (lo + hi)
+
+    def internal_free(self, torque_length_m: float) -> Array:
+        """Minimum-norm magnitudes (p,): ``argmin E[‖f₁‖² + ‖τ₁‖²/L²] + s²``, clipped ≥ 0."""
+        inv_l2 = 1.0 / torque_length_m**2
+        num = self.A1 @ self.weights + inv_l2 * (self.B1 @ self.weights)
+        return np.asarray(np.maximum(num / (2.0 + inv_l2 * self.D), 0.0), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class SupportForces:
+    """The chosen support force at every particle and the expected norms it leads to."""
+
+    magnitudes_n: Array
+    """Push magnitudes ``s`` (p,), N."""
+    forces_n: Array
+    """Forces EE2 applies to the object (p, 3) in EE1, N."""
+    norm_ee1: Array
+    """Expected EE1 wrench norm ``E‖w_r¹‖`` (p,), N + N·m."""
+    norm_ee2: Array
+    """EE2 wrench norm ``‖f₂‖`` (p,) (a frictionless contact: no torque at EE2), N."""
+
+
+def choose_support_forces(
+    points_m: ArrayLike,
+    inward_normals: ArrayLike,
+    hypotheses: PayloadHypotheses,
+    gravity_mps2: ArrayLike,
+    *,
+    force_model: ForceModel = "minimax",
+    golden_iterations: int = 40,
+    torque_length_m: float = 1.0,
+) -> SupportForces:
+    """Choose EE2's force at each particle and evaluate both hands' expected wrench norms.
+
+    Parameters
+    ----------
+    points_m
+        Candidate support points (p, 3) in EE1, m.
+    inward_normals
+        Unit inward surface normals (p, 3) there (the only direction a frictionless push
+        can take).
+    hypotheses
+        Weighted (mass, COM) posterior hypotheses.
+    gravity_mps2
+        Gravity vector (3,) in EE1, m/s².
+    force_model
+        ``"minimax"``, ``"internal_free"`` or ``"half_weight"`` (module docstring).
+    golden_iterations
+        Golden-section iterations for ``"minimax"``.
+    torque_length_m
+        Length ``L`` of the ``"internal_free"`` metric, m.
+    """
+    if force_model not in FORCE_MODELS:
+        raise ConfigError(f"force_model must be one of {FORCE_MODELS}, got {force_model!r}")
+    x = as_array(points_m, (None, 3), "points_m")
+    u = as_array(inward_normals, (len(x), 3), "inward_normals")
+    g = as_array(gravity_mps2, (3,), "gravity_mps2")
+    g_norm = float(np.linalg.norm(g))
+    if g_norm == 0.0:
+        raise InvalidValueError("gravity_mps2 must not be the zero vector")
+    if force_model == "half_weight":
+        u = np.broadcast_to(-g / g_norm, x.shape).copy()
+    problem = NormalForceProblem.build(x, u, hypotheses, g)
+    if force_model == "minimax":
+        s = problem.minimax(golden_iterations)
+    elif force_model == "internal_free":
+        s = problem.internal_free(torque_length_m)
+    else:
+        mean_mass = float(hypotheses.weights @ hypotheses.masses_kg)
+        s = np.full(len(x), 0.5 * mean_mass * g_norm)
+    return SupportForces(
+        magnitudes_n=s, forces_n=s[:, None] * u, norm_ee1=problem.norm_ee1(s), norm_ee2=s.copy()
+    )
+
+
+def best_probed_contact(
+    contacts_m: ArrayLike,
+    outward_normals: ArrayLike,
+    hypotheses: PayloadHypotheses,
+    gravity_mps2: ArrayLike,
+    *,
+    golden_iterations: int = 40,
+) -> tuple[int, SupportForces]:
+    """The simple baseline: the already-probed contact with the smallest larger norm.
+
+    Parameters
+    ----------
+    contacts_m
+        Probed contact points (n, 3) in EE1, m.
+    outward_normals
+        Their measured outward unit normals (n, 3).
+    hypotheses, gravity_mps2
+        As for :func:`choose_support_forces` (``"minimax"`` force at each contact).
+
+    Returns
+    -------
+    index, forces
+        The best contact's index and the forces/norms at every contact.
+    """
+    n_out = as_array(outward_normals, (None, 3), "outward_normals")
+    unit = n_out / np.linalg.norm(n_out, axis=1, keepdims=True)
+    forces = choose_support_forces(
+        contacts_m, -unit, hypotheses, gravity_mps2, golden_iterations=golden_iterations
+    )
+    return int(np.argmin(np.maximum(forces.norm_ee1, forces.norm_ee2))), forces
