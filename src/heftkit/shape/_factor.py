@@ -25,6 +25,8 @@ __all__ = ["IncrementalCholesky"]
 _INITIAL_CAPACITY = 256
 #: Block size of the blocked forward substitution on the buffer.
 _BLOCK = 256
+#: Pivots² below this many machine epsilons of the diagonal scale are rounding noise.
+ROUNDING_FACTOR = 1e3
 
 
 class IncrementalCholesky:
@@ -35,10 +37,14 @@ class IncrementalCholesky:
     pivot_tolerance : float
         A pivot must satisfy ``l_ii² >= pivot_tolerance · min_pivot_sq_i`` where
         ``min_pivot_sq_i`` (the diagonal noise) is passed with each block of rows.
+    scale : float
+        Size of the matrix's diagonal (the prior variance); pivots² below
+        ``ROUNDING_FACTOR · eps · scale`` are rounding noise and also rejected.
     """
 
-    def __init__(self, pivot_tolerance: float) -> None:
+    def __init__(self, pivot_tolerance: float, scale: float) -> None:
         self.pivot_tolerance = float(pivot_tolerance)
+        self.rounding_floor = ROUNDING_FACTOR * float(np.finfo(np.float64).eps) * float(scale)
         self._buf: NDArray[np.float64] = np.zeros((_INITIAL_CAPACITY, _INITIAL_CAPACITY), order="F")
         self.n = 0
 
@@ -150,14 +156,15 @@ class IncrementalCholesky:
     def _check_pivots(
         self, pivots: NDArray[np.float64], min_pivot_sq: NDArray[np.float64], offset: int
     ) -> None:
-        bad = pivots**2 < self.pivot_tolerance * min_pivot_sq
-        if np.any(bad) or not np.all(np.isfinite(pivots)):
-            i = int(np.argmax(bad | ~np.isfinite(pivots)))
+        floor = np.maximum(self.pivot_tolerance * min_pivot_sq, self.rounding_floor)
+        bad = ~(pivots**2 >= floor)  # also catches NaN
+        if np.any(bad):
+            i = int(np.argmax(bad))
             raise NumericalError(
                 f"Cholesky factor lost accuracy at row {offset + i}: pivot² "
-                f"{float(pivots[i] ** 2):.3g} below {self.pivot_tolerance} x its noise floor "
-                f"{float(min_pivot_sq[i]):.3g} (duplicate or near-duplicate training points "
-                f"with too little noise?)"
+                f"{float(pivots[i] ** 2):.3g} below its floor {float(floor[i]):.3g} "
+                f"(noise {float(min_pivot_sq[i]):.3g}, rounding level {self.rounding_floor:.3g}; "
+                f"duplicate or near-duplicate training points with too little noise?)"
             )
 
     # -- solving ------------------------------------------------------------------------

@@ -1,7 +1,9 @@
 """The valid domain of a GPIS and point-cloud subsampling.
 
-The domain is a ball of radius ρ = R/2: no two points inside it are farther apart than R, so
-the thin-plate kernel is a valid covariance on any set of training and query points in it.
+The domain is a ball of radius ρ = R / (2 R_factor): no two points inside it are farther apart
+than R / R_factor, so the thin-plate kernel is a valid covariance on any set of training and
+query points in it (R_factor = 4/3 by default: in 3-D the kernel loses positive
+semi-definiteness on point sets of diameter above about 0.8 R).
 It is built around the padded bounding box of the surface data (contacts, cloud), so the box
 (the suggested meshing domain) and the exterior boundary sphere S both lie inside it.
 """
@@ -26,7 +28,9 @@ class Domain:
     center: NDArray[np.float64]
     """Centre of the domain ball and of S (3,)."""
     radius: float
-    """Radius ρ of the domain ball; the kernel range is R = 2ρ."""
+    """Radius ρ of the domain ball."""
+    R: float
+    """Kernel range, m (= 2 ρ R_factor)."""
     s_radius: float
     """Radius of the exterior boundary sphere S (<= radius)."""
     bounds: NDArray[np.float64]
@@ -43,13 +47,16 @@ def make_domain(points: NDArray[np.float64], cfg: GPISConfig) -> Domain:
     s_radius = cfg.boundary_scale * half_diag
     radius = s_radius * (1.0 + cfg.R_margin)
     if cfg.R_m is not None:
-        radius = 0.5 * float(cfg.R_m)
+        radius = 0.5 * float(cfg.R_m) / cfg.R_factor
         if s_radius > radius:
+            need = 2.0 * s_radius * cfg.R_factor
             raise KernelRangeError(
                 f"fixed kernel range R_m = {cfg.R_m:.6g} m is too small for the data: the "
-                f"boundary sphere has radius {s_radius:.6g} m and needs R >= {2 * s_radius:.6g} m"
+                f"boundary sphere has radius {s_radius:.6g} m and needs R >= {need:.6g} m "
+                f"(R_factor {cfg.R_factor:.6g})"
             )
-    return Domain(center=center, radius=radius, s_radius=s_radius, bounds=bounds)
+    R = 2.0 * radius * cfg.R_factor
+    return Domain(center=center, radius=radius, R=R, s_radius=s_radius, bounds=bounds)
 
 
 def voxel_subsample(

@@ -38,11 +38,17 @@ class GPISConfig:
     min_pad_m: float = 0.02
     """Least padding of the data box on each side, m. 0.02."""
     R_margin: float = 0.02
-    """The domain ball (radius R/2) is this fraction larger than the ball through S and the
+    """The domain ball (radius ρ) is this fraction larger than the ball through S and the
     corners of the padded box. 0.02."""
+    R_factor: float = 4.0 / 3.0
+    """Kernel range as a multiple of the domain diameter: R = R_factor · 2ρ. The paper's rule
+    needs R_factor >= 1 (R at least the largest distance between points), but in 3-D the
+    thin-plate kernel is only positive semi-definite on point sets of diameter up to about
+    0.8 R (measured: smallest eigenvalue −6 % of k(0) for 500 points filling a ball of
+    diameter R, >= 0 at 0.8 R; see tests/shape/test_kernels.py), so the default is 4/3."""
     R_m: float | None = None
     """Fixed kernel range R, m; None (default) chooses it from the geometry. When given, the
-    domain radius is R/2 and the data must fit in it."""
+    domain radius is R / (2 R_factor) and the data must fit in it."""
     prior_mean: PriorMean = "sphere"
     """Prior mean of φ: ``"sphere"`` (signed distance to a sphere fitted to the contacts and
     normals, default) or ``"zero"`` (the paper's zero-mean GP)."""
@@ -103,6 +109,9 @@ class GPISConfig:
             check_positive(float(self.boundary_value), "boundary_value")
         if self.R_m is not None:
             check_positive(float(self.R_m), "R_m")
+        check_positive(float(self.R_factor), "R_factor")
+        if self.R_factor < 1.0:
+            raise ConfigError(f"R_factor must be >= 1, got {self.R_factor!r}")
         if self.boundary_scale < 1.0:
             raise ConfigError(f"boundary_scale must be >= 1, got {self.boundary_scale!r}")
         for name, low in (

@@ -17,9 +17,11 @@ of the n training inputs plus noise, ``z = L⁻¹ (y − m(X))`` and ``V = L⁻�
 Both extend by appending rows to L, z and V, which is what :meth:`GPIS.add_contacts` and the
 watched query set (:meth:`GPIS.watch`) do in O(n² k) and O(n q k).
 
-Domain rule: the kernel range is R = 2ρ and every training and query point must lie in the
-ball of radius ρ (:attr:`GPIS.domain_radius_m_`) about :attr:`GPIS.center_m_`; then no two
-points are farther apart than R and the kernel is a valid covariance. Queries outside the
+Domain rule: every training and query point must lie in the ball of radius ρ
+(:attr:`GPIS.domain_radius_m_`) about :attr:`GPIS.center_m_`, and the kernel range is
+R = 2ρ · R_factor (default 4/3); then no two points are farther apart than R / R_factor and
+the kernel is a valid covariance (the paper's rule d <= R is necessary but, in 3-D, not
+sufficient -- see :class:`~heftkit.shape.config.GPISConfig.R_factor`). Queries outside the
 ball raise :class:`~heftkit.errors.KernelRangeError`.
 """
 
@@ -105,7 +107,7 @@ class GPIS:
     center_m_ : ndarray, shape (3,)
         Centre of the valid domain, m (input frame).
     domain_radius_m_ : float
-        Radius of the valid domain ball, m (= R_/2).
+        Radius of the valid domain ball, m (= R_ / (2 R_factor)).
     bounds_m_ : ndarray, shape (2, 3)
         Padded data box ``[min, max]``, m: a meshing domain that lies inside the ball.
     n_train_ : int
@@ -251,7 +253,7 @@ class GPIS:
         if cloud.shape[0]:
             cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
         self._domain = make_domain(np.vstack([contacts, cloud]), cfg)
-        self._kernel = ThinPlateKernel(2.0 * self._domain.radius)
+        self._kernel = ThinPlateKernel(self._domain.R)
         c = self._domain.center
         contacts_c, cloud_c = contacts - c, cloud - c
         self._k0 = self._kernel.variance
@@ -286,7 +288,7 @@ class GPIS:
         self._store_rows(X, y, noise, kind, group)
         K = self._kernel(X, check=True)
         K[np.diag_indices_from(K)] += noise + self._jitter
-        self._factor = IncrementalCholesky(cfg.pivot_tolerance)
+        self._factor = IncrementalCholesky(cfg.pivot_tolerance, self._k0)
         self._factor.reset(K, noise + self._jitter)
         self._z = self._factor.solve(y - self._prior_at(X))
         self._alpha: NDArray[np.float64] | None = None
@@ -363,16 +365,32 @@ class GPIS:
         self._n = 0
         self._store_rows(X, y, noise, kind, group)
         del self._contacts[index]
-        self._z = self._factor.solve(y - self._prior_at(X))
-        self._alpha = None
-        self._free = QueryCache.build(
-            self._free.Q, self._factor, self._kernel, X, self._z, self._prior_at
-        )
-        if self._watch is not None:
-            self._watch = QueryCache.build(
-                self._watch.Q, self._factor, self._kernel, X, self._z, self._prior_at
-            )
+        self._rebuild_solves()
         return self
+
+    def refactor(self) -> GPIS:
+        """Refactor the current training rows from scratch (one O(n³) LAPACK Cholesky).
+
+        The model is unchanged in exact arithmetic; use it to compare against the incremental
+        factor or to shed rounding error accumulated over many updates.
+        """
+        self._require_fit()
+        X = self._X[: self._n]
+        noise = self._noise[: self._n]
+        K = self._kernel(X, check=False)
+        K[np.diag_indices_from(K)] += noise + self._jitter
+        self._factor.reset(K, noise + self._jitter)
+        self._rebuild_solves()
+        return self
+
+    def _rebuild_solves(self) -> None:
+        X = self._X[: self._n]
+        self._z = self._factor.solve(self._y[: self._n] - self._prior_at(X))
+        self._alpha = None
+        args = (self._factor, self._kernel, X, self._z, self._prior_at)
+        self._free = QueryCache.build(self._free.Q, *args)
+        if self._watch is not None:
+            self._watch = QueryCache.build(self._watch.Q, *args)
 
     # ================================================================ queries
     def in_domain(self, query_m: ArrayLike) -> NDArray[np.bool_]:

@@ -1,0 +1,114 @@
+"""Tests of the thin-plate kernel: values, derivatives, validity range, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from heftkit.errors import ConfigError, InvalidValueError, KernelRangeError, ShapeError
+from heftkit.shape import ThinPlateKernel
+from heftkit.shape.kernels import sq_distances
+
+radii = st.floats(min_value=0.05, max_value=5.0)
+seeds = st.integers(min_value=0, max_value=2**31 - 1)
+
+
+def ball_points(rng: np.random.Generator, n: int, radius: float) -> np.ndarray:
+    v = rng.standard_normal((n, 3))
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    return v * radius * rng.uniform(0.0, 1.0, (n, 1)) ** (1 / 3)
+
+
+def test_values_at_zero_and_range() -> None:
+    k = ThinPlateKernel(2.0)
+    assert k.from_distance(0.0) == pytest.approx(8.0 / 12.0)
+    assert k.variance == pytest.approx(8.0 / 12.0)
+    assert k.from_distance(2.0) == pytest.approx(0.0, abs=1e-15)
+    d = np.linspace(0.0, 2.0, 101)
+    assert np.all(np.diff(k.from_distance(d)) < 0.0)  # strictly decreasing on [0, R]
+
+
+@given(R=radii, frac=st.floats(min_value=0.0, max_value=1.0))
+def test_derivative_matches_finite_difference(R: float, frac: float) -> None:
+    k = ThinPlateKernel(R)
+    d = frac * R * 0.98 + 0.01 * R
+    h = 1e-6 * R
+    fd = (k.from_distance(d + h) - k.from_distance(d - h)) / (2 * h)
+    assert float(k.derivative(d)) == pytest.approx(float(fd), rel=1e-6, abs=1e-9 * R**2)
+
+
+@given(seed=seeds, R=radii)
+def test_gradient_matches_finite_difference(seed: int, R: float) -> None:
+    rng = np.random.default_rng(seed)
+    k = ThinPlateKernel(R)
+    A = ball_points(rng, 4, 0.45 * R)
+    B = ball_points(rng, 5, 0.45 * R)
+    G = k.gradient(A, B)
+    h = 1e-6 * R
+    for axis in range(3):
+        e = np.zeros(3)
+        e[axis] = h
+        fd = (k(A + e, B) - k(A - e, B)) / (2 * h)
+        np.testing.assert_allclose(G[:, :, axis], fd, rtol=1e-5, atol=1e-8 * R**2)
+    w = rng.standard_normal(5)
+    d = np.sqrt(sq_distances(A, B))
+    np.testing.assert_allclose(
+        k.weighted_gradient(A, B, w, d), np.einsum("ijk,j->ik", G, w), rtol=1e-9, atol=1e-12
+    )
+
+
+@settings(max_examples=30)
+@given(seed=seeds, R=radii)
+def test_matrix_is_positive_semidefinite_within_range(seed: int, R: float) -> None:
+    rng = np.random.default_rng(seed)
+    k = ThinPlateKernel(R)
+    P = ball_points(rng, 200, 0.375 * R)  # diameter 0.75 R: the GPIS domain rule (R_factor 4/3)
+    K = k(P)
+    np.testing.assert_allclose(K, K.T, atol=1e-15 * R**3)
+    assert np.linalg.eigvalsh(K).min() > -1e-10 * k.variance
+
+
+def test_not_positive_semidefinite_in_3d_at_full_range() -> None:
+    """d <= R alone is not enough in 3-D: why GPISConfig.R_factor defaults to 4/3."""
+    rng = np.random.default_rng(0)
+    k = ThinPlateKernel(1.0)
+    P = ball_points(rng, 500, 0.5)  # every pair within R
+    assert np.linalg.eigvalsh(k(P)).min() < -1e-3 * k.variance
+
+
+def test_matrix_matches_direct_formula() -> None:
+    rng = np.random.default_rng(3)
+    k = ThinPlateKernel(1.5)
+    A, B = ball_points(rng, 7, 0.7), ball_points(rng, 9, 0.7)
+    d = np.linalg.norm(A[:, None] - B[None], axis=2)
+    np.testing.assert_allclose(k(A, B), (2 * d**3 - 3 * 1.5 * d**2 + 1.5**3) / 12, atol=1e-13)
+
+
+def test_range_check_fires_with_numbers() -> None:
+    k = ThinPlateKernel(1.0)
+    A = np.array([[0.0, 0.0, 0.0]])
+    B = np.array([[1.25, 0.0, 0.0]])
+    with pytest.raises(KernelRangeError, match=r"1\.25.*R = 1 m"):
+        k(A, B)
+    with pytest.raises(KernelRangeError):
+        k.from_distance(np.array([0.5, 1.01]))
+    with pytest.raises(KernelRangeError):
+        k.gradient(A, B)
+    # allowed without the check (the caller vouches for the geometry)
+    assert k(A, B, check=False).shape == (1, 1)
+
+
+def test_bad_inputs() -> None:
+    with pytest.raises(ConfigError, match="R"):
+        ThinPlateKernel(0.0)
+    with pytest.raises(ConfigError):
+        ThinPlateKernel(float("nan"))
+    k = ThinPlateKernel(1.0)
+    with pytest.raises(ShapeError, match=r"\(n, 3\)"):
+        k(np.zeros((3, 2)))
+    with pytest.raises(ShapeError):
+        k(np.zeros((0, 3)))
+    with pytest.raises(InvalidValueError, match="non-finite"):
+        k(np.array([[0.0, np.nan, 0.0]]))
