@@ -1,3 +1,5 @@
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -127,7 +129,7 @@ def test_online_posterior_tightens_and_agrees_with_batch(payload) -> None:
             online.result()
             covs.append(online.theta_cov_)
     # Each sample adds information: the posterior covariance shrinks in the Loewner order.
-    for a, b in zip(covs, covs[1:], strict=False):
+    for a, b in itertools.pairwise(covs):
         assert np.linalg.eigvalsh(a - b).min() > -1e-9 * np.abs(a).max()
     assert np.trace(covs[-1][1:4, 1:4]) < 1e-3 * np.trace(covs[0][1:4, 1:4])
     batch = JointPayloadEstimator().fit(s).result()

@@ -11,12 +11,15 @@ information form (the paper's formula is the special case of equal Σ_i):
 
     Λ_n⁻¹ = Λ0⁻¹ + Σ_i λ_i Σ_i⁻¹,     μ_n = Λ_n (Λ0⁻¹ μ0 + Σ_i λ_i Σ_i⁻¹ μ_m,i).
 
-Stochastic precision (the paper's footnote 1): each measurement carries a precision
-multiplier λ_i ~ Gamma(ν/2, ν/2) (a Student-t likelihood), whose expectation given the
-in-plane residual against the running estimate down-weights a disturbed measurement; and a
-global precision scale s ~ Gamma(α, β) accumulates the weighted squared residuals, so the
-reported covariance Λ_n · β/α inflates while a kick perturbs the object and settles once
-undisturbed data return (paper Fig. 4c).
+Stochastic precision (the paper's footnote 1), on unless ``stochastic_precision=False``
+(which gives the paper's formula exactly): each measurement carries a precision multiplier
+λ_i ~ Gamma(ν/2, ν/2) (a Student-t likelihood), whose expectation given the in-plane
+residual against the running estimate down-weights a disturbed measurement; and the
+in-plane noise has a scale s with a discounted Gamma posterior (variance discounting, West &
+Harrison, *Bayesian Forecasting and Dynamic Models*, 1997, §10.8) fed by the recent
+squared residuals. The reported covariance therefore inflates while a kick perturbs the
+object and settles once undisturbed data return (paper Fig. 4c). The along-gravity part
+σ∥ is a fixed large value, as in the paper, and is not scaled.
 """
 
 from __future__ import annotations
@@ -65,8 +68,10 @@ class HeteroscedasticCOMEstimator:
         """Forget all measurements."""
         cfg = self.config
         self._prior_prec = np.eye(3) / cfg.prior_std_m**2
-        self._info = self._prior_prec.copy()
-        self._vec = self._prior_prec @ np.asarray(cfg.prior_mean_m, dtype=float)
+        self._prior_vec = self._prior_prec @ np.asarray(cfg.prior_mean_m, dtype=float)
+        self._info_perp = np.zeros((3, 3))
+        self._vec_perp = np.zeros(3)
+        self._info_par = np.zeros((3, 3))
         self._mean = np.asarray(cfg.prior_mean_m, dtype=float).copy()
         self._alpha = cfg.scale_prior_shape
         self._beta = cfg.scale_prior_shape  # E[scale] = 1 a priori: σ⊥ is right
@@ -74,6 +79,9 @@ class HeteroscedasticCOMEstimator:
         self.history_: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
         self.weights_: list[float] = []
         return self
+
+    def _precision(self) -> NDArray[np.float64]:
+        return self._prior_prec + self._info_perp / self.precision_scale_ + self._info_par
 
     def update(self, force_n: ArrayLike, torque_nm: ArrayLike) -> HeteroscedasticCOMEstimator:
         """Absorb one wrench (f (3,) N, τ (3,) N·m, sensor frame).
@@ -90,22 +98,23 @@ class HeteroscedasticCOMEstimator:
         mu_m = np.cross(f, tau) / f2
         P_par = np.outer(g_hat, g_hat)
         P_perp = np.eye(3) - P_par
-        S_inv = P_perp / cfg.sigma_perp_m**2 + P_par / cfg.sigma_par_m**2
-        # In-plane residual against the running estimate, in units of its predictive spread.
-        e = P_perp @ (mu_m - self._mean)
-        scale = self._beta / self._alpha
-        if self.n_ > 0:
-            cov = np.linalg.inv(self._info) * scale
+        w = 1.0
+        if cfg.stochastic_precision and self.n_ > 0:
+            # In-plane residual against the running estimate, over its predictive variance.
+            e = P_perp @ (mu_m - self._mean)
+            scale = self.precision_scale_
+            cov = np.linalg.inv(self._precision())
             pred_var = cfg.sigma_perp_m**2 * scale + float(np.trace(P_perp @ cov @ P_perp)) / 2.0
             d2 = float(e @ e) / pred_var
             w = (cfg.student_t_dof + 2.0) / (cfg.student_t_dof + d2)
-            self._alpha += 1.0  # two in-plane dimensions
-            self._beta += 0.5 * w * float(e @ e) / cfg.sigma_perp_m**2
-        else:
-            w = 1.0
-        self._info += w * S_inv
-        self._vec += w * S_inv @ mu_m
-        self._mean = np.linalg.solve(self._info, self._vec)
+            # Discounted Gamma posterior of the scale: recent disagreement inflates it.
+            self._alpha = cfg.scale_discount * self._alpha + 1.0  # two in-plane dimensions
+            self._beta = cfg.scale_discount * self._beta + 0.5 * float(e @ e) / cfg.sigma_perp_m**2
+        self._info_perp += w * P_perp / cfg.sigma_perp_m**2
+        self._vec_perp += w * P_perp @ mu_m / cfg.sigma_perp_m**2
+        self._info_par += w * P_par / cfg.sigma_par_m**2
+        scale = self.precision_scale_
+        self._mean = np.linalg.solve(self._precision(), self._prior_vec + self._vec_perp / scale)
         self.n_ += 1
         self.weights_.append(w)
         if self.keep_history:
@@ -135,12 +144,14 @@ class HeteroscedasticCOMEstimator:
 
     @property
     def com_cov_m2_(self) -> NDArray[np.float64]:
-        """Posterior covariance (3, 3), m², scaled by the estimated precision scale β/α."""
+        """Posterior covariance (3, 3), m², with the in-plane noise scaled by β/α."""
         self._check()
-        cov = np.linalg.inv(self._info) * (self._beta / self._alpha)
+        cov = np.linalg.inv(self._precision())
         return np.asarray(0.5 * (cov + cov.T))
 
     @property
     def precision_scale_(self) -> float:
-        """Current estimate β/α of the variance scale (1 = the configured σ⊥ is right)."""
+        """Current estimate β/α of the in-plane variance scale (1 = σ⊥ is right)."""
+        if not self.config.stochastic_precision:
+            return 1.0
         return self._beta / self._alpha

@@ -148,14 +148,21 @@ class HeteroscedasticCOMConfig:
     """Prior std of each COM coordinate (Λ0 = prior_std² I), m."""
     student_t_dof: float = 4.0
     """ν of the per-measurement Gamma precision (footnote 1's stochastic precision)."""
+    stochastic_precision: bool = True
+    """Student-t weights and an estimated, discounted noise scale; False is the paper's
+    constant-precision formula."""
     scale_prior_shape: float = 2.0
-    """Shape α0 of the Gamma prior on the global precision scale."""
+    """Shape α0 of the Gamma prior on the in-plane noise scale (its mean is 1)."""
+    scale_discount: float = 0.98
+    """Discount δ of the scale's Gamma posterior per measurement (memory ≈ 1/(1 − δ))."""
     min_force_n: float = 1.0
     """Wrenches with ‖f‖ below this carry no COM information and are skipped, N."""
 
     def __post_init__(self) -> None:
         _positive(self, "sigma_perp_m", "sigma_par_m", "prior_std_m", "student_t_dof")
         _positive(self, "scale_prior_shape", "min_force_n")
+        if not 0 < self.scale_discount <= 1:
+            raise ConfigError(f"scale_discount must be in (0, 1], got {self.scale_discount}")
         if len(self.prior_mean_m) != 3:
             raise ConfigError(f"prior_mean_m must have 3 entries, got {len(self.prior_mean_m)}")
 
