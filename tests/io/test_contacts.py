@@ -1,0 +1,162 @@
+"""CONTACTS.csv: the documented contract, each bad input named by line, a lossless round trip."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from heftkit.errors import DataFormatError, InsufficientDataError, ShapeError
+from heftkit.io.contacts import (
+    CONTACT_COLUMNS,
+    ContactSet,
+    format_contacts,
+    parse_contacts,
+    read_contacts,
+    write_contacts,
+)
+
+GOOD = """x,y,z,nx,ny,nz,kind
+0.1,0,0,1,0,0,contact
+-0.1,0,0,-1,0,0,contact
+0,0.1,0,0,1,0,contact
+0,0,0.1,0,0,1,contact
+0.5,0.5,0.5,,,,free
+"""
+
+
+def _body(*rows: str) -> str:
+    return "\n".join(["x,y,z,nx,ny,nz,kind", *rows]) + "\n"
+
+
+CONTACTS4 = [
+    "0.1,0,0,1,0,0,contact",
+    "-0.1,0,0,-1,0,0,contact",
+    "0,0.1,0,0,1,0,contact",
+    "0,0,0.1,0,0,1,contact",
+]
+
+
+def test_reads_contacts_and_free_points(tmp_path: Path) -> None:
+    path = tmp_path / "c.csv"
+    path.write_text(GOOD)
+    data = read_contacts(path)
+    assert data.n_contacts == 4 and data.n_free == 1
+    assert np.array_equal(data.contacts_m[0], [0.1, 0, 0])
+    assert np.array_equal(data.normals[1], [-1, 0, 0])
+    assert np.array_equal(data.free_m, [[0.5, 0.5, 0.5]])
+
+
+def test_extra_columns_any_order_case_and_blank_lines_are_accepted() -> None:
+    text = (
+        "kind, NX,ny,nz,x,y,z,stamp\n"
+        "contact,1,0,0,0.1,0,0,1\n\n"
+        "Contact,-1,0,0,-0.1,0,0,2\n"
+        "contact,0,1,0,0,0.1,0,3\n"
+        "contact,0,0,1,0,0,0.1,4\n"
+        "free,0,0,0,1,2,3,5\n"
+    )
+    data = parse_contacts(text)
+    assert np.array_equal(data.contacts_m[1], [-0.1, 0, 0])
+    assert np.array_equal(data.normals[0], [1, 0, 0])
+    assert np.array_equal(data.free_m, [[1, 2, 3]])  # normals on free rows are ignored
+
+
+@pytest.mark.parametrize(
+    ("text", "error", "match"),
+    [
+        ("", DataFormatError, "empty file"),
+        ("x,y,z,nx,ny,kind\n" + "1,0,0,1,0,contact\n", DataFormatError, "missing column.*nz"),
+        (
+            _body(*CONTACTS4, "1,2,3,,,,outside"),
+            DataFormatError,
+            "line 6.*'outside'.*contact, free",
+        ),
+        (_body(*CONTACTS4[:3], "0,0,0.1,0,0,2,contact"), DataFormatError, "line 5.*length 2"),
+        (
+            _body("0.1,0,0,,,,contact", *CONTACTS4[1:]),
+            DataFormatError,
+            "line 2.*without a full normal",
+        ),
+        (_body("0.1,0,0,1,0,,contact", *CONTACTS4[1:]), DataFormatError, "line 2.*normal"),
+        (
+            _body(*CONTACTS4[:2], "nan,0.1,0,0,1,0,contact", CONTACTS4[3]),
+            DataFormatError,
+            "line 4.*'x'.*finite",
+        ),
+        (_body(*CONTACTS4, "1,abc,3,,,,free"), DataFormatError, "line 6.*'y'.*not a number"),
+        (_body(*CONTACTS4, "1,2,inf,,,,free"), DataFormatError, "line 6.*'z'.*finite"),
+        (_body(*CONTACTS4, "1,2"), DataFormatError, "line 6.*2 field"),
+        (
+            _body(*CONTACTS4[:3], "1,1,1,,,,free"),
+            InsufficientDataError,
+            "3 contact row.*at least 4",
+        ),
+    ],
+)
+def test_bad_input_is_named(text: str, error: type[Exception], match: str) -> None:
+    with pytest.raises(error, match=match):
+        parse_contacts(text)
+
+
+def test_normal_tolerance_is_relative_1e3() -> None:
+    ok = _body(*CONTACTS4[:3], "0,0,0.1,0,0,1.0009,contact")
+    bad = _body(*CONTACTS4[:3], "0,0,0.1,0,0,1.0011,contact")
+    assert parse_contacts(ok).normals[3, 2] == 1.0009
+    with pytest.raises(DataFormatError, match="line 5"):
+        parse_contacts(bad)
+
+
+def test_missing_file_is_an_os_error(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError):
+        read_contacts(tmp_path / "nope.csv")
+
+
+_coords = arrays(
+    np.float64,
+    st.tuples(st.integers(4, 12), st.just(3)),
+    elements=st.floats(-10, 10, allow_nan=False, width=64),
+)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    points=_coords,
+    free=arrays(
+        np.float64,
+        st.tuples(st.integers(0, 5), st.just(3)),
+        elements=st.floats(-1e3, 1e3, allow_nan=False),
+    ),
+    seed=st.integers(0, 1000),
+)
+def test_round_trip_is_lossless(points: np.ndarray, free: np.ndarray, seed: int) -> None:
+    normals = np.random.default_rng(seed).normal(size=points.shape)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    text = format_contacts(points, normals, free)
+    assert text.splitlines()[0] == ",".join(CONTACT_COLUMNS)
+    back = parse_contacts(text)
+    assert np.array_equal(back.contacts_m, points)
+    assert np.array_equal(back.normals, normals)
+    assert np.array_equal(back.free_m, free.reshape(-1, 3))
+
+
+def test_write_is_atomic_and_reads_back(tmp_path: Path) -> None:
+    path = tmp_path / "sub" / "c.csv"
+    data = parse_contacts(GOOD)
+    write_contacts(path, data)
+    assert read_contacts(path).n_free == 1
+    assert [p.name for p in path.parent.iterdir()] == ["c.csv"]  # no temporary left behind
+    with pytest.raises(ShapeError):
+        write_contacts(path, np.zeros((4, 3)), np.zeros((3, 3)))
+    assert read_contacts(path).n_contacts == 4  # the failed write left the old file intact
+
+
+def test_contact_set_validates_shapes() -> None:
+    with pytest.raises(ShapeError, match="contacts_m"):
+        ContactSet(np.zeros((4, 2)), np.zeros((4, 3)), np.zeros((0, 3)))
+    empty_free = ContactSet(np.zeros((4, 3)), np.zeros((4, 3)), np.array([]))
+    assert empty_free.free_m.shape == (0, 3)
