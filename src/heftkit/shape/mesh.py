@@ -5,9 +5,10 @@ set extracted by marching cubes (Lorensen & Cline 1987; Lewiner et al. 2003, as 
 :func:`skimage.measure.marching_cubes`). The mean is evaluated only where the surface can be:
 a coarse grid (every ``coarse_step``-th node) flags the coarse cells whose corners change
 sign, the flags are dilated by one cell, and the fine grid is evaluated inside the flagged
-cells only; elsewhere the coarse values are interpolated trilinearly, which keeps their sign,
-so no surface appears there. ``coarse_step=1`` evaluates every node. The predictive standard
-deviation σ is then evaluated at the mesh vertices only.
+cells only; elsewhere each node takes the value of its coarse cell's lower corner, which has
+the sign of all that cell's corners, so no surface appears there. ``coarse_step=1``
+evaluates every node. The predictive standard deviation σ is then evaluated at the mesh
+vertices only.
 
 The mesh is in the model's input frame (metres), its triangles face outwards (towards μ > 0),
 the vertex attribute ``"sigma"`` holds σ (m) and the vertex colours map σ through a colour map
@@ -25,7 +26,7 @@ import numpy as np
 import trimesh
 from matplotlib import colormaps
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import binary_dilation, map_coordinates
+from scipy.ndimage import binary_dilation
 from skimage.measure import marching_cubes
 
 from heftkit._validation import as_array
@@ -147,10 +148,8 @@ def _sample_grid(
         for b in (cell_lo, cell_hi):
             for c in (cell_lo, cell_hi):
                 needed |= flagged[np.ix_(a, b, c)]
-    # Trilinear fill from the coarse grid (fractional coarse coordinates per fine node).
-    frac = np.interp(np.arange(n), ci, np.arange(m))
-    coords = np.stack(np.meshgrid(frac, frac, frac, indexing="ij"))
-    values: NDArray[np.float64] = map_coordinates(coarse, coords, order=1)
+    # Outside the band, a coarse cell's corners share one sign: fill with its lower corner.
+    values: NDArray[np.float64] = coarse[np.ix_(cell_lo, cell_lo, cell_lo)]
     fine_idx = np.argwhere(needed)
     values[needed] = _predict_mean(model, _grid_points(axes, fine_idx), cfg.chunk_points)
     return values
@@ -210,11 +209,11 @@ def extract_mesh(
         )
     spacing = tuple(float(ax[1] - ax[0]) for ax in axes)
     verts, faces, _, _ = marching_cubes(
-        values, level=0.0, spacing=spacing, gradient_direction="ascent"
+        values, level=0.0, spacing=spacing, gradient_direction="descent"
     )
+    # With gradient_direction="descent" skimage winds the triangles towards increasing φ,
+    # i.e. outwards (checked by the tests through a positive enclosed volume).
     mesh = trimesh.Trimesh(vertices=verts + box[0], faces=faces, process=False)
-    if mesh.volume < 0:  # keep triangles facing out whatever skimage's winding convention
-        mesh.invert()
     if cfg.with_sigma:
         pred = model.predict(np.asarray(mesh.vertices), return_var=True, return_grad=False)
         if pred.var is None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -27,6 +28,7 @@ __all__ = [
     "ShapeScores",
     "SurfaceQuery",
     "chamfer_distance",
+    "implicit_inside",
     "normal_consistency",
     "score_shape",
     "volumetric_iou",
@@ -220,3 +222,25 @@ def score_shape(
         ),
         normal_consistency=normal_consistency(truth, estimate, n_samples=n_samples, seed=seed),
     )
+
+
+def implicit_inside(model: Any) -> InsideFunction:
+    """Membership by the sign of an implicit model's mean: inside where ``μ < 0``.
+
+    ``model`` needs ``predict(points, return_var=False)`` returning ``.mean``; when it also has
+    ``in_domain(points)`` (as :class:`heftkit.shape.GPIS` does), points outside its valid
+    domain count as outside (the domain encloses all the data with a margin).
+    """
+
+    def inside(points: NDArray[np.float64]) -> NDArray[np.bool_]:
+        mask = np.zeros(len(points), dtype=bool)
+        ok = (
+            np.asarray(model.in_domain(points), dtype=bool)
+            if hasattr(model, "in_domain")
+            else ~mask
+        )
+        if np.any(ok):
+            mask[ok] = np.asarray(model.predict(points[ok], return_var=False).mean) < 0
+        return mask
+
+    return inside
