@@ -146,3 +146,15 @@ def test_unfitted_and_empty_inputs_raise() -> None:
     samples = WrenchSamples(np.arange(5.0), nan, nan, np.tile([1.0, 0, 0, 0], (5, 1)))
     with pytest.raises(InsufficientDataError, match="none of the 5 samples"):
         est.fit(samples)
+
+
+def test_used_mask_matches_counts_and_avoids_kicks(payload) -> None:
+    log = simulate_log(
+        payload, PoseSchedule(n_poses=4), SensorNoise(nan_rate=0.01), KickConfig(n_kicks=2), seed=9
+    )
+    est = JointPayloadEstimator().fit(log.samples)
+    assert int(est.used_mask_.sum()) == est.result().n_used
+    assert not np.any(est.used_mask_ & ~log.samples.valid_mask)
+    for t0, t1 in log.truth.kick_intervals_s:
+        pulse = (log.samples.t_s >= t0) & (log.samples.t_s <= t0 + 0.2)
+        assert not np.any(est.used_mask_ & pulse)

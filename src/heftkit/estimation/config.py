@@ -74,6 +74,11 @@ class RobustConfig:
     """Samples whose standardised residual exceeds this many σ are rejected."""
     reject_dilate_s: float = 0.1
     """Rejections spread this far either side in time (a kick's edges), s."""
+    disturbance_window_s: float = 0.2
+    """Window of the sustained-disturbance test (the wobble after a kick), s."""
+    disturbance_ratio: float = 2.0
+    """A window whose mean squared standardised residual exceeds this many times its
+    clean expectation is rejected."""
     student_t_dof: float = 4.0
     """Degrees of freedom ν of the Student-t likelihood (stochastic per-sample precision
     ``λ_i ~ Gamma(ν/2, ν/2)``); smaller is more robust."""
@@ -90,7 +95,11 @@ class RobustConfig:
     low-pass-filtered sensor does not give an overconfident posterior."""
 
     def __post_init__(self) -> None:
-        _positive(self, "reject_sigma", "student_t_dof", "tolerance")
+        _positive(self, "reject_sigma", "student_t_dof", "tolerance", "disturbance_window_s")
+        if self.disturbance_ratio <= 1:
+            raise ConfigError(
+                f"RobustConfig.disturbance_ratio must be > 1, got {self.disturbance_ratio}"
+            )
         _positive(
             self, "min_force_noise_n", "min_torque_noise_nm", "reject_dilate_s", allow_zero=True
         )

@@ -21,8 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from heftkit._validation import as_array
-from heftkit.errors import InsufficientDataError, NotFittedError
+from heftkit.errors import InsufficientDataError, InvalidValueError, NotFittedError
 from heftkit.estimation.config import PayloadConfig
 from heftkit.estimation.linear_model import (
     N_PARAMS,
@@ -41,8 +40,9 @@ from heftkit.estimation.robust import (
     quasi_static_mask,
     segments,
     student_t_weights,
+    sustained_disturbance_mask,
 )
-from heftkit.estimation.samples import WORLD_GRAVITY_DIRECTION, WrenchSamples
+from heftkit.estimation.samples import WrenchSamples, gravity_in_sensor
 
 __all__ = ["FitDiagnostics", "JointPayloadEstimator"]
 
@@ -89,6 +89,8 @@ class JointPayloadEstimator:
         Mass, COM, biases and their uncertainty.
     diagnostics_ : FitDiagnostics
         Batch fits only: rejection counts, noise levels.
+    used_mask_ : ndarray of bool (n,)
+        Batch fits only: the input samples that entered the fit.
     """
 
     def __init__(self, config: PayloadConfig | None = None) -> None:
@@ -154,10 +156,14 @@ class JointPayloadEstimator:
         iterations = 0
         for _round in range(2):
             r = y - np.einsum("nkp,p->nk", A, theta)
-            z = np.maximum(
-                np.abs(r[:, :3]).max(axis=1) / sigma_f, np.abs(r[:, 3:]).max(axis=1) / sigma_t
+            zf, zt = r[:, :3] / sigma_f, r[:, 3:] / sigma_t
+            z = np.maximum(np.abs(zf).max(axis=1), np.abs(zt).max(axis=1))
+            chi2 = (zf**2).sum(axis=1) + (zt**2).sum(axis=1)
+            bad = z > rob.reject_sigma
+            bad |= sustained_disturbance_mask(
+                np.where(bad, 0.0, chi2), t, rob.disturbance_window_s, rob.disturbance_ratio, 6
             )
-            keep = ~dilate_in_time(z > rob.reject_sigma, t, rob.reject_dilate_s)
+            keep = ~dilate_in_time(bad, t, rob.reject_dilate_s)
             if int(keep.sum()) < 2:
                 raise InsufficientDataError(
                     f"only {int(keep.sum())} samples remain after outlier rejection"
@@ -172,10 +178,14 @@ class JointPayloadEstimator:
         rho = lag1_autocorrelation(z, labels[keep]) if rob.correct_autocorrelation else 0.0
         rho = min(max(rho, 0.0), 0.99)
         inflation = (1.0 + rho) / (1.0 - rho)
-        theta, cov, post_prec, vec = self._sandwich(
+        theta, cov, post_prec, _ = self._sandwich(
             A[keep], y[keep], weights, sigma_f, sigma_t, inflation, prior_mean, prior_prec
         )
 
+        # Which input rows entered the fit, in the caller's order.
+        valid_idx = np.flatnonzero(valid)[np.argsort(samples.t_s[valid], kind="stable")]
+        self.used_mask_ = np.zeros(n_total, dtype=bool)
+        self.used_mask_[valid_idx[np.flatnonzero(static)[keep]]] = True
         self.diagnostics_ = FitDiagnostics(
             n_invalid=int(n_total - valid.sum()),
             n_moving=int(len(s) - static.sum()),
@@ -209,10 +219,8 @@ class JointPayloadEstimator:
             },
         )
         # Online updates may continue from the batch posterior.
-        self._info = post_prec.copy()
-        self._vec = vec
-        self._theta_online = theta.copy()
-        self._n_online = int(keep.sum())
+        self._prior_prec = prior_prec
+        self._start_online(theta, spd_inverse(post_prec), int(keep.sum()))
         return self
 
     def _segment_median_start(
@@ -321,19 +329,23 @@ class JointPayloadEstimator:
     # ------------------------------------------------------------------ online
     def _reset_online(self) -> None:
         prior_mean, prior_prec = self._prior(self.config.prior.mass_mean_kg)
-        self._info = prior_prec.copy()
-        self._vec = prior_prec @ prior_mean
         self._prior_prec = prior_prec
-        self._theta_online = prior_mean.copy()
-        self._n_online = 0
-        self._W_online = self._precision_diag(
+        self._start_online(prior_mean, np.diag(1.0 / np.diag(prior_prec)), 0)
+
+    def _start_online(self, theta: NDArray[np.float64], cov: NDArray[np.float64], n: int) -> None:
+        self._theta_online = theta.copy()
+        self._P_online = cov.copy()
+        self._n_online = n
+        self._noise_var_online = 1.0 / self._precision_diag(
             self.config.force_noise_n, self.config.torque_noise_nm
         )
+        self._A_online = design_matrices(np.zeros((1, 3)), self.with_bias)[0]
+        self._diag6 = np.diag_indices(6)
 
     def update(
         self, force_n: ArrayLike, torque_nm: ArrayLike, quat_wxyz: ArrayLike
     ) -> JointPayloadEstimator:
-        """Add one quasi-static sample (online use).
+        """Add one quasi-static sample (online use; ≈ 20 µs).
 
         Parameters
         ----------
@@ -342,28 +354,44 @@ class JointPayloadEstimator:
         quat_wxyz
             Sensor orientation in the world, unit quaternion (w, x, y, z) (4,).
 
-        The sample's Student-t weight is computed against the running estimate with the
-        configured noise levels; the caller selects quasi-static samples.
+        The update is the Kalman (covariance) form of the same Bayesian regression: with the
+        innovation ``r = y − A θ`` and its covariance ``S = A P Aᵀ + R``, the Student-t
+        weight ``w = (ν + 6)/(ν + Σ_k r_k²/S_kk)`` (the diagonal of S, to save a solve)
+        scales the noise R/w, then
+        ``K = P Aᵀ S_w⁻¹``, ``θ += K r``, ``P −= K A P``. The noise levels are the
+        configured ones; the caller selects quasi-static samples.
         """
-        y = np.concatenate(
-            [as_array(force_n, (3,), "force_n"), as_array(torque_nm, (3,), "torque_nm")]
-        )
-        q = as_array(quat_wxyz, (4,), "quat_wxyz")
-        g_s = self.config.gravity_mps2 * Rotation.from_quat(q, scalar_first=True).inv().apply(
-            WORLD_GRAVITY_DIRECTION
-        )
-        A = design_matrices(g_s[None, :], self.with_bias)[0]
-        W = self._W_online
+        y = np.empty(6)
+        y[:3] = force_n
+        y[3:] = torque_nm
+        q = np.asarray(quat_wxyz, dtype=float)
+        if q.shape != (4,) or not (np.isfinite(y).all() and np.isfinite(q).all()):
+            raise InvalidValueError(
+                f"update needs finite force (3,), torque (3,) and quaternion (4,), got "
+                f"{np.round(y, 6).tolist()} and {np.asarray(quat_wxyz).tolist()}"
+            )
+        g_s = gravity_in_sensor(q, self.config.gravity_mps2)
+        A = self._A_online
+        gx, gy, gz = g_s
+        A[0:3, 0] = g_s
+        A[3, 2], A[3, 3] = gz, -gy
+        A[4, 1], A[4, 3] = -gz, gx
+        A[5, 1], A[5, 2] = gy, -gx
+        P = self._P_online
+        PAt = P @ A.T
+        S = A @ PAt
+        r = y - A @ self._theta_online
+        R = self._noise_var_online
+        diag = self._diag6
+        w = 1.0
         if self._n_online > 0:
-            r = y - A @ self._theta_online
-            w = float(student_t_weights(np.array(r @ (W * r)), self.config.robust.student_t_dof, 6))
-        else:
-            w = 1.0
-        WA = (w * W)[:, None] * A
-        self._info += A.T @ WA
-        self._vec += WA.T @ y
+            d2 = float(np.sum(r * r / (R + S[diag])))
+            w = (self.config.robust.student_t_dof + 6.0) / (self.config.robust.student_t_dof + d2)
+        S[diag] += R / w
+        K = PAt @ np.linalg.inv(S)
+        self._theta_online = self._theta_online + K @ r
+        self._P_online = P - K @ PAt.T
         self._n_online += 1
-        self._theta_online = spd_solve(self._info, self._vec)
         self._online_dirty = True
         return self
 
@@ -375,10 +403,9 @@ class JointPayloadEstimator:
     def _finalise_online(self) -> None:
         if self._n_online == 0:
             raise NotFittedError("JointPayloadEstimator has no data: call fit() or update() first")
-        cov = spd_inverse(self._info)
         self._store(
             self._theta_online,
-            cov,
+            self._P_online,
             self._prior_prec,
             n_samples=self._n_online,
             n_used=self._n_online,

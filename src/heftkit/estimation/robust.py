@@ -16,6 +16,7 @@ __all__ = [
     "quasi_static_mask",
     "segments",
     "student_t_weights",
+    "sustained_disturbance_mask",
 ]
 
 
@@ -94,3 +95,24 @@ def lag1_autocorrelation(residuals: NDArray[np.float64], labels: NDArray[np.int6
     num = float(np.sum(r[1:][same] * r[:-1][same]))
     den = float(np.sum(r * r))
     return num / den if den > 0 else 0.0
+
+
+def sustained_disturbance_mask(
+    chi2: NDArray[np.float64], t_s: NDArray[np.float64], window_s: float, ratio: float, dim: int
+) -> NDArray[np.bool_]:
+    """Samples (n,) inside a window whose mean squared standardised residual is too large.
+
+    A disturbed object (the wobble after a kick, a slow push) gives residuals that are each
+    too small to reject alone but too large together. With ``chi2`` the squared
+    standardised residual of each sample (χ² with ``dim`` degrees of freedom when clean), a
+    centred window of ``window_s`` whose mean exceeds ``ratio × dim`` marks its samples.
+    """
+    n = chi2.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=bool)
+    dt = float(np.median(np.diff(t_s))) if n > 1 else 1.0
+    k = max(round(window_s / dt) if dt > 0 else 1, 1)
+    kernel = np.ones(k) / k
+    mean = np.convolve(np.minimum(chi2, 100.0 * dim), kernel, mode="same")
+    hot = mean > ratio * dim
+    return dilate_in_time(hot, t_s, 0.5 * window_s)

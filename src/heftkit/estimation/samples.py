@@ -12,10 +12,28 @@ from heftkit._validation import as_array
 from heftkit.errors import InvalidValueError, ShapeError
 from heftkit.spatial import QUATERNION_NORM_TOLERANCE
 
-__all__ = ["WORLD_GRAVITY_DIRECTION", "WrenchSamples"]
+__all__ = ["WORLD_GRAVITY_DIRECTION", "WrenchSamples", "gravity_in_sensor"]
 
 #: Unit direction of gravity in the world frame (world z points up).
 WORLD_GRAVITY_DIRECTION = np.array([0.0, 0.0, -1.0])
+
+
+def gravity_in_sensor(quat_wxyz: NDArray[np.float64], gravity_mps2: float) -> NDArray[np.float64]:
+    """Gravity in the sensor frame (3,), ``R_world_sensorᵀ (0, 0, −g)``, for one unit
+    quaternion (w, x, y, z) of the sensor in the world.
+
+    It is −g times the last row of the rotation matrix. Written out because the online
+    update's 50 µs budget cannot afford a scipy ``Rotation`` per sample (≈ 17–30 µs); the
+    tests check it against :class:`scipy.spatial.transform.Rotation`.
+    """
+    w, x, y, z = quat_wxyz
+    return np.array(
+        [
+            -gravity_mps2 * 2.0 * (x * z - w * y),
+            -gravity_mps2 * 2.0 * (y * z + w * x),
+            -gravity_mps2 * (1.0 - 2.0 * (x * x + y * y)),
+        ]
+    )
 
 
 @dataclass(frozen=True)
