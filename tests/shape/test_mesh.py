@@ -111,6 +111,18 @@ def test_explicit_bounds_and_frame_are_respected() -> None:
     assert np.max(gap) < 1e-9
 
 
+def test_the_suggested_box_grows_until_the_solid_is_closed() -> None:
+    model = TwoBalls()
+    model.bounds_m_ = np.array([[-0.3, -0.2, -0.05], [0.3, 0.2, 0.2]])  # cuts both balls
+    cut = extract_mesh(model, bounds_m=model.bounds_m_, config=MeshConfig(resolution=40))
+    assert cut.bounds[0, 2] == pytest.approx(-0.05) and not cut.is_watertight
+    closed = extract_mesh(model, config=MeshConfig(resolution=40))
+    assert closed.is_watertight
+    assert closed.bounds[0, 2] == pytest.approx(-0.1, abs=0.01)
+    never = extract_mesh(model, config=MeshConfig(resolution=40, max_grow=0))
+    assert np.allclose(never.bounds, cut.bounds)
+
+
 def test_no_zero_crossing_is_a_clear_error() -> None:
     model = TwoBalls()
     with pytest.raises(InsufficientDataError, match="no zero crossing"):

@@ -78,12 +78,30 @@ class MeshConfig:
     """Matplotlib colour map for σ (low → high); default ``"inferno"``."""
     sigma_color_max_m: float | None = None
     """σ mapped to the top of the colour map, m; None (default) = the largest vertex σ."""
+    max_grow: int = 3
+    """When the solid (μ < 0) touches a side of the model's suggested box (``bounds_m`` not
+    given), that side is moved out and the grid sampled again, at most this many times
+    (0 = never); default 3. Needed when the touches
+    cover only part of the object, so the estimate extends past the data box."""
+    grow_fraction: float = 0.5
+    """Each growth moves an offending side out by this fraction of the box's extent along
+    that axis; default 0.5. A model with ``in_domain`` caps the box at its domain ball's
+    bounding cube, and nodes outside the ball count as outside the solid."""
 
     def __post_init__(self) -> None:
-        for name, low in (("resolution", 4), ("coarse_step", 1), ("chunk_points", 1)):
+        for name, low in (
+            ("resolution", 4),
+            ("coarse_step", 1),
+            ("chunk_points", 1),
+            ("max_grow", 0),
+        ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
                 raise ConfigError(f"MeshConfig.{name} must be an integer >= {low}, got {value!r}")
+        if not (np.isfinite(self.grow_fraction) and self.grow_fraction > 0):
+            raise ConfigError(
+                f"MeshConfig.grow_fraction must be finite and > 0, got {self.grow_fraction!r}"
+            )
         if self.colormap not in colormaps:
             raise ConfigError(
                 f"MeshConfig.colormap: unknown matplotlib colour map {self.colormap!r}"
@@ -105,11 +123,15 @@ def grid_axes(bounds_m: NDArray[np.float64], resolution: int) -> list[NDArray[np
 def _predict_mean(
     model: ImplicitModel, points: NDArray[np.float64], chunk: int
 ) -> NDArray[np.float64]:
-    out = np.empty(len(points))
-    for start in range(0, len(points), chunk):
-        stop = min(start + chunk, len(points))
-        pred = model.predict(points[start:stop], return_var=False, return_grad=False)
-        out[start:stop] = np.asarray(pred.mean, dtype=float)
+    """μ at the points; points outside ``model.in_domain`` (if any) get +inf (outside)."""
+    out = np.full(len(points), np.inf)
+    inside_domain = getattr(model, "in_domain", None)
+    ok = np.ones(len(points), dtype=bool) if inside_domain is None else inside_domain(points)
+    idx = np.flatnonzero(ok)
+    for start in range(0, len(idx), chunk):
+        rows = idx[start : start + chunk]
+        pred = model.predict(points[rows], return_var=False, return_grad=False)
+        out[rows] = np.asarray(pred.mean, dtype=float)
     return out
 
 
@@ -155,6 +177,35 @@ def _sample_grid(
     return values
 
 
+def _domain_cube(model: ImplicitModel) -> NDArray[np.float64] | None:
+    """The bounding cube (2, 3) of the model's domain ball, if it exposes one."""
+    try:
+        center = np.asarray(model.center_m_, dtype=float)  # type: ignore[attr-defined]
+        radius = float(model.domain_radius_m_)  # type: ignore[attr-defined]
+    except AttributeError:
+        return None
+    return np.array([center - radius, center + radius])
+
+
+def _grow(
+    box: NDArray[np.float64],
+    values: NDArray[np.float64],
+    fraction: float,
+    cap: NDArray[np.float64] | None,
+) -> NDArray[np.float64] | None:
+    """The box with each side where μ < 0 moved out, or None if no side can or need move."""
+    new = box.copy()
+    extent = box[1] - box[0]
+    for axis in range(3):
+        for side, face in ((0, 0), (1, -1)):
+            if np.any(np.take(values, face, axis=axis) < 0):
+                step = fraction * extent[axis]
+                new[side, axis] += step if side else -step
+    if cap is not None:
+        new = np.array([np.maximum(new[0], cap[0]), np.minimum(new[1], cap[1])])
+    return None if np.allclose(new, box, rtol=0.0, atol=1e-12) else new
+
+
 def _colours(sigma: NDArray[np.float64], cfg: MeshConfig) -> NDArray[np.uint8]:
     top = cfg.sigma_color_max_m or float(np.max(sigma)) or 1.0
     rgba = colormaps[cfg.colormap](np.clip(sigma / top, 0.0, 1.0))
@@ -174,8 +225,9 @@ def extract_mesh(
         A fitted implicit model with ``predict(query_m (q, 3), return_var, return_grad)``
         returning ``.mean`` (q,) and ``.var`` (q,) (φ > 0 outside, < 0 inside).
     bounds_m
-        (2, 3) box [min, max] to mesh, m; None uses ``model.bounds_m_`` (the GPIS's
-        suggested meshing box).
+        (2, 3) box [min, max] to mesh, m, used as given; None starts from
+        ``model.bounds_m_`` (the GPIS's suggested meshing box) and grows it where the
+        estimated solid reaches its sides (see :attr:`MeshConfig.max_grow`).
     config
         Grid resolution and σ colouring (:class:`MeshConfig` defaults when None).
 
@@ -197,16 +249,29 @@ def extract_mesh(
     box = as_array(bounds_m if bounds_m is not None else model.bounds_m_, (2, 3), "bounds_m")  # type: ignore[attr-defined]
     if np.any(box[1] <= box[0]):
         raise InvalidValueError(f"bounds_m must have max > min on every axis, got {box.tolist()}")
-    axes = grid_axes(box, cfg.resolution)
-    values = _sample_grid(model, axes, cfg)
-    if not np.all(np.isfinite(values)):
-        raise InvalidValueError("the model returned non-finite mean values on the grid")
-    lo, hi = float(values.min()), float(values.max())
+    cap = _domain_cube(model)
+    max_grow = cfg.max_grow if bounds_m is None else 0
+    for attempt in range(max_grow + 1):
+        axes = grid_axes(box, cfg.resolution)
+        values = _sample_grid(model, axes, cfg)
+        if np.any(np.isnan(values) | (values == -np.inf)):
+            raise InvalidValueError("the model returned non-finite mean values on the grid")
+        grown = _grow(box, values, cfg.grow_fraction, cap)
+        if attempt == max_grow or grown is None:
+            break
+        box = grown
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        raise InsufficientDataError(
+            f"no grid node of bounds {box.tolist()} is in the model's domain"
+        )
+    lo, hi = float(finite.min()), float(values.max())
     if not (lo < 0.0 < hi):
         raise InsufficientDataError(
             f"the implicit surface has no zero crossing in bounds {box.round(4).tolist()} "
             f"(mean ranges over [{lo:.4g}, {hi:.4g}] m); nothing to mesh"
         )
+    values[~np.isfinite(values)] = max(float(finite.max()), 0.0) + 1.0  # outside the domain
     spacing = tuple(float(ax[1] - ax[0]) for ax in axes)
     verts, faces, _, _ = marching_cubes(
         values, level=0.0, spacing=spacing, gradient_direction="descent"

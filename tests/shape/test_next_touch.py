@@ -1,0 +1,108 @@
+"""Next touch: on the estimated surface, where σ is largest, spread by fantasised touches."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from heftkit.errors import ConfigError
+from heftkit.shape import GPIS, GPISConfig
+from heftkit.shape.mesh import MeshConfig, extract_mesh
+from heftkit.shape.next_touch import NextTouchConfig, next_touches
+from heftkit.sim.objects import get_object
+from heftkit.sim.probe import ProbeConfig, probe_object
+
+
+@pytest.fixture(scope="module")
+def half_probed_sphere():  # type: ignore[no-untyped-def]
+    """A sphere touched only on its upper half (z above the centre)."""
+    obj = get_object("sphere")
+    probe = probe_object(obj, ProbeConfig(n_contacts=200, n_free_rays=0), seed=1)
+    upper = probe.contacts_m[:, 2] > 0.3
+    contacts, normals = probe.contacts_m[upper][:25], probe.normals[upper][:25]
+    gp = GPIS(GPISConfig()).fit(contacts, normals)
+    surface = extract_mesh(gp, None, MeshConfig(resolution=32, with_sigma=False))
+    return obj, gp, surface, contacts
+
+
+def test_touches_go_to_the_unexplored_side(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    _, gp, surface, contacts = half_probed_sphere
+    touches = next_touches(gp, surface, NextTouchConfig(count=4))
+    assert [t.rank for t in touches] == [0, 1, 2, 3]
+    for t in touches:
+        assert t.point_m[2] < 0.25  # below the centre: the lower half was never touched
+        gap = np.min(np.linalg.norm(contacts - t.point_m, axis=1))
+        assert gap > 0.1
+        assert np.linalg.norm(t.normal) == pytest.approx(1.0)
+        assert np.allclose(t.approach, -t.normal)
+        assert np.allclose(t.start_m, t.point_m + 0.05 * t.normal)
+        assert t.sigma_m <= t.sigma_prior_m + 1e-12
+    best = touches[0]
+    pred = gp.predict(surface.vertices, return_var=True)
+    assert best.sigma_m == pytest.approx(np.sqrt(np.max(pred.var)), rel=0.05)
+    # Scores never increase down the ranking.
+    scores = [t.sigma_m for t in touches]
+    assert scores == sorted(scores, reverse=True)
+
+
+def test_normals_point_out_of_the_estimated_solid(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    _, gp, surface, _ = half_probed_sphere
+    for t in next_touches(gp, surface, NextTouchConfig(count=3)):
+        outside = gp.predict(t.point_m[None] + 0.02 * t.normal, return_var=False).mean[0]
+        inside = gp.predict(t.point_m[None] - 0.02 * t.normal, return_var=False).mean[0]
+        assert outside > 0 > inside
+
+
+def test_fantasised_touches_spread_the_batch(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    _, gp, surface, _ = half_probed_sphere
+    touches = next_touches(gp, surface, NextTouchConfig(count=4))
+    picks = np.array([t.point_m for t in touches])
+    greedy_gap = min(np.linalg.norm(picks[i] - picks[j]) for i in range(4) for j in range(i + 1, 4))
+    # The naive top-4 by σ² cluster around the single most uncertain spot.
+    var = gp.predict(surface.vertices, return_var=True).var
+    naive = surface.vertices[np.argsort(var)[-4:]]
+    naive_gap = min(np.linalg.norm(naive[i] - naive[j]) for i in range(4) for j in range(i + 1, 4))
+    assert greedy_gap > 0.1 > naive_gap * 2
+
+
+def test_the_model_is_left_unchanged(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    _, gp, surface, _ = half_probed_sphere
+    q = surface.vertices[:50]
+    before = gp.predict(q, return_var=True)
+    n_train = gp.n_train_
+    next_touches(gp, surface, NextTouchConfig(count=3))
+    after = gp.predict(q, return_var=True)
+    assert gp.n_train_ == n_train
+    assert np.array_equal(before.var, after.var) and np.array_equal(before.mean, after.mean)
+
+
+def _touch_sphere(starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Touch the true sphere (centre (0, 0, 0.25), r 0.25) from each start, aiming at its centre."""
+    centre = np.array([0.0, 0.0, 0.25])
+    d = starts - centre
+    normals = d / np.linalg.norm(d, axis=1, keepdims=True)
+    return centre + 0.25 * normals, normals
+
+
+def test_following_the_suggestions_beats_touching_explored_places(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    obj, gp, surface, contacts = half_probed_sphere
+    touches = next_touches(gp, surface, NextTouchConfig(count=3))
+    suggested = _touch_sphere(np.array([t.start_m for t in touches]))
+    var = gp.predict(surface.vertices, return_var=True).var
+    explored = _touch_sphere(surface.vertices[np.argsort(var)[:3]])
+    truth_points = obj.mesh.sample(2000, seed=0)
+
+    def mean_sigma(extra: tuple[np.ndarray, np.ndarray]) -> float:
+        fit = GPIS(GPISConfig()).fit(
+            np.vstack([contacts, extra[0]]), np.vstack([gp.normals_, extra[1]])
+        )
+        return float(np.sqrt(fit.predict(truth_points, return_var=True).var).mean())
+
+    assert mean_sigma(suggested) < 0.95 * mean_sigma(explored)
+
+
+def test_config_validation() -> None:
+    with pytest.raises(ConfigError, match="count"):
+        NextTouchConfig(count=0)
+    with pytest.raises(ConfigError, match="standoff_m"):
+        NextTouchConfig(standoff_m=-0.1)
