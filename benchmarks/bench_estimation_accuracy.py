@@ -45,7 +45,9 @@ def run(n_logs: int, seed: int) -> list[dict[str, object]]:
     for i in range(n_logs):
         truth = random_payload(rng)
         kicked = i % 2 == 1
-        schedule = PoseSchedule(n_poses=int(rng.integers(4, 9)), tilt_deg=float(rng.uniform(25, 45)))
+        schedule = PoseSchedule(
+            n_poses=int(rng.integers(4, 9)), tilt_deg=float(rng.uniform(25, 45))
+        )
         noise = SensorNoise(spike_rate=0.002, nan_rate=0.002)
         kicks = KickConfig(n_kicks=int(rng.integers(1, 4)) if kicked else 0)
         log = simulate_log(truth, schedule, noise, kicks, seed=rng)
@@ -89,19 +91,34 @@ def summarise(rows: list[dict[str, object]]) -> list[list[str]]:
             m = np.array([r[name]["mass_pct"] for r in part])  # type: ignore[index]
             c = np.array([r[name]["com_mm"] for r in part])  # type: ignore[index]
             cal = np.mean([r[name]["inside_3sigma"] for r in part])  # type: ignore[index]
-            table.append([
-                subset, name, str(len(part)),
-                f"{np.median(m):.4f}", f"{m.max():.4f}",
-                f"{np.median(c):.3f}", f"{c.max():.3f}",
-                f"{100 * cal:.0f} %",
-                f"{crb_m:.4f}", f"{crb_c:.3f}",
-            ])
+            table.append(
+                [
+                    subset,
+                    name,
+                    str(len(part)),
+                    f"{np.median(m):.4f}",
+                    f"{m.max():.4f}",
+                    f"{np.median(c):.3f}",
+                    f"{c.max():.3f}",
+                    f"{100 * cal:.0f} %",
+                    f"{crb_m:.4f}",
+                    f"{crb_c:.3f}",
+                ]
+            )
     return table
 
 
 HEADER = [
-    "logs", "estimator", "n", "mass err median %", "mass err worst %",
-    "COM err median mm", "COM err worst mm", "inside 3σ", "CRB mass % (median)", "CRB COM mm (median)",
+    "logs",
+    "estimator",
+    "n",
+    "mass err median %",
+    "mass err worst %",
+    "COM err median mm",
+    "COM err worst mm",
+    "inside 3σ",
+    "CRB mass % (median)",
+    "CRB COM mm (median)",
 ]
 
 

@@ -58,7 +58,13 @@ def main() -> int:
     )
     # 4 poses: 4 × 3 s dwell + 3 × 2.67 s moves at 100 Hz = 2,000 samples.
     schedule = PoseSchedule(n_poses=4, dwell_s=3.0, move_s=8.0 / 3.0)
-    log = simulate_log(truth, schedule, SensorNoise(spike_rate=0.002, nan_rate=0.002), KickConfig(n_kicks=1), seed=1)
+    log = simulate_log(
+        truth,
+        schedule,
+        SensorNoise(spike_rate=0.002, nan_rate=0.002),
+        KickConfig(n_kicks=1),
+        seed=1,
+    )
     n = len(log.samples)
 
     est = JointPayloadEstimator()
@@ -89,14 +95,28 @@ def main() -> int:
     res = {}
 
     def lib() -> None:
-        res["x"] = least_squares(lambda th: A_w @ th - y_w, np.zeros(10), jac=lambda th: A_w, loss="soft_l1", f_scale=3.0).x
+        res["x"] = least_squares(
+            lambda th: A_w @ th - y_w, np.zeros(10), jac=lambda th: A_w, loss="soft_l1", f_scale=3.0
+        ).x
 
     t_lib = median_time(lib, max(args.repeats // 3, 3))
     lib_err = 1000 * float(np.linalg.norm(res["x"][1:4] / res["x"][0] - truth.com_m))
 
     rows = [
-        ["batch fit (full pipeline)", f"{n}", f"{1000 * t_batch:.1f} ms", "≤ 50 ms", f"{batch_err:.3f}"],
-        ["scipy least_squares soft_l1 (same model)", f"{len(v)}", f"{1000 * t_lib:.1f} ms", "—", f"{lib_err:.3f}"],
+        [
+            "batch fit (full pipeline)",
+            f"{n}",
+            f"{1000 * t_batch:.1f} ms",
+            "≤ 50 ms",
+            f"{batch_err:.3f}",
+        ],
+        [
+            "scipy least_squares soft_l1 (same model)",
+            f"{len(v)}",
+            f"{1000 * t_lib:.1f} ms",
+            "—",
+            f"{lib_err:.3f}",
+        ],
         ["online update (per sample)", "1", f"{1e6 * t_online:.1f} µs", "≤ 50 µs", "—"],
     ]
     table = Table(title="Payload estimator speed")

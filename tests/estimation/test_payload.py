@@ -155,6 +155,6 @@ def test_used_mask_matches_counts_and_avoids_kicks(payload) -> None:
     est = JointPayloadEstimator().fit(log.samples)
     assert int(est.used_mask_.sum()) == est.result().n_used
     assert not np.any(est.used_mask_ & ~log.samples.valid_mask)
-    for t0, t1 in log.truth.kick_intervals_s:
+    for t0, _t1 in log.truth.kick_intervals_s:
         pulse = (log.samples.t_s >= t0) & (log.samples.t_s <= t0 + 0.2)
         assert not np.any(est.used_mask_ & pulse)

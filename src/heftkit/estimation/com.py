@@ -109,7 +109,9 @@ class HeteroscedasticCOMEstimator:
             w = (cfg.student_t_dof + 2.0) / (cfg.student_t_dof + d2)
             # Discounted Gamma posterior of the scale: recent disagreement inflates it.
             self._alpha = cfg.scale_discount * self._alpha + 1.0  # two in-plane dimensions
-            self._beta = cfg.scale_discount * self._beta + 0.5 * float(e @ e) / cfg.sigma_perp_m**2
+            # The residual over its full predictive variance, in units of the current scale,
+            # so a mean that is merely uncertain (just after a rotation) does not count as noise.
+            self._beta = cfg.scale_discount * self._beta + 0.5 * d2 * 2.0 * scale / 2.0
         self._info_perp += w * P_perp / cfg.sigma_perp_m**2
         self._vec_perp += w * P_perp @ mu_m / cfg.sigma_perp_m**2
         self._info_par += w * P_par / cfg.sigma_par_m**2
