@@ -13,6 +13,8 @@ mass and COM follow from θ by c = h/m, whose covariance is propagated to first 
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy import linalg
@@ -106,12 +108,14 @@ def information(
 
 
 def com_from_params(
-    theta: NDArray[np.float64], cov: NDArray[np.float64]
+    theta_in: NDArray[np.floating[Any]], cov_in: NDArray[np.floating[Any]]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """COM c = h/m (3,) and its first-order covariance (3, 3) from θ and Cov(θ).
 
     The Jacobian of c with respect to (m, h) is ``[−h/m², I/m]``.
     """
+    theta = np.asarray(theta_in, dtype=np.float64)
+    cov = np.asarray(cov_in, dtype=np.float64)
     m = float(theta[0])
     h = theta[1:4]
     J = np.zeros((3, theta.shape[0]))

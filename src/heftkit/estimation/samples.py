@@ -94,12 +94,13 @@ class WrenchSamples:
     @property
     def valid_mask(self) -> NDArray[np.bool_]:
         """Rows whose every field is finite (n,)."""
-        return (
+        mask: NDArray[np.bool_] = (
             np.isfinite(self.t_s)
             & np.all(np.isfinite(self.force_n), axis=1)
             & np.all(np.isfinite(self.torque_nm), axis=1)
             & np.all(np.isfinite(self.quat_world_sensor_wxyz), axis=1)
         )
+        return mask
 
     def sorted_by_time(self) -> WrenchSamples:
         """The samples in time order (stable; rows with NaN time go last)."""

@@ -320,7 +320,7 @@ def simulate_log(
     tau_ += payload.torque_bias_nm + rng.normal(scale=noise.torque_std_nm, size=(n, 3))
     y = np.hstack([f, tau_])
     if noise.spike_rate > 0:
-        hit = rng.uniform(size=n) < noise.spike_rate
+        hit = np.asarray(rng.uniform(size=n) < noise.spike_rate, dtype=bool)
         ch = rng.integers(6, size=int(hit.sum()))
         y[np.flatnonzero(hit), ch] += (
             rng.choice([-1.0, 1.0], size=ch.shape)
@@ -329,10 +329,10 @@ def simulate_log(
         )
         static_mask &= ~hit
     if noise.nan_rate > 0:
-        drop = rng.uniform(size=n) < noise.nan_rate
+        drop = np.asarray(rng.uniform(size=n) < noise.nan_rate, dtype=bool)
         y[drop] = np.nan
         static_mask &= ~drop
     quat = rot.as_quat(scalar_first=True)
-    samples = WrenchSamples(t, y[:, :3], y[:, 3:], quat)
+    samples = WrenchSamples(np.asarray(t, dtype=np.float64), y[:, :3], y[:, 3:], quat)
     truth = LogTruth(payload, gravity_mps2, static_mask, tuple(intervals), noise)
     return SimulatedLog(samples, truth)
