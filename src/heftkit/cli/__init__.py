@@ -21,6 +21,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "estimate",
     "next_pose",
     "simulate_log",
+    "shape",
+    "next_touch",
 )
 
 

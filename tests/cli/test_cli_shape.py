@@ -1,0 +1,180 @@
+"""``heftkit shape`` and ``heftkit next-touch``: the CLI contract end to end."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from heftkit.cli import main
+from heftkit.io.contacts import read_contacts
+from heftkit.shape.metrics import chamfer_distance
+from heftkit.sim.objects import get_object
+from heftkit.sim.probe import ProbeConfig, probe_object, write_probe_set
+
+GOOD_ROWS = [
+    "0.1,0,0,1,0,0,contact",
+    "-0.1,0,0,-1,0,0,contact",
+    "0,0.1,0,0,1,0,contact",
+    "0,-0.1,0,0,-1,0,contact",
+    "0,0,0.1,0,0,1,contact",
+    "0,0,-0.1,0,0,-1,contact",
+]
+
+
+def _csv(tmp_path: Path, *rows: str, header: str = "x,y,z,nx,ny,nz,kind") -> Path:
+    path = tmp_path / "CONTACTS.csv"
+    path.write_text("\n".join([header, *rows]) + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def probed_box(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, trimesh.Trimesh]:
+    """A simulated probe set of the box (40 contacts, 10 free rays) with its true mesh."""
+    tmp = tmp_path_factory.mktemp("probe")
+    obj = get_object("box")
+    cfg = ProbeConfig(n_contacts=40, n_free_rays=10)
+    result = probe_object(obj, cfg, seed=0)
+    csv_path = tmp / "CONTACTS.csv"
+    write_probe_set(result, csv_path, tmp / "TRUTH.json", obj=obj, seed=0, config=cfg)
+    return csv_path, obj.mesh
+
+
+@pytest.mark.parametrize("suffix", [".ply", ".obj", ".glb"])
+def test_shape_round_trips_a_simulated_probe_set(
+    tmp_path: Path, probed_box: tuple[Path, trimesh.Trimesh], suffix: str
+) -> None:
+    csv_path, truth = probed_box
+    out, summary_path = tmp_path / f"MESH{suffix}", tmp_path / "SUMMARY.json"
+    code = main(
+        [
+            "shape",
+            str(csv_path),
+            "--out",
+            str(out),
+            "--resolution",
+            "48",
+            "--json",
+            str(summary_path),
+        ]
+    )
+    assert code == 0
+    mesh = trimesh.load(out, force="mesh")
+    diag = float(np.linalg.norm(truth.extents))
+    assert chamfer_distance(truth, mesh, n_samples=4000) < 0.02 * diag  # the 40-contact target
+    summary = json.loads(summary_path.read_text())
+    data = read_contacts(csv_path)
+    assert summary["n_contacts"] == data.n_contacts == 40
+    assert summary["n_free"] == data.n_free == 40
+    assert summary["n_train"] >= 3 * 40
+    assert summary["R_m"] > 0 and summary["resolution"] == 48
+    assert np.shape(summary["bounds_m"]) == (2, 3)
+    assert 0 < summary["mean_surface_sigma_m"] <= summary["max_surface_sigma_m"]
+    assert summary["n_faces"] == len(mesh.faces)
+
+
+def test_shape_without_json_writes_only_the_mesh(
+    tmp_path: Path, probed_box: tuple[Path, trimesh.Trimesh]
+) -> None:
+    csv_path, _ = probed_box
+    out = tmp_path / "m.ply"
+    assert main(["shape", str(csv_path), "--out", str(out), "--resolution", "24"]) == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["m.ply"]
+
+
+def test_next_touch_writes_ranked_touches(
+    tmp_path: Path, probed_box: tuple[Path, trimesh.Trimesh]
+) -> None:
+    csv_path, _ = probed_box
+    out = tmp_path / "NEXT.json"
+    assert main(["next-touch", str(csv_path), "--count", "3", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    touches = doc["touches"]
+    assert [t["rank"] for t in touches] == [0, 1, 2]
+    for t in touches:
+        assert np.allclose(t["approach"], -np.asarray(t["normal"]))
+        assert np.linalg.norm(t["normal"]) == pytest.approx(1.0)
+    sigmas = [t["sigma_m"] for t in touches]
+    assert sigmas == sorted(sigmas, reverse=True)
+
+
+def test_next_touch_prints_json_to_stdout(
+    capsys: pytest.CaptureFixture[str], probed_box: tuple[Path, trimesh.Trimesh]
+) -> None:
+    csv_path, _ = probed_box
+    assert main(["next-touch", str(csv_path), "--count", "2", "--resolution", "24"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["touches"]) == 2 and doc["n_contacts"] == 40
+
+
+BAD_INPUTS = [
+    ("missing column", ["1,0,0,1,0,contact"] * 4, "x,y,z,nx,ny,kind", "missing column"),
+    ("unknown kind", [*GOOD_ROWS, "1,1,1,,,,air"], None, "unknown kind 'air'"),
+    ("non-unit normal", [*GOOD_ROWS[:5], "0,0,-0.1,0,0,-2,contact"], None, "line 7.*unit"),
+    ("missing normal", [*GOOD_ROWS[:5], "0,0,-0.1,,,,contact"], None, "line 7.*normal"),
+    ("too few contacts", [*GOOD_ROWS[:3], "1,1,1,,,,free"], None, "3 contact row"),
+    ("NaN", [*GOOD_ROWS[:5], "nan,0,-0.1,0,0,-1,contact"], None, "line 7.*'x'"),
+]
+
+
+@pytest.mark.parametrize(
+    ("label", "rows", "header", "match"), BAD_INPUTS, ids=[b[0] for b in BAD_INPUTS]
+)
+@pytest.mark.parametrize("command", ["shape", "next-touch"])
+def test_bad_input_exits_2_with_one_line(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    command: str,
+    label: str,
+    rows: list[str],
+    header: str | None,
+    match: str,
+) -> None:
+    path = _csv(tmp_path, *rows, **({"header": header} if header else {}))
+    args = [command, str(path)] + (["--out", str(tmp_path / "m.ply")] if command == "shape" else [])
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("heftkit: error:")
+    assert re.search(match, err), err
+    assert not (tmp_path / "m.ply").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--out", "{tmp}/m.stl"], "unknown mesh format '.stl'"),
+        (["--out", "{tmp}/m.ply", "--resolution", "2"], "--resolution must be between"),
+        (["--out", "{tmp}/m.ply", "--resolution", "abc"], "invalid int value"),
+        ([], "--out"),
+    ],
+)
+def test_bad_arguments_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], match: str
+) -> None:
+    path = _csv(tmp_path, *GOOD_ROWS)
+    with pytest.raises(SystemExit) as exc:
+        main(["shape", str(path), *[a.format(tmp=tmp_path) for a in args]])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and match in err
+
+
+def test_missing_file_and_bad_count_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["shape", str(tmp_path / "nope.csv"), "--out", str(tmp_path / "m.ply")])
+    assert exc.value.code == 2
+    assert "nope.csv" in capsys.readouterr().err
+    path = _csv(tmp_path, *GOOD_ROWS)
+    with pytest.raises(SystemExit) as exc:
+        main(["next-touch", str(path), "--count", "0"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--count must be >= 1" in err
