@@ -158,3 +158,26 @@ def test_used_mask_matches_counts_and_avoids_kicks(payload) -> None:
     for t0, _t1 in log.truth.kick_intervals_s:
         pulse = (log.samples.t_s >= t0) & (log.samples.t_s <= t0 + 0.2)
         assert not np.any(est.used_mask_ & pulse)
+
+
+def test_encoder_jitter_at_1khz_does_not_hide_the_dwells(payload) -> None:
+    """Orientation noise of 20 µrad per sample at 1 kHz reads as 0.02 rad/s sample to sample;
+    the windowed rate still finds the dwells."""
+    from scipy.spatial.transform import Rotation
+
+    log = simulate_log(
+        payload,
+        PoseSchedule(n_poses=4, rate_hz=1000.0, dwell_s=1.0, move_s=1.0),
+        SensorNoise(),
+        seed=3,
+    )
+    s = log.samples
+    rng = np.random.default_rng(0)
+    jitter = Rotation.from_rotvec(rng.normal(scale=20e-6, size=(len(s), 3)))
+    q = (Rotation.from_quat(s.quat_world_sensor_wxyz, scalar_first=True) * jitter).as_quat(
+        scalar_first=True
+    )
+    noisy = WrenchSamples(s.t_s, s.force_n, s.torque_nm, q)
+    est = JointPayloadEstimator().fit(noisy).result()
+    assert est.n_used > 0.5 * int(log.truth.static_mask.sum())
+    assert np.linalg.norm(est.com_m - payload.com_m) < 0.002

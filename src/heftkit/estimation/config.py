@@ -60,10 +60,12 @@ class QuasiStaticConfig:
     """A sample is static when the wrist's angular rate stays below this, rad/s."""
     settle_s: float = 0.15
     """The angular rate must stay below the threshold this long before and after, s."""
+    rate_window_s: float = 0.1
+    """The angular rate is measured over this window, so encoder jitter averages out, s."""
 
     def __post_init__(self) -> None:
         _positive(self, "max_angular_rate_rad_s")
-        _positive(self, "settle_s", allow_zero=True)
+        _positive(self, "settle_s", "rate_window_s", allow_zero=True)
 
 
 @dataclass(frozen=True)

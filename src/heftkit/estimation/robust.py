@@ -20,23 +20,33 @@ __all__ = [
 ]
 
 
-def angular_rate(t_s: NDArray[np.float64], quat_wxyz: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Angular rate (n,) of the sensor, rad/s, from consecutive quaternions (w, x, y, z).
+def angular_rate(
+    t_s: NDArray[np.float64], quat_wxyz: NDArray[np.float64], window_s: float = 0.0
+) -> NDArray[np.float64]:
+    """Angular rate (n,) of the sensor, rad/s, from quaternions (w, x, y, z) sorted by time.
 
-    The rate of a sample is the larger of those of the intervals before and after it.
+    With ``window_s > 0`` the rate at a sample is the rotation angle between the
+    orientations ``window_s`` apart around it, over that time: encoder noise then averages
+    out instead of dividing by one sample period (at 1 kHz, 10 µrad of jitter alone reads
+    as 0.01 rad/s). With ``window_s = 0`` consecutive samples are used.
     """
     n = t_s.shape[0]
     if n < 2:
         return np.zeros(n)
     rot = Rotation.from_quat(quat_wxyz, scalar_first=True)
-    step = (rot[:-1].inv() * rot[1:]).magnitude()
-    dt = np.diff(t_s)
+    half = 0.5 * window_s
+    lo = np.searchsorted(t_s, t_s - half, side="left")
+    hi = np.searchsorted(t_s, t_s + half, side="right") - 1
+    lo = np.minimum(lo, np.arange(n))
+    hi = np.maximum(hi, np.arange(n))
+    # At least one neighbour on each side where one exists.
+    lo = np.where(lo == np.arange(n), np.maximum(lo - 1, 0), lo)
+    hi = np.where(hi == np.arange(n), np.minimum(hi + 1, n - 1), hi)
+    angle = (rot[lo].inv() * rot[hi]).magnitude()
+    dt = t_s[hi] - t_s[lo]
     with np.errstate(divide="ignore", invalid="ignore"):
-        rate = np.where(dt > 0, step / np.where(dt > 0, dt, 1.0), np.where(step > 0, np.inf, 0.0))
-    out = np.empty(n)
-    out[0], out[-1] = rate[0], rate[-1]
-    out[1:-1] = np.maximum(rate[:-1], rate[1:])
-    return np.asarray(out)
+        rate = np.where(dt > 0, angle / np.where(dt > 0, dt, 1.0), np.where(angle > 0, np.inf, 0.0))
+    return np.asarray(rate)
 
 
 def dilate_in_time(
@@ -62,7 +72,7 @@ def quasi_static_mask(
     While the wrist rotates the payload's inertia adds forces the static model does not
     have; those samples are left out.
     """
-    moving = angular_rate(t_s, quat_wxyz) > config.max_angular_rate_rad_s
+    moving = angular_rate(t_s, quat_wxyz, config.rate_window_s) > config.max_angular_rate_rad_s
     if config.settle_s > 0 and t_s.shape[0] > 1:
         moving = dilate_in_time(moving, t_s, config.settle_s)
     return np.asarray(~moving)
