@@ -57,7 +57,7 @@ class _Prediction(Protocol):
 class ImplicitModel(Protocol):
     """Anything with a GPIS-like ``predict`` (e.g. :class:`heftkit.shape.GPIS`)."""
 
-    def predict(self, query_m: Any, return_var: bool = ..., return_grad: bool = ...) -> Any:
+    def predict(self, query_m: Any, *, return_var: bool = ..., return_grad: bool = ...) -> Any:
         """Posterior of φ at points (q, 3): ``.mean`` (q,) and, if asked, ``.var`` (q,)."""
         ...
 
@@ -180,7 +180,7 @@ def _sample_grid(
 def _domain_cube(model: ImplicitModel) -> NDArray[np.float64] | None:
     """The bounding cube (2, 3) of the model's domain ball, if it exposes one."""
     try:
-        center = np.asarray(model.center_m_, dtype=float)  # type: ignore[attr-defined]
+        center: NDArray[np.float64] = np.asarray(model.center_m_, dtype=np.float64)  # type: ignore[attr-defined]
         radius = float(model.domain_radius_m_)  # type: ignore[attr-defined]
     except AttributeError:
         return None
@@ -273,7 +273,7 @@ def extract_mesh(
         )
     values[~np.isfinite(values)] = max(float(finite.max()), 0.0) + 1.0  # outside the domain
     spacing = tuple(float(ax[1] - ax[0]) for ax in axes)
-    verts, faces, _, _ = marching_cubes(
+    verts, faces, _, _ = marching_cubes(  # type: ignore[no-untyped-call]
         values, level=0.0, spacing=spacing, gradient_direction="descent"
     )
     # With gradient_direction="descent" skimage winds the triangles towards increasing φ,
@@ -285,7 +285,7 @@ def extract_mesh(
             raise InvalidValueError("the model returned no variance although return_var=True")
         sigma = np.sqrt(np.maximum(np.asarray(pred.var, dtype=float), 0.0))
         mesh.vertex_attributes["sigma"] = sigma
-        mesh.visual.vertex_colors = _colours(sigma, cfg)
+        mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=_colours(sigma, cfg))
     return mesh
 
 

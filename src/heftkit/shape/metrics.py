@@ -81,7 +81,7 @@ class SurfaceQuery:
         _, idx = self._tree.query(points_m, k=k)
         cand = self._faces[np.asarray(idx).reshape(len(points_m), k)]
         rep = np.repeat(points_m, k, axis=0)
-        closest = trimesh.triangles.closest_point(self._triangles[cand.ravel()], rep)
+        closest = trimesh.triangles.closest_point(self._triangles[cand.ravel()], rep)  # type: ignore[no-untyped-call]
         dist = np.linalg.norm(closest - rep, axis=1).reshape(-1, k)
         best = np.argmin(dist, axis=1)
         rows = np.arange(len(points_m))

@@ -34,7 +34,7 @@ __all__ = ["NextTouchConfig", "TouchCandidate", "UpdatableModel", "next_touches"
 class UpdatableModel(Protocol):
     """A GPIS-like model: ``predict`` (mean, var, grad) and ``add_contacts``."""
 
-    def predict(self, query_m: Any, return_var: bool = ..., return_grad: bool = ...) -> Any:
+    def predict(self, query_m: Any, *, return_var: bool = ..., return_grad: bool = ...) -> Any:
         """Posterior at points (q, 3): ``.mean`` (q,), ``.var`` (q,), ``.grad`` (q, 3)."""
         ...
 

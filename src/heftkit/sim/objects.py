@@ -54,15 +54,17 @@ class BoxPart:
 
     def mesh(self) -> trimesh.Trimesh:
         """The box surface as a watertight triangle mesh."""
-        return trimesh.creation.box(
-            extents=self.extents_m,
-            transform=trimesh.transformations.translation_matrix(self.center_m),
-        )
+        mesh: trimesh.Trimesh = trimesh.creation.box(extents=self.extents_m)
+        mesh.apply_translation(self.center_m)
+        return mesh
 
     def contains(self, points_m: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Mask (n,) of the points (n, 3) inside or on the box."""
         half = 0.5 * np.asarray(self.extents_m)
-        return np.all(np.abs(points_m - np.asarray(self.center_m)) <= half, axis=1)
+        mask: NDArray[np.bool_] = np.all(
+            np.abs(points_m - np.asarray(self.center_m)) <= half, axis=1
+        )
+        return mask
 
 
 @dataclass(frozen=True)
@@ -78,9 +80,10 @@ class CylinderPart:
 
     def mesh(self) -> trimesh.Trimesh:
         """The cylinder surface as a watertight triangle mesh."""
-        return trimesh.creation.cylinder(
+        mesh: trimesh.Trimesh = trimesh.creation.cylinder(
             radius=self.radius_m, segment=[self.start_m, self.end_m], sections=CYLINDER_SECTIONS
         )
+        return mesh
 
     def contains(self, points_m: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Mask (n,) of the points (n, 3) inside or on the cylinder."""
@@ -91,7 +94,8 @@ class CylinderPart:
         rel = points_m - a
         t = rel @ axis
         radial = np.linalg.norm(rel - np.outer(t, axis), axis=1)
-        return (t >= 0.0) & (t <= length) & (radial <= self.radius_m)
+        mask: NDArray[np.bool_] = (t >= 0.0) & (t <= length) & (radial <= self.radius_m)
+        return mask
 
 
 @dataclass(frozen=True)
@@ -105,13 +109,18 @@ class SpherePart:
 
     def mesh(self) -> trimesh.Trimesh:
         """The sphere surface as a watertight icosphere mesh."""
-        sphere = trimesh.creation.icosphere(subdivisions=SPHERE_SUBDIVISIONS, radius=self.radius_m)
+        sphere: trimesh.Trimesh = trimesh.creation.icosphere(
+            subdivisions=SPHERE_SUBDIVISIONS, radius=self.radius_m
+        )
         sphere.apply_translation(self.center_m)
         return sphere
 
     def contains(self, points_m: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Mask (n,) of the points (n, 3) inside or on the sphere."""
-        return np.linalg.norm(points_m - np.asarray(self.center_m), axis=1) <= self.radius_m
+        mask: NDArray[np.bool_] = (
+            np.linalg.norm(points_m - np.asarray(self.center_m), axis=1) <= self.radius_m
+        )
+        return mask
 
 
 Part = BoxPart | CylinderPart | SpherePart
