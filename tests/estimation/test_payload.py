@@ -142,6 +142,8 @@ def test_unfitted_and_empty_inputs_raise() -> None:
     est = JointPayloadEstimator()
     with pytest.raises(NotFittedError):
         est.result()
+    with pytest.raises(NotFittedError, match="theta_"):
+        _ = est.theta_
     nan = np.full((5, 3), np.nan)
     samples = WrenchSamples(np.arange(5.0), nan, nan, np.tile([1.0, 0, 0, 0], (5, 1)))
     with pytest.raises(InsufficientDataError, match="none of the 5 samples"):

@@ -99,6 +99,14 @@ class JointPayloadEstimator:
         self.parameter_names_ = parameter_names(self.with_bias)
         self._reset_online()
 
+    def __getattr__(self, name: str) -> object:
+        # Only reached when the attribute does not exist: a fitted one before fitting.
+        if name.endswith("_") and not name.startswith("_"):
+            raise NotFittedError(
+                f"{type(self).__name__}.{name} is not available: call fit() or update() first"
+            )
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
     # ------------------------------------------------------------------ priors
     def _prior(self, mass_scale_kg: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Prior mean θ0 (p,) and precision Λ0⁻¹ (p, p); the mass×COM prior scales with
