@@ -20,6 +20,7 @@ __all__ = ["main"]
 COMMAND_MODULES: tuple[str, ...] = (
     "estimate",
     "next_pose",
+    "plan",
     "simulate_log",
     "shape",
     "next_touch",

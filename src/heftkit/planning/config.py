@@ -75,12 +75,14 @@ def _unit_interval(obj: object, name: str, *, open_low: bool = False) -> None:
 class HeuristicConfig:
     """Constants (C1, C2) of the paper's three heuristics (Section V A–C), each positive."""
 
-    shape_c1: float = 2500.0
+    shape_c1: float = 40000.0
     """C1 of ``h_shape`` on the squared GPIS mean ``μ(x)²``, 1/m² (μ read as a signed distance
-    near the surface). Default 2500: ``μ = 1 cm`` scores e^{-0.25} ≈ 0.78."""
-    shape_c2: float = 2500.0
+    near the surface). Default 40 000: ``μ = 5 mm`` scores e^{-1}."""
+    shape_c2: float = 110000.0
     """C2 of ``h_shape`` on the GPIS predictive variance ``σ(x)²`` in the GPIS's units
-    (m² for a distance-like implicit function). Default 2500: ``σ = 1 cm`` scores 0.78."""
+    (m² for a distance-like implicit function). Default 110 000: ``σ = 3 mm`` scores e^{-1}
+    (tuned on bench_planning: looser values pick points on thin parts whose estimated normal
+    is wrong)."""
     wrench_c1: float = 4.0
     """C1 of ``h_we`` on the squared imbalance ``(1 − ‖w_r¹‖/‖w_r²‖)²`` (dimensionless).
     Default 4: a 50 % imbalance scores e^{-1}."""
@@ -156,7 +158,7 @@ class RefinementConfig:
 class DecisionConfig:
     """The Fig. 8 decision and the choice of the next probe."""
 
-    h_threshold: float = 0.75
+    h_threshold: float = 0.85
     """``h_th``: grasp only when the best combined heuristic (in [0, 1]) reaches this."""
     surface_band_m: float = 0.01
     """A particle counts as "on the mean surface" for the next shape probe when ``|μ|`` is at
@@ -187,6 +189,12 @@ class PlannerConfig:
     """Length turning torque into force in the ``"internal_free"`` metric ‖f‖² + ‖τ‖²/L², m."""
     golden_iterations: int = 40
     """Golden-section iterations of the ``"minimax"`` force search (bracket shrinks 0.618×)."""
+    normal_check_radius_m: float = 0.05
+    """A particle within this distance of a seed with a measured normal (a probed contact) is
+    also judged as if the true normal were that measured one (the worse outcome counts), m."""
+    push_along_measured: bool = True
+    """Within ``normal_check_radius_m`` of a seed, push along the seed's measured normal and
+    check against the GPIS normal (True, default), or the other way round (False)."""
     min_normal_gradient: float = 1e-9
     """Particles whose ‖∇μ‖ is below this have no usable normal and are scored zero."""
     seed: int = 0
@@ -203,7 +211,7 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         _int_at_least(self, "n_particles", 2)
         _choice(self, "force_model", FORCE_MODELS)
-        _positive(self, "torque_length_m", "min_normal_gradient")
+        _positive(self, "torque_length_m", "min_normal_gradient", "normal_check_radius_m")
         _int_at_least(self, "golden_iterations", 1)
         _int_at_least(self, "seed", 0)
         for name, cls in (

@@ -40,7 +40,8 @@ def _ratio(num: Array, den: Array) -> Array:
     """``num / den`` with the limits ``0/0 = 1`` and ``a/0 = ∞`` (a > 0)."""
     out = np.full(np.broadcast(num, den).shape, np.inf)
     nz = den > 0
-    np.divide(num, den, out=out, where=nz)
+    with np.errstate(over="ignore"):
+        np.divide(num, den, out=out, where=nz)
     out[~nz & (num == 0)] = 1.0
     return out
 
@@ -85,10 +86,11 @@ def wrench_equality_heuristic(
         raise ShapeError("norm_ee1 must hold at least one particle")
     if np.any(n1 < 0) or np.any(n2 < 0):
         raise InvalidValueError("wrench norms must be >= 0")
-    equal = np.exp(-c1 * (1.0 - _ratio(n1, n2)) ** 2)
     w = np.maximum(n1, n2) if reference == "max" else n2
-    smallest = _ratio(w, np.full_like(w, w.min()))
-    return np.asarray(0.5 * equal + 0.5 * np.exp(-c2 * (1.0 - smallest) ** 2), dtype=np.float64)
+    with np.errstate(over="ignore"):  # a huge ratio squares to inf: the term is then 0
+        equal = np.exp(-c1 * (1.0 - _ratio(n1, n2)) ** 2)
+        least = np.exp(-c2 * (1.0 - _ratio(w, np.full_like(w, w.min()))) ** 2)
+    return np.asarray(0.5 * equal + 0.5 * least, dtype=np.float64)
 
 
 def mass_heuristic(com_cov_m2: ArrayLike, weight_std_n: float, c1: float, c2: float) -> float:

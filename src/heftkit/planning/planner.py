@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
 from heftkit._validation import as_array
 from heftkit.errors import InsufficientDataError, InvalidValueError
@@ -179,10 +180,26 @@ class SupportPlanner:
         surface: SurfaceSample,
         hypotheses: PayloadHypotheses,
         gravity_mps2: Array,
+        measured: tuple[cKDTree, Array] | None = None,
     ) -> ParticleEvaluation:
-        """Normals, support forces and expected norms at particles with known surface values."""
+        """Normals, support forces and expected norms at particles with known surface values.
+
+        ``measured`` is a KD-tree of seed points with their measured inward normals (k, 3):
+        particles within ``normal_check_radius_m`` of a seed are also judged against the
+        nearest seed's normal (:func:`~heftkit.planning.support.choose_support_forces`).
+        """
         cfg = self.config
         n_in, valid = inward_normals(surface.grad, cfg.min_normal_gradient)
+        check = None
+        if measured is not None and len(points_m):
+            tree, seed_normals = measured
+            dist, found = tree.query(points_m, distance_upper_bound=cfg.normal_check_radius_m)
+            near = np.isfinite(np.asarray(dist))
+            idx = np.asarray(found, dtype=np.intp)
+            check = n_in.copy()
+            check[near] = seed_normals[idx[near]]
+            if cfg.push_along_measured:
+                n_in, check = check, n_in
         forces = choose_support_forces(
             points_m,
             n_in,
@@ -191,11 +208,17 @@ class SupportPlanner:
             force_model=cfg.force_model,
             golden_iterations=cfg.golden_iterations,
             torque_length_m=cfg.torque_length_m,
+            check_normals=check,
         )
         return ParticleEvaluation(points_m, surface, n_in, valid, forces)
 
-    def score(self, evaluation: ParticleEvaluation, estimate: PayloadEstimate) -> HeuristicValues:
-        """The three heuristics over the set (particles without a normal score 0)."""
+    def score(
+        self, evaluation: ParticleEvaluation, estimate: PayloadEstimate, gravity_norm_mps2: float
+    ) -> HeuristicValues:
+        """The three heuristics over the set (particles without a normal score 0).
+
+        The weight's standard deviation is ``mass_std_kg · ‖g‖`` for the gravity in use.
+        """
         v = evaluation.valid
         if not np.any(v):
             raise InsufficientDataError("no particle has a usable surface normal")
@@ -205,7 +228,7 @@ class SupportPlanner:
             evaluation.forces.norm_ee1[v],
             evaluation.forces.norm_ee2[v],
             estimate.com_cov_m2,
-            estimate.weight_std_n,
+            estimate.mass_std_kg * gravity_norm_mps2,
             self.config.heuristics,
         )
         shape, wrench, combined = (np.zeros(len(v)) for _ in range(3))
@@ -223,7 +246,7 @@ class SupportPlanner:
     ) -> tuple[ParticleEvaluation, HeuristicValues, NDArray[np.intp]]:
         """One paper planning step on a fixed set: statics, heuristics, LVS resampling."""
         ev = self.evaluate(points_m, surface, hypotheses, gravity_mps2)
-        h = self.score(ev, estimate)
+        h = self.score(ev, estimate, float(np.linalg.norm(gravity_mps2)))
         return ev, h, low_variance_resample(h.combined, rng=rng)
 
     def plan(
@@ -233,6 +256,7 @@ class SupportPlanner:
         gravity_mps2: ArrayLike,
         workspace: Workspace,
         seeds_m: ArrayLike | None = None,
+        seed_normals: ArrayLike | None = None,
     ) -> SupportPlan:
         """Plan EE2's support for a held object.
 
@@ -249,10 +273,16 @@ class SupportPlanner:
         seeds_m
             Extra candidate points (k, 3) (e.g. the probed contacts); those inside the
             workspace and domain join the initial set.
+        seed_normals
+            Measured outward unit normals (k, 3) at the seeds. When given, a seed pushes along
+            its measured normal instead of the GPIS gradient there: the gradient is a smoothed
+            normal that tilts near edges and thin parts, and a frictionless contact transmits
+            only the true normal's share of the push.
         """
         cfg = self.config
         g = as_array(gravity_mps2, (3,), "gravity_mps2")
-        if not np.linalg.norm(g) > 0:
+        g_norm = float(np.linalg.norm(g))
+        if not g_norm > 0:
             raise InvalidValueError("gravity_mps2 must not be the zero vector")
         if estimate.mass_kg <= 0:
             raise InvalidValueError(f"estimated mass must be > 0, got {estimate.mass_kg!r} kg")
@@ -261,15 +291,19 @@ class SupportPlanner:
         ref = cfg.refinement
         n_iter = ref.n_iterations if ref.mode == "cross_entropy" else 0
         n_initial = max(1, cfg.n_particles // (n_iter + 1))
-        points, fraction = sample_particles(workspace, n_initial, rng, surface_model)
+        parts: list[ParticleEvaluation] = []
+        measured: tuple[cKDTree, Array] | None = None
         if seeds_m is not None:
-            seeds = as_array(seeds_m, (None, 3), "seeds_m")
-            points = np.vstack([points, self._admissible(seeds, workspace, surface_model)])
-        parts = [self.evaluate(points, evaluate_surface(surface_model, points), hyp, g)]
-        pool = parts[0]
+            parts, measured = self._seed_part(
+                seeds_m, seed_normals, workspace, surface_model, hyp, g
+            )
+        points, fraction = sample_particles(workspace, n_initial, rng, surface_model)
+        surf = evaluate_surface(surface_model, points)
+        parts.append(self.evaluate(points, surf, hyp, g, measured))
+        pool = ParticleEvaluation.concat(parts)
         n_move = (cfg.n_particles - n_initial) // max(n_iter, 1)
         for it in range(n_iter):
-            h = self.score(pool, estimate)
+            h = self.score(pool, estimate, g_norm)
             elite = elite_indices(h.combined, ref.elite_fraction, pool.valid)
             new = propose_moves(
                 pool.points_m[elite],
@@ -285,12 +319,43 @@ class SupportPlanner:
             )
             new = self._admissible(workspace.clip(new), workspace, surface_model)
             if len(new):
-                parts.append(self.evaluate(new, evaluate_surface(surface_model, new), hyp, g))
+                surf = evaluate_surface(surface_model, new)
+                parts.append(self.evaluate(new, surf, hyp, g, measured))
                 pool = ParticleEvaluation.concat(parts)
-        h = self.score(pool, estimate)
+        h = self.score(pool, estimate, g_norm)
         best = int(np.argmax(h.combined))
         self.pool_, self.heuristics_, self.best_index_ = pool, h, best
         return self._answer(estimate, g, pool, h, best, fraction, rng)
+
+    def _seed_part(
+        self,
+        seeds_m: ArrayLike,
+        seed_normals: ArrayLike | None,
+        workspace: Workspace,
+        model: SurfaceModel,
+        hyp: PayloadHypotheses,
+        g: Array,
+    ) -> tuple[list[ParticleEvaluation], tuple[cKDTree, Array] | None]:
+        seeds = as_array(seeds_m, (None, 3), "seeds_m")
+        normals = None
+        if seed_normals is not None:
+            normals = as_array(seed_normals, (len(seeds), 3), "seed_normals")
+            length = np.linalg.norm(normals, axis=1)
+            if np.any(np.abs(length - 1.0) > 1e-3):
+                raise InvalidValueError("seed_normals must be unit vectors")
+            normals = normals / length[:, None]
+        keep = workspace.contains(seeds)
+        if isinstance(model, DomainAware) and len(seeds):
+            keep &= np.asarray(model.in_domain(seeds), dtype=bool)
+        seeds = seeds[keep]
+        if len(seeds) == 0:
+            return [], None
+        surface = evaluate_surface(model, seeds)
+        if normals is None:
+            return [self.evaluate(seeds, surface, hyp, g)], None
+        # The measured normal as the gradient of a distance-like φ (unit length).
+        surface = SurfaceSample(surface.mean, surface.var, normals[keep])
+        return [self.evaluate(seeds, surface, hyp, g)], (cKDTree(seeds), -normals[keep])
 
     @staticmethod
     def _admissible(points: Array, workspace: Workspace, model: object) -> Array:

@@ -98,13 +98,36 @@ class NormalForceProblem:
         per = np.sqrt(np.maximum(f2, 0.0)) + np.sqrt(np.maximum(t2, 0.0))
         return np.asarray(per @ self.weights, dtype=np.float64)
 
-    def minimax(self, iterations: int) -> Array:
-        """Magnitudes (p,) minimising ``max(E‖w_r¹(s)‖, s)`` over ``s ≥ 0`` (golden section)."""
+    def robust_norm_ee1(
+        self, s: Array, alternative: NormalForceProblem | None = None, share: Array | None = None
+    ) -> Array:
+        """``E‖w_r¹(s)‖``, or its maximum with the alternative-normal outcome.
+
+        ``alternative`` holds the coefficients for another plausible true normal ``v`` at each
+        particle and ``share`` (p,) = ``max(⟨u, v⟩, 0)``: pushing ``s u`` on a frictionless
+        surface of normal ``v`` transmits ``s ⟨u, v⟩ v``.
+        """
+        n1 = self.norm_ee1(s)
+        if alternative is None or share is None:
+            return n1
+        return np.maximum(n1, alternative.norm_ee1(s * share))
+
+    def minimax(
+        self,
+        iterations: int,
+        alternative: NormalForceProblem | None = None,
+        share: Array | None = None,
+    ) -> Array:
+        """Magnitudes (p,) minimising ``max(E‖w_r¹(s)‖, s)`` over ``s ≥ 0`` (golden section).
+
+        With ``alternative``/``share`` (see :meth:`robust_norm_ee1`) the EE1 norm is the
+        worse of the two normal hypotheses, still convex in ``s``.
+        """
         lo = np.zeros(len(self.D))
-        hi = self.norm_ee1(lo)
+        hi = self.robust_norm_ee1(lo, alternative, share)
 
         def cost(s: Array) -> Array:
-            return np.maximum(self.norm_ee1(s), s)
+            return np.maximum(self.robust_norm_ee1(s, alternative, share), s)
 
         c = hi - _GOLDEN * (hi - lo)
         d = lo + _GOLDEN * (hi - lo)
@@ -149,6 +172,7 @@ def choose_support_forces(
     force_model: ForceModel = "minimax",
     golden_iterations: int = 40,
     torque_length_m: float = 1.0,
+    check_normals: ArrayLike | None = None,
 ) -> SupportForces:
     """Choose EE2's force at each particle and evaluate both hands' expected wrench norms.
 
@@ -169,6 +193,13 @@ def choose_support_forces(
         Golden-section iterations for ``"minimax"``.
     torque_length_m
         Length ``L`` of the ``"internal_free"`` metric, m.
+    check_normals
+        Optional second plausible inward normal (p, 3) per particle (e.g. the measured normal
+        of the nearest probed contact). The push stays along ``inward_normals``, but the EE1
+        norm reported (and, for ``"minimax"``, minimised) is the worse of the outcomes on a
+        surface with either normal: a frictionless contact transmits only the true normal's
+        share of the push, so a point whose estimated normal disagrees with the measured
+        one is judged by the worse case.
     """
     if force_model not in FORCE_MODELS:
         raise ConfigError(f"force_model must be one of {FORCE_MODELS}, got {force_model!r}")
@@ -181,15 +212,24 @@ def choose_support_forces(
     if force_model == "half_weight":
         u = np.broadcast_to(-g / g_norm, x.shape).copy()
     problem = NormalForceProblem.build(x, u, hypotheses, g)
+    alternative: NormalForceProblem | None = None
+    share: Array | None = None
+    if check_normals is not None:
+        v = as_array(check_normals, (len(x), 3), "check_normals")
+        alternative = NormalForceProblem.build(x, v, hypotheses, g)
+        share = np.maximum(np.einsum("pi,pi->p", u, v), 0.0)
     if force_model == "minimax":
-        s = problem.minimax(golden_iterations)
+        s = problem.minimax(golden_iterations, alternative, share)
     elif force_model == "internal_free":
         s = problem.internal_free(torque_length_m)
     else:
         mean_mass = float(hypotheses.weights @ hypotheses.masses_kg)
         s = np.full(len(x), 0.5 * mean_mass * g_norm)
     return SupportForces(
-        magnitudes_n=s, forces_n=s[:, None] * u, norm_ee1=problem.norm_ee1(s), norm_ee2=s.copy()
+        magnitudes_n=s,
+        forces_n=s[:, None] * u,
+        norm_ee1=problem.robust_norm_ee1(s, alternative, share),
+        norm_ee2=s.copy(),
     )
 
 

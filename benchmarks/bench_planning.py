@@ -1,0 +1,377 @@
+"""Support planning against an exhaustive oracle on the true surface, and its speed (issue 4, §4).
+
+Usage::
+
+    python benchmarks/bench_planning.py [--seeds 3] [--out docs/benchmarks-planning.md]
+    python benchmarks/bench_planning.py --speed-only
+
+Quality. Every bulky catalogue object is held by EE1 at its suggested grasp: EE1's origin at
+the grasp point, its z axis along the inward grasp normal, turned by a random angle about
+that axis; the object itself tilted by up to 15° about a random horizontal axis. It is probed
+(noise-free ray-casting probe, EE1 frame) with 30 and again with 10 contacts, plus free-space
+rays. The estimate is the true mass and COM **perturbed by one draw** from a small realistic
+posterior (COM σ = 5 mm per axis, mass σ = 0.1 kg), reporting that posterior. A GPIS is fit
+to the contacts, normals and free points and the planner runs with its defaults (10 000
+particle budget, cross-entropy refinement, minimax force, unscented propagation), the probed
+contacts joining the particle set as seeds.
+
+* **oracle**: over 20 000 samples of the TRUE surface (true normals, true mass and COM), the
+  smallest larger wrench norm ``max(‖w_r¹‖, ‖f₂‖)`` with the best frictionless force per point.
+* **plan**: EE2 approaches the chosen point along its planned push direction, starting 5 cm
+  outside, and touches the TRUE surface where that line first meets it (no hit within 5 cm
+  beyond the point: the plan fails and EE1 keeps the whole load). A frictionless contact
+  transmits only the part of the planned push along the TRUE normal there; the TRUE statics
+  give both hands' norms. The reported distance is from the chosen point to the nearest
+  TRUE surface point.
+* **best contact**: the baseline — the already-probed contact with the smallest predicted
+  larger norm, evaluated the same way.
+
+All norms are divided by the true initial EE1 norm ``‖m g‖ + ‖c × m g‖``. Targets: plan minus
+oracle ≤ 0.07 in every 30-contact case (0.10 with 10, where a probe decision with a next
+probe is also a fair answer) and ≤ 0.03 on average; EE1 reduced by ≥ 30 %; the point within
+2 cm of the true surface. The fixed particle set (no refinement) runs beside the dynamic one
+at the same budget of surface evaluations.
+
+Speed. One planning step on a fixed set of 10 000 particles with a GPIS of ≈500 training
+rows: the watched-set mean and variance (cached ``L⁻¹K``), statics with the minimax force,
+the three heuristics and the low-variance resampling. The gradient (normals) at the fixed
+particles is either cached with the watched set or recomputed each step; both are timed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import trimesh
+from rich.console import Console
+from rich.table import Table
+from scipy.spatial.transform import Rotation
+
+from heftkit.estimation.result import PayloadEstimate
+from heftkit.io.atomic import atomic_write_json, atomic_write_text
+from heftkit.io.contacts import ContactSet, write_contacts
+from heftkit.planning import (
+    PlannerConfig,
+    SupportPlanner,
+    UncertaintyConfig,
+    Workspace,
+    best_probed_contact,
+    choose_support_forces,
+    payload_hypotheses,
+    sample_particles,
+)
+from heftkit.planning.statics import gravity_wrench, remainder_wrench_ee1, support_wrench
+from heftkit.planning.statics import wrench_norms as norms6
+from heftkit.planning.surface import check_prediction
+from heftkit.planning.uncertainty import PayloadHypotheses
+from heftkit.shape import GPIS, GPISConfig
+from heftkit.sim.objects import SimObject, get_object
+from heftkit.sim.probe import ProbeConfig, probe_object
+from heftkit.spatial import Transform
+
+OBJECTS = ("box", "chair", "pallet", "hand_truck", "stanchion", "truss", "stool", "l_bracket")
+CONTACT_COUNTS = (30, 10)
+GRAVITY_WORLD = np.array([0.0, 0.0, -9.80665])
+COM_STD_M = 0.005
+MASS_STD_KG = 0.1
+MAX_TILT_DEG = 15.0
+ORACLE_SAMPLES = 20_000
+WORKSPACE_MARGIN_M = 0.25
+TARGET_GAP = {30: 0.07, 10: 0.10}
+TARGET_MEAN_GAP = 0.03
+TARGET_REDUCTION = 0.30
+TARGET_DISTANCE_M = 0.02
+#: EE2 starts its approach this far outside the planned point and searches as far beyond, m.
+APPROACH_M = 0.05
+
+
+def ee1_pose(obj: SimObject, rng: np.random.Generator) -> tuple[Transform, np.ndarray]:
+    """``T_ee1_object`` (EE1 at the grasp, z inward, random roll) and gravity in EE1 (tilted)."""
+    roll = Rotation.from_rotvec([0.0, 0.0, rng.uniform(0, 2 * np.pi)])
+    align = Rotation.align_vectors([-obj.grasp_normal], [[0.0, 0.0, 1.0]])[0]
+    T_object_ee1 = Transform(align * roll, obj.grasp_point_m)
+    axis = np.r_[rng.normal(size=2), 0.0]
+    angle = np.deg2rad(rng.uniform(0, MAX_TILT_DEG))
+    T_world_object = Transform(Rotation.from_rotvec(axis / np.linalg.norm(axis) * angle))
+    T_world_ee1 = T_world_object @ T_object_ee1
+    g_ee1 = np.asarray(T_world_ee1.rotation.inv().apply(GRAVITY_WORLD), dtype=float)
+    return T_object_ee1.inverse(), g_ee1
+
+
+def true_statics(
+    mass: float, com: np.ndarray, g: np.ndarray, x: np.ndarray, f: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """True EE1 and EE2 norms (p,) for forces f (p, 3) at points x (p, 3)."""
+    w1 = remainder_wrench_ee1(gravity_wrench(mass, com, g), support_wrench(x, f))
+    return norms6(w1), np.linalg.norm(f, axis=1)
+
+
+def run_case(
+    name: str, n_contacts: int, seed: int, refinement: str, base: PlannerConfig | None = None
+) -> dict[str, Any]:
+    obj = get_object(name)
+    rng = np.random.default_rng([seed, n_contacts, OBJECTS.index(name)])
+    T_ee1_obj, g = ee1_pose(obj, rng)
+    com_true = T_ee1_obj.apply(obj.com_m)
+    probe = probe_object(
+        obj,
+        ProbeConfig(n_contacts=n_contacts),
+        seed=int(rng.integers(1 << 30)),
+        T_frame_object=T_ee1_obj,
+    )
+    cov = np.eye(3) * COM_STD_M**2
+    est = PayloadEstimate(
+        mass_kg=obj.mass_kg + rng.normal(0, MASS_STD_KG),
+        mass_std_kg=MASS_STD_KG,
+        com_m=com_true + rng.normal(0, COM_STD_M, 3),
+        com_cov_m2=cov,
+    )
+    t0 = time.perf_counter()
+    gp = GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals, free_m=probe.free_m)
+    ws = Workspace.around(probe.contacts_m, WORKSPACE_MARGIN_M)
+    base = base or PlannerConfig()
+    cfg = replace(base, refinement=replace(base.refinement, mode=refinement))
+    plan = SupportPlanner(cfg).plan(
+        est, gp, g, ws, seeds_m=probe.contacts_m, seed_normals=probe.normals
+    )
+    elapsed = time.perf_counter() - t0
+
+    mesh = obj.mesh.copy()
+    mesh.apply_transform(T_ee1_obj.as_matrix())
+    pts, faces = trimesh.sample.sample_surface(mesh, ORACLE_SAMPLES, seed=seed)
+    n_in = -mesh.face_normals[faces]
+    exact = PayloadHypotheses(np.array([obj.mass_kg]), com_true[None], np.ones(1))
+    oracle = choose_support_forces(pts, n_in, exact, g)
+    initial = float(norms6(gravity_wrench(obj.mass_kg, com_true, g)))
+    oracle_best = float(np.min(np.maximum(oracle.norm_ee1, oracle.norm_ee2))) / initial
+
+    def evaluate(point: np.ndarray, force: np.ndarray) -> tuple[float, float, float]:
+        """EE2 approaches ``point`` along its push direction and meets the TRUE surface."""
+        magnitude = float(np.linalg.norm(force))
+        _, dist, _ = trimesh.proximity.closest_point(mesh, point[None])
+        if magnitude == 0.0:
+            return 1.0, 1.0, float(dist[0])
+        u = force / magnitude
+        hits, _, tri = mesh.ray.intersects_location(
+            [point - APPROACH_M * u], [u], multiple_hits=False
+        )
+        if len(hits) == 0 or np.linalg.norm(hits[0] - point) > APPROACH_M:
+            return 1.0, 1.0, float(dist[0])  # EE2 finds nothing to push on: EE1 holds alone
+        n_true = -mesh.face_normals[tri[0]]
+        f = magnitude * max(float(u @ n_true), 0.0) * n_true  # the frictionless part
+        n1, n2 = true_statics(obj.mass_kg, com_true, g, hits[:1], f[None])
+        return float(max(n1[0], n2[0])) / initial, float(n1[0]) / initial, float(dist[0])
+
+    larger, ee1, dist = evaluate(plan.support_point_m, plan.support_force_n)
+    hyp = payload_hypotheses(est)
+    idx, base = best_probed_contact(probe.contacts_m, probe.normals, hyp, g)
+    b_larger, _, _ = evaluate(probe.contacts_m[idx], base.forces_n[idx])
+    return {
+        "object": name,
+        "contacts": n_contacts,
+        "seed": seed,
+        "refinement": refinement,
+        "oracle": oracle_best,
+        "plan": larger,
+        "gap": larger - oracle_best,
+        "ee1": ee1,
+        "reduction": 1.0 - ee1,
+        "dist_m": dist,
+        "baseline": b_larger,
+        "baseline_gap": b_larger - oracle_best,
+        "confidence": plan.confidence,
+        "decision": plan.decision,
+        "has_probe": plan.next_probe is not None,
+        "seconds": elapsed,
+    }
+
+
+def speed(repeats: int = 30) -> dict[str, float]:
+    """Median and best per-step times (ms) of one planning step on 10 000 fixed particles."""
+    obj = get_object("box")
+    probe = probe_object(obj, ProbeConfig(n_contacts=150, n_free_rays=0), seed=3)
+    gp = GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals)
+    est = PayloadEstimate(
+        mass_kg=obj.mass_kg, mass_std_kg=0.1, com_m=obj.com_m, com_cov_m2=np.eye(3) * 2.5e-5
+    )
+    ws = Workspace.from_bounds(np.r_[gp.bounds_m_[0], gp.bounds_m_[1]])
+    rng = np.random.default_rng(0)
+    pts, _ = sample_particles(ws, 10_000, rng, gp)
+    gp.watch(pts)
+    grad = gp.predict(pts, return_var=False, return_grad=True).grad
+    out: dict[str, float] = {"n_train": float(gp.n_train_)}
+    for mode in ("none", "unscented"):
+        planner = SupportPlanner(PlannerConfig(uncertainty=UncertaintyConfig(mode=mode)))  # type: ignore[arg-type]
+        hyp = payload_hypotheses(est, planner.config.uncertainty)
+        for recompute in (False, True):
+            times = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                pred = gp.watched_prediction()
+                gr = gp.predict(pts, return_var=False, return_grad=True).grad if recompute else grad
+                sample = check_prediction(pred.mean, pred.var, gr, len(pts))
+                planner.step(pts, sample, hyp, est, GRAVITY_WORLD, rng)
+                times.append(time.perf_counter() - t)
+            key = f"{mode}{'+grad' if recompute else ''}"
+            out[f"{key} median"] = 1e3 * float(np.median(times))
+            out[f"{key} best"] = 1e3 * float(np.min(times))
+    return out
+
+
+def cli_time(repeats: int = 3) -> float:
+    """Best wall time (s) of the whole ``heftkit plan`` command on a 30-contact chair."""
+    obj = get_object("chair")
+    probe = probe_object(obj, ProbeConfig(n_contacts=30), seed=5)
+    T = Transform(Rotation.identity(), -obj.grasp_point_m)
+    with tempfile.TemporaryDirectory() as tmp:
+        est = PayloadEstimate(
+            mass_kg=obj.mass_kg,
+            mass_std_kg=0.1,
+            com_m=T.apply(obj.com_m),
+            com_cov_m2=np.eye(3) * COM_STD_M**2,
+        )
+        atomic_write_json(Path(tmp) / "est.json", est.to_json_dict())
+        write_contacts(
+            Path(tmp) / "contacts.csv",
+            ContactSet(T.apply(probe.contacts_m), probe.normals, T.apply(probe.free_m)),
+        )
+        exe = str(Path(sys.executable).with_name("heftkit"))
+        cmd = [
+            exe,
+            "plan",
+            "--estimate",
+            f"{tmp}/est.json",
+            "--contacts",
+            f"{tmp}/contacts.csv",
+            "--gravity=0,0,-9.80665",
+            "--out",
+            f"{tmp}/plan.json",
+        ]
+        best = np.inf
+        for _ in range(repeats):
+            t = time.perf_counter()
+            subprocess.run(cmd, check=True, env={**os.environ, "OMP_NUM_THREADS": "2"})
+            best = min(best, time.perf_counter() - t)
+    return float(best)
+
+
+def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
+    lines = [
+        "| object | contacts | seed | oracle | plan | gap | best contact | gap | EE1 reduced "
+        "| dist (mm) | confidence | decision |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['object']} | {r['contacts']} | {r['seed']} | {r['oracle']:.3f} | {r['plan']:.3f} "
+            f"| {r['gap']:+.3f} | {r['baseline']:.3f} | {r['baseline_gap']:+.3f} "
+            f"| {100 * r['reduction']:.0f} % | {1e3 * r['dist_m']:.1f} | {r['confidence']:.2f} "
+            f"| {r['decision']} |"
+        )
+    verdicts = []
+    for n in CONTACT_COUNTS:
+        sub = [r for r in rows if r["contacts"] == n]
+        if not sub:
+            continue
+        gaps = np.array([r["gap"] for r in sub])
+        fair = [
+            r["gap"] <= TARGET_GAP[n] or (n == 10 and r["decision"] != "grasp" and r["has_probe"])
+            for r in sub
+        ]
+        verdicts.append(
+            f"{n} contacts: mean gap {gaps.mean():+.3f} (baseline "
+            f"{np.mean([r['baseline_gap'] for r in sub]):+.3f}), worst {gaps.max():+.3f}, "
+            f"cases within {TARGET_GAP[n]}: {sum(g <= TARGET_GAP[n] for g in gaps)}/{len(sub)}"
+            + (f" (or a probe decision: {sum(fair)}/{len(sub)})" if n == 10 else "")
+            + f"; EE1 reduced ≥ 30 %: {sum(r['reduction'] >= TARGET_REDUCTION for r in sub)}/"
+            f"{len(sub)}; within 2 cm: {sum(r['dist_m'] <= TARGET_DISTANCE_M for r in sub)}/"
+            f"{len(sub)}; decisions grasp/probe: {sum(r['decision'] == 'grasp' for r in sub)}/"
+            f"{sum(r['decision'] != 'grasp' for r in sub)}; mean plan time "
+            f"{np.mean([r['seconds'] for r in sub]):.2f} s"
+        )
+    return "\n".join(lines), verdicts
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--objects", default=",".join(OBJECTS))
+    parser.add_argument("--speed-only", action="store_true")
+    parser.add_argument("--no-speed", action="store_true")
+    parser.add_argument("--out", default=None, help="write the markdown results here")
+    args = parser.parse_args()
+    console = Console()
+    md: list[str] = [
+        f"Command: `python benchmarks/bench_planning.py {' '.join(sys.argv[1:])}`",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}, numpy {np.__version__} (shared with other jobs).",
+        "",
+    ]
+    if not args.speed_only:
+        for refinement in ("cross_entropy", "none"):
+            rows = [
+                run_case(name, n, seed, refinement)
+                for n in CONTACT_COUNTS
+                for name in args.objects.split(",")
+                for seed in range(args.seeds)
+            ]
+            table, verdicts = summarise(rows)
+            title = "dynamic set (cross-entropy)" if refinement != "none" else "fixed set"
+            md += [f"### Quality, {title}", "", table, ""] + [f"- {v}" for v in verdicts] + [""]
+            rich_table = Table(title=title)
+            for col in (
+                "object",
+                "n",
+                "oracle",
+                "plan",
+                "gap",
+                "base gap",
+                "EE1 red.",
+                "mm",
+                "conf",
+                "decision",
+            ):
+                rich_table.add_column(col)
+            for r in rows:
+                rich_table.add_row(
+                    r["object"],
+                    str(r["contacts"]),
+                    f"{r['oracle']:.3f}",
+                    f"{r['plan']:.3f}",
+                    f"{r['gap']:+.3f}",
+                    f"{r['baseline_gap']:+.3f}",
+                    f"{100 * r['reduction']:.0f}%",
+                    f"{1e3 * r['dist_m']:.1f}",
+                    f"{r['confidence']:.2f}",
+                    r["decision"],
+                )
+            console.print(rich_table)
+            for v in verdicts:
+                console.print(v)
+    if not args.no_speed:
+        sp = speed()
+        cli = cli_time()
+        md += ["### Speed", "", "| quantity | ms |", "|---|---|"]
+        md += [f"| {k} | {v:.1f} |" for k, v in sp.items()]
+        md += [
+            f"| whole `heftkit plan` command (best of 3, incl. start-up) | {1e3 * cli:.0f} |",
+            "",
+        ]
+        console.print(sp, f"cli {cli:.2f} s")
+    if args.out:
+        atomic_write_text(args.out, "\n".join(md) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,90 @@
+"""``heftkit plan``: where the second hand supports a held object (paper Sec. V).
+
+``heftkit plan --estimate EST.json --contacts CONTACTS.csv --gravity=gx,gy,gz
+[--workspace=xmin,ymin,zmin,xmax,ymax,zmax] [--out PLAN.json]``
+
+Everything is in the EE1 frame (the holding hand's sensor frame, origin at the sensor): the
+COM and covariance of EST.json, the contacts and free points of CONTACTS.csv, the gravity
+vector (m/s²; the weight is ``mass_kg · ‖g‖`` along it) and the workspace box (default: the
+contacts' bounding box grown by 0.25 m, clipped to the GPIS's valid domain). PLAN.json is
+described in ``docs/formats-plan.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from heftkit.cli._common import emit_json, fail, parse_floats
+from heftkit.io.contacts import read_contacts
+from heftkit.io.estimate import read_estimate_json
+from heftkit.planning import SupportPlanner, Workspace
+from heftkit.shape import GPIS, GPISConfig
+
+__all__ = ["DEFAULT_WORKSPACE_MARGIN_M", "register", "run"]
+
+#: Margin by which the contacts' bounding box is grown into the default workspace, m.
+DEFAULT_WORKSPACE_MARGIN_M = 0.25
+
+
+def register(sub: Any) -> None:
+    """Add the ``plan`` sub-command."""
+    p: argparse.ArgumentParser = sub.add_parser(
+        "plan",
+        help="choose where the second hand supports the held object",
+        description="Plan the second hand's support point, force and confidence from a "
+        "payload estimate and touches (all in the EE1 frame); or say what to probe next.",
+    )
+    p.add_argument("--estimate", required=True, metavar="EST.json", help="heftkit estimate output")
+    p.add_argument(
+        "--contacts", required=True, metavar="CONTACTS.csv", help="touches and free points"
+    )
+    p.add_argument(
+        "--gravity",
+        required=True,
+        metavar="gx,gy,gz",
+        help="gravity vector in the EE1 frame, m/s² (write --gravity=-9.8,0,0 for negatives)",
+    )
+    p.add_argument(
+        "--workspace",
+        metavar="xmin,ymin,zmin,xmax,ymax,zmax",
+        help="box of reachable EE2 contact points in EE1, m "
+        f"(default: contacts' bounding box grown by {DEFAULT_WORKSPACE_MARGIN_M} m)",
+    )
+    p.add_argument("--out", metavar="PLAN.json", help="write JSON here instead of stdout")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``plan``."""
+    gravity = np.array(parse_floats(args.gravity, 3, "--gravity"))
+    if not np.all(np.isfinite(gravity)) or not np.linalg.norm(gravity) > 0:
+        fail(f"--gravity must be a finite, non-zero vector, got {args.gravity!r}")
+    bounds = None
+    if args.workspace is not None:
+        bounds = parse_floats(args.workspace, 6, "--workspace")
+        if not np.all(np.isfinite(bounds)):
+            fail(f"--workspace must be finite, got {args.workspace!r}")
+    estimate = read_estimate_json(args.estimate)
+    if not estimate.mass_kg > 0:
+        fail(f"{args.estimate}: mass_kg must be > 0 to plan a support, got {estimate.mass_kg}")
+    contacts = read_contacts(args.contacts)
+    workspace = (
+        Workspace.from_bounds(bounds)
+        if bounds is not None
+        else Workspace.around(contacts.contacts_m, DEFAULT_WORKSPACE_MARGIN_M)
+    )
+    free = contacts.free_m if contacts.n_free else None
+    gp = GPIS(GPISConfig()).fit(contacts.contacts_m, contacts.normals, free_m=free)
+    plan = SupportPlanner().plan(
+        estimate,
+        gp,
+        gravity,
+        workspace,
+        seeds_m=contacts.contacts_m,
+        seed_normals=contacts.normals,
+    )
+    emit_json(plan.to_json_dict(), args.out)
+    return 0

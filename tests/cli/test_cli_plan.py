@@ -1,0 +1,161 @@
+"""``heftkit plan``: round trip through EST.json and CONTACTS.csv, physics of PLAN.json, bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from heftkit.cli import main
+from heftkit.estimation.result import PayloadEstimate
+from heftkit.io.atomic import atomic_write_json
+from heftkit.io.contacts import ContactSet, write_contacts
+from heftkit.planning.statics import (
+    gravity_wrench,
+    remainder_wrench_ee1,
+    support_wrench,
+    wrench_norms,
+)
+
+#: A 0.6 x 0.4 x 0.3 m box held at the centre of its +x face; EE1 frame = object frame shifted.
+HALF = np.array([0.3, 0.2, 0.15])
+GRASP = np.array([0.3, 0.0, 0.0])
+
+
+def _box_contacts(n_per_face: int = 6, seed: int = 0) -> ContactSet:
+    rng = np.random.default_rng(seed)
+    pts, nrm = [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            p = rng.uniform(-HALF, HALF, (n_per_face, 3))
+            p[:, axis] = sign * HALF[axis]
+            n = np.zeros((n_per_face, 3))
+            n[:, axis] = sign
+            pts.append(p)
+            nrm.append(n)
+    free = np.array([[0.0, 0.0, 0.5], [0.0, 0.0, -0.5], [-0.6, 0.0, 0.0]])
+    return ContactSet(np.vstack(pts) - GRASP, np.vstack(nrm), free - GRASP)
+
+
+def _write_inputs(tmp_path: Path, mass: float = 10.0, com_std: float = 0.005) -> tuple[str, str]:
+    est = PayloadEstimate(
+        mass_kg=mass, mass_std_kg=0.1, com_m=-GRASP, com_cov_m2=np.eye(3) * com_std**2
+    )
+    est_path, csv_path = tmp_path / "est.json", tmp_path / "contacts.csv"
+    atomic_write_json(est_path, est.to_json_dict())
+    write_contacts(csv_path, _box_contacts())
+    return str(est_path), str(csv_path)
+
+
+def test_round_trip_and_physics(tmp_path: Path) -> None:
+    est, csv = _write_inputs(tmp_path)
+    out = tmp_path / "plan.json"
+    g = np.array([0.0, 0.0, -9.81])
+    rc = main(
+        ["plan", "--estimate", est, "--contacts", csv, "--gravity=0,0,-9.81", "--out", str(out)]
+    )
+    assert rc == 0
+    plan = json.loads(out.read_text())
+    for key in (
+        "support_point_m",
+        "support_normal",
+        "support_force_n",
+        "initial_wrench_norm_ee1",
+        "predicted_wrench_norm_ee1",
+        "predicted_wrench_norm_ee2",
+        "confidence",
+        "decision",
+        "next_probe",
+    ):
+        assert key in plan
+    x, n_out, f = (
+        np.array(plan[k]) for k in ("support_point_m", "support_normal", "support_force_n")
+    )
+    com = -GRASP
+    w_g = gravity_wrench(10.0, com, g)
+    assert plan["initial_wrench_norm_ee1"] == pytest.approx(98.1 + 0.3 * 98.1)
+    # A frictionless push along the inward normal, reported norms = statics of that push.
+    assert np.linalg.norm(n_out) == pytest.approx(1.0)
+    assert np.dot(f, -n_out) == pytest.approx(np.linalg.norm(f), rel=1e-9)
+    n1 = wrench_norms(remainder_wrench_ee1(w_g, support_wrench(x[None], f[None])))[0]
+    # Predicted norms are expectations over the posterior: close to the point estimate.
+    assert plan["predicted_wrench_norm_ee1"] == pytest.approx(n1, rel=0.02)
+    assert plan["predicted_wrench_norm_ee2"] == pytest.approx(np.linalg.norm(f))
+    # The support lies on the box's underside beyond the COM and takes a large share.
+    assert x[2] == pytest.approx(-0.15, abs=0.01)
+    assert x[0] < -0.3
+    assert n_out[2] < -0.95
+    assert plan["predicted_wrench_norm_ee1"] < 0.6 * plan["initial_wrench_norm_ee1"]
+    assert plan["decision"] == "grasp" and plan["next_probe"] is None
+    assert 0.0 <= plan["confidence"] <= 1.0
+
+
+def test_gravity_direction_and_workspace(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    est, csv = _write_inputs(tmp_path)
+    # Gravity along −x of EE1 (the hand turned): the support must push along +x.
+    rc = main(
+        [
+            "plan",
+            "--estimate",
+            est,
+            "--contacts",
+            csv,
+            "--gravity=-9.81,0,0",
+            "--workspace=-1,-0.5,-0.5,0.2,0.5,0.5",
+        ]
+    )
+    assert rc == 0
+    plan = json.loads(capsys.readouterr().out)
+    f = np.array(plan["support_force_n"])
+    assert f[0] > 0.9 * np.linalg.norm(f)
+    assert np.all(np.array(plan["support_point_m"]) <= [0.2, 0.5, 0.5])
+
+
+def test_uncertain_com_asks_for_a_probe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    est, csv = _write_inputs(tmp_path, com_std=0.3)
+    assert main(["plan", "--estimate", est, "--contacts", csv, "--gravity=0,0,-9.81"]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    assert plan["decision"] == "probe_com"
+    assert plan["next_probe"]["kind"] == "com"
+    assert len(plan["next_probe"]["direction"]) == 3
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--gravity=0,0"], "--gravity"),
+        (["--gravity=0,0,0"], "--gravity"),
+        (["--gravity=0,0,-9.81", "--workspace=1,1,1,0,0,0"], "workspace"),
+        (["--gravity=a,b,c"], "--gravity"),
+    ],
+)
+def test_bad_arguments_exit_2_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str], needle: str
+) -> None:
+    est, csv = _write_inputs(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", "--estimate", est, "--contacts", csv, *extra])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err
+
+
+def test_bad_files_exit_2_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    est, csv = _write_inputs(tmp_path)
+    bad_est = tmp_path / "bad.json"
+    bad_est.write_text("{not json")
+    bad_csv = tmp_path / "bad.csv"
+    bad_csv.write_text("x,y,z\n1,2,3\n")
+    for args in (
+        ["--estimate", str(bad_est), "--contacts", csv],
+        ["--estimate", est, "--contacts", str(bad_csv)],
+        ["--estimate", est, "--contacts", str(tmp_path / "missing.csv")],
+    ):
+        with pytest.raises(SystemExit) as exc:
+            main(["plan", *args, "--gravity=0,0,-9.81"])
+        assert exc.value.code == 2
+        assert capsys.readouterr().err.count("\n") == 1
