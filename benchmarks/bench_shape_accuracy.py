@@ -101,9 +101,10 @@ def mesh_speed(repeats: int) -> dict[str, Any]:
     probe = probe_object(obj, ProbeConfig(n_contacts=SPEED_CONTACTS, n_free_rays=0), seed=0)
     gp = GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals)
     out: dict[str, Any] = {"n_contacts": SPEED_CONTACTS, "n_train": int(gp.n_train_)}
-    for label, step in (("banded", 4), ("dense", 1)):
+    meshes = {}
+    for label, step in (("banded", 3), ("dense", 1)):
         cfg = MeshConfig(resolution=64, coarse_step=step, with_sigma=False, max_grow=0)
-        extract_mesh(gp, gp.bounds_m_, cfg)  # warm-up
+        meshes[label] = extract_mesh(gp, gp.bounds_m_, cfg)  # warm-up
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -111,6 +112,10 @@ def mesh_speed(repeats: int) -> dict[str, Any]:
             times.append(time.perf_counter() - t0)
         out[f"{label}_median_ms"] = 1e3 * statistics.median(times)
         out[f"{label}_best_ms"] = 1e3 * min(times)
+    out["banded_equals_dense"] = bool(
+        np.array_equal(meshes["banded"].faces, meshes["dense"].faces)
+        and np.allclose(meshes["banded"].vertices, meshes["dense"].vertices, atol=1e-12)
+    )
     # The GPIS mean alone on the full grid, to separate model time from meshing overhead.
     axes = [np.linspace(gp.bounds_m_[0, a], gp.bounds_m_[1, a], 64) for a in range(3)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
@@ -197,7 +202,8 @@ def main() -> None:
         f"64³ mesh, mean only, n = {speed['n_contacts']} contacts ({speed['n_train']} training "
         f"rows): banded median {speed['banded_median_ms']:.0f} ms (best "
         f"{speed['banded_best_ms']:.0f}), dense median {speed['dense_median_ms']:.0f} ms; GPIS "
-        f"mean on all 64³ nodes {speed['predict_full_grid_median_ms']:.0f} ms; target ≤ "
+        f"mean on all 64³ nodes {speed['predict_full_grid_median_ms']:.0f} ms; banded mesh "
+        f"{'equals' if speed['banded_equals_dense'] else 'DIFFERS from'} dense; target ≤ "
         f"{SPEED_TARGET_MS:.0f} ms: {'met' if speed['banded_median_ms'] <= SPEED_TARGET_MS else 'MISSED'}"
     )
     elapsed = time.perf_counter() - t_start

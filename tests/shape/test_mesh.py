@@ -173,3 +173,16 @@ def test_gpis_mesh_recovers_simple_shapes(name: str, tolerance: float) -> None:
     sigma = mesh.vertex_attributes["sigma"]
     d = np.min(np.linalg.norm(mesh.vertices[:, None] - probe.contacts_m[None], axis=2), axis=1)
     assert np.corrcoef(d, sigma)[0, 1] > 0.5
+
+
+@pytest.mark.parametrize("name", ["chair", "truss"])
+def test_banded_grid_matches_dense_on_gpis_of_thin_shapes(name: str) -> None:
+    obj = get_object(name)
+    probe = probe_object(obj, ProbeConfig(n_contacts=40, n_free_rays=10), seed=0)
+    gp = GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals, free_m=probe.free_m)
+    dense = extract_mesh(
+        gp, gp.bounds_m_, MeshConfig(resolution=48, coarse_step=1, with_sigma=False)
+    )
+    band = extract_mesh(gp, gp.bounds_m_, MeshConfig(resolution=48, with_sigma=False))
+    assert np.array_equal(dense.faces, band.faces)
+    assert np.allclose(dense.vertices, band.vertices, atol=1e-12)

@@ -2,11 +2,14 @@
 
 The posterior mean μ of the model is sampled on a regular grid over a box and its zero level
 set extracted by marching cubes (Lorensen & Cline 1987; Lewiner et al. 2003, as implemented by
-:func:`skimage.measure.marching_cubes`). The mean is evaluated only where the surface can be:
-a coarse grid (every ``coarse_step``-th node) flags the coarse cells whose corners change
-sign, the flags are dilated by one cell, and the fine grid is evaluated inside the flagged
-cells only; elsewhere each node takes the value of its coarse cell's lower corner, which has
-the sign of all that cell's corners, so no surface appears there. ``coarse_step=1``
+:func:`skimage.measure.marching_cubes`). The mean is evaluated only where the surface can
+be: a coarse grid (every ``coarse_step``-th node) flags the coarse cells whose corners change
+sign, the flags are dilated by one cell across each face, and the fine grid is evaluated in
+the flagged cells only; elsewhere each node takes the value of its coarse cell's lower
+corner, which has the sign of all that cell's corners, so no surface appears there. This is
+a heuristic: a closed bubble of the surface that fits between coarse nodes without touching a
+flagged cell is missed (at the default step of 3 nodes the tests and benchmark shapes give
+the dense grid's mesh exactly, with 30-45 % of its mean evaluations). ``coarse_step=1``
 evaluates every node. The predictive standard deviation σ is then evaluated at the mesh
 vertices only.
 
@@ -26,7 +29,7 @@ import numpy as np
 import trimesh
 from matplotlib import colormaps
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import binary_dilation
+from scipy.ndimage import binary_dilation, generate_binary_structure
 from skimage.measure import marching_cubes
 
 from heftkit._validation import as_array
@@ -68,8 +71,8 @@ class MeshConfig:
 
     resolution: int = 64
     """Grid nodes along each axis; default 64 (a 64³ grid)."""
-    coarse_step: int = 4
-    """Spacing of the coarse pre-pass in fine nodes; 1 evaluates every node. Default 4."""
+    coarse_step: int = 3
+    """Spacing of the coarse pre-pass in fine nodes; 1 evaluates every node. Default 3."""
     chunk_points: int = 65_536
     """Query points per ``predict`` call (bounds memory for any model). Default 65536."""
     with_sigma: bool = True
@@ -160,7 +163,7 @@ def _sample_grid(
         for k in (0, 1)
     ]
     flagged = np.logical_or.reduce(corners) & ~np.logical_and.reduce(corners)
-    flagged = binary_dilation(flagged, structure=np.ones((3, 3, 3), dtype=bool))
+    flagged = binary_dilation(flagged, structure=generate_binary_structure(3, 1))
     # Fine node i lies in coarse cell lo[i]; a node on a coarse boundary also in cell hi[i].
     cell_lo = np.clip(np.searchsorted(ci, np.arange(n), side="right") - 1, 0, m - 2)
     on_boundary = np.isin(np.arange(n), ci[1:-1])
