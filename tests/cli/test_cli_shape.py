@@ -70,7 +70,8 @@ def test_shape_round_trips_a_simulated_probe_set(
     data = read_contacts(csv_path)
     assert summary["n_contacts"] == data.n_contacts == 40
     assert summary["n_free"] == data.n_free == 40
-    assert summary["n_train"] >= 3 * 40
+    assert 0 <= summary["n_free_sites"] <= summary["n_free"]
+    assert summary["n_train"] >= 3 * 40 + summary["n_free_sites"]
     assert summary["R_m"] > 0 and summary["resolution"] == 48
     assert np.shape(summary["bounds_m"]) == (2, 3)
     assert 0 < summary["mean_surface_sigma_m"] <= summary["max_surface_sigma_m"]

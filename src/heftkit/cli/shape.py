@@ -48,6 +48,7 @@ def summary(gp: GPIS, data: ContactSet, mesh: trimesh.Trimesh, resolution: int) 
     return {
         "n_contacts": data.n_contacts,
         "n_free": data.n_free,
+        "n_free_sites": int(gp.n_free_sites_),
         "n_train": int(gp.n_train_),
         "R_m": float(gp.R_),
         "domain_center_m": np.asarray(gp.center_m_).tolist(),
