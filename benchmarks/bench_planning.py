@@ -93,6 +93,8 @@ TARGET_REDUCTION = 0.30
 TARGET_DISTANCE_M = 0.02
 #: EE2 starts its approach this far outside the planned point and searches as far beyond, m.
 APPROACH_M = 0.05
+#: Training rows of the GPIS in the speed test (the issue's n = 500).
+SPEED_TRAIN_ROWS = 500
 
 
 def ee1_pose(obj: SimObject, rng: np.random.Generator) -> tuple[Transform, np.ndarray]:
@@ -199,8 +201,15 @@ def run_case(
 def speed(repeats: int = 30) -> dict[str, float]:
     """Median and best per-step times (ms) of one planning step on 10 000 fixed particles."""
     obj = get_object("box")
-    probe = probe_object(obj, ProbeConfig(n_contacts=150, n_free_rays=0), seed=3)
-    gp = GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals)
+
+    def fit(n_contacts: int) -> GPIS:
+        probe = probe_object(obj, ProbeConfig(n_contacts=n_contacts, n_free_rays=0), seed=3)
+        return GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals)
+
+    # Choose the number of contacts that gives ≈ SPEED_TRAIN_ROWS training rows.
+    trial = fit(40)
+    per_contact = (trial.n_train_ - trial.config.n_boundary) / 40
+    gp = fit(round((SPEED_TRAIN_ROWS - trial.config.n_boundary) / per_contact))
     est = PayloadEstimate(
         mass_kg=obj.mass_kg, mass_std_kg=0.1, com_m=obj.com_m, com_cov_m2=np.eye(3) * 2.5e-5
     )

@@ -18,10 +18,6 @@ from typing import Any
 import numpy as np
 
 from heftkit.cli._common import emit_json, fail, parse_floats
-from heftkit.io.contacts import read_contacts
-from heftkit.io.estimate import read_estimate_json
-from heftkit.planning import SupportPlanner, Workspace
-from heftkit.shape import GPIS, GPISConfig
 
 __all__ = ["DEFAULT_WORKSPACE_MARGIN_M", "register", "run"]
 
@@ -59,6 +55,12 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``plan``."""
+    # Heavy imports here, so that building the CLI parser stays cheap.
+    from heftkit.io.contacts import read_contacts
+    from heftkit.io.estimate import read_estimate_json
+    from heftkit.planning import SupportPlanner, Workspace
+    from heftkit.shape import GPIS, GPISConfig
+
     gravity = np.array(parse_floats(args.gravity, 3, "--gravity"))
     if not np.all(np.isfinite(gravity)) or not np.linalg.norm(gravity) > 0:
         fail(f"--gravity must be a finite, non-zero vector, got {args.gravity!r}")

@@ -187,8 +187,9 @@ class PlannerConfig:
     half of the weight, pushing against gravity."""
     torque_length_m: float = 1.0
     """Length turning torque into force in the ``"internal_free"`` metric ‖f‖² + ‖τ‖²/L², m."""
-    golden_iterations: int = 40
-    """Golden-section iterations of the ``"minimax"`` force search (bracket shrinks 0.618×)."""
+    golden_iterations: int = 30
+    """Golden-section iterations of the ``"minimax"`` force search; the bracket (at most the
+    initial EE1 norm) shrinks 0.618× each, so 30 leave ~5e-7 of it. Default 30."""
     normal_check_radius_m: float = 0.05
     """A particle within this distance of a seed with a measured normal (a probed contact) is
     also judged as if the true normal were that measured one (the worse outcome counts), m."""

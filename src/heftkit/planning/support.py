@@ -25,6 +25,7 @@ mean hypothesis they reduce to the paper's point-estimate statics.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,12 +92,19 @@ class NormalForceProblem:
 
     def norm_ee1(self, s: Array) -> Array:
         """Expected ``E‖w_r¹(s)‖`` (p,) for push magnitudes ``s`` (p,), N."""
-        s2 = s * s
         sc = s[:, None]
-        f2 = self.A0[None, :] - 2.0 * sc * self.A1 + s2[:, None]
-        t2 = self.B0[None, :] - 2.0 * sc * self.B1 + (s2 * self.D)[:, None]
-        per = np.sqrt(np.maximum(f2, 0.0)) + np.sqrt(np.maximum(t2, 0.0))
-        return np.asarray(per @ self.weights, dtype=np.float64)
+        f2 = sc - 2.0 * self.A1
+        f2 *= sc
+        f2 += self.A0
+        t2 = (sc * self.D[:, None]) - 2.0 * self.B1
+        t2 *= sc
+        t2 += self.B0
+        np.maximum(f2, 0.0, out=f2)
+        np.maximum(t2, 0.0, out=t2)
+        np.sqrt(f2, out=f2)
+        np.sqrt(t2, out=t2)
+        f2 += t2
+        return np.asarray(f2 @ self.weights, dtype=np.float64)
 
     def robust_norm_ee1(
         self, s: Array, alternative: NormalForceProblem | None = None, share: Array | None = None
@@ -112,35 +120,73 @@ class NormalForceProblem:
             return n1
         return np.maximum(n1, alternative.norm_ee1(s * share))
 
+    def take(self, rows: NDArray[np.intp]) -> NormalForceProblem:
+        """The problem restricted to the particles ``rows``."""
+        return NormalForceProblem(
+            A0=self.A0,
+            A1=self.A1[rows],
+            B0=self.B0,
+            B1=self.B1[rows],
+            D=self.D[rows],
+            weights=self.weights,
+        )
+
     def minimax(
         self,
         iterations: int,
         alternative: NormalForceProblem | None = None,
         share: Array | None = None,
+        coarse: tuple[NormalForceProblem, NormalForceProblem | None] | None = None,
+        window_fraction: float = 0.03,
+        refine_iterations: int = 8,
+        coarse_iterations: int = 22,
     ) -> Array:
         """Magnitudes (p,) minimising ``max(E‖w_r¹(s)‖, s)`` over ``s ≥ 0`` (golden section).
 
         With ``alternative``/``share`` (see :meth:`robust_norm_ee1`) the EE1 norm is the
         worse of the two normal hypotheses, still convex in ``s``.
+
+        With ``coarse`` (the same problem, and its alternative, for the posterior mean only)
+        the search runs ``coarse_iterations`` steps on the cheap mean problem (enough to land
+        well inside the window), then
+        ``refine_iterations`` on the full expectation within ``± window_fraction`` of the
+        bracket around that answer; a particle whose refined answer sits on a window edge
+        (the optimum may lie outside) is searched again over the whole bracket.
         """
-        lo = np.zeros(len(self.D))
-        hi = self.robust_norm_ee1(lo, alternative, share)
+        zero = np.zeros(len(self.D))
+        hi = self.robust_norm_ee1(zero, alternative, share)
 
         def cost(s: Array) -> Array:
             return np.maximum(self.robust_norm_ee1(s, alternative, share), s)
 
-        c = hi - _GOLDEN * (hi - lo)
-        d = lo + _GOLDEN * (hi - lo)
-        fc, fd = cost(c), cost(d)
-        for _ in range(iterations):
-            left = fc < fd
-            lo = np.where(left, lo, c)
-            hi = np.where(left, d, hi)
-            new = np.where(left, hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo))
-            fnew = cost(new)
-            c, d = np.where(left, new, d), np.where(left, c, new)
-            fc, fd = np.where(left, fnew, fd), np.where(left, fc, fnew)
-        return 0.5 * (lo + hi)
+        if coarse is None:
+            best = _golden_section(cost, zero, hi, iterations)
+        else:
+            mean, mean_alt = coarse
+
+            def mean_cost(s: Array) -> Array:
+                return np.maximum(mean.robust_norm_ee1(s, mean_alt, share), s)
+
+            s1 = _golden_section(
+                mean_cost, zero, mean.robust_norm_ee1(zero, mean_alt, share), iterations
+            )
+            half = window_fraction * hi
+            lo2, hi2 = np.maximum(s1 - half, 0.0), np.minimum(s1 + half, hi)
+            best = _golden_section(cost, lo2, hi2, refine_iterations)
+            tol = 2.0 * _GOLDEN**refine_iterations * (hi2 - lo2)
+            edge = ((best - lo2 <= tol) & (lo2 > 0)) | ((hi2 - best <= tol) & (hi2 < hi))
+            if np.any(edge):
+                rows = np.flatnonzero(edge)
+                sub = self.take(rows)
+                sub_alt = None if alternative is None else alternative.take(rows)
+                sub_share = None if share is None else share[rows]
+
+                def sub_cost(s: Array) -> Array:
+                    return np.maximum(sub.robust_norm_ee1(s, sub_alt, sub_share), s)
+
+                best[rows] = _golden_section(sub_cost, zero[rows], hi[rows], iterations)
+        # Not pushing at all is exact where it is best (a push would only add load).
+        return np.where(cost(zero) <= cost(best), 0.0, best)
 
     def internal_free(self, torque_length_m: float) -> Array:
         """Minimum-norm magnitudes (p,): ``argmin E[‖f₁‖² + ‖τ₁‖²/L²] + s²``, clipped ≥ 0."""
@@ -163,6 +209,23 @@ class SupportForces:
     """EE2 wrench norm ``‖f₂‖`` (p,) (a frictionless contact: no torque at EE2), N."""
 
 
+def _golden_section(cost: Callable[[Array], Array], lo: Array, hi: Array, iterations: int) -> Array:
+    """Vectorised golden-section search: per-row minimisers (p,) of a unimodal ``cost``."""
+    lo, hi = lo.copy(), hi.copy()
+    c = hi - _GOLDEN * (hi - lo)
+    d = lo + _GOLDEN * (hi - lo)
+    fc, fd = cost(c), cost(d)
+    for _ in range(iterations):
+        left = fc < fd
+        lo = np.where(left, lo, c)
+        hi = np.where(left, d, hi)
+        new = np.where(left, hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo))
+        fnew = cost(new)
+        c, d = np.where(left, new, d), np.where(left, c, new)
+        fc, fd = np.where(left, fnew, fd), np.where(left, fc, fnew)
+    return np.asarray(0.5 * (lo + hi), dtype=np.float64)
+
+
 def choose_support_forces(
     points_m: ArrayLike,
     inward_normals: ArrayLike,
@@ -170,7 +233,7 @@ def choose_support_forces(
     gravity_mps2: ArrayLike,
     *,
     force_model: ForceModel = "minimax",
-    golden_iterations: int = 40,
+    golden_iterations: int = 30,
     torque_length_m: float = 1.0,
     check_normals: ArrayLike | None = None,
 ) -> SupportForces:
@@ -214,12 +277,24 @@ def choose_support_forces(
     problem = NormalForceProblem.build(x, u, hypotheses, g)
     alternative: NormalForceProblem | None = None
     share: Array | None = None
+    v = u
     if check_normals is not None:
         v = as_array(check_normals, (len(x), 3), "check_normals")
         alternative = NormalForceProblem.build(x, v, hypotheses, g)
         share = np.maximum(np.einsum("pi,pi->p", u, v), 0.0)
     if force_model == "minimax":
-        s = problem.minimax(golden_iterations, alternative, share)
+        coarse = None
+        if len(hypotheses) > 1:
+            mean_hyp = PayloadHypotheses(
+                np.array([hypotheses.weights @ hypotheses.masses_kg]),
+                (hypotheses.weights @ hypotheses.coms_m)[None, :],
+                np.ones(1),
+            )
+            coarse = (
+                NormalForceProblem.build(x, u, mean_hyp, g),
+                None if check_normals is None else NormalForceProblem.build(x, v, mean_hyp, g),
+            )
+        s = problem.minimax(golden_iterations, alternative, share, coarse)
     elif force_model == "internal_free":
         s = problem.internal_free(torque_length_m)
     else:
@@ -239,7 +314,7 @@ def best_probed_contact(
     hypotheses: PayloadHypotheses,
     gravity_mps2: ArrayLike,
     *,
-    golden_iterations: int = 40,
+    golden_iterations: int = 30,
 ) -> tuple[int, SupportForces]:
     """The simple baseline: the already-probed contact with the smallest larger norm.
 

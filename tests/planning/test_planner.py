@@ -1,0 +1,190 @@
+"""The planner end to end: an analytic sphere (a GPIS stand-in) and the real GPIS on a box."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from planning_helpers import SphereSurface, make_estimate
+
+from heftkit.errors import InsufficientDataError, InvalidValueError
+from heftkit.planning import (
+    PlannerConfig,
+    RefinementConfig,
+    SupportPlanner,
+    UncertaintyConfig,
+    Workspace,
+    choose_support_forces,
+    payload_hypotheses,
+)
+from heftkit.planning.statics import (
+    gravity_wrench,
+    remainder_wrench_ee1,
+    support_wrench,
+    wrench_norms,
+)
+
+G = np.array([0.0, 0.0, -9.81])
+CENTER = np.array([0.0, 0.0, 0.3])  # a 0.25 m ball held at its top-left; COM at its centre
+RADIUS = 0.25
+
+
+def _sphere_points(n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(n, 3))
+    return CENTER + RADIUS * d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def _oracle(est_mass: float, com: np.ndarray) -> float:
+    pts = _sphere_points(20000, 99)
+    n_in = (CENTER - pts) / RADIUS
+    hyp = payload_hypotheses(
+        make_estimate(mass_kg=est_mass, com_m=com), UncertaintyConfig(mode="none")
+    )
+    out = choose_support_forces(pts, n_in, hyp, G)
+    return float(np.min(np.maximum(out.norm_ee1, out.norm_ee2)))
+
+
+def _planner(**kw: object) -> SupportPlanner:
+    return SupportPlanner(replace(PlannerConfig(n_particles=4000), **kw))  # type: ignore[arg-type]
+
+
+@pytest.fixture
+def surface() -> SphereSurface:
+    # The whole sphere is "known" (dense known points): variance ~0 on it.
+    return SphereSurface(CENTER, RADIUS, _sphere_points(3000, 1), var_scale=1.0, domain_radius=0.6)
+
+
+def test_plan_on_a_known_sphere_is_near_the_oracle(surface: SphereSurface) -> None:
+    est = make_estimate(mass_kg=10.0, com_m=CENTER)
+    ws = Workspace(CENTER - 0.4, CENTER + 0.4)
+    plan = _planner().plan(est, surface, G, ws)
+    x, f = plan.support_point_m, plan.support_force_n
+    assert abs(np.linalg.norm(x - CENTER) - RADIUS) < 0.005
+    np.testing.assert_allclose(
+        plan.support_normal, (x - CENTER) / np.linalg.norm(x - CENTER), atol=0.02
+    )
+    oracle = _oracle(10.0, CENTER)
+    initial = plan.initial_wrench_norm_ee1
+    larger = max(plan.predicted_wrench_norm_ee1, plan.predicted_wrench_norm_ee2)
+    assert larger / initial <= oracle / initial + 0.03
+    # The predicted norms are the true statics of the planned push (up to posterior spread).
+    n1 = wrench_norms(
+        remainder_wrench_ee1(gravity_wrench(10.0, CENTER, G), support_wrench(x[None], f[None]))
+    )[0]
+    assert plan.predicted_wrench_norm_ee1 == pytest.approx(n1, rel=0.02)
+    assert plan.decision == "grasp" and plan.next_probe is None
+    assert plan.n_evaluated == pytest.approx(4000, rel=0.01)
+
+
+def test_dynamic_set_beats_fixed_set_at_equal_budget(surface: SphereSurface) -> None:
+    est = make_estimate(mass_kg=10.0, com_m=CENTER)
+    ws = Workspace(CENTER - 0.4, CENTER + 0.4)
+    oracle = _oracle(10.0, CENTER)
+    gaps = {}
+    for mode in ("none", "cross_entropy"):
+        values = []
+        for seed in range(3):
+            planner = _planner(n_particles=1500, seed=seed, refinement=RefinementConfig(mode=mode))  # type: ignore[arg-type]
+            surface.calls = 0
+            plan = planner.plan(est, surface, G, ws)
+            assert surface.calls <= 1500 + 16  # same surface-evaluation budget (+ rounding)
+            values.append(max(plan.predicted_wrench_norm_ee1, plan.predicted_wrench_norm_ee2))
+        gaps[mode] = (np.mean(values) - oracle) / plan.initial_wrench_norm_ee1
+    assert gaps["cross_entropy"] < gaps["none"]
+    assert gaps["cross_entropy"] < 0.02
+
+
+def test_unknown_shape_asks_for_a_shape_probe() -> None:
+    # Only the top of the ball is known: the good supports underneath are uncertain.
+    top = _sphere_points(4000, 2)
+    top = top[top[:, 2] > CENTER[2] + 0.2]
+    model = SphereSurface(CENTER, RADIUS, top, var_scale=1.0, domain_radius=0.6)
+    est = make_estimate(mass_kg=10.0, com_m=CENTER)
+    plan = _planner().plan(est, model, G, Workspace(CENTER - 0.4, CENTER + 0.4))
+    assert plan.decision == "probe_shape"
+    probe = plan.next_probe
+    assert probe is not None and probe.kind == "shape"
+    # The probe targets the (mean) surface, below the known cap, pushing inwards.
+    assert abs(np.linalg.norm(probe.point_m - CENTER) - RADIUS) < 0.012
+    assert probe.point_m[2] < CENTER[2] + 0.2
+    np.testing.assert_allclose(np.linalg.norm(probe.direction), 1.0)
+    assert np.dot(probe.direction, CENTER - probe.point_m) > 0.9 * RADIUS
+
+
+def test_uncertain_com_asks_for_a_com_probe(surface: SphereSurface) -> None:
+    est = make_estimate(mass_kg=10.0, com_m=CENTER, com_std_m=0.2)
+    plan = _planner().plan(est, surface, G, Workspace(CENTER - 0.4, CENTER + 0.4))
+    assert plan.decision == "probe_com"
+    assert plan.next_probe is not None and plan.next_probe.kind == "com"
+
+
+def test_force_models_differ_as_documented(surface: SphereSurface) -> None:
+    est = make_estimate(mass_kg=10.0, com_m=CENTER)
+    ws = Workspace(CENTER - 0.4, CENTER + 0.4)
+    half = _planner(force_model="half_weight").plan(est, surface, G, ws)
+    np.testing.assert_allclose(half.support_force_n, [0.0, 0.0, 0.5 * 10.0 * 9.81], atol=1e-9)
+    free = _planner(force_model="internal_free").plan(est, surface, G, ws)
+    # The push is along the inward normal in every model but the paper's.
+    assert np.dot(free.support_force_n, -free.support_normal) == pytest.approx(
+        np.linalg.norm(free.support_force_n), rel=1e-9
+    )
+
+
+def test_json_contract(surface: SphereSurface) -> None:
+    plan = _planner().plan(
+        make_estimate(com_m=CENTER), surface, G, Workspace(CENTER - 0.4, CENTER + 0.4)
+    )
+    d = plan.to_json_dict()
+    assert list(d)[:9] == [
+        "support_point_m",
+        "support_normal",
+        "support_force_n",
+        "initial_wrench_norm_ee1",
+        "predicted_wrench_norm_ee1",
+        "predicted_wrench_norm_ee2",
+        "confidence",
+        "decision",
+        "next_probe",
+    ]
+    assert all(np.isfinite(v) for v in d["support_point_m"] + d["support_force_n"])
+
+
+def test_bad_inputs(surface: SphereSurface) -> None:
+    ws = Workspace(CENTER - 0.4, CENTER + 0.4)
+    with pytest.raises(InvalidValueError):
+        _planner().plan(make_estimate(), surface, [0.0, 0.0, 0.0], ws)
+    with pytest.raises(InvalidValueError):
+        _planner().plan(make_estimate(mass_kg=-1.0), surface, G, ws)
+    with pytest.raises(InsufficientDataError):
+        _planner().plan(make_estimate(), surface, G, Workspace(CENTER + 5.0, CENTER + 6.0))
+
+
+def test_real_gpis_on_a_probed_box() -> None:
+    from heftkit.shape import GPIS, GPISConfig
+    from heftkit.sim.objects import get_object
+    from heftkit.sim.probe import ProbeConfig, probe_object
+    from heftkit.spatial import Transform
+
+    obj = get_object("box")
+    T = Transform(translation_m=-obj.grasp_point_m)  # EE1 at the grasp, axes as the object's
+    probe = probe_object(obj, ProbeConfig(n_contacts=30), seed=4, T_frame_object=T)
+    gp = GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals, free_m=probe.free_m)
+    com = T.apply(obj.com_m)
+    est = make_estimate(mass_kg=obj.mass_kg, com_m=com)
+    ws = Workspace.around(probe.contacts_m, 0.25)
+    plan = SupportPlanner().plan(
+        est, gp, G, ws, seeds_m=probe.contacts_m, seed_normals=probe.normals
+    )
+    assert plan.domain_fraction < 1.0  # the GPIS ball is smaller than the default box
+    x = plan.support_point_m
+    # On the true box surface (within 2 cm), underneath (outward normal down), and the
+    # load shared: EE1 keeps well under 70 % of its initial norm.
+    half = np.array([0.3, 0.2, 0.15])
+    local = x - T.apply(np.zeros(3)) - np.array([0.0, 0.0, 0.15])
+    outside = np.maximum(np.abs(local) - half, 0.0)
+    assert np.linalg.norm(outside) < 0.02 and np.min(np.abs(np.abs(local) - half)) < 0.02
+    assert plan.support_normal[2] < -0.9
+    assert plan.predicted_wrench_norm_ee1 < 0.7 * plan.initial_wrench_norm_ee1
+    assert plan.decision == "grasp"
