@@ -103,6 +103,25 @@ def test_next_touch_writes_ranked_touches(
     assert sigmas == sorted(sigmas, reverse=True)
 
 
+def test_next_touch_keep_out(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], probed_box: tuple[Path, trimesh.Trimesh]
+) -> None:
+    csv_path, _ = probed_box
+    grasp = get_object("box").grasp_point_m
+    where = ",".join(repr(float(v)) for v in grasp)
+    args = ["next-touch", str(csv_path), "--count", "3", "--resolution", "24"]
+    assert main([*args, "--keep-out", where, "--keep-out-radius", "0.2"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["keep_out_m"] == [grasp.tolist()]
+    for t in doc["touches"]:
+        assert np.linalg.norm(np.asarray(t["point_m"]) - grasp) >= 0.2
+    with pytest.raises(SystemExit) as exc:
+        main([*args, "--keep-out", "1,2"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--keep-out must be 3 comma-separated numbers" in err
+
+
 def test_next_touch_prints_json_to_stdout(
     capsys: pytest.CaptureFixture[str], probed_box: tuple[Path, trimesh.Trimesh]
 ) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from heftkit.errors import ConfigError
+from heftkit.errors import ConfigError, InsufficientDataError
 from heftkit.shape import GPIS, GPISConfig
 from heftkit.shape.mesh import MeshConfig, extract_mesh
 from heftkit.shape.next_touch import NextTouchConfig, next_touches
@@ -106,3 +106,15 @@ def test_config_validation() -> None:
         NextTouchConfig(count=0)
     with pytest.raises(ConfigError, match="standoff_m"):
         NextTouchConfig(standoff_m=-0.1)
+
+
+def test_keep_out_zones_are_respected(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    _, gp, surface, _ = half_probed_sphere
+    free = next_touches(gp, surface, NextTouchConfig(count=1))[0]
+    cfg = NextTouchConfig(count=3, keep_out_radius_m=0.15)
+    touches = next_touches(gp, surface, cfg, keep_out_m=free.point_m)
+    for t in touches:
+        assert np.linalg.norm(t.point_m - free.point_m) >= 0.15
+    assert touches[0].sigma_m < free.sigma_m  # the best spot was taken away
+    with pytest.raises(InsufficientDataError, match="keep-out"):
+        next_touches(gp, surface, NextTouchConfig(keep_out_radius_m=10.0), keep_out_m=[0, 0, 0])

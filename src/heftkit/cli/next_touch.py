@@ -11,7 +11,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from heftkit.cli._common import emit_json
+import numpy as np
+
+from heftkit.cli._common import emit_json, parse_floats
 from heftkit.cli.shape import check_resolution, fit_contacts
 from heftkit.errors import ConfigError
 from heftkit.io.contacts import read_contacts
@@ -27,17 +29,29 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--count must be >= 1, got {args.count}")
     if args.standoff < 0:
         raise ConfigError(f"--standoff must be >= 0, got {args.standoff}")
+    if args.keep_out_radius < 0:
+        raise ConfigError(f"--keep-out-radius must be >= 0, got {args.keep_out_radius}")
+    keep_out = [parse_floats(text, 3, "--keep-out") for text in args.keep_out or []]
     resolution = check_resolution(args.resolution)
     data = read_contacts(args.contacts)
     gp = fit_contacts(data)
     surface = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
-    touches = next_touches(gp, surface, NextTouchConfig(count=args.count, standoff_m=args.standoff))
+    touches = next_touches(
+        gp,
+        surface,
+        NextTouchConfig(
+            count=args.count, standoff_m=args.standoff, keep_out_radius_m=args.keep_out_radius
+        ),
+        keep_out_m=np.array(keep_out) if keep_out else None,
+    )
     emit_json(
         {
             "contacts_csv": str(args.contacts),
             "frame": "same as CONTACTS.csv",
             "n_contacts": data.n_contacts,
             "n_free": data.n_free,
+            "keep_out_m": keep_out,
+            "keep_out_radius_m": args.keep_out_radius,
             "touches": [t.as_dict() for t in touches],
         },
         args.out,
@@ -60,5 +74,14 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--standoff", type=float, default=0.05, help="ray start outside the surface, m (0.05)"
+    )
+    parser.add_argument(
+        "--keep-out",
+        action="append",
+        metavar="X,Y,Z",
+        help="no touch within --keep-out-radius of this point, m (repeatable; e.g. the grasp)",
+    )
+    parser.add_argument(
+        "--keep-out-radius", type=float, default=0.1, help="keep-out radius, m (0.1)"
     )
     parser.set_defaults(func=run)

@@ -24,8 +24,10 @@ from typing import Any, Protocol
 
 import numpy as np
 import trimesh
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
+from heftkit._validation import as_array
 from heftkit.errors import ConfigError, InsufficientDataError
 
 __all__ = ["NextTouchConfig", "TouchCandidate", "UpdatableModel", "next_touches"]
@@ -53,6 +55,9 @@ class NextTouchConfig:
     """Surface points scored (mesh vertices, subsampled evenly at random); default 2000."""
     standoff_m: float = 0.05
     """The probe ray starts this far outside the surface along the normal, m; default 0.05."""
+    keep_out_radius_m: float = 0.1
+    """Candidates closer than this to a keep-out point (e.g. where the first hand holds the
+    object) are dropped, m; default 0.1."""
     min_gradient: float = 1e-9
     """Candidates where ‖∇μ‖ is below this have no usable normal and are dropped; 1e-9."""
     seed: int = 0
@@ -63,7 +68,7 @@ class NextTouchConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
                 raise ConfigError(f"NextTouchConfig.{name} must be an integer >= 1, got {value!r}")
-        for name in ("standoff_m", "min_gradient"):
+        for name in ("standoff_m", "keep_out_radius_m", "min_gradient"):
             value = float(getattr(self, name))
             if not np.isfinite(value) or value < 0:
                 raise ConfigError(f"NextTouchConfig.{name} must be finite and >= 0, got {value!r}")
@@ -102,7 +107,11 @@ class TouchCandidate:
 
 
 def next_touches(
-    model: UpdatableModel, surface: trimesh.Trimesh, config: NextTouchConfig | None = None
+    model: UpdatableModel,
+    surface: trimesh.Trimesh,
+    config: NextTouchConfig | None = None,
+    *,
+    keep_out_m: ArrayLike | None = None,
 ) -> list[TouchCandidate]:
     """Rank probing touches on the estimated ``surface`` by greedy variance reduction.
 
@@ -116,6 +125,9 @@ def next_touches(
         frame, m); its vertices are the candidates.
     config
         Count, candidate budget, stand-off (:class:`NextTouchConfig` defaults when None).
+    keep_out_m
+        Points (k, 3) or (3,) in the model frame, m, around which no touch is proposed
+        (within ``config.keep_out_radius_m``), e.g. the first hand's grasp point.
 
     Returns
     -------
@@ -125,12 +137,19 @@ def next_touches(
     Raises
     ------
     InsufficientDataError
-        If the surface has no vertex with a usable normal.
+        If the surface has no vertex with a usable normal outside the keep-out zones.
     """
     cfg = config or NextTouchConfig()
     verts = np.asarray(surface.vertices, dtype=float)
+    if keep_out_m is not None:
+        keep = as_array(np.atleast_2d(np.asarray(keep_out_m, dtype=float)), (None, 3), "keep_out_m")
+        if len(keep) and len(verts):
+            gap, _ = cKDTree(keep).query(verts)
+            verts = verts[gap >= cfg.keep_out_radius_m]
     if len(verts) == 0:
-        raise InsufficientDataError("the estimated surface has no vertices to touch")
+        raise InsufficientDataError(
+            "the estimated surface has no vertices to touch (outside the keep-out zones)"
+        )
     if len(verts) > cfg.max_candidates:
         pick = np.random.default_rng(cfg.seed).choice(len(verts), cfg.max_candidates, replace=False)
         verts = verts[np.sort(pick)]
