@@ -198,3 +198,10 @@ def test_missing_file_and_bad_count_exit_2(
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--count must be >= 1" in err
+
+
+def test_cli_accepts_exactly_the_exportable_formats() -> None:
+    from heftkit.cli.shape import MESH_SUFFIXES
+    from heftkit.shape.mesh import MESH_FORMATS
+
+    assert MESH_SUFFIXES == MESH_FORMATS

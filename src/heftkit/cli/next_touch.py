@@ -11,14 +11,9 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-import numpy as np
-
 from heftkit.cli._common import emit_json, parse_floats
 from heftkit.cli.shape import check_resolution, fit_contacts
 from heftkit.errors import ConfigError
-from heftkit.io.contacts import read_contacts
-from heftkit.shape.mesh import MeshConfig, extract_mesh
-from heftkit.shape.next_touch import NextTouchConfig, next_touches
 
 __all__ = ["register", "run"]
 
@@ -33,6 +28,13 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--keep-out-radius must be >= 0, got {args.keep_out_radius}")
     keep_out = [parse_floats(text, 3, "--keep-out") for text in args.keep_out or []]
     resolution = check_resolution(args.resolution)
+    # Heavy imports here, so that building the CLI parser stays cheap.
+    import numpy as np
+
+    from heftkit.io.contacts import read_contacts
+    from heftkit.shape.mesh import MeshConfig, extract_mesh
+    from heftkit.shape.next_touch import NextTouchConfig, next_touches
+
     data = read_contacts(args.contacts)
     gp = fit_contacts(data)
     surface = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))

@@ -10,16 +10,19 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-import trimesh
+from typing import TYPE_CHECKING, Any
 
 from heftkit.cli._common import emit_json
 from heftkit.errors import ConfigError
-from heftkit.io.contacts import ContactSet, read_contacts
-from heftkit.shape import GPIS, GPISConfig
-from heftkit.shape.mesh import MESH_FORMATS, MeshConfig, export_mesh, extract_mesh
+
+if TYPE_CHECKING:  # the heavy modules are imported when a command runs, not to build --help
+    import trimesh
+
+    from heftkit.io.contacts import ContactSet
+    from heftkit.shape import GPIS, GPISConfig
+
+#: Mesh file extensions ``--out`` accepts (the same as :data:`heftkit.shape.mesh.MESH_FORMATS`).
+MESH_SUFFIXES = (".ply", ".obj", ".glb")
 
 __all__ = ["fit_contacts", "register", "run", "summary"]
 
@@ -37,6 +40,8 @@ def check_resolution(value: int) -> int:
 
 def fit_contacts(data: ContactSet, config: GPISConfig | None = None) -> GPIS:
     """Fit a GPIS to a CONTACTS.csv data set (contacts, normals and free points)."""
+    from heftkit.shape import GPIS, GPISConfig
+
     return GPIS(config or GPISConfig()).fit(
         data.contacts_m, data.normals, free_m=data.free_m if data.n_free else None
     )
@@ -44,6 +49,8 @@ def fit_contacts(data: ContactSet, config: GPISConfig | None = None) -> GPIS:
 
 def summary(gp: GPIS, data: ContactSet, mesh: trimesh.Trimesh, resolution: int) -> dict[str, Any]:
     """The SUMMARY.json fields of a fitted model and its mesh."""
+    import numpy as np
+
     sigma = np.asarray(mesh.vertex_attributes.get("sigma", []), dtype=float)
     return {
         "n_contacts": data.n_contacts,
@@ -68,12 +75,15 @@ def summary(gp: GPIS, data: ContactSet, mesh: trimesh.Trimesh, resolution: int) 
 def run(args: argparse.Namespace) -> int:
     """Fit, mesh, write; returns exit status 0."""
     suffix = Path(args.out).suffix.lower()
-    if suffix not in MESH_FORMATS:
+    if suffix not in MESH_SUFFIXES:
         raise ConfigError(
             f"--out {args.out!r}: unknown mesh format {suffix or '(none)'!r}; "
-            f"valid: {', '.join(MESH_FORMATS)}"
+            f"valid: {', '.join(MESH_SUFFIXES)}"
         )
     resolution = check_resolution(args.resolution)
+    from heftkit.io.contacts import read_contacts
+    from heftkit.shape.mesh import MeshConfig, export_mesh, extract_mesh
+
     data = read_contacts(args.contacts)
     gp = fit_contacts(data)
     mesh = extract_mesh(gp, None, MeshConfig(resolution=resolution))

@@ -27,10 +27,8 @@ from typing import Any, Protocol
 
 import numpy as np
 import trimesh
-from matplotlib import colormaps
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import binary_dilation, generate_binary_structure
-from skimage.measure import marching_cubes
 
 from heftkit._validation import as_array
 from heftkit.errors import ConfigError, InsufficientDataError, InvalidValueError
@@ -105,6 +103,8 @@ class MeshConfig:
             raise ConfigError(
                 f"MeshConfig.grow_fraction must be finite and > 0, got {self.grow_fraction!r}"
             )
+        from matplotlib import colormaps  # imported on use: keeps `import heftkit.shape` light
+
         if self.colormap not in colormaps:
             raise ConfigError(
                 f"MeshConfig.colormap: unknown matplotlib colour map {self.colormap!r}"
@@ -211,6 +211,8 @@ def _grow(
 
 def _colours(sigma: NDArray[np.float64], cfg: MeshConfig) -> NDArray[np.uint8]:
     top = cfg.sigma_color_max_m or float(np.max(sigma)) or 1.0
+    from matplotlib import colormaps
+
     rgba = colormaps[cfg.colormap](np.clip(sigma / top, 0.0, 1.0))
     return np.asarray(np.round(255 * rgba), dtype=np.uint8)
 
@@ -276,6 +278,8 @@ def extract_mesh(
         )
     values[~np.isfinite(values)] = max(float(finite.max()), 0.0) + 1.0  # outside the domain
     spacing = tuple(float(ax[1] - ax[0]) for ax in axes)
+    from skimage.measure import marching_cubes  # imported on use (slow import)
+
     verts, faces, _, _ = marching_cubes(  # type: ignore[no-untyped-call]
         values, level=0.0, spacing=spacing, gradient_direction="descent"
     )
