@@ -46,6 +46,7 @@ class IncrementalCholesky:
         self.pivot_tolerance = float(pivot_tolerance)
         self.rounding_floor = ROUNDING_FACTOR * float(np.finfo(np.float64).eps) * float(scale)
         self._buf: NDArray[np.float64] = np.zeros((_INITIAL_CAPACITY, _INITIAL_CAPACITY), order="F")
+        self._inv: NDArray[np.float64] | None = None  # L⁻¹ in a buffer like _buf, when asked for
         self.n = 0
 
     # -- access -------------------------------------------------------------------------
@@ -53,6 +54,20 @@ class IncrementalCholesky:
     def L(self) -> NDArray[np.float64]:
         """The factor, shape (n, n): a view into the buffer (lower triangle; upper is zero)."""
         return self._buf[: self.n, : self.n]
+
+    def inverse(self) -> NDArray[np.float64]:
+        """``L⁻¹``, shape (n, n) (lower triangular; a view into a buffer).
+
+        Computed once (n³/3 flops) on first use and then extended by every :meth:`append`
+        in O(n² k): the inverse of ``[[L11, 0], [L21, L22]]`` is
+        ``[[L11⁻¹, 0], [−L22⁻¹ L21 L11⁻¹, L22⁻¹]]``.
+        """
+        n = self.n
+        if self._inv is None:
+            inv = np.zeros(self._buf.shape, order="F")
+            inv[:n, :n] = sla.solve_triangular(self.L, np.eye(n), lower=True, check_finite=False)
+            self._inv = inv
+        return self._inv[:n, :n]
 
     def _reserve(self, n_total: int) -> None:
         cap = self._buf.shape[0]
@@ -63,12 +78,17 @@ class IncrementalCholesky:
         new = np.zeros((cap, cap), order="F")
         new[: self.n, : self.n] = self.L
         self._buf = new
+        if self._inv is not None:
+            new_inv = np.zeros((cap, cap), order="F")
+            new_inv[: self.n, : self.n] = self._inv[: self.n, : self.n]
+            self._inv = new_inv
 
     # -- building -----------------------------------------------------------------------
     def reset(self, K: NDArray[np.float64], min_pivot_sq: NDArray[np.float64]) -> None:
         """Factor ``K`` (n, n) from scratch (LAPACK potrf), replacing the current factor."""
         n = K.shape[0]
         self.n = 0
+        self._inv = None
         self._reserve(n)
         try:
             L = sla.cholesky(K, lower=True, check_finite=False)
@@ -119,6 +139,10 @@ class IncrementalCholesky:
         self._reserve(n + k)
         self._buf[n : n + k, :n] = W.T
         self._buf[n : n + k, n : n + k] = L22
+        if self._inv is not None:
+            L22_inv = sla.solve_triangular(L22, np.eye(k), lower=True, check_finite=False)
+            self._inv[n : n + k, :n] = -L22_inv @ (W.T @ self._inv[:n, :n])
+            self._inv[n : n + k, n : n + k] = L22_inv
         self.n = n + k
         return self._buf[n : n + k, :n], self._buf[n : n + k, n : n + k]
 
@@ -131,6 +155,7 @@ class IncrementalCholesky:
         rows = np.unique(np.asarray(rows, dtype=np.intp))
         if rows.size == 0:
             return
+        self._inv = None
         n = self.n
         i0 = int(rows[0])
         keep_tail = np.setdiff1d(np.arange(i0, n), rows)

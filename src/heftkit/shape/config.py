@@ -24,6 +24,14 @@ class GPISConfig:
 
     epsilon_m: float = 0.01
     """Normal offset ε, m: each contact x adds φ(x ± ε n) = ±ε (paper Sec. IV). Default 0.01."""
+    tangent_points: bool = True
+    """Also add φ(x ± ε t₁) = φ(x ± ε t₂) = 0 for two tangents t of each contact, so the
+    normal fixes the whole gradient of φ at x (∇φ ∥ n), not just its normal component as the
+    paper's two points x ± εn do. Default True (7 rows per contact instead of 3)."""
+    tangent_scale: float = 1.0
+    """Offset of the tangent points as a multiple of ε. 1.0."""
+    noise_tangent: float = 4e-6
+    """Noise variance of the tangent points, m² (covers the surface's curvature, ε²/2r). 4e-6."""
     boundary_value: float | None = None
     """Value σ of φ on the exterior boundary points S, m. None (default): the prior mean's
     value there (the distance of S to the prior sphere), so S pins the far field without
@@ -98,6 +106,8 @@ class GPISConfig:
             "boundary_scale",
             "noise_contact",
             "noise_normal",
+            "noise_tangent",
+            "tangent_scale",
             "noise_boundary",
             "noise_cloud",
             "cloud_voxel_m",

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import blas
 from scipy.special import ndtr
 
 from heftkit._validation import as_array
@@ -42,16 +43,17 @@ from heftkit.errors import (
     NotFittedError,
 )
 from heftkit.shape._factor import IncrementalCholesky
+from heftkit.shape._fused import tp_fill, tp_mean, tp_mean_grad
 from heftkit.shape._geometry import make_domain, voxel_subsample
 from heftkit.shape._prior import fibonacci_sphere, fit_sphere, free_space_site, sphere_mean
 from heftkit.shape._watch import QueryCache
 from heftkit.shape.config import GPISConfig
-from heftkit.shape.kernels import ThinPlateKernel, sq_distances
+from heftkit.shape.kernels import ThinPlateKernel
 
 __all__ = ["GPIS", "GPISPrediction"]
 
 #: Row kinds of the training set.
-KIND_BOUNDARY, KIND_CONTACT, KIND_NORMAL, KIND_CLOUD, KIND_FREE = range(5)
+KIND_BOUNDARY, KIND_CONTACT, KIND_NORMAL, KIND_TANGENT, KIND_CLOUD, KIND_FREE = range(6)
 
 #: A block of training rows: inputs (k, 3), targets (k,), noise (k,), kinds (k,), contact ids.
 _Rows = tuple[
@@ -422,37 +424,46 @@ class GPIS:
         q = as_array(query_m, (None, 3), "query_m")
         self._check_domain(q, "query point")
         qc = q - self._domain.center
-        nq = qc.shape[0]
-        mean = np.empty(nq)
-        var = np.empty(nq) if return_var else None
-        grad = np.empty((nq, 3)) if return_grad else None
         alpha = self._get_alpha()
-        X = self._X[: self._n]
+        Xt = np.ascontiguousarray(self._X[: self._n].T)
         R = self._kernel.R
-        chunk = max(1, self.config.chunk_bytes // (8 * max(self._n, 1)))
+        m_val, m_grad = self._prior_at_grad(qc, return_grad)
+        grad = None
+        if return_grad:
+            k_mean, grad = tp_mean_grad(qc, Xt, alpha, R)
+            if m_grad is not None:
+                grad += m_grad
+        var = None
+        if return_var:
+            k_mean, var = self._mean_var(qc, Xt, alpha)
+        elif not return_grad:
+            k_mean = tp_mean(qc, Xt, alpha, R)
+        return GPISPrediction(mean=m_val + k_mean, var=var, grad=grad)
+
+    def _mean_var(
+        self, qc: NDArray[np.float64], Xt: NDArray[np.float64], alpha: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Kernel part of the mean and the variance, chunked: per chunk one fused kernel
+        fill, a GEMV for the mean and one BLAS ``trmm`` with the cached ``L⁻¹``."""
+        n, nq = self._n, qc.shape[0]
+        chunk = max(1, min(nq, self.config.chunk_bytes // (8 * n)))
+        Li = np.asfortranarray(self._factor.inverse())
+        trmm = blas.strmm if self.config.float32_variance else blas.dtrmm
+        if self.config.float32_variance:
+            Li = Li.astype(np.float32)
+        K = np.empty((chunk, n))
+        mean = np.empty(nq)
+        var = np.empty(nq)
         for s in range(0, nq, chunk):
             e = min(s + chunk, nq)
-            Qb = qc[s:e]
-            d2 = sq_distances(Qb, X)
-            d = np.sqrt(d2)
-            Kq = d * (1.0 / 6.0)
-            Kq -= R / 4.0
-            Kq *= d2
-            Kq += R**3 / 12.0
-            del d2
-            m_val, m_grad = self._prior_at_grad(Qb, return_grad)
-            mean[s:e] = m_val + Kq @ alpha
-            if grad is not None:
-                grad[s:e] = self._kernel.weighted_gradient(Qb, X, alpha, d)
-                if m_grad is not None:
-                    grad[s:e] += m_grad
-            del d
-            if var is not None:
-                V = self._factor.solve(Kq.T)
-                var[s:e] = self._k0 - np.einsum("ij,ij->j", V, V)
-        if var is not None:
-            np.maximum(var, 0.0, out=var)
-        return GPISPrediction(mean=mean, var=var, grad=grad)
+            Kc = K[: e - s]
+            tp_fill(qc[s:e], Xt, self._kernel.R, Kc)
+            mean[s:e] = Kc @ alpha
+            B = Kc.T if not self.config.float32_variance else Kc.T.astype(np.float32, order="F")
+            V = trmm(1.0, Li, B, lower=1, overwrite_b=1)
+            var[s:e] = self._k0 - np.einsum("ij,ij->j", V, V, dtype=np.float64)
+        np.maximum(var, 0.0, out=var)
+        return mean, var
 
     def watch(self, query_m: ArrayLike) -> GPIS:
         """Cache ``L⁻¹ K(X, Q)`` for a fixed query set (particles, a meshing grid).
@@ -512,12 +523,25 @@ class GPIS:
     def _contact_rows(self, x: NDArray[np.float64], n_: NDArray[np.float64], index: int) -> _Rows:
         cfg = self.config
         eps = cfg.epsilon_m
+        X = [x, x + eps * n_, x - eps * n_]
+        y = [0.0, eps, -eps]
+        noise = [cfg.noise_contact, cfg.noise_normal, cfg.noise_normal]
+        kind = [KIND_CONTACT, KIND_NORMAL, KIND_NORMAL]
+        if cfg.tangent_points:
+            t1 = np.cross(n_, np.eye(3)[int(np.argmin(np.abs(n_)))])
+            t1 /= np.linalg.norm(t1)
+            t2 = np.cross(n_, t1)
+            et = eps * cfg.tangent_scale
+            X += [x + et * t1, x - et * t1, x + et * t2, x - et * t2]
+            y += [0.0] * 4
+            noise += [cfg.noise_tangent] * 4
+            kind += [KIND_TANGENT] * 4
         return (
-            np.vstack([x, x + eps * n_, x - eps * n_]),
-            np.array([0.0, eps, -eps]),
-            np.array([cfg.noise_contact, cfg.noise_normal, cfg.noise_normal]),
-            np.array([KIND_CONTACT, KIND_NORMAL, KIND_NORMAL], dtype=np.int8),
-            np.full(3, index, dtype=np.intp),
+            np.vstack(X),
+            np.array(y),
+            np.array(noise),
+            np.array(kind, dtype=np.int8),
+            np.full(len(y), index, dtype=np.intp),
         )
 
     def _prior_at(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
