@@ -223,8 +223,11 @@ def speed(repeats: int = 30) -> dict[str, float]:
     gp.watch(pts)
     grad = gp.predict(pts, return_var=False, return_grad=True).grad
     out: dict[str, float] = {"n_train": float(gp.n_train_)}
-    for mode in ("none", "unscented"):
-        planner = SupportPlanner(PlannerConfig(uncertainty=UncertaintyConfig(mode=mode)))  # type: ignore[arg-type]
+    for mode, refine in (("none", 8), ("unscented", 8), ("unscented-mean-force", 0)):
+        unc = UncertaintyConfig(mode="none" if mode == "none" else "unscented")
+        planner = SupportPlanner(
+            PlannerConfig(uncertainty=unc, expectation_refine_iterations=refine)
+        )
         hyp = payload_hypotheses(est, planner.config.uncertainty)
         for recompute in (False, True):
             times = []

@@ -188,3 +188,24 @@ def test_real_gpis_on_a_probed_box() -> None:
     assert plan.support_normal[2] < -0.9
     assert plan.predicted_wrench_norm_ee1 < 0.7 * plan.initial_wrench_norm_ee1
     assert plan.decision == "grasp"
+
+
+def test_step_resamples_the_fixed_set(surface: SphereSurface) -> None:
+    from heftkit.planning.surface import evaluate_surface
+
+    est = make_estimate(mass_kg=10.0, com_m=CENTER)
+    rng = np.random.default_rng(5)
+    pts = CENTER + rng.uniform(-0.4, 0.4, (2000, 3))
+    planner = _planner()
+    hyp = payload_hypotheses(est, planner.config.uncertainty)
+    _, h, idx = planner.step(pts, evaluate_surface(surface, pts), hyp, est, G, rng)
+    assert idx.shape == (2000,)
+    assert np.all((h.combined >= 0) & (h.combined <= 1))
+    # Multiplicity in proportion to the combined heuristic (floor/ceil of M·w) ...
+    counts = np.bincount(idx, minlength=2000)
+    expected = 2000 * h.combined / h.combined.sum()
+    assert np.all(np.abs(counts - expected) < 1.0 + 1e-9)
+    # ... so the resampled set is better on every heuristic that varies. (With the paper's
+    # sum of heuristics the concentration is mild: h_we and h_m keep off-surface particles.)
+    assert h.shape[idx].mean() > h.shape.mean()
+    assert h.combined[idx].mean() > h.combined.mean()

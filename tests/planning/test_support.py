@@ -150,3 +150,27 @@ def test_bad_arguments() -> None:
         choose_support_forces([[0, 0, 1.0]], [[0, 0, 1.0]], hyp, G, force_model="magic")  # type: ignore[arg-type]
     with pytest.raises(InvalidValueError):
         choose_support_forces([[0, 0, 1.0]], [[0, 0, 1.0]], hyp, [0.0, 0.0, 0.0])
+
+
+def test_expectation_refinement_beats_the_mean_force() -> None:
+    rng = np.random.default_rng(11)
+    x = rng.uniform(-0.5, 0.5, (400, 3))
+    n = rng.normal(size=(400, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    hyp = PayloadHypotheses(
+        np.array([9.0, 10.0, 11.0]),
+        np.array([[0.0, 0.0, 0.25], [0.05, 0.0, 0.3], [0.0, -0.05, 0.35]]),
+        np.array([0.25, 0.5, 0.25]),
+    )
+    mean_force = choose_support_forces(x, n, hyp, G, refine_iterations=0)
+    refined = choose_support_forces(x, n, hyp, G, refine_iterations=8)
+    lm = np.maximum(mean_force.norm_ee1, mean_force.norm_ee2)
+    lr = np.maximum(refined.norm_ee1, refined.norm_ee2)
+    assert np.all(lr <= lm + 1e-6 * lm)
+    assert np.mean(lr < lm - 1e-9 * lm) > 0.1  # the expectation's optimum differs
+    # Against a dense grid on the expectation the refined answer is within 0.5 %.
+    prob = NormalForceProblem.build(x, n, hyp, G)
+    grid = np.linspace(0.0, 1.0, 2001)
+    hi = prob.norm_ee1(np.zeros(len(x)))
+    best = np.min([np.maximum(prob.norm_ee1(t * hi), t * hi) for t in grid], axis=0)
+    assert np.all(lr <= best * 1.005 + 1e-9)

@@ -190,6 +190,10 @@ class PlannerConfig:
     golden_iterations: int = 30
     """Golden-section iterations of the ``"minimax"`` force search; the bracket (at most the
     initial EE1 norm) shrinks 0.618× each, so 30 leave ~5e-7 of it. Default 30."""
+    expectation_refine_iterations: int = 8
+    """Golden-section steps of the ``"minimax"`` force on the full posterior expectation after
+    the search on the posterior mean, in a ±3 % window; 0 keeps the mean's optimal force
+    (faster; the reported norms are expectations either way). Default 8."""
     normal_check_radius_m: float = 0.05
     """A particle within this distance of a seed with a measured normal (a probed contact) is
     also judged as if the true normal were that measured one (the worse outcome counts), m."""
@@ -214,6 +218,7 @@ class PlannerConfig:
         _choice(self, "force_model", FORCE_MODELS)
         _positive(self, "torque_length_m", "min_normal_gradient", "normal_check_radius_m")
         _int_at_least(self, "golden_iterations", 1)
+        _int_at_least(self, "expectation_refine_iterations", 0)
         _int_at_least(self, "seed", 0)
         for name, cls in (
             ("heuristics", HeuristicConfig),

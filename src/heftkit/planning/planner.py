@@ -209,6 +209,7 @@ class SupportPlanner:
             golden_iterations=cfg.golden_iterations,
             torque_length_m=cfg.torque_length_m,
             check_normals=check,
+            refine_iterations=cfg.expectation_refine_iterations,
         )
         return ParticleEvaluation(points_m, surface, n_in, valid, forces)
 

@@ -149,7 +149,8 @@ class NormalForceProblem:
         With ``coarse`` (the same problem, and its alternative, for the posterior mean only)
         the search runs ``coarse_iterations`` steps on the cheap mean problem (enough to land
         well inside the window), then
-        ``refine_iterations`` on the full expectation within ``± window_fraction`` of the
+        ``refine_iterations`` (0: none, the force is optimal for the mean) on the full
+        expectation within ``± window_fraction`` of the
         bracket around that answer; a particle whose refined answer sits on a window edge
         (the optimum may lie outside) is searched again over the whole bracket.
         """
@@ -168,8 +169,10 @@ class NormalForceProblem:
                 return np.maximum(mean.robust_norm_ee1(s, mean_alt, share), s)
 
             s1 = _golden_section(
-                mean_cost, zero, mean.robust_norm_ee1(zero, mean_alt, share), iterations
+                mean_cost, zero, mean.robust_norm_ee1(zero, mean_alt, share), coarse_iterations
             )
+            if refine_iterations == 0:
+                return np.where(cost(zero) <= cost(s1), 0.0, s1)
             half = window_fraction * hi
             lo2, hi2 = np.maximum(s1 - half, 0.0), np.minimum(s1 + half, hi)
             best = _golden_section(cost, lo2, hi2, refine_iterations)
@@ -236,6 +239,7 @@ def choose_support_forces(
     golden_iterations: int = 30,
     torque_length_m: float = 1.0,
     check_normals: ArrayLike | None = None,
+    refine_iterations: int = 8,
 ) -> SupportForces:
     """Choose EE2's force at each particle and evaluate both hands' expected wrench norms.
 
@@ -263,6 +267,10 @@ def choose_support_forces(
         surface with either normal: a frictionless contact transmits only the true normal's
         share of the push, so a point whose estimated normal disagrees with the measured
         one is judged by the worse case.
+    refine_iterations
+        For ``"minimax"`` with several hypotheses: golden-section steps on the expectation
+        after the search on the posterior mean (:meth:`NormalForceProblem.minimax`); 0 keeps
+        the mean's optimal force (the norms reported are expectations either way).
     """
     if force_model not in FORCE_MODELS:
         raise ConfigError(f"force_model must be one of {FORCE_MODELS}, got {force_model!r}")
@@ -294,7 +302,9 @@ def choose_support_forces(
                 NormalForceProblem.build(x, u, mean_hyp, g),
                 None if check_normals is None else NormalForceProblem.build(x, v, mean_hyp, g),
             )
-        s = problem.minimax(golden_iterations, alternative, share, coarse)
+        s = problem.minimax(
+            golden_iterations, alternative, share, coarse, refine_iterations=refine_iterations
+        )
     elif force_model == "internal_free":
         s = problem.internal_free(torque_length_m)
     else:
