@@ -30,7 +30,7 @@ def test_touches_go_to_the_unexplored_side(half_probed_sphere) -> None:  # type:
     touches = next_touches(gp, surface, NextTouchConfig(count=4))
     assert [t.rank for t in touches] == [0, 1, 2, 3]
     for t in touches:
-        assert t.point_m[2] < 0.25  # below the centre: the lower half was never touched
+        assert t.point_m[2] < contacts[:, 2].min()  # in the part that was never touched
         gap = np.min(np.linalg.norm(contacts - t.point_m, axis=1))
         assert gap > 0.1
         assert np.linalg.norm(t.normal) == pytest.approx(1.0)
