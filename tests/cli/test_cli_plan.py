@@ -131,6 +131,7 @@ def test_uncertain_com_asks_for_a_probe(tmp_path: Path, capsys: pytest.CaptureFi
         (["--gravity=0,0,0"], "--gravity"),
         (["--gravity=0,0,-9.81", "--workspace=1,1,1,0,0,0"], "workspace"),
         (["--gravity=a,b,c"], "--gravity"),
+        (["--gravity=0,0,-9.81", "--workspace=5,5,5,6,6,6"], "domain"),
     ],
 )
 def test_bad_arguments_exit_2_one_line(

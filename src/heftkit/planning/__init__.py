@@ -27,9 +27,10 @@ from heftkit.planning.heuristics import (
     wrench_equality_heuristic,
 )
 from heftkit.planning.particles import Workspace, sample_particles
-from heftkit.planning.planner import ParticleEvaluation, SupportPlan, SupportPlanner
+from heftkit.planning.planner import SupportPlanner
 from heftkit.planning.refinement import elite_indices, propose_moves
 from heftkit.planning.resampling import low_variance_resample
+from heftkit.planning.result import ParticleEvaluation, SupportPlan
 from heftkit.planning.statics import (
     ee2_rotations,
     gravity_wrench,
