@@ -1,9 +1,10 @@
 """A growable lower Cholesky factor ``K = L Lᵀ`` with O(n² k) row appends.
 
-Appending k rows to a factored n×n matrix needs only ``L21 = (L⁻¹ K12)ᵀ`` (a triangular solve,
-n² k flops) and the factor of the k×k Schur complement ``K22 − L21 L21ᵀ`` (Golub & Van Loan,
-*Matrix Computations*, 4th ed., Sec. 4.2). The factor lives in a preallocated buffer whose
-capacity doubles, so an append never copies the n² existing entries.
+Appending k rows to a factored n×n matrix needs only ``L21 = (L⁻¹ K12)ᵀ`` and the factor of
+the k×k Schur complement ``K22 − L21 L21ᵀ`` (Golub & Van Loan, *Matrix Computations*, 4th ed.,
+Sec. 4.2). The inverse ``L⁻¹`` is kept and extended too (another 2 n² k flops), so every
+solve is one GEMM. Both live in preallocated buffers whose capacity doubles, so an append
+never copies the n² existing entries.
 
 Every new pivot is checked: in exact arithmetic the Schur complement of a kernel matrix plus a
 diagonal noise ``s_i`` has pivots ``l_ii² >= s_i``; a pivot far below that means rounding has
@@ -23,8 +24,8 @@ __all__ = ["IncrementalCholesky"]
 
 #: Initial row capacity of the factor buffer.
 _INITIAL_CAPACITY = 256
-#: Block size of the blocked forward substitution on the buffer.
-_BLOCK = 256
+#: Appended rows after which L⁻¹ is brought up to date inside :meth:`append`.
+_MAX_PENDING = 96
 #: Pivots² below this many machine epsilons of the diagonal scale are rounding noise.
 ROUNDING_FACTOR = 1e3
 
@@ -46,7 +47,8 @@ class IncrementalCholesky:
         self.pivot_tolerance = float(pivot_tolerance)
         self.rounding_floor = ROUNDING_FACTOR * float(np.finfo(np.float64).eps) * float(scale)
         self._buf: NDArray[np.float64] = np.zeros((_INITIAL_CAPACITY, _INITIAL_CAPACITY), order="F")
-        self._inv: NDArray[np.float64] | None = None  # L⁻¹ in a buffer like _buf, when asked for
+        self._inv: NDArray[np.float64] = np.zeros_like(self._buf)  # L⁻¹, same layout
+        self._n_inv = 0  # rows of _inv that are current
         self.n = 0
 
     # -- access -------------------------------------------------------------------------
@@ -58,16 +60,23 @@ class IncrementalCholesky:
     def inverse(self) -> NDArray[np.float64]:
         """``L⁻¹``, shape (n, n) (lower triangular; a view into a buffer).
 
-        Computed once (n³/3 flops) on first use and then extended by every :meth:`append`
-        in O(n² k): the inverse of ``[[L11, 0], [L21, L22]]`` is
-        ``[[L11⁻¹, 0], [−L22⁻¹ L21 L11⁻¹, L22⁻¹]]``.
+        Kept alongside L: computed by :meth:`reset` (n³/3 flops); rows appended since are
+        brought in on demand, in one batch, using that the inverse of
+        ``[[L11, 0], [L21, L22]]`` is ``[[L11⁻¹, 0], [−L22⁻¹ L21 L11⁻¹, L22⁻¹]]``.
         """
-        n = self.n
-        if self._inv is None:
-            inv = np.zeros(self._buf.shape, order="F")
-            inv[:n, :n] = sla.solve_triangular(self.L, np.eye(n), lower=True, check_finite=False)
-            self._inv = inv
-        return self._inv[:n, :n]
+        self._sync_inverse()
+        return self._inv[: self.n, : self.n]
+
+    def _sync_inverse(self) -> None:
+        m0, n = self._n_inv, self.n
+        if m0 == n:
+            return
+        L22_inv = sla.solve_triangular(
+            self._buf[m0:n, m0:n], np.eye(n - m0), lower=True, check_finite=False
+        )
+        self._inv[m0:n, :m0] = -L22_inv @ (self._buf[m0:n, :m0] @ self._inv[:m0, :m0])
+        self._inv[m0:n, m0:n] = L22_inv
+        self._n_inv = n
 
     def _reserve(self, n_total: int) -> None:
         cap = self._buf.shape[0]
@@ -78,17 +87,16 @@ class IncrementalCholesky:
         new = np.zeros((cap, cap), order="F")
         new[: self.n, : self.n] = self.L
         self._buf = new
-        if self._inv is not None:
-            new_inv = np.zeros((cap, cap), order="F")
-            new_inv[: self.n, : self.n] = self._inv[: self.n, : self.n]
-            self._inv = new_inv
+        new_inv = np.zeros((cap, cap), order="F")
+        new_inv[: self._n_inv, : self._n_inv] = self._inv[: self._n_inv, : self._n_inv]
+        self._inv = new_inv
 
     # -- building -----------------------------------------------------------------------
     def reset(self, K: NDArray[np.float64], min_pivot_sq: NDArray[np.float64]) -> None:
         """Factor ``K`` (n, n) from scratch (LAPACK potrf), replacing the current factor."""
         n = K.shape[0]
         self.n = 0
-        self._inv = None
+        self._n_inv = 0
         self._reserve(n)
         try:
             L = sla.cholesky(K, lower=True, check_finite=False)
@@ -98,7 +106,14 @@ class IncrementalCholesky:
             ) from None
         self._check_pivots(np.diag(L), min_pivot_sq, 0)
         self._buf[:n, :n] = L
+        self._set_inverse(n)
         self.n = n
+
+    def _set_inverse(self, n: int) -> None:
+        self._inv[:n, :n] = sla.solve_triangular(
+            self._buf[:n, :n], np.eye(n), lower=True, check_finite=False
+        )
+        self._n_inv = n
 
     def append(
         self,
@@ -126,7 +141,9 @@ class IncrementalCholesky:
         """
         n = self.n
         k = K22.shape[0]
-        W = self.solve(K12) if n else np.zeros((0, k))  # (n, k) = L⁻¹ K12
+        if n - self._n_inv > _MAX_PENDING:
+            self._sync_inverse()
+        W = self._solve_pending(K12)  # (n, k) = L⁻¹ K12
         S = K22 - W.T @ W
         try:
             L22 = np.linalg.cholesky(S)
@@ -139,10 +156,6 @@ class IncrementalCholesky:
         self._reserve(n + k)
         self._buf[n : n + k, :n] = W.T
         self._buf[n : n + k, n : n + k] = L22
-        if self._inv is not None:
-            L22_inv = sla.solve_triangular(L22, np.eye(k), lower=True, check_finite=False)
-            self._inv[n : n + k, :n] = -L22_inv @ (W.T @ self._inv[:n, :n])
-            self._inv[n : n + k, n : n + k] = L22_inv
         self.n = n + k
         return self._buf[n : n + k, :n], self._buf[n : n + k, n : n + k]
 
@@ -155,7 +168,6 @@ class IncrementalCholesky:
         rows = np.unique(np.asarray(rows, dtype=np.intp))
         if rows.size == 0:
             return
-        self._inv = None
         n = self.n
         i0 = int(rows[0])
         keep_tail = np.setdiff1d(np.arange(i0, n), rows)
@@ -176,6 +188,8 @@ class IncrementalCholesky:
         if m:
             self._buf[i0 : i0 + m, :i0] = left
             self._buf[i0 : i0 + m, i0 : i0 + m] = L33
+        self._inv[:, :] = 0.0
+        self._set_inverse(i0 + m)
         self.n = i0 + m
 
     def _check_pivots(
@@ -193,36 +207,25 @@ class IncrementalCholesky:
             )
 
     # -- solving ------------------------------------------------------------------------
-    def solve(self, B: NDArray[np.floating]) -> NDArray[np.float64]:
-        """``L⁻¹ B`` for B of shape (n,) or (n, m).
-
-        A blocked forward substitution over the buffer: each diagonal block is copied
-        (≤ 256², cheap) and the off-diagonal updates are BLAS products on strided views, so
-        the n² factor is never copied.
-        """
-        n = self.n
-        X = np.array(B, dtype=np.float64, copy=True, order="F")
-        buf = self._buf
-        for s in range(0, n, _BLOCK):
-            e = min(s + _BLOCK, n)
-            if s:
-                X[s:e] -= buf[s:e, :s] @ X[:s]
-            X[s:e] = sla.solve_triangular(
-                buf[s:e, s:e], X[s:e], lower=True, check_finite=False, overwrite_b=True
+    def _solve_pending(self, B: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``L⁻¹ B`` from the current part of the inverse plus a small triangular solve
+        over the rows appended since (B of shape (n, k))."""
+        m0, n = self._n_inv, self.n
+        W = np.empty(B.shape)
+        W[:m0] = self._inv[:m0, :m0] @ B[:m0]
+        if n > m0:
+            rhs = B[m0:n] - self._buf[m0:n, :m0] @ W[:m0]
+            W[m0:n] = sla.solve_triangular(
+                self._buf[m0:n, m0:n], rhs, lower=True, check_finite=False
             )
-        return X
+        return W
+
+    def solve(self, B: NDArray[np.floating]) -> NDArray[np.float64]:
+        """``L⁻¹ B`` for B of shape (n,) or (n, m), as one product with the kept inverse."""
+        out: NDArray[np.float64] = self.inverse() @ B
+        return out
 
     def solve_T(self, B: NDArray[np.floating]) -> NDArray[np.float64]:
-        """``L⁻ᵀ B`` for B of shape (n,) or (n, m) (blocked back substitution)."""
-        n = self.n
-        X = np.array(B, dtype=np.float64, copy=True, order="F")
-        buf = self._buf
-        starts = list(range(0, n, _BLOCK))
-        for s in reversed(starts):
-            e = min(s + _BLOCK, n)
-            if e < n:
-                X[s:e] -= buf[e:n, s:e].T @ X[e:n]
-            X[s:e] = sla.solve_triangular(
-                buf[s:e, s:e], X[s:e], lower=True, trans="T", check_finite=False, overwrite_b=True
-            )
-        return X
+        """``L⁻ᵀ B`` for B of shape (n,) or (n, m)."""
+        out: NDArray[np.float64] = self.inverse().T @ B
+        return out

@@ -11,6 +11,7 @@ one pass over V (O(n q k) flops, 8 n q bytes read) instead of a fresh O(n² q) p
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -37,15 +38,24 @@ class QueryCache:
         Posterior mean, m.
     k0 : float
         Prior variance ``k(0)``.
+    dtype : numpy dtype
+        Storage of V: float64, or float32 to halve the memory traffic of an update (the mean
+        and the sum of squares stay float64).
     """
 
     def __init__(
-        self, Q: NDArray[np.float64], V: NDArray[np.float64], mean: NDArray[np.float64], k0: float
+        self,
+        Q: NDArray[np.float64],
+        V: NDArray[np.float64],
+        mean: NDArray[np.float64],
+        k0: float,
+        dtype: type[np.floating[Any]] = np.float64,
     ) -> None:
         self.Q = Q
         self.n = V.shape[0]
+        self.dtype = dtype
         cap = max(2 * self.n, 16)
-        self._V = np.zeros((cap, Q.shape[0]))
+        self._V: NDArray[Any] = np.zeros((cap, Q.shape[0]), dtype=dtype)
         self._V[: self.n] = V
         self.mean = mean
         self.sumsq = np.einsum("ij,ij->j", V, V)
@@ -65,12 +75,13 @@ class QueryCache:
         X: NDArray[np.float64],
         z: NDArray[np.float64],
         prior: PriorFn,
+        dtype: type[np.floating[Any]] = np.float64,
     ) -> QueryCache:
         """Compute V, the mean and the variance at ``Q`` from scratch (O(n² q))."""
         if Q.shape[0] == 0:
             return cls.empty()
         V = factor.solve(kernel(X, Q, check=False))
-        return cls(Q, V, prior(Q) + V.T @ z, kernel.variance)
+        return cls(Q, V, prior(Q) + V.T @ z, kernel.variance, dtype)
 
     @property
     def n_query(self) -> int:
@@ -78,9 +89,9 @@ class QueryCache:
         return int(self.Q.shape[0])
 
     @property
-    def V(self) -> NDArray[np.float64]:
-        """``L⁻¹ K(X, Q)``, shape (n, q) (a view)."""
-        out: NDArray[np.float64] = self._V[: self.n]
+    def V(self) -> NDArray[Any]:
+        """``L⁻¹ K(X, Q)``, shape (n, q) (a view, in the storage dtype)."""
+        out: NDArray[Any] = self._V[: self.n]
         return out
 
     def variance(self) -> NDArray[np.float64]:
@@ -101,18 +112,25 @@ class QueryCache:
         L22: NDArray[np.float64],
         z_new: NDArray[np.float64],
     ) -> None:
-        """Take in k new training rows (their factor rows ``L21`` (k, n), ``L22`` (k, k))."""
-        k = X_new.shape[0]
-        rhs = kernel(X_new, self.Q, check=False)
-        rhs -= L21 @ self.V
-        V2 = sla.solve_triangular(L22, rhs, lower=True, check_finite=False, overwrite_b=True)
+        """Take in k new training rows (their factor rows ``L21`` (k, n), ``L22`` (k, k)).
+
+        One pass over V: a (k × n)·(n × q) product, memory-bound (8 n q bytes).
+        """
+        from heftkit.shape._fused import tp_fill
+
+        k, q = X_new.shape[0], self.n_query
+        Kt = np.empty((q, k))
+        tp_fill(self.Q, np.ascontiguousarray(X_new.T), kernel.R, Kt)
+        L22_inv = sla.solve_triangular(L22, np.eye(k), lower=True, check_finite=False)
+        rhs = Kt.T - (L21.astype(self.dtype) @ self.V).astype(np.float64, copy=False)
+        V2 = L22_inv @ rhs
         if self.n + k > self._V.shape[0]:
-            grown = np.zeros((max(2 * self._V.shape[0], self.n + k), self.n_query))
+            grown = np.zeros((max(2 * self._V.shape[0], self.n + k), q), dtype=self.dtype)
             grown[: self.n] = self.V
             self._V = grown
         self._V[self.n : self.n + k] = V2
         self.n += k
-        self.mean += V2.T @ z_new
+        self.mean += z_new @ V2
         self.sumsq += np.einsum("ij,ij->j", V2, V2)
 
     def concat(self, other: QueryCache) -> QueryCache:
@@ -126,6 +144,7 @@ class QueryCache:
             np.hstack([self.V, other.V]),
             np.concatenate([self.mean, other.mean]),
             self.k0,
+            self.dtype,
         )
 
     def drop(self, mask: NDArray[np.bool_]) -> None:
@@ -133,7 +152,7 @@ class QueryCache:
         keep = ~mask
         self.Q = self.Q[keep]
         V = self.V[:, keep]
-        self._V = np.zeros((max(2 * self.n, 16), self.Q.shape[0]))
+        self._V = np.zeros((max(2 * self.n, 16), self.Q.shape[0]), dtype=self.dtype)
         self._V[: self.n] = V
         self.mean = self.mean[keep]
         self.sumsq = self.sumsq[keep]

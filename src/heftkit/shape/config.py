@@ -28,8 +28,8 @@ class GPISConfig:
     """Also add φ(x ± ε t₁) = φ(x ± ε t₂) = 0 for two tangents t of each contact, so the
     normal fixes the whole gradient of φ at x (∇φ ∥ n), not just its normal component as the
     paper's two points x ± εn do. Default True (7 rows per contact instead of 3)."""
-    tangent_scale: float = 1.0
-    """Offset of the tangent points as a multiple of ε. 1.0."""
+    tangent_scale: float = 2.0
+    """Offset of the tangent points as a multiple of ε. 2.0 (measured best of 1, 2, 3)."""
     noise_tangent: float = 4e-6
     """Noise variance of the tangent points, m² (covers the surface's curvature, ε²/2r). 4e-6."""
     boundary_value: float | None = None
@@ -57,9 +57,10 @@ class GPISConfig:
     R_m: float | None = None
     """Fixed kernel range R, m; None (default) chooses it from the geometry. When given, the
     domain radius is R / (2 R_factor) and the data must fit in it."""
-    prior_mean: PriorMean = "sphere"
-    """Prior mean of φ: ``"sphere"`` (signed distance to a sphere fitted to the contacts and
-    normals, default) or ``"zero"`` (the paper's zero-mean GP)."""
+    prior_mean: PriorMean = "zero"
+    """Prior mean of φ: ``"zero"`` (the paper's zero-mean GP, default) or ``"sphere"`` (signed
+    distance to a sphere fitted to the contacts and normals; measured slightly worse on the
+    catalogue shapes, better for blob-like objects)."""
     noise_contact: float = 1e-6
     """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
     noise_normal: float = 4e-6
@@ -96,6 +97,10 @@ class GPISConfig:
     fit). 400."""
     chunk_bytes: int = 64 * 2**20
     """Memory per query chunk for one (chunk, n) float64 matrix, bytes. 64 MiB."""
+    watch_float32: bool = False
+    """Store the watched set's cached ``L⁻¹ K(X, Q)`` in float32: an update reads half the
+    bytes; mean and variance still accumulate in float64, but the mean drifts by ~0.1 mm
+    over 20 updates (z = L⁻¹y is large). Default False."""
     float32_variance: bool = False
     """Compute the predictive variance's triangular product in float32 (about 2x faster,
     absolute variance error ~1e-7 · R³/12). False."""

@@ -28,6 +28,7 @@ ball raise :class:`~heftkit.errors.KernelRangeError`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -43,9 +44,9 @@ from heftkit.errors import (
     NotFittedError,
 )
 from heftkit.shape._factor import IncrementalCholesky
-from heftkit.shape._fused import tp_fill, tp_mean, tp_mean_grad
 from heftkit.shape._geometry import make_domain, voxel_subsample
 from heftkit.shape._prior import fibonacci_sphere, fit_sphere, free_space_site, sphere_mean
+from heftkit.shape._threads import single_blas_thread
 from heftkit.shape._watch import QueryCache
 from heftkit.shape.config import GPISConfig
 from heftkit.shape.kernels import ThinPlateKernel
@@ -208,6 +209,13 @@ class GPIS:
         """Training targets (n_train_,), m (free-space sites hold their EP pseudo-value)."""
         self._require_fit()
         return self._y[: self._n].copy()
+
+    @property
+    def training_noise_(self) -> NDArray[np.float64]:
+        """Noise variance of each training row plus the jitter (n_train_,), m²."""
+        self._require_fit()
+        out: NDArray[np.float64] = self._noise[: self._n] + self._jitter
+        return out
 
     # ================================================================ fitting
     def fit(
@@ -392,7 +400,7 @@ class GPIS:
         args = (self._factor, self._kernel, X, self._z, self._prior_at)
         self._free = QueryCache.build(self._free.Q, *args)
         if self._watch is not None:
-            self._watch = QueryCache.build(self._watch.Q, *args)
+            self._watch = QueryCache.build(self._watch.Q, *args, self._watch_dtype())
 
     # ================================================================ queries
     def in_domain(self, query_m: ArrayLike) -> NDArray[np.bool_]:
@@ -423,6 +431,8 @@ class GPIS:
         self._require_fit()
         q = as_array(query_m, (None, 3), "query_m")
         self._check_domain(q, "query point")
+        from heftkit.shape._fused import tp_mean, tp_mean_grad  # numba: imported on first use
+
         qc = q - self._domain.center
         alpha = self._get_alpha()
         Xt = np.ascontiguousarray(self._X[: self._n].T)
@@ -445,6 +455,8 @@ class GPIS:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Kernel part of the mean and the variance, chunked: per chunk one fused kernel
         fill, a GEMV for the mean and one BLAS ``trmm`` with the cached ``L⁻¹``."""
+        from heftkit.shape._fused import tp_fill
+
         n, nq = self._n, qc.shape[0]
         chunk = max(1, min(nq, self.config.chunk_bytes // (8 * n)))
         Li = np.asfortranarray(self._factor.inverse())
@@ -482,8 +494,12 @@ class GPIS:
             self._X[: self._n],
             self._z,
             self._prior_at,
+            self._watch_dtype(),
         )
         return self
+
+    def _watch_dtype(self) -> type[np.floating[Any]]:
+        return np.float32 if self.config.watch_float32 else np.float64
 
     def watched_prediction(self) -> GPISPrediction:
         """Mean and variance at the watched points (see :meth:`watch`), kept up to date."""
@@ -585,20 +601,26 @@ class GPIS:
         kind: NDArray[np.int8],
         group: NDArray[np.intp],
     ) -> None:
-        """Append training rows: factor, z and every cached query set in O(n² k + n q k)."""
-        X_old = self._X[: self._n]
-        K12 = self._kernel(X_old, X_new, check=False)
-        K22 = self._kernel(X_new, check=False)
-        K22[np.diag_indices_from(K22)] += noise_new + self._jitter
-        L21, L22 = self._factor.append(K12, K22, noise_new + self._jitter)
-        r_new = y_new - self._prior_at(X_new)
-        z_new = sla.solve_triangular(L22, r_new - L21 @ self._z, lower=True, check_finite=False)
-        self._store_rows(X_new, y_new, noise_new, kind, group)
-        self._z = np.concatenate([self._z, z_new])
-        self._alpha = None
-        for cache in (self._free, self._watch):
-            if cache is not None and cache.n_query:
-                cache.extend(self._kernel, X_new, L21, L22, z_new)
+        """Append training rows: factor, z and every cached query set in O(n² k + n q k).
+
+        Runs on one BLAS thread: the products are small or memory-bound, and waking a second
+        thread on two shared cores costs more than it saves (measured: the watched update
+        took 10-30 ms with two threads on a busy machine, 6 ms with one).
+        """
+        with single_blas_thread():
+            X_old = self._X[: self._n]
+            K12 = self._kernel(X_old, X_new, check=False)
+            K22 = self._kernel(X_new, check=False)
+            K22[np.diag_indices_from(K22)] += noise_new + self._jitter
+            L21, L22 = self._factor.append(K12, K22, noise_new + self._jitter)
+            r_new = y_new - self._prior_at(X_new)
+            z_new = sla.solve_triangular(L22, r_new - L21 @ self._z, lower=True, check_finite=False)
+            self._store_rows(X_new, y_new, noise_new, kind, group)
+            self._z = np.concatenate([self._z, z_new])
+            self._alpha = None
+            for cache in (self._free, self._watch):
+                if cache is not None and cache.n_query:
+                    cache.extend(self._kernel, X_new, L21, L22, z_new)
 
     def _get_alpha(self) -> NDArray[np.float64]:
         if self._alpha is None:

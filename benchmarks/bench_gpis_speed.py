@@ -1,0 +1,324 @@
+"""GPIS speed and memory, side by side with scikit-learn's GaussianProcessRegressor (issue 3 §4).
+
+At n = 500 training points (boundary points + 64 contacts × 7 rows, ``GPISConfig`` defaults
+otherwise) and 10,000 query points, in one run:
+
+* peak float64 / float32 matrix-multiply GFLOP/s of this machine (2000² GEMM);
+* adding one contact to the Cholesky factor (7 rows by default; 3 rows in the paper's
+  ``tangent_points=False`` mode), heftkit vs a scikit-learn refit;
+* a watched 10,000-point set (``GPIS.watch``) updated after a new contact, vs a scikit-learn
+  refit + predict;
+* a cold mean + variance query at 10,000 points, with GFLOP/s (the n² q triangular product plus
+  the O(n q) terms) as a share of the measured peak; float32 variance as an option;
+* the mean alone on a 64³ grid (the model's part of a mesh extraction);
+* memory: mean + variance over a 128³ grid at n = 2,000 in a child process (peak RSS and
+  tracemalloc peak); the full variance there is ~8·10¹² flops, so the child times a 128²×8
+  slab with the same chunking (the peak memory does not depend on the grid length) and the
+  mean over the whole grid.
+
+scikit-learn gets the same points, targets and noise, the same thin-plate kernel (a custom
+``Kernel``), ``optimizer=None`` and ``predict(return_std=True)``. Each figure is the median
+of repeated runs (best of a few medians would be fairer on a shared machine: run it twice).
+
+Run:  .venv/bin/python benchmarks/bench_gpis_speed.py [--repeats 15] [--json OUT.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import resource
+import subprocess
+import sys
+import time
+import tracemalloc
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from rich.console import Console
+from rich.table import Table
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import Kernel
+
+from heftkit.shape import GPIS, GPISConfig, ThinPlateKernel
+
+N_QUERY = 10_000
+N_CONTACTS = 64  # 52 boundary points + 64 × 7 rows = 500 training points
+N_BOUNDARY = 52
+HALF_AXES_M = np.array([0.3, 0.2, 0.15])
+
+
+class SklearnThinPlate(Kernel):  # type: ignore[misc]
+    """The thin-plate kernel as a scikit-learn ``Kernel`` with a fixed R (no hyperparameters)."""
+
+    def __init__(self, R: float = 1.0) -> None:
+        self.R = R
+
+    def __call__(
+        self,
+        X: NDArray[np.float64],
+        Y: NDArray[np.float64] | None = None,
+        eval_gradient: bool = False,
+    ) -> Any:
+        K = ThinPlateKernel(self.R)(X, Y, check=False)
+        if eval_gradient:
+            return K, np.empty((X.shape[0], X.shape[0], 0))
+        return K
+
+    def diag(self, X: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.full(X.shape[0], self.R**3 / 12.0)
+
+    def is_stationary(self) -> bool:
+        return True
+
+
+def ellipsoid_contacts(n: int, seed: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Points on an ellipsoid with their outward unit normals, m."""
+    rng = np.random.default_rng(seed)
+    u = rng.standard_normal((n, 3))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    x = u * HALF_AXES_M
+    nrm = x / HALF_AXES_M**2
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    return x, nrm
+
+
+def median_ms(fn: Callable[[], Any], repeats: int, setup: Callable[[], Any] | None = None) -> float:
+    """Median wall time of ``fn`` in ms; ``setup`` (untimed) runs before each call."""
+    times = []
+    for _ in range(repeats):
+        if setup is not None:
+            setup()
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1e3 * float(np.median(times))
+
+
+def peak_gflops(dtype: type[np.floating[Any]], repeats: int) -> float:
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((2000, 2000)).astype(dtype)
+    b = rng.standard_normal((2000, 2000)).astype(dtype)
+    a @ b
+    ms = median_ms(lambda: a @ b, repeats)
+    return 2 * 2000**3 / (ms * 1e-3) / 1e9
+
+
+def sklearn_model(gp: GPIS) -> GaussianProcessRegressor:
+    X = gp.training_points_m_
+    noise = gp.training_noise_
+    return GaussianProcessRegressor(
+        kernel=SklearnThinPlate(gp.R_), alpha=noise, optimizer=None, normalize_y=False
+    ), X
+
+
+def speed(repeats: int) -> dict[str, Any]:
+    res: dict[str, Any] = {}
+    res["peak_f64_gflops"] = peak_gflops(np.float64, repeats)
+    res["peak_f32_gflops"] = peak_gflops(np.float32, repeats)
+    x, nrm = ellipsoid_contacts(N_CONTACTS + 1, seed=1)
+    cfg = GPISConfig(n_boundary=N_BOUNDARY)
+    gp_full = GPIS(cfg).fit(x[:N_CONTACTS], nrm[:N_CONTACTS])
+    n = gp_full.n_train_
+    res["n_train"] = n
+    rng = np.random.default_rng(2)
+    lo, hi = gp_full.bounds_m_
+    Q = rng.uniform(lo, hi, (N_QUERY, 3))
+    new_x, new_n = x[N_CONTACTS:], nrm[N_CONTACTS:]
+
+    # -- cold mean + variance ------------------------------------------------------
+    gp_full.predict(Q)  # JIT load, L⁻¹ cached
+    res["cold_ms"] = median_ms(lambda: gp_full.predict(Q), repeats)
+    flops = n * n * N_QUERY + 4 * n * N_QUERY
+    res["cold_gflops"] = flops / (res["cold_ms"] * 1e-3) / 1e9
+    gp32 = GPIS(GPISConfig(n_boundary=N_BOUNDARY, float32_variance=True)).fit(
+        x[:N_CONTACTS], nrm[:N_CONTACTS]
+    )
+    p32 = gp32.predict(Q)
+    res["cold_f32_ms"] = median_ms(lambda: gp32.predict(Q), repeats)
+    p64 = gp_full.predict(Q)
+    assert p64.var is not None and p32.var is not None
+    res["f32_max_abs_var_err"] = float(np.max(np.abs(p32.var - p64.var)))
+    res["max_var"] = float(np.max(p64.var))
+
+    # -- scikit-learn on the same data -------------------------------------------
+    skl, X = sklearn_model(gp_full)
+    y = gp_full.training_values_
+    skl.fit(X, y)
+    mean_s, std_s = skl.predict(Q, return_std=True)
+    res["sklearn_max_abs_mean_diff"] = float(np.max(np.abs(mean_s - p64.mean)))
+    res["sklearn_max_abs_std_diff"] = float(np.max(np.abs(std_s - np.sqrt(p64.var))))
+    sk_reps = max(3, repeats // 3)
+    res["sklearn_cold_ms"] = median_ms(lambda: skl.predict(Q, return_std=True), sk_reps)
+    res["sklearn_fit_ms"] = median_ms(lambda: skl.fit(X, y), sk_reps)
+
+    def sk_refit_predict() -> None:
+        skl.fit(X, y)
+        skl.predict(Q, return_std=True)
+
+    res["sklearn_refit_predict_ms"] = median_ms(sk_refit_predict, sk_reps)
+
+    # -- one new contact ------------------------------------------------------------
+    base = GPIS(cfg).fit(x[:N_CONTACTS], nrm[:N_CONTACTS])
+    base.predict(Q[:10])  # L⁻¹ cached as after any variance query
+    state: dict[str, GPIS] = {}
+
+    def fresh() -> None:
+        state["gp"] = copy.deepcopy(base)
+
+    res["add_contact_ms"] = median_ms(
+        lambda: state["gp"].add_contacts(new_x, new_n), repeats, fresh
+    )
+    paper_cfg = GPISConfig(n_boundary=N_BOUNDARY + 4 * N_CONTACTS, tangent_points=False)
+    base3 = GPIS(paper_cfg).fit(x[:N_CONTACTS], nrm[:N_CONTACTS])
+    base3.predict(Q[:10])
+
+    def fresh3() -> None:
+        state["gp"] = copy.deepcopy(base3)
+
+    res["n_train_paper_mode"] = base3.n_train_
+    res["add_contact_3rows_ms"] = median_ms(
+        lambda: state["gp"].add_contacts(new_x, new_n), repeats, fresh3
+    )
+
+    # -- watched set update ----------------------------------------------------------
+    watched = copy.deepcopy(base).watch(Q)
+
+    def fresh_w() -> None:
+        state["gp"] = copy.deepcopy(watched)
+
+    def update_watch() -> None:
+        state["gp"].add_contacts(new_x, new_n).watched_prediction()
+
+    res["watch_update_ms"] = median_ms(update_watch, repeats, fresh_w)
+    check = copy.deepcopy(watched).add_contacts(new_x, new_n)
+    w, p = check.watched_prediction(), check.predict(Q)
+    assert w.var is not None and p.var is not None
+    res["watch_max_abs_diff"] = float(
+        max(np.max(np.abs(w.mean - p.mean)), np.max(np.abs(w.var - p.var)))
+    )
+
+    # -- mean only on a 64³ grid -------------------------------------------------
+    axes = [np.linspace(lo[i], hi[i], 64) for i in range(3)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    grid = grid[gp_full.in_domain(grid)]
+    res["grid64_points"] = int(grid.shape[0])
+    res["grid64_mean_ms"] = median_ms(
+        lambda: gp_full.predict(grid, return_var=False), max(3, repeats // 3)
+    )
+    return res
+
+
+def memory_child() -> None:
+    """Mean + variance over a 128³ grid at n = 2,000: peak memory (run in a fresh process)."""
+    x, nrm = ellipsoid_contacts(278, seed=3)
+    gp = GPIS(GPISConfig(n_boundary=54)).fit(x, nrm)  # 54 + 278 × 7 = 2000 rows
+    lo, hi = gp.bounds_m_
+    axes = [np.linspace(lo[i], hi[i], 128) for i in range(3)]
+    tracemalloc.start()
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    t0 = time.perf_counter()
+    mean = gp.predict(grid, return_var=False).mean
+    t_mean = time.perf_counter() - t0
+    slab = grid[: 128 * 128 * 8]
+    t0 = time.perf_counter()
+    pred = gp.predict(slab)
+    t_slab = time.perf_counter() - t0
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    assert np.all(np.isfinite(mean)) and pred.var is not None
+    print(
+        json.dumps(
+            {
+                "mem_n_train": gp.n_train_,
+                "grid128_points": int(grid.shape[0]),
+                "grid128_mean_s": t_mean,
+                "slab_points": int(slab.shape[0]),
+                "slab_mean_var_s": t_slab,
+                "grid128_mean_var_s_extrapolated": t_slab * grid.shape[0] / slab.shape[0],
+                "tracemalloc_peak_mib": peak / 2**20,
+                "peak_rss_mib": rss / 2**20,
+            }
+        )
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=15, help="timed runs per figure (15)")
+    parser.add_argument("--json", help="also write the figures to this JSON file")
+    parser.add_argument("--memory-child", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.memory_child:
+        memory_child()
+        return
+    res = speed(args.repeats)
+    out = subprocess.run(
+        [sys.executable, __file__, "--memory-child"], capture_output=True, text=True, check=True
+    )
+    res.update(json.loads(out.stdout.strip().splitlines()[-1]))
+
+    table = Table(title=f"GPIS speed, n = {res['n_train']}, {N_QUERY} queries (median ms)")
+    for col in ("figure", "heftkit", "scikit-learn", "target", "met"):
+        table.add_column(col)
+
+    def row(name: str, ours: float, theirs: str, target: float | None) -> None:
+        met = "" if target is None else ("yes" if ours <= target else "NO")
+        table.add_row(name, f"{ours:.3g}", theirs, "" if target is None else f"<= {target}", met)
+
+    row(
+        "add one contact (7 rows), ms",
+        res["add_contact_ms"],
+        f"{res['sklearn_fit_ms']:.3g} (refit)",
+        0.5,
+    )
+    row("add one contact (3 rows, paper mode), ms", res["add_contact_3rows_ms"], "", 0.5)
+    row(
+        "watched 10k mean+var after a contact, ms",
+        res["watch_update_ms"],
+        f"{res['sklearn_refit_predict_ms']:.3g} (refit+predict)",
+        2.0,
+    )
+    row("cold mean+var 10k, ms", res["cold_ms"], f"{res['sklearn_cold_ms']:.3g}", 40.0)
+    row("cold mean+var 10k, float32 variance, ms", res["cold_f32_ms"], "", 40.0)
+    row(
+        f"mean on 64³ grid ({res['grid64_points']} pts in domain), ms",
+        res["grid64_mean_ms"],
+        "",
+        None,
+    )
+    table.add_row(
+        "128³ grid n=2000 peak RSS, MiB",
+        f"{res['peak_rss_mib']:.0f}",
+        "",
+        "<= 2048",
+        "yes" if res["peak_rss_mib"] <= 2048 else "NO",
+    )
+    Console().print(table)
+    share = res["cold_gflops"] / res["peak_f64_gflops"]
+    print(
+        f"peak GEMM f64 {res['peak_f64_gflops']:.0f} GFLOP/s, f32 {res['peak_f32_gflops']:.0f}; "
+        f"cold query {res['cold_gflops']:.0f} GFLOP/s = {100 * share:.0f}% of f64 peak (goal 60%)"
+    )
+    print(
+        f"agreement with scikit-learn: max |Δmean| {res['sklearn_max_abs_mean_diff']:.2e} m, "
+        f"max |Δstd| {res['sklearn_max_abs_std_diff']:.2e} m; watched vs fresh "
+        f"{res['watch_max_abs_diff']:.2e}; float32 variance max error "
+        f"{res['f32_max_abs_var_err']:.2e} m² (max variance {res['max_var']:.2e})"
+    )
+    print(
+        f"128³ grid at n={res['mem_n_train']}: mean {res['grid128_mean_s']:.1f} s, mean+var "
+        f"≈ {res['grid128_mean_var_s_extrapolated']:.0f} s (extrapolated from a "
+        f"{res['slab_points']}-point slab), tracemalloc peak {res['tracemalloc_peak_mib']:.0f} MiB"
+    )
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(res, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
