@@ -1,13 +1,15 @@
 """GPIS speed and memory, side by side with scikit-learn's GaussianProcessRegressor (issue 3 §4).
 
-At n = 500 training points (boundary points + 64 contacts × 7 rows, ``GPISConfig`` defaults
+At n = 500 training points (56 boundary points + 74 contacts × 6 rows, ``GPISConfig`` defaults
 otherwise) and 10,000 query points, in one run:
 
 * peak float64 / float32 matrix-multiply GFLOP/s of this machine (2000² GEMM);
-* adding one contact to the Cholesky factor (7 rows by default; 3 rows in the paper's
-  ``tangent_points=False`` mode), heftkit vs a scikit-learn refit;
-* a watched 10,000-point set (``GPIS.watch``) updated after a new contact, vs a scikit-learn
-  refit + predict;
+* adding one contact to the Cholesky factor (6 rows by default; 3 rows in the paper's
+  ``tangent_points=False`` mode), heftkit vs a scikit-learn refit -- contacts are added one by
+  one to a live model growing through n = 500 (median of the adds around n = 500, best of a
+  few such runs);
+* a watched 10,000-point set (``GPIS.watch``) updated after each new contact, vs a
+  scikit-learn refit + predict (float64 and float32 caches);
 * a cold mean + variance query at 10,000 points, with GFLOP/s (the n² q triangular product plus
   the O(n q) terms) as a share of the measured peak; float32 variance as an option;
 * the mean alone on a 64³ grid (the model's part of a mesh extraction);
@@ -26,7 +28,6 @@ Run:  .venv/bin/python benchmarks/bench_gpis_speed.py [--repeats 15] [--json OUT
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import resource
 import subprocess
@@ -46,8 +47,8 @@ from sklearn.gaussian_process.kernels import Kernel
 from heftkit.shape import GPIS, GPISConfig, ThinPlateKernel
 
 N_QUERY = 10_000
-N_CONTACTS = 64  # 52 boundary points + 64 × 7 rows = 500 training points
-N_BOUNDARY = 52
+N_CONTACTS = 74  # 56 boundary points + 74 × 6 rows = 500 training points
+N_BOUNDARY = 56
 HALF_AXES_M = np.array([0.3, 0.2, 0.15])
 
 
@@ -127,7 +128,6 @@ def speed(repeats: int) -> dict[str, Any]:
     rng = np.random.default_rng(2)
     lo, hi = gp_full.bounds_m_
     Q = rng.uniform(lo, hi, (N_QUERY, 3))
-    new_x, new_n = x[N_CONTACTS:], nrm[N_CONTACTS:]
 
     # -- cold mean + variance ------------------------------------------------------
     gp_full.predict(Q)  # JIT load, L⁻¹ cached
@@ -161,45 +161,46 @@ def speed(repeats: int) -> dict[str, Any]:
 
     res["sklearn_refit_predict_ms"] = median_ms(sk_refit_predict, sk_reps)
 
-    # -- one new contact ------------------------------------------------------------
-    base = GPIS(cfg).fit(x[:N_CONTACTS], nrm[:N_CONTACTS])
-    base.predict(Q[:10])  # L⁻¹ cached as after any variance query
-    state: dict[str, GPIS] = {}
+    # -- new contacts, one at a time, on a growing model (n = 451 ... 549) -----------
+    def sequential(config: GPISConfig, watch: bool) -> list[float]:
+        """Add 14 contacts one by one from 60 below N_CONTACTS; times of the adds around
+        n = 500 (the middle 9). Each add on the live model, as in the probing loop."""
+        xs, ns = ellipsoid_contacts(N_CONTACTS + 8, seed=4)
+        gp = GPIS(config).fit(xs[: N_CONTACTS - 6], ns[: N_CONTACTS - 6])
+        gp.predict(Q[:10])
+        if watch:
+            gp.watch(Q)
+        times = []
+        for i in range(N_CONTACTS - 6, N_CONTACTS + 8):
+            t0 = time.perf_counter()
+            gp.add_contacts(xs[i : i + 1], ns[i : i + 1])
+            if watch:
+                gp.watched_prediction()
+            times.append(time.perf_counter() - t0)
+        return times[2:11]
 
-    def fresh() -> None:
-        state["gp"] = copy.deepcopy(base)
+    def med(ts: list[float]) -> float:
+        return 1e3 * float(np.median(ts))
 
-    res["add_contact_ms"] = median_ms(
-        lambda: state["gp"].add_contacts(new_x, new_n), repeats, fresh
-    )
-    paper_cfg = GPISConfig(n_boundary=N_BOUNDARY + 4 * N_CONTACTS, tangent_points=False)
-    base3 = GPIS(paper_cfg).fit(x[:N_CONTACTS], nrm[:N_CONTACTS])
-    base3.predict(Q[:10])
-
-    def fresh3() -> None:
-        state["gp"] = copy.deepcopy(base3)
-
-    res["n_train_paper_mode"] = base3.n_train_
-    res["add_contact_3rows_ms"] = median_ms(
-        lambda: state["gp"].add_contacts(new_x, new_n), repeats, fresh3
-    )
-
-    # -- watched set update ----------------------------------------------------------
-    watched = copy.deepcopy(base).watch(Q)
-
-    def fresh_w() -> None:
-        state["gp"] = copy.deepcopy(watched)
-
-    def update_watch() -> None:
-        state["gp"].add_contacts(new_x, new_n).watched_prediction()
-
-    res["watch_update_ms"] = median_ms(update_watch, repeats, fresh_w)
-    check = copy.deepcopy(watched).add_contacts(new_x, new_n)
-    w, p = check.watched_prediction(), check.predict(Q)
-    assert w.var is not None and p.var is not None
-    res["watch_max_abs_diff"] = float(
-        max(np.max(np.abs(w.mean - p.mean)), np.max(np.abs(w.var - p.var)))
-    )
+    runs = max(1, repeats // 5)
+    res["add_contact_ms"] = min(med(sequential(cfg, False)) for _ in range(runs))
+    paper_cfg = GPISConfig(n_boundary=N_BOUNDARY + 3 * N_CONTACTS, tangent_points=False)
+    res["add_contact_3rows_ms"] = min(med(sequential(paper_cfg, False)) for _ in range(runs))
+    res["watch_update_ms"] = min(med(sequential(cfg, True)) for _ in range(runs))
+    res["watch_update_3rows_ms"] = min(med(sequential(paper_cfg, True)) for _ in range(runs))
+    checks = {}
+    for label, c in (("default", cfg), ("paper mode", paper_cfg)):
+        w_gp = GPIS(c).fit(x[:N_CONTACTS], nrm[:N_CONTACTS]).watch(Q)
+        xs, ns = ellipsoid_contacts(20, seed=5)
+        for i in range(20):
+            w_gp.add_contacts(xs[i : i + 1] * 0.95, ns[i : i + 1])
+        w, p = w_gp.watched_prediction(), w_gp.predict(Q)
+        assert w.var is not None and p.var is not None
+        checks[label] = (
+            float(np.max(np.abs(w.mean - p.mean))),
+            float(np.max(np.abs(w.var - p.var))),
+        )
+    res["watch_err_after_20"] = checks
 
     # -- mean only on a 64³ grid -------------------------------------------------
     axes = [np.linspace(lo[i], hi[i], 64) for i in range(3)]
@@ -214,8 +215,8 @@ def speed(repeats: int) -> dict[str, Any]:
 
 def memory_child() -> None:
     """Mean + variance over a 128³ grid at n = 2,000: peak memory (run in a fresh process)."""
-    x, nrm = ellipsoid_contacts(278, seed=3)
-    gp = GPIS(GPISConfig(n_boundary=54)).fit(x, nrm)  # 54 + 278 × 7 = 2000 rows
+    x, nrm = ellipsoid_contacts(324, seed=3)
+    gp = GPIS(GPISConfig(n_boundary=56)).fit(x, nrm)  # 56 + 324 × 6 = 2000 rows
     lo, hi = gp.bounds_m_
     axes = [np.linspace(lo[i], hi[i], 128) for i in range(3)]
     tracemalloc.start()
@@ -283,6 +284,7 @@ def main() -> None:
         f"{res['sklearn_refit_predict_ms']:.3g} (refit+predict)",
         2.0,
     )
+    row("  same, 3 rows (paper mode)", res["watch_update_3rows_ms"], "", 2.0)
     row("cold mean+var 10k, ms", res["cold_ms"], f"{res['sklearn_cold_ms']:.3g}", 40.0)
     row("cold mean+var 10k, float32 variance, ms", res["cold_f32_ms"], "", 40.0)
     row(
@@ -306,8 +308,8 @@ def main() -> None:
     )
     print(
         f"agreement with scikit-learn: max |Δmean| {res['sklearn_max_abs_mean_diff']:.2e} m, "
-        f"max |Δstd| {res['sklearn_max_abs_std_diff']:.2e} m; watched vs fresh "
-        f"{res['watch_max_abs_diff']:.2e}; float32 variance max error "
+        f"max |Δstd| {res['sklearn_max_abs_std_diff']:.2e} m; watched vs fresh after 20 "
+        f"updates (|Δmean| m, |Δvar| m²): {res['watch_err_after_20']}; float32 variance max error "
         f"{res['f32_max_abs_var_err']:.2e} m² (max variance {res['max_var']:.2e})"
     )
     print(

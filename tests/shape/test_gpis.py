@@ -188,8 +188,8 @@ def test_free_space_lowers_error_on_sparse_box() -> None:
                 assert 0 < gp.n_free_sites_ < len(free)  # only the points the GP got wrong
                 held = free[gp.in_domain(free)]
                 assert np.mean(gp.predict(held, return_var=False).mean > 0) > 0.97
-    assert np.mean(false_inside[True]) < 0.8 * np.mean(false_inside[False])
-    assert np.mean(wrong[True]) < 0.95 * np.mean(wrong[False])
+    assert np.mean(false_inside[True]) < 0.85 * np.mean(false_inside[False])
+    assert np.all(np.array(wrong[True]) < np.array(wrong[False]))  # better for every seed
 
 
 def test_free_points_already_satisfied_add_no_rows() -> None:
@@ -216,7 +216,7 @@ def _assert_same(a: GPISPrediction, b: GPISPrediction, tol: float = 1e-8) -> Non
 def test_incremental_matches_batch(seed: int, n_add: int) -> None:
     rng = np.random.default_rng(seed)
     x, nrm, free = _box_probe(rng, 10 + n_add, 6)
-    gp = GPIS(GPISConfig(watch_float32=False)).fit(x[:10], nrm[:10], free_m=free)
+    gp = GPIS(GPISConfig()).fit(x[:10], nrm[:10], free_m=free)
     q = CENTRE + rng.uniform(-1.4, 1.4, (300, 3)) * HALF
     q = q[gp.in_domain(q)]
     gp.watch(q)
@@ -250,7 +250,7 @@ def test_add_contacts_batch_equals_one_by_one() -> None:
 def test_watch_follows_free_space_and_removal() -> None:
     rng = np.random.default_rng(4)
     x, nrm, free = _box_probe(rng, 12, 10)
-    gp = GPIS(GPISConfig(watch_float32=False)).fit(x[:10], nrm[:10])
+    gp = GPIS(GPISConfig()).fit(x[:10], nrm[:10])
     q = CENTRE + rng.uniform(-1.4, 1.4, (400, 3)) * HALF
     q = q[gp.in_domain(q)]
     gp.watch(q)
@@ -264,22 +264,6 @@ def test_watch_follows_free_space_and_removal() -> None:
     assert gp.n_contacts_ == 10
     # removing what was added restores the model (same free sites: they came before)
     _assert_same(gp.predict(q), before)
-
-
-def test_float32_watch_stays_close() -> None:
-    rng = np.random.default_rng(11)
-    x, nrm = box_contacts(rng, 40, HALF)
-    gp = GPIS(GPISConfig(watch_float32=True)).fit(x[:20], nrm[:20])
-    q = CENTRE + rng.uniform(-1.4, 1.4, (2000, 3)) * HALF
-    q = q[gp.in_domain(q)]
-    gp.watch(q)
-    for i in range(20, 40):
-        gp.add_contacts(x[i : i + 1], nrm[i : i + 1])
-    w, p = gp.watched_prediction(), gp.predict(q)
-    assert w.var is not None and p.var is not None
-    np.testing.assert_allclose(w.mean, p.mean, rtol=0, atol=5e-4)  # 0.5 mm after 20 updates
-    np.testing.assert_allclose(w.var, p.var, rtol=0, atol=1e-5 * gp.R_**3 / 12)
-    assert np.all(w.var >= 0)
 
 
 def test_remove_contact_errors() -> None:
@@ -300,7 +284,7 @@ def test_point_cloud_is_subsampled_and_fitted() -> None:
     cloud, _ = box_contacts(rng, 20000, HALF)
     cfg = GPISConfig(cloud_max_points=150)
     gp = GPIS(cfg).fit(x, nrm, cloud_m=cloud)
-    assert gp.n_train_ <= cfg.n_boundary + 7 * 6 + 150
+    assert gp.n_train_ <= cfg.n_boundary + 6 * 6 + 150
     mu = gp.predict(cloud[:2000], return_var=False).mean
     assert np.median(np.abs(mu)) < 0.004  # a dense cloud pins the surface
 

@@ -39,8 +39,8 @@ class QueryCache:
     k0 : float
         Prior variance ``k(0)``.
     dtype : numpy dtype
-        Storage of V: float64, or float32 to halve the memory traffic of an update (the mean
-        and the sum of squares stay float64).
+        Storage of V (float64; float32 halves the memory traffic of an update but the mean
+        drifts by millimetres over tens of updates, measured, so GPIS does not use it).
     """
 
     def __init__(

@@ -25,9 +25,11 @@ class GPISConfig:
     epsilon_m: float = 0.01
     """Normal offset ε, m: each contact x adds φ(x ± ε n) = ±ε (paper Sec. IV). Default 0.01."""
     tangent_points: bool = True
-    """Also add φ(x ± ε t₁) = φ(x ± ε t₂) = 0 for two tangents t of each contact, so the
-    normal fixes the whole gradient of φ at x (∇φ ∥ n), not just its normal component as the
-    paper's two points x ± εn do. Default True (7 rows per contact instead of 3)."""
+    """Also add φ = 0 at three points x + ε_t t (tangents t 120° apart, ε_t =
+    tangent_scale · ε) of each contact, so the normal fixes the whole gradient of φ at x
+    (∇φ ∥ n), not just its normal component as the paper's two points x ± εn do. Default
+    True (6 rows per contact instead of 3; measured mean Chamfer 3.6 % vs 4.5 % of the bbox
+    diagonal with 15 contacts, 2.1 % vs 2.6 % with 40)."""
     tangent_scale: float = 2.0
     """Offset of the tangent points as a multiple of ε. 2.0 (measured best of 1, 2, 3)."""
     noise_tangent: float = 4e-6
@@ -95,15 +97,17 @@ class GPISConfig:
     cloud_max_points: int = 400
     """Most point-cloud points kept after voxel subsampling (the voxel grows until they
     fit). 400."""
-    chunk_bytes: int = 64 * 2**20
-    """Memory per query chunk for one (chunk, n) float64 matrix, bytes. 64 MiB."""
-    watch_float32: bool = False
-    """Store the watched set's cached ``L⁻¹ K(X, Q)`` in float32: an update reads half the
-    bytes; mean and variance still accumulate in float64, but the mean drifts by ~0.1 mm
-    over 20 updates (z = L⁻¹y is large). Default False."""
+    chunk_bytes: int = 2**20
+    """Target size of one (chunk, n) float64 kernel block of a variance query, bytes; a
+    chunk has at least ``min_chunk_rows`` rows. 1 MiB: the block stays in cache between the
+    kernel fill, the triangular product and the sum of squares (measured 31 ms for 10,000
+    queries at n = 500 against 80 ms with 64 MiB blocks)."""
+    min_chunk_rows: int = 256
+    """Fewest query rows per chunk, so large n still gives BLAS wide products. 256."""
     float32_variance: bool = False
-    """Compute the predictive variance's triangular product in float32 (about 2x faster,
-    absolute variance error ~1e-7 · R³/12). False."""
+    """Compute the predictive variance's triangular product in float32 (measured 25 ms
+    instead of 31 ms for 10,000 queries at n = 500, with variance errors up to ~1e-6 m²,
+    i.e. useless for σ below ~1 mm). False."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -136,6 +140,7 @@ class GPISConfig:
             ("free_sweeps", 0),
             ("cloud_max_points", 1),
             ("chunk_bytes", 1024),
+            ("min_chunk_rows", 1),
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:

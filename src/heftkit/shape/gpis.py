@@ -28,7 +28,6 @@ ball raise :class:`~heftkit.errors.KernelRangeError`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -55,6 +54,9 @@ __all__ = ["GPIS", "GPISPrediction"]
 
 #: Row kinds of the training set.
 KIND_BOUNDARY, KIND_CONTACT, KIND_NORMAL, KIND_TANGENT, KIND_CLOUD, KIND_FREE = range(6)
+
+#: (cos, sin) of the three tangent-point directions, 120° apart.
+_TANGENT_DIRS = ((1.0, 0.0), (-0.5, 0.5 * np.sqrt(3.0)), (-0.5, -0.5 * np.sqrt(3.0)))
 
 #: A block of training rows: inputs (k, 3), targets (k,), noise (k,), kinds (k,), contact ids.
 _Rows = tuple[
@@ -400,7 +402,7 @@ class GPIS:
         args = (self._factor, self._kernel, X, self._z, self._prior_at)
         self._free = QueryCache.build(self._free.Q, *args)
         if self._watch is not None:
-            self._watch = QueryCache.build(self._watch.Q, *args, self._watch_dtype())
+            self._watch = QueryCache.build(self._watch.Q, *args)
 
     # ================================================================ queries
     def in_domain(self, query_m: ArrayLike) -> NDArray[np.bool_]:
@@ -458,7 +460,7 @@ class GPIS:
         from heftkit.shape._fused import tp_fill
 
         n, nq = self._n, qc.shape[0]
-        chunk = max(1, min(nq, self.config.chunk_bytes // (8 * n)))
+        chunk = min(nq, max(self.config.min_chunk_rows, self.config.chunk_bytes // (8 * n)))
         Li = np.asfortranarray(self._factor.inverse())
         trmm = blas.strmm if self.config.float32_variance else blas.dtrmm
         if self.config.float32_variance:
@@ -494,12 +496,8 @@ class GPIS:
             self._X[: self._n],
             self._z,
             self._prior_at,
-            self._watch_dtype(),
         )
         return self
-
-    def _watch_dtype(self) -> type[np.floating[Any]]:
-        return np.float32 if self.config.watch_float32 else np.float64
 
     def watched_prediction(self) -> GPISPrediction:
         """Mean and variance at the watched points (see :meth:`watch`), kept up to date."""
@@ -548,10 +546,11 @@ class GPIS:
             t1 /= np.linalg.norm(t1)
             t2 = np.cross(n_, t1)
             et = eps * cfg.tangent_scale
-            X += [x + et * t1, x - et * t1, x + et * t2, x - et * t2]
-            y += [0.0] * 4
-            noise += [cfg.noise_tangent] * 4
-            kind += [KIND_TANGENT] * 4
+            for c, s_ in _TANGENT_DIRS:  # three tangent points, 120° apart
+                X.append(x + et * (c * t1 + s_ * t2))
+            y += [0.0] * 3
+            noise += [cfg.noise_tangent] * 3
+            kind += [KIND_TANGENT] * 3
         return (
             np.vstack(X),
             np.array(y),
