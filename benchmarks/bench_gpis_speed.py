@@ -272,7 +272,7 @@ def main() -> None:
         table.add_row(name, f"{ours:.3g}", theirs, "" if target is None else f"<= {target}", met)
 
     row(
-        "add one contact (7 rows), ms",
+        "add one contact (6 rows), ms",
         res["add_contact_ms"],
         f"{res['sklearn_fit_ms']:.3g} (refit)",
         0.5,

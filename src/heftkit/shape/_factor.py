@@ -24,6 +24,8 @@ __all__ = ["IncrementalCholesky"]
 
 #: Initial row capacity of the factor buffer.
 _INITIAL_CAPACITY = 256
+#: Column block of the triangular product with L⁻¹ in :meth:`IncrementalCholesky.append`.
+_COL_BLOCK = 128
 #: Appended rows after which L⁻¹ is brought up to date inside :meth:`append`.
 _MAX_PENDING = 96
 #: Pivots² below this many machine epsilons of the diagonal scale are rounding noise.
@@ -211,8 +213,12 @@ class IncrementalCholesky:
         """``L⁻¹ B`` from the current part of the inverse plus a small triangular solve
         over the rows appended since (B of shape (n, k))."""
         m0, n = self._n_inv, self.n
-        W = np.empty(B.shape)
-        W[:m0] = self._inv[:m0, :m0] @ B[:m0]
+        W = np.zeros(B.shape)
+        # L⁻¹ is lower triangular: read only its lower column blocks (~5/8 of the n² entries)
+        inv = self._inv
+        for s in range(0, m0, _COL_BLOCK):
+            e = min(s + _COL_BLOCK, m0)
+            W[s:m0] += inv[s:m0, s:e] @ B[s:e]
         if n > m0:
             rhs = B[m0:n] - self._buf[m0:n, :m0] @ W[:m0]
             W[m0:n] = sla.solve_triangular(

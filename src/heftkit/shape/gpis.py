@@ -284,9 +284,8 @@ class GPIS:
             y_s = np.full(len(S), float(cfg.boundary_value))
         rows = [_rows(S, y_s, cfg.noise_boundary, KIND_BOUNDARY)]
         self._contacts: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
-        for x, n_ in zip(contacts_c, nrm, strict=True):
-            rows.append(self._contact_rows(x, n_, len(self._contacts)))
-            self._contacts.append((x, n_))
+        rows.append(self._contact_rows(contacts_c, nrm, 0))
+        self._contacts.extend(zip(contacts_c, nrm, strict=True))
         if cloud_c.shape[0]:
             rows.append(_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, KIND_CLOUD))
         X, y, noise, kind, group = (np.concatenate([r[i] for r in rows]) for i in range(5))
@@ -332,11 +331,9 @@ class GPIS:
         pts, nrm = self._check_contacts(points_m, normals)
         self._check_domain(pts, "new contact")
         pts_c = pts - self._domain.center
-        rows: list[_Rows] = []
-        for x, n_ in zip(pts_c, nrm, strict=True):
-            rows.append(self._contact_rows(x, n_, len(self._contacts)))
-            self._contacts.append((x, n_))
-        self._append_rows(*(np.concatenate([r[i] for r in rows]) for i in range(5)))
+        rows = self._contact_rows(pts_c, nrm, len(self._contacts))
+        self._contacts.extend(zip(pts_c, nrm, strict=True))
+        self._append_rows(*rows)
         self._absorb_free()
         return self
 
@@ -534,29 +531,36 @@ class GPIS:
                 f"{self._domain.radius:.6g} m (kernel range R = {self._kernel.R:.6g} m)"
             )
 
-    def _contact_rows(self, x: NDArray[np.float64], n_: NDArray[np.float64], index: int) -> _Rows:
+    def _contact_rows(
+        self, x: NDArray[np.float64], nrm: NDArray[np.float64], first_index: int
+    ) -> _Rows:
+        """Training rows of contacts x (m, 3) with normals (m, 3), contact-major order."""
         cfg = self.config
         eps = cfg.epsilon_m
-        X = [x, x + eps * n_, x - eps * n_]
+        m = x.shape[0]
+        offsets = [np.zeros((m, 3)), eps * nrm, -eps * nrm]
         y = [0.0, eps, -eps]
         noise = [cfg.noise_contact, cfg.noise_normal, cfg.noise_normal]
         kind = [KIND_CONTACT, KIND_NORMAL, KIND_NORMAL]
         if cfg.tangent_points:
-            t1 = np.cross(n_, np.eye(3)[int(np.argmin(np.abs(n_)))])
-            t1 /= np.linalg.norm(t1)
-            t2 = np.cross(n_, t1)
+            helper = np.eye(3)[np.argmin(np.abs(nrm), axis=1)]
+            t1 = np.cross(nrm, helper)
+            t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+            t2 = np.cross(nrm, t1)
             et = eps * cfg.tangent_scale
             for c, s_ in _TANGENT_DIRS:  # three tangent points, 120° apart
-                X.append(x + et * (c * t1 + s_ * t2))
+                offsets.append(et * (c * t1 + s_ * t2))
             y += [0.0] * 3
             noise += [cfg.noise_tangent] * 3
             kind += [KIND_TANGENT] * 3
+        r = len(y)
+        X = (x[:, None, :] + np.stack(offsets, axis=1)).reshape(m * r, 3)
         return (
-            np.vstack(X),
-            np.array(y),
-            np.array(noise),
-            np.array(kind, dtype=np.int8),
-            np.full(len(y), index, dtype=np.intp),
+            X,
+            np.tile(y, m),
+            np.tile(noise, m),
+            np.tile(np.array(kind, dtype=np.int8), m),
+            np.repeat(np.arange(first_index, first_index + m, dtype=np.intp), r),
         )
 
     def _prior_at(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -606,9 +610,12 @@ class GPIS:
         thread on two shared cores costs more than it saves (measured: the watched update
         took 10-30 ms with two threads on a busy machine, 6 ms with one).
         """
+        from heftkit.shape._fused import tp_fill
+
         with single_blas_thread():
             X_old = self._X[: self._n]
-            K12 = self._kernel(X_old, X_new, check=False)
+            K12 = np.empty((self._n, X_new.shape[0]))
+            tp_fill(X_old, np.ascontiguousarray(X_new.T), self._kernel.R, K12)
             K22 = self._kernel(X_new, check=False)
             K22[np.diag_indices_from(K22)] += noise_new + self._jitter
             L21, L22 = self._factor.append(K12, K22, noise_new + self._jitter)
