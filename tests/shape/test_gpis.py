@@ -16,7 +16,7 @@ from heftkit.errors import (
     NumericalError,
     ShapeError,
 )
-from heftkit.shape import GPIS, GPISConfig, GPISPrediction
+from heftkit.shape import GPIS, GPISConfig, GPISPrediction, ThinPlateKernel
 
 seeds = st.integers(min_value=0, max_value=2**31 - 1)
 CENTRE = np.array([0.3, -0.1, 0.2])
@@ -275,6 +275,18 @@ def test_remove_contact_errors() -> None:
     gp.remove_contact(0)
     with pytest.raises(InsufficientDataError, match="3 contacts"):
         gp.remove_contact(0)
+
+
+def test_log_marginal_likelihood_matches_dense_formula() -> None:
+    rng = np.random.default_rng(12)
+    x, nrm = box_contacts(rng, 12, HALF)
+    gp = GPIS().fit(x[:8], nrm[:8]).add_contacts(x[8:], nrm[8:])
+    X, y = gp.training_points_m_, gp.training_values_
+    K = ThinPlateKernel(gp.R_)(X) + np.diag(gp.training_noise_)
+    sign, logdet = np.linalg.slogdet(K)
+    expected = -0.5 * y @ np.linalg.solve(K, y) - 0.5 * logdet - 0.5 * len(y) * np.log(2 * np.pi)
+    assert sign > 0
+    assert gp.log_marginal_likelihood_ == pytest.approx(expected, rel=1e-6)
 
 
 # ---------------------------------------------------------------- point clouds

@@ -213,6 +213,18 @@ class GPIS:
         return self._y[: self._n].copy()
 
     @property
+    def log_marginal_likelihood_(self) -> float:
+        """Log evidence ``−½ rᵀK⁻¹r − Σ log L_ii − (n/2) log 2π`` of the training rows (r =
+        targets minus prior mean), from the kept factor in O(n): compare kernel ranges
+        (``GPISConfig.R_m`` / ``R_factor``) on a known shape, as the paper does on a cube."""
+        self._require_fit()
+        n = self._n
+        diag = np.diag(self._factor.L)
+        return float(
+            -0.5 * self._z @ self._z - np.sum(np.log(diag)) - 0.5 * n * np.log(2.0 * np.pi)
+        )
+
+    @property
     def training_noise_(self) -> NDArray[np.float64]:
         """Noise variance of each training row plus the jitter (n_train_,), m²."""
         self._require_fit()
