@@ -355,6 +355,20 @@ def test_bad_inputs_raise_named_errors() -> None:
         gp.predict(np.zeros(3))
 
 
+def test_empty_queries_and_updates() -> None:
+    rng = np.random.default_rng(13)
+    x, nrm = box_contacts(rng, 6, HALF)
+    gp = GPIS().fit(x, nrm)
+    n0 = gp.n_train_
+    for var in (True, False):
+        for grad in (True, False):
+            p = gp.predict(np.zeros((0, 3)), return_var=var, return_grad=grad)
+            assert p.mean.shape == (0,)
+            assert (p.var is not None) == var and (p.grad is not None) == grad
+    gp.add_contacts(np.zeros((0, 3)), np.zeros((0, 3))).add_free(np.zeros((0, 3)))
+    assert gp.n_train_ == n0
+
+
 @pytest.mark.parametrize(
     "field, value",
     [

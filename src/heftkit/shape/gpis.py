@@ -341,6 +341,8 @@ class GPIS:
         """
         self._require_fit()
         pts, nrm = self._check_contacts(points_m, normals)
+        if pts.shape[0] == 0:
+            return self
         self._check_domain(pts, "new contact")
         pts_c = pts - self._domain.center
         rows = self._contact_rows(pts_c, nrm, len(self._contacts))
@@ -469,6 +471,8 @@ class GPIS:
         from heftkit.shape._fused import tp_fill
 
         n, nq = self._n, qc.shape[0]
+        if nq == 0:
+            return np.zeros(0), np.zeros(0)
         chunk = min(nq, max(self.config.min_chunk_rows, self.config.chunk_bytes // (8 * n)))
         Li = np.asfortranarray(self._factor.inverse())
         trmm = blas.strmm if self.config.float32_variance else blas.dtrmm
