@@ -1,29 +1,106 @@
-"""Simulation helpers for tests and benchmarks: an object catalogue and a probing simulator."""
+"""Simulation at the edge of the data flow: wrist F/T logs, an object catalogue and a probing
+simulator, for tests, benchmarks and users without a robot at hand.
 
-from heftkit.sim.objects import (
-    BoxPart,
-    CylinderPart,
-    Part,
-    SimObject,
-    SpherePart,
-    catalogue,
-    get_object,
-    object_names,
-)
-from heftkit.sim.probe import ProbeConfig, ProbeResult, probe_mesh, probe_object, write_probe_set
+Names load lazily (PEP 562), so ``heftkit.sim.logs`` does not pull in trimesh.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from heftkit.sim.logs import (
+        KickConfig,
+        LogTruth,
+        PayloadTruth,
+        PoseSchedule,
+        SensorNoise,
+        SimulatedLog,
+        random_payload,
+        simulate_log,
+    )
+    from heftkit.sim.objects import (
+        BoxPart,
+        CylinderPart,
+        Part,
+        SimObject,
+        SpherePart,
+        catalogue,
+        get_object,
+        object_names,
+    )
+    from heftkit.sim.probe import (
+        ProbeConfig,
+        ProbeResult,
+        probe_mesh,
+        probe_object,
+        write_probe_set,
+    )
+
+_WHERE = {
+    **dict.fromkeys(
+        [
+            "KickConfig",
+            "LogTruth",
+            "PayloadTruth",
+            "PoseSchedule",
+            "SensorNoise",
+            "SimulatedLog",
+            "random_payload",
+            "simulate_log",
+        ],
+        "heftkit.sim.logs",
+    ),
+    **dict.fromkeys(
+        [
+            "BoxPart",
+            "CylinderPart",
+            "Part",
+            "SimObject",
+            "SpherePart",
+            "catalogue",
+            "get_object",
+            "object_names",
+        ],
+        "heftkit.sim.objects",
+    ),
+    **dict.fromkeys(
+        ["ProbeConfig", "ProbeResult", "probe_mesh", "probe_object", "write_probe_set"],
+        "heftkit.sim.probe",
+    ),
+}
 
 __all__ = [
     "BoxPart",
     "CylinderPart",
+    "KickConfig",
+    "LogTruth",
     "Part",
+    "PayloadTruth",
+    "PoseSchedule",
     "ProbeConfig",
     "ProbeResult",
+    "SensorNoise",
     "SimObject",
+    "SimulatedLog",
     "SpherePart",
     "catalogue",
     "get_object",
     "object_names",
     "probe_mesh",
     "probe_object",
+    "random_payload",
+    "simulate_log",
     "write_probe_set",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        return getattr(importlib.import_module(_WHERE[name]), name)
+    raise AttributeError(f"module 'heftkit.sim' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return __all__
