@@ -33,7 +33,6 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import blas
-from scipy.special import ndtr
 
 from heftkit._validation import as_array
 from heftkit.errors import (
@@ -43,46 +42,24 @@ from heftkit.errors import (
     NotFittedError,
 )
 from heftkit.shape._factor import IncrementalCholesky
+from heftkit.shape._free import absorb_free
 from heftkit.shape._geometry import make_domain, voxel_subsample
-from heftkit.shape._prior import fibonacci_sphere, fit_sphere, free_space_site, sphere_mean
+from heftkit.shape._prior import fibonacci_sphere, fit_sphere, sphere_mean
+from heftkit.shape._rows import (
+    KIND_BOUNDARY,
+    KIND_CLOUD,
+    KIND_FREE,
+    block_rows,
+    contact_rows,
+    optional_points,
+)
+from heftkit.shape._state import FittedState
 from heftkit.shape._threads import single_blas_thread
 from heftkit.shape._watch import QueryCache
 from heftkit.shape.config import GPISConfig
 from heftkit.shape.kernels import ThinPlateKernel
 
 __all__ = ["GPIS", "GPISPrediction"]
-
-#: Row kinds of the training set.
-KIND_BOUNDARY, KIND_CONTACT, KIND_NORMAL, KIND_TANGENT, KIND_CLOUD, KIND_FREE = range(6)
-
-#: (cos, sin) of the three tangent-point directions, 120° apart.
-_TANGENT_DIRS = ((1.0, 0.0), (-0.5, 0.5 * np.sqrt(3.0)), (-0.5, -0.5 * np.sqrt(3.0)))
-
-#: A block of training rows: inputs (k, 3), targets (k,), noise (k,), kinds (k,), contact ids.
-_Rows = tuple[
-    NDArray[np.float64],
-    NDArray[np.float64],
-    NDArray[np.float64],
-    NDArray[np.int8],
-    NDArray[np.intp],
-]
-
-
-def _rows(X: NDArray[np.float64], y: NDArray[np.float64], noise: float, kind: int) -> _Rows:
-    k = X.shape[0]
-    return (
-        X,
-        np.asarray(y, dtype=np.float64),
-        np.full(k, noise),
-        np.full(k, kind, dtype=np.int8),
-        np.full(k, -1, dtype=np.intp),
-    )
-
-
-def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
-    if value is None:
-        return np.zeros((0, 3))
-    return as_array(value, (None, 3), name)
 
 
 @dataclass(frozen=True)
@@ -97,7 +74,7 @@ class GPISPrediction:
     """Gradient of μ (q, 3), dimensionless (the outward normal direction); None if not asked."""
 
 
-class GPIS:
+class GPIS(FittedState):
     """Gaussian-process implicit surface with contacts, normals, free space and updates.
 
     Parameters
@@ -134,102 +111,6 @@ class GPIS:
     def __init__(self, config: GPISConfig | None = None) -> None:
         self.config = GPISConfig() if config is None else config
         self._fitted = False
-
-    # ================================================================ fitted attributes
-    def _require_fit(self) -> None:
-        if not self._fitted:
-            raise NotFittedError("GPIS is not fitted: call fit(contacts_m, normals) first")
-
-    @property
-    def R_(self) -> float:
-        self._require_fit()
-        return self._kernel.R
-
-    @property
-    def center_m_(self) -> NDArray[np.float64]:
-        self._require_fit()
-        return self._domain.center.copy()
-
-    @property
-    def domain_radius_m_(self) -> float:
-        self._require_fit()
-        return self._domain.radius
-
-    @property
-    def bounds_m_(self) -> NDArray[np.float64]:
-        self._require_fit()
-        return self._domain.bounds.copy()
-
-    @property
-    def n_train_(self) -> int:
-        self._require_fit()
-        return self._n
-
-    @property
-    def n_contacts_(self) -> int:
-        self._require_fit()
-        return len(self._contacts)
-
-    @property
-    def n_free_sites_(self) -> int:
-        self._require_fit()
-        return int(np.count_nonzero(self._kind[: self._n] == KIND_FREE))
-
-    @property
-    def n_free_pending_(self) -> int:
-        self._require_fit()
-        return self._free.n_query
-
-    @property
-    def contacts_m_(self) -> NDArray[np.float64]:
-        self._require_fit()
-        return np.array([c for c, _ in self._contacts]).reshape(-1, 3) + self._domain.center
-
-    @property
-    def normals_(self) -> NDArray[np.float64]:
-        self._require_fit()
-        return np.array([nrm for _, nrm in self._contacts]).reshape(-1, 3)
-
-    @property
-    def prior_center_m_(self) -> NDArray[np.float64]:
-        self._require_fit()
-        return self._prior_c + self._domain.center
-
-    @property
-    def prior_radius_m_(self) -> float:
-        self._require_fit()
-        return self._prior_r
-
-    @property
-    def training_points_m_(self) -> NDArray[np.float64]:
-        """Training inputs (n_train_, 3) in the input frame, m (boundary points first)."""
-        self._require_fit()
-        return self._X[: self._n] + self._domain.center
-
-    @property
-    def training_values_(self) -> NDArray[np.float64]:
-        """Training targets (n_train_,), m (free-space sites hold their EP pseudo-value)."""
-        self._require_fit()
-        return self._y[: self._n].copy()
-
-    @property
-    def log_marginal_likelihood_(self) -> float:
-        """Log evidence ``−½ rᵀK⁻¹r − Σ log L_ii − (n/2) log 2π`` of the training rows (r =
-        targets minus prior mean), from the kept factor in O(n): compare kernel ranges
-        (``GPISConfig.R_m`` / ``R_factor``) on a known shape, as the paper does on a cube."""
-        self._require_fit()
-        n = self._n
-        diag = np.diag(self._factor.L)
-        return float(
-            -0.5 * self._z @ self._z - np.sum(np.log(diag)) - 0.5 * n * np.log(2.0 * np.pi)
-        )
-
-    @property
-    def training_noise_(self) -> NDArray[np.float64]:
-        """Noise variance of each training row plus the jitter (n_train_,), m²."""
-        self._require_fit()
-        out: NDArray[np.float64] = self._noise[: self._n] + self._jitter
-        return out
 
     # ================================================================ fitting
     def fit(
@@ -272,8 +153,8 @@ class GPIS:
             raise InsufficientDataError(
                 f"GPIS needs at least {cfg.min_contacts} contacts, got {contacts.shape[0]}"
             )
-        free = _optional_points(free_m, "free_m")
-        cloud = _optional_points(cloud_m, "cloud_m")
+        free = optional_points(free_m, "free_m")
+        cloud = optional_points(cloud_m, "cloud_m")
         if cloud.shape[0]:
             cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
         self._domain = make_domain(np.vstack([contacts, cloud]), cfg)
@@ -294,12 +175,12 @@ class GPIS:
             y_s = s_val if s_val is not None else np.full(len(S), self._domain.s_radius)
         else:
             y_s = np.full(len(S), float(cfg.boundary_value))
-        rows = [_rows(S, y_s, cfg.noise_boundary, KIND_BOUNDARY)]
+        rows = [block_rows(S, y_s, cfg.noise_boundary, KIND_BOUNDARY)]
         self._contacts: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
-        rows.append(self._contact_rows(contacts_c, nrm, 0))
+        rows.append(contact_rows(contacts_c, nrm, 0, cfg))
         self._contacts.extend(zip(contacts_c, nrm, strict=True))
         if cloud_c.shape[0]:
-            rows.append(_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, KIND_CLOUD))
+            rows.append(block_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, KIND_CLOUD))
         X, y, noise, kind, group = (np.concatenate([r[i] for r in rows]) for i in range(5))
 
         self._n = 0
@@ -345,7 +226,7 @@ class GPIS:
             return self
         self._check_domain(pts, "new contact")
         pts_c = pts - self._domain.center
-        rows = self._contact_rows(pts_c, nrm, len(self._contacts))
+        rows = contact_rows(pts_c, nrm, len(self._contacts), self.config)
         self._contacts.extend(zip(pts_c, nrm, strict=True))
         self._append_rows(*rows)
         self._absorb_free()
@@ -547,38 +428,6 @@ class GPIS:
                 f"{self._domain.radius:.6g} m (kernel range R = {self._kernel.R:.6g} m)"
             )
 
-    def _contact_rows(
-        self, x: NDArray[np.float64], nrm: NDArray[np.float64], first_index: int
-    ) -> _Rows:
-        """Training rows of contacts x (m, 3) with normals (m, 3), contact-major order."""
-        cfg = self.config
-        eps = cfg.epsilon_m
-        m = x.shape[0]
-        offsets = [np.zeros((m, 3)), eps * nrm, -eps * nrm]
-        y = [0.0, eps, -eps]
-        noise = [cfg.noise_contact, cfg.noise_normal, cfg.noise_normal]
-        kind = [KIND_CONTACT, KIND_NORMAL, KIND_NORMAL]
-        if cfg.tangent_points:
-            helper = np.eye(3)[np.argmin(np.abs(nrm), axis=1)]
-            t1 = np.cross(nrm, helper)
-            t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-            t2 = np.cross(nrm, t1)
-            et = eps * cfg.tangent_scale
-            for c, s_ in _TANGENT_DIRS:  # three tangent points, 120° apart
-                offsets.append(et * (c * t1 + s_ * t2))
-            y += [0.0] * 3
-            noise += [cfg.noise_tangent] * 3
-            kind += [KIND_TANGENT] * 3
-        r = len(y)
-        X = (x[:, None, :] + np.stack(offsets, axis=1)).reshape(m * r, 3)
-        return (
-            X,
-            np.tile(y, m),
-            np.tile(noise, m),
-            np.tile(np.array(kind, dtype=np.int8), m),
-            np.repeat(np.arange(first_index, first_index + m, dtype=np.intp), r),
-        )
-
     def _prior_at(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         return self._prior_at_grad(x, False)[0]
 
@@ -663,41 +512,12 @@ class GPIS:
         self._absorb_free()
 
     def _absorb_free(self) -> None:
-        """Turn violated free points into EP sites, one at a time (ADF), a few sweeps."""
-        cfg = self.config
-        cache = self._free
-        for _ in range(cfg.free_sweeps):
-            if cache.n_query == 0:
-                return
-            var = cache.variance()
-            s = np.sqrt(np.maximum(var, 1e-300))
-            p_in = ndtr((cfg.free_margin_m - cache.mean) / s)
-            order = np.argsort(-p_in)
-            used = np.zeros(cache.n_query, dtype=bool)
-            for j in order[p_in[order] > cfg.free_inclusion_prob]:
-                if self.n_free_sites_ >= cfg.free_max_sites:
-                    break
-                mu_j = cache.mean[j : j + 1]
-                var_j = cache.variance_at(j)
-                if var_j[0] <= 1e-14 * self._k0:
-                    continue
-                if (
-                    ndtr((cfg.free_margin_m - mu_j[0]) / np.sqrt(var_j[0]))
-                    <= cfg.free_inclusion_prob
-                ):
-                    continue
-                value, noise, rel = free_space_site(mu_j, var_j, cfg.free_margin_m)
-                if rel[0] < cfg.free_min_precision:
-                    continue
-                noise = np.maximum(noise, cfg.noise_contact)
-                self._append_rows(
-                    cache.Q[j : j + 1].copy(),
-                    value,
-                    noise,
-                    np.array([KIND_FREE], dtype=np.int8),
-                    np.array([-1], dtype=np.intp),
-                )
-                used[j] = True
-            if not used.any():
-                return
-            cache.drop(used)
+        """Turn free points the posterior gets wrong into EP sites (see :mod:`._free`)."""
+
+        def append_site(
+            point: NDArray[np.float64], value: NDArray[np.float64], noise: NDArray[np.float64]
+        ) -> None:
+            kind = np.array([KIND_FREE], dtype=np.int8)
+            self._append_rows(point, value, noise, kind, np.array([-1], dtype=np.intp))
+
+        absorb_free(self._free, self.config, self.n_free_sites_, append_site)
