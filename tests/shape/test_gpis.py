@@ -266,6 +266,24 @@ def test_watch_follows_free_space_and_removal() -> None:
     _assert_same(gp.predict(q), before)
 
 
+def test_downweighting_a_wrong_contact_approaches_removal() -> None:
+    rng = np.random.default_rng(14)
+    x, nrm = box_contacts(rng, 25, HALF)
+    bad = np.vstack([x, CENTRE + np.array([[0.0, 0.0, HALF[2] + 0.03]])])  # 3 cm off the top
+    bad_n = np.vstack([nrm, [[0.0, 0.0, 1.0]]])
+    q = CENTRE + rng.uniform(-1.3, 1.3, (3000, 3)) * HALF
+    clean = GPIS().fit(x, nrm)
+    gp = GPIS().fit(bad, bad_n)
+    q = q[clean.in_domain(q) & gp.in_domain(q)]
+    ref = GPIS().fit(bad, bad_n).remove_contact(25).predict(q, return_var=False).mean
+    before = np.max(np.abs(gp.predict(q, return_var=False).mean - ref))
+    gp.downweight_contact(25, 1e6)
+    after = np.max(np.abs(gp.predict(q, return_var=False).mean - ref))
+    assert after < 0.01 * before
+    with pytest.raises(InvalidValueError, match="noise_scale"):
+        gp.downweight_contact(0, -1.0)
+
+
 def test_remove_contact_errors() -> None:
     rng = np.random.default_rng(4)
     x, nrm = box_contacts(rng, 5, HALF)

@@ -272,6 +272,23 @@ class GPIS(FittedState):
         self._rebuild_solves()
         return self
 
+    def downweight_contact(self, index: int, noise_scale: float) -> GPIS:
+        """Multiply the noise variance of contact ``index``'s rows by ``noise_scale``.
+
+        A suspect touch (slip, a bumped fixture) can be softened rather than dropped; a large
+        scale (1e6) is close to :meth:`remove_contact`. Refactors the model (one O(n³)
+        Cholesky, ~5 ms at n = 500).
+        """
+        self._require_fit()
+        n_c = len(self._contacts)
+        if not (0 <= index < n_c):
+            raise InvalidValueError(f"contact index must lie in [0, {n_c}), got {index}")
+        if not (np.isfinite(noise_scale) and noise_scale > 0):
+            raise InvalidValueError(f"noise_scale must be finite and > 0, got {noise_scale!r}")
+        rows = self._group[: self._n] == index
+        self._noise[: self._n][rows] *= noise_scale
+        return self.refactor()
+
     def refactor(self) -> GPIS:
         """Refactor the current training rows from scratch (one O(n³) LAPACK Cholesky).
 
