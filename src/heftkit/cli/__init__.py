@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "next_pose",
     "plan",
     "simulate_log",
+    "simulate_probe",
     "shape",
     "next_touch",
 )

@@ -24,7 +24,11 @@ def register(sub: Any) -> None:
         "poses, with inertial effects, noise, bias, kicks, spikes and dropped rows.",
     )
     p.add_argument("--mass", type=float, default=12.0, help="payload mass, kg")
-    p.add_argument("--com", default="0.10,0.05,-0.20", help="COM in the sensor frame, m: x,y,z")
+    p.add_argument(
+        "--com",
+        default="0.10,0.05,-0.20",
+        help="COM in the sensor frame, m: x,y,z (write --com=-0.1,0,0.2 for negatives)",
+    )
     p.add_argument("--force-bias", default="1.5,-2.0,0.8", help="force bias, N: x,y,z")
     p.add_argument("--torque-bias", default="0.10,-0.05,0.15", help="torque bias, N·m: x,y,z")
     p.add_argument("--poses", type=int, default=6, help="dwell poses incl. the start pose")

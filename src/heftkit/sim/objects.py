@@ -22,9 +22,11 @@ from functools import cache
 import numpy as np
 import trimesh
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
 
 from heftkit._validation import as_array
 from heftkit.errors import ConfigError, NumericalError
+from heftkit.spatial import Transform
 
 __all__ = [
     "BoxPart",
@@ -155,6 +157,16 @@ class SimObject:
     def bbox_diagonal_m(self) -> float:
         """Length of the axis-aligned bounding-box diagonal, m."""
         return float(np.linalg.norm(np.ptp(self.mesh.bounds, axis=0)))
+
+    def T_ee1_object(self, roll_rad: float = 0.0) -> Transform:
+        """Pose of the object in the first hand's frame when EE1 holds it at the grasp.
+
+        EE1's origin is :attr:`grasp_point_m`, its z axis points into the object (along
+        −:attr:`grasp_normal`) and ``roll_rad`` turns the hand about that axis.
+        """
+        roll = Rotation.from_rotvec([0.0, 0.0, float(roll_rad)])
+        align = Rotation.align_vectors([-self.grasp_normal], [[0.0, 0.0, 1.0]])[0]
+        return Transform(align * roll, self.grasp_point_m).inverse()
 
     def contains(self, points_m: ArrayLike) -> NDArray[np.bool_]:
         """Mask (n,) of the points (n, 3) (object frame, m) inside the solid (exact)."""
