@@ -22,18 +22,14 @@ The Cramér–Rao bound of each log uses the truly static samples and the true n
 from __future__ import annotations
 
 import argparse
-import platform
-import sys
 from pathlib import Path
 
 import numpy as np
-from rich.console import Console
-from rich.table import Table
 
+from _report import report
 from heftkit.estimation import JointPayloadEstimator
 from heftkit.estimation.baselines import LeastSquaresPayloadEstimator, PaperPayloadEstimator
 from heftkit.estimation.bounds import cramer_rao_bound
-from heftkit.io.atomic import atomic_write_text
 from heftkit.sim.logs import KickConfig, PoseSchedule, SensorNoise, random_payload, simulate_log
 
 MAHALANOBIS_3SIGMA = 3.0
@@ -130,24 +126,7 @@ def main() -> int:
     args = ap.parse_args()
     rows = run(args.logs, args.seed)
     table = summarise(rows)
-    t = Table(title=f"Payload estimation on {args.logs} simulated logs")
-    for h in HEADER:
-        t.add_column(h)
-    for r in table:
-        t.add_row(*r)
-    Console().print(t)
-    if args.out:
-        cmd = "python benchmarks/bench_estimation_accuracy.py " + " ".join(sys.argv[1:])
-        lines = [
-            "### Payload accuracy and calibration",
-            "",
-            f"Command: `{cmd}` ({platform.processor() or platform.machine()}, Python {platform.python_version()})",
-            "",
-            "| " + " | ".join(HEADER) + " |",
-            "|" + "---|" * len(HEADER),
-        ]
-        lines += ["| " + " | ".join(r) + " |" for r in table]
-        atomic_write_text(args.out, "\n".join(lines) + "\n")
+    report(f"Payload estimation on {args.logs} simulated logs", HEADER, table, args.out)
     return 0
 
 

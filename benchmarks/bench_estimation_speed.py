@@ -18,19 +18,15 @@ Times are medians over repeats (time.perf_counter); one BLAS thread pool (numpy'
 from __future__ import annotations
 
 import argparse
-import platform
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from rich.console import Console
-from rich.table import Table
 from scipy.optimize import least_squares
 
+from _report import report
 from heftkit.estimation import JointPayloadEstimator
 from heftkit.estimation.linear_model import design_matrices
-from heftkit.io.atomic import atomic_write_text
 from heftkit.sim.logs import KickConfig, PayloadTruth, PoseSchedule, SensorNoise, simulate_log
 
 
@@ -119,23 +115,8 @@ def main() -> int:
         ],
         ["online update (per sample)", "1", f"{1e6 * t_online:.1f} µs", "≤ 50 µs", "—"],
     ]
-    table = Table(title="Payload estimator speed")
-    for h in ("what", "samples", "median time", "target", "COM error mm"):
-        table.add_column(h)
-    for r in rows:
-        table.add_row(*r)
-    Console().print(table)
-    if args.out:
-        cmd = "python benchmarks/bench_estimation_speed.py " + " ".join(sys.argv[1:])
-        lines = [
-            "### Payload estimator speed",
-            "",
-            f"Command: `{cmd}` ({platform.machine()}, Python {platform.python_version()}, numpy {np.__version__})",
-            "",
-            "| what | samples | median time | target | COM error mm |",
-            "|---|---|---|---|---|",
-        ] + ["| " + " | ".join(r) + " |" for r in rows]
-        atomic_write_text(args.out, "\n".join(lines) + "\n")
+    header = ("what", "samples", "median time", "target", "COM error mm")
+    report("Payload estimator speed", header, rows, args.out)
     return 0
 
 
