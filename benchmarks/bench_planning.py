@@ -25,6 +25,10 @@ contacts joining the particle set as seeds.
   TRUE surface point.
 * **best contact**: the baseline — the already-probed contact with the smallest predicted
   larger norm, evaluated the same way.
+* **touch ceiling** (gap to the oracle): the best any choice among the probed contacts could
+  do, with the TRUE mass/COM and the best force; **≤ 1 cm / ≤ 2 cm**: the best TRUE surface
+  point within that distance of a touch (the most a local search around the touches could
+  gain, if it knew the surface there exactly).
 
 All norms are divided by the true initial EE1 norm ``‖m g‖ + ‖c × m g‖``. Targets: plan minus
 oracle ≤ 0.07 in every 30-contact case (0.10 with 10, where a probe decision with a next
@@ -55,6 +59,7 @@ import numpy as np
 import trimesh
 from rich.console import Console
 from rich.table import Table
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from heftkit.estimation.result import PayloadEstimate
@@ -70,6 +75,7 @@ from heftkit.planning import (
     payload_hypotheses,
     sample_particles,
 )
+from heftkit.planning.config import RefinementMode
 from heftkit.planning.statics import gravity_wrench, remainder_wrench_ee1, support_wrench
 from heftkit.planning.statics import wrench_norms as norms6
 from heftkit.planning.surface import check_prediction
@@ -93,6 +99,8 @@ TARGET_REDUCTION = 0.30
 TARGET_DISTANCE_M = 0.02
 #: EE2 starts its approach this far outside the planned point and searches as far beyond, m.
 APPROACH_M = 0.05
+#: Radii (m) of the "best TRUE surface point this near a touch" ceilings in the tables.
+NEAR_TOUCH_M = (0.01, 0.02)
 #: Training rows of the GPIS in the speed test (the issue's n = 500).
 SPEED_TRAIN_ROWS = 500
 
@@ -122,7 +130,7 @@ def run_case(
     name: str,
     n_contacts: int,
     seed: int,
-    refinement: str,
+    refinement: RefinementMode,
     base: PlannerConfig | None = None,
     seeded: bool = True,
 ) -> dict[str, Any]:
@@ -159,12 +167,19 @@ def run_case(
     exact = PayloadHypotheses(np.array([obj.mass_kg]), com_true[None], np.ones(1))
     oracle = choose_support_forces(pts, n_in, exact, g)
     initial = float(norms6(gravity_wrench(obj.mass_kg, com_true, g)))
-    oracle_best = float(np.min(np.maximum(oracle.norm_ee1, oracle.norm_ee2))) / initial
+    oracle_larger = np.maximum(oracle.norm_ee1, oracle.norm_ee2) / initial
+    oracle_best = float(np.min(oracle_larger))
+    # Ceilings of choices tied to the touches (TRUE statics): the best probed contact with
+    # the true COM/mass, and the best TRUE surface point within 1 or 2 cm of a touch.
+    exact_touch = choose_support_forces(probe.contacts_m, -probe.normals, exact, g)
+    touch_ceiling = float(np.min(np.maximum(exact_touch.norm_ee1, exact_touch.norm_ee2))) / initial
+    near_touch, _ = cKDTree(probe.contacts_m).query(pts)
+    within = {r: float(np.min(oracle_larger[near_touch <= r], initial=1.0)) for r in NEAR_TOUCH_M}
 
     def evaluate(point: np.ndarray, force: np.ndarray) -> tuple[float, float, float]:
         """EE2 approaches ``point`` along its push direction and meets the TRUE surface."""
         magnitude = float(np.linalg.norm(force))
-        _, dist, _ = trimesh.proximity.closest_point(mesh, point[None])
+        _, dist, _ = trimesh.proximity.closest_point(mesh, point[None])  # type: ignore[no-untyped-call]
         if magnitude == 0.0:
             return 1.0, 1.0, float(dist[0])
         u = force / magnitude
@@ -180,8 +195,8 @@ def run_case(
 
     larger, ee1, dist = evaluate(plan.support_point_m, plan.support_force_n)
     hyp = payload_hypotheses(est)
-    idx, base = best_probed_contact(probe.contacts_m, probe.normals, hyp, g)
-    b_larger, _, _ = evaluate(probe.contacts_m[idx], base.forces_n[idx])
+    idx, baseline = best_probed_contact(probe.contacts_m, probe.normals, hyp, g)
+    b_larger, _, _ = evaluate(probe.contacts_m[idx], baseline.forces_n[idx])
     return {
         "object": name,
         "contacts": n_contacts,
@@ -195,6 +210,8 @@ def run_case(
         "dist_m": dist,
         "baseline": b_larger,
         "baseline_gap": b_larger - oracle_best,
+        "touch_gap": touch_ceiling - oracle_best,
+        "near_gaps": {r: v - oracle_best for r, v in within.items()},
         "confidence": plan.confidence,
         "decision": plan.decision,
         "has_probe": plan.next_probe is not None,
@@ -283,14 +300,15 @@ def cli_time(repeats: int = 3) -> float:
 
 def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
     lines = [
-        "| object | contacts | seed | oracle | plan | gap | best contact | gap | EE1 reduced "
-        "| dist (mm) | confidence | decision |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| object | contacts | seed | oracle | plan | gap | best contact | gap | touch ceiling "
+        "| ≤ 1 cm | ≤ 2 cm | EE1 reduced | dist (mm) | confidence | decision |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['object']} | {r['contacts']} | {r['seed']} | {r['oracle']:.3f} | {r['plan']:.3f} "
             f"| {r['gap']:+.3f} | {r['baseline']:.3f} | {r['baseline_gap']:+.3f} "
+            f"| {r['touch_gap']:+.3f} | {r['near_gaps'][0.01]:+.3f} | {r['near_gaps'][0.02]:+.3f} "
             f"| {100 * r['reduction']:.0f} % | {1e3 * r['dist_m']:.1f} | {r['confidence']:.2f} "
             f"| {r['decision']} |"
         )
@@ -306,7 +324,10 @@ def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
         ]
         verdicts.append(
             f"{n} contacts: mean gap {gaps.mean():+.3f} (baseline "
-            f"{np.mean([r['baseline_gap'] for r in sub]):+.3f}), worst {gaps.max():+.3f}, "
+            f"{np.mean([r['baseline_gap'] for r in sub]):+.3f}; touch ceiling "
+            f"{np.mean([r['touch_gap'] for r in sub]):+.3f}, ≤ 1 cm "
+            f"{np.mean([r['near_gaps'][0.01] for r in sub]):+.3f}, ≤ 2 cm "
+            f"{np.mean([r['near_gaps'][0.02] for r in sub]):+.3f}), worst {gaps.max():+.3f}, "
             f"cases within {TARGET_GAP[n]}: {sum(g <= TARGET_GAP[n] for g in gaps)}/{len(sub)}"
             + (f" (or a probe decision: {sum(fair)}/{len(sub)})" if n == 10 else "")
             + f"; EE1 reduced ≥ 30 %: {sum(r['reduction'] >= TARGET_REDUCTION for r in sub)}/"
@@ -345,7 +366,7 @@ def main() -> int:
         "",
     ]
     if not args.speed_only:
-        variants = [
+        variants: list[tuple[RefinementMode, bool, str]] = [
             ("cross_entropy", True, "dynamic set (cross-entropy), contacts as seeds [default]"),
             ("none", True, "fixed set, contacts as seeds"),
             ("cross_entropy", False, "dynamic set, particles only (no seeds)"),
