@@ -24,6 +24,7 @@ from heftkit._validation import as_array
 __all__ = [
     "N_PARAMS",
     "PARAMETER_NAMES",
+    "channel_precision",
     "com_from_params",
     "design_matrices",
     "information",
@@ -53,6 +54,11 @@ N_PARAMS = {True: 10, False: 4}
 def parameter_names(with_bias: bool) -> tuple[str, ...]:
     """Names of θ's entries."""
     return PARAMETER_NAMES[: N_PARAMS[with_bias]]
+
+
+def channel_precision(force_noise_n: float, torque_noise_nm: float) -> NDArray[np.float64]:
+    """Diagonal of the per-sample precision W (6,): 1/σ_f² on force, 1/σ_τ² on torque."""
+    return np.array([force_noise_n**-2] * 3 + [torque_noise_nm**-2] * 3)
 
 
 def design_matrices(g_sensor_mps2: NDArray[np.float64], with_bias: bool) -> NDArray[np.float64]:

@@ -25,12 +25,11 @@ from heftkit.errors import InsufficientDataError, InvalidValueError, NotFittedEr
 from heftkit.estimation.config import PayloadConfig
 from heftkit.estimation.linear_model import (
     N_PARAMS,
+    channel_precision,
     com_from_params,
     design_matrices,
-    information,
     parameter_names,
     spd_inverse,
-    spd_solve,
 )
 from heftkit.estimation.observability import observability_warnings
 from heftkit.estimation.result import PayloadEstimate
@@ -39,14 +38,17 @@ from heftkit.estimation.robust import (
     lag1_autocorrelation,
     quasi_static_mask,
     segments,
-    student_t_weights,
     sustained_disturbance_mask,
+)
+from heftkit.estimation.robust_fit import (
+    em_student_t,
+    robust_scale,
+    sandwich_fit,
+    segment_median_start,
 )
 from heftkit.estimation.samples import WrenchSamples, gravity_in_sensor
 
 __all__ = ["FitDiagnostics", "JointPayloadEstimator"]
-
-_MAD_TO_STD = 1.4826
 
 
 @dataclass(frozen=True)
@@ -123,9 +125,6 @@ class JointPayloadEstimator:
             std[7:10] = pr.torque_bias_std_nm
         return mean, np.diag(1.0 / std**2)
 
-    def _precision_diag(self, sigma_f: float, sigma_t: float) -> NDArray[np.float64]:
-        return np.array([sigma_f**-2] * 3 + [sigma_t**-2] * 3)
-
     # ------------------------------------------------------------------ batch
     def fit(self, samples: WrenchSamples) -> JointPayloadEstimator:
         """Fit to a whole log (see the module docstring for the steps).
@@ -157,8 +156,10 @@ class JointPayloadEstimator:
         mass_scale = float(np.median(np.linalg.norm(y[:, :3], axis=1))) / cfg.gravity_mps2
         prior_mean, prior_prec = self._prior(mass_scale)
 
-        theta = self._segment_median_start(A, y, labels, prior_mean, prior_prec)
-        sigma_f, sigma_t = self._robust_scale(A, y, theta)
+        theta = segment_median_start(
+            A, y, labels, prior_mean, prior_prec, cfg.force_noise_n, cfg.torque_noise_nm
+        )
+        sigma_f, sigma_t = robust_scale(A, y, theta, rob)
         keep = np.ones(y.shape[0], dtype=bool)
         weights = np.ones(y.shape[0])
         iterations = 0
@@ -176,8 +177,8 @@ class JointPayloadEstimator:
                 raise InsufficientDataError(
                     f"only {int(keep.sum())} samples remain after outlier rejection"
                 )
-            theta, sigma_f, sigma_t, weights, it = self._em(
-                A[keep], y[keep], theta, sigma_f, sigma_t, prior_mean, prior_prec
+            theta, sigma_f, sigma_t, weights, it = em_student_t(
+                A[keep], y[keep], theta, sigma_f, sigma_t, prior_mean, prior_prec, rob
             )
             iterations += it
 
@@ -186,8 +187,16 @@ class JointPayloadEstimator:
         rho = lag1_autocorrelation(z, labels[keep]) if rob.correct_autocorrelation else 0.0
         rho = min(max(rho, 0.0), 0.99)
         inflation = (1.0 + rho) / (1.0 - rho)
-        theta, cov, post_prec, _ = self._sandwich(
-            A[keep], y[keep], weights, sigma_f, sigma_t, inflation, prior_mean, prior_prec
+        theta, cov, post_prec = sandwich_fit(
+            A[keep],
+            y[keep],
+            weights,
+            sigma_f,
+            sigma_t,
+            inflation,
+            prior_mean,
+            prior_prec,
+            rob.student_t_dof,
         )
 
         # Which input rows entered the fit, in the caller's order.
@@ -231,109 +240,6 @@ class JointPayloadEstimator:
         self._start_online(theta, spd_inverse(post_prec), int(keep.sum()))
         return self
 
-    def _segment_median_start(
-        self,
-        A: NDArray[np.float64],
-        y: NDArray[np.float64],
-        labels: NDArray[np.int64],
-        prior_mean: NDArray[np.float64],
-        prior_prec: NDArray[np.float64],
-    ) -> NDArray[np.float64]:
-        """A start immune to spikes and kicks: fit the per-dwell medians."""
-        n_seg = int(labels.max()) + 1
-        A_med = np.stack([np.median(A[labels == k], axis=0) for k in range(n_seg)])
-        y_med = np.stack([np.median(y[labels == k], axis=0) for k in range(n_seg)])
-        # The median of n Gaussian samples has variance (π/2) σ²/n.
-        counts = np.bincount(labels, minlength=n_seg).astype(float)
-        W = self._precision_diag(self.config.force_noise_n, self.config.torque_noise_nm)
-        info, vec = information(A_med, y_med, W, counts * 2.0 / np.pi)
-        assert vec is not None
-        return np.asarray(spd_solve(prior_prec + info, prior_prec @ prior_mean + vec))
-
-    def _sandwich(
-        self,
-        A: NDArray[np.float64],
-        y: NDArray[np.float64],
-        weights: NDArray[np.float64],
-        sigma_f: float,
-        sigma_t: float,
-        inflation: float,
-        prior_mean: NDArray[np.float64],
-        prior_prec: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Final mean and an honest covariance of the robust fit.
-
-        The Student-t weights make the fit an M-estimator, whose covariance is the sandwich
-        ``H⁻¹ M H⁻¹`` with ``H = Λ0⁻¹ + Σ w_i A_iᵀ W A_i`` and ``M = Λ0⁻¹ + κ Σ g_i g_iᵀ``,
-        ``g_i = w_i A_iᵀ W r_i`` (Huber, *Robust Statistics*, 1981, §6.2); κ is the
-        autocorrelation inflation, and H is the observed information (below). Using the
-        weighted information alone is overconfident on Gaussian noise.
-        """
-        W = self._precision_diag(sigma_f, sigma_t)
-        info, vec = information(A, y, W, weights)
-        assert vec is not None
-        H = prior_prec + info
-        theta = spd_solve(H, prior_prec @ prior_mean + vec)
-        r = y - np.einsum("nkp,p->nk", A, theta)
-        g = np.einsum("nkp,nk->np", A, r * W[None, :] * weights[:, None])
-        gg = g.T @ g
-        M = prior_prec + inflation * gg
-        # Observed information of the Student-t likelihood: the weights fall as the residual
-        # grows, which flattens the estimating equation by 2/(ν + 6) Σ g_i g_iᵀ.
-        H_obs = H - 2.0 / (self.config.robust.student_t_dof + 6.0) * gg
-        try:
-            H_inv = spd_inverse(H_obs)
-        except np.linalg.LinAlgError:
-            H_inv = spd_inverse(H)
-        cov = H_inv @ M @ H_inv
-        return theta, cov, H, vec + prior_prec @ prior_mean
-
-    def _robust_scale(
-        self, A: NDArray[np.float64], y: NDArray[np.float64], theta: NDArray[np.float64]
-    ) -> tuple[float, float]:
-        """Noise σ_f, σ_τ from the median absolute deviation of the residuals."""
-        rob = self.config.robust
-        r = y - np.einsum("nkp,p->nk", A, theta)
-        rf, rt = r[:, :3], r[:, 3:]
-        sf = _MAD_TO_STD * float(np.median(np.abs(rf - np.median(rf, axis=0))))
-        st = _MAD_TO_STD * float(np.median(np.abs(rt - np.median(rt, axis=0))))
-        return max(sf, rob.min_force_noise_n), max(st, rob.min_torque_noise_nm)
-
-    def _em(
-        self,
-        A: NDArray[np.float64],
-        y: NDArray[np.float64],
-        theta: NDArray[np.float64],
-        sigma_f: float,
-        sigma_t: float,
-        prior_mean: NDArray[np.float64],
-        prior_prec: NDArray[np.float64],
-    ) -> tuple[NDArray[np.float64], float, float, NDArray[np.float64], int]:
-        """EM for the Student-t likelihood: weights, parameters, noise levels."""
-        rob = self.config.robust
-        weights = np.ones(y.shape[0])
-        it = 0
-        for it in range(1, rob.max_iterations + 1):  # noqa: B007 (it is reported)
-            r = y - np.einsum("nkp,p->nk", A, theta)
-            d2 = (r[:, :3] ** 2).sum(axis=1) / sigma_f**2 + (r[:, 3:] ** 2).sum(axis=1) / sigma_t**2
-            weights = student_t_weights(d2, rob.student_t_dof, 6)
-            sigma_f = max(
-                float(np.sqrt((weights * (r[:, :3] ** 2).sum(axis=1)).sum() / (3 * y.shape[0]))),
-                rob.min_force_noise_n,
-            )
-            sigma_t = max(
-                float(np.sqrt((weights * (r[:, 3:] ** 2).sum(axis=1)).sum() / (3 * y.shape[0]))),
-                rob.min_torque_noise_nm,
-            )
-            info, vec = information(A, y, self._precision_diag(sigma_f, sigma_t), weights)
-            assert vec is not None
-            new = np.asarray(spd_solve(prior_prec + info, prior_prec @ prior_mean + vec))
-            change = float(np.max(np.abs(new - theta)) / (np.max(np.abs(new)) + 1e-12))
-            theta = new
-            if change < rob.tolerance:
-                break
-        return theta, sigma_f, sigma_t, weights, it
-
     # ------------------------------------------------------------------ online
     def _reset_online(self) -> None:
         prior_mean, prior_prec = self._prior(self.config.prior.mass_mean_kg)
@@ -344,7 +250,7 @@ class JointPayloadEstimator:
         self._theta_online = theta.copy()
         self._P_online = cov.copy()
         self._n_online = n
-        self._noise_var_online = 1.0 / self._precision_diag(
+        self._noise_var_online = 1.0 / channel_precision(
             self.config.force_noise_n, self.config.torque_noise_nm
         )
         self._A_online = design_matrices(np.zeros((1, 3)), self.with_bias)[0]
