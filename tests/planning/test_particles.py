@@ -53,40 +53,26 @@ def test_elites_and_snapped_moves() -> None:
     np.testing.assert_array_equal(elite_indices(scores, 0.5, valid), [1, 2])
     # A plane z = 0 (μ = z, ∇μ = e_z): linearised snapping lands exactly on it.
     parents = np.array([[0.0, 0.0, 0.02], [0.5, 0.0, -0.01]])
-    new = propose_moves(
-        parents,
-        parents[:, 2],
-        np.tile([0.0, 0.0, 1.0], (2, 1)),
-        [1.0, 1.0],
-        200,
-        0.01,
-        np.random.default_rng(3),
-        max_snap_m=1.0,
-    )
+
+    def moves(**kw: object) -> np.ndarray:
+        return propose_moves(
+            parents,
+            parents[:, 2],
+            np.tile([0.0, 0.0, 1.0], (2, 1)),
+            [1.0, 1.0],
+            200,
+            0.01,
+            np.random.default_rng(3),
+            **kw,
+        )
+
+    new = moves(max_snap_m=1.0)
     np.testing.assert_allclose(new[:, 2], 0.0, atol=1e-12)
     assert np.std(new[:, 0]) > 0.005
-    unsnapped = propose_moves(
-        parents,
-        parents[:, 2],
-        np.tile([0.0, 0.0, 1.0], (2, 1)),
-        [1.0, 1.0],
-        200,
-        0.01,
-        np.random.default_rng(3),
-        snap=False,
-    )
+    unsnapped = moves(snap=False)
     assert np.std(unsnapped[:, 2]) > 0.005
     # Same draws, snap limited to 1 cm: every point moves towards the plane by at most 1 cm.
-    limited = propose_moves(
-        parents,
-        parents[:, 2],
-        np.tile([0.0, 0.0, 1.0], (2, 1)),
-        [1.0, 1.0],
-        200,
-        0.01,
-        np.random.default_rng(3),
-        max_snap_m=0.01,
-    )
+    limited = moves(max_snap_m=0.01)
     moved = unsnapped[:, 2] - limited[:, 2]
     assert np.all(np.abs(moved) <= 0.01 + 1e-12)
     assert np.all(np.abs(limited[:, 2]) <= np.abs(unsnapped[:, 2]) + 1e-12)
