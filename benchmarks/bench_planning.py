@@ -62,6 +62,7 @@ from rich.table import Table
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
+from heftkit.behaviour import plan_with_confirmation
 from heftkit.estimation.result import PayloadEstimate
 from heftkit.io.atomic import atomic_write_json, atomic_write_text
 from heftkit.io.contacts import ContactSet, write_contacts
@@ -83,6 +84,7 @@ from heftkit.planning.uncertainty import PayloadHypotheses
 from heftkit.shape import GPIS, GPISConfig
 from heftkit.sim.objects import SimObject, get_object
 from heftkit.sim.probe import ProbeConfig, probe_object
+from heftkit.sim.touch import MeshToucher
 from heftkit.spatial import Transform
 
 OBJECTS = ("box", "chair", "pallet", "hand_truck", "stanchion", "truss", "stool", "l_bracket")
@@ -133,6 +135,7 @@ def run_case(
     refinement: RefinementMode,
     base: PlannerConfig | None = None,
     seeded: bool = True,
+    confirm: bool = False,
 ) -> dict[str, Any]:
     obj = get_object(name)
     rng = np.random.default_rng([seed, n_contacts, OBJECTS.index(name)])
@@ -156,12 +159,19 @@ def run_case(
     ws = Workspace.around(probe.contacts_m, WORKSPACE_MARGIN_M)
     base = base or PlannerConfig()
     cfg = replace(base, refinement=replace(base.refinement, mode=refinement))
-    seeds = (probe.contacts_m, probe.normals) if seeded else (None, None)
-    plan = SupportPlanner(cfg).plan(est, gp, g, ws, seeds_m=seeds[0], seed_normals=seeds[1])
-    elapsed = time.perf_counter() - t0
-
     mesh = obj.mesh.copy()
     mesh.apply_transform(T_ee1_obj.as_matrix())
+    touches = confirmed = 0
+    if confirm:
+        loop = plan_with_confirmation(
+            SupportPlanner(cfg), est, gp, g, ws, probe.contacts_m, probe.normals, MeshToucher(mesh)
+        )
+        plan, touches, confirmed = loop.plan, len(loop.touches), loop.n_confirmed
+    else:
+        seeds = (probe.contacts_m, probe.normals) if seeded else (None, None)
+        plan = SupportPlanner(cfg).plan(est, gp, g, ws, seeds_m=seeds[0], seed_normals=seeds[1])
+    elapsed = time.perf_counter() - t0
+
     pts, faces = trimesh.sample.sample_surface(mesh, ORACLE_SAMPLES, seed=seed)
     n_in = -mesh.face_normals[faces]
     exact = PayloadHypotheses(np.array([obj.mass_kg]), com_true[None], np.ones(1))
@@ -216,6 +226,8 @@ def run_case(
         "decision": plan.decision,
         "has_probe": plan.next_probe is not None,
         "seconds": elapsed,
+        "touches": touches,
+        "confirmed": confirmed,
     }
 
 
@@ -301,8 +313,8 @@ def cli_time(repeats: int = 3) -> float:
 def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
     lines = [
         "| object | contacts | seed | oracle | plan | gap | best contact | gap | touch ceiling "
-        "| ≤ 1 cm | ≤ 2 cm | EE1 reduced | dist (mm) | confidence | decision |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| ≤ 1 cm | ≤ 2 cm | EE1 reduced | dist (mm) | confidence | decision | touches (met) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
@@ -310,7 +322,7 @@ def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
             f"| {r['gap']:+.3f} | {r['baseline']:.3f} | {r['baseline_gap']:+.3f} "
             f"| {r['touch_gap']:+.3f} | {r['near_gaps'][0.01]:+.3f} | {r['near_gaps'][0.02]:+.3f} "
             f"| {100 * r['reduction']:.0f} % | {1e3 * r['dist_m']:.1f} | {r['confidence']:.2f} "
-            f"| {r['decision']} |"
+            f"| {r['decision']} | {r['touches']} ({r['confirmed']}) |"
         )
     verdicts = []
     for n in CONTACT_COUNTS:
@@ -334,7 +346,10 @@ def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
             f"{len(sub)}; within 2 cm: {sum(r['dist_m'] <= TARGET_DISTANCE_M for r in sub)}/"
             f"{len(sub)}; decisions grasp/probe: {sum(r['decision'] == 'grasp' for r in sub)}/"
             f"{sum(r['decision'] != 'grasp' for r in sub)}; mean plan time "
-            f"{np.mean([r['seconds'] for r in sub]):.2f} s"
+            f"{np.mean([r['seconds'] for r in sub]):.2f} s; confirming touches "
+            f"{np.mean([r['touches'] for r in sub]):.2f} per case (max "
+            f"{max(r['touches'] for r in sub)}), "
+            f"{sum(r['confirmed'] for r in sub)}/{sum(r['touches'] for r in sub)} met the surface"
         )
     return "\n".join(lines), verdicts
 
@@ -345,6 +360,9 @@ def main() -> int:
     parser.add_argument("--objects", default=",".join(OBJECTS))
     parser.add_argument("--speed-only", action="store_true")
     parser.add_argument("--no-speed", action="store_true")
+    parser.add_argument(
+        "--quick", action="store_true", help="only the confirming loop and the single-shot plan"
+    )
     parser.add_argument("--out", default=None, help="write the markdown results here")
     args = parser.parse_args()
     console = Console()
@@ -366,15 +384,23 @@ def main() -> int:
         "",
     ]
     if not args.speed_only:
-        variants: list[tuple[RefinementMode, bool, str]] = [
-            ("cross_entropy", True, "dynamic set (cross-entropy), contacts as seeds [default]"),
-            ("none", True, "fixed set, contacts as seeds"),
-            ("cross_entropy", False, "dynamic set, particles only (no seeds)"),
-            ("none", False, "fixed set, particles only (no seeds)"),
+        variants: list[tuple[RefinementMode, bool, bool, str]] = [
+            (
+                "cross_entropy",
+                True,
+                True,
+                "dynamic set, contacts as seeds, confirming touches (≤ 3) [default loop]",
+            ),
+            ("cross_entropy", True, False, "dynamic set (cross-entropy), contacts as seeds"),
+            ("none", True, False, "fixed set, contacts as seeds"),
+            ("cross_entropy", False, False, "dynamic set, particles only (no seeds)"),
+            ("none", False, False, "fixed set, particles only (no seeds)"),
         ]
-        for refinement, seeded, title in variants:
+        if args.quick:
+            variants = variants[:2]
+        for refinement, seeded, confirm, title in variants:
             rows = [
-                run_case(name, n, seed, refinement, seeded=seeded)
+                run_case(name, n, seed, refinement, seeded=seeded, confirm=confirm)
                 for n in CONTACT_COUNTS
                 for name in args.objects.split(",")
                 for seed in range(args.seeds)

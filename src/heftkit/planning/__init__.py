@@ -5,11 +5,17 @@ for the frames and signs and :mod:`heftkit.planning.planner` for the pipeline.
 """
 
 from heftkit.planning.config import (
+    ConfirmationConfig,
     DecisionConfig,
     HeuristicConfig,
     PlannerConfig,
     RefinementConfig,
     UncertaintyConfig,
+)
+from heftkit.planning.confirmation import (
+    ConfirmingTouch,
+    curvature_candidates,
+    propose_confirming_touch,
 )
 from heftkit.planning.decision import (
     Decision,
@@ -58,6 +64,8 @@ from heftkit.planning.surface import (
 from heftkit.planning.uncertainty import PayloadHypotheses, payload_hypotheses
 
 __all__ = [
+    "ConfirmationConfig",
+    "ConfirmingTouch",
     "Decision",
     "DecisionConfig",
     "DomainAware",
@@ -81,6 +89,7 @@ __all__ = [
     "check_prediction",
     "choose_support_forces",
     "combine_heuristics",
+    "curvature_candidates",
     "decide",
     "ee2_rotations",
     "elite_indices",
@@ -93,6 +102,7 @@ __all__ = [
     "next_shape_probe",
     "payload_hypotheses",
     "probe_fraction",
+    "propose_confirming_touch",
     "propose_moves",
     "remainder_in_ee2",
     "remainder_wrench_ee1",

@@ -16,6 +16,7 @@ __all__ = [
     "REFINEMENTS",
     "UNCERTAINTY_MODES",
     "WRENCH_REFERENCES",
+    "ConfirmationConfig",
     "DecisionConfig",
     "ForceModel",
     "HeuristicConfig",
@@ -175,6 +176,64 @@ class DecisionConfig:
 
 
 @dataclass(frozen=True)
+class ConfirmationConfig:
+    """Confirming touches: try a support off the probed contacts before EE2 commits.
+
+    The GPIS variance cannot tell a face that ends a centimetre past a touch from one that
+    continues (measured, docs/benchmarks-planning.md), so a support off the touches is only
+    trusted once a touch has confirmed it (:mod:`heftkit.planning.confirmation`).
+    """
+
+    margin: float = 0.01
+    """A touch is proposed only when the candidate's expected larger wrench norm beats the
+    best probed contact's by this fraction of the initial EE1 norm (dimensionless). Default
+    0.01."""
+    max_surface_offset_m: float = 0.005
+    """Particles count as candidates only when ``|μ|`` is at most this (on the mean surface),
+    m. Default 5 mm."""
+    min_seed_distance_m: float = 0.003
+    """Particles nearer than this to a probed contact are that contact, not a new candidate,
+    m. Default 3 mm."""
+    local_radius_m: float = 0.01
+    """Curvature-following candidates: the step along the surface from a probed contact at
+    the largest tilt (smaller tilts step proportionally less), m. On a convex part the
+    outward normal turns towards the direction of travel, so a contact whose normal is
+    tilted from the ideal push has a better support a short step away. Default 1 cm."""
+    local_tilts_deg: tuple[float, ...] = (15.0, 30.0, 45.0, 60.0)
+    """Tilts of the hypothesised normal from the contact's measured normal, degrees in
+    (0, 90)."""
+    local_azimuths: int = 12
+    """Tilt directions around each contact's normal. Default 12 (30° apart)."""
+    exclusion_radius_m: float = 0.005
+    """Candidates within this distance of an earlier confirming touch's target are not
+    proposed again, m. Default 5 mm."""
+    approach_m: float = 0.05
+    """A confirming touch starts this far outside the candidate along the push and searches
+    twice as far (the EE2 approach), m. Default 5 cm."""
+    max_touches: int = 3
+    """Largest number of confirming touches one planning loop spends. Default 3."""
+
+    def __post_init__(self) -> None:
+        _positive(
+            self,
+            "max_surface_offset_m",
+            "min_seed_distance_m",
+            "local_radius_m",
+            "exclusion_radius_m",
+            "approach_m",
+        )
+        _positive(self, "margin", allow_zero=True)
+        _int_at_least(self, "local_azimuths", 1)
+        _int_at_least(self, "max_touches", 0)
+        tilts = tuple(float(t) for t in self.local_tilts_deg)
+        if not tilts or any(not 0.0 < t < 90.0 for t in tilts):
+            raise ConfigError(
+                f"ConfirmationConfig.local_tilts_deg must be non-empty, each in (0, 90), "
+                f"got {self.local_tilts_deg!r}"
+            )
+
+
+@dataclass(frozen=True)
 class PlannerConfig:
     """Everything the :class:`~heftkit.planning.planner.SupportPlanner` needs."""
 
@@ -212,6 +271,8 @@ class PlannerConfig:
     """Dynamic particle set."""
     decision: DecisionConfig = field(default_factory=DecisionConfig)
     """Fig. 8 decision and next probe."""
+    confirmation: ConfirmationConfig = field(default_factory=ConfirmationConfig)
+    """Confirming touches off the probed contacts."""
 
     def __post_init__(self) -> None:
         _int_at_least(self, "n_particles", 2)
@@ -225,6 +286,7 @@ class PlannerConfig:
             ("uncertainty", UncertaintyConfig),
             ("refinement", RefinementConfig),
             ("decision", DecisionConfig),
+            ("confirmation", ConfirmationConfig),
         ):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"PlannerConfig.{name} must be a {cls.__name__}")

@@ -24,6 +24,7 @@ from heftkit._validation import as_array
 from heftkit.errors import InsufficientDataError, InvalidValueError
 from heftkit.estimation.result import PayloadEstimate
 from heftkit.planning.config import PlannerConfig
+from heftkit.planning.confirmation import ConfirmingTouch, propose_confirming_touch
 from heftkit.planning.decision import (
     NextProbe,
     decide,
@@ -148,6 +149,7 @@ class SupportPlanner:
         workspace: Workspace,
         seeds_m: ArrayLike | None = None,
         seed_normals: ArrayLike | None = None,
+        excluded_m: ArrayLike | None = None,
     ) -> SupportPlan:
         """Plan EE2's support for a held object.
 
@@ -168,7 +170,11 @@ class SupportPlanner:
             Measured outward unit normals (k, 3) at the seeds. When given, a seed pushes along
             its measured normal instead of the GPIS gradient there: the gradient is a smoothed
             normal that tilts near edges and thin parts, and a frictionless contact transmits
-            only the true normal's share of the push.
+            only the true normal's share of the push. With seed normals the plan also names
+            a :class:`~heftkit.planning.confirmation.ConfirmingTouch` when a support off the
+            seeds is predicted to beat them (``confirm_touch``).
+        excluded_m
+            Targets (e, 3) of earlier confirming touches, not proposed again.
         """
         cfg = self.config
         g = as_array(gravity_mps2, (3,), "gravity_mps2")
@@ -216,7 +222,19 @@ class SupportPlanner:
         h = self.score(pool, estimate, g_norm)
         best = int(np.argmax(h.combined))
         self.pool_, self.heuristics_, self.best_index_ = pool, h, best
-        return self._answer(estimate, g, pool, h, best, fraction, rng)
+        confirm = None
+        if measured is not None:
+            confirm = propose_confirming_touch(
+                pool,
+                len(parts[0]),
+                -measured[1],
+                hyp,
+                g,
+                cfg,
+                float(wrench_norms(gravity_wrench(estimate.mass_kg, estimate.com_m, g))),
+                excluded_m,
+            )
+        return self._answer(estimate, g, pool, h, best, fraction, rng, confirm)
 
     def _seed_part(
         self,
@@ -264,6 +282,7 @@ class SupportPlanner:
         best: int,
         fraction: float,
         rng: np.random.Generator,
+        confirm: ConfirmingTouch | None,
     ) -> SupportPlan:
         cfg = self.config
         confidence = float(np.clip(h.combined[best], 0.0, 1.0))
@@ -307,4 +326,5 @@ class SupportPlanner:
             n_evaluated=len(pool),
             domain_fraction=fraction,
             force_model=cfg.force_model,
+            confirm_touch=confirm,
         )

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.planning.decision import Action, NextProbe
+
+if TYPE_CHECKING:
+    from heftkit.planning.confirmation import ConfirmingTouch
 from heftkit.planning.support import SupportForces
 from heftkit.planning.surface import SurfaceSample
 
@@ -100,6 +103,9 @@ class SupportPlan:
     """Fraction of the workspace box inside the surface model's valid domain."""
     force_model: str
     """Force model used."""
+    confirm_touch: ConfirmingTouch | None = None
+    """A touch that would confirm a better support off the probed contacts (planned with
+    seed normals only), else None."""
 
     def to_json_dict(self) -> dict[str, Any]:
         """The PLAN.json object: contract fields first, then diagnostics."""
@@ -121,4 +127,7 @@ class SupportPlan:
             "n_evaluated": self.n_evaluated,
             "domain_fraction": self.domain_fraction,
             "force_model": self.force_model,
+            "confirm_touch": None
+            if self.confirm_touch is None
+            else self.confirm_touch.to_json_dict(),
         }

@@ -37,6 +37,7 @@ if TYPE_CHECKING:
         probe_object,
         write_probe_set,
     )
+    from heftkit.sim.touch import MeshToucher
 
 _WHERE = {
     **dict.fromkeys(
@@ -69,6 +70,7 @@ _WHERE = {
         ["ProbeConfig", "ProbeResult", "probe_mesh", "probe_object", "write_probe_set"],
         "heftkit.sim.probe",
     ),
+    "MeshToucher": "heftkit.sim.touch",
 }
 
 __all__ = [
@@ -76,6 +78,7 @@ __all__ = [
     "CylinderPart",
     "KickConfig",
     "LogTruth",
+    "MeshToucher",
     "Part",
     "PayloadTruth",
     "PoseSchedule",

@@ -1,0 +1,17 @@
+"""Behaviour: the loops that turn plans into robot actions (paper Fig. 8).
+
+The behaviour reaches a robot only through protocols (:class:`Toucher`), so the ray-casting
+simulator, MuJoCo and a real driver are interchangeable.
+"""
+
+from heftkit.behaviour.confirm import ConfirmedPlan, TouchRecord, plan_with_confirmation
+from heftkit.behaviour.touch import Touch, Toucher, UpdatableSurface
+
+__all__ = [
+    "ConfirmedPlan",
+    "Touch",
+    "TouchRecord",
+    "Toucher",
+    "UpdatableSurface",
+    "plan_with_confirmation",
+]

@@ -1,0 +1,61 @@
+"""What the behaviour needs from a robot and a shape model to touch and learn from it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from heftkit._validation import as_array
+from heftkit.errors import InvalidValueError
+from heftkit.planning.surface import SurfaceModel
+
+__all__ = ["Touch", "Toucher", "UpdatableSurface"]
+
+Array = NDArray[np.float64]
+
+#: Largest accepted deviation of a touch normal's length from 1.
+_UNIT_TOLERANCE = 1e-3
+
+
+@dataclass(frozen=True)
+class Touch:
+    """A measured contact (EE1 frame)."""
+
+    point_m: Array
+    """Contact point (3,), m."""
+    normal: Array
+    """Outward unit surface normal (3,) there (e.g. the measured contact force direction)."""
+
+    def __post_init__(self) -> None:
+        p = as_array(self.point_m, (3,), "point_m")
+        n = as_array(self.normal, (3,), "normal")
+        length = float(np.linalg.norm(n))
+        if abs(length - 1.0) > _UNIT_TOLERANCE:
+            raise InvalidValueError(f"Touch.normal must be a unit vector, got length {length:.6g}")
+        object.__setattr__(self, "point_m", p)
+        object.__setattr__(self, "normal", n / length)
+
+
+@runtime_checkable
+class Toucher(Protocol):
+    """A guarded move: from ``start_m`` along ``direction`` until contact or ``max_distance_m``."""
+
+    def touch(self, start_m: Array, direction: Array, max_distance_m: float) -> Touch | None:
+        """The contact met, or None when the path up to ``max_distance_m`` was free."""
+        ...
+
+
+@runtime_checkable
+class UpdatableSurface(SurfaceModel, Protocol):
+    """A surface model that takes new contacts and free-space points (e.g. a GPIS)."""
+
+    def add_contacts(self, points_m: ArrayLike, normals: ArrayLike) -> object:
+        """Add contacts (k, 3) with outward unit normals (k, 3)."""
+        ...
+
+    def add_free(self, points_m: ArrayLike) -> object:
+        """Add points (k, 3) known to lie outside the object."""
+        ...

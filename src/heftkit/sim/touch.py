@@ -1,0 +1,70 @@
+"""A ray-casting guarded move on a known mesh: the simulated EE2 touch.
+
+Implements :class:`heftkit.behaviour.touch.Toucher` for the confirming-touch loop
+(:func:`heftkit.behaviour.plan_with_confirmation`) on a catalogue object or any mesh.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+from numpy.typing import NDArray
+
+from heftkit._validation import as_array, check_positive
+from heftkit.behaviour.touch import Touch
+from heftkit.errors import InvalidValueError
+from heftkit.sim.objects import SimObject
+from heftkit.spatial import Transform
+
+__all__ = ["MeshToucher"]
+
+Array = NDArray[np.float64]
+
+
+class MeshToucher:
+    """Touch a mesh along straight guarded moves (noise-free; frame of the mesh given).
+
+    Parameters
+    ----------
+    mesh
+        Watertight mesh in the frame the touches are asked in (e.g. EE1), m.
+    """
+
+    def __init__(self, mesh: trimesh.Trimesh) -> None:
+        if len(mesh.faces) == 0:
+            raise InvalidValueError("MeshToucher needs a mesh with faces")
+        self.mesh = mesh
+        self.n_touches = 0
+        """Touches made so far."""
+
+    @classmethod
+    def from_object(cls, obj: SimObject, T_frame_object: Transform | None = None) -> MeshToucher:
+        """Touch a catalogue object placed by ``T_frame_object`` (identity by default)."""
+        mesh = obj.mesh.copy()
+        if T_frame_object is not None:
+            mesh.apply_transform(T_frame_object.as_matrix())
+        return cls(mesh)
+
+    def touch(self, start_m: Array, direction: Array, max_distance_m: float) -> Touch | None:
+        """The first surface point along the ray within ``max_distance_m``, with its normal.
+
+        Raises
+        ------
+        InvalidValueError
+            ``direction`` is not a unit vector.
+        """
+        start = as_array(start_m, (3,), "start_m")
+        u = as_array(direction, (3,), "direction")
+        check_positive(max_distance_m, "max_distance_m")
+        if abs(float(np.linalg.norm(u)) - 1.0) > 1e-6:
+            raise InvalidValueError(
+                f"direction must be a unit vector, got length {np.linalg.norm(u):.6g}"
+            )
+        self.n_touches += 1
+        hits, _, tri = self.mesh.ray.intersects_location([start], [u], multiple_hits=False)
+        if len(hits) == 0:
+            return None
+        hit = np.asarray(hits[0], dtype=float)
+        if float(np.linalg.norm(hit - start)) > max_distance_m:
+            return None
+        return Touch(hit, np.asarray(self.mesh.face_normals[tri[0]], dtype=float))

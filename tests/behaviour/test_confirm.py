@@ -1,0 +1,125 @@
+"""The confirming-touch loop on a real GPIS and a simulated probe."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from numpy.typing import NDArray
+
+from heftkit.behaviour import Touch, UpdatableSurface, plan_with_confirmation
+from heftkit.estimation.result import PayloadEstimate
+from heftkit.planning import PlannerConfig, SupportPlanner, Workspace
+from heftkit.shape import GPIS, GPISConfig
+from heftkit.sim.objects import get_object
+from heftkit.sim.probe import ProbeConfig, probe_object
+from heftkit.sim.touch import MeshToucher
+from heftkit.spatial import Transform
+
+G = np.array([0.0, 0.0, -9.81])
+
+
+class Missing:
+    """A toucher that never meets anything (records its calls)."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+
+    def touch(
+        self, start_m: NDArray[np.float64], direction: NDArray[np.float64], max_distance_m: float
+    ) -> Touch | None:
+        self.calls.append((start_m.copy(), direction.copy()))
+        return None
+
+
+@pytest.fixture(scope="module")
+def setting() -> tuple[object, ...]:
+    obj = get_object("l_bracket")
+    T = Transform(translation_m=-obj.grasp_point_m)
+    probe = probe_object(obj, ProbeConfig(n_contacts=12), seed=0, T_frame_object=T)
+    mesh = obj.mesh.copy()
+    mesh.apply_transform(T.as_matrix())
+    est = PayloadEstimate(
+        mass_kg=obj.mass_kg,
+        mass_std_kg=0.05,
+        com_m=T.apply(obj.com_m),
+        com_cov_m2=np.eye(3) * 0.005**2,
+    )
+    return obj, probe, mesh, est
+
+
+def _gp(probe: object) -> GPIS:
+    return GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals, free_m=probe.free_m)  # type: ignore[attr-defined]
+
+
+def test_loop_confirms_on_the_true_surface_and_never_gets_worse(
+    setting: tuple[object, ...],
+) -> None:
+    _, probe, mesh, est = setting
+    assert isinstance(mesh, trimesh.Trimesh) and isinstance(est, PayloadEstimate)
+    gp = _gp(probe)
+    assert isinstance(gp, UpdatableSurface)
+    n_before = len(gp.contacts_m_) if hasattr(gp, "contacts_m_") else None
+    ws = Workspace.around(probe.contacts_m, 0.25)  # type: ignore[attr-defined]
+    planner = SupportPlanner(PlannerConfig(n_particles=4000))
+    first = planner.plan(
+        est, _gp(probe), G, ws, seeds_m=probe.contacts_m, seed_normals=probe.normals
+    )  # type: ignore[attr-defined]
+    out = plan_with_confirmation(
+        planner,
+        est,
+        gp,
+        G,
+        ws,
+        probe.contacts_m,
+        probe.normals,
+        MeshToucher(mesh),  # type: ignore[attr-defined]
+    )
+    assert first.confirm_touch is not None  # 12 touches leave room for a better support
+    assert 1 <= len(out.touches) <= planner.config.confirmation.max_touches
+    assert out.n_confirmed >= 1
+    k = len(probe.contacts_m)  # type: ignore[attr-defined]
+    assert len(out.contacts_m) == k + out.n_confirmed == len(out.normals)
+    for r in out.touches:
+        assert r.target.predicted_larger_norm < r.target.best_contact_larger_norm
+        if r.touch is not None:
+            _, dist, _ = trimesh.proximity.closest_point(mesh, r.touch.point_m[None])
+            assert dist[0] < 1e-6  # a real surface point
+    # Targets are not repeated.
+    targets = np.array([r.target.point_m for r in out.touches])
+    if len(targets) > 1:
+        gaps = np.linalg.norm(targets[:, None] - targets[None], axis=-1)[
+            np.triu_indices(len(targets), 1)
+        ]
+        assert np.all(gaps > planner.config.confirmation.exclusion_radius_m)
+    if n_before is not None:
+        assert len(gp.contacts_m_) > n_before
+    # The confirmed contacts are real: the final plan's predicted larger norm is no worse
+    # than the single-shot plan's best probed contact.
+    best_first = first.confirm_touch.best_contact_larger_norm
+    final = max(out.plan.predicted_wrench_norm_ee1, out.plan.predicted_wrench_norm_ee2)
+    assert final <= best_first + 1e-9
+
+
+def test_misses_add_free_space_and_stop_at_the_budget(setting: tuple[object, ...]) -> None:
+    _, probe, _, est = setting
+    gp = _gp(probe)
+    ws = Workspace.around(probe.contacts_m, 0.25)  # type: ignore[attr-defined]
+    planner = SupportPlanner(PlannerConfig(n_particles=4000))
+    miss = Missing()
+    out = plan_with_confirmation(
+        planner,
+        est,
+        gp,
+        G,
+        ws,
+        probe.contacts_m,
+        probe.normals,
+        miss,  # type: ignore[arg-type,attr-defined]
+    )
+    assert len(miss.calls) == len(out.touches) <= planner.config.confirmation.max_touches
+    assert out.n_confirmed == 0
+    assert len(out.contacts_m) == len(probe.contacts_m)  # type: ignore[attr-defined]
+    for (start, u), r in zip(miss.calls, out.touches, strict=True):
+        np.testing.assert_allclose(start, r.target.point_m - 0.05 * r.target.direction)
+        np.testing.assert_allclose(u, r.target.direction)
