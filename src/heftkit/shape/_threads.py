@@ -1,20 +1,32 @@
-"""One BLAS thread for the small, latency-bound products of the incremental updates.
+"""The one threading layer of the GPIS hot paths: BLAS capped at one thread, plus column
+blocks shared between the calling thread and one pool of idle-waiting helper threads.
 
-A rank-k update is a handful of (k × n)·(n × n) products; on two shared cores OpenBLAS's
-worker threads cost more in wake-up and spin-wait than they save (measured: 60 ms instead of
-2 ms for one contact when the other core is busy). threadpoolctl (the well-kept library for
-this) caps the pool for the duration of the update only; the large cold queries keep all
-threads.
+On two shared cores, OpenBLAS's (or any OpenMP) worker threads cost more in wake-up and
+spin-wait than they save when another process holds the other core (measured: 60 ms instead
+of 2 ms for one contact). The hot paths therefore run BLAS on one thread (threadpoolctl, the
+well-kept library for this, caps the pool for the duration of a call only) and split the
+work themselves: :func:`run_blocks` hands consecutive column blocks to the caller and the
+helpers, which take the next block from a shared counter. A helper that is not scheduled
+(the other core busy) simply takes fewer blocks and the caller does the rest, so a loaded
+machine costs about the single-thread time, never a spin-wait stall; the helpers block on a
+queue between calls (no CPU while idle). With one usable core everything runs inline.
 """
 
 from __future__ import annotations
 
+import os
+import threading
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import AbstractContextManager
 from typing import Any
 
-__all__ = ["single_blas_thread"]
+__all__ = ["run_blocks", "single_blas_thread", "usable_cores"]
 
 _controller: Any = None
+_pool: ThreadPoolExecutor | None = None
+_pool_size = 0
+_pool_lock = threading.Lock()
 
 
 def single_blas_thread() -> AbstractContextManager[Any]:
@@ -26,3 +38,70 @@ def single_blas_thread() -> AbstractContextManager[Any]:
         _controller = ThreadpoolController()
     cm: AbstractContextManager[Any] = _controller.limit(limits=1, user_api="blas")
     return cm
+
+
+def usable_cores() -> int:
+    """CPU cores this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - macOS / Windows
+        return max(1, os.cpu_count() or 1)
+
+
+def _helpers(n_threads: int) -> ThreadPoolExecutor:
+    global _pool, _pool_size
+    with _pool_lock:
+        if _pool is None or _pool_size < n_threads:
+            _pool = ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="heftkit")
+            _pool_size = n_threads
+        return _pool
+
+
+def run_blocks(fn: Callable[[int, int], None], n_items: int, n_blocks: int) -> None:
+    """Call ``fn(start, stop)`` on ``n_blocks`` consecutive blocks covering ``range(n_items)``.
+
+    The blocks run on the calling thread and on up to ``usable_cores() − 1`` helper threads;
+    ``fn`` must release the GIL for this to gain anything (numba ``nogil`` kernels, BLAS) and
+    must write disjoint outputs per block. BLAS is capped at one thread for the duration by
+    the caller's :func:`single_blas_thread` (the cap is process-wide). Exceptions from any
+    block are re-raised after every block has finished.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(start, stop)`` for one block of items.
+    n_items : int
+        Number of items (query columns) to cover.
+    n_blocks : int
+        Number of blocks; more blocks than threads let an unscheduled helper take fewer.
+    """
+    n_blocks = max(1, min(n_blocks, n_items))
+    edges = [n_items * b // n_blocks for b in range(n_blocks + 1)]
+    n_threads = min(usable_cores(), n_blocks)
+    if n_threads == 1:
+        for b in range(n_blocks):
+            fn(edges[b], edges[b + 1])
+        return
+    lock = threading.Lock()
+    nxt = [0]
+
+    def worker() -> None:
+        while True:
+            with lock:
+                b = nxt[0]
+                nxt[0] = b + 1
+            if b >= n_blocks:
+                return
+            fn(edges[b], edges[b + 1])
+
+    pool = _helpers(n_threads - 1)
+    futures: list[Future[None]] = [pool.submit(worker) for _ in range(n_threads - 1)]
+    try:
+        worker()
+    except BaseException:
+        with lock:
+            nxt[0] = n_blocks  # the helpers stop after their current block
+        raise
+    finally:
+        for f in futures:
+            f.result()

@@ -6,23 +6,31 @@ With the factor grown by rows ``[L21 L22]`` for new inputs ``X₂`` and ``z₂``
     μ(Q) += V₂ᵀ z₂,        colsum(V ∘ V) += colsum(V₂ ∘ V₂),
 
 one pass over V (O(n q k) flops, 8 n q bytes read) instead of a fresh O(n² q) prediction.
+The pass is one fused numba kernel (:func:`~heftkit.shape._fused.watch_extend`: product,
+kernel fill, the k × k triangular apply, mean and sum of squares per column tile, so V is
+read once) run over column blocks on the calling thread and a helper
+(:func:`~heftkit.shape._threads.run_blocks`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from heftkit.shape._factor import IncrementalCholesky
+from heftkit.shape._threads import run_blocks, usable_cores
 from heftkit.shape.kernels import ThinPlateKernel
 
 __all__ = ["QueryCache"]
 
 PriorFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+#: Column blocks per usable core in :meth:`QueryCache.extend`: a helper thread that is not
+#: scheduled (the other core busy) then leaves most blocks to the caller.
+BLOCKS_PER_CORE = 4
 
 
 class QueryCache:
@@ -38,9 +46,11 @@ class QueryCache:
         Posterior mean, m.
     k0 : float
         Prior variance ``k(0)``.
-    dtype : numpy dtype
-        Storage of V (float64; float32 halves the memory traffic of an update but the mean
-        drifts by millimetres over tens of updates, measured, so GPIS does not use it).
+
+    Notes
+    -----
+    V is stored in float64: a float32 cache halves the memory traffic of an update, but the
+    mean drifted by millimetres over tens of updates (measured), so it is not offered.
     """
 
     def __init__(
@@ -49,15 +59,14 @@ class QueryCache:
         V: NDArray[np.float64],
         mean: NDArray[np.float64],
         k0: float,
-        dtype: type[np.floating[Any]] = np.float64,
     ) -> None:
         self.Q = Q
+        self._Qt = np.ascontiguousarray(Q.T)
         self.n = V.shape[0]
-        self.dtype = dtype
         cap = max(2 * self.n, 16)
-        self._V: NDArray[Any] = np.zeros((cap, Q.shape[0]), dtype=dtype)
+        self._V: NDArray[np.float64] = np.zeros((cap, Q.shape[0]))
         self._V[: self.n] = V
-        self.mean = mean
+        self.mean: NDArray[np.float64] = np.ascontiguousarray(mean, dtype=np.float64)
         self.sumsq = np.einsum("ij,ij->j", V, V)
         self.k0 = k0
 
@@ -75,13 +84,12 @@ class QueryCache:
         X: NDArray[np.float64],
         z: NDArray[np.float64],
         prior: PriorFn,
-        dtype: type[np.floating[Any]] = np.float64,
     ) -> QueryCache:
         """Compute V, the mean and the variance at ``Q`` from scratch (O(n² q))."""
         if Q.shape[0] == 0:
             return cls.empty()
         V = factor.solve(kernel(X, Q, check=False))
-        return cls(Q, V, prior(Q) + V.T @ z, kernel.variance, dtype)
+        return cls(Q, V, prior(Q) + V.T @ z, kernel.variance)
 
     @property
     def n_query(self) -> int:
@@ -89,9 +97,9 @@ class QueryCache:
         return int(self.Q.shape[0])
 
     @property
-    def V(self) -> NDArray[Any]:
-        """``L⁻¹ K(X, Q)``, shape (n, q) (a view, in the storage dtype)."""
-        out: NDArray[Any] = self._V[: self.n]
+    def V(self) -> NDArray[np.float64]:
+        """``L⁻¹ K(X, Q)``, shape (n, q) (a view)."""
+        out: NDArray[np.float64] = self._V[: self.n]
         return out
 
     def variance(self) -> NDArray[np.float64]:
@@ -114,24 +122,36 @@ class QueryCache:
     ) -> None:
         """Take in k new training rows (their factor rows ``L21`` (k, n), ``L22`` (k, k)).
 
-        One pass over V: a (k × n)·(n × q) product, memory-bound (8 n q bytes).
+        One fused pass over V on up to all usable cores: a (k × n)·(n × q) product,
+        memory- and FMA-bound (8 n q bytes, 2 n q k flops), plus O(q k²).
         """
-        from heftkit.shape._fused import tp_fill
+        from heftkit.shape._fused import WATCH_GROUP, WATCH_TILE, watch_extend
 
-        k, q = X_new.shape[0], self.n_query
-        Kt = np.empty((q, k))
-        tp_fill(self.Q, np.ascontiguousarray(X_new.T), kernel.R, Kt)
-        L22_inv = sla.solve_triangular(L22, np.eye(k), lower=True, check_finite=False)
-        rhs = Kt.T - (L21.astype(self.dtype) @ self.V).astype(np.float64, copy=False)
-        V2 = L22_inv @ rhs
-        if self.n + k > self._V.shape[0]:
-            grown = np.zeros((max(2 * self._V.shape[0], self.n + k), q), dtype=self.dtype)
-            grown[: self.n] = self.V
+        k, q, n = X_new.shape[0], self.n_query, self.n
+        if q == 0 or k == 0:
+            self.n += k
+            return
+        if n + k > self._V.shape[0]:
+            grown = np.zeros((max(2 * self._V.shape[0], n + k), q))
+            grown[:n] = self.V
             self._V = grown
-        self._V[self.n : self.n + k] = V2
-        self.n += k
-        self.mean += z_new @ V2
-        self.sumsq += np.einsum("ij,ij->j", V2, V2)
+        kp = -(-k // WATCH_GROUP) * WATCH_GROUP
+        L21p = np.zeros((kp, n))
+        L21p[:k] = L21
+        L22_inv = np.ascontiguousarray(
+            sla.solve_triangular(L22, np.eye(k), lower=True, check_finite=False)
+        )
+        Xn = np.ascontiguousarray(X_new, dtype=np.float64)
+        zn = np.ascontiguousarray(z_new, dtype=np.float64)
+        Qt, Vb, mean, sumsq, R = self._Qt, self._V, self.mean, self.sumsq, float(kernel.R)
+
+        def block(t0: int, t1: int) -> None:
+            j1 = min(t1 * WATCH_TILE, q)
+            watch_extend(Qt, Xn, R, L21p, L22_inv, zn, Vb, n, mean, sumsq, t0 * WATCH_TILE, j1)
+
+        n_tiles = -(-q // WATCH_TILE)
+        run_blocks(block, n_tiles, BLOCKS_PER_CORE * usable_cores())
+        self.n = n + k
 
     def concat(self, other: QueryCache) -> QueryCache:
         """A cache over the query points of both (built against the same factor)."""
@@ -144,15 +164,15 @@ class QueryCache:
             np.hstack([self.V, other.V]),
             np.concatenate([self.mean, other.mean]),
             self.k0,
-            self.dtype,
         )
 
     def drop(self, mask: NDArray[np.bool_]) -> None:
         """Forget the query points where ``mask`` is True."""
         keep = ~mask
         self.Q = self.Q[keep]
+        self._Qt = np.ascontiguousarray(self.Q.T)
         V = self.V[:, keep]
-        self._V = np.zeros((max(2 * self.n, 16), self.Q.shape[0]), dtype=self.dtype)
+        self._V = np.zeros((max(2 * self.n, 16), self.Q.shape[0]))
         self._V[: self.n] = V
         self.mean = self.mean[keep]
         self.sumsq = self.sumsq[keep]
