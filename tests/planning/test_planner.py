@@ -209,3 +209,22 @@ def test_step_resamples_the_fixed_set(surface: SphereSurface) -> None:
     # sum of heuristics the concentration is mild: h_we and h_m keep off-surface particles.)
     assert h.shape[idx].mean() > h.shape.mean()
     assert h.combined[idx].mean() > h.combined.mean()
+
+
+def test_a_best_particle_next_to_a_probed_contact_is_answered_by_the_contact(
+    surface: SphereSurface,
+) -> None:
+    seeds = _sphere_points(60, 5)
+    normals = (seeds - CENTER) / RADIUS
+    ws = Workspace(CENTER - 0.4, CENTER + 0.4)
+    far = _planner(seed_snap_m=0.2).plan(
+        make_estimate(com_m=CENTER), surface, G, ws, seeds_m=seeds, seed_normals=normals
+    )
+    # Every particle is within 0.2 m of some seed: the answer is a measured contact exactly.
+    assert np.min(np.linalg.norm(seeds - far.support_point_m, axis=1)) == 0.0
+    i = int(np.argmin(np.linalg.norm(seeds - far.support_point_m, axis=1)))
+    np.testing.assert_allclose(far.support_normal, normals[i], atol=1e-12)
+    off = _planner(seed_snap_m=0.0).plan(
+        make_estimate(com_m=CENTER), surface, G, ws, seeds_m=seeds, seed_normals=normals
+    )
+    assert np.min(np.linalg.norm(seeds - off.support_point_m, axis=1)) > 0.0

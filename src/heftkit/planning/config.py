@@ -259,6 +259,10 @@ class PlannerConfig:
     push_along_measured: bool = True
     """Within ``normal_check_radius_m`` of a seed, push along the seed's measured normal and
     check against the GPIS normal (True, default), or the other way round (False)."""
+    seed_snap_m: float = 0.003
+    """A best particle this close to a seed with a measured normal (a probed contact) is
+    answered by that seed: its point and normal are measured, the particle's interpolated
+    (a few mm can cross an edge or a facet), m. 0 disables. Default 3 mm."""
     min_normal_gradient: float = 1e-9
     """Particles whose ‖∇μ‖ is below this have no usable normal and are scored zero."""
     seed: int = 0
@@ -278,6 +282,7 @@ class PlannerConfig:
         _int_at_least(self, "n_particles", 2)
         _choice(self, "force_model", FORCE_MODELS)
         _positive(self, "torque_length_m", "min_normal_gradient", "normal_check_radius_m")
+        _positive(self, "seed_snap_m", allow_zero=True)
         _int_at_least(self, "golden_iterations", 1)
         _int_at_least(self, "expectation_refine_iterations", 0)
         _int_at_least(self, "seed", 0)

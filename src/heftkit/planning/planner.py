@@ -221,6 +221,10 @@ class SupportPlanner:
                 pool = ParticleEvaluation.concat(parts)
         h = self.score(pool, estimate, g_norm)
         best = int(np.argmax(h.combined))
+        if measured is not None and best >= len(parts[0]) and cfg.seed_snap_m > 0:
+            dist, nearest = measured[0].query(pool.points_m[best])
+            if float(dist) <= cfg.seed_snap_m and pool.valid[int(nearest)]:
+                best = int(nearest)  # the seeds lead the pool, in the tree's order
         self.pool_, self.heuristics_, self.best_index_ = pool, h, best
         confirm = None
         if measured is not None:
