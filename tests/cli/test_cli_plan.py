@@ -90,6 +90,11 @@ def test_round_trip_and_physics(tmp_path: Path) -> None:
     assert plan["predicted_wrench_norm_ee1"] < 0.6 * plan["initial_wrench_norm_ee1"]
     assert plan["decision"] == "grasp" and plan["next_probe"] is None
     assert 0.0 <= plan["confidence"] <= 1.0
+    touch = plan["confirm_touch"]  # a better off-contact support to confirm, or null
+    if touch is not None:
+        assert set(touch) >= {"point_m", "direction", "force_n", "predicted_larger_norm"}
+        assert touch["predicted_larger_norm"] < touch["best_contact_larger_norm"]
+        assert np.linalg.norm(touch["direction"]) == pytest.approx(1.0)
 
 
 def test_gravity_direction_and_workspace(
