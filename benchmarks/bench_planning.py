@@ -103,6 +103,8 @@ TARGET_DISTANCE_M = 0.02
 APPROACH_M = 0.05
 #: Radii (m) of the "best TRUE surface point this near a touch" ceilings in the tables.
 NEAR_TOUCH_M = (0.01, 0.02)
+#: Random extra touches given to the "best contact" baseline (the confirming loop's budget).
+EXTRA_TOUCHES = 3
 #: Training rows of the GPIS in the speed test (the issue's n = 500).
 SPEED_TRAIN_ROWS = 500
 
@@ -141,11 +143,9 @@ def run_case(
     rng = np.random.default_rng([seed, n_contacts, OBJECTS.index(name)])
     T_ee1_obj, g = ee1_pose(obj, rng)
     com_true = T_ee1_obj.apply(obj.com_m)
+    probe_seed = int(rng.integers(1 << 30))
     probe = probe_object(
-        obj,
-        ProbeConfig(n_contacts=n_contacts),
-        seed=int(rng.integers(1 << 30)),
-        T_frame_object=T_ee1_obj,
+        obj, ProbeConfig(n_contacts=n_contacts), seed=probe_seed, T_frame_object=T_ee1_obj
     )
     cov = np.eye(3) * COM_STD_M**2
     est = PayloadEstimate(
@@ -207,6 +207,16 @@ def run_case(
     hyp = payload_hypotheses(est)
     idx, baseline = best_probed_contact(probe.contacts_m, probe.normals, hyp, g)
     b_larger, _, _ = evaluate(probe.contacts_m[idx], baseline.forces_n[idx])
+    # The same baseline given as many extra touches as the confirming loop may spend, at
+    # random (the same probe seed: the first contacts are the ones above).
+    more = probe_object(
+        obj,
+        ProbeConfig(n_contacts=n_contacts + EXTRA_TOUCHES),
+        seed=probe_seed,
+        T_frame_object=T_ee1_obj,
+    )
+    idx_more, base_more = best_probed_contact(more.contacts_m, more.normals, hyp, g)
+    m_larger, _, _ = evaluate(more.contacts_m[idx_more], base_more.forces_n[idx_more])
     return {
         "object": name,
         "contacts": n_contacts,
@@ -220,6 +230,7 @@ def run_case(
         "dist_m": dist,
         "baseline": b_larger,
         "baseline_gap": b_larger - oracle_best,
+        "baseline_more_gap": m_larger - oracle_best,
         "touch_gap": touch_ceiling - oracle_best,
         "near_gaps": {r: v - oracle_best for r, v in within.items()},
         "confidence": plan.confidence,
@@ -312,14 +323,16 @@ def cli_time(repeats: int = 3) -> float:
 
 def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
     lines = [
-        "| object | contacts | seed | oracle | plan | gap | best contact | gap | touch ceiling "
+        "| object | contacts | seed | oracle | plan | gap | best contact | gap | +3 random: gap "
+        "| touch ceiling "
         "| ≤ 1 cm | ≤ 2 cm | EE1 reduced | dist (mm) | confidence | decision | touches (met) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['object']} | {r['contacts']} | {r['seed']} | {r['oracle']:.3f} | {r['plan']:.3f} "
             f"| {r['gap']:+.3f} | {r['baseline']:.3f} | {r['baseline_gap']:+.3f} "
+            f"| {r['baseline_more_gap']:+.3f} "
             f"| {r['touch_gap']:+.3f} | {r['near_gaps'][0.01]:+.3f} | {r['near_gaps'][0.02]:+.3f} "
             f"| {100 * r['reduction']:.0f} % | {1e3 * r['dist_m']:.1f} | {r['confidence']:.2f} "
             f"| {r['decision']} | {r['touches']} ({r['confirmed']}) |"
@@ -336,7 +349,8 @@ def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
         ]
         verdicts.append(
             f"{n} contacts: mean gap {gaps.mean():+.3f} (baseline "
-            f"{np.mean([r['baseline_gap'] for r in sub]):+.3f}; touch ceiling "
+            f"{np.mean([r['baseline_gap'] for r in sub]):+.3f}, with {EXTRA_TOUCHES} random "
+            f"extra touches {np.mean([r['baseline_more_gap'] for r in sub]):+.3f}; touch ceiling "
             f"{np.mean([r['touch_gap'] for r in sub]):+.3f}, ≤ 1 cm "
             f"{np.mean([r['near_gaps'][0.01] for r in sub]):+.3f}, ≤ 2 cm "
             f"{np.mean([r['near_gaps'][0.02] for r in sub]):+.3f}), worst {gaps.max():+.3f}, "
