@@ -223,3 +223,18 @@ def watch_extend(  # pragma: no cover - compiled
                 row[j] = t
                 mu[j] += zk * t
                 ss[j] += t * t
+
+
+@njit(cache=True, fastmath=True, nogil=True)
+def row_sumsq(  # pragma: no cover - compiled
+    A: NDArray[np.float64], offset: float, sign: float, out: NDArray[np.float64]
+) -> None:
+    """``out[j] = offset + sign · Σ_i A[j, i]²`` for A (c, n) C order (a column sum of
+    squares of the Fortran-ordered ``Aᵀ``), without the GIL."""
+    c, n = A.shape
+    for j in range(c):
+        row = A[j]
+        acc = 0.0
+        for i in range(n):
+            acc += row[i] * row[i]
+        out[j] = offset + sign * acc

@@ -21,6 +21,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from heftkit.shape._factor import IncrementalCholesky
+from heftkit.shape._query import ChunkPlan, solve_columns
 from heftkit.shape._threads import run_blocks, usable_cores
 from heftkit.shape.kernels import ThinPlateKernel
 
@@ -31,6 +32,8 @@ PriorFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 #: Column blocks per usable core in :meth:`QueryCache.extend`: a helper thread that is not
 #: scheduled (the other core busy) then leaves most blocks to the caller.
 BLOCKS_PER_CORE = 4
+#: Chunking of :meth:`QueryCache.build` when the caller gives none (GPISConfig's defaults).
+DEFAULT_PLAN = ChunkPlan(chunk_bytes=2**20, min_rows=256)
 
 
 class QueryCache:
@@ -60,14 +63,26 @@ class QueryCache:
         mean: NDArray[np.float64],
         k0: float,
     ) -> None:
+        n = V.shape[0]
+        buf = np.zeros((max(2 * n, 16), Q.shape[0]))
+        buf[:n] = V
+        self._set(Q, buf, n, mean, np.einsum("ij,ij->j", V, V), k0)
+
+    def _set(
+        self,
+        Q: NDArray[np.float64],
+        buf: NDArray[np.float64],
+        n: int,
+        mean: NDArray[np.float64],
+        sumsq: NDArray[np.float64],
+        k0: float,
+    ) -> None:
         self.Q = Q
         self._Qt = np.ascontiguousarray(Q.T)
-        self.n = V.shape[0]
-        cap = max(2 * self.n, 16)
-        self._V: NDArray[np.float64] = np.zeros((cap, Q.shape[0]))
-        self._V[: self.n] = V
+        self.n = n
+        self._V: NDArray[np.float64] = buf  # (capacity, q), C order; rows :n are V
         self.mean: NDArray[np.float64] = np.ascontiguousarray(mean, dtype=np.float64)
-        self.sumsq = np.einsum("ij,ij->j", V, V)
+        self.sumsq: NDArray[np.float64] = np.ascontiguousarray(sumsq, dtype=np.float64)
         self.k0 = k0
 
     @classmethod
@@ -84,12 +99,21 @@ class QueryCache:
         X: NDArray[np.float64],
         z: NDArray[np.float64],
         prior: PriorFn,
+        plan: ChunkPlan = DEFAULT_PLAN,
     ) -> QueryCache:
-        """Compute V, the mean and the variance at ``Q`` from scratch (O(n² q))."""
+        """Compute V, the mean and the variance at ``Q`` from scratch (O(n² q), chunked on
+        all usable cores, see :func:`~heftkit.shape._query.solve_columns`)."""
         if Q.shape[0] == 0:
             return cls.empty()
-        V = factor.solve(kernel(X, Q, check=False))
-        return cls(Q, V, prior(Q) + V.T @ z, kernel.variance)
+        n = X.shape[0]
+        buf = np.zeros((max(2 * n, 16), Q.shape[0]))
+        Li = np.asfortranarray(factor.inverse())
+        Xt = np.ascontiguousarray(X.T)
+        Qc = np.ascontiguousarray(Q, dtype=np.float64)
+        mean, sumsq = solve_columns(Qc, Xt, float(kernel.R), Li, z, buf[:n], plan)
+        cache = cls.__new__(cls)
+        cache._set(Qc, buf, n, prior(Qc) + mean, sumsq, kernel.variance)
+        return cache
 
     @property
     def n_query(self) -> int:

@@ -32,7 +32,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import blas
 
 from heftkit._validation import as_array
 from heftkit.errors import (
@@ -45,6 +44,7 @@ from heftkit.shape._factor import IncrementalCholesky
 from heftkit.shape._free import absorb_free
 from heftkit.shape._geometry import make_domain, voxel_subsample
 from heftkit.shape._prior import fibonacci_sphere, fit_sphere, sphere_mean
+from heftkit.shape._query import ChunkPlan, mean_var
 from heftkit.shape._rows import (
     KIND_BOUNDARY,
     KIND_CLOUD,
@@ -364,31 +364,15 @@ class GPIS(FittedState):
     def _mean_var(
         self, qc: NDArray[np.float64], Xt: NDArray[np.float64], alpha: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Kernel part of the mean and the variance, chunked: per chunk one fused kernel
-        fill, a GEMV for the mean and one BLAS ``trmm`` with the cached ``L⁻¹``."""
-        from heftkit.shape._fused import tp_fill
+        """Kernel part of the mean and the variance, chunked on all usable cores: per chunk
+        one fused kernel fill, a GEMV for the mean and one single-thread BLAS ``trmm`` with
+        the kept ``L⁻¹`` (see :mod:`._query`)."""
+        f32 = self.config.float32_variance
+        Li = np.asfortranarray(self._factor.inverse(), dtype=np.float32 if f32 else np.float64)
+        return mean_var(qc, Xt, self._kernel.R, Li, alpha, self._k0, self._chunk_plan(), f32)
 
-        n, nq = self._n, qc.shape[0]
-        if nq == 0:
-            return np.zeros(0), np.zeros(0)
-        chunk = min(nq, max(self.config.min_chunk_rows, self.config.chunk_bytes // (8 * n)))
-        Li = np.asfortranarray(self._factor.inverse())
-        trmm = blas.strmm if self.config.float32_variance else blas.dtrmm
-        if self.config.float32_variance:
-            Li = Li.astype(np.float32)
-        K = np.empty((chunk, n))
-        mean = np.empty(nq)
-        var = np.empty(nq)
-        for s in range(0, nq, chunk):
-            e = min(s + chunk, nq)
-            Kc = K[: e - s]
-            tp_fill(qc[s:e], Xt, self._kernel.R, Kc)
-            mean[s:e] = Kc @ alpha
-            B = Kc.T if not self.config.float32_variance else Kc.T.astype(np.float32, order="F")
-            V = trmm(1.0, Li, B, lower=1, overwrite_b=1)
-            var[s:e] = self._k0 - np.einsum("ij,ij->j", V, V, dtype=np.float64)
-        np.maximum(var, 0.0, out=var)
-        return mean, var
+    def _chunk_plan(self) -> ChunkPlan:
+        return ChunkPlan(self.config.chunk_bytes, self.config.min_chunk_rows)
 
     def watch(self, query_m: ArrayLike) -> GPIS:
         """Cache ``L⁻¹ K(X, Q)`` for a fixed query set (particles, a meshing grid).
@@ -407,6 +391,7 @@ class GPIS(FittedState):
             self._X[: self._n],
             self._z,
             self._prior_at,
+            self._chunk_plan(),
         )
         return self
 

@@ -1,0 +1,74 @@
+"""``dtrmm`` that releases the GIL, so query chunks can run on two Python threads.
+
+scipy's ``scipy.linalg.blas.dtrmm`` (f2py) holds the GIL for the whole product, which would
+serialise the chunks of :mod:`._query`. The same routine is exported, GIL-free, by
+``scipy.linalg.cython_blas`` (scipy's public Cython BLAS API); a ctypes ``CFUNCTYPE`` call to
+its address releases the GIL for the duration of the call (a few µs of call overhead per
+~1 MiB chunk).
+"""
+
+from __future__ import annotations
+
+import ctypes
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["trmm_left_lower"]
+
+_c_int_p = ctypes.POINTER(ctypes.c_int)
+_c_dbl_p = ctypes.POINTER(ctypes.c_double)
+_c_char_p = ctypes.c_char_p
+_PROTO = ctypes.CFUNCTYPE(
+    None,
+    _c_char_p,  # side
+    _c_char_p,  # uplo
+    _c_char_p,  # transa
+    _c_char_p,  # diag
+    _c_int_p,  # m
+    _c_int_p,  # n
+    _c_dbl_p,  # alpha
+    ctypes.c_void_p,  # a
+    _c_int_p,  # lda
+    ctypes.c_void_p,  # b
+    _c_int_p,  # ldb
+)
+_dtrmm: Any = None
+
+
+def _load() -> Any:
+    global _dtrmm
+    if _dtrmm is None:
+        from numba.extending import get_cython_function_address
+
+        _dtrmm = _PROTO(get_cython_function_address("scipy.linalg.cython_blas", "dtrmm"))
+    return _dtrmm
+
+
+def trmm_left_lower(A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``B ← A B`` in place for lower-triangular A, without holding the GIL.
+
+    Parameters
+    ----------
+    A : ndarray, shape (m, m)
+        Lower triangular (the upper triangle is not read), float64, Fortran order.
+    B : ndarray, shape (m, c)
+        float64, Fortran order; overwritten.
+
+    Returns
+    -------
+    ndarray, shape (m, c)
+        ``B`` itself.
+    """
+    m, c = B.shape
+    if not (A.flags.f_contiguous and B.flags.f_contiguous):
+        raise ValueError("trmm_left_lower needs Fortran-ordered arrays")
+    if A.dtype != np.float64 or B.dtype != np.float64 or A.shape != (m, m):
+        raise ValueError(f"trmm_left_lower: bad operands {A.shape} {A.dtype}, {B.shape} {B.dtype}")
+    if m == 0 or c == 0:
+        return B
+    mm, cc, ld = ctypes.c_int(m), ctypes.c_int(c), ctypes.c_int(m)
+    one = ctypes.c_double(1.0)
+    _load()(b"L", b"L", b"N", b"N", mm, cc, one, A.ctypes.data, ld, B.ctypes.data, ld)
+    return B

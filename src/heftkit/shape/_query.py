@@ -1,0 +1,177 @@
+"""Cold posterior queries: ``V = L⁻¹ K(X, Q)`` per chunk of query points, on all usable cores.
+
+For a chunk of c query points the kernel block ``K(Q_c, X)`` (c, n) is filled by one fused
+numba loop and multiplied in place by the kept inverse factor (one BLAS ``trmm``, n² c flops,
+the whole cost, called without the GIL, :mod:`._blas`); the mean is a GEMV on the same block
+(or ``Vᵀ z``), the variance ``k(0) − colsum(V ∘ V)`` (a numba loop, also GIL-free). Chunks
+of about 1 MiB keep the block in cache between the three steps. They are shared between the
+calling thread and a helper (:func:`~heftkit.shape._threads.run_blocks`), each running
+single-threaded BLAS: one threading layer, so OpenBLAS's own pool never wakes (its workers
+spin-wait for ~0.1 s after each call and would then compete with the next update for the
+second core).
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import blas
+
+from heftkit.shape._blas import trmm_left_lower
+from heftkit.shape._threads import run_blocks, single_blas_thread, usable_cores
+
+__all__ = ["ChunkPlan", "mean_var", "solve_columns"]
+
+#: Chunks per usable core at least (more chunks than threads let an unscheduled helper take
+#: fewer; the chunk size is capped by :attr:`ChunkPlan.chunk_bytes` anyway).
+CHUNKS_PER_CORE = 2
+
+
+@dataclass(frozen=True)
+class ChunkPlan:
+    """How a query is cut into chunks."""
+
+    chunk_bytes: int
+    """Target size of one (chunk, n) float64 kernel block, bytes."""
+    min_rows: int
+    """Fewest query rows per chunk."""
+
+    def n_chunks(self, n: int, nq: int) -> int:
+        """Number of chunks for ``nq`` queries against ``n`` training rows."""
+        rows = max(self.min_rows, self.chunk_bytes // (8 * max(n, 1)))
+        by_size = -(-nq // rows)
+        return max(1, min(nq, max(by_size, CHUNKS_PER_CORE * usable_cores())))
+
+
+def _kernel_block(
+    buffers: threading.local, qc: NDArray[np.float64], Xt: NDArray[np.float64], R: float
+) -> NDArray[np.float64]:
+    """``K(qc, X)`` (c, n) in this thread's reused buffer (no page faults per chunk)."""
+    from heftkit.shape._fused import tp_fill
+
+    c, n = qc.shape[0], Xt.shape[1]
+    buf: NDArray[np.float64] | None = getattr(buffers, "K", None)
+    if buf is None or buf.shape[0] < c:
+        buf = np.empty((c, n))
+        buffers.K = buf
+    Kc = buf[:c]
+    tp_fill(qc, Xt, R, Kc)
+    return Kc
+
+
+def mean_var(
+    qc: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    R: float,
+    Li: NDArray[Any],
+    alpha: NDArray[np.float64],
+    k0: float,
+    plan: ChunkPlan,
+    float32: bool = False,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Kernel part of the posterior mean and the latent variance at ``qc``.
+
+    Parameters
+    ----------
+    qc : ndarray, shape (q, 3)
+        Query points in the GP's centred frame, m.
+    Xt : ndarray, shape (3, n)
+        Training inputs, transposed, C order, m.
+    R : float
+        Kernel range, m.
+    Li : ndarray, shape (n, n)
+        ``L⁻¹``, Fortran order (float32 when ``float32``).
+    alpha : ndarray, shape (n,)
+        ``K⁻¹ (y − m(X))``.
+    k0 : float
+        Prior variance k(0), m².
+    plan : ChunkPlan
+        Chunking.
+    float32 : bool
+        Run the triangular product in float32.
+
+    Returns
+    -------
+    mean : ndarray, shape (q,)
+        ``K(Q, X) α``, m (the prior mean is not included).
+    var : ndarray, shape (q,)
+        Latent posterior variance, m², clipped at 0.
+    """
+    n, nq = Xt.shape[1], qc.shape[0]
+    mean = np.empty(nq)
+    var = np.empty(nq)
+    if nq == 0:
+        return mean, var
+    buffers = threading.local()
+    from heftkit.shape._fused import row_sumsq  # numba: imported on first use
+
+    def chunk(s: int, e: int) -> None:
+        Kc = _kernel_block(buffers, qc[s:e], Xt, R)
+        mean[s:e] = Kc @ alpha
+        if float32:
+            V = blas.strmm(1.0, Li, Kc.T.astype(np.float32, order="F"), lower=1, overwrite_b=1)
+            var[s:e] = k0 - np.einsum("ij,ij->j", V, V, dtype=np.float64)
+        else:
+            row_sumsq(trmm_left_lower(Li, Kc.T).T, k0, -1.0, var[s:e])
+
+    with single_blas_thread():
+        run_blocks(chunk, nq, plan.n_chunks(n, nq))
+    np.maximum(var, 0.0, out=var)
+    return mean, var
+
+
+def solve_columns(
+    qc: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    R: float,
+    Li: NDArray[np.float64],
+    z: NDArray[np.float64],
+    V_out: NDArray[np.float64],
+    plan: ChunkPlan,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``V = L⁻¹ K(X, Q)`` written into ``V_out`` (n, q), with ``Vᵀ z`` and ``colsum(V ∘ V)``.
+
+    Parameters
+    ----------
+    qc : ndarray, shape (q, 3)
+        Query points in the GP's centred frame, m.
+    Xt : ndarray, shape (3, n)
+        Training inputs, transposed, C order, m.
+    R : float
+        Kernel range, m.
+    Li : ndarray, shape (n, n)
+        ``L⁻¹``, Fortran order.
+    z : ndarray, shape (n,)
+        ``L⁻¹ (y − m(X))``.
+    V_out : ndarray, shape (n, q)
+        Destination (any strides, e.g. the first n rows of a larger buffer).
+    plan : ChunkPlan
+        Chunking.
+
+    Returns
+    -------
+    mean : ndarray, shape (q,)
+        ``Vᵀ z``, m (the prior mean is not included).
+    sumsq : ndarray, shape (q,)
+        ``colsum(V ∘ V)``, m².
+    """
+    n, nq = Xt.shape[1], qc.shape[0]
+    mean = np.empty(nq)
+    sumsq = np.empty(nq)
+    buffers = threading.local()
+    from heftkit.shape._fused import row_sumsq  # numba: imported on first use
+
+    def chunk(s: int, e: int) -> None:
+        Kc = _kernel_block(buffers, qc[s:e], Xt, R)
+        V = trmm_left_lower(Li, Kc.T)  # (n, c), Fortran
+        V_out[:, s:e] = V
+        mean[s:e] = z @ V
+        row_sumsq(V.T, 0.0, 1.0, sumsq[s:e])
+
+    with single_blas_thread():
+        run_blocks(chunk, nq, plan.n_chunks(n, nq))
+    return mean, sumsq
