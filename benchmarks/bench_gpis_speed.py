@@ -9,7 +9,7 @@ otherwise) and 10,000 query points, in one run:
   one to a live model growing through n = 500 (median of the adds around n = 500, best of a
   few such runs);
 * a watched 10,000-point set (``GPIS.watch``) updated after each new contact, vs a
-  scikit-learn refit + predict (float64 and float32 caches);
+  scikit-learn refit + predict;
 * a cold mean + variance query at 10,000 points, with GFLOP/s (the n² q triangular product plus
   the O(n q) terms) as a share of the measured peak; float32 variance as an option;
 * the mean alone on a 64³ grid (the model's part of a mesh extraction);

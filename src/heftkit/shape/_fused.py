@@ -123,6 +123,7 @@ def watch_extend(  # pragma: no cover - compiled
     sumsq: NDArray[np.float64],
     j0: int,
     j1: int,
+    tile: int,
 ) -> None:
     """One fused pass of a watched-set update over query columns ``j0:j1``.
 
@@ -137,10 +138,11 @@ def watch_extend(  # pragma: no cover - compiled
     R : kernel range.   L21 : (kp, n), kp >= k a multiple of 6, rows k: zero.
     L22_inv : (k, k) lower triangular.   z_new : (k,).
     V : (cap, q) cache buffer, cap >= n + k.   mean, sumsq : (q,), updated in place.
+    tile : query columns per accumulator tile (:data:`WATCH_TILE`).
     """
     kp = L21.shape[0]
     k = Xnew.shape[0]
-    T = WATCH_TILE
+    T = tile
     a_k = R**3 / 12.0
     b_k = R / 4.0
     acc = np.empty((kp, T))

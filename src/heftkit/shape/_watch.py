@@ -36,6 +36,16 @@ BLOCKS_PER_CORE = 4
 DEFAULT_PLAN = ChunkPlan(chunk_bytes=2**20, min_rows=256)
 
 
+def _buffer(rows: int, q: int) -> NDArray[np.float64]:
+    """A zeroed (rows, q) buffer with every page touched now.
+
+    ``np.zeros`` maps pages lazily; the rows an update appends would then fault in a fresh
+    (huge) page every few updates, measured at 5-10 ms on this VM, inside the update."""
+    buf = np.empty((rows, q))
+    buf.fill(0.0)
+    return buf
+
+
 class QueryCache:
     """Posterior mean and variance at fixed (centred) query points, kept current.
 
@@ -64,7 +74,7 @@ class QueryCache:
         k0: float,
     ) -> None:
         n = V.shape[0]
-        buf = np.zeros((max(2 * n, 16), Q.shape[0]))
+        buf = _buffer(max(2 * n, 16), Q.shape[0])
         buf[:n] = V
         self._set(Q, buf, n, mean, np.einsum("ij,ij->j", V, V), k0)
 
@@ -106,7 +116,7 @@ class QueryCache:
         if Q.shape[0] == 0:
             return cls.empty()
         n = X.shape[0]
-        buf = np.zeros((max(2 * n, 16), Q.shape[0]))
+        buf = _buffer(max(2 * n, 16), Q.shape[0])
         Li = np.asfortranarray(factor.inverse())
         Xt = np.ascontiguousarray(X.T)
         Qc = np.ascontiguousarray(Q, dtype=np.float64)
@@ -156,7 +166,7 @@ class QueryCache:
             self.n += k
             return
         if n + k > self._V.shape[0]:
-            grown = np.zeros((max(2 * self._V.shape[0], n + k), q))
+            grown = _buffer(max(2 * self._V.shape[0], n + k), q)
             grown[:n] = self.V
             self._V = grown
         kp = -(-k // WATCH_GROUP) * WATCH_GROUP
@@ -168,12 +178,13 @@ class QueryCache:
         Xn = np.ascontiguousarray(X_new, dtype=np.float64)
         zn = np.ascontiguousarray(z_new, dtype=np.float64)
         Qt, Vb, mean, sumsq, R = self._Qt, self._V, self.mean, self.sumsq, float(kernel.R)
+        tile = WATCH_TILE
 
         def block(t0: int, t1: int) -> None:
-            j1 = min(t1 * WATCH_TILE, q)
-            watch_extend(Qt, Xn, R, L21p, L22_inv, zn, Vb, n, mean, sumsq, t0 * WATCH_TILE, j1)
+            j1 = min(t1 * tile, q)
+            watch_extend(Qt, Xn, R, L21p, L22_inv, zn, Vb, n, mean, sumsq, t0 * tile, j1, tile)
 
-        n_tiles = -(-q // WATCH_TILE)
+        n_tiles = -(-q // tile)
         run_blocks(block, n_tiles, BLOCKS_PER_CORE * usable_cores())
         self.n = n + k
 
@@ -196,7 +207,7 @@ class QueryCache:
         self.Q = self.Q[keep]
         self._Qt = np.ascontiguousarray(self.Q.T)
         V = self.V[:, keep]
-        self._V = np.zeros((max(2 * self.n, 16), self.Q.shape[0]))
+        self._V = _buffer(max(2 * self.n, 16), self.Q.shape[0])
         self._V[: self.n] = V
         self.mean = self.mean[keep]
         self.sumsq = self.sumsq[keep]
