@@ -19,6 +19,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from heftkit.errors import NumericalError
+from heftkit.shape._threads import single_blas_thread
 
 __all__ = ["IncrementalCholesky"]
 
@@ -100,15 +101,19 @@ class IncrementalCholesky:
         self.n = 0
         self._n_inv = 0
         self._reserve(n)
-        try:
-            L = sla.cholesky(K, lower=True, check_finite=False)
-        except np.linalg.LinAlgError as exc:
-            raise NumericalError(
-                f"Cholesky factorisation of the {n}x{n} kernel matrix failed: {exc}"
-            ) from None
-        self._check_pivots(np.diag(L), min_pivot_sq, 0)
-        self._buf[:n, :n] = L
-        self._set_inverse(n)
+        # One BLAS thread here too: OpenBLAS's pool, once woken, spin-waits ~0.1 s and then
+        # competes with the query threads for the two cores (measured: fit 16-23 ms instead
+        # of 47-88 ms at n = 500, and the next 10,000-point query 53-67 ms instead of 83-103).
+        with single_blas_thread():
+            try:
+                L = sla.cholesky(K, lower=True, check_finite=False)
+            except np.linalg.LinAlgError as exc:
+                raise NumericalError(
+                    f"Cholesky factorisation of the {n}x{n} kernel matrix failed: {exc}"
+                ) from None
+            self._check_pivots(np.diag(L), min_pivot_sq, 0)
+            self._buf[:n, :n] = L
+            self._set_inverse(n)
         self.n = n
 
     def _set_inverse(self, n: int) -> None:

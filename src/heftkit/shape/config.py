@@ -105,9 +105,11 @@ class GPISConfig:
     min_chunk_rows: int = 256
     """Fewest query rows per chunk, so large n still gives BLAS wide products. 256."""
     float32_variance: bool = False
-    """Compute the predictive variance's triangular product in float32 (measured 25 ms
-    instead of 31 ms for 10,000 queries at n = 500, with variance errors up to ~1e-6 m²,
-    i.e. useless for σ below ~1 mm). False."""
+    """Compute the predictive variance's triangular product in float32 (scipy's ``strmm``,
+    which holds the GIL, so the query chunks run one after the other: measured slower than
+    the two-thread float64 path, 38-48 ms against 33-40 ms for 10,000 queries at n = 500,
+    with variance errors up to ~2e-6 m², i.e. useless for σ below ~1.5 mm). Kept for
+    single-core machines; False."""
 
     def __post_init__(self) -> None:
         for name in (
