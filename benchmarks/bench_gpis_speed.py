@@ -45,6 +45,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import Kernel
 
 from heftkit.shape import GPIS, GPISConfig, ThinPlateKernel
+from heftkit.shape._watch import QueryCache
 
 N_QUERY = 10_000
 N_CONTACTS = 74  # 56 boundary points + 74 × 6 rows = 500 training points
@@ -162,22 +163,39 @@ def speed(repeats: int) -> dict[str, Any]:
     res["sklearn_refit_predict_ms"] = median_ms(sk_refit_predict, sk_reps)
 
     # -- new contacts, one at a time, on a growing model (n = 451 ... 549) -----------
+    pass_times: list[float] = []
+    original_extend = QueryCache.extend
+
+    def timed_extend(self: QueryCache, *args: Any, **kwargs: Any) -> None:
+        t0 = time.perf_counter()
+        original_extend(self, *args, **kwargs)
+        pass_times.append(time.perf_counter() - t0)
+
     def sequential(config: GPISConfig, watch: bool) -> list[float]:
         """Add 14 contacts one by one from 60 below N_CONTACTS; times of the adds around
-        n = 500 (the middle 9). Each add on the live model, as in the probing loop."""
+        n = 500 (the middle 9). Each add on the live model, as in the probing loop. With a
+        watched set, the pass over V alone (``QueryCache.extend``) goes to ``pass_times``."""
         xs, ns = ellipsoid_contacts(N_CONTACTS + 8, seed=4)
         gp = GPIS(config).fit(xs[: N_CONTACTS - 6], ns[: N_CONTACTS - 6])
         gp.predict(Q[:10])
         if watch:
             gp.watch(Q)
         times = []
+        passes: list[float] = []
         for i in range(N_CONTACTS - 6, N_CONTACTS + 8):
+            pass_times.clear()
             t0 = time.perf_counter()
             gp.add_contacts(xs[i : i + 1], ns[i : i + 1])
             if watch:
                 gp.watched_prediction()
             times.append(time.perf_counter() - t0)
+            passes.append(sum(pass_times))
+        if watch:
+            pass_log.append(passes[2:11])
         return times[2:11]
+
+    pass_log: list[list[float]] = []
+    QueryCache.extend = timed_extend  # type: ignore[method-assign]
 
     def med(ts: list[float]) -> float:
         return 1e3 * float(np.median(ts))
@@ -187,7 +205,11 @@ def speed(repeats: int) -> dict[str, Any]:
     paper_cfg = GPISConfig(n_boundary=N_BOUNDARY + 3 * N_CONTACTS, tangent_points=False)
     res["add_contact_3rows_ms"] = min(med(sequential(paper_cfg, False)) for _ in range(runs))
     res["watch_update_ms"] = min(med(sequential(cfg, True)) for _ in range(runs))
+    res["watch_pass_ms"] = min(med(p) for p in pass_log)
+    pass_log.clear()
     res["watch_update_3rows_ms"] = min(med(sequential(paper_cfg, True)) for _ in range(runs))
+    res["watch_pass_3rows_ms"] = min(med(p) for p in pass_log)
+    QueryCache.extend = original_extend  # type: ignore[method-assign]
     checks = {}
     for label, c in (("default", cfg), ("paper mode", paper_cfg)):
         w_gp = GPIS(c).fit(x[:N_CONTACTS], nrm[:N_CONTACTS]).watch(Q)
@@ -285,6 +307,8 @@ def main() -> None:
         2.0,
     )
     row("  same, 3 rows (paper mode)", res["watch_update_3rows_ms"], "", 2.0)
+    row("  the pass over V alone (6 rows), ms", res["watch_pass_ms"], "", 2.0)
+    row("  the pass over V alone (3 rows), ms", res["watch_pass_3rows_ms"], "", 2.0)
     row("cold mean+var 10k, ms", res["cold_ms"], f"{res['sklearn_cold_ms']:.3g}", 40.0)
     row("cold mean+var 10k, float32 variance, ms", res["cold_f32_ms"], "", 40.0)
     row(
