@@ -3,7 +3,8 @@
 At n = 500 training points (56 boundary points + 74 contacts × 6 rows, ``GPISConfig`` defaults
 otherwise) and 10,000 query points, in one run:
 
-* peak float64 / float32 matrix-multiply GFLOP/s of this machine (2000² GEMM);
+* peak float64 / float32 matrix-multiply GFLOP/s of this machine (best of repeated 2000² GEMMs;
+  float64 measured before and again right after the cold query, the larger kept);
 * adding one contact to the Cholesky factor (6 rows by default; 3 rows in the paper's
   ``tangent_points=False`` mode), heftkit vs a scikit-learn refit -- contacts are added one by
   one to a live model growing through n = 500 (median of the adds around n = 500, best of a
@@ -105,8 +106,12 @@ def peak_gflops(dtype: type[np.floating[Any]], repeats: int) -> float:
     a = rng.standard_normal((2000, 2000)).astype(dtype)
     b = rng.standard_normal((2000, 2000)).astype(dtype)
     a @ b
-    ms = median_ms(lambda: a @ b, repeats)
-    return 2 * 2000**3 / (ms * 1e-3) / 1e9
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        a @ b
+        best = min(best, time.perf_counter() - t0)
+    return 2 * 2000**3 / best / 1e9
 
 
 def sklearn_model(gp: GPIS) -> GaussianProcessRegressor:
@@ -132,9 +137,19 @@ def speed(repeats: int) -> dict[str, Any]:
 
     # -- cold mean + variance ------------------------------------------------------
     gp_full.predict(Q)  # JIT load, L⁻¹ cached
-    res["cold_ms"] = median_ms(lambda: gp_full.predict(Q), repeats)
+    cold_times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        gp_full.predict(Q)
+        cold_times.append(time.perf_counter() - t0)
+    res["cold_ms"] = 1e3 * float(np.median(cold_times))
+    res["cold_best_ms"] = 1e3 * float(np.min(cold_times))
+    # The peak is the best GEMM time, measured before and again right after the cold query
+    # (the host's share of the cores drifts), so the share below is conservative.
+    res["peak_f64_gflops"] = max(res["peak_f64_gflops"], peak_gflops(np.float64, repeats))
     flops = n * n * N_QUERY + 4 * n * N_QUERY
     res["cold_gflops"] = flops / (res["cold_ms"] * 1e-3) / 1e9
+    res["cold_best_gflops"] = flops / (res["cold_best_ms"] * 1e-3) / 1e9
     gp32 = GPIS(GPISConfig(n_boundary=N_BOUNDARY, float32_variance=True)).fit(
         x[:N_CONTACTS], nrm[:N_CONTACTS]
     )
@@ -328,7 +343,9 @@ def main() -> None:
     share = res["cold_gflops"] / res["peak_f64_gflops"]
     print(
         f"peak GEMM f64 {res['peak_f64_gflops']:.0f} GFLOP/s, f32 {res['peak_f32_gflops']:.0f}; "
-        f"cold query {res['cold_gflops']:.0f} GFLOP/s = {100 * share:.0f}% of f64 peak (goal 60%)"
+        f"cold query median {res['cold_gflops']:.0f} GFLOP/s = {100 * share:.0f}% of f64 peak, "
+        f"best {res['cold_best_ms']:.1f} ms = {res['cold_best_gflops']:.0f} GFLOP/s = "
+        f"{100 * res['cold_best_gflops'] / res['peak_f64_gflops']:.0f}% (goal 60%)"
     )
     print(
         f"agreement with scikit-learn: max |Δmean| {res['sklearn_max_abs_mean_diff']:.2e} m, "
