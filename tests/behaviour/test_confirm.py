@@ -123,3 +123,41 @@ def test_misses_add_free_space_and_stop_at_the_budget(setting: tuple[object, ...
     for (start, u), r in zip(miss.calls, out.touches, strict=True):
         np.testing.assert_allclose(start, r.target.point_m - 0.05 * r.target.direction)
         np.testing.assert_allclose(u, r.target.direction)
+
+
+class FarAway:
+    """A toucher that reports a contact far outside the GPIS domain."""
+
+    def touch(
+        self, start_m: NDArray[np.float64], direction: NDArray[np.float64], max_distance_m: float
+    ) -> Touch | None:
+        return Touch(start_m + np.array([5.0, 0.0, 0.0]), direction * -1.0)
+
+
+def test_a_contact_outside_the_model_domain_is_kept_but_not_modelled(
+    setting: tuple[object, ...],
+) -> None:
+    _, probe, _, est = setting
+    gp = _gp(probe)
+    ws = Workspace.around(probe.contacts_m, 0.25)  # type: ignore[attr-defined]
+    planner = SupportPlanner(PlannerConfig(n_particles=4000))
+    out = plan_with_confirmation(
+        planner,
+        est,
+        gp,
+        G,
+        ws,
+        probe.contacts_m,
+        probe.normals,
+        FarAway(),  # type: ignore[arg-type,attr-defined]
+    )
+    assert out.touches and all(not r.in_model for r in out.touches)
+    assert out.n_confirmed == len(out.touches)
+    assert len(out.contacts_m) == len(probe.contacts_m) + len(out.touches)  # type: ignore[attr-defined]
+    # The far contacts cannot be chosen (outside the workspace and domain).
+    assert (
+        np.min(
+            np.linalg.norm(out.contacts_m[-len(out.touches) :] - out.plan.support_point_m, axis=1)
+        )
+        > 1.0
+    )
