@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import itertools
 import threading
 
 import numpy as np
 import pytest
 
 from heftkit.shape import GPIS, GPISConfig, _threads, _watch
-from heftkit.shape._fused import WATCH_TILE
+from heftkit.shape._fused import WATCH_ALIGN, WATCH_TILE, watch_extend
 
 CENTRE = np.array([0.3, -0.1, 0.2])
 HALF = np.array([0.12, 0.08, 0.05])
@@ -33,8 +34,9 @@ def _max_err(gp: GPIS, q: np.ndarray) -> tuple[float, float]:
     return float(np.max(np.abs(w.mean - p.mean))), float(np.max(np.abs(w.var - p.var)))
 
 
-# an odd query count: several tiles, a partial last tile, blocks of unequal length
-N_QUERY = 3 * WATCH_TILE + 77
+# an odd query count: blocks of unequal length, not multiples of WATCH_ALIGN (the cut of
+# a block into several tiles is tested on the kernel itself below)
+N_QUERY = 1613
 
 
 @pytest.mark.parametrize("cores", [1, 2, 3])
@@ -64,7 +66,7 @@ def test_watched_set_with_several_contacts_and_free_sites_at_once() -> None:
     rng = np.random.default_rng(5)
     x, nrm = _ellipsoid(rng, 30)
     gp = GPIS().fit(x[:10], nrm[:10])
-    q = _queries(gp, rng, 2 * WATCH_TILE + 5)
+    q = _queries(gp, rng, 1029)
     gp.watch(q)
     gp.add_contacts(x[10:13], nrm[10:13])
     d_mean, d_var = _max_err(gp, q)
@@ -82,7 +84,7 @@ def test_watched_cache_grows_past_its_capacity() -> None:
     rng = np.random.default_rng(8)
     x, nrm = _ellipsoid(rng, 40)
     gp = GPIS().fit(x[:6], nrm[:6])
-    q = _queries(gp, rng, WATCH_TILE + 1)
+    q = _queries(gp, rng, 513)
     gp.watch(q)
     assert gp._watch is not None
     cap = gp._watch._V.shape[0]
@@ -124,3 +126,39 @@ def test_run_blocks_reraises_a_block_error(monkeypatch: pytest.MonkeyPatch, core
     out: list[int] = []
     _threads.run_blocks(lambda a, b: out.extend(range(a, b)), 10, 4)
     assert sorted(out) == list(range(10))
+
+
+def _extend_reference(
+    Qt: np.ndarray, X: np.ndarray, R: float, L21: np.ndarray, L22: np.ndarray, V: np.ndarray
+) -> np.ndarray:
+    d = Qt.T[None, :, :] - X[:, None, :]
+    s = np.einsum("kqd,kqd->kq", d, d)
+    K = s * (np.sqrt(s) / 6.0 - R / 4.0) + R**3 / 12.0
+    out: np.ndarray = np.linalg.solve(L22, K - L21 @ V)
+    return out
+
+
+@pytest.mark.parametrize("k", [1, 3, 6, 7, 13])
+@pytest.mark.parametrize("tile", [WATCH_ALIGN, 24, 100, WATCH_TILE])
+def test_watch_extend_kernel_matches_numpy(k: int, tile: int) -> None:
+    """Column ranges cut into one or many tiles (also tiles that are no multiple of
+    WATCH_ALIGN), k below, at and above a register group, n not a multiple of 4."""
+    rng = np.random.default_rng(k * 1000 + tile)
+    n, q, R = 23, 403, 0.7
+    V = np.zeros((n + k + 5, q))
+    V[:n] = rng.standard_normal((n, q))
+    Qt = np.ascontiguousarray(rng.uniform(-0.3, 0.3, (3, q)))
+    X = rng.uniform(-0.3, 0.3, (k, 3))
+    L21 = rng.standard_normal((k, n))
+    L22 = np.tril(rng.standard_normal((k, k))) * 0.3 + 2.0 * np.eye(k)
+    z = rng.standard_normal(k)
+    mean0, sumsq0 = rng.standard_normal(q), rng.uniform(0.0, 1.0, q)
+    mean, sumsq = mean0.copy(), sumsq0.copy()
+    edges = [0, 1, 9, 200, 331, q]  # ranges of 1, 8, 191, 131 and 72 columns
+    for j0, j1 in itertools.pairwise(edges):
+        watch_extend(Qt, X, R, L21, L22, z, V, n, mean, sumsq, j0, j1, tile)
+    V2 = _extend_reference(Qt, X, R, L21, L22, V[:n])
+    np.testing.assert_allclose(V[n : n + k], V2, rtol=0.0, atol=1e-11)
+    np.testing.assert_allclose(mean, mean0 + z @ V2, rtol=0.0, atol=1e-11)
+    np.testing.assert_allclose(sumsq, sumsq0 + np.sum(V2 * V2, axis=0), rtol=0.0, atol=1e-11)
+    assert np.all(V[n + k :] == 0.0)

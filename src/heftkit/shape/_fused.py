@@ -15,7 +15,15 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["WATCH_GROUP", "WATCH_TILE", "tp_fill", "tp_mean", "tp_mean_grad", "watch_extend"]
+__all__ = [
+    "WATCH_ALIGN",
+    "WATCH_GROUP",
+    "WATCH_TILE",
+    "tp_fill",
+    "tp_mean",
+    "tp_mean_grad",
+    "watch_extend",
+]
 
 
 @njit(cache=True, fastmath=True, nogil=True)
@@ -101,10 +109,30 @@ def tp_mean_grad(  # pragma: no cover - compiled
     return mean, grad
 
 
-#: Query columns per tile of :func:`watch_extend`: the (k, tile) accumulator (24 KiB for
-#: k = 6) stays in L1 while the 500 rows of V stream through it.
-WATCH_TILE = 512
-#: Rows of ``L21`` per register group of the :func:`watch_extend` product (callers pad
+@njit(cache=True, fastmath=True, nogil=True)
+def _lower_inverse(L: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover
+    """``L⁻¹`` of a small (k, k) lower-triangular L by forward substitution, (k, k)."""
+    k = L.shape[0]
+    out = np.zeros((k, k))
+    for c in range(k):
+        out[c, c] = 1.0 / L[c, c]
+        for r in range(c + 1, k):
+            acc = 0.0
+            for m in range(c, r):
+                acc += L[r, m] * out[m, c]
+            out[r, c] = -acc / L[r, r]
+    return out
+
+
+#: Most query columns per tile of :func:`watch_extend` (a column range is cut into equal
+#: tiles of at most this many, multiples of :data:`WATCH_ALIGN`). The (k, tile) accumulator
+#: (96 KiB for k = 6) and the four row pieces of V it is updated from sit in L2 while the
+#: 500 rows of V stream through; longer row pieces (16 KiB) stream better than 4 KiB ones
+#: (measured: the pass at n = 500, q = 10,000 took ~15 % less than with 512 columns).
+WATCH_TILE = 2048
+#: Column granularity of tiles and blocks (one 64-byte cache line of float64).
+WATCH_ALIGN = 8
+#: Rows of ``L21`` per register group of the :func:`watch_extend` product (the kernel pads
 #: ``L21`` with zero rows to a multiple of this).
 WATCH_GROUP = 6
 
@@ -115,7 +143,7 @@ def watch_extend(  # pragma: no cover - compiled
     Xnew: NDArray[np.float64],
     R: float,
     L21: NDArray[np.float64],
-    L22_inv: NDArray[np.float64],
+    L22: NDArray[np.float64],
     z_new: NDArray[np.float64],
     V: NDArray[np.float64],
     n: int,
@@ -135,14 +163,22 @@ def watch_extend(  # pragma: no cover - compiled
     Parameters
     ----------
     Qt : (3, q) query points, transposed, C order.   Xnew : (k, 3) new inputs.
-    R : kernel range.   L21 : (kp, n), kp >= k a multiple of 6, rows k: zero.
-    L22_inv : (k, k) lower triangular.   z_new : (k,).
+    R : kernel range.   L21 : (k, n).   L22 : (k, k) lower triangular.   z_new : (k,).
     V : (cap, q) cache buffer, cap >= n + k.   mean, sumsq : (q,), updated in place.
-    tile : query columns per accumulator tile (:data:`WATCH_TILE`).
+    tile : most query columns per accumulator tile (:data:`WATCH_TILE`); ``j0:j1`` is cut
+        into equal tiles (multiples of :data:`WATCH_ALIGN`, the last one shorter), not into
+        full tiles and a short remainder (a short tile costs nearly as much as a full one).
     """
-    kp = L21.shape[0]
     k = Xnew.shape[0]
-    T = tile
+    # L21 padded to whole register groups and L22⁻¹, per call (O(k n + k³)): done in Python
+    # they cost ~0.2 ms per update, their code and data being cold after the pass over V
+    kp = -(-k // WATCH_GROUP) * WATCH_GROUP
+    L21p = np.zeros((kp, n))
+    L21p[:k] = L21[:, :n]
+    L22_inv = _lower_inverse(L22)
+    width = max(j1 - j0, 1)
+    n_tiles = -(-width // tile)
+    T = -(-width // (n_tiles * WATCH_ALIGN)) * WATCH_ALIGN
     a_k = R**3 / 12.0
     b_k = R / 4.0
     acc = np.empty((kp, T))
@@ -158,12 +194,12 @@ def watch_extend(  # pragma: no cover - compiled
             a3 = acc[g + 3]
             a4 = acc[g + 4]
             a5 = acc[g + 5]
-            c0 = L21[g]
-            c1 = L21[g + 1]
-            c2 = L21[g + 2]
-            c3 = L21[g + 3]
-            c4 = L21[g + 4]
-            c5 = L21[g + 5]
+            c0 = L21p[g]
+            c1 = L21p[g + 1]
+            c2 = L21p[g + 2]
+            c3 = L21p[g + 3]
+            c4 = L21p[g + 4]
+            c5 = L21p[g + 5]
             for i in range(0, n4, 4):
                 # 24 scalars hoisted out of the column loop, which then touches only the
                 # accumulator rows and four rows of V (so LLVM vectorises it)
@@ -191,7 +227,7 @@ def watch_extend(  # pragma: no cover - compiled
             for i in range(n4, n):
                 r0 = V[i, t0 : t0 + m]
                 for kk in range(g, g + 6):
-                    c = L21[kk, i]
+                    c = L21p[kk, i]
                     a = acc[kk]
                     for j in range(m):
                         a[j] += c * r0[j]

@@ -17,7 +17,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from heftkit.shape._factor import IncrementalCholesky
@@ -159,7 +158,7 @@ class QueryCache:
         One fused pass over V on up to all usable cores: a (k × n)·(n × q) product,
         memory- and FMA-bound (8 n q bytes, 2 n q k flops), plus O(q k²).
         """
-        from heftkit.shape._fused import WATCH_GROUP, WATCH_TILE, watch_extend
+        from heftkit.shape._fused import WATCH_ALIGN, WATCH_TILE, watch_extend
 
         k, q, n = X_new.shape[0], self.n_query, self.n
         if q == 0 or k == 0:
@@ -169,23 +168,18 @@ class QueryCache:
             grown = _buffer(max(2 * self._V.shape[0], n + k), q)
             grown[:n] = self.V
             self._V = grown
-        kp = -(-k // WATCH_GROUP) * WATCH_GROUP
-        L21p = np.zeros((kp, n))
-        L21p[:k] = L21
-        L22_inv = np.ascontiguousarray(
-            sla.solve_triangular(L22, np.eye(k), lower=True, check_finite=False)
-        )
+        L21c = np.ascontiguousarray(L21, dtype=np.float64)
+        L22c = np.ascontiguousarray(L22, dtype=np.float64)
         Xn = np.ascontiguousarray(X_new, dtype=np.float64)
         zn = np.ascontiguousarray(z_new, dtype=np.float64)
         Qt, Vb, mean, sumsq, R = self._Qt, self._V, self.mean, self.sumsq, float(kernel.R)
-        tile = WATCH_TILE
+        unit = WATCH_ALIGN
 
-        def block(t0: int, t1: int) -> None:
-            j1 = min(t1 * tile, q)
-            watch_extend(Qt, Xn, R, L21p, L22_inv, zn, Vb, n, mean, sumsq, t0 * tile, j1, tile)
+        def block(u0: int, u1: int) -> None:
+            j1 = min(u1 * unit, q)
+            watch_extend(Qt, Xn, R, L21c, L22c, zn, Vb, n, mean, sumsq, u0 * unit, j1, WATCH_TILE)
 
-        n_tiles = -(-q // tile)
-        run_blocks(block, n_tiles, BLOCKS_PER_CORE * usable_cores())
+        run_blocks(block, -(-q // unit), BLOCKS_PER_CORE * usable_cores())
         self.n = n + k
 
     def concat(self, other: QueryCache) -> QueryCache:
