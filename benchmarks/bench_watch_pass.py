@@ -128,6 +128,7 @@ def main() -> None:
         _threads.run_blocks(block, -(-N_QUERY // OLD_TILE), n_blocks)
 
     cache = QueryCache(p.Q, p.V[:N_ROWS], np.zeros(N_QUERY), 1.0)
+    cache._V = p.V  # the same buffer as the other variants (no cache-residency difference)
     kern = ThinPlateKernel(R=RANGE_M)
 
     def extend() -> None:
