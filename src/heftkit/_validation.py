@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit.errors import ConfigError, InvalidValueError, ShapeError
 
-__all__ = ["as_array", "check_finite", "check_positive"]
+__all__ = ["as_array", "as_unit_vectors", "check_finite", "check_positive"]
 
 
 def as_array(
@@ -55,3 +55,27 @@ def check_positive(value: float, name: str, *, allow_zero: bool = False) -> None
     if not ok:
         bound = ">= 0" if allow_zero else "> 0"
         raise ConfigError(f"{name} must be finite and {bound}, got {value!r}")
+
+
+#: Default tolerance on the length of a unit vector (|‖v‖ − 1| at most this).
+UNIT_TOLERANCE = 1e-3
+
+
+def as_unit_vectors(
+    value: ArrayLike,
+    shape: tuple[int | None, ...],
+    name: str,
+    tolerance: float = UNIT_TOLERANCE,
+) -> NDArray[np.float64]:
+    """:func:`as_array` of vectors along the last axis, each of length 1 ± ``tolerance``,
+    returned normalised; otherwise :class:`InvalidValueError` naming the worst length."""
+    arr = as_array(value, shape, name)
+    length = np.linalg.norm(arr, axis=-1, keepdims=True)
+    dev = np.abs(length - 1.0)
+    if dev.size and not np.all(dev <= tolerance):
+        worst = float(length.reshape(-1)[int(np.argmax(np.nan_to_num(dev, nan=np.inf)))])
+        raise InvalidValueError(
+            f"{name} must be unit vectors (length 1 ± {tolerance:g}), got length {worst:.6g}"
+        )
+    out: NDArray[np.float64] = arr / length
+    return out

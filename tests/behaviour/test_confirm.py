@@ -2,17 +2,25 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 import trimesh
 from numpy.typing import NDArray
 
-from heftkit.behaviour import Touch, UpdatableSurface, plan_with_confirmation
+from heftkit.behaviour import (
+    ConfirmedPlan,
+    Touch,
+    Toucher,
+    UpdatableSurface,
+    plan_with_confirmation,
+)
 from heftkit.estimation.result import PayloadEstimate
 from heftkit.planning import PlannerConfig, SupportPlanner, Workspace
 from heftkit.shape import GPIS, GPISConfig
 from heftkit.sim.objects import get_object
-from heftkit.sim.probe import ProbeConfig, probe_object
+from heftkit.sim.probe import ProbeConfig, ProbeResult, probe_object
 from heftkit.sim.touch import MeshToucher
 from heftkit.spatial import Transform
 
@@ -32,8 +40,32 @@ class Missing:
         return None
 
 
+class FarAway:
+    """A toucher that reports a contact far outside the GPIS domain."""
+
+    def touch(
+        self, start_m: NDArray[np.float64], direction: NDArray[np.float64], max_distance_m: float
+    ) -> Touch | None:
+        return Touch(start_m + np.array([5.0, 0.0, 0.0]), direction * -1.0)
+
+
+@dataclass(frozen=True)
+class Setting:
+    probe: ProbeResult
+    mesh: trimesh.Trimesh
+    est: PayloadEstimate
+
+    def gp(self) -> GPIS:
+        p = self.probe
+        return GPIS(GPISConfig()).fit(p.contacts_m, p.normals, free_m=p.free_m)
+
+    @property
+    def workspace(self) -> Workspace:
+        return Workspace.around(self.probe.contacts_m, 0.25)
+
+
 @pytest.fixture(scope="module")
-def setting() -> tuple[object, ...]:
+def setting() -> Setting:
     obj = get_object("l_bracket")
     T = Transform(translation_m=-obj.grasp_point_m)
     probe = probe_object(obj, ProbeConfig(n_contacts=12), seed=0, T_frame_object=T)
@@ -45,40 +77,38 @@ def setting() -> tuple[object, ...]:
         com_m=T.apply(obj.com_m),
         com_cov_m2=np.eye(3) * 0.005**2,
     )
-    return obj, probe, mesh, est
+    return Setting(probe, mesh, est)
 
 
-def _gp(probe: object) -> GPIS:
-    return GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals, free_m=probe.free_m)  # type: ignore[attr-defined]
+PLANNER = SupportPlanner(PlannerConfig(n_particles=4000))
 
 
-def test_loop_confirms_on_the_true_surface_and_never_gets_worse(
-    setting: tuple[object, ...],
-) -> None:
-    _, probe, mesh, est = setting
-    assert isinstance(mesh, trimesh.Trimesh) and isinstance(est, PayloadEstimate)
-    gp = _gp(probe)
-    assert isinstance(gp, UpdatableSurface)
-    n_before = len(gp.contacts_m_) if hasattr(gp, "contacts_m_") else None
-    ws = Workspace.around(probe.contacts_m, 0.25)  # type: ignore[attr-defined]
-    planner = SupportPlanner(PlannerConfig(n_particles=4000))
-    first = planner.plan(
-        est, _gp(probe), G, ws, seeds_m=probe.contacts_m, seed_normals=probe.normals
-    )  # type: ignore[attr-defined]
-    out = plan_with_confirmation(
-        planner,
-        est,
-        gp,
-        G,
-        ws,
-        probe.contacts_m,
-        probe.normals,
-        MeshToucher(mesh),  # type: ignore[attr-defined]
+def _loop(s: Setting, toucher: Toucher, gp: GPIS | None = None) -> ConfirmedPlan:
+    surface = s.gp() if gp is None else gp
+    p = s.probe
+    return plan_with_confirmation(
+        PLANNER, s.est, surface, G, s.workspace, p.contacts_m, p.normals, toucher
     )
+
+
+def test_loop_confirms_on_the_true_surface_and_never_gets_worse(setting: Setting) -> None:
+    probe, mesh = setting.probe, setting.mesh
+    gp = setting.gp()
+    assert isinstance(gp, UpdatableSurface)
+    n_before = len(gp.contacts_m_)
+    first = PLANNER.plan(
+        setting.est,
+        setting.gp(),
+        G,
+        setting.workspace,
+        seeds_m=probe.contacts_m,
+        seed_normals=probe.normals,
+    )
+    out = _loop(setting, MeshToucher(mesh), gp)
     assert first.confirm_touch is not None  # 12 touches leave room for a better support
-    assert 1 <= len(out.touches) <= planner.config.confirmation.max_touches
+    assert 1 <= len(out.touches) <= PLANNER.config.confirmation.max_touches
     assert out.n_confirmed >= 1
-    k = len(probe.contacts_m)  # type: ignore[attr-defined]
+    k = len(probe.contacts_m)
     assert len(out.contacts_m) == k + out.n_confirmed == len(out.normals)
     for r in out.touches:
         assert r.target.predicted_larger_norm < r.target.best_contact_larger_norm
@@ -91,9 +121,8 @@ def test_loop_confirms_on_the_true_surface_and_never_gets_worse(
         gaps = np.linalg.norm(targets[:, None] - targets[None], axis=-1)[
             np.triu_indices(len(targets), 1)
         ]
-        assert np.all(gaps > planner.config.confirmation.exclusion_radius_m)
-    if n_before is not None:
-        assert len(gp.contacts_m_) > n_before
+        assert np.all(gaps > PLANNER.config.confirmation.exclusion_radius_m)
+    assert len(gp.contacts_m_) > n_before
     # The confirmed contacts are real: the final plan's predicted larger norm is no worse
     # than the single-shot plan's best probed contact.
     best_first = first.confirm_touch.best_contact_larger_norm
@@ -101,63 +130,22 @@ def test_loop_confirms_on_the_true_surface_and_never_gets_worse(
     assert final <= best_first + 1e-9
 
 
-def test_misses_add_free_space_and_stop_at_the_budget(setting: tuple[object, ...]) -> None:
-    _, probe, _, est = setting
-    gp = _gp(probe)
-    ws = Workspace.around(probe.contacts_m, 0.25)  # type: ignore[attr-defined]
-    planner = SupportPlanner(PlannerConfig(n_particles=4000))
+def test_misses_add_free_space_and_stop_at_the_budget(setting: Setting) -> None:
     miss = Missing()
-    out = plan_with_confirmation(
-        planner,
-        est,
-        gp,
-        G,
-        ws,
-        probe.contacts_m,
-        probe.normals,
-        miss,  # type: ignore[arg-type,attr-defined]
-    )
-    assert len(miss.calls) == len(out.touches) <= planner.config.confirmation.max_touches
+    out = _loop(setting, miss)
+    assert len(miss.calls) == len(out.touches) <= PLANNER.config.confirmation.max_touches
     assert out.n_confirmed == 0
-    assert len(out.contacts_m) == len(probe.contacts_m)  # type: ignore[attr-defined]
+    assert len(out.contacts_m) == len(setting.probe.contacts_m)
     for (start, u), r in zip(miss.calls, out.touches, strict=True):
         np.testing.assert_allclose(start, r.target.point_m - 0.05 * r.target.direction)
         np.testing.assert_allclose(u, r.target.direction)
 
 
-class FarAway:
-    """A toucher that reports a contact far outside the GPIS domain."""
-
-    def touch(
-        self, start_m: NDArray[np.float64], direction: NDArray[np.float64], max_distance_m: float
-    ) -> Touch | None:
-        return Touch(start_m + np.array([5.0, 0.0, 0.0]), direction * -1.0)
-
-
-def test_a_contact_outside_the_model_domain_is_kept_but_not_modelled(
-    setting: tuple[object, ...],
-) -> None:
-    _, probe, _, est = setting
-    gp = _gp(probe)
-    ws = Workspace.around(probe.contacts_m, 0.25)  # type: ignore[attr-defined]
-    planner = SupportPlanner(PlannerConfig(n_particles=4000))
-    out = plan_with_confirmation(
-        planner,
-        est,
-        gp,
-        G,
-        ws,
-        probe.contacts_m,
-        probe.normals,
-        FarAway(),  # type: ignore[arg-type,attr-defined]
-    )
+def test_a_contact_outside_the_model_domain_is_kept_but_not_modelled(setting: Setting) -> None:
+    out = _loop(setting, FarAway())
     assert out.touches and all(not r.in_model for r in out.touches)
     assert out.n_confirmed == len(out.touches)
-    assert len(out.contacts_m) == len(probe.contacts_m) + len(out.touches)  # type: ignore[attr-defined]
+    assert len(out.contacts_m) == len(setting.probe.contacts_m) + len(out.touches)
     # The far contacts cannot be chosen (outside the workspace and domain).
-    assert (
-        np.min(
-            np.linalg.norm(out.contacts_m[-len(out.touches) :] - out.plan.support_point_m, axis=1)
-        )
-        > 1.0
-    )
+    far = out.contacts_m[-len(out.touches) :]
+    assert np.min(np.linalg.norm(far - out.plan.support_point_m, axis=1)) > 1.0

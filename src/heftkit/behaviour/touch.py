@@ -8,16 +8,12 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from heftkit._validation import as_array
-from heftkit.errors import InvalidValueError
+from heftkit._validation import as_array, as_unit_vectors
 from heftkit.planning.surface import SurfaceModel
 
 __all__ = ["Touch", "Toucher", "UpdatableSurface"]
 
 Array = NDArray[np.float64]
-
-#: Largest accepted deviation of a touch normal's length from 1.
-_UNIT_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -30,13 +26,8 @@ class Touch:
     """Outward unit surface normal (3,) there (e.g. the measured contact force direction)."""
 
     def __post_init__(self) -> None:
-        p = as_array(self.point_m, (3,), "point_m")
-        n = as_array(self.normal, (3,), "normal")
-        length = float(np.linalg.norm(n))
-        if abs(length - 1.0) > _UNIT_TOLERANCE:
-            raise InvalidValueError(f"Touch.normal must be a unit vector, got length {length:.6g}")
-        object.__setattr__(self, "point_m", p)
-        object.__setattr__(self, "normal", n / length)
+        object.__setattr__(self, "point_m", as_array(self.point_m, (3,), "Touch.point_m"))
+        object.__setattr__(self, "normal", as_unit_vectors(self.normal, (3,), "Touch.normal"))
 
 
 @runtime_checkable

@@ -165,8 +165,7 @@ def propose_confirming_touch(
     larger = np.where(pool.valid, larger, np.inf)
     best_contact = float(np.min(larger[:n_seeds]))
     seeds = pool.points_m[:n_seeds]
-    tree = cKDTree(seeds)
-    dist, _ = tree.query(pool.points_m)
+    dist, _ = cKDTree(seeds).query(pool.points_m)
     ok = (
         (np.asarray(dist) > cfg.min_seed_distance_m)
         & (np.abs(pool.surface.mean) <= cfg.max_surface_offset_m)
@@ -174,9 +173,15 @@ def propose_confirming_touch(
     )
     ok[:n_seeds] = False
     excluded = None if excluded_m is None else as_array(excluded_m, (None, 3), "excluded_m")
-    if excluded is not None and len(excluded):
-        near, _ = cKDTree(excluded).query(pool.points_m)
-        ok &= np.asarray(near) > cfg.exclusion_radius_m
+    excluded_tree = cKDTree(excluded) if excluded is not None and len(excluded) else None
+
+    def not_excluded(points: Array) -> NDArray[np.bool_]:
+        if excluded_tree is None:
+            return np.ones(len(points), dtype=bool)
+        near, _ = excluded_tree.query(points)
+        return np.asarray(near) > cfg.exclusion_radius_m
+
+    ok &= not_excluded(pool.points_m)
     cand_p = np.where(ok, larger, np.inf)
     j = int(np.argmin(cand_p))
     best: tuple[float, Array, Array, Array, CandidateSource] | None = None
@@ -195,10 +200,7 @@ def propose_confirming_touch(
         torque_length_m=planner_config.torque_length_m,
         refine_iterations=planner_config.expectation_refine_iterations,
     )
-    local = np.maximum(forces.norm_ee1, forces.norm_ee2)
-    if excluded is not None and len(excluded):
-        near, _ = cKDTree(excluded).query(pts)
-        local = np.where(np.asarray(near) > cfg.exclusion_radius_m, local, np.inf)
+    local = np.where(not_excluded(pts), np.maximum(forces.norm_ee1, forces.norm_ee2), np.inf)
     k = int(np.argmin(local))
     if np.isfinite(local[k]) and (best is None or local[k] < best[0]):
         best = (float(local[k]), pts[k], -nrm_out[k], forces.forces_n[k], "curvature")

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from heftkit._validation import as_array
+from heftkit._validation import as_array, as_unit_vectors
 from heftkit.errors import InsufficientDataError, InvalidValueError
 from heftkit.estimation.result import PayloadEstimate
 from heftkit.planning.config import PlannerConfig
@@ -226,19 +226,13 @@ class SupportPlanner:
             if float(dist) <= cfg.seed_snap_m and pool.valid[int(nearest)]:
                 best = int(nearest)  # the seeds lead the pool, in the tree's order
         self.pool_, self.heuristics_, self.best_index_ = pool, h, best
+        initial = float(wrench_norms(gravity_wrench(estimate.mass_kg, estimate.com_m, g)))
         confirm = None
         if measured is not None:
             confirm = propose_confirming_touch(
-                pool,
-                len(parts[0]),
-                -measured[1],
-                hyp,
-                g,
-                cfg,
-                float(wrench_norms(gravity_wrench(estimate.mass_kg, estimate.com_m, g))),
-                excluded_m,
+                pool, len(parts[0]), -measured[1], hyp, g, cfg, initial, excluded_m
             )
-        return self._answer(estimate, g, pool, h, best, fraction, rng, confirm)
+        return self._answer(estimate, pool, h, best, fraction, rng, initial, confirm)
 
     def _seed_part(
         self,
@@ -252,11 +246,7 @@ class SupportPlanner:
         seeds = as_array(seeds_m, (None, 3), "seeds_m")
         normals = None
         if seed_normals is not None:
-            normals = as_array(seed_normals, (len(seeds), 3), "seed_normals")
-            length = np.linalg.norm(normals, axis=1)
-            if np.any(np.abs(length - 1.0) > 1e-3):
-                raise InvalidValueError("seed_normals must be unit vectors")
-            normals = normals / length[:, None]
+            normals = as_unit_vectors(seed_normals, (len(seeds), 3), "seed_normals")
         keep = workspace.contains(seeds)
         if isinstance(model, DomainAware) and len(seeds):
             keep &= np.asarray(model.in_domain(seeds), dtype=bool)
@@ -280,12 +270,12 @@ class SupportPlanner:
     def _answer(
         self,
         estimate: PayloadEstimate,
-        g: Array,
         pool: ParticleEvaluation,
         h: HeuristicValues,
         best: int,
         fraction: float,
         rng: np.random.Generator,
+        initial_norm: float,
         confirm: ConfirmingTouch | None,
     ) -> SupportPlan:
         cfg = self.config
@@ -310,12 +300,11 @@ class SupportPlanner:
                 h.wrench[v],
                 cfg.decision,
             )
-        w_g = gravity_wrench(estimate.mass_kg, estimate.com_m, g)
         return SupportPlan(
             support_point_m=pool.points_m[best].copy(),
             support_normal=-pool.inward_normals[best],
             support_force_n=pool.forces.forces_n[best].copy(),
-            initial_wrench_norm_ee1=float(wrench_norms(w_g)),
+            initial_wrench_norm_ee1=initial_norm,
             predicted_wrench_norm_ee1=float(pool.forces.norm_ee1[best]),
             predicted_wrench_norm_ee2=float(pool.forces.norm_ee2[best]),
             confidence=confidence,

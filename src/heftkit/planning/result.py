@@ -9,11 +9,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.planning.decision import Action, NextProbe
+from heftkit.planning.support import SupportForces
+from heftkit.planning.surface import SurfaceSample
 
 if TYPE_CHECKING:
     from heftkit.planning.confirmation import ConfirmingTouch
-from heftkit.planning.support import SupportForces
-from heftkit.planning.surface import SurfaceSample
 
 __all__ = ["ParticleEvaluation", "SupportPlan"]
 

@@ -31,8 +31,6 @@ PriorFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 #: Column blocks per usable core in :meth:`QueryCache.extend`: a helper thread that is not
 #: scheduled (the other core busy) then leaves most blocks to the caller.
 BLOCKS_PER_CORE = 4
-#: Chunking of :meth:`QueryCache.build` when the caller gives none (GPISConfig's defaults).
-DEFAULT_PLAN = ChunkPlan(chunk_bytes=2**20, min_rows=256)
 
 
 def _buffer(rows: int, q: int) -> NDArray[np.float64]:
@@ -108,7 +106,7 @@ class QueryCache:
         X: NDArray[np.float64],
         z: NDArray[np.float64],
         prior: PriorFn,
-        plan: ChunkPlan = DEFAULT_PLAN,
+        plan: ChunkPlan,
     ) -> QueryCache:
         """Compute V, the mean and the variance at ``Q`` from scratch (O(n² q), chunked on
         all usable cores, see :func:`~heftkit.shape._query.solve_columns`)."""

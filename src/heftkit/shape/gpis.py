@@ -308,7 +308,7 @@ class GPIS(FittedState):
         X = self._X[: self._n]
         self._z = self._factor.solve(self._y[: self._n] - self._prior_at(X))
         self._alpha = None
-        args = (self._factor, self._kernel, X, self._z, self._prior_at)
+        args = (self._factor, self._kernel, X, self._z, self._prior_at, self._chunk_plan())
         self._free = QueryCache.build(self._free.Q, *args)
         if self._watch is not None:
             self._watch = QueryCache.build(self._watch.Q, *args)
@@ -508,7 +508,13 @@ class GPIS(FittedState):
         if pts_c.shape[0] == 0:
             return
         new = QueryCache.build(
-            pts_c, self._factor, self._kernel, self._X[: self._n], self._z, self._prior_at
+            pts_c,
+            self._factor,
+            self._kernel,
+            self._X[: self._n],
+            self._z,
+            self._prior_at,
+            self._chunk_plan(),
         )
         self._free = self._free.concat(new)
         self._absorb_free()

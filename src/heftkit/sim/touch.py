@@ -10,7 +10,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-from heftkit._validation import as_array, check_positive
+from heftkit._validation import as_array, as_unit_vectors, check_positive
 from heftkit.behaviour.touch import Touch
 from heftkit.errors import InvalidValueError
 from heftkit.sim.objects import SimObject
@@ -19,6 +19,9 @@ from heftkit.spatial import Transform
 __all__ = ["MeshToucher"]
 
 Array = NDArray[np.float64]
+
+#: A guarded move's direction must have length 1 within this (the planner's are exact).
+DIRECTION_TOLERANCE = 1e-6
 
 
 class MeshToucher:
@@ -54,12 +57,8 @@ class MeshToucher:
             ``direction`` is not a unit vector.
         """
         start = as_array(start_m, (3,), "start_m")
-        u = as_array(direction, (3,), "direction")
+        u = as_unit_vectors(direction, (3,), "direction", DIRECTION_TOLERANCE)
         check_positive(max_distance_m, "max_distance_m")
-        if abs(float(np.linalg.norm(u)) - 1.0) > 1e-6:
-            raise InvalidValueError(
-                f"direction must be a unit vector, got length {np.linalg.norm(u):.6g}"
-            )
         self.n_touches += 1
         hits, _, tri = self.mesh.ray.intersects_location([start], [u], multiple_hits=False)
         if len(hits) == 0:
