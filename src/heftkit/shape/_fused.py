@@ -15,6 +15,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from heftkit.shape._factor import lower_inverse
+
 __all__ = [
     "WATCH_ALIGN",
     "WATCH_GROUP",
@@ -109,21 +111,6 @@ def tp_mean_grad(  # pragma: no cover - compiled
     return mean, grad
 
 
-@njit(cache=True, fastmath=True, nogil=True)
-def _lower_inverse(L: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover
-    """``L⁻¹`` of a small (k, k) lower-triangular L by forward substitution, (k, k)."""
-    k = L.shape[0]
-    out = np.zeros((k, k))
-    for c in range(k):
-        out[c, c] = 1.0 / L[c, c]
-        for r in range(c + 1, k):
-            acc = 0.0
-            for m in range(c, r):
-                acc += L[r, m] * out[m, c]
-            out[r, c] = -acc / L[r, r]
-    return out
-
-
 #: Most query columns per tile of :func:`watch_extend` (a column range is cut into equal
 #: tiles of at most this many, multiples of :data:`WATCH_ALIGN`). The (k, tile) accumulator
 #: (96 KiB for k = 6) and the four row pieces of V it is updated from sit in L2 while the
@@ -175,7 +162,7 @@ def watch_extend(  # pragma: no cover - compiled
     kp = -(-k // WATCH_GROUP) * WATCH_GROUP
     L21p = np.zeros((kp, n))
     L21p[:k] = L21[:, :n]
-    L22_inv = _lower_inverse(L22)
+    L22_inv = lower_inverse(L22)
     width = max(j1 - j0, 1)
     n_tiles = -(-width // tile)
     T = -(-width // (n_tiles * WATCH_ALIGN)) * WATCH_ALIGN

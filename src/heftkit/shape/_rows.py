@@ -49,6 +49,16 @@ def block_rows(X: NDArray[np.float64], y: ArrayLike, noise: float, kind: int) ->
     )
 
 
+def _cross(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row-wise cross product of (m, 3) arrays (``np.cross`` costs ~25 µs of axis handling
+    per call, a third of a one-contact update of the GPIS factor)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
 def contact_rows(
     x: NDArray[np.float64], nrm: NDArray[np.float64], first_index: int, cfg: GPISConfig
 ) -> Rows:
@@ -60,28 +70,33 @@ def contact_rows(
     """
     eps = cfg.epsilon_m
     m = x.shape[0]
-    offsets = [np.zeros((m, 3)), eps * nrm, -eps * nrm]
+    r = 6 if cfg.tangent_points else 3
+    offsets = np.empty((m, r, 3))
+    offsets[:, 0] = 0.0
+    offsets[:, 1] = eps * nrm
+    offsets[:, 2] = -eps * nrm
     y = [0.0, eps, -eps]
     noise = [cfg.noise_contact, cfg.noise_normal, cfg.noise_normal]
     kind = [KIND_CONTACT, KIND_NORMAL, KIND_NORMAL]
     if cfg.tangent_points:
-        helper = np.eye(3)[np.argmin(np.abs(nrm), axis=1)]
-        t1 = np.cross(nrm, helper)
-        t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-        t2 = np.cross(nrm, t1)
+        helper = np.zeros((m, 3))
+        helper[np.arange(m), np.argmin(np.abs(nrm), axis=1)] = 1.0
+        t1 = _cross(nrm, helper)
+        t1 /= np.sqrt(np.einsum("ij,ij->i", t1, t1))[:, None]
+        t2 = _cross(nrm, t1)
         et = eps * cfg.tangent_scale
-        for c, s in _TANGENT_DIRS:
-            offsets.append(et * (c * t1 + s * t2))
+        for i, (c, s) in enumerate(_TANGENT_DIRS):
+            offsets[:, 3 + i] = et * (c * t1 + s * t2)
         y += [0.0] * 3
         noise += [cfg.noise_tangent] * 3
         kind += [KIND_TANGENT] * 3
-    r = len(y)
-    X = (x[:, None, :] + np.stack(offsets, axis=1)).reshape(m * r, 3)
+    X = (x[:, None, :] + offsets).reshape(m * r, 3)
+    shape = (m, r)
     return (
         X,
-        np.tile(y, m),
-        np.tile(noise, m),
-        np.tile(np.array(kind, dtype=np.int8), m),
+        np.broadcast_to(np.array(y), shape).ravel(),
+        np.broadcast_to(np.array(noise), shape).ravel(),
+        np.broadcast_to(np.array(kind, dtype=np.int8), shape).ravel(),
         np.repeat(np.arange(first_index, first_index + m, dtype=np.intp), r),
     )
 

@@ -30,7 +30,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
@@ -486,8 +485,7 @@ class GPIS(FittedState):
             K22 = self._kernel(X_new, check=False)
             K22[np.diag_indices_from(K22)] += noise_new + self._jitter
             L21, L22 = self._factor.append(K12, K22, noise_new + self._jitter)
-            r_new = y_new - self._prior_at(X_new)
-            z_new = sla.solve_triangular(L22, r_new - L21 @ self._z, lower=True, check_finite=False)
+            z_new = self._factor.new_rows_solve(self._z, y_new - self._prior_at(X_new))
             self._store_rows(X_new, y_new, noise_new, kind, group)
             self._z = np.concatenate([self._z, z_new])
             self._alpha = None
