@@ -49,9 +49,13 @@ def tp_fill(  # pragma: no cover - compiled
 
 @njit(cache=True, fastmath=True, nogil=True)
 def tp_mean(  # pragma: no cover - compiled
-    Q: NDArray[np.float64], Xt: NDArray[np.float64], w: NDArray[np.float64], R: float
-) -> NDArray[np.float64]:
-    """``Σ_j w_j k(‖Q_i − X_j‖)`` for every row of Q (c, 3), ``Xt = Xᵀ`` (3, n) → (c,)."""
+    Q: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    w: NDArray[np.float64],
+    R: float,
+    out: NDArray[np.float64],
+) -> None:
+    """``out[i] = Σ_j w_j k(‖Q_i − X_j‖)`` for every row of Q (c, 3), ``Xt = Xᵀ`` (3, n)."""
     c, n = Q.shape[0], Xt.shape[1]
     x0, x1, x2 = Xt[0], Xt[1], Xt[2]
     a = R**3 / 12.0
@@ -59,7 +63,6 @@ def tp_mean(  # pragma: no cover - compiled
     wsum = 0.0
     for j in range(n):
         wsum += w[j]
-    out = np.empty(c)
     for i in range(c):
         q0, q1, q2 = Q[i, 0], Q[i, 1], Q[i, 2]
         acc = 0.0
@@ -70,14 +73,19 @@ def tp_mean(  # pragma: no cover - compiled
             s = d0 * d0 + d1 * d1 + d2 * d2
             acc += w[j] * (s * (np.sqrt(s) * (1.0 / 6.0) - b))
         out[i] = acc + a * wsum
-    return out
 
 
 @njit(cache=True, fastmath=True, nogil=True)
 def tp_mean_grad(  # pragma: no cover - compiled
-    Q: NDArray[np.float64], Xt: NDArray[np.float64], w: NDArray[np.float64], R: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Mean ``Σ_j w_j k`` (c,) and its gradient ``Σ_j w_j (d − R)/2 (Q_i − X_j)`` (c, 3)."""
+    Q: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    w: NDArray[np.float64],
+    R: float,
+    mean: NDArray[np.float64],
+    grad: NDArray[np.float64],
+) -> None:
+    """Mean ``Σ_j w_j k`` into ``mean`` (c,) and its gradient ``Σ_j w_j (d − R)/2 (Q_i − X_j)``
+    into ``grad`` (c, 3)."""
     c, n = Q.shape[0], Xt.shape[1]
     x0, x1, x2 = Xt[0], Xt[1], Xt[2]
     a = R**3 / 12.0
@@ -85,8 +93,6 @@ def tp_mean_grad(  # pragma: no cover - compiled
     wsum = 0.0
     for j in range(n):
         wsum += w[j]
-    mean = np.empty(c)
-    grad = np.empty((c, 3))
     for i in range(c):
         q0, q1, q2 = Q[i, 0], Q[i, 1], Q[i, 2]
         acc = 0.0
@@ -108,7 +114,6 @@ def tp_mean_grad(  # pragma: no cover - compiled
         grad[i, 0] = g0
         grad[i, 1] = g1
         grad[i, 2] = g2
-    return mean, grad
 
 
 #: Most query columns per tile of :func:`watch_extend` (a column range is cut into equal

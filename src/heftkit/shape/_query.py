@@ -24,7 +24,13 @@ from scipy.linalg import blas
 from heftkit.shape._blas import trmm_left_lower
 from heftkit.shape._threads import run_blocks, single_blas_thread, usable_cores
 
-__all__ = ["ChunkPlan", "mean_var", "solve_columns"]
+__all__ = ["ChunkPlan", "mean_grad", "mean_var", "solve_columns"]
+
+#: Kernel entries (query rows × training rows) below which a mean-only query runs on the
+#: calling thread alone (~1 ms of work: waking the helper costs 0.05-0.2 ms on this VM).
+PARALLEL_MIN_ENTRIES = 1_000_000
+#: Row blocks per usable core of a mean-only query.
+MEAN_BLOCKS_PER_CORE = 4
 
 #: Chunks per usable core at least (more chunks than threads let an unscheduled helper take
 #: fewer; the chunk size is capped by :attr:`ChunkPlan.chunk_bytes` anyway).
@@ -122,6 +128,49 @@ def mean_var(
         run_blocks(chunk, nq, plan.n_chunks(n, nq))
     np.maximum(var, 0.0, out=var)
     return mean, var
+
+
+def mean_grad(
+    qc: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    R: float,
+    alpha: NDArray[np.float64],
+    grad: bool,
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Kernel part of the posterior mean ``K(Q, X) α`` (q,) and, with ``grad``, its gradient
+    (q, 3), never forming ``K(Q, X)``: fused numba loops over row blocks shared by the caller
+    and the helper (large queries only, :data:`PARALLEL_MIN_ENTRIES`).
+
+    Parameters
+    ----------
+    qc : ndarray, shape (q, 3)
+        Query points in the GP's centred frame, m.
+    Xt : ndarray, shape (3, n)
+        Training inputs, transposed, C order, m.
+    R : float
+        Kernel range, m.
+    alpha : ndarray, shape (n,)
+        ``K⁻¹ (y − m(X))``.
+    grad : bool
+        Also return the gradient.
+    """
+    from heftkit.shape._fused import tp_mean, tp_mean_grad  # numba: imported on first use
+
+    nq = qc.shape[0]
+    mean = np.empty(nq)
+    g = np.empty((nq, 3)) if grad else None
+
+    def block(s: int, e: int) -> None:
+        if g is None:
+            tp_mean(qc[s:e], Xt, alpha, R, mean[s:e])
+        else:
+            tp_mean_grad(qc[s:e], Xt, alpha, R, mean[s:e], g[s:e])
+
+    if nq * Xt.shape[1] < PARALLEL_MIN_ENTRIES:
+        block(0, nq)
+    else:
+        run_blocks(block, nq, MEAN_BLOCKS_PER_CORE * usable_cores())
+    return mean, g
 
 
 def solve_columns(

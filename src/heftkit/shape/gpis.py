@@ -43,7 +43,7 @@ from heftkit.shape._factor import IncrementalCholesky
 from heftkit.shape._free import absorb_free
 from heftkit.shape._geometry import make_domain, voxel_subsample
 from heftkit.shape._prior import fibonacci_sphere, fit_sphere, sphere_mean
-from heftkit.shape._query import ChunkPlan, mean_var
+from heftkit.shape._query import ChunkPlan, mean_grad, mean_var
 from heftkit.shape._rows import (
     KIND_BOUNDARY,
     KIND_CLOUD,
@@ -341,23 +341,21 @@ class GPIS(FittedState):
         self._require_fit()
         q = as_array(query_m, (None, 3), "query_m")
         self._check_domain(q, "query point")
-        from heftkit.shape._fused import tp_mean, tp_mean_grad  # numba: imported on first use
-
-        qc = q - self._domain.center
+        qc = np.ascontiguousarray(q - self._domain.center)
         alpha = self._get_alpha()
         Xt = np.ascontiguousarray(self._X[: self._n].T)
         R = self._kernel.R
         m_val, m_grad = self._prior_at_grad(qc, return_grad)
         grad = None
         if return_grad:
-            k_mean, grad = tp_mean_grad(qc, Xt, alpha, R)
-            if m_grad is not None:
+            k_mean, grad = mean_grad(qc, Xt, R, alpha, True)
+            if grad is not None and m_grad is not None:
                 grad += m_grad
         var = None
         if return_var:
             k_mean, var = self._mean_var(qc, Xt, alpha)
         elif not return_grad:
-            k_mean = tp_mean(qc, Xt, alpha, R)
+            k_mean = mean_grad(qc, Xt, R, alpha, False)[0]
         return GPISPrediction(mean=m_val + k_mean, var=var, grad=grad)
 
     def _mean_var(
