@@ -477,11 +477,13 @@ class GPIS(FittedState):
         from heftkit.shape._fused import tp_fill
 
         with single_blas_thread():
-            X_old = self._X[: self._n]
-            K12 = np.empty((self._n, X_new.shape[0]))
-            tp_fill(X_old, np.ascontiguousarray(X_new.T), self._kernel.R, K12)
-            K22 = self._kernel(X_new, check=False)
-            K22[np.diag_indices_from(K22)] += noise_new + self._jitter
+            k, R = X_new.shape[0], self._kernel.R
+            Xn_t = np.ascontiguousarray(X_new.T)
+            K12 = np.empty((self._n, k))
+            tp_fill(self._X[: self._n], Xn_t, R, K12)
+            K22 = np.empty((k, k))
+            tp_fill(X_new, Xn_t, R, K22)
+            K22.flat[:: k + 1] += noise_new + self._jitter
             L21, L22 = self._factor.append(K12, K22, noise_new + self._jitter)
             z_new = self._factor.new_rows_solve(self._z, y_new - self._prior_at(X_new))
             self._store_rows(X_new, y_new, noise_new, kind, group)
