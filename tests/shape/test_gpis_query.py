@@ -86,3 +86,29 @@ def test_n_chunks_has_work_for_every_core(monkeypatch: pytest.MonkeyPatch) -> No
     assert plan.n_chunks(500, 1) == 1
     monkeypatch.setattr(_query, "usable_cores", lambda: 1)
     assert plan.n_chunks(500, 300) == _query.CHUNKS_PER_CORE
+
+
+@pytest.mark.parametrize("cores", [1, 2, 3])
+def test_mean_only_blocks_equal_one_block(monkeypatch: pytest.MonkeyPatch, cores: int) -> None:
+    """Mean-only and mean+gradient queries large enough to be split over threads give what
+    small single-block queries give (the block edges fall anywhere)."""
+    rng = np.random.default_rng(11)
+    gp = _model(rng, 20)
+    q = CENTRE + rng.uniform(-1.3, 1.3, (6000, 3)) * HALF
+    q = q[gp.in_domain(q)]
+    monkeypatch.setattr(_query, "PARALLEL_MIN_ENTRIES", 1000)
+    monkeypatch.setattr(_threads, "usable_cores", lambda: cores)
+    monkeypatch.setattr(_query, "usable_cores", lambda: cores)
+    whole = gp.predict(q, return_var=False)
+    whole_g = gp.predict(q, return_var=False, return_grad=True)
+    monkeypatch.setattr(_query, "PARALLEL_MIN_ENTRIES", 10**12)
+    parts = [gp.predict(q[s : s + 7], return_var=False) for s in range(0, len(q), 7)]
+    parts_g = [
+        gp.predict(q[s : s + 7], return_var=False, return_grad=True) for s in range(0, len(q), 7)
+    ]
+    # equal up to the order of the vectorised sums (the loops see other slice lengths)
+    np.testing.assert_allclose(whole.mean, np.concatenate([p.mean for p in parts]), atol=1e-12)
+    assert whole_g.grad is not None and all(p.grad is not None for p in parts_g)
+    grads = np.concatenate([p.grad for p in parts_g if p.grad is not None])
+    np.testing.assert_allclose(whole_g.grad, grads, atol=1e-12)
+    np.testing.assert_allclose(whole_g.mean, whole.mean, atol=1e-12)
