@@ -122,6 +122,39 @@ def sklearn_model(gp: GPIS) -> GaussianProcessRegressor:
     ), X
 
 
+def factor_append_vs_scipy(gp: GPIS, repeats: int) -> dict[str, float]:
+    """The compiled 6-row factor append against the library route for the same rows.
+
+    scipy has no row append; its equivalent is ``solve_triangular(L, K12)`` and the Cholesky
+    of the Schur complement (on a contiguous L, without extending L or keeping L⁻¹ -- less
+    work than heftkit's append does). Both on the fitted n = 500 factor, best of 5 medians."""
+    import scipy.linalg as sla
+
+    f = gp._factor
+    n = f.n
+    X = gp.training_points_m_
+    rng = np.random.default_rng(7)
+    X_new = X[-1] + 0.01 * rng.standard_normal((6, 3))
+    kern = ThinPlateKernel(gp.R_)
+    K12 = kern(X, X_new, check=False)
+    K22 = kern(X_new, check=False) + 1e-4 * np.eye(6)
+    L = np.ascontiguousarray(f.L)
+
+    def ours() -> None:
+        f.append(K12, K22, np.full(6, 1e-4))
+        f.n = n  # roll back: the next call writes the same rows again
+
+    def theirs() -> None:
+        W = sla.solve_triangular(L, K12, lower=True, check_finite=False)
+        sla.cholesky(K22 - W.T @ W, lower=True, check_finite=False)
+
+    out = {}
+    for name, fn in (("append_ms", ours), ("append_scipy_ms", theirs)):
+        fn()
+        out[name] = min(median_ms(fn, repeats) for _ in range(5))
+    return out
+
+
 def speed(repeats: int) -> dict[str, Any]:
     res: dict[str, Any] = {}
     res["peak_f64_gflops"] = peak_gflops(np.float64, repeats)
@@ -219,6 +252,7 @@ def speed(repeats: int) -> dict[str, Any]:
     res["add_contact_ms"] = min(med(sequential(cfg, False)) for _ in range(runs))
     paper_cfg = GPISConfig(n_boundary=N_BOUNDARY + 3 * N_CONTACTS, tangent_points=False)
     res["add_contact_3rows_ms"] = min(med(sequential(paper_cfg, False)) for _ in range(runs))
+    res.update(factor_append_vs_scipy(gp_full, repeats))
     res["watch_update_ms"] = min(med(sequential(cfg, True)) for _ in range(runs))
     res["watch_pass_ms"] = min(med(p) for p in pass_log)
     pass_log.clear()
@@ -315,6 +349,12 @@ def main() -> None:
         0.5,
     )
     row("add one contact (3 rows, paper mode), ms", res["add_contact_3rows_ms"], "", 0.5)
+    row(
+        "  the factor append alone (6 rows), ms",
+        res["append_ms"],
+        f"{res['append_scipy_ms']:.3g} (scipy trsm + chol)",
+        None,
+    )
     row(
         "watched 10k mean+var after a contact, ms",
         res["watch_update_ms"],
