@@ -191,6 +191,30 @@ def _append_kernel(  # pragma: no cover - compiled
     return -1
 
 
+@njit(cache=True, fastmath=_FLAGS, nogil=True)
+def _new_rows_solve(  # pragma: no cover - compiled
+    L: NDArray[np.float64],
+    Li: NDArray[np.float64],
+    s: int,
+    z: NDArray[np.float64],
+    b_new: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """``Li[s:s+k, s:s+k] (b_new − L[s:s+k, :s] z)`` for the k rows appended at row s."""
+    k = b_new.shape[0]
+    rhs = np.empty(k)
+    for a in range(k):
+        acc = 0.0
+        row = L[s + a, :s]
+        for c in range(s):
+            acc += row[c] * z[c]
+        rhs[a] = b_new[a] - acc
+    out = np.zeros(k)
+    for a in range(k):
+        for b in range(a + 1):
+            out[a] += Li[s + a, s + b] * rhs[b]
+    return out
+
+
 class IncrementalCholesky:
     """Lower Cholesky factor of a symmetric positive-definite matrix that grows by rows.
 
@@ -310,12 +334,12 @@ class IncrementalCholesky:
     ) -> NDArray[np.float64]:
         """The last k entries of ``L⁻¹ b`` after an :meth:`append` of k rows, given
         ``z = L11⁻¹ b[:n − k]`` (n − k,) and ``b_new = b[n − k:]`` (k,):
-        ``L22⁻¹ (b_new − L21 z)``, O(n k)."""
+        ``L22⁻¹ (b_new − L21 z)``, O(n k), compiled (no BLAS call: a GEMV this size would
+        wake OpenBLAS's thread pool beyond n ≈ 1,500)."""
         n, k = self.n, b_new.shape[0]
-        s = n - k
-        rhs = b_new - self._buf[s:n, :s] @ z
-        out: NDArray[np.float64] = self._inv[s:n, s:n] @ rhs
-        return out
+        return _new_rows_solve(
+            self._buf, self._inv, n - k, np.ascontiguousarray(z, dtype=np.float64), b_new
+        )
 
     def delete(self, rows: NDArray[np.intp]) -> None:
         """Remove rows/columns ``rows`` of the factored matrix.

@@ -53,7 +53,6 @@ from heftkit.shape._rows import (
     optional_points,
 )
 from heftkit.shape._state import FittedState
-from heftkit.shape._threads import single_blas_thread
 from heftkit.shape._watch import QueryCache
 from heftkit.shape.config import GPISConfig
 from heftkit.shape.kernels import ThinPlateKernel
@@ -470,28 +469,22 @@ class GPIS(FittedState):
     ) -> None:
         """Append training rows: factor, z and every cached query set in O(n² k + n q k).
 
-        Runs on one BLAS thread: the products are small or memory-bound, and waking a second
-        thread on two shared cores costs more than it saves (measured: the watched update
-        took 10-30 ms with two threads on a busy machine, 6 ms with one).
+        Compiled loops only (no BLAS call, so no BLAS thread pool wakes; a busy second core
+        made the BLAS version of this update take 10-30 ms instead of 6 ms on this VM).
         """
-        from heftkit.shape._fused import tp_fill
+        from heftkit.shape._fused import tp_new_rows
 
-        with single_blas_thread():
-            k, R = X_new.shape[0], self._kernel.R
-            Xn_t = np.ascontiguousarray(X_new.T)
-            K12 = np.empty((self._n, k))
-            tp_fill(self._X[: self._n], Xn_t, R, K12)
-            K22 = np.empty((k, k))
-            tp_fill(X_new, Xn_t, R, K22)
-            K22.flat[:: k + 1] += noise_new + self._jitter
-            L21, L22 = self._factor.append(K12, K22, noise_new + self._jitter)
-            z_new = self._factor.new_rows_solve(self._z, y_new - self._prior_at(X_new))
-            self._store_rows(X_new, y_new, noise_new, kind, group)
-            self._z = np.concatenate([self._z, z_new])
-            self._alpha = None
-            for cache in (self._free, self._watch):
-                if cache is not None and cache.n_query:
-                    cache.extend(self._kernel, X_new, L21, L22, z_new)
+        diag = noise_new + self._jitter
+        X_new = np.ascontiguousarray(X_new)
+        K12, K22 = tp_new_rows(self._X[: self._n], X_new, self._kernel.R, diag)
+        L21, L22 = self._factor.append(K12, K22, diag)
+        z_new = self._factor.new_rows_solve(self._z, y_new - self._prior_at(X_new))
+        self._store_rows(X_new, y_new, noise_new, kind, group)
+        self._z = np.concatenate([self._z, z_new])
+        self._alpha = None
+        for cache in (self._free, self._watch):
+            if cache is not None and cache.n_query:
+                cache.extend(self._kernel, X_new, L21, L22, z_new)
 
     def _get_alpha(self) -> NDArray[np.float64]:
         if self._alpha is None:
