@@ -101,27 +101,14 @@ def tp_new_rows(  # pragma: no cover - compiled
     X: NDArray[np.float64], Xnew: NDArray[np.float64], R: float, diag: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The covariances of k new training rows: ``K12[i, j] = k(‖X_i − Xnew_j‖)`` (n, k) and
-    ``K22 = K(Xnew, Xnew) + diag(diag)`` (k, k), for X (n, 3) and Xnew (k, 3)."""
+    ``K22 = K(Xnew, Xnew) + diag(diag)`` (k, k), for X (n, 3) and Xnew (k, 3): two
+    :func:`tp_fill` calls in one compiled call (no Python between them)."""
     n, k = X.shape[0], Xnew.shape[0]
-    a = R**3 / 12.0
-    b = R / 4.0
+    Xt = np.ascontiguousarray(Xnew.T)
     K12 = np.empty((n, k))
     K22 = np.empty((k, k))
-    for i in range(n + k):
-        if i < n:
-            p0, p1, p2 = X[i, 0], X[i, 1], X[i, 2]
-        else:
-            p0, p1, p2 = Xnew[i - n, 0], Xnew[i - n, 1], Xnew[i - n, 2]
-        for j in range(k):
-            d0 = p0 - Xnew[j, 0]
-            d1 = p1 - Xnew[j, 1]
-            d2 = p2 - Xnew[j, 2]
-            s = d0 * d0 + d1 * d1 + d2 * d2
-            v = s * (np.sqrt(s) * (1.0 / 6.0) - b) + a
-            if i < n:
-                K12[i, j] = v
-            else:
-                K22[i - n, j] = v
+    tp_fill(X, Xt, R, K12)
+    tp_fill(Xnew, Xt, R, K22)
     for j in range(k):
         K22[j, j] += diag[j]
     return K12, K22

@@ -306,10 +306,21 @@ class GPIS(FittedState):
         X = self._X[: self._n]
         self._z = self._factor.solve(self._y[: self._n] - self._prior_at(X))
         self._alpha = None
-        args = (self._factor, self._kernel, X, self._z, self._prior_at, self._chunk_plan())
-        self._free = QueryCache.build(self._free.Q, *args)
+        self._free = self._cache_at(self._free.Q)
         if self._watch is not None:
-            self._watch = QueryCache.build(self._watch.Q, *args)
+            self._watch = self._cache_at(self._watch.Q)
+
+    def _cache_at(self, Q_c: NDArray[np.float64]) -> QueryCache:
+        """A fresh ``L⁻¹K(X, Q)`` cache at centred points ``Q_c`` (q, 3) for the current fit."""
+        return QueryCache.build(
+            Q_c,
+            self._factor,
+            self._kernel,
+            self._X[: self._n],
+            self._z,
+            self._prior_at,
+            self._chunk_plan(),
+        )
 
     # ================================================================ queries
     def in_domain(self, query_m: ArrayLike) -> NDArray[np.bool_]:
@@ -380,15 +391,7 @@ class GPIS(FittedState):
         self._require_fit()
         q = as_array(query_m, (None, 3), "query_m")
         self._check_domain(q, "watched point")
-        self._watch = QueryCache.build(
-            q - self._domain.center,
-            self._factor,
-            self._kernel,
-            self._X[: self._n],
-            self._z,
-            self._prior_at,
-            self._chunk_plan(),
-        )
+        self._watch = self._cache_at(q - self._domain.center)
         return self
 
     def watched_prediction(self) -> GPISPrediction:
@@ -498,16 +501,7 @@ class GPIS(FittedState):
         pts_c = pts_c[inside]
         if pts_c.shape[0] == 0:
             return
-        new = QueryCache.build(
-            pts_c,
-            self._factor,
-            self._kernel,
-            self._X[: self._n],
-            self._z,
-            self._prior_at,
-            self._chunk_plan(),
-        )
-        self._free = self._free.concat(new)
+        self._free = self._free.concat(self._cache_at(pts_c))
         self._absorb_free()
 
     def _absorb_free(self) -> None:
