@@ -79,13 +79,13 @@ from heftkit.planning import (
 from heftkit.planning.config import RefinementMode
 from heftkit.planning.statics import gravity_wrench, remainder_wrench_ee1, support_wrench
 from heftkit.planning.statics import wrench_norms as norms6
-from heftkit.planning.surface import check_prediction
 from heftkit.planning.uncertainty import PayloadHypotheses
 from heftkit.shape import GPIS, GPISConfig
 from heftkit.sim.objects import SimObject, get_object
 from heftkit.sim.probe import ProbeConfig, probe_object
 from heftkit.sim.touch import MeshToucher
 from heftkit.spatial import Transform
+from heftkit.surface import check_prediction
 
 OBJECTS = ("box", "chair", "pallet", "hand_truck", "stanchion", "truss", "stool", "l_bracket")
 CONTACT_COUNTS = (30, 10)

@@ -13,7 +13,6 @@ from heftkit.behaviour import (
     ConfirmedPlan,
     Touch,
     Toucher,
-    UpdatableSurface,
     plan_with_confirmation,
 )
 from heftkit.estimation.result import PayloadEstimate
@@ -23,6 +22,7 @@ from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, ProbeResult, probe_object
 from heftkit.sim.touch import MeshToucher
 from heftkit.spatial import Transform
+from heftkit.surface import UpdatableSurface
 
 G = np.array([0.0, 0.0, -9.81])
 

@@ -37,6 +37,9 @@ class TwoBalls:
         )
         self.n_queries = 0
 
+    def in_domain(self, q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return np.ones(len(q), dtype=bool)
+
     def predict(
         self, q: NDArray[np.float64], return_var: bool = True, return_grad: bool = False
     ) -> _Pred:

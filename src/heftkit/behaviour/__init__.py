@@ -5,13 +5,12 @@ simulator, MuJoCo and a real driver are interchangeable.
 """
 
 from heftkit.behaviour.confirm import ConfirmedPlan, TouchRecord, plan_with_confirmation
-from heftkit.behaviour.touch import Touch, Toucher, UpdatableSurface
+from heftkit.behaviour.touch import Touch, Toucher
 
 __all__ = [
     "ConfirmedPlan",
     "Touch",
     "TouchRecord",
     "Toucher",
-    "UpdatableSurface",
     "plan_with_confirmation",
 ]

@@ -17,13 +17,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
-from heftkit.behaviour.touch import Touch, Toucher, UpdatableSurface
+from heftkit.behaviour.touch import Touch, Toucher
 from heftkit.errors import KernelRangeError
 from heftkit.estimation.result import PayloadEstimate
 from heftkit.planning.confirmation import ConfirmingTouch
 from heftkit.planning.particles import Workspace
 from heftkit.planning.planner import SupportPlanner
 from heftkit.planning.result import SupportPlan
+from heftkit.surface import UpdatableSurface
 
 __all__ = ["ConfirmedPlan", "TouchRecord", "plan_with_confirmation"]
 

@@ -1,4 +1,6 @@
-"""What the behaviour needs from a robot and a shape model to touch and learn from it."""
+"""What the behaviour needs from a robot to touch: a guarded move (:class:`Toucher`) and its
+result (:class:`Touch`). The shape model it learns into is a
+:class:`heftkit.surface.UpdatableSurface`."""
 
 from __future__ import annotations
 
@@ -6,12 +8,11 @@ from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from heftkit._validation import as_array, as_unit_vectors
-from heftkit.planning.surface import SurfaceModel
 
-__all__ = ["Touch", "Toucher", "UpdatableSurface"]
+__all__ = ["Touch", "Toucher"]
 
 Array = NDArray[np.float64]
 
@@ -36,17 +37,4 @@ class Toucher(Protocol):
 
     def touch(self, start_m: Array, direction: Array, max_distance_m: float) -> Touch | None:
         """The contact met, or None when the path up to ``max_distance_m`` was free."""
-        ...
-
-
-@runtime_checkable
-class UpdatableSurface(SurfaceModel, Protocol):
-    """A surface model that takes new contacts and free-space points (e.g. a GPIS)."""
-
-    def add_contacts(self, points_m: ArrayLike, normals: ArrayLike) -> object:
-        """Add contacts (k, 3) with outward unit normals (k, 3)."""
-        ...
-
-    def add_free(self, points_m: ArrayLike) -> object:
-        """Add points (k, 3) known to lie outside the object."""
         ...

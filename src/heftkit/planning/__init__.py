@@ -52,15 +52,7 @@ from heftkit.planning.support import (
     best_probed_contact,
     choose_support_forces,
 )
-from heftkit.planning.surface import (
-    DomainAware,
-    SurfaceModel,
-    SurfacePrediction,
-    SurfaceSample,
-    check_prediction,
-    evaluate_surface,
-    inward_normals,
-)
+from heftkit.planning.surface import evaluate_surface, inward_normals
 from heftkit.planning.uncertainty import PayloadHypotheses, payload_hypotheses
 
 __all__ = [
@@ -68,7 +60,6 @@ __all__ = [
     "ConfirmingTouch",
     "Decision",
     "DecisionConfig",
-    "DomainAware",
     "HeuristicConfig",
     "HeuristicValues",
     "NextProbe",
@@ -80,13 +71,9 @@ __all__ = [
     "SupportForces",
     "SupportPlan",
     "SupportPlanner",
-    "SurfaceModel",
-    "SurfacePrediction",
-    "SurfaceSample",
     "UncertaintyConfig",
     "Workspace",
     "best_probed_contact",
-    "check_prediction",
     "choose_support_forces",
     "combine_heuristics",
     "curvature_candidates",

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array, check_positive
 from heftkit.errors import InsufficientDataError, InvalidValueError
-from heftkit.planning.surface import DomainAware
+from heftkit.surface import SurfaceModel
 
 __all__ = ["Workspace", "sample_particles"]
 
@@ -79,7 +79,7 @@ def sample_particles(
     workspace: Workspace,
     n: int,
     rng: np.random.Generator,
-    domain: object | None = None,
+    domain: SurfaceModel | None = None,
 ) -> tuple[Array, float]:
     """``n`` particles (n, 3) uniform in the workspace (∩ the model's domain, if it has one).
 
@@ -92,8 +92,7 @@ def sample_particles(
     rng
         Random generator.
     domain
-        Optional surface model; if it has ``in_domain`` (:class:`DomainAware`), only points it
-        accepts are kept.
+        Optional surface model; only points its ``in_domain`` accepts are kept.
 
     Returns
     -------
@@ -108,7 +107,7 @@ def sample_particles(
     if n < 1:
         raise InvalidValueError(f"n must be >= 1, got {n}")
     span = workspace.upper_m - workspace.lower_m
-    if not isinstance(domain, DomainAware):
+    if domain is None:
         return workspace.lower_m + rng.random((n, 3)) * span, 1.0
     kept: list[Array] = []
     total, accepted = 0, 0

@@ -38,14 +38,9 @@ from heftkit.planning.resampling import low_variance_resample
 from heftkit.planning.result import ParticleEvaluation, SupportPlan
 from heftkit.planning.statics import gravity_wrench, wrench_norms
 from heftkit.planning.support import choose_support_forces
-from heftkit.planning.surface import (
-    DomainAware,
-    SurfaceModel,
-    SurfaceSample,
-    evaluate_surface,
-    inward_normals,
-)
+from heftkit.planning.surface import evaluate_surface, inward_normals
 from heftkit.planning.uncertainty import PayloadHypotheses, payload_hypotheses
+from heftkit.surface import SurfaceModel, SurfaceSample
 
 __all__ = ["SupportPlanner"]
 
@@ -248,7 +243,7 @@ class SupportPlanner:
         if seed_normals is not None:
             normals = as_unit_vectors(seed_normals, (len(seeds), 3), "seed_normals")
         keep = workspace.contains(seeds)
-        if isinstance(model, DomainAware) and len(seeds):
+        if len(seeds):
             keep &= np.asarray(model.in_domain(seeds), dtype=bool)
         seeds = seeds[keep]
         if len(seeds) == 0:
@@ -261,9 +256,9 @@ class SupportPlanner:
         return [self.evaluate(seeds, surface, hyp, g)], (cKDTree(seeds), -normals[keep])
 
     @staticmethod
-    def _admissible(points: Array, workspace: Workspace, model: object) -> Array:
+    def _admissible(points: Array, workspace: Workspace, model: SurfaceModel) -> Array:
         keep = workspace.contains(points)
-        if isinstance(model, DomainAware) and len(points):
+        if len(points):
             keep &= np.asarray(model.in_domain(points), dtype=bool)
         return points[keep]
 

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from heftkit.planning.decision import Action, NextProbe
 from heftkit.planning.support import SupportForces
-from heftkit.planning.surface import SurfaceSample
+from heftkit.surface import SurfaceSample
 
 if TYPE_CHECKING:
     from heftkit.planning.confirmation import ConfirmingTouch

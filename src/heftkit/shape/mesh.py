@@ -23,7 +23,6 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
 
 import numpy as np
 import trimesh
@@ -33,10 +32,10 @@ from scipy.ndimage import binary_dilation, generate_binary_structure
 from heftkit._validation import as_array
 from heftkit.errors import ConfigError, InsufficientDataError, InvalidValueError
 from heftkit.io.atomic import atomic_path
+from heftkit.surface import SurfaceModel
 
 __all__ = [
     "MESH_FORMATS",
-    "ImplicitModel",
     "MeshConfig",
     "export_mesh",
     "extract_mesh",
@@ -45,22 +44,6 @@ __all__ = [
 
 #: File extensions :func:`export_mesh` writes.
 MESH_FORMATS: tuple[str, ...] = (".ply", ".obj", ".glb")
-
-
-class _Prediction(Protocol):
-    @property
-    def mean(self) -> NDArray[np.float64]: ...
-
-    @property
-    def var(self) -> NDArray[np.float64] | None: ...
-
-
-class ImplicitModel(Protocol):
-    """Anything with a GPIS-like ``predict`` (e.g. :class:`heftkit.shape.GPIS`)."""
-
-    def predict(self, query_m: Any, *, return_var: bool = ..., return_grad: bool = ...) -> Any:
-        """Posterior of φ at points (q, 3): ``.mean`` (q,) and, if asked, ``.var`` (q,)."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -124,12 +107,11 @@ def grid_axes(bounds_m: NDArray[np.float64], resolution: int) -> list[NDArray[np
 
 
 def _predict_mean(
-    model: ImplicitModel, points: NDArray[np.float64], chunk: int
+    model: SurfaceModel, points: NDArray[np.float64], chunk: int
 ) -> NDArray[np.float64]:
-    """μ at the points; points outside ``model.in_domain`` (if any) get +inf (outside)."""
+    """μ at the points; points outside ``model.in_domain`` get +inf (outside)."""
     out = np.full(len(points), np.inf)
-    inside_domain = getattr(model, "in_domain", None)
-    ok = np.ones(len(points), dtype=bool) if inside_domain is None else inside_domain(points)
+    ok = np.asarray(model.in_domain(points), dtype=bool)
     idx = np.flatnonzero(ok)
     for start in range(0, len(idx), chunk):
         rows = idx[start : start + chunk]
@@ -144,7 +126,7 @@ def _grid_points(axes: list[NDArray[np.float64]], idx: NDArray[np.intp]) -> NDAr
 
 
 def _sample_grid(
-    model: ImplicitModel, axes: list[NDArray[np.float64]], cfg: MeshConfig
+    model: SurfaceModel, axes: list[NDArray[np.float64]], cfg: MeshConfig
 ) -> NDArray[np.float64]:
     """φ's mean on the full grid, evaluated exactly near the surface (see module doc)."""
     n = cfg.resolution
@@ -180,7 +162,7 @@ def _sample_grid(
     return values
 
 
-def _domain_cube(model: ImplicitModel) -> NDArray[np.float64] | None:
+def _domain_cube(model: SurfaceModel) -> NDArray[np.float64] | None:
     """The bounding cube (2, 3) of the model's domain ball, if it exposes one."""
     try:
         center: NDArray[np.float64] = np.asarray(model.center_m_, dtype=np.float64)  # type: ignore[attr-defined]
@@ -218,7 +200,7 @@ def _colours(sigma: NDArray[np.float64], cfg: MeshConfig) -> NDArray[np.uint8]:
 
 
 def extract_mesh(
-    model: ImplicitModel,
+    model: SurfaceModel,
     bounds_m: ArrayLike | None = None,
     config: MeshConfig | None = None,
 ) -> trimesh.Trimesh:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import trimesh
@@ -22,6 +21,7 @@ from scipy.spatial import cKDTree
 
 from heftkit._validation import as_array
 from heftkit.errors import ConfigError, InvalidValueError
+from heftkit.surface import SurfaceModel
 
 __all__ = [
     "InsideFunction",
@@ -224,21 +224,16 @@ def score_shape(
     )
 
 
-def implicit_inside(model: Any) -> InsideFunction:
+def implicit_inside(model: SurfaceModel) -> InsideFunction:
     """Membership by the sign of an implicit model's mean: inside where ``μ < 0``.
 
-    ``model`` needs ``predict(points, return_var=False)`` returning ``.mean``; when it also has
-    ``in_domain(points)`` (as :class:`heftkit.shape.GPIS` does), points outside its valid
-    domain count as outside (the domain encloses all the data with a margin).
+    Points outside the model's valid domain (``in_domain``) count as outside (a GPIS's domain
+    encloses all the data with a margin).
     """
 
     def inside(points: NDArray[np.float64]) -> NDArray[np.bool_]:
         mask = np.zeros(len(points), dtype=bool)
-        ok = (
-            np.asarray(model.in_domain(points), dtype=bool)
-            if hasattr(model, "in_domain")
-            else ~mask
-        )
+        ok = np.asarray(model.in_domain(points), dtype=bool)
         if np.any(ok):
             mask[ok] = np.asarray(model.predict(points[ok], return_var=False).mean) < 0
         return mask

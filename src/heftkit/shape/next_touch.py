@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -29,20 +29,9 @@ from scipy.spatial import cKDTree
 
 from heftkit._validation import as_array
 from heftkit.errors import ConfigError, InsufficientDataError
+from heftkit.surface import UpdatableSurface
 
-__all__ = ["NextTouchConfig", "TouchCandidate", "UpdatableModel", "next_touches"]
-
-
-class UpdatableModel(Protocol):
-    """A GPIS-like model: ``predict`` (mean, var, grad) and ``add_contacts``."""
-
-    def predict(self, query_m: Any, *, return_var: bool = ..., return_grad: bool = ...) -> Any:
-        """Posterior at points (q, 3): ``.mean`` (q,), ``.var`` (q,), ``.grad`` (q, 3)."""
-        ...
-
-    def add_contacts(self, points_m: Any, normals: Any) -> Any:
-        """Condition on contacts (k, 3) with outward unit normals (k, 3)."""
-        ...
+__all__ = ["NextTouchConfig", "TouchCandidate", "next_touches"]
 
 
 @dataclass(frozen=True)
@@ -107,7 +96,7 @@ class TouchCandidate:
 
 
 def next_touches(
-    model: UpdatableModel,
+    model: UpdatableSurface,
     surface: trimesh.Trimesh,
     config: NextTouchConfig | None = None,
     *,
