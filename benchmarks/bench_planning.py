@@ -67,19 +67,18 @@ from heftkit.estimation.result import PayloadEstimate
 from heftkit.io.atomic import atomic_write_json, atomic_write_text
 from heftkit.io.contacts import ContactSet, write_contacts
 from heftkit.planning import (
+    ForceConfig,
     PlannerConfig,
     SupportPlanner,
     UncertaintyConfig,
     Workspace,
-    best_probed_contact,
-    choose_support_forces,
-    payload_hypotheses,
-    sample_particles,
 )
-from heftkit.planning.config import RefinementMode
-from heftkit.planning.statics import gravity_wrench, remainder_wrench_ee1, support_wrench
-from heftkit.planning.statics import wrench_norms as norms6
-from heftkit.planning.uncertainty import PayloadHypotheses
+from heftkit.planning._config import RefinementMode
+from heftkit.planning._particles import sample_particles
+from heftkit.planning._statics import gravity_wrench, remainder_wrench_ee1, support_wrench
+from heftkit.planning._statics import wrench_norms as norms6
+from heftkit.planning._support import best_probed_contact, choose_support_forces
+from heftkit.planning._uncertainty import PayloadHypotheses, payload_hypotheses
 from heftkit.shape import GPIS, GPISConfig
 from heftkit.sim.objects import SimObject, get_object
 from heftkit.sim.probe import ProbeConfig, probe_object
@@ -266,7 +265,7 @@ def speed(repeats: int = 30) -> dict[str, float]:
     for mode, refine in (("none", 8), ("unscented", 8), ("unscented-mean-force", 0)):
         unc = UncertaintyConfig(mode="none" if mode == "none" else "unscented")
         planner = SupportPlanner(
-            PlannerConfig(uncertainty=unc, expectation_refine_iterations=refine)
+            PlannerConfig(uncertainty=unc, force=ForceConfig(refine_iterations=refine))
         )
         hyp = payload_hypotheses(est, planner.config.uncertainty)
         for recompute in (False, True):

@@ -12,7 +12,7 @@ from heftkit.cli import main
 from heftkit.estimation.result import PayloadEstimate
 from heftkit.io.atomic import atomic_write_json
 from heftkit.io.contacts import ContactSet, write_contacts
-from heftkit.planning.statics import (
+from heftkit.planning._statics import (
     gravity_wrench,
     remainder_wrench_ee1,
     support_wrench,

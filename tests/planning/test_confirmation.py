@@ -11,13 +11,8 @@ from hypothesis import strategies as st
 from planning_helpers import SphereSurface, make_estimate
 
 from heftkit.errors import ConfigError
-from heftkit.planning import (
-    ConfirmationConfig,
-    PlannerConfig,
-    SupportPlanner,
-    Workspace,
-    curvature_candidates,
-)
+from heftkit.planning import ConfirmationConfig, PlannerConfig, SupportPlanner, Workspace
+from heftkit.planning._confirmation import curvature_candidates
 
 G = np.array([0.0, 0.0, -9.81])
 CENTER = np.array([0.0, 0.0, 0.3])

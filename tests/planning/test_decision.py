@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from heftkit.errors import ConfigError, InvalidValueError
-from heftkit.planning.config import DecisionConfig
-from heftkit.planning.decision import (
+from heftkit.planning._config import DecisionConfig
+from heftkit.planning._decision import (
     decide,
     next_com_probe,
     next_shape_probe,

@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from heftkit.errors import ConfigError, InvalidValueError
-from heftkit.planning.config import HeuristicConfig
-from heftkit.planning.heuristics import (
+from heftkit.planning._config import HeuristicConfig
+from heftkit.planning._heuristics import (
     combine_heuristics,
     mass_heuristic,
     shape_heuristic,

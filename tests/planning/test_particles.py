@@ -8,8 +8,8 @@ from planning_helpers import SphereSurface
 from scipy import stats
 
 from heftkit.errors import InsufficientDataError, InvalidValueError
-from heftkit.planning.particles import Workspace, sample_particles
-from heftkit.planning.refinement import elite_indices, propose_moves
+from heftkit.planning._particles import Workspace, sample_particles
+from heftkit.planning._refinement import elite_indices, propose_moves
 
 
 def test_uniform_in_box() -> None:

@@ -10,20 +10,21 @@ from planning_helpers import SphereSurface, make_estimate
 
 from heftkit.errors import InsufficientDataError, InvalidValueError
 from heftkit.planning import (
+    ForceConfig,
     PlannerConfig,
     RefinementConfig,
     SupportPlanner,
     UncertaintyConfig,
     Workspace,
-    choose_support_forces,
-    payload_hypotheses,
 )
-from heftkit.planning.statics import (
+from heftkit.planning._statics import (
     gravity_wrench,
     remainder_wrench_ee1,
     support_wrench,
     wrench_norms,
 )
+from heftkit.planning._support import choose_support_forces
+from heftkit.planning._uncertainty import payload_hypotheses
 
 G = np.array([0.0, 0.0, -9.81])
 CENTER = np.array([0.0, 0.0, 0.3])  # a 0.25 m ball held at its top-left; COM at its centre
@@ -123,9 +124,9 @@ def test_uncertain_com_asks_for_a_com_probe(surface: SphereSurface) -> None:
 def test_force_models_differ_as_documented(surface: SphereSurface) -> None:
     est = make_estimate(mass_kg=10.0, com_m=CENTER)
     ws = Workspace(CENTER - 0.4, CENTER + 0.4)
-    half = _planner(force_model="half_weight").plan(est, surface, G, ws)
+    half = _planner(force=ForceConfig(model="half_weight")).plan(est, surface, G, ws)
     np.testing.assert_allclose(half.support_force_n, [0.0, 0.0, 0.5 * 10.0 * 9.81], atol=1e-9)
-    free = _planner(force_model="internal_free").plan(est, surface, G, ws)
+    free = _planner(force=ForceConfig(model="internal_free")).plan(est, surface, G, ws)
     # The push is along the inward normal in every model but the paper's.
     assert np.dot(free.support_force_n, -free.support_normal) == pytest.approx(
         np.linalg.norm(free.support_force_n), rel=1e-9
@@ -191,7 +192,7 @@ def test_real_gpis_on_a_probed_box() -> None:
 
 
 def test_step_resamples_the_fixed_set(surface: SphereSurface) -> None:
-    from heftkit.planning.surface import evaluate_surface
+    from heftkit.planning._surface import evaluate_surface
 
     est = make_estimate(mass_kg=10.0, com_m=CENTER)
     rng = np.random.default_rng(5)

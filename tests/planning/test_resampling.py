@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from heftkit.errors import InvalidValueError
-from heftkit.planning.resampling import low_variance_resample
+from heftkit.planning._resampling import low_variance_resample
 
 
 @settings(max_examples=80, deadline=None)

@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from heftkit.errors import InvalidValueError, ShapeError
-from heftkit.planning.statics import (
+from heftkit.planning._statics import (
     ee2_rotations,
     gravity_wrench,
     remainder_in_ee2,

@@ -8,18 +8,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from heftkit.errors import ConfigError, InvalidValueError
-from heftkit.planning.statics import (
+from heftkit.planning import ForceConfig
+from heftkit.planning._statics import (
     gravity_wrench,
     remainder_wrench_ee1,
     support_wrench,
     wrench_norms,
 )
-from heftkit.planning.support import (
+from heftkit.planning._support import (
     NormalForceProblem,
     best_probed_contact,
     choose_support_forces,
 )
-from heftkit.planning.uncertainty import PayloadHypotheses
+from heftkit.planning._uncertainty import PayloadHypotheses
 
 G = np.array([0.0, 0.0, -9.81])
 
@@ -44,7 +45,7 @@ def test_minimax_matches_brute_force(seed: int, mass: float) -> None:
     x = rng.uniform(-0.8, 0.8, (5, 3))
     n = rng.normal(size=(5, 3))
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    out = choose_support_forces(x, n, _mean_only(mass, com), G, force_model="minimax")
+    out = choose_support_forces(x, n, _mean_only(mass, com), G, ForceConfig(model="minimax"))
     assert np.all(out.magnitudes_n >= 0)
     for p in range(5):
         grid = np.linspace(0.0, 2.5 * mass * 9.81, 4001)
@@ -93,8 +94,7 @@ def test_internal_free_is_the_weighted_pseudo_inverse() -> None:
             n[None],
             _mean_only(mass, com),
             G,
-            force_model="internal_free",
-            torque_length_m=L,
+            ForceConfig(model="internal_free", torque_length_m=L),
         )
         # Grasp matrix G = [I6, (n, x × n)] in scaled coordinates (f, τ/L): the minimum-norm
         # solution G⁺ (−w_g) of y + s M w_n = −M w_g with y = M w_r¹.
@@ -113,7 +113,11 @@ def test_internal_free_is_the_weighted_pseudo_inverse() -> None:
 def test_half_weight_pushes_against_gravity() -> None:
     mass, com = 6.0, np.array([0.1, 0.0, 0.2])
     out = choose_support_forces(
-        [[0.3, 0.0, 0.0]], [[1.0, 0.0, 0.0]], _mean_only(mass, com), G, force_model="half_weight"
+        [[0.3, 0.0, 0.0]],
+        [[1.0, 0.0, 0.0]],
+        _mean_only(mass, com),
+        G,
+        ForceConfig(model="half_weight"),
     )
     np.testing.assert_allclose(out.forces_n[0], -0.5 * mass * G)
     assert out.norm_ee2[0] == pytest.approx(0.5 * mass * 9.81)
@@ -146,8 +150,8 @@ def test_best_probed_contact_is_the_argmin() -> None:
 
 def test_bad_arguments() -> None:
     hyp = _mean_only(1.0, np.zeros(3))
-    with pytest.raises(ConfigError):
-        choose_support_forces([[0, 0, 1.0]], [[0, 0, 1.0]], hyp, G, force_model="magic")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="minimax"):
+        ForceConfig(model="magic")  # type: ignore[arg-type]
     with pytest.raises(InvalidValueError):
         choose_support_forces([[0, 0, 1.0]], [[0, 0, 1.0]], hyp, [0.0, 0.0, 0.0])
 
@@ -162,8 +166,8 @@ def test_expectation_refinement_beats_the_mean_force() -> None:
         np.array([[0.0, 0.0, 0.25], [0.05, 0.0, 0.3], [0.0, -0.05, 0.35]]),
         np.array([0.25, 0.5, 0.25]),
     )
-    mean_force = choose_support_forces(x, n, hyp, G, refine_iterations=0)
-    refined = choose_support_forces(x, n, hyp, G, refine_iterations=8)
+    mean_force = choose_support_forces(x, n, hyp, G, ForceConfig(refine_iterations=0))
+    refined = choose_support_forces(x, n, hyp, G, ForceConfig(refine_iterations=8))
     lm = np.maximum(mean_force.norm_ee1, mean_force.norm_ee2)
     lr = np.maximum(refined.norm_ee1, refined.norm_ee2)
     assert np.all(lr <= lm + 1e-6 * lm)

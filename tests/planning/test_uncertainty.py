@@ -7,8 +7,8 @@ import pytest
 from planning_helpers import make_estimate
 
 from heftkit.errors import ConfigError, InvalidValueError
-from heftkit.planning.config import UncertaintyConfig
-from heftkit.planning.uncertainty import PayloadHypotheses, payload_hypotheses
+from heftkit.planning._config import UncertaintyConfig
+from heftkit.planning._uncertainty import PayloadHypotheses, payload_hypotheses
 
 
 def _moments(h: PayloadHypotheses) -> tuple[np.ndarray, np.ndarray]:

@@ -1,7 +1,7 @@
 """Plan, touch to confirm, re-plan: the support loop before EE2 commits (paper Fig. 8).
 
-:meth:`SupportPlanner.plan <heftkit.planning.planner.SupportPlanner.plan>` names a
-:class:`~heftkit.planning.confirmation.ConfirmingTouch` when a support off the probed contacts
+:meth:`SupportPlanner.plan <heftkit.planning.SupportPlanner.plan>` names a
+:class:`~heftkit.planning.ConfirmingTouch` when a support off the probed contacts
 is predicted to beat them. This loop makes that touch along the planned push (a guarded move
 from ``approach_m`` outside the target, searching ``2 · approach_m``), adds what it learnt
 to the surface model — the contact and its normal, and the free path before it (or the
@@ -20,10 +20,7 @@ from heftkit._validation import as_array
 from heftkit.behaviour.touch import Touch, Toucher
 from heftkit.errors import KernelRangeError
 from heftkit.estimation.result import PayloadEstimate
-from heftkit.planning.confirmation import ConfirmingTouch
-from heftkit.planning.particles import Workspace
-from heftkit.planning.planner import SupportPlanner
-from heftkit.planning.result import SupportPlan
+from heftkit.planning import ConfirmingTouch, SupportPlan, SupportPlanner, Workspace
 from heftkit.surface import UpdatableSurface
 
 __all__ = ["ConfirmedPlan", "TouchRecord", "plan_with_confirmation"]

@@ -56,14 +56,17 @@ def register(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``plan``."""
     # Heavy imports here, so that building the CLI parser stays cheap.
+    from heftkit.errors import HeftkitError
     from heftkit.io.contacts import read_contacts
     from heftkit.io.estimate import read_estimate_json
     from heftkit.planning import SupportPlanner, Workspace
+    from heftkit.planning._statics import check_gravity
     from heftkit.shape import GPIS, GPISConfig
 
-    gravity = np.array(parse_floats(args.gravity, 3, "--gravity"))
-    if not np.all(np.isfinite(gravity)) or not np.linalg.norm(gravity) > 0:
-        fail(f"--gravity must be a finite, non-zero vector, got {args.gravity!r}")
+    try:
+        gravity, _ = check_gravity(parse_floats(args.gravity, 3, "--gravity"))
+    except HeftkitError as exc:
+        fail(f"--gravity: {exc} (got {args.gravity!r})")
     bounds = None
     if args.workspace is not None:
         bounds = parse_floats(args.workspace, 6, "--workspace")

@@ -37,10 +37,10 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from heftkit._validation import as_array
-from heftkit.planning.config import ConfirmationConfig, PlannerConfig
-from heftkit.planning.result import ParticleEvaluation
-from heftkit.planning.support import choose_support_forces
-from heftkit.planning.uncertainty import PayloadHypotheses
+from heftkit.planning._config import ConfirmationConfig, ForceConfig
+from heftkit.planning._pool import ParticleEvaluation, ParticleOrigin
+from heftkit.planning._support import choose_support_forces
+from heftkit.planning._uncertainty import PayloadHypotheses
 
 __all__ = ["CandidateSource", "ConfirmingTouch", "curvature_candidates", "propose_confirming_touch"]
 
@@ -129,12 +129,12 @@ def curvature_candidates(
 
 def propose_confirming_touch(
     pool: ParticleEvaluation,
-    n_seeds: int,
-    seed_normals: ArrayLike,
     hypotheses: PayloadHypotheses,
     gravity_mps2: ArrayLike,
-    planner_config: PlannerConfig,
     initial_norm: float,
+    *,
+    config: ConfirmationConfig,
+    force_config: ForceConfig,
     excluded_m: ArrayLike | None = None,
 ) -> ConfirmingTouch | None:
     """The most promising support off the probed contacts, or None when none beats them.
@@ -142,36 +142,39 @@ def propose_confirming_touch(
     Parameters
     ----------
     pool
-        The planner's evaluated particles; the first ``n_seeds`` are the probed contacts.
-    n_seeds
-        Number of probed contacts at the start of ``pool`` (> 0).
-    seed_normals : array_like, shape (n_seeds, 3)
-        Their measured outward unit normals.
+        The planner's evaluated particles; those of origin
+        :attr:`~heftkit.planning._pool.ParticleOrigin.PROBED_CONTACT` are the probed contacts
+        (their ``surface.grad`` rows are the measured outward unit normals). Without any,
+        there is nothing to confirm against: None.
     hypotheses
         COM/weight hypotheses of the plan.
     gravity_mps2 : array_like, shape (3,)
         Gravity in EE1, m/s².
-    planner_config
-        Force model and the :class:`~heftkit.planning.config.ConfirmationConfig`.
     initial_norm
         EE1's wrench norm holding alone (the margin's scale).
+    config
+        Candidates, margin and exclusion.
+    force_config
+        The planner's force model (the candidates are judged as the particles are).
     excluded_m : array_like, shape (e, 3), optional
         Targets of earlier confirming touches (not proposed again).
     """
-    cfg = planner_config.confirmation
-    if n_seeds <= 0 or len(pool) < n_seeds:
+    cfg = config
+    contact = pool.is_from(ParticleOrigin.PROBED_CONTACT)
+    if not np.any(contact):
         return None
     larger = np.maximum(pool.forces.norm_ee1, pool.forces.norm_ee2)
     larger = np.where(pool.valid, larger, np.inf)
-    best_contact = float(np.min(larger[:n_seeds]))
-    seeds = pool.points_m[:n_seeds]
+    best_contact = float(np.min(larger[contact]))
+    seeds = pool.points_m[contact]
+    seed_normals = pool.surface.grad[contact]
     dist, _ = cKDTree(seeds).query(pool.points_m)
     ok = (
         (np.asarray(dist) > cfg.min_seed_distance_m)
         & (np.abs(pool.surface.mean) <= cfg.max_surface_offset_m)
         & np.isfinite(larger)
+        & ~contact
     )
-    ok[:n_seeds] = False
     excluded = None if excluded_m is None else as_array(excluded_m, (None, 3), "excluded_m")
     excluded_tree = cKDTree(excluded) if excluded is not None and len(excluded) else None
 
@@ -190,16 +193,7 @@ def propose_confirming_touch(
         best = (float(cand_p[j]), pool.points_m[j], pool.inward_normals[j], f, "particle")
 
     pts, nrm_out = curvature_candidates(seeds, seed_normals, cfg)
-    forces = choose_support_forces(
-        pts,
-        -nrm_out,
-        hypotheses,
-        gravity_mps2,
-        force_model=planner_config.force_model,
-        golden_iterations=planner_config.golden_iterations,
-        torque_length_m=planner_config.torque_length_m,
-        refine_iterations=planner_config.expectation_refine_iterations,
-    )
+    forces = choose_support_forces(pts, -nrm_out, hypotheses, gravity_mps2, force_config)
     local = np.where(not_excluded(pts), np.maximum(forces.norm_ee1, forces.norm_ee2), np.inf)
     k = int(np.argmin(local))
     if np.isfinite(local[k]) and (best is None or local[k] < best[0]):

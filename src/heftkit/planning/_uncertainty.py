@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from heftkit._validation import as_array
 from heftkit.errors import InvalidValueError
 from heftkit.estimation.result import PayloadEstimate
-from heftkit.planning.config import UncertaintyConfig
+from heftkit.planning._config import UncertaintyConfig
 
 __all__ = ["PayloadHypotheses", "payload_hypotheses"]
 

@@ -6,7 +6,7 @@
 * Wrench equality (V-B): ``h_we = ½ e^{−C1 (1 − ‖w_r¹‖/‖w_r²‖)²} +
   ½ e^{−C2 (1 − ‖w‖/‖w‖_min)²}``; 1 where both hands carry equal norms and the norm is the
   smallest over the set. The second term's ``‖w‖`` is the paper's ``‖w_r²‖`` or the larger of
-  the two norms (:attr:`~heftkit.planning.config.HeuristicConfig.wrench_reference`).
+  the two norms (:attr:`~heftkit.planning.HeuristicConfig.wrench_reference`).
 * COM and weight (V-C): ``h_m = ½ e^{−C1 Tr Λ} + ½ e^{−C2 σ_w}``, the same for every
   particle; ``Λ`` the COM covariance (m²) and ``σ_w`` the weight's standard deviation (N).
 
@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array, check_positive
 from heftkit.errors import InvalidValueError, ShapeError
-from heftkit.planning.config import WRENCH_REFERENCES, HeuristicConfig, WrenchReference
+from heftkit.planning._config import WRENCH_REFERENCES, HeuristicConfig, WrenchReference
 
 __all__ = [
     "HeuristicValues",

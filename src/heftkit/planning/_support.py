@@ -1,6 +1,6 @@
 """The support force EE2 applies at each candidate point, and the wrench norms that follow.
 
-Three force models (see :attr:`heftkit.planning.config.PlannerConfig.force_model`):
+Three force models (:attr:`heftkit.planning.ForceConfig.model`):
 
 ``"minimax"``
     A frictionless contact transmits only a push along the inward normal ``u``:
@@ -21,6 +21,12 @@ Three force models (see :attr:`heftkit.planning.config.PlannerConfig.force_model
 
 Expectations over the COM/weight posterior use :class:`PayloadHypotheses`; with the single
 mean hypothesis they reduce to the paper's point-estimate statics.
+
+The statics are :mod:`heftkit.planning._statics`'s, not a second model:
+:class:`NormalForceProblem` takes EE1's remainder at no push (``−w_g¹``,
+:func:`~heftkit.planning._statics.gravity_wrench`) and the wrench of a unit push
+(:func:`~heftkit.planning._statics.support_wrench`) and expands the norm of
+``w_r¹(s) = −w_g¹ − s w_u`` into scalar coefficients along the push ray.
 """
 
 from __future__ import annotations
@@ -32,9 +38,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
-from heftkit.errors import ConfigError, InvalidValueError
-from heftkit.planning.config import FORCE_MODELS, ForceModel
-from heftkit.planning.uncertainty import PayloadHypotheses
+from heftkit.planning._config import ForceConfig
+from heftkit.planning._statics import check_gravity, gravity_wrench, support_wrench
+from heftkit.planning._uncertainty import PayloadHypotheses
 
 __all__ = ["NormalForceProblem", "SupportForces", "best_probed_contact", "choose_support_forces"]
 
@@ -49,7 +55,10 @@ class NormalForceProblem:
     """Scalar coefficients of ``‖w_r¹(s)‖`` for a push ``s u`` at each particle.
 
     For hypothesis ``k`` (mass ``m``, COM ``c``) and particle ``p`` (point ``x``, unit push
-    direction ``u``, lever ``d = x × u``): ``a = −m g``, ``b = −c × m g`` and
+    direction ``u``): EE1's remainder without support is ``(a, b) = −w_g¹ = (−m g, −c × m g)``
+    and a unit push has the wrench ``(u, d) = (u, x × u)``, so
+    ``w_r¹(s) = (a − s u, b − s d)`` and its norm ``‖f‖ + ‖τ‖`` (:func:`wrench_norms
+    <heftkit.planning._statics.wrench_norms>`) is
     ``‖w_r¹(s)‖ = √(A0 − 2 s A1 + s²) + √(B0 − 2 s B1 + s² D)``.
     """
 
@@ -77,10 +86,10 @@ class NormalForceProblem:
         """Coefficients for points (p, 3), unit directions (p, 3), gravity (3,) m/s² in EE1."""
         x = as_array(points_m, (None, 3), "points_m")
         u = as_array(directions, (len(x), 3), "directions")
-        g = as_array(gravity_mps2, (3,), "gravity_mps2")
-        a = -hypotheses.masses_kg[:, None] * g[None, :]
-        b = np.cross(hypotheses.coms_m, a)
-        d = np.cross(x, u)
+        g, _ = check_gravity(gravity_mps2)
+        rest = -gravity_wrench(hypotheses.masses_kg, hypotheses.coms_m, g)
+        a, b = rest[:, :3], rest[:, 3:]
+        d = support_wrench(x, u)[:, 3:]
         return cls(
             A0=np.einsum("ki,ki->k", a, a),
             A1=u @ a.T,
@@ -234,12 +243,9 @@ def choose_support_forces(
     inward_normals: ArrayLike,
     hypotheses: PayloadHypotheses,
     gravity_mps2: ArrayLike,
+    config: ForceConfig | None = None,
     *,
-    force_model: ForceModel = "minimax",
-    golden_iterations: int = 30,
-    torque_length_m: float = 1.0,
     check_normals: ArrayLike | None = None,
-    refine_iterations: int = 8,
 ) -> SupportForces:
     """Choose EE2's force at each particle and evaluate both hands' expected wrench norms.
 
@@ -254,12 +260,8 @@ def choose_support_forces(
         Weighted (mass, COM) posterior hypotheses.
     gravity_mps2
         Gravity vector (3,) in EE1, m/s².
-    force_model
-        ``"minimax"``, ``"internal_free"`` or ``"half_weight"`` (module docstring).
-    golden_iterations
-        Golden-section iterations for ``"minimax"``.
-    torque_length_m
-        Length ``L`` of the ``"internal_free"`` metric, m.
+    config
+        Force model (module docstring) and its search; default :class:`ForceConfig`.
     check_normals
         Optional second plausible inward normal (p, 3) per particle (e.g. the measured normal
         of the nearest probed contact). The push stays along ``inward_normals``, but the EE1
@@ -267,20 +269,12 @@ def choose_support_forces(
         surface with either normal: a frictionless contact transmits only the true normal's
         share of the push, so a point whose estimated normal disagrees with the measured
         one is judged by the worse case.
-    refine_iterations
-        For ``"minimax"`` with several hypotheses: golden-section steps on the expectation
-        after the search on the posterior mean (:meth:`NormalForceProblem.minimax`); 0 keeps
-        the mean's optimal force (the norms reported are expectations either way).
     """
-    if force_model not in FORCE_MODELS:
-        raise ConfigError(f"force_model must be one of {FORCE_MODELS}, got {force_model!r}")
+    cfg = config or ForceConfig()
     x = as_array(points_m, (None, 3), "points_m")
     u = as_array(inward_normals, (len(x), 3), "inward_normals")
-    g = as_array(gravity_mps2, (3,), "gravity_mps2")
-    g_norm = float(np.linalg.norm(g))
-    if g_norm == 0.0:
-        raise InvalidValueError("gravity_mps2 must not be the zero vector")
-    if force_model == "half_weight":
+    g, g_norm = check_gravity(gravity_mps2)
+    if cfg.model == "half_weight":
         u = np.broadcast_to(-g / g_norm, x.shape).copy()
     problem = NormalForceProblem.build(x, u, hypotheses, g)
     alternative: NormalForceProblem | None = None
@@ -290,7 +284,7 @@ def choose_support_forces(
         v = as_array(check_normals, (len(x), 3), "check_normals")
         alternative = NormalForceProblem.build(x, v, hypotheses, g)
         share = np.maximum(np.einsum("pi,pi->p", u, v), 0.0)
-    if force_model == "minimax":
+    if cfg.model == "minimax":
         coarse = None
         if len(hypotheses) > 1:
             mean_hyp = PayloadHypotheses(
@@ -303,10 +297,14 @@ def choose_support_forces(
                 None if check_normals is None else NormalForceProblem.build(x, v, mean_hyp, g),
             )
         s = problem.minimax(
-            golden_iterations, alternative, share, coarse, refine_iterations=refine_iterations
+            cfg.golden_iterations,
+            alternative,
+            share,
+            coarse,
+            refine_iterations=cfg.refine_iterations,
         )
-    elif force_model == "internal_free":
-        s = problem.internal_free(torque_length_m)
+    elif cfg.model == "internal_free":
+        s = problem.internal_free(cfg.torque_length_m)
     else:
         mean_mass = float(hypotheses.weights @ hypotheses.masses_kg)
         s = np.full(len(x), 0.5 * mean_mass * g_norm)
@@ -323,8 +321,7 @@ def best_probed_contact(
     outward_normals: ArrayLike,
     hypotheses: PayloadHypotheses,
     gravity_mps2: ArrayLike,
-    *,
-    golden_iterations: int = 30,
+    config: ForceConfig | None = None,
 ) -> tuple[int, SupportForces]:
     """The simple baseline: the already-probed contact with the smallest larger norm.
 
@@ -334,8 +331,8 @@ def best_probed_contact(
         Probed contact points (n, 3) in EE1, m.
     outward_normals
         Their measured outward unit normals (n, 3).
-    hypotheses, gravity_mps2
-        As for :func:`choose_support_forces` (``"minimax"`` force at each contact).
+    hypotheses, gravity_mps2, config
+        As for :func:`choose_support_forces` (default: the ``"minimax"`` force).
 
     Returns
     -------
@@ -344,7 +341,5 @@ def best_probed_contact(
     """
     n_out = as_array(outward_normals, (None, 3), "outward_normals")
     unit = n_out / np.linalg.norm(n_out, axis=1, keepdims=True)
-    forces = choose_support_forces(
-        contacts_m, -unit, hypotheses, gravity_mps2, golden_iterations=golden_iterations
-    )
+    forces = choose_support_forces(contacts_m, -unit, hypotheses, gravity_mps2, config)
     return int(np.argmin(np.maximum(forces.norm_ee1, forces.norm_ee2))), forces

@@ -24,11 +24,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
 from heftkit.errors import InsufficientDataError, InvalidValueError
-from heftkit.planning.config import DecisionConfig
+from heftkit.planning._config import DecisionConfig
 
 __all__ = [
     "Action",
-    "Decision",
     "NextProbe",
     "decide",
     "next_com_probe",
@@ -60,20 +59,6 @@ class NextProbe:
             "point_m": self.point_m.tolist(),
             "direction": self.direction.tolist(),
         }
-
-
-@dataclass(frozen=True)
-class Decision:
-    """Outcome of the Fig. 8 rule."""
-
-    action: Action
-    """``"grasp"``, ``"probe_com"`` or ``"probe_shape"``."""
-    confidence: float
-    """Best combined heuristic, [0, 1]."""
-    com_fraction: float
-    """Weighted fraction of the set with ``α < 0`` (COM/weight the weaker knowledge)."""
-    next_probe: NextProbe | None
-    """The next probe when not grasping, else None."""
 
 
 def probe_fraction(h_shape: ArrayLike, h_m: float, weights: ArrayLike | None = None) -> float:

@@ -1,66 +1,19 @@
-"""What the planner returns: evaluated particle sets and the plan (PLAN.json)."""
+"""What the planner returns: the plan (PLAN.json)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.planning.decision import Action, NextProbe
-from heftkit.planning.support import SupportForces
-from heftkit.surface import SurfaceSample
+from heftkit.planning._confirmation import ConfirmingTouch
+from heftkit.planning._decision import Action, NextProbe
 
-if TYPE_CHECKING:
-    from heftkit.planning.confirmation import ConfirmingTouch
-
-__all__ = ["ParticleEvaluation", "SupportPlan"]
+__all__ = ["SupportPlan"]
 
 Array = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class ParticleEvaluation:
-    """Everything known about a set of p evaluated particles (EE1 frame)."""
-
-    points_m: Array
-    """Particles (p, 3), m."""
-    surface: SurfaceSample
-    """GPIS mean (p,), variance (p,) and gradient (p, 3)."""
-    inward_normals: Array
-    """Unit inward normals (p, 3)."""
-    valid: NDArray[np.bool_]
-    """Mask (p,): the gradient gives a usable normal."""
-    forces: SupportForces
-    """Chosen support forces and expected wrench norms."""
-
-    def __len__(self) -> int:
-        return len(self.points_m)
-
-    @staticmethod
-    def concat(parts: list[ParticleEvaluation]) -> ParticleEvaluation:
-        """Stack evaluations of disjoint particle sets."""
-
-        def cat(get: Any) -> Array:
-            return np.concatenate([get(p) for p in parts])
-
-        return ParticleEvaluation(
-            points_m=cat(lambda p: p.points_m),
-            surface=SurfaceSample(
-                mean=cat(lambda p: p.surface.mean),
-                var=cat(lambda p: p.surface.var),
-                grad=cat(lambda p: p.surface.grad),
-            ),
-            inward_normals=cat(lambda p: p.inward_normals),
-            valid=np.concatenate([p.valid for p in parts]),
-            forces=SupportForces(
-                magnitudes_n=cat(lambda p: p.forces.magnitudes_n),
-                forces_n=cat(lambda p: p.forces.forces_n),
-                norm_ee1=cat(lambda p: p.forces.norm_ee1),
-                norm_ee2=cat(lambda p: p.forces.norm_ee2),
-            ),
-        )
 
 
 @dataclass(frozen=True)

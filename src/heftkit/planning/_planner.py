@@ -6,10 +6,10 @@ One call to :meth:`SupportPlanner.plan` runs paper Sec. V end to end:
    (e.g. the probed contacts, known surface points);
 2. at each particle the GPIS mean, variance and gradient; the inward normal ``−∇μ/‖∇μ‖``;
    the support force and both hands' expected wrench norms
-   (:func:`~heftkit.planning.support.choose_support_forces`, posterior propagated by
-   :func:`~heftkit.planning.uncertainty.payload_hypotheses`);
+   (:func:`~heftkit.planning._support.choose_support_forces`, posterior propagated by
+   :func:`~heftkit.planning._uncertainty.payload_hypotheses`);
 3. the three heuristics and their combination, low-variance resampling;
-4. optionally cross-entropy refinement (:mod:`heftkit.planning.refinement`), with the same
+4. optionally cross-entropy refinement (:mod:`heftkit.planning._refinement`), with the same
    total number of surface evaluations as the fixed set;
 5. the best particle by combined heuristic; the Fig. 8 decision over the elite set.
 """
@@ -23,23 +23,24 @@ from scipy.spatial import cKDTree
 from heftkit._validation import as_array, as_unit_vectors
 from heftkit.errors import InsufficientDataError, InvalidValueError
 from heftkit.estimation.result import PayloadEstimate
-from heftkit.planning.config import PlannerConfig
-from heftkit.planning.confirmation import ConfirmingTouch, propose_confirming_touch
-from heftkit.planning.decision import (
+from heftkit.planning._config import PlannerConfig
+from heftkit.planning._confirmation import ConfirmingTouch, propose_confirming_touch
+from heftkit.planning._decision import (
     NextProbe,
     decide,
     next_com_probe,
     next_shape_probe,
 )
-from heftkit.planning.heuristics import HeuristicValues, combine_heuristics
-from heftkit.planning.particles import Workspace, sample_particles
-from heftkit.planning.refinement import elite_indices, propose_moves
-from heftkit.planning.resampling import low_variance_resample
-from heftkit.planning.result import ParticleEvaluation, SupportPlan
-from heftkit.planning.statics import gravity_wrench, wrench_norms
-from heftkit.planning.support import choose_support_forces
-from heftkit.planning.surface import evaluate_surface, inward_normals
-from heftkit.planning.uncertainty import PayloadHypotheses, payload_hypotheses
+from heftkit.planning._heuristics import HeuristicValues, combine_heuristics
+from heftkit.planning._particles import Workspace, sample_particles
+from heftkit.planning._pool import ParticleEvaluation, ParticleOrigin
+from heftkit.planning._refinement import elite_indices, propose_moves
+from heftkit.planning._resampling import low_variance_resample
+from heftkit.planning._result import SupportPlan
+from heftkit.planning._statics import check_gravity, gravity_wrench, wrench_norms
+from heftkit.planning._support import choose_support_forces
+from heftkit.planning._surface import evaluate_surface, inward_normals
+from heftkit.planning._uncertainty import PayloadHypotheses, payload_hypotheses
 from heftkit.surface import SurfaceModel, SurfaceSample
 
 __all__ = ["SupportPlanner"]
@@ -67,12 +68,14 @@ class SupportPlanner:
         hypotheses: PayloadHypotheses,
         gravity_mps2: Array,
         measured: tuple[cKDTree, Array] | None = None,
+        origin: ParticleOrigin = ParticleOrigin.SAMPLED,
     ) -> ParticleEvaluation:
         """Normals, support forces and expected norms at particles with known surface values.
 
         ``measured`` is a KD-tree of seed points with their measured inward normals (k, 3):
         particles within ``normal_check_radius_m`` of a seed are also judged against the
-        nearest seed's normal (:func:`~heftkit.planning.support.choose_support_forces`).
+        nearest seed's normal (:func:`~heftkit.planning._support.choose_support_forces`).
+        ``origin`` is recorded for every particle of the set.
         """
         cfg = self.config
         n_in, valid = inward_normals(surface.grad, cfg.min_normal_gradient)
@@ -87,17 +90,10 @@ class SupportPlanner:
             if cfg.push_along_measured:
                 n_in, check = check, n_in
         forces = choose_support_forces(
-            points_m,
-            n_in,
-            hypotheses,
-            gravity_mps2,
-            force_model=cfg.force_model,
-            golden_iterations=cfg.golden_iterations,
-            torque_length_m=cfg.torque_length_m,
-            check_normals=check,
-            refine_iterations=cfg.expectation_refine_iterations,
+            points_m, n_in, hypotheses, gravity_mps2, cfg.force, check_normals=check
         )
-        return ParticleEvaluation(points_m, surface, n_in, valid, forces)
+        tags = np.full(len(points_m), origin, dtype=np.int8)
+        return ParticleEvaluation(points_m, surface, n_in, valid, forces, tags)
 
     def score(
         self, evaluation: ParticleEvaluation, estimate: PayloadEstimate, gravity_norm_mps2: float
@@ -166,16 +162,13 @@ class SupportPlanner:
             its measured normal instead of the GPIS gradient there: the gradient is a smoothed
             normal that tilts near edges and thin parts, and a frictionless contact transmits
             only the true normal's share of the push. With seed normals the plan also names
-            a :class:`~heftkit.planning.confirmation.ConfirmingTouch` when a support off the
+            a :class:`~heftkit.planning.ConfirmingTouch` when a support off the
             seeds is predicted to beat them (``confirm_touch``).
         excluded_m
             Targets (e, 3) of earlier confirming touches, not proposed again.
         """
         cfg = self.config
-        g = as_array(gravity_mps2, (3,), "gravity_mps2")
-        g_norm = float(np.linalg.norm(g))
-        if not g_norm > 0:
-            raise InvalidValueError("gravity_mps2 must not be the zero vector")
+        g, g_norm = check_gravity(gravity_mps2)
         if estimate.mass_kg <= 0:
             raise InvalidValueError(f"estimated mass must be > 0, got {estimate.mass_kg!r} kg")
         rng = np.random.default_rng(cfg.seed)
@@ -212,22 +205,45 @@ class SupportPlanner:
             new = self._admissible(workspace.clip(new), workspace, surface_model)
             if len(new):
                 surf = evaluate_surface(surface_model, new)
-                parts.append(self.evaluate(new, surf, hyp, g, measured))
+                parts.append(self.evaluate(new, surf, hyp, g, measured, ParticleOrigin.REFINED))
                 pool = ParticleEvaluation.concat(parts)
         h = self.score(pool, estimate, g_norm)
-        best = int(np.argmax(h.combined))
-        if measured is not None and best >= len(parts[0]) and cfg.seed_snap_m > 0:
-            dist, nearest = measured[0].query(pool.points_m[best])
-            if float(dist) <= cfg.seed_snap_m and pool.valid[int(nearest)]:
-                best = int(nearest)  # the seeds lead the pool, in the tree's order
+        best = self._snap_to_contact(pool, int(np.argmax(h.combined)), measured)
         self.pool_, self.heuristics_, self.best_index_ = pool, h, best
         initial = float(wrench_norms(gravity_wrench(estimate.mass_kg, estimate.com_m, g)))
-        confirm = None
-        if measured is not None:
-            confirm = propose_confirming_touch(
-                pool, len(parts[0]), -measured[1], hyp, g, cfg, initial, excluded_m
-            )
-        return self._answer(estimate, pool, h, best, fraction, rng, initial, confirm)
+        confirm = propose_confirming_touch(
+            pool,
+            hyp,
+            g,
+            initial,
+            config=cfg.confirmation,
+            force_config=cfg.force,
+            excluded_m=excluded_m,
+        )
+        return self._answer(
+            estimate=estimate,
+            pool=pool,
+            heuristics=h,
+            best=best,
+            domain_fraction=fraction,
+            rng=rng,
+            initial_norm=initial,
+            confirm=confirm,
+        )
+
+    def _snap_to_contact(
+        self, pool: ParticleEvaluation, best: int, measured: tuple[cKDTree, Array] | None
+    ) -> int:
+        """``best``, or the probed contact within ``seed_snap_m`` of it (its point and normal
+        are measured, the particle's interpolated)."""
+        contact = pool.is_from(ParticleOrigin.PROBED_CONTACT)
+        if measured is None or contact[best] or not self.config.seed_snap_m > 0:
+            return best
+        dist, nearest = measured[0].query(pool.points_m[best])
+        row = int(np.flatnonzero(contact)[int(nearest)])  # the tree holds the contacts in order
+        if float(dist) <= self.config.seed_snap_m and pool.valid[row]:
+            return row
+        return best
 
     def _seed_part(
         self,
@@ -250,10 +266,11 @@ class SupportPlanner:
             return [], None
         surface = evaluate_surface(model, seeds)
         if normals is None:
-            return [self.evaluate(seeds, surface, hyp, g)], None
+            return [self.evaluate(seeds, surface, hyp, g, origin=ParticleOrigin.SEED)], None
         # The measured normal as the gradient of a distance-like φ (unit length).
         surface = SurfaceSample(surface.mean, surface.var, normals[keep])
-        return [self.evaluate(seeds, surface, hyp, g)], (cKDTree(seeds), -normals[keep])
+        part = self.evaluate(seeds, surface, hyp, g, origin=ParticleOrigin.PROBED_CONTACT)
+        return [part], (cKDTree(seeds), -normals[keep])
 
     @staticmethod
     def _admissible(points: Array, workspace: Workspace, model: SurfaceModel) -> Array:
@@ -264,16 +281,19 @@ class SupportPlanner:
 
     def _answer(
         self,
+        *,
         estimate: PayloadEstimate,
         pool: ParticleEvaluation,
-        h: HeuristicValues,
+        heuristics: HeuristicValues,
         best: int,
-        fraction: float,
+        domain_fraction: float,
         rng: np.random.Generator,
         initial_norm: float,
         confirm: ConfirmingTouch | None,
     ) -> SupportPlan:
+        """The plan of the chosen particle ``best`` and the Fig. 8 decision over the elites."""
         cfg = self.config
+        h = heuristics
         confidence = float(np.clip(h.combined[best], 0.0, 1.0))
         elite = elite_indices(h.combined, cfg.refinement.elite_fraction, pool.valid)
         counts = np.bincount(
@@ -312,7 +332,7 @@ class SupportPlanner:
             gpis_mean=float(pool.surface.mean[best]),
             gpis_std=float(np.sqrt(pool.surface.var[best])),
             n_evaluated=len(pool),
-            domain_fraction=fraction,
-            force_model=cfg.force_model,
+            domain_fraction=domain_fraction,
+            force_model=cfg.force.model,
             confirm_touch=confirm,
         )

@@ -6,7 +6,7 @@ Every constant the planning algorithms use lives here; the algorithms hold no ma
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, get_args
 
 from heftkit._validation import check_positive
 from heftkit.errors import ConfigError
@@ -18,6 +18,7 @@ __all__ = [
     "WRENCH_REFERENCES",
     "ConfirmationConfig",
     "DecisionConfig",
+    "ForceConfig",
     "ForceModel",
     "HeuristicConfig",
     "PlannerConfig",
@@ -29,20 +30,20 @@ __all__ = [
 ]
 
 ForceModel = Literal["minimax", "internal_free", "half_weight"]
-#: Valid values of :attr:`PlannerConfig.force_model`.
-FORCE_MODELS: tuple[str, ...] = ("minimax", "internal_free", "half_weight")
+#: Valid values of :attr:`ForceConfig.model`.
+FORCE_MODELS: tuple[str, ...] = get_args(ForceModel)
 
 WrenchReference = Literal["max", "ee2"]
 #: Valid values of :attr:`HeuristicConfig.wrench_reference`.
-WRENCH_REFERENCES: tuple[str, ...] = ("max", "ee2")
+WRENCH_REFERENCES: tuple[str, ...] = get_args(WrenchReference)
 
 UncertaintyMode = Literal["unscented", "samples", "none"]
 #: Valid values of :attr:`UncertaintyConfig.mode`.
-UNCERTAINTY_MODES: tuple[str, ...] = ("unscented", "samples", "none")
+UNCERTAINTY_MODES: tuple[str, ...] = get_args(UncertaintyMode)
 
 RefinementMode = Literal["none", "cross_entropy"]
 #: Valid values of :attr:`RefinementConfig.mode`.
-REFINEMENTS: tuple[str, ...] = ("none", "cross_entropy")
+REFINEMENTS: tuple[str, ...] = get_args(RefinementMode)
 
 
 def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
@@ -93,7 +94,7 @@ class HeuristicConfig:
     wrench_reference: WrenchReference = "max"
     """Which norm the minimisation term of ``h_we`` compares with its set minimum: ``"ee2"`` is
     the paper's ``‖w_r²‖``; ``"max"`` (default) the larger of the two hands' norms. With the
-    frictionless-contact EE2 wrench (see :mod:`heftkit.planning.statics`) ``‖w_r²‖`` is the
+    frictionless-contact EE2 wrench (see :mod:`heftkit.planning._statics`) ``‖w_r²‖`` is the
     pushing force itself, whose minimum (0, not helping at all) is no goal."""
     mass_c1: float = 100.0
     """C1 of ``h_m`` on the trace of the COM covariance ``Tr Λ``, 1/m². Default 100: a 3 cm
@@ -181,7 +182,7 @@ class ConfirmationConfig:
 
     The GPIS variance cannot tell a face that ends a centimetre past a touch from one that
     continues (measured, docs/benchmarks-planning.md), so a support off the touches is only
-    trusted once a touch has confirmed it (:mod:`heftkit.planning.confirmation`).
+    trusted once a touch has confirmed it (:mod:`heftkit.planning._confirmation`).
     """
 
     margin: float = 0.01
@@ -234,25 +235,42 @@ class ConfirmationConfig:
 
 
 @dataclass(frozen=True)
-class PlannerConfig:
-    """Everything the :class:`~heftkit.planning.planner.SupportPlanner` needs."""
+class ForceConfig:
+    """How EE2's support force is chosen at a candidate point (:mod:`heftkit.planning._support`).
 
-    n_particles: int = 10000
-    """Particle budget: GPIS evaluations of one plan (the fixed set's size). Default 10 000."""
-    force_model: ForceModel = "minimax"
+    The one home of the force-model settings: the planner's particles and the confirming
+    touch's candidates are both evaluated with it.
+    """
+
+    model: ForceModel = "minimax"
     """Support force: ``"minimax"`` (default) along the estimated inward normal with the
     magnitude minimising the larger expected wrench norm; ``"internal_free"`` the minimum-norm
     (no internal force) split via the grasp-matrix pseudo-inverse; ``"half_weight"`` the paper's
     half of the weight, pushing against gravity."""
     torque_length_m: float = 1.0
-    """Length turning torque into force in the ``"internal_free"`` metric ‖f‖² + ‖τ‖²/L², m."""
+    """Length turning torque into force in the ``"internal_free"`` metric ‖f‖² + ‖τ‖²/L², m.
+    Default 1."""
     golden_iterations: int = 30
     """Golden-section iterations of the ``"minimax"`` force search; the bracket (at most the
     initial EE1 norm) shrinks 0.618× each, so 30 leave ~5e-7 of it. Default 30."""
-    expectation_refine_iterations: int = 8
+    refine_iterations: int = 8
     """Golden-section steps of the ``"minimax"`` force on the full posterior expectation after
     the search on the posterior mean, in a ±3 % window; 0 keeps the mean's optimal force
     (faster; the reported norms are expectations either way). Default 8."""
+
+    def __post_init__(self) -> None:
+        _choice(self, "model", FORCE_MODELS)
+        _positive(self, "torque_length_m")
+        _int_at_least(self, "golden_iterations", 1)
+        _int_at_least(self, "refine_iterations", 0)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Everything the :class:`~heftkit.planning.SupportPlanner` needs."""
+
+    n_particles: int = 10000
+    """Particle budget: GPIS evaluations of one plan (the fixed set's size). Default 10 000."""
     normal_check_radius_m: float = 0.05
     """A particle within this distance of a seed with a measured normal (a probed contact) is
     also judged as if the true normal were that measured one (the worse outcome counts), m."""
@@ -267,6 +285,8 @@ class PlannerConfig:
     """Particles whose ‖∇μ‖ is below this have no usable normal and are scored zero."""
     seed: int = 0
     """Seed of the planner's random generator (particles, resampling, moves)."""
+    force: ForceConfig = field(default_factory=ForceConfig)
+    """Support force model and its search."""
     heuristics: HeuristicConfig = field(default_factory=HeuristicConfig)
     """Heuristic constants."""
     uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
@@ -280,13 +300,11 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         _int_at_least(self, "n_particles", 2)
-        _choice(self, "force_model", FORCE_MODELS)
-        _positive(self, "torque_length_m", "min_normal_gradient", "normal_check_radius_m")
+        _positive(self, "min_normal_gradient", "normal_check_radius_m")
         _positive(self, "seed_snap_m", allow_zero=True)
-        _int_at_least(self, "golden_iterations", 1)
-        _int_at_least(self, "expectation_refine_iterations", 0)
         _int_at_least(self, "seed", 0)
         for name, cls in (
+            ("force", ForceConfig),
             ("heuristics", HeuristicConfig),
             ("uncertainty", UncertaintyConfig),
             ("refinement", RefinementConfig),

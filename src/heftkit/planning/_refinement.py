@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
 from heftkit.errors import InsufficientDataError
-from heftkit.planning.resampling import low_variance_resample
+from heftkit.planning._resampling import low_variance_resample
 
 __all__ = ["elite_indices", "propose_moves"]
 

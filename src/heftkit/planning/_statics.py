@@ -37,6 +37,7 @@ from heftkit._validation import as_array
 from heftkit.errors import InvalidValueError, ShapeError
 
 __all__ = [
+    "check_gravity",
     "ee2_rotations",
     "gravity_wrench",
     "remainder_in_ee2",
@@ -54,6 +55,25 @@ def _points(value: ArrayLike, name: str) -> Array:
     if arr.ndim == 1:
         arr = arr[None, :]
     return as_array(arr, (None, 3), name)
+
+
+def check_gravity(gravity_mps2: ArrayLike) -> tuple[Array, float]:
+    """The gravity vector (3,) in EE1, m/s², checked, and its magnitude ``‖g‖``.
+
+    The one check every planning entry point runs on a gravity vector.
+
+    Raises
+    ------
+    ShapeError
+        If it is not a 3-vector.
+    InvalidValueError
+        If it is non-finite or the zero vector.
+    """
+    g = as_array(gravity_mps2, (3,), "gravity_mps2")
+    g_norm = float(np.linalg.norm(g))
+    if not g_norm > 0:
+        raise InvalidValueError(f"gravity_mps2 must not be the zero vector, got {g.tolist()}")
+    return g, g_norm
 
 
 def gravity_wrench(mass_kg: ArrayLike, com_m: ArrayLike, gravity_mps2: ArrayLike) -> Array:
