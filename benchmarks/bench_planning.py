@@ -73,7 +73,7 @@ from heftkit.planning import (
     UncertaintyConfig,
     Workspace,
 )
-from heftkit.planning._config import RefinementMode
+from heftkit.planning._config import WRENCH_NORMS, RefinementMode
 from heftkit.planning._particles import sample_particles
 from heftkit.planning._statics import gravity_wrench, remainder_wrench_ee1, support_wrench
 from heftkit.planning._statics import wrench_norms as norms6
@@ -122,11 +122,11 @@ def ee1_pose(obj: SimObject, rng: np.random.Generator) -> tuple[Transform, np.nd
 
 
 def true_statics(
-    mass: float, com: np.ndarray, g: np.ndarray, x: np.ndarray, f: np.ndarray
+    mass: float, com: np.ndarray, g: np.ndarray, x: np.ndarray, f: np.ndarray, length_m: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """True EE1 and EE2 norms (p,) for forces f (p, 3) at points x (p, 3)."""
+    """True EE1 and EE2 norms (p,) for forces f (p, 3) at points x (p, 3), norm length L."""
     w1 = remainder_wrench_ee1(gravity_wrench(mass, com, g), support_wrench(x, f))
-    return norms6(w1), np.linalg.norm(f, axis=1)
+    return norms6(w1, length_m), np.linalg.norm(f, axis=1)
 
 
 def run_case(
@@ -161,11 +161,13 @@ def run_case(
     mesh = obj.mesh.copy()
     mesh.apply_transform(T_ee1_obj.as_matrix())
     touches = confirmed = 0
+    contacts = probe.contacts_m
     if confirm:
         loop = plan_with_confirmation(
             SupportPlanner(cfg), est, gp, g, ws, probe.contacts_m, probe.normals, MeshToucher(mesh)
         )
         plan, touches, confirmed = loop.plan, len(loop.touches), loop.n_confirmed
+        contacts = loop.contacts_m
     else:
         seeds = (probe.contacts_m, probe.normals) if seeded else (None, None)
         plan = SupportPlanner(cfg).plan(est, gp, g, ws, seeds_m=seeds[0], seed_normals=seeds[1])
@@ -174,13 +176,14 @@ def run_case(
     pts, faces = trimesh.sample.sample_surface(mesh, ORACLE_SAMPLES, seed=seed)
     n_in = -mesh.face_normals[faces]
     exact = PayloadHypotheses(np.array([obj.mass_kg]), com_true[None], np.ones(1))
-    oracle = choose_support_forces(pts, n_in, exact, g)
-    initial = float(norms6(gravity_wrench(obj.mass_kg, com_true, g)))
+    length = cfg.force.norm_length_m
+    oracle = choose_support_forces(pts, n_in, exact, g, cfg.force)
+    initial = float(norms6(gravity_wrench(obj.mass_kg, com_true, g), length))
     oracle_larger = np.maximum(oracle.norm_ee1, oracle.norm_ee2) / initial
     oracle_best = float(np.min(oracle_larger))
     # Ceilings of choices tied to the touches (TRUE statics): the best probed contact with
     # the true COM/mass, and the best TRUE surface point within 1 or 2 cm of a touch.
-    exact_touch = choose_support_forces(probe.contacts_m, -probe.normals, exact, g)
+    exact_touch = choose_support_forces(probe.contacts_m, -probe.normals, exact, g, cfg.force)
     touch_ceiling = float(np.min(np.maximum(exact_touch.norm_ee1, exact_touch.norm_ee2))) / initial
     near_touch, _ = cKDTree(probe.contacts_m).query(pts)
     within = {r: float(np.min(oracle_larger[near_touch <= r], initial=1.0)) for r in NEAR_TOUCH_M}
@@ -199,12 +202,14 @@ def run_case(
             return 1.0, 1.0, float(dist[0])  # EE2 finds nothing to push on: EE1 holds alone
         n_true = -mesh.face_normals[tri[0]]
         f = magnitude * max(float(u @ n_true), 0.0) * n_true  # the frictionless part
-        n1, n2 = true_statics(obj.mass_kg, com_true, g, hits[:1], f[None])
+        n1, n2 = true_statics(obj.mass_kg, com_true, g, hits[:1], f[None], length)
         return float(max(n1[0], n2[0])) / initial, float(n1[0]) / initial, float(dist[0])
 
-    larger, ee1, dist = evaluate(plan.support_point_m, plan.support_force_n)
+    # The plan's candidate (its support when grasping; what it would push on otherwise).
+    larger, ee1, dist = evaluate(plan.candidate_point_m, plan.candidate_force_n)
+    contact_dist = float(np.min(np.linalg.norm(contacts - plan.candidate_point_m, axis=1)))
     hyp = payload_hypotheses(est)
-    idx, baseline = best_probed_contact(probe.contacts_m, probe.normals, hyp, g)
+    idx, baseline = best_probed_contact(probe.contacts_m, probe.normals, hyp, g, cfg.force)
     b_larger, _, _ = evaluate(probe.contacts_m[idx], baseline.forces_n[idx])
     # The same baseline given as many extra touches as the confirming loop may spend, at
     # random (the same probe seed: the first contacts are the ones above).
@@ -214,7 +219,7 @@ def run_case(
         seed=probe_seed,
         T_frame_object=T_ee1_obj,
     )
-    idx_more, base_more = best_probed_contact(more.contacts_m, more.normals, hyp, g)
+    idx_more, base_more = best_probed_contact(more.contacts_m, more.normals, hyp, g, cfg.force)
     m_larger, _, _ = evaluate(more.contacts_m[idx_more], base_more.forces_n[idx_more])
     return {
         "object": name,
@@ -227,6 +232,7 @@ def run_case(
         "ee1": ee1,
         "reduction": 1.0 - ee1,
         "dist_m": dist,
+        "contact_dist_m": contact_dist,
         "baseline": b_larger,
         "baseline_gap": b_larger - oracle_best,
         "baseline_more_gap": m_larger - oracle_best,
@@ -324,8 +330,9 @@ def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
     lines = [
         "| object | contacts | seed | oracle | plan | gap | best contact | gap | +3 random: gap "
         "| touch ceiling "
-        "| ≤ 1 cm | ≤ 2 cm | EE1 reduced | dist (mm) | confidence | decision | touches (met) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| ≤ 1 cm | ≤ 2 cm | EE1 reduced | dist (mm) | to contact (mm) | confidence | decision "
+        "| touches (met) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
@@ -333,7 +340,8 @@ def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
             f"| {r['gap']:+.3f} | {r['baseline']:.3f} | {r['baseline_gap']:+.3f} "
             f"| {r['baseline_more_gap']:+.3f} "
             f"| {r['touch_gap']:+.3f} | {r['near_gaps'][0.01]:+.3f} | {r['near_gaps'][0.02]:+.3f} "
-            f"| {100 * r['reduction']:.0f} % | {1e3 * r['dist_m']:.1f} | {r['confidence']:.2f} "
+            f"| {100 * r['reduction']:.0f} % | {1e3 * r['dist_m']:.1f} "
+            f"| {1e3 * r['contact_dist_m']:.1f} | {r['confidence']:.2f} "
             f"| {r['decision']} | {r['touches']} ({r['confirmed']}) |"
         )
     verdicts = []
@@ -358,7 +366,10 @@ def summarise(rows: list[dict[str, Any]]) -> tuple[str, list[str]]:
             + f"; EE1 reduced ≥ 30 %: {sum(r['reduction'] >= TARGET_REDUCTION for r in sub)}/"
             f"{len(sub)}; within 2 cm: {sum(r['dist_m'] <= TARGET_DISTANCE_M for r in sub)}/"
             f"{len(sub)}; decisions grasp/probe: {sum(r['decision'] == 'grasp' for r in sub)}/"
-            f"{sum(r['decision'] != 'grasp' for r in sub)}; mean plan time "
+            f"{sum(r['decision'] != 'grasp' for r in sub)}; grasp supports on a contact (≤ 3 mm): "
+            f"{sum(r['contact_dist_m'] <= 0.003 for r in sub if r['decision'] == 'grasp')}/"
+            f"{sum(r['decision'] == 'grasp' for r in sub)}, farthest "
+            f"{1e3 * max([r['contact_dist_m'] for r in sub] or [0.0]):.0f} mm; mean plan time "
             f"{np.mean([r['seconds'] for r in sub]):.2f} s; confirming touches "
             f"{np.mean([r['touches'] for r in sub]):.2f} per case (max "
             f"{max(r['touches'] for r in sub)}), "
@@ -376,8 +387,15 @@ def main() -> int:
     parser.add_argument(
         "--quick", action="store_true", help="only the confirming loop and the single-shot plan"
     )
+    parser.add_argument(
+        "--wrench-norm",
+        choices=WRENCH_NORMS,
+        default=ForceConfig().wrench_norm,
+        help="the planner's wrench norm (and the one the tables are measured in)",
+    )
     parser.add_argument("--out", default=None, help="write the markdown results here")
     args = parser.parse_args()
+    base = PlannerConfig(force=ForceConfig(wrench_norm=args.wrench_norm))
     console = Console()
     md: list[str] = [
         "## Support planning (issue 4)",
@@ -413,7 +431,7 @@ def main() -> int:
             variants = variants[:2]
         for refinement, seeded, confirm, title in variants:
             rows = [
-                run_case(name, n, seed, refinement, seeded=seeded, confirm=confirm)
+                run_case(name, n, seed, refinement, base, seeded=seeded, confirm=confirm)
                 for n in CONTACT_COUNTS
                 for name in args.objects.split(",")
                 for seed in range(args.seeds)

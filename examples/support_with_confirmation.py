@@ -41,7 +41,10 @@ for i, record in enumerate(out.touches, 1):
     met = "met the surface" if record.touch is not None else "free path"
     print(f"confirming touch {i} ({record.target.source}): {met}")
 share = plan.predicted_wrench_norm_ee1 / plan.initial_wrench_norm_ee1
-print(f"decision: {plan.decision}, confidence {plan.confidence:.2f}")
-push_n = float(np.linalg.norm(plan.support_force_n))
-print(f"EE2 pushes {push_n:.1f} N at {np.round(plan.support_point_m, 3) + 0.0} m")
-print(f"EE1 keeps {100 * share:.0f} % of its initial wrench norm")
+print(f"decision: {plan.decision}, confidence {plan.confidence:.2f} ({plan.decision_reason})")
+if plan.support_point_m is not None and plan.support_force_n is not None:
+    push_n = float(np.linalg.norm(plan.support_force_n))
+    print(f"EE2 pushes {push_n:.1f} N at {np.round(plan.support_point_m, 3) + 0.0} m")
+    print(f"EE1 keeps {100 * share:.0f} % of its initial wrench norm")
+else:
+    print(f"no push yet; best candidate {np.round(plan.candidate_point_m, 3) + 0.0} m")

@@ -14,6 +14,7 @@ from heftkit.errors import (
     KernelRangeError,
     NotFittedError,
     NumericalError,
+    PlausibilityError,
     ShapeError,
 )
 from heftkit.spatial import Transform, Wrench, adjoint, transform_wrench
@@ -29,6 +30,7 @@ __all__ = [
     "KernelRangeError",
     "NotFittedError",
     "NumericalError",
+    "PlausibilityError",
     "ShapeError",
     "Transform",
     "Wrench",

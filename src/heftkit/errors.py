@@ -17,6 +17,7 @@ __all__ = [
     "KernelRangeError",
     "NotFittedError",
     "NumericalError",
+    "PlausibilityError",
     "ShapeError",
 ]
 
@@ -35,6 +36,12 @@ class ShapeError(HeftkitError, ValueError):
 
 class InvalidValueError(HeftkitError, ValueError):
     """An argument holds an invalid value: NaN, infinite, out of range, non-unit quaternion."""
+
+
+class PlausibilityError(InvalidValueError):
+    """Well-formed input that cannot be physically right: a payload beyond the hands' force
+    limits, a gravity vector unlike the estimate's, contacts that do not lie around the grasp
+    (e.g. given in the wrong frame)."""
 
 
 class DataFormatError(HeftkitError, ValueError):

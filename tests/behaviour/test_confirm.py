@@ -148,4 +148,4 @@ def test_a_contact_outside_the_model_domain_is_kept_but_not_modelled(setting: Se
     assert len(out.contacts_m) == len(setting.probe.contacts_m) + len(out.touches)
     # The far contacts cannot be chosen (outside the workspace and domain).
     far = out.contacts_m[-len(out.touches) :]
-    assert np.min(np.linalg.norm(far - out.plan.support_point_m, axis=1)) > 1.0
+    assert np.min(np.linalg.norm(far - out.plan.candidate_point_m, axis=1)) > 1.0

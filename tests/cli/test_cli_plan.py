@@ -75,11 +75,14 @@ def test_round_trip_and_physics(tmp_path: Path) -> None:
     )
     com = -GRASP
     w_g = gravity_wrench(10.0, com, g)
-    assert plan["initial_wrench_norm_ee1"] == pytest.approx(98.1 + 0.3 * 98.1)
+    # The default norm ‖f‖ + ‖τ‖/L, L = EE1's torque limit over its force limit.
+    length = plan["norm_length_m"]
+    assert plan["wrench_norm"] == "limits" and 0 < length < 1
+    assert plan["initial_wrench_norm_ee1"] == pytest.approx(98.1 + 0.3 * 98.1 / length)
     # A frictionless push along the inward normal, reported norms = statics of that push.
     assert np.linalg.norm(n_out) == pytest.approx(1.0)
     assert np.dot(f, -n_out) == pytest.approx(np.linalg.norm(f), rel=1e-9)
-    n1 = wrench_norms(remainder_wrench_ee1(w_g, support_wrench(x[None], f[None])))[0]
+    n1 = wrench_norms(remainder_wrench_ee1(w_g, support_wrench(x[None], f[None])), length)[0]
     # Predicted norms are expectations over the posterior: close to the point estimate.
     assert plan["predicted_wrench_norm_ee1"] == pytest.approx(n1, rel=0.02)
     assert plan["predicted_wrench_norm_ee2"] == pytest.approx(np.linalg.norm(f))

@@ -11,6 +11,7 @@ from planning_helpers import SphereSurface, make_estimate
 from heftkit.errors import InsufficientDataError, InvalidValueError
 from heftkit.planning import (
     ForceConfig,
+    HandLimits,
     PlannerConfig,
     RefinementConfig,
     SupportPlanner,
@@ -61,10 +62,12 @@ def test_plan_on_a_known_sphere_is_near_the_oracle(surface: SphereSurface) -> No
     est = make_estimate(mass_kg=10.0, com_m=CENTER)
     ws = Workspace(CENTER - 0.4, CENTER + 0.4)
     plan = _planner().plan(est, surface, G, ws)
-    x, f = plan.support_point_m, plan.support_force_n
+    # No probed contact: the best support is a candidate, not a place EE2 may push yet.
+    assert plan.decision != "grasp" and plan.support_point_m is None
+    x, f = plan.candidate_point_m, plan.candidate_force_n
     assert abs(np.linalg.norm(x - CENTER) - RADIUS) < 0.005
     np.testing.assert_allclose(
-        plan.support_normal, (x - CENTER) / np.linalg.norm(x - CENTER), atol=0.02
+        plan.candidate_normal, (x - CENTER) / np.linalg.norm(x - CENTER), atol=0.02
     )
     oracle = _oracle(10.0, CENTER)
     initial = plan.initial_wrench_norm_ee1
@@ -72,10 +75,12 @@ def test_plan_on_a_known_sphere_is_near_the_oracle(surface: SphereSurface) -> No
     assert larger / initial <= oracle / initial + 0.03
     # The predicted norms are the true statics of the planned push (up to posterior spread).
     n1 = wrench_norms(
-        remainder_wrench_ee1(gravity_wrench(10.0, CENTER, G), support_wrench(x[None], f[None]))
+        remainder_wrench_ee1(gravity_wrench(10.0, CENTER, G), support_wrench(x[None], f[None])),
+        plan.norm_length_m,
     )[0]
     assert plan.predicted_wrench_norm_ee1 == pytest.approx(n1, rel=0.02)
-    assert plan.decision == "grasp" and plan.next_probe is None
+    assert plan.decision == "probe_shape" and plan.next_probe is not None
+    assert "probed contact" in plan.decision_reason
     assert plan.n_evaluated == pytest.approx(4000, rel=0.01)
 
 
@@ -125,11 +130,11 @@ def test_force_models_differ_as_documented(surface: SphereSurface) -> None:
     est = make_estimate(mass_kg=10.0, com_m=CENTER)
     ws = Workspace(CENTER - 0.4, CENTER + 0.4)
     half = _planner(force=ForceConfig(model="half_weight")).plan(est, surface, G, ws)
-    np.testing.assert_allclose(half.support_force_n, [0.0, 0.0, 0.5 * 10.0 * 9.81], atol=1e-9)
+    np.testing.assert_allclose(half.candidate_force_n, [0.0, 0.0, 0.5 * 10.0 * 9.81], atol=1e-9)
     free = _planner(force=ForceConfig(model="internal_free")).plan(est, surface, G, ws)
     # The push is along the inward normal in every model but the paper's.
-    assert np.dot(free.support_force_n, -free.support_normal) == pytest.approx(
-        np.linalg.norm(free.support_force_n), rel=1e-9
+    assert np.dot(free.candidate_force_n, -free.candidate_normal) == pytest.approx(
+        np.linalg.norm(free.candidate_force_n), rel=1e-9
     )
 
 
@@ -138,18 +143,26 @@ def test_json_contract(surface: SphereSurface) -> None:
         make_estimate(com_m=CENTER), surface, G, Workspace(CENTER - 0.4, CENTER + 0.4)
     )
     d = plan.to_json_dict()
-    assert list(d)[:9] == [
+    assert list(d)[:13] == [
         "support_point_m",
         "support_normal",
         "support_force_n",
+        "candidate_point_m",
+        "candidate_normal",
+        "candidate_force_n",
         "initial_wrench_norm_ee1",
         "predicted_wrench_norm_ee1",
         "predicted_wrench_norm_ee2",
         "confidence",
         "decision",
+        "decision_reason",
         "next_probe",
     ]
-    assert all(np.isfinite(v) for v in d["support_point_m"] + d["support_force_n"])
+    # Without probed contacts nothing is measured surface: no support point, a candidate.
+    assert d["decision"] != "grasp"
+    assert d["support_point_m"] is None and d["support_force_n"] is None
+    assert d["support_normal"] is None and d["decision_reason"]
+    assert all(np.isfinite(v) for v in d["candidate_point_m"] + d["candidate_force_n"])
 
 
 def test_bad_inputs(surface: SphereSurface) -> None:
@@ -222,10 +235,88 @@ def test_a_best_particle_next_to_a_probed_contact_is_answered_by_the_contact(
         make_estimate(com_m=CENTER), surface, G, ws, seeds_m=seeds, seed_normals=normals
     )
     # Every particle is within 0.2 m of some seed: the answer is a measured contact exactly.
-    assert np.min(np.linalg.norm(seeds - far.support_point_m, axis=1)) == 0.0
-    i = int(np.argmin(np.linalg.norm(seeds - far.support_point_m, axis=1)))
-    np.testing.assert_allclose(far.support_normal, normals[i], atol=1e-12)
+    assert np.min(np.linalg.norm(seeds - far.candidate_point_m, axis=1)) == 0.0
+    i = int(np.argmin(np.linalg.norm(seeds - far.candidate_point_m, axis=1)))
+    np.testing.assert_allclose(far.candidate_normal, normals[i], atol=1e-12)
     off = _planner(seed_snap_m=0.0).plan(
         make_estimate(com_m=CENTER), surface, G, ws, seeds_m=seeds, seed_normals=normals
     )
-    assert np.min(np.linalg.norm(seeds - off.support_point_m, axis=1)) > 0.0
+    # Without the snap the best particle lies off the contacts, yet the plan's candidate is
+    # still a measured contact (EE2 commits only to measured surface).
+    assert np.min(np.linalg.norm(seeds - off.candidate_point_m, axis=1)) == 0.0
+
+
+# Review findings (issue 9 §5): each fails on the phase-A planner.
+
+
+def test_a_probe_plan_reports_a_candidate_not_a_support(surface: SphereSurface) -> None:
+    # Phase A filled support_point_m (documented as where EE2 touches) for probe decisions.
+    est = make_estimate(mass_kg=10.0, com_m=CENTER, com_std_m=0.2)
+    seeds = _sphere_points(40, 7)
+    plan = _planner().plan(
+        est,
+        surface,
+        G,
+        Workspace(CENTER - 0.4, CENTER + 0.4),
+        seeds_m=seeds,
+        seed_normals=(seeds - CENTER) / RADIUS,
+    )
+    assert plan.decision == "probe_com"
+    d = plan.to_json_dict()
+    assert d["support_point_m"] is None and d["support_force_n"] is None
+    assert len(d["candidate_point_m"]) == 3 and "COM/weight" in d["decision_reason"]
+
+
+def test_ee2_commits_only_to_a_probed_contact() -> None:
+    # Contacts on the sides of a ball held at its top: the best support (underneath) is far
+    # from every touch. Phase A reported that unmeasured particle as the support.
+    dirs = np.array([[1, 0, 0.2], [-1, 0, 0.2], [0, 1, 0.2], [0, -1, 0.2], [1, 1, 0.5]], float)
+    normals = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+    seeds = CENTER + RADIUS * normals
+    surface = SphereSurface(CENTER, RADIUS, seeds, var_scale=1e-4, domain_radius=0.6)
+    planner = _planner()
+    plan = planner.plan(
+        make_estimate(com_m=CENTER),
+        surface,
+        G,
+        Workspace(CENTER - 0.4, CENTER + 0.4),
+        seeds_m=seeds,
+        seed_normals=normals,
+    )
+    assert planner.pool_ is not None and planner.heuristics_ is not None
+    assert np.min(np.linalg.norm(seeds - planner.pool_.points_m[int(np.argmax(planner.heuristics_.combined))], axis=1)) > 0.05  # fmt: skip
+    reported = plan.support_point_m if plan.support_point_m is not None else plan.candidate_point_m
+    assert np.min(np.linalg.norm(seeds - reported, axis=1)) <= planner.config.seed_snap_m
+    assert plan.confirm_touch is not None  # the better off-contact support is to be touched
+
+
+def test_weight_confidence_is_scale_free(surface: SphereSurface) -> None:
+    # Phase A: 200 kg ± 1 % asked for a COM probe, 0.1 kg ± 50 % grasped.
+    strong = ForceConfig(ee1=HandLimits(1e5, 1e5), ee2=HandLimits(1e5, 1e5))
+    planner = _planner(force=strong)
+    ws = Workspace(CENTER - 0.4, CENTER + 0.4)
+    h = [
+        planner.plan(make_estimate(mass_kg=m, com_m=CENTER, mass_std_kg=0.01 * m), surface, G, ws)
+        for m in (2.0, 200.0)
+    ]
+    assert h[0].h_mass == pytest.approx(h[1].h_mass, rel=1e-12)
+    light = planner.plan(make_estimate(mass_kg=0.1, com_m=CENTER, mass_std_kg=0.05), surface, G, ws)
+    assert light.h_mass < 0.55 and light.decision == "probe_com"
+
+
+def test_the_default_norm_weighs_torque_by_ee1s_limits(surface: SphereSurface) -> None:
+    # The paper's ‖f‖ + ‖τ‖ adds N and N·m: the default divides τ by EE1's T_max/F_max, so a
+    # plan leaves EE1 a smaller share of its torque than the paper's norm does.
+    com = CENTER + np.array([0.15, 0.0, 0.0])  # a lever about EE1's origin
+    est = make_estimate(mass_kg=10.0, com_m=com)
+    ws = Workspace(CENTER - 0.4, CENTER + 0.4)
+    w_g = gravity_wrench(10.0, com, G)
+    share = {}
+    for norm in ("paper", "limits"):
+        plan = _planner(force=ForceConfig(wrench_norm=norm)).plan(est, surface, G, ws)
+        x, f = plan.candidate_point_m, plan.candidate_force_n
+        rest = remainder_wrench_ee1(w_g, support_wrench(x[None], f[None]))[0]
+        share[norm] = np.linalg.norm(rest[3:]) / np.linalg.norm(w_g[3:])
+        length = plan.norm_length_m
+        assert length == pytest.approx(1.0 if norm == "paper" else 120.0 / 400.0)
+    assert share["limits"] < share["paper"]

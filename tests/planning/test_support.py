@@ -45,7 +45,9 @@ def test_minimax_matches_brute_force(seed: int, mass: float) -> None:
     x = rng.uniform(-0.8, 0.8, (5, 3))
     n = rng.normal(size=(5, 3))
     n /= np.linalg.norm(n, axis=1, keepdims=True)
-    out = choose_support_forces(x, n, _mean_only(mass, com), G, ForceConfig(model="minimax"))
+    # The paper's norm ‖f‖ + ‖τ‖, as the brute force below computes it.
+    paper = ForceConfig(model="minimax", wrench_norm="paper")
+    out = choose_support_forces(x, n, _mean_only(mass, com), G, paper)
     assert np.all(out.magnitudes_n >= 0)
     for p in range(5):
         grid = np.linspace(0.0, 2.5 * mass * 9.81, 4001)
@@ -173,7 +175,7 @@ def test_expectation_refinement_beats_the_mean_force() -> None:
     assert np.all(lr <= lm + 1e-6 * lm)
     assert np.mean(lr < lm - 1e-9 * lm) > 0.1  # the expectation's optimum differs
     # Against a dense grid on the expectation the refined answer is within 0.5 %.
-    prob = NormalForceProblem.build(x, n, hyp, G)
+    prob = NormalForceProblem.build(x, n, hyp, G, ForceConfig().norm_length_m)
     grid = np.linspace(0.0, 1.0, 2001)
     hi = prob.norm_ee1(np.zeros(len(x)))
     best = np.min([np.maximum(prob.norm_ee1(t * hi), t * hi) for t in grid], axis=0)

@@ -26,12 +26,17 @@ __all__ = [
     "RefinementMode",
     "UncertaintyConfig",
     "UncertaintyMode",
+    "WrenchNorm",
     "WrenchReference",
 ]
 
 ForceModel = Literal["minimax", "internal_free", "half_weight"]
 #: Valid values of :attr:`ForceConfig.model`.
 FORCE_MODELS: tuple[str, ...] = get_args(ForceModel)
+
+WrenchNorm = Literal["limits", "paper"]
+#: Valid values of :attr:`ForceConfig.wrench_norm`.
+WRENCH_NORMS: tuple[str, ...] = get_args(WrenchNorm)
 
 WrenchReference = Literal["max", "ee2"]
 #: Valid values of :attr:`HeuristicConfig.wrench_reference`.
@@ -99,9 +104,10 @@ class HeuristicConfig:
     mass_c1: float = 100.0
     """C1 of ``h_m`` on the trace of the COM covariance ``Tr Λ``, 1/m². Default 100: a 3 cm
     standard deviation on every axis scores e^{-0.27}."""
-    mass_c2: float = 0.2
-    """C2 of ``h_m`` on the weight's standard deviation ``σ``, 1/N. Default 0.2: 1 N scores
-    e^{-0.2} ≈ 0.82."""
+    mass_c2: float = 20.0
+    """C2 of ``h_m`` on the weight's **relative** standard deviation ``σ_m / m``
+    (dimensionless, so the confidence does not depend on the payload's size). Default 20:
+    1 % scores e^{-0.2} ≈ 0.82 (what 0.1 kg on a 10 kg payload scored before)."""
 
     def __post_init__(self) -> None:
         _positive(self, "shape_c1", "shape_c2", "wrench_c1", "wrench_c2", "mass_c1", "mass_c2")
@@ -169,11 +175,17 @@ class DecisionConfig:
     """The next shape probe is the most uncertain on-surface particle among those whose
     ``h_we`` reaches this quantile of the on-surface particles' ``h_we`` (probe where a good
     support could be), [0, 1]; 0 means the most uncertain anywhere on the mean surface."""
+    max_grasp_offset_m: float = 0.15
+    """EE1 holds the object, so its origin lies on the surface: the plan is refused
+    (:class:`~heftkit.errors.PlausibilityError`) when the origin is outside the surface
+    model's domain or ``|μ(0)|`` exceeds this, m. A coarse check against contacts given in
+    the wrong frame (decimetres off), not a calibration check: on bench_planning's 32
+    correct cases ``|μ(0)|`` reached 0.10 m (10 sparse contacts). Default 0.15."""
 
     def __post_init__(self) -> None:
         _unit_interval(self, "h_threshold")
         _unit_interval(self, "probe_wrench_quantile")
-        _positive(self, "surface_band_m")
+        _positive(self, "surface_band_m", "max_grasp_offset_m")
 
 
 @dataclass(frozen=True)
@@ -235,6 +247,30 @@ class ConfirmationConfig:
 
 
 @dataclass(frozen=True)
+class HandLimits:
+    """What one hand (its wrist sensor and arm) may carry: a force and a torque limit.
+
+    The defaults are placeholders sized for the paper's objects on a RoboSimian-class limb
+    (the 25 kg chair held 0.36 m from its COM needs 245 N and 89 N·m at EE1); set them from
+    the robot (a driver reports them; they are never to be assumed).
+    """
+
+    max_force_n: float = 400.0
+    """Largest force magnitude, N. Default 400."""
+    max_torque_nm: float = 120.0
+    """Largest torque magnitude about the hand's origin, N·m. Default 120."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "max_force_n", "max_torque_nm")
+
+    @property
+    def torque_length_m(self) -> float:
+        """``max_torque_nm / max_force_n``, m: the lever at which a force and a torque use the
+        same share of the hand's capacity."""
+        return self.max_torque_nm / self.max_force_n
+
+
+@dataclass(frozen=True)
 class ForceConfig:
     """How EE2's support force is chosen at a candidate point (:mod:`heftkit.planning._support`).
 
@@ -257,12 +293,33 @@ class ForceConfig:
     """Golden-section steps of the ``"minimax"`` force on the full posterior expectation after
     the search on the posterior mean, in a ±3 % window; 0 keeps the mean's optimal force
     (faster; the reported norms are expectations either way). Default 8."""
+    wrench_norm: WrenchNorm = "limits"
+    """How a wrench ``(f, τ)`` becomes one number, ``‖f‖ + ‖τ‖ / L``: ``"limits"`` (default)
+    takes ``L = ee1.max_torque_nm / ee1.max_force_n``, so the norm is EE1's share of its
+    capacity (in newtons of its force limit) and does not change with the units or the
+    lever; ``"paper"`` is the paper's ``‖f‖ + ‖τ‖`` (``L = 1 m``: N and N·m added, so the
+    split depends on the units and on where EE1's origin is)."""
+    ee1: HandLimits = field(default_factory=HandLimits)
+    """The holding hand's limits: an estimate it could not be holding alone is refused, and a
+    support leaving it above either limit is not chosen."""
+    ee2: HandLimits = field(default_factory=HandLimits)
+    """The supporting hand's limits: its push is capped at ``max_force_n`` (a frictionless
+    point push carries no torque about the contact, so ``max_torque_nm`` does not bind)."""
 
     def __post_init__(self) -> None:
         _choice(self, "model", FORCE_MODELS)
+        _choice(self, "wrench_norm", WRENCH_NORMS)
+        for name in ("ee1", "ee2"):
+            if not isinstance(getattr(self, name), HandLimits):
+                raise ConfigError(f"ForceConfig.{name} must be a HandLimits")
         _positive(self, "torque_length_m")
         _int_at_least(self, "golden_iterations", 1)
         _int_at_least(self, "refine_iterations", 0)
+
+    @property
+    def norm_length_m(self) -> float:
+        """``L`` of the wrench norm ``‖f‖ + ‖τ‖ / L`` (:attr:`wrench_norm`), m."""
+        return self.ee1.torque_length_m if self.wrench_norm == "limits" else 1.0
 
 
 @dataclass(frozen=True)
@@ -285,6 +342,11 @@ class PlannerConfig:
     """Particles whose ‖∇μ‖ is below this have no usable normal and are scored zero."""
     seed: int = 0
     """Seed of the planner's random generator (particles, resampling, moves)."""
+    gravity_rel_tolerance: float = 0.02
+    """The gravity vector's magnitude must lie within this fraction of the estimate's
+    ``gravity_mps2`` (the mass was computed with it): a unit vector or a wrong unit would
+    scale every force silently. Raise it to override. Default 0.02 (Earth's surface gravity
+    spans 9.78–9.83 m/s², 0.5 %)."""
     force: ForceConfig = field(default_factory=ForceConfig)
     """Support force model and its search."""
     heuristics: HeuristicConfig = field(default_factory=HeuristicConfig)
@@ -300,7 +362,7 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         _int_at_least(self, "n_particles", 2)
-        _positive(self, "min_normal_gradient", "normal_check_radius_m")
+        _positive(self, "min_normal_gradient", "normal_check_radius_m", "gravity_rel_tolerance")
         _positive(self, "seed_snap_m", allow_zero=True)
         _int_at_least(self, "seed", 0)
         for name, cls in (

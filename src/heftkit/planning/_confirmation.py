@@ -61,8 +61,8 @@ class ConfirmingTouch:
     force_n: Array
     """The support force (3,) EE2 would apply there if confirmed, N."""
     predicted_larger_norm: float
-    """Expected larger wrench norm ``max(E‖w_r¹‖, ‖f₂‖)`` there (the norm's mixed N / N·m
-    units, like every wrench norm of the planner)."""
+    """Expected larger wrench norm ``max(E‖w_r¹‖, ‖f₂‖)`` there, N (the planner's norm,
+    :attr:`heftkit.planning.ForceConfig.wrench_norm`)."""
     best_contact_larger_norm: float
     """The same for the best probed contact."""
     source: CandidateSource
@@ -173,6 +173,7 @@ def propose_confirming_touch(
         (np.asarray(dist) > cfg.min_seed_distance_m)
         & (np.abs(pool.surface.mean) <= cfg.max_surface_offset_m)
         & np.isfinite(larger)
+        & pool.forces.within_limits
         & ~contact
     )
     excluded = None if excluded_m is None else as_array(excluded_m, (None, 3), "excluded_m")
@@ -194,7 +195,11 @@ def propose_confirming_touch(
 
     pts, nrm_out = curvature_candidates(seeds, seed_normals, cfg)
     forces = choose_support_forces(pts, -nrm_out, hypotheses, gravity_mps2, force_config)
-    local = np.where(not_excluded(pts), np.maximum(forces.norm_ee1, forces.norm_ee2), np.inf)
+    local = np.where(
+        not_excluded(pts) & forces.within_limits,
+        np.maximum(forces.norm_ee1, forces.norm_ee2),
+        np.inf,
+    )
     k = int(np.argmin(local))
     if np.isfinite(local[k]) and (best is None or local[k] < best[0]):
         best = (float(local[k]), pts[k], -nrm_out[k], forces.forces_n[k], "curvature")

@@ -7,8 +7,10 @@
   ½ e^{−C2 (1 − ‖w‖/‖w‖_min)²}``; 1 where both hands carry equal norms and the norm is the
   smallest over the set. The second term's ``‖w‖`` is the paper's ``‖w_r²‖`` or the larger of
   the two norms (:attr:`~heftkit.planning.HeuristicConfig.wrench_reference`).
-* COM and weight (V-C): ``h_m = ½ e^{−C1 Tr Λ} + ½ e^{−C2 σ_w}``, the same for every
-  particle; ``Λ`` the COM covariance (m²) and ``σ_w`` the weight's standard deviation (N).
+* COM and weight (V-C): ``h_m = ½ e^{−C1 Tr Λ} + ½ e^{−C2 σ_m/m}``, the same for every
+  particle; ``Λ`` the COM covariance (m²) and ``σ_m/m`` the mass's **relative** standard
+  deviation. The paper's ``σ_w`` in newtons made the confidence depend on the payload's
+  size (200 kg ± 1 % scored as unsure, 0.1 kg ± 50 % as sure); a relative spread does not.
 
 A zero denominator in a ratio is read as its limit: ``0/0 = 1`` (both zero: equal) and
 ``a/0 = ∞`` for ``a > 0`` (the term becomes 0), so no NaN can appear.
@@ -93,17 +95,18 @@ def wrench_equality_heuristic(
     return np.asarray(0.5 * equal + 0.5 * least, dtype=np.float64)
 
 
-def mass_heuristic(com_cov_m2: ArrayLike, weight_std_n: float, c1: float, c2: float) -> float:
-    """``h_m`` from the COM covariance (3, 3), m², and the weight std ≥ 0, N (paper Sec. V-C)."""
+def mass_heuristic(com_cov_m2: ArrayLike, mass_rel_std: float, c1: float, c2: float) -> float:
+    """``h_m`` from the COM covariance (3, 3), m², and the mass's relative std ``σ_m/m`` ≥ 0
+    (dimensionless) (paper Sec. V-C, made scale-free)."""
     check_positive(c1, "c1")
     check_positive(c2, "c2")
     cov = as_array(com_cov_m2, (3, 3), "com_cov_m2")
     trace = float(np.trace(cov))
-    if trace < 0 or weight_std_n < 0 or not np.isfinite(weight_std_n):
+    if trace < 0 or mass_rel_std < 0 or not np.isfinite(mass_rel_std):
         raise InvalidValueError(
-            f"Tr Λ and the weight std must be >= 0, got {trace!r} and {weight_std_n!r}"
+            f"Tr Λ and the relative mass std must be >= 0, got {trace!r} and {mass_rel_std!r}"
         )
-    return float(0.5 * np.exp(-c1 * trace) + 0.5 * np.exp(-c2 * weight_std_n))
+    return float(0.5 * np.exp(-c1 * trace) + 0.5 * np.exp(-c2 * mass_rel_std))
 
 
 @dataclass(frozen=True)
@@ -126,7 +129,7 @@ def combine_heuristics(
     norm_ee1: ArrayLike,
     norm_ee2: ArrayLike,
     com_cov_m2: ArrayLike,
-    weight_std_n: float,
+    mass_rel_std: float,
     config: HeuristicConfig | None = None,
 ) -> HeuristicValues:
     """All three heuristics and their combination for one particle set (shapes as above)."""
@@ -135,5 +138,5 @@ def combine_heuristics(
     hw = wrench_equality_heuristic(
         norm_ee1, norm_ee2, cfg.wrench_c1, cfg.wrench_c2, cfg.wrench_reference
     )
-    hm = mass_heuristic(com_cov_m2, weight_std_n, cfg.mass_c1, cfg.mass_c2)
+    hm = mass_heuristic(com_cov_m2, mass_rel_std, cfg.mass_c1, cfg.mass_c2)
     return HeuristicValues(shape=hs, wrench=hw, mass=hm, combined=(hs + hw + hm) / 3.0)

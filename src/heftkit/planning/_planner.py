@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from heftkit._validation import as_array, as_unit_vectors
-from heftkit.errors import InsufficientDataError, InvalidValueError
+from heftkit.errors import InsufficientDataError
 from heftkit.estimation.result import PayloadEstimate
 from heftkit.planning._config import PlannerConfig
 from heftkit.planning._confirmation import ConfirmingTouch, propose_confirming_touch
@@ -33,6 +33,7 @@ from heftkit.planning._decision import (
 )
 from heftkit.planning._heuristics import HeuristicValues, combine_heuristics
 from heftkit.planning._particles import Workspace, sample_particles
+from heftkit.planning._plausibility import check_estimate, check_grasp_on_surface
 from heftkit.planning._pool import ParticleEvaluation, ParticleOrigin
 from heftkit.planning._refinement import elite_indices, propose_moves
 from heftkit.planning._resampling import low_variance_resample
@@ -95,12 +96,11 @@ class SupportPlanner:
         tags = np.full(len(points_m), origin, dtype=np.int8)
         return ParticleEvaluation(points_m, surface, n_in, valid, forces, tags)
 
-    def score(
-        self, evaluation: ParticleEvaluation, estimate: PayloadEstimate, gravity_norm_mps2: float
-    ) -> HeuristicValues:
-        """The three heuristics over the set (particles without a normal score 0).
+    def score(self, evaluation: ParticleEvaluation, estimate: PayloadEstimate) -> HeuristicValues:
+        """The three heuristics over the set.
 
-        The weight's standard deviation is ``mass_std_kg · ‖g‖`` for the gravity in use.
+        Particles without a normal, and those whose support would leave EE1 beyond its force
+        or torque limit, score 0. ``h_m`` reads the mass's relative std ``σ_m / m``.
         """
         v = evaluation.valid
         if not np.any(v):
@@ -111,11 +111,12 @@ class SupportPlanner:
             evaluation.forces.norm_ee1[v],
             evaluation.forces.norm_ee2[v],
             estimate.com_cov_m2,
-            estimate.mass_std_kg * gravity_norm_mps2,
+            estimate.mass_std_kg / estimate.mass_kg,
             self.config.heuristics,
         )
         shape, wrench, combined = (np.zeros(len(v)) for _ in range(3))
         shape[v], wrench[v], combined[v] = h.shape, h.wrench, h.combined
+        combined[~evaluation.forces.within_limits] = 0.0
         return HeuristicValues(shape=shape, wrench=wrench, mass=h.mass, combined=combined)
 
     def step(
@@ -129,7 +130,7 @@ class SupportPlanner:
     ) -> tuple[ParticleEvaluation, HeuristicValues, NDArray[np.intp]]:
         """One paper planning step on a fixed set: statics, heuristics, LVS resampling."""
         ev = self.evaluate(points_m, surface, hypotheses, gravity_mps2)
-        h = self.score(ev, estimate, float(np.linalg.norm(gravity_mps2)))
+        h = self.score(ev, estimate)
         return ev, h, low_variance_resample(h.combined, rng=rng)
 
     def plan(
@@ -166,11 +167,18 @@ class SupportPlanner:
             seeds is predicted to beat them (``confirm_touch``).
         excluded_m
             Targets (e, 3) of earlier confirming touches, not proposed again.
+
+        Raises
+        ------
+        PlausibilityError
+            If ``‖g‖`` is not within ``gravity_rel_tolerance`` of the estimate's gravity, the
+            estimate puts more on EE1 than its limits allow, or the surface does not pass near
+            EE1's origin (:mod:`heftkit.planning._plausibility`).
         """
         cfg = self.config
-        g, g_norm = check_gravity(gravity_mps2)
-        if estimate.mass_kg <= 0:
-            raise InvalidValueError(f"estimated mass must be > 0, got {estimate.mass_kg!r} kg")
+        g, _ = check_gravity(gravity_mps2, estimate.gravity_mps2, cfg.gravity_rel_tolerance)
+        check_estimate(estimate, g, cfg.force.ee1)
+        check_grasp_on_surface(surface_model, cfg.decision.max_grasp_offset_m)
         rng = np.random.default_rng(cfg.seed)
         hyp = payload_hypotheses(estimate, cfg.uncertainty, rng)
         ref = cfg.refinement
@@ -188,7 +196,7 @@ class SupportPlanner:
         pool = ParticleEvaluation.concat(parts)
         n_move = (cfg.n_particles - n_initial) // max(n_iter, 1)
         for it in range(n_iter):
-            h = self.score(pool, estimate, g_norm)
+            h = self.score(pool, estimate)
             elite = elite_indices(h.combined, ref.elite_fraction, pool.valid)
             new = propose_moves(
                 pool.points_m[elite],
@@ -207,10 +215,16 @@ class SupportPlanner:
                 surf = evaluate_surface(surface_model, new)
                 parts.append(self.evaluate(new, surf, hyp, g, measured, ParticleOrigin.REFINED))
                 pool = ParticleEvaluation.concat(parts)
-        h = self.score(pool, estimate, g_norm)
-        best = self._snap_to_contact(pool, int(np.argmax(h.combined)), measured)
+        h = self.score(pool, estimate)
+        best = self._commit_to_contact(
+            pool, h, self._snap_to_contact(pool, int(np.argmax(h.combined)), measured)
+        )
         self.pool_, self.heuristics_, self.best_index_ = pool, h, best
-        initial = float(wrench_norms(gravity_wrench(estimate.mass_kg, estimate.com_m, g)))
+        initial = float(
+            wrench_norms(
+                gravity_wrench(estimate.mass_kg, estimate.com_m, g), cfg.force.norm_length_m
+            )
+        )
         confirm = propose_confirming_touch(
             pool,
             hyp,
@@ -230,6 +244,17 @@ class SupportPlanner:
             initial_norm=initial,
             confirm=confirm,
         )
+
+    @staticmethod
+    def _commit_to_contact(pool: ParticleEvaluation, h: HeuristicValues, best: int) -> int:
+        """EE2 commits only to measured surface: an off-contact best gives way to the best
+        probed contact (the better off-contact support is what ``confirm_touch`` names);
+        without any probed contact ``best`` stays, and the plan does not grasp."""
+        contact = pool.is_from(ParticleOrigin.PROBED_CONTACT) & pool.valid
+        if contact[best] or not np.any(contact):
+            return best
+        rows = np.flatnonzero(contact)
+        return int(rows[np.argmax(h.combined[rows])])
 
     def _snap_to_contact(
         self, pool: ParticleEvaluation, best: int, measured: tuple[cKDTree, Array] | None
@@ -302,6 +327,9 @@ class SupportPlanner:
         action, com_fraction = decide(
             confidence, h.shape[elite], h.mass, cfg.decision.h_threshold, counts
         )
+        reason = self._reason(pool, best, action, confidence)
+        if action == "grasp" and not pool.is_from(ParticleOrigin.PROBED_CONTACT)[best]:
+            action = "probe_shape"  # EE2 pushes only on measured surface
         probe: NextProbe | None = None
         if action == "probe_com":
             probe = next_com_probe(estimate.com_m, estimate.com_cov_m2)
@@ -315,10 +343,18 @@ class SupportPlanner:
                 h.wrench[v],
                 cfg.decision,
             )
+        point = pool.points_m[best].copy()
+        normal = -pool.inward_normals[best]
+        force = pool.forces.forces_n[best].copy()
+        grasp = action == "grasp"
         return SupportPlan(
-            support_point_m=pool.points_m[best].copy(),
-            support_normal=-pool.inward_normals[best],
-            support_force_n=pool.forces.forces_n[best].copy(),
+            support_point_m=point if grasp else None,
+            support_normal=normal if grasp else None,
+            support_force_n=force if grasp else None,
+            candidate_point_m=point,
+            candidate_normal=normal,
+            candidate_force_n=force,
+            decision_reason=reason,
             initial_wrench_norm_ee1=initial_norm,
             predicted_wrench_norm_ee1=float(pool.forces.norm_ee1[best]),
             predicted_wrench_norm_ee2=float(pool.forces.norm_ee2[best]),
@@ -334,5 +370,28 @@ class SupportPlanner:
             n_evaluated=len(pool),
             domain_fraction=domain_fraction,
             force_model=cfg.force.model,
+            wrench_norm=cfg.force.wrench_norm,
+            norm_length_m=cfg.force.norm_length_m,
             confirm_touch=confirm,
+        )
+
+    def _reason(self, pool: ParticleEvaluation, best: int, action: str, confidence: float) -> str:
+        """Why the plan decided as it did, in words a user can act on."""
+        th = self.config.decision.h_threshold
+        if action != "grasp" and not np.any(pool.forces.within_limits & pool.valid):
+            return (
+                "no candidate support keeps EE1 within its force and torque limits "
+                "(ForceConfig.ee1): EE1 keeps the load"
+            )
+        if action == "grasp" and not pool.is_from(ParticleOrigin.PROBED_CONTACT)[best]:
+            return (
+                "no probed contact with a measured normal to commit to: EE2 pushes only on "
+                "measured surface, so the shape is probed first"
+            )
+        if action == "grasp":
+            return f"confidence {confidence:.3f} >= h_threshold {th:g} at a probed contact"
+        weaker = "COM/weight" if action == "probe_com" else "shape"
+        return (
+            f"confidence {confidence:.3f} < h_threshold {th:g}; the {weaker} is the weaker "
+            "knowledge over the elite set"
         )

@@ -83,6 +83,7 @@ class ParticleEvaluation:
                 forces_n=cat(lambda p: p.forces.forces_n),
                 norm_ee1=cat(lambda p: p.forces.norm_ee1),
                 norm_ee2=cat(lambda p: p.forces.norm_ee2),
+                within_limits=np.concatenate([p.forces.within_limits for p in parts]),
             ),
             origin=np.concatenate([p.origin for p in parts]),
         )

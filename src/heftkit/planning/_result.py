@@ -20,18 +20,29 @@ Array = NDArray[np.float64]
 class SupportPlan:
     """The planner's answer; :meth:`to_json_dict` is the PLAN.json contract."""
 
-    support_point_m: Array
-    """Chosen EE2 contact point (3,) in EE1, m."""
-    support_normal: Array
-    """Estimated **outward** unit surface normal (3,) there."""
-    support_force_n: Array
-    """Force (3,) EE2 applies to the object, in EE1, N."""
+    support_point_m: Array | None
+    """Where EE2 pushes (3,) in EE1, m: a probed contact (measured surface). Only when
+    ``decision == "grasp"``; otherwise None and the candidate fields say what was found."""
+    support_normal: Array | None
+    """Measured **outward** unit surface normal (3,) there; None unless grasping."""
+    support_force_n: Array | None
+    """Force (3,) EE2 applies to the object, in EE1, N; None unless grasping."""
+    candidate_point_m: Array
+    """The best candidate support found (3,) in EE1, m: the support itself when grasping,
+    otherwise a candidate (e.g. on the GPIS mean surface) EE2 must **not** push at yet."""
+    candidate_normal: Array
+    """Outward unit normal (3,) at the candidate (measured at a contact, else the GPIS's)."""
+    candidate_force_n: Array
+    """The force (3,) EE2 would apply at the candidate, in EE1, N."""
+    decision_reason: str
+    """Why the plan decided as it did, in words a user can act on."""
     initial_wrench_norm_ee1: float
-    """EE1's wrench norm holding alone, ``‖m g‖ + ‖c × m g‖`` at the posterior mean."""
+    """EE1's wrench norm holding alone, ``‖m g‖ + ‖c × m g‖ / L`` at the posterior mean, N
+    (``L``: :attr:`heftkit.planning.ForceConfig.norm_length_m`)."""
     predicted_wrench_norm_ee1: float
-    """Expected EE1 wrench norm with the support (over the COM/weight posterior)."""
+    """Expected EE1 wrench norm with the candidate's support (over the posterior), N."""
     predicted_wrench_norm_ee2: float
-    """EE2's wrench norm ``‖f₂‖`` (frictionless contact, origin at the support point)."""
+    """EE2's wrench norm ``‖f₂‖`` at the candidate (frictionless contact), N."""
     confidence: float
     """Best combined heuristic, [0, 1]."""
     decision: Action
@@ -56,21 +67,33 @@ class SupportPlan:
     """Fraction of the workspace box inside the surface model's valid domain."""
     force_model: str
     """Force model used."""
+    wrench_norm: str = "limits"
+    """Wrench norm used (:attr:`heftkit.planning.ForceConfig.wrench_norm`)."""
+    norm_length_m: float = 1.0
+    """Its ``L``, m."""
     confirm_touch: ConfirmingTouch | None = None
     """A touch that would confirm a better support off the probed contacts (planned with
     seed normals only), else None."""
 
     def to_json_dict(self) -> dict[str, Any]:
         """The PLAN.json object: contract fields first, then diagnostics."""
+
+        def vec(v: Array | None) -> list[float] | None:
+            return None if v is None else v.tolist()
+
         return {
-            "support_point_m": self.support_point_m.tolist(),
-            "support_normal": self.support_normal.tolist(),
-            "support_force_n": self.support_force_n.tolist(),
+            "support_point_m": vec(self.support_point_m),
+            "support_normal": vec(self.support_normal),
+            "support_force_n": vec(self.support_force_n),
+            "candidate_point_m": self.candidate_point_m.tolist(),
+            "candidate_normal": self.candidate_normal.tolist(),
+            "candidate_force_n": self.candidate_force_n.tolist(),
             "initial_wrench_norm_ee1": self.initial_wrench_norm_ee1,
             "predicted_wrench_norm_ee1": self.predicted_wrench_norm_ee1,
             "predicted_wrench_norm_ee2": self.predicted_wrench_norm_ee2,
             "confidence": self.confidence,
             "decision": self.decision,
+            "decision_reason": self.decision_reason,
             "next_probe": None if self.next_probe is None else self.next_probe.to_json_dict(),
             "frame": "EE1",
             "heuristics": {"shape": self.h_shape, "wrench": self.h_wrench, "mass": self.h_mass},
@@ -80,6 +103,8 @@ class SupportPlan:
             "n_evaluated": self.n_evaluated,
             "domain_fraction": self.domain_fraction,
             "force_model": self.force_model,
+            "wrench_norm": self.wrench_norm,
+            "norm_length_m": self.norm_length_m,
             "confirm_touch": None
             if self.confirm_touch is None
             else self.confirm_touch.to_json_dict(),

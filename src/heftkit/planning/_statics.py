@@ -25,7 +25,11 @@ remainder re-expressed at EE2 (:func:`remainder_in_ee2`) — which is still EE1'
 a load EE2 carries, and vanishes together with ``w_r¹``; heftkit therefore scores EE2 by the
 wrench it actually carries and keeps the paper's quantity for reference.
 
-The wrench norm is the paper's ``‖w‖ = ‖f‖ + ‖τ‖`` (N + N·m, mixing units on purpose).
+The wrench norm is ``‖w‖ = ‖f‖ + ‖τ‖ / L`` (:func:`wrench_norms`). The paper's
+``‖f‖ + ‖τ‖`` (``L = 1 m``) adds N and N·m, so the split between force and torque depends
+on the units and on where EE1's origin is; the planner's default ``L`` is EE1's torque limit
+over its force limit, which makes the norm the hand's share of its capacity (in newtons of
+its force limit): a torque counts as much as the force that loads the wrist as heavily.
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
-from heftkit.errors import InvalidValueError, ShapeError
+from heftkit.errors import InvalidValueError, PlausibilityError, ShapeError
 
 __all__ = [
     "check_gravity",
@@ -57,10 +61,24 @@ def _points(value: ArrayLike, name: str) -> Array:
     return as_array(arr, (None, 3), name)
 
 
-def check_gravity(gravity_mps2: ArrayLike) -> tuple[Array, float]:
+def check_gravity(
+    gravity_mps2: ArrayLike,
+    expected_mps2: float | None = None,
+    rel_tolerance: float = 0.02,
+) -> tuple[Array, float]:
     """The gravity vector (3,) in EE1, m/s², checked, and its magnitude ``‖g‖``.
 
     The one check every planning entry point runs on a gravity vector.
+
+    Parameters
+    ----------
+    gravity_mps2 : array_like, shape (3,)
+        Gravity in EE1, m/s².
+    expected_mps2
+        The magnitude the payload estimate was computed with
+        (:attr:`~heftkit.estimation.result.PayloadEstimate.gravity_mps2`); None: not checked.
+    rel_tolerance
+        Largest accepted ``|‖g‖ − expected| / expected``.
 
     Raises
     ------
@@ -68,11 +86,20 @@ def check_gravity(gravity_mps2: ArrayLike) -> tuple[Array, float]:
         If it is not a 3-vector.
     InvalidValueError
         If it is non-finite or the zero vector.
+    PlausibilityError
+        If its magnitude is not within ``rel_tolerance`` of ``expected_mps2``.
     """
     g = as_array(gravity_mps2, (3,), "gravity_mps2")
     g_norm = float(np.linalg.norm(g))
     if not g_norm > 0:
         raise InvalidValueError(f"gravity_mps2 must not be the zero vector, got {g.tolist()}")
+    if expected_mps2 is not None and abs(g_norm - expected_mps2) > rel_tolerance * expected_mps2:
+        raise PlausibilityError(
+            f"|gravity_mps2| = {g_norm:.6g} m/s² differs from the estimate's gravity "
+            f"{expected_mps2:.6g} m/s² by more than {100 * rel_tolerance:g} % (a unit vector "
+            "or a wrong unit would scale every force); pass the gravity vector in m/s², or "
+            "raise PlannerConfig.gravity_rel_tolerance to override"
+        )
     return g, g_norm
 
 
@@ -126,13 +153,19 @@ def remainder_wrench_ee1(gravity_w: ArrayLike, support_w: ArrayLike) -> Array:
     return -wg[None, :] - w2
 
 
-def wrench_norms(wrenches: ArrayLike) -> Array:
-    """The paper's norms ``‖f‖ + ‖τ‖`` of wrenches (..., 6), shape (...)."""
+def wrench_norms(wrenches: ArrayLike, torque_length_m: float = 1.0) -> Array:
+    """Norms ``‖f‖ + ‖τ‖ / L`` of wrenches (..., 6), shape (...), N.
+
+    ``L = 1 m`` is the paper's ``‖f‖ + ‖τ‖``; the planner's default ``L`` is EE1's torque
+    limit over its force limit (:attr:`heftkit.planning.ForceConfig.norm_length_m`).
+    """
     w = np.asarray(wrenches, dtype=np.float64)
     if w.shape[-1:] != (6,):
         raise ShapeError(f"wrenches must have shape (..., 6), got {w.shape}")
+    if not torque_length_m > 0:
+        raise InvalidValueError(f"torque_length_m must be > 0, got {torque_length_m!r}")
     return np.asarray(
-        np.linalg.norm(w[..., :3], axis=-1) + np.linalg.norm(w[..., 3:], axis=-1),
+        np.linalg.norm(w[..., :3], axis=-1) + np.linalg.norm(w[..., 3:], axis=-1) / torque_length_m,
         dtype=np.float64,
     )
 

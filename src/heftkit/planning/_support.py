@@ -57,9 +57,10 @@ class NormalForceProblem:
     For hypothesis ``k`` (mass ``m``, COM ``c``) and particle ``p`` (point ``x``, unit push
     direction ``u``): EE1's remainder without support is ``(a, b) = −w_g¹ = (−m g, −c × m g)``
     and a unit push has the wrench ``(u, d) = (u, x × u)``, so
-    ``w_r¹(s) = (a − s u, b − s d)`` and its norm ``‖f‖ + ‖τ‖`` (:func:`wrench_norms
+    ``w_r¹(s) = (a − s u, b − s d)`` and its norm ``‖f‖ + ‖τ‖ / L`` (:func:`wrench_norms
     <heftkit.planning._statics.wrench_norms>`) is
-    ``‖w_r¹(s)‖ = √(A0 − 2 s A1 + s²) + √(B0 − 2 s B1 + s² D)``.
+    ``‖w_r¹(s)‖ = √(A0 − 2 s A1 + s²) + √(B0 − 2 s B1 + s² D)`` with the torque terms
+    already divided by ``L`` (``b/L``, ``d/L``).
     """
 
     A0: Array
@@ -74,6 +75,8 @@ class NormalForceProblem:
     """``‖d‖²`` (p,), m²."""
     weights: Array
     """Hypothesis weights (k,)."""
+    torque_length_m: float = 1.0
+    """``L`` of the norm, m (the torque terms are divided by it)."""
 
     @classmethod
     def build(
@@ -82,14 +85,16 @@ class NormalForceProblem:
         directions: ArrayLike,
         hypotheses: PayloadHypotheses,
         gravity_mps2: ArrayLike,
+        torque_length_m: float = 1.0,
     ) -> NormalForceProblem:
-        """Coefficients for points (p, 3), unit directions (p, 3), gravity (3,) m/s² in EE1."""
+        """Coefficients for points (p, 3), unit directions (p, 3), gravity (3,) m/s² in EE1
+        and the norm's length ``L`` (m)."""
         x = as_array(points_m, (None, 3), "points_m")
         u = as_array(directions, (len(x), 3), "directions")
         g, _ = check_gravity(gravity_mps2)
         rest = -gravity_wrench(hypotheses.masses_kg, hypotheses.coms_m, g)
-        a, b = rest[:, :3], rest[:, 3:]
-        d = support_wrench(x, u)[:, 3:]
+        a, b = rest[:, :3], rest[:, 3:] / torque_length_m
+        d = support_wrench(x, u)[:, 3:] / torque_length_m
         return cls(
             A0=np.einsum("ki,ki->k", a, a),
             A1=u @ a.T,
@@ -97,7 +102,17 @@ class NormalForceProblem:
             B1=d @ b.T,
             D=np.einsum("pi,pi->p", d, d),
             weights=hypotheses.weights,
+            torque_length_m=torque_length_m,
         )
+
+    def ee1_parts(self, s: Array) -> tuple[Array, Array]:
+        """Expected ``E‖f₁‖`` (p,), N, and ``E‖τ₁‖`` (p,), N·m, of EE1's remainder."""
+        sc = s[:, None]
+        f2 = np.maximum(sc * (sc - 2.0 * self.A1) + self.A0, 0.0)
+        t2 = np.maximum(sc * (sc * self.D[:, None] - 2.0 * self.B1) + self.B0, 0.0)
+        force = np.sqrt(f2) @ self.weights
+        torque = (np.sqrt(t2) @ self.weights) * self.torque_length_m
+        return np.asarray(force, dtype=np.float64), np.asarray(torque, dtype=np.float64)
 
     def norm_ee1(self, s: Array) -> Array:
         """Expected ``E‖w_r¹(s)‖`` (p,) for push magnitudes ``s`` (p,), N."""
@@ -138,6 +153,7 @@ class NormalForceProblem:
             B1=self.B1[rows],
             D=self.D[rows],
             weights=self.weights,
+            torque_length_m=self.torque_length_m,
         )
 
     def minimax(
@@ -149,8 +165,10 @@ class NormalForceProblem:
         window_fraction: float = 0.03,
         refine_iterations: int = 8,
         coarse_iterations: int = 22,
+        max_push_n: float = np.inf,
     ) -> Array:
-        """Magnitudes (p,) minimising ``max(E‖w_r¹(s)‖, s)`` over ``s ≥ 0`` (golden section).
+        """Magnitudes (p,) minimising ``max(E‖w_r¹(s)‖, s)`` over ``0 ≤ s ≤ max_push_n``
+        (golden section; the cost is convex, so the capped optimum is the clipped one).
 
         With ``alternative``/``share`` (see :meth:`robust_norm_ee1`) the EE1 norm is the
         worse of the two normal hypotheses, still convex in ``s``.
@@ -164,7 +182,7 @@ class NormalForceProblem:
         (the optimum may lie outside) is searched again over the whole bracket.
         """
         zero = np.zeros(len(self.D))
-        hi = self.robust_norm_ee1(zero, alternative, share)
+        hi = np.minimum(self.robust_norm_ee1(zero, alternative, share), max_push_n)
 
         def cost(s: Array) -> Array:
             return np.maximum(self.robust_norm_ee1(s, alternative, share), s)
@@ -177,9 +195,8 @@ class NormalForceProblem:
             def mean_cost(s: Array) -> Array:
                 return np.maximum(mean.robust_norm_ee1(s, mean_alt, share), s)
 
-            s1 = _golden_section(
-                mean_cost, zero, mean.robust_norm_ee1(zero, mean_alt, share), coarse_iterations
-            )
+            mean_hi = np.minimum(mean.robust_norm_ee1(zero, mean_alt, share), max_push_n)
+            s1 = _golden_section(mean_cost, zero, mean_hi, coarse_iterations)
             if refine_iterations == 0:
                 return np.where(cost(zero) <= cost(s1), 0.0, s1)
             half = window_fraction * hi
@@ -202,7 +219,8 @@ class NormalForceProblem:
 
     def internal_free(self, torque_length_m: float) -> Array:
         """Minimum-norm magnitudes (p,): ``argmin E[‖f₁‖² + ‖τ₁‖²/L²] + s²``, clipped ≥ 0."""
-        inv_l2 = 1.0 / torque_length_m**2
+        # B1 and D already carry 1/L_norm²: rescale them to the metric's L.
+        inv_l2 = (self.torque_length_m / torque_length_m) ** 2
         num = self.A1 @ self.weights + inv_l2 * (self.B1 @ self.weights)
         return np.asarray(np.maximum(num / (2.0 + inv_l2 * self.D), 0.0), dtype=np.float64)
 
@@ -219,6 +237,9 @@ class SupportForces:
     """Expected EE1 wrench norm ``E‖w_r¹‖`` (p,), N + N·m."""
     norm_ee2: Array
     """EE2 wrench norm ``‖f₂‖`` (p,) (a frictionless contact: no torque at EE2), N."""
+    within_limits: NDArray[np.bool_]
+    """Mask (p,): EE1's expected force and torque stay within its limits (EE2's push is
+    capped at its own)."""
 
 
 def _golden_section(cost: Callable[[Array], Array], lo: Array, hi: Array, iterations: int) -> Array:
@@ -276,13 +297,14 @@ def choose_support_forces(
     g, g_norm = check_gravity(gravity_mps2)
     if cfg.model == "half_weight":
         u = np.broadcast_to(-g / g_norm, x.shape).copy()
-    problem = NormalForceProblem.build(x, u, hypotheses, g)
+    length = cfg.norm_length_m
+    problem = NormalForceProblem.build(x, u, hypotheses, g, length)
     alternative: NormalForceProblem | None = None
     share: Array | None = None
     v = u
     if check_normals is not None:
         v = as_array(check_normals, (len(x), 3), "check_normals")
-        alternative = NormalForceProblem.build(x, v, hypotheses, g)
+        alternative = NormalForceProblem.build(x, v, hypotheses, g, length)
         share = np.maximum(np.einsum("pi,pi->p", u, v), 0.0)
     if cfg.model == "minimax":
         coarse = None
@@ -293,8 +315,10 @@ def choose_support_forces(
                 np.ones(1),
             )
             coarse = (
-                NormalForceProblem.build(x, u, mean_hyp, g),
-                None if check_normals is None else NormalForceProblem.build(x, v, mean_hyp, g),
+                NormalForceProblem.build(x, u, mean_hyp, g, length),
+                None
+                if check_normals is None
+                else NormalForceProblem.build(x, v, mean_hyp, g, length),
             )
         s = problem.minimax(
             cfg.golden_iterations,
@@ -302,17 +326,24 @@ def choose_support_forces(
             share,
             coarse,
             refine_iterations=cfg.refine_iterations,
+            max_push_n=cfg.ee2.max_force_n,
         )
     elif cfg.model == "internal_free":
         s = problem.internal_free(cfg.torque_length_m)
     else:
         mean_mass = float(hypotheses.weights @ hypotheses.masses_kg)
         s = np.full(len(x), 0.5 * mean_mass * g_norm)
+    s = np.minimum(s, cfg.ee2.max_force_n)
+    force, torque = problem.ee1_parts(s)
+    if alternative is not None and share is not None:
+        alt_force, alt_torque = alternative.ee1_parts(s * share)
+        force, torque = np.maximum(force, alt_force), np.maximum(torque, alt_torque)
     return SupportForces(
         magnitudes_n=s,
         forces_n=s[:, None] * u,
         norm_ee1=problem.robust_norm_ee1(s, alternative, share),
         norm_ee2=s.copy(),
+        within_limits=(force <= cfg.ee1.max_force_n) & (torque <= cfg.ee1.max_torque_nm),
     )
 
 
