@@ -27,9 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from _report import report
-from heftkit.estimation import JointPayloadEstimator
-from heftkit.estimation.baselines import LeastSquaresPayloadEstimator, PaperPayloadEstimator
-from heftkit.estimation.bounds import cramer_rao_bound
+from heftkit.estimation import (
+    JointPayloadEstimator,
+    LeastSquaresPayloadEstimator,
+    PaperPayloadEstimator,
+    cramer_rao_bound,
+)
 from heftkit.sim.logs import KickConfig, PoseSchedule, SensorNoise, random_payload, simulate_log
 
 MAHALANOBIS_3SIGMA = 3.0
@@ -50,7 +53,7 @@ def run(n_logs: int, seed: int) -> list[dict[str, object]]:
         joint = JointPayloadEstimator().fit(log.samples)
         used = log.samples.subset(joint.used_mask_)
         ests = {
-            "joint": joint.result(),
+            "joint": joint.estimate_,
             "paper": PaperPayloadEstimator().fit(used).estimate_,
             "lstsq": LeastSquaresPayloadEstimator().fit(log.samples).estimate_,
         }

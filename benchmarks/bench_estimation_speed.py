@@ -25,8 +25,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from _report import report
-from heftkit.estimation import JointPayloadEstimator
-from heftkit.estimation.linear_model import design_matrices
+from heftkit.estimation import JointPayloadEstimator, QuasiStaticConfig
+from heftkit.estimation._linear_model import design_matrices
+from heftkit.estimation._robust import quasi_static_mask
 from heftkit.sim.logs import KickConfig, PayloadTruth, PoseSchedule, SensorNoise, simulate_log
 
 
@@ -65,7 +66,7 @@ def main() -> int:
 
     est = JointPayloadEstimator()
     t_batch = median_time(lambda: est.fit(log.samples), args.repeats)
-    batch_err = 1000 * float(np.linalg.norm(est.result().com_m - truth.com_m))
+    batch_err = 1000 * float(np.linalg.norm(est.estimate_.com_m - truth.com_m))
 
     s = log.samples.subset(est.used_mask_)
     online = JointPayloadEstimator()
@@ -79,9 +80,6 @@ def main() -> int:
 
     # Library equivalent: robust least squares on the quasi-static (not kick-filtered) rows.
     valid = log.samples.subset(log.samples.valid_mask)
-    from heftkit.estimation.config import QuasiStaticConfig
-    from heftkit.estimation.robust import quasi_static_mask
-
     st = quasi_static_mask(valid.t_s, valid.quat_world_sensor_wxyz, QuasiStaticConfig())
     v = valid.subset(st)
     A = design_matrices(9.80665 * v.gravity_unit_sensor(), True)

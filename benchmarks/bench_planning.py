@@ -63,7 +63,7 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour import plan_with_confirmation
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.io.atomic import atomic_write_json, atomic_write_text
 from heftkit.io.contacts import ContactSet, write_contacts
 from heftkit.planning import (

@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from heftkit.estimation.com import HeteroscedasticCOMEstimator
+from heftkit.estimation import HeteroscedasticCOMEstimator
 from heftkit.io.atomic import atomic_path
 
 COM = np.array([0.25, 0.10, -0.35])

@@ -9,8 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from heftkit.estimation import JointPayloadEstimator
-from heftkit.estimation.next_pose import propose_from_estimate
+from heftkit.estimation import JointPayloadEstimator, propose_from_estimate
 from heftkit.io.wrench_log import read_wrench_log
 from heftkit.sim.logs import PayloadTruth, PoseSchedule, SensorNoise, simulate_log
 
@@ -20,11 +19,16 @@ HERE = Path(__file__).resolve().parent
 def main() -> None:
     # 1. A logged probe: the example log shipped with the repository.
     samples = read_wrench_log(HERE / "data" / "example_log.csv")
-    est = JointPayloadEstimator().fit(samples).result()
+    est = JointPayloadEstimator().fit(samples).estimate_
     sd = np.sqrt(np.diag(est.com_cov_m2)) * 1000
     print(f"mass {est.mass_kg:.3f} ± {est.mass_std_kg:.3f} kg")
     print(f"COM  {np.round(est.com_m, 4)} m  (± {np.round(sd, 3)} mm)")
-    print(f"used {est.n_used} of {est.n_samples} samples; {est.extras['rejected']}")
+    d = est.diagnostics
+    assert d is not None  # a batch fit always reports what it did with the samples
+    print(
+        f"used {est.n_used} of {est.n_samples} samples; rejected {d.n_invalid} invalid, "
+        f"{d.n_moving} moving, {d.n_outliers} outliers"
+    )
 
     # 2. After lifting in one pose only, the COM along gravity is unknown ...
     one_pose = simulate_log(
@@ -33,7 +37,7 @@ def main() -> None:
         SensorNoise(),
         seed=0,
     )
-    first = JointPayloadEstimator().fit(one_pose.samples).result()
+    first = JointPayloadEstimator().fit(one_pose.samples).estimate_
     for w in first.warnings:
         print("warning:", w)
     # ... so ask which tilt teaches the most.

@@ -9,7 +9,7 @@ to measured surface. Run: ``python examples/support_with_confirmation.py``.
 import numpy as np
 
 from heftkit.behaviour import plan_with_confirmation
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.planning import SupportPlanner, Workspace
 from heftkit.shape import GPIS
 from heftkit.sim import MeshToucher, ProbeConfig, get_object, probe_object

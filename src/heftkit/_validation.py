@@ -9,7 +9,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit.errors import ConfigError, InvalidValueError, ShapeError
 
-__all__ = ["as_array", "as_unit_vectors", "check_finite", "check_positive"]
+__all__ = [
+    "as_array",
+    "as_unit_vectors",
+    "check_finite",
+    "check_positive",
+    "check_positive_fields",
+]
 
 
 def as_array(
@@ -55,6 +61,18 @@ def check_positive(value: float, name: str, *, allow_zero: bool = False) -> None
     if not ok:
         bound = ">= 0" if allow_zero else "> 0"
         raise ConfigError(f"{name} must be finite and {bound}, got {value!r}")
+
+
+def check_positive_fields(obj: object, *names: str, allow_zero: bool = False) -> None:
+    """:func:`check_positive` on each named attribute of a configuration object.
+
+    The message names the field as ``ClassName.field`` (for a frozen dataclass's
+    ``__post_init__``).
+    """
+    for name in names:
+        check_positive(
+            float(getattr(obj, name)), f"{type(obj).__name__}.{name}", allow_zero=allow_zero
+        )
 
 
 #: Default tolerance on the length of a unit vector (|‖v‖ − 1| at most this).

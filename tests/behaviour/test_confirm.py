@@ -16,7 +16,7 @@ from heftkit.behaviour import (
     UpdatableSurface,
     plan_with_confirmation,
 )
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.planning import PlannerConfig, SupportPlanner, Workspace
 from heftkit.shape import GPIS, GPISConfig
 from heftkit.sim.objects import get_object

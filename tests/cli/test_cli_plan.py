@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from heftkit.cli import main
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.io.atomic import atomic_write_json
 from heftkit.io.contacts import ContactSet, write_contacts
 from heftkit.planning.statics import (

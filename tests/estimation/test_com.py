@@ -5,8 +5,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from heftkit import NotFittedError
-from heftkit.estimation.com import HeteroscedasticCOMEstimator, com_measurement
-from heftkit.estimation.config import HeteroscedasticCOMConfig
+from heftkit.estimation import HeteroscedasticCOMConfig, HeteroscedasticCOMEstimator
+from heftkit.estimation._com import com_measurement
 
 COM = np.array([0.15, -0.05, -0.3])
 MASS_G = 12.0 * 9.80665

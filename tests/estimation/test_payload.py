@@ -30,7 +30,7 @@ def test_exact_recovery_without_noise(seed, n_poses, tilt) -> None:
     rng = np.random.default_rng(seed)
     truth = random_payload(rng)
     log = simulate_log(truth, PoseSchedule(n_poses=n_poses, tilt_deg=tilt), NOISELESS, seed=seed)
-    est = JointPayloadEstimator().fit(log.samples).result()
+    est = JointPayloadEstimator().fit(log.samples).estimate_
     assert est.mass_kg == pytest.approx(truth.mass_kg, rel=1e-6)
     np.testing.assert_allclose(est.com_m, truth.com_m, atol=1e-6)
     np.testing.assert_allclose(est.force_bias_n, truth.force_bias_n, atol=1e-5)
@@ -39,14 +39,14 @@ def test_exact_recovery_without_noise(seed, n_poses, tilt) -> None:
 
 def test_noisy_log_meets_targets_and_is_calibrated(payload) -> None:
     log = simulate_log(payload, PoseSchedule(n_poses=6, tilt_deg=35), SensorNoise(), seed=3)
-    est = JointPayloadEstimator().fit(log.samples).result()
+    est = JointPayloadEstimator().fit(log.samples).estimate_
     assert abs(est.mass_kg - payload.mass_kg) / payload.mass_kg < 0.002
     assert np.linalg.norm(est.com_m - payload.com_m) < 0.002
     assert maha2(est, payload) < 9.0  # inside the 3σ ellipsoid
     assert est.mass_std_kg > 0 and np.all(np.linalg.eigvalsh(est.com_cov_m2) > 0)
-    noise = est.extras["noise"]
-    assert noise["force_std_n"] == pytest.approx(0.3, rel=0.15)
-    assert noise["torque_std_nm"] == pytest.approx(0.02, rel=0.15)
+    assert est.diagnostics is not None
+    assert est.diagnostics.force_noise_n == pytest.approx(0.3, rel=0.15)
+    assert est.diagnostics.torque_noise_nm == pytest.approx(0.02, rel=0.15)
 
 
 def test_kicks_spikes_and_nan_rows_are_rejected_and_counted(payload) -> None:
@@ -57,12 +57,13 @@ def test_kicks_spikes_and_nan_rows_are_rejected_and_counted(payload) -> None:
         KickConfig(n_kicks=3),
         seed=11,
     )
-    est = JointPayloadEstimator().fit(log.samples).result()
-    rej = est.extras["rejected"]
+    est = JointPayloadEstimator().fit(log.samples).estimate_
+    d = est.diagnostics
+    assert d is not None
     n_nan = int((~log.samples.valid_mask).sum())
-    assert rej["invalid"] == n_nan > 0
-    assert rej["outlier"] > 20  # three kicks of 0.2 s at 100 Hz and the spikes
-    assert est.n_rejected == est.n_samples - est.n_used == sum(rej.values())
+    assert d.n_invalid == n_nan > 0
+    assert d.n_outliers > 20  # three kicks of 0.2 s at 100 Hz and the spikes
+    assert est.n_rejected == est.n_samples - est.n_used == d.n_invalid + d.n_moving + d.n_outliers
     assert abs(est.mass_kg - payload.mass_kg) / payload.mass_kg < 0.005
     assert np.linalg.norm(est.com_m - payload.com_m) < 0.005
     assert any("gross errors" in w for w in est.warnings)
@@ -70,12 +71,12 @@ def test_kicks_spikes_and_nan_rows_are_rejected_and_counted(payload) -> None:
 
 def test_without_robustness_a_kick_would_hurt(payload) -> None:
     """The same kicked log through plain least squares is far worse: the rejection matters."""
-    from heftkit.estimation.baselines import LeastSquaresPayloadEstimator
+    from heftkit.estimation import LeastSquaresPayloadEstimator
 
     log = simulate_log(
         payload, PoseSchedule(n_poses=5), SensorNoise(), KickConfig(n_kicks=3), seed=5
     )
-    robust = JointPayloadEstimator().fit(log.samples).result()
+    robust = JointPayloadEstimator().fit(log.samples).estimate_
     plain = LeastSquaresPayloadEstimator().fit(log.samples).estimate_
     err_r = np.linalg.norm(robust.com_m - payload.com_m)
     err_p = np.linalg.norm(plain.com_m - payload.com_m)
@@ -89,8 +90,8 @@ def test_sample_order_does_not_matter(payload) -> None:
     shuffled = WrenchSamples(
         s.t_s[perm], s.force_n[perm], s.torque_nm[perm], s.quat_world_sensor_wxyz[perm]
     )
-    a = JointPayloadEstimator().fit(s).result()
-    b = JointPayloadEstimator().fit(shuffled).result()
+    a = JointPayloadEstimator().fit(s).estimate_
+    b = JointPayloadEstimator().fit(shuffled).estimate_
     np.testing.assert_allclose(a.com_m, b.com_m, atol=1e-12)
     np.testing.assert_allclose(a.com_cov_m2, b.com_cov_m2, rtol=1e-9, atol=1e-18)
     assert a.mass_kg == pytest.approx(b.mass_kg, rel=1e-12)
@@ -98,7 +99,7 @@ def test_sample_order_does_not_matter(payload) -> None:
 
 def test_single_orientation_reports_honest_uncertainty(payload) -> None:
     log = simulate_log(payload, PoseSchedule(n_poses=1, dwell_s=5.0), SensorNoise(), seed=1)
-    est = JointPayloadEstimator().fit(log.samples).result()
+    est = JointPayloadEstimator().fit(log.samples).estimate_
     g_hat = np.array([0.0, 0.0, -1.0])  # start pose: sensor aligned with the world
     std_along_g = np.sqrt(g_hat @ est.com_cov_m2 @ g_hat)
     assert std_along_g > 0.3  # the prior (1 m) barely moved: cannot see along gravity
@@ -112,7 +113,7 @@ def test_single_orientation_reports_honest_uncertainty(payload) -> None:
 def test_bias_none_on_a_tared_sensor() -> None:
     truth = PayloadTruth(mass_kg=9.0, com_m=np.array([0.05, 0.2, -0.1]))
     log = simulate_log(truth, PoseSchedule(n_poses=4), SensorNoise(), seed=4)
-    est = JointPayloadEstimator(PayloadConfig(bias="none")).fit(log.samples).result()
+    est = JointPayloadEstimator(PayloadConfig(bias="none")).fit(log.samples).estimate_
     assert est.force_bias_n is None and est.torque_bias_nm is None
     assert np.linalg.norm(est.com_m - truth.com_m) < 0.002
     assert est.to_json_dict()["force_bias_n"] is None
@@ -126,14 +127,13 @@ def test_online_posterior_tightens_and_agrees_with_batch(payload) -> None:
     for i in range(len(s)):
         online.update(s.force_n[i], s.torque_nm[i], s.quat_world_sensor_wxyz[i])
         if i % 50 == 49:
-            online.result()
             covs.append(online.theta_cov_)
     # Each sample adds information: the posterior covariance shrinks in the Loewner order.
     for a, b in itertools.pairwise(covs):
         assert np.linalg.eigvalsh(a - b).min() > -1e-9 * np.abs(a).max()
     assert np.trace(covs[-1][1:4, 1:4]) < 1e-3 * np.trace(covs[0][1:4, 1:4])
-    batch = JointPayloadEstimator().fit(s).result()
-    res = online.result()
+    batch = JointPayloadEstimator().fit(s).estimate_
+    res = online.estimate_
     assert np.linalg.norm(res.com_m - batch.com_m) < 1e-3
     assert res.mass_kg == pytest.approx(batch.mass_kg, rel=1e-3)
 
@@ -141,7 +141,7 @@ def test_online_posterior_tightens_and_agrees_with_batch(payload) -> None:
 def test_unfitted_and_empty_inputs_raise() -> None:
     est = JointPayloadEstimator()
     with pytest.raises(NotFittedError):
-        est.result()
+        _ = est.estimate_
     with pytest.raises(NotFittedError, match="theta_"):
         _ = est.theta_
     nan = np.full((5, 3), np.nan)
@@ -155,7 +155,7 @@ def test_used_mask_matches_counts_and_avoids_kicks(payload) -> None:
         payload, PoseSchedule(n_poses=4), SensorNoise(nan_rate=0.01), KickConfig(n_kicks=2), seed=9
     )
     est = JointPayloadEstimator().fit(log.samples)
-    assert int(est.used_mask_.sum()) == est.result().n_used
+    assert int(est.used_mask_.sum()) == est.estimate_.n_used
     assert not np.any(est.used_mask_ & ~log.samples.valid_mask)
     for t0, _t1 in log.truth.kick_intervals_s:
         pulse = (log.samples.t_s >= t0) & (log.samples.t_s <= t0 + 0.2)
@@ -180,6 +180,6 @@ def test_encoder_jitter_at_1khz_does_not_hide_the_dwells(payload) -> None:
         scalar_first=True
     )
     noisy = WrenchSamples(s.t_s, s.force_n, s.torque_nm, q)
-    est = JointPayloadEstimator().fit(noisy).result()
+    est = JointPayloadEstimator().fit(noisy).estimate_
     assert est.n_used > 0.5 * int(log.truth.static_mask.sum())
     assert np.linalg.norm(est.com_m - payload.com_m) < 0.002

@@ -6,7 +6,7 @@ from scipy.spatial.transform import Rotation
 
 from heftkit import InvalidValueError, ShapeError
 from heftkit.estimation import WrenchSamples
-from heftkit.estimation.samples import gravity_in_sensor
+from heftkit.estimation._samples import gravity_in_sensor
 
 quat = (
     st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4)

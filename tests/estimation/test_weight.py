@@ -4,8 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from heftkit import InvalidValueError, NotFittedError
-from heftkit.estimation.config import NormalGammaConfig
-from heftkit.estimation.weight import NormalGammaWeightEstimator
+from heftkit.estimation import NormalGammaConfig, NormalGammaWeightEstimator
 
 
 @settings(max_examples=40, deadline=None)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from planning_helpers import make_estimate
 
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 
 
 @pytest.fixture

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 
 
 @dataclass(frozen=True)

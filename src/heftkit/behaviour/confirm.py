@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from heftkit._validation import as_array
 from heftkit.behaviour.touch import Touch, Toucher, UpdatableSurface
 from heftkit.errors import KernelRangeError
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.planning.confirmation import ConfirmingTouch
 from heftkit.planning.particles import Workspace
 from heftkit.planning.planner import SupportPlanner

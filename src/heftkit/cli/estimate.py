@@ -6,8 +6,8 @@ import argparse
 from typing import Any
 
 from heftkit.cli._common import emit_json, fail
-from heftkit.estimation import BIAS_MODES, JointPayloadEstimator, PayloadConfig
-from heftkit.estimation.result import STANDARD_GRAVITY_MPS2
+from heftkit.estimation import STANDARD_GRAVITY_MPS2, JointPayloadEstimator, PayloadConfig
+from heftkit.estimation._config import BIAS_MODES
 from heftkit.io.wrench_log import read_wrench_log
 
 __all__ = ["register"]
@@ -36,6 +36,6 @@ def run(args: argparse.Namespace) -> int:
         fail(f"--gravity must be > 0, got {args.gravity}")
     samples = read_wrench_log(args.log)
     config = PayloadConfig(gravity_mps2=args.gravity, bias=args.bias)
-    estimate = JointPayloadEstimator(config).fit(samples).result()
+    estimate = JointPayloadEstimator(config).fit(samples).estimate_
     emit_json(estimate.to_json_dict(), args.out)
     return 0

@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from heftkit.cli._common import emit_json
-from heftkit.estimation.next_pose import NextPoseConfig, propose_from_estimate
+from heftkit.estimation import NextPoseConfig, propose_from_estimate
 from heftkit.io.estimate import read_estimate_json
 
 __all__ = ["register"]

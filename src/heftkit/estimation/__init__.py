@@ -3,18 +3,22 @@
 * :class:`JointPayloadEstimator` — the default: Bayesian regression of mass, COM and bias
   with the sample selection and robustness a real log needs (batch ``fit`` and online
   ``update``).
-* :class:`HeteroscedasticCOMEstimator`, :class:`NormalGammaWeightEstimator` — the paper's own
-  models; :class:`PaperPayloadEstimator` combines them, :class:`LeastSquaresPayloadEstimator`
-  is the plain baseline.
+* :class:`PaperPayloadEstimator` — the paper's own models (:class:`HeteroscedasticCOMEstimator`
+  for the COM, :class:`NormalGammaWeightEstimator` for the weight);
+  :class:`LeastSquaresPayloadEstimator` is the plain baseline.
 * :func:`propose_from_estimate` — the next wrist pose by expected information gain;
   :func:`cramer_rao_bound` — the best any estimator can do on a given schedule.
+
+Every estimator reads the same way: ``fit`` (and ``update``) return the estimator, whose
+``estimate_`` is a :class:`PayloadEstimate`; reading it before any data raises
+:class:`~heftkit.errors.NotFittedError`. Every public name has this one import path; the
+implementation modules (``heftkit.estimation._payload`` …) are private.
 """
 
-from heftkit.estimation.baselines import LeastSquaresPayloadEstimator, PaperPayloadEstimator
-from heftkit.estimation.bounds import cramer_rao_bound
-from heftkit.estimation.com import HeteroscedasticCOMEstimator, com_measurement
-from heftkit.estimation.config import (
-    BIAS_MODES,
+from heftkit.estimation._baselines import LeastSquaresPayloadEstimator, PaperPayloadEstimator
+from heftkit.estimation._bounds import cramer_rao_bound
+from heftkit.estimation._com import HeteroscedasticCOMEstimator
+from heftkit.estimation._config import (
     HeteroscedasticCOMConfig,
     NormalGammaConfig,
     PayloadConfig,
@@ -22,19 +26,13 @@ from heftkit.estimation.config import (
     QuasiStaticConfig,
     RobustConfig,
 )
-from heftkit.estimation.next_pose import (
-    NextPoseConfig,
-    PoseProposal,
-    propose_from_estimate,
-    propose_next_pose,
-)
-from heftkit.estimation.payload import FitDiagnostics, JointPayloadEstimator
-from heftkit.estimation.result import STANDARD_GRAVITY_MPS2, PayloadEstimate
-from heftkit.estimation.samples import WrenchSamples
-from heftkit.estimation.weight import NormalGammaWeightEstimator
+from heftkit.estimation._next_pose import NextPoseConfig, PoseProposal, propose_from_estimate
+from heftkit.estimation._payload import JointPayloadEstimator
+from heftkit.estimation._result import STANDARD_GRAVITY_MPS2, FitDiagnostics, PayloadEstimate
+from heftkit.estimation._samples import WrenchSamples
+from heftkit.estimation._weight import NormalGammaWeightEstimator
 
 __all__ = [
-    "BIAS_MODES",
     "STANDARD_GRAVITY_MPS2",
     "FitDiagnostics",
     "HeteroscedasticCOMConfig",
@@ -52,8 +50,6 @@ __all__ = [
     "QuasiStaticConfig",
     "RobustConfig",
     "WrenchSamples",
-    "com_measurement",
     "cramer_rao_bound",
     "propose_from_estimate",
-    "propose_next_pose",
 ]

@@ -7,7 +7,7 @@ import os
 from typing import Any
 
 from heftkit.errors import DataFormatError, HeftkitError
-from heftkit.estimation.result import STANDARD_GRAVITY_MPS2, PayloadEstimate
+from heftkit.estimation import STANDARD_GRAVITY_MPS2, FitDiagnostics, PayloadEstimate
 
 __all__ = ["CONTRACT_FIELDS", "parse_estimate", "read_estimate_json"]
 
@@ -29,6 +29,10 @@ CONTRACT_FIELDS = (
 def parse_estimate(obj: Any, source: str = "estimate") -> PayloadEstimate:
     """Validate a decoded EST.json object and build the estimate.
 
+    The contract fields are required; ``posterior`` (θ and its covariance) and the
+    diagnostics fields (``rejected``, ``noise``, ``dwell_quats_wxyz``,
+    ``samples_per_dwell``) are read where present; any other field is ignored.
+
     Raises
     ------
     DataFormatError
@@ -39,8 +43,10 @@ def parse_estimate(obj: Any, source: str = "estimate") -> PayloadEstimate:
     missing = [k for k in CONTRACT_FIELDS if k not in obj]
     if missing:
         raise DataFormatError(f"{source}: missing field(s) {', '.join(missing)}")
-    extras = {k: v for k, v in obj.items() if k not in CONTRACT_FIELDS and k != "gravity_mps2"}
     try:
+        post: Any = obj.get("posterior")
+        has_posterior = isinstance(post, dict) and "mean" in post and "cov" in post
+        has_diagnostics = all(k in obj for k in FitDiagnostics.JSON_FIELDS)
         return PayloadEstimate(
             mass_kg=float(obj["mass_kg"]),
             mass_std_kg=float(obj["mass_std_kg"]),
@@ -53,10 +59,14 @@ def parse_estimate(obj: Any, source: str = "estimate") -> PayloadEstimate:
             n_rejected=int(obj["n_rejected"]),
             warnings=tuple(str(w) for w in obj["warnings"]),
             gravity_mps2=float(obj.get("gravity_mps2", STANDARD_GRAVITY_MPS2)),
-            extras=extras,
+            theta=post["mean"] if has_posterior else None,
+            theta_cov=post["cov"] if has_posterior else None,
+            diagnostics=FitDiagnostics.from_json_fields(obj) if has_diagnostics else None,
         )
     except HeftkitError as exc:
         raise DataFormatError(f"{source}: {exc}") from None
+    except KeyError as exc:
+        raise DataFormatError(f"{source}: missing field {exc}") from None
     except (TypeError, ValueError) as exc:
         raise DataFormatError(f"{source}: {exc}") from None
 

@@ -16,7 +16,7 @@ import os
 import numpy as np
 
 from heftkit.errors import DataFormatError, HeftkitError
-from heftkit.estimation.samples import WrenchSamples
+from heftkit.estimation import WrenchSamples
 from heftkit.io.atomic import atomic_write_text
 
 __all__ = ["LOG_COLUMNS", "read_wrench_log", "write_wrench_log"]

@@ -22,7 +22,7 @@ from scipy.spatial import cKDTree
 
 from heftkit._validation import as_array, as_unit_vectors
 from heftkit.errors import InsufficientDataError, InvalidValueError
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.planning.config import PlannerConfig
 from heftkit.planning.confirmation import ConfirmingTouch, propose_confirming_touch
 from heftkit.planning.decision import (

@@ -1,6 +1,6 @@
 """Payload hypotheses: the COM and weight posterior as weighted points for expected wrench norms.
 
-The posterior of (COM, mass) from :class:`heftkit.estimation.result.PayloadEstimate` is
+The posterior of (COM, mass) from :class:`heftkit.estimation.PayloadEstimate` is
 Gaussian with the COM covariance ``Λ`` (3, 3) and the mass variance, taken independent. Its
 push-forward through the (non-linear) wrench norms is approximated either by the unscented
 transform (Julier & Uhlmann, "A new extension of the Kalman filter to nonlinear systems",
@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from heftkit._validation import as_array
 from heftkit.errors import InvalidValueError
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.planning.config import UncertaintyConfig
 
 __all__ = ["PayloadHypotheses", "payload_hypotheses"]

@@ -22,8 +22,8 @@ from scipy.spatial.transform import Rotation
 
 from heftkit._validation import as_array, check_positive
 from heftkit.errors import ConfigError
-from heftkit.estimation.result import STANDARD_GRAVITY_MPS2
-from heftkit.estimation.samples import WORLD_GRAVITY_DIRECTION, WrenchSamples
+from heftkit.estimation import STANDARD_GRAVITY_MPS2, WrenchSamples
+from heftkit.estimation._samples import WORLD_GRAVITY_DIRECTION
 
 __all__ = [
     "KickConfig",

@@ -27,6 +27,7 @@ __all__ = [
     "channel_precision",
     "com_from_params",
     "design_matrices",
+    "fill_gravity_entries",
     "information",
     "parameter_names",
     "spd_inverse",
@@ -72,19 +73,47 @@ def design_matrices(g_sensor_mps2: NDArray[np.float64], with_bias: bool) -> NDAr
         Include the six bias parameters (p = 10) or not (p = 4).
     """
     g = as_array(g_sensor_mps2, (None, 3), "g_sensor_mps2")
-    n = g.shape[0]
-    p = N_PARAMS[with_bias]
-    A = np.zeros((n, 6, p))
-    A[:, 0:3, 0] = g
-    # τ = −[g]× h : rows of −[g]×
-    gx, gy, gz = g[:, 0], g[:, 1], g[:, 2]
-    A[:, 3, 2], A[:, 3, 3] = gz, -gy
-    A[:, 4, 1], A[:, 4, 3] = -gz, gx
-    A[:, 5, 1], A[:, 5, 2] = gy, -gx
+    A = np.zeros((g.shape[0], 6, N_PARAMS[with_bias]))
     if with_bias:
         A[:, 0:3, 4:7] = np.eye(3)
         A[:, 3:6, 7:10] = np.eye(3)
+    fill_gravity_entries(A, g)
     return A
+
+
+# The gravity-dependent entries of A(g): (row, column, component of g, sign). Rows 0–2 are
+# the force m g; rows 3–5 the torque −[g]× h (columns 1–3 hold h = m c).
+_GRAVITY_ENTRIES = (
+    (0, 0, 0, 1.0),
+    (1, 0, 1, 1.0),
+    (2, 0, 2, 1.0),
+    (3, 2, 2, 1.0),
+    (3, 3, 1, -1.0),
+    (4, 1, 2, -1.0),
+    (4, 3, 0, 1.0),
+    (5, 1, 1, 1.0),
+    (5, 2, 0, -1.0),
+)
+_G_ROW, _G_COL, _G_SRC = (np.array([e[k] for e in _GRAVITY_ENTRIES]) for k in range(3))
+_G_SIGN = np.array([e[3] for e in _GRAVITY_ENTRIES])
+
+
+def fill_gravity_entries(A: NDArray[np.float64], g_sensor_mps2: NDArray[np.float64]) -> None:
+    """Write the gravity-dependent entries of design matrices in place.
+
+    The one place the static model's ``(f, τ) = A(g) θ`` is spelled out (the table
+    ``_GRAVITY_ENTRIES``): the force rows ``m g`` and the torque rows ``−[g]× h``. The bias
+    columns (identity blocks) do not depend on gravity and are left as they are, so the
+    online update rewrites one preallocated A per sample with a single scatter (≈ 1 µs).
+
+    Parameters
+    ----------
+    A
+        Design matrices (..., 6, p), overwritten at the gravity entries of columns 0–3.
+    g_sensor_mps2
+        Gravity in the sensor frame (..., 3), m/s², unchecked (callers validate).
+    """
+    A[..., _G_ROW, _G_COL] = g_sensor_mps2[..., _G_SRC] * _G_SIGN
 
 
 def information(

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.estimation.config import RobustConfig
-from heftkit.estimation.linear_model import channel_precision, information, spd_inverse, spd_solve
-from heftkit.estimation.robust import student_t_weights
+from heftkit.estimation._config import RobustConfig
+from heftkit.estimation._linear_model import channel_precision, information, spd_inverse, spd_solve
+from heftkit.estimation._robust import student_t_weights
 
 __all__ = ["em_student_t", "robust_scale", "sandwich_fit", "segment_median_start"]
 

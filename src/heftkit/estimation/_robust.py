@@ -7,7 +7,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from heftkit.estimation.config import QuasiStaticConfig
+from heftkit.estimation._config import QuasiStaticConfig
 
 __all__ = [
     "angular_rate",

@@ -1,7 +1,7 @@
 """Joint Bayesian estimation of mass, COM and F/T sensor bias (the default estimator).
 
 The static wrench is linear in θ = (m, m·c, b_f, b_τ) once the sensor orientation is known
-(:mod:`heftkit.estimation.linear_model`), so with a Gaussian prior the posterior is exact.
+(:mod:`heftkit.estimation._linear_model`), so with a Gaussian prior the posterior is exact.
 This goes beyond the paper (Section III), which ignores the sensor offset: an untared
 sensor's few newtons of bias would otherwise masquerade as mass and its tenths of N·m as COM.
 
@@ -11,66 +11,51 @@ dropped, quasi-static samples kept, a robust start from per-dwell medians, gross
 with the noise levels re-estimated. :meth:`JointPayloadEstimator.update` is the online
 form: one sample at a time, fixed noise levels, Student-t weights against the running
 estimate.
+
+Results are read scikit-learn style from attributes ending in ``_`` (``estimate_``,
+``theta_``, ``theta_cov_``, ``diagnostics_``, ``used_mask_``): current after ``fit`` and
+after every ``update``; before either, reading one raises
+:class:`~heftkit.errors.NotFittedError`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
-from heftkit.errors import InsufficientDataError, InvalidValueError, NotFittedError
-from heftkit.estimation.config import PayloadConfig
-from heftkit.estimation.linear_model import (
+from heftkit.errors import InsufficientDataError, InvalidValueError, ShapeError
+from heftkit.estimation._config import PayloadConfig
+from heftkit.estimation._fitted import require_fitted
+from heftkit.estimation._linear_model import (
     N_PARAMS,
     channel_precision,
     com_from_params,
     design_matrices,
+    fill_gravity_entries,
     parameter_names,
     spd_inverse,
 )
-from heftkit.estimation.observability import observability_warnings
-from heftkit.estimation.result import PayloadEstimate
-from heftkit.estimation.robust import (
+from heftkit.estimation._observability import observability_warnings
+from heftkit.estimation._result import FitDiagnostics, PayloadEstimate
+from heftkit.estimation._robust import (
     dilate_in_time,
     lag1_autocorrelation,
     quasi_static_mask,
     segments,
     sustained_disturbance_mask,
 )
-from heftkit.estimation.robust_fit import (
+from heftkit.estimation._robust_fit import (
     em_student_t,
     robust_scale,
     sandwich_fit,
     segment_median_start,
 )
-from heftkit.estimation.samples import WrenchSamples, gravity_in_sensor
+from heftkit.estimation._samples import WrenchSamples, gravity_in_sensor, require_samples
 
-__all__ = ["FitDiagnostics", "JointPayloadEstimator"]
-
-
-@dataclass(frozen=True)
-class FitDiagnostics:
-    """What the batch fit did with the samples."""
-
-    n_invalid: int
-    """Rows with a non-finite field."""
-    n_moving: int
-    """Valid rows taken while the wrist rotated."""
-    n_outliers: int
-    """Quasi-static rows rejected as gross errors (kicks, spikes)."""
-    n_dwell: int
-    """Number of quasi-static dwell segments."""
-    force_noise_n: float
-    """Estimated force noise σ_f, N."""
-    torque_noise_nm: float
-    """Estimated torque noise σ_τ, N·m."""
-    autocorrelation: float
-    """Lag-1 autocorrelation of the residuals (covariance inflated by (1+ρ)/(1−ρ))."""
-    iterations: int
-    """EM iterations run."""
+__all__ = ["JointPayloadEstimator"]
 
 
 class JointPayloadEstimator:
@@ -83,31 +68,38 @@ class JointPayloadEstimator:
 
     Attributes
     ----------
-    theta_ : ndarray (p,)
-        Posterior mean of θ (names in :attr:`parameter_names_`).
-    theta_cov_ : ndarray (p, p)
-        Posterior covariance of θ.
     estimate_ : PayloadEstimate
-        Mass, COM, biases and their uncertainty.
+        Mass, COM, biases and their uncertainty; current after ``fit`` and after every
+        ``update`` (built on first read after a change, then cached).
+    theta_ : ndarray (p,)
+        Posterior mean of θ (names in :attr:`parameter_names`).
+    theta_cov_ : ndarray (p, p)
+        Posterior covariance of θ (symmetric).
+    n_updates_ : int
+        Samples absorbed so far (those the batch fit kept, plus online updates).
     diagnostics_ : FitDiagnostics
-        Batch fits only: rejection counts, noise levels.
+        The last batch fit's rejection counts, noise levels and dwells (online updates
+        after it do not change it).
     used_mask_ : ndarray of bool (n,)
-        Batch fits only: the input samples that entered the fit.
+        The input samples of the last batch fit that entered it.
+
+    Reading any of them before ``fit`` or ``update`` raises
+    :class:`~heftkit.errors.NotFittedError` (``diagnostics_`` and ``used_mask_`` need a
+    batch ``fit``).
     """
 
     def __init__(self, config: PayloadConfig | None = None) -> None:
         self.config = config or PayloadConfig()
         self.with_bias = self.config.bias == "estimate"
-        self.parameter_names_ = parameter_names(self.with_bias)
+        self._batch: _BatchResult | None = None
+        self._last_batch: _BatchResult | None = None
+        self._estimate: PayloadEstimate | None = None
         self._reset_online()
 
-    def __getattr__(self, name: str) -> object:
-        # Only reached when the attribute does not exist: a fitted one before fitting.
-        if name.endswith("_") and not name.startswith("_"):
-            raise NotFittedError(
-                f"{type(self).__name__}.{name} is not available: call fit() or update() first"
-            )
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of θ's entries (10 with bias, 4 without)."""
+        return parameter_names(self.with_bias)
 
     # ------------------------------------------------------------------ priors
     def _prior(self, mass_scale_kg: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -129,11 +121,25 @@ class JointPayloadEstimator:
     def fit(self, samples: WrenchSamples) -> JointPayloadEstimator:
         """Fit to a whole log (see the module docstring for the steps).
 
+        Parameters
+        ----------
+        samples
+            The log (n rows, any order; rows holding NaN are skipped and counted).
+
+        Returns
+        -------
+        JointPayloadEstimator
+            ``self``, with ``estimate_``, ``theta_``, ``theta_cov_``, ``diagnostics_`` and
+            ``used_mask_`` set (a previous fit and any online updates are forgotten).
+
         Raises
         ------
+        InvalidValueError
+            If ``samples`` is not a :class:`WrenchSamples`.
         InsufficientDataError
             If no valid row, no quasi-static sample, or fewer usable samples than needed.
         """
+        require_samples(samples, "JointPayloadEstimator.fit")
         cfg, rob = self.config, self.config.robust
         n_total = len(samples)
         valid = samples.valid_mask
@@ -201,43 +207,26 @@ class JointPayloadEstimator:
 
         # Which input rows entered the fit, in the caller's order.
         valid_idx = np.flatnonzero(valid)[np.argsort(samples.t_s[valid], kind="stable")]
-        self.used_mask_ = np.zeros(n_total, dtype=bool)
-        self.used_mask_[valid_idx[np.flatnonzero(static)[keep]]] = True
-        self.diagnostics_ = FitDiagnostics(
+        used_mask = np.zeros(n_total, dtype=bool)
+        used_mask[valid_idx[np.flatnonzero(static)[keep]]] = True
+        dwell_quats = _dwell_quaternions(s.quat_world_sensor_wxyz[static][keep], labels[keep])
+        diagnostics = FitDiagnostics(
             n_invalid=int(n_total - valid.sum()),
             n_moving=int(len(s) - static.sum()),
             n_outliers=int((~keep).sum()),
-            n_dwell=int(labels.max() + 1),
             force_noise_n=sigma_f,
             torque_noise_nm=sigma_t,
             autocorrelation=rho,
+            dwell_quats_wxyz=dwell_quats,
+            samples_per_dwell=float(keep.sum()) / max(len(dwell_quats), 1),
             iterations=iterations,
         )
-        dwell_quats = _dwell_quaternions(s.quat_world_sensor_wxyz[static][keep], labels[keep])
-        self._store(
-            theta,
-            cov,
-            prior_prec,
-            n_samples=n_total,
-            n_used=int(keep.sum()),
-            extras={
-                "rejected": {
-                    "invalid": self.diagnostics_.n_invalid,
-                    "moving": self.diagnostics_.n_moving,
-                    "outlier": self.diagnostics_.n_outliers,
-                },
-                "noise": {
-                    "force_std_n": sigma_f,
-                    "torque_std_nm": sigma_t,
-                    "lag1_autocorrelation": rho,
-                },
-                "dwell_quats_wxyz": dwell_quats.tolist(),
-                "samples_per_dwell": float(keep.sum()) / max(len(dwell_quats), 1),
-            },
-        )
-        # Online updates may continue from the batch posterior.
+        # Online updates may continue from the batch posterior (in information form: the
+        # sandwich covariance is what the batch reports, not what updates start from).
         self._prior_prec = prior_prec
         self._start_online(theta, spd_inverse(post_prec), int(keep.sum()))
+        self._batch = _BatchResult(cov, n_total, int(keep.sum()), diagnostics, used_mask)
+        self._estimate = self._build_estimate()
         return self
 
     # ------------------------------------------------------------------ online
@@ -255,6 +244,9 @@ class JointPayloadEstimator:
         )
         self._A_online = design_matrices(np.zeros((1, 3)), self.with_bias)[0]
         self._diag6 = np.diag_indices(6)
+        self._batch = None
+        self._last_batch = None
+        self._estimate = None
 
     def update(
         self, force_n: ArrayLike, torque_nm: ArrayLike, quat_wxyz: ArrayLike
@@ -268,6 +260,20 @@ class JointPayloadEstimator:
         quat_wxyz
             Sensor orientation in the world, unit quaternion (w, x, y, z) (4,).
 
+        Returns
+        -------
+        JointPayloadEstimator
+            ``self``; ``estimate_``, ``theta_`` and ``theta_cov_`` now include the sample.
+
+        Raises
+        ------
+        ShapeError
+            If the force or torque is not (3,) or the quaternion not (4,).
+        InvalidValueError
+            If any of them holds NaN or infinity.
+
+        Notes
+        -----
         The update is the Kalman (covariance) form of the same Bayesian regression: with the
         innovation ``r = y − A θ`` and its covariance ``S = A P Aᵀ + R``, the Student-t
         weight ``w = (ν + 6)/(ν + Σ_k r_k²/S_kk)`` (the diagonal of S, to save a solve)
@@ -275,22 +281,28 @@ class JointPayloadEstimator:
         ``K = P Aᵀ S_w⁻¹``, ``θ += K r``, ``P −= K A P``. The noise levels are the
         configured ones; the caller selects quasi-static samples.
         """
-        y = np.empty(6)
-        y[:3] = force_n
-        y[3:] = torque_nm
-        q = np.asarray(quat_wxyz, dtype=float)
-        if q.shape != (4,) or not (np.isfinite(y).all() and np.isfinite(q).all()):
+        try:
+            f = np.asarray(force_n, dtype=float)
+            tau = np.asarray(torque_nm, dtype=float)
+            q = np.asarray(quat_wxyz, dtype=float)
+        except (TypeError, ValueError) as exc:
             raise InvalidValueError(
-                f"update needs finite force (3,), torque (3,) and quaternion (4,), got "
-                f"{np.round(y, 6).tolist()} and {np.asarray(quat_wxyz).tolist()}"
+                f"update needs numeric force, torque and quaternion: {exc}"
+            ) from None
+        if f.shape != (3,) or tau.shape != (3,) or q.shape != (4,):
+            raise ShapeError(
+                "update needs force (3,), torque (3,) and quaternion (4,), got shapes "
+                f"{f.shape}, {tau.shape} and {q.shape}"
+            )
+        y = np.concatenate((f, tau))
+        if not (np.isfinite(y).all() and np.isfinite(q).all()):
+            raise InvalidValueError(
+                f"update needs finite force, torque and quaternion, got "
+                f"{np.round(y, 6).tolist()} and {q.tolist()}"
             )
         g_s = gravity_in_sensor(q, self.config.gravity_mps2)
         A = self._A_online
-        gx, gy, gz = g_s
-        A[0:3, 0] = g_s
-        A[3, 2], A[3, 3] = gz, -gy
-        A[4, 1], A[4, 3] = -gz, gx
-        A[5, 1], A[5, 2] = gy, -gx
+        fill_gravity_entries(A, g_s)
         P = self._P_online
         PAt = P @ A.T
         S = A @ PAt
@@ -306,54 +318,80 @@ class JointPayloadEstimator:
         self._theta_online = self._theta_online + K @ r
         self._P_online = P - K @ PAt.T
         self._n_online += 1
-        self._online_dirty = True
+        # The estimate now follows the online posterior; built again on the next read.
+        if self._batch is not None:
+            self._last_batch, self._batch = self._batch, None
+        self._estimate = None
         return self
+
+    # ------------------------------------------------------------------ results
+    def _require_data(self, name: str) -> None:
+        require_fitted(self._n_online or None, self, name, "fit() or update()")
+
+    def _require_batch(self, name: str) -> _BatchResult:
+        batch = self._batch if self._batch is not None else self._last_batch
+        return require_fitted(batch, self, name, "fit() (it describes a batch fit)")
+
+    @property
+    def estimate_(self) -> PayloadEstimate:
+        """The current estimate: of the batch fit, or of the online posterior after
+        updates (:class:`PayloadEstimate`)."""
+        if self._estimate is None:
+            self._require_data("estimate_")
+            self._estimate = self._build_estimate()
+        return self._estimate
+
+    @property
+    def theta_(self) -> NDArray[np.float64]:
+        """Posterior mean of θ (p,), names in :attr:`parameter_names`."""
+        self._require_data("theta_")
+        return self._theta_online.copy()
+
+    @property
+    def theta_cov_(self) -> NDArray[np.float64]:
+        """Posterior covariance of θ (p, p), symmetric."""
+        self._require_data("theta_cov_")
+        cov = self._P_online if self._batch is None else self._batch.cov
+        return np.asarray(0.5 * (cov + cov.T))
 
     @property
     def n_updates_(self) -> int:
-        """Samples absorbed so far (batch and online)."""
+        """Samples absorbed so far (those the batch fit kept, plus online updates)."""
+        self._require_data("n_updates_")
         return self._n_online
 
-    def _finalise_online(self) -> None:
-        if self._n_online == 0:
-            raise NotFittedError("JointPayloadEstimator has no data: call fit() or update() first")
-        self._store(
-            self._theta_online,
-            self._P_online,
-            self._prior_prec,
-            n_samples=self._n_online,
-            n_used=self._n_online,
-            extras={},
-        )
-        self._online_dirty = False
+    @property
+    def diagnostics_(self) -> FitDiagnostics:
+        """The last batch fit's rejection counts, noise levels and dwells."""
+        return self._require_batch("diagnostics_").diagnostics
 
-    # ------------------------------------------------------------------ results
-    def _store(
-        self,
-        theta: NDArray[np.float64],
-        cov: NDArray[np.float64],
-        prior_prec: NDArray[np.float64],
-        *,
-        n_samples: int,
-        n_used: int,
-        extras: dict[str, object],
-    ) -> None:
+    @property
+    def used_mask_(self) -> NDArray[np.bool_]:
+        """The input rows of the last batch fit that entered it (n,)."""
+        return self._require_batch("used_mask_").used_mask.copy()
+
+    def _build_estimate(self) -> PayloadEstimate:
         cfg = self.config
-        self.theta_ = theta
-        self.theta_cov_ = 0.5 * (cov + cov.T)
-        com, com_cov = com_from_params(theta, self.theta_cov_)
+        theta = self._theta_online
+        if self._batch is not None:
+            cov, n_samples, n_used = self._batch.cov, self._batch.n_samples, self._batch.n_used
+            diag: FitDiagnostics | None = self._batch.diagnostics
+        else:
+            cov, n_samples, n_used, diag = self._P_online, self._n_online, self._n_online, None
+        theta_cov = 0.5 * (cov + cov.T)
+        prior_prec = self._prior_prec
+        com, com_cov = com_from_params(theta, theta_cov)
         prior_com_var = float(1.0 / prior_prec[1, 1]) / max(theta[0], 1e-9) ** 2
         warnings = observability_warnings(
             com_cov,
             prior_com_var,
-            theta_cov=self.theta_cov_,
+            theta_cov=theta_cov,
             prior_prec=prior_prec,
             with_bias=self.with_bias,
             ratio=cfg.poorly_observed_ratio,
             min_std_m=cfg.poorly_observed_std_m,
         )
-        diag = getattr(self, "diagnostics_", None)
-        if diag is not None and extras:
+        if diag is not None:
             if diag.n_outliers:
                 warnings.append(
                     f"{diag.n_outliers} quasi-static samples rejected as gross errors "
@@ -361,15 +399,9 @@ class JointPayloadEstimator:
                 )
             if diag.n_invalid:
                 warnings.append(f"{diag.n_invalid} rows with non-finite values skipped")
-        extras = dict(extras)
-        extras["posterior"] = {
-            "parameter_names": list(self.parameter_names_),
-            "mean": theta.tolist(),
-            "cov": self.theta_cov_.tolist(),
-        }
-        self.estimate_ = PayloadEstimate(
+        return PayloadEstimate(
             mass_kg=float(theta[0]),
-            mass_std_kg=float(np.sqrt(self.theta_cov_[0, 0])),
+            mass_std_kg=float(np.sqrt(theta_cov[0, 0])),
             com_m=com,
             com_cov_m2=com_cov,
             force_bias_n=theta[4:7].copy() if self.with_bias else None,
@@ -379,16 +411,25 @@ class JointPayloadEstimator:
             n_rejected=n_samples - n_used,
             warnings=tuple(warnings),
             gravity_mps2=cfg.gravity_mps2,
-            extras=extras,
+            theta=theta.copy(),
+            theta_cov=theta_cov,
+            diagnostics=diag,
         )
 
-    def result(self) -> PayloadEstimate:
-        """The current estimate (after ``fit`` and/or ``update``)."""
-        if getattr(self, "_online_dirty", False):
-            self._finalise_online()
-        if not hasattr(self, "estimate_"):
-            raise NotFittedError("JointPayloadEstimator has no data: call fit() or update() first")
-        return self.estimate_
+
+class _BatchResult(NamedTuple):
+    """What a batch fit reports until an online update moves the posterior on."""
+
+    cov: NDArray[np.float64]
+    """Posterior (sandwich) covariance of θ (p, p)."""
+    n_samples: int
+    """Rows in the input."""
+    n_used: int
+    """Rows that entered the fit."""
+    diagnostics: FitDiagnostics
+    """What the fit did with the samples."""
+    used_mask: NDArray[np.bool_]
+    """The input rows that entered the fit (n,)."""
 
 
 def _dwell_quaternions(

@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-from heftkit._validation import check_positive
+from heftkit._validation import check_positive_fields
 from heftkit.errors import ConfigError
-from heftkit.estimation.result import STANDARD_GRAVITY_MPS2
+from heftkit.estimation._result import STANDARD_GRAVITY_MPS2
 
 __all__ = [
     "BIAS_MODES",
@@ -23,13 +23,6 @@ __all__ = [
 BiasMode = Literal["estimate", "none"]
 #: Valid values of :attr:`PayloadConfig.bias`.
 BIAS_MODES: tuple[str, ...] = ("estimate", "none")
-
-
-def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
-    for name in names:
-        check_positive(
-            float(getattr(obj, name)), f"{type(obj).__name__}.{name}", allow_zero=allow_zero
-        )
 
 
 @dataclass(frozen=True)
@@ -49,7 +42,9 @@ class PayloadPrior:
     """Prior standard deviation of each torque-bias component, N·m."""
 
     def __post_init__(self) -> None:
-        _positive(self, "mass_std_kg", "com_std_m", "force_bias_std_n", "torque_bias_std_nm")
+        check_positive_fields(
+            self, "mass_std_kg", "com_std_m", "force_bias_std_n", "torque_bias_std_nm"
+        )
 
 
 @dataclass(frozen=True)
@@ -64,8 +59,8 @@ class QuasiStaticConfig:
     """The angular rate is measured over this window, so encoder jitter averages out, s."""
 
     def __post_init__(self) -> None:
-        _positive(self, "max_angular_rate_rad_s")
-        _positive(self, "settle_s", "rate_window_s", allow_zero=True)
+        check_positive_fields(self, "max_angular_rate_rad_s")
+        check_positive_fields(self, "settle_s", "rate_window_s", allow_zero=True)
 
 
 @dataclass(frozen=True)
@@ -97,12 +92,14 @@ class RobustConfig:
     low-pass-filtered sensor does not give an overconfident posterior."""
 
     def __post_init__(self) -> None:
-        _positive(self, "reject_sigma", "student_t_dof", "tolerance", "disturbance_window_s")
+        check_positive_fields(
+            self, "reject_sigma", "student_t_dof", "tolerance", "disturbance_window_s"
+        )
         if self.disturbance_ratio <= 1:
             raise ConfigError(
                 f"RobustConfig.disturbance_ratio must be > 1, got {self.disturbance_ratio}"
             )
-        _positive(
+        check_positive_fields(
             self, "min_force_noise_n", "min_torque_noise_nm", "reject_dilate_s", allow_zero=True
         )
         if self.max_iterations < 1:
@@ -137,8 +134,8 @@ class PayloadConfig:
     """...and only if that std also exceeds this, m."""
 
     def __post_init__(self) -> None:
-        _positive(self, "gravity_mps2", "force_noise_n", "torque_noise_nm")
-        _positive(self, "poorly_observed_ratio", "poorly_observed_std_m")
+        check_positive_fields(self, "gravity_mps2", "force_noise_n", "torque_noise_nm")
+        check_positive_fields(self, "poorly_observed_ratio", "poorly_observed_std_m")
         if self.bias not in BIAS_MODES:
             raise ConfigError(
                 f"PayloadConfig.bias must be one of {', '.join(BIAS_MODES)}, got {self.bias!r}"
@@ -170,8 +167,8 @@ class HeteroscedasticCOMConfig:
     """Wrenches with ‖f‖ below this carry no COM information and are skipped, N."""
 
     def __post_init__(self) -> None:
-        _positive(self, "sigma_perp_m", "sigma_par_m", "prior_std_m", "student_t_dof")
-        _positive(self, "scale_prior_shape", "min_force_n")
+        check_positive_fields(self, "sigma_perp_m", "sigma_par_m", "prior_std_m", "student_t_dof")
+        check_positive_fields(self, "scale_prior_shape", "min_force_n")
         if not 0 < self.scale_discount <= 1:
             raise ConfigError(f"scale_discount must be in (0, 1], got {self.scale_discount}")
         if len(self.prior_mean_m) != 3:
@@ -194,4 +191,4 @@ class NormalGammaConfig:
     """Gravity used to turn weight into mass, m/s²."""
 
     def __post_init__(self) -> None:
-        _positive(self, "kappa0", "alpha0", "beta0_n2", "gravity_mps2")
+        check_positive_fields(self, "kappa0", "alpha0", "beta0_n2", "gravity_mps2")

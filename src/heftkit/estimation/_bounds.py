@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit._validation import as_array
-from heftkit.estimation.linear_model import com_from_params, design_matrices, information
+from heftkit.estimation._linear_model import com_from_params, design_matrices, information
 
 __all__ = ["cramer_rao_bound"]
 

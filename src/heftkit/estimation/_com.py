@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
 from heftkit.errors import InsufficientDataError, NotFittedError
-from heftkit.estimation.config import HeteroscedasticCOMConfig
+from heftkit.estimation._config import HeteroscedasticCOMConfig
 
 __all__ = ["HeteroscedasticCOMEstimator", "com_measurement"]
 

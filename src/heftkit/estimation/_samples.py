@@ -12,7 +12,7 @@ from heftkit._validation import as_array
 from heftkit.errors import InvalidValueError, ShapeError
 from heftkit.spatial import QUATERNION_NORM_TOLERANCE
 
-__all__ = ["WORLD_GRAVITY_DIRECTION", "WrenchSamples", "gravity_in_sensor"]
+__all__ = ["WORLD_GRAVITY_DIRECTION", "WrenchSamples", "gravity_in_sensor", "require_samples"]
 
 #: Unit direction of gravity in the world frame (world z points up).
 WORLD_GRAVITY_DIRECTION = np.array([0.0, 0.0, -1.0])
@@ -134,3 +134,18 @@ class WrenchSamples:
             rot = Rotation.from_quat(self.quat_world_sensor_wxyz[ok], scalar_first=True)
             out[ok] = rot.inv().apply(WORLD_GRAVITY_DIRECTION)
         return out
+
+
+def require_samples(samples: object, caller: str) -> WrenchSamples:
+    """``samples`` if it is a :class:`WrenchSamples`, else :class:`InvalidValueError`.
+
+    The estimators take their input only as :class:`WrenchSamples`, whose construction
+    checks shapes and quaternions; a bare array would otherwise fail deep inside a fit with
+    an unnamed error.
+    """
+    if not isinstance(samples, WrenchSamples):
+        raise InvalidValueError(
+            f"{caller} expects WrenchSamples (t_s, force_n, torque_nm, quat_world_sensor_wxyz),"
+            f" got {type(samples).__name__}"
+        )
+    return samples

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 
 from heftkit._validation import as_array
 from heftkit.errors import InsufficientDataError, InvalidValueError, NotFittedError
-from heftkit.estimation.config import NormalGammaConfig
+from heftkit.estimation._config import NormalGammaConfig
 
 __all__ = ["NormalGammaWeightEstimator"]
 

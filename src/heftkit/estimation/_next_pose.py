@@ -15,17 +15,17 @@ rotation about the vertical leaves ``g_s`` unchanged and so teaches nothing.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from heftkit._validation import as_array, check_positive
+from heftkit._validation import as_array, check_positive_fields
 from heftkit.errors import ConfigError
-from heftkit.estimation.linear_model import com_from_params, design_matrices, information
-from heftkit.estimation.result import PayloadEstimate
-from heftkit.estimation.samples import WORLD_GRAVITY_DIRECTION
+from heftkit.estimation._linear_model import com_from_params, design_matrices, information
+from heftkit.estimation._result import PayloadEstimate
+from heftkit.estimation._samples import WORLD_GRAVITY_DIRECTION
 
 __all__ = ["NextPoseConfig", "PoseProposal", "propose_from_estimate", "propose_next_pose"]
 
@@ -52,8 +52,9 @@ class NextPoseConfig:
             raise ConfigError(
                 f"NextPoseConfig.max_tilt_deg must be in (0, 90], got {self.max_tilt_deg}"
             )
-        for name in ("tilt_step_deg", "azimuth_step_deg", "force_noise_n", "torque_noise_nm"):
-            check_positive(getattr(self, name), f"NextPoseConfig.{name}")
+        check_positive_fields(
+            self, "tilt_step_deg", "azimuth_step_deg", "force_noise_n", "torque_noise_nm"
+        )
         if self.n_samples < 1:
             raise ConfigError(f"NextPoseConfig.n_samples must be >= 1, got {self.n_samples}")
 
@@ -148,19 +149,30 @@ def propose_next_pose(
 def propose_from_estimate(
     estimate: PayloadEstimate, config: NextPoseConfig | None = None
 ) -> list[PoseProposal]:
-    """:func:`propose_next_pose` from an EST.json estimate.
+    """:func:`propose_next_pose` from an estimate (fitted, or read back from EST.json).
 
-    Uses the full posterior, noise levels, dwell size and first dwell orientation that
-    ``heftkit estimate`` stores in the extras; with an estimate from elsewhere (contract
-    fields only) it falls back to θ = (m, m·c) with the COM covariance and the mass std
-    taken as independent, the configured noise, and the identity orientation.
+    Uses the full posterior of θ (``estimate.theta``, ``estimate.theta_cov``) and, from
+    ``estimate.diagnostics``, the noise levels, the dwell size and the first dwell's
+    orientation; with an estimate from elsewhere (contract fields only) it falls back to
+    θ = (m, m·c) with the COM covariance and the mass std taken as independent, the
+    configured noise and dwell size, and the identity orientation.
+
+    Parameters
+    ----------
+    estimate
+        The current payload estimate.
+    config
+        Candidate set; its noise levels and dwell size are used only where the estimate
+        carries none.
+
+    Returns
+    -------
+    list of PoseProposal
+        Candidates, best first.
     """
     cfg = config or NextPoseConfig()
-    ex = estimate.extras
-    post = ex.get("posterior")
-    if isinstance(post, dict) and "mean" in post and "cov" in post:
-        theta = np.asarray(post["mean"], dtype=float)
-        cov = np.asarray(post["cov"], dtype=float)
+    if estimate.theta is not None and estimate.theta_cov is not None:
+        theta, cov = estimate.theta, estimate.theta_cov
     else:
         m, c, sm = estimate.mass_kg, estimate.com_m, estimate.mass_std_kg
         theta = np.concatenate([[m], m * c])
@@ -168,24 +180,15 @@ def propose_from_estimate(
         cov[0, 0] = sm**2
         cov[0, 1:] = cov[1:, 0] = sm**2 * c
         cov[1:, 1:] = m**2 * estimate.com_cov_m2 + sm**2 * np.outer(c, c)
-    noise = ex.get("noise", {})
-    n_dwell = ex.get("samples_per_dwell")
-    cfg = NextPoseConfig(
-        max_tilt_deg=cfg.max_tilt_deg,
-        tilt_step_deg=cfg.tilt_step_deg,
-        azimuth_step_deg=cfg.azimuth_step_deg,
-        n_samples=max(int(n_dwell), 1) if isinstance(n_dwell, (int, float)) else cfg.n_samples,
-        force_noise_n=float(noise.get("force_std_n", cfg.force_noise_n))
-        if isinstance(noise, dict)
-        else cfg.force_noise_n,
-        torque_noise_nm=float(noise.get("torque_std_nm", cfg.torque_noise_nm))
-        if isinstance(noise, dict)
-        else cfg.torque_noise_nm,
-    )
-    quats = ex.get("dwell_quats_wxyz")
-    ref = (
-        np.asarray(quats[0], dtype=float)
-        if isinstance(quats, list) and quats
-        else np.array([1.0, 0, 0, 0])
-    )
+    diag = estimate.diagnostics
+    ref = np.array([1.0, 0, 0, 0])
+    if diag is not None:
+        cfg = replace(
+            cfg,
+            n_samples=max(int(diag.samples_per_dwell), 1),
+            force_noise_n=diag.force_noise_n,
+            torque_noise_nm=diag.torque_noise_nm,
+        )
+        if diag.n_dwell:
+            ref = diag.dwell_quats_wxyz[0]
     return propose_next_pose(theta, cov, ref, gravity_mps2=estimate.gravity_mps2, config=cfg)

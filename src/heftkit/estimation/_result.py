@@ -1,0 +1,207 @@
+"""The payload estimate: what every estimator reports and the ``estimate`` CLI writes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit._validation import as_array, check_positive
+from heftkit.errors import InvalidValueError
+from heftkit.estimation._linear_model import N_PARAMS, parameter_names
+
+__all__ = ["STANDARD_GRAVITY_MPS2", "FitDiagnostics", "PayloadEstimate"]
+
+#: Standard gravity, m/s² (the CLI's default ``--gravity``).
+STANDARD_GRAVITY_MPS2 = 9.80665
+
+
+@dataclass(frozen=True)
+class FitDiagnostics:
+    """What a batch fit did with the samples (rejections, noise levels, dwell poses).
+
+    Serialised into EST.json as ``rejected``, ``noise``, ``dwell_quats_wxyz`` and
+    ``samples_per_dwell`` (:meth:`to_json_fields`, :meth:`from_json_fields`).
+    """
+
+    n_invalid: int
+    """Rows with a non-finite field."""
+    n_moving: int
+    """Valid rows taken while the wrist rotated."""
+    n_outliers: int
+    """Quasi-static rows rejected as gross errors (kicks, spikes)."""
+    force_noise_n: float
+    """Estimated force noise σ_f, N."""
+    torque_noise_nm: float
+    """Estimated torque noise σ_τ, N·m."""
+    autocorrelation: float
+    """Lag-1 autocorrelation of the residuals (covariance inflated by (1+ρ)/(1−ρ))."""
+    dwell_quats_wxyz: NDArray[np.float64]
+    """Mean sensor orientation in the world of each dwell that entered the fit (k, 4),
+    unit quaternions (w, x, y, z), in time order."""
+    samples_per_dwell: float
+    """Samples that entered the fit per dwell (the size of the next dwell, for
+    :func:`~heftkit.estimation.propose_from_estimate`)."""
+    iterations: int | None = None
+    """EM iterations run; None when read back from EST.json (which does not store it)."""
+
+    def __post_init__(self) -> None:
+        for name in ("n_invalid", "n_moving", "n_outliers"):
+            object.__setattr__(self, name, int(getattr(self, name)))
+        for name in ("force_noise_n", "torque_noise_nm", "autocorrelation", "samples_per_dwell"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        quats = np.asarray(self.dwell_quats_wxyz, dtype=np.float64).reshape(-1, 4)
+        object.__setattr__(self, "dwell_quats_wxyz", as_array(quats, (None, 4), "dwell_quats_wxyz"))
+
+    @property
+    def n_dwell(self) -> int:
+        """Number of dwells that entered the fit."""
+        return int(self.dwell_quats_wxyz.shape[0])
+
+    def to_json_fields(self) -> dict[str, Any]:
+        """The EST.json fields ``rejected``, ``noise``, ``dwell_quats_wxyz``,
+        ``samples_per_dwell``."""
+        return {
+            "rejected": {
+                "invalid": self.n_invalid,
+                "moving": self.n_moving,
+                "outlier": self.n_outliers,
+            },
+            "noise": {
+                "force_std_n": self.force_noise_n,
+                "torque_std_nm": self.torque_noise_nm,
+                "lag1_autocorrelation": self.autocorrelation,
+            },
+            "dwell_quats_wxyz": self.dwell_quats_wxyz.tolist(),
+            "samples_per_dwell": self.samples_per_dwell,
+        }
+
+    @classmethod
+    def from_json_fields(cls, obj: dict[str, Any]) -> FitDiagnostics:
+        """Inverse of :meth:`to_json_fields`.
+
+        Raises
+        ------
+        KeyError, TypeError, ValueError
+            On a missing or malformed field (the EST.json reader turns them into
+            :class:`~heftkit.errors.DataFormatError`).
+        """
+        rejected, noise = obj["rejected"], obj["noise"]
+        return cls(
+            n_invalid=rejected["invalid"],
+            n_moving=rejected["moving"],
+            n_outliers=rejected["outlier"],
+            force_noise_n=noise["force_std_n"],
+            torque_noise_nm=noise["torque_std_nm"],
+            autocorrelation=noise["lag1_autocorrelation"],
+            dwell_quats_wxyz=obj["dwell_quats_wxyz"],
+            samples_per_dwell=obj["samples_per_dwell"],
+        )
+
+    #: The EST.json keys :meth:`to_json_fields` writes.
+    JSON_FIELDS = ("rejected", "noise", "dwell_quats_wxyz", "samples_per_dwell")
+
+
+@dataclass(frozen=True)
+class PayloadEstimate:
+    """Posterior summary of a held payload, in the sensor (EE1) frame.
+
+    The JSON form (:meth:`to_json_dict`) is the ``heftkit estimate`` output contract.
+    """
+
+    mass_kg: float
+    """Posterior mean mass, kg."""
+    mass_std_kg: float
+    """Posterior standard deviation of the mass, kg."""
+    com_m: NDArray[np.float64]
+    """Posterior mean centre of mass (3,) in the sensor frame, m."""
+    com_cov_m2: NDArray[np.float64]
+    """Posterior covariance of the COM (3, 3), m²."""
+    force_bias_n: NDArray[np.float64] | None = None
+    """Estimated force offset of the sensor (3,), N; None when the sensor is taken as tared."""
+    torque_bias_nm: NDArray[np.float64] | None = None
+    """Estimated torque offset of the sensor (3,), N·m; None when taken as tared."""
+    n_samples: int = 0
+    """Rows in the input log."""
+    n_used: int = 0
+    """Samples that entered the fit."""
+    n_rejected: int = 0
+    """Samples left out (invalid rows, motion, outliers): ``n_samples - n_used``."""
+    warnings: tuple[str, ...] = ()
+    """Human-readable notes on poorly observed directions and rejected data."""
+    gravity_mps2: float = STANDARD_GRAVITY_MPS2
+    """Magnitude of gravity used to turn weight into mass, m/s²."""
+    theta: NDArray[np.float64] | None = None
+    """Posterior mean of θ = (m, m·c, b_f, b_τ) (p,), p = 10 with bias and 4 without (units:
+    kg, kg·m, N, N·m); None when the estimator has no such posterior."""
+    theta_cov: NDArray[np.float64] | None = None
+    """Posterior covariance of θ (p, p); given exactly when ``theta`` is."""
+    diagnostics: FitDiagnostics | None = None
+    """What the batch fit did (rejections, noise, dwells); None after online updates and for
+    the reference estimators."""
+
+    def __post_init__(self) -> None:
+        for name in ("mass_kg", "mass_std_kg"):
+            value = float(getattr(self, name))
+            if not np.isfinite(value):
+                raise InvalidValueError(f"{name} must be finite, got {value!r}")
+            object.__setattr__(self, name, value)
+        check_positive(self.gravity_mps2, "gravity_mps2")
+        object.__setattr__(self, "com_m", as_array(self.com_m, (3,), "com_m"))
+        cov = as_array(self.com_cov_m2, (3, 3), "com_cov_m2")
+        object.__setattr__(self, "com_cov_m2", 0.5 * (cov + cov.T))
+        for name in ("force_bias_n", "torque_bias_nm"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, as_array(value, (3,), name))
+        object.__setattr__(self, "warnings", tuple(self.warnings))
+        if (self.theta is None) != (self.theta_cov is None):
+            raise InvalidValueError("theta and theta_cov must be given together")
+        if self.theta is not None and self.theta_cov is not None:
+            theta = as_array(self.theta, (None,), "theta")
+            if theta.shape[0] not in N_PARAMS.values():
+                raise InvalidValueError(
+                    f"theta must have {' or '.join(map(str, N_PARAMS.values()))} entries, "
+                    f"got {theta.shape[0]}"
+                )
+            p = theta.shape[0]
+            object.__setattr__(self, "theta", theta)
+            object.__setattr__(self, "theta_cov", as_array(self.theta_cov, (p, p), "theta_cov"))
+
+    @property
+    def weight_n(self) -> float:
+        """Posterior mean weight ``mass_kg * gravity_mps2``, N."""
+        return self.mass_kg * self.gravity_mps2
+
+    @property
+    def weight_std_n(self) -> float:
+        """Standard deviation of the weight, N."""
+        return self.mass_std_kg * self.gravity_mps2
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """The ``heftkit estimate`` JSON object: the contract fields, ``gravity_mps2``, then the
+        diagnostics and the posterior of θ where present (docs/formats-log.md)."""
+        out: dict[str, Any] = {
+            "mass_kg": self.mass_kg,
+            "mass_std_kg": self.mass_std_kg,
+            "com_m": self.com_m.tolist(),
+            "com_cov_m2": self.com_cov_m2.tolist(),
+            "force_bias_n": None if self.force_bias_n is None else self.force_bias_n.tolist(),
+            "torque_bias_nm": None if self.torque_bias_nm is None else self.torque_bias_nm.tolist(),
+            "n_samples": int(self.n_samples),
+            "n_used": int(self.n_used),
+            "n_rejected": int(self.n_rejected),
+            "warnings": list(self.warnings),
+            "gravity_mps2": self.gravity_mps2,
+        }
+        if self.diagnostics is not None:
+            out.update(self.diagnostics.to_json_fields())
+        if self.theta is not None and self.theta_cov is not None:
+            out["posterior"] = {
+                "parameter_names": list(parameter_names(self.theta.shape[0] == N_PARAMS[True])),
+                "mean": self.theta.tolist(),
+                "cov": self.theta_cov.tolist(),
+            }
+        return out
