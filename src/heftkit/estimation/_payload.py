@@ -140,6 +140,7 @@ class JointPayloadEstimator:
             If no valid row, no quasi-static sample, or fewer usable samples than needed.
         """
         require_samples(samples, "JointPayloadEstimator.fit")
+        self._reset_online()  # a fit that fails leaves the estimator unfitted, not stale
         cfg, rob = self.config, self.config.robust
         n_total = len(samples)
         valid = samples.valid_mask
