@@ -9,14 +9,18 @@ and one line naming the problem.
 from __future__ import annotations
 
 __all__ = [
+    "CollisionError",
     "ConfigError",
     "DataFormatError",
+    "ForceLimitError",
     "HeftkitError",
     "InsufficientDataError",
     "InvalidValueError",
     "KernelRangeError",
     "NotFittedError",
     "NumericalError",
+    "ReachLimitError",
+    "RobotError",
     "ShapeError",
 ]
 
@@ -55,3 +59,22 @@ class NumericalError(HeftkitError, ArithmeticError):
 
 class KernelRangeError(HeftkitError, ValueError):
     """A compactly supported kernel was evaluated beyond the range where it is a covariance."""
+
+
+class RobotError(HeftkitError, RuntimeError):
+    """A robot could not do what the behaviour asked (raised by a driver; see
+    ``docs/robot-interface.md``). The robot is left in a safe, settled state."""
+
+
+class ReachLimitError(RobotError):
+    """A commanded pose or point lies outside the arm's reach or joint limits; nothing moved
+    (or the arm stopped at the last reachable pose, which the message says)."""
+
+
+class CollisionError(RobotError):
+    """A commanded motion would start in, or run into, a collision other than the guarded
+    contact it looks for (e.g. a guarded move that starts inside the object)."""
+
+
+class ForceLimitError(RobotError):
+    """A commanded force exceeds the limit the robot reports for that hand; nothing moved."""

@@ -5,12 +5,26 @@ simulator, MuJoCo and a real driver are interchangeable.
 """
 
 from heftkit.behaviour.confirm import ConfirmedPlan, TouchRecord, plan_with_confirmation
+from heftkit.behaviour.robot import (
+    GuardedMove,
+    PushResult,
+    Robot,
+    RobotLimits,
+    SensorStream,
+    WrenchStream,
+)
 from heftkit.behaviour.touch import Touch, Toucher
 
 __all__ = [
     "ConfirmedPlan",
+    "GuardedMove",
+    "PushResult",
+    "Robot",
+    "RobotLimits",
+    "SensorStream",
     "Touch",
     "TouchRecord",
     "Toucher",
+    "WrenchStream",
     "plan_with_confirmation",
 ]
