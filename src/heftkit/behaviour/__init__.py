@@ -5,6 +5,8 @@ simulator, MuJoCo and a real driver are interchangeable.
 """
 
 from heftkit.behaviour.confirm import ConfirmedPlan, TouchRecord, plan_with_confirmation
+from heftkit.behaviour.events import EventLog, read_events
+from heftkit.behaviour.result import FAILURE_REASONS, TrialResult
 from heftkit.behaviour.robot import (
     GuardedMove,
     PushResult,
@@ -16,7 +18,9 @@ from heftkit.behaviour.robot import (
 from heftkit.behaviour.touch import Touch, Toucher
 
 __all__ = [
+    "FAILURE_REASONS",
     "ConfirmedPlan",
+    "EventLog",
     "GuardedMove",
     "PushResult",
     "Robot",
@@ -25,6 +29,8 @@ __all__ = [
     "Touch",
     "TouchRecord",
     "Toucher",
+    "TrialResult",
     "WrenchStream",
     "plan_with_confirmation",
+    "read_events",
 ]
