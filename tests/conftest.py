@@ -1,0 +1,25 @@
+"""Fixtures shared by every test package: seeded generators and geometry from the catalogue.
+
+Geometry comes from :mod:`heftkit.sim.objects` (exact boolean-union meshes) and from the
+analytic surfaces in ``tests/surfaces.py``, so no test writes its own copy of a sphere or a
+box sampler.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from surfaces import SurfacePoints, sample_surface
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A generator with a fixed seed (one per test)."""
+    return np.random.default_rng(20261216)
+
+
+@pytest.fixture(scope="session")
+def box_points() -> SurfacePoints:
+    """120 points with outward normals on the catalogue's box (seeded)."""
+    return sample_surface("box", 120, seed=1)
