@@ -5,13 +5,32 @@ simulator, MuJoCo and a real driver are interchangeable.
 """
 
 from heftkit.behaviour.confirm import ConfirmedPlan, TouchRecord, plan_with_confirmation
-from heftkit.behaviour.touch import Touch, Toucher, UpdatableSurface
+from heftkit.behaviour.events import EventLog, read_events
+from heftkit.behaviour.result import FAILURE_REASONS, TrialResult
+from heftkit.behaviour.robot import (
+    GuardedMove,
+    PushResult,
+    Robot,
+    RobotLimits,
+    SensorStream,
+    WrenchStream,
+)
+from heftkit.behaviour.touch import Touch, Toucher
 
 __all__ = [
+    "FAILURE_REASONS",
     "ConfirmedPlan",
+    "EventLog",
+    "GuardedMove",
+    "PushResult",
+    "Robot",
+    "RobotLimits",
+    "SensorStream",
     "Touch",
     "TouchRecord",
     "Toucher",
-    "UpdatableSurface",
+    "TrialResult",
+    "WrenchStream",
     "plan_with_confirmation",
+    "read_events",
 ]
