@@ -22,7 +22,7 @@ from scipy.spatial import cKDTree
 
 from heftkit._validation import as_array, as_unit_vectors
 from heftkit.errors import InsufficientDataError
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.planning._config import PlannerConfig
 from heftkit.planning._confirmation import ConfirmingTouch, propose_confirming_touch
 from heftkit.planning._decision import (

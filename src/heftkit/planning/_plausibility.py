@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from heftkit.errors import InvalidValueError, PlausibilityError
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.planning._config import HandLimits
 from heftkit.planning._statics import gravity_wrench
 from heftkit.surface import SurfaceModel

@@ -76,7 +76,7 @@ def check_gravity(
         Gravity in EE1, m/s².
     expected_mps2
         The magnitude the payload estimate was computed with
-        (:attr:`~heftkit.estimation.result.PayloadEstimate.gravity_mps2`); None: not checked.
+        (:attr:`~heftkit.estimation.PayloadEstimate.gravity_mps2`); None: not checked.
     rel_tolerance
         Largest accepted ``|‖g‖ − expected| / expected``.
 
