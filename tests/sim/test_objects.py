@@ -39,14 +39,17 @@ def test_each_object_is_a_closed_solid_with_valid_properties(name: str) -> None:
     assert 7.0 <= obj.mass_kg <= 25.0
     extents = obj.mesh.extents
     assert 0.3 <= extents.max() <= 1.05
-    # The COM is the uniform-density centroid: check it against Monte Carlo on the primitives.
+    # The COM is that of the parts' density field (Σ ρ_i over the parts holding a point):
+    # check it against Monte Carlo on the primitives.
     rng = np.random.default_rng(1)
     lo, hi = obj.mesh.bounds
     pts = rng.uniform(lo, hi, size=(400_000, 3))
-    inside = pts[obj.contains(pts)]
-    vol_mc = len(inside) / len(pts) * np.prod(hi - lo)
+    inside_mask = obj.contains(pts)
+    vol_mc = inside_mask.mean() * np.prod(hi - lo)
     assert vol_mc == pytest.approx(obj.mesh.volume, rel=0.03)
-    assert np.linalg.norm(inside.mean(axis=0) - obj.com_m) < 0.01 * obj.bbox_diagonal_m
+    rho = sum(p.relative_density * p.contains(pts).astype(float) for p in obj.parts)
+    com_mc = (rho[:, None] * pts).sum(axis=0) / rho.sum()
+    assert np.linalg.norm(com_mc - obj.com_m) < 0.01 * obj.bbox_diagonal_m
     # The grasp point lies on the surface and its normal is a unit vector pointing out.
     assert np.linalg.norm(obj.grasp_normal) == pytest.approx(1.0, abs=1e-9)
     _, dist, _ = obj.mesh.nearest.on_surface(obj.grasp_point_m[None, :])
@@ -90,3 +93,29 @@ def test_primitive_membership() -> None:
     assert box.mesh().volume == pytest.approx(2.0)
     assert cyl.mesh().volume == pytest.approx(np.pi * 0.01 * np.sqrt(2), rel=0.01)
     assert ball.mesh().volume == pytest.approx(4 / 3 * np.pi * 0.125, rel=0.01)
+
+
+@pytest.mark.parametrize("name", sorted(PAPER_MASSES_KG))
+def test_paper_objects_have_operator_grasps_on_the_surface_pointing_in(name: str) -> None:
+    obj = get_object(name)
+    assert len(obj.grasps) >= 4
+    assert len({g.label for g in obj.grasps}) == len(obj.grasps)
+    for g in obj.grasps:
+        _, dist, tri = obj.mesh.nearest.on_surface(g.point_m[None, :])
+        assert dist[0] < 1e-6, g.label
+        assert float(obj.mesh.face_normals[tri[0]] @ g.approach) < 0, g.label
+        assert obj.contains((g.point_m + 0.004 * g.approach)[None, :])[0], g.label
+        assert not obj.contains((g.point_m - 0.004 * g.approach)[None, :])[0], g.label
+        T = g.T_object_ee1()
+        np.testing.assert_allclose(T.rotation_matrix[:, 2], g.approach, atol=1e-12)
+        np.testing.assert_allclose(T.translation_m, g.point_m)
+
+
+def test_mass_is_carried_where_such_objects_carry_it() -> None:
+    # The heavy parts pull the COM: a stanchion's cast base, a hand-truck's wheels and axle.
+    stanchion = get_object("stanchion")
+    assert stanchion.com_m[2] < 0.6 * stanchion.mesh.center_mass[2]
+    truck = get_object("hand_truck")
+    assert truck.com_m[2] < truck.mesh.center_mass[2] - 0.05
+    chair = get_object("chair")
+    assert chair.com_m[2] < chair.mesh.center_mass[2]

@@ -212,6 +212,9 @@ class PushResult:
     in_contact: bool
     """False when the hand found no surface at the point (it then stopped at the guarded
     distance limit)."""
+    slid: bool = False
+    """True when the push direction lay outside the support's friction cone and the hand
+    slid along the surface (``point_m`` is then where it came to rest)."""
 
 
 @runtime_checkable

@@ -1,5 +1,7 @@
-"""Simulation at the edge of the data flow: wrist F/T logs, an object catalogue and a probing
-simulator, for tests, benchmarks and users without a robot at hand.
+"""Simulation at the edge of the data flow: wrist F/T logs, an object catalogue (and object
+files), a probing simulator and the statics robot (:class:`StaticsRobot`, a
+:class:`heftkit.behaviour.robot.Robot`), for tests, benchmarks and users without a robot at
+hand.
 
 Names load lazily (PEP 562), so ``heftkit.sim.logs`` does not pull in trimesh.
 """
@@ -23,6 +25,7 @@ if TYPE_CHECKING:
     from heftkit.sim.objects import (
         BoxPart,
         CylinderPart,
+        Grasp,
         Part,
         SimObject,
         SpherePart,
@@ -36,6 +39,15 @@ if TYPE_CHECKING:
         probe_mesh,
         probe_object,
         write_probe_set,
+    )
+    from heftkit.sim.statics import (
+        GripConfig,
+        ReachModel,
+        SlipEvent,
+        SlipInjection,
+        StaticsConfig,
+        StaticsRobot,
+        WristSensorConfig,
     )
     from heftkit.sim.touch import MeshToucher
 
@@ -57,6 +69,7 @@ _WHERE = {
         [
             "BoxPart",
             "CylinderPart",
+            "Grasp",
             "Part",
             "SimObject",
             "SpherePart",
@@ -70,12 +83,26 @@ _WHERE = {
         ["ProbeConfig", "ProbeResult", "probe_mesh", "probe_object", "write_probe_set"],
         "heftkit.sim.probe",
     ),
+    **dict.fromkeys(
+        [
+            "GripConfig",
+            "ReachModel",
+            "SlipEvent",
+            "SlipInjection",
+            "StaticsConfig",
+            "StaticsRobot",
+            "WristSensorConfig",
+        ],
+        "heftkit.sim.statics",
+    ),
     "MeshToucher": "heftkit.sim.touch",
 }
 
 __all__ = [
     "BoxPart",
     "CylinderPart",
+    "Grasp",
+    "GripConfig",
     "KickConfig",
     "LogTruth",
     "MeshToucher",
@@ -84,10 +111,16 @@ __all__ = [
     "PoseSchedule",
     "ProbeConfig",
     "ProbeResult",
+    "ReachModel",
     "SensorNoise",
     "SimObject",
     "SimulatedLog",
+    "SlipEvent",
+    "SlipInjection",
     "SpherePart",
+    "StaticsConfig",
+    "StaticsRobot",
+    "WristSensorConfig",
     "catalogue",
     "get_object",
     "object_names",

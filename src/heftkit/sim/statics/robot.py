@@ -1,0 +1,608 @@
+"""The statics robot: a :class:`heftkit.behaviour.robot.Robot` by rigid-body statics.
+
+The object hangs rigidly from EE1 at an operator grasp (until the grip gives); its loads on
+the two wrist sensors follow from statics — the load on EE1 is the gravity wrench plus what
+EE2 pushes, ``w_g + w_2`` about EE1's origin (the paper's remainder ``w_r¹ = −w_g − w_2`` is
+the hand's wrench on the object, the reading its reaction). The second hand moves by ray
+casting from where it really is; pushes meet Coulomb friction at the support. Readings carry
+per-axis noise, bias, drift, kicks and the wobble after a wrist turn. Everything random comes
+from one seed.
+
+Frames: world (x forward, y left, z up, :mod:`heftkit.sim.statics.reach`), EE1 (the holding
+hand's sensor frame: origin at the grasp point, z along the grasp's approach), the object
+frame (the mesh's), EE2 (the second hand's sensor, z along its last motion).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial.transform import Rotation
+
+from heftkit._validation import as_array, as_unit_vectors, check_positive
+from heftkit.behaviour.robot import (
+    GuardedMove,
+    PushResult,
+    RobotLimits,
+    SensorStream,
+    WrenchStream,
+    check_duration,
+)
+from heftkit.errors import (
+    CollisionError,
+    ConfigError,
+    ForceLimitError,
+    InvalidValueError,
+    ReachLimitError,
+)
+from heftkit.sim.objects import Grasp, SimObject
+from heftkit.sim.statics.config import StaticsConfig
+from heftkit.sim.statics.contact import Contact, SupportGeometry
+from heftkit.sim.statics.grip import LoadFn, settle_rotation
+from heftkit.sim.statics.sensor import SensorState, kick_profile
+from heftkit.spatial import Transform
+
+__all__ = ["SlipEvent", "StaticsRobot"]
+
+Array = NDArray[np.float64]
+
+#: Directions given to the robot must be unit vectors within this.
+DIRECTION_TOLERANCE = 1e-6
+#: Spacing of the reach checks along a path, m.
+PATH_CHECK_STEP_M = 0.02
+
+
+@dataclass(frozen=True)
+class SlipEvent:
+    """The object turning in the holding hand."""
+
+    t_s: float
+    """Robot-clock time the slip started, s."""
+    angle_rad: float
+    """Total rotation, rad."""
+    axis_ee1: Array
+    """Unit rotation axis (3,) in EE1 (about EE1's origin)."""
+    rate_rad_s: float
+    """Angular speed, rad/s."""
+    cause: Literal["injected", "grip"]
+    """``"injected"`` (configured) or ``"grip"`` (the load passed the grip limit)."""
+
+    @property
+    def end_s(self) -> float:
+        """When the slip ends, s."""
+        return self.t_s + self.angle_rad / self.rate_rad_s
+
+    def rotations(self, t_s: Array) -> Rotation:
+        """The slip's rotation at the times (n,)."""
+        theta = np.clip((t_s - self.t_s) * self.rate_rad_s, 0.0, self.angle_rad)
+        return Rotation.from_rotvec(theta[:, None] * self.axis_ee1[None, :])
+
+
+@dataclass
+class _Push:
+    point_object_m: Array
+    """Contact point (3,) in the object frame (it moves with the object), m."""
+    force_world_n: Array
+    """Force (3,) of the hand on the object in the world (held by force control), N."""
+
+
+def _resolve_grasp(obj: SimObject, grasp: Grasp | int) -> Grasp:
+    if isinstance(grasp, Grasp):
+        return grasp
+    if not obj.grasps:
+        raise ConfigError(f"object {obj.name!r} has no grasps")
+    if not 0 <= grasp < len(obj.grasps):
+        raise ConfigError(
+            f"grasp index {grasp} out of range for {obj.name!r} (0..{len(obj.grasps) - 1})"
+        )
+    return obj.grasps[grasp]
+
+
+#: A grasp's offset to the object's centre shorter than this (horizontally) orients the
+#: object by the approach instead, m.
+_MIN_YAW_OFFSET_M = 0.05
+
+
+def _forward_yaw(obj: SimObject, grasp: Grasp) -> Rotation:
+    """The turn about the vertical that points the object forward (+x) from the hand: the
+    horizontal offset from the grasp to the bounding-box centre, else the approach."""
+    offset = obj.mesh.bounds.mean(axis=0) - grasp.point_m
+    h = offset[:2] if np.linalg.norm(offset[:2]) >= _MIN_YAW_OFFSET_M else grasp.approach[:2]
+    if np.linalg.norm(h) < 1e-9:
+        return Rotation.identity()
+    return Rotation.from_rotvec([0.0, 0.0, -float(np.arctan2(h[1], h[0]))])
+
+
+class StaticsRobot:
+    """A dual-arm robot holding ``obj`` at ``grasp`` in EE1, by statics.
+
+    Parameters
+    ----------
+    obj
+        The object (mesh, mass, COM in its own frame).
+    grasp
+        An operator grasp (point on the surface and approach, object frame) or the index of
+        one of ``obj.grasps``.
+    config
+        Limits, sensors, grip, slips, kicks (:class:`StaticsConfig`).
+    seed
+        Seed of every random draw (biases, drifts, noise, kicks, contact noise).
+
+    Raises
+    ------
+    ReachLimitError
+        If the grasp puts the holding hand out of its own arm's reach.
+    """
+
+    def __init__(
+        self,
+        obj: SimObject,
+        grasp: Grasp | int = 0,
+        config: StaticsConfig | None = None,
+        *,
+        seed: int = 0,
+    ) -> None:
+        self.config = cfg = config or StaticsConfig()
+        self.object = obj
+        self.grasp = _resolve_grasp(obj, grasp)
+        streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)]
+        self._ee1 = SensorState(cfg.ee1_sensor, streams[0])
+        self._ee2 = SensorState(cfg.ee2_sensor, streams[1])
+        self._contact_rng = streams[2]
+        self._g_world = np.asarray(cfg.gravity_world_mps2, dtype=float)
+        self._limits = RobotLimits(
+            gravity_world_mps2=self._g_world,
+            ee1_max_force_n=cfg.ee1_max_force_n,
+            ee1_max_torque_nm=cfg.ee1_max_torque_nm,
+            ee2_max_force_n=cfg.ee2_max_force_n,
+            ee2_max_torque_nm=cfg.ee2_max_torque_nm,
+            max_wrist_turn_rad=cfg.max_wrist_turn_rad,
+            max_guarded_distance_m=cfg.max_guarded_distance_m,
+            min_contact_force_n=cfg.min_contact_force_n,
+            sample_rate_hz=cfg.sample_rate_hz,
+        )
+        # The object upright in the world, turned about the vertical to extend forward.
+        T_object_ee1 = self.grasp.T_object_ee1()
+        R_world_object = _forward_yaw(obj, self.grasp)
+        self._T_ee1_object_lift = T_object_ee1.inverse()
+        self._R_world_ee1 = R_world_object * T_object_ee1.rotation
+        self._R_lift = self._R_world_ee1
+        self._p_world_ee1 = np.asarray(cfg.ee1_lift_world_m, dtype=float)
+        if not cfg.reach.holding_reaches(self._p_world_ee1[None])[0]:
+            raise ReachLimitError(
+                f"grasp {self.grasp.label!r} of {obj.name!r} puts the holding hand at "
+                f"{np.round(self._p_world_ee1, 3).tolist()} m (world), out of its reach"
+            )
+        self._geometry = SupportGeometry(obj)
+        self._t = 0.0
+        self._slips: list[SlipEvent] = []
+        self._pending = list(cfg.slips)
+        self._mass_kg = obj.mass_kg
+        self.dropped = False
+        """True once the grip let go of the object entirely."""
+        self._p_world_ee2 = np.asarray(cfg.ee2_home_world_m, dtype=float)
+        self._R_world_ee2 = Rotation.identity()
+        self._push: _Push | None = None
+        self._turn_end_s = -np.inf
+        self._wobble_dir = np.zeros(3)
+        self._kicks = self._draw_kicks(streams[3])
+        # The lift itself: a grasp that cannot hold the object upright lets it settle first.
+        lift = settle_rotation(self._load_fn(), cfg.grip)
+        self.lift_slip_rad = 0.0
+        """How far the object turned in the hand at lift, before t = 0 (rad)."""
+        if lift is None:
+            self._drop()
+        else:
+            self.lift_slip_rad = float(lift.magnitude())
+            self._T_ee1_object_lift = Transform(lift) @ self._T_ee1_object_lift
+
+    # ---- truth, for tests and the sweep -------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        """The robot clock, s."""
+        return self._t
+
+    @property
+    def slip_events(self) -> tuple[SlipEvent, ...]:
+        """Every slip so far (injected and grip), in time order (lift settling excluded)."""
+        return tuple(self._slips)
+
+    @property
+    def slip_events_t_s(self) -> Array:
+        """Start times (k,) of :attr:`slip_events`, s."""
+        return np.array([s.t_s for s in self._slips], dtype=float)
+
+    def T_ee1_object(self, t_s: float | None = None) -> Transform:
+        """The object's true pose in EE1 at ``t_s`` (now by default)."""
+        t = self._t if t_s is None else float(t_s)
+        return Transform(self._slip_rotation(np.array([t]))[0]) @ self._T_ee1_object_lift
+
+    def com_ee1_m(self) -> Array:
+        """The object's true COM (3,) in EE1 now, m."""
+        return self.T_ee1_object().apply(self.object.com_m)
+
+    def sensor_bias(self) -> tuple[Array, Array]:
+        """The EE1 and EE2 sensors' offsets (6,) each, (f, τ), now (bias plus drift)."""
+        t = np.array([self._t])
+        return self._ee1.offset(t)[0], self._ee2.offset(t)[0]
+
+    # ---- the Robot protocol -------------------------------------------------------------
+    @property
+    def limits(self) -> RobotLimits:
+        """The robot's force, motion and sensing limits and the world's gravity."""
+        return self._limits
+
+    def T_world_ee1(self) -> Transform:
+        """The holding hand's sensor pose in the world, now."""
+        return Transform(self._R_world_ee1, self._p_world_ee1.copy())
+
+    def read_wrenches(self, duration_s: float) -> WrenchStream:
+        """Both sensors over the next ``duration_s`` s (n = round(duration · rate) ≥ 1)."""
+        duration = check_duration(duration_s)
+        rate = self.config.sample_rate_hz
+        n = max(round(duration * rate), 1)
+        t: Array = self._t + (np.arange(n, dtype=float) + 1.0) / rate
+        self._advance(float(t[-1]))
+        w1, w2 = self._loads(t)
+        y1 = self._ee1.measure(t, w1)
+        y2 = self._ee2.measure(t, w2)
+        q1 = np.tile(self._R_world_ee1.as_quat(scalar_first=True), (n, 1))
+        q2 = np.tile(self._R_world_ee2.as_quat(scalar_first=True), (n, 1))
+        return WrenchStream(
+            t, SensorStream(y1[:, :3], y1[:, 3:], q1), SensorStream(y2[:, :3], y2[:, 3:], q2)
+        )
+
+    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> None:
+        """Turn the holding wrist by a rotation vector (3,) in EE1, rad; block until settled.
+
+        Raises
+        ------
+        InvalidValueError
+            Beyond ``limits.max_wrist_turn_rad``.
+        ReachLimitError
+            Past the wrist's joint limit (``config.max_wrist_tilt_rad`` from the lift pose).
+        CollisionError
+            While the second hand touches the object (retract first), or when the turn
+            would sweep the object into the second hand.
+        """
+        rv = as_array(rotvec_ee1_rad, (3,), "rotvec_ee1_rad")
+        angle = float(np.linalg.norm(rv))
+        if angle > self._limits.max_wrist_turn_rad:
+            raise InvalidValueError(
+                f"wrist turn of {angle:.4g} rad exceeds max_wrist_turn_rad "
+                f"{self._limits.max_wrist_turn_rad:.4g}"
+            )
+        if self._push is not None:
+            raise CollisionError("turn_wrist while the second hand touches the object: retract")
+        R_new = self._R_world_ee1 * Rotation.from_rotvec(rv)
+        tilt = float((self._R_lift.inv() * R_new).magnitude())
+        if tilt > self.config.max_wrist_tilt_rad:
+            raise ReachLimitError(
+                f"wrist turn to {np.rad2deg(tilt):.1f} deg from the lift pose passes the joint "
+                f"limit {np.rad2deg(self.config.max_wrist_tilt_rad):.1f} deg; nothing moved"
+            )
+        ee2_obj = self._to_object(self._world_to_ee1(self._p_world_ee2, R_new))
+        if not self.dropped and self.object.contains(ee2_obj[None])[0]:
+            raise CollisionError("the wrist turn would sweep the object into the second hand")
+        self._advance(self._t + angle / self.config.wrist_speed_rad_s)
+        self._R_world_ee1 = R_new
+        self._turn_end_s = self._t
+        d = self._contact_rng.normal(size=3)
+        self._wobble_dir = d / np.linalg.norm(d)
+        self._advance(self._t + self.config.settle_s)
+        self._check_grip()
+
+    def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:
+        """Mask (k,) of the points (k, 3) (EE1, m) the second hand reaches now, outside the
+        holding hand's clearance ball."""
+        p = as_array(points_ee1_m, (None, 3), "points_ee1_m")
+        world = self.T_world_ee1().apply(p).reshape(-1, 3)
+        return self.config.reach.support_reaches(world, self._p_world_ee1)
+
+    def guarded_move(
+        self,
+        start_ee1_m: ArrayLike,
+        direction_ee1: ArrayLike,
+        max_distance_m: float,
+        contact_force_n: float,
+    ) -> GuardedMove:
+        """Move EE2 to the start, then along the direction until contact or the distance.
+
+        Raises
+        ------
+        CollisionError
+            The start lies inside the object or the holding hand's clearance ball, or the
+            path runs through that ball.
+        ReachLimitError
+            The start or the path is out of the second arm's reach.
+        InvalidValueError
+            A non-unit direction, a distance beyond ``limits.max_guarded_distance_m`` or a
+            threshold below ``limits.min_contact_force_n``.
+        """
+        start = as_array(start_ee1_m, (3,), "start_ee1_m")
+        u = as_unit_vectors(direction_ee1, (3,), "direction_ee1", DIRECTION_TOLERANCE)
+        check_positive(max_distance_m, "max_distance_m")
+        if max_distance_m > self._limits.max_guarded_distance_m:
+            raise InvalidValueError(
+                f"max_distance_m {max_distance_m} exceeds max_guarded_distance_m "
+                f"{self._limits.max_guarded_distance_m}"
+            )
+        if not contact_force_n >= self._limits.min_contact_force_n:
+            raise InvalidValueError(
+                f"contact_force_n {contact_force_n} is below min_contact_force_n "
+                f"{self._limits.min_contact_force_n}"
+            )
+        hit = self._cast(start, u, max_distance_m)
+        travel = max_distance_m if hit is None else hit.distance_m
+        self._check_path(start, u, travel)
+        self._transit_to(start)
+        self._advance(self._t + travel / self.config.guarded_speed_m_s)
+        self._orient_ee2(u)
+        if hit is None:
+            end = start + travel * u
+            self._p_world_ee2 = self.T_world_ee1().apply(end)
+            self._push = None
+            return GuardedMove("free", start, end, None)
+        point, normal = self._measured(hit)
+        self._p_world_ee2 = self.T_world_ee1().apply(hit.point_ee1_m)
+        self._press(hit.point_ee1_m, contact_force_n * u)
+        return GuardedMove("contact", start, point, normal)
+
+    def push(self, point_ee1_m: ArrayLike, direction_ee1: ArrayLike, force_n: float) -> PushResult:
+        """Push EE2 at the point along the direction with ``force_n`` N (force control).
+
+        The hand approaches from ``config.push_approach_m`` outside the point and searches
+        twice that far; a direction outside the support's friction cone slides the hand
+        ``config.slide_m`` along the surface, where it pushes with what the cone allows
+        (``PushResult.slid``). When the load passes the grip limit the object starts to turn
+        in the holding hand as the push returns (a ``"grip"`` slip event).
+
+        Raises
+        ------
+        ForceLimitError
+            ``force_n`` above ``limits.ee2_max_force_n`` (nothing moved).
+        ReachLimitError
+            The point or the approach is out of reach.
+        CollisionError
+            The approach starts inside the object or runs through the holding hand's
+            clearance ball.
+        """
+        p = as_array(point_ee1_m, (3,), "point_ee1_m")
+        d = as_unit_vectors(direction_ee1, (3,), "direction_ee1", DIRECTION_TOLERANCE)
+        check_positive(force_n, "force_n")
+        if force_n > self._limits.ee2_max_force_n:
+            raise ForceLimitError(
+                f"push of {force_n:.4g} N exceeds ee2_max_force_n {self._limits.ee2_max_force_n}"
+            )
+        if not self.reachable(p[None])[0]:
+            raise ReachLimitError(f"push point {np.round(p, 3).tolist()} (EE1) is out of reach")
+        approach = self.config.push_approach_m
+        start = p - approach * d
+        hit = self._cast(start, d, 2.0 * approach)
+        travel = 2.0 * approach if hit is None else hit.distance_m
+        self._check_path(start, d, travel)
+        self._transit_to(start)
+        self._advance(self._t + travel / self.config.guarded_speed_m_s)
+        self._orient_ee2(d)
+        if hit is None:
+            self._p_world_ee2 = self.T_world_ee1().apply(start + travel * d)
+            self._push = None
+            self._advance(self._t + self.config.settle_s)
+            return PushResult(start + travel * d, 0.0, False)
+        support = self._geometry.push_force(hit, d, force_n, self._T_now(), self.config)
+        self._p_world_ee2 = self.T_world_ee1().apply(support.point_ee1_m)
+        if support.force_ee1_n is None:
+            self._push = None
+            self._advance(self._t + self.config.settle_s)
+            return PushResult(support.point_ee1_m, 0.0, False, slid=support.slid)
+        self._press(support.point_ee1_m, support.force_ee1_n)
+        self._advance(self._t + self.config.settle_s)
+        self._check_grip()
+        size = float(np.linalg.norm(support.force_ee1_n))
+        return PushResult(support.point_ee1_m, size, True, slid=support.slid)
+
+    def retract(self) -> None:
+        """Take the second hand off the object back to its home pose (blocking)."""
+        if self._push is not None:
+            back = self._p_world_ee2 - self.config.push_approach_m * self._R_world_ee2.apply(
+                [0.0, 0.0, 1.0]
+            )
+            self._push = None
+            self._advance(self._t + self.config.push_approach_m / self.config.guarded_speed_m_s)
+            self._p_world_ee2 = back
+        home = np.asarray(self.config.ee2_home_world_m, dtype=float)
+        self._advance(
+            self._t + float(np.linalg.norm(home - self._p_world_ee2)) / self.config.hand_speed_m_s
+        )
+        self._p_world_ee2 = home
+        self._R_world_ee2 = Rotation.identity()
+
+    # ---- internals ------------------------------------------------------------------------
+    def _slip_rotation(self, t: Array) -> Rotation:
+        R = Rotation.from_rotvec(np.zeros((len(t), 3)))
+        for slip in self._slips:
+            R = slip.rotations(t) * R
+        return R
+
+    def _T_now(self) -> Transform:
+        return self.T_ee1_object()
+
+    def _to_object(self, p_ee1: Array) -> Array:
+        return self._T_now().inverse().apply(p_ee1)
+
+    def _world_to_ee1(self, p_world: Array, R_world_ee1: Rotation) -> Array:
+        return np.asarray(R_world_ee1.inv().apply(p_world - self._p_world_ee1), dtype=float)
+
+    def _cast(self, start: Array, u: Array, reach_m: float) -> Contact | None:
+        clearance = self.config.reach.clearance_m
+        if float(np.linalg.norm(start)) < clearance:
+            raise CollisionError(
+                f"start {np.round(start, 3).tolist()} (EE1) lies in the holding hand's "
+                f"clearance ball ({clearance} m)"
+            )
+        if not self.reachable(start[None])[0]:
+            raise ReachLimitError(f"start {np.round(start, 3).tolist()} (EE1) is out of reach")
+        if self.dropped:
+            return None
+        return self._geometry.cast(start, u, reach_m, self._T_now())
+
+    def _check_path(self, start: Array, u: Array, travel_m: float) -> None:
+        s = float(np.clip(-(start @ u), 0.0, travel_m))
+        if float(np.linalg.norm(start + s * u)) < self.config.reach.clearance_m:
+            raise CollisionError(
+                "the path runs through the holding hand's clearance ball; nothing moved"
+            )
+        k = max(int(np.ceil(travel_m / PATH_CHECK_STEP_M)), 1)
+        pts = start + np.linspace(0.0, travel_m, k + 1)[:, None] * u
+        ok = self.reachable(pts)
+        if not ok.all():
+            bad = pts[int(np.argmin(ok))]
+            raise ReachLimitError(
+                f"the path leaves the second arm's reach at {np.round(bad, 3).tolist()} (EE1)"
+            )
+
+    def _transit_to(self, start_ee1: Array) -> None:
+        target = self.T_world_ee1().apply(start_ee1)
+        self._push = None
+        dist = float(np.linalg.norm(target - self._p_world_ee2))
+        self._advance(self._t + dist / self.config.hand_speed_m_s)
+        self._p_world_ee2 = target
+
+    def _orient_ee2(self, u_ee1: Array) -> None:
+        u_world = self._R_world_ee1.apply(u_ee1)
+        self._R_world_ee2 = Rotation.align_vectors([u_world], [[0.0, 0.0, 1.0]])[0]
+
+    def _measured(self, hit: Contact) -> tuple[Array, Array]:
+        cfg = self.config
+        point = hit.point_ee1_m + self._contact_rng.normal(size=3) * cfg.contact_point_noise_m
+        tilt = self._contact_rng.normal(size=3) * cfg.contact_normal_noise_rad
+        normal = Rotation.from_rotvec(tilt).apply(hit.normal_ee1)
+        return point, normal / np.linalg.norm(normal)
+
+    def _press(self, point_ee1: Array, force_ee1: Array) -> None:
+        f_world = np.asarray(self._R_world_ee1.apply(force_ee1), dtype=float)
+        self._push = _Push(self._to_object(point_ee1), f_world)
+
+    def _load_fn(self) -> LoadFn:
+        """The EE1 load now as a function of a further turn of the object in the hand."""
+        T = self._T_now()
+        com = T.apply(self.object.com_m)
+        g = self._R_world_ee1.inv().apply(self._g_world)
+        f_g = self._mass_kg * g
+        push = self._push
+        if push is None:
+            p2, f2 = np.zeros(3), np.zeros(3)
+        else:
+            p2 = T.apply(push.point_object_m)
+            f2 = self._R_world_ee1.inv().apply(push.force_world_n)
+
+        def load(R: Rotation) -> tuple[Array, Array]:
+            f = f_g + f2
+            tau = np.cross(R.apply(com), f_g) + np.cross(R.apply(p2), f2)
+            return f, tau
+
+        return load
+
+    def _check_grip(self) -> None:
+        """Start a grip slip now when the load passed the grip limit (or drop the object)."""
+        if self.dropped:
+            return
+        R = settle_rotation(self._load_fn(), self.config.grip)
+        if R is None:
+            self._drop()
+            return
+        angle = float(R.magnitude())
+        if angle > 0:
+            axis = R.as_rotvec() / angle
+            rate = self.config.grip.slip_rate_rad_s
+            self._slips.append(SlipEvent(self._t, angle, axis, rate, "grip"))
+
+    def _drop(self) -> None:
+        self.dropped = True
+        self._mass_kg = 0.0
+        self._push = None
+
+    def _draw_kicks(self, rng: np.random.Generator) -> list[tuple[float, Array, Array]]:
+        """(time, peak force (3,) in the world, point (3,) in the object frame) per kick."""
+        k = self.config.kicks
+        out = []
+        for _ in range(k.n_kicks):
+            t0 = float(rng.uniform(1.0, self.config.kick_window_s))
+            d = rng.normal(size=3)
+            peak = float(rng.uniform(*k.force_range_n))
+            point = self.object.com_m + rng.uniform(-k.lever_m, k.lever_m, size=3)
+            out.append((t0, peak * d / np.linalg.norm(d), point))
+        return sorted(out, key=lambda kick: kick[0])
+
+    def _advance(self, t_new: float) -> None:
+        """Move the clock to ``t_new``, starting the injected slips it passes."""
+        while self._pending and self._pending[0].t_s <= t_new:
+            inj = self._pending.pop(0)
+            t0 = max(inj.t_s, self._t)
+            if self.dropped:
+                continue
+            if inj.axis_ee1 is not None:
+                axis = np.asarray(inj.axis_ee1, dtype=float)
+            else:
+                com = self.T_ee1_object(t0).apply(self.object.com_m)
+                g = self._R_world_ee1.inv().apply(self._g_world)
+                axis = np.cross(com, g)
+                if np.linalg.norm(axis) < 1e-12:
+                    axis = (
+                        np.cross(g, [1.0, 0.0, 0.0])
+                        if abs(g[0]) < abs(g[2])
+                        else np.cross(g, [0.0, 0.0, 1.0])
+                    )
+            axis = axis / np.linalg.norm(axis)
+            self._slips.append(SlipEvent(t0, inj.angle_rad, axis, inj.rate_rad_s, "injected"))
+        self._t = t_new
+
+    def _loads(self, t: Array) -> tuple[Array, Array]:
+        """True loads (n, 6) on the EE1 and EE2 sensors at the times (n,), own frames."""
+        n = len(t)
+        S = self._slip_rotation(t)
+        T0 = self._T_ee1_object_lift
+        com = S.apply(T0.apply(self.object.com_m))
+        g = self._R_world_ee1.inv().apply(self._g_world)
+        f1 = np.tile(self._mass_kg * g, (n, 1))
+        tau1 = np.cross(com, f1)
+        w2 = np.zeros((n, 6))
+        if self._push is not None:
+            push = self._push
+            p2 = S.apply(T0.apply(push.point_object_m))
+            f2 = self._R_world_ee1.inv().apply(push.force_world_n)
+            f1 = f1 + f2
+            tau1 = tau1 + np.cross(p2, f2)
+            # EE2 feels the reaction of the object at its fingertip, about its own sensor
+            # origin ``ee2_tool_length_m`` behind the tip along its z (it follows the contact).
+            R2 = self._R_world_ee2.inv()
+            lever = np.array([0.0, 0.0, self.config.ee2_tool_length_m])
+            w2[:, :3] = R2.apply(-push.force_world_n)
+            w2[:, 3:] = np.cross(lever, R2.apply(-push.force_world_n))
+        if not self.dropped:
+            weight = self._mass_kg * float(np.linalg.norm(self._g_world))
+            dt = np.maximum(t - self._turn_end_s, 0.0) if np.isfinite(self._turn_end_s) else None
+            wobble = (
+                np.zeros(n)
+                if dt is None
+                else self.config.settle_share
+                * weight
+                * np.exp(-dt / self.config.settle_tau_s)
+                * np.sin(2 * np.pi * self.config.settle_hz * dt)
+            )
+            f_extra = np.outer(wobble, self._wobble_dir)
+            tau_extra = np.cross(com, f_extra)
+            R1 = self._R_world_ee1.inv()
+            for t0, peak_world, point_object in self._kicks:
+                share = kick_profile(t, t0, self.config.kicks)
+                if not np.any(share):
+                    continue
+                F = np.outer(share, R1.apply(peak_world))
+                f_extra += F
+                tau_extra += np.cross(S.apply(T0.apply(point_object)), F)
+            f1 = f1 + f_extra
+            tau1 = tau1 + tau_extra
+        return np.hstack([f1, tau1]), w2
