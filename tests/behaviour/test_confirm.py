@@ -149,3 +149,29 @@ def test_a_contact_outside_the_model_domain_is_kept_but_not_modelled(setting: Se
     # The far contacts cannot be chosen (outside the workspace and domain).
     far = out.contacts_m[-len(out.touches) :]
     assert np.min(np.linalg.norm(far - out.plan.support_point_m, axis=1)) > 1.0
+
+
+class Colliding:
+    """A toucher whose every start lies inside the object (issue 9 §5)."""
+
+    def touch(
+        self, start_m: NDArray[np.float64], direction: NDArray[np.float64], max_distance_m: float
+    ) -> Touch | None:
+        from heftkit.errors import CollisionError
+
+        raise CollisionError("guarded move starts inside the object")
+
+
+def test_a_start_inside_records_no_free_space_and_no_contact(setting: Setting) -> None:
+    from unittest import mock
+
+    gp = setting.gp()
+    with (
+        mock.patch.object(gp, "add_free", wraps=gp.add_free) as add_free,
+        mock.patch.object(gp, "add_contacts", wraps=gp.add_contacts) as add_contacts,
+    ):
+        out = _loop(setting, Colliding(), gp)
+    assert 1 <= len(out.touches) <= PLANNER.config.confirmation.max_touches
+    assert all(r.collided and r.touch is None and not r.in_model for r in out.touches)
+    assert out.n_confirmed == 0
+    assert add_free.call_count == 0 and add_contacts.call_count == 0

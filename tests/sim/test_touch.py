@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from heftkit.behaviour import Toucher
-from heftkit.errors import InvalidValueError
+from heftkit.errors import CollisionError, InvalidValueError
 from heftkit.sim.objects import get_object
 from heftkit.sim.touch import MeshToucher
 from heftkit.spatial import Transform
@@ -37,3 +37,23 @@ def test_from_object_places_the_mesh() -> None:
     T = Transform(translation_m=np.array([1.0, 2.0, 3.0]))
     toucher = MeshToucher.from_object(obj, T)
     np.testing.assert_allclose(toucher.mesh.bounds, obj.mesh.bounds + np.array([1.0, 2.0, 3.0]))
+
+
+def test_a_touch_from_inside_is_a_collision_never_a_contact_or_free() -> None:
+    # Issue 9 §5: from inside a box the ray met the exit face, normal along the travel.
+    toucher = MeshToucher(trimesh.creation.box(extents=(0.4, 0.4, 0.4)))
+    with pytest.raises(CollisionError, match="inside"):
+        toucher.touch(np.array([0.0, 0.0, 0.1]), np.array([0.0, 0.0, 1.0]), 0.5)
+    with pytest.raises(CollisionError, match="inside"):
+        toucher.touch(np.array([0.0, 0.0, 0.1]), np.array([0.0, 0.0, 1.0]), 0.01)
+    assert toucher.n_touches == 0
+
+
+def test_a_contact_whose_normal_follows_the_travel_is_rejected() -> None:
+    # A mesh with its faces turned inside out: from "outside" the first face met points
+    # along the travel, which no real contact does.
+    box = trimesh.creation.box(extents=(0.4, 0.4, 0.4))
+    flipped = trimesh.Trimesh(box.vertices, box.faces[:, ::-1], process=False)
+    toucher = MeshToucher(flipped)
+    with pytest.raises(CollisionError, match="inside-out"):
+        toucher.touch(np.array([0.0, 0.0, -0.5]), np.array([0.0, 0.0, 1.0]), 0.5)

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
 from heftkit.behaviour.touch import Touch, Toucher
-from heftkit.errors import KernelRangeError
+from heftkit.errors import CollisionError, KernelRangeError
 from heftkit.estimation.result import PayloadEstimate
 from heftkit.planning.confirmation import ConfirmingTouch
 from heftkit.planning.particles import Workspace
@@ -47,6 +47,9 @@ class TouchRecord:
     """The contact met, or None (free path)."""
     in_model: bool
     """Whether the contact entered the surface model (False: outside its domain)."""
+    collided: bool = False
+    """True when the guarded move raised :class:`~heftkit.errors.CollisionError` (e.g. its
+    start lay inside the object): nothing was learnt, neither contact nor free space."""
 
 
 @dataclass(frozen=True)
@@ -118,8 +121,23 @@ def plan_with_confirmation(
         target = plan.confirm_touch
         start = target.start_m(cfg.approach_m)
         reach = 2.0 * cfg.approach_m
-        met = toucher.touch(start, target.direction, reach)
         excluded.append(target.point_m)
+        try:
+            met = toucher.touch(start, target.direction, reach)
+        except CollisionError:
+            # A start inside the solid (or an inside-out contact) says nothing about free
+            # space: record the attempt, learn nothing, plan again without this target.
+            records.append(TouchRecord(target, None, False, collided=True))
+            plan = planner.plan(
+                estimate,
+                surface,
+                gravity_mps2,
+                workspace,
+                seeds_m=pts,
+                seed_normals=nrm,
+                excluded_m=np.array(excluded),
+            )
+            continue
         if met is None:
             free = _free_path(start, target.direction, reach)
         else:

@@ -2,6 +2,11 @@
 
 Implements :class:`heftkit.behaviour.touch.Toucher` for the confirming-touch loop
 (:func:`heftkit.behaviour.plan_with_confirmation`) on a catalogue object or any mesh.
+
+A move that starts inside the solid is a collision (:class:`heftkit.errors.CollisionError`),
+never a free path nor the inside-out contact a ray cast from inside finds (the exit face,
+its normal along the travel); a contact whose normal does not oppose the travel is rejected
+the same way.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from numpy.typing import NDArray
 
 from heftkit._validation import as_array, as_unit_vectors, check_positive
 from heftkit.behaviour.touch import Touch
-from heftkit.errors import InvalidValueError
+from heftkit.errors import CollisionError, InvalidValueError
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
 
@@ -55,10 +60,17 @@ class MeshToucher:
         ------
         InvalidValueError
             ``direction`` is not a unit vector.
+        CollisionError
+            ``start_m`` lies inside the mesh, or the surface met faces along the travel
+            (an inside-out contact); nothing is recorded as touched or free.
         """
         start = as_array(start_m, (3,), "start_m")
         u = as_unit_vectors(direction, (3,), "direction", DIRECTION_TOLERANCE)
         check_positive(max_distance_m, "max_distance_m")
+        if bool(self.mesh.contains(start[None])[0]):
+            raise CollisionError(
+                f"guarded move starts inside the object at {np.round(start, 4).tolist()}"
+            )
         self.n_touches += 1
         hits, _, tri = self.mesh.ray.intersects_location([start], [u], multiple_hits=False)
         if len(hits) == 0:
@@ -66,4 +78,10 @@ class MeshToucher:
         hit = np.asarray(hits[0], dtype=float)
         if float(np.linalg.norm(hit - start)) > max_distance_m:
             return None
-        return Touch(hit, np.asarray(self.mesh.face_normals[tri[0]], dtype=float))
+        normal = np.array(self.mesh.face_normals[tri[0]], dtype=float)
+        if float(normal @ u) >= 0:
+            raise CollisionError(
+                f"contact at {np.round(hit, 4).tolist()} has a normal along the travel "
+                "(an inside-out contact): rejected"
+            )
+        return Touch(hit, normal)
