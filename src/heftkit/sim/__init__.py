@@ -33,6 +33,7 @@ if TYPE_CHECKING:
         get_object,
         object_names,
     )
+    from heftkit.sim.object_file import load_object_file
     from heftkit.sim.probe import (
         ProbeConfig,
         ProbeResult,
@@ -96,6 +97,7 @@ _WHERE = {
         "heftkit.sim.statics",
     ),
     "MeshToucher": "heftkit.sim.touch",
+    "load_object_file": "heftkit.sim.object_file",
 }
 
 __all__ = [
@@ -123,6 +125,7 @@ __all__ = [
     "WristSensorConfig",
     "catalogue",
     "get_object",
+    "load_object_file",
     "object_names",
     "probe_mesh",
     "probe_object",
