@@ -95,7 +95,7 @@ def test_an_open_mesh_is_refused(tmp_path: Path) -> None:
     box = trimesh.creation.box(extents=(0.6, 0.4, 0.3))
     open_box = trimesh.Trimesh(box.vertices, box.faces[:-2], process=False)
     open_box.export(tmp_path / "crate.stl")
-    with pytest.raises(DataFormatError, match="'mesh'.*not watertight"):
+    with pytest.raises(DataFormatError, match=r"'mesh'.*not watertight"):
         load_object_file(path)
 
 

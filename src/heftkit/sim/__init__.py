@@ -22,6 +22,7 @@ if TYPE_CHECKING:
         random_payload,
         simulate_log,
     )
+    from heftkit.sim.object_file import load_object_file
     from heftkit.sim.objects import (
         BoxPart,
         CylinderPart,
@@ -33,7 +34,6 @@ if TYPE_CHECKING:
         get_object,
         object_names,
     )
-    from heftkit.sim.object_file import load_object_file
     from heftkit.sim.probe import (
         ProbeConfig,
         ProbeResult,

@@ -90,7 +90,7 @@ def _grasps(path: Path, value: Any, mesh: trimesh.Trimesh) -> tuple[Grasp, ...]:
         if size == 0:
             raise _fail(path, f"{field}.approach", "must be non-zero")
         approach = approach / size
-        closest, dist, tri = trimesh.proximity.closest_point(mesh, point[None])
+        closest, dist, tri = mesh.nearest.on_surface(point[None])
         if dist[0] > GRASP_SURFACE_TOLERANCE_M:
             raise _fail(
                 path,
