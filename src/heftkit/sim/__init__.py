@@ -12,6 +12,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from heftkit.sim.conformance import Check, ConformanceReport, check_robot
     from heftkit.sim.logs import (
         KickConfig,
         LogTruth,
@@ -98,10 +99,13 @@ _WHERE = {
     ),
     "MeshToucher": "heftkit.sim.touch",
     "load_object_file": "heftkit.sim.object_file",
+    **dict.fromkeys(["Check", "ConformanceReport", "check_robot"], "heftkit.sim.conformance"),
 }
 
 __all__ = [
     "BoxPart",
+    "Check",
+    "ConformanceReport",
     "CylinderPart",
     "Grasp",
     "GripConfig",
@@ -124,6 +128,7 @@ __all__ = [
     "StaticsRobot",
     "WristSensorConfig",
     "catalogue",
+    "check_robot",
     "get_object",
     "load_object_file",
     "object_names",
