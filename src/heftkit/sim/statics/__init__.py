@@ -3,7 +3,8 @@
 
 from heftkit.sim.statics.config import GripConfig, SlipInjection, StaticsConfig, WristSensorConfig
 from heftkit.sim.statics.reach import ReachModel, limb_length_m
-from heftkit.sim.statics.robot import SlipEvent, StaticsRobot
+from heftkit.sim.statics.robot import StaticsRobot
+from heftkit.sim.statics.slip import SlipEvent
 
 __all__ = [
     "GripConfig",

@@ -43,8 +43,8 @@ STRETCH_SHARE = 0.9
 #: Smallest distance the folded arm reaches from its shoulder (link capsules of ~0.055 m
 #: radius collide when folded tighter), m.
 FOLDED_RADIUS_M = 0.30
-#: The torso's front face is this far behind the shoulders' plane... the hands stay in
-#: front of a plane this far ahead of it, m.
+#: The hands stay in front of the torso: at world x ≥ this (the shoulders sit at
+#: x = JOINT1_OFFSET_M, the torso behind them), m.
 TORSO_FRONT_X_M = 0.05
 #: Clearance ball around the holding hand that the second hand keeps out of, m.
 HOLDING_CLEARANCE_M = 0.12

@@ -16,7 +16,6 @@ frame (the mesh's), EE2 (the second hand's sensor, z along its last motion).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,7 +32,6 @@ from heftkit.behaviour.robot import (
 )
 from heftkit.errors import (
     CollisionError,
-    ConfigError,
     ForceLimitError,
     InvalidValueError,
     ReachLimitError,
@@ -42,10 +40,12 @@ from heftkit.sim.objects import Grasp, SimObject
 from heftkit.sim.statics.config import StaticsConfig
 from heftkit.sim.statics.contact import Contact, SupportGeometry
 from heftkit.sim.statics.grip import LoadFn, settle_rotation
+from heftkit.sim.statics.placement import forward_yaw, resolve_grasp
 from heftkit.sim.statics.sensor import SensorState, kick_profile
+from heftkit.sim.statics.slip import SlipEvent
 from heftkit.spatial import Transform
 
-__all__ = ["SlipEvent", "StaticsRobot"]
+__all__ = ["StaticsRobot"]
 
 Array = NDArray[np.float64]
 
@@ -55,65 +55,12 @@ DIRECTION_TOLERANCE = 1e-6
 PATH_CHECK_STEP_M = 0.02
 
 
-@dataclass(frozen=True)
-class SlipEvent:
-    """The object turning in the holding hand."""
-
-    t_s: float
-    """Robot-clock time the slip started, s."""
-    angle_rad: float
-    """Total rotation, rad."""
-    axis_ee1: Array
-    """Unit rotation axis (3,) in EE1 (about EE1's origin)."""
-    rate_rad_s: float
-    """Angular speed, rad/s."""
-    cause: Literal["injected", "grip"]
-    """``"injected"`` (configured) or ``"grip"`` (the load passed the grip limit)."""
-
-    @property
-    def end_s(self) -> float:
-        """When the slip ends, s."""
-        return self.t_s + self.angle_rad / self.rate_rad_s
-
-    def rotations(self, t_s: Array) -> Rotation:
-        """The slip's rotation at the times (n,)."""
-        theta = np.clip((t_s - self.t_s) * self.rate_rad_s, 0.0, self.angle_rad)
-        return Rotation.from_rotvec(theta[:, None] * self.axis_ee1[None, :])
-
-
 @dataclass
 class _Push:
     point_object_m: Array
     """Contact point (3,) in the object frame (it moves with the object), m."""
     force_world_n: Array
     """Force (3,) of the hand on the object in the world (held by force control), N."""
-
-
-def _resolve_grasp(obj: SimObject, grasp: Grasp | int) -> Grasp:
-    if isinstance(grasp, Grasp):
-        return grasp
-    if not obj.grasps:
-        raise ConfigError(f"object {obj.name!r} has no grasps")
-    if not 0 <= grasp < len(obj.grasps):
-        raise ConfigError(
-            f"grasp index {grasp} out of range for {obj.name!r} (0..{len(obj.grasps) - 1})"
-        )
-    return obj.grasps[grasp]
-
-
-#: A grasp's offset to the object's centre shorter than this (horizontally) orients the
-#: object by the approach instead, m.
-_MIN_YAW_OFFSET_M = 0.05
-
-
-def _forward_yaw(obj: SimObject, grasp: Grasp) -> Rotation:
-    """The turn about the vertical that points the object forward (+x) from the hand: the
-    horizontal offset from the grasp to the bounding-box centre, else the approach."""
-    offset = obj.mesh.bounds.mean(axis=0) - grasp.point_m
-    h = offset[:2] if np.linalg.norm(offset[:2]) >= _MIN_YAW_OFFSET_M else grasp.approach[:2]
-    if np.linalg.norm(h) < 1e-9:
-        return Rotation.identity()
-    return Rotation.from_rotvec([0.0, 0.0, -float(np.arctan2(h[1], h[0]))])
 
 
 class StaticsRobot:
@@ -147,7 +94,7 @@ class StaticsRobot:
     ) -> None:
         self.config = cfg = config or StaticsConfig()
         self.object = obj
-        self.grasp = _resolve_grasp(obj, grasp)
+        self.grasp = resolve_grasp(obj, grasp)
         streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(4)]
         self._ee1 = SensorState(cfg.ee1_sensor, streams[0])
         self._ee2 = SensorState(cfg.ee2_sensor, streams[1])
@@ -166,7 +113,7 @@ class StaticsRobot:
         )
         # The object upright in the world, turned about the vertical to extend forward.
         T_object_ee1 = self.grasp.T_object_ee1()
-        R_world_object = _forward_yaw(obj, self.grasp)
+        R_world_object = forward_yaw(obj, self.grasp)
         self._T_ee1_object_lift = T_object_ee1.inverse()
         self._R_world_ee1 = R_world_object * T_object_ee1.rotation
         self._R_lift = self._R_world_ee1
