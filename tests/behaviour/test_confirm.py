@@ -15,7 +15,7 @@ from heftkit.behaviour import (
     Toucher,
     plan_with_confirmation,
 )
-from heftkit.estimation.result import PayloadEstimate
+from heftkit.estimation import PayloadEstimate
 from heftkit.planning import PlannerConfig, SupportPlanner, Workspace
 from heftkit.shape import GPIS, GPISConfig
 from heftkit.sim.objects import get_object
