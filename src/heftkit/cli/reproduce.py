@@ -1,0 +1,150 @@
+"""``heftkit reproduce``: run the paper's experiment in simulation and write Table I and figures.
+
+Every object from every operator grasp, under heftkit's planner and the paper's symmetric
+policy, on the statics simulator; writes ``trials.csv``, ``table1.csv``/``table1.md`` (beside
+the paper's values), ``targets.csv``, the figures (Figs. 3, 4c, 6, 9) and the event logs to
+``--out``. An interrupted sweep resumes: trials already in ``trials.csv`` are not redone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import TYPE_CHECKING, Any
+
+from heftkit.cli._common import fail
+
+if TYPE_CHECKING:
+    from heftkit.sweep.backend import Backend
+
+__all__ = ["SIMULATORS", "register", "run"]
+
+#: ``--sim`` choices and the module attribute holding each one's backend.
+SIMULATORS: dict[str, str] = {"statics": "heftkit.sweep.statics:STATICS"}
+#: Default output folder.
+DEFAULT_OUT = "reproduce-out"
+
+
+def register(sub: Any) -> None:
+    """Add the ``reproduce`` sub-command."""
+    p: argparse.ArgumentParser = sub.add_parser(
+        "reproduce",
+        help="run the paper's experiment in simulation; write Table I, figures, trials.csv",
+        description=__doc__.split("\n\n")[1] if __doc__ else None,
+    )
+    p.add_argument("--sim", choices=tuple(SIMULATORS), default="statics", help="simulator")
+    p.add_argument(
+        "--objects",
+        metavar="A,B,…",
+        help="built-in objects to run, comma-separated (default: all five of the paper's, "
+        "or none when --object-file is given)",
+    )
+    p.add_argument(
+        "--object-file",
+        action="append",
+        default=[],
+        metavar="OBJ.json",
+        help="also run the object described in OBJ.json (docs/formats-object.md); repeatable",
+    )
+    p.add_argument("--grasps", type=int, help="run at most N grasps per object (default: all)")
+    p.add_argument("--seed", type=int, default=0, help="seed of every trial (default 0)")
+    p.add_argument(
+        "--policy",
+        default="heftkit,symmetric",
+        metavar="P,…",
+        help="policies, comma-separated: heftkit, symmetric (default both)",
+    )
+    p.add_argument("--jobs", type=int, help="worker processes (default: the cores, at most 2)")
+    p.add_argument(
+        "--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder ({DEFAULT_OUT})"
+    )
+    p.add_argument("--no-figures", action="store_true", help="write the tables only")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def load_backend(name: str) -> Backend:
+    """The backend registered for ``--sim name``."""
+    import importlib
+
+    module, attr = SIMULATORS[name].split(":")
+    backend: Backend = getattr(importlib.import_module(module), attr)
+    return backend
+
+
+def _split(text: str) -> list[str]:
+    return [t.strip() for t in text.split(",") if t.strip()]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, run (resuming), report; prints Table I and the targets. Exit status 0."""
+    from heftkit.sweep.executor import default_jobs
+    from heftkit.sweep.spec import POLICIES, plan_trials
+
+    if args.grasps is not None and args.grasps < 1:
+        fail(f"--grasps must be >= 1, got {args.grasps}")
+    jobs = default_jobs() if args.jobs is None else args.jobs
+    if jobs < 1:
+        fail(f"--jobs must be >= 1, got {jobs}")
+    policies = _split(args.policy)
+    bad = [p for p in policies if p not in POLICIES]
+    if bad or not policies:
+        what = repr(bad[0]) if bad else repr(args.policy)
+        fail(f"--policy: unknown policy {what}; valid: {', '.join(POLICIES)}")
+    backend = load_backend(args.sim)
+    if args.objects is not None:
+        names = _split(args.objects)
+    else:
+        names = [] if args.object_file else list(backend.object_names())
+    if not names and not args.object_file:
+        fail(f"--objects: no object given; valid: {', '.join(backend.object_names())}")
+    sources = [backend.builtin_object(n) for n in names]
+    sources += [backend.file_object(path) for path in args.object_file]
+    plan = plan_trials(sources, seed=args.seed, policies=policies, max_grasps=args.grasps)
+    return _sweep(args, backend, plan, jobs)
+
+
+def _sweep(args: argparse.Namespace, backend: Backend, plan: list[Any], jobs: int) -> int:
+    from heftkit.report.writer import write_report
+    from heftkit.sweep.progress import SweepProgress
+    from heftkit.sweep.runner import run_sweep
+
+    start = time.perf_counter()
+    executor = _executor(jobs)
+    show = not args.quiet and sys.stderr.isatty()
+    try:
+        with SweepProgress(len(plan), enabled=show) as progress:
+            sweep = run_sweep(
+                plan,
+                args.out,
+                backend.run_trial,
+                executor,
+                max_in_flight=2 * jobs,
+                on_done=progress.advance,
+                on_skip=progress.skip,
+            )
+    except KeyboardInterrupt:
+        executor.shutdown(wait=False, cancel_futures=True)
+        sys.stderr.write(
+            f"heftkit: interrupted; finished trials are kept in {args.out}/trials.csv; "
+            "run the same command again to resume\n"
+        )
+        return 130
+    executor.shutdown(wait=True)
+    elapsed_trials = time.perf_counter() - start
+    report = write_report(args.out, plan, sweep.results, backend, figures=not args.no_figures)
+    elapsed = time.perf_counter() - start
+    sys.stdout.write(report.markdown)
+    sys.stdout.write(
+        f"\n{len(plan)} trials ({len(sweep.ran)} run, {sweep.skipped} already finished) on "
+        f"{jobs} worker(s): {elapsed_trials:.1f} s for the trials, {elapsed:.1f} s in all; "
+        f"wrote {len(report.files)} files and {len(plan)} event logs to {args.out}\n"
+    )
+    return 0
+
+
+def _executor(jobs: int) -> Any:
+    from heftkit.sweep.executor import make_executor
+
+    return make_executor(jobs)
