@@ -4,8 +4,17 @@ The behaviour reaches a robot only through protocols (:class:`Toucher`), so the 
 simulator, MuJoCo and a real driver are interchangeable.
 """
 
+from heftkit.behaviour.config import (
+    NORMS,
+    POLICIES,
+    BalanceConfig,
+    BehaviourConfig,
+    SlipConfig,
+)
 from heftkit.behaviour.confirm import ConfirmedPlan, TouchRecord, plan_with_confirmation
 from heftkit.behaviour.events import EventLog, read_events
+from heftkit.behaviour.machine import run_behaviour
+from heftkit.behaviour.report import BehaviourReport, to_trial_result
 from heftkit.behaviour.result import FAILURE_REASONS, TrialResult
 from heftkit.behaviour.robot import (
     GuardedMove,
@@ -19,6 +28,11 @@ from heftkit.behaviour.touch import Touch, Toucher
 
 __all__ = [
     "FAILURE_REASONS",
+    "NORMS",
+    "POLICIES",
+    "BalanceConfig",
+    "BehaviourConfig",
+    "BehaviourReport",
     "ConfirmedPlan",
     "EventLog",
     "GuardedMove",
@@ -26,6 +40,7 @@ __all__ = [
     "Robot",
     "RobotLimits",
     "SensorStream",
+    "SlipConfig",
     "Touch",
     "TouchRecord",
     "Toucher",
@@ -33,4 +48,6 @@ __all__ = [
     "WrenchStream",
     "plan_with_confirmation",
     "read_events",
+    "run_behaviour",
+    "to_trial_result",
 ]

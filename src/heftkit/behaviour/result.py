@@ -24,6 +24,8 @@ FailureReason = Literal[
     "load_not_shared",
     "time_limit",
     "robot_error",
+    "collision",
+    "internal_error",
 ]
 #: Why a trial failed; each names what the user can change (see docs/behaviour.md).
 FAILURE_REASONS: tuple[str, ...] = get_args(FailureReason)

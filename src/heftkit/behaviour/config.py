@@ -1,0 +1,264 @@
+"""Configuration of the dual-arm behaviour (:func:`heftkit.behaviour.run_behaviour`).
+
+Three frozen dataclasses, each field documented with its unit and default and checked at
+construction: :class:`SlipConfig` (in-hand slip detection), :class:`BalanceConfig` (sharing
+the load from the measured wrenches) and :class:`BehaviourConfig` (caps, dwells, probes,
+policy settings; it holds the other two and the planner's :class:`~heftkit.planning.PlannerConfig`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal, get_args
+
+from heftkit.errors import ConfigError
+from heftkit.planning import PlannerConfig
+
+__all__ = [
+    "NORMS",
+    "POLICIES",
+    "SLIP_ACTIONS",
+    "BalanceConfig",
+    "BehaviourConfig",
+    "NormName",
+    "PolicyName",
+    "SlipAction",
+    "SlipConfig",
+]
+
+PolicyName = Literal["heftkit", "symmetric"]
+#: Behaviours :func:`~heftkit.behaviour.run_behaviour` can run.
+POLICIES: tuple[str, ...] = get_args(PolicyName)
+
+NormName = Literal["paper", "limits"]
+#: Wrench norms: ``"paper"`` ‖f‖ + ‖τ‖ (N and N·m added, Table I's); ``"limits"``
+#: ‖f‖/f_max + ‖τ‖/τ_max with each hand's own limits (dimensionless utilisation).
+NORMS: tuple[str, ...] = get_args(NormName)
+
+SlipAction = Literal["reestimate", "stop"]
+#: What the behaviour does when it detects a slip.
+SLIP_ACTIONS: tuple[str, ...] = get_args(SlipAction)
+
+
+def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        ok = ok and math.isfinite(float(value))
+        ok = ok and (float(value) >= 0 if allow_zero else float(value) > 0)
+        if not ok:
+            bound = ">= 0" if allow_zero else "> 0"
+            raise ConfigError(
+                f"{type(obj).__name__}.{name} must be a finite number {bound}, got {value!r}"
+            )
+
+
+def _count(obj: object, *names: str, minimum: int = 0) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise ConfigError(
+                f"{type(obj).__name__}.{name} must be an integer >= {minimum}, got {value!r}"
+            )
+
+
+def _choice(obj: object, name: str, choices: tuple[str, ...]) -> None:
+    value = getattr(obj, name)
+    if value not in choices:
+        raise ConfigError(f"{type(obj).__name__}.{name} must be one of {choices}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class SlipConfig:
+    """In-hand slip detection on the EE1 stream while the wrist is still (:mod:`.slip`)."""
+
+    enabled: bool = True
+    """Watch for slips at all. Default True."""
+    window_s: float = 0.25
+    """Length of the rolling per-axis median that smooths the reading, s: longer than a
+    kick's wobble period, so a wobble averages out. Default 0.25."""
+    persist_s: float = 0.12
+    """The smoothed change must stay above threshold this long before it is a slip (a kick
+    is short and returns; a slip persists), s. Default 0.12."""
+    reference_s: float = 0.25
+    """Length of the still reading each watch compares against (its first samples), s.
+    Default 0.25."""
+    torque_change_nm: float = 0.4
+    """Least change of the EE1 torque (about the sensor, N·m) that counts as slip. Default
+    0.4 (a 7.6 kg object turning 1.5° in the hand about a 0.2 m lever moves it ~0.4 N·m)."""
+    torque_sigmas: float = 8.0
+    """...and at least this many times the stream's own torque noise (per-axis σ·√3).
+    Default 8."""
+    gravity_turn_deg: float = 1.5
+    """Least turn of the measured force (gravity) direction in the sensor frame that counts
+    as slip, deg. Default 1.5."""
+    com_jump_m: float = 0.03
+    """A new COM estimate farther than this from the previous one is a slip, m ...
+    Default 0.03."""
+    com_jump_sigmas: float = 6.0
+    """... and farther than this many standard deviations of the previous estimate (along
+    the jump). Default 6."""
+    action: SlipAction = "reestimate"
+    """On a slip: ``"reestimate"`` (forget the estimate and contacts, start again from the
+    COM probe) or ``"stop"`` (fail with reason ``slip``). Default ``"reestimate"``."""
+    max_recoveries: int = 1
+    """Re-estimations allowed before a further slip stops the trial. Default 1."""
+
+    def __post_init__(self) -> None:
+        _positive(
+            self,
+            "window_s",
+            "persist_s",
+            "reference_s",
+            "torque_change_nm",
+            "torque_sigmas",
+            "gravity_turn_deg",
+            "com_jump_m",
+            "com_jump_sigmas",
+        )
+        _count(self, "max_recoveries")
+        _choice(self, "action", SLIP_ACTIONS)
+
+
+@dataclass(frozen=True)
+class BalanceConfig:
+    """Sharing the load after contact, from the measured wrenches (:mod:`.balance`)."""
+
+    ratio_band: tuple[float, float] = (0.8, 1.25)
+    """Accepted band of EE2/EE1 wrench-norm ratio (measured, ``norm``). Default (0.8, 1.25)."""
+    norm: NormName = "paper"
+    """Norm the band is judged in: ``"paper"`` (Table I's ‖f‖ + ‖τ‖) or ``"limits"``
+    (each hand's load over its limits). Default ``"paper"``."""
+    min_ee1_reduction: float = 0.4
+    """Least fractional reduction of EE1's norm (from its initial hold) a support must give
+    to count as success; below it the next support point is tried. Default 0.4."""
+    max_iterations: int = 6
+    """Force adjustments (pushes) at one support point. Default 6."""
+    max_points: int = 3
+    """Support points tried before giving up. Default 3."""
+    force_fraction_limit: float = 0.95
+    """Pushes are capped at this share of ``limits.ee2_max_force_n``. Default 0.95."""
+    min_force_n: float = 2.0
+    """Smallest push commanded (a lighter one cannot keep contact), N. Default 2."""
+
+    def __post_init__(self) -> None:
+        lo, hi = self.ratio_band
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= 1 <= hi):
+            raise ConfigError(
+                f"BalanceConfig.ratio_band must satisfy 0 < lo <= 1 <= hi, got {self.ratio_band}"
+            )
+        _choice(self, "norm", NORMS)
+        if not 0 <= self.min_ee1_reduction < 1:
+            raise ConfigError(
+                f"BalanceConfig.min_ee1_reduction must be in [0, 1), got {self.min_ee1_reduction!r}"
+            )
+        if not 0 < self.force_fraction_limit <= 1:
+            raise ConfigError(
+                "BalanceConfig.force_fraction_limit must be in (0, 1], "
+                f"got {self.force_fraction_limit!r}"
+            )
+        _count(self, "max_iterations", "max_points", minimum=1)
+        _positive(self, "min_force_n")
+
+
+@dataclass(frozen=True)
+class BehaviourConfig:
+    """Settings of one trial of the dual-arm behaviour (paper Fig. 8, extended)."""
+
+    max_touches: int = 12
+    """Most guarded moves of EE2 (shape probes and confirming touches). Default 12."""
+    max_wrist_turns: int = 6
+    """Most wrist turns of EE1 (COM probes). Default 6."""
+    max_duration_s: float = 240.0
+    """Longest trial on the robot's clock, s (checked between actions). Default 240."""
+    lift_dwell_s: float = 1.5
+    """Reading after the lift, before anything moves, s. Default 1.5."""
+    dwell_s: float = 1.0
+    """Reading after each wrist turn, s. Default 1.0."""
+    push_dwell_s: float = 0.8
+    """Reading after each push (balance), s. Default 0.8."""
+    min_wrist_turns: int = 2
+    """Wrist turns of the first COM probe before the first plan (the paper: three
+    orientations). Default 2."""
+    wrist_max_tilt_deg: float = 30.0
+    """Largest tilt of a COM-probe pose from the lift orientation, deg (the paper turned the
+    pallet 30°). Default 30."""
+    com_std_target_m: float = 0.01
+    """The first COM probe stops early once every COM axis has a std below this, m.
+    Default 0.01."""
+    grip_margin: float = 0.8
+    """Wrist poses whose predicted EE1 torque exceeds this share of
+    ``limits.ee1_max_torque_nm`` are not proposed. Default 0.8."""
+    initial_probes: int = 4
+    """Guarded moves toward the COM estimate before the first plan (a GPIS needs four
+    contacts). Default 4."""
+    probe_start_m: float = 0.7
+    """Initial probes start this far from the COM estimate, m (outside objects ≤ ~1 m).
+    Default 0.7."""
+    contact_force_n: float = 3.0
+    """Contact-force threshold of guarded moves, N (raised to the robot's
+    ``min_contact_force_n``). Default 3."""
+    standoff_m: float = 0.06
+    """Shape and confirming probes start this far outside the estimated surface, m.
+    Default 0.06."""
+    free_standoff_m: float = 0.01
+    """Free-space points stop this far short of a contact, m. Default 0.01."""
+    free_points_per_move: int = 4
+    """Free-space points recorded along each guarded move. Default 4."""
+    workspace_margin_m: float = 0.15
+    """The planner's workspace is the contacts' box grown by this on every side (then cut
+    to where EE2 reaches), m. Default 0.15."""
+    reach_grid: int = 7
+    """Points per axis of the grid the workspace is cut to reach on. Default 7."""
+    commit_at_cap: bool = True
+    """When the touch or wrist-turn cap is reached without a confident plan, support at the
+    best reachable measured contact anyway (the balance step still verifies it by
+    measurement); False fails with ``shape_not_confident``/``com_not_confident``. Default
+    True."""
+    symmetric_force_fraction: float = 0.5
+    """The symmetric baseline pushes with this share of the estimated weight (the paper's
+    half). Default 0.5."""
+    balance: BalanceConfig = field(default_factory=BalanceConfig)
+    """Load sharing after contact."""
+    slip: SlipConfig = field(default_factory=SlipConfig)
+    """Slip detection and recovery."""
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    """Support planner settings, passed through."""
+
+    def __post_init__(self) -> None:
+        _count(self, "max_touches", "max_wrist_turns", "min_wrist_turns", "initial_probes")
+        _count(self, "free_points_per_move", minimum=0)
+        _count(self, "reach_grid", minimum=2)
+        _positive(
+            self,
+            "max_duration_s",
+            "lift_dwell_s",
+            "dwell_s",
+            "push_dwell_s",
+            "com_std_target_m",
+            "probe_start_m",
+            "contact_force_n",
+            "standoff_m",
+            "workspace_margin_m",
+        )
+        _positive(self, "free_standoff_m", allow_zero=True)
+        if not 0 < self.wrist_max_tilt_deg <= 90:
+            raise ConfigError(
+                "BehaviourConfig.wrist_max_tilt_deg must be in (0, 90], "
+                f"got {self.wrist_max_tilt_deg!r}"
+            )
+        for name in ("grip_margin", "symmetric_force_fraction"):
+            value = getattr(self, name)
+            if not 0 < value <= 1:
+                raise ConfigError(f"BehaviourConfig.{name} must be in (0, 1], got {value!r}")
+        if self.min_wrist_turns > self.max_wrist_turns:
+            raise ConfigError(
+                f"BehaviourConfig.min_wrist_turns ({self.min_wrist_turns}) must not exceed "
+                f"max_wrist_turns ({self.max_wrist_turns})"
+            )
+        for name, kind in (("balance", BalanceConfig), ("slip", SlipConfig)):
+            if not isinstance(getattr(self, name), kind):
+                raise ConfigError(f"BehaviourConfig.{name} must be a {kind.__name__}")
+        if not isinstance(self.planner, PlannerConfig):
+            raise ConfigError("BehaviourConfig.planner must be a PlannerConfig")

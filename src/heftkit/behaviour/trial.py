@@ -1,0 +1,248 @@
+"""The running trial: the one object through which the behaviour touches the robot.
+
+:class:`Trial` wraps a :class:`~heftkit.behaviour.robot.Robot` with what every state needs:
+the current state name and the event log (every action and reading is logged), counters and
+caps (touches, wrist turns, robot-clock time), the EE1 dwell streams the payload estimator
+fits, the contacts and free space the shape model is fitted from, the wrench-norm time
+series of Fig. 9, and the slip watch that every still reading passes through.
+
+Ends of a trial are exceptions: :class:`TrialStop` (a failure with a reason from
+:data:`~heftkit.behaviour.result.FAILURE_REASONS` and a detail) and :class:`SlipDetected`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit.behaviour.config import BehaviourConfig
+from heftkit.behaviour.events import EventLog
+from heftkit.behaviour.readings import (
+    WrenchSummary,
+    per_sample_paper_norm,
+    summarise,
+    to_samples,
+)
+from heftkit.behaviour.robot import GuardedMove, PushResult, Robot, RobotLimits, WrenchStream
+from heftkit.behaviour.slip import SlipEvidence, SlipWatch
+from heftkit.errors import InsufficientDataError
+from heftkit.estimation import JointPayloadEstimator, PayloadConfig, PayloadEstimate
+
+__all__ = ["SlipDetected", "Trial", "TrialStop"]
+
+Array = NDArray[np.float64]
+
+
+class TrialStop(Exception):
+    """The trial ends in failure (``reason`` from FAILURE_REASONS, ``detail`` one line)."""
+
+    def __init__(self, reason: str, detail: str) -> None:
+        super().__init__(f"{reason}: {detail}")
+        self.reason = reason
+        self.detail = detail
+
+
+class SlipDetected(Exception):
+    """The object slipped in the hand."""
+
+    def __init__(self, evidence: SlipEvidence) -> None:
+        super().__init__(f"slip detected at t = {evidence.t_s:.2f} s ({evidence.source})")
+        self.evidence = evidence
+
+
+class Trial:
+    """One trial's state and robot access (module docstring)."""
+
+    def __init__(self, robot: Robot, config: BehaviourConfig, events: EventLog) -> None:
+        self.robot = robot
+        self.config = config
+        self.log = events
+        self.limits: RobotLimits = robot.limits
+        self.state = "start"
+        self.t_s = 0.0
+        self.t0_s: float | None = None
+        self.touches = 0
+        self.wrist_turns = 0
+        self.pushes = 0
+        self.series_t: list[Array] = []
+        self.series_ee1: list[Array] = []
+        self.series_ee2: list[Array] = []
+        self.dwells: list[WrenchStream] = []
+        self.contacts: list[Array] = []
+        self.normals: list[Array] = []
+        self.free: list[Array] = []
+        self.estimate: PayloadEstimate | None = None
+        self.initial: WrenchSummary | None = None
+        self.last: WrenchSummary | None = None
+        self.slip_watch = SlipWatch(config.slip)
+        self.slip: SlipEvidence | None = None
+        self.slip_recoveries = 0
+        self.in_contact = False
+
+    # ------------------------------------------------------------------ logging
+    def emit(self, kind: str, **data: Any) -> None:
+        """Log an event at the current robot time, in the current state."""
+        self.log.emit(kind, self.t_s, self.state, **data)
+
+    def enter(self, state: str, **data: Any) -> None:
+        """Move to ``state`` (logged as a ``state`` event with the previous state)."""
+        previous, self.state = self.state, state
+        self.emit("state", previous=previous, **data)
+
+    def check_time(self) -> None:
+        """Stop with ``time_limit`` past ``config.max_duration_s`` of robot time."""
+        if self.t0_s is not None and self.t_s - self.t0_s > self.config.max_duration_s:
+            raise TrialStop(
+                "time_limit",
+                f"the trial used {self.t_s - self.t0_s:.0f} s of robot time, above the cap of "
+                f"{self.config.max_duration_s:.0f} s (raise BehaviourConfig.max_duration_s)",
+            )
+
+    # ------------------------------------------------------------------ sensing
+    def read(self, duration_s: float, *, dwell: bool = False, watch: bool = True) -> WrenchSummary:
+        """Read both sensors for ``duration_s``; record, summarise, log and watch for slip.
+
+        ``dwell`` keeps the EE1 stream for the payload estimator (EE2 off the object).
+
+        Raises
+        ------
+        SlipDetected
+            The slip watch saw a slip in this stream.
+        """
+        stream = self.robot.read_wrenches(duration_s)
+        if self.t0_s is None:
+            self.t0_s = float(stream.t_s[0])
+        self.t_s = float(stream.t_s[-1])
+        self.series_t.append(stream.t_s)
+        self.series_ee1.append(per_sample_paper_norm(stream.ee1))
+        self.series_ee2.append(per_sample_paper_norm(stream.ee2))
+        summary = summarise(stream)
+        self.last = summary
+        self.emit("wrenches", duration_s=duration_s, **summary.as_event(self.limits))
+        if dwell:
+            self.dwells.append(stream)
+        if watch:
+            evidence = self.slip_watch.feed(stream)
+            if evidence is not None:
+                raise SlipDetected(evidence)
+        return summary
+
+    def gravity_ee1(self) -> Array:
+        """Gravity in the EE1 frame now (3,), m/s²."""
+        g: Array = self.robot.T_world_ee1().rotation.inv().apply(self.limits.gravity_world_mps2)
+        return g
+
+    def fit_estimate(self) -> PayloadEstimate:
+        """Mass, COM and bias from every dwell so far (logged; checked for a COM jump)."""
+        g = float(np.linalg.norm(self.limits.gravity_world_mps2))
+        samples = to_samples(self.dwells, self.limits.gravity_world_mps2)
+        est = JointPayloadEstimator(PayloadConfig(gravity_mps2=g)).fit(samples).result()
+        before = self.estimate
+        self.estimate = est
+        self.emit(
+            "estimate",
+            mass_kg=est.mass_kg,
+            mass_std_kg=est.mass_std_kg,
+            com_m=est.com_m,
+            com_std_m=np.sqrt(np.clip(np.diag(est.com_cov_m2), 0.0, None)),
+            n_used=est.n_used,
+            warnings=list(est.warnings),
+        )
+        if before is not None:
+            evidence = self.slip_watch.com_jump(
+                before.com_m, before.com_cov_m2, est.com_m, self.t_s
+            )
+            if evidence is not None:
+                raise SlipDetected(evidence)
+        return est
+
+    # ------------------------------------------------------------------ acting
+    def turn(self, rotvec_ee1_rad: Array) -> None:
+        """Turn the wrist (counted, logged; a new slip watch after the motion)."""
+        self.check_time()
+        self.emit(
+            "turn",
+            rotvec_ee1_rad=rotvec_ee1_rad,
+            angle_deg=float(np.degrees(np.linalg.norm(rotvec_ee1_rad))),
+        )
+        self.robot.turn_wrist(rotvec_ee1_rad)
+        self.wrist_turns += 1
+        self.slip_watch.reset()
+
+    def guarded(self, start_m: Array, direction: Array, distance_m: float) -> GuardedMove:
+        """One guarded move of EE2 (counted, logged); contacts and free space recorded."""
+        self.check_time()
+        if self.touches >= self.config.max_touches:
+            raise InsufficientDataError("touch cap reached")
+        threshold = max(self.config.contact_force_n, self.limits.min_contact_force_n)
+        distance = min(distance_m, self.limits.max_guarded_distance_m)
+        self.touches += 1
+        self.emit("touch_start", start_m=start_m, direction=direction, max_distance_m=distance)
+        move = self.robot.guarded_move(start_m, direction, distance, threshold)
+        self.slip_watch.reset()
+        travelled = move.travelled_m
+        free_len = travelled - (self.config.free_standoff_m if move.contact else 0.0)
+        n_free = self.config.free_points_per_move
+        if free_len > 0 and n_free > 0:
+            s = np.linspace(0.0, free_len, n_free)
+            self.free.append(move.start_m + s[:, None] * direction)
+        if move.contact and move.normal is not None:
+            self.contacts.append(move.end_m.copy())
+            self.normals.append(move.normal.copy())
+        self.emit(
+            "touch",
+            outcome=move.outcome,
+            start_m=move.start_m,
+            end_m=move.end_m,
+            normal=move.normal,
+            travelled_m=travelled,
+        )
+        return move
+
+    def push(self, point_m: Array, direction: Array, force_n: float) -> PushResult:
+        """Push EE2 (logged; a new slip watch after it)."""
+        self.check_time()
+        self.emit("push_start", point_m=point_m, direction=direction, force_n=force_n)
+        res = self.robot.push(point_m, direction, force_n)
+        self.pushes += 1
+        self.in_contact = res.in_contact
+        self.slip_watch.reset()
+        self.emit("push", point_m=res.point_m, force_n=res.force_n, in_contact=res.in_contact)
+        return res
+
+    def retract(self) -> None:
+        """Take EE2 off the object (logged)."""
+        self.robot.retract()
+        self.in_contact = False
+        self.slip_watch.reset()
+        self.emit("retract")
+
+    # ------------------------------------------------------------------ data
+    def contact_arrays(self) -> tuple[Array, Array]:
+        """Contacts (k, 3) and their outward normals (k, 3), EE1, m."""
+        if not self.contacts:
+            return np.zeros((0, 3)), np.zeros((0, 3))
+        return np.array(self.contacts), np.array(self.normals)
+
+    def free_array(self) -> Array:
+        """Free-space points (f, 3), EE1, m."""
+        return np.vstack(self.free) if self.free else np.zeros((0, 3))
+
+    def forget_object(self) -> None:
+        """After a slip: the object moved in the hand, so dwells, contacts and the
+        estimate no longer describe it."""
+        self.dwells, self.contacts, self.normals, self.free = [], [], [], []
+        self.estimate = None
+        self.slip_watch.reset()
+
+    def series(self) -> tuple[Array, Array, Array]:
+        """The per-sample wrench-norm series (t, EE1, EE2), paper norm."""
+        if not self.series_t:
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        return (
+            np.concatenate(self.series_t),
+            np.concatenate(self.series_ee1),
+            np.concatenate(self.series_ee2),
+        )
