@@ -137,9 +137,8 @@ def test_process_pool_gives_the_serial_results(tmp_path: Path) -> None:
     ).read_bytes()
 
 
-def test_trial_error_keeps_finished_rows(tmp_path: Path) -> None:
+def test_a_crashing_trial_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
     plan = _plan()
-
     calls = []
 
     def boom(spec, events):
@@ -148,9 +147,18 @@ def test_trial_error_keeps_finished_rows(tmp_path: Path) -> None:
             raise RuntimeError("bug in trial")
         return sweep_fakes.run_trial(spec, events)
 
-    with pytest.raises(RuntimeError, match="bug in trial"):
-        run_sweep(plan, tmp_path, boom)
-    assert len(read_trials(tmp_path / "trials.csv")) == 1
+    run = run_sweep(plan, tmp_path, boom)
+    assert len(run.results) == len(plan)
+    bad = run.results[1]
+    assert (
+        bad.failure_reason == "internal_error"
+        and "RuntimeError: bug in trial" in bad.failure_detail
+    )
+    events = read_events(event_log_path(tmp_path, plan[1]))
+    assert events[0]["kind"] == "crash" and "Traceback" in events[0]["traceback"]
+    from heftkit.report.targets import check_targets
+
+    assert {c.name: c.passed for c in check_targets(run.results)}["failures_explained"] is False
 
 
 def test_executor_jobs_must_be_positive() -> None:

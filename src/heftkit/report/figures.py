@@ -26,6 +26,8 @@ __all__ = ["MeshPanel", "plot_fig3", "plot_fig4c", "plot_fig6", "plot_fig9"]
 DPI = 110
 #: The equal-share level of Fig. 9 (each hand carries half of EE1's initial load).
 EQUAL_SHARE = 0.5
+#: A pause between readings longer than this many median sample intervals breaks a line.
+GAP_FACTOR = 5.0
 #: Points of the parametric ellipsoid grid (per angle) in Fig. 3.
 ELLIPSOID_POINTS = 24
 
@@ -44,6 +46,15 @@ def _save(fig: Figure, path: str | os.PathLike[str]) -> None:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=DPI)
     plt.close(fig)
+
+
+def _with_gaps(t: NDArray[np.float64], *ys: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """Insert NaN where the readings pause (the robot moved), so no line bridges a motion."""
+    if len(t) < 2:
+        return [t, *ys]
+    dt = np.diff(t)
+    cut = np.flatnonzero(dt > GAP_FACTOR * np.median(dt)) + 1
+    return [np.insert(t, cut, np.nan)] + [np.insert(y, cut, np.nan) for y in ys]
 
 
 def plot_fig9(
@@ -74,9 +85,9 @@ def plot_fig9(
             for _label, tr in traces.get((obj, policy), ()):
                 if not len(tr.t_s) or not tr.initial_ee1_norm > 0:
                     continue
-                t = tr.t_s - tr.t_s[0]
-                ax.plot(t, tr.ee1_norm / tr.initial_ee1_norm, color="tab:blue", lw=0.9, alpha=0.8)
-                ax.plot(t, tr.ee2_norm / tr.initial_ee1_norm, color="tab:red", lw=0.9, alpha=0.8)
+                t, e1, e2 = _with_gaps(tr.t_s - tr.t_s[0], tr.ee1_norm, tr.ee2_norm)
+                ax.plot(t, e1 / tr.initial_ee1_norm, color="tab:blue", lw=0.9, alpha=0.8)
+                ax.plot(t, e2 / tr.initial_ee1_norm, color="tab:red", lw=0.9, alpha=0.8)
             ax.axhline(EQUAL_SHARE, color="k", ls="--", lw=0.8)
             ax.set_title(f"{obj} ({policy})", fontsize=9)
             if j == 0:

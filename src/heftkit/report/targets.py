@@ -20,6 +20,9 @@ import numpy as np
 from heftkit.behaviour.result import FAILURE_REASONS, TrialResult
 from heftkit.io.atomic import atomic_write_text
 
+#: A failure reason that explains nothing (the behaviour's code raised or gave up).
+UNEXPLAINED_REASON = "internal_error"
+
 __all__ = ["TargetCheck", "Targets", "check_targets", "targets_markdown", "write_targets"]
 
 
@@ -103,7 +106,11 @@ def check_targets(
 
     failed = [r for r in results if r.outcome == "failure"]
     unexplained = [
-        r for r in failed if r.failure_reason not in FAILURE_REASONS or not r.failure_detail.strip()
+        r
+        for r in failed
+        if r.failure_reason not in FAILURE_REASONS
+        or r.failure_reason == UNEXPLAINED_REASON
+        or not r.failure_detail.strip()
     ]
     checks.append(
         TargetCheck(

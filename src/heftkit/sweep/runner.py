@@ -9,24 +9,43 @@ stopped. Each trial writes its event log to ``DIR/events/<trial>.jsonl``, ending
 
 from __future__ import annotations
 
+import math
 import os
+import traceback
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from heftkit.behaviour.events import EventLog
-from heftkit.behaviour.result import TrialResult
+from heftkit.behaviour.result import FailureReason, TrialResult
 from heftkit.errors import ConfigError
 from heftkit.sweep.executor import SerialExecutor
 from heftkit.sweep.spec import TrialSpec
 from heftkit.sweep.store import TRIALS_CSV, read_trials, result_key, write_trials
-from heftkit.sweep.trace import TRACE_KIND, TrialOutput
+from heftkit.sweep.trace import TRACE_KIND, TrialOutput, TrialTrace
 
-__all__ = ["EVENTS_DIR", "SweepRun", "TrialFn", "event_log_path", "execute_trial", "run_sweep"]
+__all__ = [
+    "CRASH_KIND",
+    "CRASH_REASON",
+    "EVENTS_DIR",
+    "SweepRun",
+    "TrialFn",
+    "crashed",
+    "event_log_path",
+    "execute_trial",
+    "run_sweep",
+]
 
 #: Folder of the event logs inside a sweep's output folder.
 EVENTS_DIR = "events"
+
+#: Event kind logged when a trial's code raised.
+CRASH_KIND = "crash"
+#: Failure reason of a trial whose code raised (a bug, not a robot outcome).
+CRASH_REASON: FailureReason = "internal_error"
 
 #: A trial: runs one spec, logging to the event log, and returns its row and trace.
 TrialFn = Callable[[TrialSpec, EventLog], TrialOutput]
@@ -46,12 +65,32 @@ def execute_trial(trial_fn: TrialFn, spec: TrialSpec, out_dir: str) -> TrialResu
     path = event_log_path(out_dir, spec)
     path.unlink(missing_ok=True)
     with EventLog(path) as log:
-        output = trial_fn(spec, log)
+        try:
+            output = trial_fn(spec, log)
+        except Exception as exc:  # a bug in one trial must not end the sweep: record it
+            log.emit(CRASH_KIND, 0.0, "crashed", error=type(exc).__name__,
+                     message=str(exc), traceback=traceback.format_exc())  # fmt: skip
+            output = crashed(spec, exc)
         result = output.result
         if result_key(result) != spec.key:
             raise ConfigError(f"trial function answered {result_key(result)} for {spec.key}")
         log.emit(TRACE_KIND, float(result.duration_s), "done", **output.trace.as_event())
     return result
+
+
+def crashed(spec: TrialSpec, exc: Exception) -> TrialOutput:
+    """The row of a trial whose code raised: a failure ``internal_error`` naming the error
+    (the targets count it as unexplained; the event log holds the traceback)."""
+    nan = math.nan
+    result = TrialResult(
+        object=spec.object, grasp=spec.grasp, seed=spec.seed, policy=spec.policy,
+        outcome="failure", failure_reason=CRASH_REASON,
+        failure_detail=f"the trial raised {type(exc).__name__}: {exc} (a bug; see its event log)",
+        ee1_reduction_pct=nan, ee2_increase_pct=nan, ee2_ee1_ratio=nan, touches=0,
+        wrist_turns=0, slip_injected=spec.slip_injected, slip_detected_s=nan, duration_s=0.0,
+    )  # fmt: skip
+    empty, none = np.zeros(0), np.zeros((0, 3))
+    return TrialOutput(result, TrialTrace(empty, empty, empty, nan, none, none, none))
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ draws the same figures as an uninterrupted one.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -99,7 +100,9 @@ class TrialTrace:
                 t_s=np.asarray(e["t_s_series"], dtype=float),
                 ee1_norm=np.asarray(e["ee1_norm"], dtype=float),
                 ee2_norm=np.asarray(e["ee2_norm"], dtype=float),
-                initial_ee1_norm=float(e["initial_ee1_norm"]),
+                initial_ee1_norm=(
+                    math.nan if e["initial_ee1_norm"] is None else float(e["initial_ee1_norm"])
+                ),
                 contacts_m=e["contacts_m"],
                 normals=e["normals"],
                 free_m=e["free_m"],
