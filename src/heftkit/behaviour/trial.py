@@ -138,7 +138,7 @@ class Trial:
         """Mass, COM and bias from every dwell so far (logged; checked for a COM jump)."""
         g = float(np.linalg.norm(self.limits.gravity_world_mps2))
         samples = to_samples(self.dwells, self.limits.gravity_world_mps2)
-        est = JointPayloadEstimator(PayloadConfig(gravity_mps2=g)).fit(samples).result()
+        est = JointPayloadEstimator(PayloadConfig(gravity_mps2=g)).fit(samples).estimate_
         before = self.estimate
         self.estimate = est
         self.emit(

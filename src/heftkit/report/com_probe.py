@@ -1,7 +1,7 @@
 """A COM probe through the robot interface, recorded for the paper's Figs. 3 and 4c.
 
 The holding wrist dwells, turns, dwells again; every reading streams into the paper's
-heteroscedastic COM model (:class:`~heftkit.estimation.com.HeteroscedasticCOMEstimator`)
+heteroscedastic COM model (:class:`~heftkit.estimation.HeteroscedasticCOMEstimator`)
 and the estimate, its spread and, after each dwell, its ellipsoid are kept. Only the
 :class:`~heftkit.behaviour.robot.Robot` protocol is used, so any robot (the statics
 simulator with kicks on, a real one) can be probed.
@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit.behaviour.robot import Robot
 from heftkit.errors import InsufficientDataError
-from heftkit.estimation.com import HeteroscedasticCOMEstimator
+from heftkit.estimation import HeteroscedasticCOMEstimator
 
 __all__ = ["DEFAULT_TURNS_DEG", "ComProbe", "probe_com"]
 
