@@ -1,0 +1,104 @@
+"""Configuration of the MuJoCo robot: physics, hand, controller and motion settings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from heftkit._validation import check_positive
+from heftkit.errors import ConfigError
+
+__all__ = ["MujocoConfig"]
+
+
+@dataclass(frozen=True)
+class MujocoConfig:
+    """Settings of the MuJoCo scene and of :class:`heftkit.sim.mujoco.MujocoRobot`.
+
+    Defaults hold the paper's objects (7-25 kg) by friction at the operator grasps; a
+    weaker ``grip_force_n`` or ``pad_friction`` makes them really slip.
+    """
+
+    timestep_s: float = 0.002
+    """Physics time step, s (``implicitfast`` integrator)."""
+    noslip_iterations: int = 20
+    """Iterations of MuJoCo's no-slip solver (stops creep of friction grips)."""
+    pad_friction: float = 1.5
+    """Sliding friction coefficient of the grip pads against the object."""
+    grip_force_n: float = 1500.0
+    """Squeeze force of each jaw of the holding hand, N."""
+    object_friction: float = 0.8
+    """Sliding friction coefficient of the object against the floor and EE2."""
+    joint_kp_nm_per_rad: float = 4000.0
+    """Proportional gain of the joint servos, N·m/rad."""
+    joint_ki_nm_per_rad_s: float = 8000.0
+    """Integral gain of the joint servos, N·m/(rad·s) (removes sag under load)."""
+    joint_damping_nms_per_rad: float = 200.0
+    """Joint damping (integrated implicitly), N·m·s/rad."""
+    joint_torque_limit_nm: float = 1000.0
+    """Torque limit of every arm joint, N·m (the public model's effort)."""
+    joint_limit_rad: float = 3.0
+    """Symmetric joint range ±, rad (the public limits are ±2π placeholders)."""
+    sample_rate_hz: float = 100.0
+    """Rate of the wrench streams, Hz."""
+    lift_height_m: float = 0.12
+    """How far EE1 lifts the object off its support at the start, m."""
+    move_speed_mps: float = 0.15
+    """Cartesian speed of the free moves, m/s."""
+    guarded_speed_mps: float = 0.05
+    """Speed of guarded moves and of the final approach of a push, m/s."""
+    joint_speed_rad_s: float = 0.5
+    """Joint speed of joint-space moves, rad/s (the public model's velocity limit)."""
+    settle_s: float = 0.6
+    """Settling time after each motion before it returns, s."""
+    max_push_force_n: float = 150.0
+    """Largest push force of EE2, N (``RobotLimits.ee2_max_force_n``)."""
+    ee1_max_force_n: float = 400.0
+    """Largest force on EE1, N (``RobotLimits.ee1_max_force_n``)."""
+    ee1_max_torque_nm: float = 200.0
+    """Largest torque on EE1, N·m."""
+    max_wrist_turn_rad: float = 0.8
+    """Largest single wrist turn, rad."""
+    max_guarded_distance_m: float = 0.5
+    """Longest guarded move, m."""
+    min_contact_force_n: float = 2.0
+    """Smallest detectable guarded-move threshold, N."""
+    slip_tolerance_m: float = 0.01
+    """Displacement of the object in the hand (at the grasp) reported as slip, m."""
+
+    def __post_init__(self) -> None:
+        for name in (
+            "timestep_s",
+            "pad_friction",
+            "grip_force_n",
+            "object_friction",
+            "joint_kp_nm_per_rad",
+            "joint_damping_nms_per_rad",
+            "joint_torque_limit_nm",
+            "joint_limit_rad",
+            "sample_rate_hz",
+            "lift_height_m",
+            "move_speed_mps",
+            "guarded_speed_mps",
+            "joint_speed_rad_s",
+            "settle_s",
+            "max_push_force_n",
+            "ee1_max_force_n",
+            "ee1_max_torque_nm",
+            "max_wrist_turn_rad",
+            "max_guarded_distance_m",
+            "min_contact_force_n",
+            "slip_tolerance_m",
+        ):
+            check_positive(float(getattr(self, name)), f"MujocoConfig.{name}")
+        check_positive(
+            self.joint_ki_nm_per_rad_s, "MujocoConfig.joint_ki_nm_per_rad_s", allow_zero=True
+        )
+        if self.noslip_iterations < 0:
+            raise ConfigError(
+                f"MujocoConfig.noslip_iterations must be >= 0, got {self.noslip_iterations}"
+            )
+        if self.sample_rate_hz * self.timestep_s > 1.0:
+            raise ConfigError(
+                f"MujocoConfig.sample_rate_hz ({self.sample_rate_hz}) exceeds the physics rate "
+                f"1/timestep_s ({1.0 / self.timestep_s})"
+            )

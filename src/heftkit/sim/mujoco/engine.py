@@ -1,0 +1,194 @@
+"""The physics loop under the MuJoCo robot: servos, stepping, sensing and contact checks.
+
+Each arm joint is driven by a motor whose torque is computed every physics step: the bias
+forces (the arm's own gravity and Coriolis terms) plus a PI servo on the reference angle;
+the velocity feedback is the joint damping, which ``implicitfast`` integrates implicitly, so
+stiff gains stay stable. The references come from the motion code as joint paths.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.scene import ARM_PREFIXES
+from heftkit.sim.mujoco.sensors import to_heftkit_wrench
+from heftkit.spatial import Transform
+
+__all__ = ["Engine"]
+
+Array = NDArray[np.float64]
+#: Joints per arm.
+ARM_DOF = 7
+
+
+class Engine:
+    """A compiled scene and its controller state."""
+
+    def __init__(self, model: mujoco.MjModel, cfg: MujocoConfig) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.cfg = cfg
+        jn = [f"{p}j{k}" for p in ARM_PREFIXES for k in range(1, ARM_DOF + 1)]
+        self.qadr = np.array([model.joint(n).qposadr[0] for n in jn])
+        self.dadr = np.array([model.joint(n).dofadr[0] for n in jn])
+        self.act = np.array(
+            [model.actuator(f"{p}m{k}").id for p in ARM_PREFIXES for k in range(1, 8)]
+        )
+        self.slide_qadr = np.array(
+            [model.joint(f"a1_finger_{s}_slide").qposadr[0] for s in ("a", "b")]
+        )
+        self.grip_act = np.array([model.actuator(f"a1_grip_{s}").id for s in ("a", "b")])
+        self.q_ref = np.zeros(len(jn))
+        self.qd_ref = np.zeros(len(jn))
+        self.integral = np.zeros(len(jn))
+        self.sites = {p: model.site(f"{p}sensor").id for p in ARM_PREFIXES}
+        self.hand_bodies = {p: model.body(f"{p}hand").id for p in ARM_PREFIXES}
+        self._sensor_adr = {
+            p: (
+                model.sensor_adr[model.sensor(f"{p}force").id],
+                model.sensor_adr[model.sensor(f"{p}torque").id],
+            )
+            for p in ARM_PREFIXES
+        }
+        self.object_body = model.body("object").id
+        self.object_qadr = model.joint("object_free").qposadr[0]
+        gid = np.arange(model.ngeom)
+        self.object_geoms = set(gid[model.geom_bodyid == self.object_body].tolist())
+        self.pad_geoms = {
+            g
+            for g in range(model.ngeom)
+            if "_pad" in (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "")
+        }
+        self.arm_geoms = {
+            p: {
+                g
+                for g in range(model.ngeom)
+                if (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith(p)
+            }
+            for p in ARM_PREFIXES
+        }
+        self.support_geom = model.geom("support").id
+        self.gravity = np.array(model.opt.gravity, dtype=float)
+
+    # --- state -----------------------------------------------------------------------
+    @property
+    def q(self) -> Array:
+        """Arm joint angles (14,), rad."""
+        return np.array(self.data.qpos[self.qadr])
+
+    def set_q(self, q: Array) -> None:
+        """Put the arms at ``q`` (14,) at rest, references included (no dynamics)."""
+        self.data.qpos[self.qadr] = q
+        self.data.qvel[self.dadr] = 0.0
+        self.q_ref[:] = q
+        self.qd_ref[:] = 0.0
+        self.integral[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def site_pose(self, prefix: str, site: str = "sensor") -> Transform:
+        """World pose of the site ``prefix + site``."""
+        sid = self.sites[prefix] if site == "sensor" else self.model.site(prefix + site).id
+        m = np.eye(4)
+        m[:3, :3] = self.data.site_xmat[sid].reshape(3, 3)
+        m[:3, 3] = self.data.site_xpos[sid]
+        return Transform.from_matrix(m)
+
+    def object_pose(self) -> Transform:
+        """World pose of the object frame."""
+        a = self.object_qadr
+        return Transform.from_quat_wxyz(self.data.qpos[a + 3 : a + 7], self.data.qpos[a : a + 3])
+
+    def set_grip(self, force_n: float) -> None:
+        """Command each jaw's squeeze force, N."""
+        self.data.ctrl[self.grip_act] = force_n
+
+    def support_enabled(self, enabled: bool) -> None:
+        """Let the support plane collide with the object, or not."""
+        self.model.geom_contype[self.support_geom] = 4 if enabled else 0
+        self.model.geom_conaffinity[self.support_geom] = 2 if enabled else 0
+
+    # --- stepping --------------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        """``n`` physics steps under the servos."""
+        m, d, c = self.model, self.data, self.cfg
+        lim = c.joint_torque_limit_nm
+        for _ in range(n):
+            err = self.q_ref - d.qpos[self.qadr]
+            self.integral += err * m.opt.timestep
+            tau = (
+                d.qfrc_bias[self.dadr]
+                + c.joint_kp_nm_per_rad * err
+                + c.joint_ki_nm_per_rad_s * self.integral
+                + c.joint_damping_nms_per_rad * self.qd_ref
+            )
+            d.ctrl[self.act] = np.clip(tau, -lim, lim)
+            mujoco.mj_step(m, d)
+
+    def steps_for(self, duration_s: float) -> int:
+        """Physics steps in ``duration_s``."""
+        return max(round(duration_s / float(self.model.opt.timestep)), 1)
+
+    def follow(
+        self,
+        path: Array,
+        duration_s: float,
+        watch: Callable[[], None] | None = None,
+        every: int = 5,
+    ) -> None:
+        """Track the joint path ``path`` (k, 14) over ``duration_s``, calling ``watch``
+        every ``every`` steps (it may raise to abort)."""
+        n = self.steps_for(duration_s)
+        k = len(path)
+        s = np.linspace(0.0, k - 1, n)
+        dt = self.model.opt.timestep
+        prev = self.q_ref.copy()
+        for i in range(n):
+            j = int(np.floor(s[i]))
+            f = s[i] - j
+            q = path[j] if j >= k - 1 else (1 - f) * path[j] + f * path[j + 1]
+            self.qd_ref[:] = (q - prev) / dt
+            self.q_ref[:] = q
+            prev = q
+            self.step()
+            if watch is not None and i % every == 0:
+                watch()
+        self.qd_ref[:] = 0.0
+
+    # --- sensing ---------------------------------------------------------------------
+    def wrench(self, prefix: str) -> tuple[Array, Array, Array]:
+        """heftkit's (f (3,), τ (3,)) at the ``prefix`` sensor and its orientation
+        quaternion (w, x, y, z) in the world, noise-free."""
+        d = self.data
+        fa, ta = self._sensor_adr[prefix]
+        sid = self.sites[prefix]
+        R = d.site_xmat[sid].reshape(3, 3)
+        body = self.hand_bodies[prefix]
+        mass = float(self.model.body_subtreemass[body])
+        com_s = R.T @ (d.subtree_com[body] - d.site_xpos[sid])
+        f, tau = to_heftkit_wrench(
+            d.sensordata[fa : fa + 3], d.sensordata[ta : ta + 3], R.T @ self.gravity, mass, com_s
+        )
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, d.site_xmat[sid])
+        return f, tau, quat
+
+    def object_contacts(self) -> list[tuple[int, int]]:
+        """(robot geom, object geom) pairs in contact now."""
+        d = self.data
+        out = []
+        for i in range(d.ncon):
+            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+            if g1 in self.object_geoms and g2 not in self.object_geoms:
+                out.append((g2, g1))
+            elif g2 in self.object_geoms and g1 not in self.object_geoms:
+                out.append((g1, g2))
+        return out
+
+    def geom_name(self, g: int) -> str:
+        """Name of geom ``g``."""
+        return mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or str(g)

@@ -1,0 +1,160 @@
+"""Inverse kinematics of the two arms with mink, on a kinematic copy of the scene.
+
+The IK model is the robot with the object as a fixed (mocap) body at its current pose and
+no hand joints, so mink's configuration holds the 14 arm joints only and its collision
+limit keeps the chosen arm's geoms off the object while it solves. Joint limits are a
+:class:`mink.ConfigurationLimit`; a posture task keeps the other joints where they are.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mink
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit.errors import ReachLimitError
+from heftkit.spatial import Transform
+
+__all__ = ["ArmIK", "IKResult"]
+
+Array = NDArray[np.float64]
+
+#: IK step (mink's integration time), s, and the iteration cap of one solve.
+_IK_DT_S = 0.05
+_IK_MAX_ITERS = 80
+#: Converged when the target is this close: position m, orientation rad.
+IK_POSITION_TOL_M = 2e-3
+IK_ORIENTATION_TOL_RAD = 1e-2
+#: Weight of the posture task that keeps the null space (and the other arm) still.
+_POSTURE_COST = 1e-2
+_SOLVER = "daqp"
+#: Collision limit: keep this far from the object, m, watching from this distance, m.
+_MIN_CLEARANCE_M = 0.01
+_DETECT_DISTANCE_M = 0.06
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """One IK solve."""
+
+    q: Array
+    """Arm joint angles (14,) of both arms (arm 1 then arm 2), rad."""
+    position_error_m: float
+    """Remaining position error, m."""
+    orientation_error_rad: float
+    """Remaining orientation error, rad."""
+
+    @property
+    def converged(self) -> bool:
+        """True when both errors are within tolerance."""
+        return (
+            self.position_error_m <= IK_POSITION_TOL_M
+            and self.orientation_error_rad <= IK_ORIENTATION_TOL_RAD
+        )
+
+
+class ArmIK:
+    """Differential IK of either arm's frames (sites) on the kinematic IK model."""
+
+    def __init__(
+        self, model: mujoco.MjModel, object_geoms: list[str], arm_geoms: dict[str, list[str]]
+    ) -> None:
+        self.model = model
+        self.configuration = mink.Configuration(model)
+        self._limits: dict[str, list[mink.Limit]] = {}
+        base: list[mink.Limit] = [mink.ConfigurationLimit(model)]
+        for prefix, geoms in arm_geoms.items():
+            pairs: list[tuple[list[str], list[str]]] = [(geoms, object_geoms)]
+            self._limits[prefix] = [
+                *base,
+                mink.CollisionAvoidanceLimit(
+                    model,
+                    pairs,  # type: ignore[arg-type]
+                    minimum_distance_from_collisions=_MIN_CLEARANCE_M,
+                    collision_detection_distance=_DETECT_DISTANCE_M,
+                ),
+            ]
+        self._base = base
+        self._posture = mink.PostureTask(model, cost=_POSTURE_COST)
+
+    def set_object_pose(self, T_world_object: Transform) -> None:
+        """Move the object (mocap) to its current pose."""
+        data = self.configuration.data
+        data.mocap_pos[0] = T_world_object.translation_m
+        data.mocap_quat[0] = T_world_object.quat_wxyz()
+
+    def collisions(self, q: Array, geoms: list[str]) -> list[str]:
+        """Names of the ``geoms`` that touch the object at joint angles ``q`` (14,)."""
+        self.configuration.update(q)
+        data = self.configuration.data
+        mujoco.mj_fwdPosition(self.model, data)
+        ids = {self.model.geom(g).id for g in geoms}
+        hits = []
+        for i in range(data.ncon):
+            for g in (int(data.contact.geom1[i]), int(data.contact.geom2[i])):
+                if g in ids and data.contact.dist[i] < 0:
+                    hits.append(self.model.geom(g).name)
+        return hits
+
+    def frame_pose(self, q: Array, site: str) -> Transform:
+        """Pose of ``site`` in the world at joint angles ``q`` (14,)."""
+        self.configuration.update(q)
+        data = self.configuration.data
+        sid = self.model.site(site).id
+        return Transform.from_matrix(_pose_matrix(data.site_xpos[sid], data.site_xmat[sid]))
+
+    def solve(
+        self,
+        q_start: Array,
+        site: str,
+        target: Transform,
+        *,
+        avoid: str | None = None,
+        orientation: bool = True,
+        max_iters: int = _IK_MAX_ITERS,
+    ) -> IKResult:
+        """Joint angles that put ``site`` at ``target`` (world), from ``q_start`` (14,).
+
+        ``avoid`` names the arm prefix whose geoms must keep clear of the object.
+        """
+        cfg = self.configuration
+        cfg.update(q_start)
+        task = mink.FrameTask(
+            site,
+            "site",
+            position_cost=1.0,
+            orientation_cost=1.0 if orientation else 0.0,
+            lm_damping=1e-3,
+        )
+        task.set_target(
+            mink.SE3.from_rotation_and_translation(
+                mink.SO3(np.asarray(target.quat_wxyz())), np.asarray(target.translation_m)
+            )
+        )
+        self._posture.set_target(np.asarray(q_start, dtype=float))
+        limits = self._limits[avoid] if avoid else self._base
+        pos_err = rot_err = float("inf")
+        for _ in range(max_iters):
+            err = task.compute_error(cfg)
+            pos_err = float(np.linalg.norm(err[:3]))
+            rot_err = float(np.linalg.norm(err[3:])) if orientation else 0.0
+            if pos_err <= IK_POSITION_TOL_M and rot_err <= IK_ORIENTATION_TOL_RAD:
+                break
+            try:
+                vel = mink.solve_ik(
+                    cfg, [task, self._posture], _IK_DT_S, _SOLVER, damping=1e-3, limits=limits
+                )
+            except mink.NoSolutionFound as exc:
+                raise ReachLimitError(f"IK for {site}: no solution ({exc})") from exc
+            cfg.integrate_inplace(vel, _IK_DT_S)
+        return IKResult(np.array(cfg.q, dtype=float), pos_err, rot_err)
+
+
+def _pose_matrix(pos: Array, xmat: Array) -> Array:
+    out = np.eye(4)
+    out[:3, :3] = np.asarray(xmat).reshape(3, 3)
+    out[:3, 3] = pos
+    return out

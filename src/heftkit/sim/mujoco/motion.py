@@ -1,0 +1,355 @@
+"""Motions of the MuJoCo robot: the initial grasp and lift, IK moves, Cartesian lines with
+a force guard, the admittance push, and the watches that turn contacts and slip into errors.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from heftkit.errors import CollisionError, ReachLimitError
+from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.engine import ARM_DOF, Engine
+from heftkit.sim.mujoco.ik import ArmIK
+from heftkit.sim.mujoco.placement import hand_grasp, placements
+from heftkit.sim.mujoco.scene import (
+    TOOL_RADIUS_M,
+    SceneSpec,
+    build_mjcf,
+)
+from heftkit.sim.objects import SimObject
+from heftkit.spatial import Transform
+
+__all__ = ["Motion"]
+
+Array = NDArray[np.float64]
+
+#: EE2's home: tool centre in the world (m) and its approach axis.
+_HOME_TOOL_M = (0.35, 0.55, 0.55)
+_HOME_AXIS = (1.0, 0.0, 0.0)
+#: Grip ramp and hold times at the start, s.
+_GRIP_RAMP_S = 0.3
+_REST_S = 0.3
+#: Control tick of the Cartesian loops (differential IK, force checks), s.
+_TICK_S = 0.01
+#: IK iterations per tick of a Cartesian loop.
+_TICK_IK_ITERS = 3
+#: Admittance of the push, m/s per N of force error, its speed cap (m/s), tolerance (N),
+#: and how long the force must stay within tolerance (s) / may take at most (s).
+_ADMITTANCE_MPS_PER_N = 0.002
+_PRESS_SPEED_MPS = 0.05
+_PRESS_TOL_N = 3.0
+_PRESS_HOLD_S = 0.3
+_PRESS_MAX_S = 6.0
+#: Shortest joint-space move, s.
+_MIN_MOVE_S = 0.5
+#: IK restarts from perturbed seeds, and their spread, rad.
+_IK_RESTARTS = 6
+_IK_SEED_SPREAD_RAD = 0.4
+
+
+def _min_jerk_path(q0: Array, q1: Array, n: int = 50) -> Array:
+    tau = np.linspace(0.0, 1.0, n)
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    path: Array = q0 + np.outer(s, q1 - q0)
+    return path
+
+
+def _link_geoms(prefix: str) -> list[str]:
+    """Collision geoms of an arm's links and F/T sensor (not its hand)."""
+    return [f"{prefix}link{k}_g" for k in (2, 4, 6, 7)] + [f"{prefix}ft_g"]
+
+
+def _frame(z: Array, x_hint: Array) -> Rotation:
+    z = z / np.linalg.norm(z)
+    x = x_hint - (x_hint @ z) * z
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(z, [0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.cross(z, [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    return Rotation.from_matrix(np.column_stack([x, np.cross(z, x), z]))
+
+
+class Motion:
+    """The scene for one object and grasp, and the robot's motion primitives."""
+
+    def __init__(self, obj: SimObject, grasp: int, cfg: MujocoConfig) -> None:
+        self.obj = obj
+        self.cfg = cfg
+        self.grasp = hand_grasp(obj, grasp)
+        self.grip_n = cfg.grip_force_n
+        self.watch_slip: Callable[[], None] = lambda: None
+        self._build(grasp)
+
+    # --- set-up ---------------------------------------------------------------------
+    def _build(self, grasp: int) -> None:
+        cfg = self.cfg
+        obj_geoms = [f"obj_{i}" for i in range(len(self.obj.parts))]
+        a2_geoms = [*_link_geoms("a2_"), "a2_rod", "a2_tool"]
+        self._a1_links = _link_geoms("a1_")
+        far = Transform(Rotation.identity(), np.array([5.0, 0.0, 0.0]))
+        ik_model = mujoco.MjModel.from_xml_string(
+            build_mjcf(SceneSpec(self.obj, far, 0.0, True), cfg)
+        )
+        self.ik = ArmIK(ik_model, obj_geoms, {"a2_": a2_geoms, "a1_": self._a1_links})
+        q = np.zeros(2 * ARM_DOF) + 0.1
+        home = self._solve(
+            q,
+            "a2_tool_center",
+            Transform(_frame(np.array(_HOME_AXIS), np.array([0, 0, 1.0])), np.array(_HOME_TOOL_M)),
+            orientation=True,
+        )
+        if home is None:
+            raise ReachLimitError("EE2 home pose out of reach")
+        chosen: tuple[Transform, Array] | None = None
+        for T_world_object in placements(self.obj, self.grasp):
+            self.ik.set_object_pose(T_world_object)
+            target = T_world_object @ self.grasp.T_object_sensor
+            q1 = self._solve(home, "a1_sensor", target, avoid="a1_")
+            if q1 is not None and not self.ik.collisions(q1, self._a1_links + a2_geoms):
+                chosen = (T_world_object, q1)
+                break
+        if chosen is None:
+            raise ReachLimitError(
+                f"{self.obj.name} grasp {grasp} ({self.grasp.label}): no placement puts the "
+                "grasp within EE1's reach"
+            )
+        T_world_object, q_start = chosen
+        verts = T_world_object.apply(self.obj.mesh.vertices)
+        support_z = float(verts[:, 2].min())
+        model = mujoco.MjModel.from_xml_string(
+            build_mjcf(SceneSpec(self.obj, T_world_object, support_z), cfg)
+        )
+        self.engine = Engine(model, cfg)
+        self.q_home = home
+        eng = self.engine
+        eng.data.qpos[eng.slide_qadr] = self.grasp.preshape_m
+        eng.set_q(q_start)
+        eng.step(eng.steps_for(_REST_S))
+        self._check_collisions(allow_ee1_hand=True, allow_ee2=False, what="the grasp")
+        n = eng.steps_for(_GRIP_RAMP_S)
+        for i in range(n):
+            eng.set_grip(self.grip_n * (i + 1) / n)
+            eng.step()
+        eng.step(eng.steps_for(_REST_S))
+        lift = eng.site_pose("a1_")
+        lifted = Transform(
+            lift.rotation, lift.translation_m + np.array([0.0, 0.0, cfg.lift_height_m])
+        )
+        self.move_ee1(lifted, check_slip=False)
+        eng.support_enabled(False)
+        eng.step(eng.steps_for(cfg.settle_s))
+        self._T_sensor_object_ref = eng.site_pose("a1_").inverse() @ eng.object_pose()
+
+    # --- IK helpers -----------------------------------------------------------------
+    def _solve(
+        self,
+        q: Array,
+        site: str,
+        target: Transform,
+        *,
+        avoid: str | None = None,
+        orientation: bool = True,
+        iters: int | None = None,
+    ) -> Array | None:
+        rng = np.random.default_rng(0)
+        seeds = [q] + [
+            q + rng.uniform(-_IK_SEED_SPREAD_RAD, _IK_SEED_SPREAD_RAD, q.shape)
+            for _ in range(_IK_RESTARTS)
+        ]
+        prefix = site[:3]
+        other = slice(ARM_DOF, 2 * ARM_DOF) if prefix == "a1_" else slice(0, ARM_DOF)
+        for s in seeds:
+            s = s.copy()
+            s[other] = q[other]
+            s = np.clip(s, -self.cfg.joint_limit_rad, self.cfg.joint_limit_rad)
+            kw = {"max_iters": iters} if iters else {}
+            res = self.ik.solve(s, site, target, avoid=avoid, orientation=orientation, **kw)
+            if res.converged:
+                out = res.q
+                out[other] = q[other]
+                return out
+            if iters:
+                return None
+        return None
+
+    def shoulder_world(self, prefix: str) -> Array:
+        """World position of the arm's second joint (its shoulder), m."""
+        d = self.engine.data
+        return np.array(d.xpos[self.engine.model.body(f"{prefix}link2").id])
+
+    def inside_object(self, p_world: Array) -> bool:
+        """Whether the world point lies inside the object now."""
+        p = self.engine.object_pose().inverse().apply(p_world[None])
+        return bool(self.obj.contains(p)[0])
+
+    def slip_m(self) -> float:
+        """Displacement of the object's COM in the EE1 frame since the lift, m."""
+        eng = self.engine
+        now = eng.site_pose("a1_").inverse() @ eng.object_pose()
+        c = self.obj.com_m[None]
+        return float(np.linalg.norm(now.apply(c) - self._T_sensor_object_ref.apply(c)))
+
+    # --- watches --------------------------------------------------------------------
+    def _check_collisions(self, *, allow_ee1_hand: bool, allow_ee2: bool, what: str) -> None:
+        eng = self.engine
+        for g, og in eng.object_contacts():
+            name = eng.geom_name(g)
+            if name == "support":
+                continue
+            ee1_hand = g in eng.pad_geoms or name.startswith("a1_finger")
+            if ee1_hand and allow_ee1_hand:
+                continue
+            if allow_ee2 and name in ("a2_tool",):
+                continue
+            raise CollisionError(
+                f"robot-object collision during {what}: {name} touches {eng.geom_name(og)} "
+                f"at t = {eng.data.time:.2f} s"
+            )
+
+    def _move_q(
+        self, q_goal: Array, what: str, *, allow_ee2: bool = False, check_slip: bool = True
+    ) -> None:
+        eng = self.engine
+        q0 = eng.q_ref.copy()
+        dq = float(np.max(np.abs(q_goal - q0)))
+        duration = max(dq / self.cfg.joint_speed_rad_s, _MIN_MOVE_S)
+
+        def watch() -> None:
+            self._check_collisions(allow_ee1_hand=True, allow_ee2=allow_ee2, what=what)
+            if check_slip:
+                self.watch_slip()
+
+        try:
+            eng.follow(_min_jerk_path(q0, q_goal), duration, watch)
+        except CollisionError:
+            back = eng.q.copy()
+            eng.follow(
+                _min_jerk_path(back, q0),
+                max(float(np.max(np.abs(back - q0))) / self.cfg.joint_speed_rad_s, _MIN_MOVE_S),
+            )
+            eng.step(eng.steps_for(self.cfg.settle_s))
+            raise
+        eng.step(eng.steps_for(self.cfg.settle_s))
+        if check_slip:
+            self.watch_slip()
+
+    def move_ee1(self, target: Transform, *, check_slip: bool = True) -> None:
+        """Move the EE1 sensor to ``target`` (world) and settle."""
+        self.ik.set_object_pose(self.engine.object_pose())
+        q = self._solve(self.engine.q_ref.copy(), "a1_sensor", target)
+        if q is None:
+            raise ReachLimitError(
+                f"EE1 pose at {np.round(target.translation_m, 3).tolist()} (world) is out of "
+                "reach or joint limits; nothing moved"
+            )
+        self._move_q(q, "the EE1 motion", check_slip=check_slip)
+
+    def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
+        """Tool-centre pose whose sphere touches ``point_w`` when moving along ``d_w``."""
+        R_now = self.engine.site_pose("a2_").rotation
+        R = _frame(d_w, R_now.apply([1.0, 0.0, 0.0]))
+        return Transform(R, point_w - TOOL_RADIUS_M * d_w)
+
+    def approach(self, start_w: Array, d_w: Array) -> None:
+        """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``."""
+        self.ik.set_object_pose(self.engine.object_pose())
+        q = self._solve(
+            self.engine.q_ref.copy(),
+            "a2_tool_center",
+            self._tool_target(start_w, d_w),
+            avoid="a2_",
+            orientation=False,
+        )
+        if q is None:
+            raise ReachLimitError(
+                f"EE2 approach start {np.round(start_w, 3).tolist()} (world) is out of reach "
+                "or not clear of the object"
+            )
+        self._move_q(q, "the EE2 approach")
+
+    def _ee2_force_world(self) -> Array:
+        f, _, _ = self.engine.wrench("a2_")
+        return self.engine.site_pose("a2_").rotation.apply(f)
+
+    def line(
+        self, start_w: Array, d_w: Array, distance_m: float, threshold_n: float
+    ) -> tuple[Array, Array] | None:
+        """Move EE2's sphere front from ``start_w`` along ``d_w`` until the wrist force
+        exceeds ``threshold_n`` (returns contact point and outward normal, world) or
+        ``distance_m`` is travelled (returns None)."""
+        eng = self.engine
+        tick = eng.steps_for(_TICK_S)
+        step = self.cfg.guarded_speed_mps * _TICK_S
+        n = int(np.ceil(distance_m / step))
+        for i in range(1, n + 1):
+            p = start_w + min(i * step, distance_m) * d_w
+            self._track(self._tool_target(p, d_w))
+            eng.step(tick)
+            self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the guarded move")
+            self.watch_slip()
+            f = self._ee2_force_world()
+            if np.linalg.norm(f) > threshold_n:
+                eng.q_ref[:] = eng.q
+                eng.step(eng.steps_for(self.cfg.settle_s))
+                f = self._ee2_force_world()
+                fn = np.linalg.norm(f)
+                normal = f / fn if fn > 0 else -d_w
+                centre = eng.site_pose("a2_", "tool_center").translation_m
+                return centre + TOOL_RADIUS_M * (-normal), normal
+        eng.step(eng.steps_for(self.cfg.settle_s))
+        return None
+
+    def _track(self, target: Transform) -> None:
+        eng = self.engine
+        q = eng.q_ref.copy()
+        res = self.ik.solve(
+            q, "a2_tool_center", target, orientation=False, max_iters=_TICK_IK_ITERS
+        )
+        new = res.q
+        new[:ARM_DOF] = q[:ARM_DOF]
+        eng.q_ref[:] = new
+
+    def press(self, d_w: Array, force_n: float) -> tuple[Array, float]:
+        """Admittance push along ``d_w`` to ``force_n``; returns contact point (world) and
+        the force reached along the push, N."""
+        eng = self.engine
+        tick = eng.steps_for(_TICK_S)
+        centre = eng.site_pose("a2_", "tool_center").translation_m
+        held = 0.0
+        for _ in range(int(_PRESS_MAX_S / _TICK_S)):
+            f_push = -float(self._ee2_force_world() @ d_w)
+            err = force_n - f_push
+            held = held + _TICK_S if abs(err) < _PRESS_TOL_N else 0.0
+            if held >= _PRESS_HOLD_S:
+                break
+            v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
+            centre = centre + v * _TICK_S * d_w
+            self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(tick)
+            self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
+            self.watch_slip()
+        eng.step(eng.steps_for(self.cfg.settle_s))
+        f = self._ee2_force_world()
+        fn = float(np.linalg.norm(f))
+        normal = f / fn if fn > 0 else -d_w
+        point = eng.site_pose("a2_", "tool_center").translation_m - TOOL_RADIUS_M * normal
+        return point, max(-float(f @ d_w), 0.0)
+
+    def retract(self, d_w: Array | None, backoff_m: float) -> None:
+        """Back EE2 off along ``-d_w`` then return it to its home pose."""
+        eng = self.engine
+        if d_w is not None:
+            centre = eng.site_pose("a2_", "tool_center").translation_m
+            tick = eng.steps_for(_TICK_S)
+            n = int(np.ceil(backoff_m / (self.cfg.move_speed_mps * _TICK_S)))
+            for i in range(1, n + 1):
+                p = centre - (i / n) * backoff_m * d_w
+                self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
+                eng.step(tick)
+        q = eng.q_ref.copy()
+        q[ARM_DOF:] = self.q_home[ARM_DOF:]
+        self._move_q(q, "the EE2 retract", allow_ee2=True)

@@ -1,0 +1,76 @@
+"""MujocoRobot: holds, reads like statics, implements the Robot protocol, raises with reasons."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from heftkit.behaviour.robot import Robot
+from heftkit.errors import CollisionError, ForceLimitError, InvalidValueError
+from heftkit.sim.logs import SensorNoise
+from heftkit.sim.mujoco import GraspSlipError, MujocoRobot
+from heftkit.sim.statics.config import WristSensorConfig
+
+pytestmark = pytest.mark.slow
+
+QUIET = WristSensorConfig(
+    noise=SensorNoise(force_std_n=1e-9, torque_std_nm=1e-9),
+    force_bias_max_n=0.0,
+    torque_bias_max_nm=0.0,
+    force_drift_max_n_s=0.0,
+    torque_drift_max_nm_s=0.0,
+)
+
+
+@pytest.fixture(scope="module")
+def stanchion() -> MujocoRobot:
+    return MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+
+
+def test_is_a_robot(stanchion: MujocoRobot) -> None:
+    assert isinstance(stanchion, Robot)
+    assert stanchion.limits.sample_rate_hz == 100.0
+
+
+@pytest.mark.parametrize(("name", "grasp"), [("stanchion", 0), ("pallet", 0)])
+def test_held_payload_reads_rigid_body_statics(name: str, grasp: int) -> None:
+    robot = MujocoRobot(name, grasp, ee1_sensor=QUIET, ee2_sensor=QUIET)
+    w = robot.read_wrenches(0.5)
+    f, tau = w.ee1.force_n.mean(axis=0), w.ee1.torque_nm.mean(axis=0)
+    g_s = robot.T_world_ee1().rotation.inv().apply(robot.limits.gravity_world_mps2)
+    m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
+    # Within the default sensor noise of the statics simulator (0.15 N, 0.01 N·m per sample).
+    np.testing.assert_allclose(f, m * g_s, atol=0.3)
+    np.testing.assert_allclose(tau, np.cross(c, m * g_s), atol=0.15)
+    assert np.linalg.norm(w.ee2.force_n.mean(axis=0)) < 0.5  # EE2 touches nothing
+    assert robot.slip_m() < robot.cfg.slip_tolerance_m
+
+
+def test_guarded_move_from_inside_the_object_is_a_collision(stanchion: MujocoRobot) -> None:
+    inside = (
+        stanchion.truth_com_ee1_m() * 0.0
+        + stanchion.T_world_ee1()
+        .inverse()
+        .apply(stanchion.motion.engine.object_pose().apply(np.array([[0.0, 0.0, 0.3]])))[0]
+    )
+    with pytest.raises(CollisionError, match="inside the object"):
+        stanchion.guarded_move(inside, [1.0, 0.0, 0.0], 0.2, 5.0)
+
+
+def test_limits_are_enforced(stanchion: MujocoRobot) -> None:
+    with pytest.raises(ForceLimitError, match="exceeds ee2_max_force_n"):
+        stanchion.push([0.3, 0.0, 0.0], [0.0, 0.0, 1.0], 1e4)
+    with pytest.raises(InvalidValueError, match="max_wrist_turn_rad"):
+        stanchion.turn_wrist([2.0, 0.0, 0.0])
+
+
+def test_reachable_masks_points_near_the_holding_hand(stanchion: MujocoRobot) -> None:
+    mask = stanchion.reachable(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.3], [5.0, 0.0, 0.0]]))
+    assert mask.tolist()[0] is False and mask.tolist()[2] is False
+
+
+def test_weakened_grip_slips_and_is_reported() -> None:
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET)
+    robot.weaken_grip(0.1)
+    with pytest.raises(GraspSlipError, match="slip: the object moved"):
+        robot.read_wrenches(2.0)

@@ -1,0 +1,65 @@
+"""MuJoCo scene generation and the sensor sign convention (fast)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.placement import hand_grasp
+from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf, object_inertia
+from heftkit.sim.mujoco.sensors import to_heftkit_wrench
+from heftkit.sim.objects import get_object
+from heftkit.spatial import Transform
+
+PAPER_OBJECTS = ("chair", "hand_truck", "pallet", "stanchion", "truss")
+
+
+@pytest.mark.parametrize("name", PAPER_OBJECTS)
+def test_scene_compiles_with_the_catalogue_mass_and_com(name: str) -> None:
+    obj = get_object(name)
+    T = Transform(Rotation.from_rotvec([0, 0, 0.3]), np.array([1.0, 0.2, 0.1]))
+    for mocap in (False, True):
+        model = mujoco.MjModel.from_xml_string(
+            build_mjcf(SceneSpec(obj, T, 0.0, mocap), MujocoConfig())
+        )
+        assert model.body("object").id > 0
+        if not mocap:
+            assert model.nq == 14 + 2 + 7  # two arms, two jaws, the object's free joint
+            b = model.body("object").id
+            assert model.body_mass[b] == pytest.approx(obj.mass_kg)
+            np.testing.assert_allclose(model.body_ipos[b], obj.com_m, atol=1e-9)
+        else:
+            assert model.nq == 14
+
+
+@pytest.mark.parametrize("name", PAPER_OBJECTS)
+def test_object_inertia_is_positive_definite(name: str) -> None:
+    inertia = object_inertia(get_object(name))
+    assert np.all(np.linalg.eigvalsh(inertia) > 0)
+    np.testing.assert_allclose(inertia, inertia.T)
+
+
+def test_sign_conversion_gives_the_load_on_the_sensor() -> None:
+    # MuJoCo reports +m g upward for a held weight; heftkit wants f = m g_s.
+    g_s = np.array([0.0, 0.0, -9.81])
+    m, c = 5.0, np.array([0.1, 0.0, 0.2])
+    f_mj = -m * g_s
+    tau_mj = -np.cross(c, m * g_s)
+    f, tau = to_heftkit_wrench(f_mj, tau_mj, g_s, 0.0, np.zeros(3))
+    np.testing.assert_allclose(f, m * g_s)
+    np.testing.assert_allclose(tau, np.cross(c, m * g_s))
+    # A hand of 1 kg at h beyond the sensor is tared off.
+    h = np.array([0.0, 0.05, 0.1])
+    f, tau = to_heftkit_wrench(f_mj - 1.0 * g_s, tau_mj - np.cross(h, 1.0 * g_s), g_s, 1.0, h)
+    np.testing.assert_allclose(f, m * g_s, atol=1e-12)
+    np.testing.assert_allclose(tau, np.cross(c, m * g_s), atol=1e-12)
+
+
+def test_hand_grasp_jaws_close_across_the_thin_side() -> None:
+    g = hand_grasp(get_object("stanchion"), 0)
+    assert g.thickness_m == pytest.approx(0.06, abs=0.005)  # the 30 mm radius post
+    z = g.T_object_sensor.rotation.apply([0.0, 0.0, 1.0])
+    np.testing.assert_allclose(np.linalg.norm(z), 1.0)
