@@ -98,7 +98,7 @@ def test_object_file_alone_runs_only_the_file(tmp_path: Path) -> None:
         (["--grasps", "0"], "--grasps must be >= 1, got 0"),
         (["--jobs", "0"], "--jobs must be >= 1, got 0"),
         (["--policy", "greedy"], "unknown policy 'greedy'; valid: heftkit, symmetric"),
-        (["--sim", "mujoco"], "invalid choice: 'mujoco'"),
+        (["--sim", "gazebo"], "invalid choice: 'gazebo'"),
     ],
 )
 def test_bad_input_is_one_line(tmp_path: Path, capsys, args: list[str], needle: str) -> None:

@@ -71,6 +71,6 @@ def test_reachable_masks_points_near_the_holding_hand(stanchion: MujocoRobot) ->
 
 def test_weakened_grip_slips_and_is_reported() -> None:
     robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET)
-    robot.weaken_grip(0.1)
+    robot.weaken_grip(0.02)
     with pytest.raises(GraspSlipError, match="slip: the object moved"):
         robot.read_wrenches(2.0)

@@ -21,7 +21,10 @@ if TYPE_CHECKING:
 __all__ = ["SIMULATORS", "register", "run"]
 
 #: ``--sim`` choices and the module attribute holding each one's backend.
-SIMULATORS: dict[str, str] = {"statics": "heftkit.sweep.statics:STATICS"}
+SIMULATORS: dict[str, str] = {
+    "statics": "heftkit.sweep.statics:STATICS",
+    "mujoco": "heftkit.sweep.mujoco:MUJOCO",
+}
 #: Default output folder.
 DEFAULT_OUT = "reproduce-out"
 

@@ -20,11 +20,11 @@ class MujocoConfig:
 
     timestep_s: float = 0.002
     """Physics time step, s (``implicitfast`` integrator)."""
-    noslip_iterations: int = 20
+    noslip_iterations: int = 50
     """Iterations of MuJoCo's no-slip solver (stops creep of friction grips)."""
     pad_friction: float = 1.5
     """Sliding friction coefficient of the grip pads against the object."""
-    grip_force_n: float = 1500.0
+    grip_force_n: float = 3000.0
     """Squeeze force of each jaw of the holding hand, N."""
     object_friction: float = 0.8
     """Sliding friction coefficient of the object against the floor and EE2."""

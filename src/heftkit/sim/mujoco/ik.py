@@ -86,16 +86,22 @@ class ArmIK:
         data.mocap_pos[0] = T_world_object.translation_m
         data.mocap_quat[0] = T_world_object.quat_wxyz()
 
-    def collisions(self, q: Array, geoms: list[str]) -> list[str]:
-        """Names of the ``geoms`` that touch the object at joint angles ``q`` (14,)."""
-        self.configuration.update(q)
-        data = self.configuration.data
-        mujoco.mj_fwdPosition(self.model, data)
-        ids = {self.model.geom(g).id for g in geoms}
+    def collisions(self, q: Array, geoms: list[str], clearance_m: float = 0.0) -> list[str]:
+        """Names of the ``geoms`` closer than ``clearance_m`` (at most the detection
+        distance of the collision limit) to the object at joint angles ``q`` (14,)."""
+        ids = [self.model.geom(g).id for g in geoms]
+        saved = self.model.geom_margin[ids].copy()
+        self.model.geom_margin[ids] = clearance_m
+        try:
+            self.configuration.update(q)
+            data = self.configuration.data
+            mujoco.mj_fwdPosition(self.model, data)
+        finally:
+            self.model.geom_margin[ids] = saved
         hits = []
         for i in range(data.ncon):
             for g in (int(data.contact.geom1[i]), int(data.contact.geom2[i])):
-                if g in ids and data.contact.dist[i] < 0:
+                if g in ids and data.contact.dist[i] < clearance_m:
                     hits.append(self.model.geom(g).name)
         return hits
 

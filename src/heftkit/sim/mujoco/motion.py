@@ -45,6 +45,13 @@ _PRESS_SPEED_MPS = 0.05
 _PRESS_TOL_N = 3.0
 _PRESS_HOLD_S = 0.3
 _PRESS_MAX_S = 6.0
+#: Clearance the robot (torso, arm links, EE2) keeps from the object at the grasp, after the
+#: lift and at the probe's wrist turns, when a placement is chosen, m.
+_PLACEMENT_CLEARANCE_M = 0.02
+#: Wrist turns (rotation vectors, EE1 frame, rad) a placement must allow: 20 deg about x, y.
+_CHECK_TURNS_RAD = ((0.35, 0.0, 0.0), (-0.35, 0.0, 0.0), (0.0, 0.35, 0.0), (0.0, -0.35, 0.0))
+#: Placements that pass compared before the one with the most joint-limit margin is kept.
+_PLACEMENTS_COMPARED = 3
 #: Shortest joint-space move, s.
 _MIN_MOVE_S = 0.5
 #: IK restarts from perturbed seeds, and their spread, rad.
@@ -104,20 +111,25 @@ class Motion:
         )
         if home is None:
             raise ReachLimitError("EE2 home pose out of reach")
-        chosen: tuple[Transform, Array] | None = None
+        self._clear_geoms = ["torso_g0", "torso_g1", *self._a1_links, *a2_geoms]
+        chosen: tuple[float, Transform, Array] | None = None
+        passing = 0
         for T_world_object in placements(self.obj, self.grasp):
-            self.ik.set_object_pose(T_world_object)
-            target = T_world_object @ self.grasp.T_object_sensor
-            q1 = self._solve(home, "a1_sensor", target, avoid="a1_")
-            if q1 is not None and not self.ik.collisions(q1, self._a1_links + a2_geoms):
-                chosen = (T_world_object, q1)
+            found = self._placement_margin(T_world_object, home)
+            if found is None:
+                continue
+            passing += 1
+            if chosen is None or found[0] > chosen[0]:
+                chosen = (found[0], T_world_object, found[1])
+            if passing >= _PLACEMENTS_COMPARED:
                 break
         if chosen is None:
             raise ReachLimitError(
-                f"{self.obj.name} grasp {grasp} ({self.grasp.label}): no placement puts the "
-                "grasp within EE1's reach"
+                f"{self.obj.name} grasp {grasp} ({self.grasp.label}): no placement lets EE1 "
+                "grip, lift and turn the object within reach, joint limits and clear of the "
+                "robot"
             )
-        T_world_object, q_start = chosen
+        _, T_world_object, q_start = chosen
         verts = T_world_object.apply(self.obj.mesh.vertices)
         support_z = float(verts[:, 2].min())
         model = mujoco.MjModel.from_xml_string(
@@ -143,6 +155,39 @@ class Motion:
         eng.support_enabled(False)
         eng.step(eng.steps_for(cfg.settle_s))
         self._T_sensor_object_ref = eng.site_pose("a1_").inverse() @ eng.object_pose()
+
+    def _placement_margin(
+        self, T_world_object: Transform, home: Array
+    ) -> tuple[float, Array] | None:
+        """(joint-limit margin rad, grasp joint angles (14,)) when the arm grips the object
+        placed at ``T_world_object``, lifts it and turns the wrist by the probe's turns, all
+        within reach and joint limits and with the robot clear of the object; else None."""
+        lim = self.cfg.joint_limit_rad
+        T_sensor = T_world_object @ self.grasp.T_object_sensor
+        T_sensor_object = self.grasp.T_object_sensor.inverse()
+        self.ik.set_object_pose(T_world_object)
+        q = self._solve(home, "a1_sensor", T_sensor, avoid="a1_")
+        if q is None or self.ik.collisions(q, self._clear_geoms, _PLACEMENT_CLEARANCE_M):
+            return None
+        q_grasp = q
+        margin = lim - float(np.max(np.abs(q[:ARM_DOF])))
+        lifted = Transform(
+            T_sensor.rotation, T_sensor.translation_m + np.array([0.0, 0.0, self.cfg.lift_height_m])
+        )
+        poses = [lifted] + [
+            Transform(lifted.rotation * Rotation.from_rotvec(rv), lifted.translation_m)
+            for rv in _CHECK_TURNS_RAD
+        ]
+        q_lift = q
+        for i, pose in enumerate(poses):
+            self.ik.set_object_pose(pose @ T_sensor_object)
+            q = self._solve(q_lift, "a1_sensor", pose)
+            if q is None or self.ik.collisions(q, self._clear_geoms, _PLACEMENT_CLEARANCE_M):
+                return None
+            if i == 0:
+                q_lift = q
+            margin = min(margin, lim - float(np.max(np.abs(q[:ARM_DOF]))))
+        return margin, q_grasp
 
     # --- IK helpers -----------------------------------------------------------------
     def _solve(

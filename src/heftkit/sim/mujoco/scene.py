@@ -33,7 +33,14 @@ from heftkit.spatial import Transform
 
 __all__ = [
     "ARM_PREFIXES",
+    "FINGER_INNER_END_M",
     "HAND_PAD_DEPTH_M",
+    "JAW_HALF_OPEN_M",
+    "PAD_COLS",
+    "PAD_HALF_LENGTH_M",
+    "PAD_HALF_WIDTH_M",
+    "PAD_ROWS",
+    "PALM_HALF_M",
     "TORSO_POSE",
     "SceneSpec",
     "build_mjcf",
@@ -90,7 +97,8 @@ _FT_SENSOR = (0.0263755, 0.195418)
 _FT_RADIUS_M = 0.04
 
 # The EE1 hand, in its sensor frame (z out of the wrist, x the jaw axis).
-_PALM_HALF_M = (0.05, 0.045, 0.02)
+#: Half sizes of the palm box (x jaw axis, y, z approach), m; it spans z in [0, 2 * z].
+PALM_HALF_M = (0.05, 0.045, 0.02)
 _PALM_MASS_KG = 0.6
 _FINGER_LENGTH_M = 0.13
 _FINGER_HALF_THICKNESS_M = 0.004
@@ -98,15 +106,22 @@ _FINGER_HALF_WIDTH_M = 0.035
 _FINGER_MASS_KG = 0.15
 #: Damping of the jaw slides, N·s/m (closing at ~0.3 m/s under full grip, no tunnelling).
 _FINGER_DAMPING_NS_PER_M = 5000.0
+#: Armature (reflected drive mass) of each jaw slide, kg: a heavy drive keeps the stiff
+#: squeeze from chattering at the physics rate.
+_FINGER_ARMATURE_KG = 10.0
 #: Largest half opening of the jaws (the inner pad surface at qpos 0), m.
 JAW_HALF_OPEN_M = 0.1
 _PAD_SPHERE_RADIUS_M = 0.005
-_PAD_ROWS = 3
-_PAD_COLS = 3
-_PAD_HALF_LENGTH_M = 0.035
-_PAD_HALF_WIDTH_M = 0.028
+#: Pad spheres along the approach (rows) and across it (columns).
+PAD_ROWS = 3
+PAD_COLS = 3
+#: Half length (along the approach) and half width of the pads' sphere grid, m.
+PAD_HALF_LENGTH_M = 0.035
+PAD_HALF_WIDTH_M = 0.028
+#: Where the fingers leave the palm, along the approach from the EE1 sensor origin, m.
+FINGER_INNER_END_M = 2 * PALM_HALF_M[2]
 #: Depth of the pads' centre past the EE1 sensor origin along the approach, m.
-HAND_PAD_DEPTH_M = 2 * _PALM_HALF_M[2] + _FINGER_LENGTH_M - _PAD_HALF_LENGTH_M - 0.005
+HAND_PAD_DEPTH_M = 2 * PALM_HALF_M[2] + _FINGER_LENGTH_M - PAD_HALF_LENGTH_M - 0.005
 
 # The EE2 support effector.
 _ROD_LENGTH_M = 0.10
@@ -122,6 +137,8 @@ _ROBOT_BITS = (1, 0)
 _OBJECT_BITS = (2, 5)
 _SUPPORT_BITS = (4, 2)
 _ARMATURE = 0.05
+#: Solver reference (time constant s, damping ratio) of the jaw coupling: stiff.
+_JAW_COUPLING_SOLREF = "0.004 1"
 
 
 def _fmt(v: object) -> str:
@@ -285,14 +302,14 @@ def _limb(prefix: str, mirror: bool, cfg: MujocoConfig, hand: str) -> str:
 
 
 def _gripper_hand(prefix: str, with_joints: bool) -> str:
-    ph = _PALM_HALF_M
+    ph = PALM_HALF_M
     lines = [
         _inertial(_PALM_MASS_KG, (0, 0, ph[2]), (2e-3, 2e-3, 2e-3, 0, 0, 0)),
         _robot_geom(f"{prefix}palm", f'type="box" pos="0 0 {ph[2]:.6g}" size="{_fmt(ph)}"'),
     ]
     z0 = 2 * ph[2]
-    zs = np.linspace(-_PAD_HALF_LENGTH_M, _PAD_HALF_LENGTH_M, _PAD_ROWS)
-    ys = np.linspace(-_PAD_HALF_WIDTH_M, _PAD_HALF_WIDTH_M, _PAD_COLS)
+    zs = np.linspace(-PAD_HALF_LENGTH_M, PAD_HALF_LENGTH_M, PAD_ROWS)
+    ys = np.linspace(-PAD_HALF_WIDTH_M, PAD_HALF_WIDTH_M, PAD_COLS)
     pad_z = HAND_PAD_DEPTH_M
     for side, sign in (("a", 1.0), ("b", -1.0)):
         body = f"{prefix}finger_{side}"
@@ -301,7 +318,7 @@ def _gripper_hand(prefix: str, with_joints: bool) -> str:
             lines.append(
                 f'<joint name="{body}_slide" type="slide" axis="{-sign:.1f} 0 0" '
                 f'range="0 {JAW_HALF_OPEN_M - 0.003:.6g}" limited="true" '
-                f'damping="{_FINGER_DAMPING_NS_PER_M}" armature="0.05"/>'
+                f'damping="{_FINGER_DAMPING_NS_PER_M}" armature="{_FINGER_ARMATURE_KG}"/>'
             )
         lines.append(
             _inertial(
@@ -396,6 +413,14 @@ def build_mjcf(spec: SceneSpec, cfg: MujocoConfig) -> str:
                 f'<motor name="{a1}grip_{side}" joint="{a1}finger_{side}_slide" '
                 f'ctrlrange="0 {4 * cfg.grip_force_n:.6g}"/>'
             )
+    # The jaws move as a mirrored pair (rack and pinion): a load along the jaw axis is
+    # carried by the linkage, not by the squeeze.
+    equality = (
+        f'<equality><joint joint1="{a1}finger_a_slide" joint2="{a1}finger_b_slide" '
+        f'polycoef="0 1 0 0 0" solref="{_JAW_COUPLING_SOLREF}"/></equality>'
+        if joints
+        else ""
+    )
     sensors = "".join(
         f'<force name="{p}force" site="{p}sensor"/><torque name="{p}torque" site="{p}sensor"/>'
         for p in ARM_PREFIXES
@@ -424,6 +449,7 @@ def build_mjcf(spec: SceneSpec, cfg: MujocoConfig) -> str:
 </body>
 {obj_body}
 </worldbody>
+{equality}
 <actuator>{"".join(actuators)}</actuator>
 <sensor>{sensors if joints else ""}</sensor>
 </mujoco>

@@ -1,0 +1,284 @@
+"""Where the two-jaw hand closes on an object at an operator grasp: a pinch-grip search.
+
+An operator grasp is a surface point and an approach direction. A parallel-jaw hand can
+only pinch a section that is thinner than its opening, so the search tries jaw axes and
+hand approaches from a small set of directions (the object frame's axes, the axes of the
+primitives near the point, the operator's approach and the grasp frame's axes), and pad
+centres slid along the approach near the point. Each candidate is scored on the object's
+solid (``SimObject.contains``) by sampling lines along the jaw axis:
+
+* through a grid over each pad: where the closed jaw's plane meets the solid (contacts);
+* through the fingers' plates between the pads and the palm: no solid past the jaw planes;
+* in the palm and the wrist behind it: no solid at all;
+* the open jaws start in free space.
+
+The best candidate grips the widest patch of contacts on both jaws (grip moment), close to
+the operator's point and approach. Object frame throughout; the hand frame has z along the
+approach and x along the jaw axis (``scene`` docstring).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import product
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from heftkit.errors import ConfigError
+from heftkit.sim.mujoco.scene import (
+    FINGER_INNER_END_M,
+    HAND_PAD_DEPTH_M,
+    JAW_HALF_OPEN_M,
+    PAD_COLS,
+    PAD_HALF_LENGTH_M,
+    PAD_HALF_WIDTH_M,
+    PAD_ROWS,
+    PALM_HALF_M,
+)
+from heftkit.sim.objects import CylinderPart, SimObject
+from heftkit.spatial import Transform
+
+__all__ = ["HandGrasp", "hand_grasp", "object_grasps"]
+
+Array = NDArray[np.float64]
+
+#: Sampling step along the jaw axis, m.
+_STEP_M = 0.002
+#: Clearance each jaw keeps from the object before closing, m.
+JAW_CLEARANCE_M = 0.005
+#: A pad sample counts as a contact when the solid reaches this close to the jaw plane, m.
+_CONTACT_TOL_M = 0.003
+#: Solid allowed past a jaw plane behind the pads (the finger plate sits behind the pad
+#: spheres), m.
+_FINGER_TOL_M = 0.006
+#: Pad-centre offsets along the approach from the operator point tried, m.
+_OFFSETS_M = tuple(np.round(np.arange(-0.10, 0.101, 0.02), 3))
+#: Pad-centre offsets across the approach (along the pad's width) tried, m.
+_LATERAL_M = (0.0, 0.03, -0.03)
+#: How far the point is pushed into the object before searching, m.
+_INSET_M = 0.003
+#: Samples per pad (along the approach, across it): the pad's spheres.
+_PAD_GRID = (PAD_ROWS, PAD_COLS)
+#: Samples of the palm and wrist volume (hand frame, m): the palm box grown by this margin
+#: and the wrist cylinder behind it (radius, length).
+_PALM_MARGIN_M = 0.005
+_WRIST_RADIUS_M = 0.05
+_WRIST_LENGTH_M = 0.15
+#: Score weights: alignment of the hand's approach with the operator's, and distance of the
+#: pad centre from the operator point (per m).
+_ALIGN_WEIGHT = 0.15
+_OFFSET_WEIGHT = 1.0
+#: Approaches from below (hand z against the object's up axis beyond this cosine) are not
+#: tried: the object stands on a support.
+_FROM_BELOW_COS = 0.7
+#: Fewest contact samples on each pad for a grip.
+_MIN_CONTACTS = 2
+_PARALLEL_COS = 0.999
+
+
+@dataclass(frozen=True)
+class HandGrasp:
+    """An operator grasp as the EE1 hand's pose on the object."""
+
+    T_object_sensor: Transform
+    """EE1 sensor frame in the object frame at the grasp."""
+    thickness_m: float
+    """Object thickness between the jaws, m."""
+    label: str
+    """The grasp's label."""
+    contacts: int = 0
+    """Pad samples (of both pads) touching the object when the jaws close."""
+
+    @property
+    def preshape_m(self) -> float:
+        """Slide travel of each jaw from fully open to the pre-grasp opening, m."""
+        return max(JAW_HALF_OPEN_M - 0.5 * self.thickness_m - JAW_CLEARANCE_M, 0.0)
+
+
+def object_grasps(obj: SimObject) -> list[tuple[Array, Array, str]]:
+    """(point (3,), approach (3,), label) of each operator grasp of ``obj`` (object frame):
+    its ``grasps`` when it has them, else the single catalogue grasp."""
+    grasps = getattr(obj, "grasps", ())
+    if grasps:
+        return [(np.asarray(g.point_m), np.asarray(g.approach), str(g.label)) for g in grasps]
+    return [(obj.grasp_point_m, -obj.grasp_normal, "catalogue grasp")]
+
+
+def _unit(v: Array) -> Array:
+    out: Array = np.asarray(v, dtype=float) / float(np.linalg.norm(v))
+    return out
+
+
+def _directions(obj: SimObject, point: Array, approach: Array) -> list[Array]:
+    """Candidate directions (unit (3,), one per line): object axes, axes of the cylinders
+    near the point, the approach and the grasp frame's axes."""
+    cands = [np.eye(3)[i] for i in range(3)] + [approach]
+    up = np.array([0.0, 0.0, 1.0]) if abs(approach[2]) < _PARALLEL_COS else np.eye(3)[0]
+    x = _unit(up - (up @ approach) * approach)
+    cands += [x, np.cross(approach, x)]
+    for part in obj.parts:
+        if isinstance(part, CylinderPart):
+            a, b = np.asarray(part.start_m, float), np.asarray(part.end_m, float)
+            axis = _unit(b - a)
+            w = point - a
+            radial = w - (w @ axis) * axis
+            if (
+                np.linalg.norm(radial) < part.radius_m + 0.03
+                and -0.03 < w @ axis < (b - a) @ axis + 0.03
+            ):
+                cands.append(axis)
+                perp = np.cross(axis, approach)
+                if np.linalg.norm(perp) > 1e-6:
+                    cands += [_unit(perp), _unit(np.cross(perp, axis))]
+    out: list[Array] = []
+    for c in cands:
+        c = _unit(c)
+        if all(abs(c @ o) < _PARALLEL_COS for o in out):
+            out.append(c)
+    return out
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    score: float
+    R_object_hand: Array
+    origin: Array
+    thickness: float
+    contacts: int
+
+
+def _evaluate(obj: SimObject, j: Array, h: Array, centre: Array) -> _Candidate | None:
+    """Score the grip with jaw axis ``j``, approach ``h`` and pad centre near ``centre``."""
+    y = np.cross(h, j)
+    reach = JAW_HALF_OPEN_M + 0.03
+    t = np.arange(-reach, reach + 1e-9, _STEP_M)
+    nu, nv = _PAD_GRID
+    pu = np.linspace(-PAD_HALF_LENGTH_M, PAD_HALF_LENGTH_M, nu)
+    pv = np.linspace(-PAD_HALF_WIDTH_M, PAD_HALF_WIDTH_M, nv)
+    pad_uv = np.array(list(product(pu, pv)))
+    finger_u = np.linspace(FINGER_INNER_END_M - HAND_PAD_DEPTH_M, -PAD_HALF_LENGTH_M, 3)
+    finger_uv = np.array(list(product(finger_u, pv)))
+    uv = np.vstack([pad_uv, finger_uv])
+
+    def solid(c: Array) -> NDArray[np.bool_]:
+        base = c + uv[:, :1] * h + uv[:, 1:] * y  # (s, 3)
+        pts = base[:, None, :] + t[None, :, None] * j  # (s, n, 3)
+        inside: NDArray[np.bool_] = obj.contains(pts.reshape(-1, 3)).reshape(len(uv), len(t))
+        return inside
+
+    zero = len(t) // 2
+    # Re-centre on the section at the pad centre (a cheap first test: one line).
+    row = obj.contains(centre + t[:, None] * j)
+    if not row[zero]:
+        return None
+    lo = zero
+    while lo > 0 and row[lo - 1]:
+        lo -= 1
+    hi = zero
+    while hi < len(t) - 1 and row[hi + 1]:
+        hi += 1
+    mid = 0.5 * (t[lo] + t[hi])
+    centre = centre + mid * j
+    mask = solid(centre)
+    half = JAW_HALF_OPEN_M - JAW_CLEARANCE_M
+    window = np.abs(t) <= half
+    outside = (np.abs(t) > half) & (np.abs(t) <= JAW_HALF_OPEN_M + 0.02)
+    if mask[:, outside].any():
+        return None  # the open jaws or fingers would start inside the object
+    pad = mask[: len(pad_uv)] & window
+    if not pad.any():
+        return None
+    t_a = max(float(t[row_mask].max()) for row_mask in pad if row_mask.any())
+    t_b = max(float(-t[row_mask].min()) for row_mask in pad if row_mask.any())
+    finger = mask[len(pad_uv) :] & window
+    if finger.any():
+        ft = t[np.nonzero(finger)[1]]
+        if ft.max() > t_a + _FINGER_TOL_M or -ft.min() > t_b + _FINGER_TOL_M:
+            return None
+    hits_a = [r.any() and t[r].max() >= t_a - _CONTACT_TOL_M for r in pad]
+    hits_b = [r.any() and -t[r].min() >= t_b - _CONTACT_TOL_M for r in pad]
+    if sum(hits_a) < _MIN_CONTACTS or sum(hits_b) < _MIN_CONTACTS:
+        return None
+    thickness = t_a + t_b
+    if thickness > 2 * half:
+        return None
+    centre = centre + 0.5 * (t_a - t_b) * j
+    origin = centre - HAND_PAD_DEPTH_M * h
+    # Palm and wrist must be free.
+    R = np.column_stack([j, y, h])
+    ph = np.asarray(PALM_HALF_M) + _PALM_MARGIN_M
+    palm = np.array(
+        list(
+            product(
+                np.linspace(-ph[0], ph[0], 5),
+                np.linspace(-ph[1], ph[1], 5),
+                np.linspace(0.0, 2 * ph[2], 3),
+            )
+        )
+    )
+    ang = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    wz = np.linspace(-_WRIST_LENGTH_M, 0.0, 6)
+    wrist = np.array(
+        [(_WRIST_RADIUS_M * np.cos(a), _WRIST_RADIUS_M * np.sin(a), z) for a in ang for z in wz]
+        + [(0.0, 0.0, z) for z in wz]
+    )
+    if obj.contains(origin + np.vstack([palm, wrist]) @ R.T).any():
+        return None
+    radius = np.linalg.norm(pad_uv, axis=1) + 0.01
+    q_max = float(radius.sum())
+    quality = min(float(radius[hits_a].sum()), float(radius[hits_b].sum())) / q_max
+    return _Candidate(quality, R, origin, thickness, int(sum(hits_a) + sum(hits_b)))
+
+
+def hand_grasp(obj: SimObject, index: int) -> HandGrasp:
+    """The EE1 hand's pose for grasp ``index`` of ``obj``: the best pinch grip near the
+    operator's grasp point (module docstring).
+
+    Raises
+    ------
+    ConfigError
+        If the index is out of range, or no pinch grip near the point fits the hand.
+    """
+    grasps = object_grasps(obj)
+    if not 0 <= index < len(grasps):
+        raise ConfigError(f"grasp index must be in [0, {len(grasps) - 1}], got {index}")
+    point, approach, label = grasps[index]
+    approach = _unit(approach)
+    base = point + _INSET_M * approach
+    dirs = _directions(obj, point, approach)
+    best: tuple[float, _Candidate] | None = None
+    for j in dirs:
+        hs: list[Array] = []
+        for d in [*dirs, approach]:
+            p = d - (d @ j) * j
+            if np.linalg.norm(p) < 1e-6:
+                continue
+            for h in (_unit(p), -_unit(p)):
+                if h[2] > _FROM_BELOW_COS:
+                    continue
+                if all(h @ o < _PARALLEL_COS for o in hs):
+                    hs.append(h)
+        for h in hs:
+            y = np.cross(h, j)
+            for s, w in product(_OFFSETS_M, _LATERAL_M):
+                cand = _evaluate(obj, j, h, base + s * h + w * y)
+                if cand is None:
+                    continue
+                penalty = _OFFSET_WEIGHT * (abs(s) + abs(w))
+                score = cand.score + _ALIGN_WEIGHT * float(h @ approach) - penalty
+                if best is None or score > best[0]:
+                    best = (score, cand)
+    if best is None:
+        raise ConfigError(
+            f"{obj.name} grasp {index} ({label}): no pinch grip near the grasp point fits the "
+            f"hand (opening {2 * (JAW_HALF_OPEN_M - JAW_CLEARANCE_M):.3f} m)"
+        )
+    cand = best[1]
+    return HandGrasp(
+        Transform(Rotation.from_matrix(cand.R_object_hand), cand.origin),
+        cand.thickness,
+        label,
+        cand.contacts,
+    )

@@ -1,0 +1,160 @@
+"""The MuJoCo robot behind ``heftkit reproduce --sim mujoco``: the one module that wires
+:class:`~heftkit.sim.mujoco.MujocoRobot` to the behaviour
+(:func:`~heftkit.behaviour.run_behaviour`) for a sweep.
+
+Every trial builds the scene for its object and grasp (the hand grips, lifts, and the
+support goes away), then runs the unchanged behaviour on it. Failures are classified the
+paper's way, with the moment and the cause in ``failure_detail``:
+
+* ``out_of_reach``: no placement lets the hand grip, lift and turn the object within reach
+  and joint limits, or no pinch grip fits the hand at the grasp;
+* ``collision``: a robot link touches the object (set-up or behaviour motion);
+* ``slip``: the object moved in the hand beyond the tolerance (truth-based
+  :class:`~heftkit.sim.mujoco.GraspSlipError`, or the behaviour's own detector).
+
+A trial with ``slip_injected`` gets its grip weakened to :data:`SLIP_GRIP_SHARE` right after
+the lift, so the object really slides or turns in the hand. MuJoCo has no kick model here:
+the COM-probe figures run without a kick. ``mujoco`` is imported only inside the functions
+(it takes seconds), so listing the backends stays fast.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from heftkit.behaviour.events import EventLog
+from heftkit.behaviour.result import TrialResult
+from heftkit.errors import CollisionError, ConfigError, ReachLimitError
+from heftkit.report.com_probe import probe_com
+from heftkit.sweep.backend import Backend, ComProbeRun, MeshArrays
+from heftkit.sweep.spec import TrialSpec
+from heftkit.sweep.statics import (
+    PAPER_OBJECTS,
+    PROBE_DWELL_S,
+    _builtin,
+    _from_file,
+    _object,
+    robot_seed,
+)
+from heftkit.sweep.trace import TrialOutput, TrialTrace
+
+if TYPE_CHECKING:
+    from heftkit.sim.mujoco import MujocoRobot
+
+__all__ = ["MUJOCO", "SLIP_GRIP_SHARE", "run_trial"]
+
+#: Share of the grip force and pad friction left in a trial with an injected slip.
+SLIP_GRIP_SHARE = 0.02
+
+
+def _robot(spec: TrialSpec) -> MujocoRobot:
+    from heftkit.sim.mujoco import MujocoRobot
+
+    return MujocoRobot(_object(spec), spec.grasp, seed=robot_seed(spec))
+
+
+def _setup_failure(spec: TrialSpec, reason: str, detail: str) -> TrialOutput:
+    nan = math.nan
+    result = TrialResult(
+        object=spec.object, grasp=spec.grasp, seed=spec.seed, policy=spec.policy,
+        outcome="failure", failure_reason=reason,  # type: ignore[arg-type]
+        failure_detail=detail, ee1_reduction_pct=nan, ee2_increase_pct=nan, ee2_ee1_ratio=nan,
+        touches=0, wrist_turns=0, slip_injected=spec.slip_injected, slip_detected_s=nan,
+        duration_s=0.0,
+    )  # fmt: skip
+    empty, none = np.zeros(0), np.zeros((0, 3))
+    return TrialOutput(result, TrialTrace(empty, empty, empty, nan, none, none, none))
+
+
+def _build(spec: TrialSpec, events: EventLog) -> MujocoRobot | TrialOutput:
+    """The trial's robot holding the object, or the set-up failure as a trial output."""
+    from heftkit.sim.mujoco import GraspSlipError
+
+    failures: list[tuple[type[Exception], str, str]] = [
+        (ReachLimitError, "out_of_reach", "the holding hand cannot grip and lift the object"),
+        (ConfigError, "out_of_reach", "no pinch grip fits the hand at this grasp"),
+        (CollisionError, "collision", "the robot touches the object while gripping"),
+        (GraspSlipError, "slip", "the object slipped in the hand during the lift"),
+    ]
+    try:
+        return _robot(spec)
+    except (ReachLimitError, ConfigError, CollisionError, GraspSlipError) as exc:
+        for kind, reason, what in failures:
+            if isinstance(exc, kind):
+                events.emit("outcome", 0.0, "start", outcome="failure", failure_reason=reason)
+                return _setup_failure(spec, reason, f"{what}: {exc}")
+        raise  # pragma: no cover - every caught kind is listed
+
+
+def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
+    """One trial of the Fig. 8 behaviour on the MuJoCo robot."""
+    from heftkit.behaviour import run_behaviour, to_trial_result
+
+    built = _build(spec, events)
+    if isinstance(built, TrialOutput):
+        return built
+    robot = built
+    slip_start = 0.0
+    if spec.slip_injected:
+        slip_start = robot.time_s
+        robot.weaken_grip(SLIP_GRIP_SHARE)
+    report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
+    result = to_trial_result(
+        report,
+        object_name=spec.object,
+        grasp=spec.grasp,
+        seed=spec.seed,
+        slip_injected=spec.slip_injected,
+        slip_start_t_s=slip_start,
+    )
+    result = _classify(result)
+    trace = TrialTrace(
+        t_s=report.series_t_s,
+        ee1_norm=report.series_ee1,
+        ee2_norm=report.series_ee2,
+        initial_ee1_norm=report.initial_norm_ee1,
+        contacts_m=report.contacts_m,
+        normals=report.normals,
+        free_m=report.free_m,
+    )
+    return TrialOutput(result, trace)
+
+
+def _classify(result: TrialResult) -> TrialResult:
+    """The robot's own slip error (a RobotError to the behaviour) as the ``slip`` reason."""
+    if result.failure_reason == "robot_error" and "GraspSlipError" in result.failure_detail:
+        return dataclasses.replace(result, failure_reason="slip")
+    return result
+
+
+def _true_mesh_ee1(spec: TrialSpec) -> MeshArrays:
+    from heftkit.sim.mujoco.grip import hand_grasp
+
+    obj = _object(spec)
+    T_ee1_object = hand_grasp(obj, spec.grasp).T_object_sensor.inverse()
+    vertices = T_ee1_object.apply(np.asarray(obj.mesh.vertices, dtype=float))
+    return np.asarray(vertices, dtype=float), np.asarray(obj.mesh.faces, dtype=np.int64)
+
+
+def _com_probe(spec: TrialSpec, kick: bool) -> ComProbeRun:
+    """A COM probe of the trial's robot (no kick model in MuJoCo: ``kick`` is ignored)."""
+    del kick
+    robot = _robot(spec)
+    probe = probe_com(robot, PROBE_DWELL_S, true_com_m=robot.truth_com_ee1_m())
+    return ComProbeRun(probe, None)
+
+
+#: The MuJoCo robot's backend.
+MUJOCO = Backend(
+    name="mujoco",
+    object_names=lambda: PAPER_OBJECTS,
+    builtin_object=_builtin,
+    file_object=_from_file,
+    run_trial=run_trial,
+    true_mesh_ee1=_true_mesh_ee1,
+    com_probe=_com_probe,
+)
