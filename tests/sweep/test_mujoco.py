@@ -1,0 +1,42 @@
+"""The MuJoCo sweep backend: registered for --sim, classifies its robot's errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from heftkit.cli.reproduce import SIMULATORS, load_backend
+from heftkit.sweep.mujoco import MUJOCO, _classify, _setup_failure
+from heftkit.sweep.spec import TrialSpec
+
+
+def _spec() -> TrialSpec:
+    return TrialSpec("stanchion", 0, 0, "heftkit", False)
+
+
+def test_backend_is_registered_for_the_cli() -> None:
+    assert "mujoco" in SIMULATORS
+    assert load_backend("mujoco") is MUJOCO
+    assert "stanchion" in MUJOCO.object_names()
+
+
+def test_a_setup_failure_is_a_classified_failure_row() -> None:
+    out = _setup_failure(_spec(), "collision", "the robot touches the object: torso_g1")
+    assert out.result.outcome == "failure"
+    assert out.result.failure_reason == "collision"
+    assert "torso_g1" in out.result.failure_detail
+    assert math.isnan(out.result.ee1_reduction_pct)
+
+
+@pytest.mark.parametrize(
+    ("detail", "reason"),
+    [
+        ("the robot reported GraspSlipError: slip: the object moved 12 mm", "slip"),
+        ("the robot reported RobotError: driver fault", "robot_error"),
+    ],
+)
+def test_the_robots_slip_error_is_scored_as_a_slip(detail: str, reason: str) -> None:
+    base = _setup_failure(_spec(), "robot_error", detail).result
+    assert _classify(dataclasses.replace(base, failure_detail=detail)).failure_reason == reason
