@@ -5,8 +5,9 @@ At one support point the push magnitude ``s`` is the only free quantity. Each pu
 followed by a still reading; the EE1 and EE2 wrenches are fitted, per component, as affine
 in the force actually reached (the reading before the first push is ``s = 0``), which is
 exact for a frictionless rigid contact and a good local model with friction. On that
-*measured* model the next force is the one whose predicted EE2/EE1 norm ratio is nearest
-the centre of the band (geometric mean of its ends), within the hand's force limit. The
+*measured* model the next force is, among those whose predicted EE2/EE1 norm ratio lies in
+the band, the one that makes the larger of the two loads smallest, within the hand's force
+limit. The
 loop stops when a reading lies in the band with EE1 reduced enough (success), when the
 model says the band cannot be reached below the force limit, when the force would not
 change, or after ``max_iterations`` pushes.
@@ -138,7 +139,6 @@ def balance_at(
     limits = session.limits
     s_max = config.force_fraction_limit * limits.ee2_max_force_n
     lo, hi = config.ratio_band
-    centre = float(np.sqrt(lo * hi))
     s = float(np.clip(force_n, config.min_force_n, s_max))
     forces: list[float] = [0.0]
     readings: list[Array] = [_vector(before)]
@@ -180,10 +180,9 @@ def balance_at(
         m1, m2 = _model_norms(model, limits, config.norm)
         with np.errstate(divide="ignore", invalid="ignore"):
             r = np.where(m1 > 0, m2 / m1, np.inf)
-        miss = np.abs(np.log(np.maximum(r, 1e-12)) - np.log(centre))
-        best = int(np.argmin(miss))
         in_band = (r >= lo) & (r <= hi)
         if not np.any(in_band):
+            best = int(np.argmin(np.abs(np.log(np.maximum(r, 1e-12)))))
             why = "force_limit" if r[-1] < lo else "not_converged"
             return BalanceOutcome(
                 False,
@@ -194,6 +193,9 @@ def balance_at(
                 f"at this point EE2/EE1 cannot reach [{lo}, {hi}] below "
                 f"{s_max:.0f} N (model ratio {r[best]:.2f} at {grid[best]:.0f} N)",
             )
+        # In the band, the force that makes the larger hand load smallest.
+        larger = np.where(in_band, np.maximum(m1, m2), np.inf)
+        best = int(np.argmin(larger))
         best_red = 1.0 - float(m1[best]) / initial_ee1_norm
         if best_red < config.min_ee1_reduction and reduction < config.min_ee1_reduction:
             return BalanceOutcome(

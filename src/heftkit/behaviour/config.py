@@ -75,12 +75,13 @@ class SlipConfig:
 
     enabled: bool = True
     """Watch for slips at all. Default True."""
-    window_s: float = 0.25
-    """Length of the rolling per-axis median that smooths the reading, s: longer than a
-    kick's wobble period, so a wobble averages out. Default 0.25."""
-    persist_s: float = 0.12
-    """The smoothed change must stay above threshold this long before it is a slip (a kick
-    is short and returns; a slip persists), s. Default 0.12."""
+    window_s: float = 0.1
+    """Length of the rolling per-axis median that smooths the reading (noise, spikes,
+    dropped samples), s. Default 0.1."""
+    persist_s: float = 0.25
+    """The smoothed change must stay above threshold this long before it is a slip: longer
+    than a kick's pulse (a kick is short and returns, its wobble crosses zero; a slip
+    persists), s. Default 0.25, so a slip is reported ~0.3 s after it shows."""
     reference_s: float = 0.25
     """Length of the still reading each watch compares against (its first samples), s.
     Default 0.25."""

@@ -69,6 +69,7 @@ def _lift(trial: Trial) -> None:
     if trial.initial is None:
         trial.initial = first
         trial.emit("reference", **first.as_event(limits))
+        trial.R_lift = trial.robot.T_world_ee1().rotation
     force = float(np.linalg.norm(first.f1_n))
     torque = float(np.linalg.norm(first.tau1_nm))
     if force > limits.ee1_max_force_n or torque > limits.ee1_max_torque_nm:

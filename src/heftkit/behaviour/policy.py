@@ -24,6 +24,7 @@ from heftkit.behaviour.probes import (
     guarded_touch,
     informative_shape_probe,
     initial_shape_probes,
+    return_to_lift,
 )
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
@@ -194,6 +195,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
     cfg = trial.config
     trial.enter("com_probe", phase="initial")
     com_probe(trial, cfg.min_wrist_turns)
+    return_to_lift(trial)
     trial.enter("shape_probe", phase="initial")
     found = initial_shape_probes(trial)
     if found < cfg.initial_probes:
@@ -225,6 +227,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
         if plan.decision == "probe_com" and trial.wrist_turns < cfg.max_wrist_turns:
             trial.enter("com_probe", phase="alpha")
             if com_probe(trial, 1):
+                return_to_lift(trial)
                 continue
         if trial.touches < cfg.max_touches:
             trial.enter("shape_probe", phase="alpha")
@@ -247,6 +250,7 @@ def run_symmetric(trial: Trial) -> WrenchSummary:
     cfg = trial.config
     trial.enter("com_probe", phase="initial")
     com_probe(trial, cfg.min_wrist_turns)
+    return_to_lift(trial)
     est = trial.estimate
     assert est is not None
     g = trial.gravity_ee1()

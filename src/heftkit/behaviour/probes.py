@@ -42,6 +42,8 @@ Array = NDArray[np.float64]
 
 #: A proposed pose nearer than this to the current one is no turn at all, rad.
 _MIN_TURN_RAD = np.deg2rad(1.0)
+#: Steps of the wrist's return to the lift orientation.
+_MAX_RETURN_STEPS = 4
 #: Proposals tried after the arm refuses one.
 _MAX_REFUSED = 3
 #: Grid resolution of the GPIS mesh whose vertices are shape-probe candidates.
@@ -50,6 +52,10 @@ _PROBE_MESH_RESOLUTION = 32
 _PROBE_CANDIDATES = 8
 #: Factor a start found inside the object is moved out by (once).
 _RETRY_FACTOR = 1.5
+#: Initial probes aim at these multiples of the COM estimate (EE1 frame), in turn.
+_AIM_FRACTIONS = (1.0, 0.5)
+#: ...and then points this far to either side of the COM across the approach, m.
+_AIM_OFFSET_M = 0.12
 #: Starts of touches must keep this far from the holding hand (EE1's origin), m.
 _HAND_CLEARANCE_M = 0.12
 
@@ -116,6 +122,27 @@ def com_probe(trial: Trial, n_turns: int) -> int:
     return made
 
 
+def return_to_lift(trial: Trial) -> None:
+    """Turn the wrist back to the lift orientation (in steps of at most the robot's largest
+    turn), so EE2 supports the object the way the operator lifted it."""
+    if trial.R_lift is None:
+        return
+    for _ in range(_MAX_RETURN_STEPS):
+        R_now = trial.robot.T_world_ee1().rotation
+        rotvec = np.asarray((R_now.inv() * trial.R_lift).as_rotvec(), dtype=float)
+        angle = float(np.linalg.norm(rotvec))
+        if angle < _MIN_TURN_RAD:
+            return
+        step = min(1.0, trial.limits.max_wrist_turn_rad / angle)
+        try:
+            trial.turn(step * rotvec)
+        except ReachLimitError as exc:
+            trial.emit("turn_refused", rotvec_ee1_rad=rotvec, error=str(exc))
+            return
+    trial.read(trial.config.dwell_s, dwell=True)
+    trial.fit_estimate()
+
+
 def guarded_touch(
     trial: Trial, start: Array, direction: Array, distance: float
 ) -> GuardedMove | None:
@@ -160,15 +187,27 @@ def initial_shape_probes(trial: Trial) -> int:
     est = trial.estimate
     if est is None:
         raise InsufficientDataError("shape probes aim at the COM estimate: estimate first")
-    c = est.com_m
     distance = cfg.probe_start_m + cfg.probe_start_m
+    # Aim at the COM; on a miss (it may lie in air, e.g. a truss) between it and the hand,
+    # which holds the object, then to its sides.
     for u in _directions(trial):
-        if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
-            break
-        start = c - cfg.probe_start_m * u
-        if np.linalg.norm(start) < _HAND_CLEARANCE_M or not trial.robot.reachable(start[None])[0]:
-            continue
-        guarded_touch(trial, start, u, distance)
+        a = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
+        a /= np.linalg.norm(a)
+        b = np.cross(u, a)
+        targets = [est.com_m * f for f in _AIM_FRACTIONS]
+        targets += [est.com_m + s * _AIM_OFFSET_M * v for v in (a, b) for s in (1.0, -1.0)]
+        for c in targets:
+            if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
+                return len(trial.contacts)
+            start = c - cfg.probe_start_m * u
+            if (
+                np.linalg.norm(start) < _HAND_CLEARANCE_M
+                or not trial.robot.reachable(start[None])[0]
+            ):
+                continue
+            move = guarded_touch(trial, start, u, distance)
+            if move is not None and move.contact:
+                break
     return len(trial.contacts)
 
 

@@ -12,8 +12,10 @@ after every motion) and, for each sample, compares a rolling per-axis median of 
 first ``reference_s``: a torque change above ``max(torque_change_nm, torque_sigmas · σ_τ √3)``
 (σ_τ the stream's own per-axis noise) or a turn of the force direction above
 ``gravity_turn_deg``, held for ``persist_s``, is a slip, detected at the sample where it
-has persisted that long. :meth:`com_jump` is the second test, between estimates: a new COM
-estimate far from the previous one, in metres and in its standard deviations.
+has persisted that long. A slip during a motion shows in no still reading; two more tests
+catch it: :meth:`against_estimate` (the first reading after the motion against the torque
+the current estimate predicts there) and :meth:`com_jump` (a new COM estimate far from the
+previous one, in metres and in its standard deviations).
 """
 
 from __future__ import annotations
@@ -49,7 +51,8 @@ class SlipEvidence:
     gravity_turn_deg: float
     """Turn of the smoothed force direction from the reference, deg."""
     source: str
-    """``"stream"`` (the wrist stream) or ``"com_jump"`` (between estimates)."""
+    """``"stream"`` (within a still reading), ``"prediction"`` (the first reading after a
+    motion against the estimate) or ``"com_jump"`` (between estimates)."""
 
 
 class SlipWatch:
@@ -115,6 +118,46 @@ class SlipWatch:
             else:
                 run_start = None
         return None
+
+    def against_estimate(
+        self,
+        stream: WrenchStream,
+        mass_kg: float,
+        com_m: Array,
+        com_cov_m2: Array,
+        torque_bias_nm: Array | None,
+        gravity_sensor_mps2: Array,
+    ) -> SlipEvidence | None:
+        """A slip that happened during a motion: the first still reading after it (median
+        of its first ``reference_s``) against the torque the current estimate predicts at
+        the new orientation, ``τ = c × m g_s + b_τ``. A slip when the difference exceeds
+        the torque threshold *and* its Mahalanobis distance exceeds ``torque_sigmas`` under
+        the prediction's own spread (the COM covariance mapped through ``m [g_s]×``, plus a
+        floor of ``(torque_change_nm / torque_sigmas)²`` per axis)."""
+        if not self.config.enabled:
+            return None
+        e1 = stream.ee1
+        ok = np.all(np.isfinite(e1.torque_nm), axis=1) & np.all(np.isfinite(e1.force_n), axis=1)
+        t = stream.t_s[ok]
+        if len(t) < 3:
+            return None
+        first = t <= t[0] + self.config.reference_s
+        tau = np.median(e1.torque_nm[ok][first], axis=0)
+        w = mass_kg * np.asarray(gravity_sensor_mps2, dtype=float)
+        pred = np.cross(com_m, w) + (0.0 if torque_bias_nm is None else torque_bias_nm)
+        resid = tau - pred
+        size = float(np.linalg.norm(resid))
+        if size <= self.config.torque_change_nm:
+            return None
+        # τ = −[w]× c, so cov τ = [w]× Σ_c [w]×ᵀ.
+        W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+        floor = (self.config.torque_change_nm / self.config.torque_sigmas) ** 2
+        cov = W @ com_cov_m2 @ W.T + floor * np.eye(3)
+        distance = float(np.sqrt(max(float(resid @ np.linalg.solve(cov, resid)), 0.0)))
+        if distance <= self.config.torque_sigmas:
+            return None
+        t_det = float(t[first][-1])
+        return SlipEvidence(t_det, float(t[0]), size, float("nan"), "prediction")
 
     def com_jump(
         self,

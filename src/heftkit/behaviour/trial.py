@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import BehaviourConfig
 from heftkit.behaviour.events import EventLog
@@ -80,6 +81,7 @@ class Trial:
         self.slip: SlipEvidence | None = None
         self.slip_recoveries = 0
         self.in_contact = False
+        self.R_lift: Rotation | None = None
 
     # ------------------------------------------------------------------ logging
     def emit(self, kind: str, **data: Any) -> None:
@@ -121,6 +123,18 @@ class Trial:
         summary = summarise(stream)
         self.last = summary
         self.emit("wrenches", duration_s=duration_s, **summary.as_event(self.limits))
+        if watch and dwell and self.estimate is not None:
+            est = self.estimate
+            evidence = self.slip_watch.against_estimate(
+                stream,
+                est.mass_kg,
+                est.com_m,
+                est.com_cov_m2,
+                est.torque_bias_nm,
+                self.gravity_ee1(),
+            )
+            if evidence is not None:
+                raise SlipDetected(evidence)
         if dwell:
             self.dwells.append(stream)
         if watch:

@@ -1,0 +1,270 @@
+"""The Fig. 8 state machine on scripted robot doubles: each transition, each failure end."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from doubles import DoubleRobot, Slip, box_robot, box_solid
+
+from heftkit.behaviour import (
+    FAILURE_REASONS,
+    BalanceConfig,
+    BehaviourConfig,
+    BehaviourReport,
+    EventLog,
+    SlipConfig,
+    read_events,
+    run_behaviour,
+    to_trial_result,
+)
+from heftkit.errors import ConfigError
+from heftkit.planning import DecisionConfig, PlannerConfig
+
+
+def _states(log: EventLog) -> list[str]:
+    return [e["state"] for e in log.of_kind("state")]
+
+
+def _run(
+    robot: DoubleRobot, config: BehaviourConfig | None = None, **kw: Any
+) -> tuple[BehaviourReport, EventLog]:
+    log = EventLog()
+    return run_behaviour(robot, config, events=log, **kw), log
+
+
+@pytest.fixture(scope="module")
+def confident() -> tuple[BehaviourReport, EventLog, DoubleRobot]:
+    robot = box_robot()
+    rep, log = _run(robot)
+    return rep, log, robot
+
+
+def test_confident_grasp_succeeds_with_shared_load(
+    confident: tuple[BehaviourReport, EventLog, DoubleRobot],
+) -> None:
+    rep, log, robot = confident
+    assert rep.outcome == "success" and rep.failure_reason is None
+    assert rep.ee1_reduction_pct >= 40.0
+    assert 0.8 <= rep.ee2_ee1_ratio <= 1.25
+    assert rep.touches <= 12 and rep.touches == robot.touches
+    states = _states(log)
+    for s in ("lift", "com_probe", "shape_probe", "plan", "support", "verify", "done"):
+        assert s in states
+    assert (
+        states.index("lift")
+        < states.index("com_probe")
+        < states.index("plan")
+        < states.index("support")
+    )
+    assert log.of_kind("plan")[-1]["decision"] == "grasp"
+    assert log.events[-1]["kind"] == "outcome"
+
+
+def test_com_probe_learns_the_payload(
+    confident: tuple[BehaviourReport, EventLog, DoubleRobot],
+) -> None:
+    rep, log, robot = confident
+    assert rep.wrist_turns >= 1 and log.of_kind("com_probe")
+    assert rep.estimate is not None
+    assert abs(rep.estimate.mass_kg - robot.mass_kg) < 0.05
+    np.testing.assert_allclose(rep.estimate.com_m, robot.com_ee1_m, atol=0.01)
+    # every probe pose came from the information-gain ranking
+    assert all(e["expected_info_gain_nats"] > 0 for e in log.of_kind("com_probe"))
+
+
+def test_report_fields_and_trial_row(
+    confident: tuple[BehaviourReport, EventLog, DoubleRobot],
+) -> None:
+    rep, _, _ = confident
+    assert rep.initial_norm_ee1 > rep.final_norm_ee1 > 0
+    assert len(rep.series_t_s) == len(rep.series_ee1) == len(rep.series_ee2) > 0
+    assert np.all(np.diff(rep.series_t_s) > 0)
+    assert rep.contacts_m.shape == rep.normals.shape and len(rep.contacts_m) >= 4
+    assert math.isnan(rep.slip_detected_t_s)
+    row = to_trial_result(rep, object_name="box", grasp=0, seed=0, slip_injected=False)
+    assert row.outcome == "success" and row.touches == rep.touches
+    assert row.ee1_reduction_pct == pytest.approx(rep.ee1_reduction_pct)
+    assert math.isnan(row.slip_detected_s)
+
+
+def test_not_confident_probes_shape_then_commits_at_cap() -> None:
+    never = BehaviourConfig(
+        max_touches=7, planner=PlannerConfig(decision=DecisionConfig(h_threshold=1.0))
+    )
+    rep, log = _run(box_robot(), never)
+    phases = [
+        e.get("phase") for e in log.of_kind("state") if e["state"] in ("shape_probe", "com_probe")
+    ]
+    assert "alpha" in phases  # the α rule sent the robot to probe again
+    assert rep.touches == 7
+    assert log.of_kind("decision")[-1]["action"] == "commit_at_cap"
+    assert rep.outcome == "success"
+
+
+def test_not_confident_without_commit_fails_with_reason() -> None:
+    cfg = BehaviourConfig(
+        max_touches=6,
+        max_wrist_turns=3,
+        commit_at_cap=False,
+        planner=PlannerConfig(decision=DecisionConfig(h_threshold=1.0)),
+    )
+    rep, _ = _run(box_robot(), cfg)
+    assert rep.outcome == "failure"
+    assert rep.failure_reason in ("shape_not_confident", "com_not_confident")
+    assert "touches" in rep.failure_detail
+
+
+def test_a_miss_records_free_space() -> None:
+    # a thin slab off to the side: several moves toward the COM pass beside it
+    robot = DoubleRobot(
+        solid=box_solid([0.0, 0.0, 0.3], [0.04, 0.6, 0.6]),
+        mass_kg=5.0,
+        com_ee1_m=np.array([0.0, 0.0, 0.3]),
+    )
+    rep, log = _run(robot, BehaviourConfig(max_touches=8))
+    outcomes = [e["outcome"] for e in log.of_kind("touch")]
+    assert "free" in outcomes
+    assert len(rep.free_m) > 0
+    assert rep.outcome in ("success", "failure")
+    if rep.outcome == "failure":
+        assert rep.failure_reason in FAILURE_REASONS
+
+
+def test_a_touch_from_inside_is_a_collision_and_moves_out() -> None:
+    # a 1.6 m box: probes start 0.7 m from the COM, inside it
+    robot = DoubleRobot(
+        solid=box_solid([0.0, 0.0, 0.8], [1.6, 1.6, 1.6]),
+        mass_kg=10.0,
+        com_ee1_m=np.array([0.0, 0.0, 0.8]),
+    )
+    rep, log = _run(robot, BehaviourConfig(max_touches=8))
+    assert log.of_kind("touch_collision")
+    # no contact came from a start inside the solid
+    for e in log.of_kind("touch"):
+        assert not robot.solid.contains(np.asarray(e["start_m"]))
+    assert rep.failure_reason != "internal_error"
+
+
+def test_slip_is_detected_and_reestimated() -> None:
+    # lift dwell 0-1.5 s, first turn 1.5-2.5 s, its dwell 2.5-3.5 s: the slip starts in it
+    robot = box_robot(slip=Slip(2.7, 0.2, np.array([np.deg2rad(8.0), 0.0, 0.0])))
+    rep, log = _run(robot)
+    slips = log.of_kind("slip")
+    assert slips and 0.0 < slips[0]["detected_t_s"] - 2.7 <= 0.5
+    assert slips[0]["source"] == "stream"
+    assert rep.slip_detected_t_s == pytest.approx(slips[0]["detected_t_s"])
+    states = _states(log)
+    assert states[states.index("slip") + 1] == "lift"  # starts again from the lift reading
+    row = to_trial_result(
+        rep, object_name="box", grasp=0, seed=0, slip_injected=True, slip_start_t_s=2.7
+    )
+    assert 0.0 < row.slip_detected_s <= 0.5
+    assert rep.outcome == "success"  # re-estimated and supported the slipped object
+
+
+def test_slip_during_a_turn_is_caught_by_the_prediction() -> None:
+    robot = box_robot(slip=Slip(1.8, 0.2, np.array([np.deg2rad(8.0), 0.0, 0.0])))
+    _, log = _run(robot)
+    slips = log.of_kind("slip")
+    assert slips and slips[0]["source"] == "prediction"
+    # the first reading after the turn (ends 2.5 s) shows it
+    assert 2.5 < slips[0]["detected_t_s"] <= 2.5 + SlipConfig().reference_s + 0.05
+
+
+def test_slip_stop_action_fails_with_slip() -> None:
+    robot = box_robot(slip=Slip(2.0, 0.2, np.array([np.deg2rad(8.0), 0.0, 0.0])))
+    rep, _ = _run(robot, BehaviourConfig(slip=SlipConfig(action="stop")))
+    assert rep.outcome == "failure" and rep.failure_reason == "slip"
+    assert "slipped" in rep.failure_detail
+
+
+def test_out_of_reach() -> None:
+    robot = box_robot(reach_center_ee1_m=np.array([5.0, 5.0, 5.0]), reach_radius_m=0.5)
+    rep, _ = _run(robot)
+    assert rep.outcome == "failure" and rep.failure_reason in (
+        "out_of_reach",
+        "shape_not_confident",
+    )
+    assert rep.failure_detail
+    assert robot.touches == 0  # nothing was tried where the arm cannot reach
+
+
+def test_wrist_limit_is_worked_around() -> None:
+    robot = box_robot(max_tilt_rad=np.deg2rad(12.0))
+    rep, log = _run(robot)
+    assert log.of_kind("turn_refused")
+    assert rep.outcome == "success"
+
+
+def test_force_limit() -> None:
+    robot = box_robot(ee2_max_force_n=15.0)
+    rep, _ = _run(robot)
+    assert rep.outcome == "failure"
+    assert rep.failure_reason == "no_support_within_force_limits"
+    assert "N" in rep.failure_detail
+
+
+def test_grip_limit_at_lift() -> None:
+    robot = box_robot(mass_kg=100.0)  # 100 kg at 0.3 m: 294 N·m > the 200 N·m limit
+    rep, _ = _run(robot)
+    assert rep.failure_reason == "grip_limit"
+    assert "grasp" in rep.failure_detail
+
+
+def test_symmetric_policy_is_one_contact_no_balance() -> None:
+    rep, log = _run(box_robot(), policy="symmetric")
+    assert rep.policy == "symmetric"
+    assert "plan" not in _states(log)
+    assert rep.touches <= 4 and rep.pushes == 1
+    assert rep.outcome == "success" or rep.failure_reason in FAILURE_REASONS
+
+
+def test_unknown_policy() -> None:
+    with pytest.raises(ConfigError, match="heftkit"):
+        run_behaviour(box_robot(), policy="greedy")
+
+
+class _Crashing(DoubleRobot):
+    def guarded_move(self, *a: Any, **k: Any) -> Any:
+        raise RuntimeError("driver crashed")
+
+
+def test_event_log_survives_a_crash(tmp_path: Path) -> None:
+    robot = _Crashing(
+        solid=box_solid([0.0, 0.0, 0.3], [0.3, 0.3, 0.6]),
+        mass_kg=10.0,
+        com_ee1_m=np.array([0.0, 0.0, 0.3]),
+    )
+    path = tmp_path / "trial.jsonl"
+    with EventLog(path) as log, pytest.raises(RuntimeError, match="crashed"):
+        run_behaviour(robot, events=log)
+    events = read_events(path)
+    kinds = [e["kind"] for e in events]
+    assert kinds[0] == "start" and "estimate" in kinds and "touch_start" in kinds
+    assert events[-1]["kind"] == "touch_start"  # the last thing before the crash
+
+
+def test_event_log_file_round_trip(tmp_path: Path) -> None:
+    path = tmp_path / "ok.jsonl"
+    with EventLog(path) as log:
+        rep = run_behaviour(box_robot(), BehaviourConfig(max_touches=6), events=log)
+    events = read_events(path)
+    assert events[-1]["kind"] == "outcome" and events[-1]["outcome"] == rep.outcome
+    assert len(events) == len(log.events)
+
+
+def test_config_validation() -> None:
+    with pytest.raises(ConfigError, match="max_touches"):
+        BehaviourConfig(max_touches=-1)
+    with pytest.raises(ConfigError, match="ratio_band"):
+        BalanceConfig(ratio_band=(1.2, 1.1))
+    with pytest.raises(ConfigError, match="action"):
+        SlipConfig(action="ignore")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="min_wrist_turns"):
+        BehaviourConfig(min_wrist_turns=5, max_wrist_turns=2)
+    assert replace(BehaviourConfig(), max_touches=3).max_touches == 3
