@@ -17,6 +17,7 @@ from heftkit.behaviour import (
     BehaviourConfig,
     BehaviourReport,
     EventLog,
+    GuardedMove,
     SlipConfig,
     read_events,
     run_behaviour,
@@ -119,20 +120,33 @@ def test_not_confident_without_commit_fails_with_reason() -> None:
     assert "touches" in rep.failure_detail
 
 
-def test_a_miss_records_free_space() -> None:
-    # a thin slab off to the side: several moves toward the COM pass beside it
-    robot = DoubleRobot(
-        solid=box_solid([0.0, 0.0, 0.3], [0.04, 0.6, 0.6]),
-        mass_kg=5.0,
+class _MissFirst(DoubleRobot):
+    """The first two guarded moves find nothing (the object is not where they aim)."""
+
+    def guarded_move(
+        self, start_ee1_m: Any, direction_ee1: Any, max_distance_m: float, contact_force_n: float
+    ) -> Any:
+        if self.touches < 2:
+            self.touches += 1
+            start = np.asarray(start_ee1_m, dtype=float)
+            return GuardedMove(
+                "free", start, start + max_distance_m * np.asarray(direction_ee1), None
+            )
+        return super().guarded_move(start_ee1_m, direction_ee1, max_distance_m, contact_force_n)
+
+
+def test_a_miss_records_free_space_and_tries_elsewhere() -> None:
+    robot = _MissFirst(
+        solid=box_solid([0.0, 0.0, 0.3], [0.3, 0.3, 0.6]),
+        mass_kg=10.0,
         com_ee1_m=np.array([0.0, 0.0, 0.3]),
     )
-    rep, log = _run(robot, BehaviourConfig(max_touches=8))
+    rep, log = _run(robot)
     outcomes = [e["outcome"] for e in log.of_kind("touch")]
-    assert "free" in outcomes
-    assert len(rep.free_m) > 0
-    assert rep.outcome in ("success", "failure")
-    if rep.outcome == "failure":
-        assert rep.failure_reason in FAILURE_REASONS
+    assert outcomes[:2] == ["free", "free"] and "contact" in outcomes[2:]
+    assert len(rep.free_m) >= 2 * BehaviourConfig().free_points_per_move
+    assert len(rep.contacts_m) == outcomes.count("contact")  # a miss adds no contact
+    assert rep.outcome == "success"
 
 
 def test_a_touch_from_inside_is_a_collision_and_moves_out() -> None:

@@ -82,9 +82,9 @@ class SlipConfig:
     """The smoothed change must stay above threshold this long before it is a slip: longer
     than a kick's pulse (a kick is short and returns, its wobble crosses zero; a slip
     persists), s. Default 0.25, so a slip is reported ~0.3 s after it shows."""
-    reference_s: float = 0.25
-    """Length of the still reading each watch compares against (its first samples), s.
-    Default 0.25."""
+    reference_s: float = 0.1
+    """Length of the still reading each watch compares against (its first samples), s:
+    short, so a slip that starts with the reading is mostly after it. Default 0.1."""
     torque_change_nm: float = 0.4
     """Least change of the EE1 torque (about the sensor, N·m) that counts as slip. Default
     0.4 (a 7.6 kg object turning 1.5° in the hand about a 0.2 m lever moves it ~0.4 N·m)."""
@@ -100,6 +100,10 @@ class SlipConfig:
     com_jump_sigmas: float = 6.0
     """... and farther than this many standard deviations of the previous estimate (along
     the jump). Default 6."""
+    min_dwell_used: float = 0.0
+    """A payload fit that keeps less than this share of the newest dwell's samples reports
+    a slip (the dwell disagrees with the others). Default 0.0 (off: on the statics
+    simulator it also fired on clean dwells after a recovery)."""
     action: SlipAction = "reestimate"
     """On a slip: ``"reestimate"`` (forget the estimate and contacts, start again from the
     COM probe) or ``"stop"`` (fail with reason ``slip``). Default ``"reestimate"``."""
@@ -118,6 +122,7 @@ class SlipConfig:
             "com_jump_m",
             "com_jump_sigmas",
         )
+        _positive(self, "min_dwell_used", allow_zero=True)
         _count(self, "max_recoveries")
         _choice(self, "action", SLIP_ACTIONS)
 

@@ -56,6 +56,9 @@ from heftkit.errors import (
 
 __all__ = ["run_behaviour"]
 
+#: After a slip, COM probes tilt at most this share of what they did before.
+_TILT_AFTER_SLIP = 0.5
+
 _POLICIES: dict[str, Callable[[Trial], WrenchSummary]] = {
     "heftkit": run_heftkit,
     "symmetric": run_symmetric,
@@ -173,6 +176,7 @@ def run_behaviour(
                         "grasp it tighter or nearer its centre of mass",
                     ) from None
                 trial.slip_recoveries += 1
+                trial.max_tilt_deg *= _TILT_AFTER_SLIP
                 if trial.in_contact:
                     trial.retract()
                 trial.forget_object()

@@ -40,6 +40,8 @@ _SAME_POINT_M = 1e-6
 #: The symmetric baseline aims at points on the line from the mirror point toward the COM,
 #: at these fractions of the COM's distance beyond it (1 = the mirror of EE1's origin).
 _SYMMETRIC_FRACTIONS = (1.0, 0.75, 0.5, 0.25)
+#: Approach starts at most this share of the guarded-move limit below the target.
+_START_SHARE = 0.9
 
 
 def workspace_for(trial: Trial) -> Workspace:
@@ -256,12 +258,13 @@ def run_symmetric(trial: Trial) -> WrenchSummary:
     g = trial.gravity_ee1()
     up = -g / np.linalg.norm(g)
     trial.enter("approach")
+    back = min(cfg.probe_start_m, _START_SHARE * trial.limits.max_guarded_distance_m)
     for frac in _SYMMETRIC_FRACTIONS:
         target = est.com_m * (1.0 + frac)
-        start = target - cfg.probe_start_m * up
+        start = target - back * up
         if not trial.robot.reachable(start[None])[0]:
             continue
-        move = guarded_touch(trial, start, up, 2.0 * cfg.probe_start_m)
+        move = guarded_touch(trial, start, up, trial.limits.max_guarded_distance_m)
         if move is None or not move.contact:
             continue
         trial.enter("support", point_m=move.end_m)

@@ -56,8 +56,10 @@ _RETRY_FACTOR = 1.5
 _AIM_FRACTIONS = (1.0, 0.5)
 #: ...and then points this far to either side of the COM across the approach, m.
 _AIM_OFFSET_M = 0.12
-#: Starts of touches must keep this far from the holding hand (EE1's origin), m.
-_HAND_CLEARANCE_M = 0.12
+#: Paths of touches must keep this far from the holding hand (EE1's origin), m.
+_HAND_CLEARANCE_M = 0.15
+#: Initial probes start at most this share of the guarded-move limit from their aim.
+_START_SHARE = 0.9
 
 
 def _aligned(trial: Trial) -> Rotation:
@@ -82,7 +84,7 @@ def com_probe(trial: Trial, n_turns: int) -> int:
             raise InsufficientDataError("a COM probe needs an estimate from the lift")
         if made and np.all(np.sqrt(np.diag(est.com_cov_m2)) < cfg.com_std_target_m):
             break
-        proposals = propose_from_estimate(est, NextPoseConfig(max_tilt_deg=cfg.wrist_max_tilt_deg))
+        proposals = propose_from_estimate(est, NextPoseConfig(max_tilt_deg=trial.max_tilt_deg))
         R_now = _aligned(trial)
         g = est.gravity_mps2
         refused = 0
@@ -165,6 +167,13 @@ def guarded_touch(
     return None
 
 
+def _passes_hand(start: Array, u: Array, distance: float) -> bool:
+    """Whether the straight path from ``start`` along ``u`` comes within the holding
+    hand's clearance of EE1's origin."""
+    s = float(np.clip(-start @ u, 0.0, distance))
+    return float(np.linalg.norm(start + s * u)) < _HAND_CLEARANCE_M
+
+
 def _directions(trial: Trial) -> list[Array]:
     """Approach directions (toward the COM): up from below, then sideways, then diagonals."""
     g = trial.gravity_ee1()
@@ -187,7 +196,10 @@ def initial_shape_probes(trial: Trial) -> int:
     est = trial.estimate
     if est is None:
         raise InsufficientDataError("shape probes aim at the COM estimate: estimate first")
-    distance = cfg.probe_start_m + cfg.probe_start_m
+    # Starts no farther from the aim than a guarded move can travel.
+    reach = trial.limits.max_guarded_distance_m
+    back = min(cfg.probe_start_m, _START_SHARE * reach)
+    distance = reach
     # Aim at the COM; on a miss (it may lie in air, e.g. a truss) between it and the hand,
     # which holds the object, then to its sides.
     for u in _directions(trial):
@@ -199,11 +211,8 @@ def initial_shape_probes(trial: Trial) -> int:
         for c in targets:
             if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
                 return len(trial.contacts)
-            start = c - cfg.probe_start_m * u
-            if (
-                np.linalg.norm(start) < _HAND_CLEARANCE_M
-                or not trial.robot.reachable(start[None])[0]
-            ):
+            start = c - back * u
+            if _passes_hand(start, u, distance) or not trial.robot.reachable(start[None])[0]:
                 continue
             move = guarded_touch(trial, start, u, distance)
             if move is not None and move.contact:
@@ -242,7 +251,7 @@ def informative_shape_probe(trial: Trial, gp: GPIS) -> bool:
         return False
     for cand in cands:
         ok = trial.robot.reachable(np.vstack([cand.start_m, cand.point_m]))
-        if not np.all(ok) or np.linalg.norm(cand.start_m) < _HAND_CLEARANCE_M:
+        if not np.all(ok) or _passes_hand(cand.start_m, cand.approach, 3.0 * cfg.standoff_m):
             continue
         trial.emit("shape_probe", point_m=cand.point_m, sigma_m=cand.sigma_m, rank=cand.rank)
         move = guarded_touch(trial, cand.start_m, cand.approach, 3.0 * cfg.standoff_m)

@@ -52,7 +52,8 @@ class SlipEvidence:
     """Turn of the smoothed force direction from the reference, deg."""
     source: str
     """``"stream"`` (within a still reading), ``"prediction"`` (the first reading after a
-    motion against the estimate) or ``"com_jump"`` (between estimates)."""
+    motion against the estimate), ``"fit_rejects"`` (the payload fit dropped the newest
+    dwell) or ``"com_jump"`` (between estimates)."""
 
 
 class SlipWatch:
@@ -158,6 +159,14 @@ class SlipWatch:
             return None
         t_det = float(t[first][-1])
         return SlipEvidence(t_det, float(t[0]), size, float("nan"), "prediction")
+
+    def inconsistent_dwell(self, used_fraction: float, t_s: float) -> SlipEvidence | None:
+        """A slip when the payload fit rejected most of the newest dwell (a slip at the
+        start of a dwell leaves it inconsistent with the others: the robust fit drops it
+        rather than move the COM)."""
+        if not self.config.enabled or used_fraction >= self.config.min_dwell_used:
+            return None
+        return SlipEvidence(t_s, t_s, float("nan"), float("nan"), "fit_rejects")
 
     def com_jump(
         self,

@@ -28,7 +28,6 @@ from heftkit.behaviour.readings import (
 )
 from heftkit.behaviour.robot import GuardedMove, PushResult, Robot, RobotLimits, WrenchStream
 from heftkit.behaviour.slip import SlipEvidence, SlipWatch
-from heftkit.errors import InsufficientDataError
 from heftkit.estimation import JointPayloadEstimator, PayloadConfig, PayloadEstimate
 
 __all__ = ["SlipDetected", "Trial", "TrialStop"]
@@ -82,6 +81,9 @@ class Trial:
         self.slip_recoveries = 0
         self.in_contact = False
         self.R_lift: Rotation | None = None
+        self.max_tilt_deg = config.wrist_max_tilt_deg
+        """Largest COM-probe tilt now (halved after each slip: a turn that loaded the grip
+        past its limit is not repeated)."""
 
     # ------------------------------------------------------------------ logging
     def emit(self, kind: str, **data: Any) -> None:
@@ -152,8 +154,11 @@ class Trial:
         """Mass, COM and bias from every dwell so far (logged; checked for a COM jump)."""
         g = float(np.linalg.norm(self.limits.gravity_world_mps2))
         samples = to_samples(self.dwells, self.limits.gravity_world_mps2)
-        est = JointPayloadEstimator(PayloadConfig(gravity_mps2=g)).fit(samples).result()
+        fit = JointPayloadEstimator(PayloadConfig(gravity_mps2=g)).fit(samples)
+        est = fit.estimate_
         before = self.estimate
+        n_last = len(self.dwells[-1].t_s)
+        used_last = float(np.mean(np.asarray(fit.used_mask_, dtype=bool)[-n_last:]))
         self.estimate = est
         self.emit(
             "estimate",
@@ -164,6 +169,10 @@ class Trial:
             n_used=est.n_used,
             warnings=list(est.warnings),
         )
+        if before is not None and len(self.dwells) > 1:
+            evidence = self.slip_watch.inconsistent_dwell(used_last, self.t_s)
+            if evidence is not None:
+                raise SlipDetected(evidence)
         if before is not None:
             evidence = self.slip_watch.com_jump(
                 before.com_m, before.com_cov_m2, est.com_m, self.t_s
@@ -189,12 +198,15 @@ class Trial:
         """One guarded move of EE2 (counted, logged); contacts and free space recorded."""
         self.check_time()
         if self.touches >= self.config.max_touches:
-            raise InsufficientDataError("touch cap reached")
+            raise TrialStop(
+                "shape_not_confident",
+                f"the touch cap ({self.config.max_touches}) is reached",
+            )
         threshold = max(self.config.contact_force_n, self.limits.min_contact_force_n)
         distance = min(distance_m, self.limits.max_guarded_distance_m)
-        self.touches += 1
         self.emit("touch_start", start_m=start_m, direction=direction, max_distance_m=distance)
         move = self.robot.guarded_move(start_m, direction, distance, threshold)
+        self.touches += 1  # a refused move (an exception above) moved nothing
         self.slip_watch.reset()
         travelled = move.travelled_m
         free_len = travelled - (self.config.free_standoff_m if move.contact else 0.0)
