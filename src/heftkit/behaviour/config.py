@@ -212,6 +212,10 @@ class BehaviourConfig:
     """Free-space points stop this far short of a contact, m. Default 0.01."""
     free_points_per_move: int = 4
     """Free-space points recorded along each guarded move. Default 4."""
+    grasp_point_ee1_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Where the holding hand touches the object, EE1 frame, m: a surface point the shape
+    model knows from the start (the planner checks the surface passes near EE1's origin).
+    Default the sensor origin (0, 0, 0)."""
     workspace_margin_m: float = 0.15
     """The planner's workspace is the contacts' box grown by this on every side (then cut
     to where EE2 reaches), m. Default 0.15."""
@@ -249,6 +253,12 @@ class BehaviourConfig:
             "workspace_margin_m",
         )
         _positive(self, "free_standoff_m", allow_zero=True)
+        grasp = tuple(self.grasp_point_ee1_m)
+        if len(grasp) != 3 or not all(math.isfinite(float(v)) for v in grasp):
+            raise ConfigError(
+                "BehaviourConfig.grasp_point_ee1_m must be 3 finite numbers, "
+                f"got {self.grasp_point_ee1_m!r}"
+            )
         if not 0 < self.wrist_max_tilt_deg <= 90:
             raise ConfigError(
                 "BehaviourConfig.wrist_max_tilt_deg must be in (0, 90], "

@@ -123,15 +123,14 @@ def _ranked_supports(
     order = sorted(range(len(pts)), key=lambda i: (not lifts[i], -score[i]))
     reach = np.asarray(trial.robot.reachable(pts), dtype=bool) if len(pts) else np.zeros(0, bool)
     out: list[tuple[Array, Array, float]] = []
-    best = np.linalg.norm(pts - plan.support_point_m, axis=1) if len(pts) else np.zeros(0)
-    if (
-        len(pts)
-        and best.min() <= max(planner.config.seed_snap_m, _SAME_POINT_M)
-        and reach[int(np.argmin(best))]
-    ):
-        i = int(np.argmin(best))
-        out.append((pts[i], -nrm[i], float(np.linalg.norm(plan.support_force_n))))
-        order.remove(i)
+    point, force = plan.support_point_m, plan.support_force_n
+    if point is not None and force is not None and len(pts):
+        # The planner's support (a grasp decision), when it is a measured contact.
+        gap = np.linalg.norm(pts - point, axis=1)
+        i = int(np.argmin(gap))
+        if gap[i] <= max(planner.config.seed_snap_m, _SAME_POINT_M) and reach[i]:
+            out.append((pts[i], -nrm[i], float(np.linalg.norm(force))))
+            order.remove(i)
     for i in order:
         if reach[i]:
             out.append((pts[i], -nrm[i], 0.5 * weight))

@@ -222,14 +222,17 @@ def initial_shape_probes(trial: Trial) -> int:
 
 def fit_surface(trial: Trial) -> GPIS:
     """A GPIS from every contact and free point so far (EE1 frame), refitted from scratch
-    (a dozen contacts fit in milliseconds, and a refit never leaves the domain)."""
+    (a dozen contacts fit in milliseconds, and a refit never leaves the domain). The
+    grasp point (``BehaviourConfig.grasp_point_ee1_m``: the hand holds the object there,
+    so it lies on the surface) enters as a surface point without a normal."""
     pts, nrm = trial.contact_arrays()
     free = trial.free_array()
+    grasp = np.asarray(trial.config.grasp_point_ee1_m, dtype=float)[None]
     gp = GPIS()
     try:
-        gp.fit(pts, nrm, free_m=free if len(free) else None)
+        gp.fit(pts, nrm, free_m=free if len(free) else None, cloud_m=grasp)
     except KernelRangeError:
-        gp = GPIS().fit(pts, nrm)
+        gp = GPIS().fit(pts, nrm, cloud_m=grasp)
     return gp
 
 
