@@ -145,6 +145,7 @@ def run_behaviour(
     trial = Trial(robot, cfg, log)
     wall0 = time.perf_counter()
     first_slip = float("nan")
+    detections: list[float] = []
     final: WrenchSummary | None = None
     reason: str | None = None
     detail = ""
@@ -157,6 +158,7 @@ def run_behaviour(
                 break
             except SlipDetected as slip:
                 ev = slip.evidence
+                detections.append(ev.t_s)
                 if not np.isfinite(first_slip):
                     first_slip = ev.t_s
                 trial.slip = ev
@@ -227,6 +229,7 @@ def run_behaviour(
         wrist_turns=trial.wrist_turns,
         pushes=trial.pushes,
         slip_detected_t_s=first_slip,
+        slip_detections_t_s=tuple(detections),
         duration_s=duration,
         compute_s=time.perf_counter() - wall0,
         estimate=trial.estimate,

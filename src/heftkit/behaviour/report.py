@@ -68,6 +68,8 @@ class BehaviourReport:
     """Pushes of EE2 (balance iterations over all support points)."""
     slip_detected_t_s: float
     """Robot-clock time of the first slip detection, s; NaN if none."""
+    slip_detections_t_s: tuple[float, ...]
+    """Robot-clock times of every slip detection, s, in order."""
     duration_s: float
     """Robot-clock length of the trial, s."""
     compute_s: float
@@ -120,9 +122,11 @@ def to_trial_result(
     """The ``trials.csv`` row of a report.
 
     ``slip_detected_s`` is the delay from ``slip_start_t_s`` (the simulator's slip start,
-    robot clock) to the detection; NaN when nothing was detected or no start is known.
+    robot clock) to the first detection at or after it; NaN when none was, or no start is
+    known.
     """
-    delay = report.slip_detected_t_s - slip_start_t_s
+    after = [t for t in report.slip_detections_t_s if t >= slip_start_t_s]
+    delay = after[0] - slip_start_t_s if after else float("nan")
     if not math.isfinite(delay):
         delay = float("nan")
     return TrialResult(
