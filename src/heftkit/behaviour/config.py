@@ -75,15 +75,16 @@ class SlipConfig:
 
     enabled: bool = True
     """Watch for slips at all. Default True."""
-    window_s: float = 0.25
-    """Length of the rolling per-axis median that smooths the reading, s: longer than a
-    kick's wobble period, so a wobble averages out. Default 0.25."""
-    persist_s: float = 0.12
-    """The smoothed change must stay above threshold this long before it is a slip (a kick
-    is short and returns; a slip persists), s. Default 0.12."""
-    reference_s: float = 0.25
-    """Length of the still reading each watch compares against (its first samples), s.
-    Default 0.25."""
+    window_s: float = 0.1
+    """Length of the rolling per-axis median that smooths the reading (noise, spikes,
+    dropped samples), s. Default 0.1."""
+    persist_s: float = 0.25
+    """The smoothed change must stay above threshold this long before it is a slip: longer
+    than a kick's pulse (a kick is short and returns, its wobble crosses zero; a slip
+    persists), s. Default 0.25, so a slip is reported ~0.3 s after it shows."""
+    reference_s: float = 0.1
+    """Length of the still reading each watch compares against (its first samples), s:
+    short, so a slip that starts with the reading is mostly after it. Default 0.1."""
     torque_change_nm: float = 0.4
     """Least change of the EE1 torque (about the sensor, N·m) that counts as slip. Default
     0.4 (a 7.6 kg object turning 1.5° in the hand about a 0.2 m lever moves it ~0.4 N·m)."""
@@ -99,6 +100,10 @@ class SlipConfig:
     com_jump_sigmas: float = 6.0
     """... and farther than this many standard deviations of the previous estimate (along
     the jump). Default 6."""
+    min_dwell_used: float = 0.0
+    """A payload fit that keeps less than this share of the newest dwell's samples reports
+    a slip (the dwell disagrees with the others). Default 0.0 (off: on the statics
+    simulator it also fired on clean dwells after a recovery)."""
     action: SlipAction = "reestimate"
     """On a slip: ``"reestimate"`` (forget the estimate and contacts, start again from the
     COM probe) or ``"stop"`` (fail with reason ``slip``). Default ``"reestimate"``."""
@@ -117,6 +122,7 @@ class SlipConfig:
             "com_jump_m",
             "com_jump_sigmas",
         )
+        _positive(self, "min_dwell_used", allow_zero=True)
         _count(self, "max_recoveries")
         _choice(self, "action", SLIP_ACTIONS)
 
@@ -206,6 +212,10 @@ class BehaviourConfig:
     """Free-space points stop this far short of a contact, m. Default 0.01."""
     free_points_per_move: int = 4
     """Free-space points recorded along each guarded move. Default 4."""
+    grasp_point_ee1_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Where the holding hand touches the object, EE1 frame, m: a surface point the shape
+    model knows from the start (the planner checks the surface passes near EE1's origin).
+    Default the sensor origin (0, 0, 0)."""
     workspace_margin_m: float = 0.15
     """The planner's workspace is the contacts' box grown by this on every side (then cut
     to where EE2 reaches), m. Default 0.15."""
@@ -243,6 +253,12 @@ class BehaviourConfig:
             "workspace_margin_m",
         )
         _positive(self, "free_standoff_m", allow_zero=True)
+        grasp = tuple(self.grasp_point_ee1_m)
+        if len(grasp) != 3 or not all(math.isfinite(float(v)) for v in grasp):
+            raise ConfigError(
+                "BehaviourConfig.grasp_point_ee1_m must be 3 finite numbers, "
+                f"got {self.grasp_point_ee1_m!r}"
+            )
         if not 0 < self.wrist_max_tilt_deg <= 90:
             raise ConfigError(
                 "BehaviourConfig.wrist_max_tilt_deg must be in (0, 90], "

@@ -42,6 +42,8 @@ Array = NDArray[np.float64]
 
 #: A proposed pose nearer than this to the current one is no turn at all, rad.
 _MIN_TURN_RAD = np.deg2rad(1.0)
+#: Steps of the wrist's return to the lift orientation.
+_MAX_RETURN_STEPS = 4
 #: Proposals tried after the arm refuses one.
 _MAX_REFUSED = 3
 #: Grid resolution of the GPIS mesh whose vertices are shape-probe candidates.
@@ -50,8 +52,14 @@ _PROBE_MESH_RESOLUTION = 32
 _PROBE_CANDIDATES = 8
 #: Factor a start found inside the object is moved out by (once).
 _RETRY_FACTOR = 1.5
-#: Starts of touches must keep this far from the holding hand (EE1's origin), m.
-_HAND_CLEARANCE_M = 0.12
+#: Initial probes aim at these multiples of the COM estimate (EE1 frame), in turn.
+_AIM_FRACTIONS = (1.0, 0.5)
+#: ...and then points this far to either side of the COM across the approach, m.
+_AIM_OFFSET_M = 0.12
+#: Paths of touches must keep this far from the holding hand (EE1's origin), m.
+_HAND_CLEARANCE_M = 0.15
+#: Initial probes start at most this share of the guarded-move limit from their aim.
+_START_SHARE = 0.9
 
 
 def _aligned(trial: Trial) -> Rotation:
@@ -76,7 +84,7 @@ def com_probe(trial: Trial, n_turns: int) -> int:
             raise InsufficientDataError("a COM probe needs an estimate from the lift")
         if made and np.all(np.sqrt(np.diag(est.com_cov_m2)) < cfg.com_std_target_m):
             break
-        proposals = propose_from_estimate(est, NextPoseConfig(max_tilt_deg=cfg.wrist_max_tilt_deg))
+        proposals = propose_from_estimate(est, NextPoseConfig(max_tilt_deg=trial.max_tilt_deg))
         R_now = _aligned(trial)
         g = est.gravity_mps2
         refused = 0
@@ -116,6 +124,27 @@ def com_probe(trial: Trial, n_turns: int) -> int:
     return made
 
 
+def return_to_lift(trial: Trial) -> None:
+    """Turn the wrist back to the lift orientation (in steps of at most the robot's largest
+    turn), so EE2 supports the object the way the operator lifted it."""
+    if trial.R_lift is None:
+        return
+    for _ in range(_MAX_RETURN_STEPS):
+        R_now = trial.robot.T_world_ee1().rotation
+        rotvec = np.asarray((R_now.inv() * trial.R_lift).as_rotvec(), dtype=float)
+        angle = float(np.linalg.norm(rotvec))
+        if angle < _MIN_TURN_RAD:
+            return
+        step = min(1.0, trial.limits.max_wrist_turn_rad / angle)
+        try:
+            trial.turn(step * rotvec)
+        except ReachLimitError as exc:
+            trial.emit("turn_refused", rotvec_ee1_rad=rotvec, error=str(exc))
+            return
+    trial.read(trial.config.dwell_s, dwell=True)
+    trial.fit_estimate()
+
+
 def guarded_touch(
     trial: Trial, start: Array, direction: Array, distance: float
 ) -> GuardedMove | None:
@@ -136,6 +165,13 @@ def guarded_touch(
             trial.emit("touch_refused", start_m=start, error=str(exc))
             return None
     return None
+
+
+def _passes_hand(start: Array, u: Array, distance: float) -> bool:
+    """Whether the straight path from ``start`` along ``u`` comes within the holding
+    hand's clearance of EE1's origin."""
+    s = float(np.clip(-start @ u, 0.0, distance))
+    return float(np.linalg.norm(start + s * u)) < _HAND_CLEARANCE_M
 
 
 def _directions(trial: Trial) -> list[Array]:
@@ -160,28 +196,43 @@ def initial_shape_probes(trial: Trial) -> int:
     est = trial.estimate
     if est is None:
         raise InsufficientDataError("shape probes aim at the COM estimate: estimate first")
-    c = est.com_m
-    distance = cfg.probe_start_m + cfg.probe_start_m
+    # Starts no farther from the aim than a guarded move can travel.
+    reach = trial.limits.max_guarded_distance_m
+    back = min(cfg.probe_start_m, _START_SHARE * reach)
+    distance = reach
+    # Aim at the COM; on a miss (it may lie in air, e.g. a truss) between it and the hand,
+    # which holds the object, then to its sides.
     for u in _directions(trial):
-        if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
-            break
-        start = c - cfg.probe_start_m * u
-        if np.linalg.norm(start) < _HAND_CLEARANCE_M or not trial.robot.reachable(start[None])[0]:
-            continue
-        guarded_touch(trial, start, u, distance)
+        a = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
+        a /= np.linalg.norm(a)
+        b = np.cross(u, a)
+        targets = [est.com_m * f for f in _AIM_FRACTIONS]
+        targets += [est.com_m + s * _AIM_OFFSET_M * v for v in (a, b) for s in (1.0, -1.0)]
+        for c in targets:
+            if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
+                return len(trial.contacts)
+            start = c - back * u
+            if _passes_hand(start, u, distance) or not trial.robot.reachable(start[None])[0]:
+                continue
+            move = guarded_touch(trial, start, u, distance)
+            if move is not None and move.contact:
+                break
     return len(trial.contacts)
 
 
 def fit_surface(trial: Trial) -> GPIS:
     """A GPIS from every contact and free point so far (EE1 frame), refitted from scratch
-    (a dozen contacts fit in milliseconds, and a refit never leaves the domain)."""
+    (a dozen contacts fit in milliseconds, and a refit never leaves the domain). The
+    grasp point (``BehaviourConfig.grasp_point_ee1_m``: the hand holds the object there,
+    so it lies on the surface) enters as a surface point without a normal."""
     pts, nrm = trial.contact_arrays()
     free = trial.free_array()
+    grasp = np.asarray(trial.config.grasp_point_ee1_m, dtype=float)[None]
     gp = GPIS()
     try:
-        gp.fit(pts, nrm, free_m=free if len(free) else None)
+        gp.fit(pts, nrm, free_m=free if len(free) else None, cloud_m=grasp)
     except KernelRangeError:
-        gp = GPIS().fit(pts, nrm)
+        gp = GPIS().fit(pts, nrm, cloud_m=grasp)
     return gp
 
 
@@ -203,7 +254,7 @@ def informative_shape_probe(trial: Trial, gp: GPIS) -> bool:
         return False
     for cand in cands:
         ok = trial.robot.reachable(np.vstack([cand.start_m, cand.point_m]))
-        if not np.all(ok) or np.linalg.norm(cand.start_m) < _HAND_CLEARANCE_M:
+        if not np.all(ok) or _passes_hand(cand.start_m, cand.approach, 3.0 * cfg.standoff_m):
             continue
         trial.emit("shape_probe", point_m=cand.point_m, sigma_m=cand.sigma_m, rank=cand.rank)
         move = guarded_touch(trial, cand.start_m, cand.approach, 3.0 * cfg.standoff_m)
