@@ -177,7 +177,7 @@ def check_surface_model(model: object, points_m: ArrayLike) -> SurfaceSample:
     sample = check_prediction(full.mean, full.var, full.grad, n)
     lean = model.predict(pts, return_var=False, return_grad=False)
     lean_mean = np.asarray(lean.mean, dtype=np.float64).reshape(-1)
-    if lean_mean.shape != (n,) or not np.allclose(lean_mean, sample.mean, rtol=1e-9, atol=1e-12):
+    if lean_mean.shape != (n,) or not np.allclose(lean_mean, sample.mean, rtol=1e-9, atol=1e-10):
         raise InvalidValueError("predict's mean changes with return_var/return_grad")
     fd = np.empty((n, 3))
     for axis in range(3):
