@@ -46,7 +46,8 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import Kernel
 
 from heftkit.shape import GPIS, GPISConfig, ThinPlateKernel
-from heftkit.shape._watch import QueryCache
+from heftkit.shape._model.cache import QueryCache
+from heftkit.shape._model.factor import IncrementalCholesky
 
 N_QUERY = 10_000
 N_CONTACTS = 74  # 56 boundary points + 74 × 6 rows = 500 training points
@@ -127,22 +128,27 @@ def factor_append_vs_scipy(gp: GPIS, repeats: int) -> dict[str, float]:
 
     scipy has no row append; its equivalent is ``solve_triangular(L, K12)`` and the Cholesky
     of the Schur complement (on a contiguous L, without extending L or keeping L⁻¹ -- less
-    work than heftkit's append does). Both on the fitted n = 500 factor, best of 5 medians."""
+    work than heftkit's append does). Both on the factor of the fitted model's n = 500 rows,
+    best of 5 medians."""
     import scipy.linalg as sla
 
-    f = gp._factor
+    X = gp.training_points_m_ - gp.center_m_
+    noise = gp.training_noise_
+    kern = ThinPlateKernel(gp.R_)
+    K = kern(X, check=False)
+    K[np.diag_indices_from(K)] += noise
+    f = IncrementalCholesky(gp.config.pivot_tolerance, kern.variance)
+    f.reset(K, noise)
     n = f.n
-    X = gp.training_points_m_
     rng = np.random.default_rng(7)
     X_new = X[-1] + 0.01 * rng.standard_normal((6, 3))
-    kern = ThinPlateKernel(gp.R_)
     K12 = kern(X, X_new, check=False)
     K22 = kern(X_new, check=False) + 1e-4 * np.eye(6)
     L = np.ascontiguousarray(f.L)
 
     def ours() -> None:
         f.append(K12, K22, np.full(6, 1e-4))
-        f.n = n  # roll back: the next call writes the same rows again
+        f.truncate(n)  # roll back: the next call writes the same rows again
 
     def theirs() -> None:
         W = sla.solve_triangular(L, K12, lower=True, check_finite=False)

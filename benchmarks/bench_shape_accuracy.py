@@ -30,9 +30,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from heftkit.shape import GPIS, GPISConfig
-from heftkit.shape.mesh import MeshConfig, extract_mesh
-from heftkit.shape.metrics import implicit_inside, score_shape
+from heftkit.shape import GPIS, GPISConfig, MeshConfig, extract_mesh, implicit_inside, score_shape
 from heftkit.sim.objects import SimObject, get_object, object_names
 from heftkit.sim.probe import ProbeConfig, probe_object
 

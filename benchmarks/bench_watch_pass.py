@@ -4,14 +4,14 @@ At n = 500 cached rows, k = 6 new rows and 10,000 query points, times in one int
 loop whose order rotates every round (so no variant always follows the same one):
 
 * ``read``: a two-thread sum over ``V[:n]`` (40 MB), split by rows over
-  :func:`~heftkit.shape._threads.run_blocks` -- the memory floor of the pass, measured with
-  the same threading as the pass;
-* ``pass``: :func:`~heftkit.shape._fused.watch_extend` over column blocks on the same two
-  threads, blocked as :meth:`~heftkit.shape._watch.QueryCache.extend` does (the kernel
-  alone);
+  :func:`~heftkit.shape._engine.parallel.run_blocks` -- the memory floor of the pass,
+  measured with the same threading as the pass;
+* ``pass``: :func:`~heftkit.shape._engine.watch.watch_extend` over column blocks on the same
+  two threads, blocked as :meth:`~heftkit.shape._model.cache.QueryCache.extend` does (the
+  kernel alone);
 * ``pass, 512 tiles``: the same kernel blocked as before 16 Dec (blocks of whole 512-column
   tiles), for an A/B in the same loop;
-* ``extend``: the whole :meth:`~heftkit.shape._watch.QueryCache.extend` (kernel plus the
+* ``extend``: the whole :meth:`~heftkit.shape._model.cache.QueryCache.extend` (kernel plus the
   k × k inverse, the argument copies and the thread hand-off);
 * ``pass after prange``: the pass timed right after a numba ``prange`` read of V. numba's
   OpenMP workers spin for a while after a parallel region and take a core from the pass's
@@ -37,10 +37,9 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
-from heftkit.shape import _threads
-from heftkit.shape._fused import WATCH_ALIGN, WATCH_TILE, watch_extend
-from heftkit.shape._watch import BLOCKS_PER_CORE, QueryCache
-from heftkit.shape.kernels import ThinPlateKernel
+from heftkit.shape import ThinPlateKernel, _engine
+from heftkit.shape._engine import WATCH_ALIGN, WATCH_TILE
+from heftkit.shape._model.cache import BLOCKS_PER_THREAD, QueryCache
 
 N_ROWS = 500
 N_NEW = 6
@@ -92,8 +91,8 @@ class Problem:
 
     def kernel(self, j0: int, j1: int, tile: int = WATCH_TILE) -> None:
         """The fused pass over columns ``j0:j1`` in tiles of at most ``tile`` columns."""
-        watch_extend(
-            self.Qt, self.X, RANGE_M, self.L21, self.L22, self.z, self.V, N_ROWS,
+        _engine.watch_extend(
+            self.Qt, self.X, (RANGE_M,), self.L21, self.L22, self.z, self.V, N_ROWS,
             self.mean, self.sumsq, j0, j1, tile,
         )  # fmt: skip
 
@@ -110,29 +109,30 @@ def main() -> None:
     args = ap.parse_args()
 
     p = Problem(N_QUERY)
-    n_blocks = BLOCKS_PER_CORE * _threads.usable_cores()
+    n_threads = _engine.usable_cores()
+    n_blocks = BLOCKS_PER_THREAD * n_threads
 
     def read() -> None:
-        _threads.run_blocks(lambda a, b: _row_sum(p.V, a, b), N_ROWS, n_blocks)
+        _engine.run_blocks(lambda a, b: _row_sum(p.V, a, b), N_ROWS, n_blocks, n_threads)
 
     def pass_() -> None:
         def block(u0: int, u1: int) -> None:
             p.kernel(u0 * WATCH_ALIGN, min(u1 * WATCH_ALIGN, N_QUERY))
 
-        _threads.run_blocks(block, -(-N_QUERY // WATCH_ALIGN), n_blocks)
+        _engine.run_blocks(block, -(-N_QUERY // WATCH_ALIGN), n_blocks, n_threads)
 
     def pass_512() -> None:
         def block(t0: int, t1: int) -> None:
             p.kernel(t0 * OLD_TILE, min(t1 * OLD_TILE, N_QUERY), OLD_TILE)
 
-        _threads.run_blocks(block, -(-N_QUERY // OLD_TILE), n_blocks)
+        _engine.run_blocks(block, -(-N_QUERY // OLD_TILE), n_blocks, n_threads)
 
     cache = QueryCache(p.Q, p.V[:N_ROWS], np.zeros(N_QUERY), 1.0)
     cache._V = p.V  # the same buffer as the other variants (no cache-residency difference)
     kern = ThinPlateKernel(R=RANGE_M)
 
     def extend() -> None:
-        cache.extend(kern, p.X, p.L21, p.L22, p.z)
+        cache.extend(kern, p.X, p.L21, p.L22, p.z, n_threads)
         cache.n = N_ROWS  # the same n every round (rows n:n+k are overwritten)
 
     def after_prange() -> float:
@@ -166,7 +166,7 @@ def main() -> None:
     ref_med = float(np.median(times["read"]))
     ref_best = min(times["read"])
     print(f"n = {N_ROWS}, k = {N_NEW}, q = {N_QUERY}, tile <= {WATCH_TILE}, {n_blocks} blocks on "
-          f"{_threads.usable_cores()} cores, {args.rounds} rotated rounds")  # fmt: skip
+          f"{n_threads} cores, {args.rounds} rotated rounds")  # fmt: skip
     print(f"{'':22s} {'median ms':>10s} {'best ms':>8s} {'/read med':>10s} {'/read best':>11s}")
     for name, ts in times.items():
         med, best = float(np.median(ts)), min(ts)

@@ -12,7 +12,7 @@ import trimesh
 
 from heftkit.cli import main
 from heftkit.io.contacts import read_contacts
-from heftkit.shape.metrics import chamfer_distance
+from heftkit.shape import chamfer_distance
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object, write_probe_set
 
@@ -202,6 +202,6 @@ def test_missing_file_and_bad_count_exit_2(
 
 def test_cli_accepts_exactly_the_exportable_formats() -> None:
     from heftkit.cli.shape import MESH_SUFFIXES
-    from heftkit.shape.mesh import MESH_FORMATS
+    from heftkit.shape import MESH_FORMATS
 
     assert MESH_SUFFIXES == MESH_FORMATS

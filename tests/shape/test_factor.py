@@ -1,4 +1,4 @@
-"""The growable Cholesky factor (shape._factor): row appends against a batch factorisation."""
+"""The growable Cholesky factor (shape._model.factor): row appends against a batch factorisation."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 from numpy.typing import NDArray
 
 from heftkit.errors import NumericalError
-from heftkit.shape._factor import IncrementalCholesky
-from heftkit.shape.kernels import ThinPlateKernel
+from heftkit.shape import ThinPlateKernel
+from heftkit.shape._model.factor import IncrementalCholesky
 
 NOISE = 1e-4
 

@@ -227,9 +227,9 @@ def test_incremental_matches_batch(seed: int, n_add: int) -> None:
             added += 1
     inc = gp.predict(q)
     watched = gp.watched_prediction()
-    L_inc = gp._factor.L.copy()
+    lml_inc = gp.log_marginal_likelihood_  # from diag(L) and z of the incremental factor
     gp.refactor()  # the same rows, one LAPACK factorisation
-    np.testing.assert_allclose(L_inc, gp._factor.L, rtol=0, atol=1e-8)
+    assert gp.log_marginal_likelihood_ == pytest.approx(lml_inc, rel=1e-9, abs=1e-6)
     _assert_same(inc, gp.predict(q))
     _assert_same(watched, gp.predict(q))
     assert gp.n_contacts_ == 10 + added
@@ -358,7 +358,7 @@ def test_bad_inputs_raise_named_errors() -> None:
     bad[2, 1] = np.nan
     with pytest.raises(InvalidValueError, match="non-finite"):
         GPIS().fit(bad, nrm)
-    with pytest.raises(InvalidValueError, match="normal 1 has length 2"):
+    with pytest.raises(InvalidValueError, match=r"normals must be unit vectors.*got length 2"):
         GPIS().fit(x, nrm * np.array([1, 2, 1, 1, 1, 1])[:, None])
     with pytest.raises(ShapeError):
         GPIS().fit(x, nrm, free_m=np.zeros((3, 4)))

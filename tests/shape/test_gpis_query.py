@@ -1,12 +1,11 @@
-"""Tests of the chunked cold query path (``_query``, the GIL-free ``trmm``)."""
+"""Tests of the chunked cold query path (engine ``query``, the GIL-free ``trmm``)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from heftkit.shape import GPIS, GPISConfig, _query, _threads
-from heftkit.shape._blas import trmm_left_lower
+from heftkit.shape import GPIS, GPISConfig, ThinPlateKernel, _engine
 
 CENTRE = np.array([0.3, -0.1, 0.2])
 HALF = np.array([0.12, 0.08, 0.05])
@@ -25,37 +24,31 @@ def test_trmm_left_lower_matches_numpy_and_checks_layout() -> None:
     A = np.asfortranarray(rng.standard_normal((37, 37)))
     B = np.asfortranarray(rng.standard_normal((37, 11)))
     expected = np.tril(A) @ B
-    out = trmm_left_lower(A, B)
+    out = _engine.trmm_left_lower(A, B)
     assert out is B
     np.testing.assert_allclose(out, expected, rtol=1e-13, atol=1e-13)
     with pytest.raises(ValueError, match="Fortran"):
-        trmm_left_lower(A, np.ascontiguousarray(rng.standard_normal((37, 11))))
+        _engine.trmm_left_lower(A, np.ascontiguousarray(rng.standard_normal((37, 11))))
     with pytest.raises(ValueError, match="bad operands"):
-        trmm_left_lower(A, np.asfortranarray(rng.standard_normal((36, 11))))
+        _engine.trmm_left_lower(A, np.asfortranarray(rng.standard_normal((36, 11))))
     empty = np.zeros((37, 0), order="F")
-    assert trmm_left_lower(A, empty).shape == (37, 0)
+    assert _engine.trmm_left_lower(A, empty).shape == (37, 0)
 
 
-@pytest.mark.parametrize("cores", [1, 2, 3])
+@pytest.mark.parametrize("threads", [1, 2, 3])
 @pytest.mark.parametrize(("n_query", "chunk_bytes"), [(1, 2**20), (1001, 2**20), (777, 4096)])
-def test_chunked_query_equals_dense_posterior(
-    monkeypatch: pytest.MonkeyPatch, cores: int, n_query: int, chunk_bytes: int
-) -> None:
+def test_chunked_query_equals_dense_posterior(threads: int, n_query: int, chunk_bytes: int) -> None:
     """Any number of threads and chunks (also several chunks per thread, a partial last one)
     gives what one chunk on one thread gives; ``watch`` builds the same numbers through its
     own path (``Vᵀ z`` for the mean)."""
     rng = np.random.default_rng(3)
-    gp = _model(rng, 20, chunk_bytes=chunk_bytes, min_chunk_rows=1)
+    gp = _model(rng, 20, chunk_bytes=chunk_bytes, min_chunk_rows=1, n_threads=threads)
     q = CENTRE + rng.uniform(-1.3, 1.3, (3 * n_query, 3)) * HALF
     q = q[gp.in_domain(q)][:n_query]
-    one = _model(np.random.default_rng(3), 20, chunk_bytes=2**40)
-    monkeypatch.setattr(_threads, "usable_cores", lambda: 1)
-    monkeypatch.setattr(_query, "usable_cores", lambda: 1)
+    one = _model(np.random.default_rng(3), 20, chunk_bytes=2**40, n_threads=1)
     ref = one.predict(q)
     assert ref.var is not None
     mean, var = ref.mean, ref.var
-    monkeypatch.setattr(_threads, "usable_cores", lambda: cores)
-    monkeypatch.setattr(_query, "usable_cores", lambda: cores)
     p = gp.predict(q)
     assert p.var is not None
     np.testing.assert_allclose(p.mean, mean, rtol=0, atol=1e-12)
@@ -74,41 +67,48 @@ def test_float32_variance_still_close() -> None:
     q = CENTRE + rng.uniform(-1.0, 1.0, (600, 3)) * HALF
     p64, p32 = gp64.predict(q), gp32.predict(q)
     assert p64.var is not None and p32.var is not None
+    k0 = ThinPlateKernel(gp64.R_).variance
     np.testing.assert_allclose(p32.mean, p64.mean, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(p32.var, p64.var, rtol=0, atol=1e-4 * gp64._kernel.variance)
+    np.testing.assert_allclose(p32.var, p64.var, rtol=0, atol=1e-4 * k0)
 
 
-def test_n_chunks_has_work_for_every_core(monkeypatch: pytest.MonkeyPatch) -> None:
-    plan = _query.ChunkPlan(chunk_bytes=2**20, min_rows=256)
-    monkeypatch.setattr(_query, "usable_cores", lambda: 2)
+def test_n_chunks_has_work_for_every_thread() -> None:
+    plan = _engine.ChunkPlan(chunk_bytes=2**20, min_rows=256, n_threads=2)
     assert plan.n_chunks(500, 10_000) == 39  # 262 rows of 500 float64 = 1 MiB
-    assert plan.n_chunks(500, 300) == 2 * _query.CHUNKS_PER_CORE
+    assert plan.n_chunks(500, 300) == 2 * 2  # two chunks per thread
     assert plan.n_chunks(500, 1) == 1
-    monkeypatch.setattr(_query, "usable_cores", lambda: 1)
-    assert plan.n_chunks(500, 300) == _query.CHUNKS_PER_CORE
+    one = _engine.ChunkPlan(chunk_bytes=2**20, min_rows=256, n_threads=1)
+    assert one.n_chunks(500, 300) == 2
 
 
-@pytest.mark.parametrize("cores", [1, 2, 3])
-def test_mean_only_blocks_equal_one_block(monkeypatch: pytest.MonkeyPatch, cores: int) -> None:
-    """Mean-only and mean+gradient queries large enough to be split over threads give what
-    small single-block queries give (the block edges fall anywhere)."""
+def test_config_threads_reach_the_plan() -> None:
+    assert _engine.thread_count(3) == 3
+    assert _engine.thread_count(None) == _engine.usable_cores()
+    with pytest.raises(Exception, match="n_threads"):
+        GPISConfig(n_threads=0)
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_mean_only_blocks_equal_one_block(threads: int) -> None:
+    """The engine's mean-only and mean+gradient loops, split into row blocks over threads,
+    give what small single-block calls give (the block edges fall anywhere)."""
     rng = np.random.default_rng(11)
-    gp = _model(rng, 20)
-    q = CENTRE + rng.uniform(-1.3, 1.3, (6000, 3)) * HALF
-    q = q[gp.in_domain(q)]
-    monkeypatch.setattr(_query, "PARALLEL_MIN_ENTRIES", 1000)
-    monkeypatch.setattr(_threads, "usable_cores", lambda: cores)
-    monkeypatch.setattr(_query, "usable_cores", lambda: cores)
-    whole = gp.predict(q, return_var=False)
-    whole_g = gp.predict(q, return_var=False, return_grad=True)
-    monkeypatch.setattr(_query, "PARALLEL_MIN_ENTRIES", 10**12)
-    parts = [gp.predict(q[s : s + 7], return_var=False) for s in range(0, len(q), 7)]
-    parts_g = [
-        gp.predict(q[s : s + 7], return_var=False, return_grad=True) for s in range(0, len(q), 7)
+    n, nq = 130, 2000
+    Xt = np.ascontiguousarray(rng.uniform(-0.2, 0.2, (3, n)))
+    qc = np.ascontiguousarray(rng.uniform(-0.2, 0.2, (nq, 3)))
+    alpha = rng.standard_normal(n)
+    params = ThinPlateKernel(0.9).params
+    split = _engine.ChunkPlan(2**20, 1, threads, parallel_min_entries=1000)
+    whole = _engine.ChunkPlan(2**20, 1, threads, parallel_min_entries=10**12)
+    mean, _ = _engine.mean_grad(qc, Xt, params, alpha, False, split)
+    mean_g, grad = _engine.mean_grad(qc, Xt, params, alpha, True, split)
+    parts = [
+        _engine.mean_grad(qc[s : s + 7], Xt, params, alpha, True, whole) for s in range(0, nq, 7)
     ]
     # equal up to the order of the vectorised sums (the loops see other slice lengths)
-    np.testing.assert_allclose(whole.mean, np.concatenate([p.mean for p in parts]), atol=1e-12)
-    assert whole_g.grad is not None and all(p.grad is not None for p in parts_g)
-    grads = np.concatenate([p.grad for p in parts_g if p.grad is not None])
-    np.testing.assert_allclose(whole_g.grad, grads, atol=1e-12)
-    np.testing.assert_allclose(whole_g.mean, whole.mean, atol=1e-12)
+    np.testing.assert_allclose(mean, np.concatenate([m for m, _ in parts]), atol=1e-12)
+    assert grad is not None and all(g is not None for _, g in parts)
+    np.testing.assert_allclose(
+        grad, np.concatenate([g for _, g in parts if g is not None]), atol=1e-12
+    )
+    np.testing.assert_allclose(mean_g, mean, atol=1e-12)

@@ -1,4 +1,5 @@
-"""Tests of the watched query set's fast update path (``QueryCache.extend``, ``run_blocks``)."""
+"""Tests of the watched query set's fast update path (the engine's ``watch_extend`` and
+``run_blocks``)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,8 @@ import threading
 import numpy as np
 import pytest
 
-from heftkit.shape import GPIS, GPISConfig, _threads, _watch
-from heftkit.shape._fused import WATCH_ALIGN, WATCH_TILE, watch_extend
+from heftkit.shape import GPIS, GPISConfig, ThinPlateKernel, _engine
+from heftkit.shape._engine import WATCH_ALIGN, WATCH_TILE
 
 CENTRE = np.array([0.3, -0.1, 0.2])
 HALF = np.array([0.12, 0.08, 0.05])
@@ -39,18 +40,17 @@ def _max_err(gp: GPIS, q: np.ndarray) -> tuple[float, float]:
 N_QUERY = 1613
 
 
-@pytest.mark.parametrize("cores", [1, 2, 3])
+@pytest.mark.parametrize("threads", [1, 2, 3])
 @pytest.mark.parametrize("tangent_points", [True, False])
 def test_watched_set_equals_fresh_prediction_after_many_updates(
-    monkeypatch: pytest.MonkeyPatch, cores: int, tangent_points: bool
+    threads: int, tangent_points: bool
 ) -> None:
-    """40 single-contact updates (k = 6 or 3 rows), on 1-3 worker threads (also on a 1-core
+    """40 single-contact updates (k = 6 or 3 rows), on 1-3 threads (also on a 1-core
     machine: the threads then just take turns)."""
-    monkeypatch.setattr(_watch, "usable_cores", lambda: cores)
-    monkeypatch.setattr(_threads, "usable_cores", lambda: cores)
     rng = np.random.default_rng(11)
     x, nrm = _ellipsoid(rng, 52)
-    gp = GPIS(GPISConfig(tangent_points=tangent_points)).fit(x[:12], nrm[:12])
+    cfg = GPISConfig(tangent_points=tangent_points, n_threads=threads)
+    gp = GPIS(cfg).fit(x[:12], nrm[:12])
     q = _queries(gp, rng, N_QUERY)
     assert q.shape[0] == N_QUERY
     gp.watch(q)
@@ -80,26 +80,26 @@ def test_watched_set_with_several_contacts_and_free_sites_at_once() -> None:
     assert d_mean < 1e-10 and d_var < 1e-10
 
 
-def test_watched_cache_grows_past_its_capacity() -> None:
+def test_watched_set_stays_exact_when_the_rows_outgrow_twice_the_first_fit() -> None:
+    """The cache holds room for twice the rows it was built with; more rows than that (here
+    in one update and then one by one) make it grow, and the watched posterior stays exact."""
     rng = np.random.default_rng(8)
-    x, nrm = _ellipsoid(rng, 40)
+    x, nrm = _ellipsoid(rng, 50)
     gp = GPIS().fit(x[:6], nrm[:6])
     q = _queries(gp, rng, 513)
     gp.watch(q)
-    assert gp._watch is not None
-    cap = gp._watch._V.shape[0]
-    gp.add_contacts(x[6:], nrm[6:])
-    assert gp._watch._V.shape[0] > cap
+    n_watched = gp.n_train_
+    gp.add_contacts(x[6:30], nrm[6:30])
+    for i in range(30, 50):
+        gp.add_contacts(x[i : i + 1], nrm[i : i + 1])
+    assert gp.n_train_ > 4 * n_watched  # past the first capacity, and past its doubling
     d_mean, d_var = _max_err(gp, q)
     assert d_mean < 1e-10 and d_var < 1e-10
 
 
-@pytest.mark.parametrize("cores", [1, 2, 4])
+@pytest.mark.parametrize("threads", [1, 2, 4])
 @pytest.mark.parametrize(("n_items", "n_blocks"), [(1, 1), (7, 3), (20, 8), (5, 9), (100, 64)])
-def test_run_blocks_covers_every_item_once(
-    monkeypatch: pytest.MonkeyPatch, cores: int, n_items: int, n_blocks: int
-) -> None:
-    monkeypatch.setattr(_threads, "usable_cores", lambda: cores)
+def test_run_blocks_covers_every_item_once(threads: int, n_items: int, n_blocks: int) -> None:
     hits = np.zeros(n_items, dtype=int)
     lock = threading.Lock()
 
@@ -108,32 +108,29 @@ def test_run_blocks_covers_every_item_once(
         with lock:
             hits[a:b] += 1
 
-    _threads.run_blocks(fn, n_items, n_blocks)
+    _engine.run_blocks(fn, n_items, n_blocks, threads)
     assert np.all(hits == 1)
 
 
-@pytest.mark.parametrize("cores", [1, 2])
-def test_run_blocks_reraises_a_block_error(monkeypatch: pytest.MonkeyPatch, cores: int) -> None:
-    monkeypatch.setattr(_threads, "usable_cores", lambda: cores)
+@pytest.mark.parametrize("threads", [1, 2])
+def test_run_blocks_reraises_a_block_error(threads: int) -> None:
 
     def fn(a: int, b: int) -> None:
         if a <= 5 < b:
             raise ValueError(f"block {a}:{b} failed")
 
     with pytest.raises(ValueError, match="failed"):
-        _threads.run_blocks(fn, 10, 10)
+        _engine.run_blocks(fn, 10, 10, threads)
     # the pool is still usable afterwards
     out: list[int] = []
-    _threads.run_blocks(lambda a, b: out.extend(range(a, b)), 10, 4)
+    _engine.run_blocks(lambda a, b: out.extend(range(a, b)), 10, 4, threads)
     assert sorted(out) == list(range(10))
 
 
 def _extend_reference(
     Qt: np.ndarray, X: np.ndarray, R: float, L21: np.ndarray, L22: np.ndarray, V: np.ndarray
 ) -> np.ndarray:
-    d = Qt.T[None, :, :] - X[:, None, :]
-    s = np.einsum("kqd,kqd->kq", d, d)
-    K = s * (np.sqrt(s) / 6.0 - R / 4.0) + R**3 / 12.0
+    K = ThinPlateKernel(R)(X, Qt.T, check=False)
     out: np.ndarray = np.linalg.solve(L22, K - L21 @ V)
     return out
 
@@ -156,7 +153,7 @@ def test_watch_extend_kernel_matches_numpy(k: int, tile: int) -> None:
     mean, sumsq = mean0.copy(), sumsq0.copy()
     edges = [0, 1, 9, 200, 331, q]  # ranges of 1, 8, 191, 131 and 72 columns
     for j0, j1 in itertools.pairwise(edges):
-        watch_extend(Qt, X, R, L21, L22, z, V, n, mean, sumsq, j0, j1, tile)
+        _engine.watch_extend(Qt, X, (R,), L21, L22, z, V, n, mean, sumsq, j0, j1, tile)
     V2 = _extend_reference(Qt, X, R, L21, L22, V[:n])
     np.testing.assert_allclose(V[n : n + k], V2, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(mean, mean0 + z @ V2, rtol=0.0, atol=1e-11)

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from heftkit.errors import ConfigError, InvalidValueError, KernelRangeError, ShapeError
 from heftkit.shape import ThinPlateKernel
-from heftkit.shape.kernels import sq_distances
+from heftkit.shape._model.kernel import sq_distances
 
 radii = st.floats(min_value=0.05, max_value=5.0)
 seeds = st.integers(min_value=0, max_value=2**31 - 1)
@@ -112,3 +112,26 @@ def test_bad_inputs() -> None:
         k(np.zeros((0, 3)))
     with pytest.raises(InvalidValueError, match="non-finite"):
         k(np.array([[0.0, np.nan, 0.0]]))
+
+
+def test_compiled_kernel_matches_the_numpy_kernel() -> None:
+    """The engine's one compiled copy of the formula (through the kernel's params) gives the
+    numpy kernel's matrix, the mean of its rows and their gradient."""
+    from heftkit.shape import _engine
+
+    rng = np.random.default_rng(5)
+    k = ThinPlateKernel(0.8)
+    Q = rng.uniform(-0.2, 0.2, (37, 3))
+    X = rng.uniform(-0.2, 0.2, (23, 3))
+    Xt = np.ascontiguousarray(X.T)
+    out = np.empty((37, 23))
+    _engine.kernel_fill(Q, Xt, k.params, out)
+    np.testing.assert_allclose(out, k(Q, X), rtol=0, atol=1e-14)
+    w = rng.standard_normal(23)
+    mean, grad = np.empty(37), np.empty((37, 3))
+    _engine.kernel_mean_grad(Q, Xt, w, k.params, mean, grad)
+    np.testing.assert_allclose(mean, k(Q, X) @ w, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(grad, np.einsum("ijk,j->ik", k.gradient(Q, X), w), atol=1e-13)
+    K12, K22 = _engine.kernel_new_rows(X, Q[:4].copy(), k.params, np.full(4, 0.5))
+    np.testing.assert_allclose(K12, k(X, Q[:4]), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(K22, k(Q[:4]) + 0.5 * np.eye(4), rtol=0, atol=1e-14)

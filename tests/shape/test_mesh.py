@@ -12,9 +12,15 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from heftkit.errors import ConfigError, InsufficientDataError
-from heftkit.shape import GPIS, GPISConfig
-from heftkit.shape.mesh import MESH_FORMATS, MeshConfig, export_mesh, extract_mesh
-from heftkit.shape.metrics import chamfer_distance
+from heftkit.shape import (
+    GPIS,
+    MESH_FORMATS,
+    GPISConfig,
+    MeshConfig,
+    chamfer_distance,
+    export_mesh,
+    extract_mesh,
+)
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object
 

@@ -8,7 +8,7 @@ import trimesh
 from scipy.integrate import quad
 
 from heftkit.errors import ConfigError, InvalidValueError
-from heftkit.shape.metrics import (
+from heftkit.shape._metrics import (
     SurfaceQuery,
     chamfer_distance,
     normal_consistency,

@@ -6,9 +6,7 @@ import numpy as np
 import pytest
 
 from heftkit.errors import ConfigError, InsufficientDataError
-from heftkit.shape import GPIS, GPISConfig
-from heftkit.shape.mesh import MeshConfig, extract_mesh
-from heftkit.shape.next_touch import NextTouchConfig, next_touches
+from heftkit.shape import GPIS, GPISConfig, MeshConfig, NextTouchConfig, extract_mesh, next_touches
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object
 

@@ -1,7 +1,7 @@
 """``heftkit next-touch CONTACTS.csv``: where to probe next, most informative first.
 
 Fits the GPIS to CONTACTS.csv, meshes its zero level set, and ranks touches on that estimated
-surface by greedy posterior-variance reduction (:mod:`heftkit.shape.next_touch`). Prints (or
+surface by greedy posterior-variance reduction (:func:`heftkit.shape.next_touches`). Prints (or
 writes to ``--out``) a JSON object whose ``touches`` list gives, per touch, the target point,
 the estimated outward normal, the approach direction (−normal), the ray start and σ.
 """
@@ -32,8 +32,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from heftkit.io.contacts import read_contacts
-    from heftkit.shape.mesh import MeshConfig, extract_mesh
-    from heftkit.shape.next_touch import NextTouchConfig, next_touches
+    from heftkit.shape import MeshConfig, NextTouchConfig, extract_mesh, next_touches
 
     data = read_contacts(args.contacts)
     gp = fit_contacts(data)

@@ -21,7 +21,7 @@ if TYPE_CHECKING:  # the heavy modules are imported when a command runs, not to 
     from heftkit.io.contacts import ContactSet
     from heftkit.shape import GPIS, GPISConfig
 
-#: Mesh file extensions ``--out`` accepts (the same as :data:`heftkit.shape.mesh.MESH_FORMATS`).
+#: Mesh file extensions ``--out`` accepts (the same as :data:`heftkit.shape.MESH_FORMATS`).
 MESH_SUFFIXES = (".ply", ".obj", ".glb")
 
 __all__ = ["fit_contacts", "register", "run", "summary"]
@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         )
     resolution = check_resolution(args.resolution)
     from heftkit.io.contacts import read_contacts
-    from heftkit.shape.mesh import MeshConfig, export_mesh, extract_mesh
+    from heftkit.shape import MeshConfig, export_mesh, extract_mesh
 
     data = read_contacts(args.contacts)
     gp = fit_contacts(data)

@@ -1,4 +1,4 @@
-"""Configuration of the shape GP (:class:`~heftkit.shape.gpis.GPIS`)."""
+"""Configuration of the shape GP (:class:`~heftkit.shape.GPIS`)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from heftkit._validation import check_positive
+from heftkit._validation import UNIT_TOLERANCE, check_positive
 from heftkit.errors import ConfigError
 
 __all__ = ["GPISConfig"]
@@ -76,8 +76,10 @@ class GPISConfig:
     pivot_tolerance: float = 0.5
     """A new Cholesky pivot must satisfy ``l_ii² >= pivot_tolerance · (noise_i + jitter)``
     (exact arithmetic gives ``>= noise_i + jitter``); otherwise NumericalError. 0.5."""
-    normal_tolerance: float = 1e-3
-    """Contact normals must have unit length within this absolute tolerance. 1e-3."""
+    normal_tolerance: float = UNIT_TOLERANCE
+    """Contact normals must have unit length within this absolute tolerance. Default
+    ``heftkit._validation.UNIT_TOLERANCE`` (1e-3, the tolerance of every unit vector heftkit
+    reads, CONTACTS.csv included)."""
     min_contacts: int = 4
     """Fewest contacts :meth:`GPIS.fit` accepts (InsufficientDataError below). 4."""
     free_inclusion_prob: float = 0.05
@@ -100,16 +102,18 @@ class GPISConfig:
     chunk_bytes: int = 2**20
     """Target size of one (chunk, n) float64 kernel block of a variance query, bytes; a
     chunk has at least ``min_chunk_rows`` rows. 1 MiB: the block stays in cache between the
-    kernel fill, the triangular product and the sum of squares (measured 31 ms for 10,000
-    queries at n = 500 against 80 ms with 64 MiB blocks)."""
+    kernel fill, the triangular product and the sum of squares (docs/benchmarks-gpis.md)."""
     min_chunk_rows: int = 256
     """Fewest query rows per chunk, so large n still gives BLAS wide products. 256."""
     float32_variance: bool = False
     """Compute the predictive variance's triangular product in float32 (scipy's ``strmm``,
-    which holds the GIL, so the query chunks run one after the other: measured slower than
-    the two-thread float64 path, 38-48 ms against 33-40 ms for 10,000 queries at n = 500,
-    with variance errors up to ~2e-6 m², i.e. useless for σ below ~1.5 mm). Kept for
-    single-core machines; False."""
+    which holds the GIL, so the query chunks run one after the other: slower than the
+    two-thread float64 path, with variance errors up to ~2e-6 m², i.e. useless for σ below
+    ~1.5 mm; docs/benchmarks-gpis.md). Kept for single-core machines; False."""
+    n_threads: int | None = None
+    """Threads the hot paths (queries, watched-set updates) run on, the caller's included;
+    None (default): every core this process may use (its affinity mask). 1 runs everything
+    on the calling thread. Results do not depend on it beyond rounding (~1e-12)."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -151,6 +155,12 @@ class GPISConfig:
             value = float(getattr(self, name))
             if not (0.0 < value < 1.0):
                 raise ConfigError(f"{name} must lie in (0, 1), got {value!r}")
+        if self.n_threads is not None and (
+            isinstance(self.n_threads, bool)
+            or not isinstance(self.n_threads, int | np.integer)
+            or self.n_threads < 1
+        ):
+            raise ConfigError(f"n_threads must be None or an integer >= 1, got {self.n_threads!r}")
         check_positive(float(self.normal_tolerance), "normal_tolerance")
         check_positive(float(self.free_min_precision), "free_min_precision")
         if self.prior_mean not in ("zero", "sphere"):

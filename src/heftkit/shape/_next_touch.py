@@ -110,7 +110,7 @@ def next_touches(
         The fitted shape model (e.g. :class:`heftkit.shape.GPIS`); it is not modified (the
         fantasised touches go into a deep copy).
     surface
-        The estimated surface, e.g. from :func:`heftkit.shape.mesh.extract_mesh` (model
+        The estimated surface, e.g. from :func:`heftkit.shape.extract_mesh` (model
         frame, m); its vertices are the candidates.
     config
         Count, candidate budget, stand-off (:class:`NextTouchConfig` defaults when None).

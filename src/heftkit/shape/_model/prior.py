@@ -1,4 +1,4 @@
-"""Prior pieces of the shape GP: the prior mean function, boundary points and free-space sites.
+"""Prior pieces of the shape GP: the prior mean, boundary points and free-space sites.
 
 * Sphere prior mean: ``m(x) = ‖x − c‖ − r``, the signed distance to a sphere fitted to the
   contacts *and their normals* by linear least squares, ``min_{c,r} Σ ‖x_i − r n_i − c‖²``
@@ -14,11 +14,13 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.special import log_ndtr
 
-__all__ = ["fibonacci_sphere", "fit_sphere", "free_space_site", "sphere_mean"]
+__all__ = ["PriorMean", "fibonacci_sphere", "fit_sphere", "free_space_site", "sphere_mean"]
 
 _LOG_SQRT_2PI = 0.5 * np.log(2.0 * np.pi)
 #: Floor on the truncated-posterior variance, as a fraction of the cavity variance.
@@ -65,6 +67,40 @@ def sphere_mean(
     if not grad:
         return value, None
     return value, diff / np.maximum(dist, np.finfo(np.float64).tiny)[:, None]
+
+
+@dataclass(frozen=True)
+class PriorMean:
+    """The prior mean m(x) of φ, centred frame: zero, or the signed distance to a sphere."""
+
+    center: NDArray[np.float64]
+    """Centre of the sphere (3,), m (zeros for the zero mean)."""
+    radius: float
+    """Radius of the sphere, m (0 for the zero mean)."""
+    is_zero: bool
+    """The zero mean (``GPISConfig.prior_mean = "zero"``): m ≡ 0."""
+
+    @classmethod
+    def zero(cls) -> PriorMean:
+        """m(x) = 0 (the paper's GP)."""
+        return cls(center=np.zeros(3), radius=0.0, is_zero=True)
+
+    @classmethod
+    def sphere(cls, center: NDArray[np.float64], radius: float) -> PriorMean:
+        """m(x) = ‖x − center‖ − radius."""
+        return cls(center=center, radius=radius, is_zero=False)
+
+    def __call__(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """m at points x (q, 3), (q,)."""
+        return self.with_gradient(x, False)[0]
+
+    def with_gradient(
+        self, x: NDArray[np.float64], grad: bool
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """m (q,) and, with ``grad``, ∇m (q, 3) at points x (q, 3)."""
+        if self.is_zero:
+            return np.zeros(x.shape[0]), (np.zeros((x.shape[0], 3)) if grad else None)
+        return sphere_mean(x, self.center, self.radius, grad=grad)
 
 
 def free_space_site(

@@ -1,15 +1,17 @@
-"""The one threading layer of the GPIS hot paths: BLAS capped at one thread, plus column
-blocks shared between the calling thread and one pool of idle-waiting helper threads.
+"""The one threading layer of the GPIS hot paths: BLAS capped at one thread, plus blocks of
+work shared between the calling thread and a pool of idle-waiting helper threads.
 
-On two shared cores, OpenBLAS's (or any OpenMP) worker threads cost more in wake-up and
-spin-wait than they save when another process holds the other core (measured: 60 ms instead
-of 2 ms for one contact). The hot paths therefore run BLAS on one thread (threadpoolctl, the
-well-kept library for this, caps the pool for the duration of a call only) and split the
-work themselves: :func:`run_blocks` hands consecutive column blocks to the caller and the
-helpers, which take the next block from a shared counter. A helper that is not scheduled
-(the other core busy) simply takes fewer blocks and the caller does the rest, so a loaded
-machine costs about the single-thread time, never a spin-wait stall; the helpers block on a
-queue between calls (no CPU while idle). With one usable core everything runs inline.
+On a few shared cores, OpenBLAS's (or any OpenMP) worker threads cost more in wake-up and
+spin-wait than they save when another process holds the other core (the measurements are in
+docs/benchmarks-gpis.md). The hot paths therefore run BLAS on one thread (threadpoolctl caps
+the pool for the duration of a call only) and split the work themselves: :func:`run_blocks`
+hands consecutive blocks to the caller and the helpers, which take the next block from a
+shared counter. A helper that is not scheduled (the other core busy) simply takes fewer
+blocks and the caller does the rest, so a loaded machine costs about the single-thread time,
+never a spin-wait stall; the helpers block on a queue between calls (no CPU while idle).
+
+How many threads is the caller's choice, passed in (``GPISConfig.n_threads``, resolved by
+:func:`thread_count`); with one thread everything runs inline.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import AbstractContextManager
 from typing import Any
 
-__all__ = ["run_blocks", "single_blas_thread", "usable_cores"]
+__all__ = ["run_blocks", "single_blas_thread", "thread_count", "usable_cores"]
 
 _controller: Any = None
 _pool: ThreadPoolExecutor | None = None
@@ -48,6 +50,11 @@ def usable_cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def thread_count(n_threads: int | None) -> int:
+    """Threads a hot path runs on: ``n_threads``, or :func:`usable_cores` when None."""
+    return usable_cores() if n_threads is None else max(1, int(n_threads))
+
+
 def _helpers(n_threads: int) -> ThreadPoolExecutor:
     global _pool, _pool_size
     with _pool_lock:
@@ -57,10 +64,10 @@ def _helpers(n_threads: int) -> ThreadPoolExecutor:
         return _pool
 
 
-def run_blocks(fn: Callable[[int, int], None], n_items: int, n_blocks: int) -> None:
+def run_blocks(fn: Callable[[int, int], None], n_items: int, n_blocks: int, n_threads: int) -> None:
     """Call ``fn(start, stop)`` on ``n_blocks`` consecutive blocks covering ``range(n_items)``.
 
-    The blocks run on the calling thread and on up to ``usable_cores() − 1`` helper threads;
+    The blocks run on the calling thread and on up to ``n_threads − 1`` helper threads;
     ``fn`` must release the GIL for this to gain anything (numba ``nogil`` kernels, BLAS) and
     must write disjoint outputs per block. BLAS is capped at one thread for the duration by
     the caller's :func:`single_blas_thread` (the cap is process-wide). Exceptions from any
@@ -71,13 +78,15 @@ def run_blocks(fn: Callable[[int, int], None], n_items: int, n_blocks: int) -> N
     fn : callable
         ``fn(start, stop)`` for one block of items.
     n_items : int
-        Number of items (query columns) to cover.
+        Number of items (query rows or columns) to cover.
     n_blocks : int
         Number of blocks; more blocks than threads let an unscheduled helper take fewer.
+    n_threads : int
+        Threads in all, the caller's included (>= 1; at most ``n_blocks`` are used).
     """
     n_blocks = max(1, min(n_blocks, n_items))
     edges = [n_items * b // n_blocks for b in range(n_blocks + 1)]
-    n_threads = min(usable_cores(), n_blocks)
+    n_threads = max(1, min(n_threads, n_blocks))
     if n_threads == 1:
         for b in range(n_blocks):
             fn(edges[b], edges[b + 1])

@@ -1,7 +1,7 @@
 """``dtrmm`` that releases the GIL, so query chunks can run on two Python threads.
 
 scipy's ``scipy.linalg.blas.dtrmm`` (f2py) holds the GIL for the whole product, which would
-serialise the chunks of :mod:`._query`. The same routine is exported, GIL-free, by
+serialise the chunks of :mod:`.query`. The same routine is exported, GIL-free, by
 ``scipy.linalg.cython_blas`` (scipy's public Cython BLAS API); a ctypes ``CFUNCTYPE`` call to
 its address releases the GIL for the duration of the call (a few µs of call overhead per
 ~1 MiB chunk).

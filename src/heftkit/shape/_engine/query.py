@@ -1,14 +1,13 @@
-"""Cold posterior queries: ``V = L⁻¹ K(X, Q)`` per chunk of query points, on all usable cores.
+"""Cold posterior queries: ``V = L⁻¹ K(X, Q)`` per chunk of query points, on several threads.
 
 For a chunk of c query points the kernel block ``K(Q_c, X)`` (c, n) is filled by one fused
 numba loop and multiplied in place by the kept inverse factor (one BLAS ``trmm``, n² c flops,
-the whole cost, called without the GIL, :mod:`._blas`); the mean is a GEMV on the same block
+the whole cost, called without the GIL, :mod:`.blas`); the mean is a GEMV on the same block
 (or ``Vᵀ z``), the variance ``k(0) − colsum(V ∘ V)`` (a numba loop, also GIL-free). Chunks
 of about 1 MiB keep the block in cache between the three steps. They are shared between the
-calling thread and a helper (:func:`~heftkit.shape._threads.run_blocks`), each running
-single-threaded BLAS: one threading layer, so OpenBLAS's own pool never wakes (its workers
-spin-wait for ~0.1 s after each call and would then compete with the next update for the
-second core).
+calling thread and helpers (:func:`.parallel.run_blocks`, ``ChunkPlan.n_threads`` threads),
+each running single-threaded BLAS: one threading layer, so OpenBLAS's own pool never wakes
+(its workers spin-wait after each call and would then compete with the next update).
 """
 
 from __future__ import annotations
@@ -21,43 +20,50 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import blas
 
-from heftkit.shape._blas import trmm_left_lower
-from heftkit.shape._threads import run_blocks, single_blas_thread, usable_cores
+from heftkit.shape._engine.blas import trmm_left_lower
+from heftkit.shape._engine.fills import kernel_fill, kernel_mean, kernel_mean_grad, row_sumsq
+from heftkit.shape._engine.parallel import run_blocks, single_blas_thread
 
 __all__ = ["ChunkPlan", "mean_grad", "mean_var", "solve_columns"]
 
 #: Kernel entries (query rows × training rows) below which a mean-only query runs on the
-#: calling thread alone (~1 ms of work: waking the helper costs 0.05-0.2 ms on this VM).
+#: calling thread alone (about a millisecond of work, a few times the cost of waking a helper).
 PARALLEL_MIN_ENTRIES = 1_000_000
-#: Row blocks per usable core of a mean-only query.
-MEAN_BLOCKS_PER_CORE = 4
+#: Row blocks per thread of a mean-only query.
+MEAN_BLOCKS_PER_THREAD = 4
 
-#: Chunks per usable core at least (more chunks than threads let an unscheduled helper take
+#: Chunks per thread at least (more chunks than threads let an unscheduled helper take
 #: fewer; the chunk size is capped by :attr:`ChunkPlan.chunk_bytes` anyway).
-CHUNKS_PER_CORE = 2
+CHUNKS_PER_THREAD = 2
 
 
 @dataclass(frozen=True)
 class ChunkPlan:
-    """How a query is cut into chunks."""
+    """How a query is cut into chunks and spread over threads."""
 
     chunk_bytes: int
     """Target size of one (chunk, n) float64 kernel block, bytes."""
     min_rows: int
     """Fewest query rows per chunk."""
+    n_threads: int
+    """Threads in all, the caller's included (>= 1)."""
+    parallel_min_entries: int = PARALLEL_MIN_ENTRIES
+    """Kernel entries below which a mean-only query stays on the calling thread."""
 
     def n_chunks(self, n: int, nq: int) -> int:
         """Number of chunks for ``nq`` queries against ``n`` training rows."""
         rows = max(self.min_rows, self.chunk_bytes // (8 * max(n, 1)))
         by_size = -(-nq // rows)
-        return max(1, min(nq, max(by_size, CHUNKS_PER_CORE * usable_cores())))
+        return max(1, min(nq, max(by_size, CHUNKS_PER_THREAD * self.n_threads)))
 
 
 def _kernel_block(
-    buffers: threading.local, qc: NDArray[np.float64], Xt: NDArray[np.float64], R: float
+    buffers: threading.local,
+    qc: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    params: tuple[float],
 ) -> NDArray[np.float64]:
     """``K(qc, X)`` (c, n) in this thread's reused buffer (no page faults per chunk)."""
-    from heftkit.shape._fused import tp_fill
 
     c, n = qc.shape[0], Xt.shape[1]
     buf: NDArray[np.float64] | None = getattr(buffers, "K", None)
@@ -65,14 +71,14 @@ def _kernel_block(
         buf = np.empty((c, n))
         buffers.K = buf
     Kc = buf[:c]
-    tp_fill(qc, Xt, R, Kc)
+    kernel_fill(qc, Xt, params, Kc)
     return Kc
 
 
 def mean_var(
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
-    R: float,
+    params: tuple[float],
     Li: NDArray[Any],
     alpha: NDArray[np.float64],
     k0: float,
@@ -87,8 +93,8 @@ def mean_var(
         Query points in the GP's centred frame, m.
     Xt : ndarray, shape (3, n)
         Training inputs, transposed, C order, m.
-    R : float
-        Kernel range, m.
+    params : tuple
+        The kernel's parameters (``ThinPlateKernel.params``).
     Li : ndarray, shape (n, n)
         ``L⁻¹``, Fortran order (float32 when ``float32``).
     alpha : ndarray, shape (n,)
@@ -113,10 +119,9 @@ def mean_var(
     if nq == 0:
         return mean, var
     buffers = threading.local()
-    from heftkit.shape._fused import row_sumsq  # numba: imported on first use
 
     def chunk(s: int, e: int) -> None:
-        Kc = _kernel_block(buffers, qc[s:e], Xt, R)
+        Kc = _kernel_block(buffers, qc[s:e], Xt, params)
         mean[s:e] = Kc @ alpha
         if float32:
             V = blas.strmm(1.0, Li, Kc.T.astype(np.float32, order="F"), lower=1, overwrite_b=1)
@@ -125,7 +130,7 @@ def mean_var(
             row_sumsq(trmm_left_lower(Li, Kc.T).T, k0, -1.0, var[s:e])
 
     with single_blas_thread():
-        run_blocks(chunk, nq, plan.n_chunks(n, nq))
+        run_blocks(chunk, nq, plan.n_chunks(n, nq), plan.n_threads)
     np.maximum(var, 0.0, out=var)
     return mean, var
 
@@ -133,13 +138,14 @@ def mean_var(
 def mean_grad(
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
-    R: float,
+    params: tuple[float],
     alpha: NDArray[np.float64],
     grad: bool,
+    plan: ChunkPlan,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
     """Kernel part of the posterior mean ``K(Q, X) α`` (q,) and, with ``grad``, its gradient
     (q, 3), never forming ``K(Q, X)``: fused numba loops over row blocks shared by the caller
-    and the helper (large queries only, :data:`PARALLEL_MIN_ENTRIES`).
+    and the helpers (only queries of ``plan.parallel_min_entries`` kernel entries or more).
 
     Parameters
     ----------
@@ -147,36 +153,36 @@ def mean_grad(
         Query points in the GP's centred frame, m.
     Xt : ndarray, shape (3, n)
         Training inputs, transposed, C order, m.
-    R : float
-        Kernel range, m.
+    params : tuple
+        The kernel's parameters (``ThinPlateKernel.params``).
     alpha : ndarray, shape (n,)
         ``K⁻¹ (y − m(X))``.
     grad : bool
         Also return the gradient.
+    plan : ChunkPlan
+        Threads and the size below which the query stays on one thread.
     """
-    from heftkit.shape._fused import tp_mean, tp_mean_grad  # numba: imported on first use
-
     nq = qc.shape[0]
     mean = np.empty(nq)
     g = np.empty((nq, 3)) if grad else None
 
     def block(s: int, e: int) -> None:
         if g is None:
-            tp_mean(qc[s:e], Xt, alpha, R, mean[s:e])
+            kernel_mean(qc[s:e], Xt, alpha, params, mean[s:e])
         else:
-            tp_mean_grad(qc[s:e], Xt, alpha, R, mean[s:e], g[s:e])
+            kernel_mean_grad(qc[s:e], Xt, alpha, params, mean[s:e], g[s:e])
 
-    if nq * Xt.shape[1] < PARALLEL_MIN_ENTRIES:
+    if nq * Xt.shape[1] < plan.parallel_min_entries:
         block(0, nq)
     else:
-        run_blocks(block, nq, MEAN_BLOCKS_PER_CORE * usable_cores())
+        run_blocks(block, nq, MEAN_BLOCKS_PER_THREAD * plan.n_threads, plan.n_threads)
     return mean, g
 
 
 def solve_columns(
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
-    R: float,
+    params: tuple[float],
     Li: NDArray[np.float64],
     z: NDArray[np.float64],
     V_out: NDArray[np.float64],
@@ -190,8 +196,8 @@ def solve_columns(
         Query points in the GP's centred frame, m.
     Xt : ndarray, shape (3, n)
         Training inputs, transposed, C order, m.
-    R : float
-        Kernel range, m.
+    params : tuple
+        The kernel's parameters (``ThinPlateKernel.params``).
     Li : ndarray, shape (n, n)
         ``L⁻¹``, Fortran order.
     z : ndarray, shape (n,)
@@ -212,15 +218,14 @@ def solve_columns(
     mean = np.empty(nq)
     sumsq = np.empty(nq)
     buffers = threading.local()
-    from heftkit.shape._fused import row_sumsq  # numba: imported on first use
 
     def chunk(s: int, e: int) -> None:
-        Kc = _kernel_block(buffers, qc[s:e], Xt, R)
+        Kc = _kernel_block(buffers, qc[s:e], Xt, params)
         V = trmm_left_lower(Li, Kc.T)  # (n, c), Fortran
         V_out[:, s:e] = V
         mean[s:e] = z @ V
         row_sumsq(V.T, 0.0, 1.0, sumsq[s:e])
 
     with single_blas_thread():
-        run_blocks(chunk, nq, plan.n_chunks(n, nq))
+        run_blocks(chunk, nq, plan.n_chunks(n, nq), plan.n_threads)
     return mean, sumsq

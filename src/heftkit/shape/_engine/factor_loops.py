@@ -1,6 +1,6 @@
-"""Compiled loops of the growable Cholesky factor (:mod:`._factor`): the row append and the
-forward substitution for the appended rows (numba, single-threaded, GIL-free, cached to disk;
-imported on first use so that importing heftkit does not load numba).
+"""Compiled loops of the growable Cholesky factor (:mod:`heftkit.shape._model.factor`): the row
+append and the forward substitution for the appended rows (numba, single-threaded, GIL-free,
+cached to disk).
 
 One pass over the rows of the lower triangle of ``L⁻¹`` (row-major) gives both
 ``L21 = (L⁻¹ K12)ᵀ`` (six dots per row) and ``L21 L11⁻¹`` (axpys with the same rows while they

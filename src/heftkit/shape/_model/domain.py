@@ -16,9 +16,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.errors import KernelRangeError
-from heftkit.shape.config import GPISConfig
+from heftkit.shape._config import GPISConfig
 
-__all__ = ["Domain", "make_domain", "voxel_subsample"]
+__all__ = ["DOMAIN_RTOL", "Domain", "make_domain", "voxel_subsample"]
+
+#: Relative slack on the domain radius, so a point on the ball's surface counts as inside.
+DOMAIN_RTOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,26 @@ class Domain:
     """Radius of the exterior boundary sphere S (<= radius)."""
     bounds: NDArray[np.float64]
     """Padded data box (2, 3): [min corner, max corner]."""
+
+    def contains(self, points: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Mask (q,): which points (q, 3), input frame, lie in the domain ball."""
+        d = np.linalg.norm(points - self.center, axis=1)
+        mask: NDArray[np.bool_] = d <= self.radius * (1.0 + DOMAIN_RTOL)
+        return mask
+
+    def check(self, points: NDArray[np.float64], what: str) -> None:
+        """Raise :class:`KernelRangeError` naming the farthest of ``points`` (q, 3), input
+        frame, if it lies outside the domain ball; ``what`` names the points."""
+        if points.shape[0] == 0:
+            return
+        d = np.linalg.norm(points - self.center, axis=1)
+        i = int(np.argmax(d))
+        if d[i] > self.radius * (1.0 + DOMAIN_RTOL):
+            raise KernelRangeError(
+                f"{what} {i} at {points[i].tolist()} lies {d[i]:.6g} m from the GPIS centre "
+                f"{self.center.tolist()}, outside the valid domain radius "
+                f"{self.radius:.6g} m (kernel range R = {self.R:.6g} m)"
+            )
 
 
 def make_domain(points: NDArray[np.float64], cfg: GPISConfig) -> Domain:

@@ -6,38 +6,41 @@ With the factor grown by rows ``[L21 L22]`` for new inputs ``X₂`` and ``z₂``
     μ(Q) += V₂ᵀ z₂,        colsum(V ∘ V) += colsum(V₂ ∘ V₂),
 
 one pass over V (O(n q k) flops, 8 n q bytes read) instead of a fresh O(n² q) prediction.
-The pass is one fused numba kernel (:func:`~heftkit.shape._fused.watch_extend`: product,
-kernel fill, the k × k triangular apply, mean and sum of squares per column tile, so V is
-read once) run over column blocks on the calling thread and a helper
-(:func:`~heftkit.shape._threads.run_blocks`).
+The pass is one fused kernel of the engine (:func:`heftkit.shape._engine.watch.watch_extend`:
+product, kernel fill, the k × k triangular apply, mean and sum of squares per column tile,
+so V is read once) run over column blocks on the calling thread and its helpers
+(:func:`heftkit.shape._engine.parallel.run_blocks`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.shape._factor import IncrementalCholesky
-from heftkit.shape._query import ChunkPlan, solve_columns
-from heftkit.shape._threads import run_blocks, usable_cores
-from heftkit.shape.kernels import ThinPlateKernel
+from heftkit.shape import _engine
+from heftkit.shape._model.factor import IncrementalCholesky
+from heftkit.shape._model.kernel import ThinPlateKernel
 
-__all__ = ["QueryCache"]
+if TYPE_CHECKING:
+    from heftkit.shape._engine.query import ChunkPlan
+
+__all__ = ["BLOCKS_PER_THREAD", "QueryCache"]
 
 PriorFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
-#: Column blocks per usable core in :meth:`QueryCache.extend`: a helper thread that is not
+#: Column blocks per thread in :meth:`QueryCache.extend`: a helper thread that is not
 #: scheduled (the other core busy) then leaves most blocks to the caller.
-BLOCKS_PER_CORE = 4
+BLOCKS_PER_THREAD = 4
 
 
 def _buffer(rows: int, q: int) -> NDArray[np.float64]:
     """A zeroed (rows, q) buffer with every page touched now.
 
     ``np.zeros`` maps pages lazily; the rows an update appends would then fault in a fresh
-    (huge) page every few updates, measured at 5-10 ms on this VM, inside the update."""
+    (huge) page every few updates, inside the update (docs/benchmarks-gpis.md)."""
     buf = np.empty((rows, q))
     buf.fill(0.0)
     return buf
@@ -108,8 +111,8 @@ class QueryCache:
         prior: PriorFn,
         plan: ChunkPlan,
     ) -> QueryCache:
-        """Compute V, the mean and the variance at ``Q`` from scratch (O(n² q), chunked on
-        all usable cores, see :func:`~heftkit.shape._query.solve_columns`)."""
+        """Compute V, the mean and the variance at ``Q`` from scratch (O(n² q), chunked over
+        ``plan.n_threads`` threads, see :func:`heftkit.shape._engine.query.solve_columns`)."""
         if Q.shape[0] == 0:
             return cls.empty()
         n = X.shape[0]
@@ -117,7 +120,7 @@ class QueryCache:
         Li = np.asfortranarray(factor.inverse())
         Xt = np.ascontiguousarray(X.T)
         Qc = np.ascontiguousarray(Q, dtype=np.float64)
-        mean, sumsq = solve_columns(Qc, Xt, float(kernel.R), Li, z, buf[:n], plan)
+        mean, sumsq = _engine.solve_columns(Qc, Xt, kernel.params, Li, z, buf[:n], plan)
         cache = cls.__new__(cls)
         cache._set(Qc, buf, n, prior(Qc) + mean, sumsq, kernel.variance)
         return cache
@@ -150,14 +153,13 @@ class QueryCache:
         L21: NDArray[np.float64],
         L22: NDArray[np.float64],
         z_new: NDArray[np.float64],
+        n_threads: int,
     ) -> None:
         """Take in k new training rows (their factor rows ``L21`` (k, n), ``L22`` (k, k)).
 
-        One fused pass over V on up to all usable cores: a (k × n)·(n × q) product,
+        One fused pass over V on ``n_threads`` threads: a (k × n)·(n × q) product,
         memory- and FMA-bound (8 n q bytes, 2 n q k flops), plus O(q k²).
         """
-        from heftkit.shape._fused import WATCH_ALIGN, WATCH_TILE, watch_extend
-
         k, q, n = X_new.shape[0], self.n_query, self.n
         if q == 0 or k == 0:
             self.n += k
@@ -170,14 +172,14 @@ class QueryCache:
         L22c = np.ascontiguousarray(L22, dtype=np.float64)
         Xn = np.ascontiguousarray(X_new, dtype=np.float64)
         zn = np.ascontiguousarray(z_new, dtype=np.float64)
-        Qt, Vb, mean, sumsq, R = self._Qt, self._V, self.mean, self.sumsq, float(kernel.R)
-        unit = WATCH_ALIGN
+        Qt, Vb, mean, sumsq, params = self._Qt, self._V, self.mean, self.sumsq, kernel.params
+        unit, tile, extend = _engine.WATCH_ALIGN, _engine.WATCH_TILE, _engine.watch_extend
 
         def block(u0: int, u1: int) -> None:
             j1 = min(u1 * unit, q)
-            watch_extend(Qt, Xn, R, L21c, L22c, zn, Vb, n, mean, sumsq, u0 * unit, j1, WATCH_TILE)
+            extend(Qt, Xn, params, L21c, L22c, zn, Vb, n, mean, sumsq, u0 * unit, j1, tile)
 
-        run_blocks(block, -(-q // unit), BLOCKS_PER_CORE * usable_cores())
+        _engine.run_blocks(block, -(-q // unit), BLOCKS_PER_THREAD * n_threads, n_threads)
         self.n = n + k
 
     def concat(self, other: QueryCache) -> QueryCache:

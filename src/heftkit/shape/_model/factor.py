@@ -7,14 +7,13 @@ Sec. 4.2). The inverse ``L⁻¹`` is kept and extended in the same call (its new
 live in preallocated buffers whose capacity doubles, so an append never copies the n²
 existing entries.
 
-The append is one compiled loop (:func:`._chol_loops.append_rows`): one pass over the rows
-of the lower triangle of ``L⁻¹`` (dots with each row give ``L21 = (L⁻¹ K12)ᵀ``; axpys with the
-same rows, still in L1, give ``L21 L11⁻¹``) and the k×k work. Both buffers are row-major, so
-the k new rows are contiguous writes (in a column-major buffer they were 2 n scattered cache
-lines, most of them cold). For these skinny products (k ≤ ~10 columns) BLAS is the wrong
-tool: ``dgemm`` packs the n×n operand first and ``dtrmm``/``dtrsm`` run at GEMV speed
-(measured at n = 500, k = 6: 0.23-0.30 ms per product plus 0.15 ms per contact for bringing
-L⁻¹ up to date in batches; see docs/benchmarks-gpis.md for the compiled append).
+The append is one compiled loop of the engine
+(:func:`heftkit.shape._engine.factor_loops.append_rows`): one pass over the rows of the lower
+triangle of ``L⁻¹`` (dots with each row give ``L21 = (L⁻¹ K12)ᵀ``; axpys with the same rows,
+still in L1, give ``L21 L11⁻¹``) and the k×k work. Both buffers are row-major, so the k new
+rows are contiguous writes. For these skinny products (k ≤ ~10 columns) BLAS is the wrong
+tool: ``dgemm`` packs the n×n operand first and ``dtrmm``/``dtrsm`` run at GEMV speed (the
+figures are in docs/benchmarks-gpis.md).
 
 Every new pivot is checked: in exact arithmetic the Schur complement of a kernel matrix plus a
 diagonal noise ``s_i`` has pivots ``l_ii² >= s_i``; a pivot far below that means rounding has
@@ -29,7 +28,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from heftkit.errors import NumericalError
-from heftkit.shape._threads import single_blas_thread
+from heftkit.shape import _engine
 
 __all__ = ["IncrementalCholesky"]
 
@@ -74,6 +73,12 @@ class IncrementalCholesky:
         """
         return self._inv[: self.n, : self.n]
 
+    def truncate(self, n: int) -> None:
+        """Forget every row from ``n`` on (the rows before it are untouched)."""
+        if not 0 <= n <= self.n:
+            raise ValueError(f"truncate: n must lie in [0, {self.n}], got {n}")
+        self.n = n
+
     def _reserve(self, n_total: int) -> None:
         cap = self._buf.shape[0]
         if n_total <= cap:
@@ -93,10 +98,9 @@ class IncrementalCholesky:
         n = K.shape[0]
         self.n = 0
         self._reserve(n)
-        # One BLAS thread here too: OpenBLAS's pool, once woken, spin-waits ~0.1 s and then
-        # competes with the query threads for the two cores (measured: fit 16-23 ms instead
-        # of 47-88 ms at n = 500, and the next 10,000-point query 53-67 ms instead of 83-103).
-        with single_blas_thread():
+        # One BLAS thread here too: OpenBLAS's pool, once woken, spin-waits and then competes
+        # with the query threads for the cores (docs/benchmarks-gpis.md).
+        with _engine.single_blas_thread():
             try:
                 L = sla.cholesky(K, lower=True, check_finite=False)
             except np.linalg.LinAlgError as exc:
@@ -137,14 +141,12 @@ class IncrementalCholesky:
         L22 : ndarray, shape (k, k)
             The new diagonal block (lower triangular).
         """
-        from heftkit.shape._chol_loops import append_rows  # numba: imported on first use
-
         n = self.n
         k = K22.shape[0]
         self._reserve(n + k)
         K12c = np.ascontiguousarray(K12, dtype=np.float64)
         K22c = np.ascontiguousarray(K22, dtype=np.float64)
-        bad = append_rows(self._buf, self._inv, n, K12c, K22c)
+        bad = _engine.append_rows(self._buf, self._inv, n, K12c, K22c)
         if bad >= 0:
             S = K22c - K12c.T @ self.solve(K12c) if n else K22c
             raise NumericalError(
@@ -161,11 +163,9 @@ class IncrementalCholesky:
         """The last k entries of ``L⁻¹ b`` after an :meth:`append` of k rows, given
         ``z = L11⁻¹ b[:n − k]`` (n − k,) and ``b_new = b[n − k:]`` (k,):
         ``L22⁻¹ (b_new − L21 z)``, O(n k), compiled (no BLAS call: a GEMV this size would
-        wake OpenBLAS's thread pool beyond n ≈ 1,500)."""
-        from heftkit.shape._chol_loops import new_rows_solve  # numba: imported on first use
-
+        wake OpenBLAS's thread pool for large n)."""
         n, k = self.n, b_new.shape[0]
-        return new_rows_solve(
+        return _engine.new_rows_solve(
             self._buf, self._inv, n - k, np.ascontiguousarray(z, dtype=np.float64), b_new
         )
 

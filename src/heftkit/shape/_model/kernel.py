@@ -14,6 +14,10 @@ Its derivatives need no division by d:
 
     dk/dd = d (d − R) / 2,      ∂k/∂x = (d − R)/2 · (x − x').
 
+The numpy form here serves the dense matrices (the fit, tests, references); the hot loops use
+the compiled form, :mod:`heftkit.shape._engine.thin_plate`, with the same formula, and get
+the kernel's :attr:`ThinPlateKernel.params`.
+
 References
 ----------
 .. [1] O. Williams and A. Fitzgibbon, "Gaussian process implicit surfaces", Gaussian Processes
@@ -81,6 +85,12 @@ class ThinPlateKernel:
         """Prior variance ``k(0) = R³/12``, m³ (the units of the kernel)."""
         return self.R**3 / 12.0
 
+    @property
+    def params(self) -> tuple[float]:
+        """The parameters the compiled kernel (:mod:`heftkit.shape._engine.thin_plate`) reads:
+        ``(R,)``. Every engine loop takes this tuple, never a bare range."""
+        return (self.R,)
+
     # -- functions of the distance ------------------------------------------------------
     def from_distance(self, d: ArrayLike, *, check: bool = True) -> NDArray[np.float64]:
         """Kernel value for distances ``d`` (any shape), m.
@@ -90,15 +100,31 @@ class ThinPlateKernel:
         KernelRangeError
             If ``check`` and some ``d > R`` (or ``d < 0``).
         """
-        dist = np.asarray(d, dtype=np.float64)
+        dist = np.array(d, dtype=np.float64)  # a copy: _value_in_place writes into it
         if check:
             self.check_distance(dist)
-        return (2.0 * dist**3 - 3.0 * self.R * dist**2 + self.R**3) / 12.0
+        return self._value_in_place(dist, dist * dist)
 
     def derivative(self, d: ArrayLike) -> NDArray[np.float64]:
         """Derivative ``dk/dd = d (d − R) / 2`` for distances ``d`` (any shape), m."""
         dist = np.asarray(d, dtype=np.float64)
-        return dist * (dist - self.R) / 2.0
+        return dist * self._grad_factor(dist)
+
+    def _value_in_place(
+        self, d: NDArray[np.float64], d2: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """``k = d²·(d/6 − R/4) + R³/12`` from distances d and their squares d2, written into
+        (and returning) ``d``: the one numpy copy of the formula."""
+        d *= 1.0 / 6.0
+        d -= self.R / 4.0
+        d *= d2
+        d += self.R**3 / 12.0
+        return d
+
+    def _grad_factor(self, d: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(1/d) dk/dd = (d − R)/2``, so that ``∂k/∂x = (d − R)/2 · (x − x')``."""
+        out: NDArray[np.float64] = (d - self.R) / 2.0
+        return out
 
     def check_distance(self, d: NDArray[np.floating], what: str = "points") -> None:
         """Raise :class:`KernelRangeError` if any distance lies outside ``[0, R]``."""
@@ -144,12 +170,7 @@ class ThinPlateKernel:
         d = np.sqrt(d2)
         if check:
             self.check_distance(d)
-        # k = d²·(d/6 − R/4) + R³/12, evaluated in place on d.
-        d *= 1.0 / 6.0
-        d -= self.R / 4.0
-        d *= d2
-        d += self.R**3 / 12.0
-        return d
+        return self._value_in_place(d, d2)
 
     def gradient(self, A: ArrayLike, B: ArrayLike, *, check: bool = True) -> NDArray[np.float64]:
         """Gradient of ``k(A_i, B_j)`` with respect to ``A_i``: ``(d − R)/2 · (A_i − B_j)``.
@@ -165,7 +186,7 @@ class ThinPlateKernel:
         d = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
         if check:
             self.check_distance(d)
-        out: NDArray[np.float64] = ((d - self.R) / 2.0)[:, :, None] * diff
+        out: NDArray[np.float64] = self._grad_factor(d)[:, :, None] * diff
         return out
 
     def weighted_gradient(

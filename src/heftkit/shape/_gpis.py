@@ -1,0 +1,407 @@
+"""Gaussian-process implicit surface (GPIS) of a touched object (paper Sec. IV).
+
+φ(x) > 0 outside, < 0 inside, = 0 on the surface. Training data (paper Sec. IV):
+
+* exterior boundary points S on a sphere around the data, φ(S) = σ;
+* each contact x with outward normal n: φ(x) = 0 and φ(x ± ε n) = ±ε;
+* point-cloud surface points (voxel-subsampled): φ = 0;
+* free space (points known to be outside): the inequality φ > δ, entered as expectation-
+  propagation sites only where the current posterior disagrees (see :mod:`._prior`).
+
+The GP has the thin-plate covariance (:class:`~heftkit.shape.ThinPlateKernel`) on top of a
+prior mean (zero by default, or a sphere's signed distance). With ``K = L Lᵀ`` the kernel
+matrix of the n training inputs plus noise, ``z = L⁻¹ (y − m(X))`` and ``V = L⁻¹ K(X, Q)``:
+
+    μ(Q) = m(Q) + Vᵀ z,         σ²(Q) = k(0) − colsum(V ∘ V)         (paper Eqs. 1-2)
+
+Both extend by appending rows to L, z and V, which is what :meth:`GPIS.add_contacts` and the
+watched query set (:meth:`GPIS.watch`) do in O(n² k) and O(n q k).
+
+This module is the facade: input checks, frames and the fitted attributes. The model itself
+is :mod:`heftkit.shape._model` (numpy; :class:`~heftkit.shape._model.posterior.Posterior`
+holds the fitted state) and its hot paths are :mod:`heftkit.shape._engine`.
+
+Domain rule: every training and query point must lie in the ball of radius ρ
+(:attr:`GPIS.domain_radius_m_`) about :attr:`GPIS.center_m_`, and the kernel range is
+R = 2ρ · R_factor (default 4/3); then no two points are farther apart than R / R_factor and
+the kernel is a valid covariance (the paper's rule d <= R is necessary but, in 3-D, not
+sufficient -- see :attr:`~heftkit.shape.GPISConfig.R_factor`). Queries outside the
+ball raise :class:`~heftkit.errors.KernelRangeError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from heftkit._validation import as_array, as_unit_vectors
+from heftkit.errors import InsufficientDataError, InvalidValueError, NotFittedError
+from heftkit.shape._config import GPISConfig
+from heftkit.shape._model.domain import make_domain, voxel_subsample
+from heftkit.shape._model.kernel import ThinPlateKernel
+from heftkit.shape._model.posterior import Contact, Posterior
+from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
+from heftkit.shape._model.training import RowBlock, RowKind, contact_rows, uniform_rows
+
+__all__ = ["GPIS", "GPISPrediction"]
+
+
+@dataclass(frozen=True)
+class GPISPrediction:
+    """Posterior of φ at q query points."""
+
+    mean: NDArray[np.float64]
+    """Posterior mean μ (q,), m (> 0 outside)."""
+    var: NDArray[np.float64] | None = None
+    """Posterior variance σ² of the latent φ (q,), m² (noise-free, >= 0); None if not asked."""
+    grad: NDArray[np.float64] | None = None
+    """Gradient of μ (q, 3), dimensionless (the outward normal direction); None if not asked."""
+
+
+class GPIS:
+    """Gaussian-process implicit surface with contacts, normals, free space and updates.
+
+    Parameters
+    ----------
+    config : GPISConfig, optional
+        Settings; defaults to ``GPISConfig()``.
+
+    Attributes
+    ----------
+    R_ : float
+        Kernel range, m.
+    center_m_ : ndarray, shape (3,)
+        Centre of the valid domain, m (input frame).
+    domain_radius_m_ : float
+        Radius of the valid domain ball, m (= R_ / (2 R_factor)).
+    bounds_m_ : ndarray, shape (2, 3)
+        Padded data box ``[min, max]``, m: a meshing domain that lies inside the ball.
+    n_train_ : int
+        Training rows in the factor (boundary, contacts ×3 or ×6, cloud, free-space sites).
+    n_contacts_ : int
+        Contacts in the model.
+    n_free_sites_ : int
+        Free points that entered as inequality sites.
+    n_free_pending_ : int
+        Free points held but currently satisfied by the posterior (no row).
+    contacts_m_, normals_ : ndarray, shape (n_contacts_, 3)
+        The contacts and their outward unit normals, input frame.
+    prior_center_m_ : ndarray, shape (3,)
+        Centre of the prior-mean sphere, m (input frame).
+    prior_radius_m_ : float
+        Radius of the prior-mean sphere, m (0 for ``prior_mean="zero"``).
+    training_points_m_, training_values_, training_noise_ : ndarray
+        The training rows: inputs (n_train_, 3) in the input frame, targets (n_train_,) and
+        noise variances plus jitter (n_train_,).
+    log_marginal_likelihood_ : float
+        Log evidence of the training rows.
+    """
+
+    def __init__(self, config: GPISConfig | None = None) -> None:
+        self.config = GPISConfig() if config is None else config
+        self._posterior: Posterior | None = None
+
+    # ================================================================ fitting
+    def fit(
+        self,
+        contacts_m: ArrayLike,
+        normals: ArrayLike,
+        free_m: ArrayLike | None = None,
+        cloud_m: ArrayLike | None = None,
+    ) -> GPIS:
+        """Fit the GPIS from scratch.
+
+        Parameters
+        ----------
+        contacts_m : array_like, shape (n, 3)
+            Contact points on the surface, m.
+        normals : array_like, shape (n, 3)
+            Outward unit surface normals at the contacts.
+        free_m : array_like, shape (k, 3), optional
+            Points known to lie outside the object (probing motions without contact), m.
+        cloud_m : array_like, shape (p, 3), optional
+            Surface points from a depth sensor, m; voxel-subsampled to bound n.
+
+        Returns
+        -------
+        GPIS
+            ``self``.
+
+        Raises
+        ------
+        InsufficientDataError
+            Fewer than ``config.min_contacts`` contacts.
+        ShapeError, InvalidValueError
+            Wrong shapes, NaN, non-unit normals.
+        KernelRangeError
+            With a fixed ``config.R_m`` too small for the data.
+        """
+        cfg = self.config
+        contacts, nrm = self._check_contacts(contacts_m, normals)
+        if contacts.shape[0] < cfg.min_contacts:
+            raise InsufficientDataError(
+                f"GPIS needs at least {cfg.min_contacts} contacts, got {contacts.shape[0]}"
+            )
+        free = _optional_points(free_m, "free_m")
+        cloud = _optional_points(cloud_m, "cloud_m")
+        if cloud.shape[0]:
+            cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
+        domain = make_domain(np.vstack([contacts, cloud]), cfg)
+        kernel = ThinPlateKernel(domain.R)
+        contacts_c, cloud_c = contacts - domain.center, cloud - domain.center
+        if cfg.prior_mean == "sphere":
+            prior = PriorMean.sphere(*fit_sphere(contacts_c, nrm, domain.s_radius))
+        else:
+            prior = PriorMean.zero()
+
+        S = fibonacci_sphere(cfg.n_boundary, domain.s_radius)
+        if cfg.boundary_value is not None:
+            y_s = np.full(len(S), float(cfg.boundary_value))
+        elif cfg.prior_mean == "sphere":
+            y_s = prior(S)  # S pins the far field without bending the surface
+        else:
+            y_s = np.full(len(S), domain.s_radius)
+        blocks = [
+            uniform_rows(S, y_s, cfg.noise_boundary, RowKind.BOUNDARY),
+            contact_rows(contacts_c, nrm, 0, cfg),
+        ]
+        if cloud_c.shape[0]:
+            blocks.append(
+                uniform_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, RowKind.CLOUD)
+            )
+        seed = [Contact(p, n) for p, n in zip(contacts_c, nrm, strict=True)]
+        self._posterior = Posterior(cfg, domain, kernel, prior, RowBlock.concat(blocks), seed)
+        if free.shape[0]:
+            self._posterior.add_free(free - domain.center)
+        return self
+
+    def add_contacts(self, points_m: ArrayLike, normals: ArrayLike) -> GPIS:
+        """Add contacts by extending the Cholesky factor (O(n² k), no refactorisation).
+
+        Parameters
+        ----------
+        points_m : array_like, shape (k, 3)
+            New contact points, m.
+        normals : array_like, shape (k, 3)
+            Their outward unit normals.
+
+        Raises
+        ------
+        KernelRangeError
+            A contact outside the domain ball (refit with all contacts instead).
+        NumericalError
+            The factor lost positive definiteness.
+        """
+        post = self._fitted()
+        pts, nrm = self._check_contacts(points_m, normals)
+        if pts.shape[0] == 0:
+            return self
+        post.domain.check(pts, "new contact")
+        post.add_contacts(pts - post.domain.center, nrm)
+        return self
+
+    def add_free(self, points_m: ArrayLike) -> GPIS:
+        """Add points known to lie outside the object (negative information).
+
+        Points outside the boundary sphere S carry no information and are dropped; the
+        others are held and enter as inequality sites whenever the posterior puts more than
+        ``config.free_inclusion_prob`` probability on φ <= δ there (now or after later
+        updates).
+        """
+        post = self._fitted()
+        pts = as_array(points_m, (None, 3), "free_m")
+        post.add_free(pts - post.domain.center)
+        return self
+
+    def remove_contact(self, index: int) -> GPIS:
+        """Remove contact ``index`` (e.g. a suspect touch) and its normal points.
+
+        The factor rows before the contact stay; the trailing block is refactored (O(m³) for
+        m trailing rows). Cached query sets are rebuilt (O(n² q)).
+        """
+        post = self._fitted()
+        n_c = self._check_contact_index(index)
+        if n_c - 1 < self.config.min_contacts:
+            raise InsufficientDataError(
+                f"removing contact {index} would leave {n_c - 1} contacts, fewer than "
+                f"{self.config.min_contacts}"
+            )
+        post.remove_contact(index)
+        return self
+
+    def downweight_contact(self, index: int, noise_scale: float) -> GPIS:
+        """Multiply the noise variance of contact ``index``'s rows by ``noise_scale``.
+
+        A suspect touch (slip, a bumped fixture) can be softened rather than dropped; a large
+        scale (1e6) is close to :meth:`remove_contact`. Refactors the model (one O(n³)
+        Cholesky).
+        """
+        post = self._fitted()
+        self._check_contact_index(index)
+        if not (np.isfinite(noise_scale) and noise_scale > 0):
+            raise InvalidValueError(f"noise_scale must be finite and > 0, got {noise_scale!r}")
+        post.training.noise[post.training.contact == index] *= noise_scale
+        return self.refactor()
+
+    def refactor(self) -> GPIS:
+        """Refactor the current training rows from scratch (one O(n³) LAPACK Cholesky).
+
+        The model is unchanged in exact arithmetic; use it to compare against the incremental
+        factor or to shed rounding error accumulated over many updates.
+        """
+        self._fitted().refactor()
+        return self
+
+    # ================================================================ queries
+    def in_domain(self, query_m: ArrayLike) -> NDArray[np.bool_]:
+        """Boolean mask (q,): which query points lie in the valid domain ball."""
+        post = self._fitted()
+        return post.domain.contains(as_array(query_m, (None, 3), "query_m"))
+
+    def predict(
+        self, query_m: ArrayLike, *, return_var: bool = True, return_grad: bool = False
+    ) -> GPISPrediction:
+        """Posterior mean (and variance, gradient of the mean) of φ at query points.
+
+        Parameters
+        ----------
+        query_m : array_like, shape (q, 3)
+            Query points, m; must lie in the domain ball (see :meth:`in_domain`).
+        return_var, return_grad : bool
+            Also return the latent variance (q,) / the mean's gradient (q, 3).
+
+        Raises
+        ------
+        KernelRangeError
+            A query point outside the domain ball.
+        """
+        post = self._fitted()
+        q = as_array(query_m, (None, 3), "query_m")
+        post.domain.check(q, "query point")
+        at = post.at(np.ascontiguousarray(q - post.domain.center), return_var, return_grad)
+        return GPISPrediction(mean=at.mean, var=at.var, grad=at.grad)
+
+    def watch(self, query_m: ArrayLike) -> GPIS:
+        """Cache ``L⁻¹ K(X, Q)`` for a fixed query set (particles, a meshing grid).
+
+        Afterwards every update (:meth:`add_contacts`, :meth:`add_free`) refreshes the mean
+        and variance at the watched points in one O(n q k) pass;
+        :meth:`watched_prediction` reads them. Memory: 8 n q bytes.
+        """
+        post = self._fitted()
+        q = as_array(query_m, (None, 3), "query_m")
+        post.domain.check(q, "watched point")
+        post.watched = post.cache_at(q - post.domain.center)
+        return self
+
+    def watched_prediction(self) -> GPISPrediction:
+        """Mean and variance at the watched points (see :meth:`watch`), kept up to date."""
+        watched = self._fitted().watched
+        if watched is None:
+            raise NotFittedError("no watched query set: call watch(query_m) first")
+        return GPISPrediction(mean=watched.mean.copy(), var=watched.variance())
+
+    # ================================================================ fitted attributes
+    @property
+    def R_(self) -> float:
+        return self._fitted().kernel.R
+
+    @property
+    def center_m_(self) -> NDArray[np.float64]:
+        return self._fitted().domain.center.copy()
+
+    @property
+    def domain_radius_m_(self) -> float:
+        return self._fitted().domain.radius
+
+    @property
+    def bounds_m_(self) -> NDArray[np.float64]:
+        return self._fitted().domain.bounds.copy()
+
+    @property
+    def n_train_(self) -> int:
+        return self._fitted().training.n
+
+    @property
+    def n_contacts_(self) -> int:
+        return len(self._fitted().contacts)
+
+    @property
+    def n_free_sites_(self) -> int:
+        return self._fitted().training.count(RowKind.FREE)
+
+    @property
+    def n_free_pending_(self) -> int:
+        return self._fitted().free.n_query
+
+    @property
+    def contacts_m_(self) -> NDArray[np.float64]:
+        post = self._fitted()
+        points = np.array([c.point for c in post.contacts]).reshape(-1, 3)
+        return points + post.domain.center
+
+    @property
+    def normals_(self) -> NDArray[np.float64]:
+        return np.array([c.normal for c in self._fitted().contacts]).reshape(-1, 3)
+
+    @property
+    def prior_center_m_(self) -> NDArray[np.float64]:
+        post = self._fitted()
+        return post.prior.center + post.domain.center
+
+    @property
+    def prior_radius_m_(self) -> float:
+        return self._fitted().prior.radius
+
+    @property
+    def training_points_m_(self) -> NDArray[np.float64]:
+        """Training inputs (n_train_, 3) in the input frame, m (boundary points first)."""
+        post = self._fitted()
+        return post.training.X + post.domain.center
+
+    @property
+    def training_values_(self) -> NDArray[np.float64]:
+        """Training targets (n_train_,), m (free-space sites hold their EP pseudo-value)."""
+        return self._fitted().training.y.copy()
+
+    @property
+    def training_noise_(self) -> NDArray[np.float64]:
+        """Noise variance of each training row plus the jitter (n_train_,), m²."""
+        post = self._fitted()
+        out: NDArray[np.float64] = post.training.noise + post.jitter
+        return out
+
+    @property
+    def log_marginal_likelihood_(self) -> float:
+        """Log evidence ``−½ rᵀK⁻¹r − Σ log L_ii − (n/2) log 2π`` of the training rows (r =
+        targets minus prior mean), from the kept factor in O(n): compare kernel ranges
+        (``GPISConfig.R_m`` / ``R_factor``) on a known shape, as the paper does on a cube."""
+        return self._fitted().log_marginal_likelihood()
+
+    # ================================================================ checks
+    def _fitted(self) -> Posterior:
+        if self._posterior is None:
+            raise NotFittedError("GPIS is not fitted: call fit(contacts_m, normals) first")
+        return self._posterior
+
+    def _check_contacts(
+        self, contacts_m: ArrayLike, normals: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        pts = as_array(contacts_m, (None, 3), "contacts_m")
+        nrm = as_unit_vectors(normals, (pts.shape[0], 3), "normals", self.config.normal_tolerance)
+        return pts, nrm
+
+    def _check_contact_index(self, index: int) -> int:
+        n_c = len(self._fitted().contacts)
+        if not (0 <= index < n_c):
+            raise InvalidValueError(f"contact index must lie in [0, {n_c}), got {index}")
+        return n_c
+
+
+def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
+    """An optional (k, 3) point array, empty (0, 3) when None."""
+    if value is None:
+        return np.zeros((0, 3))
+    return as_array(value, (None, 3), name)
