@@ -22,15 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from heftkit._validation import as_array
+from heftkit._validation import UNIT_TOLERANCE, as_array
 from heftkit.errors import DataFormatError, InsufficientDataError, ShapeError
 from heftkit.io.atomic import atomic_write_text
 
 __all__ = [
     "CONTACT_COLUMNS",
     "CONTACT_KINDS",
-    "MIN_CONTACTS",
-    "NORMAL_TOLERANCE",
     "ContactSet",
     "format_contacts",
     "parse_contacts",
@@ -42,10 +40,6 @@ __all__ = [
 CONTACT_COLUMNS: tuple[str, ...] = ("x", "y", "z", "nx", "ny", "nz", "kind")
 #: Valid values of the ``kind`` column.
 CONTACT_KINDS: tuple[str, ...] = ("contact", "free")
-#: Fewest contact rows a file must hold (a surface needs at least a few touches).
-MIN_CONTACTS = 4
-#: Largest accepted deviation of a contact normal's length from 1 (relative).
-NORMAL_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -97,10 +91,14 @@ def parse_contacts(
     text: str,
     *,
     source: str = "CONTACTS.csv",
-    min_contacts: int = MIN_CONTACTS,
-    normal_tolerance: float = NORMAL_TOLERANCE,
+    min_contacts: int | None = None,
+    normal_tolerance: float = UNIT_TOLERANCE,
 ) -> ContactSet:
     """Parse CONTACTS.csv text (see :func:`read_contacts`); ``source`` names it in errors."""
+    if min_contacts is None:
+        from heftkit.shape import GPISConfig  # the one home of the minimum (a fit needs it)
+
+        min_contacts = GPISConfig.min_contacts
     reader = csv.reader(io.StringIO(text))
     header: list[str] | None = None
     for row in reader:
@@ -164,8 +162,8 @@ def parse_contacts(
 def read_contacts(
     path: str | os.PathLike[str],
     *,
-    min_contacts: int = MIN_CONTACTS,
-    normal_tolerance: float = NORMAL_TOLERANCE,
+    min_contacts: int | None = None,
+    normal_tolerance: float = UNIT_TOLERANCE,
 ) -> ContactSet:
     """Read and validate a CONTACTS.csv file.
 
@@ -174,9 +172,11 @@ def read_contacts(
     path
         The CSV file.
     min_contacts
-        Fewest ``contact`` rows accepted (default :data:`MIN_CONTACTS` = 4).
+        Fewest ``contact`` rows accepted; None (default): what a GPIS fit needs,
+        ``heftkit.shape.GPISConfig.min_contacts`` (4).
     normal_tolerance
-        Largest accepted ``|‖n‖ − 1|`` of a contact normal (default 1e-3).
+        Largest accepted ``|‖n‖ − 1|`` of a contact normal (default
+        ``heftkit._validation.UNIT_TOLERANCE``, 1e-3, as for every unit vector heftkit reads).
 
     Returns
     -------

@@ -13,6 +13,7 @@ each running single-threaded BLAS: one threading layer, so OpenBLAS's own pool n
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -75,6 +76,25 @@ def _kernel_block(
     return Kc
 
 
+def _over_chunks(
+    qc: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    params: tuple[float],
+    plan: ChunkPlan,
+    body: Callable[[int, int, NDArray[np.float64]], None],
+) -> None:
+    """``body(s, e, K(qc[s:e], X))`` for each chunk of the plan, on its threads, with BLAS
+    capped at one thread; each thread fills its kernel blocks into one reused buffer."""
+    buffers = threading.local()
+
+    def chunk(s: int, e: int) -> None:
+        body(s, e, _kernel_block(buffers, qc[s:e], Xt, params))
+
+    nq = qc.shape[0]
+    with single_blas_thread():
+        run_blocks(chunk, nq, plan.n_chunks(Xt.shape[1], nq), plan.n_threads)
+
+
 def mean_var(
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
@@ -113,15 +133,13 @@ def mean_var(
     var : ndarray, shape (q,)
         Latent posterior variance, m², clipped at 0.
     """
-    n, nq = Xt.shape[1], qc.shape[0]
+    nq = qc.shape[0]
     mean = np.empty(nq)
     var = np.empty(nq)
     if nq == 0:
         return mean, var
-    buffers = threading.local()
 
-    def chunk(s: int, e: int) -> None:
-        Kc = _kernel_block(buffers, qc[s:e], Xt, params)
+    def chunk(s: int, e: int, Kc: NDArray[np.float64]) -> None:
         mean[s:e] = Kc @ alpha
         if float32:
             V = blas.strmm(1.0, Li, Kc.T.astype(np.float32, order="F"), lower=1, overwrite_b=1)
@@ -129,8 +147,7 @@ def mean_var(
         else:
             row_sumsq(trmm_left_lower(Li, Kc.T).T, k0, -1.0, var[s:e])
 
-    with single_blas_thread():
-        run_blocks(chunk, nq, plan.n_chunks(n, nq), plan.n_threads)
+    _over_chunks(qc, Xt, params, plan, chunk)
     np.maximum(var, 0.0, out=var)
     return mean, var
 
@@ -214,18 +231,15 @@ def solve_columns(
     sumsq : ndarray, shape (q,)
         ``colsum(V ∘ V)``, m².
     """
-    n, nq = Xt.shape[1], qc.shape[0]
+    nq = qc.shape[0]
     mean = np.empty(nq)
     sumsq = np.empty(nq)
-    buffers = threading.local()
 
-    def chunk(s: int, e: int) -> None:
-        Kc = _kernel_block(buffers, qc[s:e], Xt, params)
+    def chunk(s: int, e: int, Kc: NDArray[np.float64]) -> None:
         V = trmm_left_lower(Li, Kc.T)  # (n, c), Fortran
         V_out[:, s:e] = V
         mean[s:e] = z @ V
         row_sumsq(V.T, 0.0, 1.0, sumsq[s:e])
 
-    with single_blas_thread():
-        run_blocks(chunk, nq, plan.n_chunks(n, nq), plan.n_threads)
+    _over_chunks(qc, Xt, params, plan, chunk)
     return mean, sumsq
