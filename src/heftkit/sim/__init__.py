@@ -1,5 +1,7 @@
-"""Simulation at the edge of the data flow: wrist F/T logs, an object catalogue and a probing
-simulator, for tests, benchmarks and users without a robot at hand.
+"""Simulation at the edge of the data flow: wrist F/T logs, an object catalogue (and object
+files), a probing simulator and the statics robot (:class:`StaticsRobot`, a
+:class:`heftkit.behaviour.robot.Robot`), for tests, benchmarks and users without a robot at
+hand.
 
 Names load lazily (PEP 562), so ``heftkit.sim.logs`` does not pull in trimesh.
 """
@@ -10,6 +12,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from heftkit.sim.conformance import Check, ConformanceReport, check_robot
     from heftkit.sim.logs import (
         KickConfig,
         LogTruth,
@@ -20,9 +23,11 @@ if TYPE_CHECKING:
         random_payload,
         simulate_log,
     )
+    from heftkit.sim.object_file import load_object_file
     from heftkit.sim.objects import (
         BoxPart,
         CylinderPart,
+        Grasp,
         Part,
         SimObject,
         SpherePart,
@@ -36,6 +41,15 @@ if TYPE_CHECKING:
         probe_mesh,
         probe_object,
         write_probe_set,
+    )
+    from heftkit.sim.statics import (
+        GripConfig,
+        ReachModel,
+        SlipEvent,
+        SlipInjection,
+        StaticsConfig,
+        StaticsRobot,
+        WristSensorConfig,
     )
     from heftkit.sim.touch import MeshToucher
 
@@ -57,6 +71,7 @@ _WHERE = {
         [
             "BoxPart",
             "CylinderPart",
+            "Grasp",
             "Part",
             "SimObject",
             "SpherePart",
@@ -70,12 +85,30 @@ _WHERE = {
         ["ProbeConfig", "ProbeResult", "probe_mesh", "probe_object", "write_probe_set"],
         "heftkit.sim.probe",
     ),
+    **dict.fromkeys(
+        [
+            "GripConfig",
+            "ReachModel",
+            "SlipEvent",
+            "SlipInjection",
+            "StaticsConfig",
+            "StaticsRobot",
+            "WristSensorConfig",
+        ],
+        "heftkit.sim.statics",
+    ),
     "MeshToucher": "heftkit.sim.touch",
+    "load_object_file": "heftkit.sim.object_file",
+    **dict.fromkeys(["Check", "ConformanceReport", "check_robot"], "heftkit.sim.conformance"),
 }
 
 __all__ = [
     "BoxPart",
+    "Check",
+    "ConformanceReport",
     "CylinderPart",
+    "Grasp",
+    "GripConfig",
     "KickConfig",
     "LogTruth",
     "MeshToucher",
@@ -84,12 +117,20 @@ __all__ = [
     "PoseSchedule",
     "ProbeConfig",
     "ProbeResult",
+    "ReachModel",
     "SensorNoise",
     "SimObject",
     "SimulatedLog",
+    "SlipEvent",
+    "SlipInjection",
     "SpherePart",
+    "StaticsConfig",
+    "StaticsRobot",
+    "WristSensorConfig",
     "catalogue",
+    "check_robot",
     "get_object",
+    "load_object_file",
     "object_names",
     "probe_mesh",
     "probe_object",
