@@ -13,7 +13,7 @@ import numpy as np
 import trimesh
 from numpy.typing import ArrayLike, NDArray
 
-from heftkit.sim.objects import get_object
+from heftkit.sim.objects import BoxPart, SpherePart, get_object
 
 Array = NDArray[np.float64]
 
@@ -40,6 +40,36 @@ def sample_surface(name: str, n: int, seed: int = 0) -> SurfacePoints:
     mesh: trimesh.Trimesh = get_object(name).mesh
     pts, faces = trimesh.sample.sample_surface(mesh, n, seed=seed)
     return SurfacePoints(np.asarray(pts, dtype=float), np.asarray(mesh.face_normals[faces]))
+
+
+def sphere_contacts(part: SpherePart, n: int, seed: int) -> SurfacePoints:
+    """``n`` points on a sphere primitive, directions normal-distributed (seeded)."""
+    d = np.random.default_rng(seed).normal(size=(n, 3))
+    return sphere_points(part, d)
+
+
+def sphere_points(part: SpherePart, directions: ArrayLike) -> SurfacePoints:
+    """The sphere's points along ``directions`` (k, 3) from its centre, with outward normals."""
+    d = np.asarray(directions, dtype=float)
+    n = d / np.linalg.norm(d, axis=1, keepdims=True)
+    return SurfacePoints(np.asarray(part.center_m) + part.radius_m * n, n)
+
+
+def box_face_contacts(part: BoxPart, n_per_face: int, seed: int) -> SurfacePoints:
+    """``n_per_face`` uniform points on each of a box primitive's six faces (seeded), in the
+    order −x, +x, −y, +y, −z, +z, with outward normals."""
+    rng = np.random.default_rng(seed)
+    half = 0.5 * np.asarray(part.extents_m)
+    pts, nrm = [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            p = rng.uniform(-half, half, (n_per_face, 3))
+            p[:, axis] = sign * half[axis]
+            n = np.zeros((n_per_face, 3))
+            n[:, axis] = sign
+            pts.append(p + np.asarray(part.center_m))
+            nrm.append(n)
+    return SurfacePoints(np.vstack(pts), np.vstack(nrm))
 
 
 class SphereSurface:
@@ -99,7 +129,7 @@ class TwoBalls:
         return np.ones(len(np.asarray(q)), dtype=bool)
 
     def predict(
-        self, q: ArrayLike, *, return_var: bool = True, return_grad: bool = False
+        self, q: ArrayLike, return_var: bool = True, return_grad: bool = False
     ) -> Prediction:
         pts = np.asarray(q, dtype=float)
         self.n_queries += len(pts)

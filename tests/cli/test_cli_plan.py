@@ -18,6 +18,8 @@ from heftkit.planning._statics import (
     support_wrench,
     wrench_norms,
 )
+from heftkit.sim.objects import BoxPart
+from surfaces import box_face_contacts
 
 #: A 0.6 x 0.4 x 0.3 m box held at the centre of its +x face; EE1 frame = object frame shifted.
 HALF = np.array([0.3, 0.2, 0.15])
@@ -25,18 +27,9 @@ GRASP = np.array([0.3, 0.0, 0.0])
 
 
 def _box_contacts(n_per_face: int = 6, seed: int = 0) -> ContactSet:
-    rng = np.random.default_rng(seed)
-    pts, nrm = [], []
-    for axis in range(3):
-        for sign in (-1.0, 1.0):
-            p = rng.uniform(-HALF, HALF, (n_per_face, 3))
-            p[:, axis] = sign * HALF[axis]
-            n = np.zeros((n_per_face, 3))
-            n[:, axis] = sign
-            pts.append(p)
-            nrm.append(n)
+    box = box_face_contacts(BoxPart((0.0, 0.0, 0.0), tuple(2 * HALF)), n_per_face, seed)
     free = np.array([[0.0, 0.0, 0.5], [0.0, 0.0, -0.5], [-0.6, 0.0, 0.0]])
-    return ContactSet(np.vstack(pts) - GRASP, np.vstack(nrm), free - GRASP)
+    return ContactSet(box.points_m - GRASP, box.normals, free - GRASP)
 
 
 def _write_inputs(tmp_path: Path, mass: float = 10.0, com_std: float = 0.005) -> tuple[str, str]:

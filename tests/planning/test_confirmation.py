@@ -13,6 +13,8 @@ from planning_helpers import SphereSurface, make_estimate
 from heftkit.errors import ConfigError
 from heftkit.planning import ConfirmationConfig, PlannerConfig, SupportPlanner, Workspace
 from heftkit.planning._confirmation import curvature_candidates
+from heftkit.sim.objects import SpherePart
+from surfaces import sphere_points
 
 G = np.array([0.0, 0.0, -9.81])
 CENTER = np.array([0.0, 0.0, 0.3])
@@ -56,8 +58,8 @@ def test_config_rejects_bad_tilts() -> None:
 
 
 def _sphere_contacts(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    n = _unit(directions)
-    return CENTER + RADIUS * n, n
+    pts = sphere_points(SpherePart(tuple(CENTER), RADIUS), directions)
+    return pts.points_m, pts.normals
 
 
 def _plan(seeds: np.ndarray, normals: np.ndarray, **confirm: object):  # type: ignore[no-untyped-def]

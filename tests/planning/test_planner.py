@@ -26,16 +26,19 @@ from heftkit.planning._statics import (
 )
 from heftkit.planning._support import choose_support_forces
 from heftkit.planning._uncertainty import payload_hypotheses
+from heftkit.sim.objects import SpherePart
+from surfaces import sphere_contacts
 
 G = np.array([0.0, 0.0, -9.81])
 CENTER = np.array([0.0, 0.0, 0.3])  # a 0.25 m ball held at its top-left; COM at its centre
 RADIUS = 0.25
 
 
+BALL = SpherePart(tuple(CENTER), RADIUS)
+
+
 def _sphere_points(n: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    d = rng.normal(size=(n, 3))
-    return CENTER + RADIUS * d / np.linalg.norm(d, axis=1, keepdims=True)
+    return sphere_contacts(BALL, n, seed).points_m
 
 
 def _oracle(est_mass: float, com: np.ndarray) -> float:

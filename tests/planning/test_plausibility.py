@@ -8,17 +8,20 @@ from planning_helpers import SphereSurface, make_estimate
 
 from heftkit.errors import PlausibilityError
 from heftkit.planning import ForceConfig, HandLimits, PlannerConfig, SupportPlanner, Workspace
+from heftkit.sim.objects import SpherePart
+from surfaces import sphere_contacts
 
 G = np.array([0.0, 0.0, -9.80665])
 CENTER = np.array([0.0, 0.0, 0.3])
 RADIUS = 0.25
 
 
+BALL = SpherePart(tuple(CENTER), RADIUS)
+
+
 def _sphere_contacts(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    d = rng.normal(size=(n, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    return CENTER + RADIUS * d, d
+    pts = sphere_contacts(BALL, n, seed)
+    return pts.points_m, pts.normals
 
 
 def _plan(mass_kg: float, gravity: np.ndarray = G, config: PlannerConfig | None = None):  # type: ignore[no-untyped-def]

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
-from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from heftkit.errors import ConfigError, InsufficientDataError
@@ -23,37 +21,7 @@ from heftkit.shape import (
 )
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object
-
-
-@dataclass
-class _Pred:
-    mean: NDArray[np.float64]
-    var: NDArray[np.float64] | None
-    grad: NDArray[np.float64] | None = None
-
-
-class TwoBalls:
-    """Exact signed distance to the union of two balls; σ grows linearly with x."""
-
-    def __init__(self, gap: float = 0.3, r: float = 0.1) -> None:
-        self.c = np.array([[-gap / 2, 0, 0], [gap / 2, 0, 0]])
-        self.r = r
-        self.bounds_m_ = np.array(
-            [[-gap / 2 - 2 * r, -2 * r, -2 * r], [gap / 2 + 2 * r, 2 * r, 2 * r]]
-        )
-        self.n_queries = 0
-
-    def in_domain(self, q: NDArray[np.float64]) -> NDArray[np.bool_]:
-        return np.ones(len(q), dtype=bool)
-
-    def predict(
-        self, q: NDArray[np.float64], return_var: bool = True, return_grad: bool = False
-    ) -> _Pred:
-        self.n_queries += len(q)
-        d = np.min(np.linalg.norm(q[:, None, :] - self.c[None], axis=2), axis=1) - self.r
-        return _Pred(
-            d, (0.01 + 0.1 * (q[:, 0] - self.bounds_m_[0, 0])) ** 2 if return_var else None
-        )
+from surfaces import TwoBalls
 
 
 def test_two_balls_are_meshed_accurately_and_outward() -> None:
