@@ -112,3 +112,62 @@ def test_bad_arguments_exit_2(tmp_path, capsys) -> None:
     assert "--com" in bad(
         ["simulate-log", "--com", "1,2", "--out", str(tmp_path / "l.csv")], capsys
     )
+
+
+EXAMPLE_LOG = "examples/data/example_log.csv"
+
+
+def _example_lines() -> list[str]:
+    from pathlib import Path
+
+    return (Path(__file__).parents[2] / EXAMPLE_LOG).read_text().splitlines()
+
+
+@pytest.mark.parametrize("n_rows", [2, 3, 5, 10, 15])
+def test_logs_shorter_than_the_disturbance_window_estimate(tmp_path, capsys, n_rows) -> None:
+    path = tmp_path / "short.csv"
+    path.write_text("\n".join(_example_lines()[: n_rows + 1]) + "\n")
+    # an estimate, or (too few usable samples) one line and exit 2: never a traceback
+    try:
+        code, out, _ = run(["estimate", str(path)], capsys)
+    except SystemExit as exc:
+        err = capsys.readouterr().err
+        assert exc.code == 2 and err.count("\n") == 1 and "samples" in err
+        return
+    est = json.loads(out)
+    assert code == 0 and est["n_samples"] == n_rows and np.isfinite(est["mass_kg"])
+
+
+@pytest.mark.parametrize(
+    ("transform", "needle"),
+    [
+        (lambda b: b[:40] + b"\xb0\xe9" + b[40:], "not UTF-8"),
+        (lambda b: b"\x00\x00" + b, "binary"),
+        (lambda b: b.replace(b"\n0.01,1.53162427,", b"\n0.01,1e300,", 1), "line 3, column fx"),
+    ],
+)
+def test_unreadable_logs_exit_2(tmp_path, capsys, transform, needle) -> None:
+    from pathlib import Path
+
+    raw = (Path(__file__).parents[2] / EXAMPLE_LOG).read_bytes()
+    path = tmp_path / "bad.csv"
+    path.write_bytes(transform(raw))
+    assert needle in bad(["estimate", str(path)], capsys)
+
+
+def test_gzip_and_bom_logs_estimate_like_the_plain_log(tmp_path, capsys) -> None:
+    import gzip
+    from pathlib import Path
+
+    raw = (Path(__file__).parents[2] / EXAMPLE_LOG).read_bytes()
+    outs = []
+    for name, data in [
+        ("a.csv", raw),
+        ("b.csv.gz", gzip.compress(raw)),
+        ("c.csv", b"\xef\xbb\xbf" + raw),
+    ]:
+        (tmp_path / name).write_bytes(data)
+        code, out, _ = run(["estimate", str(tmp_path / name)], capsys)
+        assert code == 0
+        outs.append(json.loads(out)["mass_kg"])
+    assert outs[0] == outs[1] == outs[2]

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
-from heftkit.cli._common import emit_json
-from heftkit.estimation import NextPoseConfig, propose_from_estimate
+import numpy as np
+
+from heftkit.cli._common import emit_json, fail
+from heftkit.estimation import NextPoseConfig, PayloadEstimate, propose_from_estimate
 from heftkit.io.estimate import read_estimate_json
 
 __all__ = ["register"]
@@ -19,6 +22,7 @@ def register(sub: Any) -> None:
         help="propose the next wrist pose (expected information gain about the COM)",
         description="Rank candidate wrist tilts by the expected information gain about the "
         "COM given the estimate in EST.json.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("estimate", metavar="EST.json", help="output of heftkit estimate")
     p.add_argument("--max-tilt-deg", type=float, default=35.0, help="largest tilt, deg")
@@ -27,12 +31,44 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
+def _check_proposable(estimate: PayloadEstimate, source: str) -> None:
+    """Fail with one line unless the estimate can rank poses (a payload, a proper posterior).
+
+    A COM is defined only for a positive mass; the expected information gain needs a
+    covariance that is symmetric positive definite (its inverse and log-determinant).
+    """
+    if not estimate.mass_kg > 0:
+        fail(
+            f"{source}: mass_kg is {estimate.mass_kg:g}; a next pose needs a held payload "
+            "(mass > 0)"
+        )
+    if estimate.theta_cov is not None:
+        name, cov = "posterior.cov", estimate.theta_cov
+    else:
+        name, cov = "com_cov_m2", estimate.com_cov_m2
+    try:
+        np.linalg.cholesky(0.5 * (cov + cov.T))
+    except np.linalg.LinAlgError:
+        fail(f"{source}: {name} is not positive definite (singular or indefinite covariance)")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``next-pose``."""
     config = NextPoseConfig(max_tilt_deg=args.max_tilt_deg)
-    proposals = propose_from_estimate(read_estimate_json(args.estimate), config)
-    best = proposals[0]
-    out = best.to_json_dict()
-    out["candidates"] = [p.to_json_dict() for p in proposals[: max(args.top, 1)]]
+    estimate = read_estimate_json(args.estimate)
+    _check_proposable(estimate, args.estimate)
+    try:
+        with np.errstate(over="raise", divide="raise", invalid="raise"):
+            proposals = propose_from_estimate(estimate, config)
+    except (np.linalg.LinAlgError, FloatingPointError, OverflowError) as exc:
+        fail(f"{args.estimate}: the posterior is numerically unusable for ranking poses ({exc})")
+    shown = proposals[: max(args.top, 1)]
+    if not all(
+        math.isfinite(p.expected_info_gain_nats) and np.all(np.isfinite(p.com_std_after_m))
+        for p in shown
+    ):
+        fail(f"{args.estimate}: the expected information gain is not finite; check the posterior")
+    out = shown[0].to_json_dict()
+    out["candidates"] = [p.to_json_dict() for p in shown]
     emit_json(out, args.out)
     return 0

@@ -121,7 +121,7 @@ def sustained_disturbance_mask(
     if n == 0:
         return np.zeros(0, dtype=bool)
     dt = float(np.median(np.diff(t_s))) if n > 1 else 1.0
-    k = max(round(window_s / dt) if dt > 0 else 1, 1)
+    k = min(max(round(window_s / dt) if dt > 0 else 1, 1), n)  # "same" needs k <= n
     kernel = np.ones(k) / k
     mean = np.convolve(np.minimum(chi2, 100.0 * dim), kernel, mode="same")
     hot = mean > ratio * dim

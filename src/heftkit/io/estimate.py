@@ -6,8 +6,11 @@ import json
 import os
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from heftkit.errors import DataFormatError, HeftkitError
-from heftkit.estimation import STANDARD_GRAVITY_MPS2, FitDiagnostics, PayloadEstimate
+from heftkit.estimation import FitDiagnostics, PayloadEstimate
 
 __all__ = ["CONTRACT_FIELDS", "parse_estimate", "read_estimate_json"]
 
@@ -43,32 +46,74 @@ def parse_estimate(obj: Any, source: str = "estimate") -> PayloadEstimate:
     missing = [k for k in CONTRACT_FIELDS if k not in obj]
     if missing:
         raise DataFormatError(f"{source}: missing field(s) {', '.join(missing)}")
+    name = "posterior"
     try:
         post: Any = obj.get("posterior")
         has_posterior = isinstance(post, dict) and "mean" in post and "cov" in post
         has_diagnostics = all(k in obj for k in FitDiagnostics.JSON_FIELDS)
-        return PayloadEstimate(
-            mass_kg=float(obj["mass_kg"]),
-            mass_std_kg=float(obj["mass_std_kg"]),
-            com_m=obj["com_m"],
-            com_cov_m2=obj["com_cov_m2"],
-            force_bias_n=obj["force_bias_n"],
-            torque_bias_nm=obj["torque_bias_nm"],
-            n_samples=int(obj["n_samples"]),
-            n_used=int(obj["n_used"]),
-            n_rejected=int(obj["n_rejected"]),
-            warnings=tuple(str(w) for w in obj["warnings"]),
-            gravity_mps2=float(obj.get("gravity_mps2", STANDARD_GRAVITY_MPS2)),
-            theta=post["mean"] if has_posterior else None,
-            theta_cov=post["cov"] if has_posterior else None,
-            diagnostics=FitDiagnostics.from_json_fields(obj) if has_diagnostics else None,
-        )
+        name = "warnings"
+        warnings = obj["warnings"]
+        if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
+            raise TypeError(f"expected a list of strings, got {json.dumps(warnings)[:60]}")
+        fields: dict[str, Any] = {}
+        for name, convert in _CONVERTERS.items():
+            if name in obj:
+                fields[name] = convert(obj[name])
+        name = "posterior"
+        fields["theta"] = _float_array(post["mean"]) if has_posterior else None
+        fields["theta_cov"] = _float_array(post["cov"]) if has_posterior else None
+        name = "rejected/noise/dwell_quats_wxyz/samples_per_dwell"
+        diagnostics = FitDiagnostics.from_json_fields(obj) if has_diagnostics else None
+        name = "estimate"
+        return PayloadEstimate(warnings=tuple(warnings), diagnostics=diagnostics, **fields)
     except HeftkitError as exc:
         raise DataFormatError(f"{source}: {exc}") from None
     except KeyError as exc:
-        raise DataFormatError(f"{source}: missing field {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise DataFormatError(f"{source}: {exc}") from None
+        raise DataFormatError(f"{source}: field {name}: missing entry {exc}") from None
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise DataFormatError(f"{source}: field {name}: {exc}") from None
+
+
+def _number(value: Any) -> float:
+    """A JSON number as float (booleans and strings are not numbers)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise TypeError(f"expected a number, got {json.dumps(value)[:60]}")
+    return float(value)
+
+
+def _count(value: Any) -> int:
+    """A JSON integer ≥ 0."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise TypeError(f"expected an integer >= 0, got {json.dumps(value)[:60]}")
+    return int(value)
+
+
+def _float_array(value: Any) -> NDArray[np.float64]:
+    """Nested JSON lists of numbers as a float array (strings and booleans refused)."""
+    arr = np.asarray(value, dtype=object)
+    flat = arr.reshape(-1)
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in flat):
+        raise TypeError(f"expected numbers, got {json.dumps(value)[:60]}")
+    return arr.astype(np.float64)
+
+
+def _optional_array(value: Any) -> NDArray[np.float64] | None:
+    return None if value is None else _float_array(value)
+
+
+#: How each contract field (and ``gravity_mps2``) is converted; errors name the field.
+_CONVERTERS: dict[str, Any] = {
+    "mass_kg": _number,
+    "mass_std_kg": _number,
+    "com_m": _float_array,
+    "com_cov_m2": _float_array,
+    "force_bias_n": _optional_array,
+    "torque_bias_nm": _optional_array,
+    "n_samples": _count,
+    "n_used": _count,
+    "n_rejected": _count,
+    "gravity_mps2": _number,
+}
 
 
 def read_estimate_json(path: str | os.PathLike[str]) -> PayloadEstimate:
