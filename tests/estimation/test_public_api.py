@@ -31,6 +31,11 @@ PUBLIC = {
     "PoseProposal",
     "propose_from_estimate",
     "cramer_rao_bound",
+    # recordings of real setups: gravity vector, the hand's own mass, report frame
+    "GravityFrame",
+    "ToolModel",
+    "subtract_tool",
+    "com_in_frame",
 }
 
 

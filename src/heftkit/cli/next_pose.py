@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import argparse
 import math
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from heftkit.cli._common import emit_json, fail
-from heftkit.estimation import NextPoseConfig, PayloadEstimate, propose_from_estimate
-from heftkit.io.estimate import read_estimate_json
+from heftkit.estimation import (
+    GravityFrame,
+    NextPoseConfig,
+    PayloadEstimate,
+    propose_from_estimate,
+)
+from heftkit.io.estimate import read_estimate_document
 
 __all__ = ["register"]
 
@@ -55,11 +61,26 @@ def _check_proposable(estimate: PayloadEstimate, source: str) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run ``next-pose``."""
     config = NextPoseConfig(max_tilt_deg=args.max_tilt_deg)
-    estimate = read_estimate_json(args.estimate)
+    doc = read_estimate_document(args.estimate)
+    estimate = doc.estimate
     _check_proposable(estimate, args.estimate)
+    # Propose in the frame whose −z is gravity (tilts about horizontal axes), answer in
+    # the recording's world frame.
+    gravity = GravityFrame(doc.gravity_world_mps2)
+    diag = estimate.diagnostics
+    if diag is not None and diag.n_dwell:
+        aligned = replace(diag, dwell_quats_wxyz=gravity.to_gravity_frame(diag.dwell_quats_wxyz))
+        estimate = replace(estimate, diagnostics=aligned)
     try:
         with np.errstate(over="raise", divide="raise", invalid="raise"):
-            proposals = propose_from_estimate(estimate, config)
+            proposals = [
+                replace(
+                    p,
+                    quat_world_sensor_wxyz=gravity.to_world(p.quat_world_sensor_wxyz),
+                    tilt_axis_world=gravity.vector_to_world(p.tilt_axis_world),
+                )
+                for p in propose_from_estimate(estimate, config)
+            ]
     except (np.linalg.LinAlgError, FloatingPointError, OverflowError) as exc:
         fail(f"{args.estimate}: the posterior is numerically unusable for ranking poses ({exc})")
     shown = proposals[: max(args.top, 1)]

@@ -41,7 +41,13 @@ def register(sub: Any) -> None:
     p.add_argument("--kicks", type=int, default=0, help="number of kicks (20-60 N, 0.2 s)")
     p.add_argument("--spike-rate", type=float, default=0.0, help="share of garbage samples")
     p.add_argument("--nan-rate", type=float, default=0.0, help="share of dropped (NaN) rows")
-    p.add_argument("--gravity", type=float, default=9.80665, help="gravity, m/s²")
+    p.add_argument(
+        "--gravity",
+        default="0,0,-9.80665",
+        metavar="gx,gy,gz",
+        help="gravity in the world frame, m/s² (default 0,0,-9.80665; one number g means "
+        "0,0,-g); the log's orientations are in that world frame",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--out", metavar="LOG.csv", required=True, help="log to write")
     p.add_argument("--truth", metavar="TRUTH.json", help="ground truth to write")
@@ -50,6 +56,9 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``simulate-log``."""
+    from heftkit.cli.estimate import _gravity
+
+    gravity = _gravity(args.gravity)
     if not args.mass > 0:
         fail(f"--mass must be > 0, got {args.mass}")
     payload = PayloadTruth(
@@ -74,10 +83,11 @@ def run(args: argparse.Namespace) -> int:
             nan_rate=args.nan_rate,
         ),
         KickConfig(n_kicks=args.kicks),
-        gravity_mps2=args.gravity,
+        gravity_mps2=gravity.magnitude_mps2,
         seed=args.seed,
     )
-    write_wrench_log(args.out, log.samples)
+    # simulated in the frame whose −z is gravity; orientations written in the world frame
+    write_wrench_log(args.out, gravity.unalign(log.samples))
     if args.truth:
         atomic_write_json(args.truth, log.truth.to_json_dict())
     return 0

@@ -8,6 +8,9 @@
   :class:`LeastSquaresPayloadEstimator` is the plain baseline.
 * :func:`propose_from_estimate` — the next wrist pose by expected information gain;
   :func:`cramer_rao_bound` — the best any estimator can do on a given schedule.
+* :class:`GravityFrame` — gravity as any world vector (orientations re-expressed so the
+  estimators' −z model holds); :class:`ToolModel`, :func:`subtract_tool`,
+  :func:`com_in_frame` — the hand's own mass taken out, the payload in a hand frame.
 
 Every estimator reads the same way: ``fit`` (and ``update``) return the estimator, whose
 ``estimate_`` is a :class:`PayloadEstimate`; reading it before any data raises
@@ -26,15 +29,18 @@ from heftkit.estimation._config import (
     QuasiStaticConfig,
     RobustConfig,
 )
+from heftkit.estimation._gravity import GravityFrame
 from heftkit.estimation._next_pose import NextPoseConfig, PoseProposal, propose_from_estimate
 from heftkit.estimation._payload import JointPayloadEstimator
 from heftkit.estimation._result import STANDARD_GRAVITY_MPS2, FitDiagnostics, PayloadEstimate
 from heftkit.estimation._samples import WrenchSamples
+from heftkit.estimation._tool import ToolModel, com_in_frame, subtract_tool
 from heftkit.estimation._weight import NormalGammaWeightEstimator
 
 __all__ = [
     "STANDARD_GRAVITY_MPS2",
     "FitDiagnostics",
+    "GravityFrame",
     "HeteroscedasticCOMConfig",
     "HeteroscedasticCOMEstimator",
     "JointPayloadEstimator",
@@ -49,7 +55,10 @@ __all__ = [
     "PoseProposal",
     "QuasiStaticConfig",
     "RobustConfig",
+    "ToolModel",
     "WrenchSamples",
+    "com_in_frame",
     "cramer_rao_bound",
     "propose_from_estimate",
+    "subtract_tool",
 ]

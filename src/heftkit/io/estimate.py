@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -12,7 +13,13 @@ from numpy.typing import NDArray
 from heftkit.errors import DataFormatError, HeftkitError
 from heftkit.estimation import FitDiagnostics, PayloadEstimate
 
-__all__ = ["CONTRACT_FIELDS", "parse_estimate", "read_estimate_json"]
+__all__ = [
+    "CONTRACT_FIELDS",
+    "EstimateDocument",
+    "parse_estimate",
+    "read_estimate_document",
+    "read_estimate_json",
+]
 
 #: Fields every EST.json must hold.
 CONTRACT_FIELDS = (
@@ -116,11 +123,57 @@ _CONVERTERS: dict[str, Any] = {
 }
 
 
-def read_estimate_json(path: str | os.PathLike[str]) -> PayloadEstimate:
-    """Read EST.json as written by ``heftkit estimate``."""
+def _load(path: str | os.PathLike[str]) -> Any:
     try:
-        with open(path, encoding="utf-8") as fh:
-            obj = json.load(fh)
+        with open(path, encoding="utf-8-sig") as fh:
+            return json.load(fh)
     except json.JSONDecodeError as exc:
         raise DataFormatError(f"{path}: not valid JSON ({exc.msg} at line {exc.lineno})") from None
-    return parse_estimate(obj, str(path))
+    except UnicodeDecodeError as exc:
+        raise DataFormatError(f"{path}: not UTF-8 text ({exc.reason})") from None
+
+
+def read_estimate_json(path: str | os.PathLike[str]) -> PayloadEstimate:
+    """Read EST.json as written by ``heftkit estimate``."""
+    return parse_estimate(_load(path), str(path))
+
+
+@dataclass(frozen=True)
+class EstimateDocument:
+    """EST.json with the fields the CLI adds around the estimate."""
+
+    estimate: PayloadEstimate
+    """The estimate (``com_m``/``com_cov_m2`` in the frame named by ``frame``)."""
+    gravity_world_mps2: NDArray[np.float64]
+    """Gravity in the recording's world frame (3,), m/s²; (0, 0, −gravity_mps2) when the
+    file predates the field."""
+    frame: str
+    """Frame of ``com_m``: ``"sensor"`` (default) or ``"hand"``."""
+
+
+def read_estimate_document(path: str | os.PathLike[str]) -> EstimateDocument:
+    """Read EST.json with ``gravity_world_mps2`` and ``frame`` (defaults where absent).
+
+    Raises
+    ------
+    DataFormatError
+        As :func:`read_estimate_json`, or a malformed ``gravity_world_mps2`` / ``frame``.
+    """
+    obj = _load(path)
+    estimate = parse_estimate(obj, str(path))
+    try:
+        g_raw = obj.get("gravity_world_mps2")
+        g = (
+            np.array([0.0, 0.0, -estimate.gravity_mps2])
+            if g_raw is None
+            else _float_array(g_raw).reshape(3)
+        )
+        if not (np.all(np.isfinite(g)) and np.linalg.norm(g) > 0):
+            raise ValueError(f"must be finite and non-zero, got {g.tolist()}")
+    except (TypeError, ValueError) as exc:
+        raise DataFormatError(f"{path}: field gravity_world_mps2: {exc}") from None
+    frame_obj = obj.get("frame", {"name": "sensor"})
+    frame = frame_obj.get("name") if isinstance(frame_obj, dict) else None
+    if frame not in ("sensor", "hand"):
+        raise DataFormatError(f"{path}: field frame: name must be sensor or hand, got {frame!r}")
+    return EstimateDocument(estimate, g, frame)
