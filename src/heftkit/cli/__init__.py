@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "simulate_probe",
     "shape",
     "next_touch",
+    "export",
 )
 
 

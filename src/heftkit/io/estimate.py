@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from heftkit.errors import DataFormatError, HeftkitError
 from heftkit.estimation import FitDiagnostics, PayloadEstimate
+from heftkit.spatial import Transform
 
 __all__ = [
     "CONTRACT_FIELDS",
@@ -149,6 +150,10 @@ class EstimateDocument:
     file predates the field."""
     frame: str
     """Frame of ``com_m``: ``"sensor"`` (default) or ``"hand"``."""
+    T_sensor_frame: Transform
+    """Pose of that frame in the sensor frame (identity for ``"sensor"``)."""
+    source: dict[str, Any]
+    """EST.json's ``source`` (empty when absent): for bags the world and sensor frames."""
 
 
 def read_estimate_document(path: str | os.PathLike[str]) -> EstimateDocument:
@@ -176,4 +181,14 @@ def read_estimate_document(path: str | os.PathLike[str]) -> EstimateDocument:
     frame = frame_obj.get("name") if isinstance(frame_obj, dict) else None
     if frame not in ("sensor", "hand"):
         raise DataFormatError(f"{path}: field frame: name must be sensor or hand, got {frame!r}")
-    return EstimateDocument(estimate, g, frame)
+    T = Transform.identity()
+    if frame == "hand":
+        try:
+            pose = frame_obj["T_sensor_frame"]
+            T = Transform.from_quat_wxyz(
+                _float_array(pose["quat_wxyz"]), _float_array(pose["translation_m"])
+            )
+        except (KeyError, TypeError, ValueError, HeftkitError) as exc:
+            raise DataFormatError(f"{path}: field frame.T_sensor_frame: {exc}") from None
+    source = obj.get("source")
+    return EstimateDocument(estimate, g, frame, T, source if isinstance(source, dict) else {})
