@@ -1,7 +1,7 @@
 """Plan, touch to confirm, re-plan: the support loop before EE2 commits (paper Fig. 8).
 
-:meth:`SupportPlanner.plan <heftkit.planning.planner.SupportPlanner.plan>` names a
-:class:`~heftkit.planning.confirmation.ConfirmingTouch` when a support off the probed contacts
+:meth:`SupportPlanner.plan <heftkit.planning.SupportPlanner.plan>` names a
+:class:`~heftkit.planning.ConfirmingTouch` when a support off the probed contacts
 is predicted to beat them. This loop makes that touch along the planned push (a guarded move
 from ``approach_m`` outside the target, searching ``2 · approach_m``), adds what it learnt
 to the surface model — the contact and its normal, and the free path before it (or the
@@ -18,12 +18,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array
 from heftkit.behaviour.touch import Touch, Toucher
-from heftkit.errors import KernelRangeError
+from heftkit.errors import CollisionError, KernelRangeError
 from heftkit.estimation import PayloadEstimate
-from heftkit.planning.confirmation import ConfirmingTouch
-from heftkit.planning.particles import Workspace
-from heftkit.planning.planner import SupportPlanner
-from heftkit.planning.result import SupportPlan
+from heftkit.planning import ConfirmingTouch, SupportPlan, SupportPlanner, Workspace
 from heftkit.surface import UpdatableSurface
 
 __all__ = ["ConfirmedPlan", "TouchRecord", "plan_with_confirmation"]
@@ -47,6 +44,9 @@ class TouchRecord:
     """The contact met, or None (free path)."""
     in_model: bool
     """Whether the contact entered the surface model (False: outside its domain)."""
+    collided: bool = False
+    """True when the guarded move raised :class:`~heftkit.errors.CollisionError` (e.g. its
+    start lay inside the object): nothing was learnt, neither contact nor free space."""
 
 
 @dataclass(frozen=True)
@@ -118,8 +118,23 @@ def plan_with_confirmation(
         target = plan.confirm_touch
         start = target.start_m(cfg.approach_m)
         reach = 2.0 * cfg.approach_m
-        met = toucher.touch(start, target.direction, reach)
         excluded.append(target.point_m)
+        try:
+            met = toucher.touch(start, target.direction, reach)
+        except CollisionError:
+            # A start inside the solid (or an inside-out contact) says nothing about free
+            # space: record the attempt, learn nothing, plan again without this target.
+            records.append(TouchRecord(target, None, False, collided=True))
+            plan = planner.plan(
+                estimate,
+                surface,
+                gravity_mps2,
+                workspace,
+                seeds_m=pts,
+                seed_normals=nrm,
+                excluded_m=np.array(excluded),
+            )
+            continue
         if met is None:
             free = _free_path(start, target.direction, reach)
         else:
