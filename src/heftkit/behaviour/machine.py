@@ -56,6 +56,9 @@ from heftkit.errors import (
 
 __all__ = ["run_behaviour"]
 
+#: After a slip, COM probes tilt at most this share of what they did before.
+_TILT_AFTER_SLIP = 0.5
+
 _POLICIES: dict[str, Callable[[Trial], WrenchSummary]] = {
     "heftkit": run_heftkit,
     "symmetric": run_symmetric,
@@ -69,6 +72,7 @@ def _lift(trial: Trial) -> None:
     if trial.initial is None:
         trial.initial = first
         trial.emit("reference", **first.as_event(limits))
+        trial.R_lift = trial.robot.T_world_ee1().rotation
     force = float(np.linalg.norm(first.f1_n))
     torque = float(np.linalg.norm(first.tau1_nm))
     if force > limits.ee1_max_force_n or torque > limits.ee1_max_torque_nm:
@@ -141,6 +145,7 @@ def run_behaviour(
     trial = Trial(robot, cfg, log)
     wall0 = time.perf_counter()
     first_slip = float("nan")
+    detections: list[float] = []
     final: WrenchSummary | None = None
     reason: str | None = None
     detail = ""
@@ -153,6 +158,7 @@ def run_behaviour(
                 break
             except SlipDetected as slip:
                 ev = slip.evidence
+                detections.append(ev.t_s)
                 if not np.isfinite(first_slip):
                     first_slip = ev.t_s
                 trial.slip = ev
@@ -172,6 +178,7 @@ def run_behaviour(
                         "grasp it tighter or nearer its centre of mass",
                     ) from None
                 trial.slip_recoveries += 1
+                trial.max_tilt_deg *= _TILT_AFTER_SLIP
                 if trial.in_contact:
                     trial.retract()
                 trial.forget_object()
@@ -222,6 +229,7 @@ def run_behaviour(
         wrist_turns=trial.wrist_turns,
         pushes=trial.pushes,
         slip_detected_t_s=first_slip,
+        slip_detections_t_s=tuple(detections),
         duration_s=duration,
         compute_s=time.perf_counter() - wall0,
         estimate=trial.estimate,

@@ -24,6 +24,7 @@ from heftkit.behaviour.probes import (
     guarded_touch,
     informative_shape_probe,
     initial_shape_probes,
+    return_to_lift,
 )
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
@@ -39,6 +40,8 @@ _SAME_POINT_M = 1e-6
 #: The symmetric baseline aims at points on the line from the mirror point toward the COM,
 #: at these fractions of the COM's distance beyond it (1 = the mirror of EE1's origin).
 _SYMMETRIC_FRACTIONS = (1.0, 0.75, 0.5, 0.25)
+#: Approach starts at most this share of the guarded-move limit below the target.
+_START_SHARE = 0.9
 
 
 def workspace_for(trial: Trial) -> Workspace:
@@ -120,15 +123,14 @@ def _ranked_supports(
     order = sorted(range(len(pts)), key=lambda i: (not lifts[i], -score[i]))
     reach = np.asarray(trial.robot.reachable(pts), dtype=bool) if len(pts) else np.zeros(0, bool)
     out: list[tuple[Array, Array, float]] = []
-    best = np.linalg.norm(pts - plan.support_point_m, axis=1) if len(pts) else np.zeros(0)
-    if (
-        len(pts)
-        and best.min() <= max(planner.config.seed_snap_m, _SAME_POINT_M)
-        and reach[int(np.argmin(best))]
-    ):
-        i = int(np.argmin(best))
-        out.append((pts[i], -nrm[i], float(np.linalg.norm(plan.support_force_n))))
-        order.remove(i)
+    point, force = plan.support_point_m, plan.support_force_n
+    if point is not None and force is not None and len(pts):
+        # The planner's support (a grasp decision), when it is a measured contact.
+        gap = np.linalg.norm(pts - point, axis=1)
+        i = int(np.argmin(gap))
+        if gap[i] <= max(planner.config.seed_snap_m, _SAME_POINT_M) and reach[i]:
+            out.append((pts[i], -nrm[i], float(np.linalg.norm(force))))
+            order.remove(i)
     for i in order:
         if reach[i]:
             out.append((pts[i], -nrm[i], 0.5 * weight))
@@ -194,6 +196,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
     cfg = trial.config
     trial.enter("com_probe", phase="initial")
     com_probe(trial, cfg.min_wrist_turns)
+    return_to_lift(trial)
     trial.enter("shape_probe", phase="initial")
     found = initial_shape_probes(trial)
     if found < cfg.initial_probes:
@@ -225,6 +228,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
         if plan.decision == "probe_com" and trial.wrist_turns < cfg.max_wrist_turns:
             trial.enter("com_probe", phase="alpha")
             if com_probe(trial, 1):
+                return_to_lift(trial)
                 continue
         if trial.touches < cfg.max_touches:
             trial.enter("shape_probe", phase="alpha")
@@ -247,17 +251,19 @@ def run_symmetric(trial: Trial) -> WrenchSummary:
     cfg = trial.config
     trial.enter("com_probe", phase="initial")
     com_probe(trial, cfg.min_wrist_turns)
+    return_to_lift(trial)
     est = trial.estimate
     assert est is not None
     g = trial.gravity_ee1()
     up = -g / np.linalg.norm(g)
     trial.enter("approach")
+    back = min(cfg.probe_start_m, _START_SHARE * trial.limits.max_guarded_distance_m)
     for frac in _SYMMETRIC_FRACTIONS:
         target = est.com_m * (1.0 + frac)
-        start = target - cfg.probe_start_m * up
+        start = target - back * up
         if not trial.robot.reachable(start[None])[0]:
             continue
-        move = guarded_touch(trial, start, up, 2.0 * cfg.probe_start_m)
+        move = guarded_touch(trial, start, up, trial.limits.max_guarded_distance_m)
         if move is None or not move.contact:
             continue
         trial.enter("support", point_m=move.end_m)
