@@ -15,7 +15,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from heftkit.errors import InvalidValueError, ShapeError
-from heftkit.shape import GPIS
+from heftkit.shape import GPIS, GPISConfig
 from heftkit.surface import (
     SurfaceModel,
     UpdatableSurface,
@@ -37,9 +37,17 @@ def _gpis_on_box() -> GPIS:
     return GPIS().fit(pts.points_m, pts.normals)
 
 
+def _gpis_local_on_box() -> GPIS:
+    """The thin-plate kernel with its local Wendland term (GPISConfig.kernel, issue 13)."""
+    pts = sample_surface("box", 60, seed=4)
+    cfg = GPISConfig(kernel="thin_plate_local", local_sigma_m=0.02, local_length_m=0.1)
+    return GPIS(cfg).fit(pts.points_m, pts.normals)
+
+
 MODELS: dict[str, Callable[[], SurfaceModel]] = {
     "gpis_sphere": _gpis_on_sphere,
     "gpis_box": _gpis_on_box,
+    "gpis_local_box": _gpis_local_on_box,
     "analytic_sphere": lambda: SphereSurface(SPHERE_CENTRE, 0.15, np.zeros((1, 3))),
     "analytic_two_balls": TwoBalls,
 }
@@ -48,12 +56,14 @@ MODELS: dict[str, Callable[[], SurfaceModel]] = {
 INTERIOR = {
     "gpis_sphere": np.array([0.0, 0.0, 0.25]),
     "gpis_box": np.array([0.0, 0.0, 0.15]),
+    "gpis_local_box": np.array([0.0, 0.0, 0.15]),
     "analytic_sphere": SPHERE_CENTRE,
     "analytic_two_balls": np.array([0.15, 0.0, 0.0]),
 }
 UPDATABLE: dict[str, Callable[[], UpdatableSurface]] = {
     "gpis_sphere": _gpis_on_sphere,
     "gpis_box": _gpis_on_box,
+    "gpis_local_box": _gpis_local_on_box,
 }
 
 

@@ -153,7 +153,9 @@ def test_watch_extend_kernel_matches_numpy(k: int, tile: int) -> None:
     mean, sumsq = mean0.copy(), sumsq0.copy()
     edges = [0, 1, 9, 200, 331, q]  # ranges of 1, 8, 191, 131 and 72 columns
     for j0, j1 in itertools.pairwise(edges):
-        _engine.watch_extend(Qt, X, (R,), L21, L22, z, V, n, mean, sumsq, j0, j1, tile)
+        _engine.watch_extend(
+            Qt, X, ThinPlateKernel(R).params, L21, L22, z, V, n, mean, sumsq, j0, j1, tile
+        )
     V2 = _extend_reference(Qt, X, R, L21, L22, V[:n])
     np.testing.assert_allclose(V[n : n + k], V2, rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(mean, mean0 + z @ V2, rtol=0.0, atol=1e-11)

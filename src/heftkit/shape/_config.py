@@ -13,6 +13,12 @@ from heftkit.errors import ConfigError
 __all__ = ["GPISConfig"]
 
 PriorMean = Literal["zero", "sphere"]
+KernelName = Literal["thin_plate", "thin_plate_local"]
+VarianceScale = Literal["model", "evidence"]
+#: The valid values of :attr:`GPISConfig.variance_scale`.
+VARIANCE_SCALES: tuple[str, ...] = ("model", "evidence")
+#: The valid values of :attr:`GPISConfig.kernel`.
+KERNELS: tuple[str, ...] = ("thin_plate", "thin_plate_local")
 
 
 @dataclass(frozen=True)
@@ -63,6 +69,19 @@ class GPISConfig:
     """Prior mean of φ: ``"zero"`` (the paper's zero-mean GP, default) or ``"sphere"`` (signed
     distance to a sphere fitted to the contacts and normals; measured slightly worse on the
     catalogue shapes, better for blob-like objects)."""
+    kernel: KernelName = "thin_plate"
+    """Covariance of φ: ``"thin_plate"`` (the paper's Eq. 3, default) or ``"thin_plate_local"``
+    (thin-plate plus a compact Wendland term of variance ``local_sigma_m²`` and support
+    ``local_length_m``, which lets φ bend on the scale of thin members; issue 13)."""
+    local_sigma_m: float = 0.03
+    """σ of the local term, m (``kernel="thin_plate_local"`` only). 0.03."""
+    local_length_m: float = 0.1
+    """Support radius ℓ of the local term, m (``kernel="thin_plate_local"`` only). 0.1."""
+    variance_scale: VarianceScale = "model"
+    """How the reported σ² is scaled: ``"model"`` (the GP's own, the paper; default) or
+    ``"evidence"`` (times ĉ = rᵀK⁻¹r/n, the maximum-likelihood common scale of kernel and
+    noise for this object; the mean and the fit are unchanged). See
+    :mod:`heftkit.shape._model.calibration`."""
     noise_contact: float = 1e-6
     """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
     noise_normal: float = 4e-6
@@ -126,6 +145,8 @@ class GPISConfig:
             "noise_boundary",
             "noise_cloud",
             "cloud_voxel_m",
+            "local_sigma_m",
+            "local_length_m",
         ):
             check_positive(float(getattr(self, name)), name)
         for name in ("pad_fraction", "min_pad_m", "R_margin", "jitter", "free_margin_m"):
@@ -163,5 +184,12 @@ class GPISConfig:
             raise ConfigError(f"n_threads must be None or an integer >= 1, got {self.n_threads!r}")
         check_positive(float(self.normal_tolerance), "normal_tolerance")
         check_positive(float(self.free_min_precision), "free_min_precision")
+        if self.kernel not in KERNELS:
+            raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}; got {self.kernel!r}")
+        if self.variance_scale not in VARIANCE_SCALES:
+            raise ConfigError(
+                f"variance_scale must be one of {', '.join(VARIANCE_SCALES)}; "
+                f"got {self.variance_scale!r}"
+            )
         if self.prior_mean not in ("zero", "sphere"):
             raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")

@@ -39,8 +39,9 @@ from numpy.typing import ArrayLike, NDArray
 from heftkit._validation import as_array, as_unit_vectors
 from heftkit.errors import InsufficientDataError, InvalidValueError, NotFittedError
 from heftkit.shape._config import GPISConfig
+from heftkit.shape._model.calibration import evidence_variance_scale
 from heftkit.shape._model.domain import make_domain, voxel_subsample
-from heftkit.shape._model.kernel import ThinPlateKernel
+from heftkit.shape._model.kernel import kernel_for
 from heftkit.shape._model.posterior import Contact, Posterior
 from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
 from heftkit.shape._model.training import RowBlock, RowKind, contact_rows, uniform_rows
@@ -149,7 +150,7 @@ class GPIS:
         if cloud.shape[0]:
             cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
         domain = make_domain(np.vstack([contacts, cloud]), cfg)
-        kernel = ThinPlateKernel(domain.R)
+        kernel = kernel_for(domain.R, cfg)
         contacts_c, cloud_c = contacts - domain.center, cloud - domain.center
         if cfg.prior_mean == "sphere":
             prior = PriorMean.sphere(*fit_sphere(contacts_c, nrm, domain.s_radius))
@@ -281,7 +282,8 @@ class GPIS:
         q = as_array(query_m, (None, 3), "query_m")
         post.domain.check(q, "query point")
         at = post.at(np.ascontiguousarray(q - post.domain.center), return_var, return_grad)
-        return GPISPrediction(mean=at.mean, var=at.var, grad=at.grad)
+        var = at.var if at.var is None else at.var * self.variance_scale_
+        return GPISPrediction(mean=at.mean, var=var, grad=at.grad)
 
     def watch(self, query_m: ArrayLike) -> GPIS:
         """Cache ``L⁻¹ K(X, Q)`` for a fixed query set (particles, a meshing grid).
@@ -301,7 +303,18 @@ class GPIS:
         watched = self._fitted().watched
         if watched is None:
             raise NotFittedError("no watched query set: call watch(query_m) first")
-        return GPISPrediction(mean=watched.mean.copy(), var=watched.variance())
+        return GPISPrediction(
+            mean=watched.mean.copy(), var=watched.variance() * self.variance_scale_
+        )
+
+    @property
+    def variance_scale_(self) -> float:
+        """Factor on every reported σ²: 1 with ``variance_scale="model"``, the evidence scale
+        ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"``."""
+        post = self._fitted()
+        if self.config.variance_scale == "evidence":
+            return evidence_variance_scale(post.z)
+        return 1.0
 
     # ================================================================ fitted attributes
     @property

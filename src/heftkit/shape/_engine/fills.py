@@ -22,7 +22,10 @@ __all__ = ["kernel_fill", "kernel_mean", "kernel_mean_grad", "kernel_new_rows", 
 
 @njit(cache=True, fastmath=True, nogil=True)
 def kernel_fill(  # pragma: no cover - compiled
-    Q: NDArray[np.float64], Xt: NDArray[np.float64], params: tuple[float], out: NDArray[np.float64]
+    Q: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    params: tuple[float, ...],
+    out: NDArray[np.float64],
 ) -> None:
     """``out[i, j] = k(‖Q_i − X_j‖)`` for Q (c, 3), ``Xt = Xᵀ`` (3, n) C order; out (c, n)."""
     c, n = Q.shape[0], Xt.shape[1]
@@ -41,7 +44,7 @@ def kernel_fill(  # pragma: no cover - compiled
 def kernel_new_rows(  # pragma: no cover - compiled
     X: NDArray[np.float64],
     Xnew: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
     diag: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The covariances of k new training rows: ``K12[i, j] = k(‖X_i − Xnew_j‖)`` (n, k) and
@@ -63,7 +66,7 @@ def kernel_mean(  # pragma: no cover - compiled
     Q: NDArray[np.float64],
     Xt: NDArray[np.float64],
     w: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
     out: NDArray[np.float64],
 ) -> None:
     """``out[i] = Σ_j w_j k(‖Q_i − X_j‖)`` for every row of Q (c, 3), ``Xt = Xᵀ`` (3, n)."""
@@ -89,7 +92,7 @@ def kernel_mean_grad(  # pragma: no cover - compiled
     Q: NDArray[np.float64],
     Xt: NDArray[np.float64],
     w: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
     mean: NDArray[np.float64],
     grad: NDArray[np.float64],
 ) -> None:

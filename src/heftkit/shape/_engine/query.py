@@ -62,7 +62,7 @@ def _kernel_block(
     buffers: threading.local,
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
 ) -> NDArray[np.float64]:
     """``K(qc, X)`` (c, n) in this thread's reused buffer (no page faults per chunk)."""
 
@@ -79,7 +79,7 @@ def _kernel_block(
 def _over_chunks(
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
     plan: ChunkPlan,
     body: Callable[[int, int, NDArray[np.float64]], None],
 ) -> None:
@@ -98,7 +98,7 @@ def _over_chunks(
 def mean_var(
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
     Li: NDArray[Any],
     alpha: NDArray[np.float64],
     k0: float,
@@ -155,7 +155,7 @@ def mean_var(
 def mean_grad(
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
     alpha: NDArray[np.float64],
     grad: bool,
     plan: ChunkPlan,
@@ -199,7 +199,7 @@ def mean_grad(
 def solve_columns(
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
     Li: NDArray[np.float64],
     z: NDArray[np.float64],
     V_out: NDArray[np.float64],

@@ -36,7 +36,7 @@ WATCH_GROUP = 6
 def watch_extend(  # pragma: no cover - compiled
     Qt: NDArray[np.float64],
     Xnew: NDArray[np.float64],
-    params: tuple[float],
+    params: tuple[float, ...],
     L21: NDArray[np.float64],
     L22: NDArray[np.float64],
     z_new: NDArray[np.float64],

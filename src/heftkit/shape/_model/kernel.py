@@ -14,6 +14,18 @@ Its derivatives need no division by d:
 
     dk/dd = d (d − R) / 2,      ∂k/∂x = (d − R)/2 · (x − x').
 
+**Local term (issue 13).** The thin-plate kernel has no length scale below R: its posterior
+mean is the smoothest interpolant, which cannot resolve members a few centimetres thick
+from a few touches. The kernel optionally adds a compactly supported Wendland term
+
+    k_loc(d) = σ_loc² ψ(d/ℓ),    ψ(r) = (1 − r)⁴₊ (4r + 1)
+
+(Wendland's ψ_{3,1}, positive definite in 3-D for every point set [3]_), so the sum is
+positive semi-definite wherever the thin-plate term is. ``local_variance = 0`` (the default)
+is the paper's kernel exactly. With ``r = min(d/ℓ, 1)`` the term needs no branch:
+
+    (1/d) dk_loc/dd = −20 σ_loc² (1 − r)³ / ℓ².
+
 The numpy form here serves the dense matrices (the fit, tests, references); the hot loops use
 the compiled form, :mod:`heftkit.shape._engine.thin_plate`, with the same formula, and get
 the kernel's :attr:`ThinPlateKernel.params`.
@@ -35,8 +47,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array, check_positive
 from heftkit.errors import KernelRangeError, ShapeError
+from heftkit.shape._config import GPISConfig
 
-__all__ = ["RANGE_RTOL", "ThinPlateKernel", "sq_distances"]
+__all__ = ["RANGE_RTOL", "ThinPlateKernel", "kernel_for", "sq_distances"]
 
 #: Relative slack on the ``d ≤ R`` check, so rounding in d does not trip it.
 RANGE_RTOL = 1e-9
@@ -62,34 +75,53 @@ def sq_distances(
     return out
 
 
+#: Wendland ψ_{3,1} coefficient of the gradient factor: ψ'(r) = −20 r (1 − r)³.
+_WENDLAND_GRAD = 20.0
+
+
 @dataclass(frozen=True)
 class ThinPlateKernel:
-    """Thin-plate covariance ``k(d) = (2d³ − 3Rd² + R³)/12`` (paper Eq. 3).
+    """Thin-plate covariance ``k(d) = (2d³ − 3Rd² + R³)/12`` (paper Eq. 3), optionally plus a
+    compact local term ``σ_loc² ψ(d/ℓ)`` (module docstring).
 
     Parameters
     ----------
     R : float
         Kernel range, m: must be at least the largest distance between any two points the
         kernel is evaluated on (checked on every call).
+    local_variance : float
+        σ_loc², m² (>= 0); 0 (default) is the paper's kernel.
+    local_length_m : float
+        Support ℓ of the local term, m (> 0); unused when ``local_variance`` is 0. 1.0.
     """
 
     R: float
     """Kernel range, m (> 0)."""
+    local_variance: float = 0.0
+    """Variance σ_loc² of the local Wendland term, m²; 0 (default): the paper's kernel."""
+    local_length_m: float = 1.0
+    """Support radius ℓ of the local term, m; 1.0 (unused while ``local_variance`` is 0)."""
 
     def __post_init__(self) -> None:
         check_positive(float(self.R), "R")
+        check_positive(float(self.local_variance), "local_variance", allow_zero=True)
+        check_positive(float(self.local_length_m), "local_length_m")
         object.__setattr__(self, "R", float(self.R))
+        object.__setattr__(self, "local_variance", float(self.local_variance))
+        object.__setattr__(self, "local_length_m", float(self.local_length_m))
 
     @property
     def variance(self) -> float:
-        """Prior variance ``k(0) = R³/12``, m³ (the units of the kernel)."""
-        return self.R**3 / 12.0
+        """Prior variance ``k(0) = R³/12 + σ_loc²``, m³ (the units of the kernel)."""
+        return self.R**3 / 12.0 + self.local_variance
 
     @property
-    def params(self) -> tuple[float]:
+    def params(self) -> tuple[float, float, float]:
         """The parameters the compiled kernel (:mod:`heftkit.shape._engine.thin_plate`) reads:
-        ``(R,)``. Every engine loop takes this tuple, never a bare range."""
-        return (self.R,)
+        ``(R, σ_loc², 1/ℓ)`` (``(R, 0, 0)`` for the paper's kernel). Every engine loop takes
+        this tuple, never a bare range."""
+        inv_l = 1.0 / self.local_length_m if self.local_variance > 0.0 else 0.0
+        return (self.R, self.local_variance, inv_l)
 
     # -- functions of the distance ------------------------------------------------------
     def from_distance(self, d: ArrayLike, *, check: bool = True) -> NDArray[np.float64]:
@@ -113,17 +145,41 @@ class ThinPlateKernel:
     def _value_in_place(
         self, d: NDArray[np.float64], d2: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        """``k = d²·(d/6 − R/4) + R³/12`` from distances d and their squares d2, written into
-        (and returning) ``d``: the one numpy copy of the formula."""
+        """``k = d²·(d/6 − R/4) + R³/12 + σ_loc² ψ(d/ℓ)`` from distances d and their squares
+        d2, written into (and returning) ``d``: the one numpy copy of the formula."""
+        local = self._local(d) if self.local_variance > 0.0 else None
         d *= 1.0 / 6.0
         d -= self.R / 4.0
         d *= d2
         d += self.R**3 / 12.0
+        if local is not None:
+            d += local
         return d
 
+    def _one_minus_r(self, d: NDArray[np.floating]) -> NDArray[np.float64]:
+        """``1 − min(d/ℓ, 1)``."""
+        out: NDArray[np.float64] = 1.0 - np.minimum(np.asarray(d, float) / self.local_length_m, 1.0)
+        return out
+
+    def _local(self, d: NDArray[np.floating]) -> NDArray[np.float64]:
+        """The local term ``σ_loc² (1 − r)⁴ (4r + 1)``, ``r = min(d/ℓ, 1)``."""
+        q = self._one_minus_r(d)
+        out: NDArray[np.float64] = self.local_variance * q**4 * (5.0 - 4.0 * q)
+        return out
+
+    def _local_grad_factor(self, d: NDArray[np.floating]) -> NDArray[np.float64]:
+        """``(1/d) dk_loc/dd = −20 σ_loc² (1 − r)³ / ℓ²``."""
+        q = self._one_minus_r(d)
+        out: NDArray[np.float64] = (
+            -_WENDLAND_GRAD * self.local_variance / self.local_length_m**2
+        ) * q**3
+        return out
+
     def _grad_factor(self, d: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``(1/d) dk/dd = (d − R)/2``, so that ``∂k/∂x = (d − R)/2 · (x − x')``."""
+        """``(1/d) dk/dd = (d − R)/2`` (+ the local term's), so ``∂k/∂x = factor · (x − x')``."""
         out: NDArray[np.float64] = (d - self.R) / 2.0
+        if self.local_variance > 0.0:
+            out += self._local_grad_factor(d)
         return out
 
     def check_distance(self, d: NDArray[np.floating], what: str = "points") -> None:
@@ -221,7 +277,17 @@ class ThinPlateKernel:
         wb = weights @ B
         out = A * (dw - self.R * sw)[:, None] - dwb + self.R * wb[None, :]
         out *= 0.5
+        if self.local_variance > 0.0:  # Σ_j w_j g_ij (a_i − b_j), g the local factor
+            g = self._local_grad_factor(d)
+            out += A * (g @ weights)[:, None] - g @ (weights[:, None] * B)
         return out
+
+
+def kernel_for(R: float, config: GPISConfig) -> ThinPlateKernel:
+    """The kernel :attr:`GPISConfig.kernel` names, with range ``R``, m."""
+    if config.kernel == "thin_plate_local":
+        return ThinPlateKernel(R, config.local_sigma_m**2, config.local_length_m)
+    return ThinPlateKernel(R)
 
 
 def _points(value: ArrayLike, name: str) -> NDArray[np.float64]:

@@ -1,0 +1,357 @@
+"""Shape from touch on generated furniture-like objects the catalogue does not have (issue 13).
+
+The objects come from :mod:`heftkit.sim.shapes` (legs, rails, slats, open frames, crates,
+brackets, barrels, thin plates at 2-4 cm), split into a development set (the model was
+chosen on it) and a held-out set (never tuned on). Each is probed from random directions
+(``heftkit.sim.probe``, several seeds) and fitted with each model variant; the zero level set
+is meshed and scored: symmetric Chamfer distance as a percentage of the true bounding-box
+diagonal, and σ honesty -- the fraction of true-surface points x with |μ(x)| <= 2σ(x), i.e.
+inside the 2σ band of the estimated zero level set.
+
+Targets: mean Chamfer <= 3.0 % at 15 contacts and <= 2.0 % at 40, on both parts; σ coverage
+>= 90 %.
+
+Touches-to-3 % (``--touches``): starting from 5 random contacts, touches are added one at a
+time by a rule -- random probes, the paper's maximum-σ vertex, or :func:`next_touches` (the
+default rule) -- until the mesh is within 3 % Chamfer (capped at ``--max-touches``). A chosen
+touch is executed as a probe: a ray from the candidate's start point along its approach; if
+it hits the true mesh, the hit and the true normal are the contact, and its free approach
+path is free space; if it misses, the whole ray is free space.
+
+Run:  .venv/bin/python benchmarks/bench_shape_hard.py [--variants paper,default] [--seeds 3]
+      [--n-objects 44] [--part dev|held|both] [--touches] [--json OUT.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import trimesh
+from rich.console import Console
+from rich.table import Table
+
+from heftkit.shape import (
+    GPIS,
+    GPISConfig,
+    MeshConfig,
+    NextTouchConfig,
+    chamfer_distance,
+    extract_mesh,
+    next_touches,
+)
+from heftkit.sim.objects import SimObject
+from heftkit.sim.probe import ProbeConfig, ProbeResult, probe_object
+from heftkit.sim.shapes import DEFAULT_SEED, dev_and_held_out, generated_objects
+
+CONTACT_COUNTS = (15, 40)
+TARGET_PCT = {15: 3.0, 40: 2.0}
+COVERAGE_TARGET = 0.90
+TOUCH_TARGET_PCT = 3.0
+N_FREE_RAYS = 10
+FREE_POINTS_PER_RAY = 4
+APPROACH_FREE_POINTS = 12
+N_COVERAGE_POINTS = 1000
+RAY_FREE_SPACING_M = 0.03
+
+
+@dataclass(frozen=True)
+class Variant:
+    """A model choice: its GPIS settings and which free space it is given."""
+
+    config: GPISConfig
+    free: str = "none"  # "none" | "missed" (missed probes) | "all" (+ approach paths)
+    note: str = ""
+
+
+VARIANTS: dict[str, Variant] = {
+    "paper": Variant(GPISConfig(), "none", "thin-plate only, touches only (main before #13)"),
+    "paper+free": Variant(GPISConfig(), "all", "thin-plate, free space of misses and approaches"),
+    "evidence+free": Variant(
+        GPISConfig(variance_scale="evidence"), "all", "as paper+free, σ² × the evidence scale"
+    ),
+    "local+evidence+free": Variant(
+        GPISConfig(
+            kernel="thin_plate_local",
+            local_sigma_m=0.01,
+            local_length_m=0.05,
+            variance_scale="evidence",
+        ),
+        "all",
+        "thin-plate + Wendland term (σ 1 cm, ℓ 5 cm), evidence σ², free space",
+    ),
+}
+
+
+@dataclass
+class Row:
+    variant: str
+    shape: str
+    part: str
+    seed: int
+    n_contacts: int
+    chamfer_pct: float
+    coverage: float
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def probe(obj: SimObject, n: int, seed: int) -> ProbeResult:
+    return probe_object(
+        obj,
+        ProbeConfig(
+            n_contacts=n,
+            n_free_rays=N_FREE_RAYS,
+            free_points_per_ray=FREE_POINTS_PER_RAY,
+            approach_free_points=APPROACH_FREE_POINTS,
+        ),
+        seed=seed,
+    )
+
+
+def _free_of(p: ProbeResult, mode: str) -> np.ndarray | None:
+    if mode == "none":
+        return None
+    if mode == "missed":
+        return p.free_m[: N_FREE_RAYS * FREE_POINTS_PER_RAY]
+    return p.free_m
+
+
+def fit(variant: Variant, contacts: np.ndarray, normals: np.ndarray, free: Any) -> GPIS:
+    return GPIS(variant.config).fit(contacts, normals, free_m=free)
+
+
+def _chamfer_pct(obj: SimObject, mesh: trimesh.Trimesh, n: int, seed: int) -> float:
+    cd = chamfer_distance(obj.mesh, mesh, n_samples=n, seed=seed)
+    return 100.0 * cd / obj.bbox_diagonal_m
+
+
+def score(gp: GPIS, obj: SimObject, resolution: int, seed: int) -> tuple[float, float]:
+    """Chamfer % of the bbox diagonal and 2σ coverage of true-surface points."""
+    mesh = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
+    cd = _chamfer_pct(obj, mesh, 3000, seed)
+    pts = trimesh.sample.sample_surface(obj.mesh, N_COVERAGE_POINTS, seed=seed)[0]
+    inside = gp.in_domain(pts)
+    pred = gp.predict(pts[inside], return_var=True)
+    sig = np.sqrt(np.maximum(np.asarray(pred.var), 0.0))
+    covered = np.abs(np.asarray(pred.mean)) <= 2.0 * sig
+    return cd, float(np.sum(covered)) / len(pts)
+
+
+def accuracy(
+    names: list[str], objs: dict[str, list[SimObject]], seeds: int, resolution: int
+) -> list[Row]:
+    rows = []
+    for part, group in objs.items():
+        for obj in group:
+            for n in CONTACT_COUNTS:
+                for seed in range(seeds):
+                    p = probe(obj, n, seed)
+                    for name in names:
+                        v = VARIANTS[name]
+                        gp = fit(v, p.contacts_m, p.normals, _free_of(p, v.free))
+                        cd, cov = score(gp, obj, resolution, seed)
+                        rows.append(Row(name, obj.name, part, seed, n, cd, cov))
+    return rows
+
+
+# -- touches until 3 % -----------------------------------------------------------------------
+Rule = Callable[[GPIS, trimesh.Trimesh, np.random.Generator], tuple[np.ndarray, np.ndarray]]
+
+
+def _execute(
+    obj: SimObject, start: np.ndarray, direction: np.ndarray
+) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray]:
+    """Cast one probe; return (contact, normal, free points) — contact None on a miss."""
+    direction = direction / np.linalg.norm(direction)
+    loc, _, tri = obj.mesh.ray.intersects_location([start], [direction], multiple_hits=False)
+    lo, hi = obj.mesh.bounds
+    reach = 2.0 * float(np.linalg.norm(hi - lo))
+    if len(loc):
+        hit = np.asarray(loc[0], dtype=float)
+        t_end = float(np.linalg.norm(hit - start)) - 0.02
+        t = np.arange(0.0, max(t_end, 0.0), RAY_FREE_SPACING_M)
+        normal = np.asarray(obj.mesh.face_normals[tri[0]], dtype=float)
+        return hit, normal, start + t[:, None] * direction
+    t = np.arange(0.0, reach, RAY_FREE_SPACING_M)
+    return None, None, start + t[:, None] * direction
+
+
+def touches_to_target(
+    obj: SimObject, rule: str, seed: int, resolution: int, max_touches: int, variant: Variant
+) -> int:
+    """Touches (random start included) until the mesh is within TOUCH_TARGET_PCT Chamfer."""
+    rng = np.random.default_rng(seed + 1000)
+    p = probe_object(obj, ProbeConfig(n_contacts=max_touches, n_free_rays=0), seed=seed)
+    n0 = 5
+    contacts = list(p.contacts_m[:n0])
+    normals = list(p.normals[:n0])
+    free: list[np.ndarray] = []
+    random_next = n0
+    n_touch = n0
+    while True:
+        fr = np.concatenate(free) if (free and variant.free != "none") else None
+        gp = fit(variant, np.array(contacts), np.array(normals), fr)
+        mesh = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
+        if _chamfer_pct(obj, mesh, 2000, seed) <= TOUCH_TARGET_PCT or n_touch >= max_touches:
+            return n_touch
+        if rule == "random":
+            contacts.append(p.contacts_m[random_next])
+            normals.append(p.normals[random_next])
+            random_next += 1
+            n_touch += 1
+            continue
+        cfg = NextTouchConfig(count=1, seed=int(rng.integers(1 << 30)))
+        if rule == "max_sigma":
+            cand = _max_sigma(gp, mesh)
+        else:
+            cand = next_touches(gp, mesh, cfg)[0]
+        hit, normal, fpts = _execute(obj, cand.start_m, cand.approach)
+        n_touch += 1
+        free.append(fpts)
+        if hit is not None:
+            contacts.append(hit)
+            normals.append(normal)
+
+
+@dataclass(frozen=True)
+class _Cand:
+    start_m: np.ndarray
+    approach: np.ndarray
+
+
+def _max_sigma(gp: GPIS, mesh: trimesh.Trimesh, standoff_m: float = 0.05) -> _Cand:
+    """The paper's rule: the mesh vertex of largest σ, approached along −∇μ."""
+    verts = np.asarray(mesh.vertices)
+    pred = gp.predict(verts, return_var=True, return_grad=True)
+    i = int(np.argmax(np.asarray(pred.var)))
+    g = np.asarray(pred.grad)[i]
+    n = g / max(float(np.linalg.norm(g)), 1e-12)
+    return _Cand(verts[i] + standoff_m * n, -n)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--variants", default="paper,paper+free", help="comma list")
+    parser.add_argument("--seeds", type=int, default=3, help="probe seeds per shape (3)")
+    parser.add_argument("--n-objects", type=int, default=44, help="generated objects (44)")
+    parser.add_argument("--set-seed", type=int, default=DEFAULT_SEED)
+    parser.add_argument("--part", default="both", choices=("dev", "held", "both"))
+    parser.add_argument("--every", type=int, default=1, help="use every k-th object (1)")
+    parser.add_argument("--resolution", type=int, default=48, help="mesh grid nodes (48)")
+    parser.add_argument("--touches", action="store_true", help="run touches-to-3 %")
+    parser.add_argument("--touch-variant", default="paper+free")
+    parser.add_argument("--touch-rules", default="random,max_sigma,next_touches")
+    parser.add_argument("--max-touches", type=int, default=60)
+    parser.add_argument("--no-accuracy", action="store_true")
+    parser.add_argument("--json", help="write every row and summary here")
+    args = parser.parse_args()
+    console = Console(width=150)
+    t0 = time.perf_counter()
+    dev, held = dev_and_held_out(generated_objects(args.n_objects, args.set_seed))
+    dev, held = dev[:: args.every], held[:: args.every]
+    objs = {"dev": dev, "held": held}
+    if args.part != "both":
+        objs = {args.part: objs[args.part]}
+    names = args.variants.split(",")
+    out: dict[str, Any] = {"args": vars(args)}
+    if not args.no_accuracy:
+        rows = accuracy(names, objs, args.seeds, args.resolution)
+        table = Table(title=f"generated set, {args.seeds} seeds, {args.resolution}³ mesh")
+        for col in ("variant", "part", "objects", "CD% 15", "CD% 40", "2σ cover 15", "cover 40"):
+            table.add_column(col, justify="right")
+        summary = []
+        for name in names:
+            for part in objs:
+                sel = {
+                    n: [
+                        r
+                        for r in rows
+                        if r.variant == name and r.part == part and r.n_contacts == n
+                    ]
+                    for n in CONTACT_COUNTS
+                }
+                cd = {n: float(np.mean([r.chamfer_pct for r in sel[n]])) for n in CONTACT_COUNTS}
+                cov = {n: float(np.mean([r.coverage for r in sel[n]])) for n in CONTACT_COUNTS}
+                summary.append({"variant": name, "part": part, "chamfer_pct": cd, "coverage": cov})
+                table.add_row(
+                    name,
+                    part,
+                    str(len(objs[part])),
+                    f"{cd[15]:.2f}",
+                    f"{cd[40]:.2f}",
+                    f"{100 * cov[15]:.1f} %",
+                    f"{100 * cov[40]:.1f} %",
+                )
+        console.print(table)
+        per_family = Table(title="per family, CD% 15 / 40 (all parts)")
+        per_family.add_column("family")
+        for name in names:
+            per_family.add_column(name, justify="right")
+        fams = sorted({r.shape.rsplit("-", 1)[0] for r in rows})
+        for fam in fams:
+            cells = []
+            for name in names:
+                vals = [
+                    np.mean(
+                        [
+                            r.chamfer_pct
+                            for r in rows
+                            if r.variant == name
+                            and r.n_contacts == n
+                            and r.shape.startswith(fam + "-")
+                        ]
+                    )
+                    for n in CONTACT_COUNTS
+                ]
+                cells.append(f"{vals[0]:.2f} / {vals[1]:.2f}")
+            per_family.add_row(fam, *cells)
+        console.print(per_family)
+        out["rows"] = [r.__dict__ for r in rows]
+        out["summary"] = summary
+    if args.touches:
+        variant = VARIANTS[args.touch_variant]
+        rules = args.touch_rules.split(",")
+        touch_rows = []
+        for part, group in objs.items():
+            for obj in group:
+                for seed in range(args.seeds):
+                    for rule in rules:
+                        k = touches_to_target(
+                            obj, rule, seed, args.resolution, args.max_touches, variant
+                        )
+                        touch_rows.append(
+                            {
+                                "shape": obj.name,
+                                "part": part,
+                                "seed": seed,
+                                "rule": rule,
+                                "touches": k,
+                            }
+                        )
+        table = Table(
+            title=f"touches until ≤ {TOUCH_TARGET_PCT} % Chamfer (cap {args.max_touches})"
+        )
+        table.add_column("part")
+        for rule in rules:
+            table.add_column(rule, justify="right")
+        for part in objs:
+            cells = [
+                f"{np.mean([t['touches'] for t in touch_rows if t['rule'] == rule and t['part'] == part]):.1f}"
+                for rule in rules
+            ]
+            table.add_row(part, *cells)
+        console.print(table)
+        out["touches"] = touch_rows
+    console.print(f"total {time.perf_counter() - t0:.0f} s")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(out, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
