@@ -182,7 +182,13 @@ def _execute(
 
 
 def touches_to_target(
-    obj: SimObject, rule: str, seed: int, resolution: int, max_touches: int, variant: Variant
+    obj: SimObject,
+    rule: str,
+    seed: int,
+    resolution: int,
+    max_touches: int,
+    variant: Variant,
+    standoff_m: float = 0.05,
 ) -> int:
     """Touches (random start included) until the mesh is within TOUCH_TARGET_PCT Chamfer."""
     rng = np.random.default_rng(seed + 1000)
@@ -205,9 +211,9 @@ def touches_to_target(
             random_next += 1
             n_touch += 1
             continue
-        cfg = NextTouchConfig(count=1, seed=int(rng.integers(1 << 30)))
+        cfg = NextTouchConfig(count=1, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m)
         if rule == "max_sigma":
-            cand = _max_sigma(gp, mesh)
+            cand = _max_sigma(gp, mesh, standoff_m)
         else:
             cand = next_touches(gp, mesh, cfg)[0]
         hit, normal, fpts = _execute(obj, cand.start_m, cand.approach)

@@ -1,0 +1,52 @@
+"""Tests of the evidence scale of the GPIS variance (GPISConfig.variance_scale)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from heftkit.errors import ConfigError
+from heftkit.shape import GPIS, GPISConfig
+from heftkit.shape._model.calibration import evidence_variance_scale
+
+
+def _touches() -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(3)
+    nrm = rng.standard_normal((15, 3))
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    return 0.2 * nrm * np.array([1.0, 0.5, 1.5]), nrm
+
+
+def test_evidence_scale_is_the_ml_amplitude() -> None:
+    """ĉ maximises the log evidence of the jointly scaled model over c."""
+    rng = np.random.default_rng(0)
+    z = rng.standard_normal(50) * 0.3
+    c = evidence_variance_scale(z)
+    assert c == pytest.approx(float(z @ z) / 50)
+
+    def log_evidence(scale: float) -> float:  # of z under N(0, scale I), up to a constant
+        return float(-0.5 * z @ z / scale - 0.5 * len(z) * np.log(scale))
+
+    assert all(log_evidence(c) > log_evidence(c * f) for f in (0.5, 0.9, 1.1, 2.0))
+    assert evidence_variance_scale(np.zeros(4)) == 1.0
+    assert evidence_variance_scale(np.zeros(0)) == 1.0
+
+
+def test_evidence_scale_changes_sigma_only() -> None:
+    pts, nrm = _touches()
+    q = pts[:6] * 1.2
+    plain = GPIS().fit(pts, nrm)
+    scaled = GPIS(GPISConfig(variance_scale="evidence")).fit(pts, nrm)
+    a, b = plain.predict(q), scaled.predict(q)
+    np.testing.assert_allclose(b.mean, a.mean, atol=1e-12)
+    assert plain.variance_scale_ == 1.0
+    c = scaled.variance_scale_
+    assert c != pytest.approx(1.0)
+    np.testing.assert_allclose(b.var, c * a.var, rtol=1e-12, atol=1e-18)
+    scaled.watch(q)
+    np.testing.assert_allclose(scaled.watched_prediction().var, b.var, rtol=1e-9, atol=1e-15)
+
+
+def test_config_lists_the_valid_scales() -> None:
+    with pytest.raises(ConfigError, match="model, evidence"):
+        GPISConfig(variance_scale="calibrated")  # type: ignore[arg-type]
