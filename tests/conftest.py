@@ -9,8 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from surfaces import SurfacePoints, sample_surface
+
+# No per-example deadline: the first example of a test pays numba's compile (or load) of the
+# loops it reaches, and a shared CI core can stall any example; correctness, not time, is
+# what these properties check.
+settings.register_profile("heftkit", deadline=None)
+settings.load_profile("heftkit")
 
 
 @pytest.fixture
