@@ -160,3 +160,38 @@ def test_contact_set_validates_shapes() -> None:
         ContactSet(np.zeros((4, 2)), np.zeros((4, 3)), np.zeros((0, 3)))
     empty_free = ContactSet(np.zeros((4, 3)), np.zeros((4, 3)), np.array([]))
     assert empty_free.free_m.shape == (0, 3)
+
+
+def test_a_utf8_byte_order_mark_is_read_like_plain_utf8(tmp_path: Path) -> None:
+    """Spreadsheet exports start with a BOM; it used to glue onto the first column's name
+    ("missing column(s) x")."""
+    path = tmp_path / "bom.csv"
+    path.write_bytes(b"\xef\xbb\xbf" + GOOD.encode())
+    data = read_contacts(path)
+    assert data.n_contacts == 4 and data.n_free == 1
+    assert np.array_equal(parse_contacts("\ufeff" + GOOD).contacts_m, data.contacts_m)
+
+
+@pytest.mark.parametrize(
+    ("payload", "match"),
+    [
+        (b"\xff" + GOOD.encode(), r"not UTF-8 text \(byte 0xff at offset 0\)"),
+        (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", r"NUL byte at offset 8"),
+        (GOOD.encode("latin-1") + "0.2,0,0,1,0,0,contact # é\n".encode("latin-1"), "0xe9"),
+    ],
+)
+def test_binary_or_non_utf8_files_raise_a_named_error_with_the_file(
+    tmp_path: Path, payload: bytes, match: str
+) -> None:
+    path = tmp_path / "bad.csv"
+    path.write_bytes(payload)
+    with pytest.raises(DataFormatError, match=match) as info:
+        read_contacts(path)
+    assert str(path) in str(info.value)
+
+
+def test_a_nan_row_names_the_file_and_line(tmp_path: Path) -> None:
+    path = tmp_path / "nan.csv"
+    path.write_text(_body(*CONTACTS4, "nan,0,0,1,0,0,contact"))
+    with pytest.raises(DataFormatError, match=rf"{path.name} line 6: column 'x' is not finite"):
+        read_contacts(path)

@@ -394,6 +394,8 @@ def test_empty_queries_and_updates() -> None:
         ("noise_contact", -1.0),
         ("n_boundary", 2),
         ("R_factor", 0.9),
+        ("R_factor", 4.0 / 3.0),  # exactly on the PSD limit: no margin (issue 13 §4)
+        ("R_factor", 1.3),
         ("prior_mean", "cube"),
         ("free_inclusion_prob", 1.5),
         ("boundary_scale", 0.5),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from heftkit.errors import ConfigError, InvalidValueError, KernelRangeError, ShapeError
@@ -59,19 +59,42 @@ def test_gradient_matches_finite_difference(seed: int, R: float) -> None:
     )
 
 
-@settings(max_examples=30)
-@given(seed=seeds, R=radii)
-def test_matrix_is_positive_semidefinite_within_range(seed: int, R: float) -> None:
-    rng = np.random.default_rng(seed)
+def shell_points(diameter: float, n_shells: int = 6, per_shell: int = 300) -> np.ndarray:
+    """Fibonacci spheres on ``n_shells`` radii spread over the outer 10 % of a ball of the
+    given diameter: the point sets on which the thin-plate kernel first loses positive
+    semi-definiteness (its degree-0 and degree-1 spherical-harmonic parts; issue 13 §4).
+    Random points filling a ball miss it (200 of them pass at 0.85 R)."""
+    i = np.arange(per_shell) + 0.5
+    z = 1.0 - 2.0 * i / per_shell
+    t = np.pi * (3.0 - np.sqrt(5.0)) * i
+    u = np.column_stack([np.sqrt(1.0 - z * z) * np.cos(t), np.sqrt(1.0 - z * z) * np.sin(t), z])
+    radii = 0.5 * diameter * np.linspace(0.9, 1.0, n_shells)
+    return np.vstack([r * u for r in radii])
+
+
+@pytest.mark.parametrize("R", [0.3, 2.0])
+def test_matrix_is_positive_semidefinite_on_the_gpis_domain(R: float) -> None:
+    """Shells of diameter R / R_FACTOR_MIN (the widest GPIS domain) give a PSD matrix."""
+    from heftkit.shape._config import R_FACTOR_MIN
+
     k = ThinPlateKernel(R)
-    P = ball_points(rng, 200, 0.375 * R)  # diameter 0.75 R: the GPIS domain rule (R_factor 4/3)
-    K = k(P)
+    K = k(shell_points(R / R_FACTOR_MIN))
     np.testing.assert_allclose(K, K.T, atol=1e-15 * R**3)
-    assert np.linalg.eigvalsh(K).min() > -1e-10 * k.variance
+    assert np.linalg.eigvalsh(K).min() > 1e-7 * k.variance  # measured +2.5e-7 k(0)
+
+
+@pytest.mark.parametrize(("fraction", "below"), [(0.78, -1e-6), (0.80, -3e-5), (1.0, -0.05)])
+def test_matrix_is_indefinite_on_shells_beyond_three_quarters_of_R(
+    fraction: float, below: float
+) -> None:
+    """Past diameter 3R/4 the shells give negative eigenvalues (measured −1.3e-6, −3.4e-5 and
+    −9 % of k(0)): why GPISConfig refuses R_factor < 1.4."""
+    k = ThinPlateKernel(1.0)
+    assert np.linalg.eigvalsh(k(shell_points(fraction), check=False)).min() < below * k.variance
 
 
 def test_not_positive_semidefinite_in_3d_at_full_range() -> None:
-    """d <= R alone is not enough in 3-D: why GPISConfig.R_factor defaults to 4/3."""
+    """d <= R alone is not enough in 3-D: random points filling a ball of diameter R."""
     rng = np.random.default_rng(0)
     k = ThinPlateKernel(1.0)
     P = ball_points(rng, 500, 0.5)  # every pair within R

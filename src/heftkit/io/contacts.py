@@ -30,6 +30,7 @@ __all__ = [
     "CONTACT_COLUMNS",
     "CONTACT_KINDS",
     "ContactSet",
+    "decode_contacts",
     "format_contacts",
     "parse_contacts",
     "read_contacts",
@@ -77,14 +78,40 @@ class ContactSet:
         return len(self.free_m)
 
 
-def _number(text: str, column: str, line: int) -> float:
+def _number(text: str, column: str, line: int, source: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise DataFormatError(f"line {line}: column {column!r} is not a number: {text!r}") from None
+        raise DataFormatError(
+            f"{source} line {line}: column {column!r} is not a number: {text!r}"
+        ) from None
     if not np.isfinite(value):
-        raise DataFormatError(f"line {line}: column {column!r} is not finite: {text!r}")
+        raise DataFormatError(f"{source} line {line}: column {column!r} is not finite: {text!r}")
     return value
+
+
+def decode_contacts(data: bytes, source: str) -> str:
+    """CONTACTS.csv bytes as text: UTF-8 with or without a byte-order mark.
+
+    Raises
+    ------
+    DataFormatError
+        The bytes are not UTF-8 text (a binary file, another encoding): the message names the
+        file and the first offending byte and its offset.
+    """
+    if b"\x00" in data:
+        at = data.index(b"\x00")
+        raise DataFormatError(
+            f"{source}: not a CSV text file (a NUL byte at offset {at}); expected UTF-8 text "
+            f"with a header row {','.join(CONTACT_COLUMNS)}"
+        )
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataFormatError(
+            f"{source}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+            f"expected a UTF-8 CSV with a header row {','.join(CONTACT_COLUMNS)}"
+        ) from None
 
 
 def parse_contacts(
@@ -99,7 +126,7 @@ def parse_contacts(
         from heftkit.shape import GPISConfig  # the one home of the minimum (a fit needs it)
 
         min_contacts = GPISConfig.min_contacts
-    reader = csv.reader(io.StringIO(text))
+    reader = csv.reader(io.StringIO(text.removeprefix("\ufeff")))
     header: list[str] | None = None
     for row in reader:
         if any(cell.strip() for cell in row):
@@ -132,7 +159,7 @@ def parse_contacts(
                 f"{source} line {line}: unknown kind {row[col['kind']]!r}; valid kinds: "
                 f"{', '.join(CONTACT_KINDS)}"
             )
-        point = [_number(row[col[c]], c, line) for c in ("x", "y", "z")]
+        point = [_number(row[col[c]], c, line, source) for c in ("x", "y", "z")]
         if kind == "free":
             free.append(point)
             continue
@@ -141,7 +168,10 @@ def parse_contacts(
             raise DataFormatError(
                 f"{source} line {line}: contact row without a full normal nx,ny,nz"
             )
-        normal = [_number(cell, c, line) for cell, c in zip(cells, ("nx", "ny", "nz"), strict=True)]
+        normal = [
+            _number(cell, c, line, source)
+            for cell, c in zip(cells, ("nx", "ny", "nz"), strict=True)
+        ]
         length = float(np.linalg.norm(normal))
         if abs(length - 1.0) > normal_tolerance:
             raise DataFormatError(
@@ -182,22 +212,27 @@ def read_contacts(
     -------
     ContactSet
         Contacts (n, 3) m with unit normals (n, 3), and free points (k, 3) m. Normals are
-        used as written (not renormalised beyond the tolerance check).
+        returned as written (within the tolerance of unit length);
+        :meth:`heftkit.shape.GPIS.fit` renormalises them to unit length.
 
     Raises
     ------
     DataFormatError
-        Empty file, missing column, unknown kind, a non-numeric or non-finite number, or a
+        Not UTF-8 text (binary, another encoding; a UTF-8 byte-order mark is fine), empty
+        file, missing column, unknown kind, a non-numeric or non-finite number, or a
         missing or non-unit normal on a contact row; the message names the line.
     InsufficientDataError
         Fewer than ``min_contacts`` contact rows.
     OSError
         If the file cannot be read.
     """
-    with open(path, encoding="utf-8", newline="") as fh:
-        text = fh.read()
+    with open(path, "rb") as fh:
+        data = fh.read()
     return parse_contacts(
-        text, source=str(path), min_contacts=min_contacts, normal_tolerance=normal_tolerance
+        decode_contacts(data, str(path)),
+        source=str(path),
+        min_contacts=min_contacts,
+        normal_tolerance=normal_tolerance,
     )
 
 

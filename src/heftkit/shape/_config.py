@@ -10,9 +10,21 @@ import numpy as np
 from heftkit._validation import UNIT_TOLERANCE, check_positive
 from heftkit.errors import ConfigError
 
-__all__ = ["GPISConfig"]
+__all__ = ["PSD_DIAMETER_FRACTION", "R_FACTOR_MARGIN", "R_FACTOR_MIN", "GPISConfig"]
 
 PriorMean = Literal["zero", "sphere"]
+
+#: In 3-D the thin-plate kernel (2d³ − 3Rd² + R³)/12 is positive semi-definite on every point
+#: set of diameter <= 3R/4 and not beyond (issue 13 §4: 1,800 points on six shells in the outer
+#: 10 % of a ball give a smallest eigenvalue of +2.9e-7 k(0) at 0.75 R, −1.3e-6 at 0.78 R,
+#: −3.4e-5 at 0.80 R, −9 % at R; tests/shape/test_kernels.py builds the same sets).
+PSD_DIAMETER_FRACTION = 0.75
+#: Relative margin kept below that limit, so rounding near the limit cannot make the kernel
+#: matrix indefinite: the domain diameter is at most R / R_FACTOR_MIN = 0.714 R.
+R_FACTOR_MARGIN = 0.05
+#: Smallest accepted :attr:`GPISConfig.R_factor`: (1 / 0.75) · 1.05 = 1.4 (rounded to 12
+#: digits, so that a typed 1.4 is accepted).
+R_FACTOR_MIN = round((1.0 + R_FACTOR_MARGIN) / PSD_DIAMETER_FRACTION, 12)
 
 
 @dataclass(frozen=True)
@@ -50,12 +62,13 @@ class GPISConfig:
     R_margin: float = 0.02
     """The domain ball (radius ρ) is this fraction larger than the ball through S and the
     corners of the padded box. 0.02."""
-    R_factor: float = 4.0 / 3.0
+    R_factor: float = R_FACTOR_MIN
     """Kernel range as a multiple of the domain diameter: R = R_factor · 2ρ. The paper's rule
     needs R_factor >= 1 (R at least the largest distance between points), but in 3-D the
-    thin-plate kernel is only positive semi-definite on point sets of diameter up to about
-    0.8 R (measured: smallest eigenvalue −6 % of k(0) for 500 points filling a ball of
-    diameter R, >= 0 at 0.8 R; see tests/shape/test_kernels.py), so the default is 4/3."""
+    thin-plate kernel is positive semi-definite only on point sets of diameter <= 3R/4
+    (:data:`PSD_DIAMETER_FRACTION`; beyond it shells of points give negative eigenvalues),
+    so R_factor must be >= 4/3; heftkit keeps a 5 % margin (:data:`R_FACTOR_MARGIN`) and
+    accepts R_factor >= :data:`R_FACTOR_MIN` = 1.4, the default."""
     R_m: float | None = None
     """Fixed kernel range R, m; None (default) chooses it from the geometry. When given, the
     domain radius is R / (2 R_factor) and the data must fit in it."""
@@ -135,8 +148,13 @@ class GPISConfig:
         if self.R_m is not None:
             check_positive(float(self.R_m), "R_m")
         check_positive(float(self.R_factor), "R_factor")
-        if self.R_factor < 1.0:
-            raise ConfigError(f"R_factor must be >= 1, got {self.R_factor!r}")
+        if not self.R_factor >= R_FACTOR_MIN:
+            raise ConfigError(
+                f"R_factor must be >= {R_FACTOR_MIN:.6g} (the thin-plate kernel is a valid "
+                f"covariance in 3-D only on point sets of diameter <= "
+                f"{PSD_DIAMETER_FRACTION:g} R, kept with a {R_FACTOR_MARGIN:.0%} margin), "
+                f"got {self.R_factor!r}"
+            )
         if self.boundary_scale < 1.0:
             raise ConfigError(f"boundary_scale must be >= 1, got {self.boundary_scale!r}")
         for name, low in (

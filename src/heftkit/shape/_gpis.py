@@ -23,10 +23,11 @@ holds the fitted state) and its hot paths are :mod:`heftkit.shape._engine`.
 
 Domain rule: every training and query point must lie in the ball of radius ρ
 (:attr:`GPIS.domain_radius_m_`) about :attr:`GPIS.center_m_`, and the kernel range is
-R = 2ρ · R_factor (default 4/3); then no two points are farther apart than R / R_factor and
-the kernel is a valid covariance (the paper's rule d <= R is necessary but, in 3-D, not
-sufficient -- see :attr:`~heftkit.shape.GPISConfig.R_factor`). Queries outside the
-ball raise :class:`~heftkit.errors.KernelRangeError`.
+R = 2ρ · R_factor (default and least 1.4); then no two points are farther apart than
+R / 1.4 = 0.714 R and the kernel is a valid covariance (in 3-D it is positive semi-definite on
+point sets of diameter <= 3R/4 only; the paper's rule d <= R is necessary, not sufficient --
+see :attr:`~heftkit.shape.GPISConfig.R_factor`). Queries outside the ball raise
+:class:`~heftkit.errors.KernelRangeError`.
 """
 
 from __future__ import annotations

@@ -2,8 +2,8 @@
 
 The domain is a ball of radius ρ = R / (2 R_factor): no two points inside it are farther apart
 than R / R_factor, so the thin-plate kernel is a valid covariance on any set of training and
-query points in it (R_factor = 4/3 by default: in 3-D the kernel loses positive
-semi-definiteness on point sets of diameter above about 0.8 R).
+query points in it (R_factor >= 1.4, the default: in 3-D the kernel is positive semi-definite
+on point sets of diameter <= 3R/4 only, :data:`heftkit.shape._config.PSD_DIAMETER_FRACTION`).
 It is built around the padded bounding box of the surface data (contacts, cloud), so the box
 (the suggested meshing domain) and the exterior boundary sphere S both lie inside it.
 """
