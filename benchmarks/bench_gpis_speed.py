@@ -23,6 +23,11 @@ scikit-learn gets the same points, targets and noise, the same thin-plate kernel
 ``Kernel``), ``optimizer=None`` and ``predict(return_std=True)``. Each figure is the median
 of repeated runs (best of a few medians would be fairer on a shared machine: run it twice).
 
+Issue 13 §5 asks for ratios that hold on a shared machine, all from the same run
+(:data:`RATIO_TARGETS`): the watched pass over V against a bare two-thread read of a V of
+the same size (<= 1.5), the cold query's share of the DGEMM peak (>= 60 %) and its speed-up
+over scikit-learn (>= 6), and adding a contact against its factor append alone (<= 1.2).
+
 Run:  .venv/bin/python benchmarks/bench_gpis_speed.py [--repeats 15] [--json OUT.json]
 """
 
@@ -113,6 +118,41 @@ def peak_gflops(dtype: type[np.floating[Any]], repeats: int) -> float:
         a @ b
         best = min(best, time.perf_counter() - t0)
     return 2 * 2000**3 / best / 1e9
+
+
+def bare_read_ms(V: NDArray[np.float64], n_threads: int, repeats: int) -> float:
+    """Median ms of a bare read of V (n, q) on ``n_threads`` threads (each sums its share of
+    the rows; numpy's reduction releases the GIL): the memory-bandwidth floor of any exact
+    watched update, which must stream V once."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    bounds = np.linspace(0, V.shape[0], n_threads + 1).astype(int)
+    with ThreadPoolExecutor(n_threads) as pool:
+
+        def read() -> None:
+            list(pool.map(lambda i: V[bounds[i] : bounds[i + 1]].sum(), range(n_threads)))
+
+        read()
+        return median_ms(read, repeats)
+
+
+#: Issue 13 §5: speed as ratios within one run (the host is shared; absolute times drift).
+RATIO_TARGETS: dict[str, tuple[str, float, str]] = {
+    "watch_pass_vs_bare_read": ("<=", 1.5, "watched pass over V / bare 2-thread read of V"),
+    "cold_share_of_dgemm_peak": (">=", 0.60, "cold mean+var 10k GFLOP/s / DGEMM peak"),
+    "cold_speedup_vs_sklearn": (">=", 6.0, "sklearn predict(return_std) / cold mean+var"),
+    "add_contact_vs_append": ("<=", 1.2, "add one contact / its factor append alone"),
+}
+
+
+def ratios(res: dict[str, Any]) -> dict[str, float]:
+    """The issue 13 §5 ratios from one run's figures."""
+    return {
+        "watch_pass_vs_bare_read": res["watch_pass_ms"] / res["bare_read_ms"],
+        "cold_share_of_dgemm_peak": res["cold_gflops"] / res["peak_f64_gflops"],
+        "cold_speedup_vs_sklearn": res["sklearn_cold_ms"] / res["cold_ms"],
+        "add_contact_vs_append": res["add_contact_ms"] / res["append_ms"],
+    }
 
 
 def sklearn_model(gp: GPIS) -> GaussianProcessRegressor:
@@ -278,6 +318,10 @@ def speed(repeats: int) -> dict[str, Any]:
             float(np.max(np.abs(w.var - p.var))),
         )
     res["watch_err_after_20"] = checks
+    # The bandwidth floor of the watched pass: a bare read of a V of the same size.
+    V = np.random.default_rng(8).standard_normal((n, N_QUERY))
+    res["bare_read_ms"] = bare_read_ms(V, 2, repeats)
+    del V
 
     # -- mean only on a 64³ grid -------------------------------------------------
     axes = [np.linspace(lo[i], hi[i], 64) for i in range(3)]
@@ -404,6 +448,14 @@ def main() -> None:
         f"≈ {res['grid128_mean_var_s_extrapolated']:.0f} s (extrapolated from a "
         f"{res['slab_points']}-point slab), tracemalloc peak {res['tracemalloc_peak_mib']:.0f} MiB"
     )
+    res["ratios"] = ratios(res)
+    for key, (op, target, what) in RATIO_TARGETS.items():
+        value = res["ratios"][key]
+        ok = value <= target if op == "<=" else value >= target
+        print(
+            f"ratio {key} = {value:.3g} (target {op} {target:g}: {'met' if ok else 'NOT met'})"
+            f"  [{what}]"
+        )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(res, fh, indent=2)

@@ -9,6 +9,7 @@ and one line naming the problem.
 from __future__ import annotations
 
 __all__ = [
+    "CapacityError",
     "CollisionError",
     "ConfigError",
     "DataFormatError",
@@ -62,6 +63,11 @@ class NotFittedError(HeftkitError, AttributeError):
 
 class NumericalError(HeftkitError, ArithmeticError):
     """A numerical procedure failed (e.g. a Cholesky factor lost positive definiteness)."""
+
+
+class CapacityError(HeftkitError, ValueError):
+    """The input would need more memory than the configured bound (the message gives the
+    sizes, the bound and the setting that raises it)."""
 
 
 class KernelRangeError(HeftkitError, ValueError):

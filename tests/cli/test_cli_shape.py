@@ -131,13 +131,38 @@ def test_next_touch_prints_json_to_stdout(
     assert len(doc["touches"]) == 2 and doc["n_contacts"] == 40
 
 
+#: GOOD_ROWS with every normal flipped (pointing into the object).
+INWARD_ROWS = [
+    "0.1,0,0,-1,0,0,contact",
+    "-0.1,0,0,1,0,0,contact",
+    "0,0.1,0,0,-1,0,contact",
+    "0,-0.1,0,0,1,0,contact",
+    "0,0,0.1,0,0,-1,contact",
+    "0,0,-0.1,0,0,1,contact",
+]
+
 BAD_INPUTS = [
     ("missing column", ["1,0,0,1,0,contact"] * 4, "x,y,z,nx,ny,kind", "missing column"),
     ("unknown kind", [*GOOD_ROWS, "1,1,1,,,,air"], None, "unknown kind 'air'"),
     ("non-unit normal", [*GOOD_ROWS[:5], "0,0,-0.1,0,0,-2,contact"], None, "line 7.*unit"),
     ("missing normal", [*GOOD_ROWS[:5], "0,0,-0.1,,,,contact"], None, "line 7.*normal"),
     ("too few contacts", [*GOOD_ROWS[:3], "1,1,1,,,,free"], None, "3 contact row"),
-    ("NaN", [*GOOD_ROWS[:5], "nan,0,-0.1,0,0,-1,contact"], None, "line 7.*'x'"),
+    ("NaN", [*GOOD_ROWS[:5], "nan,0,-0.1,0,0,-1,contact"], None, r"CONTACTS\.csv line 7.*'x'"),
+    # issue 13 §3: these exited 0 with a 5-200 m blob, six blobs, or "R must be ... inf"
+    ("row in mm", [*GOOD_ROWS[:5], "0,0,-100,0,0,-1,contact"], None, r"reach.*row\(s\) 5 \("),
+    (
+        "100 m apart",
+        [r.replace("0.1", "100") for r in GOOD_ROWS],
+        None,
+        "span 346 m.*rows from another frame",
+    ),
+    ("1e200", [*GOOD_ROWS[:5], "0,0,-1e200,0,0,-1,contact"], None, r"reach.*row\(s\) 5 \("),
+    (
+        "inward normals",
+        INWARD_ROWS,
+        None,
+        r"6 of 6 contact normals point toward.*rows 0, 1, 2, 3, 4, 5",
+    ),
 ]
 
 
@@ -205,3 +230,28 @@ def test_cli_accepts_exactly_the_exportable_formats() -> None:
     from heftkit.shape import MESH_FORMATS
 
     assert MESH_SUFFIXES == MESH_FORMATS
+
+
+def test_shape_reads_a_byte_order_mark_and_reports_thinned_contacts(tmp_path: Path) -> None:
+    """A UTF-8 BOM gave "missing column(s) x"; the summary says how many contacts were used."""
+    path = tmp_path / "CONTACTS.csv"
+    path.write_bytes(b"\xef\xbb\xbf" + ("x,y,z,nx,ny,nz,kind\n" + "\n".join(GOOD_ROWS)).encode())
+    out, summary_path = tmp_path / "m.ply", tmp_path / "s.json"
+    code = main(
+        ["shape", str(path), "--out", str(out), "--resolution", "16", "--json", str(summary_path)]
+    )
+    assert code == 0 and out.exists()
+    doc = json.loads(summary_path.read_text())
+    assert doc["n_contacts"] == 6 and doc["n_contacts_used"] == 6
+
+
+def test_binary_file_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "CONTACTS.csv"
+    path.write_bytes(b"\xff\xd8\xff\xe0 JFIF")
+    with pytest.raises(SystemExit) as exc:
+        main(["shape", str(path), "--out", str(tmp_path / "m.ply")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not UTF-8 text (byte 0xff at offset 0)" in err

@@ -3,7 +3,10 @@
 Reads CONTACTS.csv (``docs/formats-contacts.md``), fits the GP implicit surface to the
 contacts and free-space points, meshes the zero level set (format by the extension of
 ``--out``: .ply, .obj, .glb) in the same frame as the CSV, and optionally writes a summary
-JSON (points used, kernel range R, meshing bounds, mean surface σ).
+JSON (points used, kernel range R, meshing bounds, mean surface σ). More than
+``GPISConfig.max_contacts`` (500) contacts are thinned to that many (``n_contacts_used``);
+contacts beyond the robot's reach, normals pointing into the object and files that are not
+UTF-8 text are refused with exit status 2 and one line naming the rows.
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ def summary(gp: GPIS, data: ContactSet, mesh: trimesh.Trimesh, resolution: int) 
     sigma = np.asarray(mesh.vertex_attributes.get("sigma", []), dtype=float)
     return {
         "n_contacts": data.n_contacts,
+        "n_contacts_used": int(gp.n_contacts_),
         "n_free": data.n_free,
         "n_free_sites": int(gp.n_free_sites_),
         "n_train": int(gp.n_train_),

@@ -41,18 +41,32 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
+def check_args(args: argparse.Namespace) -> None:
+    """Refuse out-of-range options in the user's own terms (flag and typed value), before
+    they become :class:`~heftkit.sim.probe.ProbeConfig` fields in other units."""
+    if args.contacts < 1:
+        fail(f"--contacts must be >= 1, got {args.contacts}")
+    if args.free_rays < 0:
+        fail(f"--free-rays must be >= 0, got {args.free_rays}")
+    for flag, value in (
+        ("--normal-noise-deg", args.normal_noise_deg),
+        ("--position-noise-mm", args.position_noise_mm),
+    ):
+        if not (np.isfinite(value) and value >= 0):
+            fail(f"{flag} must be finite and >= 0, got {value:g}")
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``simulate-probe``."""
     from heftkit.io.atomic import atomic_write_json
     from heftkit.sim.objects import get_object
     from heftkit.sim.probe import ProbeConfig, probe_object, write_probe_set
 
-    if args.contacts < 1:
-        fail(f"--contacts must be >= 1, got {args.contacts}")
+    check_args(args)
     obj = get_object(args.object)
     config = ProbeConfig(
         n_contacts=args.contacts,
-        n_free_rays=max(args.free_rays, 0),
+        n_free_rays=args.free_rays,
         normal_noise_rad=float(np.deg2rad(args.normal_noise_deg)),
         position_noise_m=args.position_noise_mm / 1000.0,
     )

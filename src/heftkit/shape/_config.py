@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -35,7 +35,16 @@ class GPISConfig:
     """
 
     epsilon_m: float = 0.01
-    """Normal offset ε, m: each contact x adds φ(x ± ε n) = ±ε (paper Sec. IV). Default 0.01."""
+    """Normal offset ε, m: each contact x adds φ(x ± ε n) = ±ε (paper Sec. IV). Default 0.01.
+    On objects smaller than ``epsilon_m / length_fraction`` (bounding-box diagonal of the
+    contacts, 0.2 m by default) the fit shrinks it, see :attr:`length_fraction`."""
+    length_fraction: float = 0.05
+    """Largest ε as a fraction of the contacts' bounding-box diagonal D. With
+    ``s = min(1, length_fraction · D / epsilon_m)`` a fit uses ε = s · epsilon_m (so the
+    tangent offset is s · tangent_scale · epsilon_m), the normal and tangent noise variances
+    times s² and the least padding s · min_pad_m (:meth:`for_extent`): the absolute defaults
+    made a 1 cm sphere 2.6× too large in volume, scaled it is 1.11× as at 5 cm (1.08×) and
+    10 cm (1.03×, s = 1). Objects of D >= 0.2 m (the whole catalogue) are unaffected. 0.05."""
     tangent_points: bool = True
     """Also add φ = 0 at three points x + ε_t t (tangents t 120° apart, ε_t =
     tangent_scale · ε) of each contact, so the normal fixes the whole gradient of φ at x
@@ -112,6 +121,36 @@ class GPISConfig:
     cloud_max_points: int = 400
     """Most point-cloud points kept after voxel subsampling (the voxel grows until they
     fit). 400."""
+    max_extent_m: float = 3.0
+    """Largest bounding-box diagonal of the contacts (and cloud points), m: the reach of the
+    robot that touched them. Beyond it the fit raises
+    :class:`~heftkit.errors.PlausibilityError` naming the rows far from the others (a row in
+    millimetres, contacts from two frames). 3.0 (the catalogue's largest object spans 1.2 m)."""
+    min_extent_m: float = 0.02
+    """Smallest bounding-box diagonal of the contacts, m; below it the fit raises
+    :class:`~heftkit.errors.PlausibilityError`. The valid size range of the model is
+    [min_extent_m, max_extent_m]. Note that σ is not scale-free: the prior variance R³/12
+    grows with the object (R ≈ 2.4 D), so σ at a given relative distance from the contacts is
+    larger on large objects. 0.02."""
+    max_inward_fraction: float = 0.8
+    """Largest fraction of contact normals that may point toward the contacts' centroid;
+    beyond it the fit raises :class:`~heftkit.errors.PlausibilityError` naming those rows
+    (normals of flipped sign). Outward normals on thin-membered objects do so in places
+    (inner faces of legs and struts): simulated probes of the catalogue (6, 15 and 40
+    contacts, 3 seeds) reach 0.67 (truss, stool, hand truck), so flipped normals are caught
+    on compact objects (~1.0) but not on open frames (~0.5). 0.8."""
+    max_contacts: int = 500
+    """Most contacts a fit uses. A larger set (a tactile sweep, a dense probe log) is thinned
+    as point clouds are: one real contact (with its normal) per voxel, the voxel growing until
+    at most this many remain (:attr:`GPIS.n_contacts_` tells how many). Bounds the model at
+    ``6 · max_contacts`` contact rows: 500 give ~3,300 rows, a 170 MB factor and a 64³ mesh
+    with σ in seconds; 2,000 contacts took 2 min 19 s and 6.7 GB unthinned. :meth:`GPIS.
+    add_contacts` past it raises :class:`~heftkit.errors.CapacityError` (refit instead). 500."""
+    max_factor_bytes: int = 2**31
+    """Most memory the Cholesky factor may take, bytes (L and L⁻¹: 16 n² for n training rows;
+    a fit's peak is about three times that). Beyond it the fit or update raises
+    :class:`~heftkit.errors.CapacityError` with the sizes before allocating. 2 GiB (~11,500
+    rows)."""
     chunk_bytes: int = 2**20
     """Target size of one (chunk, n) float64 kernel block of a variance query, bytes; a
     chunk has at least ``min_chunk_rows`` rows. 1 MiB: the block stays in cache between the
@@ -141,6 +180,17 @@ class GPISConfig:
             "cloud_voxel_m",
         ):
             check_positive(float(getattr(self, name)), name)
+        for name in ("length_fraction", "max_extent_m", "min_extent_m"):
+            check_positive(float(getattr(self, name)), name)
+        if not self.min_extent_m < self.max_extent_m:
+            raise ConfigError(
+                f"min_extent_m must be < max_extent_m, got {self.min_extent_m!r} and "
+                f"{self.max_extent_m!r}"
+            )
+        if not (0.0 <= float(self.max_inward_fraction) <= 1.0):
+            raise ConfigError(
+                f"max_inward_fraction must lie in [0, 1], got {self.max_inward_fraction!r}"
+            )
         for name in ("pad_fraction", "min_pad_m", "R_margin", "jitter", "free_margin_m"):
             check_positive(float(getattr(self, name)), name, allow_zero=True)
         if self.boundary_value is not None:
@@ -163,6 +213,8 @@ class GPISConfig:
             ("free_max_sites", 0),
             ("free_sweeps", 0),
             ("cloud_max_points", 1),
+            ("max_contacts", 1),
+            ("max_factor_bytes", 2**16),
             ("chunk_bytes", 1024),
             ("min_chunk_rows", 1),
         ):
@@ -183,3 +235,23 @@ class GPISConfig:
         check_positive(float(self.free_min_precision), "free_min_precision")
         if self.prior_mean not in ("zero", "sphere"):
             raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")
+
+    def length_scale(self, extent_m: float) -> float:
+        """The factor s <= 1 the absolute lengths shrink by on an object of bounding-box
+        diagonal ``extent_m``, m (see :attr:`length_fraction`)."""
+        return min(1.0, self.length_fraction * float(extent_m) / self.epsilon_m)
+
+    def for_extent(self, extent_m: float) -> GPISConfig:
+        """The settings a fit uses on an object of bounding-box diagonal ``extent_m``, m: ε,
+        the tangent and padding lengths times s, the normal and tangent noise variances times
+        s² (s = :meth:`length_scale`); ``self`` when s = 1."""
+        s = self.length_scale(extent_m)
+        if s >= 1.0:
+            return self
+        return replace(
+            self,
+            epsilon_m=s * self.epsilon_m,
+            min_pad_m=s * self.min_pad_m,
+            noise_normal=s * s * self.noise_normal,
+            noise_tangent=s * s * self.noise_tangent,
+        )

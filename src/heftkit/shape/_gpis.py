@@ -38,9 +38,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array, as_unit_vectors
-from heftkit.errors import InsufficientDataError, InvalidValueError, NotFittedError
+from heftkit.errors import CapacityError, InsufficientDataError, InvalidValueError, NotFittedError
 from heftkit.shape._config import GPISConfig
-from heftkit.shape._model.domain import make_domain, voxel_subsample
+from heftkit.shape._model.checks import check_extent, check_normals
+from heftkit.shape._model.domain import make_domain, thin_contacts, voxel_subsample
+from heftkit.shape._model.factor import check_capacity, max_rows
 from heftkit.shape._model.kernel import ThinPlateKernel
 from heftkit.shape._model.posterior import Contact, Posterior
 from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
@@ -82,7 +84,10 @@ class GPIS:
     n_train_ : int
         Training rows in the factor (boundary, contacts ×3 or ×6, cloud, free-space sites).
     n_contacts_ : int
-        Contacts in the model.
+        Contacts in the model (at most ``config.max_contacts``: a fit thins larger sets).
+    epsilon_m_ : float
+        The normal offset ε used, m (shrunk on objects below 0.2 m, see
+        :attr:`GPISConfig.length_fraction`).
     n_free_sites_ : int
         Free points that entered as inequality sites.
     n_free_pending_ : int
@@ -117,9 +122,10 @@ class GPIS:
         Parameters
         ----------
         contacts_m : array_like, shape (n, 3)
-            Contact points on the surface, m.
+            Contact points on the surface, m; more than ``config.max_contacts`` are thinned
+            to that many (one per voxel, see :attr:`GPISConfig.max_contacts`).
         normals : array_like, shape (n, 3)
-            Outward unit surface normals at the contacts.
+            Outward unit surface normals at the contacts (renormalised to unit length).
         free_m : array_like, shape (k, 3), optional
             Points known to lie outside the object (probing motions without contact), m.
         cloud_m : array_like, shape (p, 3), optional
@@ -136,17 +142,29 @@ class GPIS:
             Fewer than ``config.min_contacts`` contacts.
         ShapeError, InvalidValueError
             Wrong shapes, NaN, non-unit normals.
+        PlausibilityError
+            Contacts spanning more than ``config.max_extent_m`` (the robot's reach) or less
+            than ``config.min_extent_m``, or normals that mostly point into the object
+            (``config.max_inward_fraction``); the message names the rows.
+        CapacityError
+            A factor beyond ``config.max_factor_bytes``.
         KernelRangeError
             With a fixed ``config.R_m`` too small for the data.
         """
-        cfg = self.config
         contacts, nrm = self._check_contacts(contacts_m, normals)
-        if contacts.shape[0] < cfg.min_contacts:
+        if contacts.shape[0] < self.config.min_contacts:
             raise InsufficientDataError(
-                f"GPIS needs at least {cfg.min_contacts} contacts, got {contacts.shape[0]}"
+                f"GPIS needs at least {self.config.min_contacts} contacts, got {contacts.shape[0]}"
             )
         free = _optional_points(free_m, "free_m")
         cloud = _optional_points(cloud_m, "cloud_m")
+        extent = check_extent(contacts, self.config)
+        if cloud.shape[0]:
+            check_extent(np.vstack([contacts, cloud]), self.config, "contact and cloud point")
+        check_normals(contacts, nrm, self.config)
+        cfg = self.config.for_extent(extent)  # ε, offsets, padding scaled to small objects
+        keep = thin_contacts(contacts, cfg.max_contacts)
+        contacts, nrm = contacts[keep], nrm[keep]
         if cloud.shape[0]:
             cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
         domain = make_domain(np.vstack([contacts, cloud]), cfg)
@@ -173,7 +191,9 @@ class GPIS:
                 uniform_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, RowKind.CLOUD)
             )
         seed = [Contact(p, n) for p, n in zip(contacts_c, nrm, strict=True)]
-        self._posterior = Posterior(cfg, domain, kernel, prior, RowBlock.concat(blocks), seed)
+        rows = RowBlock.concat(blocks)
+        check_capacity(rows.n + cfg.free_max_sites, max_rows(cfg.max_factor_bytes))
+        self._posterior = Posterior(cfg, domain, kernel, prior, rows, seed)
         if free.shape[0]:
             self._posterior.add_free(free - domain.center)
         return self
@@ -192,6 +212,8 @@ class GPIS:
         ------
         KernelRangeError
             A contact outside the domain ball (refit with all contacts instead).
+        CapacityError
+            More than ``config.max_contacts`` contacts in all (refit: the fit thins them).
         NumericalError
             The factor lost positive definiteness.
         """
@@ -200,6 +222,13 @@ class GPIS:
         if pts.shape[0] == 0:
             return self
         post.domain.check(pts, "new contact")
+        n_c, limit = len(post.contacts), post.config.max_contacts
+        if n_c + pts.shape[0] > limit:
+            raise CapacityError(
+                f"adding {pts.shape[0]} contact(s) to {n_c} would exceed "
+                f"GPISConfig.max_contacts = {limit}; refit with all contacts instead (fit() "
+                f"thins a larger set to {limit})"
+            )
         post.add_contacts(pts - post.domain.center, nrm)
         return self
 
@@ -305,6 +334,12 @@ class GPIS:
         return GPISPrediction(mean=watched.mean.copy(), var=watched.variance())
 
     # ================================================================ fitted attributes
+    @property
+    def epsilon_m_(self) -> float:
+        """Normal offset ε the fit used, m (``config.epsilon_m``, or less on a small object:
+        :attr:`GPISConfig.length_fraction`)."""
+        return self._fitted().config.epsilon_m
+
     @property
     def R_(self) -> float:
         return self._fitted().kernel.R

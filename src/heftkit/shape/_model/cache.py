@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.shape import _engine
-from heftkit.shape._model.factor import IncrementalCholesky
+from heftkit.shape._model.factor import GROWTH, IncrementalCholesky
 from heftkit.shape._model.kernel import ThinPlateKernel
 
 if TYPE_CHECKING:
@@ -34,6 +34,15 @@ PriorFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 #: Column blocks per thread in :meth:`QueryCache.extend`: a helper thread that is not
 #: scheduled (the other core busy) then leaves most blocks to the caller.
 BLOCKS_PER_THREAD = 4
+
+
+#: Spare rows a fresh cache keeps for the appends that follow (besides :data:`GROWTH`).
+_MIN_SPARE_ROWS = 16
+
+
+def _capacity(n: int) -> int:
+    """Row capacity of a fresh cache of n rows: room for a quarter more (a few updates)."""
+    return max(int(GROWTH * n), n + _MIN_SPARE_ROWS)
 
 
 def _buffer(rows: int, q: int) -> NDArray[np.float64]:
@@ -74,7 +83,7 @@ class QueryCache:
         k0: float,
     ) -> None:
         n = V.shape[0]
-        buf = _buffer(max(2 * n, 16), Q.shape[0])
+        buf = _buffer(_capacity(n), Q.shape[0])
         buf[:n] = V
         self._set(Q, buf, n, mean, np.einsum("ij,ij->j", V, V), k0)
 
@@ -116,7 +125,7 @@ class QueryCache:
         if Q.shape[0] == 0:
             return cls.empty()
         n = X.shape[0]
-        buf = _buffer(max(2 * n, 16), Q.shape[0])
+        buf = _buffer(_capacity(n), Q.shape[0])
         Li = np.asfortranarray(factor.inverse())
         Xt = np.ascontiguousarray(X.T)
         Qc = np.ascontiguousarray(Q, dtype=np.float64)
@@ -165,7 +174,7 @@ class QueryCache:
             self.n += k
             return
         if n + k > self._V.shape[0]:
-            grown = _buffer(max(2 * self._V.shape[0], n + k), q)
+            grown = _buffer(max(int(GROWTH * self._V.shape[0]), n + k), q)
             grown[:n] = self.V
             self._V = grown
         L21c = np.ascontiguousarray(L21, dtype=np.float64)
@@ -201,7 +210,7 @@ class QueryCache:
         self.Q = self.Q[keep]
         self._Qt = np.ascontiguousarray(self.Q.T)
         V = self.V[:, keep]
-        self._V = _buffer(max(2 * self.n, 16), self.Q.shape[0])
+        self._V = _buffer(_capacity(self.n), self.Q.shape[0])
         self._V[: self.n] = V
         self.mean = self.mean[keep]
         self.sumsq = self.sumsq[keep]

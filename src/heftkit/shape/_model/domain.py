@@ -18,7 +18,15 @@ from numpy.typing import NDArray
 from heftkit.errors import KernelRangeError
 from heftkit.shape._config import GPISConfig
 
-__all__ = ["DOMAIN_RTOL", "Domain", "make_domain", "voxel_subsample"]
+__all__ = [
+    "DOMAIN_RTOL",
+    "THIN_FIRST_VOXEL",
+    "THIN_VOXEL_GROWTH",
+    "Domain",
+    "make_domain",
+    "thin_contacts",
+    "voxel_subsample",
+]
 
 #: Relative slack on the domain radius, so a point on the ball's surface counts as inside.
 DOMAIN_RTOL = 1e-12
@@ -111,3 +119,44 @@ def voxel_subsample(
             np.add.at(sums, inverse.ravel(), points)
             return sums / counts[:, None]
         voxel *= 2.0
+
+
+#: Each step of :func:`thin_contacts` grows the voxel by this factor (fine steps: the count
+#: falls by ~GROWTH² per step on a surface, so the result stays close to the bound).
+THIN_VOXEL_GROWTH = 1.25
+#: The first voxel of :func:`thin_contacts`, as a fraction of the points' bounding-box diagonal.
+THIN_FIRST_VOXEL = 1e-3
+
+
+def thin_contacts(points: NDArray[np.float64], max_points: int) -> NDArray[np.intp]:
+    """Indices of at most ``max_points`` of ``points`` (p, 3), m, spread over them evenly.
+
+    One real point per occupied voxel (the one nearest the voxel's centroid, so a contact
+    keeps its own measured normal), the voxel growing by :data:`THIN_VOXEL_GROWTH` until at
+    most ``max_points`` voxels are occupied. All indices (in order) when p <= max_points.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        Sorted indices into ``points``, m <= max_points.
+    """
+    p = points.shape[0]
+    if p <= max_points:
+        return np.arange(p, dtype=np.intp)
+    origin = points.min(axis=0)
+    diag = float(np.linalg.norm(np.ptp(points, axis=0)))
+    voxel = THIN_FIRST_VOXEL * max(diag, float(np.finfo(np.float64).tiny))
+    while True:
+        keys = np.floor((points - origin) / voxel).astype(np.int64)
+        _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+        if counts.size <= max_points:
+            break
+        voxel *= THIN_VOXEL_GROWTH
+    inverse = inverse.ravel()
+    sums = np.zeros((counts.size, 3))
+    np.add.at(sums, inverse, points)
+    dist = np.linalg.norm(points - (sums / counts[:, None])[inverse], axis=1)
+    order = np.lexsort((dist, inverse))  # by voxel, nearest to its centroid first
+    first = np.ones(p, dtype=bool)
+    first[1:] = inverse[order][1:] != inverse[order][:-1]
+    return np.sort(order[first]).astype(np.intp)

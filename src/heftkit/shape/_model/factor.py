@@ -4,8 +4,10 @@ Appending k rows to a factored n×n matrix needs only ``L21 = (L⁻¹ K12)ᵀ`` 
 the k×k Schur complement ``K22 − L21 L21ᵀ`` (Golub & Van Loan, *Matrix Computations*, 4th ed.,
 Sec. 4.2). The inverse ``L⁻¹`` is kept and extended in the same call (its new rows are
 ``[−L22⁻¹ L21 L11⁻¹, L22⁻¹]``, another 2 n² k flops), so every solve is one product. Both
-live in preallocated buffers whose capacity doubles, so an append never copies the n²
-existing entries.
+live in preallocated buffers whose capacity grows by a quarter when full (amortised O(1)
+copies per row, at most 1.25² ≈ 1.6× the memory the rows need), bounded by ``max_bytes``:
+a factor that would not fit raises :class:`~heftkit.errors.CapacityError` before anything
+is allocated.
 
 The append is one compiled loop of the engine
 (:func:`heftkit.shape._engine.factor_loops.append_rows`): one pass over the rows of the lower
@@ -27,15 +29,47 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from heftkit.errors import NumericalError
+from heftkit.errors import CapacityError, NumericalError
 from heftkit.shape import _engine
 
-__all__ = ["IncrementalCholesky"]
+__all__ = ["IncrementalCholesky", "check_capacity", "max_rows"]
 
 #: Initial row capacity of the factor buffer.
 _INITIAL_CAPACITY = 256
+#: A full buffer grows to this multiple of its rows (or of the rows asked for, if more).
+GROWTH = 1.25
+#: Bytes per row² of the factor: L and L⁻¹ in float64.
+BYTES_PER_ROW_SQ = 2 * 8
 #: Pivots² below this many machine epsilons of the diagonal scale are rounding noise.
 ROUNDING_FACTOR = 1e3
+
+
+def max_rows(max_bytes: int | None) -> int | None:
+    """Most rows a factor (L and L⁻¹, float64) may have within ``max_bytes``; None: any."""
+    return None if max_bytes is None else int(np.sqrt(max_bytes / BYTES_PER_ROW_SQ))
+
+
+def check_capacity(n_total: int, limit_rows: int | None) -> None:
+    """Raise :class:`CapacityError`, with the sizes, if ``n_total`` rows exceed ``limit_rows``.
+
+    Parameters
+    ----------
+    n_total : int
+        Training rows the factor would hold.
+    limit_rows : int or None
+        :func:`max_rows` of ``GPISConfig.max_factor_bytes``; None: no bound.
+    """
+    if limit_rows is None or n_total <= limit_rows:
+        return
+    need = BYTES_PER_ROW_SQ * n_total**2
+    bound = BYTES_PER_ROW_SQ * limit_rows**2
+    raise CapacityError(
+        f"the shape model would need {n_total} training rows, whose factor (L and L⁻¹, "
+        f"2 × {n_total}² × 8 B) takes {need / 2**30:.3g} GiB, more than "
+        f"GPISConfig.max_factor_bytes allows ({bound / 2**30:.3g} GiB, {limit_rows} rows); "
+        f"use fewer contacts (GPISConfig.max_contacts), cloud points or free-space sites, or "
+        f"raise the bound"
+    )
 
 
 class IncrementalCholesky:
@@ -49,10 +83,13 @@ class IncrementalCholesky:
     scale : float
         Size of the matrix's diagonal (the prior variance); pivots² below
         ``ROUNDING_FACTOR · eps · scale`` are rounding noise and also rejected.
+    max_bytes : int, optional
+        Most bytes the two n×n buffers (L and L⁻¹) may take; None: unbounded.
     """
 
-    def __init__(self, pivot_tolerance: float, scale: float) -> None:
+    def __init__(self, pivot_tolerance: float, scale: float, max_bytes: int | None = None) -> None:
         self.pivot_tolerance = float(pivot_tolerance)
+        self.max_rows = max_rows(max_bytes)
         self.rounding_floor = ROUNDING_FACTOR * float(np.finfo(np.float64).eps) * float(scale)
         self._buf: NDArray[np.float64] = np.zeros((_INITIAL_CAPACITY, _INITIAL_CAPACITY))
         self._inv: NDArray[np.float64] = np.zeros_like(self._buf)  # L⁻¹, same layout
@@ -79,12 +116,18 @@ class IncrementalCholesky:
             raise ValueError(f"truncate: n must lie in [0, {self.n}], got {n}")
         self.n = n
 
+    def check_capacity(self, n_total: int) -> None:
+        """Raise :class:`CapacityError` if a factor of ``n_total`` rows exceeds the bound."""
+        check_capacity(n_total, self.max_rows)
+
     def _reserve(self, n_total: int) -> None:
+        check_capacity(n_total, self.max_rows)
         cap = self._buf.shape[0]
         if n_total <= cap:
             return
-        while cap < n_total:
-            cap *= 2
+        cap = max(n_total, int(np.ceil(GROWTH * cap)))
+        if self.max_rows is not None:
+            cap = min(cap, self.max_rows)
         new = np.zeros((cap, cap))
         new[: self.n, : self.n] = self.L
         self._buf = new

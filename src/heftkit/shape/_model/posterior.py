@@ -95,7 +95,7 @@ class Posterior:
         self.training.append(rows)
         K = kernel(rows.X, check=True)
         K[np.diag_indices_from(K)] += rows.noise + self.jitter
-        self.factor = IncrementalCholesky(config.pivot_tolerance, self.k0)
+        self.factor = IncrementalCholesky(config.pivot_tolerance, self.k0, config.max_factor_bytes)
         self.factor.reset(K, rows.noise + self.jitter)
         self.z = self.factor.solve(rows.y - prior(rows.X))
         self._alpha: NDArray[np.float64] | None = None
