@@ -10,6 +10,12 @@ The payload (mass m, COM c and inertia I_c in the sensor frame) then exerts on t
 (ω, α: the sensor's angular velocity and acceleration in its own frame), plus the sensor
 bias, white noise, and during a kick the external force F at a point p on the object
 (f += F, τ += p × F) followed by a short damped wobble of the object in the grasp.
+
+The effects of real robots' sensing (:class:`SensorErrors`, :class:`PayloadSwap`; issue 11)
+are optional and off by default: a per-dwell orientation error of the reported quaternion
+(kinematic calibration), per-axis noise levels (``SensorNoise.force_axis_scale``), a slow
+bias drift, clipping at the sensor's range, a tool (hand) that is always in the
+measurement, and a payload swapped for another mid-log.
 """
 
 from __future__ import annotations
@@ -28,10 +34,13 @@ from heftkit.estimation._samples import WORLD_GRAVITY_DIRECTION
 __all__ = [
     "KickConfig",
     "LogTruth",
+    "PayloadSwap",
     "PayloadTruth",
     "PoseSchedule",
+    "SensorErrors",
     "SensorNoise",
     "SimulatedLog",
+    "combined_payload",
     "dwell_rotations",
     "random_payload",
     "simulate_log",
@@ -106,10 +115,19 @@ class SensorNoise:
     """Scale of garbage values, N (N·m on torque channels)."""
     nan_rate: float = 0.0
     """Share of rows dropped to NaN."""
+    force_axis_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """Per-axis multipliers of ``force_std_n`` (x, y, z): strain-gauge sensors often have Fz
+    noise several times Fx/Fy (e.g. ``(1, 1, 6)``). Default: the same on every axis."""
+    torque_axis_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """Per-axis multipliers of ``torque_std_nm`` (x, y, z). Default: the same on every axis."""
 
     def __post_init__(self) -> None:
         for name in ("force_std_n", "torque_std_nm", "spike_magnitude_n"):
             check_positive(getattr(self, name), f"SensorNoise.{name}", allow_zero=True)
+        for name in ("force_axis_scale", "torque_axis_scale"):
+            scale = getattr(self, name)
+            if len(scale) != 3 or not all(np.isfinite(v) and v > 0 for v in scale):
+                raise ConfigError(f"SensorNoise.{name} must be 3 positive numbers, got {scale}")
         for name in ("spike_rate", "nan_rate"):
             if not 0 <= getattr(self, name) < 1:
                 raise ConfigError(
@@ -149,6 +167,69 @@ class KickConfig:
 
 
 @dataclass(frozen=True)
+class SensorErrors:
+    """Systematic errors of a real robot's sensing, all off by default."""
+
+    orientation_error_std_deg: float = 0.0
+    """Std of each axis of a random rotation error of the reported orientation, one per
+    dwell (kinematic calibration), deg; interpolated across the moves. Default 0."""
+    force_bias_drift_n: float = 0.0
+    """The force bias drifts linearly over the log by a vector of this length in a random
+    direction, N. Default 0."""
+    torque_bias_drift_nm: float = 0.0
+    """The same for the torque bias, N·m. Default 0."""
+    force_range_n: float | None = None
+    """Force channels clip at ± this, N (saturation); None: no clipping."""
+    torque_range_nm: float | None = None
+    """Torque channels clip at ± this, N·m; None: no clipping."""
+    tool: PayloadTruth | None = None
+    """A tool (hand) between the sensor and the payload, always in the measurement (its
+    bias fields are ignored); None: no tool."""
+
+    def __post_init__(self) -> None:
+        for name in ("orientation_error_std_deg", "force_bias_drift_n", "torque_bias_drift_nm"):
+            check_positive(getattr(self, name), f"SensorErrors.{name}", allow_zero=True)
+        for name in ("force_range_n", "torque_range_nm"):
+            if getattr(self, name) is not None:
+                check_positive(getattr(self, name), f"SensorErrors.{name}")
+
+
+@dataclass(frozen=True)
+class PayloadSwap:
+    """The payload is put down and another picked up during the move after a dwell."""
+
+    payload: PayloadTruth
+    """The new payload (its bias fields are ignored: the sensor keeps its own)."""
+    after_dwell: int
+    """Index of the last dwell (0-based) with the first payload; the swap happens halfway
+    through the move that follows it."""
+
+    def __post_init__(self) -> None:
+        if self.after_dwell < 0:
+            raise ConfigError(f"PayloadSwap.after_dwell must be >= 0, got {self.after_dwell}")
+
+
+def combined_payload(payload: PayloadTruth, tool: PayloadTruth | None) -> PayloadTruth:
+    """The payload and a tool as one rigid body (what the sensor measures): total mass, the
+    mass-weighted COM, the payload's biases; the inertia about the combined COM."""
+    if tool is None:
+        return payload
+    m = payload.mass_kg + tool.mass_kg
+    com = (payload.mass_kg * payload.com_m + tool.mass_kg * tool.com_m) / m
+    inertia = np.zeros((3, 3))
+    for part in (payload, tool):
+        d = part.com_m - com
+        inertia += part.inertia_kg_m2 + part.mass_kg * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return PayloadTruth(
+        mass_kg=m,
+        com_m=com,
+        inertia_kg_m2=inertia,
+        force_bias_n=payload.force_bias_n,
+        torque_bias_nm=payload.torque_bias_nm,
+    )
+
+
+@dataclass(frozen=True)
 class LogTruth:
     """Ground truth of a simulated log."""
 
@@ -162,6 +243,24 @@ class LogTruth:
     """Start and end of each kick's disturbance (pulse and wobble), s."""
     noise: SensorNoise
     """The noise used."""
+    dwell_intervals_s: tuple[tuple[float, float], ...] = ()
+    """First and last sample time of each dwell, s."""
+    swap_time_s: float | None = None
+    """When the payload was swapped (:class:`PayloadSwap`), s; None without a swap."""
+    payload_after_swap: PayloadTruth | None = None
+    """What the sensor measures after the swap (with the tool); None without a swap."""
+    saturated_mask: NDArray[np.bool_] | None = None
+    """Samples (n,) with at least one clipped channel; None when nothing clips."""
+    orientation_errors_rad: NDArray[np.float64] | None = None
+    """Rotation vector of each dwell's orientation error (k, 3), rad; None without."""
+    measured_payload: PayloadTruth | None = None
+    """What the sensor measures before any swap: the payload with the tool
+    (:func:`combined_payload`); None means ``payload``."""
+
+    @property
+    def estimand(self) -> PayloadTruth:
+        """The body a payload estimator should recover before any swap (payload + tool)."""
+        return self.measured_payload if self.measured_payload is not None else self.payload
 
     def to_json_dict(self) -> dict[str, object]:
         """JSON form of the truth (the ``simulate-log --truth`` file)."""
@@ -241,12 +340,25 @@ def simulate_log(
     *,
     gravity_mps2: float = STANDARD_GRAVITY_MPS2,
     seed: int | np.random.Generator = 0,
+    errors: SensorErrors | None = None,
+    swap: PayloadSwap | None = None,
 ) -> SimulatedLog:
-    """Simulate a wrist F/T log of a payload probed through a schedule of dwell poses."""
+    """Simulate a wrist F/T log of a payload probed through a schedule of dwell poses.
+
+    ``errors`` adds systematic sensing errors and ``swap`` a payload change mid-log (both
+    off by default; without them the random stream, and so the log, is the same as before
+    they existed).
+    """
     schedule = schedule or PoseSchedule()
     noise = noise or SensorNoise()
     kicks = kicks or KickConfig()
+    errors = errors or SensorErrors()
     check_positive(gravity_mps2, "gravity_mps2")
+    if swap is not None and swap.after_dwell >= schedule.n_poses - 1:
+        raise ConfigError(
+            f"PayloadSwap.after_dwell must be < n_poses - 1 = {schedule.n_poses - 1}, "
+            f"got {swap.after_dwell}"
+        )
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     dt = 1.0 / schedule.rate_hz
     n_dwell = max(round(schedule.dwell_s * schedule.rate_hz), 1)
@@ -258,12 +370,14 @@ def simulate_log(
     alpha: list[NDArray[np.float64]] = []
     static: list[NDArray[np.bool_]] = []
     dwell_ranges: list[tuple[int, int]] = []
+    blend: list[tuple[int, NDArray[np.float64]]] = []  # (dwell before, share of the next)
     count = 0
     for i, R in enumerate(poses):
         if i > 0:
             phi = (poses[i - 1].inv() * R).as_rotvec()
             tau = (np.arange(n_move) + 1) / n_move
             s, ds, dds = _min_jerk(tau)
+            blend.append((i - 1, s))
             rots.append(poses[i - 1] * Rotation.from_rotvec(s[:, None] * phi))
             omega.append(ds[:, None] * phi / schedule.move_s)
             alpha.append(dds[:, None] * phi / schedule.move_s**2)
@@ -273,6 +387,7 @@ def simulate_log(
         omega.append(np.zeros((n_dwell, 3)))
         alpha.append(np.zeros((n_dwell, 3)))
         static.append(np.ones(n_dwell, dtype=bool))
+        blend.append((i, np.zeros(n_dwell)))
         dwell_ranges.append((count, count + n_dwell))
         count += n_dwell
     rot = Rotation.concatenate(rots)
@@ -282,11 +397,27 @@ def simulate_log(
     n = static_mask.shape[0]
     t = np.arange(n) * dt
 
-    m, c, I = payload.mass_kg, payload.com_m, payload.inertia_kg_m2
+    measured = combined_payload(payload, errors.tool)
+    body = np.zeros(n, dtype=np.int64)  # 0: the first payload, 1: after the swap
+    swap_time: float | None = None
+    swapped_in: PayloadTruth | None = None
+    if swap is not None:
+        swapped_in = combined_payload(swap.payload, errors.tool)
+        end_dwell = t[dwell_ranges[swap.after_dwell][1] - 1]
+        swap_time = float(end_dwell + 0.5 * schedule.move_s)
+        body[t >= swap_time] = 1
     g_s = gravity_mps2 * rot.inv().apply(WORLD_GRAVITY_DIRECTION)
-    a_c = np.cross(a, c) + np.cross(w, np.cross(w, c))
-    f = m * (g_s - a_c)
-    tau_ = np.cross(c, f) - (a @ I.T + np.cross(w, w @ I.T))
+    f = np.zeros((n, 3))
+    tau_ = np.zeros((n, 3))
+    for k, part in enumerate((measured, swapped_in)):
+        sel = body == k
+        if part is None or not np.any(sel):
+            continue
+        m, c, I = part.mass_kg, part.com_m, part.inertia_kg_m2
+        a_c = np.cross(a[sel], c) + np.cross(w[sel], np.cross(w[sel], c))
+        f[sel] = m * (g_s[sel] - a_c)
+        tau_[sel] = np.cross(c, f[sel]) - (a[sel] @ I.T + np.cross(w[sel], w[sel] @ I.T))
+    c = measured.com_m
 
     intervals: list[tuple[float, float]] = []
     for _ in range(kicks.n_kicks):
@@ -316,8 +447,15 @@ def simulate_log(
         intervals.append((float(t0), float(end)))
         static_mask &= ~((t >= t0) & (t <= end))
 
-    f += payload.force_bias_n + rng.normal(scale=noise.force_std_n, size=(n, 3))
-    tau_ += payload.torque_bias_nm + rng.normal(scale=noise.torque_std_nm, size=(n, 3))
+    f_std = noise.force_std_n * np.asarray(noise.force_axis_scale, dtype=float)
+    t_std = noise.torque_std_nm * np.asarray(noise.torque_axis_scale, dtype=float)
+    f += payload.force_bias_n + rng.normal(size=(n, 3)) * f_std
+    tau_ += payload.torque_bias_nm + rng.normal(size=(n, 3)) * t_std
+    ramp = (t / max(float(t[-1]), dt))[:, None]
+    if errors.force_bias_drift_n > 0:
+        f += ramp * errors.force_bias_drift_n * _random_unit(rng)
+    if errors.torque_bias_drift_nm > 0:
+        tau_ += ramp * errors.torque_bias_drift_nm * _random_unit(rng)
     y = np.hstack([f, tau_])
     if noise.spike_rate > 0:
         hit = np.asarray(rng.uniform(size=n) < noise.spike_rate, dtype=bool)
@@ -332,7 +470,45 @@ def simulate_log(
         drop = np.asarray(rng.uniform(size=n) < noise.nan_rate, dtype=bool)
         y[drop] = np.nan
         static_mask &= ~drop
-    quat = rot.as_quat(scalar_first=True)
+    saturated: NDArray[np.bool_] | None = None
+    for cols, limit in ((slice(0, 3), errors.force_range_n), (slice(3, 6), errors.torque_range_nm)):
+        if limit is not None:
+            block = y[:, cols]
+            hit = np.any(np.abs(block) >= limit, axis=1)
+            y[:, cols] = np.clip(block, -limit, limit)
+            saturated = hit if saturated is None else saturated | hit
+    err_rotvec: NDArray[np.float64] | None = None
+    reported = rot
+    if errors.orientation_error_std_deg > 0:
+        err_rotvec = rng.normal(
+            scale=np.deg2rad(errors.orientation_error_std_deg), size=(len(poses), 3)
+        )
+        per_sample = np.vstack(
+            [
+                (1.0 - share[:, None]) * err_rotvec[i]
+                + share[:, None] * err_rotvec[min(i + 1, len(poses) - 1)]
+                for i, share in blend
+            ]
+        )
+        reported = rot * Rotation.from_rotvec(per_sample)
+    quat = reported.as_quat(scalar_first=True)
     samples = WrenchSamples(np.asarray(t, dtype=np.float64), y[:, :3], y[:, 3:], quat)
-    truth = LogTruth(payload, gravity_mps2, static_mask, tuple(intervals), noise)
+    truth = LogTruth(
+        payload,
+        gravity_mps2,
+        static_mask,
+        tuple(intervals),
+        noise,
+        dwell_intervals_s=tuple((float(t[lo]), float(t[hi - 1])) for lo, hi in dwell_ranges),
+        swap_time_s=swap_time,
+        payload_after_swap=swapped_in,
+        saturated_mask=saturated,
+        orientation_errors_rad=err_rotvec,
+        measured_payload=measured if errors.tool is not None else None,
+    )
     return SimulatedLog(samples, truth)
+
+
+def _random_unit(rng: np.random.Generator) -> NDArray[np.float64]:
+    d = rng.normal(size=3)
+    return np.asarray(d / np.linalg.norm(d))
