@@ -14,6 +14,7 @@ __all__ = [
     "DataFormatError",
     "ForceLimitError",
     "HeftkitError",
+    "ImplausibleEstimateError",
     "InsufficientDataError",
     "InvalidValueError",
     "KernelRangeError",
@@ -78,3 +79,10 @@ class CollisionError(RobotError):
 
 class ForceLimitError(RobotError):
     """A commanded force exceeds the limit the robot reports for that hand; nothing moved."""
+
+
+class ImplausibleEstimateError(HeftkitError, ValueError):
+    """A fit gave a physically impossible payload (mass ≤ 0, a COM out of reach, dwells
+    that cannot be one rigid body); the message says what is likely wrong with the log
+    (sign, units, quaternion order or direction, an empty gripper) in one line. The limits
+    are :class:`heftkit.estimation.PlausibilityConfig`."""

@@ -11,18 +11,24 @@ from heftkit.estimation._result import STANDARD_GRAVITY_MPS2
 
 __all__ = [
     "BIAS_MODES",
+    "SEGMENT_CHOICES",
     "BiasMode",
     "HeteroscedasticCOMConfig",
     "NormalGammaConfig",
     "PayloadConfig",
     "PayloadPrior",
+    "PlausibilityConfig",
     "QuasiStaticConfig",
     "RobustConfig",
+    "SegmentChoice",
 ]
 
 BiasMode = Literal["estimate", "none"]
 #: Valid values of :attr:`PayloadConfig.bias`.
 BIAS_MODES: tuple[str, ...] = ("estimate", "none")
+SegmentChoice = Literal["first", "last", "longest"]
+#: Valid values of :attr:`PayloadConfig.segment`.
+SEGMENT_CHOICES: tuple[str, ...] = ("first", "last", "longest")
 
 
 @dataclass(frozen=True)
@@ -90,8 +96,36 @@ class RobustConfig:
     correct_autocorrelation: bool = True
     """Inflate the covariance by the residuals' lag-1 autocorrelation (1 + ρ)/(1 − ρ), so a
     low-pass-filtered sensor does not give an overconfident posterior."""
+    dwell_random_effect: bool = True
+    """Model each dwell's own systematic offset (orientation error of its pose, bias
+    wander) as a random effect whose variance is estimated, when the dwells disagree beyond
+    the noise (``dwell_disagreement_p``); False treats them as agreeing up to noise always
+    (the pre-issue-11 model)."""
+    dwell_disagreement_p: float = 1e-3
+    """Dwells whose means disagree beyond the noise at this significance (χ² test) are
+    reported (warning and ``dwell_disagreement`` event); also the screen for a payload
+    change."""
+    payload_change_log_odds: float = 10.0
+    """A payload change between two dwells is reported when the log evidence of "a new
+    payload from here on" exceeds that of "one payload" by this much (natural log)."""
+    min_payload_change_kg: float = 0.1
+    """...and the mass changed by at least this, kg (smaller changes are left to the
+    random effect)."""
+    clip_min_repeats: int = 5
+    """A channel is inferred to clip when at least this many samples sit exactly at its
+    extreme value while the other channels vary (a sensor range not given)."""
 
     def __post_init__(self) -> None:
+        if not 0 < self.dwell_disagreement_p < 1:
+            raise ConfigError(
+                f"RobustConfig.dwell_disagreement_p must be in (0, 1), got "
+                f"{self.dwell_disagreement_p}"
+            )
+        check_positive_fields(self, "payload_change_log_odds", "min_payload_change_kg")
+        if self.clip_min_repeats < 2:
+            raise ConfigError(
+                f"RobustConfig.clip_min_repeats must be >= 2, got {self.clip_min_repeats}"
+            )
         check_positive_fields(
             self, "reject_sigma", "student_t_dof", "tolerance", "disturbance_window_s"
         )
@@ -105,6 +139,43 @@ class RobustConfig:
         if self.max_iterations < 1:
             raise ConfigError(
                 f"RobustConfig.max_iterations must be >= 1, got {self.max_iterations}"
+            )
+
+
+@dataclass(frozen=True)
+class PlausibilityConfig:
+    """Physical limits a payload estimate must meet; outside them the fit raises
+    :class:`~heftkit.errors.ImplausibleEstimateError` naming the likely cause (sign, units,
+    quaternion order or direction, an empty gripper)."""
+
+    check: bool = True
+    """Check the limits (False accepts any estimate, e.g. to look at a broken log)."""
+    min_mass_kg: float = 0.05
+    """Smallest payload, kg: below it the sensor sees nothing held (an empty gripper, or a
+    sensor tared with the payload on). Default 0.05 kg."""
+    min_mass_sigma: float = 3.0
+    """The mass must also exceed this many of its own std (otherwise it is not told from
+    zero). Default 3."""
+    max_mass_kg: float = 500.0
+    """Largest plausible payload, kg (far above any arm's payload; a log in millinewtons
+    gives a thousand times the mass). Default 500 kg."""
+    max_com_m: float = 2.0
+    """The COM must lie within this distance of the sensor origin, m (the reach of what a
+    hand holds; torques in N·mm put it a thousand times further). Default 2 m."""
+    max_dwell_orientation_error_deg: float = 3.0
+    """Dwells whose orientations seem off by more than this (std of the per-dwell random
+    effect), deg, point at a wrong quaternion convention rather than calibration.
+    Default 3°."""
+
+    def __post_init__(self) -> None:
+        check_positive_fields(
+            self, "min_mass_sigma", "max_mass_kg", "max_com_m", "max_dwell_orientation_error_deg"
+        )
+        check_positive_fields(self, "min_mass_kg", allow_zero=True)
+        if self.max_mass_kg <= self.min_mass_kg:
+            raise ConfigError(
+                f"PlausibilityConfig.max_mass_kg ({self.max_mass_kg}) must exceed min_mass_kg "
+                f"({self.min_mass_kg})"
             )
 
 
@@ -132,8 +203,26 @@ class PayloadConfig:
     poorly observed."""
     poorly_observed_std_m: float = 0.01
     """...and only if that std also exceeds this, m."""
+    segment: SegmentChoice = "last"
+    """After a payload change, which payload to estimate: ``"first"``, ``"last"`` (default)
+    or ``"longest"`` (the most samples)."""
+    force_range_n: float | None = None
+    """The sensor's force range, N: samples with a force channel at or beyond ± this are
+    clipped and left out. None (default): inferred from flat extremes."""
+    torque_range_nm: float | None = None
+    """The sensor's torque range, N·m (as ``force_range_n``)."""
+    plausibility: PlausibilityConfig = field(default_factory=PlausibilityConfig)
+    """Physical limits of the estimate."""
 
     def __post_init__(self) -> None:
+        if self.segment not in SEGMENT_CHOICES:
+            raise ConfigError(
+                f"PayloadConfig.segment must be one of {', '.join(SEGMENT_CHOICES)}, "
+                f"got {self.segment!r}"
+            )
+        for name in ("force_range_n", "torque_range_nm"):
+            if getattr(self, name) is not None:
+                check_positive_fields(self, name)
         check_positive_fields(self, "gravity_mps2", "force_noise_n", "torque_noise_nm")
         check_positive_fields(self, "poorly_observed_ratio", "poorly_observed_std_m")
         if self.bias not in BIAS_MODES:

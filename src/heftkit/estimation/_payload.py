@@ -20,14 +20,27 @@ after every ``update``; before either, reading one raises
 
 from __future__ import annotations
 
+import itertools
+import math
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import stats
 from scipy.spatial.transform import Rotation
 
-from heftkit.errors import InsufficientDataError, InvalidValueError, ShapeError
-from heftkit.estimation._config import PayloadConfig
+from heftkit.errors import (
+    HeftkitError,
+    ImplausibleEstimateError,
+    InsufficientDataError,
+    InvalidValueError,
+    ShapeError,
+)
+from heftkit.estimation._change import find_payload_changes
+from heftkit.estimation._checks import check_plausible, clipped_mask, log_variants
+from heftkit.estimation._config import PayloadConfig, PlausibilityConfig
+from heftkit.estimation._dwell import compact_labels, reject_within_dwell, summarise_dwells
+from heftkit.estimation._dwell_model import fit_dwell_model
 from heftkit.estimation._fitted import require_fitted
 from heftkit.estimation._linear_model import (
     N_PARAMS,
@@ -39,21 +52,11 @@ from heftkit.estimation._linear_model import (
     spd_inverse,
 )
 from heftkit.estimation._observability import observability_warnings
-from heftkit.estimation._result import FitDiagnostics, PayloadEstimate
-from heftkit.estimation._robust import (
-    dilate_in_time,
-    lag1_autocorrelation,
-    quasi_static_mask,
-    segments,
-    sustained_disturbance_mask,
-)
-from heftkit.estimation._robust_fit import (
-    em_student_t,
-    robust_scale,
-    sandwich_fit,
-    segment_median_start,
-)
+from heftkit.estimation._result import EstimateEvent, FitDiagnostics, PayloadEstimate
+from heftkit.estimation._robust import quasi_static_mask, segments
+from heftkit.estimation._robust_fit import segment_median_start
 from heftkit.estimation._samples import WrenchSamples, gravity_in_sensor, require_samples
+from heftkit.spatial import QUATERNION_NORM_TOLERANCE
 
 __all__ = ["JointPayloadEstimator"]
 
@@ -137,10 +140,59 @@ class JointPayloadEstimator:
         InvalidValueError
             If ``samples`` is not a :class:`WrenchSamples`.
         InsufficientDataError
-            If no valid row, no quasi-static sample, or fewer usable samples than needed.
+            If no valid row, no quasi-static sample, or fewer usable samples than needed
+            (e.g. every sample clipped at the sensor's range).
+        ImplausibleEstimateError
+            If the estimate is physically impossible (``config.plausibility``); the message
+            names the likely cause (sign, units, quaternion order or direction, an empty
+            gripper).
         """
         require_samples(samples, "JointPayloadEstimator.fit")
         self._reset_online()  # a fit that fails leaves the estimator unfitted, not stale
+        result = self._fit_log(samples)
+        limits = self.config.plausibility
+        if limits.check:
+            problem = _plausibility(result, limits)
+            if problem is not None:
+                raise ImplausibleEstimateError(self._diagnose(samples, problem))
+        self._prior_prec = result.prior_prec
+        self._start_online(result.theta, spd_inverse(result.information), result.n_used)
+        self._batch = _BatchResult(
+            result.cov,
+            len(samples),
+            result.n_used,
+            result.diagnostics,
+            result.used_mask,
+            result.events,
+        )
+        self._estimate = self._build_estimate()
+        return self
+
+    def _diagnose(self, samples: WrenchSamples, problem: str) -> str:
+        """One line: what is impossible and, where a reading of the log fixes it, why."""
+        limits = self.config.plausibility
+        for cause, undo in log_variants():
+            f, tau, q = undo(samples.force_n, samples.torque_nm, samples.quat_world_sensor_wxyz)
+            try:
+                alt = self._fit_log(WrenchSamples(samples.t_s, f, tau, q))
+            except HeftkitError:
+                continue
+            if _plausibility(alt, limits) is None:
+                return f"implausible estimate: {problem}; likely cause: {cause}"
+        if "told from zero" in problem or "not positive" in problem:
+            return (
+                f"implausible estimate: {problem}; likely cause: nothing is held (an empty "
+                "gripper, or a sensor tared with the payload on); "
+                "PlausibilityConfig.min_mass_kg sets the limit"
+            )
+        return (
+            f"implausible estimate: {problem}; check the units (N, N·m), the sign of the "
+            "wrench and the quaternion convention (w, x, y, z, sensor in world); "
+            "PayloadConfig.plausibility sets the limits"
+        )
+
+    def _fit_log(self, samples: WrenchSamples) -> _LogFit:
+        """The batch pipeline, without the plausibility check."""
         cfg, rob = self.config, self.config.robust
         n_total = len(samples)
         valid = samples.valid_mask
@@ -154,81 +206,158 @@ class JointPayloadEstimator:
                 f"(wrist rate < {cfg.quasi_static.max_angular_rate_rad_s} rad/s for "
                 f"{cfg.quasi_static.settle_s} s)"
             )
-        t = s.t_s[static]
-        y = np.hstack([s.force_n[static], s.torque_nm[static]])
-        g_s = cfg.gravity_mps2 * s.gravity_unit_sensor()[static]
+        y_static = np.hstack([s.force_n[static], s.torque_nm[static]])
+        t_static = s.t_s[static]
+        events: list[EstimateEvent] = []
+        clipped, notes = clipped_mask(t_static, y_static, cfg)
+        n_clipped = int(clipped.sum())
+        if n_clipped:
+            events.append(
+                EstimateEvent(
+                    "saturation",
+                    float(t_static[clipped][0]),
+                    f"{n_clipped} quasi-static samples clipped at the sensor's range "
+                    f"({'; '.join(notes)}) left out",
+                    {"n_samples": n_clipped},
+                )
+            )
+        if int((~clipped).sum()) < 2:
+            raise InsufficientDataError(
+                f"only {int((~clipped).sum())} of {int(static.sum())} quasi-static samples are "
+                f"not clipped at the sensor's range ({'; '.join(notes)})"
+            )
+        rows = np.flatnonzero(static)[~clipped]  # indices into s
+        t = s.t_s[rows]
+        y = y_static[~clipped]
+        g_s = cfg.gravity_mps2 * s.gravity_unit_sensor()[rows]
         A = design_matrices(g_s, self.with_bias)
-        labels = segments(static)[static]
+        labels, _ = compact_labels(segments(static)[rows])
 
         mass_scale = float(np.median(np.linalg.norm(y[:, :3], axis=1))) / cfg.gravity_mps2
         prior_mean, prior_prec = self._prior(mass_scale)
-
-        theta = segment_median_start(
+        theta0 = segment_median_start(
             A, y, labels, prior_mean, prior_prec, cfg.force_noise_n, cfg.torque_noise_nm
         )
-        sigma_f, sigma_t = robust_scale(A, y, theta, rob)
-        keep = np.ones(y.shape[0], dtype=bool)
-        weights = np.ones(y.shape[0])
-        iterations = 0
-        for _round in range(2):
-            r = y - np.einsum("nkp,p->nk", A, theta)
-            zf, zt = r[:, :3] / sigma_f, r[:, 3:] / sigma_t
-            z = np.maximum(np.abs(zf).max(axis=1), np.abs(zt).max(axis=1))
-            chi2 = (zf**2).sum(axis=1) + (zt**2).sum(axis=1)
-            bad = z > rob.reject_sigma
-            bad |= sustained_disturbance_mask(
-                np.where(bad, 0.0, chi2), t, rob.disturbance_window_s, rob.disturbance_ratio, 6
+        k_all = int(labels.max()) + 1
+        r0 = y - np.einsum("nkp,p->nk", A, theta0)
+        keep = reject_within_dwell(r0, labels, k_all, t, rob)
+        if int(keep.sum()) < 2:
+            raise InsufficientDataError(
+                f"only {int(keep.sum())} samples remain after outlier rejection"
             )
-            keep = ~dilate_in_time(bad, t, rob.reject_dilate_s)
-            if int(keep.sum()) < 2:
-                raise InsufficientDataError(
-                    f"only {int(keep.sum())} samples remain after outlier rejection"
-                )
-            theta, sigma_f, sigma_t, weights, it = em_student_t(
-                A[keep], y[keep], theta, sigma_f, sigma_t, prior_mean, prior_prec, rob
-            )
-            iterations += it
+        kept_labels, k = compact_labels(labels[keep])
+        summary = summarise_dwells(A[keep], y[keep], theta0, kept_labels, k, rob)
+        t_kept = t[keep]
+        t_first = np.array([t_kept[kept_labels == d].min() for d in range(k)])
+        t_last = np.array([t_kept[kept_labels == d].max() for d in range(k)])
 
-        r = y[keep] - np.einsum("nkp,p->nk", A[keep], theta)
-        z = r / np.array([sigma_f] * 3 + [sigma_t] * 3)
-        rho = lag1_autocorrelation(z, labels[keep]) if rob.correct_autocorrelation else 0.0
-        rho = min(max(rho, 0.0), 0.99)
-        inflation = (1.0 + rho) / (1.0 - rho)
-        theta, cov, post_prec = sandwich_fit(
-            A[keep],
-            y[keep],
-            weights,
-            sigma_f,
-            sigma_t,
-            inflation,
-            prior_mean,
-            prior_prec,
-            rob.student_t_dof,
+        # A payload change: only searched when the dwells disagree beyond the noise.
+        dwell_sel = np.ones(k, dtype=bool)
+        fit0 = fit_dwell_model(
+            summary.A, summary.y, summary.noise_var, prior_mean, prior_prec, random_effect=False
         )
-
-        # Which input rows entered the fit, in the caller's order.
+        if k >= 2 and _disagree(fit0.chi2_noise, fit0.dof, rob.dwell_disagreement_p):
+            changes = find_payload_changes(
+                summary.A, summary.y, summary.noise_var, prior_mean, prior_prec, rob
+            )
+            if changes:
+                bounds = [0, *(c.first_dwell for c in changes), k]
+                spans = list(itertools.pairwise(bounds))
+                sizes = [int(summary.counts[a:b].sum()) for a, b in spans]
+                pick = {"first": 0, "last": len(spans) - 1, "longest": int(np.argmax(sizes))}
+                lo, hi = spans[pick[cfg.segment]]
+                dwell_sel = (np.arange(k) >= lo) & (np.arange(k) < hi)
+                for c in changes:
+                    t_c = 0.5 * (t_last[c.first_dwell - 1] + t_first[c.first_dwell])
+                    msg = (
+                        f"payload changed at t = {t_c:.2f} s (mass {c.mass_before_kg:.3f} → "
+                        f"{c.mass_after_kg:.3f} kg); the estimate is of the {cfg.segment} "
+                        f"segment (t = {t_first[lo]:.2f}–{t_last[hi - 1]:.2f} s)"
+                    )
+                    events.append(
+                        EstimateEvent(
+                            "payload_change",
+                            t_c,
+                            msg,
+                            {
+                                "mass_before_kg": c.mass_before_kg,
+                                "mass_after_kg": c.mass_after_kg,
+                                "log_odds": c.log_odds,
+                                "segment_start_s": float(t_first[lo]),
+                                "segment_end_s": float(t_last[hi - 1]),
+                            },
+                        )
+                    )
+        dwell_args = (summary.A[dwell_sel], summary.y[dwell_sel], summary.noise_var[dwell_sel])
+        fit = fit_dwell_model(*dwell_args, prior_mean, prior_prec, random_effect=False)
+        disagree = _disagree(fit.chi2_noise, fit.dof, rob.dwell_disagreement_p)
+        if disagree and rob.dwell_random_effect:
+            # Only dwells that disagree beyond the noise get a random effect: with agreeing
+            # dwells its variance would be fitted to chance and inflate a clean posterior.
+            fit = fit_dwell_model(*dwell_args, prior_mean, prior_prec, random_effect=True)
+        spread = np.sqrt(fit.psi)
+        if disagree:
+            worst = int(np.argmax(np.abs(fit.residual_z).max(axis=1)))
+            t_worst = float(t_first[dwell_sel][worst])
+            msg = (
+                f"dwells disagree beyond the noise (χ² {fit.chi2_noise:.4g} on "
+                f"{fit.dof:.3g} dof, most at t = {t_worst:.2f} s): as if each pose's "
+                f"orientation were off by {np.degrees(spread[0]):.2g}° and the bias wandered "
+                f"{spread[1]:.2g} N / {spread[2]:.2g} N·m between dwells (calibration, "
+                "drift); the covariance includes that spread"
+                if rob.dwell_random_effect
+                else f"dwells disagree beyond the noise (χ² {fit.chi2_noise:.4g} on "
+                f"{fit.dof:.3g} dof, most at t = {t_worst:.2f} s); the covariance does not "
+                "include it (RobustConfig.dwell_random_effect is off)"
+            )
+            events.append(
+                EstimateEvent(
+                    "dwell_disagreement",
+                    t_worst,
+                    msg,
+                    {
+                        "chi2": fit.chi2_noise,
+                        "dof": fit.dof,
+                        "orientation_std_rad": float(spread[0]),
+                        "force_bias_std_n": float(spread[1]),
+                        "torque_bias_std_nm": float(spread[2]),
+                    },
+                )
+            )
+        in_segment = dwell_sel[kept_labels]
+        used_rows = rows[keep][in_segment]
         valid_idx = np.flatnonzero(valid)[np.argsort(samples.t_s[valid], kind="stable")]
         used_mask = np.zeros(n_total, dtype=bool)
-        used_mask[valid_idx[np.flatnonzero(static)[keep]]] = True
-        dwell_quats = _dwell_quaternions(s.quat_world_sensor_wxyz[static][keep], labels[keep])
+        used_mask[valid_idx[used_rows]] = True
+        n_used = int(used_mask.sum())
+        quats = s.quat_world_sensor_wxyz[used_rows]
+        dwell_quats = _dwell_quaternions(quats, kept_labels[in_segment])
+        sigma = summary.sigma
         diagnostics = FitDiagnostics(
             n_invalid=int(n_total - valid.sum()),
             n_moving=int(len(s) - static.sum()),
             n_outliers=int((~keep).sum()),
-            force_noise_n=sigma_f,
-            torque_noise_nm=sigma_t,
-            autocorrelation=rho,
+            force_noise_n=float(np.sqrt(np.mean(sigma[:3] ** 2))),
+            torque_noise_nm=float(np.sqrt(np.mean(sigma[3:] ** 2))),
+            autocorrelation=summary.autocorrelation,
             dwell_quats_wxyz=dwell_quats,
-            samples_per_dwell=float(keep.sum()) / max(len(dwell_quats), 1),
-            iterations=iterations,
+            samples_per_dwell=float(n_used) / max(len(dwell_quats), 1),
+            iterations=None,
+            n_saturated=n_clipped,
+            n_other_segment=int((~in_segment).sum()),
+            noise_std_per_axis=sigma,
+            dwell_spread=spread,
         )
-        # Online updates may continue from the batch posterior (in information form: the
-        # sandwich covariance is what the batch reports, not what updates start from).
-        self._prior_prec = prior_prec
-        self._start_online(theta, spd_inverse(post_prec), int(keep.sum()))
-        self._batch = _BatchResult(cov, n_total, int(keep.sum()), diagnostics, used_mask)
-        self._estimate = self._build_estimate()
-        return self
+        return _LogFit(
+            fit.theta,
+            fit.cov,
+            fit.information,
+            prior_prec,
+            n_used,
+            diagnostics,
+            used_mask,
+            tuple(events),
+        )
 
     # ------------------------------------------------------------------ online
     def _reset_online(self) -> None:
@@ -271,7 +400,8 @@ class JointPayloadEstimator:
         ShapeError
             If the force or torque is not (3,) or the quaternion not (4,).
         InvalidValueError
-            If any of them holds NaN or infinity.
+            If any of them holds NaN or infinity, or the quaternion is not of unit norm
+            (within ``heftkit.spatial.QUATERNION_NORM_TOLERANCE``; an all-zero one included).
 
         Notes
         -----
@@ -301,7 +431,13 @@ class JointPayloadEstimator:
                 f"update needs finite force, torque and quaternion, got "
                 f"{np.round(y, 6).tolist()} and {q.tolist()}"
             )
-        g_s = gravity_in_sensor(q, self.config.gravity_mps2)
+        norm = math.sqrt(float(q @ q))
+        if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+            raise InvalidValueError(
+                f"update needs a unit quaternion (w, x, y, z), got {q.tolist()} of norm "
+                f"{norm:.6g} (tolerance {QUATERNION_NORM_TOLERANCE})"
+            )
+        g_s = gravity_in_sensor(q / norm, self.config.gravity_mps2)
         A = self._A_online
         fill_gravity_entries(A, g_s)
         P = self._P_online
@@ -374,9 +510,11 @@ class JointPayloadEstimator:
     def _build_estimate(self) -> PayloadEstimate:
         cfg = self.config
         theta = self._theta_online
+        events: tuple[EstimateEvent, ...] = ()
         if self._batch is not None:
             cov, n_samples, n_used = self._batch.cov, self._batch.n_samples, self._batch.n_used
             diag: FitDiagnostics | None = self._batch.diagnostics
+            events = self._batch.events
         else:
             cov, n_samples, n_used, diag = self._P_online, self._n_online, self._n_online, None
         theta_cov = 0.5 * (cov + cov.T)
@@ -400,6 +538,7 @@ class JointPayloadEstimator:
                 )
             if diag.n_invalid:
                 warnings.append(f"{diag.n_invalid} rows with non-finite values skipped")
+            warnings.extend(e.message for e in events)
         return PayloadEstimate(
             mass_kg=float(theta[0]),
             mass_std_kg=float(np.sqrt(theta_cov[0, 0])),
@@ -415,7 +554,39 @@ class JointPayloadEstimator:
             theta=theta.copy(),
             theta_cov=theta_cov,
             diagnostics=diag,
+            events=events,
         )
+
+
+class _LogFit(NamedTuple):
+    """What the batch pipeline found, before the plausibility check."""
+
+    theta: NDArray[np.float64]
+    cov: NDArray[np.float64]
+    information: NDArray[np.float64]
+    prior_prec: NDArray[np.float64]
+    n_used: int
+    diagnostics: FitDiagnostics
+    used_mask: NDArray[np.bool_]
+    events: tuple[EstimateEvent, ...]
+
+
+def _disagree(chi2: float, dof: float, p_value: float) -> bool:
+    """Whether a χ² on ``dof`` degrees of freedom is significant at ``p_value``."""
+    return dof >= 1.0 and float(stats.chi2.sf(chi2, dof)) < p_value
+
+
+def _plausibility(fit: _LogFit, limits: PlausibilityConfig) -> str | None:
+    theta, cov = fit.theta, fit.cov
+    com, _ = com_from_params(theta, cov)
+    spread = fit.diagnostics.dwell_spread
+    return check_plausible(
+        float(theta[0]),
+        float(np.sqrt(cov[0, 0])),
+        com,
+        0.0 if spread is None else float(spread[0]),
+        limits,
+    ).problem
 
 
 class _BatchResult(NamedTuple):
@@ -431,6 +602,8 @@ class _BatchResult(NamedTuple):
     """What the fit did with the samples."""
     used_mask: NDArray[np.bool_]
     """The input rows that entered the fit (n,)."""
+    events: tuple[EstimateEvent, ...] = ()
+    """What the fit detected in the log."""
 
 
 def _dwell_quaternions(

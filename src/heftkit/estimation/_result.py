@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -12,10 +13,63 @@ from heftkit._validation import as_array, check_positive
 from heftkit.errors import InvalidValueError
 from heftkit.estimation._linear_model import N_PARAMS, parameter_names
 
-__all__ = ["STANDARD_GRAVITY_MPS2", "FitDiagnostics", "PayloadEstimate"]
+__all__ = [
+    "EVENT_KINDS",
+    "STANDARD_GRAVITY_MPS2",
+    "EstimateEvent",
+    "FitDiagnostics",
+    "PayloadEstimate",
+]
 
 #: Standard gravity, m/s² (the CLI's default ``--gravity``).
 STANDARD_GRAVITY_MPS2 = 9.80665
+
+
+#: Kinds of :class:`EstimateEvent`: the payload changed mid-log, samples clipped at the
+#: sensor's range, dwells that disagree beyond the noise.
+EVENT_KINDS: tuple[str, ...] = ("payload_change", "saturation", "dwell_disagreement")
+
+
+@dataclass(frozen=True)
+class EstimateEvent:
+    """Something a fit detected in the log, machine-readable (EST.json ``events``)."""
+
+    kind: str
+    """One of :data:`EVENT_KINDS`."""
+    t_s: float
+    """When it happened (log time), s: the change, the first clipped sample, the start of
+    the dwell that disagrees most."""
+    message: str
+    """The same, for a human (it is also in ``warnings``)."""
+    values: Mapping[str, float] = field(default_factory=dict)
+    """Numbers that go with it (e.g. ``mass_before_kg``), units in the names."""
+
+    def __post_init__(self) -> None:
+        if self.kind not in EVENT_KINDS:
+            raise InvalidValueError(
+                f"event kind must be one of {', '.join(EVENT_KINDS)}, got {self.kind!r}"
+            )
+        object.__setattr__(self, "t_s", float(self.t_s))
+        object.__setattr__(self, "values", {str(k): float(v) for k, v in self.values.items()})
+
+    def to_json_dict(self) -> dict[str, Any]:
+        """``{"kind", "t_s", "message", "values"}``."""
+        return {
+            "kind": self.kind,
+            "t_s": self.t_s,
+            "message": self.message,
+            "values": dict(self.values),
+        }
+
+    @classmethod
+    def from_json_dict(cls, obj: Mapping[str, Any]) -> EstimateEvent:
+        """Inverse of :meth:`to_json_dict` (``message`` and ``values`` optional)."""
+        return cls(
+            kind=str(obj["kind"]),
+            t_s=float(obj["t_s"]),
+            message=str(obj.get("message", "")),
+            values=dict(obj.get("values", {})),
+        )
 
 
 @dataclass(frozen=True)
@@ -46,10 +100,23 @@ class FitDiagnostics:
     :func:`~heftkit.estimation.propose_from_estimate`)."""
     iterations: int | None = None
     """EM iterations run; None when read back from EST.json (which does not store it)."""
+    n_saturated: int = 0
+    """Quasi-static rows left out because a channel was clipped at the sensor's range."""
+    n_other_segment: int = 0
+    """Quasi-static rows left out because they belong to another payload (after a change,
+    only the selected segment is estimated)."""
+    noise_std_per_axis: NDArray[np.float64] | None = None
+    """Estimated noise std of each channel (6,): fx, fy, fz (N), τx, τy, τz (N·m)."""
+    dwell_spread: NDArray[np.float64] | None = None
+    """Estimated per-dwell random effect (3,): orientation error std (rad), force-bias
+    and torque-bias wander std (N, N·m); zeros when the dwells agree up to noise."""
 
     def __post_init__(self) -> None:
-        for name in ("n_invalid", "n_moving", "n_outliers"):
+        for name in ("n_invalid", "n_moving", "n_outliers", "n_saturated", "n_other_segment"):
             object.__setattr__(self, name, int(getattr(self, name)))
+        for name, n in (("noise_std_per_axis", 6), ("dwell_spread", 3)):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, as_array(getattr(self, name), (n,), name))
         for name in ("force_noise_n", "torque_noise_nm", "autocorrelation", "samples_per_dwell"):
             object.__setattr__(self, name, float(getattr(self, name)))
         quats = np.asarray(self.dwell_quats_wxyz, dtype=np.float64).reshape(-1, 4)
@@ -63,17 +130,26 @@ class FitDiagnostics:
     def to_json_fields(self) -> dict[str, Any]:
         """The EST.json fields ``rejected``, ``noise``, ``dwell_quats_wxyz``,
         ``samples_per_dwell``."""
+        noise: dict[str, Any] = {
+            "force_std_n": self.force_noise_n,
+            "torque_std_nm": self.torque_noise_nm,
+            "lag1_autocorrelation": self.autocorrelation,
+        }
+        if self.noise_std_per_axis is not None:
+            noise["std_per_axis"] = self.noise_std_per_axis.tolist()
+        if self.dwell_spread is not None:
+            noise["dwell_orientation_std_rad"] = float(self.dwell_spread[0])
+            noise["dwell_force_bias_std_n"] = float(self.dwell_spread[1])
+            noise["dwell_torque_bias_std_nm"] = float(self.dwell_spread[2])
         return {
             "rejected": {
                 "invalid": self.n_invalid,
                 "moving": self.n_moving,
                 "outlier": self.n_outliers,
+                "saturated": self.n_saturated,
+                "other_segment": self.n_other_segment,
             },
-            "noise": {
-                "force_std_n": self.force_noise_n,
-                "torque_std_nm": self.torque_noise_nm,
-                "lag1_autocorrelation": self.autocorrelation,
-            },
+            "noise": noise,
             "dwell_quats_wxyz": self.dwell_quats_wxyz.tolist(),
             "samples_per_dwell": self.samples_per_dwell,
         }
@@ -89,6 +165,16 @@ class FitDiagnostics:
             :class:`~heftkit.errors.DataFormatError`).
         """
         rejected, noise = obj["rejected"], obj["noise"]
+        spread_keys = (
+            "dwell_orientation_std_rad",
+            "dwell_force_bias_std_n",
+            "dwell_torque_bias_std_nm",
+        )
+        spread = (
+            np.array([noise[k] for k in spread_keys], dtype=np.float64)
+            if all(k in noise for k in spread_keys)
+            else None
+        )
         return cls(
             n_invalid=rejected["invalid"],
             n_moving=rejected["moving"],
@@ -98,6 +184,10 @@ class FitDiagnostics:
             autocorrelation=noise["lag1_autocorrelation"],
             dwell_quats_wxyz=obj["dwell_quats_wxyz"],
             samples_per_dwell=obj["samples_per_dwell"],
+            n_saturated=rejected.get("saturated", 0),
+            n_other_segment=rejected.get("other_segment", 0),
+            noise_std_per_axis=noise.get("std_per_axis"),
+            dwell_spread=spread,
         )
 
     #: The EST.json keys :meth:`to_json_fields` writes.
@@ -141,6 +231,9 @@ class PayloadEstimate:
     diagnostics: FitDiagnostics | None = None
     """What the batch fit did (rejections, noise, dwells); None after online updates and for
     the reference estimators."""
+    events: tuple[EstimateEvent, ...] = ()
+    """What the fit detected in the log, machine-readable (payload change, saturation,
+    dwell disagreement); each is also worded in ``warnings``."""
 
     def __post_init__(self) -> None:
         for name in ("mass_kg", "mass_std_kg"):
@@ -157,6 +250,7 @@ class PayloadEstimate:
             if value is not None:
                 object.__setattr__(self, name, as_array(value, (3,), name))
         object.__setattr__(self, "warnings", tuple(self.warnings))
+        object.__setattr__(self, "events", tuple(self.events))
         if (self.theta is None) != (self.theta_cov is None):
             raise InvalidValueError("theta and theta_cov must be given together")
         if self.theta is not None and self.theta_cov is not None:
@@ -194,6 +288,7 @@ class PayloadEstimate:
             "n_used": int(self.n_used),
             "n_rejected": int(self.n_rejected),
             "warnings": list(self.warnings),
+            "events": [e.to_json_dict() for e in self.events],
             "gravity_mps2": self.gravity_mps2,
         }
         if self.diagnostics is not None:

@@ -1,0 +1,279 @@
+"""The dwell-level model: what the dwells say about θ, with a random effect per dwell.
+
+Each dwell d contributes its mean wrench ``ȳ_d = Ā_d θ + u_d + ē_d``: ``ē_d`` the averaged
+sensor noise (variance from the within-dwell residuals, :mod:`._dwell`) and ``u_d`` the
+dwell's own systematic offset, a random effect with two physical sources:
+
+* an orientation error δ_d of the dwell's reported pose (kinematic calibration),
+  ``δ_d ~ N(0, s_δ² I₃)``, which moves the gravity vector by ``δ × g`` and so the wrench by
+  ``J_d δ_d`` with ``J_d = [−m [g]×; −[h]× [g]×]`` (6 × 3; m, h = m c from θ);
+* a bias that wanders from dwell to dwell (slow drift), ``N(0, s_bf² I₃)`` on force and
+  ``N(0, s_bτ² I₃)`` on torque.
+
+So ``Cov(ȳ_d) = V_d = s_δ² J_d J_dᵀ + diag(s_bf² I₃, s_bτ² I₃) + N_d``. The three variance
+components ψ = (s_δ², s_bf², s_bτ²) maximise the evidence (the marginal likelihood with θ
+integrated over its Gaussian prior; with a weak prior this is REML, Patterson & Thompson,
+Biometrika 1971), found by Fisher scoring (Harville, JASA 1977) projected onto ψ ≥ 0. Given
+ψ, θ's posterior is the exact generalised least squares one. With no systematic error the
+evidence peaks at ψ = 0 and the fit is the ordinary one.
+
+The variance components are estimated from few dwells, so the posterior of θ is inflated
+by the Student-t factor of the dwell-level residual degrees of freedom, in proportion to
+the share of θ's variance that the random effect carries.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import stats
+
+from heftkit.estimation._linear_model import spd_inverse, spd_solve
+
+__all__ = [
+    "DwellFit",
+    "fit_dwell_model",
+    "orientation_jacobians",
+    "payload_columns",
+    "student_t_inflation",
+    "with_payload_blocks",
+]
+
+#: Two-sided probability mass inside ±3σ of a Gaussian: the coverage the reported
+#: covariance is made to have for a 1-D quantity when ψ is estimated from few dwells.
+THREE_SIGMA_MASS = 0.9973002039367398
+#: Fisher-scoring iterations on ψ and step halvings per iteration.
+MAX_SCORING_ITERATIONS = 30
+MAX_HALVINGS = 6
+#: Relative change of the evidence at which scoring stops.
+EVIDENCE_TOLERANCE = 1e-9
+
+
+class DwellFit(NamedTuple):
+    """The dwell-level posterior of θ and the variance components."""
+
+    theta: NDArray[np.float64]
+    """Posterior mean of θ (p,)."""
+    cov: NDArray[np.float64]
+    """Posterior covariance of θ (p, p), with the small-sample inflation."""
+    information: NDArray[np.float64]
+    """Posterior information of θ (p, p), prior included, without the inflation."""
+    psi: NDArray[np.float64]
+    """Variance components (3,): s_δ² (rad²), s_bf² (N²), s_bτ² (N²·m²)."""
+    log_evidence: float
+    """Log marginal likelihood of the dwell means at ψ."""
+    chi2_noise: float
+    """χ² of the dwell means against noise alone (ψ = 0)."""
+    dof: float
+    """Residual degrees of freedom of the dwell means, ``6k − p_eff``."""
+    residual_z: NDArray[np.float64]
+    """Dwell-mean residuals over their noise-only std (k, 6) at ψ = 0."""
+
+
+def _skew(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """[v]× for each row of v (k, 3) → (k, 3, 3)."""
+    out = np.zeros((*v.shape[:-1], 3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def orientation_jacobians(
+    g_sensor: NDArray[np.float64], mass_kg: NDArray[np.float64], h_kg_m: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """``J_d`` (k, 6, 3): the wrench's change per rad of orientation error of each dwell.
+
+    Parameters
+    ----------
+    g_sensor
+        Gravity in the sensor frame of each dwell (k, 3), m/s².
+    mass_kg, h_kg_m
+        The payload each dwell holds: mass (k,) and mass × COM (k, 3).
+    """
+    G = _skew(g_sensor)
+    J = np.empty((g_sensor.shape[0], 6, 3))
+    J[:, 0:3] = -mass_kg[:, None, None] * G
+    J[:, 3:6] = -np.einsum("kij,kjl->kil", _skew(h_kg_m), G)
+    return J
+
+
+#: Parameters of one payload in θ: mass and mass × COM (the bias is the sensor's, shared).
+PAYLOAD_PARAMS = 4
+
+
+def with_payload_blocks(
+    A: NDArray[np.float64],
+    prior_mean: NDArray[np.float64],
+    prior_prec: NDArray[np.float64],
+    payload_of_dwell: NDArray[np.int64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Design (k, 6, p + 4(b − 1)) and prior of a model with b payloads sharing one bias.
+
+    Dwells of payload 0 use θ's own columns 0–3; payload j ≥ 1 its own four columns
+    appended after θ, with the same prior as payload 0.
+    """
+    k, _, p = A.shape
+    b = int(payload_of_dwell.max()) + 1
+    q = p + PAYLOAD_PARAMS * (b - 1)
+    X = np.zeros((k, 6, q))
+    X[:, :, :p] = A
+    mean = np.concatenate([prior_mean] + [prior_mean[:PAYLOAD_PARAMS]] * (b - 1))
+    prec = np.zeros((q, q))
+    prec[:p, :p] = prior_prec
+    for j in range(1, b):
+        cols = slice(p + PAYLOAD_PARAMS * (j - 1), p + PAYLOAD_PARAMS * j)
+        prec[cols, cols] = prior_prec[:PAYLOAD_PARAMS, :PAYLOAD_PARAMS]
+        sel = payload_of_dwell == j
+        X[sel, :, cols] = A[sel, :, :PAYLOAD_PARAMS]
+        X[sel, :, :PAYLOAD_PARAMS] = 0.0
+    return X, mean, prec
+
+
+def payload_columns(p: int, block: int) -> slice:
+    """Columns of payload ``block``'s (m, h) in a :func:`with_payload_blocks` θ."""
+    if block == 0:
+        return slice(0, PAYLOAD_PARAMS)
+    return slice(p + PAYLOAD_PARAMS * (block - 1), p + PAYLOAD_PARAMS * block)
+
+
+class _Eval(NamedTuple):
+    log_ev: float
+    theta: NDArray[np.float64]
+    H: NDArray[np.float64]
+    grad: NDArray[np.float64]
+    fisher: NDArray[np.float64]
+    r: NDArray[np.float64]
+    p_eff: float
+
+
+def _evaluate(
+    psi: NDArray[np.float64],
+    X: NDArray[np.float64],
+    y: NDArray[np.float64],
+    D: NDArray[np.float64],
+    G: list[NDArray[np.float64]],
+    prior_mean: NDArray[np.float64],
+    prior_prec: NDArray[np.float64],
+    logdet_prior: float,
+) -> _Eval:
+    V = np.diag(D) + sum(p * g for p, g in zip(psi, G, strict=True))
+    L = np.linalg.cholesky(V)
+    Linv = np.linalg.inv(L)
+    Vinv = Linv.T @ Linv
+    VX = Vinv @ X
+    H = prior_prec + X.T @ VX
+    theta = spd_solve(H, prior_prec @ prior_mean + VX.T @ y)
+    r = y - X @ theta
+    a = Vinv @ r
+    dt = theta - prior_mean
+    _, logdet_H = np.linalg.slogdet(H)
+    log_ev = -0.5 * (
+        2.0 * float(np.log(np.diag(L)).sum())
+        + logdet_H
+        - logdet_prior
+        + float(r @ a)
+        + float(dt @ prior_prec @ dt)
+    )
+    Hinv = spd_inverse(H)
+    P = Vinv - VX @ Hinv @ VX.T
+    PG = [P @ g for g in G]
+    grad = np.array([-0.5 * (np.trace(pg) - float(a @ g @ a)) for pg, g in zip(PG, G, strict=True)])
+    fisher = np.array([[0.5 * float(np.sum(pa * pb.T)) for pb in PG] for pa in PG])
+    p_eff = float(np.sum(VX * (X @ Hinv)))
+    return _Eval(log_ev, theta, H, grad, fisher, r, p_eff)
+
+
+def student_t_inflation(dof: float) -> float:
+    """Variance factor that gives a Student-t quantity with ``dof`` degrees of freedom the
+    Gaussian's 3σ coverage: ``(t_ν(q) / z(q))²`` at ``q = (1 + THREE_SIGMA_MASS)/2``."""
+    q = 0.5 * (1.0 + THREE_SIGMA_MASS)
+    return float((stats.t.ppf(q, max(dof, 1.0)) / stats.norm.ppf(q)) ** 2)
+
+
+def fit_dwell_model(
+    A: NDArray[np.float64],
+    y: NDArray[np.float64],
+    noise_var: NDArray[np.float64],
+    prior_mean: NDArray[np.float64],
+    prior_prec: NDArray[np.float64],
+    *,
+    random_effect: bool = True,
+    payload_of_dwell: NDArray[np.int64] | None = None,
+) -> DwellFit:
+    """Posterior of θ from the dwell means, with the per-dwell random effect.
+
+    Parameters
+    ----------
+    A
+        Mean design matrix of each dwell (k, 6, p).
+    y
+        Mean wrench of each dwell (k, 6), N and N·m.
+    noise_var
+        Noise variance of each dwell mean (k, 6).
+    prior_mean, prior_prec
+        Gaussian prior of θ (p,), (p, p).
+    random_effect
+        Estimate ψ (True) or fix it at 0 (the dwells agree up to noise).
+    payload_of_dwell
+        Which payload each dwell holds (k,), 0..b−1, for a model of a payload change
+        (:func:`with_payload_blocks`); None: one payload. θ then has p + 4(b − 1) entries.
+    """
+    k, _, p0 = A.shape
+    blocks = np.zeros(k, dtype=np.int64) if payload_of_dwell is None else payload_of_dwell
+    g_sensor = A[:, 0:3, 0].copy()
+    if payload_of_dwell is not None and int(blocks.max()) > 0:
+        A, prior_mean, prior_prec = with_payload_blocks(A, prior_mean, prior_prec, blocks)
+    p = A.shape[2]
+    X = A.reshape(6 * k, p)
+    ys = y.reshape(6 * k)
+    D = noise_var.reshape(6 * k)
+    force_rows = np.tile(np.r_[np.ones(3), np.zeros(3)], k)
+    G_bias = [np.diag(force_rows), np.diag(1.0 - force_rows)]
+    _, logdet_prior = np.linalg.slogdet(prior_prec)
+
+    def components(theta: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        payload = np.stack([theta[payload_columns(p0, int(b))] for b in blocks])
+        J = orientation_jacobians(g_sensor, payload[:, 0], payload[:, 1:4])
+        G_delta = np.zeros((6 * k, 6 * k))
+        for d in range(k):
+            G_delta[6 * d : 6 * d + 6, 6 * d : 6 * d + 6] = J[d] @ J[d].T
+        return [G_delta, *G_bias]
+
+    args = (X, ys, D)
+    zero = np.zeros(3)
+    base = _evaluate(zero, *args, components(prior_mean), prior_mean, prior_prec, logdet_prior)
+    base = _evaluate(zero, *args, components(base.theta), prior_mean, prior_prec, logdet_prior)
+    chi2_noise = float(np.sum(base.r**2 / D))
+    dof = max(6.0 * k - base.p_eff, 0.0)
+    residual_z = (base.r / np.sqrt(D)).reshape(k, 6)
+    psi, best = zero, base
+    if random_effect and dof > 1.0:
+        G = components(base.theta)
+        for _it in range(MAX_SCORING_ITERATIONS):
+            step = np.linalg.lstsq(best.fisher + 1e-300 * np.eye(3), best.grad, rcond=None)[0]
+            improved = False
+            for _h in range(MAX_HALVINGS):
+                cand = np.maximum(psi + step, 0.0)
+                ev = _evaluate(cand, *args, G, prior_mean, prior_prec, logdet_prior)
+                if ev.log_ev >= best.log_ev:
+                    improved = True
+                    break
+                step = 0.5 * step
+            if not improved:
+                break
+            gain = ev.log_ev - best.log_ev
+            psi, best = cand, ev
+            G = components(best.theta)
+            best = _evaluate(psi, *args, G, prior_mean, prior_prec, logdet_prior)
+            if gain <= EVIDENCE_TOLERANCE * max(abs(best.log_ev), 1.0):
+                break
+    cov = spd_inverse(best.H)
+    if np.any(psi > 0):
+        # Share of θ's variance carried by the random effect, 0 (none) to 1 (all).
+        share = 1.0 - float(np.trace(spd_solve(base.H, best.H))) / p
+        dof_re = max(dof - float(np.count_nonzero(psi > 0)) + 1.0, 1.0)
+        cov = cov * (1.0 + max(share, 0.0) * (student_t_inflation(dof_re) - 1.0))
+    return DwellFit(best.theta, cov, best.H, psi, best.log_ev, chi2_noise, dof, residual_z)
