@@ -19,12 +19,15 @@ PUBLIC = {
     "PayloadPrior",
     "QuasiStaticConfig",
     "RobustConfig",
+    "PlausibilityConfig",
     "HeteroscedasticCOMConfig",
     "NormalGammaConfig",
     # input and result
     "WrenchSamples",
     "PayloadEstimate",
     "FitDiagnostics",
+    "EstimateEvent",
+    "EVENT_KINDS",
     "STANDARD_GRAVITY_MPS2",
     # where to look next, and the best possible
     "NextPoseConfig",

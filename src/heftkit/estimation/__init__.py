@@ -23,17 +23,26 @@ from heftkit.estimation._config import (
     NormalGammaConfig,
     PayloadConfig,
     PayloadPrior,
+    PlausibilityConfig,
     QuasiStaticConfig,
     RobustConfig,
 )
 from heftkit.estimation._next_pose import NextPoseConfig, PoseProposal, propose_from_estimate
 from heftkit.estimation._payload import JointPayloadEstimator
-from heftkit.estimation._result import STANDARD_GRAVITY_MPS2, FitDiagnostics, PayloadEstimate
+from heftkit.estimation._result import (
+    EVENT_KINDS,
+    STANDARD_GRAVITY_MPS2,
+    EstimateEvent,
+    FitDiagnostics,
+    PayloadEstimate,
+)
 from heftkit.estimation._samples import WrenchSamples
 from heftkit.estimation._weight import NormalGammaWeightEstimator
 
 __all__ = [
+    "EVENT_KINDS",
     "STANDARD_GRAVITY_MPS2",
+    "EstimateEvent",
     "FitDiagnostics",
     "HeteroscedasticCOMConfig",
     "HeteroscedasticCOMEstimator",
@@ -46,6 +55,7 @@ __all__ = [
     "PayloadConfig",
     "PayloadEstimate",
     "PayloadPrior",
+    "PlausibilityConfig",
     "PoseProposal",
     "QuasiStaticConfig",
     "RobustConfig",

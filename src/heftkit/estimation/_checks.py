@@ -89,10 +89,15 @@ def check_plausible(
     mass_kg: float,
     mass_std_kg: float,
     com_m: NDArray[np.float64],
-    orientation_std_rad: float,
+    dwell_spread: NDArray[np.float64],
     limits: PlausibilityConfig,
 ) -> Plausibility:
-    """Whether an estimate is physically possible under ``limits`` (see the class)."""
+    """Whether an estimate is physically possible under ``limits`` (see the class).
+
+    ``dwell_spread`` (3,) is the per-dwell random effect: orientation error std (rad),
+    force- and torque-bias wander std (N, N·m).
+    """
+    orientation_std_rad, wander_f, wander_t = (float(v) for v in dwell_spread)
     com_dist = float(np.linalg.norm(com_m))
     if mass_kg <= 0:
         return Plausibility(f"mass {mass_kg:.4g} kg is not positive")
@@ -113,6 +118,15 @@ def check_plausible(
             f"the dwells disagree as if each pose were off by {off_deg:.3g}° "
             f"(limit {limits.max_dwell_orientation_error_deg:g}°)"
         )
+    for wander, limit, unit, what in (
+        (wander_f, limits.max_force_bias_wander_n, "N", "force"),
+        (wander_t, limits.max_torque_bias_wander_nm, "N·m", "torque"),
+    ):
+        if wander > limit:
+            return Plausibility(
+                f"the dwells disagree as if the {what} offset wandered by {wander:.3g} {unit} "
+                f"between dwells (limit {limit:g} {unit})"
+            )
     return Plausibility(None)
 
 

@@ -167,10 +167,17 @@ class PlausibilityConfig:
     effect), deg, point at a wrong quaternion convention rather than calibration.
     Default 3°."""
 
+    max_force_bias_wander_n: float = 2.0
+    """Dwells whose force offsets seem to wander by more than this (std between dwells), N,
+    point at a wrong log (units, quaternion convention) rather than drift. Default 2 N."""
+    max_torque_bias_wander_nm: float = 0.2
+    """The same for the torque offsets, N·m. Default 0.2 N·m."""
+
     def __post_init__(self) -> None:
         check_positive_fields(
             self, "min_mass_sigma", "max_mass_kg", "max_com_m", "max_dwell_orientation_error_deg"
         )
+        check_positive_fields(self, "max_force_bias_wander_n", "max_torque_bias_wander_nm")
         check_positive_fields(self, "min_mass_kg", allow_zero=True)
         if self.max_mass_kg <= self.min_mass_kg:
             raise ConfigError(

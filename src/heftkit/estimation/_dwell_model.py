@@ -272,8 +272,11 @@ def fit_dwell_model(
                 break
     cov = spd_inverse(best.H)
     if np.any(psi > 0):
-        # Share of θ's variance carried by the random effect, 0 (none) to 1 (all).
-        share = 1.0 - float(np.trace(spd_solve(base.H, best.H))) / p
+        # Share of the payload parameters' variance carried by the random effect, 0 (none)
+        # to 1 (all), averaged over mass and mass × COM (variance ratios, which stay
+        # accurate where the information matrices are ill-conditioned).
+        var_base = np.diag(spd_inverse(base.H))[:PAYLOAD_PARAMS]
+        share = 1.0 - float(np.mean(np.minimum(var_base / np.diag(cov)[:PAYLOAD_PARAMS], 1.0)))
         dof_re = max(dof - float(np.count_nonzero(psi > 0)) + 1.0, 1.0)
-        cov = cov * (1.0 + max(share, 0.0) * (student_t_inflation(dof_re) - 1.0))
+        cov = cov * (1.0 + share * (student_t_inflation(dof_re) - 1.0))
     return DwellFit(best.theta, cov, best.H, psi, best.log_ev, chi2_noise, dof, residual_z)

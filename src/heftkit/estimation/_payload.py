@@ -40,7 +40,7 @@ from heftkit.estimation._change import find_payload_changes
 from heftkit.estimation._checks import check_plausible, clipped_mask, log_variants
 from heftkit.estimation._config import PayloadConfig, PlausibilityConfig
 from heftkit.estimation._dwell import compact_labels, reject_within_dwell, summarise_dwells
-from heftkit.estimation._dwell_model import fit_dwell_model
+from heftkit.estimation._dwell_model import fit_dwell_model, payload_columns
 from heftkit.estimation._fitted import require_fitted
 from heftkit.estimation._linear_model import (
     N_PARAMS,
@@ -252,7 +252,8 @@ class JointPayloadEstimator:
         t_last = np.array([t_kept[kept_labels == d].max() for d in range(k)])
 
         # A payload change: only searched when the dwells disagree beyond the noise.
-        dwell_sel = np.ones(k, dtype=bool)
+        blocks: NDArray[np.int64] | None = None
+        sel_block = 0
         fit0 = fit_dwell_model(
             summary.A, summary.y, summary.noise_var, prior_mean, prior_prec, random_effect=False
         )
@@ -265,8 +266,9 @@ class JointPayloadEstimator:
                 spans = list(itertools.pairwise(bounds))
                 sizes = [int(summary.counts[a:b].sum()) for a, b in spans]
                 pick = {"first": 0, "last": len(spans) - 1, "longest": int(np.argmax(sizes))}
-                lo, hi = spans[pick[cfg.segment]]
-                dwell_sel = (np.arange(k) >= lo) & (np.arange(k) < hi)
+                sel_block = pick[cfg.segment]
+                lo, hi = spans[sel_block]
+                blocks = np.searchsorted(bounds[1:-1], np.arange(k), side="right")
                 for c in changes:
                     t_c = 0.5 * (t_last[c.first_dwell - 1] + t_first[c.first_dwell])
                     msg = (
@@ -288,17 +290,24 @@ class JointPayloadEstimator:
                             },
                         )
                     )
-        dwell_args = (summary.A[dwell_sel], summary.y[dwell_sel], summary.noise_var[dwell_sel])
-        fit = fit_dwell_model(*dwell_args, prior_mean, prior_prec, random_effect=False)
+        # The final fit: every dwell (after a change each payload has its own mass and COM,
+        # the sensor's bias is shared), the selected payload reported.
+        dwell_args = (summary.A, summary.y, summary.noise_var, prior_mean, prior_prec)
+        fit = fit_dwell_model(*dwell_args, random_effect=False, payload_of_dwell=blocks)
         disagree = _disagree(fit.chi2_noise, fit.dof, rob.dwell_disagreement_p)
         if disagree and rob.dwell_random_effect:
             # Only dwells that disagree beyond the noise get a random effect: with agreeing
             # dwells its variance would be fitted to chance and inflate a clean posterior.
-            fit = fit_dwell_model(*dwell_args, prior_mean, prior_prec, random_effect=True)
+            fit = fit_dwell_model(*dwell_args, random_effect=True, payload_of_dwell=blocks)
+        p = prior_mean.shape[0]
+        cols = np.r_[np.arange(fit.theta.shape[0])[payload_columns(p, sel_block)], 4:p]
+        theta, cov = fit.theta[cols], fit.cov[np.ix_(cols, cols)]
+        information = spd_inverse(spd_inverse(fit.information)[np.ix_(cols, cols)])
+        dwell_sel = np.ones(k, dtype=bool) if blocks is None else blocks == sel_block
         spread = np.sqrt(fit.psi)
         if disagree:
             worst = int(np.argmax(np.abs(fit.residual_z).max(axis=1)))
-            t_worst = float(t_first[dwell_sel][worst])
+            t_worst = float(t_first[worst])
             msg = (
                 f"dwells disagree beyond the noise (χ² {fit.chi2_noise:.4g} on "
                 f"{fit.dof:.3g} dof, most at t = {t_worst:.2f} s): as if each pose's "
@@ -349,9 +358,9 @@ class JointPayloadEstimator:
             dwell_spread=spread,
         )
         return _LogFit(
-            fit.theta,
-            fit.cov,
-            fit.information,
+            theta,
+            cov,
+            information,
             prior_prec,
             n_used,
             diagnostics,
@@ -584,7 +593,7 @@ def _plausibility(fit: _LogFit, limits: PlausibilityConfig) -> str | None:
         float(theta[0]),
         float(np.sqrt(cov[0, 0])),
         com,
-        0.0 if spread is None else float(spread[0]),
+        np.zeros(3) if spread is None else spread,
         limits,
     ).problem
 
