@@ -52,7 +52,10 @@ def test_three_orientations_30_deg_apart_localise_the_com() -> None:
 
 def test_information_form_reduces_to_papers_formula_for_equal_covariances() -> None:
     cfg = HeteroscedasticCOMConfig(
-        prior_mean_m=(0.1, 0.0, -0.1), prior_std_m=0.5, stochastic_precision=False
+        prior_mean_m=(0.1, 0.0, -0.1),
+        prior_std_m=0.5,
+        stochastic_precision=False,
+        orientation_clusters=False,
     )
     rng = np.random.default_rng(0)
     f, _ = wrench_at(Rotation.identity())

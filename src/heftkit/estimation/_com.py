@@ -20,6 +20,15 @@ Harrison, *Bayesian Forecasting and Dynamic Models*, 1997, §10.8) fed by the re
 squared residuals. The reported covariance therefore inflates while a kick perturbs the
 object and settles once undisturbed data return (paper Fig. 4c). The along-gravity part
 σ∥ is a fixed large value, as in the paper, and is not scaled.
+
+Orientation clusters (on unless ``orientation_clusters=False``): a wrench's own force
+direction is noisy, so each sample's plane is tilted a little at random, and summing
+thousands of such planes (and thousands of σ∥ terms whose measurement along gravity is
+always 0) would "learn" the along-gravity COM from noise. Measurements whose force
+directions lie within ``direction_resolution_rad`` form one orientation: its plane is that
+of its mean force f̄_c (μ_m,i = f̄_c × τ_i / ‖f̄_c‖², linear in τ so kept as sums and
+re-projected as f̄_c improves) and its along-gravity term counts once. Information along
+gravity then comes only from orientations that really differ.
 """
 
 from __future__ import annotations
@@ -32,6 +41,17 @@ from heftkit.errors import InsufficientDataError, NotFittedError
 from heftkit.estimation._config import HeteroscedasticCOMConfig
 
 __all__ = ["HeteroscedasticCOMEstimator", "com_measurement"]
+
+
+class _Cluster:
+    """One orientation's sums and its current contribution to the posterior."""
+
+    def __init__(self) -> None:
+        self.sum_f = np.zeros(3)
+        self.sum_ff = np.zeros((3, 3))
+        self.n = 0
+        self.sum_w = 0.0
+        self.sum_w_tau = np.zeros(3)
 
 
 def com_measurement(force_n: ArrayLike, torque_nm: ArrayLike) -> NDArray[np.float64]:
@@ -72,6 +92,9 @@ class HeteroscedasticCOMEstimator:
         self._info_perp = np.zeros((3, 3))
         self._vec_perp = np.zeros(3)
         self._info_par = np.zeros((3, 3))
+        # Orientation clusters: Σf, Σw, Σwτ and the cluster's current contribution
+        # (info ⟂, vec ⟂, info ∥) to the totals above.
+        self._clusters: list[_Cluster] = []
         self._mean = np.asarray(cfg.prior_mean_m, dtype=float).copy()
         self._alpha = cfg.scale_prior_shape
         self._beta = cfg.scale_prior_shape  # E[scale] = 1 a priori: σ⊥ is right
@@ -81,6 +104,8 @@ class HeteroscedasticCOMEstimator:
         return self
 
     def _precision(self) -> NDArray[np.float64]:
+        if self.config.orientation_clusters:  # the scale is inside each cluster's variance
+            return self._prior_prec + self._info_perp + self._info_par
         return self._prior_prec + self._info_perp / self.precision_scale_ + self._info_par
 
     def update(self, force_n: ArrayLike, torque_nm: ArrayLike) -> HeteroscedasticCOMEstimator:
@@ -94,8 +119,11 @@ class HeteroscedasticCOMEstimator:
         f2 = float(f @ f)
         if f2 < cfg.min_force_n**2:
             return self
-        g_hat = f / np.sqrt(f2)
-        mu_m = np.cross(f, tau) / f2
+        cluster = self._cluster_of(f) if cfg.orientation_clusters else None
+        f_ref = f if cluster is None else (cluster.sum_f + f) / (cluster.n + 1)
+        f2_ref = float(f_ref @ f_ref)
+        g_hat = f_ref / np.sqrt(f2_ref)
+        mu_m = np.cross(f_ref, tau) / f2_ref
         P_par = np.outer(g_hat, g_hat)
         P_perp = np.eye(3) - P_par
         w = 1.0
@@ -112,16 +140,77 @@ class HeteroscedasticCOMEstimator:
             # The residual over its full predictive variance, in units of the current scale,
             # so a mean that is merely uncertain (just after a rotation) does not count as noise.
             self._beta = cfg.scale_discount * self._beta + 0.5 * d2 * 2.0 * scale / 2.0
-        self._info_perp += w * P_perp / cfg.sigma_perp_m**2
-        self._vec_perp += w * P_perp @ mu_m / cfg.sigma_perp_m**2
-        self._info_par += w * P_par / cfg.sigma_par_m**2
-        scale = self.precision_scale_
+        if cluster is None:
+            self._info_perp += w * P_perp / cfg.sigma_perp_m**2
+            self._vec_perp += w * P_perp @ mu_m / cfg.sigma_perp_m**2
+            self._info_par += w * P_par / cfg.sigma_par_m**2
+        else:
+            self._absorb(cluster, f, tau, w)
+        scale = 1.0 if cluster is not None else self.precision_scale_
         self._mean = np.linalg.solve(self._precision(), self._prior_vec + self._vec_perp / scale)
         self.n_ += 1
         self.weights_.append(w)
         if self.keep_history:
             self.history_.append((self._mean.copy(), self.com_cov_m2_))
         return self
+
+    def _cluster_of(self, f: NDArray[np.float64]) -> _Cluster:
+        """The orientation cluster of force f (the nearest within the resolution, the most
+        recent first), or a new, empty one."""
+        f_hat = f / np.linalg.norm(f)
+        cos_res = np.cos(self.config.direction_resolution_rad)
+        best, best_cos = None, cos_res
+        for c in reversed(self._clusters):
+            cos = float(f_hat @ c.sum_f) / float(np.linalg.norm(c.sum_f))
+            if cos >= best_cos:
+                best, best_cos = c, cos
+                if c is self._clusters[-1]:
+                    break
+        if best is None:
+            best = _Cluster()
+            self._clusters.append(best)
+        return best
+
+    def _absorb(
+        self, c: _Cluster, f: NDArray[np.float64], tau: NDArray[np.float64], w: float
+    ) -> None:
+        """Add a weighted sample to its cluster and assemble the posterior again.
+
+        Each cluster is one measurement ``μ_c = f̄_c × τ̄_w / ‖f̄_c‖²`` (τ̄_w the weighted mean
+        torque) of the COM's projection onto its plane, with in-plane variance
+        ``σ⊥² s / Σw + σ_f² L² / (n ‖f̄_c‖²)``: the noise of the mean, and the error of the
+        plane itself (the mean force's direction is off by ~σ_f/(‖f̄‖√n), which moves the
+        projection by that times the COM's along-gravity extent L, ``L² = (ĝ·μ)² + ĝᵀΛĝ``).
+        σ_f² is pooled from the clusters' force scatter. The along-gravity σ∥ counts once.
+        """
+        cfg = self.config
+        c.sum_f += f
+        c.sum_ff += np.outer(f, f)
+        c.n += 1
+        c.sum_w += w
+        c.sum_w_tau += w * tau
+        cov_prev = np.linalg.inv(self._precision())
+        scatter = sum(
+            float(np.trace(k.sum_ff - np.outer(k.sum_f, k.sum_f) / k.n)) for k in self._clusters
+        )
+        dof = sum(k.n - 1 for k in self._clusters)
+        var_f = scatter / (3 * dof) if dof > 0 else 0.0
+        info_perp = np.zeros((3, 3))
+        vec_perp = np.zeros(3)
+        info_par = np.zeros((3, 3))
+        scale = self.precision_scale_
+        for k in self._clusters:
+            f_bar = k.sum_f / k.n
+            f2 = float(f_bar @ f_bar)
+            g_hat = f_bar / np.sqrt(f2)
+            P_par = np.outer(g_hat, g_hat)
+            extent2 = float(g_hat @ self._mean) ** 2 + float(g_hat @ cov_prev @ g_hat)
+            v = cfg.sigma_perp_m**2 * scale / k.sum_w + var_f * extent2 / (k.n * f2)
+            info_perp += (np.eye(3) - P_par) / v
+            vec_perp += np.cross(f_bar, k.sum_w_tau / k.sum_w) / f2 / v
+            info_par += P_par / cfg.sigma_par_m**2
+        # Stored so that _precision() adds them unscaled (the scale is already inside v).
+        self._info_perp, self._vec_perp, self._info_par = info_perp, vec_perp, info_par
 
     def fit(self, force_n: ArrayLike, torque_nm: ArrayLike) -> HeteroscedasticCOMEstimator:
         """Reset, then absorb wrenches f (n, 3), τ (n, 3) in order."""

@@ -261,9 +261,20 @@ class HeteroscedasticCOMConfig:
     """Discount δ of the scale's Gamma posterior per measurement (memory ≈ 1/(1 − δ))."""
     min_force_n: float = 1.0
     """Wrenches with ‖f‖ below this carry no COM information and are skipped, N."""
+    orientation_clusters: bool = True
+    """Group measurements by orientation (force directions within
+    ``direction_resolution_rad``): each group's plane ⟂ gravity is that of its mean force,
+    and its along-gravity term σ∥ counts once, not once per sample. Without it the force
+    noise tilts every sample's plane a little and the along-gravity COM is "learnt" from
+    noise (one orientation: a confident wrong answer). False is the paper's per-sample
+    formula."""
+    direction_resolution_rad: float = 0.03
+    """Force directions closer than this are one orientation, rad (default 0.03 rad ≈ 1.7°:
+    several times the direction noise of a 3 kg payload on a 0.3 N sensor)."""
 
     def __post_init__(self) -> None:
         check_positive_fields(self, "sigma_perp_m", "sigma_par_m", "prior_std_m", "student_t_dof")
+        check_positive_fields(self, "direction_resolution_rad")
         check_positive_fields(self, "scale_prior_shape", "min_force_n")
         if not 0 < self.scale_discount <= 1:
             raise ConfigError(f"scale_discount must be in (0, 1], got {self.scale_discount}")
