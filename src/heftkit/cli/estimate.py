@@ -6,8 +6,13 @@ import argparse
 from typing import Any
 
 from heftkit.cli._common import emit_json, fail
-from heftkit.estimation import STANDARD_GRAVITY_MPS2, JointPayloadEstimator, PayloadConfig
-from heftkit.estimation._config import BIAS_MODES
+from heftkit.estimation import (
+    STANDARD_GRAVITY_MPS2,
+    JointPayloadEstimator,
+    PayloadConfig,
+    PlausibilityConfig,
+)
+from heftkit.estimation._config import BIAS_MODES, SEGMENT_CHOICES
 from heftkit.io.wrench_log import read_wrench_log
 
 __all__ = ["register"]
@@ -26,6 +31,18 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--bias", choices=BIAS_MODES, default="estimate", help="estimate or none (tared)"
     )
+    p.add_argument(
+        "--segment",
+        choices=SEGMENT_CHOICES,
+        default="last",
+        help="after a payload change, estimate this payload (default last)",
+    )
+    p.add_argument(
+        "--accept-implausible",
+        action="store_true",
+        help="write the estimate even if it is physically implausible (mass <= 0, COM out "
+        "of reach...); by default such a log exits 2 naming the likely cause",
+    )
     p.add_argument("--out", metavar="EST.json", help="write JSON here instead of stdout")
     p.set_defaults(func=run)
 
@@ -35,7 +52,12 @@ def run(args: argparse.Namespace) -> int:
     if not args.gravity > 0:
         fail(f"--gravity must be > 0, got {args.gravity}")
     samples = read_wrench_log(args.log)
-    config = PayloadConfig(gravity_mps2=args.gravity, bias=args.bias)
+    config = PayloadConfig(
+        gravity_mps2=args.gravity,
+        bias=args.bias,
+        segment=args.segment,
+        plausibility=PlausibilityConfig(check=not args.accept_implausible),
+    )
     estimate = JointPayloadEstimator(config).fit(samples).estimate_
     emit_json(estimate.to_json_dict(), args.out)
     return 0

@@ -49,6 +49,8 @@ class _Cluster:
     def __init__(self) -> None:
         self.sum_f = np.zeros(3)
         self.sum_ff = np.zeros((3, 3))
+        self.sum_tau = np.zeros(3)
+        self.sum_tt = np.zeros((3, 3))
         self.n = 0
         self.sum_w = 0.0
         self.sum_w_tau = np.zeros(3)
@@ -178,14 +180,17 @@ class HeteroscedasticCOMEstimator:
 
         Each cluster is one measurement ``μ_c = f̄_c × τ̄_w / ‖f̄_c‖²`` (τ̄_w the weighted mean
         torque) of the COM's projection onto its plane, with in-plane variance
-        ``σ⊥² s / Σw + σ_f² L² / (n ‖f̄_c‖²)``: the noise of the mean, and the error of the
-        plane itself (the mean force's direction is off by ~σ_f/(‖f̄‖√n), which moves the
+        ``max(σ⊥² s, σ_τ²/‖f̄_c‖²) / Σw + σ_f² L² / (n ‖f̄_c‖²)``: the noise of the mean (the
+        discounted scale, or the torque scatter σ_τ² pooled over clusters, whichever is
+        larger), and the error of the plane itself (the mean force's direction is off by ~σ_f/(‖f̄‖√n), which moves the
         projection by that times the COM's along-gravity extent L, ``L² = (ĝ·μ)² + ĝᵀΛĝ``).
         σ_f² is pooled from the clusters' force scatter. The along-gravity σ∥ counts once.
         """
         cfg = self.config
         c.sum_f += f
         c.sum_ff += np.outer(f, f)
+        c.sum_tau += tau
+        c.sum_tt += np.outer(tau, tau)
         c.n += 1
         c.sum_w += w
         c.sum_w_tau += w * tau
@@ -195,6 +200,10 @@ class HeteroscedasticCOMEstimator:
         )
         dof = sum(k.n - 1 for k in self._clusters)
         var_f = scatter / (3 * dof) if dof > 0 else 0.0
+        scatter_t = sum(
+            float(np.trace(k.sum_tt - np.outer(k.sum_tau, k.sum_tau) / k.n)) for k in self._clusters
+        )
+        var_t = scatter_t / (3 * dof) if dof > 0 else 0.0
         info_perp = np.zeros((3, 3))
         vec_perp = np.zeros(3)
         info_par = np.zeros((3, 3))
@@ -204,8 +213,9 @@ class HeteroscedasticCOMEstimator:
             f2 = float(f_bar @ f_bar)
             g_hat = f_bar / np.sqrt(f2)
             P_par = np.outer(g_hat, g_hat)
-            extent2 = float(g_hat @ self._mean) ** 2 + float(g_hat @ cov_prev @ g_hat)
-            v = cfg.sigma_perp_m**2 * scale / k.sum_w + var_f * extent2 / (k.n * f2)
+            extent2 = float(self._mean @ self._mean) + float(np.trace(cov_prev))
+            noise = max(cfg.sigma_perp_m**2 * scale, var_t / f2) / k.sum_w
+            v = noise + var_f * extent2 / (k.n * f2)
             info_perp += (np.eye(3) - P_par) / v
             vec_perp += np.cross(f_bar, k.sum_w_tau / k.sum_w) / f2 / v
             info_par += P_par / cfg.sigma_par_m**2

@@ -7,7 +7,12 @@ import os
 from typing import Any
 
 from heftkit.errors import DataFormatError, HeftkitError
-from heftkit.estimation import STANDARD_GRAVITY_MPS2, FitDiagnostics, PayloadEstimate
+from heftkit.estimation import (
+    STANDARD_GRAVITY_MPS2,
+    EstimateEvent,
+    FitDiagnostics,
+    PayloadEstimate,
+)
 
 __all__ = ["CONTRACT_FIELDS", "parse_estimate", "read_estimate_json"]
 
@@ -31,7 +36,7 @@ def parse_estimate(obj: Any, source: str = "estimate") -> PayloadEstimate:
 
     The contract fields are required; ``posterior`` (θ and its covariance) and the
     diagnostics fields (``rejected``, ``noise``, ``dwell_quats_wxyz``,
-    ``samples_per_dwell``) are read where present; any other field is ignored.
+    ``samples_per_dwell``) and ``events`` are read where present; any other field is ignored.
 
     Raises
     ------
@@ -62,6 +67,7 @@ def parse_estimate(obj: Any, source: str = "estimate") -> PayloadEstimate:
             theta=post["mean"] if has_posterior else None,
             theta_cov=post["cov"] if has_posterior else None,
             diagnostics=FitDiagnostics.from_json_fields(obj) if has_diagnostics else None,
+            events=tuple(EstimateEvent.from_json_dict(e) for e in obj.get("events", [])),
         )
     except HeftkitError as exc:
         raise DataFormatError(f"{source}: {exc}") from None
