@@ -76,7 +76,7 @@ def test_systematic_errors_per_dwell_keep_coverage_and_clean_dwells(
 
 
 def test_dwell_disagreement_is_reported_as_an_event() -> None:
-    log, est = run(7100, errors=SensorErrors(orientation_error_std_deg=0.2))
+    _, est = run(7100, errors=SensorErrors(orientation_error_std_deg=0.2))
     kinds = [e.kind for e in est.events]
     assert "dwell_disagreement" in kinds
     ev = est.events[kinds.index("dwell_disagreement")]

@@ -182,8 +182,9 @@ class HeteroscedasticCOMEstimator:
         torque) of the COM's projection onto its plane, with in-plane variance
         ``max(σ⊥² s, σ_τ²/‖f̄_c‖²) / Σw + σ_f² L² / (n ‖f̄_c‖²)``: the noise of the mean (the
         discounted scale, or the torque scatter σ_τ² pooled over clusters, whichever is
-        larger), and the error of the plane itself (the mean force's direction is off by ~σ_f/(‖f̄‖√n), which moves the
-        projection by that times the COM's along-gravity extent L, ``L² = (ĝ·μ)² + ĝᵀΛĝ``).
+        larger), and the error of the plane itself: the mean force's direction and length
+        are off by ~σ_f/(‖f̄‖√n), which moves the projection by that times the COM's
+        distance L from the sensor origin, ``L² = ‖μ‖² + tr Λ`` (Λ the current posterior).
         σ_f² is pooled from the clusters' force scatter. The along-gravity σ∥ counts once.
         """
         cfg = self.config
