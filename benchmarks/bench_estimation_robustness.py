@@ -171,9 +171,8 @@ def run_implausible(n_logs: int, seed_base: int) -> list[str]:
                 JointPayloadEstimator().fit(implausible_samples(kind, seed_base + i))
             except HeftkitError as exc:
                 flagged += type(exc).__name__ == "ImplausibleEstimateError"
-    return ["implausible (6 kinds)", str(total), "—", "—", "—", "—", "—", "—", "—"] + [
-        f"flagged {flagged} / {total}"
-    ]
+    dashes = ["—"] * 6
+    return ["implausible (6 kinds)", str(total), *dashes, f"refused {flagged} / {total}"]
 
 
 HEADER = [
@@ -196,8 +195,7 @@ def main() -> int:
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
     rows = [run_scenario(s, args.logs, args.seed_base) for s in SCENARIOS]
-    imp = run_implausible(max(args.logs // 10, 2), args.seed_base)
-    rows.append(imp[: len(HEADER) - 1] + [imp[-1]])
+    rows.append(run_implausible(max(args.logs // 10, 2), args.seed_base))
     report(
         f"Estimator under real sensors' errors, seeds {args.seed_base}+",
         HEADER,

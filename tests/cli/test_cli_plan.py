@@ -12,12 +12,14 @@ from heftkit.cli import main
 from heftkit.estimation import PayloadEstimate
 from heftkit.io.atomic import atomic_write_json
 from heftkit.io.contacts import ContactSet, write_contacts
-from heftkit.planning.statics import (
+from heftkit.planning._statics import (
     gravity_wrench,
     remainder_wrench_ee1,
     support_wrench,
     wrench_norms,
 )
+from heftkit.sim.objects import BoxPart
+from surfaces import box_face_contacts
 
 #: A 0.6 x 0.4 x 0.3 m box held at the centre of its +x face; EE1 frame = object frame shifted.
 HALF = np.array([0.3, 0.2, 0.15])
@@ -25,18 +27,9 @@ GRASP = np.array([0.3, 0.0, 0.0])
 
 
 def _box_contacts(n_per_face: int = 6, seed: int = 0) -> ContactSet:
-    rng = np.random.default_rng(seed)
-    pts, nrm = [], []
-    for axis in range(3):
-        for sign in (-1.0, 1.0):
-            p = rng.uniform(-HALF, HALF, (n_per_face, 3))
-            p[:, axis] = sign * HALF[axis]
-            n = np.zeros((n_per_face, 3))
-            n[:, axis] = sign
-            pts.append(p)
-            nrm.append(n)
+    box = box_face_contacts(BoxPart((0.0, 0.0, 0.0), tuple(2 * HALF)), n_per_face, seed)
     free = np.array([[0.0, 0.0, 0.5], [0.0, 0.0, -0.5], [-0.6, 0.0, 0.0]])
-    return ContactSet(np.vstack(pts) - GRASP, np.vstack(nrm), free - GRASP)
+    return ContactSet(box.points_m - GRASP, box.normals, free - GRASP)
 
 
 def _write_inputs(tmp_path: Path, mass: float = 10.0, com_std: float = 0.005) -> tuple[str, str]:
@@ -75,11 +68,14 @@ def test_round_trip_and_physics(tmp_path: Path) -> None:
     )
     com = -GRASP
     w_g = gravity_wrench(10.0, com, g)
-    assert plan["initial_wrench_norm_ee1"] == pytest.approx(98.1 + 0.3 * 98.1)
+    # The default norm ‖f‖ + ‖τ‖/L, L = EE1's torque limit over its force limit.
+    length = plan["norm_length_m"]
+    assert plan["wrench_norm"] == "limits" and 0 < length < 1
+    assert plan["initial_wrench_norm_ee1"] == pytest.approx(98.1 + 0.3 * 98.1 / length)
     # A frictionless push along the inward normal, reported norms = statics of that push.
     assert np.linalg.norm(n_out) == pytest.approx(1.0)
     assert np.dot(f, -n_out) == pytest.approx(np.linalg.norm(f), rel=1e-9)
-    n1 = wrench_norms(remainder_wrench_ee1(w_g, support_wrench(x[None], f[None])))[0]
+    n1 = wrench_norms(remainder_wrench_ee1(w_g, support_wrench(x[None], f[None])), length)[0]
     # Predicted norms are expectations over the posterior: close to the point estimate.
     assert plan["predicted_wrench_norm_ee1"] == pytest.approx(n1, rel=0.02)
     assert plan["predicted_wrench_norm_ee2"] == pytest.approx(np.linalg.norm(f))

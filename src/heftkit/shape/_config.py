@@ -1,0 +1,167 @@
+"""Configuration of the shape GP (:class:`~heftkit.shape.GPIS`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from heftkit._validation import UNIT_TOLERANCE, check_positive
+from heftkit.errors import ConfigError
+
+__all__ = ["GPISConfig"]
+
+PriorMean = Literal["zero", "sphere"]
+
+
+@dataclass(frozen=True)
+class GPISConfig:
+    """Settings of the GP implicit surface; every length in metres, every variance in m².
+
+    The implicit function φ is signed-distance-like: its values are metres, > 0 outside.
+    """
+
+    epsilon_m: float = 0.01
+    """Normal offset ε, m: each contact x adds φ(x ± ε n) = ±ε (paper Sec. IV). Default 0.01."""
+    tangent_points: bool = True
+    """Also add φ = 0 at three points x + ε_t t (tangents t 120° apart, ε_t =
+    tangent_scale · ε) of each contact, so the normal fixes the whole gradient of φ at x
+    (∇φ ∥ n), not just its normal component as the paper's two points x ± εn do. Default
+    True (6 rows per contact instead of 3; measured mean Chamfer 3.6 % vs 4.5 % of the bbox
+    diagonal with 15 contacts, 2.1 % vs 2.6 % with 40)."""
+    tangent_scale: float = 2.0
+    """Offset of the tangent points as a multiple of ε. 2.0 (measured best of 1, 2, 3)."""
+    noise_tangent: float = 4e-6
+    """Noise variance of the tangent points, m² (covers the surface's curvature, ε²/2r). 4e-6."""
+    boundary_value: float | None = None
+    """Value σ of φ on the exterior boundary points S, m. None (default): the prior mean's
+    value there (the distance of S to the prior sphere), so S pins the far field without
+    bending the surface; with ``prior_mean="zero"`` None means the radius of S."""
+    n_boundary: int = 48
+    """Number of exterior boundary points S, spread evenly (Fibonacci) on a sphere. 48."""
+    boundary_scale: float = 1.0
+    """Radius of the sphere S as a multiple of the half-diagonal of the padded data box. 1.0."""
+    pad_fraction: float = 0.15
+    """Padding of the data bounding box on each side, as a fraction of its diagonal; the
+    padded box is :attr:`GPIS.bounds_m_`, the suggested meshing domain. 0.15."""
+    min_pad_m: float = 0.02
+    """Least padding of the data box on each side, m. 0.02."""
+    R_margin: float = 0.02
+    """The domain ball (radius ρ) is this fraction larger than the ball through S and the
+    corners of the padded box. 0.02."""
+    R_factor: float = 4.0 / 3.0
+    """Kernel range as a multiple of the domain diameter: R = R_factor · 2ρ. The paper's rule
+    needs R_factor >= 1 (R at least the largest distance between points), but in 3-D the
+    thin-plate kernel is only positive semi-definite on point sets of diameter up to about
+    0.8 R (measured: smallest eigenvalue −6 % of k(0) for 500 points filling a ball of
+    diameter R, >= 0 at 0.8 R; see tests/shape/test_kernels.py), so the default is 4/3."""
+    R_m: float | None = None
+    """Fixed kernel range R, m; None (default) chooses it from the geometry. When given, the
+    domain radius is R / (2 R_factor) and the data must fit in it."""
+    prior_mean: PriorMean = "zero"
+    """Prior mean of φ: ``"zero"`` (the paper's zero-mean GP, default) or ``"sphere"`` (signed
+    distance to a sphere fitted to the contacts and normals; measured slightly worse on the
+    catalogue shapes, better for blob-like objects)."""
+    noise_contact: float = 1e-6
+    """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
+    noise_normal: float = 4e-6
+    """Noise variance of the two normal points x ± εn (φ = ±ε), m². 4e-6."""
+    noise_boundary: float = 1e-4
+    """Noise variance of the boundary points S, m². 1e-4."""
+    noise_cloud: float = 1e-5
+    """Noise variance of a point-cloud surface point (φ = 0), m². 1e-5."""
+    jitter: float = 1e-10
+    """Added to the kernel diagonal, relative to the prior variance R³/12. 1e-10."""
+    pivot_tolerance: float = 0.5
+    """A new Cholesky pivot must satisfy ``l_ii² >= pivot_tolerance · (noise_i + jitter)``
+    (exact arithmetic gives ``>= noise_i + jitter``); otherwise NumericalError. 0.5."""
+    normal_tolerance: float = UNIT_TOLERANCE
+    """Contact normals must have unit length within this absolute tolerance. Default
+    ``heftkit._validation.UNIT_TOLERANCE`` (1e-3, the tolerance of every unit vector heftkit
+    reads, CONTACTS.csv included)."""
+    min_contacts: int = 4
+    """Fewest contacts :meth:`GPIS.fit` accepts (InsufficientDataError below). 4."""
+    free_inclusion_prob: float = 0.05
+    """A free point enters as an inequality site when the posterior probability that φ <= 0
+    there exceeds this. 0.05."""
+    free_max_sites: int = 200
+    """Most free-space sites kept in the factor. 200."""
+    free_sweeps: int = 3
+    """Passes of site inclusion over the pending free points per fit/update. 3."""
+    free_margin_m: float = 0.0
+    """Free points are evidence for φ > free_margin_m, m. 0.0."""
+    free_min_precision: float = 1e-3
+    """Sites whose precision, relative to the inverse posterior variance, is below this add
+    too little to be worth a row and are skipped. 1e-3."""
+    cloud_voxel_m: float = 0.01
+    """Voxel size of the point-cloud subsampling grid, m (one point per voxel). 0.01."""
+    cloud_max_points: int = 400
+    """Most point-cloud points kept after voxel subsampling (the voxel grows until they
+    fit). 400."""
+    chunk_bytes: int = 2**20
+    """Target size of one (chunk, n) float64 kernel block of a variance query, bytes; a
+    chunk has at least ``min_chunk_rows`` rows. 1 MiB: the block stays in cache between the
+    kernel fill, the triangular product and the sum of squares (docs/benchmarks-gpis.md)."""
+    min_chunk_rows: int = 256
+    """Fewest query rows per chunk, so large n still gives BLAS wide products. 256."""
+    float32_variance: bool = False
+    """Compute the predictive variance's triangular product in float32 (scipy's ``strmm``,
+    which holds the GIL, so the query chunks run one after the other: slower than the
+    two-thread float64 path, with variance errors up to ~2e-6 m², i.e. useless for σ below
+    ~1.5 mm; docs/benchmarks-gpis.md). Kept for single-core machines; False."""
+    n_threads: int | None = None
+    """Threads the hot paths (queries, watched-set updates) run on, the caller's included;
+    None (default): every core this process may use (its affinity mask). 1 runs everything
+    on the calling thread. Results do not depend on it beyond rounding (~1e-12)."""
+
+    def __post_init__(self) -> None:
+        for name in (
+            "epsilon_m",
+            "boundary_scale",
+            "noise_contact",
+            "noise_normal",
+            "noise_tangent",
+            "tangent_scale",
+            "noise_boundary",
+            "noise_cloud",
+            "cloud_voxel_m",
+        ):
+            check_positive(float(getattr(self, name)), name)
+        for name in ("pad_fraction", "min_pad_m", "R_margin", "jitter", "free_margin_m"):
+            check_positive(float(getattr(self, name)), name, allow_zero=True)
+        if self.boundary_value is not None:
+            check_positive(float(self.boundary_value), "boundary_value")
+        if self.R_m is not None:
+            check_positive(float(self.R_m), "R_m")
+        check_positive(float(self.R_factor), "R_factor")
+        if self.R_factor < 1.0:
+            raise ConfigError(f"R_factor must be >= 1, got {self.R_factor!r}")
+        if self.boundary_scale < 1.0:
+            raise ConfigError(f"boundary_scale must be >= 1, got {self.boundary_scale!r}")
+        for name, low in (
+            ("n_boundary", 4),
+            ("min_contacts", 1),
+            ("free_max_sites", 0),
+            ("free_sweeps", 0),
+            ("cloud_max_points", 1),
+            ("chunk_bytes", 1024),
+            ("min_chunk_rows", 1),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+                raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
+        for name in ("pivot_tolerance", "free_inclusion_prob"):
+            value = float(getattr(self, name))
+            if not (0.0 < value < 1.0):
+                raise ConfigError(f"{name} must lie in (0, 1), got {value!r}")
+        if self.n_threads is not None and (
+            isinstance(self.n_threads, bool)
+            or not isinstance(self.n_threads, int | np.integer)
+            or self.n_threads < 1
+        ):
+            raise ConfigError(f"n_threads must be None or an integer >= 1, got {self.n_threads!r}")
+        check_positive(float(self.normal_tolerance), "normal_tolerance")
+        check_positive(float(self.free_min_precision), "free_min_precision")
+        if self.prior_mean not in ("zero", "sphere"):
+            raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")
