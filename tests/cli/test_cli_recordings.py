@@ -218,7 +218,10 @@ def test_model_options_reach_the_fit_and_help_shows_defaults(tmp_path, capsys) -
     strict = run(["estimate", str(log), "--reject-sigma", "3", "--max-rate", "0.005"], capsys)
     loose = run(["estimate", str(log)], capsys)
     assert strict["n_used"] < loose["n_used"]
-    tight_prior = run(["estimate", str(log), "--mass-prior=3,0.001"], capsys)
+    # A prior 7 kg off the data makes the dwells disagree: accepted only on request.
+    tight_prior = run(
+        ["estimate", str(log), "--mass-prior=3,0.001", "--accept-implausible"], capsys
+    )
     assert tight_prior["mass_kg"] == pytest.approx(3.0, abs=0.01)
     with pytest.raises(SystemExit):
         main(["estimate", "--help"])

@@ -157,8 +157,9 @@ def summarise_dwells(
 
     The E-step weights are ``(ν + 6)/(ν + Σ_c e_c²/σ_c²)``; the M-step re-estimates each
     dwell's offset and each channel's σ_c (Lange, Little & Taylor, JASA 1989). The dwell
-    mean's variance is ``s_c Σ_d w_i² / (Σ_d w_i)²`` with ``s_c`` the pooled
-    ``Σ w_i² e_ic² / Σ w_i²`` (the sandwich of a weighted mean), inflated by the lag-1
+    mean's variance is the M-estimator sandwich ``s_c Σ_d w_i² / (κ_c Σ_d w_i)²`` with
+    ``s_c`` the pooled ``Σ w_i² e_ic² / Σ w_i²`` and κ_c the pooled slope of the estimating
+    equation (below), inflated by the lag-1
     autocorrelation ``(1 + ρ)/(1 − ρ)`` when ``rob.correct_autocorrelation``.
     """
     n = y.shape[0]
@@ -186,7 +187,15 @@ def summarise_dwells(
     pooled = np.maximum(pooled, floor**2)
     sw = np.bincount(labels, weights=weights, minlength=k)
     sw2 = np.bincount(labels, weights=w2, minlength=k)
-    noise_var = inflation * pooled[None, :] * (sw2 / sw**2)[:, None]
+    # The weights fall as a residual grows, which flattens the estimating equation
+    # Σ w_i e_i = 0: its slope per channel is Σ (w_i − 2 w_i² z_ic² / (ν + 6)) (Huber,
+    # *Robust Statistics*, 1981, §6.2), pooled here as a share of Σ w_i.
+    z2 = (e / sigma) ** 2
+    slope = (weights[:, None] - 2.0 * w2[:, None] * z2 / (rob.student_t_dof + N_CHANNELS)).sum(
+        axis=0
+    ) / weights.sum()
+    slope = np.clip(slope, np.finfo(float).eps, 1.0)
+    noise_var = inflation * pooled[None, :] * (sw2 / sw**2)[:, None] / slope[None, :] ** 2
     onehot = np.zeros((k, n))
     onehot[labels, np.arange(n)] = weights
     onehot /= sw[:, None]

@@ -257,7 +257,11 @@ def fit_dwell_model(
             improved = False
             for _h in range(MAX_HALVINGS):
                 cand = np.maximum(psi + step, 0.0)
-                ev = _evaluate(cand, *args, G, prior_mean, prior_prec, logdet_prior)
+                try:
+                    ev = _evaluate(cand, *args, G, prior_mean, prior_prec, logdet_prior)
+                except np.linalg.LinAlgError:  # ψ so large that V lost definiteness
+                    step = 0.5 * step
+                    continue
                 if ev.log_ev >= best.log_ev:
                     improved = True
                     break
@@ -266,8 +270,12 @@ def fit_dwell_model(
                 break
             gain = ev.log_ev - best.log_ev
             psi, best = cand, ev
-            G = components(best.theta)
-            best = _evaluate(psi, *args, G, prior_mean, prior_prec, logdet_prior)
+            G_next = components(best.theta)
+            try:
+                best = _evaluate(psi, *args, G_next, prior_mean, prior_prec, logdet_prior)
+                G = G_next
+            except np.linalg.LinAlgError:
+                break
             if gain <= EVIDENCE_TOLERANCE * max(abs(best.log_ev), 1.0):
                 break
     cov = spd_inverse(best.H)
