@@ -58,3 +58,76 @@ def test_config_errors_name_the_field() -> None:
         PoseSchedule(tilt_deg=120)
     with pytest.raises(ConfigError, match="nan_rate"):
         SensorNoise(nan_rate=1.5)
+
+
+def test_real_sensor_effects_are_off_by_default_and_bit_identical() -> None:
+    from heftkit.sim.logs import SensorErrors
+
+    a = simulate_log(TRUTH, PoseSchedule(n_poses=3), SensorNoise(), seed=5)
+    b = simulate_log(TRUTH, PoseSchedule(n_poses=3), SensorNoise(), seed=5, errors=SensorErrors())
+    np.testing.assert_array_equal(a.samples.force_n, b.samples.force_n)
+    np.testing.assert_array_equal(
+        a.samples.quat_world_sensor_wxyz, b.samples.quat_world_sensor_wxyz
+    )
+    assert b.truth.saturated_mask is None and b.truth.swap_time_s is None
+
+
+def test_orientation_error_moves_only_the_reported_pose() -> None:
+    from heftkit.sim.logs import SensorErrors
+
+    clean = simulate_log(TRUTH, PoseSchedule(n_poses=4), NOISELESS, seed=1)
+    err = simulate_log(
+        TRUTH,
+        PoseSchedule(n_poses=4),
+        NOISELESS,
+        seed=1,
+        errors=SensorErrors(orientation_error_std_deg=0.2),
+    )
+    np.testing.assert_allclose(err.samples.force_n, clean.samples.force_n, atol=1e-12)
+    st = clean.truth.static_mask
+    r_true = Rotation.from_quat(clean.samples.quat_world_sensor_wxyz[st], scalar_first=True)
+    r_rep = Rotation.from_quat(err.samples.quat_world_sensor_wxyz[st], scalar_first=True)
+    angle = np.degrees((r_true.inv() * r_rep).magnitude())
+    assert 0.01 < np.median(angle) < 1.0
+    assert err.truth.orientation_errors_rad is not None
+    assert err.truth.orientation_errors_rad.shape == (4, 3)
+
+
+def test_per_axis_noise_drift_clipping_tool_and_swap() -> None:
+    from heftkit.sim.logs import PayloadSwap, SensorErrors, combined_payload
+
+    sched = PoseSchedule(n_poses=1, dwell_s=20.0)
+    noisy = simulate_log(TRUTH, sched, SensorNoise(force_axis_scale=(1.0, 1.0, 6.0)), seed=2)
+    std = noisy.samples.force_n.std(axis=0)
+    assert std[2] == pytest.approx(1.8, rel=0.1) and std[0] == pytest.approx(0.3, rel=0.1)
+    drift = simulate_log(
+        TRUTH, sched, NOISELESS, seed=2, errors=SensorErrors(force_bias_drift_n=1.0)
+    )
+    f = drift.samples.force_n
+    assert np.linalg.norm(f[-1] - f[0]) == pytest.approx(1.0, rel=1e-9)
+    limit = float(np.abs(noisy.samples.force_n[:, 2]).min()) + 0.1
+    clip = simulate_log(
+        TRUTH, sched, SensorNoise(), seed=2, errors=SensorErrors(force_range_n=limit)
+    )
+    assert clip.truth.saturated_mask is not None and clip.truth.saturated_mask.any()
+    assert np.abs(clip.samples.force_n).max() <= limit
+    hand = PayloadTruth(mass_kg=1.5, com_m=np.array([0.0, 0.0, 0.05]))
+    tool = simulate_log(TRUTH, sched, NOISELESS, seed=2, errors=SensorErrors(tool=hand))
+    both = combined_payload(TRUTH, hand)
+    assert both.mass_kg == pytest.approx(11.5) and tool.truth.estimand.mass_kg == pytest.approx(
+        11.5
+    )
+    assert np.linalg.norm(tool.samples.force_n[0] - TRUTH.force_bias_n) == pytest.approx(
+        11.5 * 9.80665
+    )
+    other = PayloadTruth(mass_kg=4.0, com_m=np.zeros(3))
+    swapped = simulate_log(
+        TRUTH, PoseSchedule(n_poses=3), NOISELESS, seed=2, swap=PayloadSwap(other, after_dwell=0)
+    )
+    t_swap = swapped.truth.swap_time_s
+    assert t_swap is not None and swapped.truth.dwell_intervals_s[0][1] < t_swap
+    late = swapped.truth.static_mask & (swapped.samples.t_s > t_swap)
+    weights = np.linalg.norm(swapped.samples.force_n[late] - TRUTH.force_bias_n, axis=1)
+    np.testing.assert_allclose(weights, 4.0 * 9.80665, rtol=1e-9)
+    with pytest.raises(ConfigError, match="after_dwell"):
+        simulate_log(TRUTH, PoseSchedule(n_poses=2), swap=PayloadSwap(other, after_dwell=1))
