@@ -139,6 +139,18 @@ def register(sub: Any) -> None:
         help=f"reject samples whose residual exceeds K σ (default {rb.reject_sigma})",
     )
     m.add_argument(
+        "--segment",
+        choices=("first", "last", "longest"),
+        default="last",
+        help="after a payload change mid-log, estimate this payload (default last)",
+    )
+    m.add_argument(
+        "--accept-implausible",
+        action="store_true",
+        help="write the estimate even if it is physically implausible (mass <= 0, COM out "
+        "of reach...); by default such a log exits 2 naming the likely cause",
+    )
+    m.add_argument(
         "--sensor-range",
         metavar="FMAX,TMAX",
         help="sensor range, N and N·m: samples at or beyond it are clipped and left out "
@@ -195,7 +207,13 @@ def _gravity(text: str) -> Any:
 
 
 def _config(args: argparse.Namespace, magnitude_mps2: float) -> Any:
-    from heftkit.estimation import PayloadConfig, PayloadPrior, QuasiStaticConfig, RobustConfig
+    from heftkit.estimation import (
+        PayloadConfig,
+        PayloadPrior,
+        PlausibilityConfig,
+        QuasiStaticConfig,
+        RobustConfig,
+    )
 
     mass_mean, mass_std = parse_floats(args.mass_prior, 2, "--mass-prior")
     kwargs: dict[str, Any] = {
@@ -219,6 +237,8 @@ def _config(args: argparse.Namespace, magnitude_mps2: float) -> Any:
             RobustConfig(), reject_sigma=_positive(args.reject_sigma, "--reject-sigma")
         ),
     }
+    kwargs["segment"] = args.segment
+    kwargs["plausibility"] = PlausibilityConfig(check=not args.accept_implausible)
     if args.sensor_range is not None:
         f_max, t_max = parse_floats(args.sensor_range, 2, "--sensor-range")
         fields = {f.name for f in dataclasses.fields(PayloadConfig)}

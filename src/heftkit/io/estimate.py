@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.errors import DataFormatError, HeftkitError
-from heftkit.estimation import FitDiagnostics, PayloadEstimate
+from heftkit.estimation import EstimateEvent, FitDiagnostics, PayloadEstimate
 from heftkit.spatial import Transform
 
 __all__ = [
@@ -72,8 +72,12 @@ def parse_estimate(obj: Any, source: str = "estimate") -> PayloadEstimate:
         fields["theta_cov"] = _float_array(post["cov"]) if has_posterior else None
         name = "rejected/noise/dwell_quats_wxyz/samples_per_dwell"
         diagnostics = FitDiagnostics.from_json_fields(obj) if has_diagnostics else None
+        name = "events"
+        events = tuple(EstimateEvent.from_json_dict(e) for e in obj.get("events", []))
         name = "estimate"
-        return PayloadEstimate(warnings=tuple(warnings), diagnostics=diagnostics, **fields)
+        return PayloadEstimate(
+            warnings=tuple(warnings), diagnostics=diagnostics, events=events, **fields
+        )
     except HeftkitError as exc:
         raise DataFormatError(f"{source}: {exc}") from None
     except KeyError as exc:
