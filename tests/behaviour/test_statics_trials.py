@@ -10,8 +10,7 @@ from heftkit.sim.statics import StaticsRobot
 
 #: Objects whose first grasp does not yet meet the targets (see docs/behaviour.md).
 _KNOWN_GAPS = {
-    "hand_truck": "initial probes toward the COM miss the frame after an undetected grip slip",
-    "truss": "initial probes toward the COM (in air) miss the lattice",
+    "hand_truck": "no reachable contact on the frame's underside within the touch cap",
 }
 
 

@@ -110,6 +110,7 @@ def balance_at(
     initial_ee1_norm: float,
     config: BalanceConfig,
     dwell_s: float,
+    max_ee1_torque_nm: float = float("inf"),
 ) -> BalanceOutcome:
     """Push at ``point_m`` (3,) along ``direction`` (3,) (EE1 frame) and adjust the force
     until the measured load is shared (module docstring).
@@ -130,6 +131,9 @@ def balance_at(
         Band, norm, iteration cap, force limits.
     dwell_s
         Reading after each push, s.
+    max_ee1_torque_nm
+        Forces whose modelled EE1 torque exceeds this are not commanded (the grip's known
+        hold, :attr:`~heftkit.behaviour.trial.Trial.torque_ceiling_nm`), N·m.
 
     Raises
     ------
@@ -181,6 +185,7 @@ def balance_at(
         with np.errstate(divide="ignore", invalid="ignore"):
             r = np.where(m1 > 0, m2 / m1, np.inf)
         in_band = (r >= lo) & (r <= hi)
+        in_band &= np.linalg.norm(model[:, 3:6], axis=1) <= max_ee1_torque_nm
         if not np.any(in_band):
             best = int(np.argmin(np.abs(np.log(np.maximum(r, 1e-12)))))
             why = "force_limit" if r[-1] < lo else "not_converged"

@@ -196,6 +196,18 @@ class BehaviourConfig:
     grip_margin: float = 0.8
     """Wrist poses whose predicted EE1 torque exceeds this share of
     ``limits.ee1_max_torque_nm`` are not proposed. Default 0.8."""
+    torque_growth: float = 1.25
+    """A COM-probe pose may load EE1 with at most this multiple of the torque the hold
+    carried at lift (which the grip is known to hold; its own limit is not queryable)...
+    Default 1.25."""
+    grip_free_share: float = 0.5
+    """... or with up to this share of ``limits.ee1_max_torque_nm``, whichever is larger
+    (capped by ``grip_margin``). After a slip the cap is the torque measured once the
+    object settled (the grip held that, and no more). Default 0.5."""
+    com_extent_m: float = 1.0
+    """Before the COM is observed along a direction, the torque a wrist pose is predicted to
+    cause is taken at its worst with the COM up to this far along it (3σ where it is
+    observed), m: the objects are ≤ ~1 m. Default 1.0."""
     initial_probes: int = 4
     """Guarded moves toward the COM estimate before the first plan (a GPIS needs four
     contacts). Default 4."""
@@ -251,6 +263,8 @@ class BehaviourConfig:
             "contact_force_n",
             "standoff_m",
             "workspace_margin_m",
+            "torque_growth",
+            "com_extent_m",
         )
         _positive(self, "free_standoff_m", allow_zero=True)
         grasp = tuple(self.grasp_point_ee1_m)
@@ -264,7 +278,7 @@ class BehaviourConfig:
                 "BehaviourConfig.wrist_max_tilt_deg must be in (0, 90], "
                 f"got {self.wrist_max_tilt_deg!r}"
             )
-        for name in ("grip_margin", "symmetric_force_fraction"):
+        for name in ("grip_margin", "grip_free_share", "symmetric_force_fraction"):
             value = getattr(self, name)
             if not 0 < value <= 1:
                 raise ConfigError(f"BehaviourConfig.{name} must be in (0, 1], got {value!r}")

@@ -41,6 +41,7 @@ import numpy as np
 from heftkit.behaviour.config import POLICIES, BehaviourConfig
 from heftkit.behaviour.events import EventLog
 from heftkit.behaviour.policy import run_heftkit, run_symmetric
+from heftkit.behaviour.probes import torque_ceiling_nm
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.report import BehaviourReport
 from heftkit.behaviour.robot import Robot
@@ -83,6 +84,11 @@ def _lift(trial: Trial) -> None:
             "nearer the centre of mass",
         )
     trial.fit_estimate()
+    # What the grip has shown it holds bounds the COM probe's wrist poses (the grip's own
+    # limit is not queryable); after a slip the object settled where the grip gave.
+    settled = trial.slip_recoveries > 0
+    ceiling = torque_ceiling_nm(trial, torque, settled=settled)
+    trial.torque_ceiling_nm = min(trial.torque_ceiling_nm, ceiling)
 
 
 def _map_error(exc: BaseException) -> tuple[str, str]:

@@ -28,10 +28,16 @@ from heftkit.behaviour.probes import (
 )
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
-from heftkit.errors import ForceLimitError, ReachLimitError
+from heftkit.errors import (
+    ForceLimitError,
+    InsufficientDataError,
+    KernelRangeError,
+    NumericalError,
+    ReachLimitError,
+)
 from heftkit.planning import SupportPlan, SupportPlanner, Workspace
 
-__all__ = ["run_heftkit", "run_symmetric", "workspace_for"]
+__all__ = ["predicted_balance", "run_heftkit", "run_symmetric", "workspace_for"]
 
 Array = NDArray[np.float64]
 
@@ -40,6 +46,13 @@ _SAME_POINT_M = 1e-6
 #: The symmetric baseline aims at points on the line from the mirror point toward the COM,
 #: at these fractions of the COM's distance beyond it (1 = the mirror of EE1's origin).
 _SYMMETRIC_FRACTIONS = (1.0, 0.75, 0.5, 0.25)
+#: A contact is pushed straight up when up lies within this angle of its inward normal, deg
+#: (inside any friction cone of μ ≥ 0.27).
+_PUSH_CONE_DEG = 15.0
+#: Least upward component of a push direction (cosine to up) for a contact to be pushed.
+_MIN_LIFT = 0.5
+#: Forces tried when predicting the balance at a contact.
+_SCORE_GRID = 200
 #: Approach starts at most this share of the guarded-move limit below the target.
 _START_SHARE = 0.9
 
@@ -102,14 +115,74 @@ def _plan(trial: Trial, planner: SupportPlanner, excluded: list[Array]) -> Suppo
     return plan
 
 
-def _ranked_supports(
-    trial: Trial, planner: SupportPlanner, plan: SupportPlan
-) -> list[tuple[Array, Array, float]]:
-    """Measured contacts EE2 can push on, best first: (point, push direction, force)."""
-    pts, nrm = trial.contact_arrays()
+def _push_direction(normal: Array, up: Array) -> Array:
+    """Push straight up where that lies within ``_PUSH_CONE_DEG`` of the inward normal (a
+    vertical push adds no sideways force to EE1), else along the inward normal."""
+    inward = -normal / np.linalg.norm(normal)
+    if float(inward @ up) >= np.cos(np.deg2rad(_PUSH_CONE_DEG)):
+        return up.copy()
+    return inward
+
+
+def predicted_balance(
+    trial: Trial, point_m: Array, direction: Array, forces_n: Array
+) -> tuple[Array, Array, Array, Array]:
+    """Predicted (EE1 norm, EE2 norm, EE1 norm held alone, EE1 torque in N·m) (q,), (q,),
+    (), (q,) of pushes of
+    ``forces_n`` (q,) N at ``point_m`` (3,) along ``direction`` (3,) (EE1 frame), in
+    ``BalanceConfig.norm``, from statics on the estimate: the EE1 reading is the weight
+    ``m g`` and its torque ``c × m g`` plus the push ``s d`` and its torque ``p × s d``
+    (the COM's component along gravity drops out of ``c × g``), EE2 reads the push."""
     est = trial.estimate
     assert est is not None
-    weight = est.mass_kg * float(np.linalg.norm(trial.gravity_ee1()))
+    w = est.mass_kg * trial.gravity_ee1()
+    tau_g = np.cross(est.com_m, w)
+    s = np.asarray(forces_n, dtype=float)[:, None]
+    f1 = np.linalg.norm(w + s * direction, axis=1)
+    t1 = np.linalg.norm(tau_g + s * np.cross(point_m, direction), axis=1)
+    f2 = s[:, 0]
+    lim = trial.limits
+    if trial.config.balance.norm == "limits":
+        n1 = f1 / lim.ee1_max_force_n + t1 / lim.ee1_max_torque_nm
+        n2 = f2 / lim.ee2_max_force_n
+        n0 = np.linalg.norm(w) / lim.ee1_max_force_n + np.linalg.norm(tau_g) / lim.ee1_max_torque_nm
+    else:
+        n1, n2, n0 = f1 + t1, f2, np.linalg.norm(w) + np.linalg.norm(tau_g)
+    return n1, n2, np.asarray(n0), t1
+
+
+def _predicted_score(trial: Trial, point: Array, direction: Array) -> tuple[float, float]:
+    """(score, force): the smallest larger-hand load a balanced push here is predicted to
+    leave (inf when no push below the force cap balances with enough EE1 reduction), and
+    the push force that does it (else the one nearest the band)."""
+    bal = trial.config.balance
+    s_max = bal.force_fraction_limit * trial.limits.ee2_max_force_n
+    grid = np.linspace(bal.min_force_n, s_max, _SCORE_GRID)
+    n1, n2, n0, torque = predicted_balance(trial, point, direction, grid)
+    ratio = n2 / np.maximum(n1, 1e-12)
+    lo, hi = bal.ratio_band
+    ok = (ratio >= lo) & (ratio <= hi) & (1.0 - n1 / n0 >= bal.min_ee1_reduction)
+    ok &= torque <= trial.torque_ceiling_nm
+    if np.any(ok):
+        larger = np.where(ok, np.maximum(n1, n2), np.inf)
+        i = int(np.argmin(larger))
+        return float(larger[i]), float(grid[i])
+    i = int(np.argmin(np.abs(np.log(np.maximum(ratio, 1e-12)))))
+    return float("inf"), float(grid[i])
+
+
+def _ranked_supports(
+    trial: Trial, planner: SupportPlanner, plan: SupportPlan | None
+) -> list[tuple[Array, Array, float]]:
+    """Measured contacts EE2 can push on, best first: (point, push direction, force).
+
+    Only contacts whose push lifts (within 60° of up) and whose approach EE2 reaches.
+    Those whose balanced push is predicted feasible (:func:`predicted_balance`) come
+    first, the planner's own support first among them, then by predicted load; then the
+    rest, by the planner's heuristic score, with half the weight."""
+    pts, nrm = trial.contact_arrays()
+    if not len(pts):
+        return []
     up = -trial.gravity_ee1() / np.linalg.norm(trial.gravity_ee1())
     score = np.zeros(len(pts))
     pool, h = planner.pool_, planner.heuristics_
@@ -119,22 +192,34 @@ def _ranked_supports(
             j = int(np.argmin(d))
             if d[j] < _SAME_POINT_M:
                 score[i] = float(h.combined[j])
-    lifts = (-nrm) @ up > 0
-    order = sorted(range(len(pts)), key=lambda i: (not lifts[i], -score[i]))
-    reach = np.asarray(trial.robot.reachable(pts), dtype=bool) if len(pts) else np.zeros(0, bool)
-    out: list[tuple[Array, Array, float]] = []
-    point, force = plan.support_point_m, plan.support_force_n
-    if point is not None and force is not None and len(pts):
-        # The planner's support (a grasp decision), when it is a measured contact.
+    reach = np.asarray(trial.robot.reachable(pts), dtype=bool)
+    est = trial.estimate
+    assert est is not None
+    half_weight = 0.5 * est.mass_kg * float(np.linalg.norm(trial.gravity_ee1()))
+    planned = -1
+    point = None if plan is None else plan.support_point_m
+    if point is not None:
         gap = np.linalg.norm(pts - point, axis=1)
         i = int(np.argmin(gap))
-        if gap[i] <= max(planner.config.seed_snap_m, _SAME_POINT_M) and reach[i]:
-            out.append((pts[i], -nrm[i], float(np.linalg.norm(force))))
-            order.remove(i)
-    for i in order:
-        if reach[i]:
-            out.append((pts[i], -nrm[i], 0.5 * weight))
-    return out
+        if gap[i] <= max(planner.config.seed_snap_m, _SAME_POINT_M):
+            planned = i
+    rows: list[tuple[tuple[int, float, float], Array, Array, float]] = []
+    for i in range(len(pts)):
+        if not reach[i]:
+            continue
+        d = _push_direction(nrm[i], up)
+        approach = pts[i] - trial.config.standoff_m * d
+        if float(d @ up) < _MIN_LIFT or not trial.robot.reachable(approach[None])[0]:
+            continue  # a push that does not lift only loads EE1; or EE2 cannot come at it
+        load, force = _predicted_score(trial, pts[i], d)
+        feasible = np.isfinite(load)
+        if not feasible:
+            force = half_weight
+        key = (0 if feasible else 1, 0.0 if i == planned else 1.0,
+               load if feasible else -score[i])  # fmt: skip
+        rows.append((key, pts[i], d, force))
+    rows.sort(key=lambda r: r[0])
+    return [(p, d, f) for _, p, d, f in rows]
 
 
 def _support(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> WrenchSummary:
@@ -155,7 +240,17 @@ def _support(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wren
         before = trial.read(cfg.push_dwell_s)
         try:
             last = balance_at(
-                trial, point, direction, force, before, initial_norm, bal, cfg.push_dwell_s
+                trial,
+                point,
+                direction,
+                force,
+                before,
+                initial_norm,
+                bal,
+                cfg.push_dwell_s,
+                max_ee1_torque_nm=max(
+                    trial.torque_ceiling_nm, float(np.linalg.norm(before.tau1_nm))
+                ),
             )
         except (ForceLimitError, ReachLimitError) as exc:
             trial.emit("support_refused", error=str(exc), error_type=type(exc).__name__)
@@ -199,18 +294,31 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
     return_to_lift(trial)
     trial.enter("shape_probe", phase="initial")
     found = initial_shape_probes(trial)
-    if found < cfg.initial_probes:
+    if found == 0:
         raise TrialStop(
             "shape_not_confident",
-            f"only {found} of {cfg.initial_probes} first touches toward the COM met the "
-            f"object ({trial.touches} touches): grasp it so more of it faces the second arm",
+            f"none of the first {trial.touches} touches (from below, around the hand, toward "
+            "the COM) met the object: grasp it so more of it faces the second arm",
         )
     planner = SupportPlanner(cfg.planner)
     excluded: list[Array] = []
     while True:
         trial.check_time()
         trial.enter("plan")
-        plan = _plan(trial, planner, excluded)
+        try:
+            plan = _plan(trial, planner, excluded)
+        except (InsufficientDataError, NumericalError, KernelRangeError) as exc:
+            # Too few or degenerate contacts for a shape model: support at the measured
+            # contacts anyway (balance verifies the load sharing by measurement).
+            trial.emit("plan_failed", error=str(exc), error_type=type(exc).__name__)
+            if not cfg.commit_at_cap:
+                raise TrialStop(
+                    "shape_not_confident",
+                    f"no shape model from {len(trial.contacts)} contacts after "
+                    f"{trial.touches} touches ({exc}): raise max_touches or grasp the object "
+                    "so more of it faces the second arm",
+                ) from None
+            return _support(trial, _ranked_supports(trial, planner, None))
         if plan.decision == "grasp":
             target = plan.confirm_touch
             confirm_cap = cfg.planner.confirmation.max_touches

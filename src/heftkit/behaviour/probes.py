@@ -27,7 +27,7 @@ from heftkit.errors import (
     KernelRangeError,
     ReachLimitError,
 )
-from heftkit.estimation import NextPoseConfig, propose_from_estimate
+from heftkit.estimation import NextPoseConfig, PayloadEstimate, propose_from_estimate
 from heftkit.shape import GPIS, MeshConfig, NextTouchConfig, extract_mesh, next_touches
 
 __all__ = [
@@ -36,6 +36,8 @@ __all__ = [
     "guarded_touch",
     "informative_shape_probe",
     "initial_shape_probes",
+    "torque_ceiling_nm",
+    "worst_torque_nm",
 ]
 
 Array = NDArray[np.float64]
@@ -56,8 +58,16 @@ _RETRY_FACTOR = 1.5
 _AIM_FRACTIONS = (1.0, 0.5)
 #: ...and then points this far to either side of the COM across the approach, m.
 _AIM_OFFSET_M = 0.12
+#: A COM closer than this to the vertical through the hand has no horizontal direction, m.
+_SAME_DIRECTION_M = 0.01
+#: Touches from below tried before the ones toward the COM from the side.
+_FIRST_BELOW = 3
+#: Radius of the ring of touches from below around the holding hand, at least, m.
+_RING_M = 0.2
 #: Paths of touches must keep this far from the holding hand (EE1's origin), m.
 _HAND_CLEARANCE_M = 0.15
+#: Half-width of the COM box the worst-case torque is taken over, in standard deviations.
+_COM_SIGMAS = 3.0
 #: Initial probes start at most this share of the guarded-move limit from their aim.
 _START_SHARE = 0.9
 
@@ -96,8 +106,8 @@ def com_probe(trial: Trial, n_turns: int) -> int:
             if angle < _MIN_TURN_RAD or angle > limits.max_wrist_turn_rad:
                 continue
             g_s = R_target.inv().apply([0.0, 0.0, -g])
-            torque = float(np.linalg.norm(np.cross(est.com_m, est.mass_kg * g_s)))
-            if torque > cfg.grip_margin * limits.ee1_max_torque_nm:
+            torque = worst_torque_nm(trial, est, g_s)
+            if torque > min(trial.torque_ceiling_nm, cfg.grip_margin * limits.ee1_max_torque_nm):
                 continue
             try:
                 trial.turn(rotvec)
@@ -124,25 +134,60 @@ def com_probe(trial: Trial, n_turns: int) -> int:
     return made
 
 
+def worst_torque_nm(trial: Trial, est: PayloadEstimate, gravity_sensor_mps2: Array) -> float:
+    """The largest EE1 torque the object may cause with gravity ``gravity_sensor_mps2`` (3,)
+    in the sensor frame, N·m: over the corners of the COM's box of ±3σ along the estimate's
+    principal axes, each half-width capped at ``com_extent_m`` (a direction never observed
+    has a prior σ of metres)."""
+    w = est.mass_kg * np.asarray(gravity_sensor_mps2, dtype=float)
+    var, axes = np.linalg.eigh(0.5 * (est.com_cov_m2 + est.com_cov_m2.T))
+    half = np.minimum(_COM_SIGMAS * np.sqrt(np.clip(var, 0.0, None)), trial.config.com_extent_m)
+    signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * 3, indexing="ij")).reshape(3, -1).T
+    corners = est.com_m + (signs * half) @ axes.T
+    return float(np.max(np.linalg.norm(np.cross(corners, w), axis=1)))
+
+
+def torque_ceiling_nm(trial: Trial, hold_torque_nm: float, *, settled: bool) -> float:
+    """The ceiling on COM-probe torques from the torque the hold carries now
+    (``BehaviourConfig.torque_growth``, ``grip_free_share``; after a slip, ``settled``,
+    the settled torque itself)."""
+    cfg = trial.config
+    if settled:
+        return hold_torque_nm
+    free = cfg.grip_free_share * trial.limits.ee1_max_torque_nm
+    return max(cfg.torque_growth * hold_torque_nm, free)
+
+
 def return_to_lift(trial: Trial) -> None:
     """Turn the wrist back to the lift orientation (in steps of at most the robot's largest
     turn), so EE2 supports the object the way the operator lifted it."""
     if trial.R_lift is None:
         return
+    est = trial.estimate
+    if trial.slip_recoveries and est is not None:
+        # After a slip the object sits differently in the hand: the lift pose is safe only
+        # if its worst-case torque is under what the settled grip held.
+        g_lift = trial.R_lift.inv().apply(trial.limits.gravity_world_mps2)
+        if worst_torque_nm(trial, est, g_lift) > trial.torque_ceiling_nm:
+            trial.emit("turn_refused", error="the lift pose could overload the settled grip")
+            return
+    turned = False
     for _ in range(_MAX_RETURN_STEPS):
         R_now = trial.robot.T_world_ee1().rotation
         rotvec = np.asarray((R_now.inv() * trial.R_lift).as_rotvec(), dtype=float)
         angle = float(np.linalg.norm(rotvec))
         if angle < _MIN_TURN_RAD:
-            return
+            break
         step = min(1.0, trial.limits.max_wrist_turn_rad / angle)
         try:
             trial.turn(step * rotvec)
         except ReachLimitError as exc:
             trial.emit("turn_refused", rotvec_ee1_rad=rotvec, error=str(exc))
-            return
-    trial.read(trial.config.dwell_s, dwell=True)
-    trial.fit_estimate()
+            break
+        turned = True
+    if turned:  # a still reading at the pose the support starts from (and a slip check)
+        trial.read(trial.config.dwell_s, dwell=True)
+        trial.fit_estimate()
 
 
 def guarded_touch(
@@ -187,8 +232,40 @@ def _directions(trial: Trial) -> list[Array]:
     return main + diag + [-up]
 
 
+def _below_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
+    """Points at the COM's height (EE1 frame) to touch from below, best first.
+
+    A vertical push at horizontal offset ``p`` from the hand balances the object's torque
+    when ``p ≈ c_h · W / s`` (``c_h`` the COM's horizontal offset, W the weight, s the
+    push), i.e. ``2 c_h`` for an equal share: so first under ``2 c_h`` and around it, then
+    under the COM, then a ring around the hand (the object surely is there: the hand holds
+    it), so a frame or lattice whose COM lies in air is still met.
+    """
+    g = trial.gravity_ee1()
+    up = -g / np.linalg.norm(g)
+    c = np.asarray(est.com_m, dtype=float)
+    height = float(c @ up)
+    c_h = c - height * up
+    r = float(np.linalg.norm(c_h))
+    helper = np.eye(3)[int(np.argmin(np.abs(up)))]
+    if r > _SAME_DIRECTION_M:
+        h = c_h / r
+    else:
+        h = np.cross(up, helper)
+        h /= np.linalg.norm(h)
+    side = np.cross(up, h)
+    ring = max(r, _RING_M)
+    horizontal = [2.0 * c_h, 1.5 * c_h, c_h, 2.5 * c_h]
+    horizontal += [2.0 * c_h + s * _AIM_OFFSET_M * side for s in (1.0, -1.0)]
+    horizontal += [c_h + s * _AIM_OFFSET_M * side for s in (1.0, -1.0)]
+    horizontal += [ring * v for v in (side, -side, -h, h)]
+    return [q + height * up for q in horizontal]
+
+
 def initial_shape_probes(trial: Trial) -> int:
-    """Guarded moves toward the COM estimate until ``initial_probes`` contacts are known.
+    """Guarded moves until ``initial_probes`` contacts are known: first up from below at
+    the places a support would balance the object (:func:`_below_targets`), then toward
+    the COM from the side.
 
     Returns the number of contacts found.
     """
@@ -200,23 +277,36 @@ def initial_shape_probes(trial: Trial) -> int:
     reach = trial.limits.max_guarded_distance_m
     back = min(cfg.probe_start_m, _START_SHARE * reach)
     distance = reach
-    # Aim at the COM; on a miss (it may lie in air, e.g. a truss) between it and the hand,
-    # which holds the object, then to its sides.
-    for u in _directions(trial):
+    g = trial.gravity_ee1()
+    up = -g / np.linalg.norm(g)
+    below = [(up, c) for c in _below_targets(trial, est)]
+    # Then from the side toward the COM (a solid object is met there); on a miss (it may
+    # lie in air, e.g. a truss) between it and the hand, which holds the object, then to
+    # its sides.
+    toward: list[tuple[Array, Array]] = []
+    around: list[tuple[Array, Array]] = []
+    for u in _directions(trial)[1:]:
         a = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
         a /= np.linalg.norm(a)
         b = np.cross(u, a)
-        targets = [est.com_m * f for f in _AIM_FRACTIONS]
-        targets += [est.com_m + s * _AIM_OFFSET_M * v for v in (a, b) for s in (1.0, -1.0)]
-        for c in targets:
-            if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
-                return len(trial.contacts)
-            start = c - back * u
-            if _passes_hand(start, u, distance) or not trial.robot.reachable(start[None])[0]:
-                continue
-            move = guarded_touch(trial, start, u, distance)
-            if move is not None and move.contact:
-                break
+        toward.append((u, np.asarray(est.com_m, dtype=float)))
+        around += [(u, est.com_m * f) for f in _AIM_FRACTIONS[1:]]
+        around += [(u, est.com_m + s * _AIM_OFFSET_M * v) for v in (a, b) for s in (1.0, -1.0)]
+    # Under the balancing places first, then toward the COM, then the rest from below
+    # (around the balancing places, a ring around the hand), then around the COM.
+    plan = below[:_FIRST_BELOW] + toward + below[_FIRST_BELOW:] + around
+    met: list[Array] = []
+    for u, c in plan:
+        if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
+            break
+        if any(float(np.linalg.norm(c - m)) < _AIM_OFFSET_M for m in met):
+            continue  # this direction already met the object near here
+        start = c - back * u
+        if _passes_hand(start, u, distance) or not trial.robot.reachable(start[None])[0]:
+            continue
+        move = guarded_touch(trial, start, u, distance)
+        if move is not None and move.contact:
+            met.append(c)
     return len(trial.contacts)
 
 

@@ -28,6 +28,7 @@ from heftkit.behaviour.readings import (
 )
 from heftkit.behaviour.robot import GuardedMove, PushResult, Robot, RobotLimits, WrenchStream
 from heftkit.behaviour.slip import SlipEvidence, SlipWatch
+from heftkit.errors import InsufficientDataError
 from heftkit.estimation import JointPayloadEstimator, PayloadConfig, PayloadEstimate
 
 __all__ = ["SlipDetected", "Trial", "TrialStop"]
@@ -84,6 +85,9 @@ class Trial:
         self.max_tilt_deg = config.wrist_max_tilt_deg
         """Largest COM-probe tilt now (halved after each slip: a turn that loaded the grip
         past its limit is not repeated)."""
+        self.torque_ceiling_nm = float("inf")
+        """Largest EE1 torque a COM-probe pose may be predicted to cause, N·m (set at lift
+        from the hold's own torque, lowered to the settled torque after a slip)."""
 
     # ------------------------------------------------------------------ logging
     def emit(self, kind: str, **data: Any) -> None:
@@ -154,7 +158,16 @@ class Trial:
         """Mass, COM and bias from every dwell so far (logged; checked for a COM jump)."""
         g = float(np.linalg.norm(self.limits.gravity_world_mps2))
         samples = to_samples(self.dwells, self.limits.gravity_world_mps2)
-        fit = JointPayloadEstimator(PayloadConfig(gravity_mps2=g)).fit(samples)
+        try:
+            fit = JointPayloadEstimator(PayloadConfig(gravity_mps2=g)).fit(samples)
+        except InsufficientDataError:
+            if len(self.dwells) < 2:
+                raise
+            # The robust fit rejected every sample: the dwells disagree with each other,
+            # i.e. the object moved in the hand between them (a slip during a motion).
+            raise SlipDetected(
+                SlipEvidence(self.t_s, self.t_s, float("nan"), float("nan"), "fit_rejects")
+            ) from None
         est = fit.estimate_
         before = self.estimate
         n_last = len(self.dwells[-1].t_s)
@@ -183,8 +196,11 @@ class Trial:
 
     # ------------------------------------------------------------------ acting
     def turn(self, rotvec_ee1_rad: Array) -> None:
-        """Turn the wrist (counted, logged; a new slip watch after the motion)."""
+        """Turn the wrist (counted, logged; a new slip watch after the motion). EE2 is
+        taken off the object first if a touch left it there."""
         self.check_time()
+        if self.in_contact:
+            self.retract()
         self.emit(
             "turn",
             rotvec_ee1_rad=rotvec_ee1_rad,
@@ -207,6 +223,7 @@ class Trial:
         self.emit("touch_start", start_m=start_m, direction=direction, max_distance_m=distance)
         move = self.robot.guarded_move(start_m, direction, distance, threshold)
         self.touches += 1  # a refused move (an exception above) moved nothing
+        self.in_contact = move.contact  # a contact leaves EE2 pressing on the object
         self.slip_watch.reset()
         travelled = move.travelled_m
         free_len = travelled - (self.config.free_standoff_m if move.contact else 0.0)
