@@ -65,3 +65,19 @@ def test_baseline_behind_and_not_applicable() -> None:
     assert only["ahead_of_baseline"] is None
     md = targets_markdown(check_targets(_results(policies=("heftkit",))))
     assert "n/a" in md and "pass" in md
+
+
+def test_false_alarms_scored_against_ground_truth_where_known() -> None:
+    results = _results()
+    clean = next(i for i, r in enumerate(results) if not r.slip_injected)
+    # A detection in a clean trial where the simulator made the grip slip: a true positive.
+    results[clean] = dataclasses.replace(
+        results[clean], slip_detected_s=0.3, slips_true=1, false_alarms=0
+    )
+    assert _verdicts(results)["no_false_alarm"] is True
+    # The same detection with no slip behind it.
+    results[clean] = dataclasses.replace(results[clean], slips_true=0, false_alarms=1)
+    assert _verdicts(results)["no_false_alarm"] is False
+    # A backend without ground truth (-1): any detection in a clean trial counts.
+    results[clean] = dataclasses.replace(results[clean], slips_true=-1, false_alarms=-1)
+    assert _verdicts(results)["no_false_alarm"] is False

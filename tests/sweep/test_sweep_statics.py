@@ -40,3 +40,21 @@ def test_small_real_sweep(tmp_path: Path) -> None:
     assert len(trace.t_s) > 10 and trace.initial_ee1_norm > 0
     report = write_report(tmp_path, plan, run.results, STATICS)
     assert all(p.stat().st_size > 0 for p in report.files)
+
+
+def test_score_slips_counts_grip_slips_as_true_and_unexplained_detections_as_false() -> None:
+    import numpy as np
+
+    from heftkit.sim.statics.slip import SlipEvent
+    from heftkit.sweep.statics import SLIP_MATCH_WINDOW_S, score_slips
+
+    axis = np.array([0.0, 1.0, 0.0])
+    grip = SlipEvent(2.85, 0.1, axis, 0.6, "grip")
+    injected = SlipEvent(3.0, 0.2, axis, 0.6, "injected")
+    # A detection of a grip slip is no false alarm; the delay runs from that slip.
+    assert score_slips([grip], [3.3]) == (2.85, 0)
+    # With an injected slip too, the delay runs from the injected one.
+    assert score_slips([grip, injected], [3.3])[0] == 3.0
+    # No slip at all: every detection is a false alarm, and so is one long after a slip.
+    assert score_slips([], [1.0, 5.0]) == (0.0, 2)
+    assert score_slips([grip], [2.85 + SLIP_MATCH_WINDOW_S + 1.0])[1] == 1

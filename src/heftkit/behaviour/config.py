@@ -85,6 +85,10 @@ class SlipConfig:
     reference_s: float = 0.1
     """Length of the still reading each watch compares against (its first samples), s:
     short, so a slip that starts with the reading is mostly after it. Default 0.1."""
+    prediction_s: float = 0.03
+    """Length of the first still reading after a motion that is checked against the
+    estimate's prediction (a slip during the motion shows at once), s: short, because the
+    detection comes no earlier than its end. Default 0.03 (3 samples at 100 Hz)."""
     torque_change_nm: float = 0.4
     """Least change of the EE1 torque (about the sensor, N·m) that counts as slip. Default
     0.4 (a 7.6 kg object turning 1.5° in the hand about a 0.2 m lever moves it ~0.4 N·m)."""
@@ -116,6 +120,7 @@ class SlipConfig:
             "window_s",
             "persist_s",
             "reference_s",
+            "prediction_s",
             "torque_change_nm",
             "torque_sigmas",
             "gravity_turn_deg",

@@ -53,6 +53,10 @@ _PUSH_CONE_DEG = 15.0
 _MIN_LIFT = 0.5
 #: Forces tried when predicting the balance at a contact.
 _SCORE_GRID = 200
+#: Tilt of the symmetric baseline's slanted approaches from the vertical, deg.
+_TILT_DEG = 30.0
+#: Points checked for reach along an approach.
+_PATH_CHECKS = 8
 #: Approach starts at most this share of the guarded-move limit below the target.
 _START_SHARE = 0.9
 
@@ -354,6 +358,18 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
         return _support(trial, _ranked_supports(trial, planner, plan))
 
 
+def _symmetric_approaches(up: Array) -> list[Array]:
+    """Approach directions toward a symmetric target: from straight below, then tilted
+    ``_TILT_DEG`` toward each of four horizontal directions (an arm whose reach ends
+    below the object comes at it slanted)."""
+    helper = np.eye(3)[int(np.argmin(np.abs(up)))]
+    h1 = np.cross(up, helper)
+    h1 /= np.linalg.norm(h1)
+    h2 = np.cross(up, h1)
+    c, s = np.cos(np.deg2rad(_TILT_DEG)), np.sin(np.deg2rad(_TILT_DEG))
+    return [up] + [c * up + s * h for h in (h1, -h1, h2, -h2)]
+
+
 def run_symmetric(trial: Trial) -> WrenchSummary:
     """The paper's baseline (module docstring); the final reading after its one push."""
     cfg = trial.config
@@ -368,10 +384,14 @@ def run_symmetric(trial: Trial) -> WrenchSummary:
     back = min(cfg.probe_start_m, _START_SHARE * trial.limits.max_guarded_distance_m)
     for frac in _SYMMETRIC_FRACTIONS:
         target = est.com_m * (1.0 + frac)
-        start = target - back * up
-        if not trial.robot.reachable(start[None])[0]:
-            continue
-        move = guarded_touch(trial, start, up, trial.limits.max_guarded_distance_m)
+        move = None
+        for u in _symmetric_approaches(up):
+            start = target - back * u
+            path = start + np.linspace(0.0, back, _PATH_CHECKS)[:, None] * u
+            if not np.all(trial.robot.reachable(path)):
+                continue  # choose an approach EE2 can make, not only the one from below
+            move = guarded_touch(trial, start, u, trial.limits.max_guarded_distance_m)
+            break
         if move is None or not move.contact:
             continue
         trial.enter("support", point_m=move.end_m)

@@ -70,6 +70,11 @@ class TrialResult:
     """Delay from the slip's start to its detection, s; NaN when none was detected."""
     duration_s: float
     """Robot-clock length of the trial, s."""
+    slips_true: int = -1
+    """Ground-truth slips in the trial (injected and grip, from a simulator); -1 when the
+    robot knows none (a real robot)."""
+    false_alarms: int = -1
+    """Slip detections that no ground-truth slip explains; -1 when unknown."""
 
     def __post_init__(self) -> None:
         if self.outcome not in OUTCOMES:

@@ -130,7 +130,7 @@ class SlipWatch:
         gravity_sensor_mps2: Array,
     ) -> SlipEvidence | None:
         """A slip that happened during a motion: the first still reading after it (median
-        of its first ``reference_s``) against the torque the current estimate predicts at
+        of its first ``prediction_s``) against the torque the current estimate predicts at
         the new orientation, ``τ = c × m g_s + b_τ``. A slip when the difference exceeds
         the torque threshold *and* its Mahalanobis distance exceeds ``torque_sigmas`` under
         the prediction's own spread (the COM covariance mapped through ``m [g_s]×``, plus a
@@ -142,7 +142,7 @@ class SlipWatch:
         t = stream.t_s[ok]
         if len(t) < 3:
             return None
-        first = t <= t[0] + self.config.reference_s
+        first = t <= t[0] + self.config.prediction_s
         tau = np.median(e1.torque_nm[ok][first], axis=0)
         w = mass_kg * np.asarray(gravity_sensor_mps2, dtype=float)
         pred = np.cross(com_m, w) + (0.0 if torque_bias_nm is None else torque_bias_nm)

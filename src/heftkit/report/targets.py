@@ -70,6 +70,14 @@ def _reduction_or_zero(r: TrialResult) -> float:
     return r.ee1_reduction_pct if math.isfinite(r.ee1_reduction_pct) else 0.0
 
 
+def _false_alarm(r: TrialResult) -> bool:
+    """A trial with a slip detection no slip explains: scored against the ground truth
+    where the backend knows it (``false_alarms`` ≥ 0), else any detection in it."""
+    if r.false_alarms >= 0:
+        return r.false_alarms > 0
+    return math.isfinite(r.slip_detected_s) or r.failure_reason == "slip"
+
+
 def check_targets(
     results: Sequence[TrialResult], targets: Targets | None = None
 ) -> list[TargetCheck]:
@@ -154,12 +162,14 @@ def check_targets(
     )
 
     clean = [r for r in results if not r.slip_injected]
-    alarms = [r for r in clean if math.isfinite(r.slip_detected_s) or r.failure_reason == "slip"]
+    alarms = [r for r in clean if _false_alarm(r)]
+    grip = sum(1 for r in clean if r.slips_true > 0)
     checks.append(
         TargetCheck(
             "no_false_alarm",
-            "no slip reported in a trial without an injected slip",
-            f"{len(alarms)} false alarms in {len(clean)} clean trials",
+            "no slip reported where none happened (a detected grip-limit slip is a true positive)",
+            f"{len(alarms)} false alarms in {len(clean)} trials without an injected slip "
+            f"({grip} with a grip slip)",
             not alarms if clean else None,
         )
     )

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 import zlib
+from collections.abc import Sequence
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,8 +29,17 @@ from heftkit.sweep.trace import TrialOutput, TrialTrace
 if TYPE_CHECKING:
     from heftkit.sim.objects import SimObject
     from heftkit.sim.statics import StaticsRobot
+    from heftkit.sim.statics.slip import SlipEvent
 
-__all__ = ["KICKS_PER_TRIAL", "PAPER_OBJECTS", "SLIP_START_S", "STATICS", "robot_seed"]
+__all__ = [
+    "KICKS_PER_TRIAL",
+    "PAPER_OBJECTS",
+    "SLIP_MATCH_WINDOW_S",
+    "SLIP_START_S",
+    "STATICS",
+    "robot_seed",
+    "score_slips",
+]
 
 #: The paper's five objects (Table I), the default ``--objects``.
 PAPER_OBJECTS: tuple[str, ...] = ("chair", "hand_truck", "pallet", "stanchion", "truss")
@@ -37,6 +48,9 @@ PAPER_OBJECTS: tuple[str, ...] = ("chair", "hand_truck", "pallet", "stanchion", 
 SLIP_START_S = 3.0
 #: External kicks on the object per trial (the issue's "kicks on").
 KICKS_PER_TRIAL = 1
+#: A slip detection within this long after a ground-truth slip's start is that slip's
+#: (late perhaps, but no false alarm), s: longer than any single motion of a trial.
+SLIP_MATCH_WINDOW_S = 15.0
 #: Length of each dwell of the Figs. 3/4c COM probe, s.
 PROBE_DWELL_S = 3.0
 
@@ -94,6 +108,24 @@ def _unreachable(spec: TrialSpec, exc: ReachLimitError) -> TrialOutput:
     return TrialOutput(result, TrialTrace(empty, empty, empty, nan, none, none, none))
 
 
+def score_slips(slips: Sequence[SlipEvent], detections_t_s: Sequence[float]) -> tuple[float, int]:
+    """Score a trial's slip detections against the simulator's ground truth.
+
+    Every slip counts, injected or caused by the grip limit (a detection of a grip slip is
+    a true positive). Returns the start the detection delay is measured from (the
+    injected slip's when there is one, else the first slip's; 0 with none, so a detection
+    in a trial without a slip shows as a number) and the false alarms: detections with no
+    slip started in the :data:`SLIP_MATCH_WINDOW_S` before them.
+    """
+    starts = np.array([s.t_s for s in slips], dtype=float)
+    injected = [s.t_s for s in slips if s.cause == "injected"]
+    start = float(injected[0]) if injected else (float(starts[0]) if len(starts) else 0.0)
+    alarms = sum(
+        1 for t in detections_t_s if not np.any((starts <= t) & (starts >= t - SLIP_MATCH_WINDOW_S))
+    )
+    return start, alarms
+
+
 def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
     """One trial of the Fig. 8 behaviour on the statics robot."""
     from heftkit.behaviour import run_behaviour, to_trial_result
@@ -104,10 +136,7 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
         events.emit("outcome", 0.0, "start", outcome="failure", failure_reason="out_of_reach")
         return _unreachable(spec, exc)
     report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
-    # Delay from the first slip of any kind (injected or grip); with none, from the trial's
-    # start, so a detection in a trial without a slip shows as a (false-alarm) number.
-    slips = np.asarray(robot.slip_events_t_s, dtype=float)
-    start = float(slips[0]) if len(slips) else 0.0
+    start, alarms = score_slips(robot.slip_events, report.slip_detections_t_s)
     result = to_trial_result(
         report,
         object_name=spec.object,
@@ -116,6 +145,7 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
         slip_injected=spec.slip_injected,
         slip_start_t_s=start,
     )
+    result = replace(result, slips_true=len(robot.slip_events), false_alarms=alarms)
     trace = TrialTrace(
         t_s=report.series_t_s,
         ee1_norm=report.series_ee1,

@@ -1,0 +1,107 @@
+"""COM-probe safety: the worst-case torque over the COM's unobserved direction, the ceiling
+from the hold's own torque, and the dwell after returning to the lift pose."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from heftkit.behaviour import BehaviourConfig, EventLog
+from heftkit.behaviour.probes import (
+    initial_shape_probes,
+    return_to_lift,
+    torque_ceiling_nm,
+    worst_torque_nm,
+)
+from heftkit.behaviour.trial import Trial
+from heftkit.estimation import PayloadEstimate
+from heftkit.sim.objects import get_object
+from heftkit.sim.statics import StaticsConfig, StaticsRobot
+
+
+def _trial(name: str = "pallet", grasp: int = 0, **cfg: object) -> Trial:
+    robot = StaticsRobot(get_object(name), grasp, StaticsConfig(), seed=3)
+    return Trial(robot, BehaviourConfig(**cfg), EventLog())  # type: ignore[arg-type]
+
+
+def _estimate(com: np.ndarray, std: np.ndarray, mass: float = 10.0) -> PayloadEstimate:
+    trial = _trial()
+    trial.read(1.0, dwell=True)
+    est = trial.fit_estimate()
+    return PayloadEstimate(
+        **{
+            **{k: getattr(est, k) for k in est.__dataclass_fields__},
+            "mass_kg": mass,
+            "com_m": com,
+            "com_cov_m2": np.diag(std**2),
+        }
+    )
+
+
+def test_worst_torque_takes_the_unobserved_direction_at_com_extent() -> None:
+    trial = _trial(com_extent_m=0.5)
+    g = np.array([0.0, 0.0, -9.81])
+    tilted = np.array([9.81 * np.sin(0.5), 0.0, -9.81 * np.cos(0.5)])
+    # COM known in x, y; z (along gravity at lift) never observed: σ = 1 m.
+    est = _estimate(np.array([0.2, 0.0, 0.0]), np.array([1e-3, 1e-3, 1.0]))
+    # At the lift orientation z does not matter: the torque is ~ m g x.
+    assert worst_torque_nm(trial, est, g) == pytest.approx(10 * 9.81 * 0.2, rel=0.05)
+    # Tilted, the COM may lie 0.5 m along z (the cap), not 3 m (3σ).
+    expected = max(np.linalg.norm(np.cross([0.2, 0.0, z], 10 * tilted)) for z in (-0.5, 0.5))
+    assert worst_torque_nm(trial, est, tilted) == pytest.approx(expected, rel=0.05)
+    naive = np.linalg.norm(np.cross([0.2, 0.0, 0.0], 10 * tilted))
+    assert worst_torque_nm(trial, est, tilted) > 1.5 * naive
+
+
+def test_torque_ceiling_from_the_hold_and_after_a_slip() -> None:
+    trial = _trial(torque_growth=1.25, grip_free_share=0.5)
+    limit = trial.limits.ee1_max_torque_nm
+    assert torque_ceiling_nm(trial, 100.0, settled=False) == pytest.approx(125.0)
+    assert torque_ceiling_nm(trial, 1.0, settled=False) == pytest.approx(0.5 * limit)
+    assert torque_ceiling_nm(trial, 30.0, settled=True) == pytest.approx(30.0)
+
+
+def test_return_to_lift_reads_a_dwell_at_the_lift_pose() -> None:
+    trial = _trial()
+    trial.read(1.0, dwell=True)
+    trial.R_lift = trial.robot.T_world_ee1().rotation
+    trial.fit_estimate()
+    trial.turn(np.array([0.0, 0.2, 0.0]))
+    trial.read(1.0, dwell=True)
+    trial.fit_estimate()
+    n = len(trial.dwells)
+    return_to_lift(trial)
+    # Back at the lift pose, with a still reading there (it was skipped before).
+    assert len(trial.dwells) == n + 1
+    R = trial.robot.T_world_ee1().rotation
+    assert (R.inv() * trial.R_lift).magnitude() < np.deg2rad(1.0)
+
+
+def test_first_touches_meet_a_lattice_whose_com_lies_in_air() -> None:
+    trial = _trial("truss", 2)
+    trial.read(1.5, dwell=True)
+    trial.R_lift = trial.robot.T_world_ee1().rotation
+    trial.fit_estimate()
+    trial.turn(np.array([0.3, 0.0, 0.0]))
+    trial.read(1.0, dwell=True)
+    trial.fit_estimate()
+    return_to_lift(trial)
+    found = initial_shape_probes(trial)
+    # The COM of a box truss lies inside the box, in air: aiming at it alone met 1 of 4.
+    assert found == trial.config.initial_probes
+    assert trial.touches <= trial.config.max_touches
+
+
+def test_a_turn_after_a_touch_takes_the_second_hand_off_first() -> None:
+    trial = _trial()
+    trial.read(1.0, dwell=True)
+    est = trial.fit_estimate()
+    up = -trial.gravity_ee1() / np.linalg.norm(trial.gravity_ee1())
+    start = np.asarray(est.com_m) - 0.4 * up
+    move = trial.guarded(start, up, 0.6)
+    assert move.contact and trial.in_contact
+    # The statics robot refuses a turn while EE2 touches (CollisionError): the trial
+    # retracts first (this ended a stanchion trial as "collision").
+    trial.turn(np.array([0.0, 0.1, 0.0]))
+    assert not trial.in_contact
+    assert [e["kind"] for e in trial.log.events].count("retract") == 1
