@@ -1,4 +1,4 @@
-"""Configuration of the shape GP (:class:`~heftkit.shape.gpis.GPIS`)."""
+"""Configuration of the shape GP (:class:`~heftkit.shape.GPIS`)."""
 
 from __future__ import annotations
 
@@ -7,12 +7,18 @@ from typing import Literal
 
 import numpy as np
 
-from heftkit._validation import check_positive
+from heftkit._validation import UNIT_TOLERANCE, check_positive
 from heftkit.errors import ConfigError
 
 __all__ = ["GPISConfig"]
 
 PriorMean = Literal["zero", "sphere"]
+KernelName = Literal["thin_plate", "thin_plate_local"]
+VarianceScale = Literal["model", "evidence"]
+#: The valid values of :attr:`GPISConfig.variance_scale`.
+VARIANCE_SCALES: tuple[str, ...] = ("model", "evidence")
+#: The valid values of :attr:`GPISConfig.kernel`.
+KERNELS: tuple[str, ...] = ("thin_plate", "thin_plate_local")
 
 
 @dataclass(frozen=True)
@@ -63,6 +69,19 @@ class GPISConfig:
     """Prior mean of φ: ``"zero"`` (the paper's zero-mean GP, default) or ``"sphere"`` (signed
     distance to a sphere fitted to the contacts and normals; measured slightly worse on the
     catalogue shapes, better for blob-like objects)."""
+    kernel: KernelName = "thin_plate"
+    """Covariance of φ: ``"thin_plate"`` (the paper's Eq. 3, default) or ``"thin_plate_local"``
+    (thin-plate plus a compact Wendland term of variance ``local_sigma_m²`` and support
+    ``local_length_m``, which lets φ bend on the scale of thin members; issue 13)."""
+    local_sigma_m: float = 0.03
+    """σ of the local term, m (``kernel="thin_plate_local"`` only). 0.03."""
+    local_length_m: float = 0.1
+    """Support radius ℓ of the local term, m (``kernel="thin_plate_local"`` only). 0.1."""
+    variance_scale: VarianceScale = "model"
+    """How the reported σ² is scaled: ``"model"`` (the GP's own, the paper; default) or
+    ``"evidence"`` (times ĉ = rᵀK⁻¹r/n, the maximum-likelihood common scale of kernel and
+    noise for this object; the mean and the fit are unchanged). See
+    :mod:`heftkit.shape._model.calibration`."""
     noise_contact: float = 1e-6
     """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
     noise_normal: float = 4e-6
@@ -76,8 +95,10 @@ class GPISConfig:
     pivot_tolerance: float = 0.5
     """A new Cholesky pivot must satisfy ``l_ii² >= pivot_tolerance · (noise_i + jitter)``
     (exact arithmetic gives ``>= noise_i + jitter``); otherwise NumericalError. 0.5."""
-    normal_tolerance: float = 1e-3
-    """Contact normals must have unit length within this absolute tolerance. 1e-3."""
+    normal_tolerance: float = UNIT_TOLERANCE
+    """Contact normals must have unit length within this absolute tolerance. Default
+    ``heftkit._validation.UNIT_TOLERANCE`` (1e-3, the tolerance of every unit vector heftkit
+    reads, CONTACTS.csv included)."""
     min_contacts: int = 4
     """Fewest contacts :meth:`GPIS.fit` accepts (InsufficientDataError below). 4."""
     free_inclusion_prob: float = 0.05
@@ -100,16 +121,18 @@ class GPISConfig:
     chunk_bytes: int = 2**20
     """Target size of one (chunk, n) float64 kernel block of a variance query, bytes; a
     chunk has at least ``min_chunk_rows`` rows. 1 MiB: the block stays in cache between the
-    kernel fill, the triangular product and the sum of squares (measured 31 ms for 10,000
-    queries at n = 500 against 80 ms with 64 MiB blocks)."""
+    kernel fill, the triangular product and the sum of squares (docs/benchmarks-gpis.md)."""
     min_chunk_rows: int = 256
     """Fewest query rows per chunk, so large n still gives BLAS wide products. 256."""
     float32_variance: bool = False
     """Compute the predictive variance's triangular product in float32 (scipy's ``strmm``,
-    which holds the GIL, so the query chunks run one after the other: measured slower than
-    the two-thread float64 path, 38-48 ms against 33-40 ms for 10,000 queries at n = 500,
-    with variance errors up to ~2e-6 m², i.e. useless for σ below ~1.5 mm). Kept for
-    single-core machines; False."""
+    which holds the GIL, so the query chunks run one after the other: slower than the
+    two-thread float64 path, with variance errors up to ~2e-6 m², i.e. useless for σ below
+    ~1.5 mm; docs/benchmarks-gpis.md). Kept for single-core machines; False."""
+    n_threads: int | None = None
+    """Threads the hot paths (queries, watched-set updates) run on, the caller's included;
+    None (default): every core this process may use (its affinity mask). 1 runs everything
+    on the calling thread. Results do not depend on it beyond rounding (~1e-12)."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -122,6 +145,8 @@ class GPISConfig:
             "noise_boundary",
             "noise_cloud",
             "cloud_voxel_m",
+            "local_sigma_m",
+            "local_length_m",
         ):
             check_positive(float(getattr(self, name)), name)
         for name in ("pad_fraction", "min_pad_m", "R_margin", "jitter", "free_margin_m"):
@@ -151,7 +176,20 @@ class GPISConfig:
             value = float(getattr(self, name))
             if not (0.0 < value < 1.0):
                 raise ConfigError(f"{name} must lie in (0, 1), got {value!r}")
+        if self.n_threads is not None and (
+            isinstance(self.n_threads, bool)
+            or not isinstance(self.n_threads, int | np.integer)
+            or self.n_threads < 1
+        ):
+            raise ConfigError(f"n_threads must be None or an integer >= 1, got {self.n_threads!r}")
         check_positive(float(self.normal_tolerance), "normal_tolerance")
         check_positive(float(self.free_min_precision), "free_min_precision")
+        if self.kernel not in KERNELS:
+            raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}; got {self.kernel!r}")
+        if self.variance_scale not in VARIANCE_SCALES:
+            raise ConfigError(
+                f"variance_scale must be one of {', '.join(VARIANCE_SCALES)}; "
+                f"got {self.variance_scale!r}"
+            )
         if self.prior_mean not in ("zero", "sphere"):
             raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")
