@@ -29,6 +29,7 @@ from heftkit.behaviour.probes import (
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.errors import (
+    CollisionError,
     ForceLimitError,
     InsufficientDataError,
     KernelRangeError,
@@ -256,7 +257,7 @@ def _support(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wren
                     trial.torque_ceiling_nm, float(np.linalg.norm(before.tau1_nm))
                 ),
             )
-        except (ForceLimitError, ReachLimitError) as exc:
+        except (ForceLimitError, ReachLimitError, CollisionError) as exc:
             trial.emit("support_refused", error=str(exc), error_type=type(exc).__name__)
             trial.retract()
             continue
