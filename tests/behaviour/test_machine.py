@@ -94,15 +94,16 @@ def test_report_fields_and_trial_row(
 
 
 def test_not_confident_probes_shape_then_commits_at_cap() -> None:
+    # A cap above the initial probes' share (up to 10 touches), so the α rule gets a turn.
     never = BehaviourConfig(
-        max_touches=10, planner=PlannerConfig(decision=DecisionConfig(h_threshold=1.0))
+        max_touches=14, planner=PlannerConfig(decision=DecisionConfig(h_threshold=1.0))
     )
     rep, log = _run(box_robot(), never)
     phases = [
         e.get("phase") for e in log.of_kind("state") if e["state"] in ("shape_probe", "com_probe")
     ]
     assert "alpha" in phases  # the α rule sent the robot to probe again
-    assert rep.touches == 10
+    assert rep.touches == 14
     assert log.of_kind("decision")[-1]["action"] == "commit_at_cap"
     assert rep.outcome == "success"
 
