@@ -28,7 +28,7 @@ from heftkit.behaviour.readings import (
 )
 from heftkit.behaviour.robot import GuardedMove, PushResult, Robot, RobotLimits, WrenchStream
 from heftkit.behaviour.slip import SlipEvidence, SlipWatch
-from heftkit.errors import InsufficientDataError
+from heftkit.errors import ImplausibleEstimateError, InsufficientDataError
 from heftkit.estimation import JointPayloadEstimator, PayloadConfig, PayloadEstimate
 
 __all__ = ["SlipDetected", "Trial", "TrialStop"]
@@ -160,11 +160,11 @@ class Trial:
         samples = to_samples(self.dwells, self.limits.gravity_world_mps2)
         try:
             fit = JointPayloadEstimator(PayloadConfig(gravity_mps2=g)).fit(samples)
-        except InsufficientDataError:
+        except (InsufficientDataError, ImplausibleEstimateError):
             if len(self.dwells) < 2:
                 raise
-            # The robust fit rejected every sample: the dwells disagree with each other,
-            # i.e. the object moved in the hand between them (a slip during a motion).
+            # The robust fit rejected every sample, or found dwells that cannot be one rigid
+            # body: the object moved in the hand between them (a slip during a motion).
             raise SlipDetected(
                 SlipEvidence(self.t_s, self.t_s, float("nan"), float("nan"), "fit_rejects")
             ) from None
