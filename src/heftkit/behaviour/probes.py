@@ -68,6 +68,10 @@ _RING_M = 0.2
 _HAND_CLEARANCE_M = 0.15
 #: Half-width of the COM box the worst-case torque is taken over, in standard deviations.
 _COM_SIGMAS = 3.0
+#: Spacing of the start heights and path checks of a touch from below, m.
+_COLUMN_STEP_M = 0.02
+#: Shortest path a touch from below is made with, m.
+_MIN_COLUMN_M = 0.1
 #: Initial probes start at most this share of the guarded-move limit from their aim.
 _START_SHARE = 0.9
 
@@ -262,6 +266,31 @@ def _below_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
     return [q + height * up for q in horizontal]
 
 
+def _column_move(
+    trial: Trial, aim: Array, up: Array, below_m: float, above_m: float, distance: float
+) -> tuple[Array, float] | None:
+    """The start and length of a touch straight up through ``aim`` (3,) (EE1): from the
+    lowest point EE2 reaches between ``below_m`` under the aim and ``above_m`` over it
+    (an arm whose reach ends above the aim's start still touches the underside from
+    there), as far as the path stays reachable and clear of the holding hand; None when
+    no start leaves a path of at least ``_MIN_COLUMN_M``."""
+    heights = np.arange(-below_m, above_m + _COLUMN_STEP_M, _COLUMN_STEP_M)
+    starts = aim + heights[:, None] * up
+    ok = np.asarray(trial.robot.reachable(starts), dtype=bool)
+    for start in starts[ok]:
+        if float(np.linalg.norm(start)) < _HAND_CLEARANCE_M:
+            continue
+        s = np.arange(0.0, distance + _COLUMN_STEP_M / 2, _COLUMN_STEP_M)
+        path = start + s[:, None] * up
+        good = np.asarray(trial.robot.reachable(path), dtype=bool)
+        good &= np.linalg.norm(path, axis=1) >= _HAND_CLEARANCE_M
+        bad = np.flatnonzero(~good)
+        travel = float(s[bad[0] - 1]) if len(bad) else distance
+        if travel >= _MIN_COLUMN_M:
+            return start, travel
+    return None
+
+
 def initial_shape_probes(trial: Trial) -> int:
     """Guarded moves until ``initial_probes`` contacts are known: first up from below at
     the places a support would balance the object (:func:`_below_targets`), then toward
@@ -279,32 +308,49 @@ def initial_shape_probes(trial: Trial) -> int:
     distance = reach
     g = trial.gravity_ee1()
     up = -g / np.linalg.norm(g)
-    below = [(up, c) for c in _below_targets(trial, est)]
+    targets = _below_targets(trial, est)
+    # The COM's height is unobserved until a tilt (σ of metres, e.g. after a slip with no
+    # admissible turn left): touches from below then also start that much lower, so an
+    # object hanging far below the hand is still met from beneath.
+    sigma_up = float(np.sqrt(max(float(up @ est.com_cov_m2 @ up), 0.0)))
+    lower = min(_COM_SIGMAS * sigma_up, cfg.com_extent_m)
+    below = [(up, c, 0.0) for c in targets]
+    low = [(up, c, lower) for c in targets] if lower > _AIM_OFFSET_M else []
     # Then from the side toward the COM (a solid object is met there); on a miss (it may
     # lie in air, e.g. a truss) between it and the hand, which holds the object, then to
     # its sides.
-    toward: list[tuple[Array, Array]] = []
-    around: list[tuple[Array, Array]] = []
+    toward: list[tuple[Array, Array, float | None]] = []
+    around: list[tuple[Array, Array, float | None]] = []
     for u in _directions(trial)[1:]:
         a = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
         a /= np.linalg.norm(a)
         b = np.cross(u, a)
-        toward.append((u, np.asarray(est.com_m, dtype=float)))
-        around += [(u, est.com_m * f) for f in _AIM_FRACTIONS[1:]]
-        around += [(u, est.com_m + s * _AIM_OFFSET_M * v) for v in (a, b) for s in (1.0, -1.0)]
-    # Under the balancing places first, then toward the COM, then the rest from below
-    # (around the balancing places, a ring around the hand), then around the COM.
-    plan = below[:_FIRST_BELOW] + toward + below[_FIRST_BELOW:] + around
+        toward.append((u, np.asarray(est.com_m, dtype=float), None))
+        around += [(u, est.com_m * f, None) for f in _AIM_FRACTIONS[1:]]
+        around += [
+            (u, est.com_m + s * _AIM_OFFSET_M * v, None) for v in (a, b) for s in (1.0, -1.0)
+        ]
+    # Under the balancing places first, then toward the COM, then (COM height unknown)
+    # lower under the balancing places, then the rest from below (around the balancing
+    # places, a ring around the hand), then around the COM.
+    plan: list[tuple[Array, Array, float | None]] = [*below[:_FIRST_BELOW], *toward]
+    plan += [*low[:_FIRST_BELOW], *below[_FIRST_BELOW:], *around, *low[_FIRST_BELOW:]]
     met: list[Array] = []
-    for u, c in plan:
+    for u, c, extra in plan:
         if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
             break
         if any(float(np.linalg.norm(c - m)) < _AIM_OFFSET_M for m in met):
             continue  # this direction already met the object near here
-        start = c - back * u
-        if _passes_hand(start, u, distance) or not trial.robot.reachable(start[None])[0]:
-            continue
-        move = guarded_touch(trial, start, u, distance)
+        if extra is not None:  # from below, from the lowest start EE2 reaches
+            column = _column_move(trial, c, u, back + extra, back, distance)
+            if column is None:
+                continue
+            start, travel = column
+        else:
+            start, travel = c - back * u, distance
+            if _passes_hand(start, u, travel) or not trial.robot.reachable(start[None])[0]:
+                continue
+        move = guarded_touch(trial, start, u, travel)
         if move is not None and move.contact:
             met.append(c)
     return len(trial.contacts)
