@@ -19,6 +19,8 @@ from numpy.typing import NDArray
 
 from heftkit.behaviour.balance import BalanceOutcome, balance_at
 from heftkit.behaviour.probes import (
+    MIN_LIFT_COS,
+    PUSH_UP_CONE_DEG,
     com_probe,
     fit_surface,
     guarded_touch,
@@ -47,11 +49,10 @@ _SAME_POINT_M = 1e-6
 #: The symmetric baseline aims at points on the line from the mirror point toward the COM,
 #: at these fractions of the COM's distance beyond it (1 = the mirror of EE1's origin).
 _SYMMETRIC_FRACTIONS = (1.0, 0.75, 0.5, 0.25)
-#: A contact is pushed straight up when up lies within this angle of its inward normal, deg
-#: (inside any friction cone of μ ≥ 0.27).
-_PUSH_CONE_DEG = 15.0
+#: A contact is pushed straight up when up lies within this angle of its inward normal, deg.
+_PUSH_CONE_DEG = PUSH_UP_CONE_DEG
 #: Least upward component of a push direction (cosine to up) for a contact to be pushed.
-_MIN_LIFT = 0.5
+_MIN_LIFT = MIN_LIFT_COS
 #: Forces tried when predicting the balance at a contact.
 _SCORE_GRID = 200
 #: Tilt of the symmetric baseline's slanted approaches from the vertical, deg.

@@ -31,6 +31,8 @@ from heftkit.estimation import NextPoseConfig, PayloadEstimate, propose_from_est
 from heftkit.shape import GPIS, MeshConfig, NextTouchConfig, extract_mesh, next_touches
 
 __all__ = [
+    "MIN_LIFT_COS",
+    "PUSH_UP_CONE_DEG",
     "com_probe",
     "fit_surface",
     "guarded_touch",
@@ -68,6 +70,17 @@ _RING_M = 0.2
 _HAND_CLEARANCE_M = 0.15
 #: Half-width of the COM box the worst-case torque is taken over, in standard deviations.
 _COM_SIGMAS = 3.0
+#: Least cosine between a contact's inward normal and up for a push there to lift (the
+#: support only pushes where it does; touches from below refine steeper contacts).
+MIN_LIFT_COS = 0.5
+#: A contact is pushed straight up when up lies within this angle of its inward normal,
+#: deg (inside any friction cone of μ ≥ 0.27); touches from below refine contacts outside.
+PUSH_UP_CONE_DEG = 15.0
+#: Refining touches from below per contact from below.
+_MAX_REFINES = 2
+#: Inward shift of a refining touch from below per unit of the contact normal's horizontal
+#: part, m (about the radius of a frame's tube or chord).
+_REFINE_M = 0.015
 #: Spacing of the start heights and path checks of a touch from below, m.
 _COLUMN_STEP_M = 0.02
 #: Shortest path a touch from below is made with, m.
@@ -353,7 +366,40 @@ def initial_shape_probes(trial: Trial) -> int:
         move = guarded_touch(trial, start, u, travel)
         if move is not None and move.contact:
             met.append(c)
+            if extra is not None:
+                _refine_from_below(trial, move, up, back, distance)
     return len(trial.contacts)
+
+
+def _refine_from_below(
+    trial: Trial, move: GuardedMove, up: Array, back: float, distance: float
+) -> None:
+    """Up to ``_MAX_REFINES`` more touches from below beside a contact whose push would
+    not be straight up.
+
+    A ray from below that meets a round or square member off its centre line lands on its
+    flank (the normal partly sideways, the push then along it, loading EE1 sideways); the
+    member's underside lies against the normal's horizontal part: for a cylinder of
+    radius r the axis is ``r · n_h`` away. So one more touch ``_REFINE_M · n_h`` inward,
+    until the inward normal lies within ``PUSH_UP_CONE_DEG`` of up."""
+    for _ in range(_MAX_REFINES):
+        normal = move.normal
+        if normal is None or trial.touches >= trial.config.max_touches:
+            return
+        if float(-normal @ up) >= np.cos(np.deg2rad(PUSH_UP_CONE_DEG)):
+            return  # pushed straight up here already
+        n_h = normal - float(normal @ up) * up
+        if float(np.linalg.norm(n_h)) < _SAME_DIRECTION_M:
+            return
+        aim = move.end_m - _REFINE_M * n_h
+        column = _column_move(trial, aim, up, back, back, distance)
+        if column is None:
+            return
+        trial.emit("refine_touch", contact_m=move.end_m, aim_m=aim)
+        nxt = guarded_touch(trial, column[0], up, column[1])
+        if nxt is None or not nxt.contact:
+            return
+        move = nxt
 
 
 def fit_surface(trial: Trial) -> GPIS:
