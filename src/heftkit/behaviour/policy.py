@@ -36,6 +36,7 @@ from heftkit.errors import (
     InsufficientDataError,
     KernelRangeError,
     NumericalError,
+    PlausibilityError,
     ReachLimitError,
 )
 from heftkit.planning import SupportPlan, SupportPlanner, Workspace
@@ -313,9 +314,11 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
         trial.enter("plan")
         try:
             plan = _plan(trial, planner, excluded)
-        except (InsufficientDataError, NumericalError, KernelRangeError) as exc:
-            # Too few or degenerate contacts for a shape model: support at the measured
-            # contacts anyway (balance verifies the load sharing by measurement).
+        except (InsufficientDataError, NumericalError, KernelRangeError, PlausibilityError) as exc:
+            # Too few or degenerate contacts for a shape model (or normals the GPIS calls
+            # implausible: a frame met on its inner sides points them at the centroid):
+            # support at the measured contacts anyway (balance verifies the load sharing
+            # by measurement, against the hands' force limits).
             trial.emit("plan_failed", error=str(exc), error_type=type(exc).__name__)
             if not cfg.commit_at_cap:
                 raise TrialStop(
@@ -346,7 +349,12 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
                 continue
         if trial.touches < cfg.max_touches:
             trial.enter("shape_probe", phase="alpha")
-            if informative_shape_probe(trial, fit_surface(trial)):
+            try:
+                touched = informative_shape_probe(trial, fit_surface(trial))
+            except PlausibilityError as exc:
+                trial.emit("shape_probe_none", error=str(exc))
+                touched = False
+            if touched:
                 continue
         if not cfg.commit_at_cap:
             reason = "com_not_confident" if plan.decision == "probe_com" else "shape_not_confident"

@@ -81,8 +81,13 @@ _MAX_REFINES = 2
 #: Inward shift of a refining touch from below per unit of the contact normal's horizontal
 #: part, m (about the radius of a frame's tube or chord).
 _REFINE_M = 0.015
+#: Horizontal directions, ring spacing (m) and rings of the columns tried beside a
+#: contact from below that has no reachable approach.
+_REFINE_DIRECTIONS = 8
+_REFINE_SIDE_M = 0.04
+_REFINE_RINGS = 3
 #: Spacing of the start heights and path checks of a touch from below, m.
-_COLUMN_STEP_M = 0.02
+_COLUMN_STEP_M = 0.01
 #: Shortest path a touch from below is made with, m.
 _MIN_COLUMN_M = 0.1
 #: Initial probes start at most this share of the guarded-move limit from their aim.
@@ -367,39 +372,75 @@ def initial_shape_probes(trial: Trial) -> int:
         if move is not None and move.contact:
             met.append(c)
             if extra is not None:
-                _refine_from_below(trial, move, up, back, distance)
+                _refine_from_below(trial, move, up, back, distance, est.com_m)
     return len(trial.contacts)
 
 
 def _refine_from_below(
-    trial: Trial, move: GuardedMove, up: Array, back: float, distance: float
+    trial: Trial, move: GuardedMove, up: Array, back: float, distance: float, com: Array
 ) -> None:
     """Up to ``_MAX_REFINES`` more touches from below beside a contact whose push would
-    not be straight up.
+    not be straight up, or that EE2 cannot come at from ``standoff_m`` below.
 
     A ray from below that meets a round or square member off its centre line lands on its
     flank (the normal partly sideways, the push then along it, loading EE1 sideways); the
     member's underside lies against the normal's horizontal part: for a cylinder of
     radius r the axis is ``r · n_h`` away. So one more touch ``_REFINE_M · n_h`` inward,
-    until the inward normal lies within ``PUSH_UP_CONE_DEG`` of up."""
+    until the inward normal lies within ``PUSH_UP_CONE_DEG`` of up. A contact at the
+    bottom of the arm's reach is touched again beside it where the arm reaches deepest
+    (:func:`_deeper_column`)."""
+    standoff = trial.config.standoff_m
     for _ in range(_MAX_REFINES):
         normal = move.normal
         if normal is None or trial.touches >= trial.config.max_touches:
             return
-        if float(-normal @ up) >= np.cos(np.deg2rad(PUSH_UP_CONE_DEG)):
-            return  # pushed straight up here already
-        n_h = normal - float(normal @ up) * up
-        if float(np.linalg.norm(n_h)) < _SAME_DIRECTION_M:
-            return
-        aim = move.end_m - _REFINE_M * n_h
-        column = _column_move(trial, aim, up, back, back, distance)
+        approach = move.end_m - standoff * up
+        if not trial.robot.reachable(approach[None])[0]:
+            # No room below to come at it: beside it, where the arm reaches deeper.
+            column = _deeper_column(trial, move.end_m, up, back, distance, com)
+        elif float(-normal @ up) < np.cos(np.deg2rad(PUSH_UP_CONE_DEG)):
+            n_h = normal - float(normal @ up) * up
+            if float(np.linalg.norm(n_h)) < _SAME_DIRECTION_M:
+                return
+            column = _column_move(trial, move.end_m - _REFINE_M * n_h, up, back, back, distance)
+        else:
+            return  # pushed straight up here, from a reachable approach
         if column is None:
             return
-        trial.emit("refine_touch", contact_m=move.end_m, aim_m=aim)
+        trial.emit("refine_touch", contact_m=move.end_m, start_m=column[0])
         nxt = guarded_touch(trial, column[0], up, column[1])
         if nxt is None or not nxt.contact:
             return
         move = nxt
+
+
+def _deeper_column(
+    trial: Trial, contact: Array, up: Array, back: float, distance: float, com: Array
+) -> tuple[Array, float] | None:
+    """The touch from below beside ``contact`` (3,) whose start lies at least
+    ``standoff_m`` below it: among rings of columns around it (radii ``k · _REFINE_SIDE_M``,
+    k = 1 … ``_REFINE_RINGS``, ``_REFINE_DIRECTIONS`` horizontal directions), the one
+    nearest the vertical through the COM estimate ``com`` (3,) (the object is more
+    likely there); None when none has."""
+    helper = np.eye(3)[int(np.argmin(np.abs(up)))]
+    h1 = np.cross(up, helper)
+    h1 /= np.linalg.norm(h1)
+    h2 = np.cross(up, h1)
+    angles = np.linspace(0.0, 2.0 * np.pi, _REFINE_DIRECTIONS, endpoint=False)
+    lowest = float(contact @ up) - trial.config.standoff_m + _SAME_DIRECTION_M / 10
+    best: tuple[Array, float] | None = None
+    nearest = np.inf
+    for k in range(1, _REFINE_RINGS + 1):
+        for a in angles:
+            aim = contact + k * _REFINE_SIDE_M * (np.cos(a) * h1 + np.sin(a) * h2)
+            column = _column_move(trial, aim, up, back, back, distance)
+            if column is None or float(column[0] @ up) > lowest:
+                continue
+            off = aim - com
+            gap = float(np.linalg.norm(off - float(off @ up) * up))
+            if gap < nearest:
+                best, nearest = column, gap
+    return best
 
 
 def fit_surface(trial: Trial) -> GPIS:
