@@ -283,3 +283,20 @@ def test_config_validation() -> None:
     with pytest.raises(ConfigError, match="min_wrist_turns"):
         BehaviourConfig(min_wrist_turns=5, max_wrist_turns=2)
     assert replace(BehaviourConfig(), max_touches=3).max_touches == 3
+
+
+def test_implausible_gpis_normals_support_at_measured_contacts(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # A frame met on its inner sides gives normals pointing at the contacts' centroid; the
+    # GPIS refuses them (PlausibilityError). That ended trials internal_error.
+    import heftkit.behaviour.policy as policy
+    from heftkit.errors import PlausibilityError
+
+    def refuse(trial: object) -> None:
+        raise PlausibilityError("4 of 4 contact normals point toward the contacts' centroid")
+
+    monkeypatch.setattr(policy, "fit_surface", refuse)
+    rep, log = _run(box_robot())
+    assert log.of_kind("plan_failed")
+    assert rep.outcome == "success", rep.failure_detail

@@ -8,6 +8,7 @@ import pytest
 
 from heftkit.behaviour import BehaviourConfig, EventLog
 from heftkit.behaviour.probes import (
+    _column_move,
     initial_shape_probes,
     return_to_lift,
     torque_ceiling_nm,
@@ -105,3 +106,59 @@ def test_a_turn_after_a_touch_takes_the_second_hand_off_first() -> None:
     trial.turn(np.array([0.0, 0.1, 0.0]))
     assert not trial.in_contact
     assert [e["kind"] for e in trial.log.events].count("retract") == 1
+
+
+def _probed(name: str, grasp: int, seed: int) -> tuple[Trial, np.ndarray]:
+    """A trial after the lift, two COM-probe turns and the initial shape probes."""
+    robot = StaticsRobot(get_object(name), grasp, StaticsConfig(), seed=seed)
+    trial = Trial(robot, BehaviourConfig(), EventLog())
+    trial.read(1.5, dwell=True)
+    trial.R_lift = trial.robot.T_world_ee1().rotation
+    trial.fit_estimate()
+    for rv in ([0.2, 0.0, 0.0], [0.0, 0.2, 0.0]):
+        trial.turn(np.array(rv))
+        trial.read(1.0, dwell=True)
+        trial.fit_estimate()
+    return_to_lift(trial)
+    initial_shape_probes(trial)
+    return trial, -trial.gravity_ee1() / np.linalg.norm(trial.gravity_ee1())
+
+
+def test_column_starts_at_the_lowest_point_the_arm_reaches() -> None:
+    trial = _trial("hand_truck", 3)
+    trial.read(1.0, dwell=True)
+    up = -trial.gravity_ee1() / np.linalg.norm(trial.gravity_ee1())
+    aim = np.array([-0.7, 0.35, 0.05])  # the COM's height, 0.7 m below the hand
+    back = 0.54
+    # The old start, 0.54 m under the aim, is out of reach: that touch was skipped.
+    assert not trial.robot.reachable((aim - back * up)[None])[0]
+    column = _column_move(trial, aim, up, back, back, 0.6)
+    assert column is not None
+    start, travel = column
+    assert trial.robot.reachable(start[None])[0]
+    assert not trial.robot.reachable((start - 0.011 * up)[None])[0]  # none lower
+    path = start + np.linspace(0.0, travel, 20)[:, None] * up
+    assert trial.robot.reachable(path).all()
+    assert float((start - aim) @ up) < 0.0  # still from below the aim
+
+
+@pytest.mark.parametrize(
+    ("name", "grasp", "seed"),
+    [("hand_truck", 3, 0), ("truss", 3, 0), ("stanchion", 1, 0)],
+)
+def test_first_touches_find_a_contact_to_push_straight_up_on(
+    name: str, grasp: int, seed: int
+) -> None:
+    # Sweep trials that ended out_of_reach / load_not_shared: the touches from below were
+    # skipped (start out of reach), met a chord's flank, or met the stanchion's base at
+    # the bottom of the arm's reach with no room to approach it.
+    trial, up = _probed(name, grasp, seed)
+    pts, nrm = trial.contact_arrays()
+    standoff = trial.config.standoff_m
+    ok = [
+        float(-n @ up) >= np.cos(np.deg2rad(15.0))
+        and bool(trial.robot.reachable((p - standoff * up)[None])[0])
+        for p, n in zip(pts, nrm, strict=True)
+    ]
+    assert any(ok)
+    assert trial.touches <= trial.config.max_touches
