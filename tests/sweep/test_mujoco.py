@@ -39,4 +39,13 @@ def test_a_setup_failure_is_a_classified_failure_row() -> None:
 )
 def test_the_robots_slip_error_is_scored_as_a_slip(detail: str, reason: str) -> None:
     base = _setup_failure(_spec(), "robot_error", detail).result
-    assert _classify(dataclasses.replace(base, failure_detail=detail)).failure_reason == reason
+    assert _classify(dataclasses.replace(base, failure_detail=detail), 0.2).failure_reason == reason
+
+
+def test_an_injected_slip_caught_by_the_robot_gets_its_detection_delay() -> None:
+    detail = "the robot reported GraspSlipError: slip: the object moved 12 mm"
+    base = _setup_failure(_spec(), "robot_error", detail).result
+    injected = _classify(dataclasses.replace(base, slip_injected=True), 0.25)
+    assert injected.slip_detected_s == pytest.approx(0.25)
+    clean = _classify(dataclasses.replace(base, slip_injected=False), 0.25)
+    assert math.isnan(clean.slip_detected_s)

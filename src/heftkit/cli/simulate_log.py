@@ -23,6 +23,16 @@ def register(sub: Any) -> None:
         description="Simulate a payload held in one hand and probed through tilted dwell "
         "poses, with inertial effects, noise, bias, kicks, spikes and dropped rows.",
     )
+    p.add_argument(
+        "--sim",
+        choices=("analytic", "mujoco"),
+        default="analytic",
+        help="analytic rigid-body log (default) or the MuJoCo robot holding a catalogue "
+        "object by friction (--object, --grasp; dwells at --poses wrist turns of --tilt-deg; "
+        "its own sensor model; --mass/--com/biases/noise/kicks do not apply)",
+    )
+    p.add_argument("--object", default="stanchion", help="catalogue object (--sim mujoco)")
+    p.add_argument("--grasp", type=int, default=0, help="operator grasp (--sim mujoco)")
     p.add_argument("--mass", type=float, default=12.0, help="payload mass, kg")
     p.add_argument(
         "--com",
@@ -31,8 +41,12 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--force-bias", default="1.5,-2.0,0.8", help="force bias, N: x,y,z")
     p.add_argument("--torque-bias", default="0.10,-0.05,0.15", help="torque bias, N·m: x,y,z")
-    p.add_argument("--poses", type=int, default=6, help="dwell poses incl. the start pose")
-    p.add_argument("--tilt-deg", type=float, default=35.0, help="tilt of the other poses, deg")
+    p.add_argument(
+        "--poses", type=int, help="dwell poses incl. the start pose (default 6; mujoco 5)"
+    )
+    p.add_argument(
+        "--tilt-deg", type=float, help="tilt of the other poses, deg (default 35; mujoco 20)"
+    )
     p.add_argument("--dwell-s", type=float, default=3.0, help="time per pose, s")
     p.add_argument("--move-s", type=float, default=2.0, help="time per move, s")
     p.add_argument("--rate-hz", type=float, default=100.0, help="sample rate, Hz")
@@ -56,6 +70,8 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``simulate-log``."""
+    if args.sim == "mujoco":
+        return _run_mujoco(args)
     from heftkit.cli.estimate import _gravity
 
     gravity = _gravity(args.gravity)
@@ -70,8 +86,8 @@ def run(args: argparse.Namespace) -> int:
     log = simulate_log(
         payload,
         PoseSchedule(
-            n_poses=args.poses,
-            tilt_deg=args.tilt_deg,
+            n_poses=6 if args.poses is None else args.poses,
+            tilt_deg=35.0 if args.tilt_deg is None else args.tilt_deg,
             dwell_s=args.dwell_s,
             move_s=args.move_s,
             rate_hz=args.rate_hz,
@@ -90,4 +106,19 @@ def run(args: argparse.Namespace) -> int:
     write_wrench_log(args.out, gravity.unalign(log.samples))
     if args.truth:
         atomic_write_json(args.truth, log.truth.to_json_dict())
+    return 0
+
+
+def _run_mujoco(args: argparse.Namespace) -> int:
+    from heftkit.sim.mujoco.logs import MujocoLogSchedule, simulate_mujoco_log
+
+    schedule = MujocoLogSchedule(
+        n_poses=5 if args.poses is None else args.poses,
+        tilt_deg=20.0 if args.tilt_deg is None else args.tilt_deg,
+        dwell_s=args.dwell_s,
+    )
+    log = simulate_mujoco_log(args.object, args.grasp, schedule, seed=args.seed)
+    write_wrench_log(args.out, log.samples)
+    if args.truth:
+        atomic_write_json(args.truth, log.to_json_dict())
     return 0

@@ -25,6 +25,7 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.events import EventLog
 from heftkit.behaviour.result import TrialResult
@@ -41,6 +42,9 @@ from heftkit.sweep.statics import (
     robot_seed,
 )
 from heftkit.sweep.trace import TrialOutput, TrialTrace
+
+#: Largest wrist turn a placement is checked for (``sim.mujoco.motion``), rad.
+CHECKED_TURN_RAD = 0.35
 
 if TYPE_CHECKING:
     from heftkit.sim.mujoco import MujocoRobot
@@ -111,7 +115,7 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
         slip_injected=spec.slip_injected,
         slip_start_t_s=slip_start,
     )
-    result = _classify(result)
+    result = _classify(result, robot.time_s - slip_start)
     trace = TrialTrace(
         t_s=report.series_t_s,
         ee1_norm=report.series_ee1,
@@ -124,10 +128,13 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
     return TrialOutput(result, trace)
 
 
-def _classify(result: TrialResult) -> TrialResult:
-    """The robot's own slip error (a RobotError to the behaviour) as the ``slip`` reason."""
+def _classify(result: TrialResult, since_slip_s: float) -> TrialResult:
+    """The robot's own slip error (a RobotError to the behaviour) as the ``slip`` reason;
+    in a trial with an injected slip its delay ``since_slip_s`` (s, from the weakening to
+    the error: the truth-based watch checks every 10 ms) is the detection delay."""
     if result.failure_reason == "robot_error" and "GraspSlipError" in result.failure_detail:
-        return dataclasses.replace(result, failure_reason="slip")
+        detected = since_slip_s if result.slip_injected else result.slip_detected_s
+        return dataclasses.replace(result, failure_reason="slip", slip_detected_s=detected)
     return result
 
 
@@ -140,12 +147,41 @@ def _true_mesh_ee1(spec: TrialSpec) -> MeshArrays:
     return np.asarray(vertices, dtype=float), np.asarray(obj.mesh.faces, dtype=np.int64)
 
 
+def _probe_turns_deg() -> tuple[tuple[float, float, float], ...]:
+    """The Fig. 3/4c probe within the turns a placement is checked for: the start pose,
+    then EE1 turned by the largest checked turn about x, then about y (relative turns,
+    EE1 frame, deg)."""
+    a = float(np.rad2deg(CHECKED_TURN_RAD))
+    second = (
+        Rotation.from_rotvec([-a, 0.0, 0.0], degrees=True)
+        * Rotation.from_rotvec([0.0, a, 0.0], degrees=True)
+    ).as_rotvec(degrees=True)
+    return ((a, 0.0, 0.0), (float(second[0]), float(second[1]), float(second[2])))
+
+
 def _com_probe(spec: TrialSpec, kick: bool) -> ComProbeRun:
-    """A COM probe of the trial's robot (no kick model in MuJoCo: ``kick`` is ignored)."""
+    """A COM probe of the trial's robot (no kick model in MuJoCo: ``kick`` is ignored).
+
+    The probe's turns stay within the checked ones; a grasp whose set-up or probe fails
+    (reach, collision, slip) hands over to the object's next grasp."""
+    from heftkit.sim.mujoco import GraspSlipError
+
     del kick
-    robot = _robot(spec)
-    probe = probe_com(robot, PROBE_DWELL_S, true_com_m=robot.truth_com_ee1_m())
-    return ComProbeRun(probe, None)
+    n = max(len(_object(spec).grasps), 1)
+    last: Exception | None = None
+    for k in range(n):
+        trial = dataclasses.replace(spec, grasp=(spec.grasp + k) % n, slip_injected=False)
+        try:
+            robot = _robot(trial)
+            probe = probe_com(
+                robot, PROBE_DWELL_S, _probe_turns_deg(), true_com_m=robot.truth_com_ee1_m()
+            )
+        except (ReachLimitError, ConfigError, CollisionError, GraspSlipError) as exc:
+            last = exc
+            continue
+        return ComProbeRun(probe, None)
+    assert last is not None
+    raise last
 
 
 #: The MuJoCo robot's backend.

@@ -50,6 +50,10 @@ _PRESS_MAX_S = 6.0
 _PLACEMENT_CLEARANCE_M = 0.02
 #: Wrist turns (rotation vectors, EE1 frame, rad) a placement must allow: 20 deg about x, y.
 _CHECK_TURNS_RAD = ((0.35, 0.0, 0.0), (-0.35, 0.0, 0.0), (0.0, 0.35, 0.0), (0.0, -0.35, 0.0))
+#: Points along each checked joint path (share of the way) where the clearance is checked
+#: too: the arm moves on straight joint-space lines, and the ends alone can pass while the
+#: middle of a turn sweeps a link through the object.
+_PATH_CHECK_SHARES = (1.0 / 3.0, 2.0 / 3.0)
 #: Placements that pass compared before the one with the most joint-limit margin is kept.
 _PLACEMENTS_COMPARED = 3
 #: Shortest joint-space move, s.
@@ -184,10 +188,22 @@ class Motion:
             q = self._solve(q_lift, "a1_sensor", pose)
             if q is None or self.ik.collisions(q, self._clear_geoms, _PLACEMENT_CLEARANCE_M):
                 return None
+            if not self._path_clear(q_lift, q, T_sensor_object):
+                return None
             if i == 0:
                 q_lift = q
             margin = min(margin, lim - float(np.max(np.abs(q[:ARM_DOF]))))
         return margin, q_grasp
+
+    def _path_clear(self, q0: Array, q1: Array, T_sensor_object: Transform) -> bool:
+        """Whether the robot stays clear of the carried object at the inner points of the
+        joint-space line from ``q0`` (14,) to ``q1`` (14,) (the object rides on EE1)."""
+        for share in _PATH_CHECK_SHARES:
+            q = q0 + share * (q1 - q0)
+            self.ik.set_object_pose(self.ik.frame_pose(q, "a1_sensor") @ T_sensor_object)
+            if self.ik.collisions(q, self._clear_geoms, _PLACEMENT_CLEARANCE_M):
+                return False
+        return True
 
     # --- IK helpers -----------------------------------------------------------------
     def _solve(
