@@ -20,8 +20,10 @@ class MujocoConfig:
 
     timestep_s: float = 0.002
     """Physics time step, s (``implicitfast`` integrator)."""
-    noslip_iterations: int = 50
-    """Iterations of MuJoCo's no-slip solver (stops creep of friction grips)."""
+    noslip_iterations: int = 10
+    """Iterations of MuJoCo's no-slip solver (stops creep of friction grips). Default 10:
+    the same in-hand motion and static-hold readings as 50 at about half the step cost
+    (``benchmarks/bench_mujoco_step.py``)."""
     pad_friction: float = 1.5
     """Sliding friction coefficient of the grip pads against the object."""
     grip_force_n: float = 3000.0

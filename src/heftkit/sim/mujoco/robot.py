@@ -134,7 +134,7 @@ class MujocoRobot:
             t[i] = eng.data.time
             for p, (f, tau, q) in out.items():
                 f[i], tau[i], q[i] = eng.wrench(p)
-        self._check_slip()
+            self._check_slip()  # every sample: a forced slip is reported within 10 ms
         streams = []
         for p, (f, tau, q) in out.items():
             y = self.sensors[p].measure(t, np.hstack([f, tau]))
