@@ -1,6 +1,7 @@
 """Step cost of the MuJoCo robot while it holds an object, per contact-solver setting.
 
-For each setting: build the robot (grip, lift), time 500 physics steps of a still hold
+For each setting (no-slip iterations; physics steps per refresh of the servo's Python
+terms): build the robot (grip, lift), time 500 physics steps of a still hold
 (wall clock per 2 ms step, the machine's load included), then turn the wrist 20 deg about
 EE1 x and back and report the object's in-hand motion (truth: COM displacement in the EE1
 frame since the lift) and the static-hold wrench error against rigid-body statics.
@@ -31,11 +32,12 @@ STEPS = 500
 TURN_RAD = 0.35
 
 
-def measure(name: str, grasp: int, cfg: MujocoConfig) -> dict[str, float]:
+def measure(name: str, grasp: int, cfg: MujocoConfig, tick: int) -> dict[str, float]:
     t0 = time.perf_counter()
     robot = MujocoRobot(name, grasp, cfg, ee1_sensor=QUIET, ee2_sensor=QUIET, raise_on_slip=False)
     setup_s = time.perf_counter() - t0
     eng = robot.motion.engine
+    eng.servo_tick_steps = tick
     ncon = eng.data.ncon
     t0 = time.perf_counter()
     eng.step(STEPS)
@@ -61,17 +63,19 @@ def main() -> None:
     name = sys.argv[1] if len(sys.argv) > 1 else "stanchion"
     grasp = int(sys.argv[2]) if len(sys.argv) > 2 else 0
     base = MujocoConfig()
+    ns50 = dataclasses.replace(base, noslip_iterations=50)
     variants = {
-        "noslip 50 (round 2)": base,
-        "noslip 20": dataclasses.replace(base, noslip_iterations=20),
-        "noslip 10": dataclasses.replace(base, noslip_iterations=10),
-        "noslip 0": dataclasses.replace(base, noslip_iterations=0),
+        "noslip 50, servo every step (round 2)": (ns50, 1),
+        "noslip 50, servo tick 5": (ns50, 5),
+        "noslip 10, servo every step": (base, 1),
+        "noslip 10, servo tick 5 (round 3)": (base, 5),
+        "noslip 0, servo tick 5": (dataclasses.replace(base, noslip_iterations=0), 5),
     }
     print(f"{name} grasp {grasp}")
     print("| setting | set-up s | contacts | µs/step | hold |Δf| N | hold |Δτ| N·m | in-hand mm |")
     print("|---|---|---|---|---|---|---|")
-    for label, cfg in variants.items():
-        r = measure(name, grasp, cfg)
+    for label, (cfg, tick) in variants.items():
+        r = measure(name, grasp, cfg, tick)
         print(
             f"| {label} | {r['setup_s']:.1f} | {r['contacts']:.0f} | {r['step_us']:.0f} | "
             f"{r['hold_df_n']:.3f} | {r['hold_dtau_nm']:.3f} | {r['slip_mm']:.2f} |"

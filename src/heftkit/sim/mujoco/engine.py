@@ -1,9 +1,12 @@
 """The physics loop under the MuJoCo robot: servos, stepping, sensing and contact checks.
 
-Each arm joint is driven by a motor whose torque is computed every physics step: the bias
-forces (the arm's own gravity and Coriolis terms) plus a PI servo on the reference angle;
-the velocity feedback is the joint damping, which ``implicitfast`` integrates implicitly, so
-stiff gains stay stable. The references come from the motion code as joint paths.
+Each arm joint is driven by an actuator whose torque is the bias forces (the arm's own
+gravity and Coriolis terms) plus a PI servo on the reference angle; the velocity feedback
+is the joint damping, which ``implicitfast`` integrates implicitly, so stiff gains stay
+stable. The proportional term is MuJoCo's own (an affine actuator, every step, in C); the
+feed-forward and integral terms are refreshed from Python once per servo tick, so holds
+step ``SERVO_TICK_STEPS`` at a time without Python in the loop. The references come from
+the motion code as joint paths.
 """
 
 from __future__ import annotations
@@ -24,6 +27,9 @@ __all__ = ["Engine"]
 Array = NDArray[np.float64]
 #: Joints per arm.
 ARM_DOF = 7
+#: Physics steps per refresh of the servo's feed-forward and integral terms (10 ms at the
+#: default 2 ms step; the proportional term acts every step).
+SERVO_TICK_STEPS = 5
 
 
 class Engine:
@@ -74,6 +80,8 @@ class Engine:
         }
         self.support_geom = model.geom("support").id
         self.gravity = np.array(model.opt.gravity, dtype=float)
+        self.servo_tick_steps = SERVO_TICK_STEPS
+        """Physics steps per servo refresh (1: every step, as in round 2)."""
 
     # --- state -----------------------------------------------------------------------
     @property
@@ -114,20 +122,27 @@ class Engine:
 
     # --- stepping --------------------------------------------------------------------
     def step(self, n: int = 1) -> None:
-        """``n`` physics steps under the servos."""
+        """``n`` physics steps under the servos, the servo terms refreshed every
+        ``servo_tick_steps`` steps (the P term acts every step inside MuJoCo)."""
+        left = n
+        while left > 0:
+            k = min(left, self.servo_tick_steps)
+            self._servo(k)
+            mujoco.mj_step(self.model, self.data, nstep=k)
+            left -= k
+
+    def _servo(self, k: int) -> None:
+        """Put the servo's feed-forward (bias forces), integral and velocity terms into
+        the arm actuators' ctrl for the next ``k`` steps."""
         m, d, c = self.model, self.data, self.cfg
-        lim = c.joint_torque_limit_nm
-        for _ in range(n):
-            err = self.q_ref - d.qpos[self.qadr]
-            self.integral += err * m.opt.timestep
-            tau = (
-                d.qfrc_bias[self.dadr]
-                + c.joint_kp_nm_per_rad * err
-                + c.joint_ki_nm_per_rad_s * self.integral
-                + c.joint_damping_nms_per_rad * self.qd_ref
-            )
-            d.ctrl[self.act] = np.clip(tau, -lim, lim)
-            mujoco.mj_step(m, d)
+        err = self.q_ref - d.qpos[self.qadr]
+        self.integral += err * (k * m.opt.timestep)
+        extra = (
+            d.qfrc_bias[self.dadr]
+            + c.joint_ki_nm_per_rad_s * self.integral
+            + c.joint_damping_nms_per_rad * self.qd_ref
+        )
+        d.ctrl[self.act] = self.q_ref + extra / c.joint_kp_nm_per_rad
 
     def steps_for(self, duration_s: float) -> int:
         """Physics steps in ``duration_s``."""

@@ -405,8 +405,13 @@ def build_mjcf(spec: SceneSpec, cfg: MujocoConfig) -> str:
         for p in ARM_PREFIXES:
             for k in range(1, 8):
                 lim = cfg.joint_torque_limit_nm
+                # P servo in MuJoCo (force kp·(ctrl − q), clipped); the controller puts
+                # the feed-forward, integral and velocity terms into ctrl once per tick.
+                kp = cfg.joint_kp_nm_per_rad
                 actuators.append(
-                    f'<motor name="{p}m{k}" joint="{p}j{k}" ctrlrange="{-lim:.6g} {lim:.6g}"/>'
+                    f'<general name="{p}m{k}" joint="{p}j{k}" ctrllimited="false" '
+                    f'gainprm="{kp:.9g}" biastype="affine" biasprm="0 {-kp:.9g} 0" '
+                    f'forcelimited="true" forcerange="{-lim:.6g} {lim:.6g}"/>'
                 )
         for side in ("a", "b"):
             actuators.append(
