@@ -42,6 +42,20 @@ def test_the_robots_slip_error_is_scored_as_a_slip(detail: str, reason: str) -> 
     assert _classify(dataclasses.replace(base, failure_detail=detail), 0.2).failure_reason == reason
 
 
+@pytest.mark.parametrize(
+    ("detail", "reason"),
+    [
+        ("the trial raised SlipDetected: slip detected at t = 3.51 s (stream) (a bug)", "slip"),
+        ("InsufficientDataError: only 0 samples remain after outlier rejection", "internal_error"),
+    ],
+)
+def test_a_slip_detected_at_the_lift_is_scored_as_a_slip(detail: str, reason: str) -> None:
+    base = _setup_failure(_spec(), "internal_error", detail).result
+    out = _classify(base, 0.0)
+    assert out.failure_reason == reason
+    assert detail in out.failure_detail
+
+
 def test_an_injected_slip_caught_by_the_robot_gets_its_detection_delay() -> None:
     detail = "the robot reported GraspSlipError: slip: the object moved 12 mm"
     base = _setup_failure(_spec(), "robot_error", detail).result

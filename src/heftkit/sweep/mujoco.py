@@ -129,12 +129,22 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
 
 
 def _classify(result: TrialResult, since_slip_s: float) -> TrialResult:
-    """The robot's own slip error (a RobotError to the behaviour) as the ``slip`` reason;
+    """The robot's own slip error (a RobotError to the behaviour), and the behaviour's
+    slip detection escaping its initial lift (an internal error to it), as ``slip``;
     in a trial with an injected slip its delay ``since_slip_s`` (s, from the weakening to
     the error: the truth-based watch checks every 10 ms) is the detection delay."""
     if result.failure_reason == "robot_error" and "GraspSlipError" in result.failure_detail:
         detected = since_slip_s if result.slip_injected else result.slip_detected_s
         return dataclasses.replace(result, failure_reason="slip", slip_detected_s=detected)
+    if result.failure_reason == "internal_error" and "raised SlipDetected" in result.failure_detail:
+        # the behaviour's own detector fired during its initial lift read, where the
+        # behaviour does not catch it (its slip handling starts after the lift)
+        return dataclasses.replace(
+            result,
+            failure_reason="slip",
+            failure_detail="the behaviour's slip detector fired at the start: "
+            + result.failure_detail,
+        )
     return result
 
 
