@@ -64,6 +64,7 @@ class ArmIK:
     ) -> None:
         self.model = model
         self.configuration = mink.Configuration(model)
+        self._object_ids = [model.geom(g).id for g in object_geoms]
         self._limits: dict[str, list[mink.Limit]] = {}
         base: list[mink.Limit] = [mink.ConfigurationLimit(model)]
         for prefix, geoms in arm_geoms.items():
@@ -87,22 +88,23 @@ class ArmIK:
         data.mocap_quat[0] = T_world_object.quat_wxyz()
 
     def collisions(self, q: Array, geoms: list[str], clearance_m: float = 0.0) -> list[str]:
-        """Names of the ``geoms`` closer than ``clearance_m`` (at most the detection
-        distance of the collision limit) to the object at joint angles ``q`` (14,)."""
-        ids = [self.model.geom(g).id for g in geoms]
-        saved = self.model.geom_margin[ids].copy()
-        self.model.geom_margin[ids] = clearance_m
-        try:
-            self.configuration.update(q)
-            data = self.configuration.data
-            mujoco.mj_fwdPosition(self.model, data)
-        finally:
-            self.model.geom_margin[ids] = saved
+        """Names of the ``geoms`` closer than ``clearance_m`` to the object at joint angles
+        ``q`` (14,).
+
+        Pairwise geom distances (``mj_geomDistance``), not the contact pass: MuJoCo never
+        collides two static bodies, and here both the torso (welded to the world) and the
+        mocap object are static, so the contact pass would miss the torso altogether.
+        """
+        self.configuration.update(q)
+        data = self.configuration.data
+        mujoco.mj_fwdPosition(self.model, data)
         hits = []
-        for i in range(data.ncon):
-            for g in (int(data.contact.geom1[i]), int(data.contact.geom2[i])):
-                if g in ids and data.contact.dist[i] < clearance_m:
-                    hits.append(self.model.geom(g).name)
+        for name in geoms:
+            g = self.model.geom(name).id
+            for og in self._object_ids:
+                if mujoco.mj_geomDistance(self.model, data, g, og, clearance_m, None) < clearance_m:
+                    hits.append(name)
+                    break
         return hits
 
     def frame_pose(self, q: Array, site: str) -> Transform:
