@@ -58,6 +58,8 @@ FREE_POINTS_PER_RAY = 4
 APPROACH_FREE_POINTS = 12
 N_COVERAGE_POINTS = 1000
 RAY_FREE_SPACING_M = 0.03
+RANDOM_APPROACH_POINTS = 12
+ORACLE_CHOICES = 8
 
 
 @dataclass(frozen=True)
@@ -189,15 +191,25 @@ def touches_to_target(
     max_touches: int,
     variant: Variant,
     standoff_m: float = 0.05,
+    touch_config: dict[str, Any] | None = None,
 ) -> int:
     """Touches (random start included) until the mesh is within TOUCH_TARGET_PCT Chamfer."""
     rng = np.random.default_rng(seed + 1000)
-    p = probe_object(obj, ProbeConfig(n_contacts=max_touches, n_free_rays=0), seed=seed)
+    pool = max_touches * (ORACLE_CHOICES if rule == "oracle" else 1)
+    p = probe_object(
+        obj,
+        ProbeConfig(n_contacts=pool, n_free_rays=0, approach_free_points=RANDOM_APPROACH_POINTS),
+        seed=seed,
+    )
     n0 = 5
     contacts = list(p.contacts_m[:n0])
     normals = list(p.normals[:n0])
-    free: list[np.ndarray] = []
+    # Every rule gets the free approach paths of its touches (the 5 random ones included).
+    free: list[np.ndarray] = [
+        p.free_m[i * RANDOM_APPROACH_POINTS : (i + 1) * RANDOM_APPROACH_POINTS] for i in range(n0)
+    ]
     random_next = n0
+    order = list(range(len(p.contacts_m)))  # pool order; the oracle swaps its pick forward
     n_touch = n0
     while True:
         fr = np.concatenate(free) if (free and variant.free != "none") else None
@@ -205,23 +217,68 @@ def touches_to_target(
         mesh = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
         if _chamfer_pct(obj, mesh, 2000, seed) <= TOUCH_TARGET_PCT or n_touch >= max_touches:
             return n_touch
-        if rule == "random":
-            contacts.append(p.contacts_m[random_next])
-            normals.append(p.normals[random_next])
+        if rule == "oracle":
+            j = _oracle_pick(obj, variant, contacts, normals, free, p, order[random_next:], seed)
+            order[random_next], order[random_next + j] = order[random_next + j], order[random_next]
+        if rule in ("random", "oracle"):
+            k = order[random_next]
+            contacts.append(p.contacts_m[k])
+            normals.append(p.normals[k])
+            free.append(_approach_free(p, k))
             random_next += 1
             n_touch += 1
             continue
-        cfg = NextTouchConfig(count=1, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m)
         if rule == "max_sigma":
             cand = _max_sigma(gp, mesh, standoff_m)
+            start = cand.start_m
         else:
-            cand = next_touches(gp, mesh, cfg)[0]
-        hit, normal, fpts = _execute(obj, cand.start_m, cand.approach)
+            cfg = NextTouchConfig(
+                count=1,
+                seed=int(rng.integers(1 << 30)),
+                standoff_m=standoff_m,
+                rule=rule,
+                **(touch_config or {}),
+            )
+            best = next_touches(gp, mesh, cfg)[0]
+            start = best.start_m if best.path_start_m is None else best.path_start_m
+            cand = _Cand(start, best.approach)
+        hit, normal, fpts = _execute(obj, start, cand.approach)
         n_touch += 1
         free.append(fpts)
         if hit is not None:
             contacts.append(hit)
             normals.append(normal)
+
+
+def _approach_free(p: ProbeResult, k: int) -> np.ndarray:
+    return p.free_m[k * RANDOM_APPROACH_POINTS : (k + 1) * RANDOM_APPROACH_POINTS]
+
+
+def _oracle_pick(
+    obj: SimObject,
+    variant: Variant,
+    contacts: list[np.ndarray],
+    normals: list[np.ndarray],
+    free: list[np.ndarray],
+    p: ProbeResult,
+    unused: list[int],
+    seed: int,
+) -> int:
+    """Upper bound on selection (uses the truth): of the next ORACLE_CHOICES unused random
+    touches, the position (in ``unused``) of the one whose refit has the smallest Chamfer."""
+    best, best_cd = 0, np.inf
+    for j, k in enumerate(unused[:ORACLE_CHOICES]):
+        gp = fit(
+            variant,
+            np.vstack([contacts, p.contacts_m[k]]),
+            np.vstack([normals, p.normals[k]]),
+            np.concatenate([*free, _approach_free(p, k)]),
+        )
+        mesh = extract_mesh(gp, None, MeshConfig(resolution=32, with_sigma=False))
+        cd = _chamfer_pct(obj, mesh, 1000, seed)
+        if cd < best_cd:
+            best, best_cd = j, cd
+    return best
 
 
 @dataclass(frozen=True)
@@ -251,8 +308,11 @@ def main() -> None:
     parser.add_argument("--resolution", type=int, default=48, help="mesh grid nodes (48)")
     parser.add_argument("--touches", action="store_true", help="run touches-to-3 %")
     parser.add_argument("--touch-variant", default="paper+free")
-    parser.add_argument("--touch-rules", default="random,max_sigma,next_touches")
+    parser.add_argument("--touch-rules", default="random,max_sigma,path_information")
     parser.add_argument("--max-touches", type=int, default=60)
+    parser.add_argument(
+        "--touch-config", default="{}", help="JSON of NextTouchConfig fields for the rules"
+    )
     parser.add_argument("--no-accuracy", action="store_true")
     parser.add_argument("--json", help="write every row and summary here")
     args = parser.parse_args()
@@ -328,7 +388,13 @@ def main() -> None:
                 for seed in range(args.seeds):
                     for rule in rules:
                         k = touches_to_target(
-                            obj, rule, seed, args.resolution, args.max_touches, variant
+                            obj,
+                            rule,
+                            seed,
+                            args.resolution,
+                            args.max_touches,
+                            variant,
+                            touch_config=json.loads(args.touch_config),
                         )
                         touch_rows.append(
                             {

@@ -1,4 +1,5 @@
-"""Next touch: on the estimated surface, where σ is largest, spread by fantasised touches."""
+"""Next touch: the paper's max-σ rule (surface points of largest σ, spread by fantasised
+touches) and the default path-information rule (rays scored along their whole path)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,11 @@ from heftkit.errors import ConfigError, InsufficientDataError
 from heftkit.shape import GPIS, GPISConfig, MeshConfig, NextTouchConfig, extract_mesh, next_touches
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object
+
+
+def MAXS(**kw: object) -> NextTouchConfig:
+    """The paper's rule."""
+    return NextTouchConfig(rule="max_sigma", **kw)  # type: ignore[arg-type]
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +31,7 @@ def half_probed_sphere():  # type: ignore[no-untyped-def]
 
 def test_touches_go_to_the_unexplored_side(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
     _, gp, surface, contacts = half_probed_sphere
-    touches = next_touches(gp, surface, NextTouchConfig(count=4))
+    touches = next_touches(gp, surface, MAXS(count=4))
     assert [t.rank for t in touches] == [0, 1, 2, 3]
     for t in touches:
         assert t.point_m[2] < contacts[:, 2].min()  # in the part that was never touched
@@ -45,7 +51,7 @@ def test_touches_go_to_the_unexplored_side(half_probed_sphere) -> None:  # type:
 
 def test_normals_point_out_of_the_estimated_solid(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
     _, gp, surface, _ = half_probed_sphere
-    for t in next_touches(gp, surface, NextTouchConfig(count=3)):
+    for t in next_touches(gp, surface, MAXS(count=3)):
         outside = gp.predict(t.point_m[None] + 0.02 * t.normal, return_var=False).mean[0]
         inside = gp.predict(t.point_m[None] - 0.02 * t.normal, return_var=False).mean[0]
         assert outside > 0 > inside
@@ -53,7 +59,7 @@ def test_normals_point_out_of_the_estimated_solid(half_probed_sphere) -> None:  
 
 def test_fantasised_touches_spread_the_batch(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
     _, gp, surface, _ = half_probed_sphere
-    touches = next_touches(gp, surface, NextTouchConfig(count=4))
+    touches = next_touches(gp, surface, MAXS(count=4))
     picks = np.array([t.point_m for t in touches])
     greedy_gap = min(np.linalg.norm(picks[i] - picks[j]) for i in range(4) for j in range(i + 1, 4))
     # The naive top-4 by σ² cluster around the single most uncertain spot.
@@ -68,7 +74,7 @@ def test_the_model_is_left_unchanged(half_probed_sphere) -> None:  # type: ignor
     q = surface.vertices[:50]
     before = gp.predict(q, return_var=True)
     n_train = gp.n_train_
-    next_touches(gp, surface, NextTouchConfig(count=3))
+    next_touches(gp, surface, MAXS(count=3))
     after = gp.predict(q, return_var=True)
     assert gp.n_train_ == n_train
     assert np.array_equal(before.var, after.var) and np.array_equal(before.mean, after.mean)
@@ -84,7 +90,7 @@ def _touch_sphere(starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def test_following_the_suggestions_beats_touching_explored_places(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
     obj, gp, surface, contacts = half_probed_sphere
-    touches = next_touches(gp, surface, NextTouchConfig(count=3))
+    touches = next_touches(gp, surface, MAXS(count=3))
     suggested = _touch_sphere(np.array([t.start_m for t in touches]))
     var = gp.predict(surface.vertices, return_var=True).var
     explored = _touch_sphere(surface.vertices[np.argsort(var)[:3]])
@@ -108,11 +114,80 @@ def test_config_validation() -> None:
 
 def test_keep_out_zones_are_respected(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
     _, gp, surface, _ = half_probed_sphere
-    free = next_touches(gp, surface, NextTouchConfig(count=1))[0]
-    cfg = NextTouchConfig(count=3, keep_out_radius_m=0.15)
+    free = next_touches(gp, surface, MAXS(count=1))[0]
+    cfg = MAXS(count=3, keep_out_radius_m=0.15)
     touches = next_touches(gp, surface, cfg, keep_out_m=free.point_m)
     for t in touches:
         assert np.linalg.norm(t.point_m - free.point_m) >= 0.15
     assert touches[0].sigma_m < free.sigma_m  # the best spot was taken away
+    with pytest.raises(InsufficientDataError, match="keep-out"):
+        next_touches(gp, surface, MAXS(keep_out_radius_m=10.0), keep_out_m=[0, 0, 0])
+
+
+# -- the default rule: rays scored along their whole path ----------------------------------
+
+
+def test_path_rule_is_the_default_and_validated() -> None:
+    assert NextTouchConfig().rule == "path_information"
+    with pytest.raises(ConfigError, match="max_sigma"):
+        NextTouchConfig(rule="sigma")
+    with pytest.raises(ConfigError, match="path_radius_factor"):
+        NextTouchConfig(path_radius_factor=1.0)
+    with pytest.raises(ConfigError, match="surface_aim_fraction"):
+        NextTouchConfig(surface_aim_fraction=1.5)
+    with pytest.raises(ConfigError, match="coverage"):
+        NextTouchConfig(path_score="info")
+    with pytest.raises(ConfigError, match="n_rays"):
+        NextTouchConfig(n_rays=0)
+
+
+def test_path_rays_aim_at_the_unexplored_side(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    _, gp, surface, contacts = half_probed_sphere
+    touches = next_touches(gp, surface, NextTouchConfig(count=3))
+    assert [t.rank for t in touches] == [0, 1, 2]
+    lo, hi = surface.bounds
+    centre, radius = 0.5 * (lo + hi), 0.5 * float(np.linalg.norm(hi - lo))
+    for t in touches:
+        assert t.path_start_m is not None
+        assert np.linalg.norm(t.path_start_m - centre) > radius  # starts outside the object
+        assert np.linalg.norm(t.approach) == pytest.approx(1.0)
+        assert np.allclose(t.start_m, t.point_m - 0.05 * t.approach)
+        # The far start, the short start and the target lie on one ray.
+        along = t.point_m - t.path_start_m
+        assert np.allclose(along / np.linalg.norm(along), t.approach)
+        # The target is where the estimated surface is crossed, far from every touch.
+        assert abs(gp.predict(t.point_m[None]).mean[0]) < 0.01
+        assert np.min(np.linalg.norm(contacts - t.point_m, axis=1)) > 0.1
+        assert t.point_m[2] < np.median(contacts[:, 2])
+        assert t.score > 0
+
+
+def test_path_rays_beat_random_rays_on_expected_information(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    from heftkit.shape._next_touch import _candidate_rays, _ray_scores
+
+    _, gp, surface, _ = half_probed_sphere
+    cfg = NextTouchConfig()
+    rays = _candidate_rays(gp, np.asarray(surface.vertices), cfg)
+    score, _, _ = _ray_scores(gp, rays, cfg)
+    best = next_touches(gp, surface, NextTouchConfig(count=1))[0]
+    assert best.score == pytest.approx(score.max())
+    assert best.score > 2.0 * np.median(score)
+    # A ray whose samples are all certain scores nothing.
+    assert np.all(score >= 0) and np.all(np.isfinite(score))
+
+
+def test_path_rule_leaves_the_model_unchanged_and_respects_keep_out(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    _, gp, surface, _ = half_probed_sphere
+    q = surface.vertices[:50]
+    before = gp.predict(q, return_var=True)
+    first = next_touches(gp, surface, NextTouchConfig(count=3))
+    after = gp.predict(q, return_var=True)
+    assert np.array_equal(before.var, after.var) and np.array_equal(before.mean, after.mean)
+    spot = first[0].point_m
+    moved = next_touches(
+        gp, surface, NextTouchConfig(count=3, keep_out_radius_m=0.1), keep_out_m=spot
+    )
+    for t in moved:
+        assert np.linalg.norm(t.point_m - spot) >= 0.1
     with pytest.raises(InsufficientDataError, match="keep-out"):
         next_touches(gp, surface, NextTouchConfig(keep_out_radius_m=10.0), keep_out_m=[0, 0, 0])
