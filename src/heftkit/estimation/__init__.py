@@ -26,19 +26,28 @@ from heftkit.estimation._config import (
     NormalGammaConfig,
     PayloadConfig,
     PayloadPrior,
+    PlausibilityConfig,
     QuasiStaticConfig,
     RobustConfig,
 )
 from heftkit.estimation._gravity import GravityFrame
 from heftkit.estimation._next_pose import NextPoseConfig, PoseProposal, propose_from_estimate
 from heftkit.estimation._payload import JointPayloadEstimator
-from heftkit.estimation._result import STANDARD_GRAVITY_MPS2, FitDiagnostics, PayloadEstimate
+from heftkit.estimation._result import (
+    EVENT_KINDS,
+    STANDARD_GRAVITY_MPS2,
+    EstimateEvent,
+    FitDiagnostics,
+    PayloadEstimate,
+)
 from heftkit.estimation._samples import WrenchSamples
 from heftkit.estimation._tool import ToolModel, com_in_frame, subtract_tool
 from heftkit.estimation._weight import NormalGammaWeightEstimator
 
 __all__ = [
+    "EVENT_KINDS",
     "STANDARD_GRAVITY_MPS2",
+    "EstimateEvent",
     "FitDiagnostics",
     "GravityFrame",
     "HeteroscedasticCOMConfig",
@@ -52,6 +61,7 @@ __all__ = [
     "PayloadConfig",
     "PayloadEstimate",
     "PayloadPrior",
+    "PlausibilityConfig",
     "PoseProposal",
     "QuasiStaticConfig",
     "RobustConfig",
