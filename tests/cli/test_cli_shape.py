@@ -97,10 +97,14 @@ def test_next_touch_writes_ranked_touches(
     touches = doc["touches"]
     assert [t["rank"] for t in touches] == [0, 1, 2]
     for t in touches:
-        assert np.allclose(t["approach"], -np.asarray(t["normal"]))
+        # Default rule "path_information": the approach is the scored ray, into the surface.
+        assert np.dot(t["approach"], t["normal"]) <= 1e-9
+        assert np.linalg.norm(t["approach"]) == pytest.approx(1.0)
+        assert np.allclose(
+            t["start_m"], np.asarray(t["point_m"]) - 0.05 * np.asarray(t["approach"])
+        )
         assert np.linalg.norm(t["normal"]) == pytest.approx(1.0)
-    sigmas = [t["sigma_m"] for t in touches]
-    assert sigmas == sorted(sigmas, reverse=True)
+        assert t["score"] > 0 and len(t["path_start_m"]) == 3
 
 
 def test_next_touch_keep_out(
