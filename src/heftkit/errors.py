@@ -9,11 +9,13 @@ and one line naming the problem.
 from __future__ import annotations
 
 __all__ = [
+    "CapacityError",
     "CollisionError",
     "ConfigError",
     "DataFormatError",
     "ForceLimitError",
     "HeftkitError",
+    "ImplausibleEstimateError",
     "InsufficientDataError",
     "InvalidValueError",
     "KernelRangeError",
@@ -64,6 +66,11 @@ class NumericalError(HeftkitError, ArithmeticError):
     """A numerical procedure failed (e.g. a Cholesky factor lost positive definiteness)."""
 
 
+class CapacityError(HeftkitError, ValueError):
+    """The input would need more memory than the configured bound (the message gives the
+    sizes, the bound and the setting that raises it)."""
+
+
 class KernelRangeError(HeftkitError, ValueError):
     """A compactly supported kernel was evaluated beyond the range where it is a covariance."""
 
@@ -85,3 +92,10 @@ class CollisionError(RobotError):
 
 class ForceLimitError(RobotError):
     """A commanded force exceeds the limit the robot reports for that hand; nothing moved."""
+
+
+class ImplausibleEstimateError(HeftkitError, ValueError):
+    """A fit gave a physically impossible payload (mass ≤ 0, a COM out of reach, dwells
+    that cannot be one rigid body); the message says what is likely wrong with the log
+    (sign, units, quaternion order or direction, an empty gripper) in one line. The limits
+    are :class:`heftkit.estimation.PlausibilityConfig`."""
