@@ -42,20 +42,6 @@ def test_the_robots_slip_error_is_scored_as_a_slip(detail: str, reason: str) -> 
     assert _classify(dataclasses.replace(base, failure_detail=detail), 0.2).failure_reason == reason
 
 
-@pytest.mark.parametrize(
-    ("detail", "reason"),
-    [
-        ("the trial raised SlipDetected: slip detected at t = 3.51 s (stream) (a bug)", "slip"),
-        ("InsufficientDataError: only 0 samples remain after outlier rejection", "internal_error"),
-    ],
-)
-def test_a_slip_detected_at_the_lift_is_scored_as_a_slip(detail: str, reason: str) -> None:
-    base = _setup_failure(_spec(), "internal_error", detail).result
-    out = _classify(base, 0.0)
-    assert out.failure_reason == reason
-    assert detail in out.failure_detail
-
-
 def test_an_injected_slip_caught_by_the_robot_gets_its_detection_delay() -> None:
     detail = "the robot reported GraspSlipError: slip: the object moved 12 mm"
     base = _setup_failure(_spec(), "robot_error", detail).result
@@ -63,3 +49,25 @@ def test_an_injected_slip_caught_by_the_robot_gets_its_detection_delay() -> None
     assert injected.slip_detected_s == pytest.approx(0.25)
     clean = _classify(dataclasses.replace(base, slip_injected=False), 0.25)
     assert math.isnan(clean.slip_detected_s)
+
+
+def test_a_slip_the_behaviour_detects_at_the_lift_is_a_slip_row(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import heftkit.behaviour as behaviour
+    import heftkit.sweep.mujoco as backend
+    from heftkit.behaviour.events import EventLog
+    from heftkit.behaviour.slip import SlipEvidence
+    from heftkit.behaviour.trial import SlipDetected
+
+    class _Robot:
+        time_s = 3.5
+
+    def _raise(*args: object, **kwargs: object) -> None:
+        raise SlipDetected(SlipEvidence(3.25, 3.0, 0.6, 2.0, "stream"))
+
+    monkeypatch.setattr(backend, "_build", lambda spec, events: _Robot())
+    monkeypatch.setattr(behaviour, "run_behaviour", _raise)
+    out = backend.run_trial(_spec(), EventLog())
+    assert out.result.failure_reason == "slip"
+    assert "initial lift read at t = 3.25 s (stream)" in out.result.failure_detail

@@ -97,6 +97,7 @@ def _build(spec: TrialSpec, events: EventLog) -> MujocoRobot | TrialOutput:
 def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
     """One trial of the Fig. 8 behaviour on the MuJoCo robot."""
     from heftkit.behaviour import run_behaviour, to_trial_result
+    from heftkit.behaviour.trial import SlipDetected
 
     built = _build(spec, events)
     if isinstance(built, TrialOutput):
@@ -106,7 +107,18 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
     if spec.slip_injected:
         slip_start = robot.time_s
         robot.weaken_grip(SLIP_GRIP_SHARE)
-    report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
+    try:
+        report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
+    except SlipDetected as slip:
+        # the behaviour's detector fired during its initial lift read, where the behaviour
+        # does not catch it (its slip handling starts after the lift)
+        events.emit("outcome", robot.time_s, "lift", outcome="failure", failure_reason="slip")
+        return _setup_failure(
+            spec,
+            "slip",
+            f"the behaviour's slip detector fired during its initial lift read at "
+            f"t = {slip.evidence.t_s:.2f} s ({slip.evidence.source})",
+        )
     result = to_trial_result(
         report,
         object_name=spec.object,
@@ -129,22 +141,12 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
 
 
 def _classify(result: TrialResult, since_slip_s: float) -> TrialResult:
-    """The robot's own slip error (a RobotError to the behaviour), and the behaviour's
-    slip detection escaping its initial lift (an internal error to it), as ``slip``;
+    """The robot's own slip error (a RobotError to the behaviour) as the ``slip`` reason;
     in a trial with an injected slip its delay ``since_slip_s`` (s, from the weakening to
     the error: the truth-based watch checks every 10 ms) is the detection delay."""
     if result.failure_reason == "robot_error" and "GraspSlipError" in result.failure_detail:
         detected = since_slip_s if result.slip_injected else result.slip_detected_s
         return dataclasses.replace(result, failure_reason="slip", slip_detected_s=detected)
-    if result.failure_reason == "internal_error" and "raised SlipDetected" in result.failure_detail:
-        # the behaviour's own detector fired during its initial lift read, where the
-        # behaviour does not catch it (its slip handling starts after the lift)
-        return dataclasses.replace(
-            result,
-            failure_reason="slip",
-            failure_detail="the behaviour's slip detector fired at the start: "
-            + result.failure_detail,
-        )
     return result
 
 
