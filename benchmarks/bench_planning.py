@@ -310,9 +310,7 @@ def cli_time(repeats: int = 3) -> float:
         cmd = [
             exe,
             "plan",
-            "--estimate",
             f"{tmp}/est.json",
-            "--contacts",
             f"{tmp}/contacts.csv",
             "--gravity=0,0,-9.80665",
             "--out",

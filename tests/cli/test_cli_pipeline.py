@@ -56,9 +56,7 @@ def test_probe_log_estimate_shape_plan(tmp_path, capsys) -> None:
     run(
         [
             "plan",
-            "--estimate",
             str(d / "est.json"),
-            "--contacts",
             str(d / "c.csv"),
             "--gravity=0,0,-9.80665",
             "--out",

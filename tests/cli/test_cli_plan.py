@@ -46,9 +46,7 @@ def test_round_trip_and_physics(tmp_path: Path) -> None:
     est, csv = _write_inputs(tmp_path)
     out = tmp_path / "plan.json"
     g = np.array([0.0, 0.0, -9.81])
-    rc = main(
-        ["plan", "--estimate", est, "--contacts", csv, "--gravity=0,0,-9.81", "--out", str(out)]
-    )
+    rc = main(["plan", est, csv, "--gravity=0,0,-9.81", "--out", str(out)])
     assert rc == 0
     plan = json.loads(out.read_text())
     for key in (
@@ -101,9 +99,7 @@ def test_gravity_direction_and_workspace(
     rc = main(
         [
             "plan",
-            "--estimate",
             est,
-            "--contacts",
             csv,
             "--gravity=-9.81,0,0",
             "--workspace=-1,-0.5,-0.5,0.2,0.5,0.5",
@@ -118,7 +114,7 @@ def test_gravity_direction_and_workspace(
 
 def test_uncertain_com_asks_for_a_probe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     est, csv = _write_inputs(tmp_path, com_std=0.3)
-    assert main(["plan", "--estimate", est, "--contacts", csv, "--gravity=0,0,-9.81"]) == 0
+    assert main(["plan", est, csv, "--gravity=0,0,-9.81"]) == 0
     plan = json.loads(capsys.readouterr().out)
     assert plan["decision"] == "probe_com"
     assert plan["next_probe"]["kind"] == "com"
@@ -140,7 +136,7 @@ def test_bad_arguments_exit_2_one_line(
 ) -> None:
     est, csv = _write_inputs(tmp_path)
     with pytest.raises(SystemExit) as exc:
-        main(["plan", "--estimate", est, "--contacts", csv, *extra])
+        main(["plan", est, csv, *extra])
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and needle in err
@@ -153,11 +149,54 @@ def test_bad_files_exit_2_one_line(tmp_path: Path, capsys: pytest.CaptureFixture
     bad_csv = tmp_path / "bad.csv"
     bad_csv.write_text("x,y,z\n1,2,3\n")
     for args in (
-        ["--estimate", str(bad_est), "--contacts", csv],
-        ["--estimate", est, "--contacts", str(bad_csv)],
-        ["--estimate", est, "--contacts", str(tmp_path / "missing.csv")],
+        [str(bad_est), csv],
+        [est, str(bad_csv)],
+        [est, str(tmp_path / "missing.csv")],
     ):
         with pytest.raises(SystemExit) as exc:
             main(["plan", *args, "--gravity=0,0,-9.81"])
         assert exc.value.code == 2
         assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_old_input_flags_still_work_and_say_they_are_deprecated(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    est, csv = _write_inputs(tmp_path)
+    assert main(["plan", "--estimate", est, "--contacts", csv, "--gravity=0,0,-9.81"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["decision"] in ("grasp", "probe_com", "probe_shape")
+    warnings = captured.err.splitlines()
+    assert len(warnings) == 2
+    assert all(w.startswith("heftkit: warning: --") and "deprecated" in w for w in warnings)
+    assert "positional EST.json" in warnings[0]
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--gravity=0,0,-9.81"], "missing input EST.json"),
+        (["{est}", "--gravity=0,0,-9.81"], "missing input CONTACTS.csv"),
+        (["{est}", "{csv}", "--estimate", "{est}", "--gravity=0,0,-9.81"], "once"),
+    ],
+)
+def test_inputs_missing_or_twice_exit_2_one_prefix(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], needle: str
+) -> None:
+    est, csv = _write_inputs(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", *(a.format(est=est, csv=csv) for a in args)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert needle in err
+    assert err.startswith("heftkit: error: plan: ")
+    assert "error: heftkit" not in err and err.count("error:") == 1
+
+
+def test_usage_error_has_one_prefix(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    est, csv = _write_inputs(tmp_path)
+    with pytest.raises(SystemExit):
+        main(["plan", est, csv])
+    assert capsys.readouterr().err == (
+        "heftkit: error: plan: the following arguments are required: --gravity\n"
+    )

@@ -119,3 +119,17 @@ def test_mass_is_carried_where_such_objects_carry_it() -> None:
     assert truck.com_m[2] < truck.mesh.center_mass[2] - 0.05
     chair = get_object("chair")
     assert chair.com_m[2] < chair.mesh.center_mass[2]
+
+
+@pytest.mark.parametrize("spelling", ["hand-truck", "hand_truck", "Hand-Truck", " hand_truck "])
+def test_object_names_accept_hyphens_and_print_underscores(spelling: str) -> None:
+    from heftkit.sim.objects import canonical_object_name
+
+    assert canonical_object_name(spelling) == "hand_truck"
+    assert get_object(spelling).name == "hand_truck"
+
+
+def test_unknown_object_lists_the_one_spelling() -> None:
+    with pytest.raises(ConfigError, match="hand_truck") as exc:
+        get_object("hand truck")
+    assert "hand-truck" not in str(exc.value)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -127,3 +128,21 @@ def test_bad_settings_and_impossible_requests() -> None:
     # A zero aim margin still misses sometimes, but so few rays cannot give 50 misses.
     with pytest.raises(InsufficientDataError, match="max_rays"):
         probe_mesh(trimesh.creation.box(), ProbeConfig(n_free_rays=50, max_rays=20), seed=0)
+
+
+def test_mesh_is_written_without_a_truth_file(tmp_path: Path) -> None:
+    """``simulate-probe OBJ --mesh TRUE.ply`` used to write nothing unless --truth was given."""
+    from heftkit.cli import main
+
+    mesh_path, csv_path = tmp_path / "true.ply", tmp_path / "c.csv"
+    rc = main(["simulate-probe", "box", "--contacts", "5", "--out", str(csv_path),
+               "--mesh", str(mesh_path)])  # fmt: skip
+    assert rc == 0 and csv_path.exists()
+    mesh = trimesh.load(mesh_path)
+    assert len(mesh.faces) > 0 and mesh.is_watertight
+
+
+def test_mesh_path_without_an_object_is_a_config_error(tmp_path: Path) -> None:
+    result = probe_object(get_object("box"), ProbeConfig(n_contacts=3), seed=0)
+    with pytest.raises(ConfigError, match="needs obj"):
+        write_probe_set(result, tmp_path / "c.csv", mesh_path=tmp_path / "m.ply")

@@ -10,23 +10,88 @@ from typing import Any, NoReturn
 from heftkit.errors import HeftkitError
 from heftkit.io.atomic import atomic_write_json
 
-__all__ = ["EXIT_BAD_INPUT", "OneLineArgumentParser", "emit_json", "fail", "guard", "parse_floats"]
+__all__ = [
+    "EXIT_BAD_INPUT",
+    "REMOVED_IN",
+    "OneLineArgumentParser",
+    "add_deprecated_alias",
+    "emit_json",
+    "fail",
+    "guard",
+    "parse_floats",
+    "warn",
+]
 
 #: Exit status for any bad input (file format, values, arguments).
 EXIT_BAD_INPUT = 2
+#: The release that drops the deprecated option spellings (kept for one release).
+REMOVED_IN = "0.3"
+_PREFIX = "heftkit: "
 
 
 def fail(message: str) -> NoReturn:
     """Print ``heftkit: error: message`` on one line to stderr and exit with status 2."""
-    sys.stderr.write(f"heftkit: error: {' '.join(str(message).split())}\n")
+    text = " ".join(str(message).split())
+    # One prefix, once: a message that already names the program (argparse's own, or a
+    # library message quoting a command) is not prefixed twice.
+    while text.startswith(_PREFIX):
+        text = text[len(_PREFIX) :]
+    sys.stderr.write(f"heftkit: error: {text}\n")
     raise SystemExit(EXIT_BAD_INPUT)
+
+
+def warn(message: str) -> None:
+    """Print ``heftkit: warning: message`` on one line to stderr (the command goes on)."""
+    sys.stderr.write(f"heftkit: warning: {' '.join(str(message).split())}\n")
+
+
+class _DeprecatedAlias(argparse.Action):
+    """Store like the new option, and say on stderr that the old spelling is going."""
+
+    def __init__(self, option_strings: list[str], dest: str, new: str, **kwargs: Any) -> None:
+        self.new = new
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        warn(
+            f"{option_string} is deprecated and will be removed in heftkit {REMOVED_IN}; "
+            f"use {self.new}"
+        )
+        setattr(namespace, self.dest, values)
+
+
+def add_deprecated_alias(
+    parser: argparse.ArgumentParser | Any, old: str, new: str, dest: str, **kwargs: Any
+) -> None:
+    """Accept ``old`` as a hidden, deprecated spelling of ``new`` (same ``dest``).
+
+    ``kwargs`` (``type``, ``metavar``) are those of the new option. The alias is not shown
+    in ``--help``; using it prints one warning line naming ``new``.
+    """
+    parser.add_argument(
+        old,
+        action=_DeprecatedAlias,
+        new=new,
+        dest=dest,
+        help=argparse.SUPPRESS,
+        default=argparse.SUPPRESS,
+        **kwargs,
+    )
 
 
 class OneLineArgumentParser(argparse.ArgumentParser):
     """An ``ArgumentParser`` that reports usage errors as one line, exit status 2."""
 
     def error(self, message: str) -> NoReturn:
-        fail(f"{self.prog}: {message}")
+        # ``prog`` is "heftkit plan": say the command once, after the one prefix.
+        prog = self.prog.removeprefix("heftkit").strip()
+        fail(f"{prog}: {message}" if prog else message)
 
 
 def parse_floats(text: str, n: int, name: str) -> list[float]:

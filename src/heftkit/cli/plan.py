@@ -1,7 +1,10 @@
 """``heftkit plan``: where the second hand supports a held object (paper Sec. V).
 
-``heftkit plan --estimate EST.json --contacts CONTACTS.csv --gravity=gx,gy,gz
+``heftkit plan EST.json CONTACTS.csv --gravity=gx,gy,gz
 [--workspace=xmin,ymin,zmin,xmax,ymax,zmax] [--out PLAN.json]``
+
+(``--estimate EST.json`` and ``--contacts CONTACTS.csv``, the spelling of heftkit 0.1, are
+deprecated aliases of the two inputs until heftkit 0.3.)
 
 Everything is in the EE1 frame (the holding hand's sensor frame, origin at the sensor): the
 COM and covariance of EST.json, the contacts and free points of CONTACTS.csv, the gravity
@@ -17,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from heftkit.cli._common import emit_json, fail, parse_floats
+from heftkit.cli._common import add_deprecated_alias, emit_json, fail, parse_floats
 
 __all__ = ["DEFAULT_WORKSPACE_MARGIN_M", "register", "run"]
 
@@ -29,14 +32,22 @@ def register(sub: Any) -> None:
     """Add the ``plan`` sub-command."""
     p: argparse.ArgumentParser = sub.add_parser(
         "plan",
+        usage="heftkit plan [-h] EST.json CONTACTS.csv --gravity=gx,gy,gz "
+        "[--workspace=xmin,ymin,zmin,xmax,ymax,zmax] [--out PLAN.json]",
         help="choose where the second hand supports the held object",
         description="Plan the second hand's support point, force and confidence from a "
         "payload estimate and touches (all in the EE1 frame); or say what to probe next.",
     )
-    p.add_argument("--estimate", required=True, metavar="EST.json", help="heftkit estimate output")
+    # Inputs are positional, as in every other command; nargs="?" only so that the
+    # deprecated flags below can still stand in for them (run() checks both are there).
     p.add_argument(
-        "--contacts", required=True, metavar="CONTACTS.csv", help="touches and free points"
+        "estimate_path", nargs="?", metavar="EST.json", help="output of heftkit estimate (EE1)"
     )
+    p.add_argument(
+        "contacts_path", nargs="?", metavar="CONTACTS.csv", help="touches and free points (EE1)"
+    )
+    add_deprecated_alias(p, "--estimate", "the positional EST.json", "estimate_flag")
+    add_deprecated_alias(p, "--contacts", "the positional CONTACTS.csv", "contacts_flag")
     p.add_argument(
         "--gravity",
         required=True,
@@ -49,8 +60,21 @@ def register(sub: Any) -> None:
         help="box of reachable EE2 contact points in EE1, m "
         f"(default: contacts' bounding box grown by {DEFAULT_WORKSPACE_MARGIN_M} m)",
     )
-    p.add_argument("--out", metavar="PLAN.json", help="write JSON here instead of stdout")
+    p.add_argument("--out", metavar="PLAN.json", help="write JSON here (default: stdout)")
     p.set_defaults(func=run)
+
+
+def _input(args: argparse.Namespace, name: str, label: str) -> str:
+    positional = getattr(args, f"{name}_path")
+    flag = getattr(args, f"{name}_flag", None)
+    if positional is not None and flag is not None:
+        fail(f"plan: give {label} once (positionally), not also as --{name}")
+    if positional is None and flag is None:
+        fail(
+            f"plan: missing input {label}; usage: heftkit plan EST.json CONTACTS.csv "
+            "--gravity=gx,gy,gz"
+        )
+    return str(positional if positional is not None else flag)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,10 +96,12 @@ def run(args: argparse.Namespace) -> int:
         bounds = parse_floats(args.workspace, 6, "--workspace")
         if not np.all(np.isfinite(bounds)):
             fail(f"--workspace must be finite, got {args.workspace!r}")
-    estimate = read_estimate_json(args.estimate)
+    estimate_path = _input(args, "estimate", "EST.json")
+    contacts_path = _input(args, "contacts", "CONTACTS.csv")
+    estimate = read_estimate_json(estimate_path)
     if not estimate.mass_kg > 0:
-        fail(f"{args.estimate}: mass_kg must be > 0 to plan a support, got {estimate.mass_kg}")
-    contacts = read_contacts(args.contacts)
+        fail(f"{estimate_path}: mass_kg must be > 0 to plan a support, got {estimate.mass_kg}")
+    contacts = read_contacts(contacts_path)
     workspace = (
         Workspace.from_bounds(bounds)
         if bounds is not None

@@ -252,7 +252,7 @@ class JointPayloadEstimator:
     def update(
         self, force_n: ArrayLike, torque_nm: ArrayLike, quat_wxyz: ArrayLike
     ) -> JointPayloadEstimator:
-        """Add one quasi-static sample (online use; ≈ 20 µs).
+        """Add one quasi-static sample (online use; 25.5 µs, docs/benchmarks.md).
 
         Parameters
         ----------

@@ -43,6 +43,7 @@ __all__ = [
     "Part",
     "SimObject",
     "SpherePart",
+    "canonical_object_name",
     "catalogue",
     "get_object",
     "object_names",
@@ -534,17 +535,30 @@ def _build(name: str) -> SimObject:
     )
 
 
+def canonical_object_name(name: str) -> str:
+    """The catalogue spelling of ``name``: ``hand-truck``, ``Hand_Truck`` → ``hand_truck``.
+
+    Names are written with underscores everywhere heftkit prints them; hyphens and case are
+    accepted on input. Unknown names are returned normalised (``get_object`` rejects them).
+    """
+    return name.strip().lower().replace("-", "_")
+
+
 def get_object(name: str) -> SimObject:
     """The catalogue object ``name`` (a fresh mesh copy each call).
+
+    ``name`` may be written with hyphens (``hand-truck``); the object's ``name`` is the
+    catalogue spelling (``hand_truck``).
 
     Raises
     ------
     ConfigError
         If ``name`` is not in the catalogue; the message lists the valid names.
     """
-    if name not in _SPECS:
+    key = canonical_object_name(name)
+    if key not in _SPECS:
         raise ConfigError(f"unknown object {name!r}; valid names: {', '.join(_SPECS)}")
-    obj = _build(name)
+    obj = _build(key)
     return dataclasses.replace(
         obj,
         mesh=obj.mesh.copy(),

@@ -274,12 +274,21 @@ def write_probe_set(
     The JSON records the object name, mass, centre of mass and grasp (object frame), the
     transform ``T_frame_object`` of the CSV's frame (4x4, identity if None), counts, seed and
     probe settings. With ``mesh_path`` the true mesh is exported there (in the CSV's frame;
-    format by extension, as trimesh supports) and its path recorded.
+    format by extension, as trimesh supports), with or without ``truth_json``, and its
+    path recorded in the truth. ``mesh_path`` needs ``obj`` (else :class:`ConfigError`).
     """
+    if mesh_path is not None and obj is None:
+        raise ConfigError(f"mesh_path={str(mesh_path)!r} needs obj, the object whose mesh it is")
     write_contacts(contacts_csv, result.as_contact_set())
+    T = T_frame_object or Transform.identity()
+    if mesh_path is not None and obj is not None:
+        # The true mesh is written with or without a truth file (it used to need one).
+        mesh = obj.mesh.copy()
+        mesh.apply_transform(T.as_matrix())
+        with atomic_path(mesh_path) as tmp:
+            mesh.export(tmp)
     if truth_json is None:
         return
-    T = T_frame_object or Transform.identity()
     truth: dict[str, Any] = {
         "contacts_csv": str(contacts_csv),
         "frame": "CSV frame; p_csv = T_frame_object @ p_object",
@@ -301,9 +310,5 @@ def write_probe_set(
             bbox_diagonal_m=obj.bbox_diagonal_m,
         )
         if mesh_path is not None:
-            mesh = obj.mesh.copy()
-            mesh.apply_transform(T.as_matrix())
-            with atomic_path(mesh_path) as tmp:
-                mesh.export(tmp)
             truth["mesh_path"] = str(Path(mesh_path))
     atomic_write_json(truth_json, truth)
