@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from typing import Any, NoReturn
 
@@ -13,12 +14,14 @@ from heftkit.io.atomic import atomic_write_json
 __all__ = [
     "EXIT_BAD_INPUT",
     "REMOVED_IN",
+    "HelpFormatter",
     "OneLineArgumentParser",
     "add_deprecated_alias",
     "emit_json",
     "fail",
     "guard",
     "parse_floats",
+    "plain_text",
     "warn",
 ]
 
@@ -85,8 +88,54 @@ def add_deprecated_alias(
     )
 
 
+#: Sphinx/reST roles and literals that docstrings use and a terminal should not show.
+_ROLE = re.compile(r":(?:func|class|mod|meth|attr|data|obj|exc|ref):`~?([^`]+)`")
+_LITERAL = re.compile(r"``([^`]+)``")
+
+
+def plain_text(text: str) -> str:
+    """``text`` without reST markup: ``:func:`~a.b``` → ``a.b``, double backquotes → one."""
+    return _LITERAL.sub(r"\1", _ROLE.sub(r"\1", text))
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Help with every default shown and no reST markup.
+
+    An option whose help does not already state its default gets ``(default: X)``
+    appended (options without a default, flags and ``--help`` excepted), so a default can
+    never hide; descriptions and help lines are shown as plain text.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        help_text = plain_text(action.help or "")
+        default = action.default
+        if (
+            "default" not in help_text
+            and f"({default})" not in help_text  # "(40)": the default, said tersely
+            and action.option_strings
+            and default is not None
+            and default is not argparse.SUPPRESS
+            and not isinstance(default, bool)
+            and action.nargs != 0
+        ):
+            help_text += " (default: %(default)s)"
+        return help_text
+
+    def _format_text(self, text: str) -> str:
+        return super()._format_text(plain_text(text))
+
+
 class OneLineArgumentParser(argparse.ArgumentParser):
-    """An ``ArgumentParser`` that reports usage errors as one line, exit status 2."""
+    """An ``ArgumentParser`` that reports usage errors as one line, exit status 2.
+
+    Its help uses :class:`HelpFormatter` (every default shown, plain text) unless a
+    command asks for another formatter.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        if kwargs.get("formatter_class") in (None, argparse.ArgumentDefaultsHelpFormatter):
+            kwargs["formatter_class"] = HelpFormatter
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         # ``prog`` is "heftkit plan": say the command once, after the one prefix.

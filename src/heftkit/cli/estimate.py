@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from heftkit.cli._common import emit_json, fail, parse_floats
+from heftkit.errors import HeftkitError, InsufficientDataError
 
 __all__ = ["register"]
 
@@ -250,11 +251,45 @@ def _fit(path: str, args: argparse.Namespace, gravity: Any, config: Any) -> tupl
         max_pose_gap_s=_positive(args.max_pose_gap, "--max-pose-gap"),
     )
     recording = read_recording(path, options)
+    samples = gravity.align(recording.samples)
     try:
-        fitted = JointPayloadEstimator(config).fit(gravity.align(recording.samples))
+        fitted = JointPayloadEstimator(config).fit(samples)
     except np.linalg.LinAlgError as exc:
         fail(f"{path}: the fit failed numerically ({exc}); the data do not determine a payload")
+    except InsufficientDataError as exc:
+        if config.bias == "none":
+            _explain_untared(path, samples, config, exc)
+        raise
     return gravity.estimate_to_world(fitted.estimate_), recording
+
+
+def _explain_untared(path: str, samples: Any, config: Any, error: Exception) -> None:
+    """With ``--bias none`` a fit that rejects everything usually means an untared sensor.
+
+    Refit with the offsets estimated: if that fit works and finds a force or torque offset
+    beyond the noise the model assumed, say so, with the offsets, instead of the bare
+    "only 0 samples remain".
+    """
+    from heftkit.estimation import JointPayloadEstimator
+
+    try:
+        with_bias = JointPayloadEstimator(dataclasses.replace(config, bias="estimate")).fit(samples)
+    except (HeftkitError, np.linalg.LinAlgError):
+        return
+    est = with_bias.estimate_
+    if est.force_bias_n is None or est.torque_bias_nm is None:
+        return
+    f_bias, t_bias = np.asarray(est.force_bias_n), np.asarray(est.torque_bias_nm)
+    k = config.robust.reject_sigma
+    if np.linalg.norm(f_bias) > k * config.force_noise_n or (
+        np.linalg.norm(t_bias) > k * config.torque_noise_nm
+    ):
+        fail(
+            f"{path}: the sensor looks untared: with --bias none {error}; fitted with the "
+            f"offsets estimated (the default --bias estimate), the force offset is "
+            f"{np.round(f_bias, 2).tolist()} N and the torque offset "
+            f"{np.round(t_bias, 3).tolist()} N·m; drop --bias none or tare the sensor"
+        )
 
 
 def run(args: argparse.Namespace) -> int:

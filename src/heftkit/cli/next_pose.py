@@ -28,12 +28,20 @@ def register(sub: Any) -> None:
         help="propose the next wrist pose (expected information gain about the COM)",
         description="Rank candidate wrist tilts by the expected information gain about the "
         "COM given the estimate in EST.json.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
     p.add_argument("estimate", metavar="EST.json", help="output of heftkit estimate")
-    p.add_argument("--max-tilt-deg", type=float, default=35.0, help="largest tilt, deg")
-    p.add_argument("--top", type=int, default=5, help="how many candidates to list")
-    p.add_argument("--out", metavar="POSE.json", help="write JSON here instead of stdout")
+    default = NextPoseConfig()
+    p.add_argument(
+        "--max-tilt-deg",
+        type=float,
+        default=default.max_tilt_deg,
+        metavar="DEG",
+        help=f"largest tilt, deg, in (0, 90] (default {default.max_tilt_deg:g})",
+    )
+    p.add_argument(
+        "--top", type=int, default=5, metavar="N", help="how many candidates to list (default 5)"
+    )
+    p.add_argument("--out", metavar="POSE.json", help="write JSON here (default: stdout)")
     p.set_defaults(func=run)
 
 
@@ -60,6 +68,10 @@ def _check_proposable(estimate: PayloadEstimate, source: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``next-pose``."""
+    if not (math.isfinite(args.max_tilt_deg) and 0 < args.max_tilt_deg <= 90):
+        fail(f"--max-tilt-deg must be in (0, 90] degrees, got {args.max_tilt_deg:g}")
+    if args.top < 1:
+        fail(f"--top must be >= 1, got {args.top}")
     config = NextPoseConfig(max_tilt_deg=args.max_tilt_deg)
     doc = read_estimate_document(args.estimate)
     estimate = doc.estimate
@@ -83,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
             ]
     except (np.linalg.LinAlgError, FloatingPointError, OverflowError) as exc:
         fail(f"{args.estimate}: the posterior is numerically unusable for ranking poses ({exc})")
-    shown = proposals[: max(args.top, 1)]
+    shown = proposals[: args.top]
     if not all(
         math.isfinite(p.expected_info_gain_nats) and np.all(np.isfinite(p.com_std_after_m))
         for p in shown

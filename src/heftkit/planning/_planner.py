@@ -16,6 +16,8 @@ One call to :meth:`SupportPlanner.plan` runs paper Sec. V end to end:
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
@@ -234,7 +236,7 @@ class SupportPlanner:
             force_config=cfg.force,
             excluded_m=excluded_m,
         )
-        return self._answer(
+        answer = self._answer(
             estimate=estimate,
             pool=pool,
             heuristics=h,
@@ -243,6 +245,14 @@ class SupportPlanner:
             rng=rng,
             initial_norm=initial,
             confirm=confirm,
+        )
+        # What it was planned under, so a controller can check it against its own state.
+        return replace(
+            answer,
+            gravity_ee1_mps2=g.copy(),
+            mass_kg=float(estimate.mass_kg),
+            com_m=np.asarray(estimate.com_m, dtype=np.float64).copy(),
+            standoff_m=cfg.confirmation.approach_m,
         )
 
     @staticmethod

@@ -1,0 +1,94 @@
+"""The conventions every command shares (docs/cli.md): help, errors, inputs, defaults."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+import pytest
+
+from heftkit.cli import build_parser, main
+from heftkit.cli._common import HelpFormatter, plain_text
+
+
+def _subparsers() -> dict[str, argparse.ArgumentParser]:
+    parser = build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+COMMANDS = sorted(_subparsers())
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_help_has_no_rest_markup(command: str) -> None:
+    text = _subparsers()[command].format_help()
+    assert "``" not in text and not re.search(r":(func|mod|class|meth):`", text), text
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_help_shows_every_default(command: str) -> None:
+    parser = _subparsers()[command]
+    for action in parser._actions:
+        if not action.option_strings or action.help == argparse.SUPPRESS:
+            continue
+        if action.default in (None, argparse.SUPPRESS) or isinstance(action.default, bool):
+            continue
+        formatted = HelpFormatter("x")._get_help_string(action) % {"default": action.default}
+        assert "default" in formatted or f"({action.default})" in formatted, (
+            f"{command} {action.option_strings[0]}: default {action.default!r} hidden"
+        )
+
+
+def test_simulate_log_shows_its_sensor_bias() -> None:
+    text = " ".join(_subparsers()["simulate-log"].format_help().split())
+    assert "1.5,-2.0,0.8" in text and "0.10,-0.05,0.15" in text
+
+
+def test_plain_text_strips_roles_and_literals() -> None:
+    assert plain_text("see :func:`~heftkit.shape.next_touches` and ``docs/x.md``") == (
+        "see heftkit.shape.next_touches and docs/x.md"
+    )
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_usage_errors_have_one_prefix(command: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--no-such-option"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("heftkit: error: ")
+    assert err.count("heftkit") == 1, err
+
+
+def test_next_pose_error_names_the_option_typed(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    est = tmp_path / "est.json"
+    est.write_text("{}")
+    with pytest.raises(SystemExit):
+        main(["next-pose", str(est), "--max-tilt-deg", "120"])
+    err = capsys.readouterr().err
+    assert "--max-tilt-deg" in err and "NextPoseConfig" not in err and "120" in err
+
+
+def test_untared_log_with_bias_none_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    log = tmp_path / "log.csv"
+    assert main(["simulate-log", "--force-bias=15,-20,8", "--out", str(log)]) == 0
+    with pytest.raises(SystemExit) as exc:
+        main(["estimate", str(log), "--bias", "none"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "looks untared" in err and "--bias none" in err and err.count("\n") == 1
+    assert "15.0" in err  # the fitted force offset, as simulated
+
+
+def test_tared_log_with_bias_none_fits(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = tmp_path / "log.csv"
+    assert (
+        main(["simulate-log", "--force-bias=0,0,0", "--torque-bias=0,0,0", "--out", str(log)]) == 0
+    )
+    assert main(["estimate", str(log), "--bias", "none", "--out", str(tmp_path / "e.json")]) == 0
