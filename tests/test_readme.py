@@ -145,3 +145,34 @@ def test_readme_links_resolve() -> None:
     assert "examples/" in links
     missing = [link for link in links if not (ROOT / link).exists()]
     assert not missing, missing
+
+
+GETTING_STARTED = ROOT / "docs" / "getting-started.md"
+
+
+@pytest.mark.slow
+def test_getting_started_python_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The getting-started page's Python walk runs as shown (from the repository root)."""
+    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    monkeypatch.chdir(tmp_path)
+    text = GETTING_STARTED.read_text(encoding="utf-8")
+    blocks = [b for lang, b in (m.groups() for m in _FENCE.finditer(text)) if lang == "python"]
+    assert blocks
+    for body in blocks:
+        exec(compile(body, "getting-started.md", "exec"), {"__name__": "__docs__"})
+
+
+def test_docs_site_lists_every_public_stage() -> None:
+    """mkdocs.yml's API reference covers each stage with a public ``__init__``."""
+    config = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+    for stage in ("estimation", "shape", "surface", "planning", "behaviour", "sim", "io"):
+        page = ROOT / "docs" / "api" / f"{stage}.md"
+        assert f"api/{stage}.md" in config and f"::: heftkit.{stage}" in page.read_text()
+
+
+def test_help_heftkit_points_to_the_stages() -> None:
+    import heftkit
+
+    doc = heftkit.__doc__ or ""
+    for name in ("JointPayloadEstimator", "GPIS", "SupportPlanner", "run_behaviour", "heftkit.io"):
+        assert name in doc, name

@@ -92,3 +92,23 @@ def test_tared_log_with_bias_none_fits(tmp_path: Path, capsys: pytest.CaptureFix
         main(["simulate-log", "--force-bias=0,0,0", "--torque-bias=0,0,0", "--out", str(log)]) == 0
     )
     assert main(["estimate", str(log), "--bias", "none", "--out", str(tmp_path / "e.json")]) == 0
+
+
+def test_position_noise_in_metres_and_the_old_millimetre_alias_agree(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    new, old = tmp_path / "m.csv", tmp_path / "mm.csv"
+    base = ["simulate-probe", "box", "--contacts", "5", "--seed", "3"]
+    assert main([*base, "--position-noise-m", "0.002", "--out", str(new)]) == 0
+    assert capsys.readouterr().err == ""
+    assert main([*base, "--position-noise-mm", "2", "--out", str(old)]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("heftkit: warning: --position-noise-mm is deprecated")
+    assert new.read_text() == old.read_text()
+
+
+def test_object_names_accept_hyphens_on_the_command_line(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert main(["simulate-probe", "hand-truck", "--contacts", "3", "--out", str(a)]) == 0
+    assert main(["simulate-probe", "hand_truck", "--contacts", "3", "--out", str(b)]) == 0
+    assert a.read_text() == b.read_text()

@@ -97,7 +97,9 @@ def run(args: argparse.Namespace) -> int:
         fail(f"--policy: unknown policy {what}; valid: {', '.join(POLICIES)}")
     backend = load_backend(args.sim)
     if args.objects is not None:
-        names = _split(args.objects)
+        from heftkit.sim.objects import canonical_object_name
+
+        names = [canonical_object_name(n) for n in _split(args.objects)]
     else:
         names = [] if args.object_file else list(backend.object_names())
     if not names and not args.object_file:

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from heftkit.cli._common import fail
+from heftkit.cli._common import add_deprecated_alias, fail
 
 __all__ = ["register"]
 
@@ -23,11 +23,25 @@ def register(sub: Any) -> None:
         "on its mesh): hits become contacts with outward normals, misses free-space points. "
         "Writes CONTACTS.csv (the `heftkit shape` format) and optionally the ground truth.",
     )
-    p.add_argument("object", metavar="OBJECT", help="catalogue name (e.g. chair, pallet, box)")
+    p.add_argument(
+        "object",
+        metavar="OBJECT",
+        help="catalogue name (e.g. chair, pallet, hand_truck; hyphens accepted)",
+    )
     p.add_argument("--contacts", type=int, default=30, help="number of contacts (default 30)")
     p.add_argument("--free-rays", type=int, default=10, help="missed probes kept as free space")
     p.add_argument("--normal-noise-deg", type=float, default=0.0, help="normal tilt noise, deg")
-    p.add_argument("--position-noise-mm", type=float, default=0.0, help="contact noise, mm")
+    p.add_argument(
+        "--position-noise-m",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="contact position noise std, m (default 0)",
+    )
+    # heftkit 0.1 took millimetres; kept one release (docs/cli.md).
+    add_deprecated_alias(
+        p, "--position-noise-mm", "--position-noise-m (metres)", "position_noise_mm", type=float
+    )
     p.add_argument(
         "--frame",
         choices=FRAMES,
@@ -39,6 +53,11 @@ def register(sub: Any) -> None:
     p.add_argument("--truth", metavar="TRUTH.json", help="ground truth (mass, COM, frame)")
     p.add_argument("--mesh", metavar="MESH.ply", help="also export the true mesh (CSV frame)")
     p.set_defaults(func=run)
+
+
+def _position_noise_m(args: argparse.Namespace) -> float:
+    mm = getattr(args, "position_noise_mm", None)
+    return float(args.position_noise_m) if mm is None else float(mm) / 1000.0
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         n_contacts=args.contacts,
         n_free_rays=max(args.free_rays, 0),
         normal_noise_rad=float(np.deg2rad(args.normal_noise_deg)),
-        position_noise_m=args.position_noise_mm / 1000.0,
+        position_noise_m=_position_noise_m(args),
     )
     T = obj.T_ee1_object() if args.frame == "ee1" else None
     result = probe_object(obj, config, seed=args.seed, T_frame_object=T)

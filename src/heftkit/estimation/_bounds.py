@@ -33,6 +33,8 @@ def cramer_rao_bound(
     with_bias
         Whether the bias is unknown (estimated) too.
 
+    Notes
+    -----
     The Fisher information of the linear-Gaussian model is ``Σ A_iᵀ W A_i``; the COM bound
     follows by the delta method, exact to first order.
     """

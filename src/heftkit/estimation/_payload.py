@@ -83,6 +83,8 @@ class JointPayloadEstimator:
     used_mask_ : ndarray of bool (n,)
         The input samples of the last batch fit that entered it.
 
+    Notes
+    -----
     Reading any of them before ``fit`` or ``update`` raises
     :class:`~heftkit.errors.NotFittedError` (``diagnostics_`` and ``used_mask_`` need a
     batch ``fit``).

@@ -40,7 +40,8 @@ class FitDiagnostics:
     """Lag-1 autocorrelation of the residuals (covariance inflated by (1+ρ)/(1−ρ))."""
     dwell_quats_wxyz: NDArray[np.float64]
     """Mean sensor orientation in the world of each dwell that entered the fit (k, 4),
-    unit quaternions (w, x, y, z), in time order."""
+    unit quaternions (w, x, y, z), in time order, in the hemisphere ``w >= 0`` (q and −q are
+    the same rotation; one sign is kept so that files and comparisons agree)."""
     samples_per_dwell: float
     """Samples that entered the fit per dwell (the size of the next dwell, for
     :func:`~heftkit.estimation.propose_from_estimate`)."""
@@ -53,6 +54,7 @@ class FitDiagnostics:
         for name in ("force_noise_n", "torque_noise_nm", "autocorrelation", "samples_per_dwell"):
             object.__setattr__(self, name, float(getattr(self, name)))
         quats = np.asarray(self.dwell_quats_wxyz, dtype=np.float64).reshape(-1, 4)
+        quats = np.where(quats[:, :1] < 0, -quats, quats)  # one hemisphere: w >= 0
         object.__setattr__(self, "dwell_quats_wxyz", as_array(quats, (None, 4), "dwell_quats_wxyz"))
 
     @property
