@@ -16,7 +16,12 @@ from typing import Any
 import numpy as np
 
 from heftkit.cli._common import emit_json, fail, parse_floats
-from heftkit.errors import HeftkitError, InsufficientDataError
+from heftkit.errors import (
+    HeftkitError,
+    ImplausibleEstimateError,
+    InsufficientDataError,
+    PlausibilityError,
+)
 
 __all__ = ["register"]
 
@@ -140,6 +145,18 @@ def register(sub: Any) -> None:
         help=f"reject samples whose residual exceeds K σ (default {rb.reject_sigma})",
     )
     m.add_argument(
+        "--segment",
+        choices=("first", "last", "longest"),
+        default="last",
+        help="after a payload change mid-log, estimate this payload (default last)",
+    )
+    m.add_argument(
+        "--accept-implausible",
+        action="store_true",
+        help="write the estimate even if it is physically implausible (mass <= 0, COM out "
+        "of reach...); by default such a log exits 2 naming the likely cause",
+    )
+    m.add_argument(
         "--sensor-range",
         metavar="FMAX,TMAX",
         help="sensor range, N and N·m: samples at or beyond it are clipped and left out "
@@ -196,7 +213,13 @@ def _gravity(text: str) -> Any:
 
 
 def _config(args: argparse.Namespace, magnitude_mps2: float) -> Any:
-    from heftkit.estimation import PayloadConfig, PayloadPrior, QuasiStaticConfig, RobustConfig
+    from heftkit.estimation import (
+        PayloadConfig,
+        PayloadPrior,
+        PlausibilityConfig,
+        QuasiStaticConfig,
+        RobustConfig,
+    )
 
     mass_mean, mass_std = parse_floats(args.mass_prior, 2, "--mass-prior")
     kwargs: dict[str, Any] = {
@@ -220,6 +243,8 @@ def _config(args: argparse.Namespace, magnitude_mps2: float) -> Any:
             RobustConfig(), reject_sigma=_positive(args.reject_sigma, "--reject-sigma")
         ),
     }
+    kwargs["segment"] = args.segment
+    kwargs["plausibility"] = PlausibilityConfig(check=not args.accept_implausible)
     if args.sensor_range is not None:
         f_max, t_max = parse_floats(args.sensor_range, 2, "--sensor-range")
         fields = {f.name for f in dataclasses.fields(PayloadConfig)}
@@ -256,7 +281,8 @@ def _fit(path: str, args: argparse.Namespace, gravity: Any, config: Any) -> tupl
         fitted = JointPayloadEstimator(config).fit(samples)
     except np.linalg.LinAlgError as exc:
         fail(f"{path}: the fit failed numerically ({exc}); the data do not determine a payload")
-    except InsufficientDataError as exc:
+    except (InsufficientDataError, ImplausibleEstimateError, PlausibilityError) as exc:
+        # an untared sensor with --bias none: every sample rejected, or dwells that disagree
         if config.bias == "none":
             _explain_untared(path, samples, config, exc)
         raise

@@ -56,8 +56,32 @@ def register(sub: Any) -> None:
 
 
 def _position_noise_m(args: argparse.Namespace) -> float:
+    """The contact noise in metres, from --position-noise-m or the deprecated -mm alias."""
     mm = getattr(args, "position_noise_mm", None)
     return float(args.position_noise_m) if mm is None else float(mm) / 1000.0
+
+
+def check_args(args: argparse.Namespace) -> None:
+    """Refuse out-of-range options in the user's own terms (flag and typed value), before
+    they become :class:`~heftkit.sim.probe.ProbeConfig` fields in other units."""
+    if args.contacts < 1:
+        fail(f"--contacts must be >= 1, got {args.contacts}")
+    if args.free_rays < 0:
+        fail(f"--free-rays must be >= 0, got {args.free_rays}")
+    noise_flag = (
+        "--position-noise-mm"
+        if getattr(args, "position_noise_mm", None) is not None
+        else "--position-noise-m"
+    )
+    noise_value = getattr(args, "position_noise_mm", None)
+    if noise_value is None:
+        noise_value = args.position_noise_m
+    for flag, value in (
+        ("--normal-noise-deg", args.normal_noise_deg),
+        (noise_flag, noise_value),
+    ):
+        if not (np.isfinite(value) and value >= 0):
+            fail(f"{flag} must be finite and >= 0, got {value:g}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -66,12 +90,11 @@ def run(args: argparse.Namespace) -> int:
     from heftkit.sim.objects import get_object
     from heftkit.sim.probe import ProbeConfig, probe_object, write_probe_set
 
-    if args.contacts < 1:
-        fail(f"--contacts must be >= 1, got {args.contacts}")
+    check_args(args)
     obj = get_object(args.object)
     config = ProbeConfig(
         n_contacts=args.contacts,
-        n_free_rays=max(args.free_rays, 0),
+        n_free_rays=args.free_rays,
         normal_noise_rad=float(np.deg2rad(args.normal_noise_deg)),
         position_noise_m=_position_noise_m(args),
     )
