@@ -112,3 +112,55 @@ def test_object_names_accept_hyphens_on_the_command_line(tmp_path: Path) -> None
     assert main(["simulate-probe", "hand-truck", "--contacts", "3", "--out", str(a)]) == 0
     assert main(["simulate-probe", "hand_truck", "--contacts", "3", "--out", str(b)]) == 0
     assert a.read_text() == b.read_text()
+
+
+def test_estimate_on_a_terminal_prints_a_summary_not_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import json
+
+    import heftkit.cli.estimate as estimate_cli
+
+    log = tmp_path / "log.csv"
+    assert main(["simulate-log", "--mass", "12", "--com=0.1,0.05,-0.2", "--out", str(log)]) == 0
+    capsys.readouterr()
+    monkeypatch.setattr(estimate_cli, "stdout_is_terminal", lambda: True)
+    assert main(["estimate", str(log)]) == 0
+    text = capsys.readouterr().out
+    assert "mass" in text and "kg" in text and "+100.0" in text and "--json" in text
+    assert len(text.splitlines()) < 25
+    assert main(["estimate", str(log), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["mass_kg"] == pytest.approx(12.0, rel=1e-3)
+    # into a pipe the JSON stays the default (machine output is stable)
+    monkeypatch.setattr(estimate_cli, "stdout_is_terminal", lambda: False)
+    assert main(["estimate", str(log)]) == 0
+    assert "mass_kg" in json.loads(capsys.readouterr().out)
+
+
+def test_summary_rows_name_units_and_sigmas() -> None:
+    from heftkit.cli.estimate import summary_lines
+
+    doc = {
+        "mass_kg": 10.0, "mass_std_kg": 0.01, "com_m": [0.1, 0.0, -0.2],
+        "com_cov_m2": [[1e-6, 0, 0], [0, 4e-6, 0], [0, 0, 9e-6]],
+        "force_bias_n": None, "torque_bias_nm": [0.1, 0.0, 0.0],
+        "n_used": 90, "n_samples": 100,
+    }  # fmt: skip
+    rows = dict(summary_lines(doc))
+    assert rows["mass"] == "10.000 ± 0.010 kg"
+    assert rows["COM y (sensor)"] == "+0.0 ± 2 mm" and rows["COM z (sensor)"] == "-200.0 ± 3 mm"
+    assert "not estimated" in rows["force bias"] and rows["samples used"] == "90 of 100"
+
+
+def test_estimate_and_plan_draw_figures(tmp_path: Path) -> None:
+    log, est = tmp_path / "log.csv", tmp_path / "est.json"
+    contacts, fig_e, fig_p = tmp_path / "c.csv", tmp_path / "est.png", tmp_path / "plan.png"
+    assert main(["simulate-log", "--out", str(log)]) == 0
+    assert main(["estimate", str(log), "--out", str(est), "--figure", str(fig_e)]) == 0
+    assert main(["simulate-probe", "box", "--out", str(contacts)]) == 0
+    truth_free = ["plan", str(est), str(contacts), "--gravity=0,0,-9.80665"]
+    assert main([*truth_free, "--out", str(tmp_path / "p.json"), "--figure", str(fig_p)]) == 0
+    for fig in (fig_e, fig_p):
+        data = fig.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    assert not list(tmp_path.glob(".*.png"))  # atomic: no temporary left behind

@@ -22,6 +22,7 @@ __all__ = [
     "guard",
     "parse_floats",
     "plain_text",
+    "stdout_is_terminal",
     "warn",
 ]
 
@@ -161,6 +162,12 @@ def emit_json(obj: Any, out: str | None) -> None:
         sys.stdout.write(json.dumps(obj, indent=2) + "\n")
     else:
         atomic_write_json(out, obj)
+
+
+def stdout_is_terminal() -> bool:
+    """Whether stdout is a terminal (a person reading) rather than a pipe or file."""
+    isatty = getattr(sys.stdout, "isatty", None)
+    return bool(isatty and isatty())
 
 
 def guard(error: HeftkitError | OSError) -> NoReturn:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from heftkit.cli._common import emit_json, fail, parse_floats
+from heftkit.cli._common import emit_json, fail, parse_floats, stdout_is_terminal
 from heftkit.errors import (
     HeftkitError,
     ImplausibleEstimateError,
@@ -47,7 +47,21 @@ def register(sub: Any) -> None:
         "See docs/formats-log.md.",
     )
     p.add_argument("log", metavar="RECORDING", help="LOG.csv, WRENCH.csv (with --poses) or bag")
-    p.add_argument("--out", metavar="EST.json", help="write JSON here instead of stdout")
+    p.add_argument(
+        "--out",
+        metavar="EST.json",
+        help="write EST.json here (default: stdout; on a terminal a short summary instead)",
+    )
+    p.add_argument(
+        "--figure",
+        metavar="FILE.png",
+        help="also draw the COM with its 3σ ellipsoid and each dwell's gravity direction",
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print EST.json on stdout even on a terminal (the default into a pipe or file)",
+    )
     g = p.add_argument_group("recording")
     g.add_argument("--poses", metavar="POSES.csv", help="pose stream for a wrench-only CSV")
     g.add_argument(
@@ -363,5 +377,51 @@ def run(args: argparse.Namespace) -> int:
             "note": "com_m and com_cov_m2 are in the hand frame; posterior, bias and "
             "dwell orientations stay in the sensor frame",
         }
-    emit_json(out, args.out)
+    if args.out is not None:
+        emit_json(out, args.out)
+    if args.figure is not None:
+        from heftkit.cli._figures import estimate_figure
+
+        estimate_figure(out, args.figure)
+    if args.json or (args.out is None and not stdout_is_terminal()):
+        emit_json(out, None)  # machine output: stable, docs/formats-log.md
+    elif stdout_is_terminal():
+        print_summary(out, args.out)
     return 0
+
+
+def summary_lines(doc: dict[str, Any]) -> list[tuple[str, str]]:
+    """The human summary of an EST.json document: (quantity, value ± σ) rows."""
+    rows: list[tuple[str, str]] = []
+    rows.append(("mass", f"{doc['mass_kg']:.3f} ± {doc['mass_std_kg']:.3f} kg"))
+    com = np.asarray(doc["com_m"], dtype=np.float64)
+    sd = np.sqrt(np.clip(np.diag(np.asarray(doc["com_cov_m2"], dtype=np.float64)), 0, None))
+    frame = doc.get("frame", {}).get("name", "sensor")
+    for axis, c, s in zip("xyz", com, sd, strict=True):
+        rows.append((f"COM {axis} ({frame})", f"{1000 * c:+.1f} ± {1000 * s:.2g} mm"))
+    for key, unit, label in (
+        ("force_bias_n", "N", "force bias"),
+        ("torque_bias_nm", "N·m", "torque bias"),
+    ):
+        value = doc.get(key)
+        rows.append((label, "not estimated (--bias none)" if value is None else
+                     "(" + ", ".join(f"{v:+.3f}" for v in value) + f") {unit}"))  # fmt: skip
+    rows.append(("samples used", f"{doc['n_used']} of {doc['n_samples']}"))
+    return rows
+
+
+def print_summary(doc: dict[str, Any], out: str | None) -> None:
+    """Print the estimate for a person: a table, the warnings, where the JSON went."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    table = Table(title="payload estimate", show_header=False)
+    for name, value in summary_lines(doc):
+        table.add_row(name, value)
+    console.print(table)
+    for warning in doc.get("warnings", []):
+        console.print(f"[yellow]warning:[/yellow] {warning}", highlight=False)
+    console.print(
+        f"EST.json written to {out}" if out is not None else "full EST.json: add --json or --out"
+    )

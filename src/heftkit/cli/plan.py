@@ -33,7 +33,7 @@ def register(sub: Any) -> None:
     p: argparse.ArgumentParser = sub.add_parser(
         "plan",
         usage="heftkit plan [-h] EST.json CONTACTS.csv --gravity=gx,gy,gz "
-        "[--workspace=xmin,ymin,zmin,xmax,ymax,zmax] [--out PLAN.json]",
+        "[--workspace=xmin,ymin,zmin,xmax,ymax,zmax] [--out PLAN.json] [--figure FILE.png]",
         help="choose where the second hand supports the held object",
         description="Plan the second hand's support point, force and confidence from a "
         "payload estimate and touches (all in the EE1 frame); or say what to probe next.",
@@ -61,6 +61,11 @@ def register(sub: Any) -> None:
         f"(default: contacts' bounding box grown by {DEFAULT_WORKSPACE_MARGIN_M} m)",
     )
     p.add_argument("--out", metavar="PLAN.json", help="write JSON here (default: stdout)")
+    p.add_argument(
+        "--figure",
+        metavar="FILE.png",
+        help="also draw the touches, the chosen support and push, and EE1's load before/after",
+    )
     p.set_defaults(func=run)
 
 
@@ -117,5 +122,10 @@ def run(args: argparse.Namespace) -> int:
         seeds_m=contacts.contacts_m,
         seed_normals=contacts.normals,
     )
-    emit_json(plan.to_json_dict(), args.out)
+    doc = plan.to_json_dict()
+    emit_json(doc, args.out)
+    if args.figure is not None:
+        from heftkit.cli._figures import plan_figure
+
+        plan_figure(doc, contacts.contacts_m, args.figure)
     return 0
