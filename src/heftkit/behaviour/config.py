@@ -85,6 +85,10 @@ class SlipConfig:
     reference_s: float = 0.1
     """Length of the still reading each watch compares against (its first samples), s:
     short, so a slip that starts with the reading is mostly after it. Default 0.1."""
+    prediction_s: float = 0.03
+    """Length of the first still reading after a motion that is checked against the
+    estimate's prediction (a slip during the motion shows at once), s: short, because the
+    detection comes no earlier than its end. Default 0.03 (3 samples at 100 Hz)."""
     torque_change_nm: float = 0.4
     """Least change of the EE1 torque (about the sensor, N·m) that counts as slip. Default
     0.4 (a 7.6 kg object turning 1.5° in the hand about a 0.2 m lever moves it ~0.4 N·m)."""
@@ -116,6 +120,7 @@ class SlipConfig:
             "window_s",
             "persist_s",
             "reference_s",
+            "prediction_s",
             "torque_change_nm",
             "torque_sigmas",
             "gravity_turn_deg",
@@ -196,6 +201,18 @@ class BehaviourConfig:
     grip_margin: float = 0.8
     """Wrist poses whose predicted EE1 torque exceeds this share of
     ``limits.ee1_max_torque_nm`` are not proposed. Default 0.8."""
+    torque_growth: float = 1.25
+    """A COM-probe pose may load EE1 with at most this multiple of the torque the hold
+    carried at lift (which the grip is known to hold; its own limit is not queryable)...
+    Default 1.25."""
+    grip_free_share: float = 0.5
+    """... or with up to this share of ``limits.ee1_max_torque_nm``, whichever is larger
+    (capped by ``grip_margin``). After a slip the cap is the torque measured once the
+    object settled (the grip held that, and no more). Default 0.5."""
+    com_extent_m: float = 1.0
+    """Before the COM is observed along a direction, the torque a wrist pose is predicted to
+    cause is taken at its worst with the COM up to this far along it (3σ where it is
+    observed), m: the objects are ≤ ~1 m. Default 1.0."""
     initial_probes: int = 4
     """Guarded moves toward the COM estimate before the first plan (a GPIS needs four
     contacts). Default 4."""
@@ -251,6 +268,8 @@ class BehaviourConfig:
             "contact_force_n",
             "standoff_m",
             "workspace_margin_m",
+            "torque_growth",
+            "com_extent_m",
         )
         _positive(self, "free_standoff_m", allow_zero=True)
         grasp = tuple(self.grasp_point_ee1_m)
@@ -264,7 +283,7 @@ class BehaviourConfig:
                 "BehaviourConfig.wrist_max_tilt_deg must be in (0, 90], "
                 f"got {self.wrist_max_tilt_deg!r}"
             )
-        for name in ("grip_margin", "symmetric_force_fraction"):
+        for name in ("grip_margin", "grip_free_share", "symmetric_force_fraction"):
             value = getattr(self, name)
             if not 0 < value <= 1:
                 raise ConfigError(f"BehaviourConfig.{name} must be in (0, 1], got {value!r}")
