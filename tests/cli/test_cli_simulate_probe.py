@@ -15,7 +15,10 @@ from heftkit.cli import main
         (["--free-rays", "-1"], "--free-rays must be >= 0, got -1"),
         (["--normal-noise-deg", "-5"], "--normal-noise-deg must be finite and >= 0, got -5"),
         (["--normal-noise-deg", "nan"], "--normal-noise-deg must be finite and >= 0, got nan"),
-        (["--position-noise-mm", "-2"], "--position-noise-mm must be finite and >= 0, got -2"),
+        (
+            ["--position-noise-m", "-0.002"],
+            "--position-noise-m must be finite and >= 0, got -0.002",
+        ),
         (["--contacts", "0"], "--contacts must be >= 1, got 0"),
     ],
 )

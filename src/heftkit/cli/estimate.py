@@ -15,7 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from heftkit.cli._common import emit_json, fail, parse_floats
+from heftkit.cli._common import emit_json, fail, parse_floats, stdout_is_terminal
+from heftkit.errors import (
+    HeftkitError,
+    ImplausibleEstimateError,
+    InsufficientDataError,
+    PlausibilityError,
+)
 
 __all__ = ["register"]
 
@@ -41,7 +47,21 @@ def register(sub: Any) -> None:
         "See docs/formats-log.md.",
     )
     p.add_argument("log", metavar="RECORDING", help="LOG.csv, WRENCH.csv (with --poses) or bag")
-    p.add_argument("--out", metavar="EST.json", help="write JSON here instead of stdout")
+    p.add_argument(
+        "--out",
+        metavar="EST.json",
+        help="write EST.json here (default: stdout; on a terminal a short summary instead)",
+    )
+    p.add_argument(
+        "--figure",
+        metavar="FILE.png",
+        help="also draw the COM with its 3σ ellipsoid and each dwell's gravity direction",
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print EST.json on stdout even on a terminal (the default into a pipe or file)",
+    )
     g = p.add_argument_group("recording")
     g.add_argument("--poses", metavar="POSES.csv", help="pose stream for a wrench-only CSV")
     g.add_argument(
@@ -270,11 +290,46 @@ def _fit(path: str, args: argparse.Namespace, gravity: Any, config: Any) -> tupl
         max_pose_gap_s=_positive(args.max_pose_gap, "--max-pose-gap"),
     )
     recording = read_recording(path, options)
+    samples = gravity.align(recording.samples)
     try:
-        fitted = JointPayloadEstimator(config).fit(gravity.align(recording.samples))
+        fitted = JointPayloadEstimator(config).fit(samples)
     except np.linalg.LinAlgError as exc:
         fail(f"{path}: the fit failed numerically ({exc}); the data do not determine a payload")
+    except (InsufficientDataError, ImplausibleEstimateError, PlausibilityError) as exc:
+        # an untared sensor with --bias none: every sample rejected, or dwells that disagree
+        if config.bias == "none":
+            _explain_untared(path, samples, config, exc)
+        raise
     return gravity.estimate_to_world(fitted.estimate_), recording
+
+
+def _explain_untared(path: str, samples: Any, config: Any, error: Exception) -> None:
+    """With ``--bias none`` a fit that rejects everything usually means an untared sensor.
+
+    Refit with the offsets estimated: if that fit works and finds a force or torque offset
+    beyond the noise the model assumed, say so, with the offsets, instead of the bare
+    "only 0 samples remain".
+    """
+    from heftkit.estimation import JointPayloadEstimator
+
+    try:
+        with_bias = JointPayloadEstimator(dataclasses.replace(config, bias="estimate")).fit(samples)
+    except (HeftkitError, np.linalg.LinAlgError):
+        return
+    est = with_bias.estimate_
+    if est.force_bias_n is None or est.torque_bias_nm is None:
+        return
+    f_bias, t_bias = np.asarray(est.force_bias_n), np.asarray(est.torque_bias_nm)
+    k = config.robust.reject_sigma
+    if np.linalg.norm(f_bias) > k * config.force_noise_n or (
+        np.linalg.norm(t_bias) > k * config.torque_noise_nm
+    ):
+        fail(
+            f"{path}: the sensor looks untared: with --bias none {error}; fitted with the "
+            f"offsets estimated (the default --bias estimate), the force offset is "
+            f"{np.round(f_bias, 2).tolist()} N and the torque offset "
+            f"{np.round(t_bias, 3).tolist()} N·m; drop --bias none or tare the sensor"
+        )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -322,5 +377,51 @@ def run(args: argparse.Namespace) -> int:
             "note": "com_m and com_cov_m2 are in the hand frame; posterior, bias and "
             "dwell orientations stay in the sensor frame",
         }
-    emit_json(out, args.out)
+    if args.out is not None:
+        emit_json(out, args.out)
+    if args.figure is not None:
+        from heftkit.cli._figures import estimate_figure
+
+        estimate_figure(out, args.figure)
+    if args.json or (args.out is None and not stdout_is_terminal()):
+        emit_json(out, None)  # machine output: stable, docs/formats-log.md
+    elif stdout_is_terminal():
+        print_summary(out, args.out)
     return 0
+
+
+def summary_lines(doc: dict[str, Any]) -> list[tuple[str, str]]:
+    """The human summary of an EST.json document: (quantity, value ± σ) rows."""
+    rows: list[tuple[str, str]] = []
+    rows.append(("mass", f"{doc['mass_kg']:.3f} ± {doc['mass_std_kg']:.3f} kg"))
+    com = np.asarray(doc["com_m"], dtype=np.float64)
+    sd = np.sqrt(np.clip(np.diag(np.asarray(doc["com_cov_m2"], dtype=np.float64)), 0, None))
+    frame = doc.get("frame", {}).get("name", "sensor")
+    for axis, c, s in zip("xyz", com, sd, strict=True):
+        rows.append((f"COM {axis} ({frame})", f"{1000 * c:+.1f} ± {1000 * s:.2g} mm"))
+    for key, unit, label in (
+        ("force_bias_n", "N", "force bias"),
+        ("torque_bias_nm", "N·m", "torque bias"),
+    ):
+        value = doc.get(key)
+        rows.append((label, "not estimated (--bias none)" if value is None else
+                     "(" + ", ".join(f"{v:+.3f}" for v in value) + f") {unit}"))  # fmt: skip
+    rows.append(("samples used", f"{doc['n_used']} of {doc['n_samples']}"))
+    return rows
+
+
+def print_summary(doc: dict[str, Any], out: str | None) -> None:
+    """Print the estimate for a person: a table, the warnings, where the JSON went."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    table = Table(title="payload estimate", show_header=False)
+    for name, value in summary_lines(doc):
+        table.add_row(name, value)
+    console.print(table)
+    for warning in doc.get("warnings", []):
+        console.print(f"[yellow]warning:[/yellow] {warning}", highlight=False)
+    console.print(
+        f"EST.json written to {out}" if out is not None else "full EST.json: add --json or --out"
+    )

@@ -86,6 +86,8 @@ class JointPayloadEstimator:
     used_mask_ : ndarray of bool (n,)
         The input samples of the last batch fit that entered it.
 
+    Notes
+    -----
     Reading any of them before ``fit`` or ``update`` raises
     :class:`~heftkit.errors.NotFittedError` (``diagnostics_`` and ``used_mask_`` need a
     batch ``fit``).
@@ -390,7 +392,7 @@ class JointPayloadEstimator:
     def update(
         self, force_n: ArrayLike, torque_nm: ArrayLike, quat_wxyz: ArrayLike
     ) -> JointPayloadEstimator:
-        """Add one quasi-static sample (online use; ≈ 20 µs).
+        """Add one quasi-static sample (online use; 25.5 µs, docs/benchmarks.md).
 
         Parameters
         ----------
