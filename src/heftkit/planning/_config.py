@@ -8,7 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
-from heftkit._validation import check_positive
+from heftkit._validation import check_positive_fields
 from heftkit.errors import ConfigError
 
 __all__ = [
@@ -49,13 +49,6 @@ UNCERTAINTY_MODES: tuple[str, ...] = get_args(UncertaintyMode)
 RefinementMode = Literal["none", "cross_entropy"]
 #: Valid values of :attr:`RefinementConfig.mode`.
 REFINEMENTS: tuple[str, ...] = get_args(RefinementMode)
-
-
-def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
-    for name in names:
-        check_positive(
-            float(getattr(obj, name)), f"{type(obj).__name__}.{name}", allow_zero=allow_zero
-        )
 
 
 def _choice(obj: object, name: str, allowed: tuple[str, ...]) -> None:
@@ -110,7 +103,9 @@ class HeuristicConfig:
     1 % scores e^{-0.2} ≈ 0.82 (what 0.1 kg on a 10 kg payload scored before)."""
 
     def __post_init__(self) -> None:
-        _positive(self, "shape_c1", "shape_c2", "wrench_c1", "wrench_c2", "mass_c1", "mass_c2")
+        check_positive_fields(
+            self, "shape_c1", "shape_c2", "wrench_c1", "wrench_c2", "mass_c1", "mass_c2"
+        )
         _choice(self, "wrench_reference", WRENCH_REFERENCES)
 
 
@@ -129,7 +124,7 @@ class UncertaintyConfig:
 
     def __post_init__(self) -> None:
         _choice(self, "mode", UNCERTAINTY_MODES)
-        _positive(self, "kappa", allow_zero=True)
+        check_positive_fields(self, "kappa", allow_zero=True)
         _int_at_least(self, "n_samples", 1)
 
 
@@ -159,7 +154,7 @@ class RefinementConfig:
         _int_at_least(self, "n_iterations", 1)
         _unit_interval(self, "elite_fraction", open_low=True)
         _unit_interval(self, "scale_decay", open_low=True)
-        _positive(self, "initial_scale_m", "max_snap_m")
+        check_positive_fields(self, "initial_scale_m", "max_snap_m")
 
 
 @dataclass(frozen=True)
@@ -185,7 +180,7 @@ class DecisionConfig:
     def __post_init__(self) -> None:
         _unit_interval(self, "h_threshold")
         _unit_interval(self, "probe_wrench_quantile")
-        _positive(self, "surface_band_m", "max_grasp_offset_m")
+        check_positive_fields(self, "surface_band_m", "max_grasp_offset_m")
 
 
 @dataclass(frozen=True)
@@ -227,7 +222,7 @@ class ConfirmationConfig:
     """Largest number of confirming touches one planning loop spends. Default 3."""
 
     def __post_init__(self) -> None:
-        _positive(
+        check_positive_fields(
             self,
             "max_surface_offset_m",
             "min_seed_distance_m",
@@ -235,7 +230,7 @@ class ConfirmationConfig:
             "exclusion_radius_m",
             "approach_m",
         )
-        _positive(self, "margin", allow_zero=True)
+        check_positive_fields(self, "margin", allow_zero=True)
         _int_at_least(self, "local_azimuths", 1)
         _int_at_least(self, "max_touches", 0)
         tilts = tuple(float(t) for t in self.local_tilts_deg)
@@ -261,7 +256,7 @@ class HandLimits:
     """Largest torque magnitude about the hand's origin, N·m. Default 120."""
 
     def __post_init__(self) -> None:
-        _positive(self, "max_force_n", "max_torque_nm")
+        check_positive_fields(self, "max_force_n", "max_torque_nm")
 
     @property
     def torque_length_m(self) -> float:
@@ -312,7 +307,7 @@ class ForceConfig:
         for name in ("ee1", "ee2"):
             if not isinstance(getattr(self, name), HandLimits):
                 raise ConfigError(f"ForceConfig.{name} must be a HandLimits")
-        _positive(self, "torque_length_m")
+        check_positive_fields(self, "torque_length_m")
         _int_at_least(self, "golden_iterations", 1)
         _int_at_least(self, "refine_iterations", 0)
 
@@ -362,8 +357,10 @@ class PlannerConfig:
 
     def __post_init__(self) -> None:
         _int_at_least(self, "n_particles", 2)
-        _positive(self, "min_normal_gradient", "normal_check_radius_m", "gravity_rel_tolerance")
-        _positive(self, "seed_snap_m", allow_zero=True)
+        check_positive_fields(
+            self, "min_normal_gradient", "normal_check_radius_m", "gravity_rel_tolerance"
+        )
+        check_positive_fields(self, "seed_snap_m", allow_zero=True)
         _int_at_least(self, "seed", 0)
         for name, cls in (
             ("force", ForceConfig),

@@ -11,19 +11,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit._validation import check_positive
+from heftkit._validation import check_positive_fields
 from heftkit.errors import ConfigError
 from heftkit.sim.logs import KickConfig, SensorNoise
 from heftkit.sim.statics.reach import ReachModel
 
 __all__ = ["GripConfig", "SlipInjection", "StaticsConfig", "WristSensorConfig"]
-
-
-def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
-    for name in names:
-        check_positive(
-            float(getattr(obj, name)), f"{type(obj).__name__}.{name}", allow_zero=allow_zero
-        )
 
 
 @dataclass(frozen=True)
@@ -50,8 +43,8 @@ class GripConfig:
     """Largest rotation searched before the object is called dropped, rad (default π/2)."""
 
     def __post_init__(self) -> None:
-        _positive(self, "max_force_n", "max_torque_nm", "slip_rate_rad_s", "step_rad")
-        _positive(self, "max_slip_rad")
+        check_positive_fields(self, "max_force_n", "max_torque_nm", "slip_rate_rad_s", "step_rad")
+        check_positive_fields(self, "max_slip_rad")
 
 
 @dataclass(frozen=True)
@@ -69,8 +62,8 @@ class SlipInjection:
     toward gravity (the way a real grasp gives)."""
 
     def __post_init__(self) -> None:
-        _positive(self, "t_s", allow_zero=True)
-        _positive(self, "angle_rad", "rate_rad_s")
+        check_positive_fields(self, "t_s", allow_zero=True)
+        check_positive_fields(self, "angle_rad", "rate_rad_s")
         if self.axis_ee1 is not None:
             a = np.asarray(self.axis_ee1, dtype=float)
             if a.shape != (3,) or not np.isfinite(a).all() or np.linalg.norm(a) == 0:
@@ -109,7 +102,7 @@ class WristSensorConfig:
             raise ConfigError(
                 f"WristSensorConfig.axis_scale must be 6 positive numbers, got {self.axis_scale!r}"
             )
-        _positive(
+        check_positive_fields(
             self,
             "force_bias_max_n",
             "torque_bias_max_nm",
@@ -199,7 +192,7 @@ class StaticsConfig:
     """Kicks fall in the first this-many seconds of robot time, s."""
 
     def __post_init__(self) -> None:
-        _positive(
+        check_positive_fields(
             self,
             "sample_rate_hz",
             "ee1_max_force_n",
@@ -219,7 +212,7 @@ class StaticsConfig:
             "ee2_tool_length_m",
             "kick_window_s",
         )
-        _positive(
+        check_positive_fields(
             self,
             "settle_s",
             "settle_share",
