@@ -17,6 +17,8 @@ from heftkit.errors import (
     ShapeError,
 )
 from heftkit.shape import GPIS, GPISConfig, GPISPrediction, ThinPlateKernel
+from heftkit.sim.objects import SpherePart
+from surfaces import sphere_points
 
 seeds = st.integers(min_value=0, max_value=2**31 - 1)
 CENTRE = np.array([0.3, -0.1, 0.2])
@@ -27,8 +29,8 @@ def unit(v: np.ndarray) -> np.ndarray:
 
 
 def sphere_contacts(rng: np.random.Generator, n: int, r: float = 0.1) -> tuple[np.ndarray, ...]:
-    nrm = unit(rng.standard_normal((n, 3)))
-    return CENTRE + r * nrm, nrm
+    pts = sphere_points(SpherePart(tuple(CENTRE), r), rng.standard_normal((n, 3)))
+    return pts.points_m, pts.normals
 
 
 def box_contacts(
