@@ -56,6 +56,7 @@ def register(sub: Any) -> None:
         help="policies, comma-separated: heftkit, symmetric (default both)",
     )
     p.add_argument("--jobs", type=int, help="worker processes (default: the cores, at most 2)")
+    _register_executor(p)
     p.add_argument(
         "--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder ({DEFAULT_OUT})"
     )
@@ -84,9 +85,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.grasps is not None and args.grasps < 1:
         fail(f"--grasps must be >= 1, got {args.grasps}")
-    jobs = default_jobs() if args.jobs is None else args.jobs
-    if jobs < 1:
-        fail(f"--jobs must be >= 1, got {jobs}")
+    jobs = _jobs(args, default_jobs)
     policies = _split(args.policy)
     bad = [p for p in policies if p not in POLICIES]
     if bad or not policies:
@@ -111,7 +110,7 @@ def _sweep(args: argparse.Namespace, backend: Backend, plan: list[Any], jobs: in
     from heftkit.sweep.runner import run_sweep
 
     start = time.perf_counter()
-    executor = _executor(jobs)
+    executor, jobs = _executor(args, jobs)
     show = not args.quiet and sys.stderr.isatty()
     try:
         with SweepProgress(len(plan), enabled=show) as progress:
@@ -144,7 +143,54 @@ def _sweep(args: argparse.Namespace, backend: Backend, plan: list[Any], jobs: in
     return 0
 
 
-def _executor(jobs: int) -> Any:
-    from heftkit.sweep.executor import make_executor
+# ---------------------------------------------------------------- where trials run (issue 12)
+#: ``--executor`` choices (as :data:`heftkit.sweep.executor.EXECUTORS`, kept here so that
+#: building the parser imports nothing).
+EXECUTOR_CHOICES: tuple[str, ...] = ("local", "dask")
 
-    return make_executor(jobs)
+
+def _register_executor(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--executor",
+        choices=EXECUTOR_CHOICES,
+        default="local",
+        help="local: a process pool here (default); dask: a Dask cluster "
+        '(--scheduler, or a LocalCluster of --workers processes; pip install "heftkit[cluster]")',
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="worker processes of the local pool or LocalCluster (default: the cores, at "
+        "most 2; the same as --jobs)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="address of a running Dask scheduler (with --executor dask)",
+    )
+
+
+def _jobs(args: argparse.Namespace, default_jobs: Any) -> int:
+    """Workers asked for: ``--workers``, else ``--jobs``, else the default."""
+    if args.workers is not None and args.jobs is not None and args.workers != args.jobs:
+        fail(f"--workers {args.workers} and --jobs {args.jobs} disagree; give one")
+    asked = args.workers if args.workers is not None else args.jobs
+    if asked is not None and asked < 1:
+        fail(f"{'--workers' if args.workers is not None else '--jobs'} must be >= 1, got {asked}")
+    if args.scheduler is not None and args.executor != "dask":
+        fail(f"--scheduler {args.scheduler} needs --executor dask (got --executor {args.executor})")
+    if args.scheduler is not None and asked is not None:
+        fail(f"--workers {asked}: the scheduler at {args.scheduler} has its own workers")
+    return int(default_jobs() if asked is None else asked)
+
+
+def _executor(args: argparse.Namespace, jobs: int) -> tuple[Any, int]:
+    """The executor for ``--executor`` and the number of workers it runs."""
+    from heftkit.sweep.executor import make_dask_executor, make_executor
+
+    if args.executor == "dask":
+        asked = None if args.scheduler is not None else jobs
+        executor = make_dask_executor(args.scheduler, asked)
+        return executor, executor.n_workers
+    return make_executor(jobs), jobs
