@@ -52,7 +52,10 @@ def test_dask_local_cluster_writes_the_local_pools_tables(tmp_path: Path, capsys
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler tcp://127.0.0.1:9 needs --executor dask"),
+        (
+            ["--scheduler", "tcp://127.0.0.1:9"],
+            "--scheduler tcp://127.0.0.1:9 needs --executor dask",
+        ),
         (["--workers", "0"], "--workers must be >= 1, got 0"),
         (["--workers", "2", "--jobs", "1"], "--workers 2 and --jobs 1 disagree"),
         (

@@ -26,6 +26,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "shape",
     "next_touch",
     "reproduce",
+    "view",
 )
 
 
