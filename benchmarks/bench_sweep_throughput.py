@@ -68,15 +68,19 @@ def main() -> None:
     objects = [STATICS.builtin_object(n) for n in args.objects.split(",")]
     real = plan_trials(objects, seed=0, policies=("heftkit",), max_grasps=args.grasps)
     noop = plan_trials([ObjectSource("noop", args.noop)], seed=0, policies=("heftkit",))
+    # The pool forks its workers: start it before this process runs any trial (and so any
+    # BLAS/numba thread), as `heftkit reproduce` does; the in-process run comes last.
     executors = {
-        "one process (SerialExecutor)": lambda: SerialExecutor(),
         "local pool, 2 processes": lambda: make_executor(2),
         "Dask LocalCluster, 2 workers": lambda: make_dask_executor(None, 2),
+        "one process (SerialExecutor)": lambda: SerialExecutor(),
     }
     rows = []
     for name, make in executors.items():
         dt, workers = _time(real, STATICS.run_trial, make)
+        print(f"{name}: {len(real)} trials in {dt:.1f} s", flush=True)
         dt0, _ = _time(noop, noop_trial, make)
+        print(f"{name}: {len(noop)} no-op trials in {dt0:.2f} s", flush=True)
         rows.append([
             name, str(workers), f"{len(real)}", f"{dt:.1f}", f"{60 * len(real) / dt:.1f}",
             f"{1000 * dt0 / len(noop):.1f}",
