@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from heftkit.errors import ConfigError, InvalidValueError, KernelRangeError, ShapeError
 from heftkit.shape import ThinPlateKernel
-from heftkit.shape.kernels import sq_distances
+from heftkit.shape._model.kernel import sq_distances
 
 radii = st.floats(min_value=0.05, max_value=5.0)
 seeds = st.integers(min_value=0, max_value=2**31 - 1)
@@ -59,19 +59,42 @@ def test_gradient_matches_finite_difference(seed: int, R: float) -> None:
     )
 
 
-@settings(max_examples=30)
-@given(seed=seeds, R=radii)
-def test_matrix_is_positive_semidefinite_within_range(seed: int, R: float) -> None:
-    rng = np.random.default_rng(seed)
+def shell_points(diameter: float, n_shells: int = 6, per_shell: int = 300) -> np.ndarray:
+    """Fibonacci spheres on ``n_shells`` radii spread over the outer 10 % of a ball of the
+    given diameter: the point sets on which the thin-plate kernel first loses positive
+    semi-definiteness (its degree-0 and degree-1 spherical-harmonic parts; issue 13 §4).
+    Random points filling a ball miss it (200 of them pass at 0.85 R)."""
+    i = np.arange(per_shell) + 0.5
+    z = 1.0 - 2.0 * i / per_shell
+    t = np.pi * (3.0 - np.sqrt(5.0)) * i
+    u = np.column_stack([np.sqrt(1.0 - z * z) * np.cos(t), np.sqrt(1.0 - z * z) * np.sin(t), z])
+    radii = 0.5 * diameter * np.linspace(0.9, 1.0, n_shells)
+    return np.vstack([r * u for r in radii])
+
+
+@pytest.mark.parametrize("R", [0.3, 2.0])
+def test_matrix_is_positive_semidefinite_on_the_gpis_domain(R: float) -> None:
+    """Shells of diameter R / R_FACTOR_MIN (the widest GPIS domain) give a PSD matrix."""
+    from heftkit.shape._config import R_FACTOR_MIN
+
     k = ThinPlateKernel(R)
-    P = ball_points(rng, 200, 0.375 * R)  # diameter 0.75 R: the GPIS domain rule (R_factor 4/3)
-    K = k(P)
+    K = k(shell_points(R / R_FACTOR_MIN))
     np.testing.assert_allclose(K, K.T, atol=1e-15 * R**3)
-    assert np.linalg.eigvalsh(K).min() > -1e-10 * k.variance
+    assert np.linalg.eigvalsh(K).min() > 1e-7 * k.variance  # measured +2.5e-7 k(0)
+
+
+@pytest.mark.parametrize(("fraction", "below"), [(0.78, -1e-6), (0.80, -3e-5), (1.0, -0.05)])
+def test_matrix_is_indefinite_on_shells_beyond_three_quarters_of_R(
+    fraction: float, below: float
+) -> None:
+    """Past diameter 3R/4 the shells give negative eigenvalues (measured −1.3e-6, −3.4e-5 and
+    −9 % of k(0)): why GPISConfig refuses R_factor < 1.4."""
+    k = ThinPlateKernel(1.0)
+    assert np.linalg.eigvalsh(k(shell_points(fraction), check=False)).min() < below * k.variance
 
 
 def test_not_positive_semidefinite_in_3d_at_full_range() -> None:
-    """d <= R alone is not enough in 3-D: why GPISConfig.R_factor defaults to 4/3."""
+    """d <= R alone is not enough in 3-D: random points filling a ball of diameter R."""
     rng = np.random.default_rng(0)
     k = ThinPlateKernel(1.0)
     P = ball_points(rng, 500, 0.5)  # every pair within R
@@ -112,3 +135,26 @@ def test_bad_inputs() -> None:
         k(np.zeros((0, 3)))
     with pytest.raises(InvalidValueError, match="non-finite"):
         k(np.array([[0.0, np.nan, 0.0]]))
+
+
+def test_compiled_kernel_matches_the_numpy_kernel() -> None:
+    """The engine's one compiled copy of the formula (through the kernel's params) gives the
+    numpy kernel's matrix, the mean of its rows and their gradient."""
+    from heftkit.shape import _engine
+
+    rng = np.random.default_rng(5)
+    k = ThinPlateKernel(0.8)
+    Q = rng.uniform(-0.2, 0.2, (37, 3))
+    X = rng.uniform(-0.2, 0.2, (23, 3))
+    Xt = np.ascontiguousarray(X.T)
+    out = np.empty((37, 23))
+    _engine.kernel_fill(Q, Xt, k.params, out)
+    np.testing.assert_allclose(out, k(Q, X), rtol=0, atol=1e-14)
+    w = rng.standard_normal(23)
+    mean, grad = np.empty(37), np.empty((37, 3))
+    _engine.kernel_mean_grad(Q, Xt, w, k.params, mean, grad)
+    np.testing.assert_allclose(mean, k(Q, X) @ w, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(grad, np.einsum("ijk,j->ik", k.gradient(Q, X), w), atol=1e-13)
+    K12, K22 = _engine.kernel_new_rows(X, Q[:4].copy(), k.params, np.full(4, 0.5))
+    np.testing.assert_allclose(K12, k(X, Q[:4]), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(K22, k(Q[:4]) + 0.5 * np.eye(4), rtol=0, atol=1e-14)

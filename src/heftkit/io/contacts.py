@@ -22,16 +22,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from heftkit._validation import as_array
+from heftkit._validation import UNIT_TOLERANCE, as_array
 from heftkit.errors import DataFormatError, InsufficientDataError, ShapeError
 from heftkit.io.atomic import atomic_write_text
 
 __all__ = [
     "CONTACT_COLUMNS",
     "CONTACT_KINDS",
-    "MIN_CONTACTS",
-    "NORMAL_TOLERANCE",
     "ContactSet",
+    "decode_contacts",
     "format_contacts",
     "parse_contacts",
     "read_contacts",
@@ -42,10 +41,6 @@ __all__ = [
 CONTACT_COLUMNS: tuple[str, ...] = ("x", "y", "z", "nx", "ny", "nz", "kind")
 #: Valid values of the ``kind`` column.
 CONTACT_KINDS: tuple[str, ...] = ("contact", "free")
-#: Fewest contact rows a file must hold (a surface needs at least a few touches).
-MIN_CONTACTS = 4
-#: Largest accepted deviation of a contact normal's length from 1 (relative).
-NORMAL_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
@@ -83,25 +78,55 @@ class ContactSet:
         return len(self.free_m)
 
 
-def _number(text: str, column: str, line: int) -> float:
+def _number(text: str, column: str, line: int, source: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise DataFormatError(f"line {line}: column {column!r} is not a number: {text!r}") from None
+        raise DataFormatError(
+            f"{source} line {line}: column {column!r} is not a number: {text!r}"
+        ) from None
     if not np.isfinite(value):
-        raise DataFormatError(f"line {line}: column {column!r} is not finite: {text!r}")
+        raise DataFormatError(f"{source} line {line}: column {column!r} is not finite: {text!r}")
     return value
+
+
+def decode_contacts(data: bytes, source: str) -> str:
+    """CONTACTS.csv bytes as text: UTF-8 with or without a byte-order mark.
+
+    Raises
+    ------
+    DataFormatError
+        The bytes are not UTF-8 text (a binary file, another encoding): the message names the
+        file and the first offending byte and its offset.
+    """
+    if b"\x00" in data:
+        at = data.index(b"\x00")
+        raise DataFormatError(
+            f"{source}: not a CSV text file (a NUL byte at offset {at}); expected UTF-8 text "
+            f"with a header row {','.join(CONTACT_COLUMNS)}"
+        )
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataFormatError(
+            f"{source}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+            f"expected a UTF-8 CSV with a header row {','.join(CONTACT_COLUMNS)}"
+        ) from None
 
 
 def parse_contacts(
     text: str,
     *,
     source: str = "CONTACTS.csv",
-    min_contacts: int = MIN_CONTACTS,
-    normal_tolerance: float = NORMAL_TOLERANCE,
+    min_contacts: int | None = None,
+    normal_tolerance: float = UNIT_TOLERANCE,
 ) -> ContactSet:
     """Parse CONTACTS.csv text (see :func:`read_contacts`); ``source`` names it in errors."""
-    reader = csv.reader(io.StringIO(text))
+    if min_contacts is None:
+        from heftkit.shape import GPISConfig  # the one home of the minimum (a fit needs it)
+
+        min_contacts = GPISConfig.min_contacts
+    reader = csv.reader(io.StringIO(text.removeprefix("\ufeff")))
     header: list[str] | None = None
     for row in reader:
         if any(cell.strip() for cell in row):
@@ -134,7 +159,7 @@ def parse_contacts(
                 f"{source} line {line}: unknown kind {row[col['kind']]!r}; valid kinds: "
                 f"{', '.join(CONTACT_KINDS)}"
             )
-        point = [_number(row[col[c]], c, line) for c in ("x", "y", "z")]
+        point = [_number(row[col[c]], c, line, source) for c in ("x", "y", "z")]
         if kind == "free":
             free.append(point)
             continue
@@ -143,7 +168,10 @@ def parse_contacts(
             raise DataFormatError(
                 f"{source} line {line}: contact row without a full normal nx,ny,nz"
             )
-        normal = [_number(cell, c, line) for cell, c in zip(cells, ("nx", "ny", "nz"), strict=True)]
+        normal = [
+            _number(cell, c, line, source)
+            for cell, c in zip(cells, ("nx", "ny", "nz"), strict=True)
+        ]
         length = float(np.linalg.norm(normal))
         if abs(length - 1.0) > normal_tolerance:
             raise DataFormatError(
@@ -164,8 +192,8 @@ def parse_contacts(
 def read_contacts(
     path: str | os.PathLike[str],
     *,
-    min_contacts: int = MIN_CONTACTS,
-    normal_tolerance: float = NORMAL_TOLERANCE,
+    min_contacts: int | None = None,
+    normal_tolerance: float = UNIT_TOLERANCE,
 ) -> ContactSet:
     """Read and validate a CONTACTS.csv file.
 
@@ -174,30 +202,37 @@ def read_contacts(
     path
         The CSV file.
     min_contacts
-        Fewest ``contact`` rows accepted (default :data:`MIN_CONTACTS` = 4).
+        Fewest ``contact`` rows accepted; None (default): what a GPIS fit needs,
+        ``heftkit.shape.GPISConfig.min_contacts`` (4).
     normal_tolerance
-        Largest accepted ``|‖n‖ − 1|`` of a contact normal (default 1e-3).
+        Largest accepted ``|‖n‖ − 1|`` of a contact normal (default
+        ``heftkit._validation.UNIT_TOLERANCE``, 1e-3, as for every unit vector heftkit reads).
 
     Returns
     -------
     ContactSet
         Contacts (n, 3) m with unit normals (n, 3), and free points (k, 3) m. Normals are
-        used as written (not renormalised beyond the tolerance check).
+        returned as written (within the tolerance of unit length);
+        :meth:`heftkit.shape.GPIS.fit` renormalises them to unit length.
 
     Raises
     ------
     DataFormatError
-        Empty file, missing column, unknown kind, a non-numeric or non-finite number, or a
+        Not UTF-8 text (binary, another encoding; a UTF-8 byte-order mark is fine), empty
+        file, missing column, unknown kind, a non-numeric or non-finite number, or a
         missing or non-unit normal on a contact row; the message names the line.
     InsufficientDataError
         Fewer than ``min_contacts`` contact rows.
     OSError
         If the file cannot be read.
     """
-    with open(path, encoding="utf-8", newline="") as fh:
-        text = fh.read()
+    with open(path, "rb") as fh:
+        data = fh.read()
     return parse_contacts(
-        text, source=str(path), min_contacts=min_contacts, normal_tolerance=normal_tolerance
+        decode_contacts(data, str(path)),
+        source=str(path),
+        min_contacts=min_contacts,
+        normal_tolerance=normal_tolerance,
     )
 
 

@@ -4,17 +4,18 @@ Appending k rows to a factored n×n matrix needs only ``L21 = (L⁻¹ K12)ᵀ`` 
 the k×k Schur complement ``K22 − L21 L21ᵀ`` (Golub & Van Loan, *Matrix Computations*, 4th ed.,
 Sec. 4.2). The inverse ``L⁻¹`` is kept and extended in the same call (its new rows are
 ``[−L22⁻¹ L21 L11⁻¹, L22⁻¹]``, another 2 n² k flops), so every solve is one product. Both
-live in preallocated buffers whose capacity doubles, so an append never copies the n²
-existing entries.
+live in preallocated buffers whose capacity grows by a quarter when full (amortised O(1)
+copies per row, at most 1.25² ≈ 1.6× the memory the rows need), bounded by ``max_bytes``:
+a factor that would not fit raises :class:`~heftkit.errors.CapacityError` before anything
+is allocated.
 
-The append is one compiled loop (:func:`._chol_loops.append_rows`): one pass over the rows
-of the lower triangle of ``L⁻¹`` (dots with each row give ``L21 = (L⁻¹ K12)ᵀ``; axpys with the
-same rows, still in L1, give ``L21 L11⁻¹``) and the k×k work. Both buffers are row-major, so
-the k new rows are contiguous writes (in a column-major buffer they were 2 n scattered cache
-lines, most of them cold). For these skinny products (k ≤ ~10 columns) BLAS is the wrong
-tool: ``dgemm`` packs the n×n operand first and ``dtrmm``/``dtrsm`` run at GEMV speed
-(measured at n = 500, k = 6: 0.23-0.30 ms per product plus 0.15 ms per contact for bringing
-L⁻¹ up to date in batches; see docs/benchmarks-gpis.md for the compiled append).
+The append is one compiled loop of the engine
+(:func:`heftkit.shape._engine.factor_loops.append_rows`): one pass over the rows of the lower
+triangle of ``L⁻¹`` (dots with each row give ``L21 = (L⁻¹ K12)ᵀ``; axpys with the same rows,
+still in L1, give ``L21 L11⁻¹``) and the k×k work. Both buffers are row-major, so the k new
+rows are contiguous writes. For these skinny products (k ≤ ~10 columns) BLAS is the wrong
+tool: ``dgemm`` packs the n×n operand first and ``dtrmm``/``dtrsm`` run at GEMV speed (the
+figures are in docs/benchmarks-gpis.md).
 
 Every new pivot is checked: in exact arithmetic the Schur complement of a kernel matrix plus a
 diagonal noise ``s_i`` has pivots ``l_ii² >= s_i``; a pivot far below that means rounding has
@@ -28,15 +29,47 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from heftkit.errors import NumericalError
-from heftkit.shape._threads import single_blas_thread
+from heftkit.errors import CapacityError, NumericalError
+from heftkit.shape import _engine
 
-__all__ = ["IncrementalCholesky"]
+__all__ = ["IncrementalCholesky", "check_capacity", "max_rows"]
 
 #: Initial row capacity of the factor buffer.
 _INITIAL_CAPACITY = 256
+#: A full buffer grows to this multiple of its rows (or of the rows asked for, if more).
+GROWTH = 1.25
+#: Bytes per row² of the factor: L and L⁻¹ in float64.
+BYTES_PER_ROW_SQ = 2 * 8
 #: Pivots² below this many machine epsilons of the diagonal scale are rounding noise.
 ROUNDING_FACTOR = 1e3
+
+
+def max_rows(max_bytes: int | None) -> int | None:
+    """Most rows a factor (L and L⁻¹, float64) may have within ``max_bytes``; None: any."""
+    return None if max_bytes is None else int(np.sqrt(max_bytes / BYTES_PER_ROW_SQ))
+
+
+def check_capacity(n_total: int, limit_rows: int | None) -> None:
+    """Raise :class:`CapacityError`, with the sizes, if ``n_total`` rows exceed ``limit_rows``.
+
+    Parameters
+    ----------
+    n_total : int
+        Training rows the factor would hold.
+    limit_rows : int or None
+        :func:`max_rows` of ``GPISConfig.max_factor_bytes``; None: no bound.
+    """
+    if limit_rows is None or n_total <= limit_rows:
+        return
+    need = BYTES_PER_ROW_SQ * n_total**2
+    bound = BYTES_PER_ROW_SQ * limit_rows**2
+    raise CapacityError(
+        f"the shape model would need {n_total} training rows, whose factor (L and L⁻¹, "
+        f"2 × {n_total}² × 8 B) takes {need / 2**30:.3g} GiB, more than "
+        f"GPISConfig.max_factor_bytes allows ({bound / 2**30:.3g} GiB, {limit_rows} rows); "
+        f"use fewer contacts (GPISConfig.max_contacts), cloud points or free-space sites, or "
+        f"raise the bound"
+    )
 
 
 class IncrementalCholesky:
@@ -50,10 +83,13 @@ class IncrementalCholesky:
     scale : float
         Size of the matrix's diagonal (the prior variance); pivots² below
         ``ROUNDING_FACTOR · eps · scale`` are rounding noise and also rejected.
+    max_bytes : int, optional
+        Most bytes the two n×n buffers (L and L⁻¹) may take; None: unbounded.
     """
 
-    def __init__(self, pivot_tolerance: float, scale: float) -> None:
+    def __init__(self, pivot_tolerance: float, scale: float, max_bytes: int | None = None) -> None:
         self.pivot_tolerance = float(pivot_tolerance)
+        self.max_rows = max_rows(max_bytes)
         self.rounding_floor = ROUNDING_FACTOR * float(np.finfo(np.float64).eps) * float(scale)
         self._buf: NDArray[np.float64] = np.zeros((_INITIAL_CAPACITY, _INITIAL_CAPACITY))
         self._inv: NDArray[np.float64] = np.zeros_like(self._buf)  # L⁻¹, same layout
@@ -74,12 +110,24 @@ class IncrementalCholesky:
         """
         return self._inv[: self.n, : self.n]
 
+    def truncate(self, n: int) -> None:
+        """Forget every row from ``n`` on (the rows before it are untouched)."""
+        if not 0 <= n <= self.n:
+            raise ValueError(f"truncate: n must lie in [0, {self.n}], got {n}")
+        self.n = n
+
+    def check_capacity(self, n_total: int) -> None:
+        """Raise :class:`CapacityError` if a factor of ``n_total`` rows exceeds the bound."""
+        check_capacity(n_total, self.max_rows)
+
     def _reserve(self, n_total: int) -> None:
+        check_capacity(n_total, self.max_rows)
         cap = self._buf.shape[0]
         if n_total <= cap:
             return
-        while cap < n_total:
-            cap *= 2
+        cap = max(n_total, int(np.ceil(GROWTH * cap)))
+        if self.max_rows is not None:
+            cap = min(cap, self.max_rows)
         new = np.zeros((cap, cap))
         new[: self.n, : self.n] = self.L
         self._buf = new
@@ -93,10 +141,9 @@ class IncrementalCholesky:
         n = K.shape[0]
         self.n = 0
         self._reserve(n)
-        # One BLAS thread here too: OpenBLAS's pool, once woken, spin-waits ~0.1 s and then
-        # competes with the query threads for the two cores (measured: fit 16-23 ms instead
-        # of 47-88 ms at n = 500, and the next 10,000-point query 53-67 ms instead of 83-103).
-        with single_blas_thread():
+        # One BLAS thread here too: OpenBLAS's pool, once woken, spin-waits and then competes
+        # with the query threads for the cores (docs/benchmarks-gpis.md).
+        with _engine.single_blas_thread():
             try:
                 L = sla.cholesky(K, lower=True, check_finite=False)
             except np.linalg.LinAlgError as exc:
@@ -137,14 +184,12 @@ class IncrementalCholesky:
         L22 : ndarray, shape (k, k)
             The new diagonal block (lower triangular).
         """
-        from heftkit.shape._chol_loops import append_rows  # numba: imported on first use
-
         n = self.n
         k = K22.shape[0]
         self._reserve(n + k)
         K12c = np.ascontiguousarray(K12, dtype=np.float64)
         K22c = np.ascontiguousarray(K22, dtype=np.float64)
-        bad = append_rows(self._buf, self._inv, n, K12c, K22c)
+        bad = _engine.append_rows(self._buf, self._inv, n, K12c, K22c)
         if bad >= 0:
             S = K22c - K12c.T @ self.solve(K12c) if n else K22c
             raise NumericalError(
@@ -161,11 +206,9 @@ class IncrementalCholesky:
         """The last k entries of ``L⁻¹ b`` after an :meth:`append` of k rows, given
         ``z = L11⁻¹ b[:n − k]`` (n − k,) and ``b_new = b[n − k:]`` (k,):
         ``L22⁻¹ (b_new − L21 z)``, O(n k), compiled (no BLAS call: a GEMV this size would
-        wake OpenBLAS's thread pool beyond n ≈ 1,500)."""
-        from heftkit.shape._chol_loops import new_rows_solve  # numba: imported on first use
-
+        wake OpenBLAS's thread pool for large n)."""
         n, k = self.n, b_new.shape[0]
-        return new_rows_solve(
+        return _engine.new_rows_solve(
             self._buf, self._inv, n - k, np.ascontiguousarray(z, dtype=np.float64), b_new
         )
 

@@ -1,0 +1,285 @@
+"""Configuration of the shape GP (:class:`~heftkit.shape.GPIS`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import numpy as np
+
+from heftkit._validation import UNIT_TOLERANCE, check_positive
+from heftkit.errors import ConfigError
+
+__all__ = ["PSD_DIAMETER_FRACTION", "R_FACTOR_MARGIN", "R_FACTOR_MIN", "GPISConfig"]
+
+PriorMean = Literal["zero", "sphere"]
+KernelName = Literal["thin_plate", "thin_plate_local"]
+VarianceScale = Literal["model", "evidence"]
+#: The valid values of :attr:`GPISConfig.variance_scale`.
+VARIANCE_SCALES: tuple[str, ...] = ("model", "evidence")
+#: The valid values of :attr:`GPISConfig.kernel`.
+KERNELS: tuple[str, ...] = ("thin_plate", "thin_plate_local")
+
+#: In 3-D the thin-plate kernel (2d³ − 3Rd² + R³)/12 is positive semi-definite on every point
+#: set of diameter <= 3R/4 and not beyond (issue 13 §4: 1,800 points on six shells in the outer
+#: 10 % of a ball give a smallest eigenvalue of +2.9e-7 k(0) at 0.75 R, −1.3e-6 at 0.78 R,
+#: −3.4e-5 at 0.80 R, −9 % at R; tests/shape/test_kernels.py builds the same sets).
+PSD_DIAMETER_FRACTION = 0.75
+#: Relative margin kept below that limit, so rounding near the limit cannot make the kernel
+#: matrix indefinite: the domain diameter is at most R / R_FACTOR_MIN = 0.714 R.
+R_FACTOR_MARGIN = 0.05
+#: Smallest accepted :attr:`GPISConfig.R_factor`: (1 / 0.75) · 1.05 = 1.4 (rounded to 12
+#: digits, so that a typed 1.4 is accepted).
+R_FACTOR_MIN = round((1.0 + R_FACTOR_MARGIN) / PSD_DIAMETER_FRACTION, 12)
+
+
+@dataclass(frozen=True)
+class GPISConfig:
+    """Settings of the GP implicit surface; every length in metres, every variance in m².
+
+    The implicit function φ is signed-distance-like: its values are metres, > 0 outside.
+    """
+
+    epsilon_m: float = 0.01
+    """Normal offset ε, m: each contact x adds φ(x ± ε n) = ±ε (paper Sec. IV). Default 0.01.
+    On objects smaller than ``epsilon_m / length_fraction`` (bounding-box diagonal of the
+    contacts, 0.2 m by default) the fit shrinks it, see :attr:`length_fraction`."""
+    length_fraction: float = 0.05
+    """Largest ε as a fraction of the contacts' bounding-box diagonal D. With
+    ``s = min(1, length_fraction · D / epsilon_m)`` a fit uses ε = s · epsilon_m (so the
+    tangent offset is s · tangent_scale · epsilon_m), the normal and tangent noise variances
+    times s² and the least padding s · min_pad_m (:meth:`for_extent`): the absolute defaults
+    made a 1 cm sphere 2.6× too large in volume, scaled it is 1.11× as at 5 cm (1.08×) and
+    10 cm (1.03×, s = 1). Objects of D >= 0.2 m (the whole catalogue) are unaffected. 0.05."""
+    tangent_points: bool = True
+    """Also add φ = 0 at three points x + ε_t t (tangents t 120° apart, ε_t =
+    tangent_scale · ε) of each contact, so the normal fixes the whole gradient of φ at x
+    (∇φ ∥ n), not just its normal component as the paper's two points x ± εn do. Default
+    True (6 rows per contact instead of 3; measured mean Chamfer 3.6 % vs 4.5 % of the bbox
+    diagonal with 15 contacts, 2.1 % vs 2.6 % with 40)."""
+    tangent_scale: float = 2.0
+    """Offset of the tangent points as a multiple of ε. 2.0 (measured best of 1, 2, 3)."""
+    noise_tangent: float = 4e-6
+    """Noise variance of the tangent points, m² (covers the surface's curvature, ε²/2r). 4e-6."""
+    boundary_value: float | None = None
+    """Value σ of φ on the exterior boundary points S, m. None (default): the prior mean's
+    value there (the distance of S to the prior sphere), so S pins the far field without
+    bending the surface; with ``prior_mean="zero"`` None means the radius of S."""
+    n_boundary: int = 48
+    """Number of exterior boundary points S, spread evenly (Fibonacci) on a sphere. 48."""
+    boundary_scale: float = 1.0
+    """Radius of the sphere S as a multiple of the half-diagonal of the padded data box. 1.0."""
+    pad_fraction: float = 0.15
+    """Padding of the data bounding box on each side, as a fraction of its diagonal; the
+    padded box is :attr:`GPIS.bounds_m_`, the suggested meshing domain. 0.15."""
+    min_pad_m: float = 0.02
+    """Least padding of the data box on each side, m. 0.02."""
+    R_margin: float = 0.02
+    """The domain ball (radius ρ) is this fraction larger than the ball through S and the
+    corners of the padded box. 0.02."""
+    R_factor: float = R_FACTOR_MIN
+    """Kernel range as a multiple of the domain diameter: R = R_factor · 2ρ. The paper's rule
+    needs R_factor >= 1 (R at least the largest distance between points), but in 3-D the
+    thin-plate kernel is positive semi-definite only on point sets of diameter <= 3R/4
+    (:data:`PSD_DIAMETER_FRACTION`; beyond it shells of points give negative eigenvalues),
+    so R_factor must be >= 4/3; heftkit keeps a 5 % margin (:data:`R_FACTOR_MARGIN`) and
+    accepts R_factor >= :data:`R_FACTOR_MIN` = 1.4, the default."""
+    R_m: float | None = None
+    """Fixed kernel range R, m; None (default) chooses it from the geometry. When given, the
+    domain radius is R / (2 R_factor) and the data must fit in it."""
+    prior_mean: PriorMean = "zero"
+    """Prior mean of φ: ``"zero"`` (the paper's zero-mean GP, default) or ``"sphere"`` (signed
+    distance to a sphere fitted to the contacts and normals; measured slightly worse on the
+    catalogue shapes, better for blob-like objects)."""
+    kernel: KernelName = "thin_plate"
+    """Covariance of φ: ``"thin_plate"`` (the paper's Eq. 3, default) or ``"thin_plate_local"``
+    (thin-plate plus a compact Wendland term of variance ``local_sigma_m²`` and support
+    ``local_length_m``, which lets φ bend on the scale of thin members; issue 13)."""
+    local_sigma_m: float = 0.03
+    """σ of the local term, m (``kernel="thin_plate_local"`` only). 0.03."""
+    local_length_m: float = 0.1
+    """Support radius ℓ of the local term, m (``kernel="thin_plate_local"`` only). 0.1."""
+    variance_scale: VarianceScale = "model"
+    """How the reported σ² is scaled: ``"model"`` (the GP's own, the paper; default) or
+    ``"evidence"`` (times ĉ = rᵀK⁻¹r/n, the maximum-likelihood common scale of kernel and
+    noise for this object; the mean and the fit are unchanged). See
+    :mod:`heftkit.shape._model.calibration`."""
+    noise_contact: float = 1e-6
+    """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
+    noise_normal: float = 4e-6
+    """Noise variance of the two normal points x ± εn (φ = ±ε), m². 4e-6."""
+    noise_boundary: float = 1e-4
+    """Noise variance of the boundary points S, m². 1e-4."""
+    noise_cloud: float = 1e-5
+    """Noise variance of a point-cloud surface point (φ = 0), m². 1e-5."""
+    jitter: float = 1e-10
+    """Added to the kernel diagonal, relative to the prior variance R³/12. 1e-10."""
+    pivot_tolerance: float = 0.5
+    """A new Cholesky pivot must satisfy ``l_ii² >= pivot_tolerance · (noise_i + jitter)``
+    (exact arithmetic gives ``>= noise_i + jitter``); otherwise NumericalError. 0.5."""
+    normal_tolerance: float = UNIT_TOLERANCE
+    """Contact normals must have unit length within this absolute tolerance. Default
+    ``heftkit._validation.UNIT_TOLERANCE`` (1e-3, the tolerance of every unit vector heftkit
+    reads, CONTACTS.csv included)."""
+    min_contacts: int = 4
+    """Fewest contacts :meth:`GPIS.fit` accepts (InsufficientDataError below). 4."""
+    free_inclusion_prob: float = 0.05
+    """A free point enters as an inequality site when the posterior probability that φ <= 0
+    there exceeds this. 0.05."""
+    free_max_sites: int = 200
+    """Most free-space sites kept in the factor. 200."""
+    free_sweeps: int = 3
+    """Passes of site inclusion over the pending free points per fit/update. 3."""
+    free_margin_m: float = 0.0
+    """Free points are evidence for φ > free_margin_m, m. 0.0."""
+    free_min_precision: float = 1e-3
+    """Sites whose precision, relative to the inverse posterior variance, is below this add
+    too little to be worth a row and are skipped. 1e-3."""
+    cloud_voxel_m: float = 0.01
+    """Voxel size of the point-cloud subsampling grid, m (one point per voxel). 0.01."""
+    cloud_max_points: int = 400
+    """Most point-cloud points kept after voxel subsampling (the voxel grows until they
+    fit). 400."""
+    max_extent_m: float = 3.0
+    """Largest bounding-box diagonal of the contacts (and cloud points), m: the reach of the
+    robot that touched them. Beyond it the fit raises
+    :class:`~heftkit.errors.PlausibilityError` naming the rows far from the others (a row in
+    millimetres, contacts from two frames). 3.0 (the catalogue's largest object spans 1.2 m)."""
+    min_extent_m: float = 0.02
+    """Smallest bounding-box diagonal of the contacts, m; below it the fit raises
+    :class:`~heftkit.errors.PlausibilityError`. The valid size range of the model is
+    [min_extent_m, max_extent_m]. Note that σ is not scale-free: the prior variance R³/12
+    grows with the object (R ≈ 2.4 D), so σ at a given relative distance from the contacts is
+    larger on large objects. 0.02."""
+    max_inward_fraction: float = 0.8
+    """Largest fraction of contact normals that may point toward the contacts' centroid;
+    beyond it the fit raises :class:`~heftkit.errors.PlausibilityError` naming those rows
+    (normals of flipped sign). Outward normals on thin-membered objects do so in places
+    (inner faces of legs and struts): simulated probes of the catalogue (6, 15 and 40
+    contacts, 3 seeds) reach 0.67 (truss, stool, hand truck), so flipped normals are caught
+    on compact objects (~1.0) but not on open frames (~0.5). 0.8."""
+    max_contacts: int = 500
+    """Most contacts a fit uses. A larger set (a tactile sweep, a dense probe log) is thinned
+    as point clouds are: one real contact (with its normal) per voxel, the voxel growing until
+    at most this many remain (:attr:`GPIS.n_contacts_` tells how many). Bounds the model at
+    ``6 · max_contacts`` contact rows: 500 give ~3,300 rows, a 170 MB factor and a 64³ mesh
+    with σ in seconds; 2,000 contacts took 2 min 19 s and 6.7 GB unthinned. :meth:`GPIS.
+    add_contacts` past it raises :class:`~heftkit.errors.CapacityError` (refit instead). 500."""
+    max_factor_bytes: int = 2**31
+    """Most memory the Cholesky factor may take, bytes (L and L⁻¹: 16 n² for n training rows;
+    a fit's peak is about three times that). Beyond it the fit or update raises
+    :class:`~heftkit.errors.CapacityError` with the sizes before allocating. 2 GiB (~11,500
+    rows)."""
+    chunk_bytes: int = 2**20
+    """Target size of one (chunk, n) float64 kernel block of a variance query, bytes; a
+    chunk has at least ``min_chunk_rows`` rows. 1 MiB: the block stays in cache between the
+    kernel fill, the triangular product and the sum of squares (docs/benchmarks-gpis.md)."""
+    min_chunk_rows: int = 256
+    """Fewest query rows per chunk, so large n still gives BLAS wide products. 256."""
+    float32_variance: bool = False
+    """Compute the predictive variance's triangular product in float32 (scipy's ``strmm``,
+    which holds the GIL, so the query chunks run one after the other: slower than the
+    two-thread float64 path, with variance errors up to ~2e-6 m², i.e. useless for σ below
+    ~1.5 mm; docs/benchmarks-gpis.md). Kept for single-core machines; False."""
+    n_threads: int | None = None
+    """Threads the hot paths (queries, watched-set updates) run on, the caller's included;
+    None (default): every core this process may use (its affinity mask). 1 runs everything
+    on the calling thread. Results do not depend on it beyond rounding (~1e-12)."""
+
+    def __post_init__(self) -> None:
+        for name in (
+            "epsilon_m",
+            "boundary_scale",
+            "noise_contact",
+            "noise_normal",
+            "noise_tangent",
+            "tangent_scale",
+            "noise_boundary",
+            "noise_cloud",
+            "cloud_voxel_m",
+            "local_sigma_m",
+            "local_length_m",
+        ):
+            check_positive(float(getattr(self, name)), name)
+        for name in ("length_fraction", "max_extent_m", "min_extent_m"):
+            check_positive(float(getattr(self, name)), name)
+        if not self.min_extent_m < self.max_extent_m:
+            raise ConfigError(
+                f"min_extent_m must be < max_extent_m, got {self.min_extent_m!r} and "
+                f"{self.max_extent_m!r}"
+            )
+        if not (0.0 <= float(self.max_inward_fraction) <= 1.0):
+            raise ConfigError(
+                f"max_inward_fraction must lie in [0, 1], got {self.max_inward_fraction!r}"
+            )
+        for name in ("pad_fraction", "min_pad_m", "R_margin", "jitter", "free_margin_m"):
+            check_positive(float(getattr(self, name)), name, allow_zero=True)
+        if self.boundary_value is not None:
+            check_positive(float(self.boundary_value), "boundary_value")
+        if self.R_m is not None:
+            check_positive(float(self.R_m), "R_m")
+        check_positive(float(self.R_factor), "R_factor")
+        if not self.R_factor >= R_FACTOR_MIN:
+            raise ConfigError(
+                f"R_factor must be >= {R_FACTOR_MIN:.6g} (the thin-plate kernel is a valid "
+                f"covariance in 3-D only on point sets of diameter <= "
+                f"{PSD_DIAMETER_FRACTION:g} R, kept with a {R_FACTOR_MARGIN:.0%} margin), "
+                f"got {self.R_factor!r}"
+            )
+        if self.boundary_scale < 1.0:
+            raise ConfigError(f"boundary_scale must be >= 1, got {self.boundary_scale!r}")
+        for name, low in (
+            ("n_boundary", 4),
+            ("min_contacts", 1),
+            ("free_max_sites", 0),
+            ("free_sweeps", 0),
+            ("cloud_max_points", 1),
+            ("max_contacts", 1),
+            ("max_factor_bytes", 2**16),
+            ("chunk_bytes", 1024),
+            ("min_chunk_rows", 1),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
+                raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
+        for name in ("pivot_tolerance", "free_inclusion_prob"):
+            value = float(getattr(self, name))
+            if not (0.0 < value < 1.0):
+                raise ConfigError(f"{name} must lie in (0, 1), got {value!r}")
+        if self.n_threads is not None and (
+            isinstance(self.n_threads, bool)
+            or not isinstance(self.n_threads, int | np.integer)
+            or self.n_threads < 1
+        ):
+            raise ConfigError(f"n_threads must be None or an integer >= 1, got {self.n_threads!r}")
+        check_positive(float(self.normal_tolerance), "normal_tolerance")
+        check_positive(float(self.free_min_precision), "free_min_precision")
+        if self.kernel not in KERNELS:
+            raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}; got {self.kernel!r}")
+        if self.variance_scale not in VARIANCE_SCALES:
+            raise ConfigError(
+                f"variance_scale must be one of {', '.join(VARIANCE_SCALES)}; "
+                f"got {self.variance_scale!r}"
+            )
+        if self.prior_mean not in ("zero", "sphere"):
+            raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")
+
+    def length_scale(self, extent_m: float) -> float:
+        """The factor s <= 1 the absolute lengths shrink by on an object of bounding-box
+        diagonal ``extent_m``, m (see :attr:`length_fraction`)."""
+        return min(1.0, self.length_fraction * float(extent_m) / self.epsilon_m)
+
+    def for_extent(self, extent_m: float) -> GPISConfig:
+        """The settings a fit uses on an object of bounding-box diagonal ``extent_m``, m: ε,
+        the tangent and padding lengths times s, the normal and tangent noise variances times
+        s² (s = :meth:`length_scale`); ``self`` when s = 1."""
+        s = self.length_scale(extent_m)
+        if s >= 1.0:
+            return self
+        return replace(
+            self,
+            epsilon_m=s * self.epsilon_m,
+            min_pad_m=s * self.min_pad_m,
+            noise_normal=s * s * self.noise_normal,
+            noise_tangent=s * s * self.noise_tangent,
+        )
