@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "next_touch",
     "reproduce",
     "export",
+    "view",
 )
 
 
