@@ -11,7 +11,9 @@ future finishes.
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
+import threading
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from typing import Any, ParamSpec, TypeVar
@@ -75,7 +77,9 @@ def make_executor(jobs: int) -> Executor:
     """A serial executor for ``jobs == 1``, else a pool of ``jobs`` worker processes.
 
     The pool's workers are started before this returns, so no process is forked later
-    while other threads (a progress bar's) hold locks.
+    while other threads (a progress bar's) hold locks; when other threads already run in
+    this process, the workers start from a fork server (trial functions must then be
+    importable by module name, as the backends' are).
 
     Raises
     ------
@@ -86,7 +90,13 @@ def make_executor(jobs: int) -> Executor:
         raise ConfigError(f"--jobs must be >= 1, got {jobs}")
     if jobs == 1:
         return SerialExecutor()
-    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_limit_threads)
+    # Fork is fast and carries the caller's modules, but a fork while other threads run
+    # (a Dask client's event loop, a view server, a progress bar) can copy a held lock into
+    # the child and hang it: then the workers come from a fork server instead.
+    method = "fork" if threading.active_count() == 1 else "forkserver"
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, initializer=_limit_threads, mp_context=mp.get_context(method)
+    )
     pool.submit(_ready).result()
     return pool
 
