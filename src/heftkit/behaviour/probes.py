@@ -27,15 +27,19 @@ from heftkit.errors import (
     KernelRangeError,
     ReachLimitError,
 )
-from heftkit.estimation import NextPoseConfig, propose_from_estimate
+from heftkit.estimation import NextPoseConfig, PayloadEstimate, propose_from_estimate
 from heftkit.shape import GPIS, MeshConfig, NextTouchConfig, extract_mesh, next_touches
 
 __all__ = [
+    "MIN_LIFT_COS",
+    "PUSH_UP_CONE_DEG",
     "com_probe",
     "fit_surface",
     "guarded_touch",
     "informative_shape_probe",
     "initial_shape_probes",
+    "torque_ceiling_nm",
+    "worst_torque_nm",
 ]
 
 Array = NDArray[np.float64]
@@ -56,8 +60,36 @@ _RETRY_FACTOR = 1.5
 _AIM_FRACTIONS = (1.0, 0.5)
 #: ...and then points this far to either side of the COM across the approach, m.
 _AIM_OFFSET_M = 0.12
+#: A COM closer than this to the vertical through the hand has no horizontal direction, m.
+_SAME_DIRECTION_M = 0.01
+#: Touches from below tried before the ones toward the COM from the side.
+_FIRST_BELOW = 3
+#: Radius of the ring of touches from below around the holding hand, at least, m.
+_RING_M = 0.2
 #: Paths of touches must keep this far from the holding hand (EE1's origin), m.
 _HAND_CLEARANCE_M = 0.15
+#: Half-width of the COM box the worst-case torque is taken over, in standard deviations.
+_COM_SIGMAS = 3.0
+#: Least cosine between a contact's inward normal and up for a push there to lift (the
+#: support only pushes where it does; touches from below refine steeper contacts).
+MIN_LIFT_COS = 0.5
+#: A contact is pushed straight up when up lies within this angle of its inward normal,
+#: deg (inside any friction cone of μ ≥ 0.27); touches from below refine contacts outside.
+PUSH_UP_CONE_DEG = 15.0
+#: Refining touches from below per contact from below.
+_MAX_REFINES = 2
+#: Inward shift of a refining touch from below per unit of the contact normal's horizontal
+#: part, m (about the radius of a frame's tube or chord).
+_REFINE_M = 0.015
+#: Horizontal directions, ring spacing (m) and rings of the columns tried beside a
+#: contact from below that has no reachable approach.
+_REFINE_DIRECTIONS = 8
+_REFINE_SIDE_M = 0.04
+_REFINE_RINGS = 3
+#: Spacing of the start heights and path checks of a touch from below, m.
+_COLUMN_STEP_M = 0.01
+#: Shortest path a touch from below is made with, m.
+_MIN_COLUMN_M = 0.1
 #: Initial probes start at most this share of the guarded-move limit from their aim.
 _START_SHARE = 0.9
 
@@ -96,8 +128,8 @@ def com_probe(trial: Trial, n_turns: int) -> int:
             if angle < _MIN_TURN_RAD or angle > limits.max_wrist_turn_rad:
                 continue
             g_s = R_target.inv().apply([0.0, 0.0, -g])
-            torque = float(np.linalg.norm(np.cross(est.com_m, est.mass_kg * g_s)))
-            if torque > cfg.grip_margin * limits.ee1_max_torque_nm:
+            torque = worst_torque_nm(trial, est, g_s)
+            if torque > min(trial.torque_ceiling_nm, cfg.grip_margin * limits.ee1_max_torque_nm):
                 continue
             try:
                 trial.turn(rotvec)
@@ -124,25 +156,60 @@ def com_probe(trial: Trial, n_turns: int) -> int:
     return made
 
 
+def worst_torque_nm(trial: Trial, est: PayloadEstimate, gravity_sensor_mps2: Array) -> float:
+    """The largest EE1 torque the object may cause with gravity ``gravity_sensor_mps2`` (3,)
+    in the sensor frame, N·m: over the corners of the COM's box of ±3σ along the estimate's
+    principal axes, each half-width capped at ``com_extent_m`` (a direction never observed
+    has a prior σ of metres)."""
+    w = est.mass_kg * np.asarray(gravity_sensor_mps2, dtype=float)
+    var, axes = np.linalg.eigh(0.5 * (est.com_cov_m2 + est.com_cov_m2.T))
+    half = np.minimum(_COM_SIGMAS * np.sqrt(np.clip(var, 0.0, None)), trial.config.com_extent_m)
+    signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * 3, indexing="ij")).reshape(3, -1).T
+    corners = est.com_m + (signs * half) @ axes.T
+    return float(np.max(np.linalg.norm(np.cross(corners, w), axis=1)))
+
+
+def torque_ceiling_nm(trial: Trial, hold_torque_nm: float, *, settled: bool) -> float:
+    """The ceiling on COM-probe torques from the torque the hold carries now
+    (``BehaviourConfig.torque_growth``, ``grip_free_share``; after a slip, ``settled``,
+    the settled torque itself)."""
+    cfg = trial.config
+    if settled:
+        return hold_torque_nm
+    free = cfg.grip_free_share * trial.limits.ee1_max_torque_nm
+    return max(cfg.torque_growth * hold_torque_nm, free)
+
+
 def return_to_lift(trial: Trial) -> None:
     """Turn the wrist back to the lift orientation (in steps of at most the robot's largest
     turn), so EE2 supports the object the way the operator lifted it."""
     if trial.R_lift is None:
         return
+    est = trial.estimate
+    if trial.slip_recoveries and est is not None:
+        # After a slip the object sits differently in the hand: the lift pose is safe only
+        # if its worst-case torque is under what the settled grip held.
+        g_lift = trial.R_lift.inv().apply(trial.limits.gravity_world_mps2)
+        if worst_torque_nm(trial, est, g_lift) > trial.torque_ceiling_nm:
+            trial.emit("turn_refused", error="the lift pose could overload the settled grip")
+            return
+    turned = False
     for _ in range(_MAX_RETURN_STEPS):
         R_now = trial.robot.T_world_ee1().rotation
         rotvec = np.asarray((R_now.inv() * trial.R_lift).as_rotvec(), dtype=float)
         angle = float(np.linalg.norm(rotvec))
         if angle < _MIN_TURN_RAD:
-            return
+            break
         step = min(1.0, trial.limits.max_wrist_turn_rad / angle)
         try:
             trial.turn(step * rotvec)
         except ReachLimitError as exc:
             trial.emit("turn_refused", rotvec_ee1_rad=rotvec, error=str(exc))
-            return
-    trial.read(trial.config.dwell_s, dwell=True)
-    trial.fit_estimate()
+            break
+        turned = True
+    if turned:  # a still reading at the pose the support starts from (and a slip check)
+        trial.read(trial.config.dwell_s, dwell=True)
+        trial.fit_estimate()
 
 
 def guarded_touch(
@@ -187,8 +254,65 @@ def _directions(trial: Trial) -> list[Array]:
     return main + diag + [-up]
 
 
+def _below_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
+    """Points at the COM's height (EE1 frame) to touch from below, best first.
+
+    A vertical push at horizontal offset ``p`` from the hand balances the object's torque
+    when ``p ≈ c_h · W / s`` (``c_h`` the COM's horizontal offset, W the weight, s the
+    push), i.e. ``2 c_h`` for an equal share: so first under ``2 c_h`` and around it, then
+    under the COM, then a ring around the hand (the object surely is there: the hand holds
+    it), so a frame or lattice whose COM lies in air is still met.
+    """
+    g = trial.gravity_ee1()
+    up = -g / np.linalg.norm(g)
+    c = np.asarray(est.com_m, dtype=float)
+    height = float(c @ up)
+    c_h = c - height * up
+    r = float(np.linalg.norm(c_h))
+    helper = np.eye(3)[int(np.argmin(np.abs(up)))]
+    if r > _SAME_DIRECTION_M:
+        h = c_h / r
+    else:
+        h = np.cross(up, helper)
+        h /= np.linalg.norm(h)
+    side = np.cross(up, h)
+    ring = max(r, _RING_M)
+    horizontal = [2.0 * c_h, 1.5 * c_h, c_h, 2.5 * c_h]
+    horizontal += [2.0 * c_h + s * _AIM_OFFSET_M * side for s in (1.0, -1.0)]
+    horizontal += [c_h + s * _AIM_OFFSET_M * side for s in (1.0, -1.0)]
+    horizontal += [ring * v for v in (side, -side, -h, h)]
+    return [q + height * up for q in horizontal]
+
+
+def _column_move(
+    trial: Trial, aim: Array, up: Array, below_m: float, above_m: float, distance: float
+) -> tuple[Array, float] | None:
+    """The start and length of a touch straight up through ``aim`` (3,) (EE1): from the
+    lowest point EE2 reaches between ``below_m`` under the aim and ``above_m`` over it
+    (an arm whose reach ends above the aim's start still touches the underside from
+    there), as far as the path stays reachable and clear of the holding hand; None when
+    no start leaves a path of at least ``_MIN_COLUMN_M``."""
+    heights = np.arange(-below_m, above_m + _COLUMN_STEP_M, _COLUMN_STEP_M)
+    starts = aim + heights[:, None] * up
+    ok = np.asarray(trial.robot.reachable(starts), dtype=bool)
+    for start in starts[ok]:
+        if float(np.linalg.norm(start)) < _HAND_CLEARANCE_M:
+            continue
+        s = np.arange(0.0, distance + _COLUMN_STEP_M / 2, _COLUMN_STEP_M)
+        path = start + s[:, None] * up
+        good = np.asarray(trial.robot.reachable(path), dtype=bool)
+        good &= np.linalg.norm(path, axis=1) >= _HAND_CLEARANCE_M
+        bad = np.flatnonzero(~good)
+        travel = float(s[bad[0] - 1]) if len(bad) else distance
+        if travel >= _MIN_COLUMN_M:
+            return start, travel
+    return None
+
+
 def initial_shape_probes(trial: Trial) -> int:
-    """Guarded moves toward the COM estimate until ``initial_probes`` contacts are known.
+    """Guarded moves until ``initial_probes`` contacts are known: first up from below at
+    the places a support would balance the object (:func:`_below_targets`), then toward
+    the COM from the side.
 
     Returns the number of contacts found.
     """
@@ -200,24 +324,123 @@ def initial_shape_probes(trial: Trial) -> int:
     reach = trial.limits.max_guarded_distance_m
     back = min(cfg.probe_start_m, _START_SHARE * reach)
     distance = reach
-    # Aim at the COM; on a miss (it may lie in air, e.g. a truss) between it and the hand,
-    # which holds the object, then to its sides.
-    for u in _directions(trial):
+    g = trial.gravity_ee1()
+    up = -g / np.linalg.norm(g)
+    targets = _below_targets(trial, est)
+    # The COM's height is unobserved until a tilt (σ of metres, e.g. after a slip with no
+    # admissible turn left): touches from below then also start that much lower, so an
+    # object hanging far below the hand is still met from beneath.
+    sigma_up = float(np.sqrt(max(float(up @ est.com_cov_m2 @ up), 0.0)))
+    lower = min(_COM_SIGMAS * sigma_up, cfg.com_extent_m)
+    below = [(up, c, 0.0) for c in targets]
+    low = [(up, c, lower) for c in targets] if lower > _AIM_OFFSET_M else []
+    # Then from the side toward the COM (a solid object is met there); on a miss (it may
+    # lie in air, e.g. a truss) between it and the hand, which holds the object, then to
+    # its sides.
+    toward: list[tuple[Array, Array, float | None]] = []
+    around: list[tuple[Array, Array, float | None]] = []
+    for u in _directions(trial)[1:]:
         a = np.cross(u, np.eye(3)[int(np.argmin(np.abs(u)))])
         a /= np.linalg.norm(a)
         b = np.cross(u, a)
-        targets = [est.com_m * f for f in _AIM_FRACTIONS]
-        targets += [est.com_m + s * _AIM_OFFSET_M * v for v in (a, b) for s in (1.0, -1.0)]
-        for c in targets:
-            if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
-                return len(trial.contacts)
-            start = c - back * u
-            if _passes_hand(start, u, distance) or not trial.robot.reachable(start[None])[0]:
+        toward.append((u, np.asarray(est.com_m, dtype=float), None))
+        around += [(u, est.com_m * f, None) for f in _AIM_FRACTIONS[1:]]
+        around += [
+            (u, est.com_m + s * _AIM_OFFSET_M * v, None) for v in (a, b) for s in (1.0, -1.0)
+        ]
+    # Under the balancing places first, then toward the COM, then (COM height unknown)
+    # lower under the balancing places, then the rest from below (around the balancing
+    # places, a ring around the hand), then around the COM.
+    plan: list[tuple[Array, Array, float | None]] = [*below[:_FIRST_BELOW], *toward]
+    plan += [*low[:_FIRST_BELOW], *below[_FIRST_BELOW:], *around, *low[_FIRST_BELOW:]]
+    met: list[Array] = []
+    for u, c, extra in plan:
+        if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
+            break
+        if any(float(np.linalg.norm(c - m)) < _AIM_OFFSET_M for m in met):
+            continue  # this direction already met the object near here
+        if extra is not None:  # from below, from the lowest start EE2 reaches
+            column = _column_move(trial, c, u, back + extra, back, distance)
+            if column is None:
                 continue
-            move = guarded_touch(trial, start, u, distance)
-            if move is not None and move.contact:
-                break
+            start, travel = column
+        else:
+            start, travel = c - back * u, distance
+            if _passes_hand(start, u, travel) or not trial.robot.reachable(start[None])[0]:
+                continue
+        move = guarded_touch(trial, start, u, travel)
+        if move is not None and move.contact:
+            met.append(c)
+            if extra is not None:
+                _refine_from_below(trial, move, up, back, distance, est.com_m)
     return len(trial.contacts)
+
+
+def _refine_from_below(
+    trial: Trial, move: GuardedMove, up: Array, back: float, distance: float, com: Array
+) -> None:
+    """Up to ``_MAX_REFINES`` more touches from below beside a contact whose push would
+    not be straight up, or that EE2 cannot come at from ``standoff_m`` below.
+
+    A ray from below that meets a round or square member off its centre line lands on its
+    flank (the normal partly sideways, the push then along it, loading EE1 sideways); the
+    member's underside lies against the normal's horizontal part: for a cylinder of
+    radius r the axis is ``r · n_h`` away. So one more touch ``_REFINE_M · n_h`` inward,
+    until the inward normal lies within ``PUSH_UP_CONE_DEG`` of up. A contact at the
+    bottom of the arm's reach is touched again beside it where the arm reaches deepest
+    (:func:`_deeper_column`)."""
+    standoff = trial.config.standoff_m
+    for _ in range(_MAX_REFINES):
+        normal = move.normal
+        if normal is None or trial.touches >= trial.config.max_touches:
+            return
+        approach = move.end_m - standoff * up
+        if not trial.robot.reachable(approach[None])[0]:
+            # No room below to come at it: beside it, where the arm reaches deeper.
+            column = _deeper_column(trial, move.end_m, up, back, distance, com)
+        elif float(-normal @ up) < np.cos(np.deg2rad(PUSH_UP_CONE_DEG)):
+            n_h = normal - float(normal @ up) * up
+            if float(np.linalg.norm(n_h)) < _SAME_DIRECTION_M:
+                return
+            column = _column_move(trial, move.end_m - _REFINE_M * n_h, up, back, back, distance)
+        else:
+            return  # pushed straight up here, from a reachable approach
+        if column is None:
+            return
+        trial.emit("refine_touch", contact_m=move.end_m, start_m=column[0])
+        nxt = guarded_touch(trial, column[0], up, column[1])
+        if nxt is None or not nxt.contact:
+            return
+        move = nxt
+
+
+def _deeper_column(
+    trial: Trial, contact: Array, up: Array, back: float, distance: float, com: Array
+) -> tuple[Array, float] | None:
+    """The touch from below beside ``contact`` (3,) whose start lies at least
+    ``standoff_m`` below it: among rings of columns around it (radii ``k · _REFINE_SIDE_M``,
+    k = 1 … ``_REFINE_RINGS``, ``_REFINE_DIRECTIONS`` horizontal directions), the one
+    nearest the vertical through the COM estimate ``com`` (3,) (the object is more
+    likely there); None when none has."""
+    helper = np.eye(3)[int(np.argmin(np.abs(up)))]
+    h1 = np.cross(up, helper)
+    h1 /= np.linalg.norm(h1)
+    h2 = np.cross(up, h1)
+    angles = np.linspace(0.0, 2.0 * np.pi, _REFINE_DIRECTIONS, endpoint=False)
+    lowest = float(contact @ up) - trial.config.standoff_m + _SAME_DIRECTION_M / 10
+    best: tuple[Array, float] | None = None
+    nearest = np.inf
+    for k in range(1, _REFINE_RINGS + 1):
+        for a in angles:
+            aim = contact + k * _REFINE_SIDE_M * (np.cos(a) * h1 + np.sin(a) * h2)
+            column = _column_move(trial, aim, up, back, back, distance)
+            if column is None or float(column[0] @ up) > lowest:
+                continue
+            off = aim - com
+            gap = float(np.linalg.norm(off - float(off @ up) * up))
+            if gap < nearest:
+                best, nearest = column, gap
+    return best
 
 
 def fit_surface(trial: Trial) -> GPIS:
