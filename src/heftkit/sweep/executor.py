@@ -194,7 +194,7 @@ def make_dask_executor(
     else:
         n = default_jobs() if workers is None else workers
         cluster = distributed.LocalCluster(
-            n_workers=n, processes=True, threads_per_worker=1, dashboard_address=None
+            n_workers=n, processes=True, threads_per_worker=1, dashboard_address=":0"
         )
         executor = DaskExecutor(distributed.Client(cluster), cluster)
     executor.client.run(_limit_threads)
