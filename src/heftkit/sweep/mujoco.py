@@ -21,7 +21,6 @@ the COM-probe figures run without a kick. ``mujoco`` is imported only inside the
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -41,7 +40,7 @@ from heftkit.sweep.statics import (
     _object,
     robot_seed,
 )
-from heftkit.sweep.trace import TrialOutput, TrialTrace
+from heftkit.sweep.trace import TrialOutput, TrialTrace, not_run
 
 #: Largest wrist turn a placement is checked for (``sim.mujoco.motion``), rad.
 CHECKED_TURN_RAD = 0.35
@@ -62,16 +61,7 @@ def _robot(spec: TrialSpec) -> MujocoRobot:
 
 
 def _setup_failure(spec: TrialSpec, reason: str, detail: str) -> TrialOutput:
-    nan = math.nan
-    result = TrialResult(
-        object=spec.object, grasp=spec.grasp, seed=spec.seed, policy=spec.policy,
-        outcome="failure", failure_reason=reason,  # type: ignore[arg-type]
-        failure_detail=detail, ee1_reduction_pct=nan, ee2_increase_pct=nan, ee2_ee1_ratio=nan,
-        touches=0, wrist_turns=0, slip_injected=spec.slip_injected, slip_detected_s=nan,
-        duration_s=0.0,
-    )  # fmt: skip
-    empty, none = np.zeros(0), np.zeros((0, 3))
-    return TrialOutput(result, TrialTrace(empty, empty, empty, nan, none, none, none))
+    return not_run(spec, reason, detail)
 
 
 def _build(spec: TrialSpec, events: EventLog) -> MujocoRobot | TrialOutput:
@@ -128,16 +118,7 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
         slip_start_t_s=slip_start,
     )
     result = _classify(result, robot.time_s - slip_start)
-    trace = TrialTrace(
-        t_s=report.series_t_s,
-        ee1_norm=report.series_ee1,
-        ee2_norm=report.series_ee2,
-        initial_ee1_norm=report.initial_norm_ee1,
-        contacts_m=report.contacts_m,
-        normals=report.normals,
-        free_m=report.free_m,
-    )
-    return TrialOutput(result, trace)
+    return TrialOutput(result, TrialTrace.of_report(report))
 
 
 def _classify(result: TrialResult, since_slip_s: float) -> TrialResult:

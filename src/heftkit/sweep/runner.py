@@ -9,7 +9,6 @@ stopped. Each trial writes its event log to ``DIR/events/<trial>.jsonl``, ending
 
 from __future__ import annotations
 
-import math
 import os
 import traceback
 from collections.abc import Callable, Sequence
@@ -17,15 +16,13 @@ from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from heftkit.behaviour.events import EventLog
 from heftkit.behaviour.result import FailureReason, TrialResult
 from heftkit.errors import ConfigError
 from heftkit.sweep.executor import SerialExecutor
 from heftkit.sweep.spec import TrialSpec
 from heftkit.sweep.store import TRIALS_CSV, read_trials, result_key, write_trials
-from heftkit.sweep.trace import TRACE_KIND, TrialOutput, TrialTrace
+from heftkit.sweep.trace import TRACE_KIND, TrialOutput, not_run
 
 __all__ = [
     "CRASH_KIND",
@@ -81,16 +78,8 @@ def execute_trial(trial_fn: TrialFn, spec: TrialSpec, out_dir: str) -> TrialResu
 def crashed(spec: TrialSpec, exc: Exception) -> TrialOutput:
     """The row of a trial whose code raised: a failure ``internal_error`` naming the error
     (the targets count it as unexplained; the event log holds the traceback)."""
-    nan = math.nan
-    result = TrialResult(
-        object=spec.object, grasp=spec.grasp, seed=spec.seed, policy=spec.policy,
-        outcome="failure", failure_reason=CRASH_REASON,
-        failure_detail=f"the trial raised {type(exc).__name__}: {exc} (a bug; see its event log)",
-        ee1_reduction_pct=nan, ee2_increase_pct=nan, ee2_ee1_ratio=nan, touches=0,
-        wrist_turns=0, slip_injected=spec.slip_injected, slip_detected_s=nan, duration_s=0.0,
-    )  # fmt: skip
-    empty, none = np.zeros(0), np.zeros((0, 3))
-    return TrialOutput(result, TrialTrace(empty, empty, empty, nan, none, none, none))
+    detail = f"the trial raised {type(exc).__name__}: {exc} (a bug; see its event log)"
+    return not_run(spec, CRASH_REASON, detail)
 
 
 @dataclass(frozen=True)

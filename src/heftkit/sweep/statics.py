@@ -10,7 +10,6 @@ the object and the grasp, not on the policy, so both policies run the very same 
 
 from __future__ import annotations
 
-import math
 import zlib
 from collections.abc import Sequence
 from dataclasses import replace
@@ -19,12 +18,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from heftkit.behaviour.events import EventLog
-from heftkit.behaviour.result import TrialResult
 from heftkit.errors import ConfigError, ReachLimitError
 from heftkit.report.com_probe import probe_com
 from heftkit.sweep.backend import Backend, ComProbeRun, MeshArrays
 from heftkit.sweep.spec import ObjectSource, TrialSpec
-from heftkit.sweep.trace import TrialOutput, TrialTrace
+from heftkit.sweep.trace import TrialOutput, TrialTrace, not_run
 
 if TYPE_CHECKING:
     from heftkit.sim.objects import SimObject
@@ -96,16 +94,7 @@ def _robot(
 
 
 def _unreachable(spec: TrialSpec, exc: ReachLimitError) -> TrialOutput:
-    nan = math.nan
-    result = TrialResult(
-        object=spec.object, grasp=spec.grasp, seed=spec.seed, policy=spec.policy,
-        outcome="failure", failure_reason="out_of_reach",
-        failure_detail=f"the holding hand cannot reach this grasp: {exc}",
-        ee1_reduction_pct=nan, ee2_increase_pct=nan, ee2_ee1_ratio=nan, touches=0,
-        wrist_turns=0, slip_injected=spec.slip_injected, slip_detected_s=nan, duration_s=0.0,
-    )  # fmt: skip
-    empty, none = np.zeros(0), np.zeros((0, 3))
-    return TrialOutput(result, TrialTrace(empty, empty, empty, nan, none, none, none))
+    return not_run(spec, "out_of_reach", f"the holding hand cannot reach this grasp: {exc}")
 
 
 def score_slips(slips: Sequence[SlipEvent], detections_t_s: Sequence[float]) -> tuple[float, int]:
@@ -146,16 +135,7 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
         slip_start_t_s=start,
     )
     result = replace(result, slips_true=len(robot.slip_events), false_alarms=alarms)
-    trace = TrialTrace(
-        t_s=report.series_t_s,
-        ee1_norm=report.series_ee1,
-        ee2_norm=report.series_ee2,
-        initial_ee1_norm=report.initial_norm_ee1,
-        contacts_m=report.contacts_m,
-        normals=report.normals,
-        free_m=report.free_m,
-    )
-    return TrialOutput(result, trace)
+    return TrialOutput(result, TrialTrace.of_report(report))
 
 
 def _builtin(name: str) -> ObjectSource:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,7 +18,11 @@ from heftkit._validation import as_array
 from heftkit.behaviour.result import TrialResult
 from heftkit.errors import DataFormatError, ShapeError
 
-__all__ = ["TRACE_KIND", "TrialOutput", "TrialTrace"]
+if TYPE_CHECKING:
+    from heftkit.behaviour import BehaviourReport
+    from heftkit.sweep.spec import TrialSpec
+
+__all__ = ["TRACE_KIND", "TrialOutput", "TrialTrace", "not_run"]
 
 Array = NDArray[np.float64]
 
@@ -70,6 +74,25 @@ class TrialTrace:
         object.__setattr__(self, "normals", normals)
         object.__setattr__(self, "free_m", _points(self.free_m, "TrialTrace.free_m"))
 
+    @classmethod
+    def empty(cls) -> TrialTrace:
+        """The trace of a trial that never ran (no series, no touches)."""
+        none, points = np.zeros(0), np.zeros((0, 3))
+        return cls(none, none, none, math.nan, points, points, points)
+
+    @classmethod
+    def of_report(cls, report: BehaviourReport) -> TrialTrace:
+        """The trace of a finished behaviour run."""
+        return cls(
+            t_s=report.series_t_s,
+            ee1_norm=report.series_ee1,
+            ee2_norm=report.series_ee2,
+            initial_ee1_norm=report.initial_norm_ee1,
+            contacts_m=report.contacts_m,
+            normals=report.normals,
+            free_m=report.free_m,
+        )
+
     def as_event(self) -> dict[str, Any]:
         """The trace as event fields (plain lists)."""
         return {
@@ -119,3 +142,17 @@ class TrialOutput:
     """The trial's result (one ``trials.csv`` row)."""
     trace: TrialTrace
     """Its series and touches."""
+
+
+def not_run(spec: TrialSpec, reason: str, detail: str) -> TrialOutput:
+    """The output of a trial that failed before the behaviour ran (set-up refused, a crash):
+    a failure row with ``reason`` (one of ``FAILURE_REASONS``) and ``detail``, no trace."""
+    nan = math.nan
+    result = TrialResult(
+        object=spec.object, grasp=spec.grasp, seed=spec.seed, policy=spec.policy,
+        outcome="failure", failure_reason=reason,  # type: ignore[arg-type]
+        failure_detail=detail, ee1_reduction_pct=nan, ee2_increase_pct=nan, ee2_ee1_ratio=nan,
+        touches=0, wrist_turns=0, slip_injected=spec.slip_injected, slip_detected_s=nan,
+        duration_s=0.0,
+    )  # fmt: skip
+    return TrialOutput(result, TrialTrace.empty())
