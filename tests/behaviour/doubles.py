@@ -87,6 +87,8 @@ class DoubleRobot:
     reach_radius_m: float = 5.0
     max_tilt_rad: float = np.pi
     ee2_max_force_n: float = 400.0
+    friction_coeff: float = 0.0
+    """Reported μ: 0, as the double's pushes are frictionless (only the normal share)."""
     seed: int = 0
     t: float = 0.0
     push_force: Array | None = None
@@ -131,6 +133,7 @@ class DoubleRobot:
             max_guarded_distance_m=1.5,
             min_contact_force_n=1.0,
             sample_rate_hz=self.rate_hz,
+            ee2_friction_coeff=self.friction_coeff,
         )
 
     def read_wrenches(self, duration_s: float) -> WrenchStream:

@@ -191,6 +191,26 @@ def test_slip_during_a_turn_is_caught_by_the_prediction() -> None:
     assert 2.5 < slips[0]["detected_t_s"] <= 2.5 + SlipConfig().reference_s + 0.05
 
 
+def test_slip_during_the_first_lift_is_handled_by_the_machine() -> None:
+    # the lift dwell is 0-1.5 s: the object turns in the hand during the very first reading
+    robot = box_robot(slip=Slip(0.6, 0.2, np.array([np.deg2rad(8.0), 0.0, 0.0])))
+    rep, log = _run(robot)  # a report, not a SlipDetected escaping run_behaviour
+    slips = log.of_kind("slip")
+    assert slips and slips[0]["state"] == "slip" and 0.6 < slips[0]["detected_t_s"] <= 1.1
+    states = _states(log)
+    assert states[:3] == ["lift", "slip", "lift"]  # re-read the settled hold, then go on
+    assert rep.slip_detected_t_s == pytest.approx(slips[0]["detected_t_s"])
+    assert rep.outcome == "success"
+    # the Table-I reference is the reading after the object settled, not the slipping one
+    assert log.of_kind("reference")[0]["t_s"] > slips[0]["detected_t_s"]
+
+
+def test_slip_during_the_first_lift_with_stop_action_is_a_slip_failure() -> None:
+    robot = box_robot(slip=Slip(0.6, 0.2, np.array([np.deg2rad(8.0), 0.0, 0.0])))
+    rep, _ = _run(robot, BehaviourConfig(slip=SlipConfig(action="stop")))
+    assert rep.outcome == "failure" and rep.failure_reason == "slip"
+
+
 def test_slip_stop_action_fails_with_slip() -> None:
     robot = box_robot(slip=Slip(2.0, 0.2, np.array([np.deg2rad(8.0), 0.0, 0.0])))
     rep, _ = _run(robot, BehaviourConfig(slip=SlipConfig(action="stop")))

@@ -49,25 +49,3 @@ def test_an_injected_slip_caught_by_the_robot_gets_its_detection_delay() -> None
     assert injected.slip_detected_s == pytest.approx(0.25)
     clean = _classify(dataclasses.replace(base, slip_injected=False), 0.25)
     assert math.isnan(clean.slip_detected_s)
-
-
-def test_a_slip_the_behaviour_detects_at_the_lift_is_a_slip_row(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    import heftkit.behaviour as behaviour
-    import heftkit.sweep.mujoco as backend
-    from heftkit.behaviour.events import EventLog
-    from heftkit.behaviour.slip import SlipEvidence
-    from heftkit.behaviour.trial import SlipDetected
-
-    class _Robot:
-        time_s = 3.5
-
-    def _raise(*args: object, **kwargs: object) -> None:
-        raise SlipDetected(SlipEvidence(3.25, 3.0, 0.6, 2.0, "stream"))
-
-    monkeypatch.setattr(backend, "_build", lambda spec, events: _Robot())
-    monkeypatch.setattr(behaviour, "run_behaviour", _raise)
-    out = backend.run_trial(_spec(), EventLog())
-    assert out.result.failure_reason == "slip"
-    assert "initial lift read at t = 3.25 s (stream)" in out.result.failure_detail

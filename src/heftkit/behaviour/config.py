@@ -152,6 +152,13 @@ class BalanceConfig:
     """Pushes are capped at this share of ``limits.ee2_max_force_n``. Default 0.95."""
     min_force_n: float = 2.0
     """Smallest push commanded (a lighter one cannot keep contact), N. Default 2."""
+    friction_share: float = 0.8
+    """Pushes keep within ``atan(friction_share · μ)`` of the contact's inward normal, μ the
+    robot's ``limits.ee2_friction_coeff``: straight up where up lies inside that cone,
+    else on its edge nearest up — never outside the friction cone, where the hand would
+    slide. The margin covers the measured normal's error (a 0.8 share of μ = 0.5 keeps
+    pushes within 21.8° of the normal, 4.8° inside the 26.6° cone). Dimensionless, in
+    [0, 1] (0: always along the normal). Default 0.8."""
 
     def __post_init__(self) -> None:
         lo, hi = self.ratio_band
@@ -171,6 +178,10 @@ class BalanceConfig:
             )
         _count(self, "max_iterations", "max_points", minimum=1)
         _positive(self, "min_force_n")
+        if not 0 <= self.friction_share <= 1:
+            raise ConfigError(
+                f"BalanceConfig.friction_share must be in [0, 1], got {self.friction_share!r}"
+            )
 
 
 @dataclass(frozen=True)

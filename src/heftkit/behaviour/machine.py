@@ -157,9 +157,11 @@ def run_behaviour(
     detail = ""
     trial.emit("start", policy=policy, seed=seed)
     try:
-        _lift(trial)
         while True:
             try:
+                # The lift is inside: a slip seen in its reading (the first one included:
+                # an object that settles in the hand) is handled like any other.
+                _lift(trial)
                 final = _POLICIES[policy](trial)
                 break
             except SlipDetected as slip:
@@ -188,7 +190,6 @@ def run_behaviour(
                 if trial.in_contact:
                     trial.retract()
                 trial.forget_object()
-                _lift(trial)
     except (HeftkitError, TrialStop) as exc:
         reason, detail = _map_error(exc)
         final = None

@@ -20,7 +20,6 @@ from numpy.typing import NDArray
 from heftkit.behaviour.balance import BalanceOutcome, balance_at
 from heftkit.behaviour.probes import (
     MIN_LIFT_COS,
-    PUSH_UP_CONE_DEG,
     com_probe,
     fit_surface,
     guarded_touch,
@@ -41,7 +40,15 @@ from heftkit.errors import (
 )
 from heftkit.planning import SupportPlan, SupportPlanner, Workspace
 
-__all__ = ["predicted_balance", "run_heftkit", "run_symmetric", "workspace_for"]
+__all__ = [
+    "cone_directions",
+    "predicted_balance",
+    "push_cone_rad",
+    "push_direction",
+    "run_heftkit",
+    "run_symmetric",
+    "workspace_for",
+]
 
 Array = NDArray[np.float64]
 
@@ -50,10 +57,10 @@ _SAME_POINT_M = 1e-6
 #: The symmetric baseline aims at points on the line from the mirror point toward the COM,
 #: at these fractions of the COM's distance beyond it (1 = the mirror of EE1's origin).
 _SYMMETRIC_FRACTIONS = (1.0, 0.75, 0.5, 0.25)
-#: A contact is pushed straight up when up lies within this angle of its inward normal, deg.
-_PUSH_CONE_DEG = PUSH_UP_CONE_DEG
 #: Least upward component of a push direction (cosine to up) for a contact to be pushed.
 _MIN_LIFT = MIN_LIFT_COS
+#: Azimuths of each ring of push directions tried inside a contact's friction cone.
+_CONE_AZIMUTHS = 12
 #: Forces tried when predicting the balance at a contact.
 _SCORE_GRID = 200
 #: Tilt of the symmetric baseline's slanted approaches from the vertical, deg.
@@ -122,13 +129,52 @@ def _plan(trial: Trial, planner: SupportPlanner, excluded: list[Array]) -> Suppo
     return plan
 
 
-def _push_direction(normal: Array, up: Array) -> Array:
-    """Push straight up where that lies within ``_PUSH_CONE_DEG`` of the inward normal (a
-    vertical push adds no sideways force to EE1), else along the inward normal."""
+def push_cone_rad(trial: Trial) -> float:
+    """Half-angle of the cone about a contact's inward normal the pushes keep to, rad:
+    ``atan(friction_share · μ)``, μ the robot's reported ``ee2_friction_coeff``."""
+    mu = trial.limits.ee2_friction_coeff
+    return float(np.arctan(trial.config.balance.friction_share * mu))
+
+
+def push_direction(normal: Array, up: Array, cone_rad: float) -> Array:
+    """The push (3,) into a contact of outward ``normal`` (3,) nearest ``up`` (3,) that stays
+    within ``cone_rad`` of the inward normal (inside the friction cone: the hand does not
+    slide): straight up where up lies within the cone (no sideways load on EE1), else
+    the cone's edge toward up (a frictionless contact, cone 0: along the normal)."""
     inward = -normal / np.linalg.norm(normal)
-    if float(inward @ up) >= np.cos(np.deg2rad(_PUSH_CONE_DEG)):
+    cos_up = float(np.clip(inward @ up, -1.0, 1.0))
+    if cos_up >= np.cos(cone_rad):
         return up.copy()
-    return inward
+    tangent = up - cos_up * inward
+    size = float(np.linalg.norm(tangent))
+    if size < _SAME_POINT_M:
+        return inward  # up is straight out of the surface: no direction toward it
+    d = np.cos(cone_rad) * inward + np.sin(cone_rad) * tangent / size
+    return d / np.linalg.norm(d)
+
+
+def cone_directions(normal: Array, up: Array, cone_rad: float) -> Array:
+    """Push directions (k, 3) inside the friction cone of a contact: first
+    :func:`push_direction` (nearest up), then the inward normal and rings at the cone's
+    edge and half-way (``_CONE_AZIMUTHS`` each); the support scores each by statics.
+    Only the first for a frictionless contact (cone 0)."""
+    first = push_direction(normal, up, cone_rad)
+    if cone_rad <= 0:
+        return first[None, :]
+    inward = -normal / np.linalg.norm(normal)
+    helper = np.eye(3)[int(np.argmin(np.abs(inward)))]
+    e1 = np.cross(inward, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(inward, e1)
+    phi = np.linspace(0.0, 2 * np.pi, _CONE_AZIMUTHS, endpoint=False)
+    rows = [first[None, :], inward[None, :]]
+    for angle in (cone_rad, 0.5 * cone_rad):
+        ring = np.cos(angle) * inward + np.sin(angle) * (
+            np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2
+        )
+        rows.append(ring)
+    out: Array = np.vstack(rows)
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
 def predicted_balance(
@@ -158,23 +204,32 @@ def predicted_balance(
     return n1, n2, np.asarray(n0), t1
 
 
-def _predicted_score(trial: Trial, point: Array, direction: Array) -> tuple[float, float]:
+def _predicted_score(
+    trial: Trial, point: Array, direction: Array, fallback_n: float
+) -> tuple[float, float]:
     """(score, force): the smallest larger-hand load a balanced push here is predicted to
     leave (inf when no push below the force cap balances with enough EE1 reduction), and
-    the push force that does it (else the one nearest the band)."""
+    the push force that does it; else ``fallback_n``, or the force nearest it whose
+    predicted EE1 torque stays under the grip ceiling (NaN when none does: the grip could
+    not hold any push there, and the point is not chosen)."""
     bal = trial.config.balance
     s_max = bal.force_fraction_limit * trial.limits.ee2_max_force_n
     grid = np.linspace(bal.min_force_n, s_max, _SCORE_GRID)
     n1, n2, n0, torque = predicted_balance(trial, point, direction, grid)
     ratio = n2 / np.maximum(n1, 1e-12)
     lo, hi = bal.ratio_band
-    ok = (ratio >= lo) & (ratio <= hi) & (1.0 - n1 / n0 >= bal.min_ee1_reduction)
-    ok &= torque <= trial.torque_ceiling_nm
+    held = torque <= trial.torque_ceiling_nm
+    ok = (ratio >= lo) & (ratio <= hi) & (1.0 - n1 / n0 >= bal.min_ee1_reduction) & held
     if np.any(ok):
         larger = np.where(ok, np.maximum(n1, n2), np.inf)
         i = int(np.argmin(larger))
         return float(larger[i]), float(grid[i])
-    i = int(np.argmin(np.abs(np.log(np.maximum(ratio, 1e-12)))))
+    if not np.any(held):
+        return float("inf"), float("nan")
+    _, _, _, t_fb = predicted_balance(trial, point, direction, np.array([fallback_n]))
+    if float(t_fb[0]) <= trial.torque_ceiling_nm:
+        return float("inf"), float(fallback_n)
+    i = int(np.argmin(np.where(held, np.abs(grid - fallback_n), np.inf)))
     return float("inf"), float(grid[i])
 
 
@@ -183,10 +238,13 @@ def _ranked_supports(
 ) -> list[tuple[Array, Array, float]]:
     """Measured contacts EE2 can push on, best first: (point, push direction, force).
 
-    Only contacts whose push lifts (within 60° of up) and whose approach EE2 reaches.
-    Those whose balanced push is predicted feasible (:func:`predicted_balance`) come
-    first, the planner's own support first among them, then by predicted load; then the
-    rest, by the planner's heuristic score, with half the weight."""
+    The push at each is the direction inside the friction cone the robot reports
+    (:func:`cone_directions`) whose balanced push is predicted to leave the smaller load,
+    else the one nearest up. Only contacts whose push lifts (within 60° of up), whose approach EE2
+    reaches and where some push is predicted under the grip ceiling. Those whose balanced
+    push is predicted feasible (:func:`predicted_balance`) come first, the planner's own
+    support first among them, then by predicted load; then the rest, by the planner's
+    heuristic score, with half the weight (or the force nearest it under the ceiling)."""
     pts, nrm = trial.contact_arrays()
     if not len(pts):
         return []
@@ -203,6 +261,7 @@ def _ranked_supports(
     est = trial.estimate
     assert est is not None
     half_weight = 0.5 * est.mass_kg * float(np.linalg.norm(trial.gravity_ee1()))
+    cone = push_cone_rad(trial)
     planned = -1
     point = None if plan is None else plan.support_point_m
     if point is not None:
@@ -214,14 +273,20 @@ def _ranked_supports(
     for i in range(len(pts)):
         if not reach[i]:
             continue
-        d = _push_direction(nrm[i], up)
-        approach = pts[i] - trial.config.standoff_m * d
-        if float(d @ up) < _MIN_LIFT or not trial.robot.reachable(approach[None])[0]:
-            continue  # a push that does not lift only loads EE1; or EE2 cannot come at it
-        load, force = _predicted_score(trial, pts[i], d)
+        best: tuple[float, float, Array] | None = None
+        for d in cone_directions(nrm[i], up, cone):
+            approach = pts[i] - trial.config.standoff_m * d
+            if float(d @ up) < _MIN_LIFT or not trial.robot.reachable(approach[None])[0]:
+                continue  # a push that does not lift only loads EE1; or EE2 cannot come at it
+            load, force = _predicted_score(trial, pts[i], d, half_weight)
+            if not np.isfinite(force):
+                continue  # every push this way is predicted past the grip ceiling
+            if best is None or load < best[0]:
+                best = (load, force, d)  # the first (nearest up) unless another balances
+        if best is None:
+            continue
+        load, force, d = best
         feasible = np.isfinite(load)
-        if not feasible:
-            force = half_weight
         key = (0 if feasible else 1, 0.0 if i == planned else 1.0,
                load if feasible else -score[i])  # fmt: skip
         rows.append((key, pts[i], d, force))

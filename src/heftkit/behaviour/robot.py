@@ -73,6 +73,12 @@ class RobotLimits:
     """Smallest contact-force threshold a guarded move can detect, N."""
     sample_rate_hz: float
     """Rate of the wrench streams, Hz."""
+    ee2_friction_coeff: float
+    """Coulomb friction coefficient μ (unitless) between the second hand's fingertip and the
+    object: a push holds without sliding while the angle between it and the inward surface
+    normal stays below ``atan(μ)``. Report a value the contact surely reaches (a lower
+    bound; 0 for a frictionless contact); the behaviour keeps its pushes inside a share of
+    that cone."""
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -91,6 +97,9 @@ class RobotLimits:
             "sample_rate_hz",
         ):
             check_positive(float(getattr(self, name)), f"RobotLimits.{name}")
+        check_positive(
+            float(self.ee2_friction_coeff), "RobotLimits.ee2_friction_coeff", allow_zero=True
+        )
         if not np.linalg.norm(self.gravity_world_mps2) > 0:
             raise ConfigError("RobotLimits.gravity_world_mps2 must be non-zero")
 

@@ -252,7 +252,13 @@ class Trial:
         self.pushes += 1
         self.in_contact = res.in_contact
         self.slip_watch.reset()
-        self.emit("push", point_m=res.point_m, force_n=res.force_n, in_contact=res.in_contact)
+        self.emit(
+            "push",
+            point_m=res.point_m,
+            force_n=res.force_n,
+            in_contact=res.in_contact,
+            slid=res.slid,
+        )
         return res
 
     def retract(self) -> None:

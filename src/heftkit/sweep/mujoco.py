@@ -87,7 +87,6 @@ def _build(spec: TrialSpec, events: EventLog) -> MujocoRobot | TrialOutput:
 def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
     """One trial of the Fig. 8 behaviour on the MuJoCo robot."""
     from heftkit.behaviour import run_behaviour, to_trial_result
-    from heftkit.behaviour.trial import SlipDetected
 
     built = _build(spec, events)
     if isinstance(built, TrialOutput):
@@ -97,18 +96,7 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
     if spec.slip_injected:
         slip_start = robot.time_s
         robot.weaken_grip(SLIP_GRIP_SHARE)
-    try:
-        report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
-    except SlipDetected as slip:
-        # the behaviour's detector fired during its initial lift read, where the behaviour
-        # does not catch it (its slip handling starts after the lift)
-        events.emit("outcome", robot.time_s, "lift", outcome="failure", failure_reason="slip")
-        return _setup_failure(
-            spec,
-            "slip",
-            f"the behaviour's slip detector fired during its initial lift read at "
-            f"t = {slip.evidence.t_s:.2f} s ({slip.evidence.source})",
-        )
+    report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
     result = to_trial_result(
         report,
         object_name=spec.object,

@@ -113,6 +113,7 @@ class MujocoRobot:
             max_guarded_distance_m=self.cfg.max_guarded_distance_m,
             min_contact_force_n=self.cfg.min_contact_force_n,
             sample_rate_hz=self.cfg.sample_rate_hz,
+            ee2_friction_coeff=self.cfg.object_friction,
         )
         self.motion.watch_slip = self._check_slip
 

@@ -110,6 +110,7 @@ class StaticsRobot:
             max_guarded_distance_m=cfg.max_guarded_distance_m,
             min_contact_force_n=cfg.min_contact_force_n,
             sample_rate_hz=cfg.sample_rate_hz,
+            ee2_friction_coeff=cfg.support_friction,
         )
         # The object upright in the world, turned about the vertical to extend forward.
         T_object_ee1 = self.grasp.T_object_ee1()
