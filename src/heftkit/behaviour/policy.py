@@ -149,8 +149,9 @@ def push_direction(normal: Array, up: Array, cone_rad: float) -> Array:
     size = float(np.linalg.norm(tangent))
     if size < _SAME_POINT_M:
         return inward  # up is straight out of the surface: no direction toward it
-    d = np.cos(cone_rad) * inward + np.sin(cone_rad) * tangent / size
-    return d / np.linalg.norm(d)
+    d: Array = np.cos(cone_rad) * inward + np.sin(cone_rad) * tangent / size
+    unit: Array = d / np.linalg.norm(d)
+    return unit
 
 
 def cone_directions(normal: Array, up: Array, cone_rad: float) -> Array:
@@ -174,7 +175,8 @@ def cone_directions(normal: Array, up: Array, cone_rad: float) -> Array:
         )
         rows.append(ring)
     out: Array = np.vstack(rows)
-    return out / np.linalg.norm(out, axis=1, keepdims=True)
+    units: Array = out / np.linalg.norm(out, axis=1, keepdims=True)
+    return units
 
 
 def predicted_balance(
