@@ -51,3 +51,8 @@ def test_com_jump() -> None:
     assert watch.com_jump(np.zeros(3), cov, np.array([0.01, 0.0, 0.0]), 1.0) is None
     # large but within the earlier estimate's own uncertainty
     assert watch.com_jump(np.zeros(3), np.eye(3) * 0.01, np.array([0.05, 0.0, 0.0]), 1.0) is None
+    # a later estimate that lost an axis (std 1 m along the jump) is consistent, not a slip
+    lost = np.diag([1.0, 1e-6, 1e-6])
+    com = np.array([0.5, 0.0, 0.0])
+    assert watch.com_jump(np.zeros(3), cov, com, 1.0) is not None
+    assert watch.com_jump(np.zeros(3), cov, com, 1.0, cov_after_m2=lost) is None

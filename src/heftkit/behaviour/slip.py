@@ -174,9 +174,14 @@ class SlipWatch:
         cov_before_m2: Array,
         com_after_m: Array,
         t_s: float,
+        cov_after_m2: Array | None = None,
     ) -> SlipEvidence | None:
         """A slip when the COM estimate moved more than ``com_jump_m`` *and* more than
-        ``com_jump_sigmas`` of the earlier estimate's std along the jump."""
+        ``com_jump_sigmas`` standard deviations along the jump, of both estimates together
+        (``cov_before_m2 + cov_after_m2``; the earlier one's alone when the later is not
+        given). A later estimate that lost what an earlier dwell showed (its std along the
+        jump back to metres, e.g. when the robust fit rejects a tilted dwell's settling
+        samples) is consistent with the earlier one, not a slip."""
         if not self.config.enabled:
             return None
         jump = np.asarray(com_after_m, dtype=float) - np.asarray(com_before_m, dtype=float)
@@ -184,7 +189,10 @@ class SlipWatch:
         if size <= self.config.com_jump_m:
             return None
         u = jump / size
-        std = float(np.sqrt(max(float(u @ cov_before_m2 @ u), 0.0)))
+        cov = np.asarray(cov_before_m2, dtype=float)
+        if cov_after_m2 is not None:
+            cov = cov + np.asarray(cov_after_m2, dtype=float)
+        std = float(np.sqrt(max(float(u @ cov @ u), 0.0)))
         if size <= self.config.com_jump_sigmas * std:
             return None
         return SlipEvidence(t_s, t_s, float("nan"), float("nan"), "com_jump")

@@ -188,7 +188,7 @@ class Trial:
                 raise SlipDetected(evidence)
         if before is not None:
             evidence = self.slip_watch.com_jump(
-                before.com_m, before.com_cov_m2, est.com_m, self.t_s
+                before.com_m, before.com_cov_m2, est.com_m, self.t_s, est.com_cov_m2
             )
             if evidence is not None:
                 raise SlipDetected(evidence)
