@@ -98,6 +98,21 @@ class SlipConfig:
     gravity_turn_deg: float = 1.5
     """Least turn of the measured force (gravity) direction in the sensor frame that counts
     as slip, deg. Default 1.5."""
+    free_force_n: float = 3.0
+    """During a motion of the second hand, EE2 carries nothing while its force reads below
+    this, N (its offset is then taken from the motion's first ``reference_s``). Default 3
+    (the guarded moves' contact threshold)."""
+    contact_point_tol_m: float = 0.01
+    """During a motion, the push's torque on EE1 is compensated with the motion's contact
+    point, taken to be off by up to this, m; the torque threshold grows by it times the
+    push. Default 0.01."""
+    push_force_tol: float = 0.02
+    """... and the push, read at EE2, by up to this share of itself (an F/T sensor's
+    accuracy). Default 0.02."""
+    motion_lag_s: float = 1.0
+    """During a motion (which may last many seconds), each sample is compared with the
+    ``reference_s`` ending this long before it rather than with the motion's start, s: a
+    slip shows for this long, slow drift does not add up. Default 1.0."""
     com_jump_m: float = 0.03
     """A new COM estimate farther than this from the previous one is a slip, m ...
     Default 0.03."""
@@ -126,8 +141,10 @@ class SlipConfig:
             "gravity_turn_deg",
             "com_jump_m",
             "com_jump_sigmas",
+            "free_force_n",
+            "motion_lag_s",
         )
-        _positive(self, "min_dwell_used", allow_zero=True)
+        _positive(self, "min_dwell_used", "contact_point_tol_m", "push_force_tol", allow_zero=True)
         _count(self, "max_recoveries")
         _choice(self, "action", SLIP_ACTIONS)
 

@@ -188,7 +188,7 @@ def run_behaviour(
                 trial.slip_recoveries += 1
                 trial.max_tilt_deg *= _TILT_AFTER_SLIP
                 if trial.in_contact:
-                    trial.retract()
+                    trial.retract(watch=False)  # the object may still be settling
                 trial.forget_object()
     except (HeftkitError, TrialStop) as exc:
         reason, detail = _map_error(exc)

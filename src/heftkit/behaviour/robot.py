@@ -180,6 +180,10 @@ class GuardedMove:
     normal: Array | None
     """Outward unit surface normal measured at the contact (3,) (e.g. from the contact force
     direction); None for a free path."""
+    wrenches: WrenchStream | None = None
+    """Both wrist sensors' readings during the move, from its start to its return, when the
+    driver records them (None otherwise): the behaviour watches them for a slip of the
+    object in the hand during the motion."""
 
     def __post_init__(self) -> None:
         if self.outcome not in MOVE_OUTCOMES:
@@ -224,6 +228,9 @@ class PushResult:
     slid: bool = False
     """True when the push direction lay outside the support's friction cone and the hand
     slid along the surface (``point_m`` is then where it came to rest)."""
+    wrenches: WrenchStream | None = None
+    """Both wrist sensors' readings during the push (approach, push, settling), when the
+    driver records them (None otherwise): watched for slips during the motion."""
 
 
 @runtime_checkable
@@ -284,8 +291,9 @@ class Robot(Protocol):
         ForceLimitError above ``limits.ee2_max_force_n``, ReachLimitError out of reach."""
         ...
 
-    def retract(self) -> None:
-        """Take the second hand off the object to a clear pose (blocking)."""
+    def retract(self) -> WrenchStream | None:
+        """Take the second hand off the object to a clear pose (blocking). May return both
+        wrist sensors' readings during the motion (None when the driver records none)."""
         ...
 
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
 from heftkit.behaviour.robot import WrenchStream
@@ -36,6 +37,14 @@ Array = NDArray[np.float64]
 _MIN_WINDOW_FILL = 0.5
 #: MAD → σ for normal noise.
 _MAD_TO_SIGMA = 1.4826
+#: A flagged torque change keeps its run going only while it points within this cosine of
+#: the run's first change (a slip moves the load one way, a wobble swings it back).
+_SAME_SENSE_COS = 0.5
+#: ... and while it stays above this share of the run's largest change (a slip's load
+#: stays where the object settled; a kick's falls back).
+_RETURN_SHARE = 0.5
+#: Smallest EE1 load the force-direction tolerance is taken against, N.
+_TINY_N = 1e-9
 
 
 @dataclass(frozen=True)
@@ -51,7 +60,8 @@ class SlipEvidence:
     gravity_turn_deg: float
     """Turn of the smoothed force direction from the reference, deg."""
     source: str
-    """``"stream"`` (within a still reading), ``"prediction"`` (the first reading after a
+    """``"stream"`` (within a still reading), ``"motion"`` (in the readings a motion of
+    the second hand recorded), ``"prediction"`` (the first reading after a
     motion against the estimate), ``"fit_rejects"`` (the payload fit dropped the newest
     dwell) or ``"com_jump"`` (between estimates)."""
 
@@ -91,34 +101,62 @@ class SlipWatch:
         return self._check()
 
     def _check(self) -> SlipEvidence | None:
-        cfg = self.config
         t = np.concatenate(self._t)
         if len(t) < 4:
             return None
-        f, tau = np.vstack(self._f), np.vstack(self._tau)
-        ref = t <= t[0] + cfg.reference_s
-        if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
+        return _persistent_change(
+            t, np.vstack(self._f), np.vstack(self._tau), np.zeros(len(t)), self.config, "stream"
+        )
+
+    def during_motion(
+        self, stream: WrenchStream, contact_point_m: Array | None
+    ) -> SlipEvidence | None:
+        """A slip while the second hand moved (a guarded move, a push, a retract) and the
+        holding wrist stayed still: ``stream`` is what the robot recorded during the motion.
+
+        EE1 reads the gravity wrench plus EE2's push on the object; EE2 reads that push's
+        reaction, so the push in EE1 is ``−R_ee1ᵀ R_ee2 f_ee2`` (EE2's offset taken from the
+        motion's first ``reference_s`` while it carries nothing) and its torque about EE1 is
+        ``p × f`` with ``p`` the motion's ``contact_point_m`` (3,) (EE1 frame, m; None: no
+        contact). What is left is constant unless the object moved in the hand, and is
+        judged like a still stream (:meth:`feed`), the threshold raised by
+        ``contact_point_tol_m · ‖f‖`` for the error of ``p``. Returns the slip, if any, at
+        the sample where it had persisted ``persist_s``."""
+        cfg = self.config
+        if not cfg.enabled:
             return None
-        ref_tau = np.median(tau[ref], axis=0)
-        ref_f = np.median(f[ref], axis=0)
-        sigma = _MAD_TO_SIGMA * np.median(np.abs(tau[ref] - ref_tau), axis=0)
-        threshold = max(cfg.torque_change_nm, cfg.torque_sigmas * float(np.linalg.norm(sigma)))
-        dt = float(np.median(np.diff(t))) if len(t) > 1 else cfg.window_s
-        need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
-        run_start: float | None = None
-        for i in np.flatnonzero(~ref):
-            win = (t > t[i] - cfg.window_s) & (t <= t[i])
-            if win.sum() < need:
-                continue
-            d_tau = float(np.linalg.norm(np.median(tau[win], axis=0) - ref_tau))
-            turn = _angle_deg(np.median(f[win], axis=0), ref_f)
-            if d_tau > threshold or turn > cfg.gravity_turn_deg:
-                run_start = float(t[i]) if run_start is None else run_start
-                if t[i] - run_start >= cfg.persist_s:
-                    return SlipEvidence(float(t[i]), run_start, d_tau, turn, "stream")
-            else:
-                run_start = None
-        return None
+        e1, e2 = stream.ee1, stream.ee2
+        ok = np.isfinite(stream.t_s)
+        for x in (e1.force_n, e1.torque_nm, e2.force_n, e1.quat_world_sensor_wxyz):
+            ok &= np.all(np.isfinite(x), axis=1)
+        ok &= np.all(np.isfinite(e2.quat_world_sensor_wxyz), axis=1)
+        t = stream.t_s[ok]
+        if len(t) < 4:
+            return None
+        f2 = e2.force_n[ok]
+        ref = t <= t[0] + cfg.reference_s
+        offset = np.median(f2[ref], axis=0)
+        if float(np.linalg.norm(offset)) > cfg.free_force_n:
+            offset = np.zeros(3)  # EE2 already pressed on the object when the motion began
+        R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
+        R2 = Rotation.from_quat(e2.quat_world_sensor_wxyz[ok], scalar_first=True)
+        push = -R1.inv().apply(R2.apply(f2 - offset))
+        push_size = np.linalg.norm(push, axis=1)
+        f1 = e1.force_n[ok] - push
+        tau1 = e1.torque_nm[ok]
+        lever = 0.0
+        if contact_point_m is not None:
+            p = np.asarray(contact_point_m, dtype=float)
+            tau1 = tau1 - np.cross(p, push)
+            lever = float(np.linalg.norm(p))
+        # what the push's compensation may be off by: p by contact_point_tol_m, the push
+        # by push_force_tol of itself
+        extra_nm = (cfg.contact_point_tol_m + cfg.push_force_tol * lever) * push_size
+        weight = max(float(np.median(np.linalg.norm(f1[ref], axis=1))), _TINY_N)
+        extra_deg = np.degrees(np.arctan(cfg.push_force_tol * push_size / weight))
+        return _persistent_change(
+            t, f1, tau1, extra_nm, cfg, "motion", extra_deg, lag_s=cfg.motion_lag_s
+        )
 
     def against_estimate(
         self,
@@ -196,6 +234,71 @@ class SlipWatch:
         if size <= self.config.com_jump_sigmas * std:
             return None
         return SlipEvidence(t_s, t_s, float("nan"), float("nan"), "com_jump")
+
+
+def _persistent_change(
+    t: Array,
+    f: Array,
+    tau: Array,
+    extra_nm: Array,
+    cfg: SlipConfig,
+    source: str,
+    extra_deg: Array | None = None,
+    lag_s: float | None = None,
+) -> SlipEvidence | None:
+    """The first persistent change of a still load (t (n,), f and τ (n, 3)): a rolling
+    per-axis median's torque change above ``max(torque_change_nm, torque_sigmas · σ) +
+    extra_nm`` (extra (n,), N·m) or force-direction turn above ``gravity_turn_deg +
+    extra_deg`` (extra (n,), deg), held for ``persist_s`` *in one sense* and without
+    falling back to under half its largest size (a kick's pulse returns and its wobble
+    swings the torque back and forth; a slip moves it one way and leaves it there).
+
+    The change is taken from the stream's first ``reference_s``, or with ``lag_s`` from the
+    ``reference_s`` ending ``lag_s`` before each sample (a long motion: slow drifts and
+    settling stay out, a slip still shows for ``lag_s``)."""
+    ref = t <= t[0] + cfg.reference_s
+    if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
+        return None
+    ref_tau = np.median(tau[ref], axis=0)
+    ref_f = np.median(f[ref], axis=0)
+    sigma = _MAD_TO_SIGMA * np.median(np.abs(tau[ref] - ref_tau), axis=0)
+    threshold = max(cfg.torque_change_nm, cfg.torque_sigmas * float(np.linalg.norm(sigma)))
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else cfg.window_s
+    need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
+    lo = np.searchsorted(t, t - cfg.window_s, side="right")
+    run_start: float | None = None
+    run_sense = np.zeros(3)
+    run_peak = 0.0
+    for i in np.flatnonzero(~ref):
+        if i + 1 - lo[i] < need:
+            continue
+        r_tau, r_f = ref_tau, ref_f
+        if lag_s is not None and t[i] - lag_s > t[0] + cfg.reference_s:
+            j0, j1 = np.searchsorted(t, [t[i] - lag_s - cfg.reference_s, t[i] - lag_s])
+            if j1 - j0 >= need:
+                r_tau = np.median(tau[j0:j1], axis=0)
+                r_f = np.median(f[j0:j1], axis=0)
+        change = np.median(tau[lo[i] : i + 1], axis=0) - r_tau
+        d_tau = float(np.linalg.norm(change))
+        turn = _angle_deg(np.median(f[lo[i] : i + 1], axis=0), r_f)
+        turn_limit = cfg.gravity_turn_deg + (
+            0.0 if extra_deg is None else float(np.max(extra_deg[lo[i] : i + 1]))
+        )
+        flagged = d_tau > threshold + float(np.max(extra_nm[lo[i] : i + 1]))
+        swung = float(change @ run_sense) < _SAME_SENSE_COS * d_tau
+        if flagged and run_start is not None and (swung or d_tau < _RETURN_SHARE * run_peak):
+            run_start = None  # it swung round or fell back: a kick and its wobble, no slip
+        if flagged or turn > turn_limit:
+            if run_start is None:
+                run_start = float(t[i])
+                run_sense = change / d_tau if d_tau > 0 else np.zeros(3)
+                run_peak = 0.0
+            run_peak = max(run_peak, d_tau)
+            if t[i] - run_start >= cfg.persist_s:
+                return SlipEvidence(float(t[i]), run_start, d_tau, turn, source)
+        else:
+            run_start = None
+    return None
 
 
 def _angle_deg(a: Array, b: Array) -> float:

@@ -225,6 +225,7 @@ class Trial:
         self.touches += 1  # a refused move (an exception above) moved nothing
         self.in_contact = move.contact  # a contact leaves EE2 pressing on the object
         self.slip_watch.reset()
+        self._watch_motion(move.wrenches, move.end_m if move.contact else None)
         travelled = move.travelled_m
         free_len = travelled - (self.config.free_standoff_m if move.contact else 0.0)
         n_free = self.config.free_points_per_move
@@ -252,6 +253,7 @@ class Trial:
         self.pushes += 1
         self.in_contact = res.in_contact
         self.slip_watch.reset()
+        self._watch_motion(res.wrenches, res.point_m if res.in_contact else None)
         self.emit(
             "push",
             point_m=res.point_m,
@@ -261,12 +263,36 @@ class Trial:
         )
         return res
 
-    def retract(self) -> None:
-        """Take EE2 off the object (logged)."""
-        self.robot.retract()
+    def retract(self, *, watch: bool = True) -> None:
+        """Take EE2 off the object (logged; the readings during it watched for slip unless
+        ``watch`` is False: the retract after a detected slip)."""
+        stream = self.robot.retract()
         self.in_contact = False
         self.slip_watch.reset()
         self.emit("retract")
+        if watch:
+            self._watch_motion(stream, None)
+        elif stream is not None and len(stream.t_s):
+            self.t_s = float(stream.t_s[-1])
+
+    def _watch_motion(self, stream: WrenchStream | None, contact_point_m: Array | None) -> None:
+        """Record what a motion of EE2 streamed (Fig. 9 series, the clock) and watch it for
+        a slip (:meth:`SlipWatch.during_motion`); nothing when the driver streamed none.
+
+        Raises
+        ------
+        SlipDetected
+            The object slipped in the hand during the motion.
+        """
+        if stream is None or len(stream.t_s) == 0:
+            return
+        self.t_s = float(stream.t_s[-1])
+        self.series_t.append(stream.t_s)
+        self.series_ee1.append(per_sample_paper_norm(stream.ee1))
+        self.series_ee2.append(per_sample_paper_norm(stream.ee2))
+        evidence = self.slip_watch.during_motion(stream, contact_point_m)
+        if evidence is not None:
+            raise SlipDetected(evidence)
 
     # ------------------------------------------------------------------ data
     def contact_arrays(self) -> tuple[Array, Array]:

@@ -53,6 +53,27 @@ Array = NDArray[np.float64]
 DIRECTION_TOLERANCE = 1e-6
 #: Spacing of the reach checks along a path, m.
 PATH_CHECK_STEP_M = 0.02
+#: Rounding allowance when counting the samples that fall in a motion (in samples).
+_CLOCK_EPS = 1e-9
+
+
+def _concat(streams: list[WrenchStream | None]) -> WrenchStream | None:
+    """The streams of a motion's segments as one (None when none holds a sample)."""
+    parts = [s for s in streams if s is not None]
+    if not parts:
+        return None
+    if len(parts) == 1:
+        return parts[0]
+
+    def side(name: str) -> SensorStream:
+        sensors = [getattr(p, name) for p in parts]
+        return SensorStream(
+            np.vstack([x.force_n for x in sensors]),
+            np.vstack([x.torque_nm for x in sensors]),
+            np.vstack([x.quat_world_sensor_wxyz for x in sensors]),
+        )
+
+    return WrenchStream(np.concatenate([p.t_s for p in parts]), side("ee1"), side("ee2"))
 
 
 @dataclass
@@ -190,18 +211,8 @@ class StaticsRobot:
     def read_wrenches(self, duration_s: float) -> WrenchStream:
         """Both sensors over the next ``duration_s`` s (n = round(duration · rate) ≥ 1)."""
         duration = check_duration(duration_s)
-        rate = self.config.sample_rate_hz
-        n = max(round(duration * rate), 1)
-        t: Array = self._t + (np.arange(n, dtype=float) + 1.0) / rate
-        self._advance(float(t[-1]))
-        w1, w2 = self._loads(t)
-        y1 = self._ee1.measure(t, w1)
-        y2 = self._ee2.measure(t, w2)
-        q1 = np.tile(self._R_world_ee1.as_quat(scalar_first=True), (n, 1))
-        q2 = np.tile(self._R_world_ee2.as_quat(scalar_first=True), (n, 1))
-        return WrenchStream(
-            t, SensorStream(y1[:, :3], y1[:, 3:], q1), SensorStream(y2[:, :3], y2[:, 3:], q2)
-        )
+        n = max(round(duration * self.config.sample_rate_hz), 1)
+        return self._sample(n)
 
     def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> None:
         """Turn the holding wrist by a rotation vector (3,) in EE1, rad; block until settled.
@@ -286,18 +297,18 @@ class StaticsRobot:
         hit = self._cast(start, u, max_distance_m)
         travel = max_distance_m if hit is None else hit.distance_m
         self._check_path(start, u, travel)
-        self._transit_to(start)
-        self._advance(self._t + travel / self.config.guarded_speed_m_s)
+        segments = [self._transit_to(start)]
         self._orient_ee2(u)
+        segments.append(self._record(self._t + travel / self.config.guarded_speed_m_s))
         if hit is None:
             end = start + travel * u
             self._p_world_ee2 = self.T_world_ee1().apply(end)
             self._push = None
-            return GuardedMove("free", start, end, None)
+            return GuardedMove("free", start, end, None, _concat(segments))
         point, normal = self._measured(hit)
         self._p_world_ee2 = self.T_world_ee1().apply(hit.point_ee1_m)
         self._press(hit.point_ee1_m, contact_force_n * u)
-        return GuardedMove("contact", start, point, normal)
+        return GuardedMove("contact", start, point, normal, _concat(segments))
 
     def push(self, point_ee1_m: ArrayLike, direction_ee1: ArrayLike, force_n: float) -> PushResult:
         """Push EE2 at the point along the direction with ``force_n`` N (force control).
@@ -332,41 +343,53 @@ class StaticsRobot:
         hit = self._cast(start, d, 2.0 * approach)
         travel = 2.0 * approach if hit is None else hit.distance_m
         self._check_path(start, d, travel)
-        self._transit_to(start)
-        self._advance(self._t + travel / self.config.guarded_speed_m_s)
+        segments = [self._transit_to(start)]
         self._orient_ee2(d)
+        segments.append(self._record(self._t + travel / self.config.guarded_speed_m_s))
+        settle = self.config.settle_s
         if hit is None:
             self._p_world_ee2 = self.T_world_ee1().apply(start + travel * d)
             self._push = None
-            self._advance(self._t + self.config.settle_s)
-            return PushResult(start + travel * d, 0.0, False)
+            segments.append(self._record(self._t + settle))
+            return PushResult(start + travel * d, 0.0, False, wrenches=_concat(segments))
         support = self._geometry.push_force(hit, d, force_n, self._T_now(), self.config)
         self._p_world_ee2 = self.T_world_ee1().apply(support.point_ee1_m)
         if support.force_ee1_n is None:
             self._push = None
-            self._advance(self._t + self.config.settle_s)
-            return PushResult(support.point_ee1_m, 0.0, False, slid=support.slid)
+            segments.append(self._record(self._t + settle))
+            return PushResult(
+                support.point_ee1_m, 0.0, False, slid=support.slid, wrenches=_concat(segments)
+            )
         self._press(support.point_ee1_m, support.force_ee1_n)
-        self._advance(self._t + self.config.settle_s)
+        segments.append(self._record(self._t + settle))
         self._check_grip()
         size = float(np.linalg.norm(support.force_ee1_n))
-        return PushResult(support.point_ee1_m, size, True, slid=support.slid)
+        return PushResult(
+            support.point_ee1_m, size, True, slid=support.slid, wrenches=_concat(segments)
+        )
 
-    def retract(self) -> None:
-        """Take the second hand off the object back to its home pose (blocking)."""
+    def retract(self) -> WrenchStream | None:
+        """Take the second hand off the object back to its home pose (blocking); both
+        sensors' readings during the motion."""
+        segments: list[WrenchStream | None] = []
         if self._push is not None:
             back = self._p_world_ee2 - self.config.push_approach_m * self._R_world_ee2.apply(
                 [0.0, 0.0, 1.0]
             )
             self._push = None
-            self._advance(self._t + self.config.push_approach_m / self.config.guarded_speed_m_s)
+            t_back = self.config.push_approach_m / self.config.guarded_speed_m_s
+            segments.append(self._record(self._t + t_back))
             self._p_world_ee2 = back
         home = np.asarray(self.config.ee2_home_world_m, dtype=float)
-        self._advance(
-            self._t + float(np.linalg.norm(home - self._p_world_ee2)) / self.config.hand_speed_m_s
+        segments.append(
+            self._record(
+                self._t
+                + float(np.linalg.norm(home - self._p_world_ee2)) / self.config.hand_speed_m_s
+            )
         )
         self._p_world_ee2 = home
         self._R_world_ee2 = Rotation.identity()
+        return _concat(segments)
 
     # ---- internals ------------------------------------------------------------------------
     def _slip_rotation(self, t: Array) -> Rotation:
@@ -412,12 +435,35 @@ class StaticsRobot:
                 f"the path leaves the second arm's reach at {np.round(bad, 3).tolist()} (EE1)"
             )
 
-    def _transit_to(self, start_ee1: Array) -> None:
+    def _transit_to(self, start_ee1: Array) -> WrenchStream | None:
         target = self.T_world_ee1().apply(start_ee1)
         self._push = None
         dist = float(np.linalg.norm(target - self._p_world_ee2))
-        self._advance(self._t + dist / self.config.hand_speed_m_s)
+        stream = self._record(self._t + dist / self.config.hand_speed_m_s)
         self._p_world_ee2 = target
+        return stream
+
+    def _sample(self, n: int) -> WrenchStream:
+        """Both sensors' next ``n`` samples on the stream's clock (the state as it is now)."""
+        rate = self.config.sample_rate_hz
+        t: Array = self._t + (np.arange(n, dtype=float) + 1.0) / rate
+        self._advance(float(t[-1]))
+        w1, w2 = self._loads(t)
+        y1 = self._ee1.measure(t, w1)
+        y2 = self._ee2.measure(t, w2)
+        q1 = np.tile(self._R_world_ee1.as_quat(scalar_first=True), (n, 1))
+        q2 = np.tile(self._R_world_ee2.as_quat(scalar_first=True), (n, 1))
+        return WrenchStream(
+            t, SensorStream(y1[:, :3], y1[:, 3:], q1), SensorStream(y2[:, :3], y2[:, 3:], q2)
+        )
+
+    def _record(self, t_end_s: float) -> WrenchStream | None:
+        """The samples a motion that lasts until ``t_end_s`` produces while the state stays
+        as it is now (None when none falls in it); the clock ends at ``t_end_s``."""
+        n = int(np.floor((t_end_s - self._t) * self.config.sample_rate_hz + _CLOCK_EPS))
+        stream = self._sample(n) if n > 0 else None
+        self._advance(max(t_end_s, self._t))
+        return stream
 
     def _orient_ee2(self, u_ee1: Array) -> None:
         u_world = self._R_world_ee1.apply(u_ee1)
