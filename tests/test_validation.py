@@ -22,3 +22,20 @@ def test_non_unit_vectors_name_the_worst_length() -> None:
         as_unit_vectors([0.0, 0.0, 1.0005], (3,), "n", tolerance=1e-6)
     with pytest.raises(ShapeError):
         as_unit_vectors([0.0, 1.0], (3,), "n")
+
+
+def test_positive_fields_reject_non_numbers_and_bools_with_config_error() -> None:
+    from dataclasses import dataclass
+
+    from heftkit._validation import check_positive_fields
+    from heftkit.errors import ConfigError
+
+    @dataclass
+    class _Cfg:
+        a: object = 1.0
+
+    check_positive_fields(_Cfg(np.float64(2.0)), "a")
+    for bad in ("2", True, None, -1.0, float("nan"), 0.0):
+        with pytest.raises(ConfigError, match=r"_Cfg\.a"):
+            check_positive_fields(_Cfg(bad), "a")
+    check_positive_fields(_Cfg(0.0), "a", allow_zero=True)

@@ -70,9 +70,11 @@ def check_positive_fields(obj: object, *names: str, allow_zero: bool = False) ->
     ``__post_init__``).
     """
     for name in names:
-        check_positive(
-            float(getattr(obj, name)), f"{type(obj).__name__}.{name}", allow_zero=allow_zero
-        )
+        value = getattr(obj, name)
+        label = f"{type(obj).__name__}.{name}"
+        if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+            raise ConfigError(f"{label} must be a number, got {value!r}")
+        check_positive(float(value), label, allow_zero=allow_zero)
 
 
 #: Default tolerance on the length of a unit vector (|‖v‖ − 1| at most this).

@@ -302,6 +302,12 @@ def test_config_validation() -> None:
         SlipConfig(action="ignore")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="min_wrist_turns"):
         BehaviourConfig(min_wrist_turns=5, max_wrist_turns=2)
+    with pytest.raises(ConfigError, match=r"SlipConfig\.window_s"):
+        SlipConfig(window_s="0.1")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"BehaviourConfig\.dwell_s"):
+        BehaviourConfig(dwell_s=0.0)
+    with pytest.raises(ConfigError, match="friction_share"):
+        BalanceConfig(friction_share=1.5)
     assert replace(BehaviourConfig(), max_touches=3).max_touches == 3
 
 

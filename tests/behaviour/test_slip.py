@@ -7,7 +7,10 @@ import pytest
 from doubles import Kick, Slip, box_robot
 
 from heftkit.behaviour import SlipConfig
+from heftkit.behaviour.robot import SensorStream, WrenchStream
 from heftkit.behaviour.slip import SlipWatch
+from heftkit.sim.logs import KickConfig
+from heftkit.sim.statics.sensor import kick_profile
 
 
 def _watch_dwells(robot: object, watch: SlipWatch, n: int, dwell_s: float = 1.0) -> list[float]:
@@ -56,3 +59,55 @@ def test_com_jump() -> None:
     com = np.array([0.5, 0.0, 0.0])
     assert watch.com_jump(np.zeros(3), cov, com, 1.0) is not None
     assert watch.com_jump(np.zeros(3), cov, com, 1.0, cov_after_m2=lost) is None
+
+
+def _motion_stream(
+    slip_t_s: float | None = None, kick_t_s: float | None = None, seed: int = 0
+) -> tuple[WrenchStream, np.ndarray]:
+    """3 s of a push during a motion (EE1 still): EE2 presses 40 N at p from t = 1 s."""
+    rng = np.random.default_rng(seed)
+    rate = 100.0
+    t = np.arange(1, 301) / rate
+    n = len(t)
+    w = np.array([-98.1, 0.0, 0.0])
+    com = np.array([0.0, 0.05, 0.3])
+    p = np.array([-0.1, 0.02, 0.45])
+    push = np.where((t >= 1.0)[:, None], np.array([40.0, 0.0, 5.0]), 0.0)
+    f1 = w + push
+    tau1 = np.cross(com, w) + np.cross(p, push)
+    if slip_t_s is not None:  # the object turns 0.1 rad in the hand over 0.2 s
+        share = np.clip((t - slip_t_s) / 0.2, 0.0, 1.0)
+        tau1 = tau1 + share[:, None] * np.array([0.0, 1.5, -2.0])
+    if kick_t_s is not None:  # a kick: the simulator's pulse and wobble
+        share = kick_profile(t, kick_t_s, KickConfig(wobble_share=0.2))
+        tau1 = tau1 + share[:, None] * np.array([-3.0, 9.0, 15.0])
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    f2 = -push + np.array([0.8, -0.5, 1.2])  # the reaction, plus EE2's bias
+    noise = rng.normal(size=(n, 9))
+    stream = WrenchStream(
+        t,
+        SensorStream(f1 + 0.3 * noise[:, :3], tau1 + 0.02 * noise[:, 3:6], quat),
+        SensorStream(f2 + 0.05 * noise[:, 6:], np.zeros((n, 3)), quat),
+    )
+    return stream, p
+
+
+def test_a_push_during_a_motion_is_no_slip() -> None:
+    stream, p = _motion_stream()
+    watch = SlipWatch(SlipConfig())
+    assert watch.during_motion(stream, p) is None
+    # without compensating the push (the old still-stream test) it would be one
+    assert SlipWatch(SlipConfig()).feed(stream) is not None
+
+
+def test_a_slip_during_a_motion_is_detected_within_half_a_second() -> None:
+    stream, p = _motion_stream(slip_t_s=2.0)
+    ev = SlipWatch(SlipConfig()).during_motion(stream, p)
+    assert ev is not None and ev.source == "motion"
+    assert 2.0 < ev.t_s <= 2.5
+
+
+@pytest.mark.parametrize("kick_t_s", [0.3, 2.0])  # EE2 free, and pushing
+def test_a_kick_during_a_motion_is_no_slip(kick_t_s: float) -> None:
+    stream, p = _motion_stream(kick_t_s=kick_t_s)
+    assert SlipWatch(SlipConfig()).during_motion(stream, p) is None

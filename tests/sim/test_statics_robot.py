@@ -120,3 +120,37 @@ def test_same_seed_same_readings_other_seed_other_noise() -> None:
 
     np.testing.assert_array_equal(run(5), run(5))
     assert not np.allclose(run(5), run(6))
+
+
+def test_limits_report_the_support_friction() -> None:
+    robot = StaticsRobot(get_object("box"), 0, StaticsConfig(support_friction=0.3), seed=0)
+    assert robot.limits.ee2_friction_coeff == pytest.approx(0.3)
+
+
+def test_motions_stream_the_wrenches_they_take_on_the_clock() -> None:
+    robot = _box_robot()
+    up = _dir(robot, [0.0, 0.0, 1.0])
+    rate = robot.config.sample_rate_hz
+    t0 = robot.time_s
+    out = robot.push(_ee1(robot, [-0.1, 0.0, 0.0]), up, 49.05)
+    w = out.wrenches
+    assert w is not None
+    # every sample of the motion, on the stream's clock, up to the moment it returned
+    assert w.t_s[0] == pytest.approx(t0 + 1.0 / rate)
+    assert robot.time_s - w.t_s[-1] < 1.0 / rate
+    assert np.all(np.diff(w.t_s) > 0)
+    # free approach (EE1 holds the weight alone), then the push settles (half the weight)
+    np.testing.assert_allclose(w.ee1.force_n[0], [-98.1, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(w.ee1.force_n[-1], [-49.05, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(w.ee2.force_n[-1], [0.0, 0.0, -49.05], atol=1e-9)
+    after = robot.read_wrenches(0.1)
+    assert after.t_s[0] > w.t_s[-1]
+    back = robot.retract()
+    assert back is not None and back.t_s[0] > after.t_s[-1]
+    np.testing.assert_allclose(back.ee2.force_n[-1], 0.0, atol=1e-12)
+    move = robot.guarded_move(_ee1(robot, [-0.1, 0.05, 0.5]), _dir(robot, [0, 0, -1]), 0.4, 5.0)
+    assert move.wrenches is not None and move.wrenches.t_s[0] > back.t_s[-1]
+    # a 0.2 m guarded move at guarded_speed_m_s, after the transit from home
+    assert (
+        move.wrenches.t_s[-1] - move.wrenches.t_s[0] > 0.2 / robot.config.guarded_speed_m_s - 0.02
+    )

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
+from heftkit._validation import check_positive_fields
 from heftkit.errors import ConfigError
 from heftkit.planning import PlannerConfig
 
@@ -39,19 +40,6 @@ NORMS: tuple[str, ...] = get_args(NormName)
 SlipAction = Literal["reestimate", "stop"]
 #: What the behaviour does when it detects a slip.
 SLIP_ACTIONS: tuple[str, ...] = get_args(SlipAction)
-
-
-def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        ok = ok and math.isfinite(float(value))
-        ok = ok and (float(value) >= 0 if allow_zero else float(value) > 0)
-        if not ok:
-            bound = ">= 0" if allow_zero else "> 0"
-            raise ConfigError(
-                f"{type(obj).__name__}.{name} must be a finite number {bound}, got {value!r}"
-            )
 
 
 def _count(obj: object, *names: str, minimum: int = 0) -> None:
@@ -130,7 +118,7 @@ class SlipConfig:
     """Re-estimations allowed before a further slip stops the trial. Default 1."""
 
     def __post_init__(self) -> None:
-        _positive(
+        check_positive_fields(
             self,
             "window_s",
             "persist_s",
@@ -144,7 +132,9 @@ class SlipConfig:
             "free_force_n",
             "motion_lag_s",
         )
-        _positive(self, "min_dwell_used", "contact_point_tol_m", "push_force_tol", allow_zero=True)
+        check_positive_fields(
+            self, "min_dwell_used", "contact_point_tol_m", "push_force_tol", allow_zero=True
+        )
         _count(self, "max_recoveries")
         _choice(self, "action", SLIP_ACTIONS)
 
@@ -194,7 +184,7 @@ class BalanceConfig:
                 f"got {self.force_fraction_limit!r}"
             )
         _count(self, "max_iterations", "max_points", minimum=1)
-        _positive(self, "min_force_n")
+        check_positive_fields(self, "min_force_n")
         if not 0 <= self.friction_share <= 1:
             raise ConfigError(
                 f"BalanceConfig.friction_share must be in [0, 1], got {self.friction_share!r}"
@@ -285,7 +275,7 @@ class BehaviourConfig:
         _count(self, "max_touches", "max_wrist_turns", "min_wrist_turns", "initial_probes")
         _count(self, "free_points_per_move", minimum=0)
         _count(self, "reach_grid", minimum=2)
-        _positive(
+        check_positive_fields(
             self,
             "max_duration_s",
             "lift_dwell_s",
@@ -299,7 +289,7 @@ class BehaviourConfig:
             "torque_growth",
             "com_extent_m",
         )
-        _positive(self, "free_standoff_m", allow_zero=True)
+        check_positive_fields(self, "free_standoff_m", allow_zero=True)
         grasp = tuple(self.grasp_point_ee1_m)
         if len(grasp) != 3 or not all(math.isfinite(float(v)) for v in grasp):
             raise ConfigError(

@@ -147,8 +147,9 @@ def push_direction(normal: Array, up: Array, cone_rad: float) -> Array:
         return up.copy()
     tangent = up - cos_up * inward
     size = float(np.linalg.norm(tangent))
-    if size < _SAME_POINT_M:
-        return inward  # up is straight out of the surface: no direction toward it
+    if size < _SAME_POINT_M:  # up straight out of the surface: every edge is as near
+        tangent = np.cross(inward, np.eye(3)[int(np.argmin(np.abs(inward)))])
+        size = float(np.linalg.norm(tangent))
     d: Array = np.cos(cone_rad) * inward + np.sin(cone_rad) * tangent / size
     unit: Array = d / np.linalg.norm(d)
     return unit
