@@ -8,23 +8,37 @@ from heftkit.behaviour import EventLog, run_behaviour, to_trial_result
 from heftkit.sim.objects import get_object
 from heftkit.sim.statics import StaticsRobot
 
-#: Objects whose first grasp does not yet meet the targets (see docs/behaviour.md).
-_KNOWN_GAPS = {
-    "hand_truck": "no reachable contact on the frame's underside within the touch cap",
-}
 
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["chair", "hand_truck", "pallet", "stanchion", "truss"])
-def test_full_trial_meets_targets(name: str) -> None:
-    if name in _KNOWN_GAPS:
-        pytest.xfail(_KNOWN_GAPS[name])
-    robot = StaticsRobot(get_object(name), 0, seed=0)
+def _meets_targets(name: str, grasp: int) -> EventLog:
+    robot = StaticsRobot(get_object(name), grasp, seed=0)
     log = EventLog()
     rep = run_behaviour(robot, events=log, seed=0)
-    row = to_trial_result(rep, object_name=name, grasp=0, seed=0, slip_injected=False)
+    row = to_trial_result(rep, object_name=name, grasp=grasp, seed=0, slip_injected=False)
     assert rep.outcome == "success", rep.failure_detail
     assert row.ee1_reduction_pct >= 40.0
     assert 0.8 <= row.ee2_ee1_ratio <= 1.25
     assert row.touches <= 12
     assert log.events[-1]["kind"] == "outcome"
+    assert not log.of_kind("slip")  # a clean trial: no false alarm
+    return log
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["chair", "hand_truck", "pallet", "stanchion", "truss"])
+def test_full_trial_meets_targets(name: str) -> None:
+    # hand_truck 0 failed (out_of_reach, then load_not_shared) while the dwell after each
+    # wrist turn began in the object's wobble: the estimator rejected it and lost the COM's
+    # height, and the touches from below started too high (behaviour.turn_settle_s)
+    _meets_targets(name, 0)
+
+
+@pytest.mark.slow
+def test_chair_settled_in_the_hand_is_supported_inside_the_friction_cone() -> None:
+    # Grasp 5 holds the chair at its grip limit (it settles ~88° at lift): every measured
+    # contact's normal is ~40° off up, and a push along it slipped the grip; pushes now keep
+    # inside the friction cone the robot reports (RobotLimits.ee2_friction_coeff).
+    log = _meets_targets("chair", 5)
+    limits_mu = StaticsRobot(get_object("chair"), 5, seed=0).limits.ee2_friction_coeff
+    for push in log.of_kind("push"):
+        assert not push["slid"]  # never outside the cone
+    assert limits_mu > 0

@@ -205,6 +205,9 @@ class BehaviourConfig:
     """Reading after the lift, before anything moves, s. Default 1.5."""
     dwell_s: float = 1.0
     """Reading after each wrist turn, s. Default 1.0."""
+    turn_settle_s: float = 0.5
+    """Reading between a wrist turn and its dwell, watched for slip but not fitted: the
+    object's wobble after the turn dies down, s (0: the dwell starts at once). Default 0.5."""
     push_dwell_s: float = 0.8
     """Reading after each push (balance), s. Default 0.8."""
     min_wrist_turns: int = 2
@@ -289,7 +292,7 @@ class BehaviourConfig:
             "torque_growth",
             "com_extent_m",
         )
-        check_positive_fields(self, "free_standoff_m", allow_zero=True)
+        check_positive_fields(self, "free_standoff_m", "turn_settle_s", allow_zero=True)
         grasp = tuple(self.grasp_point_ee1_m)
         if len(grasp) != 3 or not all(math.isfinite(float(v)) for v in grasp):
             raise ConfigError(

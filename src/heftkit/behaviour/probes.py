@@ -139,8 +139,7 @@ def com_probe(trial: Trial, n_turns: int) -> int:
                 if refused >= _MAX_REFUSED:
                     break
                 continue
-            trial.read(cfg.dwell_s, dwell=True)
-            trial.fit_estimate()
+            _settled_dwell(trial)
             trial.emit(
                 "com_probe",
                 expected_info_gain_nats=prop.expected_info_gain_nats,
@@ -208,8 +207,19 @@ def return_to_lift(trial: Trial) -> None:
             break
         turned = True
     if turned:  # a still reading at the pose the support starts from (and a slip check)
-        trial.read(trial.config.dwell_s, dwell=True)
-        trial.fit_estimate()
+        _settled_dwell(trial)
+
+
+def _settled_dwell(trial: Trial) -> None:
+    """After a wrist turn: ``turn_settle_s`` of reading while the object's wobble dies down
+    (checked against the estimate's prediction and watched for slip, not fitted: the
+    estimator rejected most of a dwell that began in the wobble, and a fit of dwells at two
+    orientations then lost the COM along gravity), then the dwell, and a new estimate."""
+    cfg = trial.config
+    if cfg.turn_settle_s > 0:
+        trial.read(cfg.turn_settle_s, predict=True)
+    trial.read(cfg.dwell_s, dwell=True, predict=cfg.turn_settle_s <= 0)
+    trial.fit_estimate()
 
 
 def guarded_touch(

@@ -109,10 +109,19 @@ class Trial:
             )
 
     # ------------------------------------------------------------------ sensing
-    def read(self, duration_s: float, *, dwell: bool = False, watch: bool = True) -> WrenchSummary:
+    def read(
+        self,
+        duration_s: float,
+        *,
+        dwell: bool = False,
+        watch: bool = True,
+        predict: bool | None = None,
+    ) -> WrenchSummary:
         """Read both sensors for ``duration_s``; record, summarise, log and watch for slip.
 
         ``dwell`` keeps the EE1 stream for the payload estimator (EE2 off the object).
+        ``predict`` (default: ``dwell``) checks the stream's start against the torque the
+        estimate predicts (the first reading after a wrist turn).
 
         Raises
         ------
@@ -129,7 +138,7 @@ class Trial:
         summary = summarise(stream)
         self.last = summary
         self.emit("wrenches", duration_s=duration_s, **summary.as_event(self.limits))
-        if watch and dwell and self.estimate is not None:
+        if watch and (dwell if predict is None else predict) and self.estimate is not None:
             est = self.estimate
             evidence = self.slip_watch.against_estimate(
                 stream,
