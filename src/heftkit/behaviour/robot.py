@@ -259,10 +259,12 @@ class Robot(Protocol):
         """The holding hand's sensor pose in the world, now."""
         ...
 
-    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> None:
+    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> WrenchStream | None:
         """Turn the holding wrist by a relative rotation (rotation vector (3,) in EE1, rad,
         about EE1's origin) and block until settled. Raises ReachLimitError at a joint or
-        reach limit, InvalidValueError beyond ``limits.max_wrist_turn_rad``."""
+        reach limit, InvalidValueError beyond ``limits.max_wrist_turn_rad``. May return
+        both wrist sensors' readings during the turn, each with the sensor's orientation
+        at that sample (None when the driver records none)."""
         ...
 
     def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:

@@ -61,9 +61,9 @@ class SlipEvidence:
     """Turn of the smoothed force direction from the reference, deg."""
     source: str
     """``"stream"`` (within a still reading), ``"motion"`` (in the readings a motion of
-    the second hand recorded), ``"prediction"`` (the first reading after a
-    motion against the estimate), ``"fit_rejects"`` (the payload fit dropped the newest
-    dwell) or ``"com_jump"`` (between estimates)."""
+    the second hand recorded), ``"turn"`` (in those of a wrist turn), ``"prediction"``
+    (the first reading after a turn against the estimate), ``"fit_rejects"`` (the payload
+    fit dropped the newest dwell) or ``"com_jump"`` (between estimates)."""
 
 
 class SlipWatch:
@@ -118,9 +118,11 @@ class SlipWatch:
         reaction, so the push in EE1 is ``−R_ee1ᵀ R_ee2 f_ee2`` (EE2's offset taken from the
         motion's first ``reference_s`` while it carries nothing) and its torque about EE1 is
         ``p × f`` with ``p`` the motion's ``contact_point_m`` (3,) (EE1 frame, m; None: no
-        contact). What is left is constant unless the object moved in the hand, and is
-        judged like a still stream (:meth:`feed`), the threshold raised by
-        ``contact_point_tol_m · ‖f‖`` for the error of ``p``. Returns the slip, if any, at
+        contact), where EE2 reads more than ``free_force_n``. What is left is constant
+        unless the object moved in the hand, and is judged like a still stream
+        (:meth:`feed`) against a reference ``motion_lag_s`` back, the threshold raised by
+        ``(contact_point_tol_m + push_force_tol · ‖p‖) · ‖f‖`` for the compensation's
+        error. Returns the slip, if any, at
         the sample where it had persisted ``persist_s``."""
         cfg = self.config
         if not cfg.enabled:
@@ -142,6 +144,11 @@ class SlipWatch:
         R2 = Rotation.from_quat(e2.quat_world_sensor_wxyz[ok], scalar_first=True)
         push = -R1.inv().apply(R2.apply(f2 - offset))
         push_size = np.linalg.norm(push, axis=1)
+        # EE2 touches nothing (its reading is its noise): compensating would only add that
+        # noise, times the lever, to EE1's torque
+        free = push_size <= cfg.free_force_n
+        push[free] = 0.0
+        push_size[free] = 0.0
         f1 = e1.force_n[ok] - push
         tau1 = e1.torque_nm[ok]
         lever = 0.0
@@ -157,6 +164,63 @@ class SlipWatch:
         return _persistent_change(
             t, f1, tau1, extra_nm, cfg, "motion", extra_deg, lag_s=cfg.motion_lag_s
         )
+
+    def during_turn(
+        self,
+        stream: WrenchStream,
+        mass_kg: float,
+        com_m: Array,
+        com_cov_m2: Array,
+        gravity_world_mps2: Array,
+    ) -> SlipEvidence | None:
+        """A slip while the holding wrist turned: ``stream`` is what the robot recorded
+        during the turn, with EE1's orientation at each sample.
+
+        The estimate predicts the torque change from the turn's start, ``c × m Δg_s``
+        (``Δg_s`` gravity's change in the sensor frame); what the reading does beyond it is
+        judged against the prediction's own spread (the COM covariance through ``m [Δg_s]×``,
+        plus a floor of ``(torque_change_nm / torque_sigmas)²`` per axis): a slip when its
+        rolling median passes ``torque_change_nm`` and ``torque_sigmas`` in Mahalanobis
+        distance for ``persist_s``, in one sense and without falling back (a kick or the
+        wobble as the wrist stops are none). Before the COM is known along gravity (the
+        first turn) the spread is large and only a large slip shows."""
+        cfg = self.config
+        if not cfg.enabled:
+            return None
+        e1 = stream.ee1
+        ok = np.isfinite(stream.t_s)
+        for x in (e1.force_n, e1.torque_nm, e1.quat_world_sensor_wxyz):
+            ok &= np.all(np.isfinite(x), axis=1)
+        t = stream.t_s[ok]
+        if len(t) < 4:
+            return None
+        R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
+        g_s = R1.inv().apply(np.asarray(gravity_world_mps2, dtype=float))
+        resid = e1.torque_nm[ok] - np.cross(np.asarray(com_m, dtype=float), mass_kg * g_s)
+        ref = t <= t[0] + cfg.reference_s
+        if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
+            return None
+        r0 = np.median(resid[ref], axis=0)
+        g0 = np.median(g_s[ref], axis=0)
+        dt = float(np.median(np.diff(t)))
+        need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
+        lo = np.searchsorted(t, t - cfg.window_s, side="right")
+        floor = (cfg.torque_change_nm / cfg.torque_sigmas) ** 2
+        cov_c = np.asarray(com_cov_m2, dtype=float)
+        run = _Run()
+        for i in np.flatnonzero(~ref):
+            if i + 1 - lo[i] < need:
+                continue
+            change = np.median(resid[lo[i] : i + 1], axis=0) - r0
+            size = float(np.linalg.norm(change))
+            w = mass_kg * (g_s[i] - g0)
+            W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+            cov = W @ cov_c @ W.T + floor * np.eye(3)
+            distance = float(np.sqrt(max(float(change @ np.linalg.solve(cov, change)), 0.0)))
+            flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas
+            if run.update(float(t[i]), change, size, flagged) >= cfg.persist_s:
+                return SlipEvidence(float(t[i]), run.start_s, size, float("nan"), "turn")
+        return None
 
     def against_estimate(
         self,
@@ -236,6 +300,32 @@ class SlipWatch:
         return SlipEvidence(t_s, t_s, float("nan"), float("nan"), "com_jump")
 
 
+class _Run:
+    """A run of flagged samples that keeps one sense and does not fall back."""
+
+    def __init__(self) -> None:
+        self.start_s: float = float("nan")
+        self.sense = np.zeros(3)
+        self.peak = 0.0
+
+    def update(self, t_s: float, change: Array, size: float, flagged: bool) -> float:
+        """Add a sample; how long the run has lasted (s; −1 when there is none)."""
+        running = np.isfinite(self.start_s)
+        if flagged and running:
+            swung = float(change @ self.sense) < _SAME_SENSE_COS * size
+            if swung or size < _RETURN_SHARE * self.peak:
+                running = False  # it swung round or fell back: a kick and its wobble
+        if not flagged:
+            self.start_s = float("nan")
+            return -1.0
+        if not running:
+            self.start_s = t_s
+            self.sense = change / size if size > 0 else np.zeros(3)
+            self.peak = 0.0
+        self.peak = max(self.peak, size)
+        return t_s - self.start_s
+
+
 def _persistent_change(
     t: Array,
     f: Array,
@@ -261,14 +351,16 @@ def _persistent_change(
         return None
     ref_tau = np.median(tau[ref], axis=0)
     ref_f = np.median(f[ref], axis=0)
-    sigma = _MAD_TO_SIGMA * np.median(np.abs(tau[ref] - ref_tau), axis=0)
+    # the noise from successive differences: a slip's ramp or a settling wobble inside the
+    # reference would inflate a spread about the median (and the threshold with it)
+    steps = np.diff(tau[ref], axis=0)
+    sigma = _MAD_TO_SIGMA * np.median(np.abs(steps - np.median(steps, axis=0)), axis=0)
+    sigma = sigma / np.sqrt(2.0)
     threshold = max(cfg.torque_change_nm, cfg.torque_sigmas * float(np.linalg.norm(sigma)))
     dt = float(np.median(np.diff(t))) if len(t) > 1 else cfg.window_s
     need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
     lo = np.searchsorted(t, t - cfg.window_s, side="right")
-    run_start: float | None = None
-    run_sense = np.zeros(3)
-    run_peak = 0.0
+    run = _Run()
     for i in np.flatnonzero(~ref):
         if i + 1 - lo[i] < need:
             continue
@@ -285,19 +377,8 @@ def _persistent_change(
             0.0 if extra_deg is None else float(np.max(extra_deg[lo[i] : i + 1]))
         )
         flagged = d_tau > threshold + float(np.max(extra_nm[lo[i] : i + 1]))
-        swung = float(change @ run_sense) < _SAME_SENSE_COS * d_tau
-        if flagged and run_start is not None and (swung or d_tau < _RETURN_SHARE * run_peak):
-            run_start = None  # it swung round or fell back: a kick and its wobble, no slip
-        if flagged or turn > turn_limit:
-            if run_start is None:
-                run_start = float(t[i])
-                run_sense = change / d_tau if d_tau > 0 else np.zeros(3)
-                run_peak = 0.0
-            run_peak = max(run_peak, d_tau)
-            if t[i] - run_start >= cfg.persist_s:
-                return SlipEvidence(float(t[i]), run_start, d_tau, turn, source)
-        else:
-            run_start = None
+        if run.update(float(t[i]), change, d_tau, flagged or turn > turn_limit) >= cfg.persist_s:
+            return SlipEvidence(float(t[i]), run.start_s, d_tau, turn, source)
     return None
 
 

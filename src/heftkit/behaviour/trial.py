@@ -215,9 +215,19 @@ class Trial:
             rotvec_ee1_rad=rotvec_ee1_rad,
             angle_deg=float(np.degrees(np.linalg.norm(rotvec_ee1_rad))),
         )
-        self.robot.turn_wrist(rotvec_ee1_rad)
+        stream = self.robot.turn_wrist(rotvec_ee1_rad)
         self.wrist_turns += 1
         self.slip_watch.reset()
+        if stream is None or len(stream.t_s) == 0:
+            return
+        self._record_stream(stream)
+        est = self.estimate
+        if est is not None:
+            evidence = self.slip_watch.during_turn(
+                stream, est.mass_kg, est.com_m, est.com_cov_m2, self.limits.gravity_world_mps2
+            )
+            if evidence is not None:
+                raise SlipDetected(evidence)
 
     def guarded(self, start_m: Array, direction: Array, distance_m: float) -> GuardedMove:
         """One guarded move of EE2 (counted, logged); contacts and free space recorded."""
@@ -295,13 +305,17 @@ class Trial:
         """
         if stream is None or len(stream.t_s) == 0:
             return
+        self._record_stream(stream)
+        evidence = self.slip_watch.during_motion(stream, contact_point_m)
+        if evidence is not None:
+            raise SlipDetected(evidence)
+
+    def _record_stream(self, stream: WrenchStream) -> None:
+        """A motion's readings into the Fig. 9 series; the clock to its end."""
         self.t_s = float(stream.t_s[-1])
         self.series_t.append(stream.t_s)
         self.series_ee1.append(per_sample_paper_norm(stream.ee1))
         self.series_ee2.append(per_sample_paper_norm(stream.ee2))
-        evidence = self.slip_watch.during_motion(stream, contact_point_m)
-        if evidence is not None:
-            raise SlipDetected(evidence)
 
     # ------------------------------------------------------------------ data
     def contact_arrays(self) -> tuple[Array, Array]:

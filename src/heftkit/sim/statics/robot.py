@@ -214,8 +214,10 @@ class StaticsRobot:
         n = max(round(duration * self.config.sample_rate_hz), 1)
         return self._sample(n)
 
-    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> None:
+    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> WrenchStream | None:
         """Turn the holding wrist by a rotation vector (3,) in EE1, rad; block until settled.
+        Returns both sensors' readings during the turn and its settling (the orientation at
+        each sample).
 
         Raises
         ------
@@ -246,13 +248,22 @@ class StaticsRobot:
         ee2_obj = self._to_object(self._world_to_ee1(self._p_world_ee2, R_new))
         if not self.dropped and self.object.contains(ee2_obj[None])[0]:
             raise CollisionError("the wrist turn would sweep the object into the second hand")
-        self._advance(self._t + angle / self.config.wrist_speed_rad_s)
+        t_start, duration = self._t, angle / self.config.wrist_speed_rad_s
+        n = int(np.floor(duration * self.config.sample_rate_hz + _CLOCK_EPS))
+        segments: list[WrenchStream | None] = []
+        if n > 0:  # the wrist on its way: the orientation at each sample
+            t = t_start + (np.arange(n, dtype=float) + 1.0) / self.config.sample_rate_hz
+            share = np.clip((t - t_start) / duration, 0.0, 1.0)
+            path = self._R_world_ee1 * Rotation.from_rotvec(share[:, None] * rv[None, :])
+            segments.append(self._sample(n, path))
+        self._advance(t_start + duration)
         self._R_world_ee1 = R_new
         self._turn_end_s = self._t
         d = self._contact_rng.normal(size=3)
         self._wobble_dir = d / np.linalg.norm(d)
-        self._advance(self._t + self.config.settle_s)
+        segments.append(self._record(self._t + self.config.settle_s))
         self._check_grip()
+        return _concat(segments)
 
     def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:
         """Mask (k,) of the points (k, 3) (EE1, m) the second hand reaches now, outside the
@@ -443,15 +454,20 @@ class StaticsRobot:
         self._p_world_ee2 = target
         return stream
 
-    def _sample(self, n: int) -> WrenchStream:
-        """Both sensors' next ``n`` samples on the stream's clock (the state as it is now)."""
+    def _sample(self, n: int, path: Rotation | None = None) -> WrenchStream:
+        """Both sensors' next ``n`` samples on the stream's clock (the state as it is now;
+        ``path``: EE1's orientation (n) at each sample, while the wrist turns)."""
         rate = self.config.sample_rate_hz
         t: Array = self._t + (np.arange(n, dtype=float) + 1.0) / rate
         self._advance(float(t[-1]))
-        w1, w2 = self._loads(t)
+        w1, w2 = self._loads(t, path)
         y1 = self._ee1.measure(t, w1)
         y2 = self._ee2.measure(t, w2)
-        q1 = np.tile(self._R_world_ee1.as_quat(scalar_first=True), (n, 1))
+        q1 = (
+            np.tile(self._R_world_ee1.as_quat(scalar_first=True), (n, 1))
+            if path is None
+            else path.as_quat(scalar_first=True)
+        )
         q2 = np.tile(self._R_world_ee2.as_quat(scalar_first=True), (n, 1))
         return WrenchStream(
             t, SensorStream(y1[:, :3], y1[:, 3:], q1), SensorStream(y2[:, :3], y2[:, 3:], q2)
@@ -554,14 +570,16 @@ class StaticsRobot:
             self._slips.append(SlipEvent(t0, inj.angle_rad, axis, inj.rate_rad_s, "injected"))
         self._t = t_new
 
-    def _loads(self, t: Array) -> tuple[Array, Array]:
-        """True loads (n, 6) on the EE1 and EE2 sensors at the times (n,), own frames."""
+    def _loads(self, t: Array, path: Rotation | None = None) -> tuple[Array, Array]:
+        """True loads (n, 6) on the EE1 and EE2 sensors at the times (n,), own frames
+        (``path``: EE1's orientation (n) at each sample; else the present one)."""
         n = len(t)
         S = self._slip_rotation(t)
         T0 = self._T_ee1_object_lift
         com = S.apply(T0.apply(self.object.com_m))
-        g = self._R_world_ee1.inv().apply(self._g_world)
-        f1 = np.tile(self._mass_kg * g, (n, 1))
+        R1 = self._R_world_ee1.inv() if path is None else path.inv()
+        g = R1.apply(self._g_world)
+        f1 = np.broadcast_to(self._mass_kg * g, (n, 3)).copy()
         tau1 = np.cross(com, f1)
         w2 = np.zeros((n, 6))
         if self._push is not None:
@@ -589,7 +607,6 @@ class StaticsRobot:
             )
             f_extra = np.outer(wobble, self._wobble_dir)
             tau_extra = np.cross(com, f_extra)
-            R1 = self._R_world_ee1.inv()
             for t0, peak_world, point_object in self._kicks:
                 share = kick_profile(t, t0, self.config.kicks)
                 if not np.any(share):
