@@ -12,7 +12,7 @@ import trimesh
 
 from heftkit.cli import main
 from heftkit.io.contacts import read_contacts
-from heftkit.shape import chamfer_distance
+from heftkit.shape import R_GLTF_FRAME, chamfer_distance, read_mesh
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object, write_probe_set
 
@@ -63,7 +63,7 @@ def test_shape_round_trips_a_simulated_probe_set(
         ]
     )
     assert code == 0
-    mesh = trimesh.load(out, force="mesh")
+    mesh = read_mesh(out)  # a GLB is y-up: read_mesh turns it back into the CSV's frame
     diag = float(np.linalg.norm(truth.extents))
     assert chamfer_distance(truth, mesh, n_samples=4000) < 0.02 * diag  # the 40-contact target
     summary = json.loads(summary_path.read_text())
@@ -76,6 +76,77 @@ def test_shape_round_trips_a_simulated_probe_set(
     assert np.shape(summary["bounds_m"]) == (2, 3)
     assert 0 < summary["mean_surface_sigma_m"] <= summary["max_surface_sigma_m"]
     assert summary["n_faces"] == len(mesh.faces)
+    assert summary["n_components"] == 1 and summary["warnings"] == []
+    assert summary["largest_component_volume_fraction"] == 1.0
+    assert summary["sigma_colour_scale_m"] == [0.0, 0.03]
+    assert np.allclose(summary["mesh_bounds_m"], mesh.bounds)  # in the CSV's frame
+    raw = trimesh.load(out, force="mesh")  # the file's own axes
+    R = np.asarray(summary["R_file_frame"])
+    assert np.allclose(np.asarray(raw.vertices), np.asarray(mesh.vertices) @ R.T, atol=1e-6)
+    if suffix == ".glb":  # y-up: the object's height (its z in the CSV) is the file's y
+        assert np.allclose(R, R_GLTF_FRAME) and summary["glb_axes"].startswith("y-up")
+        assert np.allclose(raw.bounds[:, 1], mesh.bounds[:, 2], atol=1e-6)
+        assert np.allclose(raw.bounds[:, 2], -mesh.bounds[::-1, 1], atol=1e-6)
+    else:
+        assert np.allclose(R, np.eye(3)) and summary["glb_axes"] is None
+
+
+#: Two separate octahedra of touches 0.6 m apart, free space between them.
+TWO_PIECES = [
+    *GOOD_ROWS,
+    *[
+        ",".join([repr(round(float(v) + (0.6 if i == 0 else 0.0), 6)) for i, v in
+                  enumerate(r.split(",")[:3])] + r.split(",")[3:])
+        for r in GOOD_ROWS
+    ],
+    "0.3,0,0,,,,free",
+    "0.3,0.1,0,,,,free",
+    "0.3,0,0.1,,,,free",
+]  # fmt: skip
+
+
+def test_shape_reports_and_warns_about_separate_pieces(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A chair came out with a spurious second blob and nothing said so (issue 15)."""
+    path = _csv(tmp_path, *TWO_PIECES)
+    out, summary_path = tmp_path / "m.ply", tmp_path / "s.json"
+    args = ["shape", str(path), "--out", str(out), "--resolution", "24"]
+    assert main([*args, "--json", str(summary_path)]) == 0
+    doc = json.loads(summary_path.read_text())
+    assert doc["n_components"] == 2 and len(doc["component_volumes_m3"]) == 2
+    assert doc["component_volumes_m3"][0] >= doc["component_volumes_m3"][1] > 0
+    assert sum(doc["component_volumes_m3"]) == pytest.approx(doc["volume_m3"], rel=1e-6)
+    assert 0.5 <= doc["largest_component_volume_fraction"] < 0.6  # two equal pieces
+    assert len(doc["warnings"]) == 1 and "2 separate pieces" in doc["warnings"][0]
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("heftkit: warning: the mesh has 2 separate")
+
+
+def test_shape_prints_a_summary_on_a_terminal(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import heftkit.cli.shape as shape_cli
+
+    path = _csv(tmp_path, *TWO_PIECES)
+    args = ["shape", str(path), "--out", str(tmp_path / "m.glb"), "--resolution", "16"]
+    assert main(args) == 0
+    assert capsys.readouterr().out == ""  # into a pipe: nothing on stdout
+    monkeypatch.setattr(shape_cli, "stdout_is_terminal", lambda: True)
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert "2 (the largest: 5" in text and "0 → 30 mm" in text and "y-up" in text
+    assert len(text.splitlines()) < 20
+
+
+def test_shape_draws_a_figure(tmp_path: Path, probed_box: tuple[Path, trimesh.Trimesh]) -> None:
+    csv_path, _ = probed_box
+    fig = tmp_path / "shape.png"
+    args = ["shape", str(csv_path), "--out", str(tmp_path / "m.ply"), "--resolution", "24"]
+    assert main([*args, "--figure", str(fig)]) == 0
+    data = fig.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.ply", "shape.png"]  # atomic
 
 
 def test_shape_without_json_writes_only_the_mesh(
@@ -201,6 +272,7 @@ def test_bad_input_exits_2_with_one_line(
         (["--out", "{tmp}/m.ply", "--resolution", "2"], "--resolution must be between"),
         (["--out", "{tmp}/m.ply", "--resolution", "abc"], "invalid int value"),
         ([], "--out"),
+        (["--out", "{tmp}/m.ply", "--figure", "{tmp}/f.jpg"], "--figure must name a .png"),
     ],
 )
 def test_bad_arguments_exit_2(
@@ -259,3 +331,20 @@ def test_binary_file_exits_2_with_one_line(
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "not UTF-8 text (byte 0xff at offset 0)" in err
+
+
+def test_a_glb_from_shape_exports_the_same_inertia_as_its_ply(
+    tmp_path: Path, probed_box: tuple[Path, trimesh.Trimesh]
+) -> None:
+    """``heftkit export --mesh MESH.glb`` reads the y-up GLB back into the CSV's frame."""
+    from heftkit.io.export import mesh_inertia
+
+    csv_path, _ = probed_box
+    tensors = []
+    for suffix in (".ply", ".glb"):
+        out = tmp_path / f"m{suffix}"
+        assert main(["shape", str(csv_path), "--out", str(out), "--resolution", "24"]) == 0
+        tensors.append(mesh_inertia(10.0, out, np.zeros(3)).inertia_kg_m2)
+    assert np.allclose(tensors[0], tensors[1], rtol=1e-6, atol=1e-9)
+    # the box is 0.6 × 0.4 × 0.3 m: a GLB read as stored would swap the y and z moments
+    assert not np.isclose(tensors[0][1, 1], tensors[0][2, 2], rtol=0.05)

@@ -9,15 +9,19 @@ import pytest
 import trimesh
 from scipy.spatial import cKDTree
 
-from heftkit.errors import ConfigError, InsufficientDataError
+from heftkit.errors import ConfigError, DataFormatError, InsufficientDataError, InvalidValueError
 from heftkit.shape import (
     GPIS,
     MESH_FORMATS,
+    R_GLTF_FRAME,
+    SIGMA_COLOUR_MAX_M,
     GPISConfig,
     MeshConfig,
     chamfer_distance,
     export_mesh,
     extract_mesh,
+    read_mesh,
+    sigma_colours,
 )
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object
@@ -122,7 +126,7 @@ def test_export_round_trips_each_format(tmp_path: Path, suffix: str) -> None:
     mesh = extract_mesh(TwoBalls(), config=MeshConfig(resolution=24))
     path = tmp_path / f"mesh{suffix}"
     export_mesh(mesh, path)
-    back = trimesh.load(path, force="mesh", process=False)
+    back = read_mesh(path)
     assert len(back.faces) == len(mesh.faces)
     assert np.allclose(np.sort(back.vertices, axis=0), np.sort(mesh.vertices, axis=0), atol=1e-5)
     assert back.visual.kind == "vertex"
@@ -163,3 +167,69 @@ def test_banded_grid_matches_dense_on_gpis_of_thin_shapes(name: str) -> None:
     band = extract_mesh(gp, gp.bounds_m_, MeshConfig(resolution=48, with_sigma=False))
     assert np.array_equal(dense.faces, band.faces)
     assert np.allclose(dense.vertices, band.vertices, atol=1e-12)
+
+
+def _tall_box() -> trimesh.Trimesh:
+    """A box 0.1 × 0.2 × 0.6 m standing on z = 0.1 (z-up, like heftkit's frames)."""
+    box = trimesh.creation.box((0.1, 0.2, 0.6))
+    box.apply_translation([0.3, 0.05, 0.4])
+    return box
+
+
+def test_glb_is_written_y_up_and_read_back_in_the_frame(tmp_path: Path) -> None:
+    """glTF is y-up: a z-up object's height must be the GLB's y, or viewers lay it down."""
+    box = _tall_box()
+    before = box.vertices.copy()
+    export_mesh(box, tmp_path / "b.glb")
+    assert np.array_equal(box.vertices, before)  # the caller's mesh is not turned
+    raw = trimesh.load(tmp_path / "b.glb", force="mesh", process=False)
+    assert np.allclose(raw.extents, [0.1, 0.6, 0.2])  # height (z, 0.6 m) is now y
+    assert np.allclose(raw.vertices, before @ R_GLTF_FRAME.T, atol=1e-6)
+    assert np.allclose(raw.bounds[:, 1], box.bounds[:, 2]) and raw.volume > 0  # not mirrored
+    assert np.allclose(R_GLTF_FRAME @ [0, 0, 1], [0, 1, 0])  # z → y
+    assert np.allclose(R_GLTF_FRAME @ [0, 1, 0], [0, 0, -1])  # y → −z
+    assert np.linalg.det(R_GLTF_FRAME) == pytest.approx(1.0)
+    assert np.allclose(read_mesh(tmp_path / "b.glb").vertices, before, atol=1e-6)
+    for suffix in (".ply", ".obj"):  # these stay in the mesh's own frame
+        export_mesh(box, tmp_path / f"b{suffix}")
+        raw = trimesh.load(tmp_path / f"b{suffix}", force="mesh", process=False)
+        assert np.allclose(raw.bounds, box.bounds, atol=1e-6)
+
+
+def test_read_mesh_refuses_what_is_not_a_mesh(tmp_path: Path) -> None:
+    path = tmp_path / "x.ply"
+    path.write_text("not a mesh")
+    with pytest.raises(DataFormatError, match=r"x\.ply"):
+        read_mesh(path)
+
+
+def test_sigma_colours_are_on_one_fixed_scale() -> None:
+    """Two meshes' colours compare: the same σ is the same colour whatever else is on them."""
+    a = sigma_colours([0.0, 0.005, 0.01])
+    b = sigma_colours([0.005, 0.02, 0.05])
+    assert np.array_equal(a[1], b[0])  # 5 mm is 5 mm on both
+    assert a.shape == (3, 4) and a.dtype == np.uint8
+    top = sigma_colours([SIGMA_COLOUR_MAX_M, 1.0])
+    assert np.array_equal(top[0], top[1])  # clipped at the top of the scale
+    assert not np.array_equal(a[0], top[0])
+    assert SIGMA_COLOUR_MAX_M == MeshConfig().sigma_color_max_m == 0.03
+    assert np.array_equal(sigma_colours([0.01], 0.02), sigma_colours([0.015], 0.03))
+    with pytest.raises(InvalidValueError, match="nan"):
+        sigma_colours([0.01, np.nan])
+    with pytest.raises(InvalidValueError, match=r"-0\.1"):
+        sigma_colours([-0.1])
+    with pytest.raises(InvalidValueError, match="sigma_max_m"):
+        sigma_colours([0.1], 0.0)
+    with pytest.raises(ConfigError, match="no-such-map"):
+        sigma_colours([0.1], colormap="no-such-map")
+
+
+def test_mesh_colours_use_the_fixed_scale_unless_told_otherwise() -> None:
+    model = TwoBalls()
+    mesh = extract_mesh(model, config=MeshConfig(resolution=24))
+    sigma = mesh.vertex_attributes["sigma"]
+    assert np.array_equal(np.asarray(mesh.visual.vertex_colors), sigma_colours(sigma))
+    relative = extract_mesh(model, config=MeshConfig(resolution=24, sigma_color_max_m=None))
+    assert np.array_equal(
+        np.asarray(relative.visual.vertex_colors), sigma_colours(sigma, float(sigma.max()))
+    )

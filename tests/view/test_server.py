@@ -61,3 +61,21 @@ def test_the_timeline_steps_through_behaviour_states(server: ViewServer, trial_d
     assert server.next_state_index(len(replay.frames) - 1) == len(replay.frames) - 1
     server.seek(10**6)  # clipped to the last frame
     assert server.shown is replay.frames[-1]
+
+
+def test_the_gpis_is_coloured_on_the_shared_fixed_sigma_scale() -> None:
+    """The view and the mesh files colour σ with one function on one scale (issue 15): the
+    same σ is the same colour whatever range the rest of the surface spans."""
+    from heftkit.shape import SIGMA_COLOUR_MAX_M, sigma_colours
+    from heftkit.view.server import _sigma_trimesh, sigma_legend
+    from heftkit.view.surface import SurfaceMesh
+
+    vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+    faces = np.array([[0, 1, 2]])
+    narrow = _sigma_trimesh(SurfaceMesh(vertices, faces, np.array([0.001, 0.002, 0.005])))
+    wide = _sigma_trimesh(SurfaceMesh(vertices, faces, np.array([0.005, 0.02, 0.1])))
+    c_narrow = np.asarray(narrow.visual.vertex_colors)
+    c_wide = np.asarray(wide.visual.vertex_colors)
+    assert np.array_equal(c_narrow[2], c_wide[0])  # 5 mm is one colour in both
+    assert np.array_equal(c_wide, sigma_colours([0.005, 0.02, 0.1]))
+    assert f"{1000 * SIGMA_COLOUR_MAX_M:g} mm" in sigma_legend()

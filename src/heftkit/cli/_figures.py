@@ -1,4 +1,4 @@
-"""``--figure FILE.png`` of ``estimate`` and ``plan``: headless matplotlib (Agg), loaded lazily.
+"""``--figure FILE.png`` of ``estimate``, ``shape`` and ``plan``: headless matplotlib (Agg).
 
 Only the commands that draw import this module, and it imports matplotlib inside each
 function, so building the parser stays cheap. Files are written atomically.
@@ -6,19 +6,27 @@ function, so building the parser stays cheap. Files are written atomically.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.io.atomic import atomic_path
 
-__all__ = ["FIGURE_DPI", "SIGMA_LEVEL", "estimate_figure", "plan_figure"]
+if TYPE_CHECKING:
+    import trimesh
+
+    from heftkit.io.contacts import ContactSet
+    from heftkit.shape import MeshConfig
+
+__all__ = ["FIGURE_DPI", "SIGMA_LEVEL", "estimate_figure", "plan_figure", "shape_figure"]
 
 #: Resolution of the PNGs, dots per inch.
 FIGURE_DPI = 120
 #: The COM ellipsoid drawn is this many standard deviations.
 SIGMA_LEVEL = 3.0
+#: Contact normals in the shape figure are drawn this long, as a fraction of the object's size.
+NORMAL_FRACTION = 0.08
 
 
 def _pyplot() -> Any:
@@ -100,6 +108,58 @@ def plan_figure(plan: dict[str, Any], contacts_m: NDArray[np.float64], path: str
              color=["0.6", "tab:blue", "tab:green"])  # fmt: skip
     bars.set_ylabel(f"wrench norm ‖f‖ + ‖τ‖/L, N (L = {plan['norm_length_m']:.2g} m)")
     bars.set_title(f"confidence {plan['confidence']:.2f}")
+    _save(fig, path)
+
+
+def shape_figure(
+    mesh: trimesh.Trimesh, data: ContactSet, path: str, config: MeshConfig | None = None
+) -> None:
+    """The mesh coloured by σ on the fixed scale (colour bar), contacts with normals, free points.
+
+    ``mesh`` and ``data`` are in CONTACTS.csv's frame (z up in the picture), metres.
+    """
+    from matplotlib import colormaps
+    from matplotlib.colors import Normalize
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # type: ignore[import-untyped]
+
+    from heftkit.shape import MeshConfig, sigma_colours
+
+    cfg = config or MeshConfig()
+    plt = _pyplot()
+    vertices = np.asarray(mesh.vertices, dtype=np.float64)
+    faces = np.asarray(mesh.faces)
+    sigma = np.asarray(mesh.vertex_attributes.get("sigma", np.zeros(len(vertices))), dtype=float)
+    top = cfg.sigma_color_max_m or max(float(sigma.max(initial=0.0)), 1e-9)
+    face_rgba = sigma_colours(sigma[faces].mean(axis=1), top, cfg.colormap) / 255.0
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    ax.add_collection3d(
+        Poly3DCollection(
+            vertices[faces], facecolors=face_rgba, edgecolors=face_rgba, linewidths=0.2
+        )
+    )
+    contacts, normals = data.contacts_m, data.normals
+    size = float(np.ptp(np.vstack([vertices, contacts]), axis=0).max())
+    ax.scatter(*contacts.T, s=10, color="tab:cyan", depthshade=False,
+               label=f"contacts ({data.n_contacts}), normals")  # fmt: skip
+    ax.quiver(*contacts.T, *(NORMAL_FRACTION * size * normals).T, color="tab:cyan",
+              linewidth=0.8)  # fmt: skip
+    if data.n_free:
+        ax.scatter(*data.free_m.T, s=4, color="tab:green", marker=".", depthshade=False,
+                   label=f"free space ({data.n_free})")  # fmt: skip
+    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    half = 0.55 * size
+    ax.set(xlim=(centre[0] - half, centre[0] + half), ylim=(centre[1] - half, centre[1] + half),
+           zlim=(centre[2] - half, centre[2] + half))  # fmt: skip
+    ax.set_box_aspect((1, 1, 1))
+    ax.set(xlabel="x, m", ylabel="y, m", zlabel="z, m")
+    n_parts = len(mesh.split(only_watertight=False))
+    pieces = "" if n_parts == 1 else f", {n_parts} separate pieces"
+    ax.set_title(f"GPIS mesh, CONTACTS.csv frame{pieces}", fontsize=10)
+    ax.legend(loc="upper left", fontsize=8)
+    mappable = plt.cm.ScalarMappable(norm=Normalize(0.0, 1e3 * top), cmap=colormaps[cfg.colormap])
+    bar = fig.colorbar(mappable, ax=ax, shrink=0.6, pad=0.1, extend="max")
+    bar.set_label("σ of the surface, mm (fixed scale; brighter = less certain)")
     _save(fig, path)
 
 

@@ -93,14 +93,9 @@ def mesh_inertia(
     An open mesh is replaced by its convex hull (said in the assumption), as is the offset
     between the mesh's centroid and the estimated COM.
     """
-    import trimesh  # heavy: only when a mesh is exported
+    from heftkit.shape import read_mesh  # heavy: only when a mesh is exported
 
-    try:
-        mesh = trimesh.load(str(mesh_path), force="mesh")
-    except Exception as exc:  # trimesh raises many unrelated types for bad files
-        raise DataFormatError(f"{mesh_path}: not a readable mesh ({exc})") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise DataFormatError(f"{mesh_path}: no triangles in the mesh")
+    mesh = read_mesh(mesh_path, process=True)  # a (y-up) GLB is turned back into the frame
     how = "the closed mesh"
     if not mesh.is_volume:
         mesh = mesh.convex_hull

@@ -4,8 +4,9 @@ The public names, each importable from here only:
 
 * the model: :class:`GPIS` (fit, update, predict), :class:`GPISConfig`,
   :class:`GPISPrediction`, :class:`ThinPlateKernel`;
-* meshing: :func:`extract_mesh`, :func:`export_mesh`, :class:`MeshConfig`,
-  :data:`MESH_FORMATS`;
+* meshing: :func:`extract_mesh`, :func:`export_mesh`, :func:`read_mesh`, :class:`MeshConfig`,
+  :data:`MESH_FORMATS`, :data:`R_GLTF_FRAME` (GLB files are y-up), and the one σ colouring
+  :func:`sigma_colours` on the fixed scale 0 → :data:`SIGMA_COLOUR_MAX_M`;
 * scoring against a ground truth: :func:`score_shape`, :class:`ShapeScores`,
   :func:`chamfer_distance`, :func:`implicit_inside`;
 * where to touch next: :func:`next_touches`, :class:`NextTouchConfig`,
@@ -18,7 +19,16 @@ so this import does not load numba).
 
 from heftkit.shape._config import GPISConfig
 from heftkit.shape._gpis import GPIS, GPISPrediction
-from heftkit.shape._mesh import MESH_FORMATS, MeshConfig, export_mesh, extract_mesh
+from heftkit.shape._mesh import (
+    MESH_FORMATS,
+    R_GLTF_FRAME,
+    SIGMA_COLOUR_MAX_M,
+    MeshConfig,
+    export_mesh,
+    extract_mesh,
+    read_mesh,
+    sigma_colours,
+)
 from heftkit.shape._metrics import ShapeScores, chamfer_distance, implicit_inside, score_shape
 from heftkit.shape._model.kernel import ThinPlateKernel
 from heftkit.shape._next_touch import NextTouchConfig, TouchCandidate, next_touches
@@ -26,6 +36,8 @@ from heftkit.shape._next_touch import NextTouchConfig, TouchCandidate, next_touc
 __all__ = [
     "GPIS",
     "MESH_FORMATS",
+    "R_GLTF_FRAME",
+    "SIGMA_COLOUR_MAX_M",
     "GPISConfig",
     "GPISPrediction",
     "MeshConfig",
@@ -38,5 +50,7 @@ __all__ = [
     "extract_mesh",
     "implicit_inside",
     "next_touches",
+    "read_mesh",
     "score_shape",
+    "sigma_colours",
 ]

@@ -16,6 +16,14 @@ vertices only.
 The mesh is in the model's input frame (metres), its triangles face outwards (towards μ > 0),
 the vertex attribute ``"sigma"`` holds σ (m) and the vertex colours map σ through a colour map
 (warm = uncertain, as in the paper's Figs. 5-6), so PLY/GLB viewers show the uncertainty.
+The colour scale is fixed, in metres (:func:`sigma_colours`: 0 → :data:`SIGMA_COLOUR_MAX_M`,
+30 mm, clipped above), so that two meshes' colours compare; :attr:`MeshConfig.sigma_color_max_m`
+changes it.
+
+Files (:func:`export_mesh`): PLY and OBJ are in the model's frame (heftkit's z-up frames, e.g.
+EE1); GLB follows glTF's convention that +y is up, so its vertices are rotated by
+:data:`R_GLTF_FRAME` (x → x, z → y, y → −z) and standard viewers show the object upright.
+:func:`read_mesh` reads any of the three back into the model's frame.
 """
 
 from __future__ import annotations
@@ -30,20 +38,34 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import binary_dilation, generate_binary_structure
 
 from heftkit._validation import as_array
-from heftkit.errors import ConfigError, InsufficientDataError, InvalidValueError
+from heftkit.errors import ConfigError, DataFormatError, InsufficientDataError, InvalidValueError
 from heftkit.io.atomic import atomic_path
 from heftkit.surface import SurfaceModel
 
 __all__ = [
     "MESH_FORMATS",
+    "R_GLTF_FRAME",
+    "SIGMA_COLOURMAP",
+    "SIGMA_COLOUR_MAX_M",
     "MeshConfig",
     "export_mesh",
     "extract_mesh",
     "grid_axes",
+    "read_mesh",
+    "sigma_colours",
 ]
 
 #: File extensions :func:`export_mesh` writes.
 MESH_FORMATS: tuple[str, ...] = (".ply", ".obj", ".glb")
+#: σ drawn at the top of the colour map by default, m (larger σ is clipped to it). 30 mm: on
+#: the catalogue objects probed with 15-40 touches, 95 % of the mesh vertices have σ below
+#: 16-28 mm and the largest σ is 18-35 mm, so the scale spans measured (≈ 2 mm) to unknown.
+SIGMA_COLOUR_MAX_M = 0.03
+#: Matplotlib colour map of σ (dark = measured, bright = uncertain).
+SIGMA_COLOURMAP = "inferno"
+#: Rotation from a heftkit (z-up) frame to glTF's y-up axes: ``p_gltf = R_GLTF_FRAME @ p``
+#: (x → x, z → y, y → −z; a −90° turn about x). Applied to GLB files only.
+R_GLTF_FRAME: NDArray[np.float64] = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -58,10 +80,12 @@ class MeshConfig:
     """Query points per ``predict`` call (bounds memory for any model). Default 65536."""
     with_sigma: bool = True
     """Evaluate σ at the vertices (attribute ``"sigma"`` and vertex colours). Default True."""
-    colormap: str = "inferno"
+    colormap: str = SIGMA_COLOURMAP
     """Matplotlib colour map for σ (low → high); default ``"inferno"``."""
-    sigma_color_max_m: float | None = None
-    """σ mapped to the top of the colour map, m; None (default) = the largest vertex σ."""
+    sigma_color_max_m: float | None = SIGMA_COLOUR_MAX_M
+    """σ mapped to the top of the colour map, m (σ = 0 is the bottom; larger σ is clipped);
+    default :data:`SIGMA_COLOUR_MAX_M` (0.03 m), the same for every mesh so colours compare.
+    None maps the mesh's own largest σ to the top (colours then do not compare)."""
     max_grow: int = 3
     """When the solid (μ < 0) touches a side of the model's suggested box (``bounds_m`` not
     given), that side is moved out and the grid sampled again, at most this many times
@@ -191,12 +215,64 @@ def _grow(
     return None if np.allclose(new, box, rtol=0.0, atol=1e-12) else new
 
 
-def _colours(sigma: NDArray[np.float64], cfg: MeshConfig) -> NDArray[np.uint8]:
-    top = cfg.sigma_color_max_m or float(np.max(sigma)) or 1.0
-    from matplotlib import colormaps
+def _colour_top_m(sigma_m: ArrayLike, config: MeshConfig | None = None) -> float:
+    """The σ at the top of the colour map for these vertex σ (m) under ``config``, m."""
+    cfg = config or MeshConfig()
+    if cfg.sigma_color_max_m is not None:
+        return float(cfg.sigma_color_max_m)
+    s = np.asarray(sigma_m, dtype=np.float64)
+    top = float(np.max(s)) if s.size else 0.0
+    return top if top > 0 else SIGMA_COLOUR_MAX_M
 
-    rgba = colormaps[cfg.colormap](np.clip(sigma / top, 0.0, 1.0))
-    return np.asarray(np.round(255 * rgba), dtype=np.uint8)
+
+def sigma_colours(
+    sigma_m: ArrayLike,
+    sigma_max_m: float = SIGMA_COLOUR_MAX_M,
+    colormap: str = SIGMA_COLOURMAP,
+) -> NDArray[np.uint8]:
+    """RGBA vertex colours (n, 4) of σ on the fixed scale 0 → ``sigma_max_m``.
+
+    The one σ colouring of heftkit (mesh files, ``heftkit shape --figure``, ``heftkit view``).
+
+    Parameters
+    ----------
+    sigma_m : array_like, shape (n,)
+        Posterior standard deviations, m, finite and ≥ 0.
+    sigma_max_m
+        σ at the top of the colour map, m, > 0 (default :data:`SIGMA_COLOUR_MAX_M`);
+        larger σ is clipped to the top colour.
+    colormap
+        Matplotlib colour map name (default :data:`SIGMA_COLOURMAP`).
+
+    Returns
+    -------
+    ndarray of uint8, shape (n, 4)
+        RGBA, 0-255.
+
+    Raises
+    ------
+    InvalidValueError
+        A σ that is negative or not finite, or ``sigma_max_m`` ≤ 0.
+    ConfigError
+        An unknown colour map.
+    """
+    s = np.asarray(sigma_m, dtype=np.float64).reshape(-1)
+    bad = ~np.isfinite(s) | (s < 0)
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        raise InvalidValueError(f"sigma_m must be finite and >= 0, got {s[i]!r} at index {i}")
+    if not (np.isfinite(sigma_max_m) and sigma_max_m > 0):
+        raise InvalidValueError(f"sigma_max_m must be finite and > 0, got {sigma_max_m!r}")
+    from matplotlib import colormaps  # imported on use: keeps `import heftkit.shape` light
+
+    if colormap not in colormaps:
+        raise ConfigError(f"unknown matplotlib colour map {colormap!r}")
+    rgba = colormaps[colormap](np.clip(s / sigma_max_m, 0.0, 1.0))
+    return np.asarray(np.round(255 * np.asarray(rgba)), dtype=np.uint8).reshape(-1, 4)
+
+
+def _colours(sigma: NDArray[np.float64], cfg: MeshConfig) -> NDArray[np.uint8]:
+    return sigma_colours(sigma, _colour_top_m(sigma, cfg), cfg.colormap)
 
 
 def extract_mesh(
@@ -278,25 +354,66 @@ def extract_mesh(
     return mesh
 
 
-def export_mesh(mesh: trimesh.Trimesh, path: str | os.PathLike[str]) -> None:
-    """Write ``mesh`` atomically as PLY, OBJ or GLB, chosen by the file extension.
-
-    PLY keeps the ``"sigma"`` vertex attribute as a float property besides the colours; OBJ
-    and GLB carry the σ colours.
-
-    Raises
-    ------
-    ConfigError
-        If the extension is not one of :data:`MESH_FORMATS`.
-    """
+def _mesh_suffix(path: str | os.PathLike[str]) -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in MESH_FORMATS:
         raise ConfigError(
             f"unknown mesh format {Path(path).suffix or '(no extension)'!r} for {str(path)!r}; "
             f"valid: {', '.join(MESH_FORMATS)}"
         )
+    return suffix
+
+
+def _homogeneous(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    T = np.eye(4)
+    T[:3, :3] = R
+    return T
+
+
+def export_mesh(mesh: trimesh.Trimesh, path: str | os.PathLike[str]) -> None:
+    """Write ``mesh`` atomically as PLY, OBJ or GLB, chosen by the file extension.
+
+    PLY keeps the ``"sigma"`` vertex attribute as a float property besides the colours; OBJ
+    and GLB carry the σ colours. PLY and OBJ are written in the mesh's frame; GLB in glTF's
+    y-up axes, ``R_GLTF_FRAME @ p`` (x → x, z → y, y → −z), so that viewers show a z-up
+    object upright (:func:`read_mesh` turns it back). ``mesh`` itself is not changed.
+
+    Raises
+    ------
+    ConfigError
+        If the extension is not one of :data:`MESH_FORMATS`.
+    """
+    suffix = _mesh_suffix(path)
     with atomic_path(path, suffix=suffix) as tmp:
         if suffix == ".obj":
             mesh.export(tmp, file_type="obj", include_color=True, include_normals=True)
+        elif suffix == ".glb":
+            gltf = mesh.copy()
+            gltf.apply_transform(_homogeneous(R_GLTF_FRAME))
+            gltf.export(tmp, file_type="glb")
         else:
             mesh.export(tmp, file_type=suffix[1:])
+
+
+def read_mesh(path: str | os.PathLike[str], *, process: bool = False) -> trimesh.Trimesh:
+    """Read a mesh file in heftkit's (z-up) frame: a GLB or glTF is turned back from y-up.
+
+    The inverse of :func:`export_mesh` for the geometry: the vertices of a ``.glb``/``.gltf``
+    (y-up by the glTF convention) are rotated by ``R_GLTF_FRAME.T``; PLY, OBJ and any other
+    format trimesh reads are returned as stored. ``process=True`` lets trimesh merge
+    duplicate vertices and drop degenerate faces (default False: the vertices as stored).
+
+    Raises
+    ------
+    DataFormatError
+        If the file cannot be read as a mesh or holds no triangles.
+    """
+    try:
+        mesh = trimesh.load(str(path), force="mesh", process=process)
+    except Exception as exc:  # trimesh raises many unrelated types for bad files
+        raise DataFormatError(f"{path}: not a readable mesh ({exc})") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise DataFormatError(f"{path}: no triangles in the mesh")
+    if Path(path).suffix.lower() in (".glb", ".gltf"):
+        mesh.apply_transform(_homogeneous(R_GLTF_FRAME.T))
+    return mesh

@@ -310,7 +310,10 @@ class ViewServer:
         )
         self._draw_hands(s)
         self._caption.content = s.caption or " "
-        self._status.content = _status(s)
+        status = _status(s)
+        self._status.content = (
+            status + "  \n" + sigma_legend() if isinstance(surface, SurfaceMesh) else status
+        )
         self._notes.content = "".join(f"- {n}\n" for n in notes) if notes else " "
 
     def _draw_com(self, s: SceneState) -> None:
@@ -412,8 +415,21 @@ def _status(s: SceneState) -> str:
 
 
 def _sigma_trimesh(surface: SurfaceMesh) -> Any:
+    """The GPIS coloured by σ on heftkit's one fixed scale (:func:`heftkit.shape.sigma_colours`)."""
     import trimesh
 
+    from heftkit.shape import sigma_colours
+
     mesh = trimesh.Trimesh(surface.vertices_m, surface.faces, process=False)
-    mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=ramp_colours(surface.sigma_m))
+    mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=sigma_colours(surface.sigma_m))
     return mesh
+
+
+def sigma_legend() -> str:
+    """The side panel's line that says what the GPIS colours mean."""
+    from heftkit.shape import SIGMA_COLOUR_MAX_M, MeshConfig
+
+    return (
+        f"GPIS colour: σ from 0 (dark) to {1000 * SIGMA_COLOUR_MAX_M:g} mm or more (bright), "
+        f"{MeshConfig().colormap}"
+    )
