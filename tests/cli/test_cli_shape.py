@@ -178,6 +178,30 @@ def test_next_touch_writes_ranked_touches(
         assert t["score"] > 0 and len(t["path_start_m"]) == 3
 
 
+def test_next_touch_entries_have_the_one_touch_target_shape(
+    tmp_path: Path, probed_box: tuple[Path, trimesh.Trimesh]
+) -> None:
+    """NEXT.json's touches and PLAN.json's touch action are one format (issue 15 §4)."""
+    from heftkit.planning._result import touch_target_json
+
+    csv_path, _ = probed_box
+    out = tmp_path / "NEXT.json"
+    args = ["next-touch", str(csv_path), "--count", "2", "--resolution", "24"]
+    assert main([*args, "--standoff", "0.04", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["frame_id"] == "EE1" and doc["rule"] == "path_information"
+    for t in doc["touches"]:
+        ref = touch_target_json("shape", np.array(t["point_m"]), np.array(t["approach"]), 0.04)
+        keys = list(t)
+        assert keys[0] == "rank" and keys[1 : 1 + len(ref)] == list(ref)
+        for key in ("point_m", "approach", "start_m"):
+            assert np.allclose(t[key], ref[key]), key
+        for key in ("type", "kind", "frame_id"):
+            assert t[key] == ref[key], key
+        assert t["type"] == "touch" and t["kind"] == "shape" and t["standoff_m"] == 0.04
+        assert t["search_distance_m"] == pytest.approx(0.08) and t["reason"]
+
+
 def test_next_touch_keep_out(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], probed_box: tuple[Path, trimesh.Trimesh]
 ) -> None:
@@ -348,3 +372,15 @@ def test_a_glb_from_shape_exports_the_same_inertia_as_its_ply(
     assert np.allclose(tensors[0], tensors[1], rtol=1e-6, atol=1e-9)
     # the box is 0.6 × 0.4 × 0.3 m: a GLB read as stored would swap the y and z moments
     assert not np.isclose(tensors[0][1, 1], tensors[0][2, 2], rtol=0.05)
+
+
+def test_simulate_probe_writes_its_true_glb_y_up_like_shape(tmp_path: Path) -> None:
+    """The true mesh and the estimate open the same way up in a glTF viewer."""
+    csv_path, true_glb = tmp_path / "c.csv", tmp_path / "true.glb"
+    assert main(["simulate-probe", "box", "--out", str(csv_path), "--mesh", str(true_glb)]) == 0
+    true_ply = tmp_path / "true.ply"
+    assert main(["simulate-probe", "box", "--out", str(csv_path), "--mesh", str(true_ply)]) == 0
+    in_frame = trimesh.load(true_ply, force="mesh")
+    raw = trimesh.load(true_glb, force="mesh")
+    assert np.allclose(raw.bounds[:, 1], in_frame.bounds[:, 2], atol=1e-6)  # z up → y up
+    assert np.allclose(read_mesh(true_glb).bounds, in_frame.bounds, atol=1e-6)

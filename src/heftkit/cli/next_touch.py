@@ -1,21 +1,47 @@
 """``heftkit next-touch CONTACTS.csv``: where to probe next, most informative first.
 
 Fits the GPIS to CONTACTS.csv, meshes its zero level set, and ranks touches on that estimated
-surface by greedy posterior-variance reduction (:func:`heftkit.shape.next_touches`). Prints (or
-writes to ``--out``) a JSON object whose ``touches`` list gives, per touch, the target point,
-the estimated outward normal, the approach direction (−normal), the ray start and σ.
+surface, most informative first (heftkit.shape.next_touches). Prints (or writes to --out)
+NEXT.json: its "touches" list (rank 0 = best) has one entry per touch in the same shape as
+PLAN.json's touch action (type, kind, frame_id, point_m, approach, start_m, standoff_m,
+search_distance_m, reason), plus the rank, score, estimated normal and σ
+(docs/formats-contacts.md).
 """
 
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from heftkit.cli._common import emit_json, parse_floats
 from heftkit.cli.shape import check_resolution, fit_contacts
 from heftkit.errors import ConfigError
 
-__all__ = ["register", "run"]
+if TYPE_CHECKING:
+    from heftkit.shape import TouchCandidate
+
+__all__ = ["register", "run", "touch_json"]
+
+#: The ``reason`` of every NEXT.json touch.
+TOUCH_REASON = (
+    "the shape is uncertain here: touch along approach from start_m, add what is met (or the "
+    "free path) to CONTACTS.csv, and run again"
+)
+
+
+def touch_json(touch: TouchCandidate, standoff_m: float) -> dict[str, Any]:
+    """One NEXT.json touch: ``rank``, then PLAN.json's touch-target shape, then the rest.
+
+    The target fields come from the one function that writes every "touch here next"
+    (:func:`heftkit.planning._result.touch_target_json`, ``kind`` ``"shape"``); the other
+    fields of :meth:`heftkit.shape.TouchCandidate.as_dict` (``normal``, ``sigma_m``,
+    ``sigma_prior_m``, ``path_start_m``, ``score``) follow it.
+    """
+    from heftkit.planning._result import touch_target_json
+
+    target = touch_target_json("shape", touch.point_m, touch.approach, standoff_m, TOUCH_REASON)
+    rest = {k: v for k, v in touch.as_dict().items() if k not in target and k != "rank"}
+    return {"rank": touch.rank, **target, **rest}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -37,23 +63,21 @@ def run(args: argparse.Namespace) -> int:
     data = read_contacts(args.contacts)
     gp = fit_contacts(data)
     surface = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
-    touches = next_touches(
-        gp,
-        surface,
-        NextTouchConfig(
-            count=args.count, standoff_m=args.standoff, keep_out_radius_m=args.keep_out_radius
-        ),
-        keep_out_m=np.array(keep_out) if keep_out else None,
+    config = NextTouchConfig(
+        count=args.count, standoff_m=args.standoff, keep_out_radius_m=args.keep_out_radius
     )
+    touches = next_touches(gp, surface, config, keep_out_m=np.array(keep_out) if keep_out else None)
     emit_json(
         {
             "contacts_csv": str(args.contacts),
             "frame": "same as CONTACTS.csv",
+            "frame_id": "EE1",
             "n_contacts": data.n_contacts,
             "n_free": data.n_free,
+            "rule": config.rule,
             "keep_out_m": keep_out,
             "keep_out_radius_m": args.keep_out_radius,
-            "touches": [t.as_dict() for t in touches],
+            "touches": [touch_json(t, args.standoff) for t in touches],
         },
         args.out,
     )

@@ -274,7 +274,8 @@ def write_probe_set(
     The JSON records the object name, mass, centre of mass and grasp (object frame), the
     transform ``T_frame_object`` of the CSV's frame (4x4, identity if None), counts, seed and
     probe settings. With ``mesh_path`` the true mesh is exported there (in the CSV's frame;
-    format by extension, as trimesh supports), with or without ``truth_json``, and its
+    format by extension, as trimesh supports; a GLB is y-up like
+    :func:`heftkit.shape.export_mesh`'s), with or without ``truth_json``, and its
     path recorded in the truth. ``mesh_path`` needs ``obj`` (else :class:`ConfigError`).
     """
     if mesh_path is not None and obj is None:
@@ -285,8 +286,13 @@ def write_probe_set(
         # The true mesh is written with or without a truth file (it used to need one).
         mesh = obj.mesh.copy()
         mesh.apply_transform(T.as_matrix())
-        with atomic_path(mesh_path) as tmp:
-            mesh.export(tmp)
+        from heftkit.shape import MESH_FORMATS, export_mesh
+
+        if Path(mesh_path).suffix.lower() in MESH_FORMATS:  # as heftkit shape: GLB y-up
+            export_mesh(mesh, mesh_path)
+        else:
+            with atomic_path(mesh_path) as tmp:
+                mesh.export(tmp)
     if truth_json is None:
         return
     truth: dict[str, Any] = {
