@@ -14,7 +14,7 @@ import argparse
 from typing import TYPE_CHECKING, Any
 
 from heftkit.cli._common import emit_json, parse_floats
-from heftkit.cli.shape import check_resolution, fit_contacts
+from heftkit.cli.shape import check_resolution, fit_contacts, working
 from heftkit.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -61,12 +61,14 @@ def run(args: argparse.Namespace) -> int:
     from heftkit.shape import MeshConfig, NextTouchConfig, extract_mesh, next_touches
 
     data = read_contacts(args.contacts)
-    gp = fit_contacts(data)
-    surface = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
     config = NextTouchConfig(
         count=args.count, standoff_m=args.standoff, keep_out_radius_m=args.keep_out_radius
     )
-    touches = next_touches(gp, surface, config, keep_out_m=np.array(keep_out) if keep_out else None)
+    keep_out_m = np.array(keep_out) if keep_out else None
+    with working(f"fitting the GPIS to {data.n_contacts} contacts, ranking touches"):
+        gp = fit_contacts(data)
+        surface = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
+        touches = next_touches(gp, surface, config, keep_out_m=keep_out_m)
     emit_json(
         {
             "contacts_csv": str(args.contacts),
@@ -88,7 +90,7 @@ def register(subparsers: Any) -> None:
     """Add the ``next-touch`` sub-command."""
     parser = subparsers.add_parser(
         "next-touch",
-        help="rank the next shape probes on the most uncertain part of the estimated surface",
+        help="rank where to touch next: the most informative probes of the estimated surface",
         description=__doc__.split("\n\n")[1] if __doc__ else None,
     )
     parser.add_argument("contacts", metavar="CONTACTS.csv", help="touches: x,y,z,nx,ny,nz,kind")
@@ -98,7 +100,10 @@ def register(subparsers: Any) -> None:
         "--resolution", type=int, default=40, help="grid nodes per axis of the surface (40)"
     )
     parser.add_argument(
-        "--standoff", type=float, default=0.05, help="ray start outside the surface, m (0.05)"
+        "--standoff",
+        type=float,
+        default=0.05,
+        help="the touch starts this far before the point along its approach (start_m), m (0.05)",
     )
     parser.add_argument(
         "--keep-out",

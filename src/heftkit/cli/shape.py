@@ -14,6 +14,9 @@ UTF-8 text are refused with exit status 2 and one line naming the rows.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -29,7 +32,7 @@ if TYPE_CHECKING:  # the heavy modules are imported when a command runs, not to 
 #: Mesh file extensions ``--out`` accepts (the same as :data:`heftkit.shape.MESH_FORMATS`).
 MESH_SUFFIXES = (".ply", ".obj", ".glb")
 
-__all__ = ["component_volumes_m3", "fit_contacts", "register", "run", "summary"]
+__all__ = ["component_volumes_m3", "fit_contacts", "register", "run", "summary", "working"]
 
 #: Accepted ``--resolution`` range (grid nodes per axis).
 RESOLUTION_RANGE = (8, 256)
@@ -43,6 +46,19 @@ def check_resolution(value: int) -> int:
     if not lo <= value <= hi:
         raise ConfigError(f"--resolution must be between {lo} and {hi}, got {value}")
     return value
+
+
+@contextlib.contextmanager
+def working(what: str) -> Iterator[None]:
+    """A spinner saying ``what`` runs, on stderr when it is a terminal (else nothing)."""
+    isatty = getattr(sys.stderr, "isatty", None)
+    if not (isatty and isatty()):
+        yield
+        return
+    from rich.console import Console
+
+    with Console(stderr=True).status(what):
+        yield
 
 
 def fit_contacts(data: ContactSet, config: GPISConfig | None = None) -> GPIS:
@@ -148,9 +164,10 @@ def run(args: argparse.Namespace) -> int:
     from heftkit.shape import MeshConfig, export_mesh, extract_mesh
 
     data = read_contacts(args.contacts)
-    gp = fit_contacts(data)
     cfg = MeshConfig(resolution=resolution)
-    mesh = extract_mesh(gp, None, cfg)
+    with working(f"fitting the GPIS to {data.n_contacts} contacts, meshing at {resolution}³"):
+        gp = fit_contacts(data)
+        mesh = extract_mesh(gp, None, cfg)
     export_mesh(mesh, args.out)
     info = summary(gp, data, mesh, resolution, cfg, suffix)
     info.update(contacts_csv=str(args.contacts), mesh=str(args.out))

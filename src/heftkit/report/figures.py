@@ -152,14 +152,21 @@ def plot_fig4c(
     kicked: ComProbe | None = None,
     kick_span_s: tuple[float, float] | None = None,
 ) -> None:
-    """Fig. 4c: ‖r_s‖ ± σ through a probe (blue), and through a kicked one (red)."""
+    """Fig. 4c: ‖r_s‖ ± σ through a probe (blue), and through a kicked one (red, dashed).
+
+    ``r_s`` is the COM estimate in EE1's sensor frame, so ‖r_s‖ is its distance from the
+    sensor origin (the paper's model, :class:`~heftkit.estimation.HeteroscedasticCOMEstimator`).
+    The undisturbed line is drawn on top and the kicked one dashed, so neither hides the
+    other where they agree; the kick's time span is shaded and in the legend.
+    """
     plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    for probe, colour, label in ((clean, "tab:blue", "undisturbed"), (kicked, "tab:red", "kicked")):
+    styles = ((kicked, "tab:red", "kicked", "--", 2), (clean, "tab:blue", "undisturbed", "-", 3))
+    for probe, colour, label, ls, z in styles:
         if probe is None or not len(probe.t_s):
             continue
         t = probe.t_s - probe.t_s[0]
-        axes[0].plot(t, probe.com_norm_m, color=colour, label=label)
+        axes[0].plot(t, probe.com_norm_m, color=colour, ls=ls, zorder=z, label=label)
         axes[0].fill_between(
             t,
             probe.com_norm_m - probe.com_std_m,
@@ -167,18 +174,23 @@ def plot_fig4c(
             color=colour,
             alpha=0.2,
         )
-        axes[1].semilogy(t, probe.com_std_m, color=colour)
+        axes[1].semilogy(t, probe.com_std_m, color=colour, ls=ls, zorder=z, label=label)
     if clean.true_com_m is not None:
         axes[0].axhline(float(np.linalg.norm(clean.true_com_m)), color="k", ls=":", label="true")
     if kick_span_s is not None and kicked is not None and len(kicked.t_s):
         t0 = kicked.t_s[0]
-        for ax in axes:
-            ax.axvspan(kick_span_s[0] - t0, kick_span_s[1] - t0, color="r", alpha=0.12)
-    axes[0].set_ylabel("‖r_s‖ (m)")
-    axes[0].legend(loc="lower right")
-    axes[1].set_ylabel("COM std √tr Λ (m)")
-    axes[1].set_xlabel("time (s)")
-    fig.suptitle("Fig. 4c: ‖r_s‖ ± σ through a COM probe", fontsize=10)
+        for i, ax in enumerate(axes):
+            ax.axvspan(kick_span_s[0] - t0, kick_span_s[1] - t0, color="r", alpha=0.12,
+                       label="kick (kicked run)" if i == 0 else None)  # fmt: skip
+    axes[0].set_ylabel("‖r_s‖, m")
+    axes[0].legend(loc="lower right", fontsize=8)
+    axes[1].set_ylabel("COM std √tr Λ, m")
+    axes[1].set_xlabel("time, s")
+    fig.suptitle(
+        "Fig. 4c: ‖r_s‖ = distance of the COM estimate from the EE1 sensor origin, ± σ,\n"
+        "through a COM probe (the paper's heteroscedastic COM model)",
+        fontsize=10,
+    )
     fig.tight_layout()
     _save(fig, path)
 
