@@ -2,7 +2,10 @@
 
 The holding wrist dwells, turns, dwells again; every reading streams into the paper's
 heteroscedastic COM model (:class:`~heftkit.estimation.HeteroscedasticCOMEstimator`)
-and the estimate, its spread and, after each dwell, its ellipsoid are kept. Only the
+and the estimate, its spread and, after each dwell, its ellipsoid are kept. The same
+readings also stream into heftkit's default estimator
+(:class:`~heftkit.estimation.JointPayloadEstimator`, online: mass, COM and the sensor's
+bias together), whose running COM Fig. 4c draws beside the paper's. Only the
 :class:`~heftkit.behaviour.robot.Robot` protocol is used, so any robot (the statics
 simulator with kicks on, a real one) can be probed.
 """
@@ -17,7 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit.behaviour.robot import Robot
 from heftkit.errors import InsufficientDataError
-from heftkit.estimation import HeteroscedasticCOMEstimator
+from heftkit.estimation import HeteroscedasticCOMEstimator, JointPayloadEstimator
+from heftkit.estimation._linear_model import com_from_params
 
 __all__ = ["DEFAULT_TURNS_DEG", "ComProbe", "probe_com"]
 
@@ -45,6 +49,11 @@ class ComProbe:
     """Unit gravity direction (k, 3) in EE1 during each dwell (the dotted lines of Fig. 3)."""
     true_com_m: Array | None = None
     """The true COM (3,) when known (a simulator), else None."""
+    joint_com_norm_m: Array | None = None
+    """‖r_s‖ (n,) of heftkit's default estimator (online, with bias) at the same samples, m;
+    None if not recorded."""
+    joint_com_std_m: Array | None = None
+    """Its spread √tr Λ (n,), m; None if not recorded."""
 
 
 def probe_com(
@@ -72,7 +81,8 @@ def probe_com(
         The sensor read no load (nothing held).
     """
     est = HeteroscedasticCOMEstimator()
-    t, norm, std = [], [], []
+    joint = JointPayloadEstimator()
+    t, norm, std, joint_norm, joint_std = [], [], [], [], []
     means, covs, gravity = [], [], []
     for k in range(len(turns_deg) + 1):
         if k:
@@ -84,11 +94,15 @@ def probe_com(
             if not (np.all(np.isfinite(f)) and np.all(np.isfinite(tau))):
                 continue
             est.update(f, tau)
+            joint.update(f, tau, stream.ee1.quat_world_sensor_wxyz[i])
             if est.n_ == 0:
                 continue
             t.append(float(stream.t_s[i]))
             norm.append(float(np.linalg.norm(est.com_m_)))
             std.append(float(np.sqrt(np.trace(est.com_cov_m2_))))
+            com, cov = com_from_params(joint.theta_, joint.theta_cov_)
+            joint_norm.append(float(np.linalg.norm(com)))
+            joint_std.append(float(np.sqrt(max(np.trace(cov), 0.0))))
         if est.n_ == 0:
             raise InsufficientDataError("COM probe: the holding hand's sensor read no load")
         g = np.nanmedian(f_all, axis=0)
@@ -103,4 +117,6 @@ def probe_com(
         dwell_cov_m2=np.asarray(covs),
         dwell_gravity_ee1=np.asarray(gravity),
         true_com_m=None if true_com_m is None else np.asarray(true_com_m, dtype=float),
+        joint_com_norm_m=np.asarray(joint_norm),
+        joint_com_std_m=np.asarray(joint_std),
     )

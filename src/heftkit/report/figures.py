@@ -155,40 +155,53 @@ def plot_fig4c(
     """Fig. 4c: ‖r_s‖ ± σ through a probe (blue), and through a kicked one (red, dashed).
 
     ``r_s`` is the COM estimate in EE1's sensor frame, so ‖r_s‖ is its distance from the
-    sensor origin (the paper's model, :class:`~heftkit.estimation.HeteroscedasticCOMEstimator`).
-    The undisturbed line is drawn on top and the kicked one dashed, so neither hides the
-    other where they agree; the kick's time span is shaded and in the legend.
+    sensor origin. Left: the paper's model
+    (:class:`~heftkit.estimation.HeteroscedasticCOMEstimator`); right, when the probe
+    recorded it: heftkit's default estimator
+    (:class:`~heftkit.estimation.JointPayloadEstimator`, which estimates the sensor's bias
+    too) on the same readings. The undisturbed line is drawn wide and the kicked one thin and
+    dashed on top of it, so neither hides the other where they agree; the kick's time span
+    is shaded and in the legend.
     """
     plt = _pyplot()
-    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    styles = ((kicked, "tab:red", "kicked", "--", 2), (clean, "tab:blue", "undisturbed", "-", 3))
-    for probe, colour, label, ls, z in styles:
-        if probe is None or not len(probe.t_s):
-            continue
-        t = probe.t_s - probe.t_s[0]
-        axes[0].plot(t, probe.com_norm_m, color=colour, ls=ls, zorder=z, label=label)
-        axes[0].fill_between(
-            t,
-            probe.com_norm_m - probe.com_std_m,
-            probe.com_norm_m + probe.com_std_m,
-            color=colour,
-            alpha=0.2,
-        )
-        axes[1].semilogy(t, probe.com_std_m, color=colour, ls=ls, zorder=z, label=label)
-    if clean.true_com_m is not None:
-        axes[0].axhline(float(np.linalg.norm(clean.true_com_m)), color="k", ls=":", label="true")
-    if kick_span_s is not None and kicked is not None and len(kicked.t_s):
-        t0 = kicked.t_s[0]
-        for i, ax in enumerate(axes):
-            ax.axvspan(kick_span_s[0] - t0, kick_span_s[1] - t0, color="r", alpha=0.12,
-                       label="kick (kicked run)" if i == 0 else None)  # fmt: skip
-    axes[0].set_ylabel("‖r_s‖, m")
-    axes[0].legend(loc="lower right", fontsize=8)
-    axes[1].set_ylabel("COM std √tr Λ, m")
-    axes[1].set_xlabel("time, s")
+    columns = [("the paper's model (no bias)", "com_norm_m", "com_std_m")]
+    if clean.joint_com_norm_m is not None and clean.joint_com_std_m is not None:
+        columns.append(("heftkit's default (with bias)", "joint_com_norm_m", "joint_com_std_m"))
+    fig, axes = plt.subplots(
+        2, len(columns), figsize=(5 + 3.5 * len(columns), 5), sharex=True, sharey="row",
+        squeeze=False,
+    )  # fmt: skip
+    # (probe, colour, label, line style, width, z): the clean run wide underneath, the kicked
+    # one thin and dashed on top, so both show where they agree.
+    styles = (
+        (clean, "tab:blue", "undisturbed", "-", 2.6, 2),
+        (kicked, "tab:red", "kicked", "--", 1.2, 3),
+    )
+    for col, (title, norm_key, std_key) in enumerate(columns):
+        top, bottom = axes[0, col], axes[1, col]
+        for probe, colour, label, ls, lw, z in styles:
+            if probe is None or not len(probe.t_s) or getattr(probe, norm_key) is None:
+                continue
+            t = probe.t_s - probe.t_s[0]
+            norm, std = getattr(probe, norm_key), getattr(probe, std_key)
+            top.plot(t, norm, color=colour, ls=ls, lw=lw, zorder=z, label=label)
+            top.fill_between(t, norm - std, norm + std, color=colour, alpha=0.15)
+            bottom.semilogy(t, std, color=colour, ls=ls, lw=lw, zorder=z)
+        if clean.true_com_m is not None:
+            top.axhline(float(np.linalg.norm(clean.true_com_m)), color="k", ls=":", label="true")
+        if kick_span_s is not None and kicked is not None and len(kicked.t_s):
+            t0 = kicked.t_s[0]
+            for i, ax in enumerate((top, bottom)):
+                ax.axvspan(kick_span_s[0] - t0, kick_span_s[1] - t0, color="r", alpha=0.12,
+                           label="kick (kicked run)" if i == 0 else None)  # fmt: skip
+        top.set_title(title, fontsize=9)
+        top.legend(loc="lower right", fontsize=8)
+        bottom.set_xlabel("time, s")
+    axes[0, 0].set_ylabel("‖r_s‖, m")
+    axes[1, 0].set_ylabel("COM std √tr Λ, m")
     fig.suptitle(
-        "Fig. 4c: ‖r_s‖ = distance of the COM estimate from the EE1 sensor origin, ± σ,\n"
-        "through a COM probe (the paper's heteroscedastic COM model)",
+        "Fig. 4c: ‖r_s‖ = distance of the COM estimate from the EE1 sensor origin, ± σ, "
+        "through a COM probe",
         fontsize=10,
     )
     fig.tight_layout()

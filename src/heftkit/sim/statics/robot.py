@@ -171,6 +171,11 @@ class StaticsRobot:
         """The object's true COM (3,) in EE1 now, m."""
         return self.T_ee1_object().apply(self.object.com_m)
 
+    @property
+    def kick_times_s(self) -> Array:
+        """Start times (k,) of the injected kicks on the robot's clock, s, in order."""
+        return np.array([t0 for t0, _, _ in self._kicks], dtype=float)
+
     def sensor_bias(self) -> tuple[Array, Array]:
         """The EE1 and EE2 sensors' offsets (6,) each, (f, τ), now (bias plus drift)."""
         t = np.array([self._t])
