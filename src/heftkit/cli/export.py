@@ -35,8 +35,8 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--mesh",
         metavar="MESH",
-        help="closed mesh of the object in the sensor frame (e.g. heftkit shape's PLY/OBJ/GLB) "
-        "for the inertia: uniform density assumed",
+        help="closed mesh of the object in the sensor frame (e.g. heftkit shape's PLY/OBJ/GLB; "
+        "a GLB is y-up and turned back) for the inertia: uniform density assumed",
     )
     p.add_argument(
         "--box",

@@ -51,7 +51,11 @@ def register(sub: Any) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--out", metavar="CONTACTS.csv", required=True, help="contacts to write")
     p.add_argument("--truth", metavar="TRUTH.json", help="ground truth (mass, COM, frame)")
-    p.add_argument("--mesh", metavar="MESH.ply", help="also export the true mesh (CSV frame)")
+    p.add_argument(
+        "--mesh",
+        metavar="MESH.ply",
+        help="also export the true mesh (CSV frame; a .glb is y-up, as heftkit shape's)",
+    )
     p.set_defaults(func=run)
 
 
