@@ -154,3 +154,35 @@ def test_motions_stream_the_wrenches_they_take_on_the_clock() -> None:
     assert (
         move.wrenches.t_s[-1] - move.wrenches.t_s[0] > 0.2 / robot.config.guarded_speed_m_s - 0.02
     )
+
+
+def test_a_turn_streams_the_orientation_and_load_along_the_way() -> None:
+    from scipy.spatial.transform import Rotation
+
+    from heftkit.sim.logs import KickConfig
+
+    for kicks in (0, 1):  # a kick during the turn too (turned into each sample's frame)
+        cfg = StaticsConfig(
+            ee1_sensor=QUIET,
+            ee2_sensor=QUIET,
+            settle_share=0.0,
+            kicks=KickConfig(n_kicks=kicks),
+            kick_window_s=1.01,
+        )
+        robot = StaticsRobot(get_object("box"), 0, cfg, seed=0)
+        robot.read_wrenches(0.9)
+        R0 = robot.T_world_ee1().rotation
+        stream = robot.turn_wrist([0.0, 0.3, 0.0])
+        assert stream is not None
+        R = Rotation.from_quat(stream.ee1.quat_world_sensor_wxyz, scalar_first=True)
+        # from the start pose to the end pose, steadily, then held while it settles
+        assert (R0.inv() * R[0]).magnitude() < 0.02
+        np.testing.assert_allclose((R0.inv() * R[-1]).as_rotvec(), [0.0, 0.3, 0.0], atol=1e-9)
+        assert np.all(np.diff((R0.inv() * R).magnitude()) >= -1e-12)
+        # the force is the weight in each sample's sensor frame (kick aside)
+        g = R.inv().apply([0.0, 0.0, -9.81 * robot.object.mass_kg])
+        off = np.linalg.norm(stream.ee1.force_n - g, axis=1)
+        if kicks:
+            assert 1.0 < off.max() <= max(cfg.kicks.force_range_n)
+        else:
+            np.testing.assert_allclose(off, 0.0, atol=1e-9)

@@ -616,7 +616,7 @@ class StaticsRobot:
                 share = kick_profile(t, t0, self.config.kicks)
                 if not np.any(share):
                     continue
-                F = np.outer(share, R1.apply(peak_world))
+                F = share[:, None] * R1.apply(peak_world)
                 f_extra += F
                 tau_extra += np.cross(S.apply(T0.apply(point_object)), F)
             f1 = f1 + f_extra
