@@ -43,6 +43,9 @@ _SAME_SENSE_COS = 0.5
 #: ... and while it stays above this share of the run's largest change (a slip's load
 #: stays where the object settled; a kick's falls back).
 _RETURN_SHARE = 0.5
+#: EE2's offset during a motion is taken from this share of its samples with the smallest
+#: force (it moves free for most of a motion).
+_QUIET_SHARE = 0.25
 #: Smallest EE1 load the force-direction tolerance is taken against, N.
 _TINY_N = 1e-9
 
@@ -115,8 +118,9 @@ class SlipWatch:
         holding wrist stayed still: ``stream`` is what the robot recorded during the motion.
 
         EE1 reads the gravity wrench plus EE2's push on the object; EE2 reads that push's
-        reaction, so the push in EE1 is ``−R_ee1ᵀ R_ee2 f_ee2`` (EE2's offset taken from the
-        motion's first ``reference_s`` while it carries nothing) and its torque about EE1 is
+        reaction, so the push in EE1 is ``−R_ee1ᵀ R_ee2 f_ee2`` (EE2's offset taken from its
+        quietest quarter of samples: it moves free for most of a motion), its torque about
+        EE1
         ``p × f`` with ``p`` the motion's ``contact_point_m`` (3,) (EE1 frame, m; None: no
         contact), where EE2 reads more than ``free_force_n``. What is left is constant
         unless the object moved in the hand, and is judged like a still stream
@@ -137,9 +141,11 @@ class SlipWatch:
             return None
         f2 = e2.force_n[ok]
         ref = t <= t[0] + cfg.reference_s
-        offset = np.median(f2[ref], axis=0)
-        if float(np.linalg.norm(offset)) > cfg.free_force_n:
-            offset = np.zeros(3)  # EE2 already pressed on the object when the motion began
+        # EE2's offset (its bias, a few N): the median of its quietest samples — EE2 moves
+        # free for most of a motion (a push's approach, a guarded move until the contact)
+        size2 = np.linalg.norm(f2, axis=1)
+        quiet = size2 <= np.quantile(size2, _QUIET_SHARE)
+        offset = np.median(f2[quiet], axis=0)
         R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
         R2 = Rotation.from_quat(e2.quat_world_sensor_wxyz[ok], scalar_first=True)
         push = -R1.inv().apply(R2.apply(f2 - offset))
