@@ -79,7 +79,7 @@ def _motion_stream(
         share = np.clip((t - slip_t_s) / 0.2, 0.0, 1.0)
         tau1 = tau1 + share[:, None] * np.array([0.0, 1.5, -2.0])
     if kick_t_s is not None:  # a kick: the simulator's pulse and wobble
-        share = kick_profile(t, kick_t_s, KickConfig(wobble_share=0.2))
+        share = kick_profile(t, kick_t_s, KickConfig(wobble_share=0.1))
         tau1 = tau1 + share[:, None] * np.array([-3.0, 9.0, 15.0])
     quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
     f2 = -push + np.array([0.8, -0.5, 1.2])  # the reaction, plus EE2's bias

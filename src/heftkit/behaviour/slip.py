@@ -41,8 +41,9 @@ _MAD_TO_SIGMA = 1.4826
 #: the run's first change (a slip moves the load one way, a wobble swings it back).
 _SAME_SENSE_COS = 0.5
 #: ... and while it stays above this share of the run's largest change (a slip's load
-#: stays where the object settled; a kick's falls back).
-_RETURN_SHARE = 0.5
+#: stays where the object settled; a kick's falls back to its wobble, ~5 % of the pulse in
+#: the simulator's model, while a slip under a kick keeps a sizeable share).
+_RETURN_SHARE = 0.15
 #: EE2's offset during a motion is taken from this share of its samples with the smallest
 #: force (it moves free for most of a motion).
 _QUIET_SHARE = 0.25
@@ -346,8 +347,9 @@ def _persistent_change(
     per-axis median's torque change above ``max(torque_change_nm, torque_sigmas · σ) +
     extra_nm`` (extra (n,), N·m) or force-direction turn above ``gravity_turn_deg +
     extra_deg`` (extra (n,), deg), held for ``persist_s`` *in one sense* and without
-    falling back to under half its largest size (a kick's pulse returns and its wobble
-    swings the torque back and forth; a slip moves it one way and leaves it there).
+    falling back to under ``_RETURN_SHARE`` (15 %) of its largest size (a kick's pulse
+    returns and its wobble swings the torque back and forth; a slip moves it one way and
+    leaves it there).
 
     The change is taken from the stream's first ``reference_s``, or with ``lag_s`` from the
     ``reference_s`` ending ``lag_s`` before each sample (a long motion: slow drifts and
