@@ -116,6 +116,10 @@ class SlipConfig:
     COM probe) or ``"stop"`` (fail with reason ``slip``). Default ``"reestimate"``."""
     max_recoveries: int = 1
     """Re-estimations allowed before a further slip stops the trial. Default 1."""
+    settle_after_s: float = 1.0
+    """After a detected slip, the robot holds still this long (read, not watched) before
+    the re-lift's reading: the object, or a kick that came with the slip, settles first
+    (a reading that began in the wobble raised a second, false, slip), s. Default 1.0."""
 
     def __post_init__(self) -> None:
         check_positive_fields(
@@ -133,7 +137,12 @@ class SlipConfig:
             "motion_lag_s",
         )
         check_positive_fields(
-            self, "min_dwell_used", "contact_point_tol_m", "push_force_tol", allow_zero=True
+            self,
+            "min_dwell_used",
+            "contact_point_tol_m",
+            "push_force_tol",
+            "settle_after_s",
+            allow_zero=True,
         )
         _count(self, "max_recoveries")
         _choice(self, "action", SLIP_ACTIONS)

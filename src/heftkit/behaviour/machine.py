@@ -189,6 +189,8 @@ def run_behaviour(
                 trial.max_tilt_deg *= _TILT_AFTER_SLIP
                 if trial.in_contact:
                     trial.retract(watch=False)  # the object may still be settling
+                if cfg.slip.settle_after_s > 0:
+                    trial.read(cfg.slip.settle_after_s, watch=False)
                 trial.forget_object()
     except (HeftkitError, TrialStop) as exc:
         reason, detail = _map_error(exc)
