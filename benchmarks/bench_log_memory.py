@@ -9,7 +9,9 @@ Writes a LOG.csv of ``--rows`` rows (a simulated 12 kg payload through 21 dwell 
 
 * ``read_wrench_log`` (chunked reader) — target for 10⁶ rows: ≤ 300 MB peak RSS, ≤ 10 s;
 * ``iter_wrench_log`` (streaming, nothing kept) — bounded memory whatever the length;
-* with ``--estimate``: ``heftkit estimate`` end to end (reader + JointPayloadEstimator.fit).
+* with ``--estimate``: ``heftkit estimate LOG.csv --out EST.json`` end to end (the CLI
+  streams the log through ``JointPayloadEstimator.fit_chunks``: bounded memory), and, with
+  ``--in-memory``, ``read_wrench_log`` + ``JointPayloadEstimator.fit`` for comparison.
 
 Peak memory is the child's maximum resident set size (``resource.getrusage``), including
 the interpreter and numpy/scipy (~70 MB); time is wall-clock of the call in the child.
@@ -38,7 +40,12 @@ if mode == "read":
     n = len(read_wrench_log(path))
 elif mode == "stream":
     n = sum(len(s) for s in iter_wrench_log(path))
-else:
+elif mode == "estimate":  # heftkit estimate LOG.csv --out EST.json, in this process
+    from heftkit.cli import main
+    out = path + ".est.json"
+    assert main(["estimate", path, "--out", out]) == 0
+    n = json.load(open(out))["n_samples"]
+else:  # the in-memory fit of the whole log, for comparison
     from heftkit.estimation import JointPayloadEstimator
     n = JointPayloadEstimator().fit(read_wrench_log(path)).estimate_.n_samples
 dt = time.perf_counter() - t0
@@ -84,6 +91,9 @@ def main() -> None:
     parser.add_argument(
         "--estimate", action="store_true", help="also time heftkit estimate end to end"
     )
+    parser.add_argument(
+        "--in-memory", action="store_true", help="also time read_wrench_log + fit (whole log)"
+    )
     parser.add_argument("--out", type=Path)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -92,7 +102,9 @@ def main() -> None:
         size_mb = path.stat().st_size / 1e6
         modes = [("read", "read_wrench_log (chunked)"), ("stream", "iter_wrench_log (streaming)")]
         if args.estimate:
-            modes.append(("estimate", "read + JointPayloadEstimator.fit"))
+            modes.append(("estimate", "heftkit estimate (streamed, fit_chunks)"))
+        if args.in_memory:
+            modes.append(("memory", "read_wrench_log + JointPayloadEstimator.fit"))
         rows = []
         for mode, label in modes:
             r = measure(mode, path)
@@ -100,7 +112,7 @@ def main() -> None:
                 [label, f"{r['rows']:,}", f"{size_mb:.0f}", f"{r['peak_mb']:.0f}", f"{r['s']:.1f}"]
             )
     report(
-        f"Reading a {args.rows:,}-row LOG.csv (target: ≤ 300 MB peak, ≤ 10 s)",
+        f"Reading and estimating a {args.rows:,}-row LOG.csv (target: ≤ 300 MB peak, ≤ 10 s)",
         ["what", "rows", "file MB", "peak RSS MB", "time s"],
         rows,
         args.out,

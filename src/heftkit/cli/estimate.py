@@ -279,41 +279,58 @@ def _hand_pose(text: str) -> Any:
 
 
 def _fit(path: str, args: argparse.Namespace, gravity: Any, config: Any) -> tuple[Any, Any]:
+    """The estimate and the recording's ``source``. A LOG.csv is streamed in chunks (bounded
+    memory however long); streams and bags are read whole."""
     from heftkit.estimation import JointPayloadEstimator
+    from heftkit.io.bag import is_bag
     from heftkit.io.recording import RecordingOptions, read_recording
+    from heftkit.io.wrench_log import iter_wrench_log
 
-    options = RecordingOptions(
-        pose_path=args.poses,
-        wrench_topic=args.wrench_topic,
-        world_frame=args.world_frame,
-        sensor_frame=args.sensor_frame,
-        max_pose_gap_s=_positive(args.max_pose_gap, "--max-pose-gap"),
-    )
-    recording = read_recording(path, options)
-    samples = gravity.align(recording.samples)
+    def fit(cfg: Any) -> Any:
+        return JointPayloadEstimator(cfg).fit_chunks(chunks)
+
+    if args.poses is None and not is_bag(path):
+
+        def chunks() -> Any:
+            return (gravity.align(c) for c in iter_wrench_log(path))
+
+        source: dict[str, Any] = {"kind": "csv", "path": str(path)}
+    else:
+        options = RecordingOptions(
+            pose_path=args.poses,
+            wrench_topic=args.wrench_topic,
+            world_frame=args.world_frame,
+            sensor_frame=args.sensor_frame,
+            max_pose_gap_s=_positive(args.max_pose_gap, "--max-pose-gap"),
+        )
+        recording = read_recording(path, options)
+        samples = gravity.align(recording.samples)
+        source = recording.source
+
+        def chunks() -> Any:
+            return iter((samples,))
+
     try:
-        fitted = JointPayloadEstimator(config).fit(samples)
+        fitted = fit(config)
     except np.linalg.LinAlgError as exc:
         fail(f"{path}: the fit failed numerically ({exc}); the data do not determine a payload")
     except (InsufficientDataError, ImplausibleEstimateError, PlausibilityError) as exc:
         # an untared sensor with --bias none: every sample rejected, or dwells that disagree
         if config.bias == "none":
-            _explain_untared(path, samples, config, exc)
+            _explain_untared(path, fit, config, exc)
         raise
-    return gravity.estimate_to_world(fitted.estimate_), recording
+    return gravity.estimate_to_world(fitted.estimate_), source
 
 
-def _explain_untared(path: str, samples: Any, config: Any, error: Exception) -> None:
+def _explain_untared(path: str, fit: Any, config: Any, error: Exception) -> None:
     """With ``--bias none`` a fit that rejects everything usually means an untared sensor.
 
     Refit with the offsets estimated: if that fit works and finds a force or torque offset
     beyond the noise the model assumed, say so, with the offsets, instead of the bare
     "only 0 samples remain".
     """
-    from heftkit.estimation import JointPayloadEstimator
-
     try:
-        with_bias = JointPayloadEstimator(dataclasses.replace(config, bias="estimate")).fit(samples)
+        with_bias = fit(dataclasses.replace(config, bias="estimate"))
     except (HeftkitError, np.linalg.LinAlgError):
         return
     est = with_bias.estimate_
@@ -343,7 +360,7 @@ def run(args: argparse.Namespace) -> int:
         fail("give the hand as --hand-mass/--hand-com or as --hand-log, not both")
     if args.hand_log is not None and args.poses is not None:
         fail("--hand-log with --poses is not supported; merge the empty-hand streams first")
-    estimate, recording = _fit(args.log, args, gravity, config)
+    estimate, source = _fit(args.log, args, gravity, config)
     tool = None
     if args.hand_log is not None:
         empty, _ = _fit(args.hand_log, args, gravity, config)
@@ -357,7 +374,7 @@ def run(args: argparse.Namespace) -> int:
         estimate = subtract_tool(estimate, tool)
     out = estimate.to_json_dict()
     out["gravity_world_mps2"] = gravity.gravity_world_mps2.tolist()
-    out["source"] = recording.source
+    out["source"] = source
     out["frame"] = {"name": "sensor"}
     if tool is not None:
         out["hand"] = {

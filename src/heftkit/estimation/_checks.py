@@ -51,6 +51,7 @@ def clipped_mask(
     dt = np.diff(t_s)
     # Neighbours in time (not the two ends of a gap where the wrist moved).
     adjacent = dt <= GAP_FACTOR * float(np.median(dt)) if n > 1 else np.zeros(0, dtype=bool)
+    changed: NDArray[np.bool_] | None = None  # (n − 1, 6): channel c changed between samples
     for c in range(6):
         col = y[:, c]
         limit = ranges[c]
@@ -62,14 +63,15 @@ def clipped_mask(
             continue
         if n < config.robust.clip_min_repeats:
             continue
-        others = np.delete(y, c, axis=1)
         for extreme in (float(col.max()), float(col.min())):
             hit = col == extreme
             if int(hit.sum()) < config.robust.clip_min_repeats:
                 continue
             # Flat while the other channels move from one sample to the next: a noiseless
             # log repeats whole wrenches instead, and equal tilts repeat a value across dwells.
-            moving = np.any(others[1:] != others[:-1], axis=1)
+            if changed is None:
+                changed = np.stack([y[1:, j] != y[:-1, j] for j in range(6)], axis=1)
+            moving = np.any(np.delete(changed, c, axis=1), axis=1)
             flat = hit[1:] & hit[:-1] & moving & adjacent
             if int(flat.sum()) < config.robust.clip_min_repeats:
                 continue

@@ -12,6 +12,10 @@ business (:mod:`heftkit.estimation._dwell_model`).
 
 Noise is per axis (6 channels): strain-gauge sensors commonly have Fz noise several times
 Fx/Fy, and a pooled σ per group would reject the clean Fz samples.
+
+The samples of a dwell are contiguous (labels non-decreasing, as the log's time order gives
+them), and everything is computed channel by channel, so the working memory is a few
+arrays of one value per sample (a 10⁶-row log fits in well under 300 MB).
 """
 
 from __future__ import annotations
@@ -22,14 +26,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.estimation._config import RobustConfig
+from heftkit.estimation._linear_model import design_matrices
 from heftkit.estimation._robust import (
     dilate_in_time,
-    lag1_autocorrelation,
     student_t_weights,
     sustained_disturbance_mask,
 )
 
-__all__ = ["DwellSummary", "compact_labels", "reject_within_dwell", "summarise_dwells"]
+__all__ = [
+    "DwellSummary",
+    "compact_labels",
+    "dwell_bounds",
+    "reject_within_dwell",
+    "summarise_dwells",
+    "weighted_dwell_means",
+]
 
 #: Median absolute deviation to standard deviation for Gaussian noise.
 MAD_TO_STD = 1.4826
@@ -43,32 +54,44 @@ def compact_labels(labels: NDArray[np.int64]) -> tuple[NDArray[np.int64], int]:
     return np.asarray(inv, dtype=np.int64), int(uniq.shape[0])
 
 
-def _weighted_means(
-    r: NDArray[np.float64], labels: NDArray[np.int64], k: int, w: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Per-dwell weighted mean of each column of r (n, c) → (k, c)."""
-    den = np.bincount(labels, weights=w, minlength=k)
-    out = np.empty((k, r.shape[1]))
-    for c in range(r.shape[1]):
-        out[:, c] = np.bincount(labels, weights=w * r[:, c], minlength=k)
-    return np.asarray(out / np.maximum(den, np.finfo(float).tiny)[:, None])
+def dwell_bounds(labels: NDArray[np.int64], k: int) -> NDArray[np.int64]:
+    """Start of each dwell's samples and the end (k + 1,), labels non-decreasing 0..k−1."""
+    return np.asarray(np.searchsorted(labels, np.arange(k + 1)), dtype=np.int64)
 
 
-def _dwell_medians(
-    r: NDArray[np.float64], labels: NDArray[np.int64], k: int
+def weighted_dwell_means(
+    x: NDArray[np.float64], labels: NDArray[np.int64], k: int, w: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    order = np.argsort(labels, kind="stable")
-    bounds = np.searchsorted(labels[order], np.arange(k + 1))
-    rs = r[order]
-    return np.stack([np.median(rs[bounds[d] : bounds[d + 1]], axis=0) for d in range(k)])
+    """Per-dwell weighted mean of each column of x (n, c) → (k, c)."""
+    den = np.maximum(np.bincount(labels, weights=w, minlength=k), np.finfo(float).tiny)
+    out = np.empty((k, x.shape[1]))
+    for c in range(x.shape[1]):
+        out[:, c] = np.bincount(labels, weights=w * x[:, c], minlength=k) / den
+    return out
 
 
 def _noise_floor(rob: RobustConfig) -> NDArray[np.float64]:
     return np.array([rob.min_force_noise_n] * 3 + [rob.min_torque_noise_nm] * 3)
 
 
-def _mad_scale(e: NDArray[np.float64], floor: NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.maximum(MAD_TO_STD * np.median(np.abs(e - np.median(e, axis=0)), axis=0), floor)
+def _mad(x: NDArray[np.float64]) -> float:
+    return MAD_TO_STD * float(np.median(np.abs(x - np.median(x))))
+
+
+def _dwell_medians(
+    r: NDArray[np.float64], bounds: NDArray[np.int64], keep: NDArray[np.bool_] | None = None
+) -> NDArray[np.float64]:
+    """Per-dwell median of each column of r (n, c) over the kept samples → (k, c); 0 for a
+    dwell with none kept."""
+    k = bounds.shape[0] - 1
+    out = np.zeros((k, r.shape[1]))
+    for d in range(k):
+        block = r[bounds[d] : bounds[d + 1]]
+        if keep is not None:
+            block = block[keep[bounds[d] : bounds[d + 1]]]
+        if block.shape[0]:
+            out[d] = np.median(block, axis=0)
+    return out
 
 
 def reject_within_dwell(
@@ -85,7 +108,7 @@ def reject_within_dwell(
     r
         Residuals from the static model (n, 6), (f, τ) order, N and N·m.
     labels
-        Dwell of each sample (n,), 0..k−1.
+        Dwell of each sample (n,), 0..k−1, non-decreasing (each dwell's samples contiguous).
     k
         Number of dwells.
     t_s
@@ -97,16 +120,20 @@ def reject_within_dwell(
     residual (the wobble after a kick); rejections are widened by ``rob.reject_dilate_s``.
     """
     floor = _noise_floor(rob)
-    keep = np.ones(r.shape[0], dtype=bool)
+    n = r.shape[0]
+    bounds = dwell_bounds(labels, k)
+    counts = np.diff(bounds)
+    keep = np.ones(n, dtype=bool)
     for _round in range(2):
-        kl, kk = compact_labels(labels[keep])
-        centre = np.zeros((k, N_CHANNELS))
-        centre[np.unique(labels[keep])] = _dwell_medians(r[keep], kl, kk)
-        e = r - centre[labels]
-        sigma = _mad_scale(e[keep], floor)
-        z = e / sigma
-        bad = np.abs(z).max(axis=1) > rob.reject_sigma
-        chi2 = np.where(bad, 0.0, (z * z).sum(axis=1))
+        centre = _dwell_medians(r, bounds, keep)
+        bad = np.zeros(n, dtype=bool)
+        chi2 = np.zeros(n)
+        for c in range(N_CHANNELS):
+            e = r[:, c] - np.repeat(centre[:, c], counts)
+            z = e / max(_mad(e[keep]), floor[c])
+            bad |= np.abs(z) > rob.reject_sigma
+            chi2 += z * z
+        chi2[bad] = 0.0
         bad |= sustained_disturbance_mask(
             chi2, t_s, rob.disturbance_window_s, rob.disturbance_ratio, N_CHANNELS
         )
@@ -137,69 +164,93 @@ class DwellSummary(NamedTuple):
 
 
 def summarise_dwells(
-    A: NDArray[np.float64],
-    y: NDArray[np.float64],
+    g_sensor: NDArray[np.float64],
+    r: NDArray[np.float64],
     theta: NDArray[np.float64],
     labels: NDArray[np.int64],
     k: int,
     rob: RobustConfig,
+    with_bias: bool,
 ) -> DwellSummary:
     """EM for a Student-t likelihood of the within-dwell residuals, then the dwell means.
 
     Parameters
     ----------
-    A, y
-        Design matrices (n, 6, p) and wrenches (n, 6) of the kept samples.
+    g_sensor
+        Gravity in the sensor frame of each kept sample (n, 3), m/s².
+    r
+        Residuals ``y − A θ`` of the kept samples (n, 6), N and N·m.
     theta
-        A start of θ (p,); only the within-dwell variation of ``A θ`` depends on it.
+        The θ (p,) the residuals are from; only the within-dwell variation of ``A θ``
+        depends on it.
     labels, k
-        Dwell of each sample (n,), 0..k−1, and the number of dwells.
+        Dwell of each sample (n,), 0..k−1, non-decreasing, and the number of dwells.
+    with_bias
+        Whether θ holds the bias (p = 10) or not (p = 4).
 
     The E-step weights are ``(ν + 6)/(ν + Σ_c e_c²/σ_c²)``; the M-step re-estimates each
     dwell's offset and each channel's σ_c (Lange, Little & Taylor, JASA 1989). The dwell
     mean's variance is the M-estimator sandwich ``s_c Σ_d w_i² / (κ_c Σ_d w_i)²`` with
     ``s_c`` the pooled ``Σ w_i² e_ic² / Σ w_i²`` and κ_c the pooled slope of the estimating
     equation (below), inflated by the lag-1
-    autocorrelation ``(1 + ρ)/(1 − ρ)`` when ``rob.correct_autocorrelation``.
+    autocorrelation ``(1 + ρ)/(1 − ρ)`` when ``rob.correct_autocorrelation``. The dwell's
+    mean design matrix is ``A(ḡ_d)`` with ḡ_d the weighted mean gravity (A is affine in g)
+    and its mean wrench ``r̄_d + A(ḡ_d) θ``.
     """
-    n = y.shape[0]
+    n = r.shape[0]
     floor = _noise_floor(rob)
-    r = y - np.einsum("nkp,p->nk", A, theta)
+    bounds = dwell_bounds(labels, k)
+    counts = np.diff(bounds)
+
+    def within(c: int, offsets: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(r[:, c] - np.repeat(offsets[:, c], counts))
+
     weights = np.ones(n)
-    offsets = _dwell_medians(r, labels, k)
-    e = r - offsets[labels]
-    sigma = _mad_scale(e, floor)
+    offsets = _dwell_medians(r, bounds)
+    sigma = np.array([max(_mad(within(c, offsets)), floor[c]) for c in range(N_CHANNELS)])
     dof_scale = n / max(n - k, 1)
     for _it in range(rob.max_iterations):
-        weights = student_t_weights(((e / sigma) ** 2).sum(axis=1), rob.student_t_dof, N_CHANNELS)
-        offsets = _weighted_means(r, labels, k, weights)
-        e = r - offsets[labels]
-        new = np.maximum(np.sqrt(dof_scale * (weights[:, None] * e * e).mean(axis=0)), floor)
+        d2 = np.zeros(n)
+        for c in range(N_CHANNELS):
+            d2 += (within(c, offsets) / sigma[c]) ** 2
+        weights = student_t_weights(d2, rob.student_t_dof, N_CHANNELS)
+        offsets = weighted_dwell_means(r, labels, k, weights)
+        new = np.empty(N_CHANNELS)
+        for c in range(N_CHANNELS):
+            e = within(c, offsets)
+            new[c] = max(float(np.sqrt(dof_scale * np.mean(weights * e * e))), floor[c])
         change = float(np.max(np.abs(new - sigma) / sigma))
         sigma = new
         if change < rob.tolerance:
             break
-    rho = lag1_autocorrelation(e / sigma, labels) if rob.correct_autocorrelation else 0.0
+    w2 = weights * weights
+    sum_w, sum_w2 = float(weights.sum()), float(w2.sum())
+    same = labels[1:] == labels[:-1]
+    num = den = 0.0
+    pooled = np.empty(N_CHANNELS)
+    slope = np.empty(N_CHANNELS)
+    for c in range(N_CHANNELS):
+        e = within(c, offsets)
+        z = e / sigma[c]
+        zc = z - z.mean()
+        num += float(np.sum((zc[1:] * zc[:-1])[same]))
+        den += float(np.sum(zc * zc))
+        pooled[c] = max(dof_scale * float(np.sum(w2 * e * e)) / sum_w2, floor[c] ** 2)
+        # The weights fall as a residual grows, which flattens the estimating equation
+        # Σ w_i e_i = 0: its slope per channel is Σ (w_i − 2 w_i² z_ic² / (ν + 6)) (Huber,
+        # *Robust Statistics*, 1981, §6.2), pooled here as a share of Σ w_i.
+        slope[c] = (
+            float(np.sum(weights - 2.0 * w2 * z * z / (rob.student_t_dof + N_CHANNELS))) / sum_w
+        )
+    rho = 0.0
+    if rob.correct_autocorrelation and n >= 3 and np.any(same) and den > 0:
+        rho = num / den
     rho = min(max(rho, 0.0), 0.99)
     inflation = (1.0 + rho) / (1.0 - rho)
-    w2 = weights * weights
-    pooled = dof_scale * (w2[:, None] * e * e).sum(axis=0) / w2.sum()
-    pooled = np.maximum(pooled, floor**2)
+    slope = np.clip(slope, np.finfo(float).eps, 1.0)
     sw = np.bincount(labels, weights=weights, minlength=k)
     sw2 = np.bincount(labels, weights=w2, minlength=k)
-    # The weights fall as a residual grows, which flattens the estimating equation
-    # Σ w_i e_i = 0: its slope per channel is Σ (w_i − 2 w_i² z_ic² / (ν + 6)) (Huber,
-    # *Robust Statistics*, 1981, §6.2), pooled here as a share of Σ w_i.
-    z2 = (e / sigma) ** 2
-    slope = (weights[:, None] - 2.0 * w2[:, None] * z2 / (rob.student_t_dof + N_CHANNELS)).sum(
-        axis=0
-    ) / weights.sum()
-    slope = np.clip(slope, np.finfo(float).eps, 1.0)
     noise_var = inflation * pooled[None, :] * (sw2 / sw**2)[:, None] / slope[None, :] ** 2
-    onehot = np.zeros((k, n))
-    onehot[labels, np.arange(n)] = weights
-    onehot /= sw[:, None]
-    A_d = (onehot @ A.reshape(n, -1)).reshape(k, *A.shape[1:])
-    y_d = onehot @ y
-    counts = np.bincount(labels, minlength=k).astype(np.int64)
-    return DwellSummary(A_d, y_d, noise_var, sigma, weights, rho, counts)
+    A_d = design_matrices(weighted_dwell_means(g_sensor, labels, k, weights), with_bias)
+    y_d = offsets + np.einsum("kcp,p->kc", A_d, theta)
+    return DwellSummary(A_d, y_d, noise_var, sigma, weights, rho, counts.astype(np.int64))

@@ -28,7 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import stats
+from scipy import special
 
 from heftkit.estimation._linear_model import spd_inverse, spd_solve
 
@@ -159,38 +159,67 @@ def _evaluate(
     prior_prec: NDArray[np.float64],
     logdet_prior: float,
 ) -> _Eval:
-    V = np.diag(D) + sum(p * g for p, g in zip(psi, G, strict=True))
+    """Evidence, posterior, score and Fisher information of ψ at one ψ.
+
+    The dwells are independent given θ, so ``V = diag(D) + Σ ψ_j G_j`` is block diagonal
+    (one 6 × 6 block per dwell): X (k, 6, q), y and D (k, 6) and each G_j (k, 6, 6) are
+    kept per dwell, and the traces of ``P = V⁻¹ − V⁻¹X H⁻¹ XᵀV⁻¹`` are expanded so that
+    nothing of size 6k × 6k is formed (the cost is linear in the number of dwells).
+    """
+    V = D[:, :, None] * np.eye(6)[None] + sum(p * g for p, g in zip(psi, G, strict=True))
     L = np.linalg.cholesky(V)
     Linv = np.linalg.inv(L)
-    Vinv = Linv.T @ Linv
+    Vinv = np.einsum("kji,kjl->kil", Linv, Linv)
     VX = Vinv @ X
-    H = prior_prec + X.T @ VX
-    theta = spd_solve(H, prior_prec @ prior_mean + VX.T @ y)
+    H = prior_prec + np.einsum("kip,kiq->pq", X, VX)
+    theta = spd_solve(H, prior_prec @ prior_mean + np.einsum("kip,ki->p", VX, y))
     r = y - X @ theta
-    a = Vinv @ r
+    a = np.einsum("kij,kj->ki", Vinv, r)
     dt = theta - prior_mean
     _, logdet_H = np.linalg.slogdet(H)
     log_ev = -0.5 * (
-        2.0 * float(np.log(np.diag(L)).sum())
+        2.0 * float(np.log(np.diagonal(L, axis1=1, axis2=2)).sum())
         + logdet_H
         - logdet_prior
-        + float(r @ a)
+        + float(np.sum(r * a))
         + float(dt @ prior_prec @ dt)
     )
     Hinv = spd_inverse(H)
-    P = Vinv - VX @ Hinv @ VX.T
-    PG = [P @ g for g in G]
-    grad = np.array([-0.5 * (np.trace(pg) - float(a @ g @ a)) for pg, g in zip(PG, G, strict=True)])
-    fisher = np.array([[0.5 * float(np.sum(pa * pb.T)) for pb in PG] for pa in PG])
+    # tr(P G) = Σ_d tr(V_d⁻¹ G_d) − tr(H⁻¹ N),  N = Σ_d U_dᵀ G_d U_d,  U = V⁻¹X;
+    # tr(P Ga P Gb) = Σ_d tr(V_d⁻¹ Ga V_d⁻¹ Gb) − 2 tr(H⁻¹ Σ_d U_dᵀ Ga V_d⁻¹ Gb U_d)
+    #                 + tr(H⁻¹ Na H⁻¹ Nb).
+    BG = [Vinv @ g for g in G]
+    N = [np.einsum("kip,kij,kjq->pq", VX, g, VX) for g in G]
+    HN = [Hinv @ nj for nj in N]
+    grad = np.array(
+        [
+            -0.5
+            * (
+                float(np.einsum("kii->", bg))
+                - float(np.trace(hn))
+                - float(np.einsum("ki,kij,kj->", a, g, a))
+            )
+            for bg, hn, g in zip(BG, HN, G, strict=True)
+        ]
+    )
+    nG = len(G)
+    fisher = np.empty((nG, nG))
+    for i in range(nG):
+        for j in range(i, nG):
+            t1 = float(np.einsum("kij,kji->", BG[i], BG[j]))
+            M = np.einsum("kip,kij,kjq->pq", VX, G[i] @ BG[j], VX)
+            t2 = float(np.sum(Hinv * M.T))
+            t4 = float(np.sum(HN[i] * HN[j].T))
+            fisher[i, j] = fisher[j, i] = 0.5 * (t1 - 2.0 * t2 + t4)
     p_eff = float(np.sum(VX * (X @ Hinv)))
-    return _Eval(log_ev, theta, H, grad, fisher, r, p_eff)
+    return _Eval(log_ev, theta, H, grad, fisher, r.reshape(-1), p_eff)
 
 
 def student_t_inflation(dof: float) -> float:
     """Variance factor that gives a Student-t quantity with ``dof`` degrees of freedom the
     Gaussian's 3σ coverage: ``(t_ν(q) / z(q))²`` at ``q = (1 + THREE_SIGMA_MASS)/2``."""
     q = 0.5 * (1.0 + THREE_SIGMA_MASS)
-    return float((stats.t.ppf(q, max(dof, 1.0)) / stats.norm.ppf(q)) ** 2)
+    return float((special.stdtrit(max(dof, 1.0), q) / special.ndtri(q)) ** 2)
 
 
 def fit_dwell_model(
@@ -226,29 +255,29 @@ def fit_dwell_model(
     g_sensor = A[:, 0:3, 0].copy()
     if payload_of_dwell is not None and int(blocks.max()) > 0:
         A, prior_mean, prior_prec = with_payload_blocks(A, prior_mean, prior_prec, blocks)
-    p = A.shape[2]
-    X = A.reshape(6 * k, p)
-    ys = y.reshape(6 * k)
-    D = noise_var.reshape(6 * k)
-    force_rows = np.tile(np.r_[np.ones(3), np.zeros(3)], k)
-    G_bias = [np.diag(force_rows), np.diag(1.0 - force_rows)]
+    X = A
+    ys = y
+    D = noise_var
+    force_rows = np.r_[np.ones(3), np.zeros(3)]
+    G_bias = [
+        np.broadcast_to(np.diag(force_rows), (k, 6, 6)).copy(),
+        np.broadcast_to(np.diag(1.0 - force_rows), (k, 6, 6)).copy(),
+    ]
     _, logdet_prior = np.linalg.slogdet(prior_prec)
 
     def components(theta: NDArray[np.float64]) -> list[NDArray[np.float64]]:
         payload = np.stack([theta[payload_columns(p0, int(b))] for b in blocks])
         J = orientation_jacobians(g_sensor, payload[:, 0], payload[:, 1:4])
-        G_delta = np.zeros((6 * k, 6 * k))
-        for d in range(k):
-            G_delta[6 * d : 6 * d + 6, 6 * d : 6 * d + 6] = J[d] @ J[d].T
-        return [G_delta, *G_bias]
+        return [np.einsum("kij,klj->kil", J, J), *G_bias]
 
     args = (X, ys, D)
     zero = np.zeros(3)
     base = _evaluate(zero, *args, components(prior_mean), prior_mean, prior_prec, logdet_prior)
     base = _evaluate(zero, *args, components(base.theta), prior_mean, prior_prec, logdet_prior)
-    chi2_noise = float(np.sum(base.r**2 / D))
+    D_flat = D.reshape(6 * k)
+    chi2_noise = float(np.sum(base.r**2 / D_flat))
     dof = max(6.0 * k - base.p_eff, 0.0)
-    residual_z = (base.r / np.sqrt(D)).reshape(k, 6)
+    residual_z = (base.r / np.sqrt(D_flat)).reshape(k, 6)
     psi, best = zero, base
     if random_effect and dof > 1.0:
         G = components(base.theta)

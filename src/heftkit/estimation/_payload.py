@@ -22,11 +22,12 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Iterable, Iterator
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import stats
+from scipy import special
 from scipy.spatial.transform import Rotation
 
 from heftkit.errors import (
@@ -39,7 +40,12 @@ from heftkit.errors import (
 from heftkit.estimation._change import find_payload_changes
 from heftkit.estimation._checks import check_plausible, clipped_mask, log_variants
 from heftkit.estimation._config import PayloadConfig, PlausibilityConfig
-from heftkit.estimation._dwell import compact_labels, reject_within_dwell, summarise_dwells
+from heftkit.estimation._dwell import (
+    compact_labels,
+    dwell_bounds,
+    reject_within_dwell,
+    summarise_dwells,
+)
 from heftkit.estimation._dwell_model import fit_dwell_model, payload_columns
 from heftkit.estimation._fitted import require_fitted
 from heftkit.estimation._linear_model import (
@@ -53,9 +59,14 @@ from heftkit.estimation._linear_model import (
 )
 from heftkit.estimation._observability import observability_warnings
 from heftkit.estimation._result import EstimateEvent, FitDiagnostics, PayloadEstimate
-from heftkit.estimation._robust import quasi_static_mask, segments
 from heftkit.estimation._robust_fit import segment_median_start
-from heftkit.estimation._samples import WrenchSamples, gravity_in_sensor, require_samples
+from heftkit.estimation._samples import (
+    WORLD_GRAVITY_DIRECTION,
+    WrenchSamples,
+    gravity_in_sensor,
+    require_samples,
+)
+from heftkit.estimation._select import StaticSamples, StaticSelector, UnsortedLogError
 from heftkit.spatial import QUATERNION_NORM_TOLERANCE
 
 __all__ = ["JointPayloadEstimator"]
@@ -150,18 +161,77 @@ class JointPayloadEstimator:
             gripper).
         """
         require_samples(samples, "JointPayloadEstimator.fit")
+
+        def select(variant: _Undo | None) -> StaticSamples:
+            return self._select(_sorted_chunks(samples, variant))
+
+        return self._fit_selected(select)
+
+    def fit_chunks(self, chunks: Callable[[], Iterable[WrenchSamples]]) -> JointPayloadEstimator:
+        """Fit to a log given as consecutive chunks, in bounded memory (e.g. a long LOG.csv).
+
+        The same fit as :meth:`fit` on the chunks' concatenation: the chunks are read once
+        and only what the fit needs of each quasi-static sample is kept (96 bytes a
+        sample); the design matrices and per-sample statistics are never formed for the
+        whole log. A log out of time order is read again and fitted in memory.
+
+        Parameters
+        ----------
+        chunks
+            Called with no argument, returns the chunks in order (e.g.
+            ``lambda: iter_wrench_log(path)``); called again only to diagnose an
+            implausible estimate or to sort a log out of time order.
+
+        Returns
+        -------
+        JointPayloadEstimator
+            ``self``, as :meth:`fit` (``used_mask_`` indexes the concatenated rows).
+
+        Raises
+        ------
+        InsufficientDataError, ImplausibleEstimateError
+            As :meth:`fit`.
+        """
+
+        def select(variant: _Undo | None) -> StaticSamples:
+            return self._select(_undo_chunks(chunks(), variant))
+
+        try:
+            return self._fit_selected(select)
+        except UnsortedLogError:
+            parts = list(chunks())
+            return self.fit(
+                WrenchSamples(
+                    np.concatenate([c.t_s for c in parts]),
+                    np.concatenate([c.force_n for c in parts]),
+                    np.concatenate([c.torque_nm for c in parts]),
+                    np.concatenate([c.quat_world_sensor_wxyz for c in parts]),
+                )
+            )
+
+    def _select(
+        self, chunks: Iterable[tuple[WrenchSamples, NDArray[np.int64] | None]]
+    ) -> StaticSamples:
+        selector = StaticSelector(self.config.quasi_static)
+        for chunk, rows in chunks:
+            selector.push(chunk, rows)
+        return selector.finish()
+
+    def _fit_selected(
+        self, select: Callable[[_Undo | None], StaticSamples]
+    ) -> JointPayloadEstimator:
         self._reset_online()  # a fit that fails leaves the estimator unfitted, not stale
-        result = self._fit_log(samples)
+        result = self._fit_log(select(None))
         limits = self.config.plausibility
         if limits.check:
             problem = _plausibility(result, limits)
             if problem is not None:
-                raise ImplausibleEstimateError(self._diagnose(samples, problem))
+                raise ImplausibleEstimateError(self._diagnose(select, problem))
         self._prior_prec = result.prior_prec
         self._start_online(result.theta, spd_inverse(result.information), result.n_used)
         self._batch = _BatchResult(
             result.cov,
-            len(samples),
+            result.n_samples,
             result.n_used,
             result.diagnostics,
             result.used_mask,
@@ -170,13 +240,12 @@ class JointPayloadEstimator:
         self._estimate = self._build_estimate()
         return self
 
-    def _diagnose(self, samples: WrenchSamples, problem: str) -> str:
+    def _diagnose(self, select: Callable[[_Undo | None], StaticSamples], problem: str) -> str:
         """One line: what is impossible and, where a reading of the log fixes it, why."""
         limits = self.config.plausibility
         for cause, undo in log_variants():
-            f, tau, q = undo(samples.force_n, samples.torque_nm, samples.quat_world_sensor_wxyz)
             try:
-                alt = self._fit_log(WrenchSamples(samples.t_s, f, tau, q))
+                alt = self._fit_log(select(undo))
             except HeftkitError:
                 continue
             if _plausibility(alt, limits) is None:
@@ -193,65 +262,80 @@ class JointPayloadEstimator:
             "PayloadConfig.plausibility sets the limits"
         )
 
-    def _fit_log(self, samples: WrenchSamples) -> _LogFit:
-        """The batch pipeline, without the plausibility check."""
+    def _fit_log(self, sel: StaticSamples) -> _LogFit:
+        """The batch pipeline on the selected samples (consumed), without the plausibility
+        check."""
         cfg, rob = self.config, self.config.robust
-        n_total = len(samples)
-        valid = samples.valid_mask
-        if not np.any(valid):
+        n_total = sel.n_total
+        if sel.n_valid == 0:
             raise InsufficientDataError(f"none of the {n_total} samples is valid (all hold NaN)")
-        s = samples.subset(valid).sorted_by_time()
-        static = quasi_static_mask(s.t_s, s.quat_world_sensor_wxyz, cfg.quasi_static)
-        if int(static.sum()) < 2:
+        n_static = int(sel.t_s.shape[0])
+        if n_static < 2:
             raise InsufficientDataError(
-                f"only {int(static.sum())} of {len(s)} valid samples are quasi-static "
+                f"only {n_static} of {sel.n_valid} valid samples are quasi-static "
                 f"(wrist rate < {cfg.quasi_static.max_angular_rate_rad_s} rad/s for "
                 f"{cfg.quasi_static.settle_s} s)"
             )
-        y_static = np.hstack([s.force_n[static], s.torque_nm[static]])
-        t_static = s.t_s[static]
+        t, y, quats, rows, labels = sel.t_s, sel.wrench, sel.quat_wxyz, sel.rows, sel.labels
         events: list[EstimateEvent] = []
-        clipped, notes = clipped_mask(t_static, y_static, cfg)
+        clipped, notes = clipped_mask(t, y, cfg)
         n_clipped = int(clipped.sum())
         if n_clipped:
             events.append(
                 EstimateEvent(
                     "saturation",
-                    float(t_static[clipped][0]),
+                    float(t[clipped][0]),
                     f"{n_clipped} quasi-static samples clipped at the sensor's range "
                     f"({'; '.join(notes)}) left out",
                     {"n_samples": n_clipped},
                 )
             )
-        if int((~clipped).sum()) < 2:
+        if n_static - n_clipped < 2:
             raise InsufficientDataError(
-                f"only {int((~clipped).sum())} of {int(static.sum())} quasi-static samples are "
+                f"only {n_static - n_clipped} of {n_static} quasi-static samples are "
                 f"not clipped at the sensor's range ({'; '.join(notes)})"
             )
-        rows = np.flatnonzero(static)[~clipped]  # indices into s
-        t = s.t_s[rows]
-        y = y_static[~clipped]
-        g_s = cfg.gravity_mps2 * s.gravity_unit_sensor()[rows]
-        A = design_matrices(g_s, self.with_bias)
-        labels, _ = compact_labels(segments(static)[rows])
-
+        if n_clipped:
+            ok = ~clipped
+            t, rows, labels = t[ok], rows[ok], labels[ok]
+            y = np.ascontiguousarray(y.T[:, ok]).T  # channel-major, like the selection's
+            quats = np.ascontiguousarray(quats.T[:, ok]).T
+        labels, k_all = compact_labels(labels)
+        bounds = dwell_bounds(labels, k_all)
+        g_s = _gravity_sensor(quats, cfg.gravity_mps2)
         mass_scale = float(np.median(np.linalg.norm(y[:, :3], axis=1))) / cfg.gravity_mps2
         prior_mean, prior_prec = self._prior(mass_scale)
+        g_med = np.stack([np.median(g_s[a:b], axis=0) for a, b in itertools.pairwise(bounds)])
+        y_med = np.stack([np.median(y[a:b], axis=0) for a, b in itertools.pairwise(bounds)])
         theta0 = segment_median_start(
-            A, y, labels, prior_mean, prior_prec, cfg.force_noise_n, cfg.torque_noise_nm
+            design_matrices(g_med, self.with_bias),
+            y_med,
+            np.diff(bounds),
+            prior_mean,
+            prior_prec,
+            cfg.force_noise_n,
+            cfg.torque_noise_nm,
         )
-        k_all = int(labels.max()) + 1
-        r0 = y - np.einsum("nkp,p->nk", A, theta0)
+        r0 = y  # the residuals overwrite the wrenches (the selection is consumed)
+        _subtract_prediction(r0, g_s, theta0, self.with_bias)
         keep = reject_within_dwell(r0, labels, k_all, t, rob)
         if int(keep.sum()) < 2:
             raise InsufficientDataError(
                 f"only {int(keep.sum())} samples remain after outlier rejection"
             )
-        kept_labels, k = compact_labels(labels[keep])
-        summary = summarise_dwells(A[keep], y[keep], theta0, kept_labels, k, rob)
-        t_kept = t[keep]
-        t_first = np.array([t_kept[kept_labels == d].min() for d in range(k)])
-        t_last = np.array([t_kept[kept_labels == d].max() for d in range(k)])
+        kept = np.flatnonzero(keep)
+        kept_labels, k = compact_labels(labels[kept])
+        m = int(kept.shape[0])
+        for arr in (r0, g_s):  # compacted in place, column by column (kept is increasing)
+            for j in range(arr.shape[1]):
+                col = arr[:, j]
+                col[:m] = col[kept]
+        summary = summarise_dwells(g_s[:m], r0[:m], theta0, kept_labels, k, rob, self.with_bias)
+        del r0, g_s
+        kept_bounds = dwell_bounds(kept_labels, k)
+        t_kept = t[kept]
+        t_first = t_kept[kept_bounds[:-1]]
+        t_last = t_kept[kept_bounds[1:] - 1]
 
         # A payload change: only searched when the dwells disagree beyond the noise.
         blocks: NDArray[np.int64] | None = None
@@ -264,13 +348,13 @@ class JointPayloadEstimator:
                 summary.A, summary.y, summary.noise_var, prior_mean, prior_prec, rob
             )
             if changes:
-                bounds = [0, *(c.first_dwell for c in changes), k]
-                spans = list(itertools.pairwise(bounds))
+                cuts = [0, *(c.first_dwell for c in changes), k]
+                spans = list(itertools.pairwise(cuts))
                 sizes = [int(summary.counts[a:b].sum()) for a, b in spans]
                 pick = {"first": 0, "last": len(spans) - 1, "longest": int(np.argmax(sizes))}
                 sel_block = pick[cfg.segment]
                 lo, hi = spans[sel_block]
-                blocks = np.searchsorted(bounds[1:-1], np.arange(k), side="right")
+                blocks = np.searchsorted(cuts[1:-1], np.arange(k), side="right")
                 for c in changes:
                     t_c = 0.5 * (t_last[c.first_dwell - 1] + t_first[c.first_dwell])
                     msg = (
@@ -336,17 +420,15 @@ class JointPayloadEstimator:
                 )
             )
         in_segment = dwell_sel[kept_labels]
-        used_rows = rows[keep][in_segment]
-        valid_idx = np.flatnonzero(valid)[np.argsort(samples.t_s[valid], kind="stable")]
+        used = kept[in_segment]
         used_mask = np.zeros(n_total, dtype=bool)
-        used_mask[valid_idx[used_rows]] = True
-        n_used = int(used_mask.sum())
-        quats = s.quat_world_sensor_wxyz[used_rows]
-        dwell_quats = _dwell_quaternions(quats, kept_labels[in_segment])
+        used_mask[rows[used]] = True
+        n_used = int(used.shape[0])
+        dwell_quats = _dwell_quaternions(quats, used, kept_labels[in_segment])
         sigma = summary.sigma
         diagnostics = FitDiagnostics(
-            n_invalid=int(n_total - valid.sum()),
-            n_moving=int(len(s) - static.sum()),
+            n_invalid=int(n_total - sel.n_valid),
+            n_moving=sel.n_moving,
             n_outliers=int((~keep).sum()),
             force_noise_n=float(np.sqrt(np.mean(sigma[:3] ** 2))),
             torque_noise_nm=float(np.sqrt(np.mean(sigma[3:] ** 2))),
@@ -364,6 +446,7 @@ class JointPayloadEstimator:
             cov,
             information,
             prior_prec,
+            n_total,
             n_used,
             diagnostics,
             used_mask,
@@ -576,6 +659,7 @@ class _LogFit(NamedTuple):
     cov: NDArray[np.float64]
     information: NDArray[np.float64]
     prior_prec: NDArray[np.float64]
+    n_samples: int
     n_used: int
     diagnostics: FitDiagnostics
     used_mask: NDArray[np.bool_]
@@ -584,7 +668,7 @@ class _LogFit(NamedTuple):
 
 def _disagree(chi2: float, dof: float, p_value: float) -> bool:
     """Whether a χ² on ``dof`` degrees of freedom is significant at ``p_value``."""
-    return dof >= 1.0 and float(stats.chi2.sf(chi2, dof)) < p_value
+    return dof >= 1.0 and float(special.chdtrc(dof, chi2)) < p_value
 
 
 def _plausibility(fit: _LogFit, limits: PlausibilityConfig) -> str | None:
@@ -618,14 +702,89 @@ class _BatchResult(NamedTuple):
 
 
 def _dwell_quaternions(
-    quat_wxyz: NDArray[np.float64], labels: NDArray[np.int64]
+    quat_wxyz: NDArray[np.float64], used: NDArray[np.int64], labels: NDArray[np.int64]
 ) -> NDArray[np.float64]:
-    """Mean orientation (w, x, y, z) of each dwell segment (k, 4)."""
+    """Mean orientation (w, x, y, z) of each dwell (k, 4): of the rows ``quat_wxyz[used]``
+    (n, 4) grouped by ``labels`` (n,), non-decreasing."""
     out = []
-    for k in np.unique(labels[labels >= 0]):
-        out.append(
-            Rotation.from_quat(quat_wxyz[labels == k], scalar_first=True)
-            .mean()
-            .as_quat(scalar_first=True)
-        )
+    if used.shape[0]:
+        bounds = np.flatnonzero(np.diff(np.concatenate([[-1], labels, [labels[-1] + 1]])))
+        for a, b in itertools.pairwise(bounds):
+            out.append(
+                Rotation.from_quat(quat_wxyz[used[a:b]], scalar_first=True)
+                .mean()
+                .as_quat(scalar_first=True)
+            )
     return np.asarray(out).reshape(-1, 4)
+
+
+#: An undo of a usual log error (:func:`~heftkit.estimation._checks.log_variants`).
+_Undo = Callable[
+    [NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+    tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+]
+#: Rows fed to the selector per chunk by :meth:`JointPayloadEstimator.fit`.
+_FIT_CHUNK_ROWS = 1 << 16
+
+
+def _undone(chunk: WrenchSamples, undo: _Undo | None) -> WrenchSamples:
+    if undo is None:
+        return chunk
+    f, tau, q = undo(chunk.force_n, chunk.torque_nm, chunk.quat_world_sensor_wxyz)
+    return WrenchSamples(chunk.t_s, f, tau, q)
+
+
+def _undo_chunks(
+    chunks: Iterable[WrenchSamples], undo: _Undo | None
+) -> Iterator[tuple[WrenchSamples, NDArray[np.int64] | None]]:
+    for chunk in chunks:
+        yield _undone(chunk, undo), None
+
+
+def _sorted_chunks(
+    samples: WrenchSamples, undo: _Undo | None
+) -> Iterator[tuple[WrenchSamples, NDArray[np.int64] | None]]:
+    """The valid rows of ``samples`` in time order (stable), in chunks, with their rows."""
+    valid = samples.valid_mask
+    order = np.flatnonzero(valid)[np.argsort(samples.t_s[valid], kind="stable")]
+    n_invalid = int(samples.t_s.shape[0] - order.shape[0])
+    if n_invalid:  # counted as rows of the input; the selector drops them
+        nan = np.full((n_invalid, 3), np.nan)
+        yield (
+            WrenchSamples(np.full(n_invalid, np.nan), nan, nan, np.full((n_invalid, 4), np.nan)),
+            np.flatnonzero(~valid),
+        )
+    s = _undone(samples, undo)
+    for i in range(0, order.shape[0], _FIT_CHUNK_ROWS):
+        idx = order[i : i + _FIT_CHUNK_ROWS]
+        yield (
+            WrenchSamples(
+                s.t_s[idx], s.force_n[idx], s.torque_nm[idx], s.quat_world_sensor_wxyz[idx]
+            ),
+            idx,
+        )
+
+
+def _gravity_sensor(quat_wxyz: NDArray[np.float64], gravity_mps2: float) -> NDArray[np.float64]:
+    """Gravity in the sensor frame (n, 3), m/s², of unit quaternions (w, x, y, z) (n, 4)."""
+    out = np.empty((3, quat_wxyz.shape[0]))  # channel-major: each component contiguous
+    for i in range(0, quat_wxyz.shape[0], _FIT_CHUNK_ROWS):
+        rot = Rotation.from_quat(quat_wxyz[i : i + _FIT_CHUNK_ROWS], scalar_first=True)
+        out[:, i : i + _FIT_CHUNK_ROWS] = (
+            gravity_mps2 * rot.inv().apply(WORLD_GRAVITY_DIRECTION)
+        ).T
+    return out.T
+
+
+def _subtract_prediction(
+    y: NDArray[np.float64], g_s: NDArray[np.float64], theta: NDArray[np.float64], with_bias: bool
+) -> None:
+    """``y −= A(g) θ`` in place, channel by channel: f = m g + b_f, τ = h × g + b_τ."""
+    m, h = theta[0], theta[1:4]
+    torque = np.cross(h, np.eye(3))  # row c: h × e_c, so (h × g)_j = Σ_c g_c (h × e_c)_j
+    for j in range(3):
+        y[:, j] -= m * g_s[:, j]
+        y[:, 3 + j] -= g_s @ torque[:, j]
+        if with_bias:
+            y[:, j] -= theta[4 + j]
+            y[:, 3 + j] -= theta[7 + j]

@@ -18,9 +18,9 @@ MAD_TO_STD = 1.4826
 
 
 def segment_median_start(
-    A: NDArray[np.float64],
-    y: NDArray[np.float64],
-    labels: NDArray[np.int64],
+    A_med: NDArray[np.float64],
+    y_med: NDArray[np.float64],
+    counts: NDArray[np.int64],
     prior_mean: NDArray[np.float64],
     prior_prec: NDArray[np.float64],
     force_noise_n: float,
@@ -30,21 +30,18 @@ def segment_median_start(
 
     Parameters
     ----------
-    A, y
-        Design matrices (n, 6, p) and wrenches (n, 6) of the quasi-static samples.
-    labels
-        Dwell segment of each sample (n,), 0..k−1.
+    A_med, y_med
+        Per-dwell (element-wise) median design matrix (k, 6, p) and wrench (k, 6) of the
+        quasi-static samples (A is affine in gravity, so ``A_med = A(median g)``).
+    counts
+        Samples per dwell (k,).
     prior_mean, prior_prec
         Gaussian prior of θ (p,), (p, p).
     force_noise_n, torque_noise_nm
         Nominal per-sample noise; the median of n samples has variance (π/2) σ²/n.
     """
-    n_seg = int(labels.max()) + 1
-    A_med = np.stack([np.median(A[labels == k], axis=0) for k in range(n_seg)])
-    y_med = np.stack([np.median(y[labels == k], axis=0) for k in range(n_seg)])
-    counts = np.bincount(labels, minlength=n_seg).astype(float)
     W = channel_precision(force_noise_n, torque_noise_nm)
-    info, vec = information(A_med, y_med, W, counts * 2.0 / np.pi)
+    info, vec = information(A_med, y_med, W, counts.astype(float) * 2.0 / np.pi)
     assert vec is not None
     return np.asarray(spd_solve(prior_prec + info, prior_prec @ prior_mean + vec))
 
