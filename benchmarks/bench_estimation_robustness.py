@@ -13,13 +13,16 @@ tilted 25–45°, noise 0.3 N / 0.02 N·m, bias ±3 N / ±0.3 N·m; log i uses s
   0.1 N·m on torque);
 * ``saturation``: the force range sits 0.5 N inside the largest |Fz|, so the most loaded
   dwell clips; ``swap``: the payload is swapped for another after a random dwell (the truth
-  is the last payload); ``tool 1.5 kg``: a hand between sensor and payload (the truth is
+  is the last payload); ``swap mid-dwell``: swapped while the wrist holds still, 30–70 %
+  into a random dwell (the log of the first payload up to then, of the second after, same
+  poses and bias); ``tool 1.5 kg``: a hand between sensor and payload (the truth is
   hand + payload).
 
 Reported: share of logs whose true mass lies within ±3σ and whose true COM lies inside the
 3σ ellipsoid (a correct Gaussian gives 99.7 % and 97.1 %), fits that raised, quasi-static
 samples rejected as outliers (median share, and logs where a whole clean dwell was lost),
-swaps detected within one dwell, and the median COM error over the Cramér–Rao bound.
+swaps detected within one dwell, payload_change events on logs without a swap (false
+alarms), and the median COM error over the Cramér–Rao bound.
 ``implausible``: a reaction-sign log, millinewtons, N·mm torques, world-in-sensor and
 (x, y, z, w) quaternions, an empty gripper — share refused with ImplausibleEstimateError.
 Runs against whichever ``heftkit.estimation`` is importable (the "before" column used the
@@ -29,6 +32,7 @@ pre-issue-11 estimation package with this simulator).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +47,7 @@ from heftkit.sim.logs import (
     PoseSchedule,
     SensorErrors,
     SensorNoise,
+    SimulatedLog,
     random_payload,
     simulate_log,
 )
@@ -55,6 +60,7 @@ SCENARIOS = (
     "drift 1 N",
     "saturation",
     "swap",
+    "swap mid-dwell",
     "tool 1.5 kg",
 )
 IMPLAUSIBLE = ("reaction sign", "mN", "N·mm", "world-in-sensor", "xyzw", "empty")
@@ -82,10 +88,39 @@ def make_log(scenario: str, seed: int) -> tuple[Any, PayloadTruth]:
         swap = PayloadSwap(other, after_dwell=after)
     elif scenario == "tool 1.5 kg":
         errors = SensorErrors(tool=hand)
+    elif scenario == "swap mid-dwell":
+        return mid_dwell_swap(truth, other, schedule, seed, rng)
     log = simulate_log(truth, schedule, noise, seed=seed, errors=errors, swap=swap)
     target = log.truth.payload_after_swap if swap is not None else log.truth.estimand
     assert target is not None
     return log, target
+
+
+def mid_dwell_swap(
+    truth: PayloadTruth,
+    other: PayloadTruth,
+    schedule: PoseSchedule,
+    seed: int,
+    rng: np.random.Generator,
+) -> tuple[Any, PayloadTruth]:
+    """A log whose payload is swapped for ``other`` inside a random dwell (wrist still)."""
+    other = dataclasses.replace(
+        other, force_bias_n=truth.force_bias_n, torque_bias_nm=truth.torque_bias_nm
+    )
+    first = simulate_log(truth, schedule, seed=seed)
+    second = simulate_log(other, schedule, seed=seed + 1)
+    lo, hi = first.truth.dwell_intervals_s[int(rng.integers(0, schedule.n_poses))]
+    t_swap = lo + float(rng.uniform(0.3, 0.7)) * (hi - lo)
+    after = (first.samples.t_s >= t_swap)[:, None]
+    a, b = first.samples, second.samples
+    samples = WrenchSamples(
+        a.t_s,
+        np.where(after, b.force_n, a.force_n),
+        np.where(after, b.torque_nm, a.torque_nm),
+        a.quat_world_sensor_wxyz,
+    )
+    log_truth = dataclasses.replace(first.truth, swap_time_s=t_swap, payload_after_swap=other)
+    return SimulatedLog(samples, log_truth), other
 
 
 def lost_dwell(log: Any, used: np.ndarray) -> bool:
@@ -97,15 +132,15 @@ def lost_dwell(log: Any, used: np.ndarray) -> bool:
         sel = st & (t >= lo) & (t <= hi)
         if sat is not None and np.any(sat & sel):
             continue
-        if log.truth.swap_time_s is not None and hi < log.truth.swap_time_s:
-            continue  # another payload's dwell, left out by design
+        if log.truth.swap_time_s is not None and lo < log.truth.swap_time_s:
+            continue  # (partly) another payload's dwell, left out by design
         if np.sum(used & sel) < 0.5 * np.sum(sel):
             return True
     return False
 
 
 def run_scenario(scenario: str, n_logs: int, seed_base: int) -> list[str]:
-    mass_in = com_in = failed = lost = swaps = 0
+    mass_in = com_in = failed = lost = swaps = false_alarms = 0
     outlier_share, crb_ratio = [], []
     for i in range(n_logs):
         log, target = make_log(scenario, seed_base + i)
@@ -122,9 +157,11 @@ def run_scenario(scenario: str, n_logs: int, seed_base: int) -> list[str]:
         st = log.truth.static_mask
         outlier_share.append(diag.n_outliers / max(int(st.sum()), 1))
         lost += lost_dwell(log, est_obj.used_mask_)
-        if scenario == "swap":
+        if scenario.startswith("swap"):
             events = [e for e in getattr(est, "events", ()) if e.kind == "payload_change"]
             swaps += len(events) == 1 and abs(events[0].t_s - log.truth.swap_time_s) < 3.0
+        elif any(e.kind == "payload_change" for e in getattr(est, "events", ())):
+            false_alarms += 1
         if scenario == "clean":
             g_s = log.truth.gravity_mps2 * log.samples.gravity_unit_sensor()[st]
             _, crb = cramer_rao_bound(g_s, target.mass_kg, target.com_m, 0.3, 0.02)
@@ -138,7 +175,8 @@ def run_scenario(scenario: str, n_logs: int, seed_base: int) -> list[str]:
         str(failed),
         f"{100 * np.median(outlier_share):.1f} %" if outlier_share else "—",
         f"{lost} / {n_ok}",
-        f"{100 * swaps / n_logs:.0f} %" if scenario == "swap" else "—",
+        f"{100 * swaps / n_logs:.0f} %" if scenario.startswith("swap") else "—",
+        "—" if scenario.startswith("swap") else str(false_alarms),
         f"{np.median(crb_ratio):.2f}" if crb_ratio else "—",
     ]
 
@@ -172,7 +210,7 @@ def run_implausible(n_logs: int, seed_base: int) -> list[str]:
             except HeftkitError as exc:
                 flagged += type(exc).__name__ == "ImplausibleEstimateError"
     dashes = ["—"] * 6
-    return ["implausible (6 kinds)", str(total), *dashes, f"refused {flagged} / {total}"]
+    return ["implausible (6 kinds)", str(total), *dashes, "—", f"refused {flagged} / {total}"]
 
 
 HEADER = [
@@ -184,6 +222,7 @@ HEADER = [
     "outliers (median share)",
     "clean dwell lost",
     "swap found within a dwell",
+    "payload_change false alarms",
     "COM err / CRB (median)",
 ]
 

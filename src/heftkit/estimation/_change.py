@@ -7,7 +7,8 @@ the one-payload model by their evidence (θ integrated over its prior, so the ex
 parameters pay their Occam factor; the per-dwell random effect is re-estimated in both, so
 calibration errors do not count as a change). The best boundary is accepted when its log
 evidence exceeds the one-payload model's by ``RobustConfig.payload_change_log_odds`` and
-the mass changed by at least ``min_payload_change_kg``; each side is then searched again
+the mass changed by at least ``min_payload_change_kg`` (or the COM by ``min_com_change_m``);
+each side is then searched again
 (binary segmentation), so several changes are found.
 """
 
@@ -54,7 +55,8 @@ def find_payload_changes(
     prior_mean, prior_prec
         Gaussian prior of θ (p,), (p, p).
     rob
-        Thresholds (``payload_change_log_odds``, ``min_payload_change_kg``) and whether
+        Thresholds (``payload_change_log_odds``, ``min_payload_change_kg``,
+        ``min_com_change_m``) and whether
         the random effect is modelled.
     """
     p = A.shape[2]
@@ -73,9 +75,10 @@ def find_payload_changes(
                 *args, random_effect=rob.dwell_random_effect, payload_of_dwell=blocks
             )
             gain = fit.log_evidence - base.log_evidence
-            m0 = float(fit.theta[payload_columns(p, 0)][0])
-            m1 = float(fit.theta[payload_columns(p, 1)][0])
-            if abs(m1 - m0) < rob.min_payload_change_kg:
+            th0, th1 = fit.theta[payload_columns(p, 0)], fit.theta[payload_columns(p, 1)]
+            m0, m1 = float(th0[0]), float(th1[0])
+            com_shift = float(np.linalg.norm(th1[1:4] / m1 - th0[1:4] / m0))
+            if abs(m1 - m0) < rob.min_payload_change_kg and com_shift < rob.min_com_change_m:
                 continue
             if best is None or gain > best.log_odds:
                 best = PayloadChange(lo + j, m0, m1, gain)

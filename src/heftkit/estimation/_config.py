@@ -109,11 +109,20 @@ class RobustConfig:
     """A payload change between two dwells is reported when the log evidence of "a new
     payload from here on" exceeds that of "one payload" by this much (natural log)."""
     min_payload_change_kg: float = 0.1
-    """...and the mass changed by at least this, kg (smaller changes are left to the
-    random effect)."""
+    """...and the mass changed by at least this, kg, or the COM moved by at least
+    ``min_com_change_m`` (smaller changes are left to the random effect)."""
+    min_com_change_m: float = 0.02
+    """The smallest COM displacement reported as a payload change when the mass stays
+    within ``min_payload_change_kg``, m (default 0.02 m)."""
     clip_min_repeats: int = 5
     """A channel is inferred to clip when at least this many samples sit exactly at its
     extreme value while the other channels vary (a sensor range not given)."""
+    mid_dwell_change: bool = True
+    """Test each dwell for a step in the wrench (a payload swapped while the wrist holds
+    still) and split it there, so the dwell-level change test can see it. Default True."""
+    step_min_samples: int = 10
+    """Samples a dwell's part before and after a step must each have at least (default
+    10)."""
 
     def __post_init__(self) -> None:
         if not 0 < self.dwell_disagreement_p < 1:
@@ -121,7 +130,13 @@ class RobustConfig:
                 f"RobustConfig.dwell_disagreement_p must be in (0, 1), got "
                 f"{self.dwell_disagreement_p}"
             )
-        check_positive_fields(self, "payload_change_log_odds", "min_payload_change_kg")
+        check_positive_fields(
+            self, "payload_change_log_odds", "min_payload_change_kg", "min_com_change_m"
+        )
+        if self.step_min_samples < 1:
+            raise ConfigError(
+                f"RobustConfig.step_min_samples must be >= 1, got {self.step_min_samples}"
+            )
         if self.clip_min_repeats < 2:
             raise ConfigError(
                 f"RobustConfig.clip_min_repeats must be >= 2, got {self.clip_min_repeats}"

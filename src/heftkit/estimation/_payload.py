@@ -67,6 +67,7 @@ from heftkit.estimation._samples import (
     require_samples,
 )
 from heftkit.estimation._select import StaticSamples, StaticSelector, UnsortedLogError
+from heftkit.estimation._step import split_dwells_at_steps
 from heftkit.spatial import QUATERNION_NORM_TOLERANCE
 
 __all__ = ["JointPayloadEstimator"]
@@ -301,6 +302,7 @@ class JointPayloadEstimator:
             y = np.ascontiguousarray(y.T[:, ok]).T  # channel-major, like the selection's
             quats = np.ascontiguousarray(quats.T[:, ok]).T
         labels, k_all = compact_labels(labels)
+        labels, k_all, _ = split_dwells_at_steps(y, labels, k_all, rob, cfg.gravity_mps2)
         bounds = dwell_bounds(labels, k_all)
         g_s = _gravity_sensor(quats, cfg.gravity_mps2)
         mass_scale = float(np.median(np.linalg.norm(y[:, :3], axis=1))) / cfg.gravity_mps2
