@@ -12,7 +12,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from heftkit.io.atomic import atomic_write_text
+from heftkit.io._atomic import atomic_write_text
 
 
 def report(

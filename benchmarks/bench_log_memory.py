@@ -34,7 +34,7 @@ _CHILD = r"""
 import json, resource, sys, time
 mode, path = sys.argv[1], sys.argv[2]
 import numpy as np
-from heftkit.io.wrench_log import iter_wrench_log, read_wrench_log
+from heftkit.io._wrench_log import iter_wrench_log, read_wrench_log
 t0 = time.perf_counter()
 if mode == "read":
     n = len(read_wrench_log(path))
@@ -54,7 +54,7 @@ print(json.dumps({"rows": n, "s": dt, "peak_mb": resource.getrusage(resource.RUS
 
 
 def write_log(path: Path, rows: int) -> None:
-    from heftkit.io.wrench_log import LOG_COLUMNS
+    from heftkit.io._wrench_log import LOG_COLUMNS
     from heftkit.sim.logs import PayloadTruth, PoseSchedule, SensorNoise, simulate_log
 
     base = simulate_log(

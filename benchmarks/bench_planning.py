@@ -64,8 +64,8 @@ from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour import plan_with_confirmation
 from heftkit.estimation import PayloadEstimate
-from heftkit.io.atomic import atomic_write_json, atomic_write_text
-from heftkit.io.contacts import ContactSet, write_contacts
+from heftkit.io._atomic import atomic_write_json, atomic_write_text
+from heftkit.io._contacts import ContactSet, write_contacts
 from heftkit.planning import (
     ForceConfig,
     PlannerConfig,

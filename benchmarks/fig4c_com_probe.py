@@ -24,7 +24,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from heftkit.estimation import HeteroscedasticCOMEstimator
-from heftkit.io.atomic import atomic_path
+from heftkit.io._atomic import atomic_path
 
 COM = np.array([0.25, 0.10, -0.35])
 WEIGHT_N = 14.2 * 9.80665

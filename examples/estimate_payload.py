@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from heftkit.estimation import JointPayloadEstimator, propose_from_estimate
-from heftkit.io.wrench_log import read_wrench_log
+from heftkit.io._wrench_log import read_wrench_log
 from heftkit.sim.logs import PayloadTruth, PoseSchedule, SensorNoise, simulate_log
 
 HERE = Path(__file__).resolve().parent

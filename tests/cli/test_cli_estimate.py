@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from heftkit.cli import main
-from heftkit.io.wrench_log import LOG_COLUMNS
+from heftkit.io._wrench_log import LOG_COLUMNS
 
 
 def run(argv, capsys):

@@ -21,7 +21,7 @@ def estimate_json(tmp_path_factory) -> dict:
     from pathlib import Path
 
     from heftkit.estimation import JointPayloadEstimator
-    from heftkit.io.wrench_log import read_wrench_log
+    from heftkit.io._wrench_log import read_wrench_log
 
     log = Path(__file__).parents[2] / "examples/data/example_log.csv"
     return JointPayloadEstimator().fit(read_wrench_log(log)).estimate_.to_json_dict()

@@ -10,8 +10,8 @@ import pytest
 
 from heftkit.cli import main
 from heftkit.estimation import PayloadEstimate
-from heftkit.io.atomic import atomic_write_json
-from heftkit.io.contacts import ContactSet, write_contacts
+from heftkit.io._atomic import atomic_write_json
+from heftkit.io._contacts import ContactSet, write_contacts
 from heftkit.planning._statics import (
     gravity_wrench,
     remainder_wrench_ee1,

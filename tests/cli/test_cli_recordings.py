@@ -13,7 +13,7 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "io"))
 from bag_writer import FORMATS, write_bag
 
 from heftkit.cli import main
-from heftkit.io.wrench_log import read_wrench_log, write_wrench_log
+from heftkit.io._wrench_log import read_wrench_log, write_wrench_log
 
 EXAMPLE = Path(__file__).parents[2] / "examples/data/example_log.csv"
 

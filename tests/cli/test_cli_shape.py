@@ -11,7 +11,7 @@ import pytest
 import trimesh
 
 from heftkit.cli import main
-from heftkit.io.contacts import read_contacts
+from heftkit.io._contacts import read_contacts
 from heftkit.shape import chamfer_distance
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object, write_probe_set

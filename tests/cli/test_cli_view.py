@@ -47,7 +47,7 @@ def test_list_and_serve_a_trial(trial_dir: Path, capsys) -> None:
 
 
 def _plan_files(tmp_path: Path) -> tuple[Path, Path, Path]:
-    from heftkit.io.contacts import write_contacts
+    from heftkit.io._contacts import write_contacts
     from surfaces import sample_surface
 
     pts = sample_surface("box", 30, seed=5)

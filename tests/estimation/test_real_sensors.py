@@ -21,7 +21,7 @@ from heftkit.estimation import (
     PlausibilityConfig,
     WrenchSamples,
 )
-from heftkit.io.estimate import parse_estimate
+from heftkit.io._estimate import parse_estimate
 from heftkit.sim.logs import (
     PayloadSwap,
     PayloadTruth,

@@ -33,7 +33,10 @@ def _chunks(s: WrenchSamples, size: int) -> list[WrenchSamples]:
 def _log(seed: int, **kw: object) -> WrenchSamples:
     rng = np.random.default_rng(seed)
     return simulate_log(
-        random_payload(rng), PoseSchedule(n_poses=6), seed=seed, **kw  # type: ignore[arg-type]
+        random_payload(rng),
+        PoseSchedule(n_poses=6),
+        seed=seed,
+        **kw,  # type: ignore[arg-type]
     ).samples
 
 

@@ -7,8 +7,8 @@ import pytest
 from bag_writer import FORMATS, write_bag
 
 from heftkit.errors import DataFormatError
-from heftkit.io.bag import read_bag
-from heftkit.io.wrench_log import read_wrench_log
+from heftkit.io._bag import read_bag
+from heftkit.io._wrench_log import read_wrench_log
 
 EXAMPLE = Path(__file__).parents[2] / "examples/data/example_log.csv"
 

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from heftkit.errors import DataFormatError, InsufficientDataError, ShapeError
-from heftkit.io.contacts import (
+from heftkit.io._contacts import (
     CONTACT_COLUMNS,
     ContactSet,
     format_contacts,

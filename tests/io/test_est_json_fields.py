@@ -10,7 +10,7 @@ import pytest
 
 from heftkit.cli import main
 from heftkit.estimation import WrenchSamples
-from heftkit.io.wrench_log import write_wrench_log
+from heftkit.io._wrench_log import write_wrench_log
 from heftkit.sim.logs import (
     PayloadSwap,
     PayloadTruth,
@@ -20,7 +20,7 @@ from heftkit.sim.logs import (
 )
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bag_writer import write_bag  # noqa: E402
+from bag_writer import write_bag
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "formats-log.md"
 TRUTH = PayloadTruth(6.0, np.array([0.05, -0.02, 0.12]))

@@ -8,8 +8,8 @@ import pytest
 
 from heftkit.errors import DataFormatError, InvalidValueError
 from heftkit.estimation import PayloadEstimate
-from heftkit.io.estimate import EstimateDocument
-from heftkit.io.export import (
+from heftkit.io._estimate import EstimateDocument
+from heftkit.io._export import (
     box_inertia,
     mesh_inertia,
     sphere_inertia,

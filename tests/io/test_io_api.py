@@ -49,7 +49,7 @@ def test_unknown_name_is_an_attribute_error() -> None:
 
 def test_import_is_lazy() -> None:
     code = (
-        "import sys, heftkit.io; print('heftkit.io.bag' in sys.modules, 'rosbags' in sys.modules)"
+        "import sys, heftkit.io; print('heftkit.io._bag' in sys.modules, 'rosbags' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]

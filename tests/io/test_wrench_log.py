@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from heftkit import DataFormatError
-from heftkit.io.wrench_log import LOG_COLUMNS, read_wrench_log, write_wrench_log
+from heftkit.io._wrench_log import LOG_COLUMNS, read_wrench_log, write_wrench_log
 from heftkit.sim.logs import PayloadTruth, PoseSchedule, SensorNoise, simulate_log
 
 HEADER = ",".join(LOG_COLUMNS)
@@ -81,7 +81,7 @@ def test_gzip_bom_and_crlf_read_the_same_as_plain_utf8(tmp_path) -> None:
 
 def test_small_chunks_give_the_same_samples_and_the_same_errors(tmp_path) -> None:
     from heftkit.io._text import read_numeric_table
-    from heftkit.io.wrench_log import LOG_LIMITS, iter_wrench_log
+    from heftkit.io._wrench_log import LOG_LIMITS, iter_wrench_log
 
     path = tmp_path / "log.csv"
     path.write_bytes(_example_bytes())

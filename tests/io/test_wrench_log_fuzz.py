@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from heftkit.errors import HeftkitError
-from heftkit.io.wrench_log import LOG_COLUMNS, iter_wrench_log, read_wrench_log
+from heftkit.io._wrench_log import LOG_COLUMNS, iter_wrench_log, read_wrench_log
 
 CELL = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64).map(repr),

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from heftkit.cli import main
 from heftkit.errors import ConfigError
 from heftkit.estimation import JointPayloadEstimator
-from heftkit.io.wrench_log import read_wrench_log
+from heftkit.io._wrench_log import read_wrench_log
 from heftkit.sim.mujoco.logs import MujocoLogSchedule
 
 

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from heftkit.errors import ConfigError, InsufficientDataError
-from heftkit.io.contacts import read_contacts
+from heftkit.io._contacts import read_contacts
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_mesh, probe_object, write_probe_set
 from heftkit.spatial import Transform

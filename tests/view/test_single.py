@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from heftkit.estimation import PayloadEstimate
-from heftkit.io.contacts import ContactSet
+from heftkit.io._contacts import ContactSet
 from heftkit.view.single import plan_scene
 from surfaces import sample_surface
 

@@ -9,7 +9,7 @@ import sys
 from typing import Any, NoReturn
 
 from heftkit.errors import HeftkitError
-from heftkit.io.atomic import atomic_write_json
+from heftkit.io._atomic import atomic_write_json
 
 __all__ = [
     "EXIT_BAD_INPUT",

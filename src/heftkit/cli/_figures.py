@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.io.atomic import atomic_path
+from heftkit.io._atomic import atomic_path
 
 __all__ = ["FIGURE_DPI", "SIGMA_LEVEL", "estimate_figure", "plan_figure"]
 

@@ -282,9 +282,9 @@ def _fit(path: str, args: argparse.Namespace, gravity: Any, config: Any) -> tupl
     """The estimate and the recording's ``source``. A LOG.csv is streamed in chunks (bounded
     memory however long); streams and bags are read whole."""
     from heftkit.estimation import JointPayloadEstimator
-    from heftkit.io.bag import is_bag
-    from heftkit.io.recording import RecordingOptions, read_recording
-    from heftkit.io.wrench_log import iter_wrench_log
+    from heftkit.io._bag import is_bag
+    from heftkit.io._recording import RecordingOptions, read_recording
+    from heftkit.io._wrench_log import iter_wrench_log
 
     def fit(cfg: Any) -> Any:
         return JointPayloadEstimator(cfg).fit_chunks(chunks)

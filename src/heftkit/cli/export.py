@@ -20,7 +20,7 @@ __all__ = ["register"]
 
 def register(sub: Any) -> None:
     """Add the ``export`` sub-command."""
-    from heftkit.io.export import DEFAULT_SPHERE_RADIUS_M
+    from heftkit.io._export import DEFAULT_SPHERE_RADIUS_M
 
     p: argparse.ArgumentParser = sub.add_parser(
         "export",
@@ -64,8 +64,8 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``export``."""
-    from heftkit.io.estimate import read_estimate_document
-    from heftkit.io.export import (
+    from heftkit.io._estimate import read_estimate_document
+    from heftkit.io._export import (
         box_inertia,
         mesh_inertia,
         sphere_inertia,

@@ -16,7 +16,7 @@ from heftkit.estimation import (
     PayloadEstimate,
     propose_from_estimate,
 )
-from heftkit.io.estimate import read_estimate_document
+from heftkit.io._estimate import read_estimate_document
 
 __all__ = ["register"]
 

@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     # Heavy imports here, so that building the CLI parser stays cheap.
     import numpy as np
 
-    from heftkit.io.contacts import read_contacts
+    from heftkit.io._contacts import read_contacts
     from heftkit.shape import MeshConfig, NextTouchConfig, extract_mesh, next_touches
 
     data = read_contacts(args.contacts)

@@ -86,8 +86,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``plan``."""
     # Heavy imports here, so that building the CLI parser stays cheap.
     from heftkit.errors import HeftkitError
-    from heftkit.io.contacts import read_contacts
-    from heftkit.io.estimate import read_estimate_json
+    from heftkit.io._contacts import read_contacts
+    from heftkit.io._estimate import read_estimate_json
     from heftkit.planning import SupportPlanner, Workspace
     from heftkit.planning._statics import check_gravity
     from heftkit.shape import GPIS, GPISConfig

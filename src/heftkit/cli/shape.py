@@ -21,7 +21,7 @@ from heftkit.errors import ConfigError
 if TYPE_CHECKING:  # the heavy modules are imported when a command runs, not to build --help
     import trimesh
 
-    from heftkit.io.contacts import ContactSet
+    from heftkit.io._contacts import ContactSet
     from heftkit.shape import GPIS, GPISConfig
 
 #: Mesh file extensions ``--out`` accepts (the same as :data:`heftkit.shape.MESH_FORMATS`).
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
             f"valid: {', '.join(MESH_SUFFIXES)}"
         )
     resolution = check_resolution(args.resolution)
-    from heftkit.io.contacts import read_contacts
+    from heftkit.io._contacts import read_contacts
     from heftkit.shape import MeshConfig, export_mesh, extract_mesh
 
     data = read_contacts(args.contacts)

@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 
 from heftkit.cli._common import fail, parse_floats
-from heftkit.io.atomic import atomic_write_json
-from heftkit.io.wrench_log import write_wrench_log
+from heftkit.io._atomic import atomic_write_json
+from heftkit.io._wrench_log import write_wrench_log
 from heftkit.sim.logs import KickConfig, PayloadTruth, PoseSchedule, SensorNoise, simulate_log
 
 __all__ = ["register"]

@@ -86,7 +86,7 @@ def check_args(args: argparse.Namespace) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``simulate-probe``."""
-    from heftkit.io.atomic import atomic_write_json
+    from heftkit.io._atomic import atomic_write_json
     from heftkit.sim.objects import get_object
     from heftkit.sim.probe import ProbeConfig, probe_object, write_probe_set
 

@@ -127,8 +127,8 @@ def _plan_scene(args: argparse.Namespace) -> Any:
     import numpy as np
 
     from heftkit.errors import DataFormatError
-    from heftkit.io.contacts import read_contacts
-    from heftkit.io.estimate import read_estimate_json
+    from heftkit.io._contacts import read_contacts
+    from heftkit.io._estimate import read_estimate_json
     from heftkit.view.single import plan_scene
 
     gravity = None

@@ -24,36 +24,36 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from heftkit.io.atomic import (
+    from heftkit.io._atomic import (
         atomic_path,
         atomic_write_bytes,
         atomic_write_json,
         atomic_write_text,
     )
-    from heftkit.io.contacts import ContactSet, read_contacts, write_contacts
-    from heftkit.io.estimate import (
+    from heftkit.io._contacts import ContactSet, read_contacts, write_contacts
+    from heftkit.io._estimate import (
         EstimateDocument,
         read_estimate_document,
         read_estimate_json,
     )
-    from heftkit.io.export import write_urdf, write_yaml
-    from heftkit.io.recording import Recording, RecordingOptions, read_recording
-    from heftkit.io.wrench_log import iter_wrench_log, read_wrench_log, write_wrench_log
+    from heftkit.io._export import write_urdf, write_yaml
+    from heftkit.io._recording import Recording, RecordingOptions, read_recording
+    from heftkit.io._wrench_log import iter_wrench_log, read_wrench_log, write_wrench_log
 
 _WHERE: dict[str, str] = {
     **dict.fromkeys(
         ["atomic_path", "atomic_write_bytes", "atomic_write_json", "atomic_write_text"],
-        "heftkit.io.atomic",
+        "heftkit.io._atomic",
     ),
-    **dict.fromkeys(["ContactSet", "read_contacts", "write_contacts"], "heftkit.io.contacts"),
+    **dict.fromkeys(["ContactSet", "read_contacts", "write_contacts"], "heftkit.io._contacts"),
     **dict.fromkeys(
         ["EstimateDocument", "read_estimate_document", "read_estimate_json"],
-        "heftkit.io.estimate",
+        "heftkit.io._estimate",
     ),
-    **dict.fromkeys(["write_urdf", "write_yaml"], "heftkit.io.export"),
-    **dict.fromkeys(["Recording", "RecordingOptions", "read_recording"], "heftkit.io.recording"),
+    **dict.fromkeys(["write_urdf", "write_yaml"], "heftkit.io._export"),
+    **dict.fromkeys(["Recording", "RecordingOptions", "read_recording"], "heftkit.io._recording"),
     **dict.fromkeys(
-        ["iter_wrench_log", "read_wrench_log", "write_wrench_log"], "heftkit.io.wrench_log"
+        ["iter_wrench_log", "read_wrench_log", "write_wrench_log"], "heftkit.io._wrench_log"
     ),
 }
 

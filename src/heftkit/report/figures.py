@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.io.atomic import atomic_path
+from heftkit.io._atomic import atomic_path
 from heftkit.report.com_probe import ComProbe
 from heftkit.sweep.trace import TrialTrace
 

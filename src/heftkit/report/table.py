@@ -21,7 +21,7 @@ import numpy as np
 
 from heftkit.behaviour.result import TrialResult
 from heftkit.errors import DataFormatError
-from heftkit.io.atomic import atomic_write_text
+from heftkit.io._atomic import atomic_write_text
 
 __all__ = [
     "PAPER_TABLE1",

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from heftkit.behaviour.result import FAILURE_REASONS, TrialResult
-from heftkit.io.atomic import atomic_write_text
+from heftkit.io._atomic import atomic_write_text
 
 #: A failure reason that explains nothing (the behaviour's code raised or gave up).
 UNEXPLAINED_REASON = "internal_error"

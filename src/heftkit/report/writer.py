@@ -14,7 +14,7 @@ from pathlib import Path
 from heftkit.behaviour.events import read_events
 from heftkit.behaviour.result import TrialResult
 from heftkit.errors import HeftkitError
-from heftkit.io.atomic import atomic_write_text
+from heftkit.io._atomic import atomic_write_text
 from heftkit.report.figures import MeshPanel, plot_fig3, plot_fig4c, plot_fig6, plot_fig9
 from heftkit.report.table import table1, table1_markdown, write_table1
 from heftkit.report.targets import TargetCheck, check_targets, targets_markdown, write_targets

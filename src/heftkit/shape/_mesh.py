@@ -31,7 +31,7 @@ from scipy.ndimage import binary_dilation, generate_binary_structure
 
 from heftkit._validation import as_array
 from heftkit.errors import ConfigError, InsufficientDataError, InvalidValueError
-from heftkit.io.atomic import atomic_path
+from heftkit.io._atomic import atomic_path
 from heftkit.surface import SurfaceModel
 
 __all__ = [

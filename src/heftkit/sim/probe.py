@@ -26,8 +26,8 @@ import trimesh
 from numpy.typing import NDArray
 
 from heftkit.errors import ConfigError, InsufficientDataError
-from heftkit.io.atomic import atomic_path, atomic_write_json
-from heftkit.io.contacts import ContactSet, write_contacts
+from heftkit.io._atomic import atomic_path, atomic_write_json
+from heftkit.io._contacts import ContactSet, write_contacts
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
 

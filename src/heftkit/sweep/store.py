@@ -22,7 +22,7 @@ from typing import Any
 
 from heftkit.behaviour.result import TrialResult
 from heftkit.errors import DataFormatError
-from heftkit.io.atomic import atomic_write_text
+from heftkit.io._atomic import atomic_write_text
 from heftkit.sweep.spec import TrialSpec
 
 __all__ = ["TRIALS_CSV", "TrialKey", "read_trials", "result_key", "write_trials"]

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from heftkit.estimation import PayloadEstimate
-from heftkit.io.contacts import ContactSet
+from heftkit.io._contacts import ContactSet
 from heftkit.view.geometry import wxyz_with_z_along
 from heftkit.view.scene import SceneState
 

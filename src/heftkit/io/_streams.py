@@ -19,7 +19,7 @@ from heftkit.errors import DataFormatError, HeftkitError
 from heftkit.estimation import WrenchSamples
 from heftkit.io._align import DEFAULT_MAX_POSE_GAP_S, slerp_at
 from heftkit.io._text import read_numeric_table
-from heftkit.io.wrench_log import LOG_LIMITS
+from heftkit.io._wrench_log import LOG_LIMITS
 
 __all__ = ["POSE_COLUMNS", "WRENCH_COLUMNS", "read_wrench_and_pose_streams"]
 

@@ -22,8 +22,8 @@ from numpy.typing import NDArray
 
 from heftkit.errors import DataFormatError, HeftkitError
 from heftkit.estimation import WrenchSamples
+from heftkit.io._atomic import atomic_write_text
 from heftkit.io._text import CHUNK_BYTES, iter_numeric_chunks, read_numeric_table
-from heftkit.io.atomic import atomic_write_text
 from heftkit.spatial import QUATERNION_NORM_TOLERANCE
 
 __all__ = [

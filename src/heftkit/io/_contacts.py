@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import UNIT_TOLERANCE, as_array
 from heftkit.errors import DataFormatError, InsufficientDataError, ShapeError
-from heftkit.io.atomic import atomic_write_text
+from heftkit.io._atomic import atomic_write_text
 
 __all__ = [
     "CONTACT_COLUMNS",

@@ -21,8 +21,8 @@ from numpy.typing import NDArray
 
 from heftkit.errors import DataFormatError, InvalidValueError
 from heftkit.estimation._linear_model import com_from_params
-from heftkit.io.atomic import atomic_write_text
-from heftkit.io.estimate import EstimateDocument
+from heftkit.io._atomic import atomic_write_text
+from heftkit.io._estimate import EstimateDocument
 from heftkit.spatial import Transform
 
 __all__ = [

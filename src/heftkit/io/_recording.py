@@ -1,8 +1,8 @@
 """One entry point for every recording ``heftkit estimate`` reads.
 
-* LOG.csv (optionally ``.gz``): wrench and orientation per row (:mod:`heftkit.io.wrench_log`);
-* WRENCH.csv with POSES.csv: separate streams aligned in time (:mod:`heftkit.io.streams`);
-* a ROS bag: ROS 1 ``.bag``, ROS 2 directory (sqlite3 or MCAP) (:mod:`heftkit.io.bag`).
+* LOG.csv (optionally ``.gz``): wrench and orientation per row (:mod:`heftkit.io._wrench_log`);
+* WRENCH.csv with POSES.csv: separate streams aligned in time (:mod:`heftkit.io._streams`);
+* a ROS bag: ROS 1 ``.bag``, ROS 2 directory (sqlite3 or MCAP) (:mod:`heftkit.io._bag`).
 """
 
 from __future__ import annotations
@@ -52,10 +52,10 @@ def read_recording(path: str | os.PathLike[str], options: RecordingOptions) -> R
     DataFormatError
         Whatever the format's reader raises (one line naming the file and the problem).
     """
-    from heftkit.io.bag import is_bag
+    from heftkit.io._bag import is_bag
 
     if is_bag(path):
-        from heftkit.io.bag import read_bag
+        from heftkit.io._bag import read_bag
 
         samples, src = read_bag(
             path,
@@ -66,7 +66,7 @@ def read_recording(path: str | os.PathLike[str], options: RecordingOptions) -> R
         )
         return Recording(samples, src.to_json_dict())
     if options.pose_path is not None:
-        from heftkit.io.streams import read_wrench_and_pose_streams
+        from heftkit.io._streams import read_wrench_and_pose_streams
 
         samples = read_wrench_and_pose_streams(
             path, options.pose_path, max_gap_s=options.max_pose_gap_s
@@ -74,6 +74,6 @@ def read_recording(path: str | os.PathLike[str], options: RecordingOptions) -> R
         return Recording(
             samples, {"kind": "streams", "path": str(path), "poses": options.pose_path}
         )
-    from heftkit.io.wrench_log import read_wrench_log
+    from heftkit.io._wrench_log import read_wrench_log
 
     return Recording(read_wrench_log(path), {"kind": "csv", "path": str(path)})
