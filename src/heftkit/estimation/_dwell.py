@@ -62,11 +62,13 @@ def dwell_bounds(labels: NDArray[np.int64], k: int) -> NDArray[np.int64]:
 def weighted_dwell_means(
     x: NDArray[np.float64], labels: NDArray[np.int64], k: int, w: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Per-dwell weighted mean of each column of x (n, c) → (k, c)."""
-    den = np.maximum(np.bincount(labels, weights=w, minlength=k), np.finfo(float).tiny)
+    """Per-dwell weighted mean of each column of x (n, c) → (k, c); labels non-decreasing,
+    every dwell 0..k−1 non-empty (sums over contiguous slices)."""
+    starts = dwell_bounds(labels, k)[:-1]
+    den = np.maximum(np.add.reduceat(w, starts), np.finfo(float).tiny)
     out = np.empty((k, x.shape[1]))
     for c in range(x.shape[1]):
-        out[:, c] = np.bincount(labels, weights=w * x[:, c], minlength=k) / den
+        out[:, c] = np.add.reduceat(w * x[:, c], starts) / den
     return out
 
 
@@ -248,8 +250,8 @@ def summarise_dwells(
     rho = min(max(rho, 0.0), 0.99)
     inflation = (1.0 + rho) / (1.0 - rho)
     slope = np.clip(slope, np.finfo(float).eps, 1.0)
-    sw = np.bincount(labels, weights=weights, minlength=k)
-    sw2 = np.bincount(labels, weights=w2, minlength=k)
+    sw = np.add.reduceat(weights, bounds[:-1])
+    sw2 = np.add.reduceat(w2, bounds[:-1])
     noise_var = inflation * pooled[None, :] * (sw2 / sw**2)[:, None] / slope[None, :] ** 2
     A_d = design_matrices(weighted_dwell_means(g_sensor, labels, k, weights), with_bias)
     y_d = offsets + np.einsum("kcp,p->kc", A_d, theta)

@@ -7,7 +7,8 @@ averaged into one mean (and the half that disagrees with the median rejected as 
 So each dwell is first tested for a step: the two-segment likelihood ratio (CUSUM) of a
 mean shift at the best split, on the samples standardised by a noise level from the first
 differences (which a step does not inflate) and winsorised at ``RobustConfig.reject_sigma``
-(a spike cannot make a step). The split is confirmed on medians: the per-channel median
+(a spike cannot make a step); its maximum must pass the threshold below. The split is
+confirmed on medians: the per-channel median
 shift must be significant (χ² with 6 dof, Bonferroni over the split points, at
 ``RobustConfig.dwell_disagreement_p``) and the force must change by at least
 ``min_payload_change_kg`` × g or the torque by |f| × ``min_com_change_m``, with
@@ -62,11 +63,15 @@ def _step_at(
     left = cs[tau - 1] / tau[:, None]
     right = (cs[-1] - cs[tau - 1]) / (n - tau)[:, None]
     stat = (tau * (n - tau) / n)[:, None] * (left - right) ** 2
-    best = int(tau[int(np.argmax(stat.sum(axis=1)))])
+    total = stat.sum(axis=1)
+    i_best = int(np.argmax(total))
+    threshold = float(special.chdtri(N_CHANNELS, rob.dwell_disagreement_p / tau.shape[0]))
+    if total[i_best] <= threshold:  # no candidate: the medians below are not needed
+        return None
+    best = int(tau[i_best])
     shift = np.median(y[best:], axis=0) - np.median(y[:best], axis=0)
     var = MEDIAN_VARIANCE_FACTOR * sigma**2 * (1.0 / best + 1.0 / (n - best))
     chi2 = float(np.sum(shift**2 / var))
-    threshold = float(special.chdtri(N_CHANNELS, rob.dwell_disagreement_p / tau.shape[0]))
     min_force_n = rob.min_payload_change_kg * gravity_mps2
     # The COM moving by Δc changes the torque by up to |f| Δc.
     min_torque_nm = float(np.linalg.norm(np.median(y[:, :3], axis=0))) * rob.min_com_change_m
