@@ -1,7 +1,11 @@
 """Streaming selection and the bounded-memory fit: the same answer in chunks as at once."""
 
+import itertools
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from heftkit.estimation import JointPayloadEstimator, QuasiStaticConfig, WrenchSamples
 from heftkit.estimation._robust import quasi_static_mask, segments
@@ -116,3 +120,24 @@ def test_fit_in_chunks_diagnoses_an_implausible_log() -> None:
     neg = WrenchSamples(s.t_s, -s.force_n, -s.torque_nm, s.quat_world_sensor_wxyz)
     with pytest.raises(ImplausibleEstimateError, match="reaction sign"):
         JointPayloadEstimator().fit_chunks(lambda: iter(_chunks(neg, 500)))
+
+
+_LOG = _log(6, noise=SensorNoise(nan_rate=0.02))
+
+
+@settings(max_examples=30, deadline=None)
+@given(cuts=st.lists(st.integers(0, len(_LOG)), max_size=12))
+def test_any_chunking_selects_the_same_samples(cuts: list[int]) -> None:
+    bounds = [0, *sorted(cuts), len(_LOG)]
+    parts = [
+        WrenchSamples(
+            _LOG.t_s[a:b], _LOG.force_n[a:b], _LOG.torque_nm[a:b], _LOG.quat_world_sensor_wxyz[a:b]
+        )
+        for a, b in itertools.pairwise(bounds)
+    ]
+    whole = select_static([_LOG], QuasiStaticConfig())
+    chunked = select_static(parts, QuasiStaticConfig())
+    np.testing.assert_array_equal(chunked.rows, whole.rows)
+    np.testing.assert_array_equal(chunked.labels, whole.labels)
+    np.testing.assert_array_equal(chunked.quat_wxyz, whole.quat_wxyz)
+    assert chunked.n_total == whole.n_total and chunked.n_valid == whole.n_valid
