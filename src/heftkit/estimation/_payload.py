@@ -22,13 +22,12 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import special
-from scipy.spatial.transform import Rotation
 
 from heftkit.errors import (
     HeftkitError,
@@ -47,6 +46,14 @@ from heftkit.estimation._dwell import (
     summarise_dwells,
 )
 from heftkit.estimation._dwell_model import fit_dwell_model, payload_columns
+from heftkit.estimation._fit_input import (
+    Undo,
+    dwell_quaternions,
+    gravity_sensor,
+    sorted_chunks,
+    subtract_prediction,
+    undo_chunks,
+)
 from heftkit.estimation._fitted import require_fitted
 from heftkit.estimation._linear_model import (
     N_PARAMS,
@@ -61,7 +68,6 @@ from heftkit.estimation._observability import observability_warnings
 from heftkit.estimation._result import EstimateEvent, FitDiagnostics, PayloadEstimate
 from heftkit.estimation._robust_fit import segment_median_start
 from heftkit.estimation._samples import (
-    WORLD_GRAVITY_DIRECTION,
     WrenchSamples,
     gravity_in_sensor,
     require_samples,
@@ -163,8 +169,8 @@ class JointPayloadEstimator:
         """
         require_samples(samples, "JointPayloadEstimator.fit")
 
-        def select(variant: _Undo | None) -> StaticSamples:
-            return self._select(_sorted_chunks(samples, variant))
+        def select(variant: Undo | None) -> StaticSamples:
+            return self._select(sorted_chunks(samples, variant))
 
         return self._fit_selected(select)
 
@@ -194,8 +200,8 @@ class JointPayloadEstimator:
             As :meth:`fit`.
         """
 
-        def select(variant: _Undo | None) -> StaticSamples:
-            return self._select(_undo_chunks(chunks(), variant))
+        def select(variant: Undo | None) -> StaticSamples:
+            return self._select(undo_chunks(chunks(), variant))
 
         try:
             return self._fit_selected(select)
@@ -219,7 +225,7 @@ class JointPayloadEstimator:
         return selector.finish()
 
     def _fit_selected(
-        self, select: Callable[[_Undo | None], StaticSamples]
+        self, select: Callable[[Undo | None], StaticSamples]
     ) -> JointPayloadEstimator:
         self._reset_online()  # a fit that fails leaves the estimator unfitted, not stale
         result = self._fit_log(select(None))
@@ -241,7 +247,7 @@ class JointPayloadEstimator:
         self._estimate = self._build_estimate()
         return self
 
-    def _diagnose(self, select: Callable[[_Undo | None], StaticSamples], problem: str) -> str:
+    def _diagnose(self, select: Callable[[Undo | None], StaticSamples], problem: str) -> str:
         """One line: what is impossible and, where a reading of the log fixes it, why."""
         limits = self.config.plausibility
         for cause, undo in log_variants():
@@ -304,7 +310,7 @@ class JointPayloadEstimator:
         labels, k_all = compact_labels(labels)
         labels, k_all, _ = split_dwells_at_steps(y, labels, k_all, rob, cfg.gravity_mps2)
         bounds = dwell_bounds(labels, k_all)
-        g_s = _gravity_sensor(quats, cfg.gravity_mps2)
+        g_s = gravity_sensor(quats, cfg.gravity_mps2)
         mass_scale = float(np.median(np.linalg.norm(y[:, :3], axis=1))) / cfg.gravity_mps2
         prior_mean, prior_prec = self._prior(mass_scale)
         g_med = np.stack([np.median(g_s[a:b], axis=0) for a, b in itertools.pairwise(bounds)])
@@ -319,7 +325,7 @@ class JointPayloadEstimator:
             cfg.torque_noise_nm,
         )
         r0 = y  # the residuals overwrite the wrenches (the selection is consumed)
-        _subtract_prediction(r0, g_s, theta0, self.with_bias)
+        subtract_prediction(r0, g_s, theta0, self.with_bias)
         keep = reject_within_dwell(r0, labels, k_all, t, rob)
         if int(keep.sum()) < 2:
             raise InsufficientDataError(
@@ -426,7 +432,7 @@ class JointPayloadEstimator:
         used_mask = np.zeros(n_total, dtype=bool)
         used_mask[rows[used]] = True
         n_used = int(used.shape[0])
-        dwell_quats = _dwell_quaternions(quats, used, kept_labels[in_segment])
+        dwell_quats = dwell_quaternions(quats, used, kept_labels[in_segment])
         sigma = summary.sigma
         diagnostics = FitDiagnostics(
             n_invalid=int(n_total - sel.n_valid),
@@ -701,92 +707,3 @@ class _BatchResult(NamedTuple):
     """The input rows that entered the fit (n,)."""
     events: tuple[EstimateEvent, ...] = ()
     """What the fit detected in the log."""
-
-
-def _dwell_quaternions(
-    quat_wxyz: NDArray[np.float64], used: NDArray[np.int64], labels: NDArray[np.int64]
-) -> NDArray[np.float64]:
-    """Mean orientation (w, x, y, z) of each dwell (k, 4): of the rows ``quat_wxyz[used]``
-    (n, 4) grouped by ``labels`` (n,), non-decreasing."""
-    out = []
-    if used.shape[0]:
-        bounds = np.flatnonzero(np.diff(np.concatenate([[-1], labels, [labels[-1] + 1]])))
-        for a, b in itertools.pairwise(bounds):
-            out.append(
-                Rotation.from_quat(quat_wxyz[used[a:b]], scalar_first=True)
-                .mean()
-                .as_quat(scalar_first=True)
-            )
-    return np.asarray(out).reshape(-1, 4)
-
-
-#: An undo of a usual log error (:func:`~heftkit.estimation._checks.log_variants`).
-_Undo = Callable[
-    [NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
-    tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
-]
-#: Rows fed to the selector per chunk by :meth:`JointPayloadEstimator.fit`.
-_FIT_CHUNK_ROWS = 1 << 16
-
-
-def _undone(chunk: WrenchSamples, undo: _Undo | None) -> WrenchSamples:
-    if undo is None:
-        return chunk
-    f, tau, q = undo(chunk.force_n, chunk.torque_nm, chunk.quat_world_sensor_wxyz)
-    return WrenchSamples(chunk.t_s, f, tau, q)
-
-
-def _undo_chunks(
-    chunks: Iterable[WrenchSamples], undo: _Undo | None
-) -> Iterator[tuple[WrenchSamples, NDArray[np.int64] | None]]:
-    for chunk in chunks:
-        yield _undone(chunk, undo), None
-
-
-def _sorted_chunks(
-    samples: WrenchSamples, undo: _Undo | None
-) -> Iterator[tuple[WrenchSamples, NDArray[np.int64] | None]]:
-    """The valid rows of ``samples`` in time order (stable), in chunks, with their rows."""
-    valid = samples.valid_mask
-    order = np.flatnonzero(valid)[np.argsort(samples.t_s[valid], kind="stable")]
-    n_invalid = int(samples.t_s.shape[0] - order.shape[0])
-    if n_invalid:  # counted as rows of the input; the selector drops them
-        nan = np.full((n_invalid, 3), np.nan)
-        yield (
-            WrenchSamples(np.full(n_invalid, np.nan), nan, nan, np.full((n_invalid, 4), np.nan)),
-            np.flatnonzero(~valid),
-        )
-    s = _undone(samples, undo)
-    for i in range(0, order.shape[0], _FIT_CHUNK_ROWS):
-        idx = order[i : i + _FIT_CHUNK_ROWS]
-        yield (
-            WrenchSamples(
-                s.t_s[idx], s.force_n[idx], s.torque_nm[idx], s.quat_world_sensor_wxyz[idx]
-            ),
-            idx,
-        )
-
-
-def _gravity_sensor(quat_wxyz: NDArray[np.float64], gravity_mps2: float) -> NDArray[np.float64]:
-    """Gravity in the sensor frame (n, 3), m/s², of unit quaternions (w, x, y, z) (n, 4)."""
-    out = np.empty((3, quat_wxyz.shape[0]))  # channel-major: each component contiguous
-    for i in range(0, quat_wxyz.shape[0], _FIT_CHUNK_ROWS):
-        rot = Rotation.from_quat(quat_wxyz[i : i + _FIT_CHUNK_ROWS], scalar_first=True)
-        out[:, i : i + _FIT_CHUNK_ROWS] = (
-            gravity_mps2 * rot.inv().apply(WORLD_GRAVITY_DIRECTION)
-        ).T
-    return out.T
-
-
-def _subtract_prediction(
-    y: NDArray[np.float64], g_s: NDArray[np.float64], theta: NDArray[np.float64], with_bias: bool
-) -> None:
-    """``y −= A(g) θ`` in place, channel by channel: f = m g + b_f, τ = h × g + b_τ."""
-    m, h = theta[0], theta[1:4]
-    torque = np.cross(h, np.eye(3))  # row c: h × e_c, so (h × g)_j = Σ_c g_c (h × e_c)_j
-    for j in range(3):
-        y[:, j] -= m * g_s[:, j]
-        y[:, 3 + j] -= g_s @ torque[:, j]
-        if with_bias:
-            y[:, j] -= theta[4 + j]
-            y[:, 3 + j] -= theta[7 + j]
