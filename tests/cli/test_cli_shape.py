@@ -11,7 +11,7 @@ import pytest
 import trimesh
 
 from heftkit.cli import main
-from heftkit.io.contacts import read_contacts
+from heftkit.io._contacts import read_contacts
 from heftkit.shape import R_GLTF_FRAME, chamfer_distance, read_mesh
 from heftkit.sim.objects import get_object
 from heftkit.sim.probe import ProbeConfig, probe_object, write_probe_set
@@ -361,7 +361,7 @@ def test_a_glb_from_shape_exports_the_same_inertia_as_its_ply(
     tmp_path: Path, probed_box: tuple[Path, trimesh.Trimesh]
 ) -> None:
     """``heftkit export --mesh MESH.glb`` reads the y-up GLB back into the CSV's frame."""
-    from heftkit.io.export import mesh_inertia
+    from heftkit.io._export import mesh_inertia
 
     csv_path, _ = probed_box
     tensors = []

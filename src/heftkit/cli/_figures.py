@@ -11,12 +11,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.io.atomic import atomic_path
+from heftkit.io._atomic import atomic_path
 
 if TYPE_CHECKING:
     import trimesh
 
-    from heftkit.io.contacts import ContactSet
+    from heftkit.io._contacts import ContactSet
     from heftkit.shape import MeshConfig
 
 __all__ = ["FIGURE_DPI", "SIGMA_LEVEL", "estimate_figure", "plan_figure", "shape_figure"]

@@ -26,7 +26,7 @@ from heftkit.errors import ConfigError
 if TYPE_CHECKING:  # the heavy modules are imported when a command runs, not to build --help
     import trimesh
 
-    from heftkit.io.contacts import ContactSet
+    from heftkit.io._contacts import ContactSet
     from heftkit.shape import GPIS, GPISConfig, MeshConfig
 
 #: Mesh file extensions ``--out`` accepts (the same as :data:`heftkit.shape.MESH_FORMATS`).
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
     if args.figure is not None and Path(args.figure).suffix.lower() != ".png":
         raise ConfigError(f"--figure must name a .png file, got {args.figure!r}")
     resolution = check_resolution(args.resolution)
-    from heftkit.io.contacts import read_contacts
+    from heftkit.io._contacts import read_contacts
     from heftkit.shape import MeshConfig, export_mesh, extract_mesh
 
     data = read_contacts(args.contacts)
