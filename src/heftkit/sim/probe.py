@@ -97,7 +97,7 @@ class ProbeResult:
     """How many rays were cast in total (kept or not)."""
 
     def as_contact_set(self) -> ContactSet:
-        """The touches as a :class:`~heftkit.io.contacts.ContactSet`."""
+        """The touches as a :class:`~heftkit.io.ContactSet`."""
         return ContactSet(self.contacts_m, self.normals, self.free_m)
 
     def transformed(self, T_frame_object: Transform) -> ProbeResult:

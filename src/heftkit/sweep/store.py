@@ -1,7 +1,7 @@
 """``trials.csv``: the sweep's record of finished trials, rewritten atomically after each one.
 
 A trial is *finished* when its row is in the file. The whole file is rewritten through
-:func:`heftkit.io.atomic.atomic_write_text` each time a trial finishes, so an interrupted or
+:func:`heftkit.io.atomic_write_text` each time a trial finishes, so an interrupted or
 killed sweep leaves either the previous file or the new one, never a torn row, and a resumed
 sweep reads back exactly the trials it need not redo. Rows are kept in the plan's order
 (rows of trials outside the current plan, from an earlier sweep into the same folder, are
