@@ -77,6 +77,16 @@ VARIANTS: dict[str, Variant] = {
     "evidence+free": Variant(
         GPISConfig(variance_scale="evidence"), "all", "as paper+free, σ² × the evidence scale"
     ),
+    "symmetry+free": Variant(
+        GPISConfig(symmetry="detect"),
+        "all",
+        "mirror planes detected from the touches (issue 13 round 3), free space",
+    ),
+    "symmetry+evidence+free": Variant(
+        GPISConfig(symmetry="detect", variance_scale="evidence"),
+        "all",
+        "as symmetry+free, σ² × the evidence scale",
+    ),
     "local+evidence+free": Variant(
         GPISConfig(
             kernel="thin_plate_local",

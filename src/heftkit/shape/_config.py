@@ -15,6 +15,9 @@ __all__ = ["PSD_DIAMETER_FRACTION", "R_FACTOR_MARGIN", "R_FACTOR_MIN", "GPISConf
 PriorMean = Literal["zero", "sphere"]
 KernelName = Literal["thin_plate", "thin_plate_local"]
 VarianceScale = Literal["model", "evidence"]
+Symmetry = Literal["none", "detect"]
+#: The valid values of :attr:`GPISConfig.symmetry`.
+SYMMETRIES: tuple[str, ...] = ("none", "detect")
 #: The valid values of :attr:`GPISConfig.variance_scale`.
 VARIANCE_SCALES: tuple[str, ...] = ("model", "evidence")
 #: The valid values of :attr:`GPISConfig.kernel`.
@@ -104,6 +107,30 @@ class GPISConfig:
     ``"evidence"`` (times ĉ = rᵀK⁻¹r/n, the maximum-likelihood common scale of kernel and
     noise for this object; the mean and the fit are unchanged). See
     :mod:`heftkit.shape._model.calibration`."""
+    symmetry: Symmetry = "none"
+    """Mirror symmetry: ``"none"`` (the paper) or ``"detect"``: planes the touches support
+    (:mod:`heftkit.shape._model.symmetry`) mirror every contact and free point, so touches of
+    one side inform the other (:attr:`GPIS.symmetry_planes_`). Default "none"."""
+    symmetry_z_cap: float = 3.0
+    """Standardised residual c at which a mirrored contact row counts as contradicted (and
+    its z² is capped). 3.0."""
+    symmetry_max_score: float = 3.0
+    """Largest mean of min(z², c²) over a plane's mirrored contact rows for it to be
+    accepted (1 would be a perfect fit of honest σ; chosen on the dev set of
+    ``heftkit.sim.shapes``). 3.0."""
+    symmetry_max_outliers: float = 0.15
+    """Largest share of a plane's mirrored contact rows with |z| > c. 0.15."""
+    symmetry_offset_range: float = 0.1
+    """The plane offset is searched within this fraction of the contacts' half-extent along
+    its normal about their middle. 0.1."""
+    symmetry_offset_steps: int = 20
+    """Offsets tried on each side of the middle. 20."""
+    symmetry_offset_tolerance: float = 0.1
+    """Offsets whose score is within this relative margin of the best count as equally good;
+    the plane takes the middle one (the score is flat where few touches face along the
+    normal). 0.1."""
+    symmetry_max_planes: int = 3
+    """Most planes accepted (2^k copies of every contact). 3."""
     noise_contact: float = 1e-6
     """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
     noise_normal: float = 4e-6
@@ -199,6 +226,9 @@ class GPISConfig:
             "cloud_voxel_m",
             "local_sigma_m",
             "local_length_m",
+            "symmetry_z_cap",
+            "symmetry_max_score",
+            "symmetry_offset_range",
         ):
             check_positive(float(getattr(self, name)), name)
         for name in ("length_fraction", "max_extent_m", "min_extent_m"):
@@ -212,7 +242,14 @@ class GPISConfig:
             raise ConfigError(
                 f"max_inward_fraction must lie in [0, 1], got {self.max_inward_fraction!r}"
             )
-        for name in ("pad_fraction", "min_pad_m", "R_margin", "jitter", "free_margin_m"):
+        for name in (
+            "pad_fraction",
+            "min_pad_m",
+            "R_margin",
+            "jitter",
+            "free_margin_m",
+            "symmetry_offset_tolerance",
+        ):
             check_positive(float(getattr(self, name)), name, allow_zero=True)
         if self.boundary_value is not None:
             check_positive(float(self.boundary_value), "boundary_value")
@@ -238,6 +275,8 @@ class GPISConfig:
             ("max_factor_bytes", 2**16),
             ("chunk_bytes", 1024),
             ("min_chunk_rows", 1),
+            ("symmetry_offset_steps", 0),
+            ("symmetry_max_planes", 1),
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
@@ -260,6 +299,14 @@ class GPISConfig:
             raise ConfigError(
                 f"variance_scale must be one of {', '.join(VARIANCE_SCALES)}; "
                 f"got {self.variance_scale!r}"
+            )
+        if self.symmetry not in SYMMETRIES:
+            raise ConfigError(
+                f"symmetry must be one of {', '.join(SYMMETRIES)}; got {self.symmetry!r}"
+            )
+        if not (0.0 <= float(self.symmetry_max_outliers) <= 1.0):
+            raise ConfigError(
+                f"symmetry_max_outliers must lie in [0, 1], got {self.symmetry_max_outliers!r}"
             )
         if self.prior_mean not in ("zero", "sphere"):
             raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")

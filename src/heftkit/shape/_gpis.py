@@ -47,6 +47,7 @@ from heftkit.shape._model.factor import check_capacity, max_rows
 from heftkit.shape._model.kernel import kernel_for
 from heftkit.shape._model.posterior import Contact, Posterior
 from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
+from heftkit.shape._model.symmetry import MirrorPlane, detect_planes, mirror_copies
 from heftkit.shape._model.training import RowBlock, RowKind, contact_rows, uniform_rows
 
 __all__ = ["GPIS", "GPISPrediction"]
@@ -109,6 +110,11 @@ class GPIS:
     def __init__(self, config: GPISConfig | None = None) -> None:
         self.config = GPISConfig() if config is None else config
         self._posterior: Posterior | None = None
+        self._planes: list[MirrorPlane] = []
+        self._source: list[int] = []
+        """The real contact each model contact is (a mirror copy of)."""
+        self._is_real: list[bool] = []
+        """Whether each model contact is a real one (not a mirror copy)."""
 
     # ================================================================ fitting
     def fit(
@@ -164,39 +170,24 @@ class GPIS:
             check_extent(np.vstack([contacts, cloud]), self.config, "contact and cloud point")
         check_normals(contacts, nrm, self.config)
         cfg = self.config.for_extent(extent)  # ε, offsets, padding scaled to small objects
+        self._planes = []
         keep = thin_contacts(contacts, cfg.max_contacts)
         contacts, nrm = contacts[keep], nrm[keep]
-        if cloud.shape[0]:
-            cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
-        domain = make_domain(np.vstack([contacts, cloud]), cfg)
-        kernel = kernel_for(domain.R, cfg)
-        contacts_c, cloud_c = contacts - domain.center, cloud - domain.center
-        if cfg.prior_mean == "sphere":
-            prior = PriorMean.sphere(*fit_sphere(contacts_c, nrm, domain.s_radius))
-        else:
-            prior = PriorMean.zero()
-
-        S = fibonacci_sphere(cfg.n_boundary, domain.s_radius)
-        if cfg.boundary_value is not None:
-            y_s = np.full(len(S), float(cfg.boundary_value))
-        elif cfg.prior_mean == "sphere":
-            y_s = prior(S)  # S pins the far field without bending the surface
-        else:
-            y_s = np.full(len(S), domain.s_radius)
-        blocks = [
-            uniform_rows(S, y_s, cfg.noise_boundary, RowKind.BOUNDARY),
-            contact_rows(contacts_c, nrm, 0, cfg),
-        ]
-        if cloud_c.shape[0]:
-            blocks.append(
-                uniform_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, RowKind.CLOUD)
-            )
-        seed = [Contact(p, n) for p, n in zip(contacts_c, nrm, strict=True)]
-        rows = RowBlock.concat(blocks)
-        check_capacity(rows.n + cfg.free_max_sites, max_rows(cfg.max_factor_bytes))
-        self._posterior = Posterior(cfg, domain, kernel, prior, rows, seed)
-        if free.shape[0]:
-            self._posterior.add_free(free - domain.center)
+        post = _build_posterior(contacts, nrm, free, cloud, cfg)
+        if cfg.symmetry == "detect":
+            self._planes = _detect(post, contacts, nrm)
+        if self._planes:
+            copies = 2 ** len(self._planes)
+            keep = thin_contacts(contacts, max(cfg.min_contacts, cfg.max_contacts // copies))
+            contacts, nrm = contacts[keep], nrm[keep]
+            all_c, all_n = mirror_copies(contacts, self._planes, nrm)
+            assert all_n is not None
+            all_f = mirror_copies(free, self._planes, None)[0]
+            post = _build_posterior(all_c, all_n, all_f, cloud, cfg)
+        self._posterior = post
+        m = len(post.contacts) >> len(self._planes)
+        self._source = list(range(m)) * (2 ** len(self._planes))
+        self._is_real = [i < m for i in range(len(post.contacts))]
         return self
 
     def add_contacts(self, points_m: ArrayLike, normals: ArrayLike) -> GPIS:
@@ -222,6 +213,11 @@ class GPIS:
         pts, nrm = self._check_contacts(points_m, normals)
         if pts.shape[0] == 0:
             return self
+        k, n_real = pts.shape[0], self.n_contacts_
+        if self._planes:
+            pts, nrm_all = mirror_copies(pts, self._planes, nrm)
+            assert nrm_all is not None
+            nrm = nrm_all
         post.domain.check(pts, "new contact")
         n_c, limit = len(post.contacts), post.config.max_contacts
         if n_c + pts.shape[0] > limit:
@@ -231,6 +227,8 @@ class GPIS:
                 f"thins a larger set to {limit})"
             )
         post.add_contacts(pts - post.domain.center, nrm)
+        self._source += [n_real + i % k for i in range(pts.shape[0])]
+        self._is_real += [i < k for i in range(pts.shape[0])]
         return self
 
     def add_free(self, points_m: ArrayLike) -> GPIS:
@@ -243,6 +241,8 @@ class GPIS:
         """
         post = self._fitted()
         pts = as_array(points_m, (None, 3), "free_m")
+        if self._planes:
+            pts = mirror_copies(pts, self._planes, None)[0]
         post.add_free(pts - post.domain.center)
         return self
 
@@ -259,7 +259,10 @@ class GPIS:
                 f"removing contact {index} would leave {n_c - 1} contacts, fewer than "
                 f"{self.config.min_contacts}"
             )
-        post.remove_contact(index)
+        for j in sorted(self._model_indices(index), reverse=True):
+            post.remove_contact(j)
+            del self._source[j], self._is_real[j]
+        self._source = [i - (i > index) for i in self._source]
         return self
 
     def downweight_contact(self, index: int, noise_scale: float) -> GPIS:
@@ -273,7 +276,8 @@ class GPIS:
         self._check_contact_index(index)
         if not (np.isfinite(noise_scale) and noise_scale > 0):
             raise InvalidValueError(f"noise_scale must be finite and > 0, got {noise_scale!r}")
-        post.training.noise[post.training.contact == index] *= noise_scale
+        rows = np.isin(post.training.contact, self._model_indices(index))
+        post.training.noise[rows] *= noise_scale
         return self.refactor()
 
     def refactor(self) -> GPIS:
@@ -375,7 +379,8 @@ class GPIS:
 
     @property
     def n_contacts_(self) -> int:
-        return len(self._fitted().contacts)
+        self._fitted()
+        return sum(self._is_real)
 
     @property
     def n_free_sites_(self) -> int:
@@ -388,12 +393,21 @@ class GPIS:
     @property
     def contacts_m_(self) -> NDArray[np.float64]:
         post = self._fitted()
-        points = np.array([c.point for c in post.contacts]).reshape(-1, 3)
+        real = zip(post.contacts, self._is_real, strict=True)
+        points = np.array([c.point for c, r in real if r]).reshape(-1, 3)
         return points + post.domain.center
 
     @property
     def normals_(self) -> NDArray[np.float64]:
-        return np.array([c.normal for c in self._fitted().contacts]).reshape(-1, 3)
+        real = zip(self._fitted().contacts, self._is_real, strict=True)
+        return np.array([c.normal for c, r in real if r]).reshape(-1, 3)
+
+    @property
+    def symmetry_planes_(self) -> NDArray[np.float64]:
+        """Accepted mirror planes (k, 4), input frame: rows ``(u_x, u_y, u_z, d_m)`` of the
+        planes ``u · x = d`` (k = 0 with ``symmetry="none"`` or when none is supported)."""
+        self._fitted()
+        return np.array([[*p.normal, p.offset_m] for p in self._planes]).reshape(-1, 4)
 
     @property
     def prior_center_m_(self) -> NDArray[np.float64]:
@@ -442,8 +456,12 @@ class GPIS:
         nrm = as_unit_vectors(normals, (pts.shape[0], 3), "normals", self.config.normal_tolerance)
         return pts, nrm
 
+    def _model_indices(self, index: int) -> list[int]:
+        """The model contacts that are real contact ``index`` or its mirror copies."""
+        return [j for j, src in enumerate(self._source) if src == index]
+
     def _check_contact_index(self, index: int) -> int:
-        n_c = len(self._fitted().contacts)
+        n_c = self.n_contacts_
         if not (0 <= index < n_c):
             raise InvalidValueError(f"contact index must lie in [0, {n_c}), got {index}")
         return n_c
@@ -454,3 +472,59 @@ def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
     if value is None:
         return np.zeros((0, 3))
     return as_array(value, (None, 3), name)
+
+
+def _build_posterior(
+    contacts: NDArray[np.float64],
+    nrm: NDArray[np.float64],
+    free: NDArray[np.float64],
+    cloud: NDArray[np.float64],
+    cfg: GPISConfig,
+) -> Posterior:
+    """The posterior of contacts (m, 3), unit normals (m, 3), free and cloud points (input
+    frame, m) under ``cfg`` (already scaled to the object's extent)."""
+    if cloud.shape[0]:
+        cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
+    domain = make_domain(np.vstack([contacts, cloud]), cfg)
+    kernel = kernel_for(domain.R, cfg)
+    contacts_c, cloud_c = contacts - domain.center, cloud - domain.center
+    if cfg.prior_mean == "sphere":
+        prior = PriorMean.sphere(*fit_sphere(contacts_c, nrm, domain.s_radius))
+    else:
+        prior = PriorMean.zero()
+
+    S = fibonacci_sphere(cfg.n_boundary, domain.s_radius)
+    if cfg.boundary_value is not None:
+        y_s = np.full(len(S), float(cfg.boundary_value))
+    elif cfg.prior_mean == "sphere":
+        y_s = prior(S)  # S pins the far field without bending the surface
+    else:
+        y_s = np.full(len(S), domain.s_radius)
+    blocks = [
+        uniform_rows(S, y_s, cfg.noise_boundary, RowKind.BOUNDARY),
+        contact_rows(contacts_c, nrm, 0, cfg),
+    ]
+    if cloud_c.shape[0]:
+        blocks.append(uniform_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, RowKind.CLOUD))
+    seed = [Contact(p, n) for p, n in zip(contacts_c, nrm, strict=True)]
+    rows = RowBlock.concat(blocks)
+    check_capacity(rows.n + cfg.free_max_sites, max_rows(cfg.max_factor_bytes))
+    post = Posterior(cfg, domain, kernel, prior, rows, seed)
+    if free.shape[0]:
+        post.add_free(free - domain.center)
+    return post
+
+
+def _detect(
+    post: Posterior, contacts: NDArray[np.float64], nrm: NDArray[np.float64]
+) -> list[MirrorPlane]:
+    """Mirror planes (input frame) supported by the posterior of the real evidence."""
+
+    def predict(q_c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        at = post.at(np.ascontiguousarray(q_c), True, False)
+        assert at.var is not None
+        return at.mean, at.var
+
+    center = post.domain.center
+    planes = detect_planes(contacts - center, nrm, predict, post.domain.contains, post.config)
+    return [p.shifted(-center) for p in planes]

@@ -1,0 +1,164 @@
+"""Mirror symmetry of a touched object, detected from its touches (issue 13 §1).
+
+Furniture-like objects are mostly mirror-symmetric, and a few touches of one side say much
+about the other. A candidate plane ``u·x = d`` is **accepted** when the mirror images of the
+contacts -- each contact x ↦ x − 2(u·x − d)u with its normal reflected, and its two normal
+points x ± εn -- are predicted well by the GP fitted to the real evidence alone (contacts,
+normals and free space): with μ, σ² the posterior there (the model's σ², not the evidence-
+scaled one, which is larger and let false planes through on the dev set) and ν the row's
+noise, the standardised residuals
+``z = (y − μ) / √(σ² + ν)`` must have a small mean of ``min(z², c²)`` and few ``|z| > c``.
+Mirror images that land in free space, inside the solid, or off the touched faces, fail;
+images in unobserved places have large σ and neither help nor hurt a plane.
+
+Candidate normals u are the eigenvectors of ``Σ n nᵀ`` over the contact normals (the
+object's principal face directions, e.g. the three axes of a box-like piece of furniture);
+the offset d is searched on a grid about the middle of the contacts' extent along u. An
+accepted set of (mutually orthogonal) planes generates 2^k copies of every contact and every
+free point; the GPIS is then fitted to all of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit.shape._config import GPISConfig
+
+__all__ = ["MirrorPlane", "detect_planes", "mirror_copies", "reflect_points", "reflect_vectors"]
+
+#: (μ, σ²) of the GP at points (q, 3), one frame with the contacts.
+Predictor = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+
+
+@dataclass(frozen=True)
+class MirrorPlane:
+    """The plane ``normal · x = offset_m`` (a frame's coordinates)."""
+
+    normal: NDArray[np.float64]
+    """Unit normal u (3,)."""
+    offset_m: float
+    """Offset d, m."""
+    score: float
+    """Mean of ``min(z², c²)`` over the mirrored contact rows (lower is better)."""
+    outlier_fraction: float
+    """Share of mirrored rows with ``|z| > c``."""
+
+    def shifted(self, delta: NDArray[np.float64]) -> MirrorPlane:
+        """The same plane in a frame whose origin sits at ``delta`` (3,) of this one."""
+        return MirrorPlane(
+            self.normal, self.offset_m - float(self.normal @ delta), self.score,
+            self.outlier_fraction,
+        )  # fmt: skip
+
+
+def reflect_points(x: NDArray[np.float64], plane: MirrorPlane) -> NDArray[np.float64]:
+    """Mirror images (k, 3) of points x (k, 3), m."""
+    u = plane.normal
+    out: NDArray[np.float64] = x - 2.0 * ((x @ u) - plane.offset_m)[:, None] * u
+    return out
+
+
+def reflect_vectors(v: NDArray[np.float64], plane: MirrorPlane) -> NDArray[np.float64]:
+    """Mirror images (k, 3) of direction vectors v (k, 3)."""
+    u = plane.normal
+    out: NDArray[np.float64] = v - 2.0 * (v @ u)[:, None] * u
+    return out
+
+
+def mirror_copies(
+    points: NDArray[np.float64], planes: list[MirrorPlane], normals: NDArray[np.float64] | None
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """All 2^k mirror copies of ``points`` (m, 3) (and their ``normals``), originals first.
+
+    Returns (2^k m, 3) points and normals; copy j of point i is row ``j m + i``.
+    """
+    pts, nrm = [points], None if normals is None else [normals]
+    for plane in planes:
+        pts = pts + [reflect_points(p, plane) for p in pts]
+        if nrm is not None:
+            nrm = nrm + [reflect_vectors(v, plane) for v in nrm]
+    return np.vstack(pts), (None if nrm is None else np.vstack(nrm))
+
+
+def _candidate_normals(normals: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Eigenvectors (3, 3) of Σ n nᵀ as rows, strongest direction first."""
+    _, vecs = np.linalg.eigh(normals.T @ normals)
+    out: NDArray[np.float64] = np.ascontiguousarray(vecs[:, ::-1].T)
+    return out
+
+
+def _mirror_rows(
+    x: NDArray[np.float64], n: NDArray[np.float64], u: NDArray[np.float64], d: float, eps: float
+) -> NDArray[np.float64]:
+    """Mirror images of the contacts and of their points x ± εn, (3m, 3)."""
+    xr = x - 2.0 * ((x @ u) - d)[:, None] * u
+    nr = n - 2.0 * (n @ u)[:, None] * u
+    return np.vstack([xr, xr + eps * nr, xr - eps * nr])
+
+
+def detect_planes(
+    contacts: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    predict: Predictor,
+    in_domain: Callable[[NDArray[np.float64]], NDArray[np.bool_]],
+    cfg: GPISConfig,
+) -> list[MirrorPlane]:
+    """The mirror planes the evidence supports, best first (at most ``cfg.symmetry_max_planes``).
+
+    Parameters
+    ----------
+    contacts, normals : ndarray, shape (m, 3)
+        Contacts (m) and outward unit normals, in the predictor's frame.
+    predict : callable
+        ``Q (q, 3) -> (μ (q,), σ² (q,))`` of the GP fitted to the real evidence.
+    in_domain : callable
+        ``Q (q, 3) -> mask (q,)``: where ``predict`` may be called.
+    cfg : GPISConfig
+        ε, the noise variances and the ``symmetry_*`` settings.
+
+    Returns
+    -------
+    list of MirrorPlane
+        Accepted planes; mutually orthogonal (they are eigenvectors of one matrix).
+    """
+    m = contacts.shape[0]
+    eps = cfg.epsilon_m
+    y = np.concatenate([np.zeros(m), np.full(m, eps), np.full(m, -eps)])
+    nu = np.concatenate([np.full(m, cfg.noise_contact), np.full(2 * m, cfg.noise_normal)])
+    cap2 = cfg.symmetry_z_cap**2
+    steps = np.linspace(-1.0, 1.0, 2 * cfg.symmetry_offset_steps + 1)
+    accepted: list[MirrorPlane] = []
+    for u in _candidate_normals(normals):
+        t = contacts @ u
+        mid, half = 0.5 * (t.max() + t.min()), 0.5 * (t.max() - t.min())
+        offsets = mid + cfg.symmetry_offset_range * half * steps
+        rows = np.vstack([_mirror_rows(contacts, normals, u, float(d), eps) for d in offsets])
+        ok = in_domain(rows)
+        flat = np.full(rows.shape[0], cap2)  # a mirror image outside the domain counts as wrong
+        if np.any(ok):
+            mu, var = predict(rows[ok])
+            yy, vv = np.tile(y, offsets.size)[ok], np.tile(nu, offsets.size)[ok]
+            flat[ok] = np.minimum((yy - mu) ** 2 / (np.maximum(var, 0.0) + vv), cap2)
+        z2 = flat.reshape(offsets.size, 3 * m)
+        scores = z2.mean(axis=1)
+        # The score is flat in d where few mirrored rows constrain it: take the middle of the
+        # offsets whose score is within symmetry_offset_tolerance of the best.
+        near = np.flatnonzero(scores <= scores.min() * (1.0 + cfg.symmetry_offset_tolerance))
+        best = int(near[near.size // 2])
+        plane = MirrorPlane(
+            normal=u.copy(),
+            offset_m=float(offsets[best]),
+            score=float(scores[best]),
+            outlier_fraction=float(np.mean(z2[best] >= cap2)),
+        )
+        if (
+            plane.score <= cfg.symmetry_max_score
+            and plane.outlier_fraction <= cfg.symmetry_max_outliers
+        ):
+            accepted.append(plane)
+    accepted.sort(key=lambda p: p.score)
+    return accepted[: cfg.symmetry_max_planes]

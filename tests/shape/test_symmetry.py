@@ -1,0 +1,139 @@
+"""Mirror symmetry detected from touches (heftkit.shape._model.symmetry, GPIS symmetry=...)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from heftkit.errors import ConfigError
+from heftkit.shape import GPIS, GPISConfig
+from heftkit.shape._model.symmetry import (
+    MirrorPlane,
+    mirror_copies,
+    reflect_points,
+    reflect_vectors,
+)
+from heftkit.sim.probe import ProbeConfig, probe_object
+from heftkit.sim.shapes import generated_object
+
+DETECT = GPISConfig(symmetry="detect")
+
+
+def _plane(normal: np.ndarray, offset: float) -> MirrorPlane:
+    u = np.asarray(normal, dtype=float)
+    return MirrorPlane(u / np.linalg.norm(u), offset, 0.0, 0.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(
+        lambda v: float(np.linalg.norm(v)) > 0.1
+    ),
+    st.floats(-0.5, 0.5),
+    st.integers(0, 2**31 - 1),
+)
+def test_reflection_is_an_involution_that_fixes_the_plane(
+    normal: list[float], offset: float, seed: int
+) -> None:
+    plane = _plane(np.array(normal), offset)
+    x = np.random.default_rng(seed).uniform(-1, 1, (7, 3))
+    xr = reflect_points(x, plane)
+    np.testing.assert_allclose(reflect_points(xr, plane), x, atol=1e-12)
+    # the midpoint of a point and its image lies on the plane, the chord is along the normal
+    np.testing.assert_allclose(0.5 * (x + xr) @ plane.normal, offset, atol=1e-12)
+    chord = xr - x
+    np.testing.assert_allclose(np.cross(chord, plane.normal), 0.0, atol=1e-12)
+    v = reflect_vectors(x, plane)
+    np.testing.assert_allclose(np.linalg.norm(v, axis=1), np.linalg.norm(x, axis=1))
+
+
+def test_mirror_copies_are_the_group_orbit_originals_first() -> None:
+    planes = [_plane(np.array([1.0, 0, 0]), 0.1), _plane(np.array([0, 1.0, 0]), -0.2)]
+    x = np.array([[0.3, 0.5, 0.7], [0.0, 0.0, 0.0]])
+    n = np.array([[1.0, 0, 0], [0, 1.0, 0]])
+    pts, nrm = mirror_copies(x, planes, n)
+    assert nrm is not None
+    assert pts.shape == (8, 3)
+    np.testing.assert_allclose(pts[:2], x)
+    np.testing.assert_allclose(pts[2:4], [[-0.1, 0.5, 0.7], [0.2, 0.0, 0.0]])
+    np.testing.assert_allclose(pts[4:6], [[0.3, -0.9, 0.7], [0.0, -0.4, 0.0]])
+    np.testing.assert_allclose(pts[6:8], [[-0.1, -0.9, 0.7], [0.2, -0.4, 0.0]])
+    np.testing.assert_allclose(nrm[2], [-1.0, 0, 0])
+    np.testing.assert_allclose(nrm[5], [0, -1.0, 0])
+
+
+def _probe(index: int, n: int, seed: int = 0):  # type: ignore[no-untyped-def]
+    obj = generated_object(index)
+    p = probe_object(obj, ProbeConfig(n_contacts=n, approach_free_points=12), seed=seed)
+    return obj, p
+
+
+def test_symmetric_table_gets_its_two_vertical_planes() -> None:
+    """A table (four legs, a top) is mirror-symmetric about x = 0 and y = 0."""
+    _, p = _probe(24, 40)
+    gp = GPIS(DETECT).fit(p.contacts_m, p.normals, free_m=p.free_m)
+    planes = gp.symmetry_planes_
+    axes = sorted(int(np.argmax(np.abs(row[:3]))) for row in planes)
+    assert axes == [0, 1]
+    for row in planes:
+        assert np.max(np.abs(row[:3])) > 0.999
+        assert abs(row[3]) < 0.03  # offset, m (the table is centred on x = y = 0)
+    # the mirror copies are model rows, not contacts the user gave
+    assert gp.n_contacts_ == 40
+    np.testing.assert_allclose(gp.contacts_m_, p.contacts_m)
+    assert gp.n_train_ >= 4 * 40 * 6
+
+
+def test_asymmetric_bracket_gets_no_plane() -> None:
+    _, p = _probe(16, 40)
+    gp = GPIS(DETECT).fit(p.contacts_m, p.normals, free_m=p.free_m)
+    assert gp.symmetry_planes_.shape == (0, 4)
+
+
+def test_symmetry_lowers_chamfer_on_a_table() -> None:
+    """15 touches of a table: the mirrored model is closer to the truth than the paper's."""
+    from heftkit.shape import MeshConfig, chamfer_distance, extract_mesh
+
+    obj, p = _probe(24, 15)
+    cd = {}
+    for name, cfg in (("paper", GPISConfig()), ("detect", DETECT)):
+        gp = GPIS(cfg).fit(p.contacts_m, p.normals, free_m=p.free_m)
+        mesh = extract_mesh(gp, None, MeshConfig(resolution=40, with_sigma=False))
+        cd[name] = chamfer_distance(obj.mesh, mesh, n_samples=2000, seed=0)
+    assert cd["detect"] < 0.8 * cd["paper"]
+
+
+def test_updates_mirror_new_contacts_and_free_points() -> None:
+    _, p = _probe(24, 40)
+    gp = GPIS(DETECT).fit(p.contacts_m[:30], p.normals[:30])
+    copies = 2 ** gp.symmetry_planes_.shape[0]
+    assert copies >= 2
+    rows = gp.n_train_
+    gp.add_contacts(p.contacts_m[30:32], p.normals[30:32])
+    assert gp.n_contacts_ == 32
+    assert gp.n_train_ - rows == copies * 2 * 6
+    np.testing.assert_allclose(gp.contacts_m_, p.contacts_m[:32])
+    # the batch fit with the same planes gives the same posterior as the update
+    before = gp.predict(p.contacts_m[32:40])
+    gp.remove_contact(31)
+    gp.remove_contact(30)
+    assert gp.n_contacts_ == 30 and gp.n_train_ == rows
+    np.testing.assert_allclose(gp.contacts_m_, p.contacts_m[:30])
+    gp.add_contacts(p.contacts_m[30:32], p.normals[30:32])
+    after = gp.predict(p.contacts_m[32:40])
+    np.testing.assert_allclose(after.mean, before.mean, atol=1e-8)
+    gp.downweight_contact(0, 1e6)  # the real contact and all its copies
+    noise = gp.training_noise_
+    assert np.count_nonzero(noise > 1.0) == copies * 6
+
+
+def test_paper_form_has_no_planes_and_bad_choice_is_refused() -> None:
+    _, p = _probe(24, 15)
+    gp = GPIS(GPISConfig()).fit(p.contacts_m, p.normals)
+    assert gp.symmetry_planes_.shape == (0, 4)
+    with pytest.raises(ConfigError, match="none, detect"):
+        GPISConfig(symmetry="mirror")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="symmetry_max_outliers"):
+        GPISConfig(symmetry_max_outliers=1.5)
