@@ -114,12 +114,13 @@ class GPISConfig:
     symmetry_z_cap: float = 3.0
     """Standardised residual c at which a mirrored contact row counts as contradicted (and
     its z² is capped). 3.0."""
-    symmetry_max_score: float = 3.0
+    symmetry_max_score: float = 4.5
     """Largest mean of min(z², c²) over a plane's mirrored contact rows for it to be
-    accepted (1 would be a perfect fit of honest σ; chosen on the dev set of
-    ``heftkit.sim.shapes``). 3.0."""
-    symmetry_max_outliers: float = 0.15
-    """Largest share of a plane's mirrored contact rows with |z| > c. 0.15."""
+    accepted (1 would be a perfect fit of honest σ; the model's σ is too small on thin
+    members, so true planes score 1.5-4.5). Chosen on the dev set of ``heftkit.sim.shapes``
+    (2.5 / 3 / 3.5 / 4 / 4.5 / 5 tried, docs/benchmarks-shape.md). 4.5."""
+    symmetry_max_outliers: float = 0.3
+    """Largest share of a plane's mirrored contact rows with |z| > c. 0.3."""
     symmetry_offset_range: float = 0.1
     """The plane offset is searched within this fraction of the contacts' half-extent along
     its normal about their middle. 0.1."""
@@ -129,6 +130,9 @@ class GPISConfig:
     """Offsets whose score is within this relative margin of the best count as equally good;
     the plane takes the middle one (the score is flat where few touches face along the
     normal). 0.1."""
+    symmetry_refine_deg: float = 0.0
+    """First step of the local search over each candidate plane's normal, degrees (tilts
+    of ±step about two axes, the step halved three times); 0 (default) keeps the eigenvectors."""
     symmetry_max_planes: int = 3
     """Most planes accepted (2^k copies of every contact). 3."""
     noise_contact: float = 1e-6
@@ -249,6 +253,7 @@ class GPISConfig:
             "jitter",
             "free_margin_m",
             "symmetry_offset_tolerance",
+            "symmetry_refine_deg",
         ):
             check_positive(float(getattr(self, name)), name, allow_zero=True)
         if self.boundary_value is not None:

@@ -131,8 +131,9 @@ def detect_planes(
     nu = np.concatenate([np.full(m, cfg.noise_contact), np.full(2 * m, cfg.noise_normal)])
     cap2 = cfg.symmetry_z_cap**2
     steps = np.linspace(-1.0, 1.0, 2 * cfg.symmetry_offset_steps + 1)
-    accepted: list[MirrorPlane] = []
-    for u in _candidate_normals(normals):
+
+    def best_plane(u: NDArray[np.float64]) -> MirrorPlane:
+        """The best offset for normal u, by the score over the offset grid."""
         t = contacts @ u
         mid, half = 0.5 * (t.max() + t.min()), 0.5 * (t.max() - t.min())
         offsets = mid + cfg.symmetry_offset_range * half * steps
@@ -149,16 +150,71 @@ def detect_planes(
         # offsets whose score is within symmetry_offset_tolerance of the best.
         near = np.flatnonzero(scores <= scores.min() * (1.0 + cfg.symmetry_offset_tolerance))
         best = int(near[near.size // 2])
-        plane = MirrorPlane(
+        return MirrorPlane(
             normal=u.copy(),
             offset_m=float(offsets[best]),
             score=float(scores[best]),
             outlier_fraction=float(np.mean(z2[best] >= cap2)),
         )
+
+    accepted: list[MirrorPlane] = []
+    for u in _candidate_normals(normals):
+        plane = best_plane(u)
+        if cfg.symmetry_refine_deg > 0.0 and plane.score <= 2.0 * cfg.symmetry_max_score:
+            plane = _refine(plane, best_plane, np.deg2rad(cfg.symmetry_refine_deg))
         if (
             plane.score <= cfg.symmetry_max_score
             and plane.outlier_fraction <= cfg.symmetry_max_outliers
         ):
             accepted.append(plane)
     accepted.sort(key=lambda p: p.score)
-    return accepted[: cfg.symmetry_max_planes]
+    return _orthogonalised(accepted[: cfg.symmetry_max_planes])
+
+
+#: Halvings of the refinement step (e.g. 8°, 4°, 2°).
+_REFINE_LEVELS = 3
+
+
+def _refine(
+    plane: MirrorPlane, best_plane: Callable[[NDArray[np.float64]], MirrorPlane], step: float
+) -> MirrorPlane:
+    """Tilt the plane's normal by ±step about two axes across it while the score falls,
+    halving the step :data:`_REFINE_LEVELS` times (a coordinate descent on the sphere)."""
+    for _ in range(_REFINE_LEVELS):
+        improved = True
+        while improved:
+            improved = False
+            u = plane.normal
+            a = np.linalg.svd(u[None, :])[2][1:]  # two unit axes across u
+            for axis in a:
+                for sign in (1.0, -1.0):
+                    v = np.cos(step) * u + sign * np.sin(step) * axis
+                    trial = best_plane(v / np.linalg.norm(v))
+                    if trial.score < plane.score:
+                        plane, improved = trial, True
+        step *= 0.5
+    return plane
+
+
+def _orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
+    """The planes with normals made orthogonal in order (Gram-Schmidt), so that their
+    reflections commute and generate 2^k copies; a normal within a few degrees of the span
+    of earlier ones is dropped."""
+    out: list[MirrorPlane] = []
+    for p in planes:
+        u = p.normal.copy()
+        for q in out:
+            u -= (u @ q.normal) * q.normal
+        norm = float(np.linalg.norm(u))
+        if norm < _MIN_ORTHOGONAL_NORM:
+            continue
+        u /= norm
+        # keep the plane through the same point of the original plane nearest the origin
+        point = p.offset_m * p.normal
+        out.append(MirrorPlane(u, float(u @ point), p.score, p.outlier_fraction))
+    return out
+
+
+#: A refined normal whose component off the earlier planes' normals is below this
+#: (sin ~ 10°) duplicates one of them.
+_MIN_ORTHOGONAL_NORM = 0.17
