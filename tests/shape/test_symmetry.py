@@ -86,10 +86,13 @@ def test_symmetric_table_gets_its_two_vertical_planes() -> None:
     assert gp.n_train_ >= 4 * 40 * 6
 
 
-def test_asymmetric_bracket_gets_no_plane() -> None:
+def test_bracket_gets_only_its_one_plane() -> None:
+    """An L-bracket is symmetric about y = 0 only: no plane across x or z is accepted."""
     _, p = _probe(16, 40)
     gp = GPIS(DETECT).fit(p.contacts_m, p.normals, free_m=p.free_m)
-    assert gp.symmetry_planes_.shape == (0, 4)
+    planes = gp.symmetry_planes_
+    assert planes.shape == (1, 4)
+    assert abs(planes[0, 1]) > 0.999 and abs(planes[0, 3]) < 0.01
 
 
 def test_symmetry_lowers_chamfer_on_a_table() -> None:
