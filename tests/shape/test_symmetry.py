@@ -118,7 +118,7 @@ def test_updates_mirror_new_contacts_and_free_points() -> None:
     assert gp.n_contacts_ == 32
     assert gp.n_train_ - rows == copies * 2 * 6
     np.testing.assert_allclose(gp.contacts_m_, p.contacts_m[:32])
-    # the batch fit with the same planes gives the same posterior as the update
+    # removing the added contacts and adding them again gives the same posterior
     before = gp.predict(p.contacts_m[32:40])
     gp.remove_contact(31)
     gp.remove_contact(30)
@@ -127,9 +127,9 @@ def test_updates_mirror_new_contacts_and_free_points() -> None:
     gp.add_contacts(p.contacts_m[30:32], p.normals[30:32])
     after = gp.predict(p.contacts_m[32:40])
     np.testing.assert_allclose(after.mean, before.mean, atol=1e-8)
-    gp.downweight_contact(0, 1e6)  # the real contact and all its copies
     noise = gp.training_noise_
-    assert np.count_nonzero(noise > 1.0) == copies * 6
+    gp.downweight_contact(0, 1e6)  # the real contact and all its copies
+    assert np.count_nonzero(gp.training_noise_ > 1e5 * noise) == copies * 6
 
 
 def test_paper_form_has_no_planes_and_bad_choice_is_refused() -> None:
@@ -140,3 +140,16 @@ def test_paper_form_has_no_planes_and_bad_choice_is_refused() -> None:
         GPISConfig(symmetry="mirror")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="symmetry_max_outliers"):
         GPISConfig(symmetry_max_outliers=1.5)
+
+
+def test_mirror_copies_are_trusted_less_and_sigma_not_narrower_than_the_touches() -> None:
+    _, p = _probe(24, 40)
+    cfg = GPISConfig(symmetry="detect", variance_scale="evidence")
+    gp = GPIS(cfg).fit(p.contacts_m, p.normals, free_m=p.free_m)
+    noise = gp.training_noise_[48 : 48 + 6 * 40 * 2]  # after the 48 boundary rows
+    real, copy = noise[: 6 * 40], noise[6 * 40 :]
+    np.testing.assert_allclose(copy, cfg.symmetry_noise_scale * real, rtol=1e-3)  # + jitter
+    paper = GPIS(GPISConfig(variance_scale="evidence")).fit(
+        p.contacts_m, p.normals, free_m=p.free_m
+    )
+    assert gp.variance_scale_ >= paper.variance_scale_ * (1 - 1e-9)

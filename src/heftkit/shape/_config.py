@@ -133,6 +133,10 @@ class GPISConfig:
     symmetry_refine_deg: float = 0.0
     """First step of the local search over each candidate plane's normal, degrees (tilts
     of ±step about two axes, the step halved three times); 0 (default) keeps the eigenvectors."""
+    symmetry_noise_scale: float = 10.0
+    """Noise variances of a mirror copy's rows as a multiple of the touched contact's: > 1
+    trusts a copy less than a touch. Measured on the dev subset: 1 / 10 / 100 give the same
+    Chamfer at 1 and 10 (100 is worse) and 10 the most honest σ. 10.0."""
     symmetry_max_planes: int = 3
     """Most planes accepted (2^k copies of every contact). 3."""
     noise_contact: float = 1e-6
@@ -233,6 +237,7 @@ class GPISConfig:
             "symmetry_z_cap",
             "symmetry_max_score",
             "symmetry_offset_range",
+            "symmetry_noise_scale",
         ):
             check_positive(float(getattr(self, name)), name)
         for name in ("length_fraction", "max_extent_m", "min_extent_m"):

@@ -32,7 +32,7 @@ see :attr:`~heftkit.shape.GPISConfig.R_factor`). Queries outside the ball raise
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -111,6 +111,8 @@ class GPIS:
         self.config = GPISConfig() if config is None else config
         self._posterior: Posterior | None = None
         self._planes: list[MirrorPlane] = []
+        self._real_scale = 0.0
+        """With mirror planes, the evidence scale of the real rows alone; 0 otherwise."""
         self._source: list[int] = []
         """The real contact each model contact is (a mirror copy of)."""
         self._is_real: list[bool] = []
@@ -174,8 +176,10 @@ class GPIS:
         keep = thin_contacts(contacts, cfg.max_contacts)
         contacts, nrm = contacts[keep], nrm[keep]
         post = _build_posterior(contacts, nrm, free, cloud, cfg)
+        self._real_scale = 0.0
         if cfg.symmetry == "detect":
             self._planes = _detect(post, contacts, nrm)
+            self._real_scale = evidence_variance_scale(post.z) if self._planes else 0.0
         if self._planes:
             copies = 2 ** len(self._planes)
             keep = thin_contacts(contacts, max(cfg.min_contacts, cfg.max_contacts // copies))
@@ -183,7 +187,9 @@ class GPIS:
             all_c, all_n = mirror_copies(contacts, self._planes, nrm)
             assert all_n is not None
             all_f = mirror_copies(free, self._planes, None)[0]
-            post = _build_posterior(all_c, all_n, all_f, cloud, cfg)
+            scale = np.full(all_c.shape[0], cfg.symmetry_noise_scale)
+            scale[: contacts.shape[0]] = 1.0
+            post = _build_posterior(all_c, all_n, all_f, cloud, cfg, scale)
         self._posterior = post
         m = len(post.contacts) >> len(self._planes)
         self._source = list(range(m)) * (2 ** len(self._planes))
@@ -226,7 +232,11 @@ class GPIS:
                 f"GPISConfig.max_contacts = {limit}; refit with all contacts instead (fit() "
                 f"thins a larger set to {limit})"
             )
-        post.add_contacts(pts - post.domain.center, nrm)
+        scale = None
+        if self._planes:
+            scale = np.full(pts.shape[0], post.config.symmetry_noise_scale)
+            scale[:k] = 1.0
+        post.add_contacts(pts - post.domain.center, nrm, scale)
         self._source += [n_real + i % k for i in range(pts.shape[0])]
         self._is_real += [i < k for i in range(pts.shape[0])]
         return self
@@ -344,10 +354,13 @@ class GPIS:
     @property
     def variance_scale_(self) -> float:
         """Factor on every reported σ²: 1 with ``variance_scale="model"``, the evidence scale
-        ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"``."""
+        ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"`` (with mirror planes, at
+        least the ĉ of the real rows alone at the fit)."""
         post = self._fitted()
         if self.config.variance_scale == "evidence":
-            return evidence_variance_scale(post.z)
+            # Mirror copies fit their own originals well and would shrink ĉ: never below the
+            # scale of the real rows alone.
+            return max(evidence_variance_scale(post.z), self._real_scale)
         return 1.0
 
     # ================================================================ fitted attributes
@@ -480,9 +493,11 @@ def _build_posterior(
     free: NDArray[np.float64],
     cloud: NDArray[np.float64],
     cfg: GPISConfig,
+    noise_scale: NDArray[np.float64] | None = None,
 ) -> Posterior:
     """The posterior of contacts (m, 3), unit normals (m, 3), free and cloud points (input
-    frame, m) under ``cfg`` (already scaled to the object's extent)."""
+    frame, m) under ``cfg`` (already scaled to the object's extent); ``noise_scale`` (m,)
+    multiplies the noise variances of each contact's rows (mirror copies)."""
     if cloud.shape[0]:
         cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
     domain = make_domain(np.vstack([contacts, cloud]), cfg)
@@ -500,10 +515,11 @@ def _build_posterior(
         y_s = prior(S)  # S pins the far field without bending the surface
     else:
         y_s = np.full(len(S), domain.s_radius)
-    blocks = [
-        uniform_rows(S, y_s, cfg.noise_boundary, RowKind.BOUNDARY),
-        contact_rows(contacts_c, nrm, 0, cfg),
-    ]
+    touched = contact_rows(contacts_c, nrm, 0, cfg)
+    if noise_scale is not None:
+        per_contact = touched.n // contacts.shape[0]
+        touched = replace(touched, noise=touched.noise * np.repeat(noise_scale, per_contact))
+    blocks = [uniform_rows(S, y_s, cfg.noise_boundary, RowKind.BOUNDARY), touched]
     if cloud_c.shape[0]:
         blocks.append(uniform_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, RowKind.CLOUD))
     seed = [Contact(p, n) for p, n in zip(contacts_c, nrm, strict=True)]

@@ -12,7 +12,7 @@ minus :attr:`Domain.center`); :class:`heftkit.shape.GPIS` translates.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -154,9 +154,21 @@ class Posterior:
         for site in free_space_sites(self.free, self.config, self.training.count(RowKind.FREE)):
             self.append(site)
 
-    def add_contacts(self, points_c: NDArray[np.float64], normals: NDArray[np.float64]) -> None:
-        """Append the rows of contacts (m, 3) with unit normals (m, 3), then absorb free space."""
-        self.append(contact_rows(points_c, normals, len(self.contacts), self.config))
+    def add_contacts(
+        self,
+        points_c: NDArray[np.float64],
+        normals: NDArray[np.float64],
+        noise_scale: NDArray[np.float64] | None = None,
+    ) -> None:
+        """Append the rows of contacts (m, 3) with unit normals (m, 3), then absorb free space.
+
+        ``noise_scale`` (m,), optional: multiplies the noise variances of each contact's rows
+        (mirror copies are less certain than touches)."""
+        rows = contact_rows(points_c, normals, len(self.contacts), self.config)
+        if noise_scale is not None:
+            per_contact = rows.n // points_c.shape[0]
+            rows = replace(rows, noise=rows.noise * np.repeat(noise_scale, per_contact))
+        self.append(rows)
         self.contacts.extend(Contact(p, n) for p, n in zip(points_c, normals, strict=True))
         self.absorb_free()
 
