@@ -416,6 +416,14 @@ class GPIS:
         return np.array([c.normal for c, r in real if r]).reshape(-1, 3)
 
     @property
+    def surface_points_m_(self) -> NDArray[np.float64]:
+        """Every contact point in the model (n, 3), input frame, m: the real contacts and,
+        with mirror planes, their copies (``contacts_m_`` without planes)."""
+        post = self._fitted()
+        points = np.array([c.point for c in post.contacts]).reshape(-1, 3)
+        return points + post.domain.center
+
+    @property
     def symmetry_planes_(self) -> NDArray[np.float64]:
         """Accepted mirror planes (k, 4), input frame: rows ``(u_x, u_y, u_z, d_m)`` of the
         planes ``u · x = d`` (k = 0 with ``symmetry="none"`` or when none is supported)."""

@@ -26,8 +26,9 @@ s_i with probability ∏_{j<i} p_j (samples treated as independent) and makes it
 there with probability (1 − p_i) ∏_{j<i} p_j. Two scores (``path_score``):
 
 * ``"coverage"`` (default): Σ_i (1 − p_i) ∏_{j<i} p_j · d_i, the expected distance from the
-  contact to the nearest existing one (d_i from ``model.contacts_m_`` when the model has it,
-  else the entropy score): touches go where surface is likely *and* unexplored;
+  contact to the nearest existing one (d_i from ``model.surface_points_m_`` -- the contacts
+  and their mirror copies -- or ``model.contacts_m_`` when the model has one, else the
+  entropy score): touches go where surface is likely *and* unexplored;
 * ``"entropy"``: Σ_i H(p_i) ∏_{j<i} p_j, the expected number of sign bits the probe resolves
   (the free space a miss adds along the whole approach as well as the contact).
 
@@ -357,7 +358,11 @@ def _ray_scores(
         p_out = np.where(certain, (mu > 0).astype(float), ndtr(mu / np.where(certain, 1.0, sig)))
     reach = np.cumprod(np.hstack([np.ones((n, 1)), p_out[:, :-1]]), axis=1)
     if cfg.path_score == "coverage":
-        contacts = getattr(model, "contacts_m_", None)
+        # Known surface points: with mirror symmetry the copies too (a touch of the mirror
+        # image of a contact adds little); else the contacts.
+        contacts = getattr(model, "surface_points_m_", None)
+        if contacts is None:
+            contacts = getattr(model, "contacts_m_", None)
         if contacts is not None and len(contacts):
             d = np.full(n * m, 0.0)
             if len(rays.points):
