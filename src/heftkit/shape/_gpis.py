@@ -116,6 +116,8 @@ class GPIS:
         self._source: list[int] = []
         """The real contact each model contact is (a mirror copy of)."""
         self._is_real: list[bool] = []
+        self._n_real = 0
+        """Real contacts (``n_contacts_``)."""
         """Whether each model contact is a real one (not a mirror copy)."""
 
     # ================================================================ fitting
@@ -194,6 +196,7 @@ class GPIS:
         m = len(post.contacts) >> len(self._planes)
         self._source = list(range(m)) * (2 ** len(self._planes))
         self._is_real = [i < m for i in range(len(post.contacts))]
+        self._n_real = m
         return self
 
     def add_contacts(self, points_m: ArrayLike, normals: ArrayLike) -> GPIS:
@@ -239,6 +242,7 @@ class GPIS:
         post.add_contacts(pts - post.domain.center, nrm, scale)
         self._source += [n_real + i % k for i in range(pts.shape[0])]
         self._is_real += [i < k for i in range(pts.shape[0])]
+        self._n_real += k
         return self
 
     def add_free(self, points_m: ArrayLike) -> GPIS:
@@ -272,6 +276,7 @@ class GPIS:
         for j in sorted(self._model_indices(index), reverse=True):
             post.remove_contact(j)
             del self._source[j], self._is_real[j]
+        self._n_real -= 1
         self._source = [i - (i > index) for i in self._source]
         return self
 
@@ -393,7 +398,7 @@ class GPIS:
     @property
     def n_contacts_(self) -> int:
         self._fitted()
-        return sum(self._is_real)
+        return self._n_real
 
     @property
     def n_free_sites_(self) -> int:
