@@ -140,6 +140,19 @@ def test_paper_form_has_no_planes_and_bad_choice_is_refused() -> None:
         GPISConfig(symmetry="mirror")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="symmetry_max_outliers"):
         GPISConfig(symmetry_max_outliers=1.5)
+    with pytest.raises(ConfigError, match="normals, normals\\+extent"):
+        GPISConfig(symmetry_candidates="all")  # type: ignore[arg-type]
+
+
+def test_extent_candidates_give_orthogonal_planes() -> None:
+    """With the contacts' principal axes as extra candidates the accepted planes stay
+    mutually orthogonal (their reflections commute)."""
+    _, p = _probe(24, 40)
+    cfg = GPISConfig(symmetry="detect", symmetry_candidates="normals+extent")
+    planes = GPIS(cfg).fit(p.contacts_m, p.normals, free_m=p.free_m).symmetry_planes_
+    assert planes.shape[0] >= 2
+    gram = planes[:, :3] @ planes[:, :3].T
+    np.testing.assert_allclose(gram, np.eye(planes.shape[0]), atol=1e-12)
 
 
 def test_mirror_copies_are_trusted_less_and_sigma_not_narrower_than_the_touches() -> None:

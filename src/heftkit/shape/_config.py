@@ -16,6 +16,9 @@ PriorMean = Literal["zero", "sphere"]
 KernelName = Literal["thin_plate", "thin_plate_local"]
 VarianceScale = Literal["model", "evidence"]
 Symmetry = Literal["none", "detect"]
+SymmetryCandidates = Literal["normals", "normals+extent"]
+#: The valid values of :attr:`GPISConfig.symmetry_candidates`.
+SYMMETRY_CANDIDATES: tuple[str, ...] = ("normals", "normals+extent")
 #: The valid values of :attr:`GPISConfig.symmetry`.
 SYMMETRIES: tuple[str, ...] = ("none", "detect")
 #: The valid values of :attr:`GPISConfig.variance_scale`.
@@ -111,6 +114,10 @@ class GPISConfig:
     """Mirror symmetry: ``"none"`` (the paper) or ``"detect"``: planes the touches support
     (:mod:`heftkit.shape._model.symmetry`) mirror every contact and free point, so touches of
     one side inform the other (:attr:`GPIS.symmetry_planes_`). Default "none"."""
+    symmetry_candidates: SymmetryCandidates = "normals"
+    """Candidate plane normals: ``"normals"`` (the eigenvectors of Σ n nᵀ over the contact
+    normals, default) or ``"normals+extent"`` (also the principal axes of the contacts where
+    they differ, e.g. for objects of round members)."""
     symmetry_z_cap: float = 3.0
     """Standardised residual c at which a mirrored contact row counts as contradicted (and
     its z² is capped). 3.0."""
@@ -313,6 +320,11 @@ class GPISConfig:
         if self.symmetry not in SYMMETRIES:
             raise ConfigError(
                 f"symmetry must be one of {', '.join(SYMMETRIES)}; got {self.symmetry!r}"
+            )
+        if self.symmetry_candidates not in SYMMETRY_CANDIDATES:
+            raise ConfigError(
+                f"symmetry_candidates must be one of {', '.join(SYMMETRY_CANDIDATES)}; "
+                f"got {self.symmetry_candidates!r}"
             )
         if not (0.0 <= float(self.symmetry_max_outliers) <= 1.0):
             raise ConfigError(

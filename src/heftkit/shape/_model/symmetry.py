@@ -84,11 +84,20 @@ def mirror_copies(
     return np.vstack(pts), (None if nrm is None else np.vstack(nrm))
 
 
-def _candidate_normals(normals: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Eigenvectors (3, 3) of Σ n nᵀ as rows, strongest direction first."""
+def _candidate_normals(
+    contacts: NDArray[np.float64], normals: NDArray[np.float64], with_extent: bool
+) -> NDArray[np.float64]:
+    """Candidate plane normals (k, 3) as rows: the eigenvectors of Σ n nᵀ, strongest first,
+    and with ``with_extent`` the eigenvectors of the contacts' covariance that differ from
+    all of those (|cos| < :data:`_SAME_NORMAL_COS`)."""
     _, vecs = np.linalg.eigh(normals.T @ normals)
-    out: NDArray[np.float64] = np.ascontiguousarray(vecs[:, ::-1].T)
-    return out
+    out = [v for v in vecs[:, ::-1].T]
+    if with_extent and contacts.shape[0] > 1:
+        _, ext = np.linalg.eigh(np.cov(contacts.T))
+        for v in ext[:, ::-1].T:
+            if all(abs(float(v @ u)) < _SAME_NORMAL_COS for u in out[:3]):
+                out.append(v)
+    return np.ascontiguousarray(np.array(out))
 
 
 def _mirror_rows(
@@ -158,7 +167,7 @@ def detect_planes(
         )
 
     accepted: list[MirrorPlane] = []
-    for u in _candidate_normals(normals):
+    for u in _candidate_normals(contacts, normals, cfg.symmetry_candidates == "normals+extent"):
         plane = best_plane(u)
         if cfg.symmetry_refine_deg > 0.0 and plane.score <= 2.0 * cfg.symmetry_max_score:
             plane = _refine(plane, best_plane, np.deg2rad(cfg.symmetry_refine_deg))
@@ -197,24 +206,25 @@ def _refine(
 
 
 def _orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
-    """The planes with normals made orthogonal in order (Gram-Schmidt), so that their
-    reflections commute and generate 2^k copies; a normal within a few degrees of the span
-    of earlier ones is dropped."""
+    """The planes in order, each kept only if its normal is within a few degrees of
+    orthogonal to the kept ones (|cos| < :data:`_MAX_NORMAL_COS`), then made exactly
+    orthogonal (Gram-Schmidt), so that their reflections commute and generate 2^k copies."""
     out: list[MirrorPlane] = []
     for p in planes:
         u = p.normal.copy()
+        if any(abs(float(u @ q.normal)) >= _MAX_NORMAL_COS for q in out):
+            continue
         for q in out:
             u -= (u @ q.normal) * q.normal
-        norm = float(np.linalg.norm(u))
-        if norm < _MIN_ORTHOGONAL_NORM:
-            continue
-        u /= norm
+        u /= float(np.linalg.norm(u))
         # keep the plane through the same point of the original plane nearest the origin
         point = p.offset_m * p.normal
         out.append(MirrorPlane(u, float(u @ point), p.score, p.outlier_fraction))
     return out
 
 
-#: A refined normal whose component off the earlier planes' normals is below this
-#: (sin ~ 10°) duplicates one of them.
-_MIN_ORTHOGONAL_NORM = 0.17
+#: Planes whose normals have |cos| at or above this (more than ~6° off orthogonal) do not
+#: both generate copies: the worse-scoring one is dropped.
+_MAX_NORMAL_COS = 0.1
+#: An extent eigenvector within ~10° of a normal-tensor eigenvector is the same candidate.
+_SAME_NORMAL_COS = 0.985
