@@ -384,3 +384,37 @@ def test_simulate_probe_writes_its_true_glb_y_up_like_shape(tmp_path: Path) -> N
     raw = trimesh.load(true_glb, force="mesh")
     assert np.allclose(raw.bounds[:, 1], in_frame.bounds[:, 2], atol=1e-6)  # z up → y up
     assert np.allclose(read_mesh(true_glb).bounds, in_frame.bounds, atol=1e-6)
+
+
+def test_symmetry_detect_reaches_shape_and_next_touch(tmp_path: Path) -> None:
+    """``--symmetry detect`` fits the mirrored model: a table's two vertical planes land in
+    SUMMARY.json (none by default), and next-touch accepts the option too."""
+    from heftkit.sim.shapes import generated_object
+
+    obj = generated_object(24)  # a table: mirror-symmetric about x = 0 and y = 0
+    cfg = ProbeConfig(n_contacts=40, approach_free_points=12)
+    result = probe_object(obj, cfg, seed=0)
+    csv_path = tmp_path / "CONTACTS.csv"
+    write_probe_set(result, csv_path, tmp_path / "TRUTH.json", obj=obj, seed=0, config=cfg)
+    planes = {}
+    for choice in ("none", "detect"):
+        out = tmp_path / f"{choice}.json"
+        argv = ["shape", str(csv_path), "--out", str(tmp_path / f"{choice}.ply")]
+        assert main([*argv, "--resolution", "24", "--json", str(out), "--symmetry", choice]) == 0
+        planes[choice] = np.asarray(json.loads(out.read_text())["symmetry_planes"])
+    assert planes["none"].size == 0
+    axes = sorted(int(np.argmax(np.abs(row[:3]))) for row in planes["detect"])
+    assert axes == [0, 1]
+    nxt = tmp_path / "NEXT.json"
+    argv = ["next-touch", str(csv_path), "--count", "2", "--resolution", "24"]
+    assert main([*argv, "--out", str(nxt), "--symmetry", "detect"]) == 0
+    assert len(json.loads(nxt.read_text())["touches"]) == 2
+
+
+def test_symmetry_choices_are_gpisconfigs() -> None:
+    from typing import get_args
+
+    from heftkit.cli.shape import SYMMETRY_CHOICES
+    from heftkit.shape._config import Symmetry
+
+    assert SYMMETRY_CHOICES == get_args(Symmetry)

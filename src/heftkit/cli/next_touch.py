@@ -14,7 +14,12 @@ import argparse
 from typing import TYPE_CHECKING, Any
 
 from heftkit.cli._common import emit_json, parse_floats
-from heftkit.cli.shape import check_resolution, fit_contacts, working
+from heftkit.cli.shape import (
+    add_symmetry_argument,
+    check_resolution,
+    fit_contacts,
+    working,
+)
 from heftkit.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -66,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     )
     keep_out_m = np.array(keep_out) if keep_out else None
     with working(f"fitting the GPIS to {data.n_contacts} contacts, ranking touches"):
-        gp = fit_contacts(data)
+        gp = fit_contacts(data, symmetry=args.symmetry)
         surface = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
         touches = next_touches(gp, surface, config, keep_out_m=keep_out_m)
     emit_json(
@@ -114,4 +119,5 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--keep-out-radius", type=float, default=0.1, help="keep-out radius, m (0.1)"
     )
+    add_symmetry_argument(parser)
     parser.set_defaults(func=run)

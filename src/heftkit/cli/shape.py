@@ -31,6 +31,9 @@ if TYPE_CHECKING:  # the heavy modules are imported when a command runs, not to 
 
 #: Mesh file extensions ``--out`` accepts (the same as :data:`heftkit.shape.MESH_FORMATS`).
 MESH_SUFFIXES = (".ply", ".obj", ".glb")
+#: ``GPISConfig.symmetry``'s values, spelt out so the parser does not import heftkit.shape
+#: (trimesh) at start-up; a test keeps them equal.
+SYMMETRY_CHOICES = ("none", "detect")
 
 __all__ = ["component_volumes_m3", "fit_contacts", "register", "run", "summary", "working"]
 
@@ -61,13 +64,33 @@ def working(what: str) -> Iterator[None]:
         yield
 
 
-def fit_contacts(data: ContactSet, config: GPISConfig | None = None) -> GPIS:
-    """Fit a GPIS to a CONTACTS.csv data set (contacts, normals and free points)."""
+def add_symmetry_argument(parser: argparse.ArgumentParser) -> None:
+    """The ``--symmetry`` option shared by ``shape`` and ``next-touch``."""
+    parser.add_argument(
+        "--symmetry",
+        choices=SYMMETRY_CHOICES,
+        default="none",
+        help="'detect': mirror planes the touches support make touches of one side count for "
+        "the other (docs/benchmarks-shape.md: 4.25 → 3.12 %% Chamfer at 15 touches on the "
+        "generated furniture); 'none' (default): the paper's model",
+    )
+
+
+def fit_contacts(
+    data: ContactSet, config: GPISConfig | None = None, symmetry: str | None = None
+) -> GPIS:
+    """Fit a GPIS to a CONTACTS.csv data set (contacts, normals and free points).
+
+    ``symmetry`` (``"none"`` | ``"detect"``), when given, replaces ``config.symmetry``.
+    """
+    import dataclasses
+
     from heftkit.shape import GPIS, GPISConfig
 
-    return GPIS(config or GPISConfig()).fit(
-        data.contacts_m, data.normals, free_m=data.free_m if data.n_free else None
-    )
+    cfg = config or GPISConfig()
+    if symmetry is not None:
+        cfg = dataclasses.replace(cfg, symmetry=symmetry)  # type: ignore[arg-type]
+    return GPIS(cfg).fit(data.contacts_m, data.normals, free_m=data.free_m if data.n_free else None)
 
 
 def component_volumes_m3(mesh: trimesh.Trimesh) -> list[tuple[float, list[float]]]:
@@ -125,6 +148,7 @@ def summary(
         "n_free": data.n_free,
         "n_free_sites": int(gp.n_free_sites_),
         "n_train": int(gp.n_train_),
+        "symmetry_planes": np.asarray(gp.symmetry_planes_).tolist(),
         "R_m": float(gp.R_),
         "domain_center_m": np.asarray(gp.center_m_).tolist(),
         "domain_radius_m": float(gp.domain_radius_m_),
@@ -166,7 +190,7 @@ def run(args: argparse.Namespace) -> int:
     data = read_contacts(args.contacts)
     cfg = MeshConfig(resolution=resolution)
     with working(f"fitting the GPIS to {data.n_contacts} contacts, meshing at {resolution}³"):
-        gp = fit_contacts(data)
+        gp = fit_contacts(data, symmetry=args.symmetry)
         mesh = extract_mesh(gp, None, cfg)
     export_mesh(mesh, args.out)
     info = summary(gp, data, mesh, resolution, cfg, suffix)
@@ -246,6 +270,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--json", metavar="SUMMARY.json", help="also write a summary JSON here (atomically)"
     )
+    add_symmetry_argument(parser)
     parser.add_argument(
         "--figure",
         metavar="FILE.png",
