@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable, Iterable
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import stats
-from scipy.spatial.transform import Rotation
+from scipy import special
 
 from heftkit.errors import (
     HeftkitError,
@@ -39,8 +39,21 @@ from heftkit.errors import (
 from heftkit.estimation._change import find_payload_changes
 from heftkit.estimation._checks import check_plausible, clipped_mask, log_variants
 from heftkit.estimation._config import PayloadConfig, PlausibilityConfig
-from heftkit.estimation._dwell import compact_labels, reject_within_dwell, summarise_dwells
+from heftkit.estimation._dwell import (
+    compact_labels,
+    dwell_bounds,
+    reject_within_dwell,
+    summarise_dwells,
+)
 from heftkit.estimation._dwell_model import fit_dwell_model, payload_columns
+from heftkit.estimation._fit_input import (
+    Undo,
+    dwell_quaternions,
+    gravity_sensor,
+    sorted_chunks,
+    subtract_prediction,
+    undo_chunks,
+)
 from heftkit.estimation._fitted import require_fitted
 from heftkit.estimation._linear_model import (
     N_PARAMS,
@@ -53,9 +66,14 @@ from heftkit.estimation._linear_model import (
 )
 from heftkit.estimation._observability import observability_warnings
 from heftkit.estimation._result import EstimateEvent, FitDiagnostics, PayloadEstimate
-from heftkit.estimation._robust import quasi_static_mask, segments
 from heftkit.estimation._robust_fit import segment_median_start
-from heftkit.estimation._samples import WrenchSamples, gravity_in_sensor, require_samples
+from heftkit.estimation._samples import (
+    WrenchSamples,
+    gravity_in_sensor,
+    require_samples,
+)
+from heftkit.estimation._select import StaticSamples, StaticSelector, UnsortedLogError
+from heftkit.estimation._step import split_dwells_at_steps
 from heftkit.spatial import QUATERNION_NORM_TOLERANCE
 
 __all__ = ["JointPayloadEstimator"]
@@ -150,18 +168,77 @@ class JointPayloadEstimator:
             gripper).
         """
         require_samples(samples, "JointPayloadEstimator.fit")
+
+        def select(variant: Undo | None) -> StaticSamples:
+            return self._select(sorted_chunks(samples, variant))
+
+        return self._fit_selected(select)
+
+    def fit_chunks(self, chunks: Callable[[], Iterable[WrenchSamples]]) -> JointPayloadEstimator:
+        """Fit to a log given as consecutive chunks, in bounded memory (e.g. a long LOG.csv).
+
+        The same fit as :meth:`fit` on the chunks' concatenation: the chunks are read once
+        and only what the fit needs of each quasi-static sample is kept (96 bytes a
+        sample); the design matrices and per-sample statistics are never formed for the
+        whole log. A log out of time order is read again and fitted in memory.
+
+        Parameters
+        ----------
+        chunks
+            Called with no argument, returns the chunks in order (e.g.
+            ``lambda: iter_wrench_log(path)``); called again only to diagnose an
+            implausible estimate or to sort a log out of time order.
+
+        Returns
+        -------
+        JointPayloadEstimator
+            ``self``, as :meth:`fit` (``used_mask_`` indexes the concatenated rows).
+
+        Raises
+        ------
+        InsufficientDataError, ImplausibleEstimateError
+            As :meth:`fit`.
+        """
+
+        def select(variant: Undo | None) -> StaticSamples:
+            return self._select(undo_chunks(chunks(), variant))
+
+        try:
+            return self._fit_selected(select)
+        except UnsortedLogError:
+            parts = list(chunks())
+            return self.fit(
+                WrenchSamples(
+                    np.concatenate([c.t_s for c in parts]),
+                    np.concatenate([c.force_n for c in parts]),
+                    np.concatenate([c.torque_nm for c in parts]),
+                    np.concatenate([c.quat_world_sensor_wxyz for c in parts]),
+                )
+            )
+
+    def _select(
+        self, chunks: Iterable[tuple[WrenchSamples, NDArray[np.int64] | None]]
+    ) -> StaticSamples:
+        selector = StaticSelector(self.config.quasi_static)
+        for chunk, rows in chunks:
+            selector.push(chunk, rows)
+        return selector.finish()
+
+    def _fit_selected(
+        self, select: Callable[[Undo | None], StaticSamples]
+    ) -> JointPayloadEstimator:
         self._reset_online()  # a fit that fails leaves the estimator unfitted, not stale
-        result = self._fit_log(samples)
+        result = self._fit_log(select(None))
         limits = self.config.plausibility
         if limits.check:
             problem = _plausibility(result, limits)
             if problem is not None:
-                raise ImplausibleEstimateError(self._diagnose(samples, problem))
+                raise ImplausibleEstimateError(self._diagnose(select, problem))
         self._prior_prec = result.prior_prec
         self._start_online(result.theta, spd_inverse(result.information), result.n_used)
         self._batch = _BatchResult(
             result.cov,
-            len(samples),
+            result.n_samples,
             result.n_used,
             result.diagnostics,
             result.used_mask,
@@ -170,13 +247,12 @@ class JointPayloadEstimator:
         self._estimate = self._build_estimate()
         return self
 
-    def _diagnose(self, samples: WrenchSamples, problem: str) -> str:
+    def _diagnose(self, select: Callable[[Undo | None], StaticSamples], problem: str) -> str:
         """One line: what is impossible and, where a reading of the log fixes it, why."""
         limits = self.config.plausibility
         for cause, undo in log_variants():
-            f, tau, q = undo(samples.force_n, samples.torque_nm, samples.quat_world_sensor_wxyz)
             try:
-                alt = self._fit_log(WrenchSamples(samples.t_s, f, tau, q))
+                alt = self._fit_log(select(undo))
             except HeftkitError:
                 continue
             if _plausibility(alt, limits) is None:
@@ -193,65 +269,81 @@ class JointPayloadEstimator:
             "PayloadConfig.plausibility sets the limits"
         )
 
-    def _fit_log(self, samples: WrenchSamples) -> _LogFit:
-        """The batch pipeline, without the plausibility check."""
+    def _fit_log(self, sel: StaticSamples) -> _LogFit:
+        """The batch pipeline on the selected samples (consumed), without the plausibility
+        check."""
         cfg, rob = self.config, self.config.robust
-        n_total = len(samples)
-        valid = samples.valid_mask
-        if not np.any(valid):
+        n_total = sel.n_total
+        if sel.n_valid == 0:
             raise InsufficientDataError(f"none of the {n_total} samples is valid (all hold NaN)")
-        s = samples.subset(valid).sorted_by_time()
-        static = quasi_static_mask(s.t_s, s.quat_world_sensor_wxyz, cfg.quasi_static)
-        if int(static.sum()) < 2:
+        n_static = int(sel.t_s.shape[0])
+        if n_static < 2:
             raise InsufficientDataError(
-                f"only {int(static.sum())} of {len(s)} valid samples are quasi-static "
+                f"only {n_static} of {sel.n_valid} valid samples are quasi-static "
                 f"(wrist rate < {cfg.quasi_static.max_angular_rate_rad_s} rad/s for "
                 f"{cfg.quasi_static.settle_s} s)"
             )
-        y_static = np.hstack([s.force_n[static], s.torque_nm[static]])
-        t_static = s.t_s[static]
+        t, y, quats, rows, labels = sel.t_s, sel.wrench, sel.quat_wxyz, sel.rows, sel.labels
         events: list[EstimateEvent] = []
-        clipped, notes = clipped_mask(t_static, y_static, cfg)
+        clipped, notes = clipped_mask(t, y, cfg)
         n_clipped = int(clipped.sum())
         if n_clipped:
             events.append(
                 EstimateEvent(
                     "saturation",
-                    float(t_static[clipped][0]),
+                    float(t[clipped][0]),
                     f"{n_clipped} quasi-static samples clipped at the sensor's range "
                     f"({'; '.join(notes)}) left out",
                     {"n_samples": n_clipped},
                 )
             )
-        if int((~clipped).sum()) < 2:
+        if n_static - n_clipped < 2:
             raise InsufficientDataError(
-                f"only {int((~clipped).sum())} of {int(static.sum())} quasi-static samples are "
+                f"only {n_static - n_clipped} of {n_static} quasi-static samples are "
                 f"not clipped at the sensor's range ({'; '.join(notes)})"
             )
-        rows = np.flatnonzero(static)[~clipped]  # indices into s
-        t = s.t_s[rows]
-        y = y_static[~clipped]
-        g_s = cfg.gravity_mps2 * s.gravity_unit_sensor()[rows]
-        A = design_matrices(g_s, self.with_bias)
-        labels, _ = compact_labels(segments(static)[rows])
-
+        if n_clipped:
+            ok = ~clipped
+            t, rows, labels = t[ok], rows[ok], labels[ok]
+            y = np.ascontiguousarray(y.T[:, ok]).T  # channel-major, like the selection's
+            quats = np.ascontiguousarray(quats.T[:, ok]).T
+        labels, k_all = compact_labels(labels)
+        labels, k_all, _ = split_dwells_at_steps(y, labels, k_all, rob, cfg.gravity_mps2)
+        bounds = dwell_bounds(labels, k_all)
+        g_s = gravity_sensor(quats, cfg.gravity_mps2)
         mass_scale = float(np.median(np.linalg.norm(y[:, :3], axis=1))) / cfg.gravity_mps2
         prior_mean, prior_prec = self._prior(mass_scale)
+        g_med = np.stack([np.median(g_s[a:b], axis=0) for a, b in itertools.pairwise(bounds)])
+        y_med = np.stack([np.median(y[a:b], axis=0) for a, b in itertools.pairwise(bounds)])
         theta0 = segment_median_start(
-            A, y, labels, prior_mean, prior_prec, cfg.force_noise_n, cfg.torque_noise_nm
+            design_matrices(g_med, self.with_bias),
+            y_med,
+            np.diff(bounds),
+            prior_mean,
+            prior_prec,
+            cfg.force_noise_n,
+            cfg.torque_noise_nm,
         )
-        k_all = int(labels.max()) + 1
-        r0 = y - np.einsum("nkp,p->nk", A, theta0)
+        r0 = y  # the residuals overwrite the wrenches (the selection is consumed)
+        subtract_prediction(r0, g_s, theta0, self.with_bias)
         keep = reject_within_dwell(r0, labels, k_all, t, rob)
         if int(keep.sum()) < 2:
             raise InsufficientDataError(
                 f"only {int(keep.sum())} samples remain after outlier rejection"
             )
-        kept_labels, k = compact_labels(labels[keep])
-        summary = summarise_dwells(A[keep], y[keep], theta0, kept_labels, k, rob)
-        t_kept = t[keep]
-        t_first = np.array([t_kept[kept_labels == d].min() for d in range(k)])
-        t_last = np.array([t_kept[kept_labels == d].max() for d in range(k)])
+        kept = np.flatnonzero(keep)
+        kept_labels, k = compact_labels(labels[kept])
+        m = int(kept.shape[0])
+        for arr in (r0, g_s):  # compacted in place, column by column (kept is increasing)
+            for j in range(arr.shape[1]):
+                col = arr[:, j]
+                col[:m] = col[kept]
+        summary = summarise_dwells(g_s[:m], r0[:m], theta0, kept_labels, k, rob, self.with_bias)
+        del r0, g_s
+        kept_bounds = dwell_bounds(kept_labels, k)
+        t_kept = t[kept]
+        t_first = t_kept[kept_bounds[:-1]]
+        t_last = t_kept[kept_bounds[1:] - 1]
 
         # A payload change: only searched when the dwells disagree beyond the noise.
         blocks: NDArray[np.int64] | None = None
@@ -264,13 +356,13 @@ class JointPayloadEstimator:
                 summary.A, summary.y, summary.noise_var, prior_mean, prior_prec, rob
             )
             if changes:
-                bounds = [0, *(c.first_dwell for c in changes), k]
-                spans = list(itertools.pairwise(bounds))
+                cuts = [0, *(c.first_dwell for c in changes), k]
+                spans = list(itertools.pairwise(cuts))
                 sizes = [int(summary.counts[a:b].sum()) for a, b in spans]
                 pick = {"first": 0, "last": len(spans) - 1, "longest": int(np.argmax(sizes))}
                 sel_block = pick[cfg.segment]
                 lo, hi = spans[sel_block]
-                blocks = np.searchsorted(bounds[1:-1], np.arange(k), side="right")
+                blocks = np.searchsorted(cuts[1:-1], np.arange(k), side="right")
                 for c in changes:
                     t_c = 0.5 * (t_last[c.first_dwell - 1] + t_first[c.first_dwell])
                     msg = (
@@ -336,17 +428,15 @@ class JointPayloadEstimator:
                 )
             )
         in_segment = dwell_sel[kept_labels]
-        used_rows = rows[keep][in_segment]
-        valid_idx = np.flatnonzero(valid)[np.argsort(samples.t_s[valid], kind="stable")]
+        used = kept[in_segment]
         used_mask = np.zeros(n_total, dtype=bool)
-        used_mask[valid_idx[used_rows]] = True
-        n_used = int(used_mask.sum())
-        quats = s.quat_world_sensor_wxyz[used_rows]
-        dwell_quats = _dwell_quaternions(quats, kept_labels[in_segment])
+        used_mask[rows[used]] = True
+        n_used = int(used.shape[0])
+        dwell_quats = dwell_quaternions(quats, used, kept_labels[in_segment])
         sigma = summary.sigma
         diagnostics = FitDiagnostics(
-            n_invalid=int(n_total - valid.sum()),
-            n_moving=int(len(s) - static.sum()),
+            n_invalid=int(n_total - sel.n_valid),
+            n_moving=sel.n_moving,
             n_outliers=int((~keep).sum()),
             force_noise_n=float(np.sqrt(np.mean(sigma[:3] ** 2))),
             torque_noise_nm=float(np.sqrt(np.mean(sigma[3:] ** 2))),
@@ -364,6 +454,7 @@ class JointPayloadEstimator:
             cov,
             information,
             prior_prec,
+            n_total,
             n_used,
             diagnostics,
             used_mask,
@@ -576,6 +667,7 @@ class _LogFit(NamedTuple):
     cov: NDArray[np.float64]
     information: NDArray[np.float64]
     prior_prec: NDArray[np.float64]
+    n_samples: int
     n_used: int
     diagnostics: FitDiagnostics
     used_mask: NDArray[np.bool_]
@@ -584,7 +676,7 @@ class _LogFit(NamedTuple):
 
 def _disagree(chi2: float, dof: float, p_value: float) -> bool:
     """Whether a χ² on ``dof`` degrees of freedom is significant at ``p_value``."""
-    return dof >= 1.0 and float(stats.chi2.sf(chi2, dof)) < p_value
+    return dof >= 1.0 and float(special.chdtrc(dof, chi2)) < p_value
 
 
 def _plausibility(fit: _LogFit, limits: PlausibilityConfig) -> str | None:
@@ -615,17 +707,3 @@ class _BatchResult(NamedTuple):
     """The input rows that entered the fit (n,)."""
     events: tuple[EstimateEvent, ...] = ()
     """What the fit detected in the log."""
-
-
-def _dwell_quaternions(
-    quat_wxyz: NDArray[np.float64], labels: NDArray[np.int64]
-) -> NDArray[np.float64]:
-    """Mean orientation (w, x, y, z) of each dwell segment (k, 4)."""
-    out = []
-    for k in np.unique(labels[labels >= 0]):
-        out.append(
-            Rotation.from_quat(quat_wxyz[labels == k], scalar_first=True)
-            .mean()
-            .as_quat(scalar_first=True)
-        )
-    return np.asarray(out).reshape(-1, 4)
