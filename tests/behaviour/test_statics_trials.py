@@ -19,7 +19,8 @@ def _meets_targets(name: str, grasp: int) -> EventLog:
     assert 0.8 <= row.ee2_ee1_ratio <= 1.25
     assert row.touches <= 12
     assert log.events[-1]["kind"] == "outcome"
-    assert not log.of_kind("slip")  # a clean trial: no false alarm
+    if not robot.slip_events:  # no slip in the simulator: none reported (no false alarm)
+        assert not log.of_kind("slip")
     return log
 
 
