@@ -5,6 +5,7 @@ a force guard, the admittance push, and the watches that turn contacts and slip 
 from __future__ import annotations
 
 from collections.abc import Callable
+from itertools import pairwise
 
 import mujoco
 import numpy as np
@@ -56,6 +57,17 @@ _CHECK_TURNS_RAD = ((0.35, 0.0, 0.0), (-0.35, 0.0, 0.0), (0.0, 0.35, 0.0), (0.0,
 _PATH_CHECK_SHARES = (1.0 / 3.0, 2.0 / 3.0)
 #: Placements that pass compared before the one with the most joint-limit margin is kept.
 _PLACEMENTS_COMPARED = 3
+#: Back-offs along the approach (m) of the via points an EE2 approach may route through.
+_APPROACH_BACKOFFS_M = (0.15, 0.3)
+#: Joint-space spacing (rad, largest joint) of the points where an approach route's
+#: clearance is checked, and that clearance, m.
+_ROUTE_CHECK_STEP_RAD = 0.1
+_ROUTE_CLEARANCE_M = 0.005
+#: EE2 backs off a contact at most this far (m), then this much farther (m), and settles
+#: (s), before an approach.
+_LEAVE_CONTACT_MAX_M = 0.08
+_LEAVE_CONTACT_EXTRA_M = 0.01
+_LEAVE_CONTACT_SETTLE_S = 0.1
 #: Shortest joint-space move, s.
 _MIN_MOVE_S = 0.5
 #: IK restarts from perturbed seeds, and their spread, rad.
@@ -93,6 +105,7 @@ class Motion:
         self.grasp = hand_grasp(obj, grasp)
         self.grip_n = cfg.grip_force_n
         self.watch_slip: Callable[[], None] = lambda: None
+        self._last_line_w: Array | None = None
         self._build(grasp)
 
     # --- set-up ---------------------------------------------------------------------
@@ -100,6 +113,7 @@ class Motion:
         cfg = self.cfg
         obj_geoms = [f"obj_{i}" for i in range(len(self.obj.parts))]
         a2_geoms = [*_link_geoms("a2_"), "a2_rod", "a2_tool"]
+        self._a2_geoms = a2_geoms
         self._a1_links = _link_geoms("a1_")
         far = Transform(Rotation.identity(), np.array([5.0, 0.0, 0.0]))
         ik_model = mujoco.MjModel.from_xml_string(
@@ -316,10 +330,19 @@ class Motion:
         return Transform(R, point_w - TOOL_RADIUS_M * d_w)
 
     def approach(self, start_w: Array, d_w: Array) -> None:
-        """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``."""
-        self.ik.set_object_pose(self.engine.object_pose())
+        """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``.
+
+        EE2 first backs off any contact it still has (a guarded move ends touching the
+        object), then follows a joint-space route whose inner points keep the arm clear of
+        the object: straight, else by its home pose, else by home and a point backed off
+        along the approach. No clear route: :class:`ReachLimitError`, after the back-off
+        only (no approach motion)."""
+        self._leave_contact()
+        eng = self.engine
+        self.ik.set_object_pose(eng.object_pose())
+        q_now = eng.q_ref.copy()
         q = self._solve(
-            self.engine.q_ref.copy(),
+            q_now,
             "a2_tool_center",
             self._tool_target(start_w, d_w),
             avoid="a2_",
@@ -330,7 +353,82 @@ class Motion:
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world) is out of reach "
                 "or not clear of the object"
             )
-        self._move_q(q, "the EE2 approach")
+        route = self._clear_route(q_now, q, start_w, d_w)
+        if route is None:
+            raise ReachLimitError(
+                f"EE2 approach start {np.round(start_w, 3).tolist()} (world): no route of the "
+                "arm to it stays clear of the object (straight, by home, or by a backed-off "
+                "point)"
+            )
+        for waypoint in route:
+            self._move_q(waypoint, "the EE2 approach")
+
+    def _with_home_ee2(self, q: Array) -> Array:
+        out = q.copy()
+        out[ARM_DOF:] = self.q_home[ARM_DOF:]
+        return out
+
+    def _clear_route(self, q0: Array, q1: Array, start_w: Array, d_w: Array) -> list[Array] | None:
+        """Waypoints (each (14,)) from ``q0`` to ``q1`` whose joint-space lines keep EE2's
+        arm clear of the object at their inner points, or None."""
+        home = self._with_home_ee2(q0)
+        routes: list[list[Array]] = [[q1], [home, q1]]
+        for back_m in _APPROACH_BACKOFFS_M:
+            pre = self._solve(
+                home,
+                "a2_tool_center",
+                self._tool_target(start_w - back_m * d_w, d_w),
+                avoid="a2_",
+                orientation=False,
+            )
+            if pre is not None:
+                routes.append([home, pre, q1])
+        for route in routes:
+            if self._route_clear(q0, route):
+                return route
+        return None
+
+    def _route_clear(self, q0: Array, route: list[Array]) -> bool:
+        """Whether every joint-space line of ``q0`` then ``route`` keeps EE2 clear."""
+        return all(self._segment_clear(a, b) for a, b in pairwise([q0, *route]))
+
+    def _segment_clear(self, q0: Array, q1: Array) -> bool:
+        """Whether EE2's arm stays clear of the object (fixed, held by EE1) at the inner
+        points of the joint-space line ``q0`` → ``q1`` (both (14,))."""
+        n = max(int(np.ceil(float(np.max(np.abs(q1 - q0))) / _ROUTE_CHECK_STEP_RAD)), 1)
+        for share in np.arange(1, n) / n:
+            q = q0 + share * (q1 - q0)
+            if self.ik.collisions(q, self._a2_geoms, _ROUTE_CLEARANCE_M):
+                return False
+        return True
+
+    def _a2_touching(self) -> bool:
+        eng = self.engine
+        return any(eng.geom_name(g).startswith("a2_") for g, _ in eng.object_contacts())
+
+    def _leave_contact(self) -> None:
+        """Back EE2 off the object along the last line's direction while it touches it."""
+        d_w = self._last_line_w
+        if d_w is None or not self._a2_touching():
+            return
+        eng = self.engine
+        tick = eng.steps_for(_TICK_S)
+        step = self.cfg.guarded_speed_mps * _TICK_S
+        centre = eng.site_pose("a2_", "tool_center").translation_m
+        p = centre
+        for i in range(1, int(np.ceil(_LEAVE_CONTACT_MAX_M / step)) + 1):
+            p = centre - i * step * d_w
+            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(tick)
+            self.watch_slip()
+            if not self._a2_touching():
+                break
+        for _ in range(int(np.ceil(_LEAVE_CONTACT_EXTRA_M / step))):
+            p = p - step * d_w
+            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(tick)
+        eng.q_ref[:] = eng.q
+        eng.step(eng.steps_for(_LEAVE_CONTACT_SETTLE_S))
 
     def _ee2_force_world(self) -> Array:
         f, _, _ = self.engine.wrench("a2_")
@@ -343,6 +441,7 @@ class Motion:
         exceeds ``threshold_n`` (returns contact point and outward normal, world) or
         ``distance_m`` is travelled (returns None)."""
         eng = self.engine
+        self._last_line_w = d_w
         tick = eng.steps_for(_TICK_S)
         step = self.cfg.guarded_speed_mps * _TICK_S
         n = int(np.ceil(distance_m / step))
@@ -411,6 +510,27 @@ class Motion:
                 p = centre - (i / n) * backoff_m * d_w
                 self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
                 eng.step(tick)
-        q = eng.q_ref.copy()
-        q[ARM_DOF:] = self.q_home[ARM_DOF:]
-        self._move_q(q, "the EE2 retract", allow_ee2=True)
+        self.ik.set_object_pose(eng.object_pose())
+        q_now = eng.q_ref.copy()
+        home = self._with_home_ee2(q_now)
+        route = self._retract_route(q_now, home)
+        for waypoint in route:
+            self._move_q(waypoint, "the EE2 retract", allow_ee2=True)
+
+    def _retract_route(self, q0: Array, home: Array) -> list[Array]:
+        """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
+        object: straight, else by points backed off farther along the last line; the
+        straight line when none is clear (the motion's collision watch still acts)."""
+        routes: list[list[Array]] = [[home]]
+        d_w = self._last_line_w
+        if d_w is not None:
+            centre = self.engine.site_pose("a2_", "tool_center").translation_m
+            for back_m in _APPROACH_BACKOFFS_M:
+                target = self._tool_target(centre - back_m * d_w + TOOL_RADIUS_M * d_w, d_w)
+                pre = self._solve(q0, "a2_tool_center", target, avoid="a2_", orientation=False)
+                if pre is not None:
+                    routes.append([pre, home])
+        for route in routes:
+            if self._route_clear(q0, route):
+                return route
+        return [home]
