@@ -74,3 +74,31 @@ def test_weakened_grip_slips_and_is_reported() -> None:
     robot.weaken_grip(0.02)
     with pytest.raises(GraspSlipError, match="slip: the object moved"):
         robot.read_wrenches(2.0)
+
+
+def test_injected_slip_turns_the_object_then_the_grip_holds_again() -> None:
+    robot = MujocoRobot("pallet", 0, ee1_sensor=QUIET)
+    before = robot.motion.T_sensor_object()
+    robot.inject_slip(robot.time_s + 0.1)
+    robot.read_wrenches(2.0)  # no GraspSlipError: the injected slip is not a grip failure
+    (event,) = robot.slip_events
+    assert event.cause == "injected"
+    assert event.t_s == pytest.approx(robot.time_s - 2.0 + 0.1, abs=0.02)
+    moved, rotvec = robot.motion.in_hand_change(before)
+    assert moved > 0.02 and np.linalg.norm(rotvec) > 0.03  # it really moved in the hand
+    assert robot.motion.grip_n == robot.cfg.grip_force_n  # the full grip is back
+    assert robot.slip_m() < 1e-3  # and holds it where it went
+    moved_late, _ = robot.motion.in_hand_change(before)
+    robot.read_wrenches(0.5)
+    assert abs(robot.motion.in_hand_change(before)[0] - moved_late) < 1e-3
+
+
+def test_a_grip_slip_is_a_ground_truth_event() -> None:
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, raise_on_slip=False)
+    robot.read_wrenches(0.3)
+    assert robot.slip_events == ()  # the held object does not count as slipping
+    robot.weaken_grip(0.02)
+    robot.read_wrenches(1.0)
+    (event,) = robot.slip_events
+    assert event.cause == "grip"
+    assert robot.slip_m() > robot.cfg.slip_truth_m

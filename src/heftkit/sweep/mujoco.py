@@ -12,8 +12,12 @@ paper's way, with the moment and the cause in ``failure_detail``:
 * ``slip``: the object moved in the hand beyond the tolerance (truth-based
   :class:`~heftkit.sim.mujoco.GraspSlipError`, or the behaviour's own detector).
 
-A trial with ``slip_injected`` gets its grip weakened to :data:`SLIP_GRIP_SHARE` right after
-the lift, so the object really slides or turns in the hand. MuJoCo has no kick model here:
+A trial with ``slip_injected`` gets one real, bounded slip :data:`SLIP_START_S` after the
+behaviour starts (inside its first COM-probe dwells, as in the statics backend): the grip
+drops to :data:`SLIP_GRIP_SHARE` until the object has turned 0.2 rad or moved 30 mm in the
+hand, then holds again, so the behaviour can detect it, recover and go on. The robot's
+ground-truth slips (injected, and grip slips past ``MujocoConfig.slip_truth_m``) fill
+``slips_true`` and score the false alarms like the statics backend. MuJoCo has no kick model here:
 the COM-probe figures run without a kick. ``mujoco`` is imported only inside the functions
 (it takes seconds), so listing the backends stays fast.
 """
@@ -35,10 +39,12 @@ from heftkit.sweep.spec import TrialSpec
 from heftkit.sweep.statics import (
     PAPER_OBJECTS,
     PROBE_DWELL_S,
+    SLIP_START_S,
     _builtin,
     _from_file,
     _object,
     robot_seed,
+    score_slips,
 )
 from heftkit.sweep.trace import TrialOutput, TrialTrace, not_run
 
@@ -48,10 +54,11 @@ CHECKED_TURN_RAD = 0.35
 if TYPE_CHECKING:
     from heftkit.sim.mujoco import MujocoRobot
 
-__all__ = ["MUJOCO", "SLIP_GRIP_SHARE", "run_trial"]
+__all__ = ["MUJOCO", "SLIP_GRIP_SHARE", "SLIP_START_S", "run_trial"]
 
-#: Share of the grip force and pad friction left in a trial with an injected slip.
-SLIP_GRIP_SHARE = 0.02
+#: Share of the grip force and pad friction left while an injected slip lasts: the friction
+#: still carries the weight (no drop) but not the moment, so the object turns in the hand.
+SLIP_GRIP_SHARE = 0.1
 
 
 def _robot(spec: TrialSpec) -> MujocoRobot:
@@ -93,10 +100,8 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
     if isinstance(built, TrialOutput):
         return built
     robot = built
-    slip_start = 0.0
     if spec.slip_injected:
-        slip_start = robot.time_s
-        robot.weaken_grip(SLIP_GRIP_SHARE)
+        robot.inject_slip(robot.time_s + SLIP_START_S, grip_share=SLIP_GRIP_SHARE)
     try:
         report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
     except SlipDetected as slip:
@@ -109,6 +114,8 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
             f"the behaviour's slip detector fired during its initial lift read at "
             f"t = {slip.evidence.t_s:.2f} s ({slip.evidence.source})",
         )
+    slips = robot.slip_events
+    slip_start, alarms = score_slips(slips, report.slip_detections_t_s)
     result = to_trial_result(
         report,
         object_name=spec.object,
@@ -117,16 +124,20 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
         slip_injected=spec.slip_injected,
         slip_start_t_s=slip_start,
     )
-    result = _classify(result, robot.time_s - slip_start)
+    result = dataclasses.replace(result, slips_true=len(slips), false_alarms=alarms)
+    result = _classify(result, robot.time_s - slip_start if slips else float("nan"))
     return TrialOutput(result, TrialTrace.of_report(report))
 
 
 def _classify(result: TrialResult, since_slip_s: float) -> TrialResult:
     """The robot's own slip error (a RobotError to the behaviour) as the ``slip`` reason;
-    in a trial with an injected slip its delay ``since_slip_s`` (s, from the weakening to
-    the error: the truth-based watch checks every 10 ms) is the detection delay."""
+    when the behaviour had not detected the slip itself, the delay ``since_slip_s`` (s,
+    from the first ground-truth slip to the error; NaN without one) is the detection
+    delay of a trial with an injected slip."""
     if result.failure_reason == "robot_error" and "GraspSlipError" in result.failure_detail:
-        detected = since_slip_s if result.slip_injected else result.slip_detected_s
+        detected = result.slip_detected_s
+        if result.slip_injected and not np.isfinite(detected):
+            detected = since_slip_s
         return dataclasses.replace(result, failure_reason="slip", slip_detected_s=detected)
     return result
 

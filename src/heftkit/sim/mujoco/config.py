@@ -34,8 +34,10 @@ class MujocoConfig:
     """Proportional gain of the joint servos, N·m/rad."""
     joint_ki_nm_per_rad_s: float = 8000.0
     """Integral gain of the joint servos, N·m/(rad·s) (removes sag under load)."""
-    joint_damping_nms_per_rad: float = 200.0
-    """Joint damping (integrated implicitly), N·m·s/rad."""
+    joint_damping_nms_per_rad: float = 600.0
+    """Joint damping (integrated implicitly), N·m·s/rad. Default 600: at 200 an arm
+    holding a chair swung ±6 N·m at the wrist for seconds after each motion (the
+    behaviour's slip watch read it as slips); 600 settles within 0.3 s."""
     joint_torque_limit_nm: float = 1000.0
     """Torque limit of every arm joint, N·m (the public model's effort)."""
     joint_limit_rad: float = 3.0
@@ -65,7 +67,12 @@ class MujocoConfig:
     min_contact_force_n: float = 2.0
     """Smallest detectable guarded-move threshold, N."""
     slip_tolerance_m: float = 0.01
-    """Displacement of the object in the hand (at the grasp) reported as slip, m."""
+    """Displacement of the object's COM in the hand beyond which the robot stops with
+    ``GraspSlipError``, m (default 0.01)."""
+    slip_truth_m: float = 0.005
+    """Displacement of the object's COM in the hand counted as a ground-truth grip slip
+    (``MujocoRobot.slip_events``), m (default 0.005: the grip's own settling and creep,
+    0.5-2 mm over a trial, is not a slip)."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -90,6 +97,7 @@ class MujocoConfig:
             "max_guarded_distance_m",
             "min_contact_force_n",
             "slip_tolerance_m",
+            "slip_truth_m",
         ):
             check_positive(float(getattr(self, name)), f"MujocoConfig.{name}")
         check_positive(

@@ -115,6 +115,11 @@ class Engine:
         """Command each jaw's squeeze force, N."""
         self.data.ctrl[self.grip_act] = force_n
 
+    def set_object_torque(self, tau_world_nm: Array) -> None:
+        """Apply the external torque (3,) (world, N·m) to the object (zeros: none)."""
+        self.data.xfrc_applied[self.object_body, :3] = 0.0
+        self.data.xfrc_applied[self.object_body, 3:] = tau_world_nm
+
     def support_enabled(self, enabled: bool) -> None:
         """Let the support plane collide with the object, or not."""
         self.model.geom_contype[self.support_geom] = 4 if enabled else 0

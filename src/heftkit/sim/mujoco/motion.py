@@ -261,12 +261,34 @@ class Motion:
         p = self.engine.object_pose().inverse().apply(p_world[None])
         return bool(self.obj.contains(p)[0])
 
-    def slip_m(self) -> float:
-        """Displacement of the object's COM in the EE1 frame since the lift, m."""
+    def T_sensor_object(self) -> Transform:
+        """The object frame in the EE1 sensor frame now (truth)."""
         eng = self.engine
-        now = eng.site_pose("a1_").inverse() @ eng.object_pose()
+        return eng.site_pose("a1_").inverse() @ eng.object_pose()
+
+    def in_hand_change(self, T_ref: Transform) -> tuple[float, Array]:
+        """How far the object's COM has moved in the EE1 frame since the object sat at
+        ``T_ref`` (object in sensor), m, and the rotation vector (3,) of that motion
+        (EE1 frame, rad)."""
+        now = self.T_sensor_object()
         c = self.obj.com_m[None]
-        return float(np.linalg.norm(now.apply(c) - self._T_sensor_object_ref.apply(c)))
+        moved = float(np.linalg.norm(now.apply(c) - T_ref.apply(c)))
+        rotvec = (now.rotation * T_ref.rotation.inv()).as_rotvec()
+        return moved, np.asarray(rotvec, dtype=float)
+
+    def rebase_slip(self) -> None:
+        """Take the object's pose in the hand now as the reference of :meth:`slip_m`."""
+        self._T_sensor_object_ref = self.T_sensor_object()
+
+    def slip_change(self) -> tuple[float, Array]:
+        """:meth:`in_hand_change` since the reference (the lift, or the end of an injected
+        slip): COM displacement m, rotation vector (3,) rad (EE1 frame)."""
+        return self.in_hand_change(self._T_sensor_object_ref)
+
+    def slip_m(self) -> float:
+        """Displacement of the object's COM in the EE1 frame since the reference (the
+        lift, or the end of an injected slip), m."""
+        return self.slip_change()[0]
 
     # --- watches --------------------------------------------------------------------
     def _check_collisions(self, *, allow_ee1_hand: bool, allow_ee2: bool, what: str) -> None:
