@@ -71,3 +71,35 @@ def test_a_slip_the_behaviour_detects_at_the_lift_is_a_slip_row(
     out = backend.run_trial(_spec(), EventLog())
     assert out.result.failure_reason == "slip"
     assert "initial lift read at t = 3.25 s (stream)" in out.result.failure_detail
+
+
+def test_an_injected_slip_is_scheduled_inside_the_first_probe_dwells(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import heftkit.behaviour as behaviour
+    import heftkit.sweep.mujoco as backend
+    from heftkit.behaviour.events import EventLog
+    from heftkit.behaviour.slip import SlipEvidence
+    from heftkit.behaviour.trial import SlipDetected
+
+    calls: list[tuple[float, float]] = []
+
+    class _Robot:
+        time_s = 2.5
+
+        def inject_slip(self, t_s: float, *, grip_share: float) -> None:
+            calls.append((t_s, grip_share))
+
+    def _raise(*args: object, **kwargs: object) -> None:
+        raise SlipDetected(SlipEvidence(5.8, 5.6, 0.9, 2.0, "stream"))
+
+    monkeypatch.setattr(backend, "_build", lambda spec, events: _Robot())
+    monkeypatch.setattr(behaviour, "run_behaviour", _raise)
+    backend.run_trial(dataclasses.replace(_spec(), slip_injected=True), EventLog())
+    # the statics backend's slip start, counted from the behaviour's start (the set-up and
+    # lift take ~2.5 s of robot clock in MuJoCo), and a weakened but not dropped grip
+    assert calls == [(2.5 + backend.SLIP_START_S, backend.SLIP_GRIP_SHARE)]
+    assert 0.0 < backend.SLIP_GRIP_SHARE < 1.0
+    calls.clear()
+    backend.run_trial(_spec(), EventLog())
+    assert calls == []

@@ -24,6 +24,11 @@ class MujocoConfig:
     """Iterations of MuJoCo's no-slip solver (stops creep of friction grips). Default 10:
     the same in-hand motion and static-hold readings as 50 at about half the step cost
     (``benchmarks/bench_mujoco_step.py``)."""
+    impratio: float = 10.0
+    """MuJoCo's ratio of frictional to normal constraint impedance (``opt.impratio``,
+    elliptic cones). Default 10: friction contacts as stiff as normal ones; at 1 (MuJoCo's
+    default) a rod pinched by the pads (truss g1) crept 9 mm under a 20 N·m torque, at 10
+    0.9 mm (``benchmarks/bench_mujoco_grasps.py``)."""
     pad_friction: float = 1.5
     """Sliding friction coefficient of the grip pads against the object."""
     grip_force_n: float = 3000.0
@@ -52,6 +57,11 @@ class MujocoConfig:
     """Speed of guarded moves and of the final approach of a push, m/s."""
     joint_speed_rad_s: float = 0.5
     """Joint speed of joint-space moves, rad/s (the public model's velocity limit)."""
+    carry_speed_rad_s: float = 0.25
+    """Joint speed of EE1's moves (the lift, wrist turns) carrying the object, rad/s.
+    Default 0.25: the friction grip yields in proportion to the speed of a turn and
+    springs back (chair g1, a 20° turn: 10 mm in the hand mid-turn at 0.5 rad/s, 5 mm at
+    0.25, 1 mm once still)."""
     settle_s: float = 0.6
     """Settling time after each motion before it returns, s."""
     max_push_force_n: float = 150.0
@@ -77,6 +87,7 @@ class MujocoConfig:
     def __post_init__(self) -> None:
         for name in (
             "timestep_s",
+            "impratio",
             "pad_friction",
             "grip_force_n",
             "object_friction",
@@ -89,6 +100,7 @@ class MujocoConfig:
             "move_speed_mps",
             "guarded_speed_mps",
             "joint_speed_rad_s",
+            "carry_speed_rad_s",
             "settle_s",
             "max_push_force_n",
             "ee1_max_force_n",

@@ -66,8 +66,11 @@ _ROUTE_CLEARANCE_M = 0.005
 #: EE2 backs off a contact at most this far (m), then this much farther (m), and settles
 #: (s), before an approach.
 _LEAVE_CONTACT_MAX_M = 0.08
-_LEAVE_CONTACT_EXTRA_M = 0.01
+_LEAVE_CONTACT_EXTRA_M = 0.04
 _LEAVE_CONTACT_SETTLE_S = 0.1
+#: Key of the IK collision limit that keeps EE2's links (not its tool) off the object: the
+#: Cartesian lines (guarded moves, pushes) track with it, so the tool may touch.
+_A2_LINKS = "a2_links"
 #: Shortest joint-space move, s.
 _MIN_MOVE_S = 0.5
 #: IK restarts from perturbed seeds, and their spread, rad.
@@ -106,6 +109,10 @@ class Motion:
         self.grip_n = cfg.grip_force_n
         self.watch_slip: Callable[[], None] = lambda: None
         self._last_line_w: Array | None = None
+        self.moving = False
+        """True while a joint-space move runs (the grip yields elastically then)."""
+        self._way_back: list[Array] = []
+        self._line_start_q: Array | None = None
         self._build(grasp)
 
     # --- set-up ---------------------------------------------------------------------
@@ -119,7 +126,11 @@ class Motion:
         ik_model = mujoco.MjModel.from_xml_string(
             build_mjcf(SceneSpec(self.obj, far, 0.0, True), cfg)
         )
-        self.ik = ArmIK(ik_model, obj_geoms, {"a2_": a2_geoms, "a1_": self._a1_links})
+        self.ik = ArmIK(
+            ik_model,
+            obj_geoms,
+            {"a2_": a2_geoms, "a1_": self._a1_links, _A2_LINKS: _link_geoms("a2_")},
+        )
         q = np.zeros(2 * ARM_DOF) + 0.1
         home = self._solve(
             q,
@@ -308,18 +319,25 @@ class Motion:
             )
 
     def _move_q(
-        self, q_goal: Array, what: str, *, allow_ee2: bool = False, check_slip: bool = True
+        self,
+        q_goal: Array,
+        what: str,
+        *,
+        allow_ee2: bool = False,
+        check_slip: bool = True,
+        speed_rad_s: float | None = None,
     ) -> None:
         eng = self.engine
         q0 = eng.q_ref.copy()
         dq = float(np.max(np.abs(q_goal - q0)))
-        duration = max(dq / self.cfg.joint_speed_rad_s, _MIN_MOVE_S)
+        duration = max(dq / (speed_rad_s or self.cfg.joint_speed_rad_s), _MIN_MOVE_S)
 
         def watch() -> None:
             self._check_collisions(allow_ee1_hand=True, allow_ee2=allow_ee2, what=what)
             if check_slip:
                 self.watch_slip()
 
+        self.moving = True
         try:
             eng.follow(_min_jerk_path(q0, q_goal), duration, watch)
         except CollisionError:
@@ -330,6 +348,8 @@ class Motion:
             )
             eng.step(eng.steps_for(self.cfg.settle_s))
             raise
+        finally:
+            self.moving = False
         eng.step(eng.steps_for(self.cfg.settle_s))
         if check_slip:
             self.watch_slip()
@@ -343,7 +363,9 @@ class Motion:
                 f"EE1 pose at {np.round(target.translation_m, 3).tolist()} (world) is out of "
                 "reach or joint limits; nothing moved"
             )
-        self._move_q(q, "the EE1 motion", check_slip=check_slip)
+        self._move_q(
+            q, "the EE1 motion", check_slip=check_slip, speed_rad_s=self.cfg.carry_speed_rad_s
+        )
 
     def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
         """Tool-centre pose whose sphere touches ``point_w`` when moving along ``d_w``."""
@@ -382,6 +404,9 @@ class Motion:
                 "arm to it stays clear of the object (straight, by home, or by a backed-off "
                 "point)"
             )
+        # the way back, should the retract find no clear route of its own
+        self._way_back = [*reversed([q_now, *route[:-1]])]
+        self._line_start_q = q.copy()
         for waypoint in route:
             self._move_q(waypoint, "the EE2 approach")
 
@@ -394,21 +419,40 @@ class Motion:
         """Waypoints (each (14,)) from ``q0`` to ``q1`` whose joint-space lines keep EE2's
         arm clear of the object at their inner points, or None."""
         home = self._with_home_ee2(q0)
-        routes: list[list[Array]] = [[q1], [home, q1]]
-        for back_m in _APPROACH_BACKOFFS_M:
-            pre = self._solve(
-                home,
-                "a2_tool_center",
-                self._tool_target(start_w - back_m * d_w, d_w),
-                avoid="a2_",
-                orientation=False,
-            )
-            if pre is not None:
-                routes.append([home, pre, q1])
+        pres = [
+            pre
+            for back_m in _APPROACH_BACKOFFS_M
+            if (pre := self._tool_ik(home, start_w - back_m * d_w, d_w)) is not None
+        ]
+        # EE2 may sit close to the object after a touch: leave along the last line first
+        leaves = self._backed_off(q0)
+        routes: list[list[Array]] = [[q1], [home, q1], *([home, p, q1] for p in pres)]
+        routes += [[lv, home, q1] for lv in leaves]
+        routes += [[lv, home, p, q1] for lv in leaves for p in pres]
         for route in routes:
             if self._route_clear(q0, route):
                 return route
         return None
+
+    def _tool_ik(self, q: Array, front_w: Array, d_w: Array) -> Array | None:
+        """Joint angles (14,) from ``q`` that put EE2's sphere front at ``front_w`` moving
+        along ``d_w`` with its arm clear of the object, or None."""
+        target = self._tool_target(front_w, d_w)
+        return self._solve(q, "a2_tool_center", target, avoid="a2_", orientation=False)
+
+    def _backed_off(self, q0: Array) -> list[Array]:
+        """Joint angles (each (14,)) with EE2 backed off along the last line from where it
+        is, by each of the approach back-offs (none before the first line)."""
+        d_w = self._last_line_w
+        if d_w is None:
+            return []
+        centre = self.engine.site_pose("a2_", "tool_center").translation_m
+        out = []
+        for back_m in _APPROACH_BACKOFFS_M:
+            q = self._tool_ik(q0, centre - back_m * d_w + TOOL_RADIUS_M * d_w, d_w)
+            if q is not None:
+                out.append(q)
+        return out
 
     def _route_clear(self, q0: Array, route: list[Array]) -> bool:
         """Whether every joint-space line of ``q0`` then ``route`` keeps EE2 clear."""
@@ -489,7 +533,12 @@ class Motion:
         eng = self.engine
         q = eng.q_ref.copy()
         res = self.ik.solve(
-            q, "a2_tool_center", target, orientation=False, max_iters=_TICK_IK_ITERS
+            q,
+            "a2_tool_center",
+            target,
+            avoid=_A2_LINKS,
+            orientation=False,
+            max_iters=_TICK_IK_ITERS,
         )
         new = res.q
         new[:ARM_DOF] = q[:ARM_DOF]
@@ -541,18 +590,24 @@ class Motion:
 
     def _retract_route(self, q0: Array, home: Array) -> list[Array]:
         """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
-        object: straight, else by points backed off farther along the last line; the
-        straight line when none is clear (the motion's collision watch still acts)."""
-        routes: list[list[Array]] = [[home]]
-        d_w = self._last_line_w
-        if d_w is not None:
-            centre = self.engine.site_pose("a2_", "tool_center").translation_m
-            for back_m in _APPROACH_BACKOFFS_M:
-                target = self._tool_target(centre - back_m * d_w + TOOL_RADIUS_M * d_w, d_w)
-                pre = self._solve(q0, "a2_tool_center", target, avoid="a2_", orientation=False)
-                if pre is not None:
-                    routes.append([pre, home])
+        object: straight, else by points backed off farther along the last line, else back
+        the way the last approach came (its line's start, its via points); that way when
+        none is found clear (it was clear on the way in; the collision watch still acts)."""
+        routes: list[list[Array]] = [[home], *([q, home] for q in self._backed_off(q0))]
+        way_back = [home]
+        if self._line_start_q is not None:
+            back = [self._keep_ee1(self._line_start_q, q0)]
+            back += [self._keep_ee1(q, q0) for q in self._way_back]
+            way_back = [*back, home]
+            routes.append(way_back)
         for route in routes:
             if self._route_clear(q0, route):
                 return route
-        return [home]
+        return way_back
+
+    @staticmethod
+    def _keep_ee1(q: Array, q_now: Array) -> Array:
+        """``q`` (14,) with arm 1's joints of ``q_now`` (14,) (EE1 holds still)."""
+        out = q.copy()
+        out[:ARM_DOF] = q_now[:ARM_DOF]
+        return out

@@ -314,8 +314,10 @@ class MujocoRobot:
     @property
     def slip_events(self) -> tuple[SlipEvent, ...]:
         """Every ground-truth slip so far, in time order: injected ones, and grip slips
-        (the object's COM moving more than ``MujocoConfig.slip_truth_m`` in the hand with
-        the full grip; each counted once until an injected slip resets the reference)."""
+        (the object's COM more than ``MujocoConfig.slip_truth_m`` from its place in the
+        hand with the full grip, seen outside a joint-space move: the grip yields and
+        springs back during one; each counted once until an injected slip resets the
+        reference)."""
         return tuple(self._slips)
 
     def weaken_grip(self, share: float) -> None:
@@ -394,7 +396,7 @@ class MujocoRobot:
             if inj.start_s is not None:
                 return  # the injected slip is running: not a grip failure
         s, rotvec = self.motion.slip_change()
-        if s > self.cfg.slip_truth_m and not self._grip_slip_open:
+        if s > self.cfg.slip_truth_m and not self._grip_slip_open and not self.motion.moving:
             self._grip_slip_open = True
             self._slips.append(self._event(self.time_s, rotvec, "grip"))
         if self.raise_on_slip and s > self.cfg.slip_tolerance_m:

@@ -432,6 +432,7 @@ def build_mjcf(spec: SceneSpec, cfg: MujocoConfig) -> str:
     )
     option_flags = (
         f'timestep="{cfg.timestep_s:.6g}" integrator="implicitfast" cone="elliptic" '
+        f'impratio="{cfg.impratio:.6g}" '
         f'noslip_iterations="{cfg.noslip_iterations}" gravity="0 0 -9.80665"'
     )
     return f"""<mujoco model="robosimian_like">
