@@ -102,3 +102,30 @@ def test_a_grip_slip_is_a_ground_truth_event() -> None:
     (event,) = robot.slip_events
     assert event.cause == "grip"
     assert robot.slip_m() > robot.cfg.slip_truth_m
+
+
+def test_a_touch_that_ends_in_contact_does_not_block_the_next_approach() -> None:
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, seed=3)
+    T = robot.T_world_ee1()
+    inv = T.inverse()
+    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    outcomes = []
+    for d in ([0.0, -1.0, 0.0], [0.0, 0.0, 1.0]):
+        d_w = np.asarray(d)
+        start = inv.apply((com_w - 0.3 * d_w)[None])[0]
+        outcomes.append(robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome)
+    # the second approach starts with EE2 against the object: it backs off first and
+    # routes around it (it used to start in collision, and every later touch with it)
+    assert outcomes == ["contact", "contact"]
+
+
+def test_a_held_push_keeps_its_torque_without_winding_up(stanchion: MujocoRobot) -> None:
+    eng = stanchion.motion.engine
+    arm2 = slice(7, 14)
+    eng.q_ref[arm2] += 0.01  # a reference the arm lags behind, as against an object
+    eng.step(50)
+    ctrl_before = eng.data.actuator_force[eng.act[arm2]].copy()
+    eng.hold_torque(arm2)
+    np.testing.assert_allclose(eng.q_ref[arm2], eng.q[arm2])
+    eng.step(1)
+    np.testing.assert_allclose(eng.data.actuator_force[eng.act[arm2]], ctrl_before, atol=20.0)

@@ -63,3 +63,21 @@ def test_hand_grasp_jaws_close_across_the_thin_side() -> None:
     assert g.thickness_m == pytest.approx(0.06, abs=0.005)  # the 30 mm radius post
     z = g.T_object_sensor.rotation.apply([0.0, 0.0, 1.0])
     np.testing.assert_allclose(np.linalg.norm(z), 1.0)
+
+
+def test_reach_share_counts_the_underside_within_ee2s_shell() -> None:
+    from heftkit.sim.mujoco.placement import EE2_REACH_M, ee2_reach_share
+
+    obj = get_object("pallet")
+    shoulder = np.array([0.2, 0.2, 0.84])
+    com_at = np.array([0.7, 0.0, 0.6])
+    near = Transform(Rotation.identity(), com_at - obj.com_m)
+    far = Transform(Rotation.identity(), near.translation_m + [5.0, 0.0, 0.0])
+    share = ee2_reach_share(obj, near, shoulder, 0.1)
+    assert 0.0 < share <= 1.0
+    assert ee2_reach_share(obj, far, shoulder, 0.1) == 0.0
+    # a shoulder that puts all of the underside inside the shell
+    size = float(np.ptp(obj.mesh.vertices, axis=0).max())
+    if size < EE2_REACH_M[1] - EE2_REACH_M[0]:
+        inside = com_at + np.array([0.0, 0.0, -(EE2_REACH_M[0] + size / 2)])
+        assert ee2_reach_share(obj, near, inside, 0.0) >= share

@@ -149,6 +149,18 @@ class Engine:
         )
         d.ctrl[self.act] = self.q_ref + extra / c.joint_kp_nm_per_rad
 
+    def hold_torque(self, joints: slice) -> None:
+        """Put the reference of ``joints`` (a slice of the 14) where they are and move
+        their proportional torque into the integral, so the servo goes on applying the
+        same torque (a push held against an object) without winding up."""
+        c = self.cfg
+        if c.joint_ki_nm_per_rad_s <= 0:
+            return
+        q = self.data.qpos[self.qadr][joints]
+        err = self.q_ref[joints] - q
+        self.integral[joints] += err * (c.joint_kp_nm_per_rad / c.joint_ki_nm_per_rad_s)
+        self.q_ref[joints] = q
+
     def steps_for(self, duration_s: float) -> int:
         """Physics steps in ``duration_s``."""
         return max(round(duration_s / float(self.model.opt.timestep)), 1)

@@ -107,6 +107,12 @@ class ArmIK:
                     break
         return hits
 
+    def body_position(self, q: Array, body: str) -> Array:
+        """World position (3,) of ``body``'s frame at joint angles ``q`` (14,), m."""
+        self.configuration.update(q)
+        out: Array = np.array(self.configuration.data.xpos[self.model.body(body).id])
+        return out
+
     def frame_pose(self, q: Array, site: str) -> Transform:
         """Pose of ``site`` in the world at joint angles ``q`` (14,)."""
         self.configuration.update(q)

@@ -16,7 +16,7 @@ from heftkit.errors import CollisionError, ReachLimitError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.ik import ArmIK
-from heftkit.sim.mujoco.placement import hand_grasp, placements
+from heftkit.sim.mujoco.placement import ee2_reach_share, hand_grasp, placements
 from heftkit.sim.mujoco.scene import (
     TOOL_RADIUS_M,
     SceneSpec,
@@ -43,8 +43,8 @@ _TICK_IK_ITERS = 3
 #: and how long the force must stay within tolerance (s) / may take at most (s).
 _ADMITTANCE_MPS_PER_N = 0.002
 _PRESS_SPEED_MPS = 0.05
-_PRESS_TOL_N = 3.0
-_PRESS_HOLD_S = 0.3
+_PRESS_TOL_N = 1.5
+_PRESS_HOLD_S = 0.5
 _PRESS_MAX_S = 6.0
 #: Clearance the robot (torso, arm links, EE2) keeps from the object at the grasp, after the
 #: lift and at the probe's wrist turns, when a placement is chosen, m.
@@ -55,8 +55,11 @@ _CHECK_TURNS_RAD = ((0.35, 0.0, 0.0), (-0.35, 0.0, 0.0), (0.0, 0.35, 0.0), (0.0,
 #: too: the arm moves on straight joint-space lines, and the ends alone can pass while the
 #: middle of a turn sweeps a link through the object.
 _PATH_CHECK_SHARES = (1.0 / 3.0, 2.0 / 3.0)
-#: Placements that pass compared before the one with the most joint-limit margin is kept.
-_PLACEMENTS_COMPARED = 3
+#: Placements that pass compared before the best is kept: the most of the object's
+#: underside in EE2's reach (share of its area), plus this weight per rad of joint-limit
+#: margin.
+_PLACEMENTS_COMPARED = 6
+_MARGIN_WEIGHT_PER_RAD = 0.05
 #: Back-offs along the approach (m) of the via points an EE2 approach may route through.
 _APPROACH_BACKOFFS_M = (0.15, 0.3)
 #: Joint-space spacing (rad, largest joint) of the points where an approach route's
@@ -71,6 +74,11 @@ _LEAVE_CONTACT_SETTLE_S = 0.1
 #: Key of the IK collision limit that keeps EE2's links (not its tool) off the object: the
 #: Cartesian lines (guarded moves, pushes) track with it, so the tool may touch.
 _A2_LINKS = "a2_links"
+#: Adaptive settling after a joint-space move: chunk (s), EE1 turn per chunk below which
+#: it is still (rad), and the longest extra settling (s).
+_SETTLE_CHUNK_S = 0.1
+_SETTLE_TURN_RAD = 2e-4
+_SETTLE_MAX_S = 3.0
 #: Shortest joint-space move, s.
 _MIN_MOVE_S = 0.5
 #: IK restarts from perturbed seeds, and their spread, rad.
@@ -143,13 +151,16 @@ class Motion:
         self._clear_geoms = ["torso_g0", "torso_g1", *self._a1_links, *a2_geoms]
         chosen: tuple[float, Transform, Array] | None = None
         passing = 0
+        shoulder = self.ik.body_position(home, "a2_link2")
         for T_world_object in placements(self.obj, self.grasp):
             found = self._placement_margin(T_world_object, home)
             if found is None:
                 continue
             passing += 1
-            if chosen is None or found[0] > chosen[0]:
-                chosen = (found[0], T_world_object, found[1])
+            share = ee2_reach_share(self.obj, T_world_object, shoulder, cfg.lift_height_m)
+            score = share + _MARGIN_WEIGHT_PER_RAD * found[0]
+            if chosen is None or score > chosen[0]:
+                chosen = (score, T_world_object, found[1])
             if passing >= _PLACEMENTS_COMPARED:
                 break
         if chosen is None:
@@ -253,7 +264,12 @@ class Motion:
             s[other] = q[other]
             s = np.clip(s, -self.cfg.joint_limit_rad, self.cfg.joint_limit_rad)
             kw = {"max_iters": iters} if iters else {}
-            res = self.ik.solve(s, site, target, avoid=avoid, orientation=orientation, **kw)
+            try:
+                res = self.ik.solve(s, site, target, avoid=avoid, orientation=orientation, **kw)
+            except ReachLimitError:  # the QP had no solution from this seed
+                if iters:
+                    return None
+                continue
             if res.converged:
                 out = res.q
                 out[other] = q[other]
@@ -350,9 +366,24 @@ class Motion:
             raise
         finally:
             self.moving = False
-        eng.step(eng.steps_for(self.cfg.settle_s))
+        self._settle()
         if check_slip:
             self.watch_slip()
+
+    def _settle(self) -> None:
+        """Step ``settle_s``, then on in :data:`_SETTLE_CHUNK_S` chunks while EE1's sensor
+        still turns by more than :data:`_SETTLE_TURN_RAD` in one (the servo's integral
+        lifting a heavy payload back; a chair's wrist turned 0.3° over the 2 s after a
+        turn, 0.8 N·m at the wrist, which the behaviour's slip watch read as a slip), at
+        most :data:`_SETTLE_MAX_S`."""
+        eng = self.engine
+        eng.step(eng.steps_for(self.cfg.settle_s))
+        chunk = eng.steps_for(_SETTLE_CHUNK_S)
+        for _ in range(int(_SETTLE_MAX_S / _SETTLE_CHUNK_S)):
+            before = eng.site_pose("a1_").rotation
+            eng.step(chunk)
+            if (eng.site_pose("a1_").rotation * before.inv()).magnitude() < _SETTLE_TURN_RAD:
+                break
 
     def move_ee1(self, target: Transform, *, check_slip: bool = True) -> None:
         """Move the EE1 sensor to ``target`` (world) and settle."""
@@ -563,6 +594,10 @@ class Motion:
             eng.step(tick)
             self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
             self.watch_slip()
+        # hold the force: the reference where the arm is, so the servo's integral stops
+        # winding up against the object (the push crept ~1-3 N/s and the behaviour's slip
+        # watch read the load moving on EE1 as a slip)
+        eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
         eng.step(eng.steps_for(self.cfg.settle_s))
         f = self._ee2_force_world()
         fn = float(np.linalg.norm(f))
@@ -590,10 +625,19 @@ class Motion:
 
     def _retract_route(self, q0: Array, home: Array) -> list[Array]:
         """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
-        object: straight, else by points backed off farther along the last line, else back
-        the way the last approach came (its line's start, its via points); that way when
+        object: straight, else by points backed off farther along the last line, or away
+        from the object's COM, down or toward EE2's side, else back the way the last
+        approach came (its line's start, its via points); that way when
         none is found clear (it was clear on the way in; the collision watch still acts)."""
         routes: list[list[Array]] = [[home], *([q, home] for q in self._backed_off(q0))]
+        centre = self.engine.site_pose("a2_", "tool_center").translation_m
+        com = self.engine.object_pose().apply(self.obj.com_m[None])[0]
+        for away in (centre - com, [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]):
+            d = np.asarray(away, dtype=float) / max(float(np.linalg.norm(away)), 1e-9)
+            for back_m in _APPROACH_BACKOFFS_M:
+                q = self._tool_ik(q0, centre + (back_m + TOOL_RADIUS_M) * d, -d)
+                if q is not None:
+                    routes.append([q, home])
         way_back = [home]
         if self._line_start_q is not None:
             back = [self._keep_ee1(self._line_start_q, q0)]

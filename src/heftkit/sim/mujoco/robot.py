@@ -36,6 +36,7 @@ from heftkit.errors import (
 )
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.motion import Motion
+from heftkit.sim.mujoco.placement import EE2_REACH_M
 from heftkit.sim.objects import SimObject, get_object
 from heftkit.sim.statics.config import WristSensorConfig
 from heftkit.sim.statics.sensor import SensorState
@@ -52,9 +53,6 @@ _PUSH_STANDOFF_M = 0.06
 _PUSH_OVERTRAVEL_M = 0.08
 #: How far EE2 backs off along the last approach when retracting, m.
 _RETRACT_BACKOFF_M = 0.12
-#: Reach model of ``reachable``: shell of tool-centre distances from the EE2 shoulder, m.
-_REACH_MIN_M = 0.25
-_REACH_MAX_M = 1.05
 #: Clearance EE2 keeps from the EE1 sensor, m.
 _HAND_CLEARANCE_M = 0.18
 #: Defaults of an injected slip (:meth:`MujocoRobot.inject_slip`): share of the grip force
@@ -203,7 +201,8 @@ class MujocoRobot:
         shoulder = self.motion.shoulder_world("a2_")
         r = np.linalg.norm(world - shoulder, axis=1)
         clear = np.linalg.norm(pts, axis=1) >= _HAND_CLEARANCE_M
-        mask: NDArray[np.bool_] = (r >= _REACH_MIN_M) & (r <= _REACH_MAX_M) & clear
+        r_min, r_max = EE2_REACH_M
+        mask: NDArray[np.bool_] = (r >= r_min) & (r <= r_max) & clear
         return mask
 
     def guarded_move(
