@@ -78,6 +78,8 @@ _A2_LINKS = "a2_links"
 #: it is still (rad), and the longest extra settling (s).
 _SETTLE_CHUNK_S = 0.1
 _SETTLE_TURN_RAD = 2e-4
+#: ... and, while a push is held, EE2's force changing by less than this per chunk, N.
+_SETTLE_FORCE_N = 0.5
 _SETTLE_MAX_S = 3.0
 #: Shortest joint-space move, s.
 _MIN_MOVE_S = 0.5
@@ -119,6 +121,7 @@ class Motion:
         self._last_line_w: Array | None = None
         self.moving = False
         """True while a joint-space move runs (the grip yields elastically then)."""
+        self._push_hold: tuple[Array, float, Array] | None = None
         self._way_back: list[Array] = []
         self._line_start_q: Array | None = None
         self._build(grasp)
@@ -372,17 +375,21 @@ class Motion:
 
     def _settle(self) -> None:
         """Step ``settle_s``, then on in :data:`_SETTLE_CHUNK_S` chunks while EE1's sensor
-        still turns by more than :data:`_SETTLE_TURN_RAD` in one (the servo's integral
+        still turns by more than :data:`_SETTLE_TURN_RAD` in one, or a held push's force still
+        changes by :data:`_SETTLE_FORCE_N` (the servo's integral
         lifting a heavy payload back; a chair's wrist turned 0.3° over the 2 s after a
         turn, 0.8 N·m at the wrist, which the behaviour's slip watch read as a slip), at
         most :data:`_SETTLE_MAX_S`."""
         eng = self.engine
-        eng.step(eng.steps_for(self.cfg.settle_s))
+        self.hold(eng.steps_for(self.cfg.settle_s))
         chunk = eng.steps_for(_SETTLE_CHUNK_S)
         for _ in range(int(_SETTLE_MAX_S / _SETTLE_CHUNK_S)):
             before = eng.site_pose("a1_").rotation
-            eng.step(chunk)
-            if (eng.site_pose("a1_").rotation * before.inv()).magnitude() < _SETTLE_TURN_RAD:
+            f_before = self._ee2_force_world()
+            self.hold(chunk)
+            turned = (eng.site_pose("a1_").rotation * before.inv()).magnitude()
+            pushed = float(np.linalg.norm(self._ee2_force_world() - f_before))
+            if turned < _SETTLE_TURN_RAD and (self._push_hold is None or pushed < _SETTLE_FORCE_N):
                 break
 
     def move_ee1(self, target: Transform, *, check_slip: bool = True) -> None:
@@ -412,6 +419,7 @@ class Motion:
         the object: straight, else by its home pose, else by home and a point backed off
         along the approach. No clear route: :class:`ReachLimitError`, after the back-off
         only (no approach motion)."""
+        self._push_hold = None
         self._leave_contact()
         eng = self.engine
         self.ik.set_object_pose(eng.object_pose())
@@ -598,15 +606,41 @@ class Motion:
         # winding up against the object (the push crept ~1-3 N/s and the behaviour's slip
         # watch read the load moving on EE1 as a slip)
         eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
-        eng.step(eng.steps_for(self.cfg.settle_s))
+        self._push_hold = (d_w, force_n, centre)
+        self._settle()  # the holding arm settles under its lighter load too
         f = self._ee2_force_world()
         fn = float(np.linalg.norm(f))
         normal = f / fn if fn > 0 else -d_w
         point = eng.site_pose("a2_", "tool_center").translation_m - TOOL_RADIUS_M * normal
         return point, max(-float(f @ d_w), 0.0)
 
+    def hold(self, n_steps: int) -> None:
+        """``n_steps`` physics steps holding still; a push EE2 holds stays force
+        controlled along its direction (the admittance of :meth:`press`, one tick per
+        10 ms), so the push does not creep while the wrists are read (position-held it
+        crept: 4.8 N·m on EE1 over 2 s with the object still in the hand; force-held
+        about 1 N·m of wander remains, the sideways friction load settling; relieving it
+        too made it ring)."""
+        eng = self.engine
+        if self._push_hold is None:
+            eng.step(n_steps)
+            return
+        d_w, force_n, centre = self._push_hold
+        tick = eng.steps_for(_TICK_S)
+        left = n_steps
+        while left > 0:
+            k = min(tick, left)
+            err = force_n + float(self._ee2_force_world() @ d_w)
+            v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS) * d_w
+            centre = centre + v * (k * eng.model.opt.timestep)
+            self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(k)
+            left -= k
+        self._push_hold = (d_w, force_n, centre)
+
     def retract(self, d_w: Array | None, backoff_m: float) -> None:
         """Back EE2 off along ``-d_w`` then return it to its home pose."""
+        self._push_hold = None
         eng = self.engine
         if d_w is not None:
             centre = eng.site_pose("a2_", "tool_center").translation_m

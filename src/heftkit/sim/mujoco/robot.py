@@ -165,7 +165,7 @@ class MujocoRobot:
         t = np.empty(n)
         out = {p: (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 4))) for p in ("a1_", "a2_")}
         for i in range(n):
-            eng.step(self._sample_every)
+            self.motion.hold(self._sample_every)
             t[i] = eng.data.time
             for p, (f, tau, q) in out.items():
                 f[i], tau[i], q[i] = eng.wrench(p)
