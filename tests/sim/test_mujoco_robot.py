@@ -70,7 +70,9 @@ def test_reachable_masks_points_near_the_holding_hand(stanchion: MujocoRobot) ->
 
 
 def test_weakened_grip_slips_and_is_reported() -> None:
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET)
+    # pallet g0, not the stanchion's disc edge: with its jaw axis near vertical the lower
+    # jaw carries the disc's weight by its normal force, and stiff friction holds the rest
+    robot = MujocoRobot("pallet", 0, ee1_sensor=QUIET)
     robot.weaken_grip(0.02)
     with pytest.raises(GraspSlipError, match="slip: the object moved"):
         robot.read_wrenches(2.0)
@@ -94,7 +96,7 @@ def test_injected_slip_turns_the_object_then_the_grip_holds_again() -> None:
 
 
 def test_a_grip_slip_is_a_ground_truth_event() -> None:
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, raise_on_slip=False)
+    robot = MujocoRobot("pallet", 0, ee1_sensor=QUIET, raise_on_slip=False)
     robot.read_wrenches(0.3)
     assert robot.slip_events == ()  # the held object does not count as slipping
     robot.weaken_grip(0.02)

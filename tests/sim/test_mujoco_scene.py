@@ -72,7 +72,7 @@ def test_reach_share_counts_the_underside_within_ee2s_shell() -> None:
     shoulder = np.array([0.2, 0.2, 0.84])
     com_at = np.array([0.7, 0.0, 0.6])
     near = Transform(Rotation.identity(), com_at - obj.com_m)
-    far = Transform(Rotation.identity(), near.translation_m + [5.0, 0.0, 0.0])
+    far = Transform(Rotation.identity(), near.translation_m + np.array([5.0, 0.0, 0.0]))
     share = ee2_reach_share(obj, near, shoulder, 0.1)
     assert 0.0 < share <= 1.0
     assert ee2_reach_share(obj, far, shoulder, 0.1) == 0.0
