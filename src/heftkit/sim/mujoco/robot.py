@@ -399,6 +399,9 @@ class MujocoRobot:
             self._grip_slip_open = True
             self._slips.append(self._event(self.time_s, rotvec, "grip"))
         if self.raise_on_slip and s > self.cfg.slip_tolerance_m:
+            if not self._grip_slip_open:  # past the tolerance it is a slip, moving or not
+                self._grip_slip_open = True
+                self._slips.append(self._event(self.time_s, rotvec, "grip"))
             raise GraspSlipError(
                 f"slip: the object moved {1000 * s:.1f} mm in the holding hand at "
                 f"t = {self.time_s:.2f} s (grip {self.motion.grip_n:.0f} N per jaw, "
