@@ -76,6 +76,7 @@ def test_weakened_grip_slips_and_is_reported() -> None:
     robot.weaken_grip(0.02)
     with pytest.raises(GraspSlipError, match="slip: the object moved"):
         robot.read_wrenches(2.0)
+    assert [e.cause for e in robot.slip_events] == ["grip"]  # and it is a true slip
 
 
 def test_injected_slip_turns_the_object_then_the_grip_holds_again() -> None:
