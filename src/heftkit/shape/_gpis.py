@@ -32,7 +32,7 @@ see :attr:`~heftkit.shape.GPISConfig.R_factor`). Queries outside the ball raise
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,6 +47,7 @@ from heftkit.shape._model.factor import check_capacity, max_rows
 from heftkit.shape._model.kernel import kernel_for
 from heftkit.shape._model.posterior import Contact, Posterior
 from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
+from heftkit.shape._model.symmetry import MirrorPlane, detect_planes, mirror_copies
 from heftkit.shape._model.training import RowBlock, RowKind, contact_rows, uniform_rows
 
 __all__ = ["GPIS", "GPISPrediction"]
@@ -109,6 +110,15 @@ class GPIS:
     def __init__(self, config: GPISConfig | None = None) -> None:
         self.config = GPISConfig() if config is None else config
         self._posterior: Posterior | None = None
+        self._planes: list[MirrorPlane] = []
+        self._real_scale = 0.0
+        """With mirror planes, the evidence scale of the real rows alone; 0 otherwise."""
+        self._source: list[int] = []
+        """The real contact each model contact is (a mirror copy of)."""
+        self._is_real: list[bool] = []
+        self._n_real = 0
+        """Real contacts (``n_contacts_``)."""
+        """Whether each model contact is a real one (not a mirror copy)."""
 
     # ================================================================ fitting
     def fit(
@@ -164,39 +174,29 @@ class GPIS:
             check_extent(np.vstack([contacts, cloud]), self.config, "contact and cloud point")
         check_normals(contacts, nrm, self.config)
         cfg = self.config.for_extent(extent)  # ε, offsets, padding scaled to small objects
+        self._planes = []
         keep = thin_contacts(contacts, cfg.max_contacts)
         contacts, nrm = contacts[keep], nrm[keep]
-        if cloud.shape[0]:
-            cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
-        domain = make_domain(np.vstack([contacts, cloud]), cfg)
-        kernel = kernel_for(domain.R, cfg)
-        contacts_c, cloud_c = contacts - domain.center, cloud - domain.center
-        if cfg.prior_mean == "sphere":
-            prior = PriorMean.sphere(*fit_sphere(contacts_c, nrm, domain.s_radius))
-        else:
-            prior = PriorMean.zero()
-
-        S = fibonacci_sphere(cfg.n_boundary, domain.s_radius)
-        if cfg.boundary_value is not None:
-            y_s = np.full(len(S), float(cfg.boundary_value))
-        elif cfg.prior_mean == "sphere":
-            y_s = prior(S)  # S pins the far field without bending the surface
-        else:
-            y_s = np.full(len(S), domain.s_radius)
-        blocks = [
-            uniform_rows(S, y_s, cfg.noise_boundary, RowKind.BOUNDARY),
-            contact_rows(contacts_c, nrm, 0, cfg),
-        ]
-        if cloud_c.shape[0]:
-            blocks.append(
-                uniform_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, RowKind.CLOUD)
-            )
-        seed = [Contact(p, n) for p, n in zip(contacts_c, nrm, strict=True)]
-        rows = RowBlock.concat(blocks)
-        check_capacity(rows.n + cfg.free_max_sites, max_rows(cfg.max_factor_bytes))
-        self._posterior = Posterior(cfg, domain, kernel, prior, rows, seed)
-        if free.shape[0]:
-            self._posterior.add_free(free - domain.center)
+        post = _build_posterior(contacts, nrm, free, cloud, cfg)
+        self._real_scale = 0.0
+        if cfg.symmetry == "detect":
+            self._planes = _detect(post, contacts, nrm)
+            self._real_scale = evidence_variance_scale(post.z) if self._planes else 0.0
+        if self._planes:
+            copies = 2 ** len(self._planes)
+            keep = thin_contacts(contacts, max(cfg.min_contacts, cfg.max_contacts // copies))
+            contacts, nrm = contacts[keep], nrm[keep]
+            all_c, all_n = mirror_copies(contacts, self._planes, nrm)
+            assert all_n is not None
+            all_f = mirror_copies(free, self._planes, None)[0]
+            scale = np.full(all_c.shape[0], cfg.symmetry_noise_scale)
+            scale[: contacts.shape[0]] = 1.0
+            post = _build_posterior(all_c, all_n, all_f, cloud, cfg, scale)
+        self._posterior = post
+        m = len(post.contacts) >> len(self._planes)
+        self._source = list(range(m)) * (2 ** len(self._planes))
+        self._is_real = [i < m for i in range(len(post.contacts))]
+        self._n_real = m
         return self
 
     def add_contacts(self, points_m: ArrayLike, normals: ArrayLike) -> GPIS:
@@ -222,6 +222,11 @@ class GPIS:
         pts, nrm = self._check_contacts(points_m, normals)
         if pts.shape[0] == 0:
             return self
+        k, n_real = pts.shape[0], self.n_contacts_
+        if self._planes:
+            pts, nrm_all = mirror_copies(pts, self._planes, nrm)
+            assert nrm_all is not None
+            nrm = nrm_all
         post.domain.check(pts, "new contact")
         n_c, limit = len(post.contacts), post.config.max_contacts
         if n_c + pts.shape[0] > limit:
@@ -230,7 +235,14 @@ class GPIS:
                 f"GPISConfig.max_contacts = {limit}; refit with all contacts instead (fit() "
                 f"thins a larger set to {limit})"
             )
-        post.add_contacts(pts - post.domain.center, nrm)
+        scale = None
+        if self._planes:
+            scale = np.full(pts.shape[0], post.config.symmetry_noise_scale)
+            scale[:k] = 1.0
+        post.add_contacts(pts - post.domain.center, nrm, scale)
+        self._source += [n_real + i % k for i in range(pts.shape[0])]
+        self._is_real += [i < k for i in range(pts.shape[0])]
+        self._n_real += k
         return self
 
     def add_free(self, points_m: ArrayLike) -> GPIS:
@@ -243,6 +255,8 @@ class GPIS:
         """
         post = self._fitted()
         pts = as_array(points_m, (None, 3), "free_m")
+        if self._planes:
+            pts = mirror_copies(pts, self._planes, None)[0]
         post.add_free(pts - post.domain.center)
         return self
 
@@ -259,7 +273,11 @@ class GPIS:
                 f"removing contact {index} would leave {n_c - 1} contacts, fewer than "
                 f"{self.config.min_contacts}"
             )
-        post.remove_contact(index)
+        for j in sorted(self._model_indices(index), reverse=True):
+            post.remove_contact(j)
+            del self._source[j], self._is_real[j]
+        self._n_real -= 1
+        self._source = [i - (i > index) for i in self._source]
         return self
 
     def downweight_contact(self, index: int, noise_scale: float) -> GPIS:
@@ -273,7 +291,8 @@ class GPIS:
         self._check_contact_index(index)
         if not (np.isfinite(noise_scale) and noise_scale > 0):
             raise InvalidValueError(f"noise_scale must be finite and > 0, got {noise_scale!r}")
-        post.training.noise[post.training.contact == index] *= noise_scale
+        rows = np.isin(post.training.contact, self._model_indices(index))
+        post.training.noise[rows] *= noise_scale
         return self.refactor()
 
     def refactor(self) -> GPIS:
@@ -340,10 +359,13 @@ class GPIS:
     @property
     def variance_scale_(self) -> float:
         """Factor on every reported σ²: 1 with ``variance_scale="model"``, the evidence scale
-        ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"``."""
+        ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"`` (with mirror planes, at
+        least the ĉ of the real rows alone at the fit)."""
         post = self._fitted()
         if self.config.variance_scale == "evidence":
-            return evidence_variance_scale(post.z)
+            # Mirror copies fit their own originals well and would shrink ĉ: never below the
+            # scale of the real rows alone.
+            return max(evidence_variance_scale(post.z), self._real_scale)
         return 1.0
 
     # ================================================================ fitted attributes
@@ -375,7 +397,8 @@ class GPIS:
 
     @property
     def n_contacts_(self) -> int:
-        return len(self._fitted().contacts)
+        self._fitted()
+        return self._n_real
 
     @property
     def n_free_sites_(self) -> int:
@@ -388,12 +411,29 @@ class GPIS:
     @property
     def contacts_m_(self) -> NDArray[np.float64]:
         post = self._fitted()
-        points = np.array([c.point for c in post.contacts]).reshape(-1, 3)
+        real = zip(post.contacts, self._is_real, strict=True)
+        points = np.array([c.point for c, r in real if r]).reshape(-1, 3)
         return points + post.domain.center
 
     @property
     def normals_(self) -> NDArray[np.float64]:
-        return np.array([c.normal for c in self._fitted().contacts]).reshape(-1, 3)
+        real = zip(self._fitted().contacts, self._is_real, strict=True)
+        return np.array([c.normal for c, r in real if r]).reshape(-1, 3)
+
+    @property
+    def surface_points_m_(self) -> NDArray[np.float64]:
+        """Every contact point in the model (n, 3), input frame, m: the real contacts and,
+        with mirror planes, their copies (``contacts_m_`` without planes)."""
+        post = self._fitted()
+        points = np.array([c.point for c in post.contacts]).reshape(-1, 3)
+        return points + post.domain.center
+
+    @property
+    def symmetry_planes_(self) -> NDArray[np.float64]:
+        """Accepted mirror planes (k, 4), input frame: rows ``(u_x, u_y, u_z, d_m)`` of the
+        planes ``u · x = d`` (k = 0 with ``symmetry="none"`` or when none is supported)."""
+        self._fitted()
+        return np.array([[*p.normal, p.offset_m] for p in self._planes]).reshape(-1, 4)
 
     @property
     def prior_center_m_(self) -> NDArray[np.float64]:
@@ -442,8 +482,12 @@ class GPIS:
         nrm = as_unit_vectors(normals, (pts.shape[0], 3), "normals", self.config.normal_tolerance)
         return pts, nrm
 
+    def _model_indices(self, index: int) -> list[int]:
+        """The model contacts that are real contact ``index`` or its mirror copies."""
+        return [j for j, src in enumerate(self._source) if src == index]
+
     def _check_contact_index(self, index: int) -> int:
-        n_c = len(self._fitted().contacts)
+        n_c = self.n_contacts_
         if not (0 <= index < n_c):
             raise InvalidValueError(f"contact index must lie in [0, {n_c}), got {index}")
         return n_c
@@ -454,3 +498,62 @@ def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
     if value is None:
         return np.zeros((0, 3))
     return as_array(value, (None, 3), name)
+
+
+def _build_posterior(
+    contacts: NDArray[np.float64],
+    nrm: NDArray[np.float64],
+    free: NDArray[np.float64],
+    cloud: NDArray[np.float64],
+    cfg: GPISConfig,
+    noise_scale: NDArray[np.float64] | None = None,
+) -> Posterior:
+    """The posterior of contacts (m, 3), unit normals (m, 3), free and cloud points (input
+    frame, m) under ``cfg`` (already scaled to the object's extent); ``noise_scale`` (m,)
+    multiplies the noise variances of each contact's rows (mirror copies)."""
+    if cloud.shape[0]:
+        cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
+    domain = make_domain(np.vstack([contacts, cloud]), cfg)
+    kernel = kernel_for(domain.R, cfg)
+    contacts_c, cloud_c = contacts - domain.center, cloud - domain.center
+    if cfg.prior_mean == "sphere":
+        prior = PriorMean.sphere(*fit_sphere(contacts_c, nrm, domain.s_radius))
+    else:
+        prior = PriorMean.zero()
+
+    S = fibonacci_sphere(cfg.n_boundary, domain.s_radius)
+    if cfg.boundary_value is not None:
+        y_s = np.full(len(S), float(cfg.boundary_value))
+    elif cfg.prior_mean == "sphere":
+        y_s = prior(S)  # S pins the far field without bending the surface
+    else:
+        y_s = np.full(len(S), domain.s_radius)
+    touched = contact_rows(contacts_c, nrm, 0, cfg)
+    if noise_scale is not None:
+        per_contact = touched.n // contacts.shape[0]
+        touched = replace(touched, noise=touched.noise * np.repeat(noise_scale, per_contact))
+    blocks = [uniform_rows(S, y_s, cfg.noise_boundary, RowKind.BOUNDARY), touched]
+    if cloud_c.shape[0]:
+        blocks.append(uniform_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, RowKind.CLOUD))
+    seed = [Contact(p, n) for p, n in zip(contacts_c, nrm, strict=True)]
+    rows = RowBlock.concat(blocks)
+    check_capacity(rows.n + cfg.free_max_sites, max_rows(cfg.max_factor_bytes))
+    post = Posterior(cfg, domain, kernel, prior, rows, seed)
+    if free.shape[0]:
+        post.add_free(free - domain.center)
+    return post
+
+
+def _detect(
+    post: Posterior, contacts: NDArray[np.float64], nrm: NDArray[np.float64]
+) -> list[MirrorPlane]:
+    """Mirror planes (input frame) supported by the posterior of the real evidence."""
+
+    def predict(q_c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        at = post.at(np.ascontiguousarray(q_c), True, False)
+        assert at.var is not None
+        return at.mean, at.var
+
+    center = post.domain.center
+    planes = detect_planes(contacts - center, nrm, predict, post.domain.contains, post.config)
+    return [p.shifted(-center) for p in planes]

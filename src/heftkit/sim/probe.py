@@ -26,8 +26,8 @@ import trimesh
 from numpy.typing import NDArray
 
 from heftkit.errors import ConfigError, InsufficientDataError
-from heftkit.io.atomic import atomic_path, atomic_write_json
-from heftkit.io.contacts import ContactSet, write_contacts
+from heftkit.io._atomic import atomic_path, atomic_write_json
+from heftkit.io._contacts import ContactSet, write_contacts
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
 
@@ -97,7 +97,7 @@ class ProbeResult:
     """How many rays were cast in total (kept or not)."""
 
     def as_contact_set(self) -> ContactSet:
-        """The touches as a :class:`~heftkit.io.contacts.ContactSet`."""
+        """The touches as a :class:`~heftkit.io.ContactSet`."""
         return ContactSet(self.contacts_m, self.normals, self.free_m)
 
     def transformed(self, T_frame_object: Transform) -> ProbeResult:
