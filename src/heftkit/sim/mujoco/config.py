@@ -24,6 +24,11 @@ class MujocoConfig:
     """Iterations of MuJoCo's no-slip solver (stops creep of friction grips). Default 10:
     the same in-hand motion and static-hold readings as 50 at about half the step cost
     (``benchmarks/bench_mujoco_step.py``)."""
+    impratio: float = 10.0
+    """MuJoCo's ratio of frictional to normal constraint impedance (``opt.impratio``,
+    elliptic cones). Default 10: friction contacts as stiff as normal ones; at 1 (MuJoCo's
+    default) a rod pinched by the pads (truss g1) crept 9 mm under a 20 N·m torque, at 10
+    0.9 mm (``benchmarks/bench_mujoco_grasps.py``)."""
     pad_friction: float = 1.5
     """Sliding friction coefficient of the grip pads against the object."""
     grip_force_n: float = 3000.0
@@ -34,8 +39,10 @@ class MujocoConfig:
     """Proportional gain of the joint servos, N·m/rad."""
     joint_ki_nm_per_rad_s: float = 8000.0
     """Integral gain of the joint servos, N·m/(rad·s) (removes sag under load)."""
-    joint_damping_nms_per_rad: float = 200.0
-    """Joint damping (integrated implicitly), N·m·s/rad."""
+    joint_damping_nms_per_rad: float = 600.0
+    """Joint damping (integrated implicitly), N·m·s/rad. Default 600: at 200 an arm
+    holding a chair swung ±6 N·m at the wrist for seconds after each motion (the
+    behaviour's slip watch read it as slips); 600 settles within 0.3 s."""
     joint_torque_limit_nm: float = 1000.0
     """Torque limit of every arm joint, N·m (the public model's effort)."""
     joint_limit_rad: float = 3.0
@@ -50,6 +57,11 @@ class MujocoConfig:
     """Speed of guarded moves and of the final approach of a push, m/s."""
     joint_speed_rad_s: float = 0.5
     """Joint speed of joint-space moves, rad/s (the public model's velocity limit)."""
+    carry_speed_rad_s: float = 0.25
+    """Joint speed of EE1's moves (the lift, wrist turns) carrying the object, rad/s.
+    Default 0.25: the friction grip yields in proportion to the speed of a turn and
+    springs back (chair g1, a 20° turn: 10 mm in the hand mid-turn at 0.5 rad/s, 5 mm at
+    0.25, 1 mm once still)."""
     settle_s: float = 0.6
     """Settling time after each motion before it returns, s."""
     max_push_force_n: float = 150.0
@@ -65,11 +77,17 @@ class MujocoConfig:
     min_contact_force_n: float = 2.0
     """Smallest detectable guarded-move threshold, N."""
     slip_tolerance_m: float = 0.01
-    """Displacement of the object in the hand (at the grasp) reported as slip, m."""
+    """Displacement of the object's COM in the hand beyond which the robot stops with
+    ``GraspSlipError``, m (default 0.01)."""
+    slip_truth_m: float = 0.005
+    """Displacement of the object's COM in the hand counted as a ground-truth grip slip
+    (``MujocoRobot.slip_events``), m (default 0.005: the grip's own settling and creep,
+    0.5-2 mm over a trial, is not a slip)."""
 
     def __post_init__(self) -> None:
         for name in (
             "timestep_s",
+            "impratio",
             "pad_friction",
             "grip_force_n",
             "object_friction",
@@ -82,6 +100,7 @@ class MujocoConfig:
             "move_speed_mps",
             "guarded_speed_mps",
             "joint_speed_rad_s",
+            "carry_speed_rad_s",
             "settle_s",
             "max_push_force_n",
             "ee1_max_force_n",
@@ -90,6 +109,7 @@ class MujocoConfig:
             "max_guarded_distance_m",
             "min_contact_force_n",
             "slip_tolerance_m",
+            "slip_truth_m",
         ):
             check_positive(float(getattr(self, name)), f"MujocoConfig.{name}")
         check_positive(

@@ -115,6 +115,11 @@ class Engine:
         """Command each jaw's squeeze force, N."""
         self.data.ctrl[self.grip_act] = force_n
 
+    def set_object_torque(self, tau_world_nm: Array) -> None:
+        """Apply the external torque (3,) (world, N·m) to the object (zeros: none)."""
+        self.data.xfrc_applied[self.object_body, :3] = 0.0
+        self.data.xfrc_applied[self.object_body, 3:] = tau_world_nm
+
     def support_enabled(self, enabled: bool) -> None:
         """Let the support plane collide with the object, or not."""
         self.model.geom_contype[self.support_geom] = 4 if enabled else 0
@@ -143,6 +148,18 @@ class Engine:
             + c.joint_damping_nms_per_rad * self.qd_ref
         )
         d.ctrl[self.act] = self.q_ref + extra / c.joint_kp_nm_per_rad
+
+    def hold_torque(self, joints: slice) -> None:
+        """Put the reference of ``joints`` (a slice of the 14) where they are and move
+        their proportional torque into the integral, so the servo goes on applying the
+        same torque (a push held against an object) without winding up."""
+        c = self.cfg
+        if c.joint_ki_nm_per_rad_s <= 0:
+            return
+        q = self.data.qpos[self.qadr][joints]
+        err = self.q_ref[joints] - q
+        self.integral[joints] += err * (c.joint_kp_nm_per_rad / c.joint_ki_nm_per_rad_s)
+        self.q_ref[joints] = q
 
     def steps_for(self, duration_s: float) -> int:
         """Physics steps in ``duration_s``."""

@@ -5,6 +5,7 @@ a force guard, the admittance push, and the watches that turn contacts and slip 
 from __future__ import annotations
 
 from collections.abc import Callable
+from itertools import pairwise
 
 import mujoco
 import numpy as np
@@ -15,7 +16,7 @@ from heftkit.errors import CollisionError, ReachLimitError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.ik import ArmIK
-from heftkit.sim.mujoco.placement import hand_grasp, placements
+from heftkit.sim.mujoco.placement import ee2_reach_share, hand_grasp, placements
 from heftkit.sim.mujoco.scene import (
     TOOL_RADIUS_M,
     SceneSpec,
@@ -42,8 +43,8 @@ _TICK_IK_ITERS = 3
 #: and how long the force must stay within tolerance (s) / may take at most (s).
 _ADMITTANCE_MPS_PER_N = 0.002
 _PRESS_SPEED_MPS = 0.05
-_PRESS_TOL_N = 3.0
-_PRESS_HOLD_S = 0.3
+_PRESS_TOL_N = 1.5
+_PRESS_HOLD_S = 0.5
 _PRESS_MAX_S = 6.0
 #: Clearance the robot (torso, arm links, EE2) keeps from the object at the grasp, after the
 #: lift and at the probe's wrist turns, when a placement is chosen, m.
@@ -54,8 +55,32 @@ _CHECK_TURNS_RAD = ((0.35, 0.0, 0.0), (-0.35, 0.0, 0.0), (0.0, 0.35, 0.0), (0.0,
 #: too: the arm moves on straight joint-space lines, and the ends alone can pass while the
 #: middle of a turn sweeps a link through the object.
 _PATH_CHECK_SHARES = (1.0 / 3.0, 2.0 / 3.0)
-#: Placements that pass compared before the one with the most joint-limit margin is kept.
-_PLACEMENTS_COMPARED = 3
+#: Placements that pass compared before the best is kept: the most of the object's
+#: underside in EE2's reach (share of its area), plus this weight per rad of joint-limit
+#: margin.
+_PLACEMENTS_COMPARED = 6
+_MARGIN_WEIGHT_PER_RAD = 0.05
+#: Back-offs along the approach (m) of the via points an EE2 approach may route through.
+_APPROACH_BACKOFFS_M = (0.15, 0.3)
+#: Joint-space spacing (rad, largest joint) of the points where an approach route's
+#: clearance is checked, and that clearance, m.
+_ROUTE_CHECK_STEP_RAD = 0.1
+_ROUTE_CLEARANCE_M = 0.005
+#: EE2 backs off a contact at most this far (m), then this much farther (m), and settles
+#: (s), before an approach.
+_LEAVE_CONTACT_MAX_M = 0.08
+_LEAVE_CONTACT_EXTRA_M = 0.04
+_LEAVE_CONTACT_SETTLE_S = 0.1
+#: Key of the IK collision limit that keeps EE2's links (not its tool) off the object: the
+#: Cartesian lines (guarded moves, pushes) track with it, so the tool may touch.
+_A2_LINKS = "a2_links"
+#: Adaptive settling after a joint-space move: chunk (s), EE1 turn per chunk below which
+#: it is still (rad), and the longest extra settling (s).
+_SETTLE_CHUNK_S = 0.1
+_SETTLE_TURN_RAD = 2e-4
+#: ... and, while a push is held, EE2's force changing by less than this per chunk, N.
+_SETTLE_FORCE_N = 0.5
+_SETTLE_MAX_S = 3.0
 #: Shortest joint-space move, s.
 _MIN_MOVE_S = 0.5
 #: IK restarts from perturbed seeds, and their spread, rad.
@@ -93,6 +118,12 @@ class Motion:
         self.grasp = hand_grasp(obj, grasp)
         self.grip_n = cfg.grip_force_n
         self.watch_slip: Callable[[], None] = lambda: None
+        self._last_line_w: Array | None = None
+        self.moving = False
+        """True while a joint-space move runs (the grip yields elastically then)."""
+        self._push_hold: tuple[Array, float, Array] | None = None
+        self._way_back: list[Array] = []
+        self._line_start_q: Array | None = None
         self._build(grasp)
 
     # --- set-up ---------------------------------------------------------------------
@@ -100,12 +131,17 @@ class Motion:
         cfg = self.cfg
         obj_geoms = [f"obj_{i}" for i in range(len(self.obj.parts))]
         a2_geoms = [*_link_geoms("a2_"), "a2_rod", "a2_tool"]
+        self._a2_geoms = a2_geoms
         self._a1_links = _link_geoms("a1_")
         far = Transform(Rotation.identity(), np.array([5.0, 0.0, 0.0]))
         ik_model = mujoco.MjModel.from_xml_string(
             build_mjcf(SceneSpec(self.obj, far, 0.0, True), cfg)
         )
-        self.ik = ArmIK(ik_model, obj_geoms, {"a2_": a2_geoms, "a1_": self._a1_links})
+        self.ik = ArmIK(
+            ik_model,
+            obj_geoms,
+            {"a2_": a2_geoms, "a1_": self._a1_links, _A2_LINKS: _link_geoms("a2_")},
+        )
         q = np.zeros(2 * ARM_DOF) + 0.1
         home = self._solve(
             q,
@@ -118,13 +154,16 @@ class Motion:
         self._clear_geoms = ["torso_g0", "torso_g1", *self._a1_links, *a2_geoms]
         chosen: tuple[float, Transform, Array] | None = None
         passing = 0
+        shoulder = self.ik.body_position(home, "a2_link2")
         for T_world_object in placements(self.obj, self.grasp):
             found = self._placement_margin(T_world_object, home)
             if found is None:
                 continue
             passing += 1
-            if chosen is None or found[0] > chosen[0]:
-                chosen = (found[0], T_world_object, found[1])
+            share = ee2_reach_share(self.obj, T_world_object, shoulder, cfg.lift_height_m)
+            score = share + _MARGIN_WEIGHT_PER_RAD * found[0]
+            if chosen is None or score > chosen[0]:
+                chosen = (score, T_world_object, found[1])
             if passing >= _PLACEMENTS_COMPARED:
                 break
         if chosen is None:
@@ -228,7 +267,12 @@ class Motion:
             s[other] = q[other]
             s = np.clip(s, -self.cfg.joint_limit_rad, self.cfg.joint_limit_rad)
             kw = {"max_iters": iters} if iters else {}
-            res = self.ik.solve(s, site, target, avoid=avoid, orientation=orientation, **kw)
+            try:
+                res = self.ik.solve(s, site, target, avoid=avoid, orientation=orientation, **kw)
+            except ReachLimitError:  # the QP had no solution from this seed
+                if iters:
+                    return None
+                continue
             if res.converged:
                 out = res.q
                 out[other] = q[other]
@@ -247,12 +291,34 @@ class Motion:
         p = self.engine.object_pose().inverse().apply(p_world[None])
         return bool(self.obj.contains(p)[0])
 
-    def slip_m(self) -> float:
-        """Displacement of the object's COM in the EE1 frame since the lift, m."""
+    def T_sensor_object(self) -> Transform:
+        """The object frame in the EE1 sensor frame now (truth)."""
         eng = self.engine
-        now = eng.site_pose("a1_").inverse() @ eng.object_pose()
+        return eng.site_pose("a1_").inverse() @ eng.object_pose()
+
+    def in_hand_change(self, T_ref: Transform) -> tuple[float, Array]:
+        """How far the object's COM has moved in the EE1 frame since the object sat at
+        ``T_ref`` (object in sensor), m, and the rotation vector (3,) of that motion
+        (EE1 frame, rad)."""
+        now = self.T_sensor_object()
         c = self.obj.com_m[None]
-        return float(np.linalg.norm(now.apply(c) - self._T_sensor_object_ref.apply(c)))
+        moved = float(np.linalg.norm(now.apply(c) - T_ref.apply(c)))
+        rotvec = (now.rotation * T_ref.rotation.inv()).as_rotvec()
+        return moved, np.asarray(rotvec, dtype=float)
+
+    def rebase_slip(self) -> None:
+        """Take the object's pose in the hand now as the reference of :meth:`slip_m`."""
+        self._T_sensor_object_ref = self.T_sensor_object()
+
+    def slip_change(self) -> tuple[float, Array]:
+        """:meth:`in_hand_change` since the reference (the lift, or the end of an injected
+        slip): COM displacement m, rotation vector (3,) rad (EE1 frame)."""
+        return self.in_hand_change(self._T_sensor_object_ref)
+
+    def slip_m(self) -> float:
+        """Displacement of the object's COM in the EE1 frame since the reference (the
+        lift, or the end of an injected slip), m."""
+        return self.slip_change()[0]
 
     # --- watches --------------------------------------------------------------------
     def _check_collisions(self, *, allow_ee1_hand: bool, allow_ee2: bool, what: str) -> None:
@@ -272,18 +338,25 @@ class Motion:
             )
 
     def _move_q(
-        self, q_goal: Array, what: str, *, allow_ee2: bool = False, check_slip: bool = True
+        self,
+        q_goal: Array,
+        what: str,
+        *,
+        allow_ee2: bool = False,
+        check_slip: bool = True,
+        speed_rad_s: float | None = None,
     ) -> None:
         eng = self.engine
         q0 = eng.q_ref.copy()
         dq = float(np.max(np.abs(q_goal - q0)))
-        duration = max(dq / self.cfg.joint_speed_rad_s, _MIN_MOVE_S)
+        duration = max(dq / (speed_rad_s or self.cfg.joint_speed_rad_s), _MIN_MOVE_S)
 
         def watch() -> None:
             self._check_collisions(allow_ee1_hand=True, allow_ee2=allow_ee2, what=what)
             if check_slip:
                 self.watch_slip()
 
+        self.moving = True
         try:
             eng.follow(_min_jerk_path(q0, q_goal), duration, watch)
         except CollisionError:
@@ -294,9 +367,30 @@ class Motion:
             )
             eng.step(eng.steps_for(self.cfg.settle_s))
             raise
-        eng.step(eng.steps_for(self.cfg.settle_s))
+        finally:
+            self.moving = False
+        self._settle()
         if check_slip:
             self.watch_slip()
+
+    def _settle(self) -> None:
+        """Step ``settle_s``, then on in :data:`_SETTLE_CHUNK_S` chunks while EE1's sensor
+        still turns by more than :data:`_SETTLE_TURN_RAD` in one, or a held push's force still
+        changes by :data:`_SETTLE_FORCE_N` (the servo's integral
+        lifting a heavy payload back; a chair's wrist turned 0.3° over the 2 s after a
+        turn, 0.8 N·m at the wrist, which the behaviour's slip watch read as a slip), at
+        most :data:`_SETTLE_MAX_S`."""
+        eng = self.engine
+        self.hold(eng.steps_for(self.cfg.settle_s))
+        chunk = eng.steps_for(_SETTLE_CHUNK_S)
+        for _ in range(int(_SETTLE_MAX_S / _SETTLE_CHUNK_S)):
+            before = eng.site_pose("a1_").rotation
+            f_before = self._ee2_force_world()
+            self.hold(chunk)
+            turned = (eng.site_pose("a1_").rotation * before.inv()).magnitude()
+            pushed = float(np.linalg.norm(self._ee2_force_world() - f_before))
+            if turned < _SETTLE_TURN_RAD and (self._push_hold is None or pushed < _SETTLE_FORCE_N):
+                break
 
     def move_ee1(self, target: Transform, *, check_slip: bool = True) -> None:
         """Move the EE1 sensor to ``target`` (world) and settle."""
@@ -307,7 +401,9 @@ class Motion:
                 f"EE1 pose at {np.round(target.translation_m, 3).tolist()} (world) is out of "
                 "reach or joint limits; nothing moved"
             )
-        self._move_q(q, "the EE1 motion", check_slip=check_slip)
+        self._move_q(
+            q, "the EE1 motion", check_slip=check_slip, speed_rad_s=self.cfg.carry_speed_rad_s
+        )
 
     def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
         """Tool-centre pose whose sphere touches ``point_w`` when moving along ``d_w``."""
@@ -316,10 +412,20 @@ class Motion:
         return Transform(R, point_w - TOOL_RADIUS_M * d_w)
 
     def approach(self, start_w: Array, d_w: Array) -> None:
-        """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``."""
-        self.ik.set_object_pose(self.engine.object_pose())
+        """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``.
+
+        EE2 first backs off any contact it still has (a guarded move ends touching the
+        object), then follows a joint-space route whose inner points keep the arm clear of
+        the object: straight, else by its home pose, else by home and a point backed off
+        along the approach. No clear route: :class:`ReachLimitError`, after the back-off
+        only (no approach motion)."""
+        self._push_hold = None
+        self._leave_contact()
+        eng = self.engine
+        self.ik.set_object_pose(eng.object_pose())
+        q_now = eng.q_ref.copy()
         q = self._solve(
-            self.engine.q_ref.copy(),
+            q_now,
             "a2_tool_center",
             self._tool_target(start_w, d_w),
             avoid="a2_",
@@ -330,7 +436,104 @@ class Motion:
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world) is out of reach "
                 "or not clear of the object"
             )
-        self._move_q(q, "the EE2 approach")
+        route = self._clear_route(q_now, q, start_w, d_w)
+        if route is None:
+            raise ReachLimitError(
+                f"EE2 approach start {np.round(start_w, 3).tolist()} (world): no route of the "
+                "arm to it stays clear of the object (straight, by home, or by a backed-off "
+                "point)"
+            )
+        # the way back, should the retract find no clear route of its own
+        self._way_back = [*reversed([q_now, *route[:-1]])]
+        self._line_start_q = q.copy()
+        for waypoint in route:
+            self._move_q(waypoint, "the EE2 approach")
+
+    def _with_home_ee2(self, q: Array) -> Array:
+        out = q.copy()
+        out[ARM_DOF:] = self.q_home[ARM_DOF:]
+        return out
+
+    def _clear_route(self, q0: Array, q1: Array, start_w: Array, d_w: Array) -> list[Array] | None:
+        """Waypoints (each (14,)) from ``q0`` to ``q1`` whose joint-space lines keep EE2's
+        arm clear of the object at their inner points, or None."""
+        home = self._with_home_ee2(q0)
+        pres = [
+            pre
+            for back_m in _APPROACH_BACKOFFS_M
+            if (pre := self._tool_ik(home, start_w - back_m * d_w, d_w)) is not None
+        ]
+        # EE2 may sit close to the object after a touch: leave along the last line first
+        leaves = self._backed_off(q0)
+        routes: list[list[Array]] = [[q1], [home, q1], *([home, p, q1] for p in pres)]
+        routes += [[lv, home, q1] for lv in leaves]
+        routes += [[lv, home, p, q1] for lv in leaves for p in pres]
+        for route in routes:
+            if self._route_clear(q0, route):
+                return route
+        return None
+
+    def _tool_ik(self, q: Array, front_w: Array, d_w: Array) -> Array | None:
+        """Joint angles (14,) from ``q`` that put EE2's sphere front at ``front_w`` moving
+        along ``d_w`` with its arm clear of the object, or None."""
+        target = self._tool_target(front_w, d_w)
+        return self._solve(q, "a2_tool_center", target, avoid="a2_", orientation=False)
+
+    def _backed_off(self, q0: Array) -> list[Array]:
+        """Joint angles (each (14,)) with EE2 backed off along the last line from where it
+        is, by each of the approach back-offs (none before the first line)."""
+        d_w = self._last_line_w
+        if d_w is None:
+            return []
+        centre = self.engine.site_pose("a2_", "tool_center").translation_m
+        out = []
+        for back_m in _APPROACH_BACKOFFS_M:
+            q = self._tool_ik(q0, centre - back_m * d_w + TOOL_RADIUS_M * d_w, d_w)
+            if q is not None:
+                out.append(q)
+        return out
+
+    def _route_clear(self, q0: Array, route: list[Array]) -> bool:
+        """Whether every joint-space line of ``q0`` then ``route`` keeps EE2 clear."""
+        return all(self._segment_clear(a, b) for a, b in pairwise([q0, *route]))
+
+    def _segment_clear(self, q0: Array, q1: Array) -> bool:
+        """Whether EE2's arm stays clear of the object (fixed, held by EE1) at the inner
+        points of the joint-space line ``q0`` → ``q1`` (both (14,))."""
+        n = max(int(np.ceil(float(np.max(np.abs(q1 - q0))) / _ROUTE_CHECK_STEP_RAD)), 1)
+        for share in np.arange(1, n) / n:
+            q = q0 + share * (q1 - q0)
+            if self.ik.collisions(q, self._a2_geoms, _ROUTE_CLEARANCE_M):
+                return False
+        return True
+
+    def _a2_touching(self) -> bool:
+        eng = self.engine
+        return any(eng.geom_name(g).startswith("a2_") for g, _ in eng.object_contacts())
+
+    def _leave_contact(self) -> None:
+        """Back EE2 off the object along the last line's direction while it touches it."""
+        d_w = self._last_line_w
+        if d_w is None or not self._a2_touching():
+            return
+        eng = self.engine
+        tick = eng.steps_for(_TICK_S)
+        step = self.cfg.guarded_speed_mps * _TICK_S
+        centre = eng.site_pose("a2_", "tool_center").translation_m
+        p = centre
+        for i in range(1, int(np.ceil(_LEAVE_CONTACT_MAX_M / step)) + 1):
+            p = centre - i * step * d_w
+            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(tick)
+            self.watch_slip()
+            if not self._a2_touching():
+                break
+        for _ in range(int(np.ceil(_LEAVE_CONTACT_EXTRA_M / step))):
+            p = p - step * d_w
+            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(tick)
+        eng.q_ref[:] = eng.q
+        eng.step(eng.steps_for(_LEAVE_CONTACT_SETTLE_S))
 
     def _ee2_force_world(self) -> Array:
         f, _, _ = self.engine.wrench("a2_")
@@ -343,6 +546,7 @@ class Motion:
         exceeds ``threshold_n`` (returns contact point and outward normal, world) or
         ``distance_m`` is travelled (returns None)."""
         eng = self.engine
+        self._last_line_w = d_w
         tick = eng.steps_for(_TICK_S)
         step = self.cfg.guarded_speed_mps * _TICK_S
         n = int(np.ceil(distance_m / step))
@@ -368,7 +572,12 @@ class Motion:
         eng = self.engine
         q = eng.q_ref.copy()
         res = self.ik.solve(
-            q, "a2_tool_center", target, orientation=False, max_iters=_TICK_IK_ITERS
+            q,
+            "a2_tool_center",
+            target,
+            avoid=_A2_LINKS,
+            orientation=False,
+            max_iters=_TICK_IK_ITERS,
         )
         new = res.q
         new[:ARM_DOF] = q[:ARM_DOF]
@@ -393,15 +602,45 @@ class Motion:
             eng.step(tick)
             self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
             self.watch_slip()
-        eng.step(eng.steps_for(self.cfg.settle_s))
+        # hold the force: the reference where the arm is, so the servo's integral stops
+        # winding up against the object (the push crept ~1-3 N/s and the behaviour's slip
+        # watch read the load moving on EE1 as a slip)
+        eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
+        self._push_hold = (d_w, force_n, centre)
+        self._settle()  # the holding arm settles under its lighter load too
         f = self._ee2_force_world()
         fn = float(np.linalg.norm(f))
         normal = f / fn if fn > 0 else -d_w
         point = eng.site_pose("a2_", "tool_center").translation_m - TOOL_RADIUS_M * normal
         return point, max(-float(f @ d_w), 0.0)
 
+    def hold(self, n_steps: int) -> None:
+        """``n_steps`` physics steps holding still; a push EE2 holds stays force
+        controlled along its direction (the admittance of :meth:`press`, one tick per
+        10 ms), so the push does not creep while the wrists are read (position-held it
+        crept: 4.8 N·m on EE1 over 2 s with the object still in the hand; force-held
+        about 1 N·m of wander remains, the sideways friction load settling; relieving it
+        too made it ring)."""
+        eng = self.engine
+        if self._push_hold is None:
+            eng.step(n_steps)
+            return
+        d_w, force_n, centre = self._push_hold
+        tick = eng.steps_for(_TICK_S)
+        left = n_steps
+        while left > 0:
+            k = min(tick, left)
+            err = force_n + float(self._ee2_force_world() @ d_w)
+            v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS) * d_w
+            centre = centre + v * (k * eng.model.opt.timestep)
+            self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(k)
+            left -= k
+        self._push_hold = (d_w, force_n, centre)
+
     def retract(self, d_w: Array | None, backoff_m: float) -> None:
         """Back EE2 off along ``-d_w`` then return it to its home pose."""
+        self._push_hold = None
         eng = self.engine
         if d_w is not None:
             centre = eng.site_pose("a2_", "tool_center").translation_m
@@ -411,6 +650,42 @@ class Motion:
                 p = centre - (i / n) * backoff_m * d_w
                 self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
                 eng.step(tick)
-        q = eng.q_ref.copy()
-        q[ARM_DOF:] = self.q_home[ARM_DOF:]
-        self._move_q(q, "the EE2 retract", allow_ee2=True)
+        self.ik.set_object_pose(eng.object_pose())
+        q_now = eng.q_ref.copy()
+        home = self._with_home_ee2(q_now)
+        route = self._retract_route(q_now, home)
+        for waypoint in route:
+            self._move_q(waypoint, "the EE2 retract", allow_ee2=True)
+
+    def _retract_route(self, q0: Array, home: Array) -> list[Array]:
+        """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
+        object: straight, else by points backed off farther along the last line, or away
+        from the object's COM, down or toward EE2's side, else back the way the last
+        approach came (its line's start, its via points); that way when
+        none is found clear (it was clear on the way in; the collision watch still acts)."""
+        routes: list[list[Array]] = [[home], *([q, home] for q in self._backed_off(q0))]
+        centre = self.engine.site_pose("a2_", "tool_center").translation_m
+        com = self.engine.object_pose().apply(self.obj.com_m[None])[0]
+        for away in (centre - com, [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]):
+            d = np.asarray(away, dtype=float) / max(float(np.linalg.norm(away)), 1e-9)
+            for back_m in _APPROACH_BACKOFFS_M:
+                q = self._tool_ik(q0, centre + (back_m + TOOL_RADIUS_M) * d, -d)
+                if q is not None:
+                    routes.append([q, home])
+        way_back = [home]
+        if self._line_start_q is not None:
+            back = [self._keep_ee1(self._line_start_q, q0)]
+            back += [self._keep_ee1(q, q0) for q in self._way_back]
+            way_back = [*back, home]
+            routes.append(way_back)
+        for route in routes:
+            if self._route_clear(q0, route):
+                return route
+        return way_back
+
+    @staticmethod
+    def _keep_ee1(q: Array, q_now: Array) -> Array:
+        """``q`` (14,) with arm 1's joints of ``q_now`` (14,) (EE1 holds still)."""
+        out = q.copy()
+        out[:ARM_DOF] = q_now[:ARM_DOF]
+        return out
