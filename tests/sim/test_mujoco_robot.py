@@ -70,7 +70,65 @@ def test_reachable_masks_points_near_the_holding_hand(stanchion: MujocoRobot) ->
 
 
 def test_weakened_grip_slips_and_is_reported() -> None:
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET)
+    # pallet g0, not the stanchion's disc edge: with its jaw axis near vertical the lower
+    # jaw carries the disc's weight by its normal force, and stiff friction holds the rest
+    robot = MujocoRobot("pallet", 0, ee1_sensor=QUIET)
     robot.weaken_grip(0.02)
     with pytest.raises(GraspSlipError, match="slip: the object moved"):
         robot.read_wrenches(2.0)
+    assert [e.cause for e in robot.slip_events] == ["grip"]  # and it is a true slip
+
+
+def test_injected_slip_turns_the_object_then_the_grip_holds_again() -> None:
+    robot = MujocoRobot("pallet", 0, ee1_sensor=QUIET)
+    before = robot.motion.T_sensor_object()
+    robot.inject_slip(robot.time_s + 0.1)
+    robot.read_wrenches(2.0)  # no GraspSlipError: the injected slip is not a grip failure
+    (event,) = robot.slip_events
+    assert event.cause == "injected"
+    assert event.t_s == pytest.approx(robot.time_s - 2.0 + 0.1, abs=0.02)
+    moved, rotvec = robot.motion.in_hand_change(before)
+    assert moved > 0.02 and np.linalg.norm(rotvec) > 0.03  # it really moved in the hand
+    assert robot.motion.grip_n == robot.cfg.grip_force_n  # the full grip is back
+    assert robot.slip_m() < 1e-3  # and holds it where it went
+    moved_late, _ = robot.motion.in_hand_change(before)
+    robot.read_wrenches(0.5)
+    assert abs(robot.motion.in_hand_change(before)[0] - moved_late) < 1e-3
+
+
+def test_a_grip_slip_is_a_ground_truth_event() -> None:
+    robot = MujocoRobot("pallet", 0, ee1_sensor=QUIET, raise_on_slip=False)
+    robot.read_wrenches(0.3)
+    assert robot.slip_events == ()  # the held object does not count as slipping
+    robot.weaken_grip(0.02)
+    robot.read_wrenches(1.0)
+    (event,) = robot.slip_events
+    assert event.cause == "grip"
+    assert robot.slip_m() > robot.cfg.slip_truth_m
+
+
+def test_a_touch_that_ends_in_contact_does_not_block_the_next_approach() -> None:
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, seed=3)
+    T = robot.T_world_ee1()
+    inv = T.inverse()
+    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    outcomes = []
+    for d in ([0.0, -1.0, 0.0], [0.0, 0.0, 1.0]):
+        d_w = np.asarray(d)
+        start = inv.apply((com_w - 0.3 * d_w)[None])[0]
+        outcomes.append(robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome)
+    # the second approach starts with EE2 against the object: it backs off first and
+    # routes around it (it used to start in collision, and every later touch with it)
+    assert outcomes == ["contact", "contact"]
+
+
+def test_a_held_push_keeps_its_torque_without_winding_up(stanchion: MujocoRobot) -> None:
+    eng = stanchion.motion.engine
+    arm2 = slice(7, 14)
+    eng.q_ref[arm2] += 0.01  # a reference the arm lags behind, as against an object
+    eng.step(50)
+    ctrl_before = eng.data.actuator_force[eng.act[arm2]].copy()
+    eng.hold_torque(arm2)
+    np.testing.assert_allclose(eng.q_ref[arm2], eng.q[arm2])
+    eng.step(1)
+    np.testing.assert_allclose(eng.data.actuator_force[eng.act[arm2]], ctrl_before, atol=20.0)

@@ -49,3 +49,38 @@ def test_an_injected_slip_caught_by_the_robot_gets_its_detection_delay() -> None
     assert injected.slip_detected_s == pytest.approx(0.25)
     clean = _classify(dataclasses.replace(base, slip_injected=False), 0.25)
     assert math.isnan(clean.slip_detected_s)
+
+
+def test_an_injected_slip_is_scheduled_inside_the_first_probe_dwells(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import heftkit.behaviour as behaviour
+    import heftkit.sweep.mujoco as backend
+    from heftkit.behaviour.events import EventLog
+
+    calls: list[tuple[float, float]] = []
+
+    class _Stop(Exception):
+        pass
+
+    class _Robot:
+        time_s = 2.5
+
+        def inject_slip(self, t_s: float, *, grip_share: float) -> None:
+            calls.append((t_s, grip_share))
+
+    def _raise(*args: object, **kwargs: object) -> None:
+        raise _Stop  # the behaviour itself is not under test here
+
+    monkeypatch.setattr(backend, "_build", lambda spec, events: _Robot())
+    monkeypatch.setattr(behaviour, "run_behaviour", _raise)
+    with pytest.raises(_Stop):
+        backend.run_trial(dataclasses.replace(_spec(), slip_injected=True), EventLog())
+    # the statics backend's slip start, counted from the behaviour's start (the set-up and
+    # lift take ~2.5 s of robot clock in MuJoCo), and a weakened but not dropped grip
+    assert calls == [(2.5 + backend.SLIP_START_S, backend.SLIP_GRIP_SHARE)]
+    assert 0.0 < backend.SLIP_GRIP_SHARE < 1.0
+    calls.clear()
+    with pytest.raises(_Stop):
+        backend.run_trial(_spec(), EventLog())
+    assert calls == []
