@@ -51,38 +51,17 @@ def test_an_injected_slip_caught_by_the_robot_gets_its_detection_delay() -> None
     assert math.isnan(clean.slip_detected_s)
 
 
-def test_a_slip_the_behaviour_detects_at_the_lift_is_a_slip_row(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    import heftkit.behaviour as behaviour
-    import heftkit.sweep.mujoco as backend
-    from heftkit.behaviour.events import EventLog
-    from heftkit.behaviour.slip import SlipEvidence
-    from heftkit.behaviour.trial import SlipDetected
-
-    class _Robot:
-        time_s = 3.5
-
-    def _raise(*args: object, **kwargs: object) -> None:
-        raise SlipDetected(SlipEvidence(3.25, 3.0, 0.6, 2.0, "stream"))
-
-    monkeypatch.setattr(backend, "_build", lambda spec, events: _Robot())
-    monkeypatch.setattr(behaviour, "run_behaviour", _raise)
-    out = backend.run_trial(_spec(), EventLog())
-    assert out.result.failure_reason == "slip"
-    assert "initial lift read at t = 3.25 s (stream)" in out.result.failure_detail
-
-
 def test_an_injected_slip_is_scheduled_inside_the_first_probe_dwells(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     import heftkit.behaviour as behaviour
     import heftkit.sweep.mujoco as backend
     from heftkit.behaviour.events import EventLog
-    from heftkit.behaviour.slip import SlipEvidence
-    from heftkit.behaviour.trial import SlipDetected
 
     calls: list[tuple[float, float]] = []
+
+    class _Stop(Exception):
+        pass
 
     class _Robot:
         time_s = 2.5
@@ -91,15 +70,17 @@ def test_an_injected_slip_is_scheduled_inside_the_first_probe_dwells(
             calls.append((t_s, grip_share))
 
     def _raise(*args: object, **kwargs: object) -> None:
-        raise SlipDetected(SlipEvidence(5.8, 5.6, 0.9, 2.0, "stream"))
+        raise _Stop  # the behaviour itself is not under test here
 
     monkeypatch.setattr(backend, "_build", lambda spec, events: _Robot())
     monkeypatch.setattr(behaviour, "run_behaviour", _raise)
-    backend.run_trial(dataclasses.replace(_spec(), slip_injected=True), EventLog())
+    with pytest.raises(_Stop):
+        backend.run_trial(dataclasses.replace(_spec(), slip_injected=True), EventLog())
     # the statics backend's slip start, counted from the behaviour's start (the set-up and
     # lift take ~2.5 s of robot clock in MuJoCo), and a weakened but not dropped grip
     assert calls == [(2.5 + backend.SLIP_START_S, backend.SLIP_GRIP_SHARE)]
     assert 0.0 < backend.SLIP_GRIP_SHARE < 1.0
     calls.clear()
-    backend.run_trial(_spec(), EventLog())
+    with pytest.raises(_Stop):
+        backend.run_trial(_spec(), EventLog())
     assert calls == []

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
+from heftkit._validation import check_positive_fields
 from heftkit.errors import ConfigError
 from heftkit.planning import PlannerConfig
 
@@ -39,19 +40,6 @@ NORMS: tuple[str, ...] = get_args(NormName)
 SlipAction = Literal["reestimate", "stop"]
 #: What the behaviour does when it detects a slip.
 SLIP_ACTIONS: tuple[str, ...] = get_args(SlipAction)
-
-
-def _positive(obj: object, *names: str, allow_zero: bool = False) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        ok = ok and math.isfinite(float(value))
-        ok = ok and (float(value) >= 0 if allow_zero else float(value) > 0)
-        if not ok:
-            bound = ">= 0" if allow_zero else "> 0"
-            raise ConfigError(
-                f"{type(obj).__name__}.{name} must be a finite number {bound}, got {value!r}"
-            )
 
 
 def _count(obj: object, *names: str, minimum: int = 0) -> None:
@@ -98,6 +86,21 @@ class SlipConfig:
     gravity_turn_deg: float = 1.5
     """Least turn of the measured force (gravity) direction in the sensor frame that counts
     as slip, deg. Default 1.5."""
+    free_force_n: float = 3.0
+    """During a motion of the second hand, EE2 carries nothing while its force reads below
+    this, N (its offset is then taken from the motion's first ``reference_s``). Default 3
+    (the guarded moves' contact threshold)."""
+    contact_point_tol_m: float = 0.01
+    """During a motion, the push's torque on EE1 is compensated with the motion's contact
+    point, taken to be off by up to this, m; the torque threshold grows by it times the
+    push. Default 0.01."""
+    push_force_tol: float = 0.02
+    """... and the push, read at EE2, by up to this share of itself (an F/T sensor's
+    accuracy). Default 0.02."""
+    motion_lag_s: float = 1.0
+    """During a motion (which may last many seconds), each sample is compared with the
+    ``reference_s`` ending this long before it rather than with the motion's start, s: a
+    slip shows for this long, slow drift does not add up. Default 1.0."""
     com_jump_m: float = 0.03
     """A new COM estimate farther than this from the previous one is a slip, m ...
     Default 0.03."""
@@ -113,9 +116,13 @@ class SlipConfig:
     COM probe) or ``"stop"`` (fail with reason ``slip``). Default ``"reestimate"``."""
     max_recoveries: int = 1
     """Re-estimations allowed before a further slip stops the trial. Default 1."""
+    settle_after_s: float = 1.0
+    """After a detected slip, the robot holds still this long (read, not watched) before
+    the re-lift's reading: the object, or a kick that came with the slip, settles first
+    (a reading that began in the wobble raised a second, false, slip), s. Default 1.0."""
 
     def __post_init__(self) -> None:
-        _positive(
+        check_positive_fields(
             self,
             "window_s",
             "persist_s",
@@ -126,8 +133,17 @@ class SlipConfig:
             "gravity_turn_deg",
             "com_jump_m",
             "com_jump_sigmas",
+            "free_force_n",
+            "motion_lag_s",
         )
-        _positive(self, "min_dwell_used", allow_zero=True)
+        check_positive_fields(
+            self,
+            "min_dwell_used",
+            "contact_point_tol_m",
+            "push_force_tol",
+            "settle_after_s",
+            allow_zero=True,
+        )
         _count(self, "max_recoveries")
         _choice(self, "action", SLIP_ACTIONS)
 
@@ -152,6 +168,13 @@ class BalanceConfig:
     """Pushes are capped at this share of ``limits.ee2_max_force_n``. Default 0.95."""
     min_force_n: float = 2.0
     """Smallest push commanded (a lighter one cannot keep contact), N. Default 2."""
+    friction_share: float = 0.8
+    """Pushes keep within ``atan(friction_share · μ)`` of the contact's inward normal, μ the
+    robot's ``limits.ee2_friction_coeff``: straight up where up lies inside that cone,
+    else on its edge nearest up — never outside the friction cone, where the hand would
+    slide. The margin covers the measured normal's error (a 0.8 share of μ = 0.5 keeps
+    pushes within 21.8° of the normal, 4.8° inside the 26.6° cone). Dimensionless, in
+    [0, 1] (0: always along the normal). Default 0.8."""
 
     def __post_init__(self) -> None:
         lo, hi = self.ratio_band
@@ -170,7 +193,11 @@ class BalanceConfig:
                 f"got {self.force_fraction_limit!r}"
             )
         _count(self, "max_iterations", "max_points", minimum=1)
-        _positive(self, "min_force_n")
+        check_positive_fields(self, "min_force_n")
+        if not 0 <= self.friction_share <= 1:
+            raise ConfigError(
+                f"BalanceConfig.friction_share must be in [0, 1], got {self.friction_share!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -187,6 +214,9 @@ class BehaviourConfig:
     """Reading after the lift, before anything moves, s. Default 1.5."""
     dwell_s: float = 1.0
     """Reading after each wrist turn, s. Default 1.0."""
+    turn_settle_s: float = 0.5
+    """Reading between a wrist turn and its dwell, watched for slip but not fitted: the
+    object's wobble after the turn dies down, s (0: the dwell starts at once). Default 0.5."""
     push_dwell_s: float = 0.8
     """Reading after each push (balance), s. Default 0.8."""
     min_wrist_turns: int = 2
@@ -257,7 +287,7 @@ class BehaviourConfig:
         _count(self, "max_touches", "max_wrist_turns", "min_wrist_turns", "initial_probes")
         _count(self, "free_points_per_move", minimum=0)
         _count(self, "reach_grid", minimum=2)
-        _positive(
+        check_positive_fields(
             self,
             "max_duration_s",
             "lift_dwell_s",
@@ -271,7 +301,7 @@ class BehaviourConfig:
             "torque_growth",
             "com_extent_m",
         )
-        _positive(self, "free_standoff_m", allow_zero=True)
+        check_positive_fields(self, "free_standoff_m", "turn_settle_s", allow_zero=True)
         grasp = tuple(self.grasp_point_ee1_m)
         if len(grasp) != 3 or not all(math.isfinite(float(v)) for v in grasp):
             raise ConfigError(

@@ -157,9 +157,11 @@ def run_behaviour(
     detail = ""
     trial.emit("start", policy=policy, seed=seed)
     try:
-        _lift(trial)
         while True:
             try:
+                # The lift is inside: a slip seen in its reading (the first one included:
+                # an object that settles in the hand) is handled like any other.
+                _lift(trial)
                 final = _POLICIES[policy](trial)
                 break
             except SlipDetected as slip:
@@ -186,9 +188,10 @@ def run_behaviour(
                 trial.slip_recoveries += 1
                 trial.max_tilt_deg *= _TILT_AFTER_SLIP
                 if trial.in_contact:
-                    trial.retract()
+                    trial.retract(watch=False)  # the object may still be settling
+                if cfg.slip.settle_after_s > 0:
+                    trial.read(cfg.slip.settle_after_s, watch=False)
                 trial.forget_object()
-                _lift(trial)
     except (HeftkitError, TrialStop) as exc:
         reason, detail = _map_error(exc)
         final = None

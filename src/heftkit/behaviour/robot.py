@@ -73,6 +73,12 @@ class RobotLimits:
     """Smallest contact-force threshold a guarded move can detect, N."""
     sample_rate_hz: float
     """Rate of the wrench streams, Hz."""
+    ee2_friction_coeff: float
+    """Coulomb friction coefficient μ (unitless) between the second hand's fingertip and the
+    object: a push holds without sliding while the angle between it and the inward surface
+    normal stays below ``atan(μ)``. Report a value the contact surely reaches (a lower
+    bound; 0 for a frictionless contact); the behaviour keeps its pushes inside a share of
+    that cone."""
 
     def __post_init__(self) -> None:
         object.__setattr__(
@@ -91,6 +97,9 @@ class RobotLimits:
             "sample_rate_hz",
         ):
             check_positive(float(getattr(self, name)), f"RobotLimits.{name}")
+        check_positive(
+            float(self.ee2_friction_coeff), "RobotLimits.ee2_friction_coeff", allow_zero=True
+        )
         if not np.linalg.norm(self.gravity_world_mps2) > 0:
             raise ConfigError("RobotLimits.gravity_world_mps2 must be non-zero")
 
@@ -171,6 +180,10 @@ class GuardedMove:
     normal: Array | None
     """Outward unit surface normal measured at the contact (3,) (e.g. from the contact force
     direction); None for a free path."""
+    wrenches: WrenchStream | None = None
+    """Both wrist sensors' readings during the move, from its start to its return, when the
+    driver records them (None otherwise): the behaviour watches them for a slip of the
+    object in the hand during the motion."""
 
     def __post_init__(self) -> None:
         if self.outcome not in MOVE_OUTCOMES:
@@ -215,6 +228,9 @@ class PushResult:
     slid: bool = False
     """True when the push direction lay outside the support's friction cone and the hand
     slid along the surface (``point_m`` is then where it came to rest)."""
+    wrenches: WrenchStream | None = None
+    """Both wrist sensors' readings during the push (approach, push, settling), when the
+    driver records them (None otherwise): watched for slips during the motion."""
 
 
 @runtime_checkable
@@ -243,10 +259,12 @@ class Robot(Protocol):
         """The holding hand's sensor pose in the world, now."""
         ...
 
-    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> None:
+    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> WrenchStream | None:
         """Turn the holding wrist by a relative rotation (rotation vector (3,) in EE1, rad,
         about EE1's origin) and block until settled. Raises ReachLimitError at a joint or
-        reach limit, InvalidValueError beyond ``limits.max_wrist_turn_rad``."""
+        reach limit, InvalidValueError beyond ``limits.max_wrist_turn_rad``. May return
+        both wrist sensors' readings during the turn, each with the sensor's orientation
+        at that sample (None when the driver records none)."""
         ...
 
     def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:
@@ -275,8 +293,9 @@ class Robot(Protocol):
         ForceLimitError above ``limits.ee2_max_force_n``, ReachLimitError out of reach."""
         ...
 
-    def retract(self) -> None:
-        """Take the second hand off the object to a clear pose (blocking)."""
+    def retract(self) -> WrenchStream | None:
+        """Take the second hand off the object to a clear pose (blocking). May return both
+        wrist sensors' readings during the motion (None when the driver records none)."""
         ...
 
 

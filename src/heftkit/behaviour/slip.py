@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
 from heftkit.behaviour.robot import WrenchStream
@@ -36,6 +37,18 @@ Array = NDArray[np.float64]
 _MIN_WINDOW_FILL = 0.5
 #: MAD → σ for normal noise.
 _MAD_TO_SIGMA = 1.4826
+#: A flagged torque change keeps its run going only while it points within this cosine of
+#: the run's first change (a slip moves the load one way, a wobble swings it back).
+_SAME_SENSE_COS = 0.5
+#: ... and while it stays above this share of the run's largest change (a slip's load
+#: stays where the object settled; a kick's falls back to its wobble, ~5 % of the pulse in
+#: the simulator's model, while a slip under a kick keeps a sizeable share).
+_RETURN_SHARE = 0.15
+#: EE2's offset during a motion is taken from this share of its samples with the smallest
+#: force (it moves free for most of a motion).
+_QUIET_SHARE = 0.25
+#: Smallest EE1 load the force-direction tolerance is taken against, N.
+_TINY_N = 1e-9
 
 
 @dataclass(frozen=True)
@@ -51,9 +64,10 @@ class SlipEvidence:
     gravity_turn_deg: float
     """Turn of the smoothed force direction from the reference, deg."""
     source: str
-    """``"stream"`` (within a still reading), ``"prediction"`` (the first reading after a
-    motion against the estimate), ``"fit_rejects"`` (the payload fit dropped the newest
-    dwell) or ``"com_jump"`` (between estimates)."""
+    """``"stream"`` (within a still reading), ``"motion"`` (in the readings a motion of
+    the second hand recorded), ``"turn"`` (in those of a wrist turn), ``"prediction"``
+    (the first reading after a turn against the estimate), ``"fit_rejects"`` (the payload
+    fit dropped the newest dwell) or ``"com_jump"`` (between estimates)."""
 
 
 class SlipWatch:
@@ -91,33 +105,128 @@ class SlipWatch:
         return self._check()
 
     def _check(self) -> SlipEvidence | None:
-        cfg = self.config
         t = np.concatenate(self._t)
         if len(t) < 4:
             return None
-        f, tau = np.vstack(self._f), np.vstack(self._tau)
+        return _persistent_change(
+            t, np.vstack(self._f), np.vstack(self._tau), np.zeros(len(t)), self.config, "stream"
+        )
+
+    def during_motion(
+        self, stream: WrenchStream, contact_point_m: Array | None
+    ) -> SlipEvidence | None:
+        """A slip while the second hand moved (a guarded move, a push, a retract) and the
+        holding wrist stayed still: ``stream`` is what the robot recorded during the motion.
+
+        EE1 reads the gravity wrench plus EE2's push on the object; EE2 reads that push's
+        reaction, so the push in EE1 is ``−R_ee1ᵀ R_ee2 f_ee2`` (EE2's offset taken from its
+        quietest quarter of samples: it moves free for most of a motion), its torque about
+        EE1
+        ``p × f`` with ``p`` the motion's ``contact_point_m`` (3,) (EE1 frame, m; None: no
+        contact), where EE2 reads more than ``free_force_n``. What is left is constant
+        unless the object moved in the hand, and is judged like a still stream
+        (:meth:`feed`) against a reference ``motion_lag_s`` back, the threshold raised by
+        ``(contact_point_tol_m + push_force_tol · ‖p‖) · ‖f‖`` for the compensation's
+        error. Returns the slip, if any, at
+        the sample where it had persisted ``persist_s``."""
+        cfg = self.config
+        if not cfg.enabled:
+            return None
+        e1, e2 = stream.ee1, stream.ee2
+        ok = np.isfinite(stream.t_s)
+        for x in (e1.force_n, e1.torque_nm, e2.force_n, e1.quat_world_sensor_wxyz):
+            ok &= np.all(np.isfinite(x), axis=1)
+        ok &= np.all(np.isfinite(e2.quat_world_sensor_wxyz), axis=1)
+        t = stream.t_s[ok]
+        if len(t) < 4:
+            return None
+        f2 = e2.force_n[ok]
+        ref = t <= t[0] + cfg.reference_s
+        # EE2's offset (its bias, a few N): the median of its quietest samples — EE2 moves
+        # free for most of a motion (a push's approach, a guarded move until the contact)
+        size2 = np.linalg.norm(f2, axis=1)
+        quiet = size2 <= np.quantile(size2, _QUIET_SHARE)
+        offset = np.median(f2[quiet], axis=0)
+        R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
+        R2 = Rotation.from_quat(e2.quat_world_sensor_wxyz[ok], scalar_first=True)
+        push = -R1.inv().apply(R2.apply(f2 - offset))
+        push_size = np.linalg.norm(push, axis=1)
+        # EE2 touches nothing (its reading is its noise): compensating would only add that
+        # noise, times the lever, to EE1's torque
+        free = push_size <= cfg.free_force_n
+        push[free] = 0.0
+        push_size[free] = 0.0
+        f1 = e1.force_n[ok] - push
+        tau1 = e1.torque_nm[ok]
+        lever = 0.0
+        if contact_point_m is not None:
+            p = np.asarray(contact_point_m, dtype=float)
+            tau1 = tau1 - np.cross(p, push)
+            lever = float(np.linalg.norm(p))
+        # what the push's compensation may be off by: p by contact_point_tol_m, the push
+        # by push_force_tol of itself
+        extra_nm = (cfg.contact_point_tol_m + cfg.push_force_tol * lever) * push_size
+        weight = max(float(np.median(np.linalg.norm(f1[ref], axis=1))), _TINY_N)
+        extra_deg = np.degrees(np.arctan(cfg.push_force_tol * push_size / weight))
+        return _persistent_change(
+            t, f1, tau1, extra_nm, cfg, "motion", extra_deg, lag_s=cfg.motion_lag_s
+        )
+
+    def during_turn(
+        self,
+        stream: WrenchStream,
+        mass_kg: float,
+        com_m: Array,
+        com_cov_m2: Array,
+        gravity_world_mps2: Array,
+    ) -> SlipEvidence | None:
+        """A slip while the holding wrist turned: ``stream`` is what the robot recorded
+        during the turn, with EE1's orientation at each sample.
+
+        The estimate predicts the torque change from the turn's start, ``c × m Δg_s``
+        (``Δg_s`` gravity's change in the sensor frame); what the reading does beyond it is
+        judged against the prediction's own spread (the COM covariance through ``m [Δg_s]×``,
+        plus a floor of ``(torque_change_nm / torque_sigmas)²`` per axis): a slip when its
+        rolling median passes ``torque_change_nm`` and ``torque_sigmas`` in Mahalanobis
+        distance for ``persist_s``, in one sense and without falling back (a kick or the
+        wobble as the wrist stops are none). Before the COM is known along gravity (the
+        first turn) the spread is large and only a large slip shows."""
+        cfg = self.config
+        if not cfg.enabled:
+            return None
+        e1 = stream.ee1
+        ok = np.isfinite(stream.t_s)
+        for x in (e1.force_n, e1.torque_nm, e1.quat_world_sensor_wxyz):
+            ok &= np.all(np.isfinite(x), axis=1)
+        t = stream.t_s[ok]
+        if len(t) < 4:
+            return None
+        R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
+        g_s = R1.inv().apply(np.asarray(gravity_world_mps2, dtype=float))
+        resid = e1.torque_nm[ok] - np.cross(np.asarray(com_m, dtype=float), mass_kg * g_s)
         ref = t <= t[0] + cfg.reference_s
         if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
             return None
-        ref_tau = np.median(tau[ref], axis=0)
-        ref_f = np.median(f[ref], axis=0)
-        sigma = _MAD_TO_SIGMA * np.median(np.abs(tau[ref] - ref_tau), axis=0)
-        threshold = max(cfg.torque_change_nm, cfg.torque_sigmas * float(np.linalg.norm(sigma)))
-        dt = float(np.median(np.diff(t))) if len(t) > 1 else cfg.window_s
+        r0 = np.median(resid[ref], axis=0)
+        g0 = np.median(g_s[ref], axis=0)
+        dt = float(np.median(np.diff(t)))
         need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
-        run_start: float | None = None
+        lo = np.searchsorted(t, t - cfg.window_s, side="right")
+        floor = (cfg.torque_change_nm / cfg.torque_sigmas) ** 2
+        cov_c = np.asarray(com_cov_m2, dtype=float)
+        run = _Run()
         for i in np.flatnonzero(~ref):
-            win = (t > t[i] - cfg.window_s) & (t <= t[i])
-            if win.sum() < need:
+            if i + 1 - lo[i] < need:
                 continue
-            d_tau = float(np.linalg.norm(np.median(tau[win], axis=0) - ref_tau))
-            turn = _angle_deg(np.median(f[win], axis=0), ref_f)
-            if d_tau > threshold or turn > cfg.gravity_turn_deg:
-                run_start = float(t[i]) if run_start is None else run_start
-                if t[i] - run_start >= cfg.persist_s:
-                    return SlipEvidence(float(t[i]), run_start, d_tau, turn, "stream")
-            else:
-                run_start = None
+            change = np.median(resid[lo[i] : i + 1], axis=0) - r0
+            size = float(np.linalg.norm(change))
+            w = mass_kg * (g_s[i] - g0)
+            W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+            cov = W @ cov_c @ W.T + floor * np.eye(3)
+            distance = float(np.sqrt(max(float(change @ np.linalg.solve(cov, change)), 0.0)))
+            flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas
+            if run.update(float(t[i]), change, size, flagged) >= cfg.persist_s:
+                return SlipEvidence(float(t[i]), run.start_s, size, float("nan"), "turn")
         return None
 
     def against_estimate(
@@ -174,9 +283,14 @@ class SlipWatch:
         cov_before_m2: Array,
         com_after_m: Array,
         t_s: float,
+        cov_after_m2: Array | None = None,
     ) -> SlipEvidence | None:
         """A slip when the COM estimate moved more than ``com_jump_m`` *and* more than
-        ``com_jump_sigmas`` of the earlier estimate's std along the jump."""
+        ``com_jump_sigmas`` standard deviations along the jump, of both estimates together
+        (``cov_before_m2 + cov_after_m2``; the earlier one's alone when the later is not
+        given). A later estimate that lost what an earlier dwell showed (its std along the
+        jump back to metres, e.g. when the robust fit rejects a tilted dwell's settling
+        samples) is consistent with the earlier one, not a slip."""
         if not self.config.enabled:
             return None
         jump = np.asarray(com_after_m, dtype=float) - np.asarray(com_before_m, dtype=float)
@@ -184,10 +298,96 @@ class SlipWatch:
         if size <= self.config.com_jump_m:
             return None
         u = jump / size
-        std = float(np.sqrt(max(float(u @ cov_before_m2 @ u), 0.0)))
+        cov = np.asarray(cov_before_m2, dtype=float)
+        if cov_after_m2 is not None:
+            cov = cov + np.asarray(cov_after_m2, dtype=float)
+        std = float(np.sqrt(max(float(u @ cov @ u), 0.0)))
         if size <= self.config.com_jump_sigmas * std:
             return None
         return SlipEvidence(t_s, t_s, float("nan"), float("nan"), "com_jump")
+
+
+class _Run:
+    """A run of flagged samples that keeps one sense and does not fall back."""
+
+    def __init__(self) -> None:
+        self.start_s: float = float("nan")
+        self.sense = np.zeros(3)
+        self.peak = 0.0
+
+    def update(self, t_s: float, change: Array, size: float, flagged: bool) -> float:
+        """Add a sample; how long the run has lasted (s; −1 when there is none)."""
+        running = np.isfinite(self.start_s)
+        if flagged and running:
+            swung = float(change @ self.sense) < _SAME_SENSE_COS * size
+            if swung or size < _RETURN_SHARE * self.peak:
+                running = False  # it swung round or fell back: a kick and its wobble
+        if not flagged:
+            self.start_s = float("nan")
+            return -1.0
+        if not running:
+            self.start_s = t_s
+            self.sense = change / size if size > 0 else np.zeros(3)
+            self.peak = 0.0
+        self.peak = max(self.peak, size)
+        return t_s - self.start_s
+
+
+def _persistent_change(
+    t: Array,
+    f: Array,
+    tau: Array,
+    extra_nm: Array,
+    cfg: SlipConfig,
+    source: str,
+    extra_deg: Array | None = None,
+    lag_s: float | None = None,
+) -> SlipEvidence | None:
+    """The first persistent change of a still load (t (n,), f and τ (n, 3)): a rolling
+    per-axis median's torque change above ``max(torque_change_nm, torque_sigmas · σ) +
+    extra_nm`` (extra (n,), N·m) or force-direction turn above ``gravity_turn_deg +
+    extra_deg`` (extra (n,), deg), held for ``persist_s`` *in one sense* and without
+    falling back to under ``_RETURN_SHARE`` (15 %) of its largest size (a kick's pulse
+    returns and its wobble swings the torque back and forth; a slip moves it one way and
+    leaves it there).
+
+    The change is taken from the stream's first ``reference_s``, or with ``lag_s`` from the
+    ``reference_s`` ending ``lag_s`` before each sample (a long motion: slow drifts and
+    settling stay out, a slip still shows for ``lag_s``)."""
+    ref = t <= t[0] + cfg.reference_s
+    if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
+        return None
+    ref_tau = np.median(tau[ref], axis=0)
+    ref_f = np.median(f[ref], axis=0)
+    # the noise from successive differences: a slip's ramp or a settling wobble inside the
+    # reference would inflate a spread about the median (and the threshold with it)
+    steps = np.diff(tau[ref], axis=0)
+    sigma = _MAD_TO_SIGMA * np.median(np.abs(steps - np.median(steps, axis=0)), axis=0)
+    sigma = sigma / np.sqrt(2.0)
+    threshold = max(cfg.torque_change_nm, cfg.torque_sigmas * float(np.linalg.norm(sigma)))
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else cfg.window_s
+    need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
+    lo = np.searchsorted(t, t - cfg.window_s, side="right")
+    run = _Run()
+    for i in np.flatnonzero(~ref):
+        if i + 1 - lo[i] < need:
+            continue
+        r_tau, r_f = ref_tau, ref_f
+        if lag_s is not None and t[i] - lag_s > t[0] + cfg.reference_s:
+            j0, j1 = np.searchsorted(t, [t[i] - lag_s - cfg.reference_s, t[i] - lag_s])
+            if j1 - j0 >= need:
+                r_tau = np.median(tau[j0:j1], axis=0)
+                r_f = np.median(f[j0:j1], axis=0)
+        change = np.median(tau[lo[i] : i + 1], axis=0) - r_tau
+        d_tau = float(np.linalg.norm(change))
+        turn = _angle_deg(np.median(f[lo[i] : i + 1], axis=0), r_f)
+        turn_limit = cfg.gravity_turn_deg + (
+            0.0 if extra_deg is None else float(np.max(extra_deg[lo[i] : i + 1]))
+        )
+        flagged = d_tau > threshold + float(np.max(extra_nm[lo[i] : i + 1]))
+        if run.update(float(t[i]), change, d_tau, flagged or turn > turn_limit) >= cfg.persist_s:
+            return SlipEvidence(float(t[i]), run.start_s, d_tau, turn, source)
+    return None
 
 
 def _angle_deg(a: Array, b: Array) -> float:

@@ -109,10 +109,19 @@ class Trial:
             )
 
     # ------------------------------------------------------------------ sensing
-    def read(self, duration_s: float, *, dwell: bool = False, watch: bool = True) -> WrenchSummary:
+    def read(
+        self,
+        duration_s: float,
+        *,
+        dwell: bool = False,
+        watch: bool = True,
+        predict: bool | None = None,
+    ) -> WrenchSummary:
         """Read both sensors for ``duration_s``; record, summarise, log and watch for slip.
 
         ``dwell`` keeps the EE1 stream for the payload estimator (EE2 off the object).
+        ``predict`` (default: ``dwell``) checks the stream's start against the torque the
+        estimate predicts (the first reading after a wrist turn).
 
         Raises
         ------
@@ -129,7 +138,7 @@ class Trial:
         summary = summarise(stream)
         self.last = summary
         self.emit("wrenches", duration_s=duration_s, **summary.as_event(self.limits))
-        if watch and dwell and self.estimate is not None:
+        if watch and (dwell if predict is None else predict) and self.estimate is not None:
             est = self.estimate
             evidence = self.slip_watch.against_estimate(
                 stream,
@@ -188,7 +197,7 @@ class Trial:
                 raise SlipDetected(evidence)
         if before is not None:
             evidence = self.slip_watch.com_jump(
-                before.com_m, before.com_cov_m2, est.com_m, self.t_s
+                before.com_m, before.com_cov_m2, est.com_m, self.t_s, est.com_cov_m2
             )
             if evidence is not None:
                 raise SlipDetected(evidence)
@@ -206,9 +215,19 @@ class Trial:
             rotvec_ee1_rad=rotvec_ee1_rad,
             angle_deg=float(np.degrees(np.linalg.norm(rotvec_ee1_rad))),
         )
-        self.robot.turn_wrist(rotvec_ee1_rad)
+        stream = self.robot.turn_wrist(rotvec_ee1_rad)
         self.wrist_turns += 1
         self.slip_watch.reset()
+        if stream is None or len(stream.t_s) == 0:
+            return
+        self._record_stream(stream)
+        est = self.estimate
+        if est is not None:
+            evidence = self.slip_watch.during_turn(
+                stream, est.mass_kg, est.com_m, est.com_cov_m2, self.limits.gravity_world_mps2
+            )
+            if evidence is not None:
+                raise SlipDetected(evidence)
 
     def guarded(self, start_m: Array, direction: Array, distance_m: float) -> GuardedMove:
         """One guarded move of EE2 (counted, logged); contacts and free space recorded."""
@@ -225,6 +244,7 @@ class Trial:
         self.touches += 1  # a refused move (an exception above) moved nothing
         self.in_contact = move.contact  # a contact leaves EE2 pressing on the object
         self.slip_watch.reset()
+        self._watch_motion(move.wrenches, move.end_m if move.contact else None)
         travelled = move.travelled_m
         free_len = travelled - (self.config.free_standoff_m if move.contact else 0.0)
         n_free = self.config.free_points_per_move
@@ -252,15 +272,50 @@ class Trial:
         self.pushes += 1
         self.in_contact = res.in_contact
         self.slip_watch.reset()
-        self.emit("push", point_m=res.point_m, force_n=res.force_n, in_contact=res.in_contact)
+        self._watch_motion(res.wrenches, res.point_m if res.in_contact else None)
+        self.emit(
+            "push",
+            point_m=res.point_m,
+            force_n=res.force_n,
+            in_contact=res.in_contact,
+            slid=res.slid,
+        )
         return res
 
-    def retract(self) -> None:
-        """Take EE2 off the object (logged)."""
-        self.robot.retract()
+    def retract(self, *, watch: bool = True) -> None:
+        """Take EE2 off the object (logged; the readings during it watched for slip unless
+        ``watch`` is False: the retract after a detected slip)."""
+        stream = self.robot.retract()
         self.in_contact = False
         self.slip_watch.reset()
         self.emit("retract")
+        if watch:
+            self._watch_motion(stream, None)
+        elif stream is not None and len(stream.t_s):
+            self.t_s = float(stream.t_s[-1])
+
+    def _watch_motion(self, stream: WrenchStream | None, contact_point_m: Array | None) -> None:
+        """Record what a motion of EE2 streamed (Fig. 9 series, the clock) and watch it for
+        a slip (:meth:`SlipWatch.during_motion`); nothing when the driver streamed none.
+
+        Raises
+        ------
+        SlipDetected
+            The object slipped in the hand during the motion.
+        """
+        if stream is None or len(stream.t_s) == 0:
+            return
+        self._record_stream(stream)
+        evidence = self.slip_watch.during_motion(stream, contact_point_m)
+        if evidence is not None:
+            raise SlipDetected(evidence)
+
+    def _record_stream(self, stream: WrenchStream) -> None:
+        """A motion's readings into the Fig. 9 series; the clock to its end."""
+        self.t_s = float(stream.t_s[-1])
+        self.series_t.append(stream.t_s)
+        self.series_ee1.append(per_sample_paper_norm(stream.ee1))
+        self.series_ee2.append(per_sample_paper_norm(stream.ee2))
 
     # ------------------------------------------------------------------ data
     def contact_arrays(self) -> tuple[Array, Array]:

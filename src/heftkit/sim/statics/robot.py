@@ -53,6 +53,27 @@ Array = NDArray[np.float64]
 DIRECTION_TOLERANCE = 1e-6
 #: Spacing of the reach checks along a path, m.
 PATH_CHECK_STEP_M = 0.02
+#: Rounding allowance when counting the samples that fall in a motion (in samples).
+_CLOCK_EPS = 1e-9
+
+
+def _concat(streams: list[WrenchStream | None]) -> WrenchStream | None:
+    """The streams of a motion's segments as one (None when none holds a sample)."""
+    parts = [s for s in streams if s is not None]
+    if not parts:
+        return None
+    if len(parts) == 1:
+        return parts[0]
+
+    def side(name: str) -> SensorStream:
+        sensors = [getattr(p, name) for p in parts]
+        return SensorStream(
+            np.vstack([x.force_n for x in sensors]),
+            np.vstack([x.torque_nm for x in sensors]),
+            np.vstack([x.quat_world_sensor_wxyz for x in sensors]),
+        )
+
+    return WrenchStream(np.concatenate([p.t_s for p in parts]), side("ee1"), side("ee2"))
 
 
 @dataclass
@@ -110,6 +131,7 @@ class StaticsRobot:
             max_guarded_distance_m=cfg.max_guarded_distance_m,
             min_contact_force_n=cfg.min_contact_force_n,
             sample_rate_hz=cfg.sample_rate_hz,
+            ee2_friction_coeff=cfg.support_friction,
         )
         # The object upright in the world, turned about the vertical to extend forward.
         T_object_ee1 = self.grasp.T_object_ee1()
@@ -194,21 +216,13 @@ class StaticsRobot:
     def read_wrenches(self, duration_s: float) -> WrenchStream:
         """Both sensors over the next ``duration_s`` s (n = round(duration · rate) ≥ 1)."""
         duration = check_duration(duration_s)
-        rate = self.config.sample_rate_hz
-        n = max(round(duration * rate), 1)
-        t: Array = self._t + (np.arange(n, dtype=float) + 1.0) / rate
-        self._advance(float(t[-1]))
-        w1, w2 = self._loads(t)
-        y1 = self._ee1.measure(t, w1)
-        y2 = self._ee2.measure(t, w2)
-        q1 = np.tile(self._R_world_ee1.as_quat(scalar_first=True), (n, 1))
-        q2 = np.tile(self._R_world_ee2.as_quat(scalar_first=True), (n, 1))
-        return WrenchStream(
-            t, SensorStream(y1[:, :3], y1[:, 3:], q1), SensorStream(y2[:, :3], y2[:, 3:], q2)
-        )
+        n = max(round(duration * self.config.sample_rate_hz), 1)
+        return self._sample(n)
 
-    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> None:
+    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> WrenchStream | None:
         """Turn the holding wrist by a rotation vector (3,) in EE1, rad; block until settled.
+        Returns both sensors' readings during the turn and its settling (the orientation at
+        each sample).
 
         Raises
         ------
@@ -239,13 +253,22 @@ class StaticsRobot:
         ee2_obj = self._to_object(self._world_to_ee1(self._p_world_ee2, R_new))
         if not self.dropped and self.object.contains(ee2_obj[None])[0]:
             raise CollisionError("the wrist turn would sweep the object into the second hand")
-        self._advance(self._t + angle / self.config.wrist_speed_rad_s)
+        t_start, duration = self._t, angle / self.config.wrist_speed_rad_s
+        n = int(np.floor(duration * self.config.sample_rate_hz + _CLOCK_EPS))
+        segments: list[WrenchStream | None] = []
+        if n > 0:  # the wrist on its way: the orientation at each sample
+            t = t_start + (np.arange(n, dtype=float) + 1.0) / self.config.sample_rate_hz
+            share = np.clip((t - t_start) / duration, 0.0, 1.0)
+            path = self._R_world_ee1 * Rotation.from_rotvec(share[:, None] * rv[None, :])
+            segments.append(self._sample(n, path))
+        self._advance(t_start + duration)
         self._R_world_ee1 = R_new
         self._turn_end_s = self._t
         d = self._contact_rng.normal(size=3)
         self._wobble_dir = d / np.linalg.norm(d)
-        self._advance(self._t + self.config.settle_s)
+        segments.append(self._record(self._t + self.config.settle_s))
         self._check_grip()
+        return _concat(segments)
 
     def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:
         """Mask (k,) of the points (k, 3) (EE1, m) the second hand reaches now, outside the
@@ -290,18 +313,18 @@ class StaticsRobot:
         hit = self._cast(start, u, max_distance_m)
         travel = max_distance_m if hit is None else hit.distance_m
         self._check_path(start, u, travel)
-        self._transit_to(start)
-        self._advance(self._t + travel / self.config.guarded_speed_m_s)
+        segments = [self._transit_to(start)]
         self._orient_ee2(u)
+        segments.append(self._record(self._t + travel / self.config.guarded_speed_m_s))
         if hit is None:
             end = start + travel * u
             self._p_world_ee2 = self.T_world_ee1().apply(end)
             self._push = None
-            return GuardedMove("free", start, end, None)
+            return GuardedMove("free", start, end, None, _concat(segments))
         point, normal = self._measured(hit)
         self._p_world_ee2 = self.T_world_ee1().apply(hit.point_ee1_m)
         self._press(hit.point_ee1_m, contact_force_n * u)
-        return GuardedMove("contact", start, point, normal)
+        return GuardedMove("contact", start, point, normal, _concat(segments))
 
     def push(self, point_ee1_m: ArrayLike, direction_ee1: ArrayLike, force_n: float) -> PushResult:
         """Push EE2 at the point along the direction with ``force_n`` N (force control).
@@ -336,41 +359,53 @@ class StaticsRobot:
         hit = self._cast(start, d, 2.0 * approach)
         travel = 2.0 * approach if hit is None else hit.distance_m
         self._check_path(start, d, travel)
-        self._transit_to(start)
-        self._advance(self._t + travel / self.config.guarded_speed_m_s)
+        segments = [self._transit_to(start)]
         self._orient_ee2(d)
+        segments.append(self._record(self._t + travel / self.config.guarded_speed_m_s))
+        settle = self.config.settle_s
         if hit is None:
             self._p_world_ee2 = self.T_world_ee1().apply(start + travel * d)
             self._push = None
-            self._advance(self._t + self.config.settle_s)
-            return PushResult(start + travel * d, 0.0, False)
+            segments.append(self._record(self._t + settle))
+            return PushResult(start + travel * d, 0.0, False, wrenches=_concat(segments))
         support = self._geometry.push_force(hit, d, force_n, self._T_now(), self.config)
         self._p_world_ee2 = self.T_world_ee1().apply(support.point_ee1_m)
         if support.force_ee1_n is None:
             self._push = None
-            self._advance(self._t + self.config.settle_s)
-            return PushResult(support.point_ee1_m, 0.0, False, slid=support.slid)
+            segments.append(self._record(self._t + settle))
+            return PushResult(
+                support.point_ee1_m, 0.0, False, slid=support.slid, wrenches=_concat(segments)
+            )
         self._press(support.point_ee1_m, support.force_ee1_n)
-        self._advance(self._t + self.config.settle_s)
+        segments.append(self._record(self._t + settle))
         self._check_grip()
         size = float(np.linalg.norm(support.force_ee1_n))
-        return PushResult(support.point_ee1_m, size, True, slid=support.slid)
+        return PushResult(
+            support.point_ee1_m, size, True, slid=support.slid, wrenches=_concat(segments)
+        )
 
-    def retract(self) -> None:
-        """Take the second hand off the object back to its home pose (blocking)."""
+    def retract(self) -> WrenchStream | None:
+        """Take the second hand off the object back to its home pose (blocking); both
+        sensors' readings during the motion."""
+        segments: list[WrenchStream | None] = []
         if self._push is not None:
             back = self._p_world_ee2 - self.config.push_approach_m * self._R_world_ee2.apply(
                 [0.0, 0.0, 1.0]
             )
             self._push = None
-            self._advance(self._t + self.config.push_approach_m / self.config.guarded_speed_m_s)
+            t_back = self.config.push_approach_m / self.config.guarded_speed_m_s
+            segments.append(self._record(self._t + t_back))
             self._p_world_ee2 = back
         home = np.asarray(self.config.ee2_home_world_m, dtype=float)
-        self._advance(
-            self._t + float(np.linalg.norm(home - self._p_world_ee2)) / self.config.hand_speed_m_s
+        segments.append(
+            self._record(
+                self._t
+                + float(np.linalg.norm(home - self._p_world_ee2)) / self.config.hand_speed_m_s
+            )
         )
         self._p_world_ee2 = home
         self._R_world_ee2 = Rotation.identity()
+        return _concat(segments)
 
     # ---- internals ------------------------------------------------------------------------
     def _slip_rotation(self, t: Array) -> Rotation:
@@ -416,12 +451,40 @@ class StaticsRobot:
                 f"the path leaves the second arm's reach at {np.round(bad, 3).tolist()} (EE1)"
             )
 
-    def _transit_to(self, start_ee1: Array) -> None:
+    def _transit_to(self, start_ee1: Array) -> WrenchStream | None:
         target = self.T_world_ee1().apply(start_ee1)
         self._push = None
         dist = float(np.linalg.norm(target - self._p_world_ee2))
-        self._advance(self._t + dist / self.config.hand_speed_m_s)
+        stream = self._record(self._t + dist / self.config.hand_speed_m_s)
         self._p_world_ee2 = target
+        return stream
+
+    def _sample(self, n: int, path: Rotation | None = None) -> WrenchStream:
+        """Both sensors' next ``n`` samples on the stream's clock (the state as it is now;
+        ``path``: EE1's orientation (n) at each sample, while the wrist turns)."""
+        rate = self.config.sample_rate_hz
+        t: Array = self._t + (np.arange(n, dtype=float) + 1.0) / rate
+        self._advance(float(t[-1]))
+        w1, w2 = self._loads(t, path)
+        y1 = self._ee1.measure(t, w1)
+        y2 = self._ee2.measure(t, w2)
+        q1 = (
+            np.tile(self._R_world_ee1.as_quat(scalar_first=True), (n, 1))
+            if path is None
+            else path.as_quat(scalar_first=True)
+        )
+        q2 = np.tile(self._R_world_ee2.as_quat(scalar_first=True), (n, 1))
+        return WrenchStream(
+            t, SensorStream(y1[:, :3], y1[:, 3:], q1), SensorStream(y2[:, :3], y2[:, 3:], q2)
+        )
+
+    def _record(self, t_end_s: float) -> WrenchStream | None:
+        """The samples a motion that lasts until ``t_end_s`` produces while the state stays
+        as it is now (None when none falls in it); the clock ends at ``t_end_s``."""
+        n = int(np.floor((t_end_s - self._t) * self.config.sample_rate_hz + _CLOCK_EPS))
+        stream = self._sample(n) if n > 0 else None
+        self._advance(max(t_end_s, self._t))
+        return stream
 
     def _orient_ee2(self, u_ee1: Array) -> None:
         u_world = self._R_world_ee1.apply(u_ee1)
@@ -512,14 +575,16 @@ class StaticsRobot:
             self._slips.append(SlipEvent(t0, inj.angle_rad, axis, inj.rate_rad_s, "injected"))
         self._t = t_new
 
-    def _loads(self, t: Array) -> tuple[Array, Array]:
-        """True loads (n, 6) on the EE1 and EE2 sensors at the times (n,), own frames."""
+    def _loads(self, t: Array, path: Rotation | None = None) -> tuple[Array, Array]:
+        """True loads (n, 6) on the EE1 and EE2 sensors at the times (n,), own frames
+        (``path``: EE1's orientation (n) at each sample; else the present one)."""
         n = len(t)
         S = self._slip_rotation(t)
         T0 = self._T_ee1_object_lift
         com = S.apply(T0.apply(self.object.com_m))
-        g = self._R_world_ee1.inv().apply(self._g_world)
-        f1 = np.tile(self._mass_kg * g, (n, 1))
+        R1 = self._R_world_ee1.inv() if path is None else path.inv()
+        g = R1.apply(self._g_world)
+        f1 = np.broadcast_to(self._mass_kg * g, (n, 3)).copy()
         tau1 = np.cross(com, f1)
         w2 = np.zeros((n, 6))
         if self._push is not None:
@@ -547,12 +612,11 @@ class StaticsRobot:
             )
             f_extra = np.outer(wobble, self._wobble_dir)
             tau_extra = np.cross(com, f_extra)
-            R1 = self._R_world_ee1.inv()
             for t0, peak_world, point_object in self._kicks:
                 share = kick_profile(t, t0, self.config.kicks)
                 if not np.any(share):
                     continue
-                F = np.outer(share, R1.apply(peak_world))
+                F = share[:, None] * R1.apply(peak_world)
                 f_extra += F
                 tau_extra += np.cross(S.apply(T0.apply(point_object)), F)
             f1 = f1 + f_extra
