@@ -111,3 +111,55 @@ def test_a_slip_during_a_motion_is_detected_within_half_a_second() -> None:
 def test_a_kick_during_a_motion_is_no_slip(kick_t_s: float) -> None:
     stream, p = _motion_stream(kick_t_s=kick_t_s)
     assert SlipWatch(SlipConfig()).during_motion(stream, p) is None
+
+
+def _held_push_stream(
+    slip_t_s: float | None = None, seed: int = 0
+) -> tuple[WrenchStream, np.ndarray]:
+    """2 s of a still reading while EE2 holds a 75 N push at p (0.57 m from EE1) whose force
+    wanders: it steps by 4 N at t = 0.8 s and creeps 2 N more (a force-held contact
+    settling, as on the MuJoCo robot); the object stays put in the hand."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(1, 201) / 100.0
+    n = len(t)
+    w = np.array([-141.0, 0.0, 0.0])
+    com = np.array([0.01, 0.0, 0.38])
+    p = np.array([-0.07, -0.03, 0.56])
+    wander = 4.0 * (t >= 0.8) + 2.0 * np.clip(t - 0.8, 0.0, 1.0)
+    push = np.array([75.0, 0.0, 0.0]) + wander[:, None] * np.array([1.0, -0.3, 0.1])
+    f1 = w + push
+    tau1 = np.cross(com, w) + np.cross(p, push)
+    if slip_t_s is not None:  # the object turns in the hand over 0.2 s
+        share = np.clip((t - slip_t_s) / 0.2, 0.0, 1.0)
+        tau1 = tau1 + share[:, None] * np.array([0.0, 1.5, -2.0])
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    f2 = -push + np.array([0.8, -0.5, 1.2])  # the reaction, plus EE2's bias
+    noise = rng.normal(size=(n, 9))
+    stream = WrenchStream(
+        t,
+        SensorStream(f1 + 0.3 * noise[:, :3], tau1 + 0.02 * noise[:, 3:6], quat),
+        SensorStream(f2 + 0.05 * noise[:, 6:], np.zeros((n, 3)), quat),
+    )
+    return stream, p
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_held_push_wandering_is_no_slip(seed: int) -> None:
+    stream, p = _held_push_stream(seed=seed)
+    watch = SlipWatch(SlipConfig())
+    watch.reset(p)
+    assert watch.feed(stream) is None
+    # uncompensated (the watch not told of the push) the wander reads as a slip
+    assert SlipWatch(SlipConfig()).feed(stream) is not None
+
+
+def test_a_slip_under_a_held_push_is_detected_within_half_a_second() -> None:
+    stream, p = _held_push_stream(slip_t_s=1.2)
+    watch = SlipWatch(SlipConfig())
+    watch.reset(p)
+    ev = watch.feed(stream)
+    assert ev is not None and ev.source == "stream"
+    assert 1.2 < ev.t_s <= 1.7
+    # a reset without a contact (EE2 retracted) compensates nothing again
+    watch.reset()
+    assert watch.feed(_held_push_stream(seed=1)[0]) is not None

@@ -84,33 +84,71 @@ class SlipWatch:
         self._t: list[Array] = []
         self._f: list[Array] = []
         self._tau: list[Array] = []
+        self._push: list[Array] = []
+        self._contact_m: Array | None = None
 
-    def reset(self) -> None:
-        """Start a new watch (call after every motion of either hand)."""
-        self._t, self._f, self._tau = [], [], []
+    def reset(self, contact_point_m: Array | None = None) -> None:
+        """Start a new watch (call after every motion of either hand).
+
+        ``contact_point_m`` (3,) (EE1 frame, m): EE2 now holds a push there (None: EE2 is
+        off the object, or its contact is not known). While it does, what EE2 measures is
+        taken out of EE1's reading (as in :meth:`during_motion`): a force-controlled push
+        wanders by a few N as the contact settles, and at a lever of half a metre that is
+        more torque on EE1 than a slip's; the object's own load stays constant."""
+        self._t, self._f, self._tau, self._push = [], [], [], []
+        self._contact_m = (
+            None if contact_point_m is None else np.asarray(contact_point_m, dtype=float)
+        )
 
     def feed(self, stream: WrenchStream) -> SlipEvidence | None:
         """Add a still stream to the current watch; the slip it shows, if any."""
         if not self.config.enabled:
             return None
-        e1 = stream.ee1
+        e1, e2 = stream.ee1, stream.ee2
         ok = (
             np.isfinite(stream.t_s)
             & np.all(np.isfinite(e1.force_n), axis=1)
             & np.all(np.isfinite(e1.torque_nm), axis=1)
         )
+        f1, tau1 = e1.force_n[ok], e1.torque_nm[ok]
+        push = np.zeros_like(f1)
+        if self._contact_m is not None:
+            for x in (e2.force_n, e1.quat_world_sensor_wxyz, e2.quat_world_sensor_wxyz):
+                ok &= np.all(np.isfinite(x), axis=1)
+            f1, tau1 = e1.force_n[ok], e1.torque_nm[ok]
+            R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
+            R2 = Rotation.from_quat(e2.quat_world_sensor_wxyz[ok], scalar_first=True)
+            # the push on the object in EE1 (EE2's bias stays in it: constant, it cancels
+            # against the watch's reference)
+            push = -R1.inv().apply(R2.apply(e2.force_n[ok]))
+            f1 = f1 - push
+            tau1 = tau1 - np.cross(self._contact_m, push)
         self._t.append(stream.t_s[ok])
-        self._f.append(e1.force_n[ok])
-        self._tau.append(e1.torque_nm[ok])
+        self._f.append(f1)
+        self._tau.append(tau1)
+        self._push.append(push)
         return self._check()
 
     def _check(self) -> SlipEvidence | None:
         t = np.concatenate(self._t)
         if len(t) < 4:
             return None
-        return _persistent_change(
-            t, np.vstack(self._f), np.vstack(self._tau), np.zeros(len(t)), self.config, "stream"
-        )
+        cfg = self.config
+        f = np.vstack(self._f)
+        extra_nm = np.zeros(len(t))
+        extra_deg: Array | None = None
+        if self._contact_m is not None:
+            # the compensation is off by contact_point_tol_m in the lever and by
+            # push_force_tol of the push; against the reference only the push's change
+            # since then counts
+            push = np.vstack(self._push)
+            ref = t <= t[0] + cfg.reference_s
+            change = np.linalg.norm(push - np.median(push[ref], axis=0), axis=1)
+            lever = float(np.linalg.norm(self._contact_m))
+            extra_nm = (cfg.contact_point_tol_m + cfg.push_force_tol * lever) * change
+            weight = max(float(np.median(np.linalg.norm(f[ref], axis=1))), _TINY_N)
+            extra_deg = np.degrees(np.arctan(cfg.push_force_tol * change / weight))
+        return _persistent_change(t, f, np.vstack(self._tau), extra_nm, cfg, "stream", extra_deg)
 
     def during_motion(
         self, stream: WrenchStream, contact_point_m: Array | None

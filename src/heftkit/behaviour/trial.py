@@ -271,7 +271,8 @@ class Trial:
         res = self.robot.push(point_m, direction, force_n)
         self.pushes += 1
         self.in_contact = res.in_contact
-        self.slip_watch.reset()
+        # while EE2 holds the push, the watch takes what EE2 measures out of EE1's reading
+        self.slip_watch.reset(res.point_m if res.in_contact else None)
         self._watch_motion(res.wrenches, res.point_m if res.in_contact else None)
         self.emit(
             "push",
