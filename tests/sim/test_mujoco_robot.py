@@ -132,3 +132,34 @@ def test_a_held_push_keeps_its_torque_without_winding_up(stanchion: MujocoRobot)
     np.testing.assert_allclose(eng.q_ref[arm2], eng.q[arm2])
     eng.step(1)
     np.testing.assert_allclose(eng.data.actuator_force[eng.act[arm2]], ctrl_before, atol=20.0)
+
+
+def test_a_guarded_move_that_collides_goes_back_to_its_start(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A collision mid-line (here a scripted one, 60 ticks in) leaves EE2 back at the
+    line's start, settled (it used to stay where it hit, pressing on the object)."""
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, seed=3)
+    T = robot.T_world_ee1()
+    inv = T.inverse()
+    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    d_w = np.array([0.0, -1.0, 0.0])
+    start_w = com_w - 0.3 * d_w
+    motion = robot.motion
+    motion.approach(start_w, d_w)
+    at_start = motion.engine.site_pose("a2_", "tool_center").translation_m
+    calls = {"n": 0}
+    check = motion._check_collisions
+
+    def scripted(**kw: object) -> None:
+        calls["n"] += kw.get("what") == "the guarded move"
+        if calls["n"] == 60:
+            raise CollisionError("scripted collision")
+        check(**kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(motion, "_check_collisions", scripted)
+    with pytest.raises(CollisionError, match="scripted"):
+        robot.guarded_move(inv.apply(start_w[None])[0], inv.rotation.apply(d_w), 0.4, 5.0)
+    back = motion.engine.site_pose("a2_", "tool_center").translation_m
+    # 60 ticks of the guarded speed out (30 mm), then back to within 5 mm of the start (26 mm without going back)
+    assert np.linalg.norm(back - at_start) < 0.005

@@ -544,7 +544,12 @@ class Motion:
     ) -> tuple[Array, Array] | None:
         """Move EE2's sphere front from ``start_w`` along ``d_w`` until the wrist force
         exceeds ``threshold_n`` (returns contact point and outward normal, world) or
-        ``distance_m`` is travelled (returns None)."""
+        ``distance_m`` is travelled (returns None).
+
+        A link running into the object raises CollisionError after EE2 has gone back along
+        the line to ``start_w`` and settled (the protocol's "settled where it was": left
+        pressing its rod on the object, the holding hand read that push, 5 N·m, as a slip
+        in the next still reading)."""
         eng = self.engine
         self._last_line_w = d_w
         tick = eng.steps_for(_TICK_S)
@@ -554,7 +559,14 @@ class Motion:
             p = start_w + min(i * step, distance_m) * d_w
             self._track(self._tool_target(p, d_w))
             eng.step(tick)
-            self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the guarded move")
+            try:
+                self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the guarded move")
+            except CollisionError:
+                for k in range(i - 1, -1, -1):
+                    self._track(self._tool_target(start_w + min(k * step, distance_m) * d_w, d_w))
+                    eng.step(tick)
+                self._settle()
+                raise
             self.watch_slip()
             f = self._ee2_force_world()
             if np.linalg.norm(f) > threshold_n:
