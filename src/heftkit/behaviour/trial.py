@@ -243,7 +243,7 @@ class Trial:
         move = self.robot.guarded_move(start_m, direction, distance, threshold)
         self.touches += 1  # a refused move (an exception above) moved nothing
         self.in_contact = move.contact  # a contact leaves EE2 pressing on the object
-        self.slip_watch.reset()
+        self.slip_watch.reset(move.end_m if move.contact else None)  # ... as a held push
         self._watch_motion(move.wrenches, move.end_m if move.contact else None)
         travelled = move.travelled_m
         free_len = travelled - (self.config.free_standoff_m if move.contact else 0.0)
