@@ -12,7 +12,11 @@ after every motion) and, for each sample, compares a rolling per-axis median of 
 first ``reference_s``: a torque change above ``max(torque_change_nm, torque_sigmas · σ_τ √3)``
 (σ_τ the stream's own per-axis noise) or a turn of the force direction above
 ``gravity_turn_deg``, held for ``persist_s``, is a slip, detected at the sample where it
-has persisted that long. A slip during a motion shows in no still reading; two more tests
+has persisted that long. While EE2 holds a push (a watch started with its contact point:
+after a push, or a guarded move that ended in contact), EE2's measured push and its torque
+about EE1 are taken out of the reading first, as during a motion: a force-held push wanders
+by a few N, which at a half-metre lever is more torque than a slip's. A slip during a
+motion shows in no still reading; two more tests
 catch it: :meth:`against_estimate` (the first reading after the motion against the torque
 the current estimate predicts there) and :meth:`com_jump` (a new COM estimate far from the
 previous one, in metres and in its standard deviations).
