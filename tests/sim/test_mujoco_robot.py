@@ -161,5 +161,6 @@ def test_a_guarded_move_that_collides_goes_back_to_its_start(
     with pytest.raises(CollisionError, match="scripted"):
         robot.guarded_move(inv.apply(start_w[None])[0], inv.rotation.apply(d_w), 0.4, 5.0)
     back = motion.engine.site_pose("a2_", "tool_center").translation_m
-    # 60 ticks of the guarded speed out (30 mm), then back to within 5 mm of the start (26 mm without going back)
+    # 60 ticks of the guarded speed out (30 mm), then back to within 5 mm of the start
+    # (26 mm without going back)
     assert np.linalg.norm(back - at_start) < 0.005
