@@ -12,6 +12,8 @@ nav:
   - Reproducing the paper: reproduce.md
   - Behaviour: behaviour.md
   - Robot interface: robot-interface.md
+  - MuJoCo robot: mujoco.md
+  - Viewer: view.md
   - File formats:
       - LOG.csv and EST.json: formats-log.md
       - CONTACTS.csv: formats-contacts.md
@@ -30,7 +32,6 @@ nav:
   - Benchmarks: benchmarks.md
 not_in_nav: |
   benchmarks-*.md
-  mujoco.md
 validation:
   links:
     not_found: warn
