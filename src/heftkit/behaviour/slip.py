@@ -120,11 +120,8 @@ class SlipWatch:
             for x in (e2.force_n, e1.quat_world_sensor_wxyz, e2.quat_world_sensor_wxyz):
                 ok &= np.all(np.isfinite(x), axis=1)
             f1, tau1 = e1.force_n[ok], e1.torque_nm[ok]
-            R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
-            R2 = Rotation.from_quat(e2.quat_world_sensor_wxyz[ok], scalar_first=True)
-            # the push on the object in EE1 (EE2's bias stays in it: constant, it cancels
-            # against the watch's reference)
-            push = -R1.inv().apply(R2.apply(e2.force_n[ok]))
+            # EE2's bias stays in the push: constant, it cancels against the reference
+            push = _push_in_ee1(stream, ok, e2.force_n[ok])
             f1 = f1 - push
             tau1 = tau1 - np.cross(self._contact_m, push)
         self._t.append(stream.t_s[ok])
@@ -149,9 +146,7 @@ class SlipWatch:
             ref = t <= t[0] + cfg.reference_s
             change = np.linalg.norm(push - np.median(push[ref], axis=0), axis=1)
             lever = float(np.linalg.norm(self._contact_m))
-            extra_nm = (cfg.contact_point_tol_m + cfg.push_force_tol * lever) * change
-            weight = max(float(np.median(np.linalg.norm(f[ref], axis=1))), _TINY_N)
-            extra_deg = np.degrees(np.arctan(cfg.push_force_tol * change / weight))
+            extra_nm, extra_deg = _compensation_slack(change, lever, f[ref], cfg)
         return _persistent_change(t, f, np.vstack(self._tau), extra_nm, cfg, "stream", extra_deg)
 
     def during_motion(
@@ -189,9 +184,7 @@ class SlipWatch:
         size2 = np.linalg.norm(f2, axis=1)
         quiet = size2 <= np.quantile(size2, _QUIET_SHARE)
         offset = np.median(f2[quiet], axis=0)
-        R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
-        R2 = Rotation.from_quat(e2.quat_world_sensor_wxyz[ok], scalar_first=True)
-        push = -R1.inv().apply(R2.apply(f2 - offset))
+        push = _push_in_ee1(stream, ok, f2 - offset)
         push_size = np.linalg.norm(push, axis=1)
         # EE2 touches nothing (its reading is its noise): compensating would only add that
         # noise, times the lever, to EE1's torque
@@ -205,11 +198,7 @@ class SlipWatch:
             p = np.asarray(contact_point_m, dtype=float)
             tau1 = tau1 - np.cross(p, push)
             lever = float(np.linalg.norm(p))
-        # what the push's compensation may be off by: p by contact_point_tol_m, the push
-        # by push_force_tol of itself
-        extra_nm = (cfg.contact_point_tol_m + cfg.push_force_tol * lever) * push_size
-        weight = max(float(np.median(np.linalg.norm(f1[ref], axis=1))), _TINY_N)
-        extra_deg = np.degrees(np.arctan(cfg.push_force_tol * push_size / weight))
+        extra_nm, extra_deg = _compensation_slack(push_size, lever, f1[ref], cfg)
         return _persistent_change(
             t, f1, tau1, extra_nm, cfg, "motion", extra_deg, lag_s=cfg.motion_lag_s
         )
@@ -373,6 +362,29 @@ class _Run:
             self.peak = 0.0
         self.peak = max(self.peak, size)
         return t_s - self.start_s
+
+
+def _push_in_ee1(stream: WrenchStream, ok: NDArray[np.bool_], f_ee2: Array) -> Array:
+    """EE2's push on the object in EE1's sensor frame (n, 3), N: ``−R_ee1ᵀ R_ee2 f_ee2``
+    (EE2 reads the push's reaction) at the samples ``ok`` of ``stream``."""
+    R1 = Rotation.from_quat(stream.ee1.quat_world_sensor_wxyz[ok], scalar_first=True)
+    R2 = Rotation.from_quat(stream.ee2.quat_world_sensor_wxyz[ok], scalar_first=True)
+    out: Array = -R1.inv().apply(R2.apply(f_ee2))
+    return out
+
+
+def _compensation_slack(
+    push_n: Array, lever_m: float, f_ref_n: Array, cfg: SlipConfig
+) -> tuple[Array, Array]:
+    """What taking a push of size ``push_n`` (n,) out of EE1's reading may be off by: the
+    contact point by ``contact_point_tol_m`` and the push by ``push_force_tol`` of itself.
+
+    Returns the extra torque threshold (n,), N·m, and the extra force-direction turn (n,),
+    degrees, against the reference load ``f_ref_n`` (m, 3)."""
+    extra_nm = (cfg.contact_point_tol_m + cfg.push_force_tol * lever_m) * push_n
+    weight = max(float(np.median(np.linalg.norm(f_ref_n, axis=1))), _TINY_N)
+    extra_deg = np.degrees(np.arctan(cfg.push_force_tol * push_n / weight))
+    return extra_nm, extra_deg
 
 
 def _persistent_change(
