@@ -28,7 +28,7 @@ import argparse
 import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -202,8 +202,11 @@ def touches_to_target(
     variant: Variant,
     standoff_m: float = 0.05,
     touch_config: dict[str, Any] | None = None,
+    trace: list[tuple[float, bool]] | None = None,
 ) -> int:
-    """Touches (random start included) until the mesh is within TOUCH_TARGET_PCT Chamfer."""
+    """Touches (random start included) until the mesh is within TOUCH_TARGET_PCT Chamfer.
+
+    ``trace``, when given, receives (Chamfer %, whether the touch before it hit) per fit."""
     rng = np.random.default_rng(seed + 1000)
     pool = max_touches * (ORACLE_CHOICES if rule == "oracle" else 1)
     p = probe_object(
@@ -221,11 +224,15 @@ def touches_to_target(
     random_next = n0
     order = list(range(len(p.contacts_m)))  # pool order; the oracle swaps its pick forward
     n_touch = n0
+    last_hit = True
     while True:
         fr = np.concatenate(free) if (free and variant.free != "none") else None
         gp = fit(variant, np.array(contacts), np.array(normals), fr)
         mesh = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
-        if _chamfer_pct(obj, mesh, 2000, seed) <= TOUCH_TARGET_PCT or n_touch >= max_touches:
+        cd = _chamfer_pct(obj, mesh, 2000, seed)
+        if trace is not None:
+            trace.append((round(cd, 3), last_hit))
+        if cd <= TOUCH_TARGET_PCT or n_touch >= max_touches:
             return n_touch
         if rule == "oracle":
             j = _oracle_pick(obj, variant, contacts, normals, free, p, order[random_next:], seed)
@@ -238,7 +245,10 @@ def touches_to_target(
             random_next += 1
             n_touch += 1
             continue
-        if rule == "max_sigma":
+        if rule == "random_probes":
+            start, approach = _random_ray(obj, rng)
+            cand = _Cand(start, approach)
+        elif rule == "max_sigma":
             cand = _max_sigma(gp, mesh, standoff_m)
             start = cand.start_m
         else:
@@ -254,10 +264,26 @@ def touches_to_target(
             cand = _Cand(start, best.approach)
         hit, normal, fpts = _execute(obj, start, cand.approach)
         n_touch += 1
+        last_hit = hit is not None
         free.append(fpts)
         if hit is not None:
             contacts.append(hit)
             normals.append(normal)
+
+
+def _random_ray(obj: SimObject, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """One random probe as ``heftkit.sim.probe`` draws them (start on a sphere round the true
+    bounding box grown by the probe's aim margin, aimed at a uniform point of that box);
+    unlike the "random" rule it may miss, and a miss costs a touch."""
+    cfg = ProbeConfig()
+    lo, hi = (np.asarray(b, dtype=float) for b in obj.mesh.bounds)
+    margin = cfg.aim_margin * float(np.linalg.norm(hi - lo))
+    lo, hi = lo - margin, hi + margin
+    radius = cfg.origin_radius_factor * 0.5 * float(np.linalg.norm(hi - lo))
+    out = rng.normal(size=3)
+    start = 0.5 * (lo + hi) + radius * out / np.linalg.norm(out)
+    direction = rng.uniform(lo, hi) - start
+    return start, direction / np.linalg.norm(direction)
 
 
 def _approach_free(p: ProbeResult, k: int) -> np.ndarray:
@@ -323,9 +349,19 @@ def main() -> None:
     parser.add_argument(
         "--touch-config", default="{}", help="JSON of NextTouchConfig fields for the rules"
     )
+    parser.add_argument(
+        "--symmetry-config",
+        default="{}",
+        help="JSON of GPISConfig fields replaced in every symmetry='detect' variant",
+    )
     parser.add_argument("--no-accuracy", action="store_true")
     parser.add_argument("--json", help="write every row and summary here")
     args = parser.parse_args()
+    override = json.loads(args.symmetry_config)
+    if override:
+        for key, v in list(VARIANTS.items()):
+            if v.config.symmetry == "detect":
+                VARIANTS[key] = replace(v, config=replace(v.config, **override))
     console = Console(width=150)
     t0 = time.perf_counter()
     dev, held = dev_and_held_out(generated_objects(args.n_objects, args.set_seed))
@@ -397,6 +433,7 @@ def main() -> None:
             for obj in group:
                 for seed in range(args.seeds):
                     for rule in rules:
+                        trace: list[tuple[float, bool]] = []
                         k = touches_to_target(
                             obj,
                             rule,
@@ -405,6 +442,7 @@ def main() -> None:
                             args.max_touches,
                             variant,
                             touch_config=json.loads(args.touch_config),
+                            trace=trace,
                         )
                         touch_rows.append(
                             {
@@ -413,6 +451,8 @@ def main() -> None:
                                 "seed": seed,
                                 "rule": rule,
                                 "touches": k,
+                                "misses": sum(not h for _, h in trace),
+                                "trace": [c for c, _ in trace],
                             }
                         )
         table = Table(

@@ -166,3 +166,39 @@ def test_mirror_copies_are_trusted_less_and_sigma_not_narrower_than_the_touches(
         p.contacts_m, p.normals, free_m=p.free_m
     )
     assert gp.variance_scale_ >= paper.variance_scale_ * (1 - 1e-9)
+
+
+def test_a_mirror_image_is_confirmed_only_by_a_touch_of_the_same_face() -> None:
+    """Contact 0 at x = 0.3 facing +x; its image about x = 0 is (−0.3, 0, 0) facing −x."""
+    from heftkit.shape._model.symmetry import confirmed_images
+
+    u = np.array([1.0, 0.0, 0.0])
+    x = np.array([[0.3, 0.0, 0.0], [-0.3, 0.05, 0.0], [0.0, 0.2, 0.0]])
+    n = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    conf = confirmed_images(x, n, u, 0.0, 0.01, 0.1)
+    # 0 and 1 confirm each other (same face, 5 cm apart); 2 lies on the plane: never
+    assert conf.tolist() == [True, True, False]
+    # the same touch with its normal turned away does not confirm
+    n_bad = n.copy()
+    n_bad[1] = [0.0, 0.0, 1.0]
+    assert confirmed_images(x, n_bad, u, 0.0, 0.01, 0.1).tolist() == [False, False, False]
+    # nor one 2 cm off the image's tangent plane
+    x_off = x.copy()
+    x_off[1, 0] = -0.32
+    assert not confirmed_images(x_off, n, u, 0.0, 0.01, 0.1)[0]
+
+
+def test_chair_at_thirty_touches_gets_only_its_left_right_plane() -> None:
+    """The README flow: 30 touches of the catalogue chair in EE1's frame (10 missed rays).
+    The round-3 test also took a front-back and a top-bottom plane, whose mirror images the
+    touches contradict and never confirm; the support test refuses them."""
+    from heftkit.sim.objects import get_object
+
+    obj = get_object("chair")
+    p = probe_object(obj, ProbeConfig(n_contacts=30), seed=0, T_frame_object=obj.T_ee1_object())
+    gp = GPIS(DETECT).fit(p.contacts_m, p.normals, free_m=p.free_m)
+    planes = gp.symmetry_planes_
+    assert planes.shape == (1, 4)
+    assert abs(planes[0, 1]) > 0.999  # y: the chair's left-right plane in EE1's frame
+    old = GPIS(GPISConfig(symmetry="detect", symmetry_max_contradicted=0.0))
+    assert old.fit(p.contacts_m, p.normals, free_m=p.free_m).symmetry_planes_.shape[0] == 3

@@ -146,6 +146,21 @@ class GPISConfig:
     Chamfer at 1 and 10 (100 is worse) and 10 the most honest σ. 10.0."""
     symmetry_max_planes: int = 3
     """Most planes accepted (2^k copies of every contact). 3."""
+    symmetry_max_contradicted: float = 2.0
+    """A plane is also refused when the touches do not *support* it: when more than this
+    many contacts' mirror images are contradicted by the model (a row with |z| > c) per
+    image confirmed by another touch, plus one (contradicted > r · (confirmed + 1)); an
+    image is confirmed when another touch lies within ``symmetry_confirm_radius`` ε of it,
+    on its tangent plane within ε, normals within 30°. Images in untouched places count
+    neither way. 0 turns the test off (the round-3 detector). Chosen on the dev set with
+    ``symmetry_min_contradicted`` (docs/benchmarks-shape.md, round 4). 2.0."""
+    symmetry_min_contradicted: int = 6
+    """The support test (``symmetry_max_contradicted``) refuses a plane only when at least
+    this many images are contradicted: fewer are too little evidence against it (on sparse
+    touches true planes have a few contradicted images and no confirmed one). 6."""
+    symmetry_confirm_radius: float = 10.0
+    """Radius of the patch round a touch within which a mirror image can confirm it, as a
+    multiple of ε (10 × 1 cm = 10 cm). 10.0."""
     noise_contact: float = 1e-6
     """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
     noise_normal: float = 4e-6
@@ -245,6 +260,7 @@ class GPISConfig:
             "symmetry_max_score",
             "symmetry_offset_range",
             "symmetry_noise_scale",
+            "symmetry_confirm_radius",
         ):
             check_positive(float(getattr(self, name)), name)
         for name in ("length_fraction", "max_extent_m", "min_extent_m"):
@@ -266,6 +282,7 @@ class GPISConfig:
             "free_margin_m",
             "symmetry_offset_tolerance",
             "symmetry_refine_deg",
+            "symmetry_max_contradicted",
         ):
             check_positive(float(getattr(self, name)), name, allow_zero=True)
         if self.boundary_value is not None:
@@ -294,6 +311,7 @@ class GPISConfig:
             ("min_chunk_rows", 1),
             ("symmetry_offset_steps", 0),
             ("symmetry_max_planes", 1),
+            ("symmetry_min_contradicted", 0),
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:

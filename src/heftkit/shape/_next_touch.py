@@ -63,6 +63,8 @@ __all__ = ["NEXT_TOUCH_RULES", "NextTouchConfig", "TouchCandidate", "next_touche
 NEXT_TOUCH_RULES = ("path_information", "max_sigma")
 #: Valid values of :attr:`NextTouchConfig.path_score`.
 PATH_SCORES = ("coverage", "entropy")
+#: Valid values of :attr:`NextTouchConfig.lookahead_objective`.
+LOOKAHEAD_OBJECTIVES = ("entropy", "band_sigma")
 
 
 @dataclass(frozen=True)
@@ -111,6 +113,11 @@ class NextTouchConfig:
     """``"path_information"``: this many best rays by path score are re-scored with the
     sign entropy their predicted contact would remove over the whole uncertain region
     (a fantasised touch each); 0 = path score only; default 16."""
+    lookahead_objective: str = "entropy"
+    """What the look-ahead measures: ``"entropy"`` (the path score plus the sign entropy a
+    fantasised contact removes from the uncertain region) or ``"band_sigma"`` (the σ it
+    removes, Σ (σ − σ'), over the samples within 2σ of the predicted zero level: the
+    expected narrowing of the surface's band). Default "entropy"."""
     band_points: int = 1500
     """Samples of the uncertain region (ray samples of largest sign entropy) used by the
     look-ahead; default 1500."""
@@ -119,6 +126,11 @@ class NextTouchConfig:
         if self.rule not in NEXT_TOUCH_RULES:
             raise ConfigError(
                 f"NextTouchConfig.rule must be one of {NEXT_TOUCH_RULES}, got {self.rule!r}"
+            )
+        if self.lookahead_objective not in LOOKAHEAD_OBJECTIVES:
+            raise ConfigError(
+                f"NextTouchConfig.lookahead_objective must be one of {LOOKAHEAD_OBJECTIVES}, "
+                f"got {self.lookahead_objective!r}"
             )
         if self.path_score not in PATH_SCORES:
             raise ConfigError(
@@ -408,13 +420,18 @@ def _look_ahead(
     ok = flat_sig > cfg.min_sigma
     ent = np.zeros(len(flat_mu))
     ent[ok] = _sign_entropy_bits(ndtr(flat_mu[ok] / flat_sig[ok]))
-    band = np.argsort(-ent)[: cfg.band_points]
-    band = band[ent[band] > 0]
+    if cfg.lookahead_objective == "band_sigma":
+        in_band = np.flatnonzero(ok & (np.abs(flat_mu) <= _BAND_Z * flat_sig))
+        band = in_band[np.argsort(-flat_sig[in_band])[: cfg.band_points]]
+    else:
+        band = np.argsort(-ent)[: cfg.band_points]
+        band = band[ent[band] > 0]
     out = np.full(len(ranked), -np.inf)
     if not len(band):
         out[top] = ranked[top]
         return out
     pts, h0 = rays.points[band], float(ent[band].sum())
+    s0 = flat_sig[band]
     for r in top:
         target = _ray_target(rays, int(r), mu, np.zeros_like(mu))
         if not bool(model.in_domain(target[None])[0]):
@@ -427,11 +444,18 @@ def _look_ahead(
         trial.add_contacts(target[None], (grad / gnorm)[None])
         pred = trial.predict(pts, return_var=True)
         s_new = np.sqrt(np.maximum(np.asarray(pred.var, dtype=float), 0.0))
+        if cfg.lookahead_objective == "band_sigma":
+            out[r] = float(np.sum(s0 - np.minimum(s_new, s0)))
+            continue
         m_new = np.asarray(pred.mean, dtype=float)
         good = s_new > cfg.min_sigma
         h1 = float(_sign_entropy_bits(ndtr(m_new[good] / s_new[good])).sum())
         out[r] = ranked[r] + (h0 - h1)
     return out
+
+
+#: The predicted surface's band: samples with |μ| within this many σ of the zero level.
+_BAND_Z = 2.0
 
 
 def _path_information(

@@ -21,14 +21,21 @@ free point; the GPIS is then fitted to all of them.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.shape._config import GPISConfig
 
-__all__ = ["MirrorPlane", "detect_planes", "mirror_copies", "reflect_points", "reflect_vectors"]
+__all__ = [
+    "MirrorPlane",
+    "detect_planes",
+    "mirror_copies",
+    "reflect_points",
+    "reflect_vectors",
+    "support_counts",
+]
 
 #: (μ, σ²) of the GP at points (q, 3), one frame with the contacts.
 Predictor = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
@@ -46,13 +53,14 @@ class MirrorPlane:
     """Mean of ``min(z², c²)`` over the mirrored contact rows (lower is better)."""
     outlier_fraction: float
     """Share of mirrored rows with ``|z| > c``."""
+    confirmed: int = 0
+    """Contacts whose mirror image another touch confirms (:func:`support_counts`)."""
+    contradicted: int = 0
+    """Contacts whose mirror image has a row with ``|z| > c``."""
 
     def shifted(self, delta: NDArray[np.float64]) -> MirrorPlane:
         """The same plane in a frame whose origin sits at ``delta`` (3,) of this one."""
-        return MirrorPlane(
-            self.normal, self.offset_m - float(self.normal @ delta), self.score,
-            self.outlier_fraction,
-        )  # fmt: skip
+        return replace(self, offset_m=self.offset_m - float(self.normal @ delta))
 
 
 def reflect_points(x: NDArray[np.float64], plane: MirrorPlane) -> NDArray[np.float64]:
@@ -109,6 +117,54 @@ def _mirror_rows(
     return np.vstack([xr, xr + eps * nr, xr - eps * nr])
 
 
+def confirmed_images(
+    x: NDArray[np.float64],
+    n: NDArray[np.float64],
+    u: NDArray[np.float64],
+    d: float,
+    eps: float,
+    radius_m: float,
+) -> NDArray[np.bool_]:
+    """Which contacts' mirror images another touch confirms, (m,).
+
+    The image x' of contact i (normal n') is confirmed by contact j ≠ i when it lies within
+    ``radius_m`` of x_j, within ``eps`` of x_j's tangent plane, and n' is within
+    :data:`_CONFIRM_COS` of n_j: touch j saw the same face where the plane says i's mirror
+    image is. Contacts within 2ε of the plane (their image is almost themselves) are never
+    confirmed.
+    """
+    h = x @ u - d
+    xr = x - 2.0 * h[:, None] * u
+    nr = n - 2.0 * (n @ u)[:, None] * u
+    gap = xr[:, None, :] - x[None, :, :]  # (m, m, 3): image i - contact j
+    near = np.einsum("ijk,ijk->ij", gap, gap) < radius_m**2
+    on_face = np.abs(np.einsum("ijk,jk->ij", gap, n)) < eps
+    same_way = nr @ n.T > _CONFIRM_COS
+    ok = near & on_face & same_way
+    np.fill_diagonal(ok, False)
+    out: NDArray[np.bool_] = np.any(ok, axis=1) & (np.abs(h) >= 2.0 * eps)
+    return out
+
+
+def support_counts(
+    x: NDArray[np.float64],
+    n: NDArray[np.float64],
+    plane: MirrorPlane,
+    z2: NDArray[np.float64],
+    cfg: GPISConfig,
+) -> tuple[int, int]:
+    """(confirmed, contradicted) contacts of a plane: images another touch confirms
+    (:func:`confirmed_images`) and images with a row whose capped z² reaches c² (``z2``:
+    (3m,) rows as :func:`_mirror_rows` orders them)."""
+    eps = cfg.epsilon_m
+    conf = confirmed_images(
+        x, n, plane.normal, plane.offset_m, eps, cfg.symmetry_confirm_radius * eps
+    )
+    m = x.shape[0]
+    contra = np.max(z2.reshape(3, m), axis=0) >= cfg.symmetry_z_cap**2
+    return int(np.sum(conf)), int(np.sum(contra))
+
+
 def detect_planes(
     contacts: NDArray[np.float64],
     normals: NDArray[np.float64],
@@ -159,21 +215,29 @@ def detect_planes(
         # offsets whose score is within symmetry_offset_tolerance of the best.
         near = np.flatnonzero(scores <= scores.min() * (1.0 + cfg.symmetry_offset_tolerance))
         best = int(near[near.size // 2])
-        return MirrorPlane(
+        plane = MirrorPlane(
             normal=u.copy(),
             offset_m=float(offsets[best]),
             score=float(scores[best]),
             outlier_fraction=float(np.mean(z2[best] >= cap2)),
         )
+        conf, contra = support_counts(contacts, normals, plane, z2[best], cfg)
+        return replace(plane, confirmed=conf, contradicted=contra)
 
     accepted: list[MirrorPlane] = []
     for u in _candidate_normals(contacts, normals, cfg.symmetry_candidates == "normals+extent"):
         plane = best_plane(u)
         if cfg.symmetry_refine_deg > 0.0 and plane.score <= 2.0 * cfg.symmetry_max_score:
             plane = _refine(plane, best_plane, np.deg2rad(cfg.symmetry_refine_deg))
+        supported = (
+            cfg.symmetry_max_contradicted <= 0.0
+            or plane.contradicted < cfg.symmetry_min_contradicted
+            or plane.contradicted <= cfg.symmetry_max_contradicted * (plane.confirmed + 1)
+        )
         if (
             plane.score <= cfg.symmetry_max_score
             and plane.outlier_fraction <= cfg.symmetry_max_outliers
+            and supported
         ):
             accepted.append(plane)
     accepted.sort(key=lambda p: p.score)
@@ -219,12 +283,14 @@ def _orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
         u /= float(np.linalg.norm(u))
         # keep the plane through the same point of the original plane nearest the origin
         point = p.offset_m * p.normal
-        out.append(MirrorPlane(u, float(u @ point), p.score, p.outlier_fraction))
+        out.append(replace(p, normal=u, offset_m=float(u @ point)))
     return out
 
 
 #: Planes whose normals have |cos| at or above this (more than ~6° off orthogonal) do not
 #: both generate copies: the worse-scoring one is dropped.
 _MAX_NORMAL_COS = 0.1
+#: A mirror image confirms a touch only if their normals are within 30°.
+_CONFIRM_COS = float(np.cos(np.deg2rad(30.0)))
 #: An extent eigenvector within ~10° of a normal-tensor eigenvector is the same candidate.
 _SAME_NORMAL_COS = 0.985
