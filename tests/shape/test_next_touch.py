@@ -191,3 +191,45 @@ def test_path_rule_leaves_the_model_unchanged_and_respects_keep_out(half_probed_
         assert np.linalg.norm(t.point_m - spot) >= 0.1
     with pytest.raises(InsufficientDataError, match="keep-out"):
         next_touches(gp, surface, NextTouchConfig(keep_out_radius_m=10.0), keep_out_m=[0, 0, 0])
+
+
+def test_free_clearance_marks_ray_samples_beside_free_points_as_outside() -> None:
+    """``free_clearance``: a sample within clearance × the surface's diagonal of a free point
+    the model holds is certainly outside (μ = inf, σ = 0), and no other sample is."""
+    from scipy.spatial import cKDTree
+
+    from heftkit.shape._next_touch import _candidate_rays, _ray_scores
+
+    obj = get_object("sphere")
+    probe = probe_object(obj, ProbeConfig(n_contacts=20, n_free_rays=6), seed=3)
+    gp = GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals, free_m=probe.free_m)
+    free = gp.free_points_m_
+    # every free point in the model's domain, as a site or pending
+    assert free.shape == (int(np.sum(gp.in_domain(probe.free_m))), 3)
+    assert np.max(cKDTree(probe.free_m).query(free)[0]) < 1e-9
+    surface = extract_mesh(gp, None, MeshConfig(resolution=24, with_sigma=False))
+    verts = np.asarray(surface.vertices)
+    size = float(np.linalg.norm(verts.max(axis=0) - verts.min(axis=0)))
+    cfg = NextTouchConfig(free_clearance=0.05, n_rays=60)
+    rays = _candidate_rays(gp, verts, cfg)
+    gap, _ = cKDTree(free).query(rays.points)
+    np.testing.assert_array_equal(rays.known_free, gap < 0.05 * size)
+    assert 0 < np.sum(rays.known_free) < len(rays.points)
+    _, mu, sig = _ray_scores(gp, rays, cfg)
+    flat = rays.index[rays.known_free]
+    assert np.all(np.isinf(mu.reshape(-1)[flat])) and np.all(sig.reshape(-1)[flat] == 0)
+    off = _candidate_rays(gp, verts, NextTouchConfig(n_rays=60))
+    assert not np.any(off.known_free)
+    with pytest.raises(ConfigError, match="free_clearance"):
+        NextTouchConfig(free_clearance=-0.1)
+
+
+def test_band_sigma_look_ahead_prefers_rays_that_narrow_the_band(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    """The σ look-ahead's pick removes at least as much band σ as the plain path pick."""
+    _, gp, surface, contacts = half_probed_sphere
+    cfg = NextTouchConfig(count=1, lookahead=8, lookahead_objective="band_sigma")
+    best = next_touches(gp, surface, cfg)[0]
+    assert abs(gp.predict(best.point_m[None]).mean[0]) < 0.01
+    assert np.min(np.linalg.norm(contacts - best.point_m, axis=1)) > 0.05
+    with pytest.raises(ConfigError, match="band_sigma"):
+        NextTouchConfig(lookahead_objective="sigma")

@@ -429,6 +429,15 @@ class GPIS:
         return points + post.domain.center
 
     @property
+    def free_points_m_(self) -> NDArray[np.float64]:
+        """Every free-space point the model holds (k, 3), input frame, m: those that became
+        EP sites and those still pending (the posterior already puts them outside); with
+        mirror planes, their copies too."""
+        post = self._fitted()
+        sites = post.training.X[post.training.kind == RowKind.FREE]
+        return np.vstack([sites, post.free.Q]).reshape(-1, 3) + post.domain.center
+
+    @property
     def symmetry_planes_(self) -> NDArray[np.float64]:
         """Accepted mirror planes (k, 4), input frame: rows ``(u_x, u_y, u_z, d_m)`` of the
         planes ``u · x = d`` (k = 0 with ``symmetry="none"`` or when none is supported)."""

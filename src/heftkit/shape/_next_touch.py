@@ -113,6 +113,18 @@ class NextTouchConfig:
     """``"path_information"``: this many best rays by path score are re-scored with the
     sign entropy their predicted contact would remove over the whole uncertain region
     (a fantasised touch each); 0 = path score only; default 16."""
+    free_clearance: float = 0.0
+    """``"path_information"``: ray samples within this fraction of the estimated surface's
+    bounding-box diagonal of a free-space point the model holds (``free_points_m_``: the
+    approach paths and misses so far) count as certainly outside, whatever μ says -- a thin
+    GP cannot carve the narrow tunnel a missed probe leaves, and rays beside it would miss
+    again. 0 (default) uses μ, σ only."""
+    coverage_cap: float = 0.0
+    """``path_score="coverage"``: the distance from a possible contact to the nearest known
+    surface point counts up to this fraction of the estimated surface's bounding-box
+    diagonal (0, default: uncapped). A cap stops the far, never-touched parts of a hull
+    that bridges thin members -- where a probe passes through and misses -- from always
+    outscoring likely contacts nearer the touched ones."""
     lookahead_objective: str = "entropy"
     """What the look-ahead measures: ``"entropy"`` (the path score plus the sign entropy a
     fantasised contact removes from the uncertain region) or ``"band_sigma"`` (the σ it
@@ -149,7 +161,7 @@ class NextTouchConfig:
             raise ConfigError(
                 f"NextTouchConfig.path_spacing_fraction must be in (0, 1], got {value!r}"
             )
-        for name in ("aim_margin", "min_sigma"):
+        for name in ("aim_margin", "min_sigma", "free_clearance", "coverage_cap"):
             value = float(getattr(self, name))
             if not np.isfinite(value) or value < 0:
                 raise ConfigError(f"NextTouchConfig.{name} must be finite and >= 0, got {value!r}")
@@ -318,6 +330,8 @@ class _Rays:
     t: NDArray[np.float64]  # (m,) distances of the samples from the start
     points: NDArray[np.float64]  # (k, 3) the scored samples (inside the box and the domain)
     index: NDArray[np.intp]  # (k,) flat index ray * m + sample of each scored sample
+    known_free: NDArray[np.bool_]  # (k,) samples next to a free point the model holds
+    size_m: float  # bounding-box diagonal of the estimated surface
 
 
 def _candidate_rays(
@@ -349,7 +363,14 @@ def _candidate_rays(
     idx = np.flatnonzero(keep)
     if len(idx):
         idx = idx[model.in_domain(flat[idx])]
-    return _Rays(starts, dirs, t, flat[idx], idx.astype(np.intp))
+    known_free = np.zeros(len(idx), dtype=bool)
+    free = getattr(model, "free_points_m_", None)
+    size = float(np.linalg.norm(verts.max(axis=0) - verts.min(axis=0)))
+    if cfg.free_clearance > 0 and free is not None and len(free) and len(idx):
+        clearance = cfg.free_clearance * size
+        gap, _ = cKDTree(np.asarray(free, dtype=float)).query(flat[idx])
+        known_free = gap < clearance
+    return _Rays(starts, dirs, t, flat[idx], idx.astype(np.intp), known_free, size)
 
 
 def _ray_scores(
@@ -364,6 +385,8 @@ def _ray_scores(
         pred = model.predict(rays.points, return_var=True, return_grad=False)
         mu_flat[rays.index] = np.asarray(pred.mean, dtype=float)
         sig_flat[rays.index] = np.sqrt(np.maximum(np.asarray(pred.var, dtype=float), 0.0))
+        free = rays.index[rays.known_free]
+        mu_flat[free], sig_flat[free] = np.inf, 0.0  # certainly outside
     mu, sig = mu_flat.reshape(n, m), sig_flat.reshape(n, m)
     certain = sig <= cfg.min_sigma
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -379,6 +402,8 @@ def _ray_scores(
             d = np.full(n * m, 0.0)
             if len(rays.points):
                 d[rays.index] = cKDTree(np.asarray(contacts, dtype=float)).query(rays.points)[0]
+            if cfg.coverage_cap > 0:
+                d = np.minimum(d, cfg.coverage_cap * rays.size_m)
             gain = reach * (1.0 - p_out) * d.reshape(n, m)
             return gain.sum(axis=1), mu, sig
     gain = _sign_entropy_bits(p_out) * reach
