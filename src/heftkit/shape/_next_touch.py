@@ -363,13 +363,13 @@ def _candidate_rays(
     idx = np.flatnonzero(keep)
     if len(idx):
         idx = idx[model.in_domain(flat[idx])]
-    known_free = np.zeros(len(idx), dtype=bool)
+    known_free: NDArray[np.bool_] = np.zeros(len(idx), dtype=bool)
     free = getattr(model, "free_points_m_", None)
     size = float(np.linalg.norm(verts.max(axis=0) - verts.min(axis=0)))
     if cfg.free_clearance > 0 and free is not None and len(free) and len(idx):
         clearance = cfg.free_clearance * size
         gap, _ = cKDTree(np.asarray(free, dtype=float)).query(flat[idx])
-        known_free = gap < clearance
+        known_free = np.asarray(gap < clearance, dtype=bool)
     return _Rays(starts, dirs, t, flat[idx], idx.astype(np.intp), known_free, size)
 
 
