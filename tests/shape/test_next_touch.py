@@ -163,7 +163,7 @@ def test_path_rays_aim_at_the_unexplored_side(half_probed_sphere) -> None:  # ty
 
 
 def test_path_rays_beat_random_rays_on_expected_information(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
-    from heftkit.shape._next_touch import _candidate_rays, _ray_scores
+    from heftkit.shape._touch_rays import _candidate_rays, _ray_scores
 
     _, gp, surface, _ = half_probed_sphere
     cfg = NextTouchConfig()
@@ -198,7 +198,7 @@ def test_free_clearance_marks_ray_samples_beside_free_points_as_outside() -> Non
     the model holds is certainly outside (μ = inf, σ = 0), and no other sample is."""
     from scipy.spatial import cKDTree
 
-    from heftkit.shape._next_touch import _candidate_rays, _ray_scores
+    from heftkit.shape._touch_rays import _candidate_rays, _ray_scores
 
     obj = get_object("sphere")
     probe = probe_object(obj, ProbeConfig(n_contacts=20, n_free_rays=6), seed=3)
