@@ -428,7 +428,7 @@ def main() -> None:
                             for r in rows
                             if r.variant == name
                             and r.n_contacts == n
-                            and r.shape.startswith(fam + "-")
+                            and r.shape.rsplit("-", 1)[0] == fam
                         ]
                     )
                     for n in CONTACT_COUNTS

@@ -233,3 +233,27 @@ def test_band_sigma_look_ahead_prefers_rays_that_narrow_the_band(half_probed_sph
     assert np.min(np.linalg.norm(contacts - best.point_m, axis=1)) > 0.05
     with pytest.raises(ConfigError, match="band_sigma"):
         NextTouchConfig(lookahead_objective="sigma")
+
+
+def test_top_k_draws_the_first_touch_from_the_k_best_rays(half_probed_sphere) -> None:  # type: ignore[no-untyped-def]
+    from heftkit.shape._touch_rays import _candidate_rays, _ray_scores
+
+    _, gp, surface, _ = half_probed_sphere
+    base = NextTouchConfig(count=1, seed=4)
+    rays = _candidate_rays(gp, np.asarray(surface.vertices), base)
+    score, _, _ = _ray_scores(gp, rays, base)
+    fifth = np.sort(score)[-5]
+    picked = {
+        round(next_touches(gp, surface, NextTouchConfig(count=1, seed=4, top_k=5))[0].score, 12)
+    }
+    assert picked <= {round(float(v), 12) for v in score[score >= fifth]}
+    assert next_touches(gp, surface, base)[0].score == pytest.approx(score.max())
+    # over seeds the draw is not always the best ray
+    differs = [
+        next_touches(gp, surface, NextTouchConfig(count=1, seed=s, top_k=5))[0].score
+        < next_touches(gp, surface, NextTouchConfig(count=1, seed=s))[0].score
+        for s in range(6)
+    ]
+    assert any(differs)
+    with pytest.raises(ConfigError, match="top_k"):
+        NextTouchConfig(top_k=0)

@@ -37,8 +37,15 @@ sample); a batch is spread by fantasising that contact, as above, and ``lookahea
 re-scores the best rays by the sign entropy their contact removes from the whole uncertain
 region. ``start_m`` stays ``standoff_m`` before the target along the ray (so a short guarded
 move still works); ``path_start_m`` is the far start, from which the whole path is evidence.
-Measured: neither score, nor the look-ahead, needs fewer touches than random probing to
-reach 3 % Chamfer on the generated set (docs/benchmarks-shape.md); both beat max-σ.
+Opt-in refinements (all off by default): ``free_clearance`` treats ray samples next to the
+model's free points (``free_points_m_``) as outside, ``coverage_cap`` caps the coverage
+distance, ``top_k`` draws the best touch from the k best rays, ``lookahead_objective=
+"band_sigma"`` scores the look-ahead by the σ removed over the predicted band.
+
+Measured (docs/benchmarks-shape.md, rounds 2-4): under the same model the path rule needs
+fewer probes than random probing that pays for its misses (0.81× on the generated dev set)
+but more than random *hits* whose misses are free (1.48×), and far fewer than max-σ; none of
+the refinements, nor the look-ahead, changes that beyond the object-to-object spread.
 """
 
 from __future__ import annotations

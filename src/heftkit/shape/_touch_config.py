@@ -85,6 +85,9 @@ class NextTouchConfig:
     diagonal (0, default: uncapped). A cap stops the far, never-touched parts of a hull
     that bridges thin members -- where a probe passes through and misses -- from always
     outscoring likely contacts nearer the touched ones."""
+    top_k: int = 1
+    """``"path_information"``: the best touch is drawn at random (seeded by ``seed``) from
+    the ``top_k`` best-scoring rays instead of being the best one; 1 (default) = the best."""
     lookahead_objective: str = "entropy"
     """What the look-ahead measures: ``"entropy"`` (the path score plus the sign entropy a
     fantasised contact removes from the uncertain region) or ``"band_sigma"`` (the σ it
@@ -129,7 +132,7 @@ class NextTouchConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
                 raise ConfigError(f"NextTouchConfig.{name} must be an integer >= 0, got {value!r}")
-        for name in ("count", "max_candidates", "n_rays", "band_points"):
+        for name in ("count", "max_candidates", "n_rays", "band_points", "top_k"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
                 raise ConfigError(f"NextTouchConfig.{name} must be an integer >= 1, got {value!r}")

@@ -203,11 +203,18 @@ def path_information(
     fantasy = copy.deepcopy(model)
     out: list[TouchCandidate] = []
     keep_tree = cKDTree(keep) if len(keep) else None
+    pick_rng = np.random.default_rng([cfg.seed, 1])
     while len(out) < cfg.count:
         ranked = np.where(chosen, -np.inf, score)
         if cfg.lookahead:
             ranked = _look_ahead(fantasy, rays, ranked, mu, sig, cfg)
         r = int(np.argmax(ranked))
+        if cfg.top_k > 1 and not out:
+            # the first pick: one of the top_k rays at random (diversity across calls)
+            top = np.argsort(-ranked)[: cfg.top_k]
+            top = top[np.isfinite(ranked[top])]
+            if len(top):
+                r = int(pick_rng.choice(top))
         if not np.isfinite(ranked[r]):
             break
         chosen[r] = True

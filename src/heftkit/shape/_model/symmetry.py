@@ -11,6 +11,15 @@ noise, the standardised residuals
 Mirror images that land in free space, inside the solid, or off the touched faces, fail;
 images in unobserved places have large σ and neither help nor hurt a plane.
 
+The score alone is permissive on sparse touches: images in untouched places have large σ and
+dilute it, so a chair's front-back and top-bottom planes passed at 30 touches. A plane must
+also be **supported** (``GPISConfig.symmetry_max_contradicted``): count the contacts whose
+image the model contradicts (a row with |z| > c) and those whose image another touch
+*confirms* (:func:`confirmed_images`: a touch near the image, on its tangent plane, facing
+the same way); a plane with at least ``symmetry_min_contradicted`` contradicted images and
+more than r × (confirmed + 1) of them is refused. Unsupported planes are those whose images
+land where the touches say otherwise and never where a touch saw the same face.
+
 Candidate normals u are the eigenvectors of ``Σ n nᵀ`` over the contact normals (the
 object's principal face directions, e.g. the three axes of a box-like piece of furniture);
 the offset d is searched on a grid about the middle of the contacts' extent along u. An
