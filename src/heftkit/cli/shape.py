@@ -71,7 +71,7 @@ def add_symmetry_argument(parser: argparse.ArgumentParser) -> None:
         choices=SYMMETRY_CHOICES,
         default="none",
         help="'detect': mirror planes the touches support make touches of one side count for "
-        "the other (docs/benchmarks-shape.md: 4.25 → 3.12 %% Chamfer at 15 touches on the "
+        "the other (docs/benchmarks-shape.md: 4.25 → 3.16 %% Chamfer at 15 touches on the "
         "generated furniture); 'none' (default): the paper's model",
     )
 
