@@ -5,10 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from planning_helpers import SphereSurface, make_estimate
+from scipy.spatial.transform import Rotation
 
 from heftkit.errors import PlausibilityError
 from heftkit.planning import ForceConfig, HandLimits, PlannerConfig, SupportPlanner, Workspace
-from heftkit.sim.objects import SpherePart
+from heftkit.planning._plausibility import check_grasp_on_surface
+from heftkit.shape import GPIS, GPISConfig
+from heftkit.sim.objects import SpherePart, get_object
+from heftkit.sim.probe import ProbeConfig, probe_object
+from heftkit.spatial import Transform
 from surfaces import sphere_contacts
 
 G = np.array([0.0, 0.0, -9.80665])
@@ -85,3 +90,20 @@ def test_contacts_that_do_not_pass_near_the_grasp_are_refused(
             seeds_m=seeds,
             seed_normals=d,
         )
+
+
+@pytest.mark.parametrize(("name", "seed"), [("pallet", 2), ("hand_truck", 1)])
+def test_sparse_contacts_in_the_ee1_frame_are_not_refused(name: str, seed: int) -> None:
+    # bench_planning's default-norm rerun (16 Dec) stopped on a correct input: 10 random
+    # contacts, none within 15 cm of the hand, and the GPIS mean extrapolated to 0.17–0.29 m
+    # at EE1's origin, beyond the old 0.15 m limit. The check is for far-off frames only.
+    obj = get_object(name)
+    align = Rotation.align_vectors([-obj.grasp_normal], [[0.0, 0.0, 1.0]])[0]
+    T_ee1_object = Transform(align, obj.grasp_point_m).inverse()
+    probe = probe_object(obj, ProbeConfig(n_contacts=10), seed=seed, T_frame_object=T_ee1_object)
+    gp = GPIS(GPISConfig()).fit(probe.contacts_m, probe.normals, free_m=probe.free_m)
+    mu0 = float(np.asarray(gp.predict(np.zeros((1, 3)), return_var=False).mean)[0])
+    assert 0.15 < mu0 < PlannerConfig().decision.max_grasp_offset_m
+    check_grasp_on_surface(gp, PlannerConfig().decision.max_grasp_offset_m)
+    with pytest.raises(PlausibilityError, match="touch nearer the grasp"):
+        check_grasp_on_surface(gp, 0.15)

@@ -170,12 +170,16 @@ class DecisionConfig:
     """The next shape probe is the most uncertain on-surface particle among those whose
     ``h_we`` reaches this quantile of the on-surface particles' ``h_we`` (probe where a good
     support could be), [0, 1]; 0 means the most uncertain anywhere on the mean surface."""
-    max_grasp_offset_m: float = 0.15
+    max_grasp_offset_m: float = 0.35
     """EE1 holds the object, so its origin lies on the surface: the plan is refused
     (:class:`~heftkit.errors.PlausibilityError`) when the origin is outside the surface
     model's domain or ``|μ(0)|`` exceeds this, m. A coarse check against contacts given in
-    the wrong frame (decimetres off), not a calibration check: on bench_planning's 32
-    correct cases ``|μ(0)|`` reached 0.10 m (10 sparse contacts). Default 0.15."""
+    a far-off frame, not a calibration check: far from every contact a GPIS's mean is an
+    extrapolation, not a distance. On bench_planning's 96 correct cases ``|μ(0)|`` reached
+    0.10 m with 30 contacts and 0.31 m with 10 (none within 15 cm of the hand), so the
+    earlier 0.15 refused 8 of them. Contacts given in the object's own frame whose origin
+    lies on its surface pass this check; the confirming touch (EE2 commits only to
+    measured surface) is what protects the robot then. Default 0.35."""
 
     def __post_init__(self) -> None:
         _unit_interval(self, "h_threshold")

@@ -53,7 +53,10 @@ def check_grasp_on_surface(model: SurfaceModel, max_offset_m: float) -> None:
         If the origin is outside the model's domain or ``|μ(0)| > max_offset_m``.
     """
     origin = np.zeros((1, 3))
-    hint = "are the contacts in the EE1 frame (the holding hand's sensor frame)?"
+    hint = (
+        "are the contacts in the EE1 frame (the holding hand's sensor frame)? If they are, "
+        "none is near enough the hand for the model to reach it: touch nearer the grasp"
+    )
     if not bool(np.asarray(model.in_domain(origin), dtype=bool)[0]):
         raise PlausibilityError(
             f"EE1's origin (the grasp) is outside the surface model's domain: {hint}"
