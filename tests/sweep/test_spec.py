@@ -63,3 +63,13 @@ def test_duplicate_objects_and_bad_specs_raise() -> None:
         ObjectSource("a", 0)
     with pytest.raises(ConfigError, match="policy"):
         TrialSpec("a", 0, 0, "nope", False)
+
+
+def test_a_one_grasp_sweep_keeps_its_trials_clean() -> None:
+    # With --grasps 1 every trial used to be the object's injected-slip trial, so the short
+    # sweep measured no support at all.
+    objects = [ObjectSource("a", 5), ObjectSource("b", 4)]
+    one = plan_trials(objects, max_grasps=1)
+    assert one and not any(s.slip_injected for s in one)
+    two = plan_trials(objects, max_grasps=2)
+    assert {s.object for s in two if s.slip_injected} == {"a", "b"}

@@ -13,7 +13,14 @@ from dataclasses import dataclass
 
 from heftkit.errors import ConfigError
 
-__all__ = ["POLICIES", "ObjectSource", "TrialSpec", "plan_trials", "slip_grasp"]
+__all__ = [
+    "MIN_GRASPS_FOR_SLIP",
+    "POLICIES",
+    "ObjectSource",
+    "TrialSpec",
+    "plan_trials",
+    "slip_grasp",
+]
 
 #: Behaviour policies a sweep can run: heftkit's planner and the paper's Sec. VI baseline.
 POLICIES: tuple[str, ...] = ("heftkit", "symmetric")
@@ -73,6 +80,11 @@ class TrialSpec:
         return f"{self.object}_g{self.grasp}_s{self.seed}_{self.policy}"
 
 
+#: An object gets an injected-slip grasp only when at least this many of its grasps run, so
+#: every object keeps a clean trial whose support is measured.
+MIN_GRASPS_FOR_SLIP = 2
+
+
 def slip_grasp(object_name: str, n_grasps: int, seed: int) -> int:
     """The grasp index whose trials get an injected slip: one per object, from the seed.
 
@@ -106,7 +118,8 @@ def plan_trials(
         Run only the first ``max_grasps`` grasps of each object (None: all).
     inject_slip
         Make one grasp per object (:func:`slip_grasp`, among those run) slip in the hand,
-        under every policy.
+        under every policy, when at least :data:`MIN_GRASPS_FOR_SLIP` grasps of it run (a
+        one-grasp sweep measures the support, not only the slip).
 
     Raises
     ------
@@ -127,7 +140,7 @@ def plan_trials(
     specs: list[TrialSpec] = []
     for obj in objects:
         n = obj.n_grasps if max_grasps is None else min(obj.n_grasps, max_grasps)
-        slipping = slip_grasp(obj.name, n, seed) if inject_slip else -1
+        slipping = slip_grasp(obj.name, n, seed) if inject_slip and n >= MIN_GRASPS_FOR_SLIP else -1
         for grasp in range(n):
             for policy in dict.fromkeys(policies):
                 specs.append(
