@@ -12,8 +12,12 @@ Targets: mean Chamfer <= 3.0 % at 15 contacts and <= 2.0 % at 40, on both parts;
 >= 90 %.
 
 Touches-to-3 % (``--touches``): starting from 5 random contacts, touches are added one at a
-time by a rule -- random probes, the paper's maximum-σ vertex, or :func:`next_touches` (the
-default rule) -- until the mesh is within 3 % Chamfer (capped at ``--max-touches``). A chosen
+time by a rule -- ``random`` (the next *hit* of a random probe: its misses are free and
+unseen), ``random_probes`` (random rays drawn the same way, a miss costs a touch and adds its
+ray as free space), the paper's ``max_sigma`` vertex, :func:`next_touches` (its rule) or the
+truth-using ``oracle`` -- until the mesh is within 3 % Chamfer (capped at ``--max-touches``);
+the JSON keeps each run's misses and its Chamfer trace. ``--part catalogue`` scores
+heftkit's own objects instead of the generated ones. A chosen
 touch is executed as a probe: a ray from the candidate's start point along its approach; if
 it hits the true mesh, the hit and the true normal are the contact, and its free approach
 path is free space; if it misses, the whole ray is free space.
