@@ -14,7 +14,8 @@ Targets: mean Chamfer <= 3.0 % at 15 contacts and <= 2.0 % at 40, on both parts;
 Touches-to-3 % (``--touches``): starting from 5 random contacts, touches are added one at a
 time by a rule -- ``random`` (the next *hit* of a random probe: its misses are free and
 unseen), ``random_probes`` (random rays drawn the same way, a miss costs a touch and adds its
-ray as free space), the paper's ``max_sigma`` vertex, :func:`next_touches` (its rule) or the
+ray as free space), the paper's ``max_sigma`` vertex, :func:`next_touches` (its rule; ``path_mirror``: with
+``mirror_every``, one in k touches at a candidate mirror plane's image of a contact) or the
 truth-using ``oracle`` -- until the mesh is within 3 % Chamfer (capped at ``--max-touches``);
 the JSON keeps each run's misses and its Chamfer trace. ``--part catalogue`` scores
 heftkit's own objects instead of the generated ones. A chosen
@@ -183,6 +184,9 @@ def accuracy(
 
 
 # -- touches until 3 % -----------------------------------------------------------------------
+#: ``path_mirror``: every k-th touch aims at a candidate mirror plane's image of a contact
+#: (``NextTouchConfig.mirror_every``; ``--touch-config`` may set another k).
+DEFAULT_MIRROR_EVERY = 2
 Rule = Callable[[GPIS, trimesh.Trimesh, np.random.Generator], tuple[np.ndarray, np.ndarray]]
 
 
@@ -263,12 +267,16 @@ def touches_to_target(
             cand = _max_sigma(gp, mesh, standoff_m)
             start = cand.start_m
         else:
+            opts = dict(touch_config or {})
+            if rule == "path_mirror":
+                # the path rule with one in k touches at a candidate plane's mirror image
+                opts.setdefault("mirror_every", DEFAULT_MIRROR_EVERY)
             cfg = NextTouchConfig(
                 count=1,
                 seed=int(rng.integers(1 << 30)),
                 standoff_m=standoff_m,
-                rule=rule,
-                **(touch_config or {}),
+                rule="path_information" if rule == "path_mirror" else rule,
+                **opts,
             )
             best = next_touches(gp, mesh, cfg)[0]
             start = best.start_m if best.path_start_m is None else best.path_start_m

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -202,3 +204,28 @@ def test_chair_at_thirty_touches_gets_only_its_left_right_plane() -> None:
     assert abs(planes[0, 1]) > 0.999  # y: the chair's left-right plane in EE1's frame
     old = GPIS(GPISConfig(symmetry="detect", symmetry_max_contradicted=0.0))
     assert old.fit(p.contacts_m, p.normals, free_m=p.free_m).symmetry_planes_.shape[0] == 3
+
+
+def test_detected_planes_are_the_accepted_candidates() -> None:
+    """candidate_planes + plane_accepted (what a next-touch rule reads) agree with the fit."""
+    from heftkit.shape._model.symmetry import candidate_planes, plane_accepted
+
+    _, p = _probe(24, 40)
+    gp = GPIS(DETECT).fit(p.contacts_m, p.normals, free_m=p.free_m)
+
+    def predict(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pred = gp.predict(q, return_var=True)
+        assert pred.var is not None
+        return pred.mean, pred.var
+
+    planes = candidate_planes(p.contacts_m, p.normals, predict, gp.in_domain, DETECT)
+    assert len(planes) >= 3  # one per candidate normal, accepted or not
+    for plane in planes:
+        assert plane.normal.shape == (3,)
+        assert 0.0 <= plane.outlier_fraction <= 1.0
+        assert plane.confirmed >= 0 and plane.contradicted >= 0
+    strict = replace(DETECT, symmetry_max_score=1e-9)
+    assert not any(plane_accepted(pl, strict) for pl in planes)
+    loose = replace(DETECT, symmetry_max_score=1e9, symmetry_max_outliers=1.0)
+    loose = replace(loose, symmetry_max_contradicted=0.0)
+    assert all(plane_accepted(pl, loose) for pl in planes)

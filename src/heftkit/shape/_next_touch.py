@@ -40,7 +40,10 @@ move still works); ``path_start_m`` is the far start, from which the whole path 
 Opt-in refinements (all off by default): ``free_clearance`` treats ray samples next to the
 model's free points (``free_points_m_``) as outside, ``coverage_cap`` caps the coverage
 distance, ``top_k`` draws the best touch from the k best rays, ``lookahead_objective=
-"band_sigma"`` scores the look-ahead by the σ removed over the predicted band.
+"band_sigma"`` scores the look-ahead by the σ removed over the predicted band;
+``mirror_every`` = k aims one in k touches at the mirror image of a contact under a
+candidate mirror plane the model (``symmetry="detect"``) has not accepted
+(:mod:`heftkit.shape._touch_mirror`).
 
 Measured (docs/benchmarks-shape.md, rounds 2-4): under the same model the path rule needs
 fewer probes than random probing that pays for its misses (0.81× on the generated dev set)
@@ -51,6 +54,7 @@ the refinements, nor the look-ahead, changes that beyond the object-to-object sp
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 import trimesh
@@ -66,6 +70,7 @@ from heftkit.shape._touch_config import (
     NextTouchConfig,
     TouchCandidate,
 )
+from heftkit.shape._touch_mirror import mirror_due, mirror_touch
 from heftkit.shape._touch_rays import path_information
 from heftkit.surface import UpdatableSurface
 
@@ -124,6 +129,23 @@ def next_touches(
         raise InsufficientDataError(
             "the estimated surface has no vertices to touch (outside the keep-out zones)"
         )
+    if mirror_due(model, cfg):
+        first = mirror_touch(model, keep, cfg)
+        if first is not None:
+            if cfg.count == 1:
+                return [first]
+            rest = _by_rule(model, verts, keep, replace(cfg, count=cfg.count - 1))
+            return [first] + [replace(c, rank=i + 1) for i, c in enumerate(rest)]
+    return _by_rule(model, verts, keep, cfg)
+
+
+def _by_rule(
+    model: UpdatableSurface,
+    verts: NDArray[np.float64],
+    keep: NDArray[np.float64],
+    cfg: NextTouchConfig,
+) -> list[TouchCandidate]:
+    """The touches of ``cfg.rule`` on the candidate vertices ``verts`` (v, 3)."""
     if cfg.rule == "path_information":
         return path_information(model, verts, keep, cfg)
     return _max_sigma(model, verts, cfg)

@@ -96,6 +96,12 @@ class NextTouchConfig:
     band_points: int = 1500
     """Samples of the uncertain region (ray samples of largest sign entropy) used by the
     look-ahead; default 1500."""
+    mirror_every: int = 0
+    """With a model that detects mirror planes (``GPISConfig(symmetry="detect")``): when its
+    real contact count is a multiple of this, the first touch is aimed at the mirror image
+    (point and reflected normal) of a contact under the best candidate plane the model has
+    not accepted (:mod:`heftkit.shape._touch_mirror`), the rest by ``rule``; 0 (default) =
+    never. Ignored for models without symmetry detection."""
 
     def __post_init__(self) -> None:
         if self.rule not in NEXT_TOUCH_RULES:
@@ -128,7 +134,7 @@ class NextTouchConfig:
             value = float(getattr(self, name))
             if not np.isfinite(value) or value < 0:
                 raise ConfigError(f"NextTouchConfig.{name} must be finite and >= 0, got {value!r}")
-        for name in ("lookahead",):
+        for name in ("lookahead", "mirror_every"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
                 raise ConfigError(f"NextTouchConfig.{name} must be an integer >= 0, got {value!r}")

@@ -39,8 +39,10 @@ from heftkit.shape._config import GPISConfig
 
 __all__ = [
     "MirrorPlane",
+    "candidate_planes",
     "detect_planes",
     "mirror_copies",
+    "plane_accepted",
     "reflect_points",
     "reflect_vectors",
     "support_counts",
@@ -174,30 +176,32 @@ def support_counts(
     return int(np.sum(conf)), int(np.sum(contra))
 
 
-def detect_planes(
+def plane_accepted(plane: MirrorPlane, cfg: GPISConfig) -> bool:
+    """Whether a scored candidate plane passes the score, outlier and support tests."""
+    supported = (
+        cfg.symmetry_max_contradicted <= 0.0
+        or plane.contradicted < cfg.symmetry_min_contradicted
+        or plane.contradicted <= cfg.symmetry_max_contradicted * (plane.confirmed + 1)
+    )
+    return (
+        plane.score <= cfg.symmetry_max_score
+        and plane.outlier_fraction <= cfg.symmetry_max_outliers
+        and supported
+    )
+
+
+def candidate_planes(
     contacts: NDArray[np.float64],
     normals: NDArray[np.float64],
     predict: Predictor,
     in_domain: Callable[[NDArray[np.float64]], NDArray[np.bool_]],
     cfg: GPISConfig,
 ) -> list[MirrorPlane]:
-    """The mirror planes the evidence supports, best first (at most ``cfg.symmetry_max_planes``).
+    """Every candidate plane, scored and counted, accepted or not (:func:`plane_accepted`).
 
-    Parameters
-    ----------
-    contacts, normals : ndarray, shape (m, 3)
-        Contacts (m) and outward unit normals, in the predictor's frame.
-    predict : callable
-        ``Q (q, 3) -> (μ (q,), σ² (q,))`` of the GP fitted to the real evidence.
-    in_domain : callable
-        ``Q (q, 3) -> mask (q,)``: where ``predict`` may be called.
-    cfg : GPISConfig
-        ε, the noise variances and the ``symmetry_*`` settings.
-
-    Returns
-    -------
-    list of MirrorPlane
-        Accepted planes; mutually orthogonal (they are eigenvectors of one matrix).
+    One plane per candidate normal (:func:`_candidate_normals`), in that order, at its best
+    offset and (with ``cfg.symmetry_refine_deg``) refined; arguments as :func:`detect_planes`.
+    A next-touch rule reads the undecided ones from here (:mod:`heftkit.shape._touch_mirror`).
     """
     m = contacts.shape[0]
     eps = cfg.epsilon_m
@@ -233,22 +237,42 @@ def detect_planes(
         conf, contra = support_counts(contacts, normals, plane, z2[best], cfg)
         return replace(plane, confirmed=conf, contradicted=contra)
 
-    accepted: list[MirrorPlane] = []
+    out: list[MirrorPlane] = []
     for u in _candidate_normals(contacts, normals, cfg.symmetry_candidates == "normals+extent"):
         plane = best_plane(u)
         if cfg.symmetry_refine_deg > 0.0 and plane.score <= 2.0 * cfg.symmetry_max_score:
             plane = _refine(plane, best_plane, np.deg2rad(cfg.symmetry_refine_deg))
-        supported = (
-            cfg.symmetry_max_contradicted <= 0.0
-            or plane.contradicted < cfg.symmetry_min_contradicted
-            or plane.contradicted <= cfg.symmetry_max_contradicted * (plane.confirmed + 1)
-        )
-        if (
-            plane.score <= cfg.symmetry_max_score
-            and plane.outlier_fraction <= cfg.symmetry_max_outliers
-            and supported
-        ):
-            accepted.append(plane)
+        out.append(plane)
+    return out
+
+
+def detect_planes(
+    contacts: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    predict: Predictor,
+    in_domain: Callable[[NDArray[np.float64]], NDArray[np.bool_]],
+    cfg: GPISConfig,
+) -> list[MirrorPlane]:
+    """The mirror planes the evidence supports, best first (at most ``cfg.symmetry_max_planes``).
+
+    Parameters
+    ----------
+    contacts, normals : ndarray, shape (m, 3)
+        Contacts (m) and outward unit normals, in the predictor's frame.
+    predict : callable
+        ``Q (q, 3) -> (μ (q,), σ² (q,))`` of the GP fitted to the real evidence.
+    in_domain : callable
+        ``Q (q, 3) -> mask (q,)``: where ``predict`` may be called.
+    cfg : GPISConfig
+        ε, the noise variances and the ``symmetry_*`` settings.
+
+    Returns
+    -------
+    list of MirrorPlane
+        Accepted planes; mutually orthogonal (they are eigenvectors of one matrix).
+    """
+    candidates = candidate_planes(contacts, normals, predict, in_domain, cfg)
+    accepted = [p for p in candidates if plane_accepted(p, cfg)]
     accepted.sort(key=lambda p: p.score)
     return _orthogonalised(accepted[: cfg.symmetry_max_planes])
 
