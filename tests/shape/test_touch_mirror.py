@@ -138,3 +138,25 @@ def test_mirror_every_is_validated(bad: object) -> None:
     with pytest.raises(ConfigError, match="mirror_every"):
         NextTouchConfig(mirror_every=bad)  # type: ignore[arg-type]
     assert NextTouchConfig().mirror_every == 0  # off by default
+
+
+def test_an_image_a_probe_missed_is_not_proposed_again(one_sided_table) -> None:  # type: ignore[no-untyped-def]
+    """A miss leaves free points through the image: the next mirror touch goes elsewhere."""
+    import copy
+
+    gp, _, _, _ = one_sided_table
+    cfg = NextTouchConfig(mirror_every=1)
+    first = mirror_touch(gp, np.zeros((0, 3)), cfg)
+    assert first is not None
+    missed = copy.deepcopy(gp)
+    ray = first.start_m + np.arange(0.0, 0.2, 0.03)[:, None] * first.approach  # through it
+    missed.add_free(ray)
+    second = mirror_touch(missed, np.zeros((0, 3)), cfg)
+    assert second is not None
+    assert np.min(np.linalg.norm(ray - second.point_m, axis=1)) >= cfg.mirror_free_radius_m
+    # with the check off the same image may come back
+    off = replace(cfg, mirror_free_radius_m=0.0)
+    again = mirror_touch(missed, np.zeros((0, 3)), off)
+    assert again is not None
+    with pytest.raises(ConfigError, match="mirror_free_radius_m"):
+        NextTouchConfig(mirror_free_radius_m=-0.01)

@@ -102,6 +102,10 @@ class NextTouchConfig:
     (point and reflected normal) of a contact under the best candidate plane the model has
     not accepted (:mod:`heftkit.shape._touch_mirror`), the rest by ``rule``; 0 (default) =
     never. Ignored for models without symmetry detection."""
+    mirror_free_radius_m: float = 0.02
+    """``mirror_every``: a mirror image with a free-space point the model holds
+    (``free_points_m_``) within this distance has been probed and missed, and counts as
+    contradicted (not proposed again), m; default 0.02."""
 
     def __post_init__(self) -> None:
         if self.rule not in NEXT_TOUCH_RULES:
@@ -142,7 +146,7 @@ class NextTouchConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
                 raise ConfigError(f"NextTouchConfig.{name} must be an integer >= 1, got {value!r}")
-        for name in ("standoff_m", "keep_out_radius_m", "min_gradient"):
+        for name in ("standoff_m", "keep_out_radius_m", "min_gradient", "mirror_free_radius_m"):
             value = float(getattr(self, name))
             if not np.isfinite(value) or value < 0:
                 raise ConfigError(f"NextTouchConfig.{name} must be finite and >= 0, got {value!r}")

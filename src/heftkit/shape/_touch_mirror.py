@@ -7,11 +7,13 @@ mirror images of the contacts: *confirmed* where another touch saw the same face
 This rule aims a touch at the mirror image -- point and reflected normal -- of one existing
 contact under the best candidate plane the model has not accepted: a hit there confirms the
 plane (or, off the face, contradicts it); a miss puts free space where the plane says surface
-is. Candidate planes are ranked by whether they pass the score and outlier tests (those held
-back only by the support test first), then by score; of a plane's contacts, those whose image
-is neither confirmed nor contradicted are candidates, and the one whose image has the
-largest posterior σ is taken. The probe starts ``standoff_m`` outside the image along the
-reflected normal and approaches along its opposite.
+is (an image with a free point the model holds within ``mirror_free_radius_m`` -- a probe
+there missed -- counts as contradicted). Candidate planes are ranked by whether they pass
+the score and outlier tests (those held back only by the support test first), then by
+score; of a plane's contacts, those whose image is neither confirmed nor contradicted are
+candidates, and the one whose image has the largest posterior σ is taken. The probe starts
+``standoff_m`` outside the image along the reflected normal and approaches along its
+opposite.
 """
 
 from __future__ import annotations
@@ -117,6 +119,8 @@ def mirror_touch(
     gcfg = gcfg.for_extent(float(np.linalg.norm(x.max(axis=0) - x.min(axis=0))))
     eps = gcfg.epsilon_m
     keep_tree = cKDTree(keep) if len(keep) else None
+    free = np.asarray(getattr(model, "free_points_m_", np.zeros((0, 3))), dtype=np.float64)
+    free_tree = cKDTree(free) if len(free) and cfg.mirror_free_radius_m > 0 else None
     for plane in undecided_planes(model):
         xr, nr = reflect_points(x, plane), reflect_vectors(n, plane)
         h = x @ plane.normal - plane.offset_m
@@ -127,6 +131,8 @@ def mirror_touch(
         ok &= model.in_domain(xr)
         if keep_tree is not None:
             ok &= keep_tree.query(xr)[0] >= cfg.keep_out_radius_m
+        if free_tree is not None:
+            ok &= free_tree.query(xr)[0] >= cfg.mirror_free_radius_m
         idx = np.flatnonzero(ok)
         if not len(idx):
             continue
