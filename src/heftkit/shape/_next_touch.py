@@ -48,7 +48,10 @@ candidate mirror plane the model (``symmetry="detect"``) has not accepted
 Measured (docs/benchmarks-shape.md, rounds 2-4): under the same model the path rule needs
 fewer probes than random probing that pays for its misses (0.81× on the generated dev set)
 but more than random *hits* whose misses are free (1.48×), and far fewer than max-σ; none of
-the refinements, nor the look-ahead, changes that beyond the object-to-object spread.
+the refinements, nor the look-ahead, changes that beyond the object-to-object spread; nor
+does ``mirror_every`` (round 5: 22.8 / 22.4 / 25.9 probes at k = 2 / 3 / 4 against the path
+rule's 22.4 on the dev set, 20.5 against 21.8 on held-out at k = 3 -- fewer misses on legs,
+more touches elsewhere).
 """
 
 from __future__ import annotations
