@@ -163,3 +163,67 @@ def test_a_slip_under_a_held_push_is_detected_within_half_a_second() -> None:
     # a reset without a contact (EE2 retracted) compensates nothing again
     watch.reset()
     assert watch.feed(_held_push_stream(seed=1)[0]) is not None
+
+
+def _turn_stream(
+    kick_t_s: float | None = None, slip_t_s: float | None = None, seed: int = 0
+) -> tuple[WrenchStream, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A 5° wrist turn from t = 1.5 s (0.17 s) and 0.3 s of settling, 25 kg held with its
+    COM 0.33 m along gravity (unobserved before the turn); the truth and an estimate that
+    knows the COM only across gravity. Returns the stream, the estimate's COM (3,) and
+    covariance (3, 3), the torque (3,) and gravity (3,) of the still reading before."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(seed)
+    rate, t0, angle = 100.0, 1.5, np.deg2rad(5.0)
+    duration = angle / 0.5
+    t = t0 + np.arange(1, int((duration + 0.3) * rate) + 1) / rate
+    n = len(t)
+    axis = np.array([0.7, -0.7, 0.1]) / np.linalg.norm([0.7, -0.7, 0.1])
+    share = np.clip((t - t0) / duration, 0.0, 1.0)
+    R = Rotation.from_rotvec(share[:, None] * angle * axis[None])
+    g_world = np.array([0.0, 0.0, -9.81])
+    m, com = 25.0, np.array([0.16, 0.14, -0.33])
+    g_s = R.inv().apply(g_world)
+    f1 = m * g_s
+    tau1 = np.cross(com, f1)
+    if slip_t_s is not None:  # the object turns in the hand during the turn
+        s = np.clip((t - slip_t_s) / 0.2, 0.0, 1.0)
+        tau1 = tau1 + s[:, None] * np.array([0.0, 2.5, -2.0])
+    if kick_t_s is not None:  # 50 N at 0.3 m from the COM: the simulator's pulse and wobble
+        k = kick_profile(t, kick_t_s, KickConfig())
+        force = k[:, None] * np.array([30.0, -40.0, 0.0])
+        f1 = f1 + force
+        tau1 = tau1 + np.cross(com + np.array([0.0, 0.3, 0.0]), force)
+    noise = rng.normal(size=(n, 6))
+    quat = R.as_quat(scalar_first=True)
+    stream = WrenchStream(
+        t,
+        SensorStream(f1 + 0.15 * noise[:, :3], tau1 + 0.01 * noise[:, 3:], quat),
+        SensorStream(np.zeros((n, 3)), np.zeros((n, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))),
+    )
+    est_com = np.array([0.161, 0.139, 0.0])
+    cov = np.diag([1e-5, 1e-5, 1.0])
+    before = (np.cross(com, m * g_world), g_world)
+    return stream, est_com, cov, before[0], before[1]
+
+
+def test_a_kick_at_a_turns_start_is_no_slip_against_the_reading_before() -> None:
+    """A kick's pulse filling the turn's first samples (seed 3, chair grasp 5: a false
+    alarm): against the stream's own start the object's return to its steady load reads as
+    a persistent change; against the still reading before the turn it is none."""
+    stream, com, cov, tau_before, g_before = _turn_stream(kick_t_s=1.415)
+    g = np.array([0.0, 0.0, -9.81])
+    assert SlipWatch(SlipConfig()).during_turn(stream, 25.0, com, cov, g) is not None
+    watch = SlipWatch(SlipConfig())
+    assert watch.during_turn(stream, 25.0, com, cov, g, (tau_before, g_before)) is None
+    clean, *_ = _turn_stream()
+    assert watch.during_turn(clean, 25.0, com, cov, g, (tau_before, g_before)) is None
+
+
+def test_a_slip_during_a_turn_is_detected_against_the_reading_before() -> None:
+    stream, com, cov, tau_before, g_before = _turn_stream(slip_t_s=1.55)
+    g = np.array([0.0, 0.0, -9.81])
+    ev = SlipWatch(SlipConfig()).during_turn(stream, 25.0, com, cov, g, (tau_before, g_before))
+    assert ev is not None and ev.source == "turn"
+    assert 1.55 < ev.t_s <= 2.05

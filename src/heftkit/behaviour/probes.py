@@ -60,6 +60,11 @@ _RETRY_FACTOR = 1.5
 _AIM_FRACTIONS = (1.0, 0.5)
 #: ...and then points this far to either side of the COM across the approach, m.
 _AIM_OFFSET_M = 0.12
+#: An initial probe is skipped when one of its kind (from below, or from the side) already
+#: met the object at an aim nearer than this, m: under the aims' spacing
+#: (``_AIM_OFFSET_M``), so a neighbour at exactly that spacing is a place of its own (at
+#: ``< _AIM_OFFSET_M`` it was skipped or not by floating-point rounding).
+_MET_NEAR_M = 0.5 * _AIM_OFFSET_M
 #: A COM closer than this to the vertical through the hand has no horizontal direction, m.
 _SAME_DIRECTION_M = 0.01
 #: Touches from below tried before the ones toward the COM from the side.
@@ -363,27 +368,66 @@ def initial_shape_probes(trial: Trial) -> int:
     # places, a ring around the hand), then around the COM.
     plan: list[tuple[Array, Array, float | None]] = [*below[:_FIRST_BELOW], *toward]
     plan += [*low[:_FIRST_BELOW], *below[_FIRST_BELOW:], *around, *low[_FIRST_BELOW:]]
-    met: list[Array] = []
+    # Aims that met the object, from below and from the side apart: a side touch that met
+    # the object says nothing of an underside to push on (truss grasp 4: the side touch
+    # toward the COM met a member, and the columns from below 0.12 m from the COM were
+    # skipped or not by rounding, the trial then ended out_of_reach).
+    met: dict[bool, list[Array]] = {True: [], False: []}
     for u, c, extra in plan:
         if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
             break
-        if any(float(np.linalg.norm(c - m)) < _AIM_OFFSET_M for m in met):
-            continue  # this direction already met the object near here
+        from_below = extra is not None
+        if any(float(np.linalg.norm(c - m)) < _MET_NEAR_M for m in met[from_below]):
+            trial.emit("probe_skipped", aim_m=c, direction=u, reason="met_near")
+            continue  # this kind of touch already met the object near here
         if extra is not None:  # from below, from the lowest start EE2 reaches
             column = _column_move(trial, c, u, back + extra, back, distance)
             if column is None:
+                trial.emit("probe_skipped", aim_m=c, direction=u, reason="no_column")
                 continue
             start, travel = column
         else:
             start, travel = c - back * u, distance
             if _passes_hand(start, u, travel) or not trial.robot.reachable(start[None])[0]:
+                trial.emit("probe_skipped", aim_m=c, direction=u, reason="unreachable")
                 continue
         move = guarded_touch(trial, start, u, travel)
         if move is not None and move.contact:
-            met.append(c)
+            met[from_below].append(c)
             if extra is not None:
                 _refine_from_below(trial, move, up, back, distance, est.com_m)
+            elif not met[True]:
+                under = _under_side_contact(trial, move, up, back, distance, est.com_m)
+                if under is not None:
+                    met[True].append(under)
     return len(trial.contacts)
+
+
+def _under_side_contact(
+    trial: Trial, move: GuardedMove, up: Array, back: float, distance: float, com: Array
+) -> Array | None:
+    """While no touch from below has met the object: one from below under a contact met
+    from the side, ``_REFINE_M · n_h`` inward of it (n_h the outward normal's horizontal
+    part: a member's axis lies about that far in), starting at least ``standoff_m`` below
+    it, then refined (:func:`_refine_from_below`). The object is surely there, and its
+    underside is below: a frame or lattice whose COM lies in air (truss grasp 4) let every
+    aimed column pass between its members. Returns the column's aim (3,), EE1, m, when it
+    met the object, else None."""
+    normal = move.normal
+    if normal is None or trial.touches >= trial.config.max_touches:
+        return None
+    n_h = normal - float(normal @ up) * up
+    aim = move.end_m - _REFINE_M * n_h
+    column = _column_move(trial, aim, up, back, -trial.config.standoff_m, distance)
+    if column is None:
+        trial.emit("probe_skipped", aim_m=aim, direction=up, reason="no_column")
+        return None
+    trial.emit("under_side_contact", contact_m=move.end_m, start_m=column[0])
+    below = guarded_touch(trial, column[0], up, column[1])
+    if below is None or not below.contact:
+        return None
+    _refine_from_below(trial, below, up, back, distance, com)
+    return aim
 
 
 def _refine_from_below(

@@ -210,6 +210,7 @@ class SlipWatch:
         com_m: Array,
         com_cov_m2: Array,
         gravity_world_mps2: Array,
+        still_before: tuple[Array, Array] | None = None,
     ) -> SlipEvidence | None:
         """A slip while the holding wrist turned: ``stream`` is what the robot recorded
         during the turn, with EE1's orientation at each sample.
@@ -221,7 +222,16 @@ class SlipWatch:
         rolling median passes ``torque_change_nm`` and ``torque_sigmas`` in Mahalanobis
         distance for ``persist_s``, in one sense and without falling back (a kick or the
         wobble as the wrist stops are none). Before the COM is known along gravity (the
-        first turn) the spread is large and only a large slip shows."""
+        first turn) the spread is large and only a large slip shows.
+
+        ``still_before``: the torque (3,) (N·m, the median of the still reading just before
+        the turn, EE2 off the object) and gravity (3,) (m/s²) in the sensor frame at the
+        turn's start pose. When given, the change is taken from it rather than from the
+        stream's first ``reference_s``: a kick whose pulse fills those first samples made
+        the object's return to its steady load after the pulse look like a persistent
+        change (seed 3, chair grasp 5: a false alarm on the first 5° turn, the simulator
+        recorded no slip); a whole still reading's median is not moved by a pulse of a
+        fraction of its length."""
         cfg = self.config
         if not cfg.enabled:
             return None
@@ -235,11 +245,17 @@ class SlipWatch:
         R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
         g_s = R1.inv().apply(np.asarray(gravity_world_mps2, dtype=float))
         resid = e1.torque_nm[ok] - np.cross(np.asarray(com_m, dtype=float), mass_kg * g_s)
-        ref = t <= t[0] + cfg.reference_s
-        if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
-            return None
-        r0 = np.median(resid[ref], axis=0)
-        g0 = np.median(g_s[ref], axis=0)
+        if still_before is not None:
+            tau_before = np.asarray(still_before[0], dtype=float)
+            g0 = np.asarray(still_before[1], dtype=float)
+            r0 = tau_before - np.cross(np.asarray(com_m, dtype=float), mass_kg * g0)
+            ref = np.zeros(len(t), dtype=bool)
+        else:
+            ref = t <= t[0] + cfg.reference_s
+            if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
+                return None
+            r0 = np.median(resid[ref], axis=0)
+            g0 = np.median(g_s[ref], axis=0)
         dt = float(np.median(np.diff(t)))
         need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
         lo = np.searchsorted(t, t - cfg.window_s, side="right")

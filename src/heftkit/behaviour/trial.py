@@ -81,6 +81,10 @@ class Trial:
         self.slip: SlipEvidence | None = None
         self.slip_recoveries = 0
         self.in_contact = False
+        self.still_before_turn: tuple[Array, Array] | None = None
+        """The EE1 torque (3,) N·m and gravity (3,) m/s², sensor frame, of the newest still
+        reading with EE2 off the object and no motion of EE1 since (the turn watch's
+        reference); None when there is none."""
         self.R_lift: Rotation | None = None
         self.max_tilt_deg = config.wrist_max_tilt_deg
         """Largest COM-probe tilt now (halved after each slip: a turn that loaded the grip
@@ -137,6 +141,9 @@ class Trial:
         self.series_ee2.append(per_sample_paper_norm(stream.ee2))
         summary = summarise(stream)
         self.last = summary
+        self.still_before_turn = (
+            None if self.in_contact else (summary.tau1_nm.copy(), self.gravity_ee1())
+        )
         self.emit("wrenches", duration_s=duration_s, **summary.as_event(self.limits))
         if watch and (dwell if predict is None else predict) and self.estimate is not None:
             est = self.estimate
@@ -215,16 +222,23 @@ class Trial:
             rotvec_ee1_rad=rotvec_ee1_rad,
             angle_deg=float(np.degrees(np.linalg.norm(rotvec_ee1_rad))),
         )
+        still_before = self.still_before_turn
         stream = self.robot.turn_wrist(rotvec_ee1_rad)
         self.wrist_turns += 1
         self.slip_watch.reset()
+        self.still_before_turn = None  # a new pose
         if stream is None or len(stream.t_s) == 0:
             return
         self._record_stream(stream)
         est = self.estimate
         if est is not None:
             evidence = self.slip_watch.during_turn(
-                stream, est.mass_kg, est.com_m, est.com_cov_m2, self.limits.gravity_world_mps2
+                stream,
+                est.mass_kg,
+                est.com_m,
+                est.com_cov_m2,
+                self.limits.gravity_world_mps2,
+                still_before,
             )
             if evidence is not None:
                 raise SlipDetected(evidence)
