@@ -227,3 +227,50 @@ def test_a_slip_during_a_turn_is_detected_against_the_reading_before() -> None:
     ev = SlipWatch(SlipConfig()).during_turn(stream, 25.0, com, cov, g, (tau_before, g_before))
     assert ev is not None and ev.source == "turn"
     assert 1.55 < ev.t_s <= 2.05
+
+
+def _steady() -> tuple[np.ndarray, np.ndarray]:
+    """The load of :func:`_motion_stream`'s object before the motion (EE2 off it)."""
+    w = np.array([-98.1, 0.0, 0.0])
+    return w, np.cross(np.array([0.0, 0.05, 0.3]), w)
+
+
+def test_a_kick_in_a_motions_first_samples_is_no_slip_against_the_steady_load() -> None:
+    """A kick whose pulse fills the motion's reference (seed 2, truss grasp 2: a second,
+    false, detection ended the trial): against the reference, the load's return after the
+    pulse reads as a persistent change; against the load before the motion it is none."""
+    stream, p = _motion_stream(kick_t_s=-0.07)
+    assert SlipWatch(SlipConfig()).during_motion(stream, p) is not None
+    watch = SlipWatch(SlipConfig())
+    watch.reset(None, _steady())
+    assert watch.during_motion(stream, p) is None
+
+
+def test_a_slip_during_a_motion_is_detected_against_the_steady_load_too() -> None:
+    stream, p = _motion_stream(slip_t_s=2.0)
+    watch = SlipWatch(SlipConfig())
+    watch.reset(None, _steady())
+    ev = watch.during_motion(stream, p)
+    assert ev is not None and ev.source == "motion"
+    assert 2.0 < ev.t_s <= 2.5
+
+
+def test_a_kick_at_a_still_readings_start_is_no_slip_against_the_steady_load() -> None:
+    stream, _ = _motion_stream(kick_t_s=-0.07)
+    still = WrenchStream(  # the first 0.9 s: EE2 not yet pushing
+        stream.t_s[:90],
+        SensorStream(
+            stream.ee1.force_n[:90],
+            stream.ee1.torque_nm[:90],
+            stream.ee1.quat_world_sensor_wxyz[:90],
+        ),
+        SensorStream(
+            stream.ee2.force_n[:90],
+            stream.ee2.torque_nm[:90],
+            stream.ee2.quat_world_sensor_wxyz[:90],
+        ),
+    )
+    assert SlipWatch(SlipConfig()).feed(still) is not None
+    watch = SlipWatch(SlipConfig())
+    watch.reset(None, _steady())
+    assert watch.feed(still) is None

@@ -239,6 +239,12 @@ class BehaviourConfig:
     """... or with up to this share of ``limits.ee1_max_torque_nm``, whichever is larger
     (capped by ``grip_margin``). After a slip the cap is the torque measured once the
     object settled (the grip held that, and no more). Default 0.5."""
+    slip_torque_share: float = 0.8
+    """After a slip, COM-probe poses may load EE1 with up to this share of the largest
+    torque the grip held before it (or the settled torque, if larger): the grip gave near
+    that load, not necessarily at the settled one — a slip that came at a load the grip
+    carried leaves room to turn, a grip slip (settled just inside the grip's limit) none.
+    In (0, 1]. Default 0.8."""
     com_extent_m: float = 1.0
     """Before the COM is observed along a direction, the torque a wrist pose is predicted to
     cause is taken at its worst with the COM up to this far along it (3σ where it is
@@ -313,7 +319,12 @@ class BehaviourConfig:
                 "BehaviourConfig.wrist_max_tilt_deg must be in (0, 90], "
                 f"got {self.wrist_max_tilt_deg!r}"
             )
-        for name in ("grip_margin", "grip_free_share", "symmetric_force_fraction"):
+        for name in (
+            "grip_margin",
+            "grip_free_share",
+            "slip_torque_share",
+            "symmetric_force_fraction",
+        ):
             value = getattr(self, name)
             if not 0 < value <= 1:
                 raise ConfigError(f"BehaviourConfig.{name} must be in (0, 1], got {value!r}")

@@ -14,6 +14,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
@@ -27,7 +29,12 @@ from heftkit.errors import (
     KernelRangeError,
     ReachLimitError,
 )
-from heftkit.estimation import NextPoseConfig, PayloadEstimate, propose_from_estimate
+from heftkit.estimation import (
+    NextPoseConfig,
+    PayloadEstimate,
+    PoseProposal,
+    propose_from_estimate,
+)
 from heftkit.shape import GPIS, MeshConfig, NextTouchConfig, extract_mesh, next_touches
 
 __all__ = [
@@ -48,6 +55,8 @@ Array = NDArray[np.float64]
 _MIN_TURN_RAD = np.deg2rad(1.0)
 #: Steps of the wrist's return to the lift orientation.
 _MAX_RETURN_STEPS = 4
+#: A proposed turn past the torque ceiling is shortened by this factor at a time.
+_SHORTEN = 0.7
 #: Proposals tried after the arm refuses one.
 _MAX_REFUSED = 3
 #: Grid resolution of the GPIS mesh whose vertices are shape-probe candidates.
@@ -126,15 +135,13 @@ def com_probe(trial: Trial, n_turns: int) -> int:
         g = est.gravity_mps2
         refused = 0
         turned = False
-        for prop in proposals:
-            R_target = Rotation.from_quat(prop.quat_world_sensor_wxyz, scalar_first=True)
-            rotvec = np.asarray((R_now.inv() * R_target).as_rotvec(), dtype=float)
-            angle = float(np.linalg.norm(rotvec))
-            if angle < _MIN_TURN_RAD or angle > limits.max_wrist_turn_rad:
-                continue
-            g_s = R_target.inv().apply([0.0, 0.0, -g])
-            torque = worst_torque_nm(trial, est, g_s)
-            if torque > min(trial.torque_ceiling_nm, cfg.grip_margin * limits.ee1_max_torque_nm):
+        ceiling = min(trial.torque_ceiling_nm, cfg.grip_margin * limits.ee1_max_torque_nm)
+        too_strong: list[tuple[PoseProposal, Array]] = []
+        for prop, rotvec in _turn_candidates(proposals, R_now, trial, est, ceiling, too_strong):
+            g_s = (R_now * Rotation.from_rotvec(rotvec)).inv().apply([0.0, 0.0, -g])
+            torque = worst_torque_nm(trial, est, g_s, anchored=trial.slip_recoveries > 0)
+            if torque > ceiling:
+                too_strong.append((prop, rotvec))
                 continue
             try:
                 trial.turn(rotvec)
@@ -160,26 +167,91 @@ def com_probe(trial: Trial, n_turns: int) -> int:
     return made
 
 
-def worst_torque_nm(trial: Trial, est: PayloadEstimate, gravity_sensor_mps2: Array) -> float:
+def _turn_candidates(
+    proposals: list[PoseProposal],
+    R_now: Rotation,
+    trial: Trial,
+    est: PayloadEstimate,
+    ceiling_nm: float,
+    too_strong: list[tuple[PoseProposal, Array]],
+) -> Iterator[tuple[PoseProposal, Array]]:
+    """The proposals' turns (rotation vectors (3,) in EE1, rad) in rank order, those the
+    wrist cannot make in one move or too small to tell left out; then, when the caller
+    found every one of them past the torque ceiling (``too_strong``), the best-ranked one
+    shortened along its own axis (by ``_SHORTEN`` at a time, down to ``_MIN_TURN_RAD``) to
+    the first whose worst-case torque fits ``ceiling_nm``.
+
+    The proposals' smallest tilt is a fixed step (5°); where the COM's height is
+    unobserved, the worst case of even that step may pass the ceiling (after a slip, the
+    object settled near where the grip gives): no turn was left and the height stayed
+    unknown (truss grasp 1, seed 1: every touch from below then missed). A turn of a
+    degree or two still shows the height (its torque change is ``m g sin θ`` per metre)."""
+    limit = trial.limits.max_wrist_turn_rad
+    for prop in proposals:
+        R_target = Rotation.from_quat(prop.quat_world_sensor_wxyz, scalar_first=True)
+        rotvec = np.asarray((R_now.inv() * R_target).as_rotvec(), dtype=float)
+        angle = float(np.linalg.norm(rotvec))
+        if _MIN_TURN_RAD <= angle <= limit:
+            yield prop, rotvec
+    if not too_strong:
+        return
+    prop, rotvec = too_strong[0]
+    g = est.gravity_mps2
+    scale = _SHORTEN
+    while scale * float(np.linalg.norm(rotvec)) >= _MIN_TURN_RAD:
+        shorter = scale * rotvec
+        g_s = (R_now * Rotation.from_rotvec(shorter)).inv().apply([0.0, 0.0, -g])
+        if worst_torque_nm(trial, est, g_s, anchored=trial.slip_recoveries > 0) <= ceiling_nm:
+            trial.emit(
+                "turn_shortened",
+                angle_deg=float(np.degrees(np.linalg.norm(shorter))),
+                proposed_deg=float(np.degrees(np.linalg.norm(rotvec))),
+            )
+            yield prop, shorter
+            return
+        scale *= _SHORTEN
+
+
+def worst_torque_nm(
+    trial: Trial, est: PayloadEstimate, gravity_sensor_mps2: Array, *, anchored: bool = False
+) -> float:
     """The largest EE1 torque the object may cause with gravity ``gravity_sensor_mps2`` (3,)
     in the sensor frame, N·m: over the corners of the COM's box of ±3σ along the estimate's
     principal axes, each half-width capped at ``com_extent_m`` (a direction never observed
-    has a prior σ of metres)."""
+    has a prior σ of metres).
+
+    ``anchored`` (after a slip) and a still reading at the present pose known
+    (:attr:`Trial.still_load`, its torque τ₀ and gravity g₀): the smaller of that and the
+    bound anchored on the measurement, ``max over the corners of ‖τ₀ + c × m (g − g₀)‖``
+    (the torque now is measured, only its change predicted): both bound the torque for a
+    COM in the box. After a slip the estimate comes from one reading and its box is wide
+    across gravity too (±0.25 m): it put even the present pose past the settled grip's
+    ceiling, no turn was left, and the COM's height stayed unknown (truss grasp 1, seed
+    1). Before a slip the box alone is used: the ceiling there is a guess at a grip that
+    may already be at its limit (an object that settled in the hand at lift), and the
+    box's margin is what kept the first turns small."""
     w = est.mass_kg * np.asarray(gravity_sensor_mps2, dtype=float)
     var, axes = np.linalg.eigh(0.5 * (est.com_cov_m2 + est.com_cov_m2.T))
     half = np.minimum(_COM_SIGMAS * np.sqrt(np.clip(var, 0.0, None)), trial.config.com_extent_m)
     signs = np.array(np.meshgrid(*[[-1.0, 1.0]] * 3, indexing="ij")).reshape(3, -1).T
     corners = est.com_m + (signs * half) @ axes.T
-    return float(np.max(np.linalg.norm(np.cross(corners, w), axis=1)))
+    worst = float(np.max(np.linalg.norm(np.cross(corners, w), axis=1)))
+    if anchored and trial.still_load is not None:
+        _, tau_now, g_now = trial.still_load
+        dw = w - est.mass_kg * np.asarray(g_now, dtype=float)
+        anchored = np.linalg.norm(np.asarray(tau_now, dtype=float) + np.cross(corners, dw), axis=1)
+        worst = min(worst, float(np.max(anchored)))
+    return worst
 
 
 def torque_ceiling_nm(trial: Trial, hold_torque_nm: float, *, settled: bool) -> float:
     """The ceiling on COM-probe torques from the torque the hold carries now
     (``BehaviourConfig.torque_growth``, ``grip_free_share``; after a slip, ``settled``,
-    the settled torque itself)."""
+    the settled torque itself or ``slip_torque_share`` of the largest torque the grip held
+    before, :attr:`Trial.held_torque_nm`, whichever is larger)."""
     cfg = trial.config
     if settled:
-        return hold_torque_nm
+        return max(hold_torque_nm, cfg.slip_torque_share * trial.held_torque_nm)
     free = cfg.grip_free_share * trial.limits.ee1_max_torque_nm
     return max(cfg.torque_growth * hold_torque_nm, free)
 
@@ -194,7 +266,7 @@ def return_to_lift(trial: Trial) -> None:
         # After a slip the object sits differently in the hand: the lift pose is safe only
         # if its worst-case torque is under what the settled grip held.
         g_lift = trial.R_lift.inv().apply(trial.limits.gravity_world_mps2)
-        if worst_torque_nm(trial, est, g_lift) > trial.torque_ceiling_nm:
+        if worst_torque_nm(trial, est, g_lift, anchored=True) > trial.torque_ceiling_nm:
             trial.emit("turn_refused", error="the lift pose could overload the settled grip")
             return
     turned = False

@@ -90,16 +90,38 @@ class SlipWatch:
         self._tau: list[Array] = []
         self._push: list[Array] = []
         self._contact_m: Array | None = None
+        self._steady: tuple[Array, Array] | None = None
 
-    def reset(self, contact_point_m: Array | None = None) -> None:
+    def reset(
+        self,
+        contact_point_m: Array | None = None,
+        steady_load: tuple[Array, Array] | None = None,
+    ) -> None:
         """Start a new watch (call after every motion of either hand).
 
         ``contact_point_m`` (3,) (EE1 frame, m): EE2 now holds a push there (None: EE2 is
         off the object, or its contact is not known). While it does, what EE2 measures is
         taken out of EE1's reading (as in :meth:`during_motion`): a force-controlled push
         wanders by a few N as the contact settles, and at a lever of half a metre that is
-        more torque on EE1 than a slip's; the object's own load stays constant."""
+        more torque on EE1 than a slip's; the object's own load stays constant.
+
+        ``steady_load``: EE1's force (3,) N and torque (3,) N·m (sensor frame) of the
+        newest still reading at the present EE1 pose with EE2 off the object — the
+        object's steady load. A change counts as slip only if it is one against that load
+        too (while EE2 is off the object, and during motions, whose EE2 push is taken
+        out): a kick whose pulse filled a watch's first samples made the return to the
+        steady load after it read as a persistent change (seed 2, truss grasp 2: a
+        ``motion`` alarm 11 s after a real slip ended the trial). None: no such reading
+        (after a wrist turn or a slip)."""
         self._t, self._f, self._tau, self._push = [], [], [], []
+        self._steady = (
+            None
+            if steady_load is None
+            else (
+                np.asarray(steady_load[0], dtype=float),
+                np.asarray(steady_load[1], dtype=float),
+            )
+        )
         self._contact_m = (
             None if contact_point_m is None else np.asarray(contact_point_m, dtype=float)
         )
@@ -147,7 +169,10 @@ class SlipWatch:
             change = np.linalg.norm(push - np.median(push[ref], axis=0), axis=1)
             lever = float(np.linalg.norm(self._contact_m))
             extra_nm, extra_deg = _compensation_slack(change, lever, f[ref], cfg)
-        return _persistent_change(t, f, np.vstack(self._tau), extra_nm, cfg, "stream", extra_deg)
+        steady = self._steady if self._contact_m is None else None
+        return _persistent_change(
+            t, f, np.vstack(self._tau), extra_nm, cfg, "stream", extra_deg, steady=steady
+        )
 
     def during_motion(
         self, stream: WrenchStream, contact_point_m: Array | None
@@ -200,7 +225,15 @@ class SlipWatch:
             lever = float(np.linalg.norm(p))
         extra_nm, extra_deg = _compensation_slack(push_size, lever, f1[ref], cfg)
         return _persistent_change(
-            t, f1, tau1, extra_nm, cfg, "motion", extra_deg, lag_s=cfg.motion_lag_s
+            t,
+            f1,
+            tau1,
+            extra_nm,
+            cfg,
+            "motion",
+            extra_deg,
+            lag_s=cfg.motion_lag_s,
+            steady=self._steady,
         )
 
     def during_turn(
@@ -412,6 +445,7 @@ def _persistent_change(
     source: str,
     extra_deg: Array | None = None,
     lag_s: float | None = None,
+    steady: tuple[Array, Array] | None = None,
 ) -> SlipEvidence | None:
     """The first persistent change of a still load (t (n,), f and τ (n, 3)): a rolling
     per-axis median's torque change above ``max(torque_change_nm, torque_sigmas · σ) +
@@ -423,7 +457,10 @@ def _persistent_change(
 
     The change is taken from the stream's first ``reference_s``, or with ``lag_s`` from the
     ``reference_s`` ending ``lag_s`` before each sample (a long motion: slow drifts and
-    settling stay out, a slip still shows for ``lag_s``)."""
+    settling stay out, a slip still shows for ``lag_s``). With ``steady`` (force (3,), torque
+    (3,): the object's load before the stream), a sample is flagged only if its change
+    against that load passes the same thresholds too: the stream's first samples may lie in
+    a kick, the load before it does not."""
     ref = t <= t[0] + cfg.reference_s
     if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
         return None
@@ -454,8 +491,13 @@ def _persistent_change(
         turn_limit = cfg.gravity_turn_deg + (
             0.0 if extra_deg is None else float(np.max(extra_deg[lo[i] : i + 1]))
         )
-        flagged = d_tau > threshold + float(np.max(extra_nm[lo[i] : i + 1]))
-        if run.update(float(t[i]), change, d_tau, flagged or turn > turn_limit) >= cfg.persist_s:
+        tau_limit = threshold + float(np.max(extra_nm[lo[i] : i + 1]))
+        flagged = d_tau > tau_limit or turn > turn_limit
+        if flagged and steady is not None:
+            off_tau = float(np.linalg.norm(np.median(tau[lo[i] : i + 1], axis=0) - steady[1]))
+            off_turn = _angle_deg(np.median(f[lo[i] : i + 1], axis=0), steady[0])
+            flagged = off_tau > tau_limit or off_turn > turn_limit
+        if run.update(float(t[i]), change, d_tau, flagged) >= cfg.persist_s:
             return SlipEvidence(float(t[i]), run.start_s, d_tau, turn, source)
     return None
 

@@ -81,10 +81,16 @@ class Trial:
         self.slip: SlipEvidence | None = None
         self.slip_recoveries = 0
         self.in_contact = False
-        self.still_before_turn: tuple[Array, Array] | None = None
-        """The EE1 torque (3,) N·m and gravity (3,) m/s², sensor frame, of the newest still
-        reading with EE2 off the object and no motion of EE1 since (the turn watch's
-        reference); None when there is none."""
+        self.still_load: tuple[Array, Array, Array] | None = None
+        """The EE1 force (3,) N, torque (3,) N·m (medians) and gravity (3,) m/s², sensor
+        frame, of the newest still reading at the present EE1 pose with EE2 off the object
+        that the slip watch passed: the object's steady load (None when there is none, or
+        after a wrist turn or a slip). The slip watches judge a change against it too (a
+        kick filling a watch's first samples is no slip) and the COM probe's worst-case
+        torque is anchored on it."""
+        self.held_torque_nm = 0.0
+        """The largest EE1 torque norm of a still reading (EE2 off the object) the slip
+        watch passed, N·m: what the grip has been seen to hold."""
         self.R_lift: Rotation | None = None
         self.max_tilt_deg = config.wrist_max_tilt_deg
         """Largest COM-probe tilt now (halved after each slip: a turn that loaded the grip
@@ -141,9 +147,6 @@ class Trial:
         self.series_ee2.append(per_sample_paper_norm(stream.ee2))
         summary = summarise(stream)
         self.last = summary
-        self.still_before_turn = (
-            None if self.in_contact else (summary.tau1_nm.copy(), self.gravity_ee1())
-        )
         self.emit("wrenches", duration_s=duration_s, **summary.as_event(self.limits))
         if watch and (dwell if predict is None else predict) and self.estimate is not None:
             est = self.estimate
@@ -163,6 +166,14 @@ class Trial:
             evidence = self.slip_watch.feed(stream)
             if evidence is not None:
                 raise SlipDetected(evidence)
+            if not self.in_contact:
+                torque = float(np.linalg.norm(summary.tau1_nm))
+                self.held_torque_nm = max(self.held_torque_nm, torque)
+                self.still_load = (
+                    summary.f1_n.copy(),
+                    summary.tau1_nm.copy(),
+                    self.gravity_ee1(),
+                )
         return summary
 
     def gravity_ee1(self) -> Array:
@@ -222,11 +233,12 @@ class Trial:
             rotvec_ee1_rad=rotvec_ee1_rad,
             angle_deg=float(np.degrees(np.linalg.norm(rotvec_ee1_rad))),
         )
-        still_before = self.still_before_turn
+        load = self.still_load
+        still_before = None if load is None else (load[1], load[2])
         stream = self.robot.turn_wrist(rotvec_ee1_rad)
         self.wrist_turns += 1
+        self.still_load = None  # a new pose
         self.slip_watch.reset()
-        self.still_before_turn = None  # a new pose
         if stream is None or len(stream.t_s) == 0:
             return
         self._record_stream(stream)
@@ -257,7 +269,8 @@ class Trial:
         move = self.robot.guarded_move(start_m, direction, distance, threshold)
         self.touches += 1  # a refused move (an exception above) moved nothing
         self.in_contact = move.contact  # a contact leaves EE2 pressing on the object
-        self.slip_watch.reset(move.end_m if move.contact else None)  # ... as a held push
+        # ... as a held push
+        self.slip_watch.reset(move.end_m if move.contact else None, self._steady_load())
         self._watch_motion(move.wrenches, move.end_m if move.contact else None)
         travelled = move.travelled_m
         free_len = travelled - (self.config.free_standoff_m if move.contact else 0.0)
@@ -286,7 +299,7 @@ class Trial:
         self.pushes += 1
         self.in_contact = res.in_contact
         # while EE2 holds the push, the watch takes what EE2 measures out of EE1's reading
-        self.slip_watch.reset(res.point_m if res.in_contact else None)
+        self.slip_watch.reset(res.point_m if res.in_contact else None, self._steady_load())
         self._watch_motion(res.wrenches, res.point_m if res.in_contact else None)
         self.emit(
             "push",
@@ -302,12 +315,16 @@ class Trial:
         ``watch`` is False: the retract after a detected slip)."""
         stream = self.robot.retract()
         self.in_contact = False
-        self.slip_watch.reset()
+        self.slip_watch.reset(None, self._steady_load())
         self.emit("retract")
         if watch:
             self._watch_motion(stream, None)
         elif stream is not None and len(stream.t_s):
             self.t_s = float(stream.t_s[-1])
+
+    def _steady_load(self) -> tuple[Array, Array] | None:
+        """EE1's force (3,) and torque (3,) of :attr:`still_load`, for the slip watch."""
+        return None if self.still_load is None else (self.still_load[0], self.still_load[1])
 
     def _watch_motion(self, stream: WrenchStream | None, contact_point_m: Array | None) -> None:
         """Record what a motion of EE2 streamed (Fig. 9 series, the clock) and watch it for
@@ -348,6 +365,7 @@ class Trial:
         estimate no longer describe it."""
         self.dwells, self.contacts, self.normals, self.free = [], [], [], []
         self.estimate = None
+        self.still_load = None
         self.slip_watch.reset()
 
     def series(self) -> tuple[Array, Array, Array]:
