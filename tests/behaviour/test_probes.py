@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour import BehaviourConfig, EventLog
 from heftkit.behaviour.probes import (
     _column_move,
+    com_probe,
     initial_shape_probes,
     return_to_lift,
     torque_ceiling_nm,
@@ -162,3 +164,48 @@ def test_first_touches_find_a_contact_to_push_straight_up_on(
     ]
     assert any(ok)
     assert trial.touches <= trial.config.max_touches
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_lattice_met_only_from_the_side_is_touched_from_below_there(seed: int) -> None:
+    # truss grasp 4 (held by a bottom chord near its far end) ended out_of_reach: the
+    # columns from below at the balancing places passed between the members, the side
+    # touch toward the COM met a member, and the columns next to it were skipped as "met"
+    # (by rounding, on these seeds). A column under the side contact meets its underside.
+    robot = StaticsRobot(get_object("truss"), 4, StaticsConfig(), seed=seed)
+    trial = Trial(robot, BehaviourConfig(), EventLog())
+    trial.read(1.5, dwell=True)
+    trial.R_lift = trial.robot.T_world_ee1().rotation
+    trial.fit_estimate()
+    com_probe(trial, 2)  # the grip is at its limit: the behaviour's own (small) turns
+    return_to_lift(trial)
+    initial_shape_probes(trial)
+    up = -trial.gravity_ee1() / np.linalg.norm(trial.gravity_ee1())
+    _, nrm = trial.contact_arrays()
+    assert any(float(-n @ up) >= 0.5 for n in nrm)  # a contact a push can lift at
+    assert trial.touches <= trial.config.max_touches
+
+
+def test_the_ceiling_after_a_slip_leaves_room_below_what_the_grip_held() -> None:
+    trial = _trial(slip_torque_share=0.8)
+    trial.held_torque_nm = 50.0
+    assert torque_ceiling_nm(trial, 30.0, settled=True) == pytest.approx(40.0)
+    # a grip slip settles just inside the grip's limit: no room above the settled torque
+    assert torque_ceiling_nm(trial, 45.0, settled=True) == pytest.approx(45.0)
+
+
+def test_worst_torque_after_a_slip_is_anchored_on_the_measured_torque() -> None:
+    trial = _trial()
+    trial.read(1.0, dwell=True)
+    assert trial.still_load is not None
+    f_now, tau_now, g_now = trial.still_load
+    mass = float(np.linalg.norm(f_now) / np.linalg.norm(g_now))
+    # A one-reading estimate: COM poorly known across gravity too (σ 0.1 m).
+    est = _estimate(np.array([0.2, 0.0, 0.0]), np.array([0.1, 0.1, 1.0]), mass=mass)
+    box_now = worst_torque_nm(trial, est, g_now)
+    # the box puts even the present pose well past the torque measured there
+    assert box_now > 1.5 * float(np.linalg.norm(tau_now))
+    anchored_now = worst_torque_nm(trial, est, g_now, anchored=True)
+    assert anchored_now == pytest.approx(float(np.linalg.norm(tau_now)), rel=1e-6)
+    tilted = np.asarray(Rotation.from_rotvec([0.0, 0.03, 0.0]).apply(g_now), dtype=float)
+    assert worst_torque_nm(trial, est, tilted, anchored=True) < worst_torque_nm(trial, est, tilted)
