@@ -76,11 +76,6 @@ _AIM_OFFSET_M = 0.12
 _MET_NEAR_M = 0.5 * _AIM_OFFSET_M
 #: A COM closer than this to the vertical through the hand has no horizontal direction, m.
 _SAME_DIRECTION_M = 0.01
-#: ... and after those, a column this share of the way from the hand to the COM's vertical:
-#: what hangs from the hand spans the way to its COM, so a frame whose COM lies just off
-#: its plane is met there (hand_truck grasp 1 after a slip: the columns at 1–2.5 × the
-#: COM's offset passed beside its 12 mm bars, 8–16 mm out of their plane).
-_HALFWAY = 0.5
 #: Touches from below tried before the ones toward the COM from the side.
 _FIRST_BELOW = 3
 #: Radius of the ring of touches from below around the holding hand, at least, m.
@@ -353,8 +348,7 @@ def _below_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
     when ``p ≈ c_h · W / s`` (``c_h`` the COM's horizontal offset, W the weight, s the
     push), i.e. ``2 c_h`` for an equal share: so first under ``2 c_h`` and around it, then
     under the COM, then a ring around the hand (the object surely is there: the hand holds
-    it), so a frame or lattice whose COM lies in air is still met. After the first three,
-    under ``_HALFWAY · c_h`` (between the hand and the COM).
+    it), so a frame or lattice whose COM lies in air is still met.
     """
     g = trial.gravity_ee1()
     up = -g / np.linalg.norm(g)
@@ -370,7 +364,7 @@ def _below_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
         h /= np.linalg.norm(h)
     side = np.cross(up, h)
     ring = max(r, _RING_M)
-    horizontal = [2.0 * c_h, 1.5 * c_h, c_h, _HALFWAY * c_h, 2.5 * c_h]
+    horizontal = [2.0 * c_h, 1.5 * c_h, c_h, 2.5 * c_h]
     horizontal += [2.0 * c_h + s * _AIM_OFFSET_M * side for s in (1.0, -1.0)]
     horizontal += [c_h + s * _AIM_OFFSET_M * side for s in (1.0, -1.0)]
     horizontal += [ring * v for v in (side, -side, -h, h)]
@@ -525,19 +519,14 @@ def _refine_from_below(
     bottom of the arm's reach is touched again beside it where the arm reaches deepest
     (:func:`_deeper_column`)."""
     standoff = trial.config.standoff_m
-    deeper: list[tuple[Array, float]] | None = None  # columns beside ``move`` left to try
     for _ in range(_MAX_REFINES):
         normal = move.normal
         if normal is None or trial.touches >= trial.config.max_touches:
             return
         approach = move.end_m - standoff * up
         if not trial.robot.reachable(approach[None])[0]:
-            # No room below to come at it: beside it, where the arm reaches deeper (the
-            # next such column when one missed: hand_truck grasp 1's nose plate, met at
-            # the bottom of the arm's reach, was left after the first column beside it).
-            if deeper is None:
-                deeper = _deeper_columns(trial, move.end_m, up, back, distance, com)
-            column = deeper.pop(0) if deeper else None
+            # No room below to come at it: beside it, where the arm reaches deeper.
+            column = _deeper_column(trial, move.end_m, up, back, distance, com)
         elif float(-normal @ up) < np.cos(np.deg2rad(PUSH_UP_CONE_DEG)):
             n_h = normal - float(normal @ up) * up
             if float(np.linalg.norm(n_h)) < _SAME_DIRECTION_M:
@@ -549,30 +538,27 @@ def _refine_from_below(
             return
         trial.emit("refine_touch", contact_m=move.end_m, start_m=column[0])
         nxt = guarded_touch(trial, column[0], up, column[1])
-        if nxt is None:
+        if nxt is None or not nxt.contact:
             return
-        if not nxt.contact:
-            if deeper:
-                continue  # another column beside the same contact
-            return
-        move, deeper = nxt, None
+        move = nxt
 
 
-def _deeper_columns(
+def _deeper_column(
     trial: Trial, contact: Array, up: Array, back: float, distance: float, com: Array
-) -> list[tuple[Array, float]]:
+) -> tuple[Array, float] | None:
     """The touch from below beside ``contact`` (3,) whose start lies at least
     ``standoff_m`` below it: among rings of columns around it (radii ``k · _REFINE_SIDE_M``,
-    k = 1 … ``_REFINE_RINGS``, ``_REFINE_DIRECTIONS`` horizontal directions), those whose
-    lowest start leaves that room, nearest the vertical through the COM estimate ``com``
-    (3,) first (the object is more likely there); empty when none has."""
+    k = 1 … ``_REFINE_RINGS``, ``_REFINE_DIRECTIONS`` horizontal directions), the one
+    nearest the vertical through the COM estimate ``com`` (3,) (the object is more
+    likely there); None when none has."""
     helper = np.eye(3)[int(np.argmin(np.abs(up)))]
     h1 = np.cross(up, helper)
     h1 /= np.linalg.norm(h1)
     h2 = np.cross(up, h1)
     angles = np.linspace(0.0, 2.0 * np.pi, _REFINE_DIRECTIONS, endpoint=False)
     lowest = float(contact @ up) - trial.config.standoff_m + _SAME_DIRECTION_M / 10
-    found: list[tuple[float, tuple[Array, float]]] = []
+    best: tuple[Array, float] | None = None
+    nearest = np.inf
     for k in range(1, _REFINE_RINGS + 1):
         for a in angles:
             aim = contact + k * _REFINE_SIDE_M * (np.cos(a) * h1 + np.sin(a) * h2)
@@ -580,9 +566,10 @@ def _deeper_columns(
             if column is None or float(column[0] @ up) > lowest:
                 continue
             off = aim - com
-            found.append((float(np.linalg.norm(off - float(off @ up) * up)), column))
-    found.sort(key=lambda item: item[0])  # stable: ties keep the rings' order
-    return [column for _, column in found]
+            gap = float(np.linalg.norm(off - float(off @ up) * up))
+            if gap < nearest:
+                best, nearest = column, gap
+    return best
 
 
 def fit_surface(trial: Trial) -> GPIS:
