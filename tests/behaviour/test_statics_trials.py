@@ -43,3 +43,34 @@ def test_chair_settled_in_the_hand_is_supported_inside_the_friction_cone() -> No
     for push in log.of_kind("push"):
         assert not push["slid"]  # never outside the cone
     assert limits_mu > 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("name", "grasp", "seed"),
+    [
+        # the turn watch's reference lay in a kick's pulse: a false alarm on the first turn
+        ("chair", 5, 3),
+        # a guarded move's first samples lay in a kick: a second, false, detection 11 s
+        # after the injected slip ended the trial ``slip``
+        ("truss", 2, 2),
+        # after its injected slip no wrist turn was admissible, the COM's height stayed
+        # unknown and every touch from below missed (``shape_not_confident``)
+        ("truss", 1, 1),
+    ],
+)
+def test_sweep_trials_that_failed_now_meet_the_targets(name: str, grasp: int, seed: int) -> None:
+    from heftkit.sweep.spec import TrialSpec, slip_grasp
+    from heftkit.sweep.statics import run_trial
+
+    injected = slip_grasp(name, len(get_object(name).grasps), seed) == grasp
+    spec = TrialSpec(object=name, grasp=grasp, seed=seed, policy="heftkit", slip_injected=injected)
+    log = EventLog()
+    row = run_trial(spec, log).result
+    assert row.outcome == "success", row.failure_detail
+    assert row.ee1_reduction_pct >= 40.0
+    assert 0.8 <= row.ee2_ee1_ratio <= 1.25
+    assert row.false_alarms == 0
+    assert len(log.of_kind("slip")) == (1 if injected else 0)
+    if injected:
+        assert 0.0 < row.slip_detected_s <= 0.5
