@@ -187,8 +187,10 @@ def test_slip_during_a_turn_is_caught_by_the_prediction() -> None:
     _, log = _run(robot)
     slips = log.of_kind("slip")
     assert slips and slips[0]["source"] == "prediction"
-    # the first reading after the turn (ends 2.5 s) shows it
-    assert 2.5 < slips[0]["detected_t_s"] <= 2.5 + SlipConfig().reference_s + 0.05
+    # the first reading after the turn (from 2.5 s) shows it: its first samples and its
+    # median (a kick's pulse in the first samples alone is none), at the reading's end
+    cfg = BehaviourConfig()
+    assert 2.5 < slips[0]["detected_t_s"] <= 2.5 + cfg.turn_settle_s + 0.05
 
 
 def test_slip_during_the_first_lift_is_handled_by_the_machine() -> None:
@@ -326,3 +328,21 @@ def test_implausible_gpis_normals_support_at_measured_contacts(
     rep, log = _run(box_robot())
     assert log.of_kind("plan_failed")
     assert rep.outcome == "success", rep.failure_detail
+
+
+def test_the_turn_streams_tail_is_the_steady_load_after_the_turn() -> None:
+    from heftkit.behaviour.trial import _settled_tail
+    from heftkit.sim.objects import get_object
+    from heftkit.sim.statics import StaticsRobot
+
+    robot = StaticsRobot(get_object("pallet"), 0, seed=1)
+    robot.read_wrenches(0.5)
+    stream = robot.turn_wrist(np.array([0.0, 0.2, 0.0]))
+    assert stream is not None
+    assert _settled_tail(None) is None
+    tail = _settled_tail(stream)
+    assert tail is not None
+    still = robot.read_wrenches(0.5)
+    # the tail's load is the new pose's still load (noise aside)
+    assert np.allclose(tail[1], np.median(still.ee1.torque_nm, axis=0), atol=0.1)
+    assert np.allclose(tail[0], np.median(still.ee1.force_n, axis=0), atol=0.5)

@@ -274,3 +274,60 @@ def test_a_kick_at_a_still_readings_start_is_no_slip_against_the_steady_load() -
     watch = SlipWatch(SlipConfig())
     watch.reset(None, _steady())
     assert watch.feed(still) is None
+
+
+def _still_after_turn(kick_t_s: float | None, slip: bool = False) -> WrenchStream:
+    """0.5 s still at the end pose of :func:`_turn_stream` (t = 1.68 … 2.18 s)."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(4)
+    t = 1.68 + np.arange(1, 51) / 100.0
+    n = len(t)
+    axis = np.array([0.7, -0.7, 0.1]) / np.linalg.norm([0.7, -0.7, 0.1])
+    R = Rotation.from_rotvec(np.deg2rad(5.0) * axis)
+    m, com = 25.0, np.array([0.16, 0.14, -0.33])
+    f1 = np.tile(m * R.inv().apply([0.0, 0.0, -9.81]), (n, 1))
+    tau1 = np.cross(com, f1)
+    if slip:  # the object turned in the hand before the reading
+        tau1 = tau1 + np.array([0.0, 2.5, -2.0])
+    if kick_t_s is not None:
+        k = kick_profile(t, kick_t_s, KickConfig())
+        force = k[:, None] * np.array([30.0, -40.0, 0.0])
+        f1 = f1 + force
+        tau1 = tau1 + np.cross(com + np.array([0.0, 0.3, 0.0]), force)
+    noise = rng.normal(size=(n, 6))
+    quat = np.tile(R.as_quat(scalar_first=True), (n, 1))
+    return WrenchStream(
+        t,
+        SensorStream(f1 + 0.15 * noise[:, :3], tau1 + 0.01 * noise[:, 3:], quat),
+        SensorStream(np.zeros((n, 3)), np.zeros((n, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))),
+    )
+
+
+def test_a_kick_in_the_first_samples_after_a_turn_is_no_slip_against_the_prediction() -> None:
+    """Seed 7, stanchion grasp 3: a kick filled the reading after a turn (its first
+    samples, and the still watch's reference): ``prediction`` and ``stream`` alarms, both
+    policies, no slip in the simulator. The prediction check confirms on the reading's
+    second half; the still watch judges against the load once the wrist stopped too."""
+    from scipy.spatial.transform import Rotation
+
+    m, com = 25.0, np.array([0.16, 0.14, -0.33])
+    cov = np.diag([1e-5, 1e-5, 1.0])
+    est_com = np.array([0.161, 0.139, 0.0])
+    axis = np.array([0.7, -0.7, 0.1]) / np.linalg.norm([0.7, -0.7, 0.1])
+    g_s = Rotation.from_rotvec(np.deg2rad(5.0) * axis).inv().apply([0.0, 0.0, -9.81])
+    stream = _still_after_turn(kick_t_s=1.62)
+    # the estimate predicts the torque at the new pose up to the unobserved COM height
+    bias = np.cross(com - est_com, m * np.array([0.0, 0.0, -9.81]))
+    watch = SlipWatch(SlipConfig())
+    assert watch.against_estimate(stream, m, est_com, cov, bias, g_s) is None
+    # the still watch: against its own first samples the kick's end is a change ...
+    assert SlipWatch(SlipConfig()).feed(stream) is not None
+    # ... against the load measured once the wrist stopped (the turn stream's tail), none
+    f_new = m * g_s
+    watch.reset(None, (f_new, np.cross(com, f_new)))
+    assert watch.feed(stream) is None
+    # a slip during the turn still shows against the prediction
+    moved = _still_after_turn(kick_t_s=None, slip=True)
+    ev = SlipWatch(SlipConfig()).against_estimate(moved, m, est_com, cov, bias, g_s)
+    assert ev is not None and ev.source == "prediction"

@@ -51,6 +51,9 @@ _RETURN_SHARE = 0.15
 #: EE2's offset during a motion is taken from this share of its samples with the smallest
 #: force (it moves free for most of a motion).
 _QUIET_SHARE = 0.25
+#: The prediction check confirms on the samples after this share of the reading, which a
+#: kick's pulse (0.2 s) that filled its first samples has left.
+_LATE_SHARE = 0.5
 #: Smallest EE1 load the force-direction tolerance is taken against, N.
 _TINY_N = 1e-9
 
@@ -112,7 +115,8 @@ class SlipWatch:
         out): a kick whose pulse filled a watch's first samples made the return to the
         steady load after it read as a persistent change (seed 2, truss grasp 2: a
         ``motion`` alarm 11 s after a real slip ended the trial). None: no such reading
-        (after a wrist turn or a slip)."""
+        (after a slip; after a wrist turn the trial gives the turn's samples after the
+        wrist stopped, when the robot streamed them)."""
         self._t, self._f, self._tau, self._push = [], [], [], []
         self._steady = (
             None
@@ -122,6 +126,7 @@ class SlipWatch:
                 np.asarray(steady_load[1], dtype=float),
             )
         )
+
         self._contact_m = (
             None if contact_point_m is None else np.asarray(contact_point_m, dtype=float)
         )
@@ -171,7 +176,14 @@ class SlipWatch:
             extra_nm, extra_deg = _compensation_slack(change, lever, f[ref], cfg)
         steady = self._steady if self._contact_m is None else None
         return _persistent_change(
-            t, f, np.vstack(self._tau), extra_nm, cfg, "stream", extra_deg, steady=steady
+            t,
+            f,
+            np.vstack(self._tau),
+            extra_nm,
+            cfg,
+            "stream",
+            extra_deg,
+            steady=steady,
         )
 
     def during_motion(
@@ -323,7 +335,9 @@ class SlipWatch:
         the new orientation, ``τ = c × m g_s + b_τ``. A slip when the difference exceeds
         the torque threshold *and* its Mahalanobis distance exceeds ``torque_sigmas`` under
         the prediction's own spread (the COM covariance mapped through ``m [g_s]×``, plus a
-        floor of ``(torque_change_nm / torque_sigmas)²`` per axis)."""
+        floor of ``(torque_change_nm / torque_sigmas)²`` per axis) — and the median of the
+        reading's second half disagrees the same way (a kick's pulse in the first samples
+        has returned by then; the detection is at the reading's end)."""
         if not self.config.enabled:
             return None
         e1 = stream.ee1
@@ -332,22 +346,32 @@ class SlipWatch:
         if len(t) < 3:
             return None
         first = t <= t[0] + self.config.prediction_s
-        tau = np.median(e1.torque_nm[ok][first], axis=0)
+        torque = e1.torque_nm[ok]
         w = mass_kg * np.asarray(gravity_sensor_mps2, dtype=float)
         pred = np.cross(com_m, w) + (0.0 if torque_bias_nm is None else torque_bias_nm)
-        resid = tau - pred
-        size = float(np.linalg.norm(resid))
-        if size <= self.config.torque_change_nm:
-            return None
         # τ = −[w]× c, so cov τ = [w]× Σ_c [w]×ᵀ.
         W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
         floor = (self.config.torque_change_nm / self.config.torque_sigmas) ** 2
         cov = W @ com_cov_m2 @ W.T + floor * np.eye(3)
-        distance = float(np.sqrt(max(float(resid @ np.linalg.solve(cov, resid)), 0.0)))
-        if distance <= self.config.torque_sigmas:
+
+        def off(tau: Array) -> float | None:
+            resid = tau - pred
+            size = float(np.linalg.norm(resid))
+            if size <= self.config.torque_change_nm:
+                return None
+            distance = float(np.sqrt(max(float(resid @ np.linalg.solve(cov, resid)), 0.0)))
+            return size if distance > self.config.torque_sigmas else None
+
+        size = off(np.median(torque[first], axis=0))
+        if size is None:
             return None
-        t_det = float(t[first][-1])
-        return SlipEvidence(t_det, float(t[0]), size, float("nan"), "prediction")
+        # ... and the median of the reading's second half too: a kick whose pulse fills the
+        # first samples is no slip (seed 7, stanchion grasp 3: a false alarm, both
+        # policies); the load after a slip during the motion stays off the prediction.
+        late = t >= t[0] + _LATE_SHARE * (t[-1] - t[0])
+        if off(np.median(torque[late], axis=0)) is None:
+            return None
+        return SlipEvidence(float(t[-1]), float(t[0]), size, float("nan"), "prediction")
 
     def inconsistent_dwell(self, used_fraction: float, t_s: float) -> SlipEvidence | None:
         """A slip when the payload fit rejected most of the newest dwell (a slip at the

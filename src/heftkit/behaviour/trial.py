@@ -35,6 +35,11 @@ __all__ = ["SlipDetected", "Trial", "TrialStop"]
 
 Array = NDArray[np.float64]
 
+#: Least samples after the wrist stopped a turn's stream must hold to give the steady load.
+_MIN_TAIL = 10
+#: Quaternions with |⟨q₁, q₂⟩| above this are one orientation (within ~0.1°).
+_SAME_QUAT_DOT = 1.0 - 1e-6
+
 
 class TrialStop(Exception):
     """The trial ends in failure (``reason`` from FAILURE_REASONS, ``detail`` one line)."""
@@ -238,7 +243,7 @@ class Trial:
         stream = self.robot.turn_wrist(rotvec_ee1_rad)
         self.wrist_turns += 1
         self.still_load = None  # a new pose
-        self.slip_watch.reset()
+        self.slip_watch.reset(None, _settled_tail(stream))
         if stream is None or len(stream.t_s) == 0:
             return
         self._record_stream(stream)
@@ -377,3 +382,26 @@ class Trial:
             np.concatenate(self.series_ee1),
             np.concatenate(self.series_ee2),
         )
+
+
+def _settled_tail(stream: WrenchStream | None) -> tuple[Array, Array] | None:
+    """EE1's force (3,) and torque (3,) (medians) over the samples of a wrist turn's stream
+    after the wrist stopped (its orientation that of the last sample), when there are at
+    least ``_MIN_TAIL`` of them: the steady load at the new pose, measured, which the still
+    reading after the turn is judged against too — a kick in that reading's first samples
+    is no slip (seed 7, stanchion grasp 3: ``prediction`` and ``stream`` alarms in both
+    policies, no slip in the simulator). None without such samples."""
+    if stream is None or len(stream.t_s) == 0:
+        return None
+    e1 = stream.ee1
+    q = e1.quat_world_sensor_wxyz
+    ok = np.all(np.isfinite(q), axis=1)
+    ok &= np.all(np.isfinite(e1.force_n), axis=1) & np.all(np.isfinite(e1.torque_nm), axis=1)
+    if not ok.any():
+        return None
+    last = q[np.flatnonzero(ok)[-1]]
+    # |⟨q, q_last⟩| ≈ 1: the same orientation (q and −q alike)
+    same = ok & (np.abs(np.where(ok[:, None], q, 0.0) @ last) > _SAME_QUAT_DOT)
+    if int(same.sum()) < _MIN_TAIL:
+        return None
+    return np.median(e1.force_n[same], axis=0), np.median(e1.torque_nm[same], axis=0)
