@@ -331,3 +331,16 @@ def test_a_kick_in_the_first_samples_after_a_turn_is_no_slip_against_the_predict
     moved = _still_after_turn(kick_t_s=None, slip=True)
     ev = SlipWatch(SlipConfig()).against_estimate(moved, m, est_com, cov, bias, g_s)
     assert ev is not None and ev.source == "prediction"
+
+
+@pytest.mark.parametrize("kick_t_s", [1.52, 1.56, 1.6])
+def test_a_kick_during_a_turn_is_no_slip_though_the_com_height_is_unknown(
+    kick_t_s: float,
+) -> None:
+    """Seed 9, stanchion grasp 3: a kick during the first turn, whose torque the
+    prediction's unobserved COM height could not explain; the run went on through the
+    kick's wobble because its size included the (explained) growth with the turn."""
+    stream, com, cov, tau_before, g_before = _turn_stream(kick_t_s=kick_t_s)
+    g = np.array([0.0, 0.0, -9.81])
+    watch = SlipWatch(SlipConfig())
+    assert watch.during_turn(stream, 25.0, com, cov, g, (tau_before, g_before)) is None

@@ -315,9 +315,13 @@ class SlipWatch:
             w = mass_kg * (g_s[i] - g0)
             W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
             cov = W @ cov_c @ W.T + floor * np.eye(3)
-            distance = float(np.sqrt(max(float(change @ np.linalg.solve(cov, change)), 0.0)))
+            # the change the prediction does not explain, whitened by its spread: a run's
+            # sense and fall-back are judged on it (the explained part grows with the turn
+            # and kept a kick's run going through its wobble: seed 9, stanchion 3)
+            white = np.linalg.solve(np.linalg.cholesky(cov), change)
+            distance = float(np.linalg.norm(white))
             flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas
-            if run.update(float(t[i]), change, size, flagged) >= cfg.persist_s:
+            if run.update(float(t[i]), white, distance, flagged) >= cfg.persist_s:
                 return SlipEvidence(float(t[i]), run.start_s, size, float("nan"), "turn")
         return None
 
