@@ -7,13 +7,15 @@ the error class and message of the set-up or a turn), the object's largest in-ha
 (truth: COM displacement in the EE1 frame since the lift) and the mean wall time per 2 ms
 physics step over the turns (the machine's load included).
 
-Run: ``.venv/bin/python benchmarks/bench_mujoco_grasps.py [--jobs N]`` (prints a markdown
-table; about a minute per grasp on a loaded 2-core machine).
+Run: ``.venv/bin/python benchmarks/bench_mujoco_grasps.py [--jobs N] [--grasps truss:1,...]
+[--config '{"noslip_iterations": 40}']`` (prints a markdown table; about a minute per grasp
+on a loaded 2-core machine).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -21,14 +23,14 @@ TURNS_RAD = ((0.35, 0.0, 0.0), (-0.7, 0.0, 0.0), (0.35, 0.35, 0.0), (0.0, -0.7, 
 OBJECTS = ("chair", "hand_truck", "pallet", "stanchion", "truss")
 
 
-def survey(job: tuple[str, int]) -> tuple[str, int, float, str, float, float]:
+def survey(job: tuple[str, int, str]) -> tuple[str, int, float, str, float, float]:
     from heftkit.errors import HeftkitError
-    from heftkit.sim.mujoco import GraspSlipError, MujocoRobot
+    from heftkit.sim.mujoco import GraspSlipError, MujocoConfig, MujocoRobot
 
-    name, grasp = job
+    name, grasp, config_json = job
     t0 = time.perf_counter()
     try:
-        robot = MujocoRobot(name, grasp)
+        robot = MujocoRobot(name, grasp, MujocoConfig(**json.loads(config_json)))
     except (HeftkitError, GraspSlipError) as exc:
         return name, grasp, time.perf_counter() - t0, f"set-up {type(exc).__name__}: {exc}", 0, 0
     setup_s = time.perf_counter() - t0
@@ -53,10 +55,20 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--objects", default=",".join(OBJECTS))
+    ap.add_argument("--grasps", default="", help="object:grasp,... (overrides --objects)")
+    ap.add_argument("--config", default="{}", help="MujocoConfig fields as JSON")
     args = ap.parse_args()
     from heftkit.sim.objects import get_object
 
-    jobs = [(o, g) for o in args.objects.split(",") for g in range(len(get_object(o).grasps))]
+    if args.grasps:
+        picked = [item.split(":") for item in args.grasps.split(",")]
+        jobs = [(o, int(g), args.config) for o, g in picked]
+    else:
+        jobs = [
+            (o, g, args.config)
+            for o in args.objects.split(",")
+            for g in range(len(get_object(o).grasps))
+        ]
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(survey, jobs))
     print("| object | grasp | set-up s | outcome | in-hand mm | µs/step (turns) |")

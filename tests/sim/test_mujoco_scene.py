@@ -81,3 +81,71 @@ def test_reach_share_counts_the_underside_within_ee2s_shell() -> None:
     if size < EE2_REACH_M[1] - EE2_REACH_M[0]:
         inside = com_at + np.array([0.0, 0.0, -(EE2_REACH_M[0] + size / 2)])
         assert ee2_reach_share(obj, near, inside, 0.0) >= share
+
+
+@pytest.mark.parametrize("axis", ["y", "z"])
+def test_grooved_pad_spheres_lie_on_an_arc_around_the_rod(axis: str) -> None:
+    from heftkit.sim.mujoco.scene import (
+        _PAD_SPHERE_RADIUS_M,
+        GROOVE_ANGLES_RAD,
+        GROOVE_LINES,
+        Groove,
+        pad_sphere_positions,
+    )
+
+    groove = Groove(axis, 0.018)
+    pts = pad_sphere_positions(groove)
+    assert pts.shape == (len(GROOVE_ANGLES_RAD) * GROOVE_LINES, 3)
+    # The rod's axis, in the +x jaw's finger frame: one rod radius in front of the flat
+    # pad plane (x = 0), at the pad centre; every sphere touches the rod's surface.
+    across = 2 if axis == "y" else 1
+    radial = np.hypot(pts[:, 0] + groove.radius_m, pts[:, across])
+    np.testing.assert_allclose(radial, groove.radius_m + _PAD_SPHERE_RADIUS_M, atol=1e-12)
+    assert np.ptp(pts[:, 1 if axis == "y" else 2]) > 0.05  # lines run along the rod
+    assert pts[:, 0].min() == pytest.approx(_PAD_SPHERE_RADIUS_M - groove.depth_m)
+    flat = pad_sphere_positions(None)
+    np.testing.assert_allclose(flat[:, 0], _PAD_SPHERE_RADIUS_M)
+
+
+def test_groove_rejects_a_bad_axis_or_radius() -> None:
+    from heftkit.errors import ConfigError
+    from heftkit.sim.mujoco.scene import MAX_GROOVE_RADIUS_M, Groove
+
+    with pytest.raises(ConfigError, match="one of"):
+        Groove("x", 0.01)
+    with pytest.raises(ConfigError, match="radius_m"):
+        Groove("z", MAX_GROOVE_RADIUS_M + 0.01)
+
+
+def test_a_chord_of_the_truss_gets_grooved_pads_centred_on_it() -> None:
+    from heftkit.sim.mujoco.scene import HAND_PAD_DEPTH_M
+    from heftkit.sim.objects import CylinderPart
+
+    obj = get_object("truss")
+    g = hand_grasp(obj, 1, grooves=True)
+    assert g.groove is not None
+    assert g.thickness_m == pytest.approx(2 * g.groove.radius_m)
+    pad = g.T_object_sensor.apply(np.array([[0.0, 0.0, HAND_PAD_DEPTH_M]]))[0]
+    R = g.T_object_sensor.rotation.as_matrix()
+    rods = [p for p in obj.parts if isinstance(p, CylinderPart)]
+    gaps = []
+    for rod in rods:
+        a, b = np.asarray(rod.start_m), np.asarray(rod.end_m)
+        axis = (b - a) / np.linalg.norm(b - a)
+        w = pad - a
+        gaps.append((np.linalg.norm(w - (w @ axis) * axis), axis, rod.radius_m))
+    gap, axis, radius = min(gaps, key=lambda x: x[0])
+    assert gap < 1e-3  # the pads' centre is on the rod's axis
+    assert radius == pytest.approx(g.groove.radius_m)
+    along = R[:, 2] if g.groove.axis == "z" else R[:, 1]
+    assert abs(axis @ along) > 0.99  # the groove runs along the rod
+    # without grooves the same grasp is a flat pinch
+    assert hand_grasp(obj, 1, grooves=False).groove is None
+    T = Transform(Rotation.identity(), np.array([1.0, 0.0, 0.5]))
+    model = mujoco.MjModel.from_xml_string(
+        build_mjcf(SceneSpec(obj, T, 0.0, groove=g.groove), MujocoConfig())
+    )
+    from heftkit.sim.mujoco.scene import GROOVE_ANGLES_RAD, GROOVE_LINES
+
+    pads = [model.geom(i).name for i in range(model.ngeom) if "_pad" in model.geom(i).name]
+    assert len(pads) == 2 * len(GROOVE_ANGLES_RAD) * GROOVE_LINES

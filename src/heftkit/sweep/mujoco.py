@@ -131,10 +131,12 @@ def _classify(result: TrialResult, since_slip_s: float) -> TrialResult:
 
 
 def _true_mesh_ee1(spec: TrialSpec) -> MeshArrays:
+    from heftkit.sim.mujoco.config import MujocoConfig
     from heftkit.sim.mujoco.grip import hand_grasp
 
     obj = _object(spec)
-    T_ee1_object = hand_grasp(obj, spec.grasp).T_object_sensor.inverse()
+    grip = hand_grasp(obj, spec.grasp, grooves=MujocoConfig().grooved_pads)  # the robot's
+    T_ee1_object = grip.T_object_sensor.inverse()
     vertices = T_ee1_object.apply(np.asarray(obj.mesh.vertices, dtype=float))
     return np.asarray(vertices, dtype=float), np.asarray(obj.mesh.faces, dtype=np.int64)
 

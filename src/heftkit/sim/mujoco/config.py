@@ -24,15 +24,23 @@ class MujocoConfig:
     """Iterations of MuJoCo's no-slip solver (stops creep of friction grips). Default 10:
     the same in-hand motion and static-hold readings as 50 at about half the step cost
     (``benchmarks/bench_mujoco_step.py``)."""
-    impratio: float = 10.0
+    impratio: float = 100.0
     """MuJoCo's ratio of frictional to normal constraint impedance (``opt.impratio``,
-    elliptic cones). Default 10: friction contacts as stiff as normal ones; at 1 (MuJoCo's
-    default) a rod pinched by the pads (truss g1) crept 9 mm under a 20 N·m torque, at 10
-    0.9 mm (``benchmarks/bench_mujoco_grasps.py``)."""
+    elliptic cones). Default 100: friction contacts stiffer than normal ones; at 1
+    (MuJoCo's default) a rod pinched by the pads (truss g1) crept 9 mm under a 20 N·m
+    torque, at 10 0.9 mm; over the grasp survey's turns truss g1 moved 18 mm at 10 and
+    2.3 mm at 100 (``benchmarks/bench_mujoco_grasps.py``, docs/benchmarks.md)."""
     pad_friction: float = 1.5
     """Sliding friction coefficient of the grip pads against the object."""
-    grip_force_n: float = 3000.0
-    """Squeeze force of each jaw of the holding hand, N."""
+    grooved_pads: bool = False
+    """Grip round members (cylinders up to ``scene.MAX_GROOVE_RADIUS_M``) with grooved pads
+    that wrap the rod (``scene.Groove``). Default False (flat pads for every grasp): on the
+    eight rod pinches that slipped, grooved pads held 3, flat pads 4 (docs/benchmarks.md,
+    MuJoCo round 6): a rod tilting in the groove wedges the force-controlled jaws open."""
+    grip_force_n: float = 6000.0
+    """Squeeze force of each jaw of the holding hand, N. Default 6000: rod pinches carry up
+    to ~100 N·m about the jaw axis by pad friction over a 70 mm pad (truss g1); at 3000 the
+    end contacts saturate their friction cones during the probe turns."""
     object_friction: float = 0.8
     """Sliding friction coefficient of the object against the floor and EE2."""
     joint_kp_nm_per_rad: float = 4000.0
@@ -79,6 +87,12 @@ class MujocoConfig:
     slip_tolerance_m: float = 0.01
     """Displacement of the object's COM in the hand beyond which the robot stops with
     ``GraspSlipError``, m (default 0.01)."""
+    moving_slip_tolerance_m: float = 0.03
+    """The same during a joint-space move of EE1, m (default 0.03): the grip yields
+    elastically while the arm turns a heavy object and springs back once it stops
+    (stanchion g4 in the behaviour's 42° probe turn: 11 mm mid-turn, 1.6 mm after, the
+    same at 6000 and 12000 N of squeeze); a real slip is still stopped at
+    ``slip_tolerance_m`` when the move ends."""
     slip_truth_m: float = 0.005
     """Displacement of the object's COM in the hand counted as a ground-truth grip slip
     (``MujocoRobot.slip_events``), m (default 0.005: the grip's own settling and creep,
@@ -109,6 +123,7 @@ class MujocoConfig:
             "max_guarded_distance_m",
             "min_contact_force_n",
             "slip_tolerance_m",
+            "moving_slip_tolerance_m",
             "slip_truth_m",
         ):
             check_positive(float(getattr(self, name)), f"MujocoConfig.{name}")

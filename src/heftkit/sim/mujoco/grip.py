@@ -13,8 +13,12 @@ solid (``SimObject.contains``) by sampling lines along the jaw axis:
 * the open jaws start in free space.
 
 The best candidate grips the widest patch of contacts on both jaws (grip moment), close to
-the operator's point and approach. Object frame throughout; the hand frame has z along the
-approach and x along the jaw axis (``scene`` docstring).
+the operator's point and approach. Round members (cylinders up to
+``scene.MAX_GROOVE_RADIUS_M``) are also tried with the pad centres on the rod's axis and
+the rod along the hand's approach or across it: such a grip gets grooved pads
+(``scene.Groove``) that wrap the rod, and counts as a full patch. Object frame
+throughout; the hand frame has z along the approach and x along the jaw axis (``scene``
+docstring).
 """
 
 from __future__ import annotations
@@ -29,13 +33,16 @@ from scipy.spatial.transform import Rotation
 from heftkit.errors import ConfigError
 from heftkit.sim.mujoco.scene import (
     FINGER_INNER_END_M,
+    GROOVE_HALF_LENGTH_M,
     HAND_PAD_DEPTH_M,
     JAW_HALF_OPEN_M,
+    MAX_GROOVE_RADIUS_M,
     PAD_COLS,
     PAD_HALF_LENGTH_M,
     PAD_HALF_WIDTH_M,
     PAD_ROWS,
     PALM_HALF_M,
+    Groove,
 )
 from heftkit.sim.objects import CylinderPart, SimObject
 from heftkit.spatial import Transform
@@ -76,6 +83,16 @@ _FROM_BELOW_COS = 0.7
 #: Fewest contact samples on each pad for a grip.
 _MIN_CONTACTS = 2
 _PARALLEL_COS = 0.999
+#: A rod grip needs the rod's axis this close to perpendicular to the jaw axis and this
+#: close to parallel to the hand's approach or width (cosines).
+_ROD_PERP_COS = 0.05
+_ROD_ALIGN_COS = 0.995
+#: A rod grip's section between the jaws must be the rod's diameter within this, m (else
+#: another part lies in the jaws).
+_ROD_SECTION_TOL_M = 0.003
+#: Quality of a grooved rod grip (a flat grip's is its patch share in [0, 1]): the groove
+#: wraps the rod, as good a hold as a full flat patch.
+_GROOVE_QUALITY = 1.0
 
 
 @dataclass(frozen=True)
@@ -90,11 +107,15 @@ class HandGrasp:
     """The grasp's label."""
     contacts: int = 0
     """Pad samples (of both pads) touching the object when the jaws close."""
+    groove: Groove | None = None
+    """Grooved pads for a rod grip (the rod's axis in the hand frame, its radius); None:
+    flat pads."""
 
     @property
     def preshape_m(self) -> float:
         """Slide travel of each jaw from fully open to the pre-grasp opening, m."""
-        return max(JAW_HALF_OPEN_M - 0.5 * self.thickness_m - JAW_CLEARANCE_M, 0.0)
+        depth = self.groove.depth_m if self.groove is not None else 0.0
+        return max(JAW_HALF_OPEN_M - 0.5 * self.thickness_m - JAW_CLEARANCE_M - depth, 0.0)
 
 
 def object_grasps(obj: SimObject) -> list[tuple[Array, Array, str]]:
@@ -147,6 +168,68 @@ class _Candidate:
     origin: Array
     thickness: float
     contacts: int
+    groove: Groove | None = None
+
+
+def _rods_near(obj: SimObject, point: Array) -> list[CylinderPart]:
+    """The cylinders of ``obj`` thin enough for a grooved pad passing within reach of the
+    operator point (3,) (object frame)."""
+    out = []
+    for part in obj.parts:
+        if isinstance(part, CylinderPart) and part.radius_m <= MAX_GROOVE_RADIUS_M:
+            a, b = np.asarray(part.start_m, float), np.asarray(part.end_m, float)
+            axis = _unit(b - a)
+            w = point - a
+            along = float(w @ axis)
+            radial = float(np.linalg.norm(w - along * axis))
+            reach = max(abs(o) for o in _OFFSETS_M) + part.radius_m
+            if radial < reach and -reach < along < float((b - a) @ axis) + reach:
+                out.append(part)
+    return out
+
+
+def _rod_centre(
+    rod: CylinderPart, j: Array, h: Array, centre: Array
+) -> tuple[Array, Groove] | None:
+    """Where the pads of a grooved grip of ``rod`` (jaw axis ``j``, approach ``h``) sit:
+    the point (3,) of the rod's axis nearest ``centre`` (3,), kept a pad length inside
+    its ends, and the groove; None when the rod does not lie across the jaws along the
+    hand's approach or width."""
+    a, b = np.asarray(rod.start_m, float), np.asarray(rod.end_m, float)
+    length = float(np.linalg.norm(b - a))
+    axis = (b - a) / length
+    y = np.cross(h, j)
+    if abs(axis @ j) > _ROD_PERP_COS:
+        return None
+    if abs(axis @ h) >= _ROD_ALIGN_COS:
+        groove_axis = "z"
+    elif abs(axis @ y) >= _ROD_ALIGN_COS:
+        groove_axis = "y"
+    else:
+        return None
+    half = GROOVE_HALF_LENGTH_M
+    if length < 2 * half:
+        return None
+    s = float(np.clip((centre - a) @ axis, half, length - half))
+    return a + s * axis, Groove(groove_axis, rod.radius_m)
+
+
+def _rod_candidate(
+    obj: SimObject, j: Array, h: Array, centre: Array, groove: Groove
+) -> _Candidate | None:
+    """The grooved grip with the pads at ``centre`` (3,) on a rod's axis, or None when it
+    fails :func:`_evaluate`'s checks or another part lies in the jaws."""
+    cand = _evaluate(obj, j, h, centre)
+    if cand is None or abs(cand.thickness - 2 * groove.radius_m) > _ROD_SECTION_TOL_M:
+        return None
+    return _Candidate(
+        _GROOVE_QUALITY,
+        cand.R_object_hand,
+        cand.origin,
+        2 * groove.radius_m,
+        cand.contacts,
+        groove,
+    )
 
 
 def _evaluate(obj: SimObject, j: Array, h: Array, centre: Array) -> _Candidate | None:
@@ -232,9 +315,9 @@ def _evaluate(obj: SimObject, j: Array, h: Array, centre: Array) -> _Candidate |
     return _Candidate(quality, R, origin, thickness, int(sum(hits_a) + sum(hits_b)))
 
 
-def hand_grasp(obj: SimObject, index: int) -> HandGrasp:
+def hand_grasp(obj: SimObject, index: int, *, grooves: bool = True) -> HandGrasp:
     """The EE1 hand's pose for grasp ``index`` of ``obj``: the best pinch grip near the
-    operator's grasp point (module docstring).
+    operator's grasp point (module docstring); ``grooves`` False tries flat pads only.
 
     Raises
     ------
@@ -248,6 +331,7 @@ def hand_grasp(obj: SimObject, index: int) -> HandGrasp:
     approach = _unit(approach)
     base = point + _INSET_M * approach
     dirs = _directions(obj, point, approach)
+    rods = _rods_near(obj, point) if grooves else []
     best: tuple[float, _Candidate] | None = None
     for j in dirs:
         hs: list[Array] = []
@@ -262,14 +346,27 @@ def hand_grasp(obj: SimObject, index: int) -> HandGrasp:
                     hs.append(h)
         for h in hs:
             y = np.cross(h, j)
+            seen: set[tuple[float, ...]] = set()
             for s, w in product(_OFFSETS_M, _LATERAL_M):
-                cand = _evaluate(obj, j, h, base + s * h + w * y)
-                if cand is None:
-                    continue
-                penalty = _OFFSET_WEIGHT * (abs(s) + abs(w))
-                score = cand.score + _ALIGN_WEIGHT * float(h @ approach) - penalty
-                if best is None or score > best[0]:
-                    best = (score, cand)
+                centre = base + s * h + w * y
+                found = [_evaluate(obj, j, h, centre)]
+                for rod in rods:
+                    on_rod = _rod_centre(rod, j, h, centre)
+                    if on_rod is None:
+                        continue
+                    key = tuple(np.round(on_rod[0], 3).tolist())
+                    if key not in seen:
+                        seen.add(key)
+                        found.append(_rod_candidate(obj, j, h, *on_rod))
+                for cand in found:
+                    if cand is None:
+                        continue
+                    # distance of the grip from the operator's point, along and across
+                    d = cand.origin + HAND_PAD_DEPTH_M * h - base
+                    penalty = _OFFSET_WEIGHT * (abs(float(d @ h)) + abs(float(d @ y)))
+                    score = cand.score + _ALIGN_WEIGHT * float(h @ approach) - penalty
+                    if best is None or score > best[0]:
+                        best = (score, cand)
     if best is None:
         raise ConfigError(
             f"{obj.name} grasp {index} ({label}): no pinch grip near the grasp point fits the "
@@ -281,4 +378,5 @@ def hand_grasp(obj: SimObject, index: int) -> HandGrasp:
         cand.thickness,
         label,
         cand.contacts,
+        cand.groove,
     )

@@ -55,6 +55,10 @@ _CHECK_TURNS_RAD = ((0.35, 0.0, 0.0), (-0.35, 0.0, 0.0), (0.0, 0.35, 0.0), (0.0,
 #: too: the arm moves on straight joint-space lines, and the ends alone can pass while the
 #: middle of a turn sweeps a link through the object.
 _PATH_CHECK_SHARES = (1.0 / 3.0, 2.0 / 3.0)
+#: Clearance the carried object must keep from the torso and the arms' links along an EE1
+#: motion of the behaviour (checked before it starts, at these shares of the way), m.
+_CARRY_CLEARANCE_M = 0.005
+_CARRY_CHECK_SHARES = (0.25, 0.5, 0.75, 1.0)
 #: Placements that pass compared before the best is kept: the most of the object's
 #: underside in EE2's reach (share of its area), plus this weight per rad of joint-limit
 #: margin.
@@ -115,7 +119,7 @@ class Motion:
     def __init__(self, obj: SimObject, grasp: int, cfg: MujocoConfig) -> None:
         self.obj = obj
         self.cfg = cfg
-        self.grasp = hand_grasp(obj, grasp)
+        self.grasp = hand_grasp(obj, grasp, grooves=cfg.grooved_pads)
         self.grip_n = cfg.grip_force_n
         self.watch_slip: Callable[[], None] = lambda: None
         self._last_line_w: Array | None = None
@@ -176,7 +180,9 @@ class Motion:
         verts = T_world_object.apply(self.obj.mesh.vertices)
         support_z = float(verts[:, 2].min())
         model = mujoco.MjModel.from_xml_string(
-            build_mjcf(SceneSpec(self.obj, T_world_object, support_z), cfg)
+            build_mjcf(
+                SceneSpec(self.obj, T_world_object, support_z, groove=self.grasp.groove), cfg
+            )
         )
         self.engine = Engine(model, cfg)
         self.q_home = home
@@ -401,9 +407,34 @@ class Motion:
                 f"EE1 pose at {np.round(target.translation_m, 3).tolist()} (world) is out of "
                 "reach or joint limits; nothing moved"
             )
+        if check_slip:
+            touching = self._carry_collisions(self.engine.q_ref.copy(), q)
+            if touching:
+                raise ReachLimitError(
+                    f"EE1 pose at {np.round(target.translation_m, 3).tolist()} (world): the "
+                    f"carried object would come within {_CARRY_CLEARANCE_M} m of "
+                    f"{touching[0]} on the way; nothing moved"
+                )
         self._move_q(
             q, "the EE1 motion", check_slip=check_slip, speed_rad_s=self.cfg.carry_speed_rad_s
         )
+
+    def _carry_collisions(self, q0: Array, q1: Array) -> list[str]:
+        """Robot geoms (torso, both arms' links) the object, riding in the hand where it is
+        now, comes closer to than :data:`_CARRY_CLEARANCE_M` along the joint-space line
+        from ``q0`` (14,) to ``q1`` (14,) (the joint path a move follows); [] if none."""
+        T_sensor_object = self.T_sensor_object()
+        geoms = ["torso_g0", "torso_g1", *self._a1_links, *_link_geoms("a2_")]
+        try:
+            for share in _CARRY_CHECK_SHARES:
+                q = q0 + share * (q1 - q0)
+                self.ik.set_object_pose(self.ik.frame_pose(q, "a1_sensor") @ T_sensor_object)
+                hit = self.ik.collisions(q, geoms, _CARRY_CLEARANCE_M)
+                if hit:
+                    return hit
+            return []
+        finally:
+            self.ik.set_object_pose(self.engine.object_pose())
 
     def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
         """Tool-centre pose whose sphere touches ``point_w`` when moving along ``d_w``."""

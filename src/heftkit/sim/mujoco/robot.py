@@ -399,7 +399,9 @@ class MujocoRobot:
         if s > self.cfg.slip_truth_m and not self._grip_slip_open and not self.motion.moving:
             self._grip_slip_open = True
             self._slips.append(self._event(self.time_s, rotvec, "grip"))
-        if self.raise_on_slip and s > self.cfg.slip_tolerance_m:
+        moving = self.motion.moving
+        tolerance = self.cfg.moving_slip_tolerance_m if moving else self.cfg.slip_tolerance_m
+        if self.raise_on_slip and s > tolerance:
             if not self._grip_slip_open:  # past the tolerance it is a slip, moving or not
                 self._grip_slip_open = True
                 self._slips.append(self._event(self.time_s, rotvec, "grip"))

@@ -8,7 +8,10 @@ each limb, and past each sensor
 
 * on limb 1 (EE1) a two-jaw friction hand: two slide-jointed fingers squeezed by force
   actuators, each with a pad made of a grid of small spheres (stable patch contact; with
-  the no-slip solver it holds by friction alone, so a large moment really slips it);
+  the no-slip solver it holds by friction alone, so a large moment really slips it). For a
+  grip on a round member the pads are grooved (:class:`Groove`): the spheres lie on an arc
+  around the rod, so each pad touches it along several lines (a V-groove gripper's
+  fingers, chosen per grasp like exchangeable jaws); flat otherwise;
 * on limb 2 (EE2) a rounded support effector: a rod ending in a sphere.
 
 The object is one free body with the catalogue mass, centre of mass and the inertia of its
@@ -27,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from heftkit.errors import ConfigError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.objects import BoxPart, CylinderPart, Part, SimObject, SpherePart
 from heftkit.spatial import Transform
@@ -34,16 +38,22 @@ from heftkit.spatial import Transform
 __all__ = [
     "ARM_PREFIXES",
     "FINGER_INNER_END_M",
+    "GROOVE_ANGLES_RAD",
+    "GROOVE_HALF_LENGTH_M",
+    "GROOVE_LINES",
     "HAND_PAD_DEPTH_M",
     "JAW_HALF_OPEN_M",
+    "MAX_GROOVE_RADIUS_M",
     "PAD_COLS",
     "PAD_HALF_LENGTH_M",
     "PAD_HALF_WIDTH_M",
     "PAD_ROWS",
     "PALM_HALF_M",
     "TORSO_POSE",
+    "Groove",
     "SceneSpec",
     "build_mjcf",
+    "pad_sphere_positions",
     "part_inertia",
 ]
 
@@ -118,6 +128,17 @@ PAD_COLS = 3
 #: Half length (along the approach) and half width of the pads' sphere grid, m.
 PAD_HALF_LENGTH_M = 0.035
 PAD_HALF_WIDTH_M = 0.028
+#: Angles of a grooved pad's sphere lines around the rod, from the jaw axis, rad: the rod
+#: sits against the two flanks at ±45° and the bottom of the groove (three contact lines a
+#: pad, six around the rod; the wedge also blocks the rod tilting in the groove).
+GROOVE_ANGLES_RAD = tuple(np.radians((-45.0, 0.0, 45.0)).tolist())
+#: Half length of a grooved pad along the rod, m, and its sphere lines across it: longer
+#: than a flat pad, since a rod's load about the jaw axis is carried by friction over the
+#: pad's length alone (truss g1: 100 N·m about the jaw axis).
+GROOVE_HALF_LENGTH_M = 0.045
+GROOVE_LINES = 5
+#: Largest rod radius a grooved pad is made for, m (a thicker member is pinched flat).
+MAX_GROOVE_RADIUS_M = 0.03
 #: Where the fingers leave the palm, along the approach from the EE1 sensor origin, m.
 FINGER_INNER_END_M = 2 * PALM_HALF_M[2]
 #: Depth of the pads' centre past the EE1 sensor origin along the approach, m.
@@ -221,6 +242,31 @@ def _part_geom(part: Part, name: str) -> str:
 
 
 @dataclass(frozen=True)
+class Groove:
+    """A grooved pad pair for a rod: the rod's axis in the hand frame and its radius."""
+
+    axis: str
+    """The rod's direction in the EE1 hand frame: ``"z"`` (along the approach) or ``"y"``
+    (across it); the jaws close along x."""
+    radius_m: float
+    """The rod's radius, m (the groove's arc has this radius plus the pad spheres')."""
+
+    def __post_init__(self) -> None:
+        if self.axis not in ("y", "z"):
+            raise ConfigError(f"Groove.axis must be one of ('y', 'z'), got {self.axis!r}")
+        if not 0.0 < self.radius_m <= MAX_GROOVE_RADIUS_M:
+            raise ConfigError(
+                f"Groove.radius_m must be in (0, {MAX_GROOVE_RADIUS_M}], got {self.radius_m}"
+            )
+
+    @property
+    def depth_m(self) -> float:
+        """How far the groove's outer sphere lines stand in front of its bottom line, m."""
+        arc = self.radius_m + _PAD_SPHERE_RADIUS_M
+        return float(arc * (1.0 - np.cos(max(abs(a) for a in GROOVE_ANGLES_RAD))))
+
+
+@dataclass(frozen=True)
 class SceneSpec:
     """What goes into one scene."""
 
@@ -232,6 +278,8 @@ class SceneSpec:
     """Height of the support plane under the object, m."""
     mocap_object: bool = False
     """Build the IK model: the object a fixed mocap body, no hand joints, no support."""
+    groove: Groove | None = None
+    """Grooved pads for a rod grip; None (default): flat pads."""
 
 
 def _robot_geom(body: str, extra: str) -> str:
@@ -301,15 +349,34 @@ def _limb(prefix: str, mirror: bool, cfg: MujocoConfig, hand: str) -> str:
     return "\n".join(out)
 
 
-def _gripper_hand(prefix: str, with_joints: bool) -> str:
+def pad_sphere_positions(groove: Groove | None) -> NDArray[np.float64]:
+    """Centres (n, 3) of one pad's spheres in the finger frame of the +x jaw (x the inward
+    depth: 0 for the flat pad's plane, negative toward the other jaw; y across, z along the
+    approach from the pad centre), m. Flat: a grid over the pad; grooved: lines along the
+    rod on an arc around it (``Groove``)."""
+    rows = np.linspace(-PAD_HALF_LENGTH_M, PAD_HALF_LENGTH_M, PAD_ROWS)
+    cols = np.linspace(-PAD_HALF_WIDTH_M, PAD_HALF_WIDTH_M, PAD_COLS)
+    r = _PAD_SPHERE_RADIUS_M
+    if groove is None:
+        return np.array([(r, y, z) for z in rows for y in cols])
+    arc = groove.radius_m + r
+    along = np.linspace(-GROOVE_HALF_LENGTH_M, GROOVE_HALF_LENGTH_M, GROOVE_LINES)
+    out = []
+    for a in GROOVE_ANGLES_RAD:
+        depth, across = r - arc * (1.0 - np.cos(a)), arc * np.sin(a)
+        for t in along:
+            out.append((depth, t, across) if groove.axis == "y" else (depth, across, t))
+    return np.array(out)
+
+
+def _gripper_hand(prefix: str, with_joints: bool, groove: Groove | None = None) -> str:
     ph = PALM_HALF_M
     lines = [
         _inertial(_PALM_MASS_KG, (0, 0, ph[2]), (2e-3, 2e-3, 2e-3, 0, 0, 0)),
         _robot_geom(f"{prefix}palm", f'type="box" pos="0 0 {ph[2]:.6g}" size="{_fmt(ph)}"'),
     ]
     z0 = 2 * ph[2]
-    zs = np.linspace(-PAD_HALF_LENGTH_M, PAD_HALF_LENGTH_M, PAD_ROWS)
-    ys = np.linspace(-PAD_HALF_WIDTH_M, PAD_HALF_WIDTH_M, PAD_COLS)
+    pads = pad_sphere_positions(groove)
     pad_z = HAND_PAD_DEPTH_M
     for side, sign in (("a", 1.0), ("b", -1.0)):
         body = f"{prefix}finger_{side}"
@@ -334,13 +401,12 @@ def _gripper_hand(prefix: str, with_joints: bool) -> str:
                 f'{0.5 * _FINGER_LENGTH_M:.6g}"',
             )
         )
-        for i, z in enumerate(zs):
-            for j, y in enumerate(ys):
-                lines.append(
-                    f'<geom name="{body}_pad{i}_{j}" class="pad" type="sphere" '
-                    f'size="{_PAD_SPHERE_RADIUS_M}" '
-                    f'pos="{sign * _PAD_SPHERE_RADIUS_M:.6g} {y:.6g} {pad_z + z:.6g}"/>'
-                )
+        for i, (x, y, z) in enumerate(pads):
+            lines.append(
+                f'<geom name="{body}_pad{i}" class="pad" type="sphere" '
+                f'size="{_PAD_SPHERE_RADIUS_M}" '
+                f'pos="{sign * x:.6g} {y:.6g} {pad_z + z:.6g}"/>'
+            )
         lines.append("</body>")
     return "\n".join(lines)
 
@@ -450,7 +516,7 @@ def build_mjcf(spec: SceneSpec, cfg: MujocoConfig) -> str:
 <body name="torso" pos="{_fmt(TORSO_POSE.translation_m)}" quat="{_fmt(TORSO_POSE.quat_wxyz())}">
 {_inertial(_TORSO_MASS_KG, _TORSO_COM_M, _TORSO_INERTIA)}
 {torso_geoms}
-{_limb(a1, False, cfg, _gripper_hand(a1, joints))}
+{_limb(a1, False, cfg, _gripper_hand(a1, joints, spec.groove))}
 {_limb(a2, True, cfg, _tool_hand(a2))}
 </body>
 {obj_body}
