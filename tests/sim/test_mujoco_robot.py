@@ -164,3 +164,31 @@ def test_a_guarded_move_that_collides_goes_back_to_its_start(
     # 60 ticks of the guarded speed out (30 mm), then back to within 5 mm of the start
     # (26 mm without going back)
     assert np.linalg.norm(back - at_start) < 0.005
+
+
+def test_a_turn_that_would_bring_the_object_onto_the_robot_is_refused_unmoved(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import heftkit.sim.mujoco.motion as motion_module
+    from heftkit.errors import ReachLimitError
+
+    motion = stanchion.motion
+    q = motion.engine.q_ref.copy()
+    assert motion._carry_collisions(q, q) == []  # held at rest it is clear of the robot
+    # a clearance no pose meets: every turn would "touch", so it is refused before moving
+    monkeypatch.setattr(motion_module, "_CARRY_CLEARANCE_M", 10.0)
+    assert motion._carry_collisions(q, q) != []
+    t0 = stanchion.time_s
+    with pytest.raises(ReachLimitError, match="nothing moved"):
+        stanchion.turn_wrist([0.1, 0.0, 0.0])
+    assert stanchion.time_s == t0
+    np.testing.assert_allclose(motion.engine.q_ref, q)
+
+
+def test_a_weakened_grip_during_a_turn_still_stops_the_robot() -> None:
+    robot = MujocoRobot("pallet", 0, ee1_sensor=QUIET)
+    robot.weaken_grip(0.02)
+    with pytest.raises(GraspSlipError, match="slip: the object moved"):
+        robot.turn_wrist([0.3, 0.0, 0.0])
+        robot.read_wrenches(2.0)
+    assert robot.slip_m() > robot.cfg.slip_tolerance_m

@@ -230,12 +230,14 @@ class MujocoRobot:
             )
         T = self.T_world_ee1()
         start_w, d_w = T.apply(start[None])[0], T.rotation.apply(d)
-        self._last_direction_world = d_w
         if self.motion.inside_object(start_w):
             raise CollisionError(
                 f"guarded move start {start.tolist()} (EE1) lies inside the object"
             )
         self.motion.approach(start_w, d_w)
+        # only now: a refused approach moved nothing, and the retract must not back off
+        # along a line EE2 never took (three chair retracts ran EE2 into the chair so)
+        self._last_direction_world = d_w
         hit = self.motion.line(start_w, d_w, max_distance_m, contact_force_n)
         T = self.T_world_ee1()
         inv = T.inverse()
@@ -258,13 +260,13 @@ class MujocoRobot:
             )
         T = self.T_world_ee1()
         point_w, d_w = T.apply(point[None])[0], T.rotation.apply(d)
-        self._last_direction_world = d_w
         start_w = point_w - _PUSH_STANDOFF_M * d_w
         if self.motion.inside_object(start_w):
             raise CollisionError(
                 f"push approach start (EE1 {point.tolist()}) lies inside the object"
             )
         self.motion.approach(start_w, d_w)
+        self._last_direction_world = d_w  # after the approach: see guarded_move
         hit = self.motion.line(
             start_w, d_w, _PUSH_STANDOFF_M + _PUSH_OVERTRAVEL_M, self._limits.min_contact_force_n
         )
@@ -282,6 +284,7 @@ class MujocoRobot:
     def retract(self) -> None:
         """Back EE2 off the object along the last approach, then to its home pose."""
         self.motion.retract(self._last_direction_world, _RETRACT_BACKOFF_M)
+        self._last_direction_world = None  # at home: a second retract backs off nothing
 
     # --- simulator extras -------------------------------------------------------------
     def inject_slip(
