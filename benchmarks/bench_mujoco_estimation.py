@@ -38,7 +38,12 @@ def main() -> None:
         except (HeftkitError, GraspSlipError) as exc:
             print(f"| {case} | – | – | – | – | {type(exc).__name__}: {str(exc)[:80]} |")
             continue
-        est = JointPayloadEstimator().fit(log.samples).estimate_
+        try:
+            est = JointPayloadEstimator().fit(log.samples).estimate_
+        except HeftkitError as exc:  # the estimator refuses the log (e.g. implausible)
+            d = 1000 * log.com_displacement_m
+            print(f"| {case} | – | – | – | {d:.2f} | {type(exc).__name__}: {str(exc)[:80]} |")
+            continue
         m_err = 100 * (est.mass_kg - log.mass_kg) / log.mass_kg
         mean_truth = log.com_per_dwell_ee1_m.mean(axis=0)
         e_first = 1000 * np.linalg.norm(est.com_m - log.com_ee1_m)
