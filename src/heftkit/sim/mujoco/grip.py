@@ -315,9 +315,10 @@ def _evaluate(obj: SimObject, j: Array, h: Array, centre: Array) -> _Candidate |
     return _Candidate(quality, R, origin, thickness, int(sum(hits_a) + sum(hits_b)))
 
 
-def hand_grasp(obj: SimObject, index: int, *, grooves: bool = True) -> HandGrasp:
+def hand_grasp(obj: SimObject, index: int, *, grooves: bool = False) -> HandGrasp:
     """The EE1 hand's pose for grasp ``index`` of ``obj``: the best pinch grip near the
-    operator's grasp point (module docstring); ``grooves`` False tries flat pads only.
+    operator's grasp point (module docstring); with ``grooves`` (default False, as
+    ``MujocoConfig.grooved_pads``) round members are also tried with grooved pads.
 
     Raises
     ------
