@@ -12,8 +12,12 @@ Targets: mean Chamfer <= 3.0 % at 15 contacts and <= 2.0 % at 40, on both parts;
 >= 90 %.
 
 Touches-to-3 % (``--touches``): starting from 5 random contacts, touches are added one at a
-time by a rule -- random probes, the paper's maximum-σ vertex, or :func:`next_touches` (the
-default rule) -- until the mesh is within 3 % Chamfer (capped at ``--max-touches``). A chosen
+time by a rule -- ``random`` (the next *hit* of a random probe: its misses are free and
+unseen), ``random_probes`` (random rays drawn the same way, a miss costs a touch and adds its
+ray as free space), the paper's ``max_sigma`` vertex, :func:`next_touches` (its rule) or the
+truth-using ``oracle`` -- until the mesh is within 3 % Chamfer (capped at ``--max-touches``);
+the JSON keeps each run's misses and its Chamfer trace. ``--part catalogue`` scores
+heftkit's own objects instead of the generated ones. A chosen
 touch is executed as a probe: a ray from the candidate's start point along its approach; if
 it hits the true mesh, the hit and the true normal are the contact, and its free approach
 path is free space; if it misses, the whole ray is free space.
@@ -28,7 +32,7 @@ import argparse
 import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -36,6 +40,7 @@ import trimesh
 from rich.console import Console
 from rich.table import Table
 
+from heftkit.errors import PlausibilityError
 from heftkit.shape import (
     GPIS,
     GPISConfig,
@@ -45,7 +50,7 @@ from heftkit.shape import (
     extract_mesh,
     next_touches,
 )
-from heftkit.sim.objects import SimObject
+from heftkit.sim.objects import SimObject, get_object, object_names
 from heftkit.sim.probe import ProbeConfig, ProbeResult, probe_object
 from heftkit.sim.shapes import DEFAULT_SEED, dev_and_held_out, generated_objects
 
@@ -134,7 +139,13 @@ def _free_of(p: ProbeResult, mode: str) -> np.ndarray | None:
 
 
 def fit(variant: Variant, contacts: np.ndarray, normals: np.ndarray, free: Any) -> GPIS:
-    return GPIS(variant.config).fit(contacts, normals, free_m=free)
+    try:
+        return GPIS(variant.config).fit(contacts, normals, free_m=free)
+    except PlausibilityError:
+        # A few touches of an open tub's or crate's inner walls face the contacts' centroid
+        # (their outward normals do): the input check is for flipped signs, not for these.
+        cfg = replace(variant.config, max_inward_fraction=1.0)
+        return GPIS(cfg).fit(contacts, normals, free_m=free)
 
 
 def _chamfer_pct(obj: SimObject, mesh: trimesh.Trimesh, n: int, seed: int) -> float:
@@ -202,8 +213,11 @@ def touches_to_target(
     variant: Variant,
     standoff_m: float = 0.05,
     touch_config: dict[str, Any] | None = None,
+    trace: list[tuple[float, bool]] | None = None,
 ) -> int:
-    """Touches (random start included) until the mesh is within TOUCH_TARGET_PCT Chamfer."""
+    """Touches (random start included) until the mesh is within TOUCH_TARGET_PCT Chamfer.
+
+    ``trace``, when given, receives (Chamfer %, whether the touch before it hit) per fit."""
     rng = np.random.default_rng(seed + 1000)
     pool = max_touches * (ORACLE_CHOICES if rule == "oracle" else 1)
     p = probe_object(
@@ -221,11 +235,15 @@ def touches_to_target(
     random_next = n0
     order = list(range(len(p.contacts_m)))  # pool order; the oracle swaps its pick forward
     n_touch = n0
+    last_hit = True
     while True:
         fr = np.concatenate(free) if (free and variant.free != "none") else None
         gp = fit(variant, np.array(contacts), np.array(normals), fr)
         mesh = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
-        if _chamfer_pct(obj, mesh, 2000, seed) <= TOUCH_TARGET_PCT or n_touch >= max_touches:
+        cd = _chamfer_pct(obj, mesh, 2000, seed)
+        if trace is not None:
+            trace.append((round(cd, 3), last_hit))
+        if cd <= TOUCH_TARGET_PCT or n_touch >= max_touches:
             return n_touch
         if rule == "oracle":
             j = _oracle_pick(obj, variant, contacts, normals, free, p, order[random_next:], seed)
@@ -238,7 +256,10 @@ def touches_to_target(
             random_next += 1
             n_touch += 1
             continue
-        if rule == "max_sigma":
+        if rule == "random_probes":
+            start, approach = _random_ray(obj, rng)
+            cand = _Cand(start, approach)
+        elif rule == "max_sigma":
             cand = _max_sigma(gp, mesh, standoff_m)
             start = cand.start_m
         else:
@@ -254,10 +275,26 @@ def touches_to_target(
             cand = _Cand(start, best.approach)
         hit, normal, fpts = _execute(obj, start, cand.approach)
         n_touch += 1
+        last_hit = hit is not None
         free.append(fpts)
         if hit is not None:
             contacts.append(hit)
             normals.append(normal)
+
+
+def _random_ray(obj: SimObject, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """One random probe as ``heftkit.sim.probe`` draws them (start on a sphere round the true
+    bounding box grown by the probe's aim margin, aimed at a uniform point of that box);
+    unlike the "random" rule it may miss, and a miss costs a touch."""
+    cfg = ProbeConfig()
+    lo, hi = (np.asarray(b, dtype=float) for b in obj.mesh.bounds)
+    margin = cfg.aim_margin * float(np.linalg.norm(hi - lo))
+    lo, hi = lo - margin, hi + margin
+    radius = cfg.origin_radius_factor * 0.5 * float(np.linalg.norm(hi - lo))
+    out = rng.normal(size=3)
+    start = 0.5 * (lo + hi) + radius * out / np.linalg.norm(out)
+    direction = rng.uniform(lo, hi) - start
+    return start, direction / np.linalg.norm(direction)
 
 
 def _approach_free(p: ProbeResult, k: int) -> np.ndarray:
@@ -313,7 +350,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3, help="probe seeds per shape (3)")
     parser.add_argument("--n-objects", type=int, default=44, help="generated objects (44)")
     parser.add_argument("--set-seed", type=int, default=DEFAULT_SEED)
-    parser.add_argument("--part", default="both", choices=("dev", "held", "both"))
+    parser.add_argument(
+        "--part", default="both", choices=("dev", "held", "both", "catalogue", "all")
+    )
     parser.add_argument("--every", type=int, default=1, help="use every k-th object (1)")
     parser.add_argument("--resolution", type=int, default=48, help="mesh grid nodes (48)")
     parser.add_argument("--touches", action="store_true", help="run touches-to-3 %")
@@ -323,15 +362,29 @@ def main() -> None:
     parser.add_argument(
         "--touch-config", default="{}", help="JSON of NextTouchConfig fields for the rules"
     )
+    parser.add_argument(
+        "--symmetry-config",
+        default="{}",
+        help="JSON of GPISConfig fields replaced in every symmetry='detect' variant",
+    )
     parser.add_argument("--no-accuracy", action="store_true")
     parser.add_argument("--json", help="write every row and summary here")
     args = parser.parse_args()
+    override = json.loads(args.symmetry_config)
+    if override:
+        for key, v in list(VARIANTS.items()):
+            if v.config.symmetry == "detect":
+                VARIANTS[key] = replace(v, config=replace(v.config, **override))
     console = Console(width=150)
     t0 = time.perf_counter()
     dev, held = dev_and_held_out(generated_objects(args.n_objects, args.set_seed))
     dev, held = dev[:: args.every], held[:: args.every]
     objs = {"dev": dev, "held": held}
-    if args.part != "both":
+    if args.part in ("catalogue", "all"):
+        # heftkit's own objects (not generated, never tuned on here): a check that the model
+        # choices made on the generated dev part do not hurt the catalogue
+        objs["catalogue"] = [get_object(name) for name in object_names()][:: args.every]
+    if args.part not in ("both", "all"):
         objs = {args.part: objs[args.part]}
     names = args.variants.split(",")
     out: dict[str, Any] = {"args": vars(args)}
@@ -379,7 +432,7 @@ def main() -> None:
                             for r in rows
                             if r.variant == name
                             and r.n_contacts == n
-                            and r.shape.startswith(fam + "-")
+                            and r.shape.rsplit("-", 1)[0] == fam
                         ]
                     )
                     for n in CONTACT_COUNTS
@@ -397,6 +450,7 @@ def main() -> None:
             for obj in group:
                 for seed in range(args.seeds):
                     for rule in rules:
+                        trace: list[tuple[float, bool]] = []
                         k = touches_to_target(
                             obj,
                             rule,
@@ -405,6 +459,7 @@ def main() -> None:
                             args.max_touches,
                             variant,
                             touch_config=json.loads(args.touch_config),
+                            trace=trace,
                         )
                         touch_rows.append(
                             {
@@ -413,6 +468,8 @@ def main() -> None:
                                 "seed": seed,
                                 "rule": rule,
                                 "touches": k,
+                                "misses": sum(not h for _, h in trace),
+                                "trace": [c for c, _ in trace],
                             }
                         )
         table = Table(
