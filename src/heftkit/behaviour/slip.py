@@ -51,6 +51,9 @@ _RETURN_SHARE = 0.15
 #: EE2's offset during a motion is taken from this share of its samples with the smallest
 #: force (it moves free for most of a motion).
 _QUIET_SHARE = 0.25
+#: The prediction check confirms on the samples after this share of the reading, which a
+#: kick's pulse (0.2 s) that filled its first samples has left.
+_LATE_SHARE = 0.5
 #: Smallest EE1 load the force-direction tolerance is taken against, N.
 _TINY_N = 1e-9
 
@@ -90,16 +93,40 @@ class SlipWatch:
         self._tau: list[Array] = []
         self._push: list[Array] = []
         self._contact_m: Array | None = None
+        self._steady: tuple[Array, Array] | None = None
 
-    def reset(self, contact_point_m: Array | None = None) -> None:
+    def reset(
+        self,
+        contact_point_m: Array | None = None,
+        steady_load: tuple[Array, Array] | None = None,
+    ) -> None:
         """Start a new watch (call after every motion of either hand).
 
         ``contact_point_m`` (3,) (EE1 frame, m): EE2 now holds a push there (None: EE2 is
         off the object, or its contact is not known). While it does, what EE2 measures is
         taken out of EE1's reading (as in :meth:`during_motion`): a force-controlled push
         wanders by a few N as the contact settles, and at a lever of half a metre that is
-        more torque on EE1 than a slip's; the object's own load stays constant."""
+        more torque on EE1 than a slip's; the object's own load stays constant.
+
+        ``steady_load``: EE1's force (3,) N and torque (3,) N·m (sensor frame) of the
+        newest still reading at the present EE1 pose with EE2 off the object — the
+        object's steady load. A change counts as slip only if it is one against that load
+        too (while EE2 is off the object, and during motions, whose EE2 push is taken
+        out): a kick whose pulse filled a watch's first samples made the return to the
+        steady load after it read as a persistent change (seed 2, truss grasp 2: a
+        ``motion`` alarm 11 s after a real slip ended the trial). None: no such reading
+        (after a slip; after a wrist turn the trial gives the turn's samples after the
+        wrist stopped, when the robot streamed them)."""
         self._t, self._f, self._tau, self._push = [], [], [], []
+        self._steady = (
+            None
+            if steady_load is None
+            else (
+                np.asarray(steady_load[0], dtype=float),
+                np.asarray(steady_load[1], dtype=float),
+            )
+        )
+
         self._contact_m = (
             None if contact_point_m is None else np.asarray(contact_point_m, dtype=float)
         )
@@ -147,7 +174,17 @@ class SlipWatch:
             change = np.linalg.norm(push - np.median(push[ref], axis=0), axis=1)
             lever = float(np.linalg.norm(self._contact_m))
             extra_nm, extra_deg = _compensation_slack(change, lever, f[ref], cfg)
-        return _persistent_change(t, f, np.vstack(self._tau), extra_nm, cfg, "stream", extra_deg)
+        steady = self._steady if self._contact_m is None else None
+        return _persistent_change(
+            t,
+            f,
+            np.vstack(self._tau),
+            extra_nm,
+            cfg,
+            "stream",
+            extra_deg,
+            steady=steady,
+        )
 
     def during_motion(
         self, stream: WrenchStream, contact_point_m: Array | None
@@ -200,7 +237,15 @@ class SlipWatch:
             lever = float(np.linalg.norm(p))
         extra_nm, extra_deg = _compensation_slack(push_size, lever, f1[ref], cfg)
         return _persistent_change(
-            t, f1, tau1, extra_nm, cfg, "motion", extra_deg, lag_s=cfg.motion_lag_s
+            t,
+            f1,
+            tau1,
+            extra_nm,
+            cfg,
+            "motion",
+            extra_deg,
+            lag_s=cfg.motion_lag_s,
+            steady=self._steady,
         )
 
     def during_turn(
@@ -210,6 +255,7 @@ class SlipWatch:
         com_m: Array,
         com_cov_m2: Array,
         gravity_world_mps2: Array,
+        still_before: tuple[Array, Array] | None = None,
     ) -> SlipEvidence | None:
         """A slip while the holding wrist turned: ``stream`` is what the robot recorded
         during the turn, with EE1's orientation at each sample.
@@ -221,7 +267,16 @@ class SlipWatch:
         rolling median passes ``torque_change_nm`` and ``torque_sigmas`` in Mahalanobis
         distance for ``persist_s``, in one sense and without falling back (a kick or the
         wobble as the wrist stops are none). Before the COM is known along gravity (the
-        first turn) the spread is large and only a large slip shows."""
+        first turn) the spread is large and only a large slip shows.
+
+        ``still_before``: the torque (3,) (N·m, the median of the still reading just before
+        the turn, EE2 off the object) and gravity (3,) (m/s²) in the sensor frame at the
+        turn's start pose. When given, the change is taken from it rather than from the
+        stream's first ``reference_s``: a kick whose pulse fills those first samples made
+        the object's return to its steady load after the pulse look like a persistent
+        change (seed 3, chair grasp 5: a false alarm on the first 5° turn, the simulator
+        recorded no slip); a whole still reading's median is not moved by a pulse of a
+        fraction of its length."""
         cfg = self.config
         if not cfg.enabled:
             return None
@@ -235,11 +290,17 @@ class SlipWatch:
         R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
         g_s = R1.inv().apply(np.asarray(gravity_world_mps2, dtype=float))
         resid = e1.torque_nm[ok] - np.cross(np.asarray(com_m, dtype=float), mass_kg * g_s)
-        ref = t <= t[0] + cfg.reference_s
-        if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
-            return None
-        r0 = np.median(resid[ref], axis=0)
-        g0 = np.median(g_s[ref], axis=0)
+        if still_before is not None:
+            tau_before = np.asarray(still_before[0], dtype=float)
+            g0 = np.asarray(still_before[1], dtype=float)
+            r0 = tau_before - np.cross(np.asarray(com_m, dtype=float), mass_kg * g0)
+            ref = np.zeros(len(t), dtype=bool)
+        else:
+            ref = t <= t[0] + cfg.reference_s
+            if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
+                return None
+            r0 = np.median(resid[ref], axis=0)
+            g0 = np.median(g_s[ref], axis=0)
         dt = float(np.median(np.diff(t)))
         need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
         lo = np.searchsorted(t, t - cfg.window_s, side="right")
@@ -254,9 +315,13 @@ class SlipWatch:
             w = mass_kg * (g_s[i] - g0)
             W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
             cov = W @ cov_c @ W.T + floor * np.eye(3)
-            distance = float(np.sqrt(max(float(change @ np.linalg.solve(cov, change)), 0.0)))
+            # the change the prediction does not explain, whitened by its spread: a run's
+            # sense and fall-back are judged on it (the explained part grows with the turn
+            # and kept a kick's run going through its wobble: seed 9, stanchion 3)
+            white = np.linalg.solve(np.linalg.cholesky(cov), change)
+            distance = float(np.linalg.norm(white))
             flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas
-            if run.update(float(t[i]), change, size, flagged) >= cfg.persist_s:
+            if run.update(float(t[i]), white, distance, flagged) >= cfg.persist_s:
                 return SlipEvidence(float(t[i]), run.start_s, size, float("nan"), "turn")
         return None
 
@@ -274,7 +339,9 @@ class SlipWatch:
         the new orientation, ``τ = c × m g_s + b_τ``. A slip when the difference exceeds
         the torque threshold *and* its Mahalanobis distance exceeds ``torque_sigmas`` under
         the prediction's own spread (the COM covariance mapped through ``m [g_s]×``, plus a
-        floor of ``(torque_change_nm / torque_sigmas)²`` per axis)."""
+        floor of ``(torque_change_nm / torque_sigmas)²`` per axis) — and the median of the
+        reading's second half disagrees the same way (a kick's pulse in the first samples
+        has returned by then; the detection is at the reading's end)."""
         if not self.config.enabled:
             return None
         e1 = stream.ee1
@@ -283,22 +350,32 @@ class SlipWatch:
         if len(t) < 3:
             return None
         first = t <= t[0] + self.config.prediction_s
-        tau = np.median(e1.torque_nm[ok][first], axis=0)
+        torque = e1.torque_nm[ok]
         w = mass_kg * np.asarray(gravity_sensor_mps2, dtype=float)
         pred = np.cross(com_m, w) + (0.0 if torque_bias_nm is None else torque_bias_nm)
-        resid = tau - pred
-        size = float(np.linalg.norm(resid))
-        if size <= self.config.torque_change_nm:
-            return None
         # τ = −[w]× c, so cov τ = [w]× Σ_c [w]×ᵀ.
         W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
         floor = (self.config.torque_change_nm / self.config.torque_sigmas) ** 2
         cov = W @ com_cov_m2 @ W.T + floor * np.eye(3)
-        distance = float(np.sqrt(max(float(resid @ np.linalg.solve(cov, resid)), 0.0)))
-        if distance <= self.config.torque_sigmas:
+
+        def off(tau: Array) -> float | None:
+            resid = tau - pred
+            size = float(np.linalg.norm(resid))
+            if size <= self.config.torque_change_nm:
+                return None
+            distance = float(np.sqrt(max(float(resid @ np.linalg.solve(cov, resid)), 0.0)))
+            return size if distance > self.config.torque_sigmas else None
+
+        size = off(np.median(torque[first], axis=0))
+        if size is None:
             return None
-        t_det = float(t[first][-1])
-        return SlipEvidence(t_det, float(t[0]), size, float("nan"), "prediction")
+        # ... and the median of the reading's second half too: a kick whose pulse fills the
+        # first samples is no slip (seed 7, stanchion grasp 3: a false alarm, both
+        # policies); the load after a slip during the motion stays off the prediction.
+        late = t >= t[0] + _LATE_SHARE * (t[-1] - t[0])
+        if off(np.median(torque[late], axis=0)) is None:
+            return None
+        return SlipEvidence(float(t[-1]), float(t[0]), size, float("nan"), "prediction")
 
     def inconsistent_dwell(self, used_fraction: float, t_s: float) -> SlipEvidence | None:
         """A slip when the payload fit rejected most of the newest dwell (a slip at the
@@ -396,6 +473,7 @@ def _persistent_change(
     source: str,
     extra_deg: Array | None = None,
     lag_s: float | None = None,
+    steady: tuple[Array, Array] | None = None,
 ) -> SlipEvidence | None:
     """The first persistent change of a still load (t (n,), f and τ (n, 3)): a rolling
     per-axis median's torque change above ``max(torque_change_nm, torque_sigmas · σ) +
@@ -407,7 +485,10 @@ def _persistent_change(
 
     The change is taken from the stream's first ``reference_s``, or with ``lag_s`` from the
     ``reference_s`` ending ``lag_s`` before each sample (a long motion: slow drifts and
-    settling stay out, a slip still shows for ``lag_s``)."""
+    settling stay out, a slip still shows for ``lag_s``). With ``steady`` (force (3,), torque
+    (3,): the object's load before the stream), a sample is flagged only if its change
+    against that load passes the same thresholds too: the stream's first samples may lie in
+    a kick, the load before it does not."""
     ref = t <= t[0] + cfg.reference_s
     if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
         return None
@@ -438,8 +519,13 @@ def _persistent_change(
         turn_limit = cfg.gravity_turn_deg + (
             0.0 if extra_deg is None else float(np.max(extra_deg[lo[i] : i + 1]))
         )
-        flagged = d_tau > threshold + float(np.max(extra_nm[lo[i] : i + 1]))
-        if run.update(float(t[i]), change, d_tau, flagged or turn > turn_limit) >= cfg.persist_s:
+        tau_limit = threshold + float(np.max(extra_nm[lo[i] : i + 1]))
+        flagged = d_tau > tau_limit or turn > turn_limit
+        if flagged and steady is not None:
+            off_tau = float(np.linalg.norm(np.median(tau[lo[i] : i + 1], axis=0) - steady[1]))
+            off_turn = _angle_deg(np.median(f[lo[i] : i + 1], axis=0), steady[0])
+            flagged = off_tau > tau_limit or off_turn > turn_limit
+        if run.update(float(t[i]), change, d_tau, flagged) >= cfg.persist_s:
             return SlipEvidence(float(t[i]), run.start_s, d_tau, turn, source)
     return None
 
