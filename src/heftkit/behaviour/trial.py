@@ -35,6 +35,11 @@ __all__ = ["SlipDetected", "Trial", "TrialStop"]
 
 Array = NDArray[np.float64]
 
+#: Least samples after the wrist stopped a turn's stream must hold to give the steady load.
+_MIN_TAIL = 10
+#: Quaternions with |⟨q₁, q₂⟩| above this are one orientation (within ~0.1°).
+_SAME_QUAT_DOT = 1.0 - 1e-6
+
 
 class TrialStop(Exception):
     """The trial ends in failure (``reason`` from FAILURE_REASONS, ``detail`` one line)."""
@@ -81,6 +86,16 @@ class Trial:
         self.slip: SlipEvidence | None = None
         self.slip_recoveries = 0
         self.in_contact = False
+        self.still_load: tuple[Array, Array, Array] | None = None
+        """The EE1 force (3,) N, torque (3,) N·m (medians) and gravity (3,) m/s², sensor
+        frame, of the newest still reading at the present EE1 pose with EE2 off the object
+        that the slip watch passed: the object's steady load (None when there is none, or
+        after a wrist turn or a slip). The slip watches judge a change against it too (a
+        kick filling a watch's first samples is no slip) and the COM probe's worst-case
+        torque is anchored on it."""
+        self.held_torque_nm = 0.0
+        """The largest EE1 torque norm of a still reading (EE2 off the object) the slip
+        watch passed, N·m: what the grip has been seen to hold."""
         self.R_lift: Rotation | None = None
         self.max_tilt_deg = config.wrist_max_tilt_deg
         """Largest COM-probe tilt now (halved after each slip: a turn that loaded the grip
@@ -156,6 +171,14 @@ class Trial:
             evidence = self.slip_watch.feed(stream)
             if evidence is not None:
                 raise SlipDetected(evidence)
+            if not self.in_contact:
+                torque = float(np.linalg.norm(summary.tau1_nm))
+                self.held_torque_nm = max(self.held_torque_nm, torque)
+                self.still_load = (
+                    summary.f1_n.copy(),
+                    summary.tau1_nm.copy(),
+                    self.gravity_ee1(),
+                )
         return summary
 
     def gravity_ee1(self) -> Array:
@@ -215,16 +238,24 @@ class Trial:
             rotvec_ee1_rad=rotvec_ee1_rad,
             angle_deg=float(np.degrees(np.linalg.norm(rotvec_ee1_rad))),
         )
+        load = self.still_load
+        still_before = None if load is None else (load[1], load[2])
         stream = self.robot.turn_wrist(rotvec_ee1_rad)
         self.wrist_turns += 1
-        self.slip_watch.reset()
+        self.still_load = None  # a new pose
+        self.slip_watch.reset(None, _settled_tail(stream))
         if stream is None or len(stream.t_s) == 0:
             return
         self._record_stream(stream)
         est = self.estimate
         if est is not None:
             evidence = self.slip_watch.during_turn(
-                stream, est.mass_kg, est.com_m, est.com_cov_m2, self.limits.gravity_world_mps2
+                stream,
+                est.mass_kg,
+                est.com_m,
+                est.com_cov_m2,
+                self.limits.gravity_world_mps2,
+                still_before,
             )
             if evidence is not None:
                 raise SlipDetected(evidence)
@@ -243,7 +274,8 @@ class Trial:
         move = self.robot.guarded_move(start_m, direction, distance, threshold)
         self.touches += 1  # a refused move (an exception above) moved nothing
         self.in_contact = move.contact  # a contact leaves EE2 pressing on the object
-        self.slip_watch.reset(move.end_m if move.contact else None)  # ... as a held push
+        # ... as a held push
+        self.slip_watch.reset(move.end_m if move.contact else None, self._steady_load())
         self._watch_motion(move.wrenches, move.end_m if move.contact else None)
         travelled = move.travelled_m
         free_len = travelled - (self.config.free_standoff_m if move.contact else 0.0)
@@ -272,7 +304,7 @@ class Trial:
         self.pushes += 1
         self.in_contact = res.in_contact
         # while EE2 holds the push, the watch takes what EE2 measures out of EE1's reading
-        self.slip_watch.reset(res.point_m if res.in_contact else None)
+        self.slip_watch.reset(res.point_m if res.in_contact else None, self._steady_load())
         self._watch_motion(res.wrenches, res.point_m if res.in_contact else None)
         self.emit(
             "push",
@@ -288,12 +320,16 @@ class Trial:
         ``watch`` is False: the retract after a detected slip)."""
         stream = self.robot.retract()
         self.in_contact = False
-        self.slip_watch.reset()
+        self.slip_watch.reset(None, self._steady_load())
         self.emit("retract")
         if watch:
             self._watch_motion(stream, None)
         elif stream is not None and len(stream.t_s):
             self.t_s = float(stream.t_s[-1])
+
+    def _steady_load(self) -> tuple[Array, Array] | None:
+        """EE1's force (3,) and torque (3,) of :attr:`still_load`, for the slip watch."""
+        return None if self.still_load is None else (self.still_load[0], self.still_load[1])
 
     def _watch_motion(self, stream: WrenchStream | None, contact_point_m: Array | None) -> None:
         """Record what a motion of EE2 streamed (Fig. 9 series, the clock) and watch it for
@@ -334,6 +370,7 @@ class Trial:
         estimate no longer describe it."""
         self.dwells, self.contacts, self.normals, self.free = [], [], [], []
         self.estimate = None
+        self.still_load = None
         self.slip_watch.reset()
 
     def series(self) -> tuple[Array, Array, Array]:
@@ -345,3 +382,26 @@ class Trial:
             np.concatenate(self.series_ee1),
             np.concatenate(self.series_ee2),
         )
+
+
+def _settled_tail(stream: WrenchStream | None) -> tuple[Array, Array] | None:
+    """EE1's force (3,) and torque (3,) (medians) over the samples of a wrist turn's stream
+    after the wrist stopped (its orientation that of the last sample), when there are at
+    least ``_MIN_TAIL`` of them: the steady load at the new pose, measured, which the still
+    reading after the turn is judged against too — a kick in that reading's first samples
+    is no slip (seed 7, stanchion grasp 3: ``prediction`` and ``stream`` alarms in both
+    policies, no slip in the simulator). None without such samples."""
+    if stream is None or len(stream.t_s) == 0:
+        return None
+    e1 = stream.ee1
+    q = e1.quat_world_sensor_wxyz
+    ok = np.all(np.isfinite(q), axis=1)
+    ok &= np.all(np.isfinite(e1.force_n), axis=1) & np.all(np.isfinite(e1.torque_nm), axis=1)
+    if not ok.any():
+        return None
+    last = q[np.flatnonzero(ok)[-1]]
+    # |⟨q, q_last⟩| ≈ 1: the same orientation (q and −q alike)
+    same = ok & (np.abs(np.where(ok[:, None], q, 0.0) @ last) > _SAME_QUAT_DOT)
+    if int(same.sum()) < _MIN_TAIL:
+        return None
+    return np.median(e1.force_n[same], axis=0), np.median(e1.torque_nm[same], axis=0)
