@@ -202,6 +202,12 @@ def candidate_planes(
     One plane per candidate normal (:func:`_candidate_normals`), in that order, at its best
     offset and (with ``cfg.symmetry_refine_deg``) refined; arguments as :func:`detect_planes`.
     A next-touch rule reads the undecided ones from here (:mod:`heftkit.shape._touch_mirror`).
+
+    Returns
+    -------
+    list of MirrorPlane
+        One per candidate normal, with its score, outlier fraction and support counts; not
+        orthogonalised.
     """
     m = contacts.shape[0]
     eps = cfg.epsilon_m
