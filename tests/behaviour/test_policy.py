@@ -56,3 +56,12 @@ def test_every_candidate_direction_lies_in_the_cone(normal: np.ndarray, cone: fl
     assert len(dirs) > 2
     for d in dirs:
         assert _angle(d, -normal) <= cone + 1e-6
+
+
+def test_a_nearly_antiparallel_up_still_picks_the_nearest_edge() -> None:
+    # Hypothesis found it on a clean clone: up 5.4e-7 rad from straight out of the surface
+    # took the degenerate branch (a distance tolerance) and an edge 1.1e-6 rad too far.
+    normal = np.array([1.0, 0.0, -5.44956752e-07])
+    d = push_direction(normal, UP, 1.0)
+    expected = _angle(UP, -normal / np.linalg.norm(normal)) - 1.0
+    assert _angle(d, UP) <= expected + 1e-9

@@ -59,6 +59,10 @@ _SAME_POINT_M = 1e-6
 _SYMMETRIC_FRACTIONS = (1.0, 0.75, 0.5, 0.25)
 #: Least upward component of a push direction (cosine to up) for a contact to be pushed.
 _MIN_LIFT = MIN_LIFT_COS
+#: Below this length of up's part along the surface (unit vectors) up points straight out
+#: of it and any cone edge is as near: a dimensionless tolerance, only for exact degeneracy
+#: (a distance tolerance here turned a 5e-7 tilt into an arbitrary edge).
+_ANTIPARALLEL_TOL = 1e-12
 #: Azimuths of each ring of push directions tried inside a contact's friction cone.
 _CONE_AZIMUTHS = 12
 #: Forces tried when predicting the balance at a contact.
@@ -147,7 +151,7 @@ def push_direction(normal: Array, up: Array, cone_rad: float) -> Array:
         return up.copy()
     tangent = up - cos_up * inward
     size = float(np.linalg.norm(tangent))
-    if size < _SAME_POINT_M:  # up straight out of the surface: every edge is as near
+    if size < _ANTIPARALLEL_TOL:  # up straight out of the surface: every edge is as near
         tangent = np.cross(inward, np.eye(3)[int(np.argmin(np.abs(inward)))])
         size = float(np.linalg.norm(tangent))
     d: Array = np.cos(cone_rad) * inward + np.sin(cone_rad) * tangent / size
