@@ -363,7 +363,7 @@ def main() -> None:
     )
     parser.add_argument("--every", type=int, default=1, help="use every k-th object (1)")
     parser.add_argument("--resolution", type=int, default=48, help="mesh grid nodes (48)")
-    parser.add_argument("--touches", action="store_true", help="run touches-to-3 %")
+    parser.add_argument("--touches", action="store_true", help="run touches-to-3 %%")
     parser.add_argument("--touch-variant", default="paper+free")
     parser.add_argument("--touch-rules", default="random,max_sigma,path_information")
     parser.add_argument("--max-touches", type=int, default=60)
