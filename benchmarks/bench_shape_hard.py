@@ -93,6 +93,11 @@ VARIANTS: dict[str, Variant] = {
         "all",
         "as symmetry+free, σ² × the evidence scale",
     ),
+    "symmetry+loo+free": Variant(
+        GPISConfig(symmetry="detect", variance_scale="loo"),
+        "all",
+        "as symmetry+free, σ² × the leave-one-out cross-validation scale",
+    ),
     "local+evidence+free": Variant(
         GPISConfig(
             kernel="thin_plate_local",

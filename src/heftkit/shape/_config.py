@@ -14,7 +14,7 @@ __all__ = ["PSD_DIAMETER_FRACTION", "R_FACTOR_MARGIN", "R_FACTOR_MIN", "GPISConf
 
 PriorMean = Literal["zero", "sphere"]
 KernelName = Literal["thin_plate", "thin_plate_local"]
-VarianceScale = Literal["model", "evidence"]
+VarianceScale = Literal["model", "evidence", "loo"]
 Symmetry = Literal["none", "detect"]
 SymmetryCandidates = Literal["normals", "normals+extent"]
 #: The valid values of :attr:`GPISConfig.symmetry_candidates`.
@@ -22,7 +22,7 @@ SYMMETRY_CANDIDATES: tuple[str, ...] = ("normals", "normals+extent")
 #: The valid values of :attr:`GPISConfig.symmetry`.
 SYMMETRIES: tuple[str, ...] = ("none", "detect")
 #: The valid values of :attr:`GPISConfig.variance_scale`.
-VARIANCE_SCALES: tuple[str, ...] = ("model", "evidence")
+VARIANCE_SCALES: tuple[str, ...] = ("model", "evidence", "loo")
 #: The valid values of :attr:`GPISConfig.kernel`.
 KERNELS: tuple[str, ...] = ("thin_plate", "thin_plate_local")
 
@@ -108,8 +108,9 @@ class GPISConfig:
     variance_scale: VarianceScale = "model"
     """How the reported σ² is scaled: ``"model"`` (the GP's own, the paper; default) or
     ``"evidence"`` (times ĉ = rᵀK⁻¹r/n, the maximum-likelihood common scale of kernel and
-    noise for this object; the mean and the fit are unchanged). See
-    :mod:`heftkit.shape._model.calibration`."""
+    noise for this object; the mean and the fit are unchanged) or ``"loo"`` (times the
+    leave-one-out cross-validation scale mean(α_i²/[K⁻¹]_ii), more robust when the kernel is
+    misspecified). See :mod:`heftkit.shape._model.calibration`."""
     symmetry: Symmetry = "none"
     """Mirror symmetry: ``"none"`` (the paper) or ``"detect"``: planes the touches support
     (:mod:`heftkit.shape._model.symmetry`) mirror every contact and free point, so touches of

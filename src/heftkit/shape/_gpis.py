@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from heftkit._validation import as_array, as_unit_vectors
 from heftkit.errors import CapacityError, InsufficientDataError, InvalidValueError, NotFittedError
 from heftkit.shape._config import GPISConfig
-from heftkit.shape._model.calibration import evidence_variance_scale
+from heftkit.shape._model.calibration import evidence_variance_scale, loo_variance_scale
 from heftkit.shape._model.checks import check_extent, check_normals
 from heftkit.shape._model.domain import make_domain, thin_contacts, voxel_subsample
 from heftkit.shape._model.factor import check_capacity, max_rows
@@ -181,7 +181,7 @@ class GPIS:
         self._real_scale = 0.0
         if cfg.symmetry == "detect":
             self._planes = _detect(post, contacts, nrm)
-            self._real_scale = evidence_variance_scale(post.z) if self._planes else 0.0
+            self._real_scale = self._object_scale(post) if self._planes else 0.0
         if self._planes:
             copies = 2 ** len(self._planes)
             keep = thin_contacts(contacts, max(cfg.min_contacts, cfg.max_contacts // copies))
@@ -359,14 +359,21 @@ class GPIS:
     @property
     def variance_scale_(self) -> float:
         """Factor on every reported σ²: 1 with ``variance_scale="model"``, the evidence scale
-        ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"`` (with mirror planes, at
-        least the ĉ of the real rows alone at the fit)."""
+        ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"``, the leave-one-out
+        scale mean(α_i²/[K⁻¹]_ii) with ``"loo"`` (with mirror planes, at least the ĉ of the
+        real rows alone at the fit)."""
         post = self._fitted()
-        if self.config.variance_scale == "evidence":
-            # Mirror copies fit their own originals well and would shrink ĉ: never below the
-            # scale of the real rows alone.
-            return max(evidence_variance_scale(post.z), self._real_scale)
-        return 1.0
+        if self.config.variance_scale == "model":
+            return 1.0
+        # Mirror copies fit their own originals well and would shrink ĉ: never below the
+        # scale of the real rows alone.
+        return max(self._object_scale(post), self._real_scale)
+
+    def _object_scale(self, post: Posterior) -> float:
+        """ĉ of ``post``'s training rows by the configured rule ("evidence" or "loo")."""
+        if self.config.variance_scale == "loo":
+            return loo_variance_scale(post.alpha, post.factor.inverse(), post.training.contact)
+        return evidence_variance_scale(post.z)
 
     # ================================================================ fitted attributes
     @property
