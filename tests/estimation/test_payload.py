@@ -42,7 +42,6 @@ def test_exact_recovery_without_noise(seed, n_poses, tilt) -> None:
     np.testing.assert_allclose(est.torque_bias_nm, truth.torque_bias_nm, atol=torque_atol_nm)
 
 
-
 def test_noisy_log_meets_targets_and_is_calibrated(payload) -> None:
     log = simulate_log(payload, PoseSchedule(n_poses=6, tilt_deg=35), SensorNoise(), seed=3)
     est = JointPayloadEstimator().fit(log.samples).estimate_
