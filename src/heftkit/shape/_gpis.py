@@ -219,6 +219,8 @@ class GPIS:
             The factor lost positive definiteness.
         """
         post = self._fitted()
+        if not self._planes and self._fast_add(post, points_m, normals):
+            return self
         pts, nrm = self._check_contacts(points_m, normals)
         if pts.shape[0] == 0:
             return self
@@ -244,6 +246,32 @@ class GPIS:
         self._is_real += [i < k for i in range(pts.shape[0])]
         self._n_real += k
         return self
+
+    def _fast_add(self, post: Posterior, points_m: ArrayLike, normals: ArrayLike) -> bool:
+        """:meth:`add_contacts` without mirror planes for float64 (k, 3) arrays, in one
+        compiled call (:meth:`Posterior.try_add_contacts`); False, having changed nothing,
+        where the general path must run (other input types, a full buffer, anything to
+        refuse: the general path then raises the usual error)."""
+        if not (
+            type(points_m) is np.ndarray
+            and type(normals) is np.ndarray
+            and points_m.dtype == np.float64
+            and normals.dtype == np.float64
+            and points_m.ndim == 2
+            and points_m.shape[1] == 3
+            and normals.shape == points_m.shape
+        ):
+            return False
+        k = points_m.shape[0]
+        if k == 0 or len(post.contacts) + k > post.config.max_contacts:
+            return False
+        if not post.try_add_contacts(points_m, normals, self.config.normal_tolerance):
+            return False
+        n_real = self._n_real
+        self._source.extend(range(n_real, n_real + k))
+        self._is_real.extend([True] * k)
+        self._n_real = n_real + k
+        return True
 
     def add_free(self, points_m: ArrayLike) -> GPIS:
         """Add points known to lie outside the object (negative information).

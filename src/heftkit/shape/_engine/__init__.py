@@ -7,6 +7,7 @@ changes a result beyond rounding; the tests compare each path with a plain numpy
 * :mod:`.thin_plate` -- the kernel formula, compiled once and inlined into every loop;
 * :mod:`.fills` -- kernel blocks, new rows' covariances, mean and gradient loops;
 * :mod:`.contacts` -- the training inputs of contacts (normal and tangent points);
+* :mod:`.add_contacts` -- adding contacts in one call (checks, rows, factor append);
 * :mod:`.factor_loops` -- the Cholesky row append and its forward substitution;
 * :mod:`.watch` -- the watched-set update, one fused pass over V;
 * :mod:`.query` -- cold queries in chunks (fill, GIL-free ``trmm``, sums of squares);
@@ -25,6 +26,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from heftkit.shape._engine.add_contacts import ADD_OK, append_contacts
     from heftkit.shape._engine.blas import trmm_left_lower
     from heftkit.shape._engine.contacts import contact_points
     from heftkit.shape._engine.factor_loops import append_rows, lower_inverse, new_rows_solve
@@ -45,6 +47,8 @@ if TYPE_CHECKING:
     from heftkit.shape._engine.watch import WATCH_ALIGN, WATCH_GROUP, WATCH_TILE, watch_extend
 
 _HOMES = {
+    "ADD_OK": "add_contacts",
+    "append_contacts": "add_contacts",
     "trmm_left_lower": "blas",
     "contact_points": "contacts",
     "append_rows": "factor_loops",
@@ -70,10 +74,12 @@ _HOMES = {
 }
 
 __all__ = [
+    "ADD_OK",
     "WATCH_ALIGN",
     "WATCH_GROUP",
     "WATCH_TILE",
     "ChunkPlan",
+    "append_contacts",
     "append_rows",
     "contact_points",
     "kernel_fill",

@@ -116,6 +116,19 @@ class IncrementalCholesky:
             raise ValueError(f"truncate: n must lie in [0, {self.n}], got {n}")
         self.n = n
 
+    def room(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """The buffers of L and ``L⁻¹`` ((cap, cap), C order) if they hold k more rows as they
+        are, else None (then :meth:`append` grows them). A compiled append writes rows n to
+        n + k − 1 of both and :meth:`commit` counts them in."""
+        if self.n + k > self._buf.shape[0]:
+            return None
+        return self._buf, self._inv
+
+    def commit(self, k: int) -> None:
+        """Count the k rows a compiled append wrote past :attr:`n` (into :meth:`room`'s
+        buffers, pivots checked) as part of the factor."""
+        self.n += k
+
     def check_capacity(self, n_total: int) -> None:
         """Raise :class:`CapacityError` if a factor of ``n_total`` rows exceeds the bound."""
         check_capacity(n_total, self.max_rows)

@@ -21,12 +21,18 @@ from numpy.typing import NDArray
 from heftkit.shape import _engine
 from heftkit.shape._config import GPISConfig
 from heftkit.shape._model.cache import QueryCache
-from heftkit.shape._model.domain import Domain
+from heftkit.shape._model.domain import DOMAIN_RTOL, Domain
 from heftkit.shape._model.factor import IncrementalCholesky
 from heftkit.shape._model.free_space import free_space_sites
 from heftkit.shape._model.kernel import ThinPlateKernel
 from heftkit.shape._model.prior import PriorMean
-from heftkit.shape._model.training import RowBlock, RowKind, TrainingSet, contact_rows
+from heftkit.shape._model.training import (
+    RowBlock,
+    RowKind,
+    TrainingSet,
+    contact_row_template,
+    contact_rows,
+)
 
 if TYPE_CHECKING:
     from heftkit.shape._engine.query import ChunkPlan
@@ -103,6 +109,8 @@ class Posterior:
         """Pending free-space points (not yet sites), with the posterior there."""
         self.watched: QueryCache | None = None
         """The watched query set, if any."""
+        self._row_template = contact_row_template(config)
+        """Targets, noise and kinds of the r rows of one contact (r,) each."""
 
     # -- settings -----------------------------------------------------------------------
     @property
@@ -171,6 +179,77 @@ class Posterior:
         self.append(rows)
         self.contacts.extend(Contact(p, n) for p, n in zip(points_c, normals, strict=True))
         self.absorb_free()
+
+    def try_add_contacts(
+        self, points_m: NDArray[np.float64], normals: NDArray[np.float64], unit_tol: float
+    ) -> bool:
+        """:meth:`add_contacts` for contacts (k, 3) in the *input* frame and their normals
+        (k, 3) in one compiled call (:func:`heftkit.shape._engine.add_contacts
+        .append_contacts`): the checks, the rows, the factor append and the pivot checks.
+
+        Returns False, having changed nothing, where that call does not apply (a buffer
+        that must grow first) or refuses the input (non-finite, normals off unit length by
+        more than ``unit_tol``, a point outside the domain, a lost pivot): the caller then
+        takes the general path, which raises the named error or, at a rounding tie, accepts
+        the input as before. The numbers are those of the general path, bit for bit (the
+        same compiled loops; tests/shape/test_add_contacts.py compares the two).
+        """
+        k = points_m.shape[0]
+        m = k * self._row_template[0].shape[0]
+        factor, training = self.factor, self.training
+        buffers = factor.room(m)
+        store = training.room(m)
+        if buffers is None or store is None:
+            return False
+        n = training.n
+        cfg, domain = self.config, self.domain
+        xc = np.empty((k, 3))
+        nrm = np.empty((k, 3))
+        status = _engine.append_contacts(
+            points_m,
+            normals,
+            domain.center,
+            domain.radius * (1.0 + DOMAIN_RTOL),
+            unit_tol,
+            (cfg.epsilon_m, cfg.epsilon_m * cfg.tangent_scale, cfg.tangent_points),
+            self.kernel.params,
+            self._row_template,
+            (self.jitter, factor.pivot_tolerance, factor.rounding_floor),
+            store[:4],
+            store[4],
+            n,
+            len(self.contacts),
+            buffers[0],
+            buffers[1],
+            xc,
+            nrm,
+        )
+        if status != _engine.ADD_OK:
+            return False
+        factor.commit(m)
+        training.commit(m)
+        X_new = store[0][n : n + m]
+        b_new = store[1][n : n + m]
+        if not self.prior.is_zero:
+            b_new = b_new - self.prior(X_new)
+        z_new = factor.new_rows_solve(self.z, b_new)
+        self.z = np.concatenate([self.z, z_new])
+        self._alpha = None
+        for cache in (self.free, self.watched):
+            if cache is not None and cache.n_query:
+                L = buffers[0]
+                cache.extend(
+                    self.kernel,
+                    X_new,
+                    L[n : n + m, :n],
+                    L[n : n + m, n : n + m],
+                    z_new,
+                    self.n_threads,
+                )
+        self.contacts.extend(Contact(p, q) for p, q in zip(xc, nrm, strict=True))
+        if self.free.n_query:
+            self.absorb_free()
+        return True
 
     def remove_contact(self, index: int) -> None:
         """Drop contact ``index`` and its rows (factor and set), then rebuild the solves."""

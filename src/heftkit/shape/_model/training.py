@@ -13,7 +13,15 @@ from numpy.typing import ArrayLike, NDArray
 from heftkit.shape import _engine
 from heftkit.shape._config import GPISConfig
 
-__all__ = ["NO_CONTACT", "RowBlock", "RowKind", "TrainingSet", "contact_rows", "uniform_rows"]
+__all__ = [
+    "NO_CONTACT",
+    "RowBlock",
+    "RowKind",
+    "TrainingSet",
+    "contact_row_template",
+    "contact_rows",
+    "uniform_rows",
+]
 
 #: The contact id of rows that belong to no contact (boundary, cloud, free-space sites).
 NO_CONTACT = -1
@@ -99,6 +107,25 @@ def contact_rows(
         eps * cfg.tangent_scale,
         cfg.tangent_points,
     )
+    y, noise, kind = contact_row_template(cfg)
+    r = y.shape[0]
+    shape = (m, r)
+    return RowBlock(
+        X=X,
+        y=np.broadcast_to(y, shape).ravel(),
+        noise=np.broadcast_to(noise, shape).ravel(),
+        kind=np.broadcast_to(kind, shape).ravel(),
+        contact=np.repeat(np.arange(first_index, first_index + m, dtype=np.intp), r),
+    )
+
+
+def contact_row_template(
+    cfg: GPISConfig,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int8]]:
+    """The r rows every contact contributes (:func:`contact_rows`), in order: targets (r,),
+    m; noise variances (r,), m²; :class:`RowKind` (r,). r = 6 with ``cfg.tangent_points``,
+    else 3."""
+    eps = cfg.epsilon_m
     y = [0.0, eps, -eps]
     noise = [cfg.noise_contact, cfg.noise_normal, cfg.noise_normal]
     kind = [RowKind.CONTACT, RowKind.NORMAL, RowKind.NORMAL]
@@ -106,15 +133,7 @@ def contact_rows(
         y += [0.0] * 3
         noise += [cfg.noise_tangent] * 3
         kind += [RowKind.TANGENT] * 3
-    r = len(y)
-    shape = (m, r)
-    return RowBlock(
-        X=X,
-        y=np.broadcast_to(np.array(y), shape).ravel(),
-        noise=np.broadcast_to(np.array(noise), shape).ravel(),
-        kind=np.broadcast_to(np.array(kind, dtype=np.int8), shape).ravel(),
-        contact=np.repeat(np.arange(first_index, first_index + m, dtype=np.intp), r),
-    )
+    return np.array(y), np.array(noise), np.array(kind, dtype=np.int8)
 
 
 _Scalar = TypeVar("_Scalar", bound=np.generic)
@@ -189,6 +208,29 @@ class TrainingSet:
         self._kind[n : n + k] = block.kind
         self._contact[n : n + k] = block.contact
         self.n = n + k
+
+    def room(
+        self, k: int
+    ) -> (
+        tuple[
+            NDArray[np.float64],
+            NDArray[np.float64],
+            NDArray[np.float64],
+            NDArray[np.int8],
+            NDArray[np.intp],
+        ]
+        | None
+    ):
+        """The buffers ``(X (cap, 3), y, noise, kind, contact)`` if they hold k more rows as
+        they are, else None (then :meth:`append` grows them); :meth:`commit` counts rows
+        written past :attr:`n` in."""
+        if self.n + k > self._X.shape[0]:
+            return None
+        return self._X, self._y, self._noise, self._kind, self._contact
+
+    def commit(self, k: int) -> None:
+        """Count the k rows written past :attr:`n` into :meth:`room`'s buffers as rows."""
+        self.n += k
 
     def replace(self, block: RowBlock) -> None:
         """Make ``block`` the whole training set."""
