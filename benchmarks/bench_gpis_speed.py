@@ -50,7 +50,7 @@ from rich.table import Table
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import Kernel
 
-from heftkit.shape import GPIS, GPISConfig, ThinPlateKernel
+from heftkit.shape import GPIS, GPISConfig, ThinPlateKernel, _engine
 from heftkit.shape._model.cache import QueryCache
 from heftkit.shape._model.factor import IncrementalCholesky
 
@@ -146,12 +146,14 @@ RATIO_TARGETS: dict[str, tuple[str, float, str]] = {
 
 
 def ratios(res: dict[str, Any]) -> dict[str, float]:
-    """The issue 13 §5 ratios from one run's figures."""
+    """The issue 13 §5 ratios from one run's figures, plus (no target) adding a contact
+    against the compiled append loop alone (``add_contact_vs_append_kernel``)."""
     return {
         "watch_pass_vs_bare_read": res["watch_pass_ms"] / res["bare_read_ms"],
         "cold_share_of_dgemm_peak": res["cold_gflops"] / res["peak_f64_gflops"],
         "cold_speedup_vs_sklearn": res["sklearn_cold_ms"] / res["cold_ms"],
         "add_contact_vs_append": res["add_contact_ms"] / res["append_ms"],
+        "add_contact_vs_append_kernel": res["add_contact_ms"] / res["append_kernel_ms"],
     }
 
 
@@ -169,7 +171,15 @@ def factor_append_vs_scipy(gp: GPIS, repeats: int) -> dict[str, float]:
     scipy has no row append; its equivalent is ``solve_triangular(L, K12)`` and the Cholesky
     of the Schur complement (on a contiguous L, without extending L or keeping L⁻¹ -- less
     work than heftkit's append does). Both on the factor of the fitted model's n = 500 rows,
-    best of 5 medians."""
+    best of 5 medians.
+
+    ``append_ms`` (the denominator of the ``add_contact_vs_append`` ratio) is the same
+    operation as in every earlier session: ``IncrementalCholesky.append(K12, K22, noise)``
+    with the covariance rows given (its Python around the compiled loop included: the
+    buffer check, two ``ascontiguousarray`` and the numpy pivot check). Since session 6
+    ``GPIS.add_contacts`` no longer calls it (one compiled call does the checks, the rows,
+    the covariance rows and the same compiled append); ``append_kernel_ms`` is that compiled
+    loop alone (``_engine.append_rows``, no Python around it), the floor of any add."""
     import scipy.linalg as sla
 
     X = gp.training_points_m_ - gp.center_m_
@@ -190,12 +200,19 @@ def factor_append_vs_scipy(gp: GPIS, repeats: int) -> dict[str, float]:
         f.append(K12, K22, np.full(6, 1e-4))
         f.truncate(n)  # roll back: the next call writes the same rows again
 
+    K12c, K22c = np.ascontiguousarray(K12), np.ascontiguousarray(K22)
+
+    def kernel_only() -> None:
+        # rows past n of buffers ours() has grown (it runs first): nothing to undo
+        _engine.append_rows(f._buf, f._inv, n, K12c, K22c)
+
     def theirs() -> None:
         W = sla.solve_triangular(L, K12, lower=True, check_finite=False)
         sla.cholesky(K22 - W.T @ W, lower=True, check_finite=False)
 
     out = {}
-    for name, fn in (("append_ms", ours), ("append_scipy_ms", theirs)):
+    jobs = (("append_ms", ours), ("append_kernel_ms", kernel_only), ("append_scipy_ms", theirs))
+    for name, fn in jobs:
         fn()
         out[name] = min(median_ms(fn, repeats) for _ in range(5))
     return out
@@ -405,6 +422,7 @@ def main() -> None:
         f"{res['append_scipy_ms']:.3g} (scipy trsm + chol)",
         None,
     )
+    row("  the compiled append loop alone (6 rows), ms", res["append_kernel_ms"], "", None)
     row(
         "watched 10k mean+var after a contact, ms",
         res["watch_update_ms"],
@@ -456,6 +474,10 @@ def main() -> None:
             f"ratio {key} = {value:.3g} (target {op} {target:g}: {'met' if ok else 'NOT met'})"
             f"  [{what}]"
         )
+    print(
+        f"ratio add_contact_vs_append_kernel = {res['ratios']['add_contact_vs_append_kernel']:.3g}"
+        "  [add one contact / the compiled append loop alone; no target]"
+    )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(res, fh, indent=2)

@@ -23,7 +23,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from heftkit.shape._engine.contacts import contact_points
-from heftkit.shape._engine.factor_loops import append_rows
+from heftkit.shape._engine.factor_loops import append_rows, new_rows_solve
 from heftkit.shape._engine.fills import kernel_new_rows
 
 __all__ = ["ADD_BAD_INPUT", "ADD_BAD_PIVOT", "ADD_OK", "append_contacts"]
@@ -82,8 +82,10 @@ def append_contacts(  # pragma: no cover - compiled
     first_contact: int,
     L: NDArray[np.float64],
     Li: NDArray[np.float64],
+    z: NDArray[np.float64],
     xc_out: NDArray[np.float64],
     nrm_out: NDArray[np.float64],
+    z_out: NDArray[np.float64],
 ) -> int:
     """Append the training rows of k contacts to the store and to the factor.
 
@@ -114,8 +116,14 @@ def append_contacts(  # pragma: no cover - compiled
         Index of the first new contact.
     L, Li : ndarray, shape (cap, cap)
         The factor's buffers (C order) with room for ``n + k r`` rows.
+    z : ndarray, shape (n,)
+        ``L⁻¹ (y − m(X))`` of the current rows.
     xc_out, nrm_out : ndarray, shape (k, 3)
         Receive the centred points and the unit normals.
+    z_out : ndarray, shape (k r,) or (0,)
+        Receives the new entries of z for the zero prior mean (targets as they are,
+        :func:`.factor_loops.new_rows_solve`); pass an empty array for another prior (the
+        caller subtracts it and solves).
 
     Returns
     -------
@@ -156,4 +164,6 @@ def append_contacts(  # pragma: no cover - compiled
             noise_buf[a] = noise_t[j]
             kind_buf[a] = kind_t[j]
             contact_buf[a] = first_contact + i
+    if z_out.shape[0]:
+        z_out[:] = new_rows_solve(L, Li, n, z, ybuf[n : n + m])
     return ADD_OK

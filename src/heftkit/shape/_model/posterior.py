@@ -111,6 +111,16 @@ class Posterior:
         """The watched query set, if any."""
         self._row_template = contact_row_template(config)
         """Targets, noise and kinds of the r rows of one contact (r,) each."""
+        eps = config.epsilon_m
+        self._add_constants = (
+            np.ascontiguousarray(domain.center, dtype=np.float64),
+            domain.radius * (1.0 + DOMAIN_RTOL),
+            (eps, eps * config.tangent_scale, config.tangent_points),
+            kernel.params,
+            (self.jitter, self.factor.pivot_tolerance, self.factor.rounding_floor),
+        )
+        """What :meth:`try_add_contacts` passes on every call and never changes: the domain
+        centre and radius (with its slack), the row offsets, the kernel, the pivot floors."""
 
     # -- settings -----------------------------------------------------------------------
     @property
@@ -202,37 +212,39 @@ class Posterior:
         if buffers is None or store is None:
             return False
         n = training.n
-        cfg, domain = self.config, self.domain
+        center, radius_max, shape, params, pivots = self._add_constants
         xc = np.empty((k, 3))
         nrm = np.empty((k, 3))
+        zero_prior = self.prior.is_zero
+        z_new = np.empty(m if zero_prior else 0)
         status = _engine.append_contacts(
             points_m,
             normals,
-            domain.center,
-            domain.radius * (1.0 + DOMAIN_RTOL),
+            center,
+            radius_max,
             unit_tol,
-            (cfg.epsilon_m, cfg.epsilon_m * cfg.tangent_scale, cfg.tangent_points),
-            self.kernel.params,
+            shape,
+            params,
             self._row_template,
-            (self.jitter, factor.pivot_tolerance, factor.rounding_floor),
+            pivots,
             store[:4],
             store[4],
             n,
             len(self.contacts),
             buffers[0],
             buffers[1],
+            self.z,
             xc,
             nrm,
+            z_new,
         )
         if status != _engine.ADD_OK:
             return False
         factor.commit(m)
         training.commit(m)
         X_new = store[0][n : n + m]
-        b_new = store[1][n : n + m]
-        if not self.prior.is_zero:
-            b_new = b_new - self.prior(X_new)
-        z_new = factor.new_rows_solve(self.z, b_new)
+        if not zero_prior:
+            z_new = factor.new_rows_solve(self.z, store[1][n : n + m] - self.prior(X_new))
         self.z = np.concatenate([self.z, z_new])
         self._alpha = None
         for cache in (self.free, self.watched):
