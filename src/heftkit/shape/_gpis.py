@@ -248,10 +248,11 @@ class GPIS:
         return self
 
     def _fast_add(self, post: Posterior, points_m: ArrayLike, normals: ArrayLike) -> bool:
-        """:meth:`add_contacts` without mirror planes for float64 (k, 3) arrays, in one
-        compiled call (:meth:`Posterior.try_add_contacts`); False, having changed nothing,
-        where the general path must run (other input types, a full buffer, anything to
-        refuse: the general path then raises the usual error)."""
+        """:meth:`add_contacts` without mirror planes for C-ordered float64 (k, 3) arrays,
+        in one compiled call (:meth:`Posterior.try_add_contacts`); False, having changed
+        nothing, where the general path must run (other input types or layouts, which would
+        each compile a variant of the call; a full buffer; anything to refuse: the general
+        path then raises the usual error)."""
         if not (
             type(points_m) is np.ndarray
             and type(normals) is np.ndarray
@@ -260,6 +261,8 @@ class GPIS:
             and points_m.ndim == 2
             and points_m.shape[1] == 3
             and normals.shape == points_m.shape
+            and points_m.flags.c_contiguous
+            and normals.flags.c_contiguous
         ):
             return False
         k = points_m.shape[0]
