@@ -17,8 +17,11 @@ HALF = np.array([0.12, 0.08, 0.05])
 
 
 def ellipsoid(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Points on an ellipsoid about CENTRE (m) and outward unit normals."""
+    """n >= 6 points on an ellipsoid about CENTRE (m) and their outward unit normals; the
+    first six are the ends of its axes, so a fit on them puts every later point in the
+    domain (the ball around the padded bounding box)."""
     u = rng.standard_normal((n, 3))
+    u[:6] = np.vstack([np.eye(3), -np.eye(3)])
     u /= np.linalg.norm(u, axis=1, keepdims=True)
     nrm = u / HALF
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
