@@ -9,13 +9,12 @@ from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour import BehaviourConfig, EventLog
 from heftkit.behaviour.probes import (
-    _column_move,
     com_probe,
-    initial_shape_probes,
     return_to_lift,
     torque_ceiling_nm,
     worst_torque_nm,
 )
+from heftkit.behaviour.shape_probes import _column_move, initial_shape_probes
 from heftkit.behaviour.trial import Trial
 from heftkit.estimation import PayloadEstimate
 from heftkit.sim.objects import get_object

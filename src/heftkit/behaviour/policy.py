@@ -18,16 +18,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.behaviour.balance import BalanceOutcome, balance_at
-from heftkit.behaviour.probes import (
+from heftkit.behaviour.probes import com_probe, return_to_lift
+from heftkit.behaviour.readings import WrenchSummary
+from heftkit.behaviour.shape_probes import (
     MIN_LIFT_COS,
-    com_probe,
     fit_surface,
     guarded_touch,
     informative_shape_probe,
     initial_shape_probes,
-    return_to_lift,
 )
-from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.errors import (
     CollisionError,
