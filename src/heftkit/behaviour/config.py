@@ -239,6 +239,15 @@ class BehaviourConfig:
     """... or with up to this share of ``limits.ee1_max_torque_nm``, whichever is larger
     (capped by ``grip_margin``). After a slip the cap is the torque measured once the
     object settled (the grip held that, and no more). Default 0.5."""
+    later_torque_growth: float = 1.0
+    """Before any slip, the COM probes the α rule asks for after the first one may load EE1
+    with at most this multiple of the largest torque the grip has held so far (a still
+    reading with EE2 off the object, :attr:`~heftkit.behaviour.trial.Trial.held_torque_nm`),
+    or ``grip_free_share`` of the limit if larger — not the lift ceiling
+    (``torque_growth``, ``grip_margin``): the COM is known by then, a later turn only refines
+    it, and the grip's own limit may lie just above what it held (truss grasp 4 held 56.4
+    N·m, its grip gave at 56.5; a later turn predicted at 61 N·m, under the 64 N·m ceiling,
+    slipped it on seeds 6 and 7). ≥ 1. Default 1.0 (no growth)."""
     slip_torque_share: float = 0.8
     """After a slip, COM-probe poses may load EE1 with up to this share of the largest
     torque the grip held before it (or the settled torque, if larger): the grip gave near
@@ -328,6 +337,11 @@ class BehaviourConfig:
             value = getattr(self, name)
             if not 0 < value <= 1:
                 raise ConfigError(f"BehaviourConfig.{name} must be in (0, 1], got {value!r}")
+        if not (math.isfinite(self.later_torque_growth) and self.later_torque_growth >= 1):
+            raise ConfigError(
+                "BehaviourConfig.later_torque_growth must be a finite number >= 1, "
+                f"got {self.later_torque_growth!r}"
+            )
         if self.min_wrist_turns > self.max_wrist_turns:
             raise ConfigError(
                 f"BehaviourConfig.min_wrist_turns ({self.min_wrist_turns}) must not exceed "

@@ -415,7 +415,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
             return _support(trial, _ranked_supports(trial, planner, plan))
         if plan.decision == "probe_com" and trial.wrist_turns < cfg.max_wrist_turns:
             trial.enter("com_probe", phase="alpha")
-            if com_probe(trial, 1):
+            if com_probe(trial, 1, later=True):
                 return_to_lift(trial)
                 continue
         if trial.touches < cfg.max_touches:

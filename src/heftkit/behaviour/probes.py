@@ -29,6 +29,7 @@ from heftkit.estimation import (
 
 __all__ = [
     "com_probe",
+    "later_ceiling_nm",
     "return_to_lift",
     "torque_ceiling_nm",
     "worst_torque_nm",
@@ -56,8 +57,12 @@ def _aligned(trial: Trial) -> Rotation:
     return out
 
 
-def com_probe(trial: Trial, n_turns: int) -> int:
+def com_probe(trial: Trial, n_turns: int, *, later: bool = False) -> int:
     """Up to ``n_turns`` informative wrist turns, each followed by a dwell and an estimate.
+
+    ``later`` (a COM probe the α rule asks for after the first): before any slip, poses
+    are also kept within ``later_torque_growth`` × the largest torque the grip has held
+    (:func:`later_ceiling_nm`).
 
     Returns the number of turns made (fewer at the cap, when the COM is already known to
     ``com_std_target_m``, or when no admissible pose is left).
@@ -76,6 +81,8 @@ def com_probe(trial: Trial, n_turns: int) -> int:
         refused = 0
         turned = False
         ceiling = min(trial.torque_ceiling_nm, cfg.grip_margin * limits.ee1_max_torque_nm)
+        if later and trial.slip_recoveries == 0:
+            ceiling = min(ceiling, later_ceiling_nm(trial))
         too_strong: list[tuple[PoseProposal, Array]] = []
         for prop, rotvec in _turn_candidates(proposals, R_now, trial, est, ceiling, too_strong):
             g_s = (R_now * Rotation.from_rotvec(rotvec)).inv().apply([0.0, 0.0, -g])
@@ -194,6 +201,20 @@ def torque_ceiling_nm(trial: Trial, hold_torque_nm: float, *, settled: bool) -> 
         return max(hold_torque_nm, cfg.slip_torque_share * trial.held_torque_nm)
     free = cfg.grip_free_share * trial.limits.ee1_max_torque_nm
     return max(cfg.torque_growth * hold_torque_nm, free)
+
+
+def later_ceiling_nm(trial: Trial) -> float:
+    """The torque ceiling of a later COM probe before any slip, N·m: ``later_torque_growth``
+    × the largest torque the grip has held (:attr:`Trial.held_torque_nm`), or
+    ``grip_free_share`` × the hand's limit, whichever is larger. The lift ceiling
+    (:func:`torque_ceiling_nm`) trusts the grip up to ``grip_margin`` of the hand's limit,
+    which a friction grip need not reach; once the first probe has found the COM, a turn
+    past what the grip has shown it holds risks the grip for little (truss grasp 4, seeds 6
+    and 7: the grip held 56.4 N·m and gave at 56.5; a later turn predicted at 61 N·m slipped
+    it, and the touches after the re-lift were too few)."""
+    cfg = trial.config
+    free = cfg.grip_free_share * trial.limits.ee1_max_torque_nm
+    return max(cfg.later_torque_growth * trial.held_torque_nm, free)
 
 
 def return_to_lift(trial: Trial) -> None:

@@ -84,6 +84,13 @@ _REFINE_RINGS = 3
 _COLUMN_STEP_M = 0.01
 #: Shortest path a touch from below is made with, m.
 _MIN_COLUMN_M = 0.1
+#: Spacing of the columns from below tried beside the first aims when all of them missed,
+#: m: under the diameter of the thinnest member a column must not pass beside (a
+#: hand-truck's 24 mm cross bars, a truss's 20 mm diagonals), so a member crossing the row
+#: of columns is met by one of them.
+_BESIDE_M = 0.015
+#: Columns tried on each side of each of the first aims, at ``k · _BESIDE_M``, k = 1 … this.
+_BESIDE_STEPS = 2
 #: Initial probes start at most this share of the guarded-move limit from their aim.
 _START_SHARE = 0.9
 
@@ -160,6 +167,62 @@ def _below_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
     return [q + height * up for q in horizontal]
 
 
+def _beside_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
+    """Aims (EE1, m) beside the first ``_FIRST_BELOW`` balancing places
+    (:func:`_below_targets`), at ``±k · _BESIDE_M`` (k = 1 … ``_BESIDE_STEPS``) across
+    the vertical plane through the hand and the COM; the place under the COM first.
+
+    A frame held by one of its members (a hand-truck by its top bar) hangs with its
+    members near the vertical plane through the hand and its COM, which is where the
+    first columns are aimed; but the COM lies off the frame by what hangs off it (a nose
+    plate, wheels), and a slip tilts the frame too: the columns then passed 16–33 mm beside
+    the truck's 24 mm cross bars (hand_truck grasp 1 after its injected slip: all twelve
+    touches free). A row of columns across that plane, closer than a member's diameter,
+    meets a member that crosses it."""
+    g = trial.gravity_ee1()
+    up = -g / np.linalg.norm(g)
+    first = _below_targets(trial, est)[:_FIRST_BELOW]
+    c = np.asarray(est.com_m, dtype=float)
+    c_h = c - float(c @ up) * up
+    r = float(np.linalg.norm(c_h))
+    if r > _SAME_DIRECTION_M:
+        side = np.cross(up, c_h / r)
+    else:
+        side = np.cross(up, np.eye(3)[int(np.argmin(np.abs(up)))])
+    side /= np.linalg.norm(side)
+    steps = [s * k * _BESIDE_M for k in range(1, _BESIDE_STEPS + 1) for s in (1.0, -1.0)]
+    # the first places are 2 c_h, 1.5 c_h, c_h: the one under the COM first
+    return [aim + d * side for aim in first[::-1] for d in steps]
+
+
+def _column_touch(trial: Trial, start: Array, up: Array, travel: float) -> GuardedMove | None:
+    """A touch straight up from ``start`` (3,) (EE1, m), the lowest start EE2 reaches on its
+    column (:func:`_column_move`); a start inside the object is moved ``standoff_m`` *up*
+    once (there is no room below it: the object's lowest part lies at the bottom of the
+    arm's reach, and an underside to push on may lie above it — a hand-truck's nose plate
+    under its cross bars); None if refused."""
+    if trial.touches >= trial.config.max_touches:
+        return None
+    try:
+        return trial.guarded(start, up, travel)
+    except CollisionError as exc:
+        trial.emit("touch_collision", start_m=start, error=str(exc))
+    except ReachLimitError as exc:
+        trial.emit("touch_refused", start_m=start, error=str(exc))
+        return None
+    rise = trial.config.standoff_m
+    if travel - rise < _MIN_COLUMN_M:
+        return None
+    start = start + rise * up
+    if not trial.robot.reachable(start[None])[0] or trial.touches >= trial.config.max_touches:
+        return None
+    try:
+        return trial.guarded(start, up, travel - rise)
+    except (CollisionError, ReachLimitError) as exc:
+        trial.emit("touch_refused", start_m=start, error=str(exc))
+        return None
+
+
 def _column_move(
     trial: Trial, aim: Array, up: Array, below_m: float, above_m: float, distance: float
 ) -> tuple[Array, float] | None:
@@ -224,19 +287,28 @@ def initial_shape_probes(trial: Trial) -> int:
         around += [
             (u, est.com_m + s * _AIM_OFFSET_M * v, None) for v in (a, b) for s in (1.0, -1.0)
         ]
-    # Under the balancing places first, then toward the COM, then (COM height unknown)
-    # lower under the balancing places, then the rest from below (around the balancing
-    # places, a ring around the hand), then around the COM.
-    plan: list[tuple[Array, Array, float | None]] = [*below[:_FIRST_BELOW], *toward]
+    # Beside the first aims, across the vertical plane through the hand and the COM: only
+    # while no touch from below has met the object, and with the COM's height known (else
+    # the aims are no nearer the object than the lower columns that come next: truss
+    # grasp 1 on seed 0, after a grip slip, spent its touches on the rows).
+    beside = [] if low else [(up, c, 0.0) for c in _beside_targets(trial, est)]
+    # Under the balancing places first, then toward the COM, then beside the first columns,
+    # then (COM height unknown) lower under the balancing places, then the rest from below
+    # (around the balancing places, a ring around the hand), then around the COM.
+    plan: list[tuple[Array, Array, float | None]] = [*below[:_FIRST_BELOW], *toward, *beside]
     plan += [*low[:_FIRST_BELOW], *below[_FIRST_BELOW:], *around, *low[_FIRST_BELOW:]]
+    n_beside = {id(entry) for entry in beside}
     # Aims that met the object, from below and from the side apart: a side touch that met
     # the object says nothing of an underside to push on (truss grasp 4: the side touch
     # toward the COM met a member, and the columns from below 0.12 m from the COM were
     # skipped or not by rounding, the trial then ended out_of_reach).
     met: dict[bool, list[Array]] = {True: [], False: []}
-    for u, c, extra in plan:
+    for entry in plan:
+        u, c, extra = entry
         if len(trial.contacts) >= cfg.initial_probes or trial.touches >= cfg.max_touches:
             break
+        if id(entry) in n_beside and met[True]:
+            continue  # the rows beside the first columns are for when all of them missed
         from_below = extra is not None
         if any(float(np.linalg.norm(c - m)) < _MET_NEAR_M for m in met[from_below]):
             trial.emit("probe_skipped", aim_m=c, direction=u, reason="met_near")
@@ -252,7 +324,10 @@ def initial_shape_probes(trial: Trial) -> int:
             if _passes_hand(start, u, travel) or not trial.robot.reachable(start[None])[0]:
                 trial.emit("probe_skipped", aim_m=c, direction=u, reason="unreachable")
                 continue
-        move = guarded_touch(trial, start, u, travel)
+        if extra is not None:
+            move = _column_touch(trial, start, u, travel)
+        else:
+            move = guarded_touch(trial, start, u, travel)
         if move is not None and move.contact:
             met[from_below].append(c)
             if extra is not None:
