@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 from heftkit.behaviour import BehaviourConfig, EventLog
 from heftkit.behaviour.probes import (
     com_probe,
+    later_ceiling_nm,
     return_to_lift,
     torque_ceiling_nm,
     worst_torque_nm,
@@ -208,3 +209,35 @@ def test_worst_torque_after_a_slip_is_anchored_on_the_measured_torque() -> None:
     assert anchored_now == pytest.approx(float(np.linalg.norm(tau_now)), rel=1e-6)
     tilted = np.asarray(Rotation.from_rotvec([0.0, 0.03, 0.0]).apply(g_now), dtype=float)
     assert worst_torque_nm(trial, est, tilted, anchored=True) < worst_torque_nm(trial, est, tilted)
+
+
+def test_later_ceiling_grows_from_what_the_grip_held() -> None:
+    trial = _trial(later_torque_growth=1.1, grip_free_share=0.1)
+    limit = trial.limits.ee1_max_torque_nm
+    trial.held_torque_nm = 50.0
+    assert later_ceiling_nm(trial) == pytest.approx(55.0)
+    trial.held_torque_nm = 1.0  # the free share of the hand's limit stays allowed
+    assert later_ceiling_nm(trial) == pytest.approx(0.1 * limit)
+
+
+@pytest.mark.parametrize("later", [False, True])
+def test_a_later_com_probe_keeps_within_the_torque_the_grip_held(later: bool) -> None:
+    # Hand-truck grasp 0 after its first COM probe: the best-ranked later turn is
+    # predicted at ~51 N·m, above the ~42 N·m the grip has held, yet under the lift
+    # ceiling (on truss grasp 4, seeds 6 and 7, such a turn slipped a grip that held 56.4
+    # N·m and gave at 56.5).
+    trial = _trial("hand_truck", 0, grip_free_share=0.1)
+    trial.read(1.5, dwell=True)
+    trial.R_lift = trial.robot.T_world_ee1().rotation
+    trial.fit_estimate()
+    trial.torque_ceiling_nm = 1e9  # the lift ceiling out of the way
+    com_probe(trial, 2)
+    return_to_lift(trial)
+    held = trial.held_torque_nm
+    n0 = len(trial.log.of_kind("com_probe"))
+    assert com_probe(trial, 1, later=later) == 1
+    (probe,) = trial.log.of_kind("com_probe")[n0:]
+    if later:
+        assert probe["predicted_torque_nm"] <= held
+    else:  # the same turn without the later ceiling goes past what the grip held
+        assert probe["predicted_torque_nm"] > 1.1 * held

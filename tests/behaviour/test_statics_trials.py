@@ -57,6 +57,13 @@ def test_chair_settled_in_the_hand_is_supported_inside_the_friction_cone() -> No
         # after its injected slip no wrist turn was admissible, the COM's height stayed
         # unknown and every touch from below missed (``shape_not_confident``)
         ("truss", 1, 1),
+        # after its injected slip the columns passed 16-33 mm beside the 24 mm cross bars
+        # and the lowest starts lay inside the nose plate: twelve free touches
+        # (``shape_not_confident``; the rows beside the first columns)
+        ("hand_truck", 1, 0),
+        # a later COM probe turned past the grip's real limit (56.5 N·m, under the 64 N·m
+        # lift ceiling): a grip slip, then too few touches after the re-lift
+        ("truss", 4, 6),
     ],
 )
 def test_sweep_trials_that_failed_now_meet_the_targets(name: str, grasp: int, seed: int) -> None:
