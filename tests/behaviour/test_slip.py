@@ -40,6 +40,23 @@ def test_slip_detected_within_half_a_second(start: float) -> None:
     assert start < hits[0] <= start + 0.5
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize("kick_torque_nm", [(0.0, 9.0, 0.0), (9.0, 0.0, 0.0)])
+def test_a_slip_with_a_kick_just_after_its_start_is_detected_within_half_a_second(
+    seed: int, kick_torque_nm: tuple[float, float, float]
+) -> None:
+    # Stanchion grasp 0, seed 5: a kick 63 ms into the injected slip swung the torque
+    # change round; the run of evidence restarted after the kick's pulse and the slip was
+    # detected 0.55 s after it began. The kick's force marks its samples (a slip does not
+    # change the weight in the sensor frame): the run is held through them.
+    kick = Kick(2.06, 0.2, np.array(kick_torque_nm), np.array([40.0, 0.0, 0.0]))
+    slip = Slip(2.0, 0.33, np.array([np.deg2rad(6.0), 0.0, 0.0]))
+    robot = box_robot(seed=seed, slip=slip, kicks=[kick])
+    hits = _watch_dwells(robot, SlipWatch(SlipConfig()), 4)
+    assert hits, "slip not detected"
+    assert 2.0 < hits[0] <= 2.5
+
+
 def test_disabled_watch_never_fires() -> None:
     robot = box_robot(slip=Slip(0.5, 0.2, np.array([0.2, 0.0, 0.0])))
     watch = SlipWatch(SlipConfig(enabled=False))

@@ -101,6 +101,17 @@ class SlipConfig:
     """During a motion (which may last many seconds), each sample is compared with the
     ``reference_s`` ending this long before it rather than with the motion's start, s: a
     slip shows for this long, slow drift does not add up. Default 1.0."""
+    kick_force_n: float = 5.0
+    """While EE2 is off the object, a still reading's force (rolling median) that differs
+    from its reference by more than this (or ``torque_sigmas`` times its own noise, if
+    larger) is pushed from outside — a kick: an object turning in the hand does not change
+    its weight in the sensor frame. A run of slip evidence that began before such samples
+    is held through them (neither counted as evidence nor restarted; for at most
+    ``persist_s`` in a row, longer than a kick's pulse) and goes on after them if the
+    change still points its way: a kick 63 ms into a slip swung the torque
+    change round, the run restarted after the kick's pulse and the slip was detected in
+    0.55 s (stanchion grasp 0, seed 5). N. Default 5 (the simulator's kicks peak at 20-60
+    N; the sensor's force noise is ~0.3 N per axis)."""
     com_jump_m: float = 0.03
     """A new COM estimate farther than this from the previous one is a slip, m ...
     Default 0.03."""
@@ -133,6 +144,7 @@ class SlipConfig:
             "gravity_turn_deg",
             "com_jump_m",
             "com_jump_sigmas",
+            "kick_force_n",
             "free_force_n",
             "motion_lag_s",
         )

@@ -178,17 +178,18 @@ def _beside_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
     plate, wheels), and a slip tilts the frame too: the columns then passed 16–33 mm beside
     the truck's 24 mm cross bars (hand_truck grasp 1 after its injected slip: all twelve
     touches free). A row of columns across that plane, closer than a member's diameter,
-    meets a member that crosses it."""
+    meets a member that crosses it. None when the COM lies on the hand's vertical (within
+    ``_SAME_DIRECTION_M``): there is no such plane (a stanchion held by its cap: the rows
+    met the post and the base's rim instead)."""
     g = trial.gravity_ee1()
     up = -g / np.linalg.norm(g)
-    first = _below_targets(trial, est)[:_FIRST_BELOW]
     c = np.asarray(est.com_m, dtype=float)
     c_h = c - float(c @ up) * up
     r = float(np.linalg.norm(c_h))
-    if r > _SAME_DIRECTION_M:
-        side = np.cross(up, c_h / r)
-    else:
-        side = np.cross(up, np.eye(3)[int(np.argmin(np.abs(up)))])
+    if r <= _SAME_DIRECTION_M:
+        return []
+    first = _below_targets(trial, est)[:_FIRST_BELOW]
+    side = np.cross(up, c_h / r)
     side /= np.linalg.norm(side)
     steps = [s * k * _BESIDE_M for k in range(1, _BESIDE_STEPS + 1) for s in (1.0, -1.0)]
     # the first places are 2 c_h, 1.5 c_h, c_h: the one under the COM first

@@ -184,6 +184,7 @@ class SlipWatch:
             "stream",
             extra_deg,
             steady=steady,
+            hold_kicks=self._contact_m is None,
         )
 
     def during_motion(
@@ -418,14 +419,28 @@ class SlipWatch:
 class _Run:
     """A run of flagged samples that keeps one sense and does not fall back."""
 
-    def __init__(self) -> None:
+    def __init__(self, max_hold_s: float = 0.0) -> None:
         self.start_s: float = float("nan")
         self.sense = np.zeros(3)
         self.peak = 0.0
+        self.max_hold_s = max_hold_s
+        self.held_since_s: float = float("nan")
 
-    def update(self, t_s: float, change: Array, size: float, flagged: bool) -> float:
-        """Add a sample; how long the run has lasted (s; −1 when there is none)."""
+    def update(
+        self, t_s: float, change: Array, size: float, flagged: bool, held: bool = False
+    ) -> float:
+        """Add a sample; how long the run has lasted (s; −1 when there is none, or while
+        ``held``: a sample pushed from outside holds a run that began before it, unchanged
+        and unable to end in a detection, instead of restarting or ending it — for at most
+        ``max_hold_s`` in a row, a kick's pulse; a push that lasts is judged as before)."""
         running = np.isfinite(self.start_s)
+        if not held:
+            self.held_since_s = float("nan")
+        elif running:
+            if not np.isfinite(self.held_since_s):
+                self.held_since_s = t_s
+            if t_s - self.held_since_s <= self.max_hold_s:
+                return -1.0
         if flagged and running:
             swung = float(change @ self.sense) < _SAME_SENSE_COS * size
             if swung or size < _RETURN_SHARE * self.peak:
@@ -474,6 +489,7 @@ def _persistent_change(
     extra_deg: Array | None = None,
     lag_s: float | None = None,
     steady: tuple[Array, Array] | None = None,
+    hold_kicks: bool = False,
 ) -> SlipEvidence | None:
     """The first persistent change of a still load (t (n,), f and τ (n, 3)): a rolling
     per-axis median's torque change above ``max(torque_change_nm, torque_sigmas · σ) +
@@ -488,7 +504,9 @@ def _persistent_change(
     settling stay out, a slip still shows for ``lag_s``). With ``steady`` (force (3,), torque
     (3,): the object's load before the stream), a sample is flagged only if its change
     against that load passes the same thresholds too: the stream's first samples may lie in
-    a kick, the load before it does not."""
+    a kick, the load before it does not. With ``hold_kicks`` (EE2 off the object), samples
+    whose force differs from the reference's by more than ``max(kick_force_n,
+    torque_sigmas · σ_f)`` (pushed from outside) hold a run already going (:class:`_Run`)."""
     ref = t <= t[0] + cfg.reference_s
     if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
         return None
@@ -500,10 +518,13 @@ def _persistent_change(
     sigma = _MAD_TO_SIGMA * np.median(np.abs(steps - np.median(steps, axis=0)), axis=0)
     sigma = sigma / np.sqrt(2.0)
     threshold = max(cfg.torque_change_nm, cfg.torque_sigmas * float(np.linalg.norm(sigma)))
+    steps_f = np.diff(f[ref], axis=0)
+    sigma_f = _MAD_TO_SIGMA * np.median(np.abs(steps_f - np.median(steps_f, axis=0)), axis=0)
+    kick_n = max(cfg.kick_force_n, cfg.torque_sigmas * float(np.linalg.norm(sigma_f)) / np.sqrt(2))
     dt = float(np.median(np.diff(t))) if len(t) > 1 else cfg.window_s
     need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
     lo = np.searchsorted(t, t - cfg.window_s, side="right")
-    run = _Run()
+    run = _Run(cfg.persist_s)  # persist_s is longer than a kick's pulse
     for i in np.flatnonzero(~ref):
         if i + 1 - lo[i] < need:
             continue
@@ -525,7 +546,11 @@ def _persistent_change(
             off_tau = float(np.linalg.norm(np.median(tau[lo[i] : i + 1], axis=0) - steady[1]))
             off_turn = _angle_deg(np.median(f[lo[i] : i + 1], axis=0), steady[0])
             flagged = off_tau > tau_limit or off_turn > turn_limit
-        if run.update(float(t[i]), change, d_tau, flagged) >= cfg.persist_s:
+        held = False
+        if hold_kicks:
+            pushed = float(np.linalg.norm(np.median(f[lo[i] : i + 1], axis=0) - r_f))
+            held = pushed > kick_n
+        if run.update(float(t[i]), change, d_tau, flagged, held) >= cfg.persist_s:
             return SlipEvidence(float(t[i]), run.start_s, d_tau, turn, source)
     return None
 
