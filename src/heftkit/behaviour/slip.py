@@ -430,9 +430,13 @@ class _Run:
         self, t_s: float, change: Array, size: float, flagged: bool, held: bool = False
     ) -> float:
         """Add a sample; how long the run has lasted (s; −1 when there is none, or while
-        ``held``: a sample pushed from outside holds a run that began before it, unchanged
-        and unable to end in a detection, instead of restarting or ending it — for at most
-        ``max_hold_s`` in a row, a kick's pulse; a push that lasts is judged as before)."""
+        ``held``: a sample pushed from outside holds a run that began before it, unable to
+        end in a detection, instead of restarting or ending it — for at most
+        ``max_hold_s`` in a row, a kick's pulse; a push that lasts is judged as before).
+        A held sample's size still counts toward the run's largest change: after the
+        pulse the change must keep ``_RETURN_SHARE`` of it — a slip's does, a kick's
+        wobble (a run that began in the kick's own rise) does not (hand_truck 3, seed 0:
+        a false alarm while the largest change was the rise's alone)."""
         running = np.isfinite(self.start_s)
         if not held:
             self.held_since_s = float("nan")
@@ -440,6 +444,7 @@ class _Run:
             if not np.isfinite(self.held_since_s):
                 self.held_since_s = t_s
             if t_s - self.held_since_s <= self.max_hold_s:
+                self.peak = max(self.peak, size)
                 return -1.0
         if flagged and running:
             swung = float(change @ self.sense) < _SAME_SENSE_COS * size
