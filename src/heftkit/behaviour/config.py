@@ -101,6 +101,17 @@ class SlipConfig:
     """During a motion (which may last many seconds), each sample is compared with the
     ``reference_s`` ending this long before it rather than with the motion's start, s: a
     slip shows for this long, slow drift does not add up. Default 1.0."""
+    kick_force_n: float = 5.0
+    """While EE2 is off the object, a still reading's force (rolling median) that differs
+    from its reference by more than this (or ``torque_sigmas`` times its own noise, if
+    larger) is pushed from outside — a kick: an object turning in the hand does not change
+    its weight in the sensor frame. A run of slip evidence that began before such samples
+    is held through them (neither counted as evidence nor restarted; for at most
+    ``persist_s`` in a row, longer than a kick's pulse) and goes on after them if the
+    change still points its way: a kick 63 ms into a slip swung the torque
+    change round, the run restarted after the kick's pulse and the slip was detected in
+    0.55 s (stanchion grasp 0, seed 5). N. Default 5 (the simulator's kicks peak at 20-60
+    N; the sensor's force noise is ~0.3 N per axis)."""
     com_jump_m: float = 0.03
     """A new COM estimate farther than this from the previous one is a slip, m ...
     Default 0.03."""
@@ -133,6 +144,7 @@ class SlipConfig:
             "gravity_turn_deg",
             "com_jump_m",
             "com_jump_sigmas",
+            "kick_force_n",
             "free_force_n",
             "motion_lag_s",
         )
@@ -239,6 +251,15 @@ class BehaviourConfig:
     """... or with up to this share of ``limits.ee1_max_torque_nm``, whichever is larger
     (capped by ``grip_margin``). After a slip the cap is the torque measured once the
     object settled (the grip held that, and no more). Default 0.5."""
+    later_torque_growth: float = 1.0
+    """Before any slip, the COM probes the α rule asks for after the first one may load EE1
+    with at most this multiple of the largest torque the grip has held so far (a still
+    reading with EE2 off the object, :attr:`~heftkit.behaviour.trial.Trial.held_torque_nm`),
+    or ``grip_free_share`` of the limit if larger — not the lift ceiling
+    (``torque_growth``, ``grip_margin``): the COM is known by then, a later turn only refines
+    it, and the grip's own limit may lie just above what it held (truss grasp 4 held 56.4
+    N·m, its grip gave at 56.5; a later turn predicted at 61 N·m, under the 64 N·m ceiling,
+    slipped it on seeds 6 and 7). ≥ 1. Default 1.0 (no growth)."""
     slip_torque_share: float = 0.8
     """After a slip, COM-probe poses may load EE1 with up to this share of the largest
     torque the grip held before it (or the settled torque, if larger): the grip gave near
@@ -328,6 +349,11 @@ class BehaviourConfig:
             value = getattr(self, name)
             if not 0 < value <= 1:
                 raise ConfigError(f"BehaviourConfig.{name} must be in (0, 1], got {value!r}")
+        if not (math.isfinite(self.later_torque_growth) and self.later_torque_growth >= 1):
+            raise ConfigError(
+                "BehaviourConfig.later_torque_growth must be a finite number >= 1, "
+                f"got {self.later_torque_growth!r}"
+            )
         if self.min_wrist_turns > self.max_wrist_turns:
             raise ConfigError(
                 f"BehaviourConfig.min_wrist_turns ({self.min_wrist_turns}) must not exceed "

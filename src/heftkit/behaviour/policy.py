@@ -18,16 +18,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.behaviour.balance import BalanceOutcome, balance_at
-from heftkit.behaviour.probes import (
+from heftkit.behaviour.probes import com_probe, return_to_lift
+from heftkit.behaviour.readings import WrenchSummary
+from heftkit.behaviour.shape_probes import (
     MIN_LIFT_COS,
-    com_probe,
     fit_surface,
     guarded_touch,
     informative_shape_probe,
     initial_shape_probes,
-    return_to_lift,
 )
-from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.errors import (
     CollisionError,
@@ -416,7 +415,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
             return _support(trial, _ranked_supports(trial, planner, plan))
         if plan.decision == "probe_com" and trial.wrist_turns < cfg.max_wrist_turns:
             trial.enter("com_probe", phase="alpha")
-            if com_probe(trial, 1):
+            if com_probe(trial, 1, later=True):
                 return_to_lift(trial)
                 continue
         if trial.touches < cfg.max_touches:
