@@ -70,6 +70,11 @@ class MujocoConfig:
     Default 0.25: the friction grip yields in proportion to the speed of a turn and
     springs back (chair g1, a 20° turn: 10 mm in the hand mid-turn at 0.5 rad/s, 5 mm at
     0.25, 1 mm once still)."""
+    turn_stream_s: float = 0.0
+    """Still reading a wrist turn returns once the arm has settled, s (0: none). Default
+    0.2: 20 samples at 100 Hz, twice the least settled tail the behaviour's slip watch
+    takes as the new pose's load; none of the motion itself (its inertial load and
+    settling ring read as slips)."""
     settle_s: float = 0.6
     """Settling time after each motion before it returns, s."""
     max_push_force_n: float = 150.0
@@ -127,9 +132,8 @@ class MujocoConfig:
             "slip_truth_m",
         ):
             check_positive(float(getattr(self, name)), f"MujocoConfig.{name}")
-        check_positive(
-            self.joint_ki_nm_per_rad_s, "MujocoConfig.joint_ki_nm_per_rad_s", allow_zero=True
-        )
+        for name in ("joint_ki_nm_per_rad_s", "turn_stream_s"):
+            check_positive(float(getattr(self, name)), f"MujocoConfig.{name}", allow_zero=True)
         if self.noslip_iterations < 0:
             raise ConfigError(
                 f"MujocoConfig.noslip_iterations must be >= 0, got {self.noslip_iterations}"

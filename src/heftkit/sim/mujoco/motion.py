@@ -497,6 +497,7 @@ class Motion:
         # EE2 may sit close to the object after a touch: leave along the last line first
         leaves = self._backed_off(q0)
         routes: list[list[Array]] = [[q1], [home, q1], *([home, p, q1] for p in pres)]
+        routes += [[p, q1] for p in pres]  # in along the approach line from where EE2 is
         routes += [[lv, home, q1] for lv in leaves]
         routes += [[lv, home, p, q1] for lv in leaves for p in pres]
         for route in routes:
@@ -697,15 +698,22 @@ class Motion:
         q_now = eng.q_ref.copy()
         home = self._with_home_ee2(q_now)
         route = self._retract_route(q_now, home)
+        if route is None:
+            # no clear way home: a clear pose is what the protocol asks for, and EE2 is
+            # in one (the next approach plans its own route from here)
+            return
         for waypoint in route:
             self._move_q(waypoint, "the EE2 retract", allow_ee2=True)
 
-    def _retract_route(self, q0: Array, home: Array) -> list[Array]:
+    def _retract_route(self, q0: Array, home: Array) -> list[Array] | None:
         """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
         object: straight, else by points backed off farther along the last line, or away
         from the object's COM, down or toward EE2's side, else back the way the last
-        approach came (its line's start, its via points); that way when
-        none is found clear (it was clear on the way in; the collision watch still acts)."""
+        approach came (its line's start, its via points). When none is found clear: None
+        if EE2's arm is clear of the object where it is (:data:`_ROUTE_CLEARANCE_M`; it
+        stays there: hand_truck g3 of the seed-0 sweep, round 6, ran its rod into the
+        frame on the way back and ended the trial as a collision), else the way back (it
+        was clear on the way in; the collision watch still acts)."""
         routes: list[list[Array]] = [[home], *([q, home] for q in self._backed_off(q0))]
         centre = self.engine.site_pose("a2_", "tool_center").translation_m
         com = self.engine.object_pose().apply(self.obj.com_m[None])[0]
@@ -724,6 +732,10 @@ class Motion:
         for route in routes:
             if self._route_clear(q0, route):
                 return route
+        if not self._a2_touching() and not self.ik.collisions(
+            q0, self._a2_geoms, _ROUTE_CLEARANCE_M
+        ):
+            return None
         return way_back
 
     @staticmethod

@@ -37,6 +37,7 @@ from heftkit.errors import (
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.motion import Motion
 from heftkit.sim.mujoco.placement import EE2_REACH_M
+from heftkit.sim.mujoco.rating import grip_rating_nm
 from heftkit.sim.objects import SimObject, get_object
 from heftkit.sim.statics.config import WristSensorConfig
 from heftkit.sim.statics.sensor import SensorState
@@ -138,7 +139,9 @@ class MujocoRobot:
         self._limits = RobotLimits(
             gravity_world_mps2=self.motion.engine.gravity,
             ee1_max_force_n=self.cfg.ee1_max_force_n,
-            ee1_max_torque_nm=self.cfg.ee1_max_torque_nm,
+            # the grip's measured rating at this grasp (sim.mujoco.rating), not a nominal
+            # one its friction cannot hold
+            ee1_max_torque_nm=grip_rating_nm(self.obj.name, grasp, self.cfg),
             ee2_max_force_n=self.cfg.max_push_force_n,
             ee2_max_torque_nm=self.cfg.ee1_max_torque_nm,
             max_wrist_turn_rad=self.cfg.max_wrist_turn_rad,
@@ -161,8 +164,12 @@ class MujocoRobot:
     def read_wrenches(self, duration_s: float) -> WrenchStream:
         """Both wrist sensors over the next ``duration_s`` s (the robot holds still)."""
         duration = check_duration(duration_s)
+        return self._sample(max(round(duration * self.cfg.sample_rate_hz), 1))
+
+    def _sample(self, n: int) -> WrenchStream:
+        """``n`` samples of both wrist sensors at ``sample_rate_hz`` while holding still,
+        the object watched at each (imperfections of the sensor model on top)."""
         eng = self.motion.engine
-        n = max(round(duration * self.cfg.sample_rate_hz), 1)
         t = np.empty(n)
         out = {p: (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 4))) for p in ("a1_", "a2_")}
         for i in range(n):
@@ -181,8 +188,14 @@ class MujocoRobot:
         """The EE1 sensor pose in the world, now."""
         return self.motion.engine.site_pose("a1_")
 
-    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> None:
-        """Turn EE1 by the rotation vector (3,) (EE1 frame, rad) about its origin."""
+    def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> WrenchStream | None:
+        """Turn EE1 by the rotation vector (3,) (EE1 frame, rad) about its origin, settle,
+        and return both wrists' readings over ``MujocoConfig.turn_stream_s`` once it has
+        settled (the arm still, EE1 at its new orientation, timestamped on the robot's
+        clock): what the turn left, for the behaviour's slip watch. The readings while the
+        arm moves are not returned: they carry the object's inertial load and the arm's
+        settling ring (returned at 100 Hz they gave 18 false slip alarms in 21 clean
+        trials, docs/benchmarks.md). None when ``turn_stream_s`` is 0."""
         rv = as_array(rotvec_ee1_rad, (3,), "rotvec_ee1_rad")
         angle = float(np.linalg.norm(rv))
         if angle > self._limits.max_wrist_turn_rad:
@@ -193,6 +206,8 @@ class MujocoRobot:
         T = self.T_world_ee1()
         target = Transform(T.rotation * Rotation.from_rotvec(rv), T.translation_m)
         self.motion.move_ee1(target)
+        n = round(self.cfg.turn_stream_s * self.cfg.sample_rate_hz)
+        return self._sample(n) if n > 0 else None
 
     def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:
         """Mask (k,) of the points (k, 3) (EE1 frame) within EE2's reach shell and clear of
