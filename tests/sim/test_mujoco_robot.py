@@ -192,3 +192,32 @@ def test_a_weakened_grip_during_a_turn_still_stops_the_robot() -> None:
         robot.turn_wrist([0.3, 0.0, 0.0])
         robot.read_wrenches(2.0)
     assert robot.slip_m() > robot.cfg.slip_tolerance_m
+
+
+def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation() -> None:
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    t0 = robot.time_s
+    stream = robot.turn_wrist([0.2, 0.0, 0.0])
+    assert stream is not None
+    assert len(stream.t_s) == round(robot.cfg.turn_stream_s * robot.cfg.sample_rate_hz)
+    # after the motion: taken at the end, each sample at the final orientation
+    assert stream.t_s[0] > t0 and stream.t_s[-1] == pytest.approx(robot.time_s)
+    q = stream.ee1.quat_world_sensor_wxyz
+    assert np.all(np.abs(q @ q[-1]) > 1.0 - 1e-6)
+    g_s = robot.T_world_ee1().rotation.inv().apply(robot.limits.gravity_world_mps2)
+    m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
+    np.testing.assert_allclose(stream.ee1.torque_nm.mean(axis=0), np.cross(c, m * g_s), atol=0.3)
+
+
+def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    motion = stanchion.motion
+    q = motion.engine.q_ref.copy()
+    assert not motion._a2_touching()
+    monkeypatch.setattr(motion, "_route_clear", lambda q0, route: False)
+    assert motion._retract_route(q, motion._with_home_ee2(q)) is None
+    t0 = stanchion.time_s
+    motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose
+    assert stanchion.time_s == t0
+    np.testing.assert_allclose(motion.engine.q_ref, q)

@@ -1,0 +1,80 @@
+"""The MuJoCo hand's grip rating: looked up per grasp for the rated hand, nominal otherwise,
+and measured by turning gravity with the arm still."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.rating import (
+    GRIP_RATINGS_NM,
+    RATED_CONFIG,
+    RATING_SHARE,
+    grip_rating_nm,
+)
+
+
+def test_the_rated_config_is_the_default_hand() -> None:
+    cfg = MujocoConfig()
+    assert {name: getattr(cfg, name) for name in RATED_CONFIG} == RATED_CONFIG
+
+
+def test_a_measured_grasp_reports_its_rating_below_the_nominal() -> None:
+    cfg = MujocoConfig()
+    for (name, grasp), rating in GRIP_RATINGS_NM.items():
+        assert 0 < rating < cfg.ee1_max_torque_nm
+        assert grip_rating_nm(name, grasp, cfg) == rating
+
+
+def test_an_unmeasured_grasp_or_another_hand_gets_the_nominal_rating() -> None:
+    cfg = MujocoConfig()
+    assert ("pallet", 0) not in GRIP_RATINGS_NM
+    assert grip_rating_nm("pallet", 0, cfg) == cfg.ee1_max_torque_nm
+    weak = next(iter(GRIP_RATINGS_NM))
+    for change in ({"grip_force_n": 3000.0}, {"pad_friction": 1.0}, {"impratio": 10.0}):
+        other = dataclasses.replace(cfg, **change)
+        assert grip_rating_nm(*weak, other) == other.ee1_max_torque_nm
+
+
+def test_the_rating_never_exceeds_the_nominal() -> None:
+    weak, rating = next(iter(GRIP_RATINGS_NM.items()))
+    low = dataclasses.replace(MujocoConfig(), ee1_max_torque_nm=0.5 * rating)
+    assert grip_rating_nm(*weak, low) == 0.5 * rating
+
+
+@pytest.mark.slow
+def test_a_weak_grip_measures_near_its_table_rating_and_the_robot_reports_it() -> None:
+    from heftkit.sim.mujoco import MujocoRobot
+    from heftkit.sim.mujoco.rating import measure_grip_rating
+
+    robot = MujocoRobot("hand_truck", 1, raise_on_slip=False)
+    assert robot.limits.ee1_max_torque_nm == GRIP_RATINGS_NM[("hand_truck", 1)]
+    pose, t0 = robot.motion.T_sensor_object(), robot.time_s
+    g0 = robot.motion.engine.gravity.copy()
+    res = measure_grip_rating(robot)
+    assert len(res.gave_nm) == 8
+    assert res.rating_nm is not None
+    gave = [v for v in res.gave_nm if v is not None]
+    assert res.rating_nm == pytest.approx(RATING_SHARE * min(gave))
+    assert res.rating_nm == pytest.approx(GRIP_RATINGS_NM[("hand_truck", 1)], abs=1.0)
+    # the robot is back where it was: same time, gravity and object pose in the hand
+    assert robot.time_s == t0
+    np.testing.assert_array_equal(robot.motion.engine.gravity, g0)
+    np.testing.assert_array_equal(robot.motion.engine.model.opt.gravity, g0)
+    after = robot.motion.T_sensor_object()
+    np.testing.assert_allclose(after.translation_m, pose.translation_m, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_a_firm_grip_holds_through_every_gravity_turn() -> None:
+    from heftkit.sim.mujoco import MujocoRobot
+    from heftkit.sim.mujoco.rating import measure_grip_rating
+
+    robot = MujocoRobot("stanchion", 0, raise_on_slip=False)
+    res = measure_grip_rating(robot)
+    assert res.rating_nm is None
+    assert all(v is None for v in res.gave_nm)
+    assert robot.limits.ee1_max_torque_nm == MujocoConfig().ee1_max_torque_nm
