@@ -194,8 +194,14 @@ def test_a_weakened_grip_during_a_turn_still_stops_the_robot() -> None:
     assert robot.slip_m() > robot.cfg.slip_tolerance_m
 
 
-def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation() -> None:
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation(
+    stanchion: MujocoRobot,
+) -> None:
+    from heftkit.sim.mujoco import MujocoConfig
+
+    assert stanchion.turn_wrist([0.05, 0.0, 0.0]) is None  # by default: no stream
+    cfg = MujocoConfig(turn_stream_s=0.2)
+    robot = MujocoRobot("stanchion", 0, cfg, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
     t0 = robot.time_s
     stream = robot.turn_wrist([0.2, 0.0, 0.0])
     assert stream is not None

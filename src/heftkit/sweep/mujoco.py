@@ -100,9 +100,7 @@ def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
         return built
     robot = built
     if spec.slip_injected:
-        # in the first still reading from then on (statics' injected slip starts inside a
-        # dwell; at SLIP_START_S the MuJoCo arm is mostly still in the first wrist turn)
-        robot.inject_slip(robot.time_s + SLIP_START_S, grip_share=SLIP_GRIP_SHARE, still_only=True)
+        robot.inject_slip(robot.time_s + SLIP_START_S, grip_share=SLIP_GRIP_SHARE)
     report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
     slips = robot.slip_events
     slip_start, alarms = score_slips(slips, report.slip_detections_t_s)

@@ -70,11 +70,12 @@ class MujocoConfig:
     Default 0.25: the friction grip yields in proportion to the speed of a turn and
     springs back (chair g1, a 20° turn: 10 mm in the hand mid-turn at 0.5 rad/s, 5 mm at
     0.25, 1 mm once still)."""
-    turn_stream_s: float = 0.2
-    """Still reading a wrist turn returns once the arm has settled, s (0: none). Default
-    0.2: 20 samples at 100 Hz, twice the least settled tail the behaviour's slip watch
-    takes as the new pose's load; none of the motion itself (its inertial load and
-    settling ring read as slips)."""
+    turn_stream_s: float = 0.0
+    """Still reading a wrist turn returns once the arm has settled, s (0: none, the
+    default). 0.2 (20 samples at 100 Hz, twice the least settled tail the behaviour's slip
+    watch takes as the new pose's load) gained no early slip detection on the seed-0 sweep
+    (docs/benchmarks.md, MuJoCo, session 6). Never the motion itself: its inertial load
+    and settling ring read as slips."""
     settle_s: float = 0.6
     """Settling time after each motion before it returns, s."""
     max_push_force_n: float = 150.0

@@ -448,8 +448,9 @@ class Motion:
         EE2 first backs off any contact it still has (a guarded move ends touching the
         object), then follows a joint-space route whose inner points keep the arm clear of
         the object: straight, else by its home pose, else by home and a point backed off
-        along the approach. No clear route: :class:`ReachLimitError`, after the back-off
-        only (no approach motion)."""
+        along the approach, else to that point and in; each for the IK solution from
+        where EE2 is, then for the one from its home. No clear route:
+        :class:`ReachLimitError`, after the back-off only (no approach motion)."""
         self._push_hold = None
         self._leave_contact()
         eng = self.engine
@@ -468,6 +469,20 @@ class Motion:
                 "or not clear of the object"
             )
         route = self._clear_route(q_now, q, start_w, d_w)
+        if route is None:
+            # the IK from where EE2 is may end in an arm configuration no clear route
+            # reaches; the one from EE2's home may (chair g0 of the seed-0 sweep: each
+            # support push refused after the touches, the same push from home was clear)
+            q_home = self._solve(
+                self._with_home_ee2(q_now),
+                "a2_tool_center",
+                self._tool_target(start_w, d_w),
+                avoid="a2_",
+                orientation=False,
+            )
+            if q_home is not None:
+                route = self._clear_route(q_now, q_home, start_w, d_w)
+                q = q_home if route is not None else q
         if route is None:
             raise ReachLimitError(
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world): no route of the "

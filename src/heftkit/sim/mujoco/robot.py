@@ -84,7 +84,6 @@ class _Injection:
     angle_rad: float
     displacement_m: float
     max_s: float
-    still_only: bool = False
     start_s: float | None = None
     T_ref: Transform | None = None
     caught_s: float | None = None
@@ -154,7 +153,6 @@ class MujocoRobot:
         self._slips: list[SlipEvent] = []
         self._injection: _Injection | None = None
         self._grip_slip_open = False
-        self._reading = False
         self.motion.watch_slip = self._check_slip
 
     # --- the protocol -----------------------------------------------------------------
@@ -174,16 +172,12 @@ class MujocoRobot:
         eng = self.motion.engine
         t = np.empty(n)
         out = {p: (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 4))) for p in ("a1_", "a2_")}
-        self._reading = True
-        try:
-            for i in range(n):
-                self.motion.hold(self._sample_every)
-                t[i] = eng.data.time
-                for p, (f, tau, q) in out.items():
-                    f[i], tau[i], q[i] = eng.wrench(p)
-                self._check_slip()  # every sample: a forced slip is reported within 10 ms
-        finally:
-            self._reading = False
+        for i in range(n):
+            self.motion.hold(self._sample_every)
+            t[i] = eng.data.time
+            for p, (f, tau, q) in out.items():
+                f[i], tau[i], q[i] = eng.wrench(p)
+            self._check_slip()  # every sample: a forced slip is reported within 10 ms
         streams = []
         for p, (f, tau, q) in out.items():
             y = self.sensors[p].measure(t, np.hstack([f, tau]))
@@ -316,7 +310,6 @@ class MujocoRobot:
         angle_rad: float = INJECTED_SLIP_ANGLE_RAD,
         displacement_m: float = INJECTED_SLIP_DISPLACEMENT_M,
         max_duration_s: float = INJECTED_SLIP_MAX_S,
-        still_only: bool = False,
     ) -> None:
         """Make the object really slip in the hand once the clock passes ``t_s`` (s): the
         grip force and pad friction drop to ``grip_share`` until the object has turned
@@ -324,9 +317,7 @@ class MujocoRobot:
         ``max_duration_s`` (s) has passed; then the full grip comes back and the object
         is held where it went. The slip is a ground-truth event (:attr:`slip_events`,
         cause ``"injected"``), not a :class:`GraspSlipError`; the slip watch measures
-        from where the object came to rest. ``still_only``: the slip starts in the first
-        reading of the wrists (the arm still) at or after ``t_s``, not during a motion (the
-        statics simulator's injected slip starts inside a still dwell)."""
+        from where the object came to rest."""
         check_positive(t_s, "t_s", allow_zero=True)
         for name, v in (
             ("angle_rad", angle_rad),
@@ -336,9 +327,7 @@ class MujocoRobot:
             check_positive(v, name)
         if not 0 < grip_share <= 1:
             raise ConfigError(f"grip_share must be in (0, 1], got {grip_share}")
-        self._injection = _Injection(
-            t_s, grip_share, angle_rad, displacement_m, max_duration_s, still_only
-        )
+        self._injection = _Injection(t_s, grip_share, angle_rad, displacement_m, max_duration_s)
 
     @property
     def slip_events(self) -> tuple[SlipEvent, ...]:
@@ -396,7 +385,7 @@ class MujocoRobot:
     def _run_injection(self, inj: _Injection) -> None:
         motion = self.motion
         if inj.start_s is None:
-            if self.time_s >= inj.t_s and (self._reading or not inj.still_only):
+            if self.time_s >= inj.t_s:
                 inj.start_s, inj.T_ref = self.time_s, motion.T_sensor_object()
                 self.weaken_grip(inj.grip_share)
                 motion.engine.set_object_torque(self._slip_torque_world())
