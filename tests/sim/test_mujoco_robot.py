@@ -224,6 +224,6 @@ def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
     monkeypatch.setattr(motion, "_route_clear", lambda q0, route: False)
     assert motion._retract_route(q, motion._with_home_ee2(q)) is None
     t0 = stanchion.time_s
-    motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose
-    assert stanchion.time_s == t0
+    motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose, and settles there
+    assert stanchion.time_s >= t0 + stanchion.cfg.settle_s - 1e-9
     np.testing.assert_allclose(motion.engine.q_ref, q)

@@ -715,7 +715,10 @@ class Motion:
         route = self._retract_route(q_now, home)
         if route is None:
             # no clear way home: a clear pose is what the protocol asks for, and EE2 is
-            # in one (the next approach plans its own route from here)
+            # in one (the next approach plans its own route from here); settled, like
+            # every motion's end (unsettled, the arm's spring-back after the push let go
+            # read as a slip in the next reading: hand_truck g3, seed 1, session 6)
+            self._settle()
             return
         for waypoint in route:
             self._move_q(waypoint, "the EE2 retract", allow_ee2=True)
