@@ -93,6 +93,11 @@ VARIANTS: dict[str, Variant] = {
         "all",
         "as symmetry+free, σ² × the evidence scale",
     ),
+    "symmetry+loo+free": Variant(
+        GPISConfig(symmetry="detect", variance_scale="loo"),
+        "all",
+        "as symmetry+free, σ² × the leave-one-out cross-validation scale",
+    ),
     "local+evidence+free": Variant(
         GPISConfig(
             kernel="thin_plate_local",
@@ -363,7 +368,7 @@ def main() -> None:
     )
     parser.add_argument("--every", type=int, default=1, help="use every k-th object (1)")
     parser.add_argument("--resolution", type=int, default=48, help="mesh grid nodes (48)")
-    parser.add_argument("--touches", action="store_true", help="run touches-to-3 %")
+    parser.add_argument("--touches", action="store_true", help="run touches-to-3 %%")
     parser.add_argument("--touch-variant", default="paper+free")
     parser.add_argument("--touch-rules", default="random,max_sigma,path_information")
     parser.add_argument("--max-touches", type=int, default=60)
