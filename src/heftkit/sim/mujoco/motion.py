@@ -448,8 +448,9 @@ class Motion:
         EE2 first backs off any contact it still has (a guarded move ends touching the
         object), then follows a joint-space route whose inner points keep the arm clear of
         the object: straight, else by its home pose, else by home and a point backed off
-        along the approach. No clear route: :class:`ReachLimitError`, after the back-off
-        only (no approach motion)."""
+        along the approach, else to that point and in; each for the IK solution from
+        where EE2 is, then for the one from its home. No clear route:
+        :class:`ReachLimitError`, after the back-off only (no approach motion)."""
         self._push_hold = None
         self._leave_contact()
         eng = self.engine
@@ -468,6 +469,20 @@ class Motion:
                 "or not clear of the object"
             )
         route = self._clear_route(q_now, q, start_w, d_w)
+        if route is None:
+            # the IK from where EE2 is may end in an arm configuration no clear route
+            # reaches; the one from EE2's home may (chair g0 of the seed-0 sweep: each
+            # support push refused after the touches, the same push from home was clear)
+            q_home = self._solve(
+                self._with_home_ee2(q_now),
+                "a2_tool_center",
+                self._tool_target(start_w, d_w),
+                avoid="a2_",
+                orientation=False,
+            )
+            if q_home is not None:
+                route = self._clear_route(q_now, q_home, start_w, d_w)
+                q = q_home if route is not None else q
         if route is None:
             raise ReachLimitError(
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world): no route of the "
@@ -497,6 +512,7 @@ class Motion:
         # EE2 may sit close to the object after a touch: leave along the last line first
         leaves = self._backed_off(q0)
         routes: list[list[Array]] = [[q1], [home, q1], *([home, p, q1] for p in pres)]
+        routes += [[p, q1] for p in pres]  # in along the approach line from where EE2 is
         routes += [[lv, home, q1] for lv in leaves]
         routes += [[lv, home, p, q1] for lv in leaves for p in pres]
         for route in routes:
@@ -697,15 +713,25 @@ class Motion:
         q_now = eng.q_ref.copy()
         home = self._with_home_ee2(q_now)
         route = self._retract_route(q_now, home)
+        if route is None:
+            # no clear way home: a clear pose is what the protocol asks for, and EE2 is
+            # in one (the next approach plans its own route from here); settled, like
+            # every motion's end (unsettled, the arm's spring-back after the push let go
+            # read as a slip in the next reading: hand_truck g3, seed 1, session 6)
+            self._settle()
+            return
         for waypoint in route:
             self._move_q(waypoint, "the EE2 retract", allow_ee2=True)
 
-    def _retract_route(self, q0: Array, home: Array) -> list[Array]:
+    def _retract_route(self, q0: Array, home: Array) -> list[Array] | None:
         """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
         object: straight, else by points backed off farther along the last line, or away
         from the object's COM, down or toward EE2's side, else back the way the last
-        approach came (its line's start, its via points); that way when
-        none is found clear (it was clear on the way in; the collision watch still acts)."""
+        approach came (its line's start, its via points). When none is found clear: None
+        if EE2's arm is clear of the object where it is (:data:`_ROUTE_CLEARANCE_M`; it
+        stays there: hand_truck g3 of the seed-0 sweep, round 6, ran its rod into the
+        frame on the way back and ended the trial as a collision), else the way back (it
+        was clear on the way in; the collision watch still acts)."""
         routes: list[list[Array]] = [[home], *([q, home] for q in self._backed_off(q0))]
         centre = self.engine.site_pose("a2_", "tool_center").translation_m
         com = self.engine.object_pose().apply(self.obj.com_m[None])[0]
@@ -724,6 +750,10 @@ class Motion:
         for route in routes:
             if self._route_clear(q0, route):
                 return route
+        if not self._a2_touching() and not self.ik.collisions(
+            q0, self._a2_geoms, _ROUTE_CLEARANCE_M
+        ):
+            return None
         return way_back
 
     @staticmethod
