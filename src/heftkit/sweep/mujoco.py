@@ -133,9 +133,15 @@ def _classify(result: TrialResult, since_slip_s: float) -> TrialResult:
 def _true_mesh_ee1(spec: TrialSpec) -> MeshArrays:
     from heftkit.sim.mujoco.config import MujocoConfig
     from heftkit.sim.mujoco.grip import hand_grasp
+    from heftkit.sim.mujoco.motion import Motion
 
     obj = _object(spec)
-    grip = hand_grasp(obj, spec.grasp, grooves=MujocoConfig().grooved_pads)  # the robot's
+    cfg = MujocoConfig()
+    if cfg.reseat_grips > 0:
+        # the grip the robot holds after its seat check (it may re-seat): build it (seconds)
+        grip = Motion(obj, spec.grasp, cfg).grasp
+    else:
+        grip = hand_grasp(obj, spec.grasp, grooves=cfg.grooved_pads)
     T_ee1_object = grip.T_object_sensor.inverse()
     vertices = T_ee1_object.apply(np.asarray(obj.mesh.vertices, dtype=float))
     return np.asarray(vertices, dtype=float), np.asarray(obj.mesh.faces, dtype=np.int64)

@@ -70,6 +70,17 @@ class MujocoConfig:
     Default 0.25: the friction grip yields in proportion to the speed of a turn and
     springs back (chair g1, a 20° turn: 10 mm in the hand mid-turn at 0.5 rad/s, 5 mm at
     0.25, 1 mm once still)."""
+    reseat_grips: int = 3
+    """How many next-best grips (``grip.hand_grasps``) the hand tries when the closed
+    jaws fail the seat check (``seat_min_contacts``, ``seat_max_angle_rad``) before the
+    lift (default 3; 0: no check, the best grip as it closes). When none passes, the best
+    grip is kept."""
+    seat_min_contacts: int = 2
+    """Fewest pad-object contacts each jaw needs, with the normal within
+    ``seat_max_angle_rad`` of the jaw axis, for a seated grip (default 2)."""
+    seat_max_angle_rad: float = 0.52
+    """Largest angle between a seated pad contact's normal and the jaw axis, rad (default
+    0.52, 30°: the slipping rod pinches touched at 40-55°, docs/benchmarks.md)."""
     turn_stream_s: float = 0.0
     """Still reading a wrist turn returns once the arm has settled, s (0: none, the
     default). 0.2 (20 samples at 100 Hz, twice the least settled tail the behaviour's slip
@@ -121,6 +132,7 @@ class MujocoConfig:
             "guarded_speed_mps",
             "joint_speed_rad_s",
             "carry_speed_rad_s",
+            "seat_max_angle_rad",
             "settle_s",
             "max_push_force_n",
             "ee1_max_force_n",
@@ -135,6 +147,9 @@ class MujocoConfig:
             check_positive(float(getattr(self, name)), f"MujocoConfig.{name}")
         for name in ("joint_ki_nm_per_rad_s", "turn_stream_s"):
             check_positive(float(getattr(self, name)), f"MujocoConfig.{name}", allow_zero=True)
+        for name in ("reseat_grips", "seat_min_contacts"):
+            if int(getattr(self, name)) < 0:
+                raise ConfigError(f"MujocoConfig.{name} must be >= 0, got {getattr(self, name)}")
         if self.noslip_iterations < 0:
             raise ConfigError(
                 f"MujocoConfig.noslip_iterations must be >= 0, got {self.noslip_iterations}"

@@ -221,6 +221,28 @@ class Engine:
                 out.append((g1, g2))
         return out
 
+    def pad_seat(self, jaw_axis_world: Array, max_angle_rad: float) -> dict[str, int]:
+        """Pad-object contacts now whose normal lies within ``max_angle_rad`` of the jaw
+        axis ``jaw_axis_world`` (3,) (either sign), per finger body name (every finger of
+        the pads, 0 where none)."""
+        d, m = self.data, self.model
+        cos_max = float(np.cos(max_angle_rad))
+        out = {self.body_name(int(m.geom_bodyid[g])): 0 for g in self.pad_geoms}
+        for i in range(d.ncon):
+            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+            pad = g1 if g1 in self.pad_geoms else g2 if g2 in self.pad_geoms else -1
+            other = g2 if pad == g1 else g1
+            if pad < 0 or other not in self.object_geoms:
+                continue
+            normal = np.asarray(d.contact.frame[i][:3])
+            if abs(float(normal @ jaw_axis_world)) >= cos_max:
+                out[self.body_name(int(m.geom_bodyid[pad]))] += 1
+        return out
+
+    def body_name(self, b: int) -> str:
+        """Name of body ``b``."""
+        return mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_BODY, b) or str(b)
+
     def geom_name(self, g: int) -> str:
         """Name of geom ``g``."""
         return mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or str(g)

@@ -47,7 +47,7 @@ from heftkit.sim.mujoco.scene import (
 from heftkit.sim.objects import CylinderPart, SimObject
 from heftkit.spatial import Transform
 
-__all__ = ["HandGrasp", "hand_grasp", "object_grasps"]
+__all__ = ["HandGrasp", "hand_grasp", "hand_grasps", "object_grasps"]
 
 Array = NDArray[np.float64]
 
@@ -93,6 +93,10 @@ _ROD_SECTION_TOL_M = 0.003
 #: Quality of a grooved rod grip (a flat grip's is its patch share in [0, 1]): the groove
 #: wraps the rod, as good a hold as a full flat patch.
 _GROOVE_QUALITY = 1.0
+#: Two ranked grips count as the same seat (:func:`hand_grasps`) when their hand origins lie
+#: closer than this (m) and their hand frames differ by less than this turn (rad).
+_SAME_SEAT_M = 0.01
+_SAME_SEAT_RAD = 0.2
 
 
 @dataclass(frozen=True)
@@ -325,6 +329,26 @@ def hand_grasp(obj: SimObject, index: int, *, grooves: bool = False) -> HandGras
     ConfigError
         If the index is out of range, or no pinch grip near the point fits the hand.
     """
+    return hand_grasps(obj, index, grooves=grooves)[0]
+
+
+def hand_grasps(
+    obj: SimObject, index: int, *, grooves: bool = False, count: int = 1
+) -> list[HandGrasp]:
+    """Up to ``count`` (>= 1) pinch grips for grasp ``index`` of ``obj``, best first
+    (:func:`hand_grasp` is the first), each a different seat of the hand: a grip whose hand
+    origin lies within :data:`_SAME_SEAT_M` of a better one's and whose frame is turned less
+    than :data:`_SAME_SEAT_RAD` from it is left out. The robot re-seats on the next one when
+    a grip fails its set-up check (``MujocoConfig.reseat_grips``).
+
+    Raises
+    ------
+    ConfigError
+        If the index or ``count`` is out of range, or no pinch grip near the point fits the
+        hand.
+    """
+    if count < 1:
+        raise ConfigError(f"count must be >= 1, got {count}")
     grasps = object_grasps(obj)
     if not 0 <= index < len(grasps):
         raise ConfigError(f"grasp index must be in [0, {len(grasps) - 1}], got {index}")
@@ -333,7 +357,7 @@ def hand_grasp(obj: SimObject, index: int, *, grooves: bool = False) -> HandGras
     base = point + _INSET_M * approach
     dirs = _directions(obj, point, approach)
     rods = _rods_near(obj, point) if grooves else []
-    best: tuple[float, _Candidate] | None = None
+    scored: list[tuple[float, _Candidate]] = []
     for j in dirs:
         hs: list[Array] = []
         for d in [*dirs, approach]:
@@ -366,18 +390,34 @@ def hand_grasp(obj: SimObject, index: int, *, grooves: bool = False) -> HandGras
                     d = cand.origin + HAND_PAD_DEPTH_M * h - base
                     penalty = _OFFSET_WEIGHT * (abs(float(d @ h)) + abs(float(d @ y)))
                     score = cand.score + _ALIGN_WEIGHT * float(h @ approach) - penalty
-                    if best is None or score > best[0]:
-                        best = (score, cand)
-    if best is None:
+                    scored.append((score, cand))
+    if not scored:
         raise ConfigError(
             f"{obj.name} grasp {index} ({label}): no pinch grip near the grasp point fits the "
             f"hand (opening {2 * (JAW_HALF_OPEN_M - JAW_CLEARANCE_M):.3f} m)"
         )
-    cand = best[1]
-    return HandGrasp(
-        Transform(Rotation.from_matrix(cand.R_object_hand), cand.origin),
-        cand.thickness,
-        label,
-        cand.contacts,
-        cand.groove,
-    )
+    kept: list[_Candidate] = []
+    # stable sort: among equal scores the first found wins, as before
+    for _, cand in sorted(scored, key=lambda sc: -sc[0]):
+        if len(kept) == count:
+            break
+        if any(_same_seat(cand, k) for k in kept):
+            continue
+        kept.append(cand)
+    return [
+        HandGrasp(
+            Transform(Rotation.from_matrix(c.R_object_hand), c.origin),
+            c.thickness,
+            label,
+            c.contacts,
+            c.groove,
+        )
+        for c in kept
+    ]
+
+
+def _same_seat(a: _Candidate, b: _Candidate) -> bool:
+    """Whether two grips seat the hand at (nearly) the same pose."""
+    near = float(np.linalg.norm(a.origin - b.origin)) < _SAME_SEAT_M
+    turn = Rotation.from_matrix(a.R_object_hand.T @ b.R_object_hand).magnitude()
+    return near and float(turn) < _SAME_SEAT_RAD

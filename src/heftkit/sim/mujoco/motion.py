@@ -15,8 +15,9 @@ from scipy.spatial.transform import Rotation
 from heftkit.errors import CollisionError, ReachLimitError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
+from heftkit.sim.mujoco.grip import HandGrasp, hand_grasps
 from heftkit.sim.mujoco.ik import ArmIK
-from heftkit.sim.mujoco.placement import ee2_reach_share, hand_grasp, placements
+from heftkit.sim.mujoco.placement import ee2_reach_share, placements
 from heftkit.sim.mujoco.scene import (
     TOOL_RADIUS_M,
     SceneSpec,
@@ -92,6 +93,10 @@ _IK_RESTARTS = 6
 _IK_SEED_SPREAD_RAD = 0.4
 
 
+class _BadSeat(Exception):
+    """The closed jaws failed the seat check (the hand re-seats on the next grip)."""
+
+
 def _min_jerk_path(q0: Array, q1: Array, n: int = 50) -> Array:
     tau = np.linspace(0.0, 1.0, n)
     s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
@@ -119,7 +124,12 @@ class Motion:
     def __init__(self, obj: SimObject, grasp: int, cfg: MujocoConfig) -> None:
         self.obj = obj
         self.cfg = cfg
-        self.grasp = hand_grasp(obj, grasp, grooves=cfg.grooved_pads)
+        self.grips = hand_grasps(obj, grasp, grooves=cfg.grooved_pads, count=1 + cfg.reseat_grips)
+        self.grasp: HandGrasp = self.grips[0]
+        self.seat_rank = 0
+        """Rank of the grip the hand holds in ``grips`` (0: the best; more: re-seated)."""
+        self.seat_contacts: dict[str, int] = {}
+        """Seated pad contacts per jaw (finger body) when the jaws closed."""
         self.grip_n = cfg.grip_force_n
         self.watch_slip: Callable[[], None] = lambda: None
         self._last_line_w: Array | None = None
@@ -128,10 +138,38 @@ class Motion:
         self._push_hold: tuple[Array, float, Array] | None = None
         self._way_back: list[Array] = []
         self._line_start_q: Array | None = None
-        self._build(grasp)
+        self._seat(grasp)
+
+    def _seat(self, grasp: int) -> None:
+        """Grip and lift with the first of ``grips`` whose closed jaws pass the seat check
+        (:meth:`seated`), placing the object anew for each; a grip that cannot be placed or
+        gripped without touching the robot is passed over too. When none passes, the best
+        grip (rank 0) is built again and kept, as without the check."""
+        if len(self.grips) > 1:
+            for rank, grip in enumerate(self.grips):
+                self.grasp, self.seat_rank = grip, rank
+                try:
+                    self._build(grasp, check_seat=True)
+                except (_BadSeat, ReachLimitError, CollisionError):
+                    continue
+                return
+        self.grasp, self.seat_rank = self.grips[0], 0
+        self._build(grasp, check_seat=False)
+
+    def seated(self) -> bool:
+        """Whether every jaw has ``MujocoConfig.seat_min_contacts`` seated contacts now
+        (normal within ``seat_max_angle_rad`` of the jaw axis, EE1 x); also records them
+        in ``seat_contacts``."""
+        eng = self.engine
+        jaw_w = eng.site_pose("a1_").rotation.apply([1.0, 0.0, 0.0])
+        self.seat_contacts = eng.pad_seat(jaw_w, self.cfg.seat_max_angle_rad)
+        return min(self.seat_contacts.values(), default=0) >= self.cfg.seat_min_contacts
 
     # --- set-up ---------------------------------------------------------------------
-    def _build(self, grasp: int) -> None:
+    def _build(self, grasp: int, *, check_seat: bool) -> None:
+        """Place the object for ``self.grasp``, close the jaws on it and lift it; with
+        ``check_seat``, raise :class:`_BadSeat` before the lift when the jaws fail
+        :meth:`seated`."""
         cfg = self.cfg
         obj_geoms = [f"obj_{i}" for i in range(len(self.obj.parts))]
         a2_geoms = [*_link_geoms("a2_"), "a2_rod", "a2_tool"]
@@ -196,6 +234,8 @@ class Motion:
             eng.set_grip(self.grip_n * (i + 1) / n)
             eng.step()
         eng.step(eng.steps_for(_REST_S))
+        if not self.seated() and check_seat:
+            raise _BadSeat(f"seat contacts {self.seat_contacts}")
         lift = eng.site_pose("a1_")
         lifted = Transform(
             lift.rotation, lift.translation_m + np.array([0.0, 0.0, cfg.lift_height_m])
