@@ -29,7 +29,8 @@ def main() -> None:
     from heftkit.sim.mujoco.rating import RATED_CONFIG, measure_grip_rating
     from heftkit.sim.objects import get_object
 
-    cfg = MujocoConfig()
+    # the table is the best grip's rating (a re-seated hand is rated nominal by the robot)
+    cfg = MujocoConfig(reseat_grips=0)
     assert all(getattr(cfg, k) == v for k, v in RATED_CONFIG.items()), "not the rated hand"
     if args.grasps:
         jobs = [(o, int(g)) for o, g in (item.split(":") for item in args.grasps.split(","))]

@@ -227,3 +227,31 @@ def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
     motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose, and settles there
     assert stanchion.time_s >= t0 + stanchion.cfg.settle_s - 1e-9
     np.testing.assert_allclose(motion.engine.q_ref, q)
+
+
+def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None:
+    # truss g0: the best pinch's pads touch the rod only at > 30 deg from the jaw axis
+    from heftkit.sim.mujoco.config import MujocoConfig
+
+    plain = MujocoRobot("truss", 0, MujocoConfig(reseat_grips=0), raise_on_slip=False)
+    assert plain.motion.seat_rank == 0
+    plain.motion.seated()
+    assert min(plain.motion.seat_contacts.values()) < plain.cfg.seat_min_contacts
+    robot = MujocoRobot("truss", 0, raise_on_slip=False)
+    assert robot.motion.seat_rank >= 1
+    assert robot.motion.grasp == robot.motion.grips[robot.motion.seat_rank]
+    robot.motion.seated()
+    assert min(robot.motion.seat_contacts.values()) >= robot.cfg.seat_min_contacts
+    assert robot.slip_m() < robot.cfg.slip_truth_m
+
+
+def test_a_reseated_hand_reports_the_nominal_rating_not_the_best_grips() -> None:
+    # hand_truck g0: the table's 33.8 N·m is the best grip's, which fails the seat check
+    from heftkit.sim.mujoco.config import MujocoConfig
+    from heftkit.sim.mujoco.rating import GRIP_RATINGS_NM
+
+    plain = MujocoRobot("hand_truck", 0, MujocoConfig(reseat_grips=0), raise_on_slip=False)
+    assert plain.limits.ee1_max_torque_nm == GRIP_RATINGS_NM[("hand_truck", 0)]
+    robot = MujocoRobot("hand_truck", 0, raise_on_slip=False)
+    assert robot.motion.seat_rank >= 1
+    assert robot.limits.ee1_max_torque_nm == robot.cfg.ee1_max_torque_nm

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from heftkit.errors import ConfigError
 from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.grip import hand_grasps
 from heftkit.sim.mujoco.placement import hand_grasp
 from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf, object_inertia
 from heftkit.sim.mujoco.sensors import to_heftkit_wrench
@@ -149,3 +151,31 @@ def test_a_chord_of_the_truss_gets_grooved_pads_centred_on_it() -> None:
 
     pads = [model.geom(i).name for i in range(model.ngeom) if "_pad" in model.geom(i).name]
     assert len(pads) == 2 * len(GROOVE_ANGLES_RAD) * GROOVE_LINES
+
+
+@pytest.mark.parametrize(("name", "grasp"), [("truss", 0), ("hand_truck", 0), ("chair", 5)])
+def test_hand_grasps_are_ranked_distinct_seats_led_by_hand_grasp(name: str, grasp: int) -> None:
+    obj = get_object(name)
+    grips = hand_grasps(obj, grasp, count=4)
+    best = hand_grasp(obj, grasp)
+    assert len(grips) == 4
+    np.testing.assert_array_equal(
+        grips[0].T_object_sensor.translation_m, best.T_object_sensor.translation_m
+    )
+    for i, a in enumerate(grips):
+        for b in grips[i + 1 :]:
+            near = np.linalg.norm(a.T_object_sensor.translation_m - b.T_object_sensor.translation_m)
+            turn = (a.T_object_sensor.rotation.inv() * b.T_object_sensor.rotation).magnitude()
+            assert near >= 0.01 or turn >= 0.2
+    assert hand_grasps(obj, grasp, count=1)[0].contacts == best.contacts
+
+
+def test_hand_grasps_rejects_a_count_below_one() -> None:
+    with pytest.raises(ConfigError, match="count must be >= 1, got 0"):
+        hand_grasps(get_object("truss"), 0, count=0)
+
+
+@pytest.mark.parametrize("field", ["reseat_grips", "seat_min_contacts"])
+def test_seat_check_settings_must_not_be_negative(field: str) -> None:
+    with pytest.raises(ConfigError, match=f"{field} must be >= 0, got -1"):
+        MujocoConfig(**{field: -1})
