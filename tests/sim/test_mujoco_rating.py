@@ -78,3 +78,13 @@ def test_a_firm_grip_holds_through_every_gravity_turn() -> None:
     assert res.rating_nm is None
     assert all(v is None for v in res.gave_nm)
     assert robot.limits.ee1_max_torque_nm == MujocoConfig().ee1_max_torque_nm
+
+
+def test_a_reseated_grip_gets_its_own_rating_or_the_nominal() -> None:
+    from heftkit.sim.mujoco.rating import RESEATED_GRIP_RATINGS_NM
+
+    cfg = MujocoConfig()
+    assert grip_rating_nm("hand_truck", 2, cfg, 2) == RESEATED_GRIP_RATINGS_NM[("hand_truck", 2, 2)]
+    # the best grip's table does not hold for another seat
+    assert grip_rating_nm("hand_truck", 0, cfg, 3) == cfg.ee1_max_torque_nm
+    assert grip_rating_nm("hand_truck", 0, cfg, 0) == GRIP_RATINGS_NM[("hand_truck", 0)]

@@ -246,7 +246,8 @@ def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None
 
 
 def test_a_reseated_hand_reports_the_nominal_rating_not_the_best_grips() -> None:
-    # hand_truck g0: the table's 33.8 N·m is the best grip's, which fails the seat check
+    # hand_truck g0: the table's 33.8 N·m is the best grip's, which fails the seat check;
+    # its re-seated grip held through every gravity turn
     from heftkit.sim.mujoco.config import MujocoConfig
     from heftkit.sim.mujoco.rating import GRIP_RATINGS_NM
 

@@ -42,6 +42,7 @@ __all__ = [
     "MAX_TURN_RAD",
     "RATED_CONFIG",
     "RATING_SHARE",
+    "RESEATED_GRIP_RATINGS_NM",
     "SLIP_M",
     "TURN_AXES",
     "TURN_RATE_RAD_S",
@@ -91,6 +92,15 @@ GRIP_RATINGS_NM: dict[tuple[str, int], float] = {
     ("truss", 2): 23.3,
 }
 
+#: The same for a hand re-seated on a next-best grip (``Motion.seat_rank`` > 0, the seat
+#: check of ``MujocoConfig.reseat_grips``), per (object name, grasp index, seat rank); the
+#: other re-seated grips of the paper's grasps (hand_truck g0 at rank 3, truss g0 at 1,
+#: g3 and g4 at 3) held through every turn.
+RESEATED_GRIP_RATINGS_NM: dict[tuple[str, int, int], float] = {
+    # session 6, round 2 (16 Dec 2026): gave at 16, 16, 18 and 36 N·m, hold 16.3
+    ("hand_truck", 2, 2): 13.1,
+}
+
 
 @dataclass(frozen=True)
 class GripRating:
@@ -106,14 +116,17 @@ class GripRating:
     every turn."""
 
 
-def grip_rating_nm(object_name: str, grasp: int, cfg: MujocoConfig) -> float:
-    """The rated EE1 torque (N·m) of the grip at ``grasp`` of ``object_name``: the measured
-    rating of :data:`GRIP_RATINGS_NM` when the hand is the one measured
-    (:data:`RATED_CONFIG`), else (and for grasps that held through every measured turn)
-    ``cfg.ee1_max_torque_nm``; never above that nominal."""
+def grip_rating_nm(object_name: str, grasp: int, cfg: MujocoConfig, seat_rank: int = 0) -> float:
+    """The rated EE1 torque (N·m) of the grip at ``grasp`` of ``object_name``, seated on
+    the grip of rank ``seat_rank`` (0: the best, default; more: re-seated): the measured
+    rating of :data:`GRIP_RATINGS_NM` (:data:`RESEATED_GRIP_RATINGS_NM`) when the hand is
+    the one measured (:data:`RATED_CONFIG`), else (and for grips that held through every
+    measured turn) ``cfg.ee1_max_torque_nm``; never above that nominal."""
     nominal = float(cfg.ee1_max_torque_nm)
     if any(getattr(cfg, name) != value for name, value in RATED_CONFIG.items()):
         return nominal
+    if seat_rank > 0:
+        return min(RESEATED_GRIP_RATINGS_NM.get((object_name, grasp, seat_rank), nominal), nominal)
     return min(GRIP_RATINGS_NM.get((object_name, grasp), nominal), nominal)
 
 

@@ -139,14 +139,9 @@ class MujocoRobot:
         self._limits = RobotLimits(
             gravity_world_mps2=self.motion.engine.gravity,
             ee1_max_force_n=self.cfg.ee1_max_force_n,
-            # the grip's measured rating at this grasp (sim.mujoco.rating), not a nominal
-            # one its friction cannot hold; the table was measured on the best grip, a
-            # re-seated hand (Motion.seat_rank > 0) gets the nominal rating
-            ee1_max_torque_nm=(
-                grip_rating_nm(self.obj.name, grasp, self.cfg)
-                if self.motion.seat_rank == 0
-                else self.cfg.ee1_max_torque_nm
-            ),
+            # the grip's measured rating at this grasp and seat (sim.mujoco.rating), not a
+            # nominal one its friction cannot hold
+            ee1_max_torque_nm=grip_rating_nm(self.obj.name, grasp, self.cfg, self.motion.seat_rank),
             ee2_max_force_n=self.cfg.max_push_force_n,
             ee2_max_torque_nm=self.cfg.ee1_max_torque_nm,
             max_wrist_turn_rad=self.cfg.max_wrist_turn_rad,
