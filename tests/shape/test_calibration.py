@@ -32,11 +32,12 @@ def test_evidence_scale_is_the_ml_amplitude() -> None:
     assert evidence_variance_scale(np.zeros(0)) == 1.0
 
 
-def test_evidence_scale_changes_sigma_only() -> None:
+@pytest.mark.parametrize("rule", ["evidence", "loo"])
+def test_scale_changes_sigma_only(rule: str) -> None:
     pts, nrm = _touches()
     q = pts[:6] * 1.2
     plain = GPIS().fit(pts, nrm)
-    scaled = GPIS(GPISConfig(variance_scale="evidence")).fit(pts, nrm)
+    scaled = GPIS(GPISConfig(variance_scale=rule)).fit(pts, nrm)  # type: ignore[arg-type]
     a, b = plain.predict(q), scaled.predict(q)
     np.testing.assert_allclose(b.mean, a.mean, atol=1e-12)
     assert plain.variance_scale_ == 1.0
@@ -75,16 +76,8 @@ def test_loo_scale_matches_brute_force_leave_one_touch_out() -> None:
     assert loo_variance_scale(np.zeros(3), np.eye(3), np.zeros(3, dtype=np.intp)) == 1.0
 
 
-def test_loo_scale_changes_sigma_only() -> None:
+def test_the_two_scales_differ() -> None:
     pts, nrm = _touches()
-    q = pts[:6] * 1.2
-    plain = GPIS().fit(pts, nrm)
-    scaled = GPIS(GPISConfig(variance_scale="loo")).fit(pts, nrm)
-    a, b = plain.predict(q), scaled.predict(q)
-    np.testing.assert_allclose(b.mean, a.mean, atol=1e-12)
-    c = scaled.variance_scale_
-    assert c != pytest.approx(1.0)
-    assert c != pytest.approx(
-        GPIS(GPISConfig(variance_scale="evidence")).fit(pts, nrm).variance_scale_
-    )
-    np.testing.assert_allclose(b.var, c * a.var, rtol=1e-12, atol=1e-18)
+    ev = GPIS(GPISConfig(variance_scale="evidence")).fit(pts, nrm).variance_scale_
+    loo = GPIS(GPISConfig(variance_scale="loo")).fit(pts, nrm).variance_scale_
+    assert loo != pytest.approx(ev)
