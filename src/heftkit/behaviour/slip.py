@@ -484,6 +484,14 @@ def _compensation_slack(
     return extra_nm, extra_deg
 
 
+def _step_spread(x: Array) -> Array:
+    """Robust σ (3,) of the successive differences of samples x (n, 3): 1.4826 × their MAD
+    per axis (a difference of two samples has √2 × a sample's σ)."""
+    steps = np.diff(x, axis=0)
+    out: Array = _MAD_TO_SIGMA * np.median(np.abs(steps - np.median(steps, axis=0)), axis=0)
+    return out
+
+
 def _persistent_change(
     t: Array,
     f: Array,
@@ -519,12 +527,9 @@ def _persistent_change(
     ref_f = np.median(f[ref], axis=0)
     # the noise from successive differences: a slip's ramp or a settling wobble inside the
     # reference would inflate a spread about the median (and the threshold with it)
-    steps = np.diff(tau[ref], axis=0)
-    sigma = _MAD_TO_SIGMA * np.median(np.abs(steps - np.median(steps, axis=0)), axis=0)
-    sigma = sigma / np.sqrt(2.0)
+    sigma = _step_spread(tau[ref]) / np.sqrt(2.0)
     threshold = max(cfg.torque_change_nm, cfg.torque_sigmas * float(np.linalg.norm(sigma)))
-    steps_f = np.diff(f[ref], axis=0)
-    sigma_f = _MAD_TO_SIGMA * np.median(np.abs(steps_f - np.median(steps_f, axis=0)), axis=0)
+    sigma_f = _step_spread(f[ref])
     kick_n = max(cfg.kick_force_n, cfg.torque_sigmas * float(np.linalg.norm(sigma_f)) / np.sqrt(2))
     dt = float(np.median(np.diff(t))) if len(t) > 1 else cfg.window_s
     need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))

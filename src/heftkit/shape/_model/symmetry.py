@@ -123,9 +123,17 @@ def _mirror_rows(
     x: NDArray[np.float64], n: NDArray[np.float64], u: NDArray[np.float64], d: float, eps: float
 ) -> NDArray[np.float64]:
     """Mirror images of the contacts and of their points x ± εn, (3m, 3)."""
+    xr, nr = _reflect(x, n, u, d)
+    return np.vstack([xr, xr + eps * nr, xr - eps * nr])
+
+
+def _reflect(
+    x: NDArray[np.float64], n: NDArray[np.float64], u: NDArray[np.float64], d: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mirror images (m, 3) of points x and of their normals n in the plane u·x = d."""
     xr = x - 2.0 * ((x @ u) - d)[:, None] * u
     nr = n - 2.0 * (n @ u)[:, None] * u
-    return np.vstack([xr, xr + eps * nr, xr - eps * nr])
+    return xr, nr
 
 
 def confirmed_images(
@@ -145,8 +153,7 @@ def confirmed_images(
     confirmed.
     """
     h = x @ u - d
-    xr = x - 2.0 * h[:, None] * u
-    nr = n - 2.0 * (n @ u)[:, None] * u
+    xr, nr = _reflect(x, n, u, d)
     gap = xr[:, None, :] - x[None, :, :]  # (m, m, 3): image i - contact j
     near = np.einsum("ijk,ijk->ij", gap, gap) < radius_m**2
     on_face = np.abs(np.einsum("ijk,jk->ij", gap, n)) < eps
