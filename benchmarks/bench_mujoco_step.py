@@ -6,7 +6,9 @@ terms): build the robot (grip, lift), time 500 physics steps of a still hold
 EE1 x and back and report the object's in-hand motion (truth: COM displacement in the EE1
 frame since the lift) and the static-hold wrench error against rigid-body statics.
 
-Run: ``.venv/bin/python benchmarks/bench_mujoco_step.py [object grasp]``.
+Run: ``.venv/bin/python benchmarks/bench_mujoco_step.py [object grasp] [--default-only]``
+(``--default-only``: the default setting alone, e.g. to compare two hands back to back with
+``PYTHONPATH`` pointing at each tree).
 """
 
 from __future__ import annotations
@@ -60,8 +62,9 @@ def measure(name: str, grasp: int, cfg: MujocoConfig, tick: int) -> dict[str, fl
 
 
 def main() -> None:
-    name = sys.argv[1] if len(sys.argv) > 1 else "stanchion"
-    grasp = int(sys.argv[2]) if len(sys.argv) > 2 else 0
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    name = args[0] if args else "stanchion"
+    grasp = int(args[1]) if len(args) > 1 else 0
     base = MujocoConfig()
     ns50 = dataclasses.replace(base, noslip_iterations=50)
     variants = {
@@ -71,6 +74,8 @@ def main() -> None:
         "noslip 10, servo tick 5 (round 3)": (base, 5),
         "noslip 0, servo tick 5": (dataclasses.replace(base, noslip_iterations=0), 5),
     }
+    if "--default-only" in sys.argv:
+        variants = {"default (noslip 10, servo tick 5)": (base, 5)}
     print(f"{name} grasp {grasp}")
     print("| setting | set-up s | contacts | µs/step | hold |Δf| N | hold |Δτ| N·m | in-hand mm |")
     print("|---|---|---|---|---|---|---|")

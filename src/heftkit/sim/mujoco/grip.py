@@ -16,7 +16,11 @@ The best candidate grips the widest patch of contacts on both jaws (grip moment)
 the operator's point and approach. Round members (cylinders up to
 ``scene.MAX_GROOVE_RADIUS_M``) are also tried with the pad centres on the rod's axis and
 the rod along the hand's approach or across it: such a grip gets grooved pads
-(``scene.Groove``) that wrap the rod, and counts as a full patch. Object frame
+(``scene.Groove``) that wrap the rod, and counts as a full patch. A kept grip whose
+contact on the fine pad grid (``scene.FINE_PAD_ROWS`` × ``FINE_PAD_COLS``) covers at most
+:data:`LINE_PATCH_SHARE` of the pads is a *line grip* (a rod or tube across the pads): the
+scene gives it fine pads (``MujocoConfig.fine_pads``). The search itself samples the 3 × 3
+pads, so the ranking of grips does not depend on it. Object frame
 throughout; the hand frame has z along the approach and x along the jaw axis (``scene``
 docstring).
 """
@@ -32,6 +36,8 @@ from scipy.spatial.transform import Rotation
 
 from heftkit.errors import ConfigError
 from heftkit.sim.mujoco.scene import (
+    FINE_PAD_COLS,
+    FINE_PAD_ROWS,
     FINGER_INNER_END_M,
     GROOVE_HALF_LENGTH_M,
     HAND_PAD_DEPTH_M,
@@ -47,7 +53,7 @@ from heftkit.sim.mujoco.scene import (
 from heftkit.sim.objects import CylinderPart, SimObject
 from heftkit.spatial import Transform
 
-__all__ = ["HandGrasp", "hand_grasp", "hand_grasps", "object_grasps"]
+__all__ = ["LINE_PATCH_SHARE", "HandGrasp", "hand_grasp", "hand_grasps", "object_grasps"]
 
 Array = NDArray[np.float64]
 
@@ -68,6 +74,10 @@ _LATERAL_M = (0.0, 0.03, -0.03)
 _INSET_M = 0.003
 #: Samples per pad (along the approach, across it): the pad's spheres.
 _PAD_GRID = (PAD_ROWS, PAD_COLS)
+#: A grip is a line grip when the fine grid's samples touching the object, both pads
+#: together, are at most this share of all of them (a rod across the pads: 10-30 of 70; a
+#: face: 40-70).
+LINE_PATCH_SHARE = 0.5
 #: Samples of the palm and wrist volume (hand frame, m): the palm box grown by this margin
 #: and the wrist cylinder behind it (radius, length).
 _PALM_MARGIN_M = 0.005
@@ -114,6 +124,10 @@ class HandGrasp:
     groove: Groove | None = None
     """Grooved pads for a rod grip (the rod's axis in the hand frame, its radius); None:
     flat pads."""
+    line_grip: bool = False
+    """The grip touches the object along a line (at most :data:`LINE_PATCH_SHARE` of the
+    fine pad grid: a rod or tube across the pads); such a grip gets fine pads
+    (``scene.SceneSpec.fine_pads``)."""
 
     @property
     def preshape_m(self) -> float:
@@ -236,12 +250,20 @@ def _rod_candidate(
     )
 
 
-def _evaluate(obj: SimObject, j: Array, h: Array, centre: Array) -> _Candidate | None:
-    """Score the grip with jaw axis ``j``, approach ``h`` and pad centre near ``centre``."""
+def _evaluate(
+    obj: SimObject,
+    j: Array,
+    h: Array,
+    centre: Array,
+    grid: tuple[int, int] = _PAD_GRID,
+) -> _Candidate | None:
+    """Score the grip with jaw axis ``j``, approach ``h`` and pad centre near ``centre``,
+    sampling each pad on ``grid`` (rows along the approach, columns across; default the
+    3 × 3 pads)."""
     y = np.cross(h, j)
     reach = JAW_HALF_OPEN_M + 0.03
     t = np.arange(-reach, reach + 1e-9, _STEP_M)
-    nu, nv = _PAD_GRID
+    nu, nv = grid
     pu = np.linspace(-PAD_HALF_LENGTH_M, PAD_HALF_LENGTH_M, nu)
     pv = np.linspace(-PAD_HALF_WIDTH_M, PAD_HALF_WIDTH_M, nv)
     pad_uv = np.array(list(product(pu, pv)))
@@ -411,9 +433,23 @@ def hand_grasps(
             label,
             c.contacts,
             c.groove,
+            c.groove is None and _is_line_grip(obj, c),
         )
         for c in kept
     ]
+
+
+def _is_line_grip(obj: SimObject, cand: _Candidate) -> bool:
+    """Whether the flat grip ``cand`` touches ``obj`` along a line: at most
+    :data:`LINE_PATCH_SHARE` of the fine pad grid's samples on the object (where the fine
+    grid's samples fail :func:`_evaluate`'s checks, at most that share of the searched
+    3 × 3 samples)."""
+    R = cand.R_object_hand
+    j, h = R[:, 0], R[:, 2]
+    fine = _evaluate(obj, j, h, cand.origin + HAND_PAD_DEPTH_M * h, (FINE_PAD_ROWS, FINE_PAD_COLS))
+    if fine is None:
+        return cand.contacts <= LINE_PATCH_SHARE * 2 * PAD_ROWS * PAD_COLS
+    return fine.contacts <= LINE_PATCH_SHARE * 2 * FINE_PAD_ROWS * FINE_PAD_COLS
 
 
 def _same_seat(a: _Candidate, b: _Candidate) -> bool:

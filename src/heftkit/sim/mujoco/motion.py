@@ -219,7 +219,14 @@ class Motion:
         support_z = float(verts[:, 2].min())
         model = mujoco.MjModel.from_xml_string(
             build_mjcf(
-                SceneSpec(self.obj, T_world_object, support_z, groove=self.grasp.groove), cfg
+                SceneSpec(
+                    self.obj,
+                    T_world_object,
+                    support_z,
+                    groove=self.grasp.groove,
+                    fine_pads=self.grasp.line_grip,
+                ),
+                cfg,
             )
         )
         self.engine = Engine(model, cfg)

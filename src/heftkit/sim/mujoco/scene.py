@@ -8,10 +8,13 @@ each limb, and past each sensor
 
 * on limb 1 (EE1) a two-jaw friction hand: two slide-jointed fingers squeezed by force
   actuators, each with a pad made of a grid of small spheres (stable patch contact; with
-  the no-slip solver it holds by friction alone, so a large moment really slips it). For a
-  grip on a round member the pads are grooved (:class:`Groove`): the spheres lie on an arc
-  around the rod, so each pad touches it along several lines (a V-groove gripper's
-  fingers, chosen per grasp like exchangeable jaws); flat otherwise;
+  the no-slip solver it holds by friction alone, so a large moment really slips it); a
+  grip whose contact is a line (a rod or tube lying across the pads) gets fine pads, a
+  denser grid of the same spheres (:data:`FINE_PAD_ROWS` × :data:`FINE_PAD_COLS`), so the
+  rod rests on sphere tops wherever it lies. For a grip on a round member the pads may
+  instead be grooved (:class:`Groove`, off by default): the spheres lie on an arc around
+  the rod, so each pad touches it along several lines (a V-groove gripper's fingers,
+  chosen per grasp like exchangeable jaws);
 * on limb 2 (EE2) a rounded support effector: a rod ending in a sphere.
 
 The object is one free body with the catalogue mass, centre of mass and the inertia of its
@@ -37,6 +40,8 @@ from heftkit.spatial import Transform
 
 __all__ = [
     "ARM_PREFIXES",
+    "FINE_PAD_COLS",
+    "FINE_PAD_ROWS",
     "FINGER_INNER_END_M",
     "GROOVE_ANGLES_RAD",
     "GROOVE_HALF_LENGTH_M",
@@ -125,6 +130,15 @@ _PAD_SPHERE_RADIUS_M = 0.005
 #: Pad spheres along the approach (rows) and across it (columns).
 PAD_ROWS = 3
 PAD_COLS = 3
+#: The same for fine pads (a line grip, ``SceneSpec.fine_pads``), over the same area. At
+#: 11.7 mm × 14 mm spacing a rod or tube of 10-18 mm radius lying across the pad rests on a
+#: line of spheres near their tops (normals within ~20° of the jaw axis) wherever it lies;
+#: between the 35 mm rows of the 3 × 3 grid it sinks and touches only their flanks at
+#: 40-55°, the rod pinches that crept out of place in the probe turns (docs/benchmarks.md,
+#: MuJoCo, session 7). Not for every grip: a flat face touches every sphere, and 70 pad
+#: contacts cost 6× the step time of 18 (pallet g0: 708 against 107 µs/step).
+FINE_PAD_ROWS = 7
+FINE_PAD_COLS = 5
 #: Half length (along the approach) and half width of the pads' sphere grid, m.
 PAD_HALF_LENGTH_M = 0.035
 PAD_HALF_WIDTH_M = 0.028
@@ -280,6 +294,9 @@ class SceneSpec:
     """Build the IK model: the object a fixed mocap body, no hand joints, no support."""
     groove: Groove | None = None
     """Grooved pads for a rod grip; None (default): flat pads."""
+    fine_pads: bool = False
+    """Flat pads of the fine grid (:data:`FINE_PAD_ROWS` × :data:`FINE_PAD_COLS`) for a line
+    grip, when ``MujocoConfig.fine_pads`` allows it; False (default): the 3 × 3 grid."""
 
 
 def _robot_geom(body: str, extra: str) -> str:
@@ -349,13 +366,15 @@ def _limb(prefix: str, mirror: bool, cfg: MujocoConfig, hand: str) -> str:
     return "\n".join(out)
 
 
-def pad_sphere_positions(groove: Groove | None) -> NDArray[np.float64]:
+def pad_sphere_positions(groove: Groove | None, *, fine: bool = False) -> NDArray[np.float64]:
     """Centres (n, 3) of one pad's spheres in the finger frame of the +x jaw (x the inward
     depth: 0 for the flat pad's plane, negative toward the other jaw; y across, z along the
-    approach from the pad centre), m. Flat: a grid over the pad; grooved: lines along the
-    rod on an arc around it (``Groove``)."""
-    rows = np.linspace(-PAD_HALF_LENGTH_M, PAD_HALF_LENGTH_M, PAD_ROWS)
-    cols = np.linspace(-PAD_HALF_WIDTH_M, PAD_HALF_WIDTH_M, PAD_COLS)
+    approach from the pad centre), m. Flat: a grid over the pad (:data:`PAD_ROWS` ×
+    :data:`PAD_COLS`, or with ``fine`` :data:`FINE_PAD_ROWS` × :data:`FINE_PAD_COLS`);
+    grooved: lines along the rod on an arc around it (``Groove``; ``fine`` ignored)."""
+    n_rows, n_cols = (FINE_PAD_ROWS, FINE_PAD_COLS) if fine else (PAD_ROWS, PAD_COLS)
+    rows = np.linspace(-PAD_HALF_LENGTH_M, PAD_HALF_LENGTH_M, n_rows)
+    cols = np.linspace(-PAD_HALF_WIDTH_M, PAD_HALF_WIDTH_M, n_cols)
     r = _PAD_SPHERE_RADIUS_M
     if groove is None:
         return np.array([(r, y, z) for z in rows for y in cols])
@@ -369,14 +388,16 @@ def pad_sphere_positions(groove: Groove | None) -> NDArray[np.float64]:
     return np.array(out)
 
 
-def _gripper_hand(prefix: str, with_joints: bool, groove: Groove | None = None) -> str:
+def _gripper_hand(
+    prefix: str, with_joints: bool, groove: Groove | None = None, *, fine: bool = False
+) -> str:
     ph = PALM_HALF_M
     lines = [
         _inertial(_PALM_MASS_KG, (0, 0, ph[2]), (2e-3, 2e-3, 2e-3, 0, 0, 0)),
         _robot_geom(f"{prefix}palm", f'type="box" pos="0 0 {ph[2]:.6g}" size="{_fmt(ph)}"'),
     ]
     z0 = 2 * ph[2]
-    pads = pad_sphere_positions(groove)
+    pads = pad_sphere_positions(groove, fine=fine)
     pad_z = HAND_PAD_DEPTH_M
     for side, sign in (("a", 1.0), ("b", -1.0)):
         body = f"{prefix}finger_{side}"
@@ -462,6 +483,7 @@ def build_mjcf(spec: SceneSpec, cfg: MujocoConfig) -> str:
             f'friction="{cfg.object_friction:.6g} 0.005 0.0001"/>'
         )
     joints = not spec.mocap_object
+    fine = spec.fine_pads and cfg.fine_pads
     torso_geoms = "\n".join(
         _robot_geom(f"torso_g{i}", f'type="box" size="{_fmt(0.5 * np.asarray(b))}"')
         for i, b in enumerate(_TORSO_BOXES)
@@ -516,7 +538,7 @@ def build_mjcf(spec: SceneSpec, cfg: MujocoConfig) -> str:
 <body name="torso" pos="{_fmt(TORSO_POSE.translation_m)}" quat="{_fmt(TORSO_POSE.quat_wxyz())}">
 {_inertial(_TORSO_MASS_KG, _TORSO_COM_M, _TORSO_INERTIA)}
 {torso_geoms}
-{_limb(a1, False, cfg, _gripper_hand(a1, joints, spec.groove))}
+{_limb(a1, False, cfg, _gripper_hand(a1, joints, spec.groove, fine=fine))}
 {_limb(a2, True, cfg, _tool_hand(a2))}
 </body>
 {obj_body}
