@@ -34,7 +34,12 @@ def test_an_unmeasured_grasp_or_another_hand_gets_the_nominal_rating() -> None:
     assert ("pallet", 0) not in GRIP_RATINGS_NM
     assert grip_rating_nm("pallet", 0, cfg) == cfg.ee1_max_torque_nm
     weak = next(iter(GRIP_RATINGS_NM))
-    for change in ({"grip_force_n": 3000.0}, {"pad_friction": 1.0}, {"impratio": 10.0}):
+    for change in (
+        {"grip_force_n": 3000.0},
+        {"pad_friction": 1.0},
+        {"impratio": 10.0},
+        {"fine_pads": False},
+    ):
         other = dataclasses.replace(cfg, **change)
         assert grip_rating_nm(*weak, other) == other.ee1_max_torque_nm
 
@@ -50,8 +55,9 @@ def test_a_weak_grip_measures_near_its_table_rating_and_the_robot_reports_it() -
     from heftkit.sim.mujoco import MujocoRobot
     from heftkit.sim.mujoco.rating import measure_grip_rating
 
-    robot = MujocoRobot("hand_truck", 1, raise_on_slip=False)
-    assert robot.limits.ee1_max_torque_nm == GRIP_RATINGS_NM[("hand_truck", 1)]
+    # truss g0 (a rod pinch on fine pads) creeps already at its own hold, 83 N·m
+    robot = MujocoRobot("truss", 0, raise_on_slip=False)
+    assert robot.limits.ee1_max_torque_nm == GRIP_RATINGS_NM[("truss", 0)]
     pose, t0 = robot.motion.T_sensor_object(), robot.time_s
     g0 = robot.motion.engine.gravity.copy()
     res = measure_grip_rating(robot)
@@ -59,7 +65,7 @@ def test_a_weak_grip_measures_near_its_table_rating_and_the_robot_reports_it() -
     assert res.rating_nm is not None
     gave = [v for v in res.gave_nm if v is not None]
     assert res.rating_nm == pytest.approx(RATING_SHARE * min(gave))
-    assert res.rating_nm == pytest.approx(GRIP_RATINGS_NM[("hand_truck", 1)], abs=1.0)
+    assert res.rating_nm == pytest.approx(GRIP_RATINGS_NM[("truss", 0)], abs=1.0)
     # the robot is back where it was: same time, gravity and object pose in the hand
     assert robot.time_s == t0
     np.testing.assert_array_equal(robot.motion.engine.gravity, g0)
@@ -80,11 +86,15 @@ def test_a_firm_grip_holds_through_every_gravity_turn() -> None:
     assert robot.limits.ee1_max_torque_nm == MujocoConfig().ee1_max_torque_nm
 
 
-def test_a_reseated_grip_gets_its_own_rating_or_the_nominal() -> None:
-    from heftkit.sim.mujoco.rating import RESEATED_GRIP_RATINGS_NM
+def test_a_reseated_grip_gets_its_own_rating_or_the_nominal(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from heftkit.sim.mujoco import rating
 
     cfg = MujocoConfig()
-    assert grip_rating_nm("hand_truck", 2, cfg, 2) == RESEATED_GRIP_RATINGS_NM[("hand_truck", 2, 2)]
+    # no paper grasp re-seats with the session-7 hand; the table's lookup is still per seat
+    monkeypatch.setitem(rating.RESEATED_GRIP_RATINGS_NM, ("truss", 0, 2), 12.5)
+    assert grip_rating_nm("truss", 0, cfg, 2) == 12.5
     # the best grip's table does not hold for another seat
-    assert grip_rating_nm("hand_truck", 0, cfg, 3) == cfg.ee1_max_torque_nm
-    assert grip_rating_nm("hand_truck", 0, cfg, 0) == GRIP_RATINGS_NM[("hand_truck", 0)]
+    assert grip_rating_nm("truss", 0, cfg, 3) == cfg.ee1_max_torque_nm
+    assert grip_rating_nm("truss", 0, cfg, 0) == GRIP_RATINGS_NM[("truss", 0)]

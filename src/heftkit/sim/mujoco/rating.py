@@ -77,6 +77,7 @@ RATED_CONFIG: dict[str, float | int | bool] = {
     "impratio": 100.0,
     "pad_friction": 1.5,
     "grooved_pads": False,
+    "fine_pads": True,
     "grip_force_n": 6000.0,
 }
 
@@ -84,21 +85,23 @@ RATED_CONFIG: dict[str, float | int | bool] = {
 #: (object name, grasp index), for the hand of :data:`RATED_CONFIG`; grasps missing here
 #: gave in no direction (or were not measured) and get the nominal rating.
 GRIP_RATINGS_NM: dict[tuple[str, int], float] = {
-    # benchmarks/bench_mujoco_grip_ratings.py, session 6 (16 Dec 2026); the other 22
-    # grasps held through every turn (docs/benchmarks.md, MuJoCo, session 6)
-    ("hand_truck", 0): 33.8,
-    ("hand_truck", 1): 4.1,
-    ("hand_truck", 2): 12.6,
-    ("truss", 2): 23.3,
+    # benchmarks/bench_mujoco_grip_ratings.py, session 7 (16 Dec 2026, fine pads for line
+    # grips); the other 23 grasps held through every turn (docs/benchmarks.md, MuJoCo,
+    # session 7). hand_truck g2: its grip chatters (the EE1 reading swings 20-250 N·m, one
+    # jaw's pads lose the rod after the lift) and "gives" at the first peak above 200;
+    # truss g0 gives at its own hold (83 N·m), so the behaviour stops at the lift.
+    ("hand_truck", 2): 159.8,
+    ("hand_truck", 3): 70.4,
+    ("truss", 0): 66.5,
 }
 
 #: The same for a hand re-seated on a next-best grip (``Motion.seat_rank`` > 0, the seat
-#: check of ``MujocoConfig.reseat_grips``), per (object name, grasp index, seat rank); the
-#: other re-seated grips of the paper's grasps (hand_truck g0 at rank 3, truss g0 at 1,
-#: g3 and g4 at 3) held through every turn.
+#: check of ``MujocoConfig.reseat_grips``), per (object name, grasp index, seat rank); a
+#: re-seated grip missing here gets the nominal rating.
 RESEATED_GRIP_RATINGS_NM: dict[tuple[str, int, int], float] = {
-    # session 6, round 2 (16 Dec 2026): gave at 16, 16, 18 and 36 N·m, hold 16.3
-    ("hand_truck", 2, 2): 13.1,
+    # session 7 (fine pads for line grips): every best grip of the 26 paper grasps passes
+    # the seat check, none re-seats (session 6, round 2, 3 × 3 pads: hand_truck g2 rank 2
+    # gave at 16 N·m and was rated 13.1)
 }
 
 

@@ -1,0 +1,117 @@
+"""Tests of the EE1 hand's pads for line grips (grip search, scene) and of their hold."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.grip import LINE_PATCH_SHARE, hand_grasp
+from heftkit.sim.mujoco.scene import (
+    FINE_PAD_COLS,
+    FINE_PAD_ROWS,
+    PAD_COLS,
+    PAD_HALF_LENGTH_M,
+    PAD_HALF_WIDTH_M,
+    PAD_ROWS,
+    SceneSpec,
+    build_mjcf,
+    pad_sphere_positions,
+)
+from heftkit.sim.objects import get_object
+from heftkit.spatial import Transform
+
+#: The probe's wrist turns replayed (EE1 frame, rad, each relative), as
+#: ``benchmarks/bench_mujoco_creep.py``.
+PROBE_TURNS_RAD = ((0.5236, 0.0, 0.0), (0.0, 0.7330, 0.0), (-0.5236, 0.0, 0.0))
+
+
+def _pad_geoms(model: mujoco.MjModel) -> int:
+    names = (
+        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(model.ngeom)
+    )
+    return sum("_pad" in n for n in names)
+
+
+def test_fine_pad_spheres_cover_the_same_pad_more_densely() -> None:
+    coarse = pad_sphere_positions(None)
+    fine = pad_sphere_positions(None, fine=True)
+    assert coarse.shape == (PAD_ROWS * PAD_COLS, 3)
+    assert fine.shape == (FINE_PAD_ROWS * FINE_PAD_COLS, 3)
+    # the same pad plane and extent
+    np.testing.assert_allclose(fine[:, 0], coarse[0, 0])
+    for k, half in ((1, PAD_HALF_WIDTH_M), (2, PAD_HALF_LENGTH_M)):
+        assert fine[:, k].min() == pytest.approx(-half) and fine[:, k].max() == pytest.approx(half)
+    # rows close enough that a 10 mm rod across the pad cannot sink between two of them:
+    # it touches within 25° of the jaw axis (the coarse rows let it reach the flanks)
+    rows = np.unique(np.round(fine[:, 2], 9))
+    gap = float(np.diff(rows).max())
+    reach = 0.010 + coarse[0, 0]  # rod radius + sphere radius
+    assert np.degrees(np.arcsin(0.5 * gap / reach)) < 25.0
+    coarse_gap = float(np.diff(np.unique(np.round(coarse[:, 2], 9))).max())
+    assert 0.5 * coarse_gap > reach  # the 3 × 3 rows: the rod drops between them
+
+
+@pytest.mark.parametrize(
+    ("name", "grasp", "line"),
+    [
+        ("truss", 1, True),
+        ("hand_truck", 1, True),
+        ("stanchion", 1, True),
+        ("chair", 0, False),
+        ("pallet", 0, False),
+    ],
+)
+def test_rod_pinches_are_line_grips_and_faces_are_not(name: str, grasp: int, line: bool) -> None:
+    grip = hand_grasp(get_object(name), grasp)
+    assert grip.line_grip is line
+    assert grip.groove is None
+    if not line:  # a face touches more than LINE_PATCH_SHARE of the searched pad samples
+        assert grip.contacts > LINE_PATCH_SHARE * 2 * PAD_ROWS * PAD_COLS
+
+
+def test_the_scene_gives_a_line_grip_fine_pads_when_the_config_allows() -> None:
+    obj = get_object("truss")
+    spec = SceneSpec(obj, Transform.identity(), 0.0, fine_pads=True)
+    fine = mujoco.MjModel.from_xml_string(build_mjcf(spec, MujocoConfig()))
+    assert _pad_geoms(fine) == 2 * FINE_PAD_ROWS * FINE_PAD_COLS
+    off = dataclasses.replace(MujocoConfig(), fine_pads=False)
+    coarse = mujoco.MjModel.from_xml_string(build_mjcf(spec, off))
+    assert _pad_geoms(coarse) == 2 * PAD_ROWS * PAD_COLS
+    flat = mujoco.MjModel.from_xml_string(
+        build_mjcf(SceneSpec(obj, Transform.identity(), 0.0), MujocoConfig())
+    )
+    assert _pad_geoms(flat) == 2 * PAD_ROWS * PAD_COLS
+
+
+@pytest.mark.slow
+def test_a_rod_pinch_holds_through_the_probe_turns() -> None:
+    # truss g2 (a 10 mm rod pinched across the pads): on the 3 × 3 pads it slipped 19 mm in
+    # the first probe turn (no seated grip); on fine pads it stays within ~1 mm
+    from heftkit.sim.mujoco import MujocoRobot
+
+    robot = MujocoRobot("truss", 2)
+    assert robot.motion.grasp.line_grip
+    after = []
+    for rv in PROBE_TURNS_RAD:
+        robot.turn_wrist(rv)  # GraspSlipError past 10 mm
+        robot.read_wrenches(0.5)
+        after.append(robot.slip_m())
+    assert max(after) < 0.004
+    assert [e.cause for e in robot.slip_events] == []
+
+
+@pytest.mark.slow
+def test_a_weakened_line_grip_still_really_slips() -> None:
+    from heftkit.sim.mujoco import MujocoRobot
+
+    robot = MujocoRobot("truss", 2, raise_on_slip=False)
+    robot.read_wrenches(0.3)
+    assert robot.slip_m() < robot.cfg.slip_truth_m
+    robot.weaken_grip(0.02)
+    robot.read_wrenches(1.0)
+    assert robot.slip_m() > 0.02
+    assert [e.cause for e in robot.slip_events] == ["grip"]
