@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -230,14 +232,18 @@ def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
 
 
 def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None:
-    # truss g0: the best pinch's pads touch the rod only at > 30 deg from the jaw axis
+    # truss g0 on the 3 × 3 pads (no fine pads: with them every best grip is seated): the
+    # best pinch's pads touch the rod only at > 30 deg from the jaw axis
     from heftkit.sim.mujoco.config import MujocoConfig
 
-    plain = MujocoRobot("truss", 0, MujocoConfig(reseat_grips=0), raise_on_slip=False)
+    coarse = MujocoConfig(fine_pads=False)
+    plain = MujocoRobot(
+        "truss", 0, dataclasses.replace(coarse, reseat_grips=0), raise_on_slip=False
+    )
     assert plain.motion.seat_rank == 0
     plain.motion.seated()
     assert min(plain.motion.seat_contacts.values()) < plain.cfg.seat_min_contacts
-    robot = MujocoRobot("truss", 0, raise_on_slip=False)
+    robot = MujocoRobot("truss", 0, coarse, raise_on_slip=False)
     assert robot.motion.seat_rank >= 1
     assert robot.motion.grasp == robot.motion.grips[robot.motion.seat_rank]
     robot.motion.seated()
@@ -245,14 +251,21 @@ def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None
     assert robot.slip_m() < robot.cfg.slip_truth_m
 
 
-def test_a_reseated_hand_reports_the_nominal_rating_not_the_best_grips() -> None:
-    # hand_truck g0: the table's 33.8 N·m is the best grip's, which fails the seat check;
-    # its re-seated grip held through every gravity turn
+def test_a_reseated_hand_reports_the_nominal_rating_not_the_best_grips(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # hand_truck g0 on the 3 × 3 pads (session 6's rated hand): the table's 33.8 N·m is the
+    # best grip's, which fails the seat check; its re-seated grip held through every turn
+    from heftkit.sim.mujoco import rating
     from heftkit.sim.mujoco.config import MujocoConfig
-    from heftkit.sim.mujoco.rating import GRIP_RATINGS_NM
 
-    plain = MujocoRobot("hand_truck", 0, MujocoConfig(reseat_grips=0), raise_on_slip=False)
-    assert plain.limits.ee1_max_torque_nm == GRIP_RATINGS_NM[("hand_truck", 0)]
-    robot = MujocoRobot("hand_truck", 0, raise_on_slip=False)
+    monkeypatch.setitem(rating.RATED_CONFIG, "fine_pads", False)
+    monkeypatch.setitem(rating.GRIP_RATINGS_NM, ("hand_truck", 0), 33.8)
+    coarse = MujocoConfig(fine_pads=False)
+    plain = MujocoRobot(
+        "hand_truck", 0, dataclasses.replace(coarse, reseat_grips=0), raise_on_slip=False
+    )
+    assert plain.limits.ee1_max_torque_nm == 33.8
+    robot = MujocoRobot("hand_truck", 0, coarse, raise_on_slip=False)
     assert robot.motion.seat_rank >= 1
     assert robot.limits.ee1_max_torque_nm == robot.cfg.ee1_max_torque_nm

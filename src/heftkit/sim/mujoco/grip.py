@@ -440,16 +440,36 @@ def hand_grasps(
 
 
 def _is_line_grip(obj: SimObject, cand: _Candidate) -> bool:
-    """Whether the flat grip ``cand`` touches ``obj`` along a line: at most
-    :data:`LINE_PATCH_SHARE` of the fine pad grid's samples on the object (where the fine
-    grid's samples fail :func:`_evaluate`'s checks, at most that share of the searched
-    3 × 3 samples)."""
+    """Whether the flat grip ``cand`` touches ``obj`` along a line that fine pads can take:
+    at most :data:`LINE_PATCH_SHARE` of the fine pad grid's samples on the object, all of
+    one part (:func:`_parts_between_fine_pads`; where the fine grid's samples fail
+    :func:`_evaluate`'s checks, at most that share of the searched 3 × 3 samples). Fine
+    pads among several parts — a truss's diagonals at a node beside the chord — put
+    spheres between those parts: they hook the object by shape, and a weakened grip no
+    longer slips (truss g2, docs/benchmarks.md, MuJoCo, session 7)."""
     R = cand.R_object_hand
     j, h = R[:, 0], R[:, 2]
-    fine = _evaluate(obj, j, h, cand.origin + HAND_PAD_DEPTH_M * h, (FINE_PAD_ROWS, FINE_PAD_COLS))
+    centre = cand.origin + HAND_PAD_DEPTH_M * h
+    fine = _evaluate(obj, j, h, centre, (FINE_PAD_ROWS, FINE_PAD_COLS))
     if fine is None:
         return cand.contacts <= LINE_PATCH_SHARE * 2 * PAD_ROWS * PAD_COLS
+    if _parts_between_fine_pads(obj, j, h, centre) > 1:
+        return False
     return fine.contacts <= LINE_PATCH_SHARE * 2 * FINE_PAD_ROWS * FINE_PAD_COLS
+
+
+def _parts_between_fine_pads(obj: SimObject, j: Array, h: Array, centre: Array) -> int:
+    """How many of ``obj``'s parts the fine pads' sample lines (along the jaw axis ``j``,
+    within the open jaws, approach ``h``, pad centre ``centre`` (3,)) pass through."""
+    y = np.cross(h, j)
+    half = JAW_HALF_OPEN_M
+    t = np.arange(-half, half + 1e-9, _STEP_M)
+    pu = np.linspace(-PAD_HALF_LENGTH_M, PAD_HALF_LENGTH_M, FINE_PAD_ROWS)
+    pv = np.linspace(-PAD_HALF_WIDTH_M, PAD_HALF_WIDTH_M, FINE_PAD_COLS)
+    uv = np.array(list(product(pu, pv)))
+    base = centre + uv[:, :1] * h + uv[:, 1:] * y
+    pts = (base[:, None, :] + t[None, :, None] * j).reshape(-1, 3)
+    return sum(bool(part.contains(pts).any()) for part in obj.parts)
 
 
 def _same_seat(a: _Candidate, b: _Candidate) -> bool:

@@ -90,9 +90,11 @@ GRIP_RATINGS_NM: dict[tuple[str, int], float] = {
     # session 7). hand_truck g2: its grip chatters (the EE1 reading swings 20-250 N·m, one
     # jaw's pads lose the rod after the lift) and "gives" at the first peak above 200;
     # truss g0 gives at its own hold (83 N·m), so the behaviour stops at the lift.
+    ("hand_truck", 0): 33.8,
     ("hand_truck", 2): 159.8,
     ("hand_truck", 3): 70.4,
     ("truss", 0): 66.5,
+    ("truss", 2): 23.3,
 }
 
 #: The same for a hand re-seated on a next-best grip (``Motion.seat_rank`` > 0, the seat
