@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from heftkit.sim.mujoco.config import MujocoConfig
-from heftkit.sim.mujoco.grip import LINE_PATCH_SHARE, hand_grasp
+from heftkit.sim.mujoco.grip import LINE_PATCH_SHARE, hand_grasp, hand_grasps
 from heftkit.sim.mujoco.scene import (
     FINE_PAD_COLS,
     FINE_PAD_ROWS,
@@ -60,7 +60,8 @@ def test_fine_pad_spheres_cover_the_same_pad_more_densely() -> None:
     [
         ("truss", 1, True),
         ("hand_truck", 1, True),
-        ("stanchion", 1, True),
+        ("stanchion", 0, True),
+        ("stanchion", 1, False),  # the ball cap and the post both lie between the pads
         ("chair", 0, False),
         ("pallet", 0, False),
     ],
@@ -69,7 +70,7 @@ def test_rod_pinches_are_line_grips_and_faces_are_not(name: str, grasp: int, lin
     grip = hand_grasp(get_object(name), grasp)
     assert grip.line_grip is line
     assert grip.groove is None
-    if not line:  # a face touches more than LINE_PATCH_SHARE of the searched pad samples
+    if name in ("chair", "pallet"):  # a face: more than LINE_PATCH_SHARE of the samples
         assert grip.contacts > LINE_PATCH_SHARE * 2 * PAD_ROWS * PAD_COLS
 
 
@@ -87,20 +88,34 @@ def test_the_scene_gives_a_line_grip_fine_pads_when_the_config_allows() -> None:
     assert _pad_geoms(flat) == 2 * PAD_ROWS * PAD_COLS
 
 
+def test_no_fine_pads_where_their_spheres_would_lie_among_several_parts() -> None:
+    # truss g2's best pinch sits at a node: the fine pads' lines pass the chord and two
+    # diagonals, and spheres among them hook the truss (an injected slip moved it 0.7 mm)
+    obj = get_object("truss")
+    grips = hand_grasps(obj, 2, count=2)
+    assert not grips[0].line_grip
+    assert grips[1].line_grip  # the next seat along the chord clears the diagonals
+
+
 @pytest.mark.slow
-def test_a_rod_pinch_holds_through_the_probe_turns() -> None:
-    # truss g2 (a 10 mm rod pinched across the pads): on the 3 × 3 pads it slipped 19 mm in
-    # the first probe turn (no seated grip); on fine pads it stays within ~1 mm
+def test_a_tube_pinch_holds_through_the_probe_turns() -> None:
+    # hand_truck g1 (a 12 mm tube pinched across the pads): on the 3 × 3 pads it slipped
+    # 26 mm in the first probe turn (no seated grip); on fine pads it stays within ~4 mm
+    from heftkit.errors import ReachLimitError
     from heftkit.sim.mujoco import MujocoRobot
 
-    robot = MujocoRobot("truss", 2)
+    robot = MujocoRobot("hand_truck", 1)
     assert robot.motion.grasp.line_grip
     after = []
     for rv in PROBE_TURNS_RAD:
-        robot.turn_wrist(rv)  # GraspSlipError past 10 mm
+        try:
+            robot.turn_wrist(rv)  # GraspSlipError past 10 mm
+        except ReachLimitError:
+            continue  # refused before moving (the object would come near the torso)
         robot.read_wrenches(0.5)
         after.append(robot.slip_m())
-    assert max(after) < 0.004
+    assert len(after) >= 2
+    assert max(after) < 0.006
     assert [e.cause for e in robot.slip_events] == []
 
 
@@ -108,7 +123,8 @@ def test_a_rod_pinch_holds_through_the_probe_turns() -> None:
 def test_a_weakened_line_grip_still_really_slips() -> None:
     from heftkit.sim.mujoco import MujocoRobot
 
-    robot = MujocoRobot("truss", 2, raise_on_slip=False)
+    robot = MujocoRobot("hand_truck", 1, raise_on_slip=False)
+    assert robot.motion.grasp.line_grip
     robot.read_wrenches(0.3)
     assert robot.slip_m() < robot.cfg.slip_truth_m
     robot.weaken_grip(0.02)
