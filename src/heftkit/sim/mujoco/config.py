@@ -38,11 +38,13 @@ class MujocoConfig:
     eight rod pinches that slipped, grooved pads held 3, flat pads 4 (docs/benchmarks.md,
     MuJoCo round 6): a rod tilting in the groove wedges the force-controlled jaws open."""
     fine_pads: bool = True
-    """Give a line grip (a rod or tube lying across the pads: ``grip.HandGrasp.line_grip``)
-    flat pads of the fine sphere grid (``scene.FINE_PAD_ROWS`` × ``FINE_PAD_COLS``) instead
-    of the 3 × 3 one. Default True (session 7): on the nine grasps that slipped in the
-    seed-0 sweep, the probe turns' creep fell from 1.7-6.4 mm (stanchion g1, 3 turns) to
-    0.9-2.0 mm, and 6 of 9 held (2 before; docs/benchmarks.md, MuJoCo, session 7)."""
+    """Give a line grip (a rod or tube of one part lying across the pads:
+    ``grip.HandGrasp.line_grip``) flat pads of the fine sphere grid (``scene.FINE_PAD_ROWS``
+    × ``FINE_PAD_COLS``) instead of the 3 × 3 one. Default True (session 7): hand_truck g1,
+    which slipped 26 mm in the first probe turn on the 3 × 3 pads, held within 4 mm, and
+    the seat check re-seats 2 grasps instead of 5; but truss g0 (re-seated on main) slips, so over
+    the 13 line-grip grasps' probe turns 9 held either way (docs/benchmarks.md, MuJoCo,
+    session 7)."""
     grip_force_n: float = 6000.0
     """Squeeze force of each jaw of the holding hand, N. Default 6000: rod pinches carry up
     to ~100 N·m about the jaw axis by pad friction over a 70 mm pad (truss g1); at 3000 the

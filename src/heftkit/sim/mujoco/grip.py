@@ -18,9 +18,9 @@ the operator's point and approach. Round members (cylinders up to
 the rod along the hand's approach or across it: such a grip gets grooved pads
 (``scene.Groove``) that wrap the rod, and counts as a full patch. A kept grip whose
 contact on the fine pad grid (``scene.FINE_PAD_ROWS`` × ``FINE_PAD_COLS``) covers at most
-:data:`LINE_PATCH_SHARE` of the pads is a *line grip* (a rod or tube across the pads): the
-scene gives it fine pads (``MujocoConfig.fine_pads``). The search itself samples the 3 × 3
-pads, so the ranking of grips does not depend on it. Object frame
+:data:`LINE_PATCH_SHARE` of the pads, on one part, is a *line grip* (a rod or tube across
+the pads): the scene gives it fine pads (``MujocoConfig.fine_pads``). The search itself
+samples the 3 × 3 pads, so the ranking of grips does not depend on it. Object frame
 throughout; the hand frame has z along the approach and x along the jaw axis (``scene``
 docstring).
 """

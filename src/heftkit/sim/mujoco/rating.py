@@ -86,9 +86,11 @@ RATED_CONFIG: dict[str, float | int | bool] = {
 #: gave in no direction (or were not measured) and get the nominal rating.
 GRIP_RATINGS_NM: dict[tuple[str, int], float] = {
     # benchmarks/bench_mujoco_grip_ratings.py, session 7 (16 Dec 2026, fine pads for line
-    # grips); the other 23 grasps held through every turn (docs/benchmarks.md, MuJoCo,
-    # session 7). hand_truck g2: its grip chatters (the EE1 reading swings 20-250 N·m, one
-    # jaw's pads lose the rod after the lift) and "gives" at the first peak above 200;
+    # grips); the other 21 grasps held through every turn (docs/benchmarks.md, MuJoCo,
+    # session 7). hand_truck g0 and truss g2 (3 × 3 pads, the same grips and ratings as
+    # session 6) re-seat and their re-seated grips held. hand_truck g2: its grip chatters
+    # (the EE1 reading swings 20-250 N·m, one jaw's pads lose the rod after the lift) and
+    # "gives" at the first peak above 200;
     # truss g0 gives at its own hold (83 N·m), so the behaviour stops at the lift.
     ("hand_truck", 0): 33.8,
     ("hand_truck", 2): 159.8,
@@ -101,9 +103,10 @@ GRIP_RATINGS_NM: dict[tuple[str, int], float] = {
 #: check of ``MujocoConfig.reseat_grips``), per (object name, grasp index, seat rank); a
 #: re-seated grip missing here gets the nominal rating.
 RESEATED_GRIP_RATINGS_NM: dict[tuple[str, int, int], float] = {
-    # session 7 (fine pads for line grips): every best grip of the 26 paper grasps passes
-    # the seat check, none re-seats (session 6, round 2, 3 × 3 pads: hand_truck g2 rank 2
-    # gave at 16 N·m and was rated 13.1)
+    # session 7 (fine pads for line grips): two paper grasps re-seat, hand_truck g0 on rank
+    # 3 (3 × 3 pads, as in session 6) and truss g2 on rank 1 (fine pads, hold 21.7 N·m):
+    # both held through every gravity turn (session 6, round 2, 3 × 3 pads: hand_truck g2
+    # rank 2 gave at 16 N·m and was rated 13.1)
 }
 
 
