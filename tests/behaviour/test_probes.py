@@ -8,6 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour import BehaviourConfig, EventLog
+from heftkit.behaviour.columns import column_move
 from heftkit.behaviour.probes import (
     com_probe,
     later_ceiling_nm,
@@ -15,7 +16,7 @@ from heftkit.behaviour.probes import (
     torque_ceiling_nm,
     worst_torque_nm,
 )
-from heftkit.behaviour.shape_probes import _column_move, initial_shape_probes
+from heftkit.behaviour.shape_probes import initial_shape_probes
 from heftkit.behaviour.trial import Trial
 from heftkit.estimation import PayloadEstimate
 from heftkit.sim.objects import get_object
@@ -134,7 +135,7 @@ def test_column_starts_at_the_lowest_point_the_arm_reaches() -> None:
     back = 0.54
     # The old start, 0.54 m under the aim, is out of reach: that touch was skipped.
     assert not trial.robot.reachable((aim - back * up)[None])[0]
-    column = _column_move(trial, aim, up, back, back, 0.6)
+    column = column_move(trial, aim, up, back, back, 0.6)
     assert column is not None
     start, travel = column
     assert trial.robot.reachable(start[None])[0]

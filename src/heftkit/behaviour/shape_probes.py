@@ -15,15 +15,18 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.behaviour.robot import GuardedMove
-from heftkit.behaviour.trial import Trial
-from heftkit.errors import (
-    CollisionError,
-    HeftkitError,
-    InsufficientDataError,
-    KernelRangeError,
-    ReachLimitError,
+from heftkit.behaviour.columns import (
+    PUSH_UP_CONE_DEG,
+    SAME_DIRECTION_M,
+    column_move,
+    column_touch,
+    guarded_touch,
+    passes_hand,
+    refine_from_below,
+    under_side_contact,
 )
+from heftkit.behaviour.trial import Trial
+from heftkit.errors import HeftkitError, InsufficientDataError, KernelRangeError
 from heftkit.estimation import PayloadEstimate
 from heftkit.shape import GPIS, MeshConfig, NextTouchConfig, extract_mesh, next_touches
 
@@ -45,8 +48,6 @@ _COM_SIGMAS = 3.0
 _PROBE_MESH_RESOLUTION = 32
 #: Candidates scored by next_touches (the reachable ones are kept, best first).
 _PROBE_CANDIDATES = 8
-#: Factor a start found inside the object is moved out by (once).
-_RETRY_FACTOR = 1.5
 #: Initial probes aim at these multiples of the COM estimate (EE1 frame), in turn.
 _AIM_FRACTIONS = (1.0, 0.5)
 #: ...and then points this far to either side of the COM across the approach, m.
@@ -56,34 +57,13 @@ _AIM_OFFSET_M = 0.12
 #: (``_AIM_OFFSET_M``), so a neighbour at exactly that spacing is a place of its own (at
 #: ``< _AIM_OFFSET_M`` it was skipped or not by floating-point rounding).
 _MET_NEAR_M = 0.5 * _AIM_OFFSET_M
-#: A COM closer than this to the vertical through the hand has no horizontal direction, m.
-_SAME_DIRECTION_M = 0.01
 #: Touches from below tried before the ones toward the COM from the side.
 _FIRST_BELOW = 3
 #: Radius of the ring of touches from below around the holding hand, at least, m.
 _RING_M = 0.2
-#: Paths of touches must keep this far from the holding hand (EE1's origin), m.
-_HAND_CLEARANCE_M = 0.15
 #: Least cosine between a contact's inward normal and up for a push there to lift (the
 #: support only pushes where it does; touches from below refine steeper contacts).
 MIN_LIFT_COS = 0.5
-#: A contact is pushed straight up when up lies within this angle of its inward normal,
-#: deg (inside any friction cone of μ ≥ 0.27); touches from below refine contacts outside.
-PUSH_UP_CONE_DEG = 15.0
-#: Refining touches from below per contact from below.
-_MAX_REFINES = 2
-#: Inward shift of a refining touch from below per unit of the contact normal's horizontal
-#: part, m (about the radius of a frame's tube or chord).
-_REFINE_M = 0.015
-#: Horizontal directions, ring spacing (m) and rings of the columns tried beside a
-#: contact from below that has no reachable approach.
-_REFINE_DIRECTIONS = 8
-_REFINE_SIDE_M = 0.04
-_REFINE_RINGS = 3
-#: Spacing of the start heights and path checks of a touch from below, m.
-_COLUMN_STEP_M = 0.01
-#: Shortest path a touch from below is made with, m.
-_MIN_COLUMN_M = 0.1
 #: Spacing of the columns from below tried beside the first aims when all of them missed,
 #: m: under the diameter of the thinnest member a column must not pass beside (a
 #: hand-truck's 24 mm cross bars, a truss's 20 mm diagonals), so a member crossing the row
@@ -93,35 +73,6 @@ _BESIDE_M = 0.015
 _BESIDE_STEPS = 2
 #: Initial probes start at most this share of the guarded-move limit from their aim.
 _START_SHARE = 0.9
-
-
-def guarded_touch(
-    trial: Trial, start: Array, direction: Array, distance: float
-) -> GuardedMove | None:
-    """A guarded move; a start inside the object is moved out once; None if refused."""
-    for attempt in range(2):
-        if trial.touches >= trial.config.max_touches:
-            return None
-        try:
-            return trial.guarded(start, direction, distance)
-        except CollisionError as exc:
-            trial.emit("touch_collision", start_m=start, error=str(exc))
-            if attempt:
-                return None
-            back = (_RETRY_FACTOR - 1.0) * distance
-            start = start - back * direction
-            distance = distance + back
-        except ReachLimitError as exc:
-            trial.emit("touch_refused", start_m=start, error=str(exc))
-            return None
-    return None
-
-
-def _passes_hand(start: Array, u: Array, distance: float) -> bool:
-    """Whether the straight path from ``start`` along ``u`` comes within the holding
-    hand's clearance of EE1's origin."""
-    s = float(np.clip(-start @ u, 0.0, distance))
-    return float(np.linalg.norm(start + s * u)) < _HAND_CLEARANCE_M
 
 
 def _directions(trial: Trial) -> list[Array]:
@@ -153,7 +104,7 @@ def _below_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
     c_h = c - height * up
     r = float(np.linalg.norm(c_h))
     helper = np.eye(3)[int(np.argmin(np.abs(up)))]
-    if r > _SAME_DIRECTION_M:
+    if r > SAME_DIRECTION_M:
         h = c_h / r
     else:
         h = np.cross(up, helper)
@@ -179,14 +130,14 @@ def _beside_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
     the truck's 24 mm cross bars (hand_truck grasp 1 after its injected slip: all twelve
     touches free). A row of columns across that plane, closer than a member's diameter,
     meets a member that crosses it. None when the COM lies on the hand's vertical (within
-    ``_SAME_DIRECTION_M``): there is no such plane (a stanchion held by its cap: the rows
+    ``SAME_DIRECTION_M``): there is no such plane (a stanchion held by its cap: the rows
     met the post and the base's rim instead)."""
     g = trial.gravity_ee1()
     up = -g / np.linalg.norm(g)
     c = np.asarray(est.com_m, dtype=float)
     c_h = c - float(c @ up) * up
     r = float(np.linalg.norm(c_h))
-    if r <= _SAME_DIRECTION_M:
+    if r <= SAME_DIRECTION_M:
         return []
     first = _below_targets(trial, est)[:_FIRST_BELOW]
     side = np.cross(up, c_h / r)
@@ -194,59 +145,6 @@ def _beside_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
     steps = [s * k * _BESIDE_M for k in range(1, _BESIDE_STEPS + 1) for s in (1.0, -1.0)]
     # the first places are 2 c_h, 1.5 c_h, c_h: the one under the COM first
     return [aim + d * side for aim in first[::-1] for d in steps]
-
-
-def _column_touch(trial: Trial, start: Array, up: Array, travel: float) -> GuardedMove | None:
-    """A touch straight up from ``start`` (3,) (EE1, m), the lowest start EE2 reaches on its
-    column (:func:`_column_move`); a start inside the object is moved ``standoff_m`` *up*
-    once (there is no room below it: the object's lowest part lies at the bottom of the
-    arm's reach, and an underside to push on may lie above it — a hand-truck's nose plate
-    under its cross bars); None if refused."""
-    if trial.touches >= trial.config.max_touches:
-        return None
-    try:
-        return trial.guarded(start, up, travel)
-    except CollisionError as exc:
-        trial.emit("touch_collision", start_m=start, error=str(exc))
-    except ReachLimitError as exc:
-        trial.emit("touch_refused", start_m=start, error=str(exc))
-        return None
-    rise = trial.config.standoff_m
-    if travel - rise < _MIN_COLUMN_M:
-        return None
-    start = start + rise * up
-    if not trial.robot.reachable(start[None])[0] or trial.touches >= trial.config.max_touches:
-        return None
-    try:
-        return trial.guarded(start, up, travel - rise)
-    except (CollisionError, ReachLimitError) as exc:
-        trial.emit("touch_refused", start_m=start, error=str(exc))
-        return None
-
-
-def _column_move(
-    trial: Trial, aim: Array, up: Array, below_m: float, above_m: float, distance: float
-) -> tuple[Array, float] | None:
-    """The start and length of a touch straight up through ``aim`` (3,) (EE1): from the
-    lowest point EE2 reaches between ``below_m`` under the aim and ``above_m`` over it
-    (an arm whose reach ends above the aim's start still touches the underside from
-    there), as far as the path stays reachable and clear of the holding hand; None when
-    no start leaves a path of at least ``_MIN_COLUMN_M``."""
-    heights = np.arange(-below_m, above_m + _COLUMN_STEP_M, _COLUMN_STEP_M)
-    starts = aim + heights[:, None] * up
-    ok = np.asarray(trial.robot.reachable(starts), dtype=bool)
-    for start in starts[ok]:
-        if float(np.linalg.norm(start)) < _HAND_CLEARANCE_M:
-            continue
-        s = np.arange(0.0, distance + _COLUMN_STEP_M / 2, _COLUMN_STEP_M)
-        path = start + s[:, None] * up
-        good = np.asarray(trial.robot.reachable(path), dtype=bool)
-        good &= np.linalg.norm(path, axis=1) >= _HAND_CLEARANCE_M
-        bad = np.flatnonzero(~good)
-        travel = float(s[bad[0] - 1]) if len(bad) else distance
-        if travel >= _MIN_COLUMN_M:
-            return start, travel
-    return None
 
 
 def initial_shape_probes(trial: Trial) -> int:
@@ -315,126 +213,29 @@ def initial_shape_probes(trial: Trial) -> int:
             trial.emit("probe_skipped", aim_m=c, direction=u, reason="met_near")
             continue  # this kind of touch already met the object near here
         if extra is not None:  # from below, from the lowest start EE2 reaches
-            column = _column_move(trial, c, u, back + extra, back, distance)
+            column = column_move(trial, c, u, back + extra, back, distance)
             if column is None:
                 trial.emit("probe_skipped", aim_m=c, direction=u, reason="no_column")
                 continue
             start, travel = column
         else:
             start, travel = c - back * u, distance
-            if _passes_hand(start, u, travel) or not trial.robot.reachable(start[None])[0]:
+            if passes_hand(start, u, travel) or not trial.robot.reachable(start[None])[0]:
                 trial.emit("probe_skipped", aim_m=c, direction=u, reason="unreachable")
                 continue
         if extra is not None:
-            move = _column_touch(trial, start, u, travel)
+            move = column_touch(trial, start, u, travel)
         else:
             move = guarded_touch(trial, start, u, travel)
         if move is not None and move.contact:
             met[from_below].append(c)
             if extra is not None:
-                _refine_from_below(trial, move, up, back, distance, est.com_m)
+                refine_from_below(trial, move, up, back, distance, est.com_m)
             elif not met[True] and not low:
-                under = _under_side_contact(trial, move, up, back, distance, est.com_m)
+                under = under_side_contact(trial, move, up, back, distance, est.com_m)
                 if under is not None:
                     met[True].append(under)
     return len(trial.contacts)
-
-
-def _under_side_contact(
-    trial: Trial, move: GuardedMove, up: Array, back: float, distance: float, com: Array
-) -> Array | None:
-    """While no touch from below has met the object and the COM's height is known (the columns
-    were aimed at it and passed by; with the height unknown the lower columns come next
-    instead — a post met from the side after a slip was then touched along its flank,
-    stanchion grasp 1): one from below under a contact met from the side, ``_REFINE_M ·
-    n_h`` inward of it (n_h the outward normal's horizontal part: a member's axis lies
-    about that far in), starting at least ``standoff_m`` below it, then refined
-    (:func:`_refine_from_below`). The object is surely there, and its underside is
-    below: a frame or lattice whose COM lies in air (truss grasp 4) let every aimed
-    column pass between its members. Returns the column's aim (3,), EE1, m, when it met
-    the object, else None."""
-    normal = move.normal
-    if normal is None or trial.touches >= trial.config.max_touches:
-        return None
-    n_h = normal - float(normal @ up) * up
-    aim = move.end_m - _REFINE_M * n_h
-    column = _column_move(trial, aim, up, back, -trial.config.standoff_m, distance)
-    if column is None:
-        trial.emit("probe_skipped", aim_m=aim, direction=up, reason="no_column")
-        return None
-    trial.emit("under_side_contact", contact_m=move.end_m, start_m=column[0])
-    below = guarded_touch(trial, column[0], up, column[1])
-    if below is None or not below.contact:
-        return None
-    _refine_from_below(trial, below, up, back, distance, com)
-    return aim
-
-
-def _refine_from_below(
-    trial: Trial, move: GuardedMove, up: Array, back: float, distance: float, com: Array
-) -> None:
-    """Up to ``_MAX_REFINES`` more touches from below beside a contact whose push would
-    not be straight up, or that EE2 cannot come at from ``standoff_m`` below.
-
-    A ray from below that meets a round or square member off its centre line lands on its
-    flank (the normal partly sideways, the push then along it, loading EE1 sideways); the
-    member's underside lies against the normal's horizontal part: for a cylinder of
-    radius r the axis is ``r · n_h`` away. So one more touch ``_REFINE_M · n_h`` inward,
-    until the inward normal lies within ``PUSH_UP_CONE_DEG`` of up. A contact at the
-    bottom of the arm's reach is touched again beside it where the arm reaches deepest
-    (:func:`_deeper_column`)."""
-    standoff = trial.config.standoff_m
-    for _ in range(_MAX_REFINES):
-        normal = move.normal
-        if normal is None or trial.touches >= trial.config.max_touches:
-            return
-        approach = move.end_m - standoff * up
-        if not trial.robot.reachable(approach[None])[0]:
-            # No room below to come at it: beside it, where the arm reaches deeper.
-            column = _deeper_column(trial, move.end_m, up, back, distance, com)
-        elif float(-normal @ up) < np.cos(np.deg2rad(PUSH_UP_CONE_DEG)):
-            n_h = normal - float(normal @ up) * up
-            if float(np.linalg.norm(n_h)) < _SAME_DIRECTION_M:
-                return
-            column = _column_move(trial, move.end_m - _REFINE_M * n_h, up, back, back, distance)
-        else:
-            return  # pushed straight up here, from a reachable approach
-        if column is None:
-            return
-        trial.emit("refine_touch", contact_m=move.end_m, start_m=column[0])
-        nxt = guarded_touch(trial, column[0], up, column[1])
-        if nxt is None or not nxt.contact:
-            return
-        move = nxt
-
-
-def _deeper_column(
-    trial: Trial, contact: Array, up: Array, back: float, distance: float, com: Array
-) -> tuple[Array, float] | None:
-    """The touch from below beside ``contact`` (3,) whose start lies at least
-    ``standoff_m`` below it: among rings of columns around it (radii ``k · _REFINE_SIDE_M``,
-    k = 1 … ``_REFINE_RINGS``, ``_REFINE_DIRECTIONS`` horizontal directions), the one
-    nearest the vertical through the COM estimate ``com`` (3,) (the object is more
-    likely there); None when none has."""
-    helper = np.eye(3)[int(np.argmin(np.abs(up)))]
-    h1 = np.cross(up, helper)
-    h1 /= np.linalg.norm(h1)
-    h2 = np.cross(up, h1)
-    angles = np.linspace(0.0, 2.0 * np.pi, _REFINE_DIRECTIONS, endpoint=False)
-    lowest = float(contact @ up) - trial.config.standoff_m + _SAME_DIRECTION_M / 10
-    best: tuple[Array, float] | None = None
-    nearest = np.inf
-    for k in range(1, _REFINE_RINGS + 1):
-        for a in angles:
-            aim = contact + k * _REFINE_SIDE_M * (np.cos(a) * h1 + np.sin(a) * h2)
-            column = _column_move(trial, aim, up, back, back, distance)
-            if column is None or float(column[0] @ up) > lowest:
-                continue
-            off = aim - com
-            gap = float(np.linalg.norm(off - float(off @ up) * up))
-            if gap < nearest:
-                best, nearest = column, gap
-    return best
 
 
 def fit_surface(trial: Trial) -> GPIS:
@@ -471,7 +272,7 @@ def informative_shape_probe(trial: Trial, gp: GPIS) -> bool:
         return False
     for cand in cands:
         ok = trial.robot.reachable(np.vstack([cand.start_m, cand.point_m]))
-        if not np.all(ok) or _passes_hand(cand.start_m, cand.approach, 3.0 * cfg.standoff_m):
+        if not np.all(ok) or passes_hand(cand.start_m, cand.approach, 3.0 * cfg.standoff_m):
             continue
         trial.emit("shape_probe", point_m=cand.point_m, sigma_m=cand.sigma_m, rank=cand.rank)
         move = guarded_touch(trial, cand.start_m, cand.approach, 3.0 * cfg.standoff_m)
