@@ -19,6 +19,7 @@ import trimesh
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
+from heftkit._rays import contains
 from heftkit._validation import as_array
 from heftkit.errors import ConfigError, InvalidValueError
 from heftkit.surface import SurfaceModel
@@ -130,7 +131,7 @@ def normal_consistency(
 
 def _inside_function(shape: trimesh.Trimesh | InsideFunction) -> InsideFunction:
     if isinstance(shape, trimesh.Trimesh):
-        return lambda p: np.asarray(shape.contains(p), dtype=bool)
+        return lambda p: contains(shape, p)
     return shape
 
 

@@ -32,6 +32,7 @@ import trimesh
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from heftkit._rays import contains, first_hits
 from heftkit._validation import as_array, as_unit_vectors
 from heftkit.errors import ConfigError, NumericalError
 from heftkit.spatial import Transform
@@ -258,7 +259,7 @@ class SimObject:
         primitives; ray parity on the mesh for an object without parts, e.g. from a file)."""
         pts = as_array(points_m, (None, 3), "points_m")
         if not self.parts:
-            out: NDArray[np.bool_] = np.asarray(self.mesh.contains(pts), dtype=bool)
+            out: NDArray[np.bool_] = contains(self.mesh, pts)
             return out
         inside = np.zeros(len(pts), dtype=bool)
         for part in self.parts:
@@ -505,7 +506,7 @@ def _grasp_on(mesh: trimesh.Trimesh, name: str, ray: Ray) -> tuple[Grasp, NDArra
     origin, direction, label = ray
     d = np.asarray(direction, dtype=float)
     d /= np.linalg.norm(d)
-    loc, _, tri = mesh.ray.intersects_location([origin], [d], multiple_hits=False)
+    loc, _, tri = first_hits(mesh, [origin], [d])
     if len(loc) != 1:
         raise NumericalError(f"object {name!r}: the grasp ray {label!r} misses the mesh")
     normal = np.asarray(mesh.face_normals[tri[0]], dtype=float)

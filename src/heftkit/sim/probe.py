@@ -25,6 +25,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from heftkit._rays import first_hits
 from heftkit.errors import ConfigError, InsufficientDataError
 from heftkit.io._atomic import atomic_path, atomic_write_json
 from heftkit.io._contacts import ContactSet, write_contacts
@@ -192,7 +193,7 @@ def probe_mesh(
         targets = rng.uniform(lo_aim, hi_aim, size=(b, 3))
         dirs = targets - origins
         dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
-        loc, ray_idx, tri_idx = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
+        loc, ray_idx, tri_idx = first_hits(mesh, origins, dirs)
         hit = np.zeros(b, dtype=bool)
         hit[ray_idx] = True
         order = np.argsort(ray_idx)

@@ -15,6 +15,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
+from heftkit._rays import contains, first_hits
 from heftkit._validation import as_array, as_unit_vectors, check_positive
 from heftkit.behaviour.touch import Touch
 from heftkit.errors import CollisionError, InvalidValueError
@@ -67,12 +68,12 @@ class MeshToucher:
         start = as_array(start_m, (3,), "start_m")
         u = as_unit_vectors(direction, (3,), "direction", DIRECTION_TOLERANCE)
         check_positive(max_distance_m, "max_distance_m")
-        if bool(self.mesh.contains(start[None])[0]):
+        if bool(contains(self.mesh, start[None])[0]):
             raise CollisionError(
                 f"guarded move starts inside the object at {np.round(start, 4).tolist()}"
             )
         self.n_touches += 1
-        hits, _, tri = self.mesh.ray.intersects_location([start], [u], multiple_hits=False)
+        hits, _, tri = first_hits(self.mesh, [start], [u])
         if len(hits) == 0:
             return None
         hit = np.asarray(hits[0], dtype=float)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from heftkit._rays import first_hits
 from heftkit.errors import CollisionError
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
@@ -76,7 +77,7 @@ class SupportGeometry:
                 f"{np.round(start_ee1, 4).tolist()} (EE1); nothing moved"
             )
         mesh = self.object.mesh
-        hits, _, tri = mesh.ray.intersects_location([start], [u], multiple_hits=False)
+        hits, _, tri = first_hits(mesh, [start], [u])
         if len(hits) == 0:
             return None
         hit = np.asarray(hits[0], dtype=float)
