@@ -107,21 +107,6 @@ def test_a_grip_slip_is_a_ground_truth_event() -> None:
     assert robot.slip_m() > robot.cfg.slip_truth_m
 
 
-def test_a_touch_that_ends_in_contact_does_not_block_the_next_approach() -> None:
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, seed=3)
-    T = robot.T_world_ee1()
-    inv = T.inverse()
-    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
-    outcomes = []
-    for d in ([0.0, -1.0, 0.0], [0.0, 0.0, 1.0]):
-        d_w = np.asarray(d)
-        start = inv.apply((com_w - 0.3 * d_w)[None])[0]
-        outcomes.append(robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome)
-    # the second approach starts with EE2 against the object: it backs off first and
-    # routes around it (it used to start in collision, and every later touch with it)
-    assert outcomes == ["contact", "contact"]
-
-
 def test_a_held_push_keeps_its_torque_without_winding_up(stanchion: MujocoRobot) -> None:
     eng = stanchion.motion.engine
     arm2 = slice(7, 14)
@@ -213,20 +198,6 @@ def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation(
     g_s = robot.T_world_ee1().rotation.inv().apply(robot.limits.gravity_world_mps2)
     m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
     np.testing.assert_allclose(stream.ee1.torque_nm.mean(axis=0), np.cross(c, m * g_s), atol=0.3)
-
-
-def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
-    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    motion = stanchion.motion
-    q = motion.engine.q_ref.copy()
-    assert not motion._a2_touching()
-    monkeypatch.setattr(motion, "_route_clear", lambda q0, route: False)
-    assert motion._retract_route(q, motion._with_home_ee2(q)) is None
-    t0 = stanchion.time_s
-    motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose, and settles there
-    assert stanchion.time_s >= t0 + stanchion.cfg.settle_s - 1e-9
-    np.testing.assert_allclose(motion.engine.q_ref, q)
 
 
 def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None:

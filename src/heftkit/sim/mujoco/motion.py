@@ -1,11 +1,11 @@
 """Motions of the MuJoCo robot: the initial grasp and lift, IK moves, Cartesian lines with
 a force guard, the admittance push, and the watches that turn contacts and slip into errors.
+EE2's routes (approach, back-off, retract) are in :mod:`heftkit.sim.mujoco.routes`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from itertools import pairwise
 
 import mujoco
 import numpy as np
@@ -18,6 +18,8 @@ from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.grip import HandGrasp, hand_grasps
 from heftkit.sim.mujoco.ik import ArmIK
 from heftkit.sim.mujoco.placement import ee2_reach_share, placements
+from heftkit.sim.mujoco.routes import TICK_S as _TICK_S
+from heftkit.sim.mujoco.routes import Ee2Routes, frame
 from heftkit.sim.mujoco.scene import (
     TOOL_RADIUS_M,
     SceneSpec,
@@ -36,8 +38,6 @@ _HOME_AXIS = (1.0, 0.0, 0.0)
 #: Grip ramp and hold times at the start, s.
 _GRIP_RAMP_S = 0.3
 _REST_S = 0.3
-#: Control tick of the Cartesian loops (differential IK, force checks), s.
-_TICK_S = 0.01
 #: IK iterations per tick of a Cartesian loop.
 _TICK_IK_ITERS = 3
 #: Admittance of the push, m/s per N of force error, its speed cap (m/s), tolerance (N),
@@ -65,17 +65,6 @@ _CARRY_CHECK_SHARES = (0.25, 0.5, 0.75, 1.0)
 #: margin.
 _PLACEMENTS_COMPARED = 6
 _MARGIN_WEIGHT_PER_RAD = 0.05
-#: Back-offs along the approach (m) of the via points an EE2 approach may route through.
-_APPROACH_BACKOFFS_M = (0.15, 0.3)
-#: Joint-space spacing (rad, largest joint) of the points where an approach route's
-#: clearance is checked, and that clearance, m.
-_ROUTE_CHECK_STEP_RAD = 0.1
-_ROUTE_CLEARANCE_M = 0.005
-#: EE2 backs off a contact at most this far (m), then this much farther (m), and settles
-#: (s), before an approach.
-_LEAVE_CONTACT_MAX_M = 0.08
-_LEAVE_CONTACT_EXTRA_M = 0.04
-_LEAVE_CONTACT_SETTLE_S = 0.1
 #: Key of the IK collision limit that keeps EE2's links (not its tool) off the object: the
 #: Cartesian lines (guarded moves, pushes) track with it, so the tool may touch.
 _A2_LINKS = "a2_links"
@@ -109,16 +98,7 @@ def _link_geoms(prefix: str) -> list[str]:
     return [f"{prefix}link{k}_g" for k in (2, 4, 6, 7)] + [f"{prefix}ft_g"]
 
 
-def _frame(z: Array, x_hint: Array) -> Rotation:
-    z = z / np.linalg.norm(z)
-    x = x_hint - (x_hint @ z) * z
-    if np.linalg.norm(x) < 1e-6:
-        x = np.cross(z, [0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.cross(z, [1.0, 0.0, 0.0])
-    x /= np.linalg.norm(x)
-    return Rotation.from_matrix(np.column_stack([x, np.cross(z, x), z]))
-
-
-class Motion:
+class Motion(Ee2Routes):
     """The scene for one object and grasp, and the robot's motion primitives."""
 
     def __init__(self, obj: SimObject, grasp: int, cfg: MujocoConfig) -> None:
@@ -188,7 +168,7 @@ class Motion:
         home = self._solve(
             q,
             "a2_tool_center",
-            Transform(_frame(np.array(_HOME_AXIS), np.array([0, 0, 1.0])), np.array(_HOME_TOOL_M)),
+            Transform(frame(np.array(_HOME_AXIS), np.array([0, 0, 1.0])), np.array(_HOME_TOOL_M)),
             orientation=True,
         )
         if home is None:
@@ -476,152 +456,6 @@ class Motion:
         finally:
             self.ik.set_object_pose(self.engine.object_pose())
 
-    def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
-        """Tool-centre pose whose sphere touches ``point_w`` when moving along ``d_w``."""
-        R_now = self.engine.site_pose("a2_").rotation
-        R = _frame(d_w, R_now.apply([1.0, 0.0, 0.0]))
-        return Transform(R, point_w - TOOL_RADIUS_M * d_w)
-
-    def approach(self, start_w: Array, d_w: Array) -> None:
-        """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``.
-
-        EE2 first backs off any contact it still has (a guarded move ends touching the
-        object), then follows a joint-space route whose inner points keep the arm clear of
-        the object: straight, else by its home pose, else by home and a point backed off
-        along the approach, else to that point and in; each for the IK solution from
-        where EE2 is, then for the one from its home. No clear route:
-        :class:`ReachLimitError`, after the back-off only (no approach motion)."""
-        self._push_hold = None
-        self._leave_contact()
-        eng = self.engine
-        self.ik.set_object_pose(eng.object_pose())
-        q_now = eng.q_ref.copy()
-        q = self._solve(
-            q_now,
-            "a2_tool_center",
-            self._tool_target(start_w, d_w),
-            avoid="a2_",
-            orientation=False,
-        )
-        if q is None:
-            raise ReachLimitError(
-                f"EE2 approach start {np.round(start_w, 3).tolist()} (world) is out of reach "
-                "or not clear of the object"
-            )
-        route = self._clear_route(q_now, q, start_w, d_w)
-        if route is None:
-            # the IK from where EE2 is may end in an arm configuration no clear route
-            # reaches; the one from EE2's home may (chair g0 of the seed-0 sweep: each
-            # support push refused after the touches, the same push from home was clear)
-            q_home = self._solve(
-                self._with_home_ee2(q_now),
-                "a2_tool_center",
-                self._tool_target(start_w, d_w),
-                avoid="a2_",
-                orientation=False,
-            )
-            if q_home is not None:
-                route = self._clear_route(q_now, q_home, start_w, d_w)
-                q = q_home if route is not None else q
-        if route is None:
-            raise ReachLimitError(
-                f"EE2 approach start {np.round(start_w, 3).tolist()} (world): no route of the "
-                "arm to it stays clear of the object (straight, by home, or by a backed-off "
-                "point)"
-            )
-        # the way back, should the retract find no clear route of its own
-        self._way_back = [*reversed([q_now, *route[:-1]])]
-        self._line_start_q = q.copy()
-        for waypoint in route:
-            self._move_q(waypoint, "the EE2 approach")
-
-    def _with_home_ee2(self, q: Array) -> Array:
-        out = q.copy()
-        out[ARM_DOF:] = self.q_home[ARM_DOF:]
-        return out
-
-    def _clear_route(self, q0: Array, q1: Array, start_w: Array, d_w: Array) -> list[Array] | None:
-        """Waypoints (each (14,)) from ``q0`` to ``q1`` whose joint-space lines keep EE2's
-        arm clear of the object at their inner points, or None."""
-        home = self._with_home_ee2(q0)
-        pres = [
-            pre
-            for back_m in _APPROACH_BACKOFFS_M
-            if (pre := self._tool_ik(home, start_w - back_m * d_w, d_w)) is not None
-        ]
-        # EE2 may sit close to the object after a touch: leave along the last line first
-        leaves = self._backed_off(q0)
-        routes: list[list[Array]] = [[q1], [home, q1], *([home, p, q1] for p in pres)]
-        routes += [[p, q1] for p in pres]  # in along the approach line from where EE2 is
-        routes += [[lv, home, q1] for lv in leaves]
-        routes += [[lv, home, p, q1] for lv in leaves for p in pres]
-        for route in routes:
-            if self._route_clear(q0, route):
-                return route
-        return None
-
-    def _tool_ik(self, q: Array, front_w: Array, d_w: Array) -> Array | None:
-        """Joint angles (14,) from ``q`` that put EE2's sphere front at ``front_w`` moving
-        along ``d_w`` with its arm clear of the object, or None."""
-        target = self._tool_target(front_w, d_w)
-        return self._solve(q, "a2_tool_center", target, avoid="a2_", orientation=False)
-
-    def _backed_off(self, q0: Array) -> list[Array]:
-        """Joint angles (each (14,)) with EE2 backed off along the last line from where it
-        is, by each of the approach back-offs (none before the first line)."""
-        d_w = self._last_line_w
-        if d_w is None:
-            return []
-        centre = self.engine.site_pose("a2_", "tool_center").translation_m
-        out = []
-        for back_m in _APPROACH_BACKOFFS_M:
-            q = self._tool_ik(q0, centre - back_m * d_w + TOOL_RADIUS_M * d_w, d_w)
-            if q is not None:
-                out.append(q)
-        return out
-
-    def _route_clear(self, q0: Array, route: list[Array]) -> bool:
-        """Whether every joint-space line of ``q0`` then ``route`` keeps EE2 clear."""
-        return all(self._segment_clear(a, b) for a, b in pairwise([q0, *route]))
-
-    def _segment_clear(self, q0: Array, q1: Array) -> bool:
-        """Whether EE2's arm stays clear of the object (fixed, held by EE1) at the inner
-        points of the joint-space line ``q0`` → ``q1`` (both (14,))."""
-        n = max(int(np.ceil(float(np.max(np.abs(q1 - q0))) / _ROUTE_CHECK_STEP_RAD)), 1)
-        for share in np.arange(1, n) / n:
-            q = q0 + share * (q1 - q0)
-            if self.ik.collisions(q, self._a2_geoms, _ROUTE_CLEARANCE_M):
-                return False
-        return True
-
-    def _a2_touching(self) -> bool:
-        eng = self.engine
-        return any(eng.geom_name(g).startswith("a2_") for g, _ in eng.object_contacts())
-
-    def _leave_contact(self) -> None:
-        """Back EE2 off the object along the last line's direction while it touches it."""
-        d_w = self._last_line_w
-        if d_w is None or not self._a2_touching():
-            return
-        eng = self.engine
-        tick = eng.steps_for(_TICK_S)
-        step = self.cfg.guarded_speed_mps * _TICK_S
-        centre = eng.site_pose("a2_", "tool_center").translation_m
-        p = centre
-        for i in range(1, int(np.ceil(_LEAVE_CONTACT_MAX_M / step)) + 1):
-            p = centre - i * step * d_w
-            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
-            eng.step(tick)
-            self.watch_slip()
-            if not self._a2_touching():
-                break
-        for _ in range(int(np.ceil(_LEAVE_CONTACT_EXTRA_M / step))):
-            p = p - step * d_w
-            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
-            eng.step(tick)
-        eng.q_ref[:] = eng.q
-        eng.step(eng.steps_for(_LEAVE_CONTACT_SETTLE_S))
-
     def _ee2_force_world(self) -> Array:
         f, _, _ = self.engine.wrench("a2_")
         return self.engine.site_pose("a2_").rotation.apply(f)
@@ -736,69 +570,3 @@ class Motion:
             eng.step(k)
             left -= k
         self._push_hold = (d_w, force_n, centre)
-
-    def retract(self, d_w: Array | None, backoff_m: float) -> None:
-        """Back EE2 off along ``-d_w`` then return it to its home pose."""
-        self._push_hold = None
-        eng = self.engine
-        if d_w is not None:
-            centre = eng.site_pose("a2_", "tool_center").translation_m
-            tick = eng.steps_for(_TICK_S)
-            n = int(np.ceil(backoff_m / (self.cfg.move_speed_mps * _TICK_S)))
-            for i in range(1, n + 1):
-                p = centre - (i / n) * backoff_m * d_w
-                self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
-                eng.step(tick)
-        self.ik.set_object_pose(eng.object_pose())
-        q_now = eng.q_ref.copy()
-        home = self._with_home_ee2(q_now)
-        route = self._retract_route(q_now, home)
-        if route is None:
-            # no clear way home: a clear pose is what the protocol asks for, and EE2 is
-            # in one (the next approach plans its own route from here); settled, like
-            # every motion's end (unsettled, the arm's spring-back after the push let go
-            # read as a slip in the next reading: hand_truck g3, seed 1, session 6)
-            self._settle()
-            return
-        for waypoint in route:
-            self._move_q(waypoint, "the EE2 retract", allow_ee2=True)
-
-    def _retract_route(self, q0: Array, home: Array) -> list[Array] | None:
-        """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
-        object: straight, else by points backed off farther along the last line, or away
-        from the object's COM, down or toward EE2's side, else back the way the last
-        approach came (its line's start, its via points). When none is found clear: None
-        if EE2's arm is clear of the object where it is (:data:`_ROUTE_CLEARANCE_M`; it
-        stays there: hand_truck g3 of the seed-0 sweep, round 6, ran its rod into the
-        frame on the way back and ended the trial as a collision), else the way back (it
-        was clear on the way in; the collision watch still acts)."""
-        routes: list[list[Array]] = [[home], *([q, home] for q in self._backed_off(q0))]
-        centre = self.engine.site_pose("a2_", "tool_center").translation_m
-        com = self.engine.object_pose().apply(self.obj.com_m[None])[0]
-        for away in (centre - com, [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]):
-            d = np.asarray(away, dtype=float) / max(float(np.linalg.norm(away)), 1e-9)
-            for back_m in _APPROACH_BACKOFFS_M:
-                q = self._tool_ik(q0, centre + (back_m + TOOL_RADIUS_M) * d, -d)
-                if q is not None:
-                    routes.append([q, home])
-        way_back = [home]
-        if self._line_start_q is not None:
-            back = [self._keep_ee1(self._line_start_q, q0)]
-            back += [self._keep_ee1(q, q0) for q in self._way_back]
-            way_back = [*back, home]
-            routes.append(way_back)
-        for route in routes:
-            if self._route_clear(q0, route):
-                return route
-        if not self._a2_touching() and not self.ik.collisions(
-            q0, self._a2_geoms, _ROUTE_CLEARANCE_M
-        ):
-            return None
-        return way_back
-
-    @staticmethod
-    def _keep_ee1(q: Array, q_now: Array) -> Array:
-        """``q`` (14,) with arm 1's joints of ``q_now`` (14,) (EE1 holds still)."""
-        out = q.copy()
-        out[:ARM_DOF] = q_now[:ARM_DOF]
-        return out

@@ -1,0 +1,77 @@
+"""EE2's routes (``sim.mujoco.routes``): approaches around the held object, the back-off
+from a contact, the retract home."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from heftkit.sim.logs import SensorNoise
+from heftkit.sim.mujoco import MujocoRobot
+from heftkit.sim.mujoco.routes import frame
+from heftkit.sim.statics.config import WristSensorConfig
+
+QUIET = WristSensorConfig(
+    noise=SensorNoise(force_std_n=1e-9, torque_std_nm=1e-9),
+    force_bias_max_n=0.0,
+    torque_bias_max_nm=0.0,
+    force_drift_max_n_s=0.0,
+    torque_drift_max_nm_s=0.0,
+)
+
+_unit = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).filter(
+    lambda v: float(np.linalg.norm(v)) > 1e-2
+)
+
+
+@given(_unit, _unit)
+def test_frame_points_z_along_the_axis_and_x_toward_the_hint(
+    z: list[float], x: list[float]
+) -> None:
+    R = frame(np.array(z), np.array(x)).as_matrix()
+    z_u = np.array(z) / np.linalg.norm(z)
+    np.testing.assert_allclose(R[:, 2], z_u, atol=1e-9)
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-9)
+    # x lies in the plane of z and the hint, on the hint's side (unless they are parallel)
+    x_perp = np.array(x) - (np.array(x) @ z_u) * z_u
+    if np.linalg.norm(x_perp) > 1e-3:
+        assert R[:, 0] @ x_perp > 0.0
+        assert abs(R[:, 1] @ x_perp) < 1e-6
+
+
+@pytest.fixture(scope="module")
+def stanchion() -> MujocoRobot:
+    return MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+
+
+@pytest.mark.slow
+def test_a_touch_that_ends_in_contact_does_not_block_the_next_approach() -> None:
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, seed=3)
+    T = robot.T_world_ee1()
+    inv = T.inverse()
+    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    outcomes = []
+    for d in ([0.0, -1.0, 0.0], [0.0, 0.0, 1.0]):
+        d_w = np.asarray(d)
+        start = inv.apply((com_w - 0.3 * d_w)[None])[0]
+        outcomes.append(robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome)
+    # the second approach starts with EE2 against the object: it backs off first and
+    # routes around it (it used to start in collision, and every later touch with it)
+    assert outcomes == ["contact", "contact"]
+
+
+@pytest.mark.slow
+def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    motion = stanchion.motion
+    q = motion.engine.q_ref.copy()
+    assert not motion._a2_touching()
+    monkeypatch.setattr(motion, "_route_clear", lambda q0, route: False)
+    assert motion._retract_route(q, motion._with_home_ee2(q)) is None
+    t0 = stanchion.time_s
+    motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose, and settles there
+    assert stanchion.time_s >= t0 + stanchion.cfg.settle_s - 1e-9
+    np.testing.assert_allclose(motion.engine.q_ref, q)
