@@ -227,3 +227,26 @@ def test_a_reseated_hand_reports_the_nominal_rating_not_the_best_grips() -> None
     robot = MujocoRobot("hand_truck", 0, raise_on_slip=False)
     assert robot.motion.seat_rank >= 1
     assert robot.limits.ee1_max_torque_nm == robot.cfg.ee1_max_torque_nm
+
+
+def test_a_push_on_a_slanted_face_yields_sideways_so_the_force_lines_up_with_it() -> None:
+    """chair g1, seed 0: the support push from below at the point of the sweep's first
+    support candidate, on a face ~28° off the push. Position-held across the push, the
+    tool held 50 N sideways, which loaded EE1 (38 % reduction, the trial failed as
+    load_not_shared); yielding to it, the contact force lines up with the push."""
+    from heftkit.sim.mujoco.motion import _LATERAL_MAX_M
+
+    robot = MujocoRobot("chair", 1, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
+    d = np.array([-0.003, 0.003, -1.0])
+    d /= np.linalg.norm(d)
+    res = robot.push([0.28, -0.013, 0.593], d, 123.4)
+    assert res.in_contact
+    d_w = robot.T_world_ee1().rotation.apply(d)
+    f = robot.motion._ee2_force_world()
+    along = -float(f @ d_w)
+    sideways = float(np.linalg.norm(f + along * d_w))
+    assert along == pytest.approx(123.4, rel=0.1)  # the held push, force controlled
+    assert sideways < 0.2 * along  # 50 N (0.4 of the push) position-held
+    # and the tool did not wander off the point: the yield is capped
+    moved = np.asarray(res.point_m) - np.array([0.28, -0.013, 0.593])
+    assert float(np.linalg.norm(moved - (moved @ d) * d)) < _LATERAL_MAX_M + 0.02

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from heftkit.sim.logs import SensorNoise
 from heftkit.sim.mujoco import MujocoRobot
 from heftkit.sim.mujoco.routes import frame
+from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from heftkit.sim.statics.config import WristSensorConfig
 
 QUIET = WristSensorConfig(
@@ -75,3 +76,22 @@ def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
     motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose, and settles there
     assert stanchion.time_s >= t0 + stanchion.cfg.settle_s - 1e-9
     np.testing.assert_allclose(motion.engine.q_ref, q)
+
+
+@pytest.mark.slow
+def test_an_approach_no_joint_line_reaches_comes_in_along_its_line() -> None:
+    """stanchion g4, seed 0: the support push from below at a point a touch had found. The
+    IK solutions at the push's start (from where EE2 is, from home) sit in configurations
+    no clear joint-space line reaches (the push was refused, and the trial ended out of
+    reach); coming in along the approach line from a backed-off point reaches it."""
+    robot = MujocoRobot("stanchion", 4, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
+    motion = robot.motion
+    point = np.array([0.021, -0.924, 0.108])
+    d = np.array([-0.004, 1.0, 0.004])
+    d /= np.linalg.norm(d)
+    T = robot.T_world_ee1()
+    start_w, d_w = T.apply((point - 0.06 * d)[None])[0], T.rotation.apply(d)
+    motion.approach(start_w, d_w)
+    tool_w = motion.engine.site_pose("a2_", "tool_center").translation_m
+    np.testing.assert_allclose(tool_w + TOOL_RADIUS_M * d_w, start_w, atol=0.01)
+    assert not motion._a2_touching()

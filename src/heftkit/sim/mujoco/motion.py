@@ -47,6 +47,11 @@ _PRESS_SPEED_MPS = 0.05
 _PRESS_TOL_N = 1.5
 _PRESS_HOLD_S = 0.5
 _PRESS_MAX_S = 6.0
+#: Admittance of the push across its direction while it builds up, m/s per N of sideways
+#: force (the tool yields to it, so the contact force lines up with the push), and the
+#: farthest the tool may so move sideways, m.
+_LATERAL_ADMITTANCE_MPS_PER_N = 0.001
+_LATERAL_MAX_M = 0.03
 #: Clearance the robot (torso, arm links, EE2) keeps from the object at the grasp, after the
 #: lift and at the probe's wrist turns, when a placement is chosen, m.
 _PLACEMENT_CLEARANCE_M = 0.02
@@ -522,6 +527,7 @@ class Motion(Ee2Routes):
         eng = self.engine
         tick = eng.steps_for(_TICK_S)
         centre = eng.site_pose("a2_", "tool_center").translation_m
+        start = centre.copy()
         held = 0.0
         for _ in range(int(_PRESS_MAX_S / _TICK_S)):
             f_push = -float(self._ee2_force_world() @ d_w)
@@ -530,7 +536,7 @@ class Motion(Ee2Routes):
             if held >= _PRESS_HOLD_S:
                 break
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
-            centre = centre + v * _TICK_S * d_w
+            centre = centre + v * _TICK_S * d_w + self._yield_sideways(d_w, centre - start)
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
             eng.step(tick)
             self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
@@ -546,6 +552,26 @@ class Motion(Ee2Routes):
         normal = f / fn if fn > 0 else -d_w
         point = eng.site_pose("a2_", "tool_center").translation_m - TOOL_RADIUS_M * normal
         return point, max(-float(f @ d_w), 0.0)
+
+    def _yield_sideways(self, d_w: Array, moved_w: Array) -> Array:
+        """One tick's sideways step (3,) of the tool, m: along the sideways part of the
+        force the object puts on it (the push on a slanted face, the object swinging under
+        the changing load, held by friction), capped at :data:`_PRESS_SPEED_MPS`, while the
+        tool has moved less than :data:`_LATERAL_MAX_M` sideways (``moved_w`` (3,), since
+        the push began, m). Position-held sideways, the tool had loaded EE1 with it: chair
+        g1 of the seed-0 sweep read 55 N across the push on EE1, 37 % reduction instead of
+        the ≥ 40 % an upright push gives there."""
+        f = self._ee2_force_world()
+        lateral = f - (f @ d_w) * d_w
+        across = moved_w - (moved_w @ d_w) * d_w
+        if float(np.linalg.norm(across)) >= _LATERAL_MAX_M:
+            return np.zeros(3)
+        v = _LATERAL_ADMITTANCE_MPS_PER_N * lateral
+        speed = float(np.linalg.norm(v))
+        if speed > _PRESS_SPEED_MPS:
+            v = v * (_PRESS_SPEED_MPS / speed)
+        step: Array = v * _TICK_S
+        return step
 
     def hold(self, n_steps: int) -> None:
         """``n_steps`` physics steps holding still; a push EE2 holds stays force

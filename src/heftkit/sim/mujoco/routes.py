@@ -33,6 +33,10 @@ Array = NDArray[np.float64]
 TICK_S = 0.01
 #: Back-offs along the approach (m) of the via points an EE2 approach may route through.
 _APPROACH_BACKOFFS_M = (0.15, 0.3)
+#: Back-offs along the approach (m) from which an approach may come in along its line, and
+#: the spacing of that line's IK points, m.
+_LINE_IN_BACKOFFS_M = (0.06, 0.15, 0.3)
+_LINE_IN_STEP_M = 0.03
 #: Joint-space spacing (rad, largest joint) of the points where an approach route's
 #: clearance is checked, and that clearance, m.
 _ROUTE_CHECK_STEP_RAD = 0.1
@@ -153,6 +157,13 @@ class Ee2Routes(ABC):
                 route = self._clear_route(q_now, q_home, start_w, d_w)
                 q = q_home if route is not None else q
         if route is None:
+            # both IK solutions may sit in arm configurations that no joint-space line
+            # from a clear pose reaches: come in along the approach line instead, each
+            # point's IK seeded by the last (stanchion g4 of the seed-0 sweep: each
+            # support push refused, the touches that found those points had come in so)
+            route = self._line_in_route(q_now, start_w, d_w)
+            q = route[-1] if route is not None else q
+        if route is None:
             raise ReachLimitError(
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world): no route of the "
                 "arm to it stays clear of the object (straight, by home, or by a backed-off "
@@ -188,6 +199,43 @@ class Ee2Routes(ABC):
             if self._route_clear(q0, route):
                 return route
         return None
+
+    def _line_in_route(self, q0: Array, start_w: Array, d_w: Array) -> list[Array] | None:
+        """Waypoints (each (14,)) from ``q0`` to EE2 at ``start_w`` whose last part comes in
+        along ``d_w`` from a point backed off by each of :data:`_LINE_IN_BACKOFFS_M`, on
+        IK solutions each seeded by the one before (:data:`_LINE_IN_STEP_M` apart), the
+        backed-off point reached straight, by home, or by home after leaving along the
+        last line; the first whose joint-space lines keep EE2's arm clear, or None."""
+        home = self._with_home_ee2(q0)
+        leaves = self._backed_off(q0)
+        for back_m in _LINE_IN_BACKOFFS_M:
+            pre_w = start_w - back_m * d_w
+            for seed in (home, q0):
+                pre = self._tool_ik(seed, pre_w, d_w)
+                if pre is None:
+                    continue
+                line = self._line_in(pre, pre_w, start_w, d_w)
+                if line is None:
+                    continue
+                heads: list[list[Array]] = [[pre], [home, pre], *([lv, home, pre] for lv in leaves)]
+                for head in heads:
+                    if self._route_clear(q0, [*head, *line]):
+                        return [*head, *line]
+        return None
+
+    def _line_in(self, q: Array, from_w: Array, to_w: Array, d_w: Array) -> list[Array] | None:
+        """IK solutions (each (14,)) along the straight line of EE2's sphere front from
+        ``from_w`` to ``to_w`` (world, m), each seeded by the one before (the first by
+        ``q`` (14,)), the last at ``to_w``; None when a point has none."""
+        n = max(int(np.ceil(float(np.linalg.norm(to_w - from_w)) / _LINE_IN_STEP_M)), 1)
+        out: list[Array] = []
+        for k in range(1, n + 1):
+            found = self._tool_ik(q, from_w + (k / n) * (to_w - from_w), d_w)
+            if found is None:
+                return None
+            q = found
+            out.append(q)
+        return out
 
     def _tool_ik(self, q: Array, front_w: Array, d_w: Array) -> Array | None:
         """Joint angles (14,) from ``q`` that put EE2's sphere front at ``front_w`` moving
