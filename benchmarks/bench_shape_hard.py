@@ -98,6 +98,11 @@ VARIANTS: dict[str, Variant] = {
         "all",
         "as symmetry+free, σ² × the leave-one-out cross-validation scale",
     ),
+    "symmetry+looq+free": Variant(
+        GPISConfig(symmetry="detect", variance_scale="loo", variance_quantile=0.95),
+        "all",
+        "as symmetry+loo+free, σ² scaled to the 95 % quantile of the left-out touch rows",
+    ),
     "local+evidence+free": Variant(
         GPISConfig(
             kernel="thin_plate_local",

@@ -111,6 +111,14 @@ class GPISConfig:
     noise for this object; the mean and the fit are unchanged) or ``"loo"`` (times the
     leave-one-out cross-validation scale mean(α_i²/[K⁻¹]_ii), more robust when the kernel is
     misspecified). See :mod:`heftkit.shape._model.calibration`."""
+    variance_quantile: float | None = None
+    """With ``variance_scale="loo"``: None (default) takes the mean rule ĉ_LOO; a share q in
+    (0, 1) takes the least scale >= ĉ_LOO under which a share q of the left-out touch rows
+    lie in their central q band (``max(ĉ_LOO, Q_q(z²)/χ²₁(q))``, z the rows' leave-one-touch-
+    out standardised residuals, dimensionless): on thin members the residuals are heavy-tailed
+    and the mean rule leaves 2σ bands too narrow (session 7, docs/benchmarks-shape.md, chose
+    0.95 on the dev set). See :func:`~heftkit.shape._model.calibration.
+    loo_quantile_variance_scale`."""
     symmetry: Symmetry = "none"
     """Mirror symmetry: ``"none"`` (the paper) or ``"detect"``: planes the touches support
     (:mod:`heftkit.shape._model.symmetry`) mirror every contact and free point, so touches of
@@ -336,6 +344,20 @@ class GPISConfig:
                 f"variance_scale must be one of {', '.join(VARIANCE_SCALES)}; "
                 f"got {self.variance_scale!r}"
             )
+        if self.variance_quantile is not None:
+            q = float(self.variance_quantile)
+            if not (0.0 < q < 1.0):
+                raise ConfigError(
+                    f"variance_quantile must be None or lie in (0, 1), got "
+                    f"{self.variance_quantile!r}"
+                )
+            if self.variance_scale != "loo":
+                raise ConfigError(
+                    f"variance_quantile needs variance_scale='loo' (it calibrates the "
+                    f"leave-one-touch-out scale), got variance_scale={self.variance_scale!r}; "
+                    f"valid: variance_scale='loo' with variance_quantile in (0, 1), or "
+                    f"variance_quantile=None"
+                )
         if self.symmetry not in SYMMETRIES:
             raise ConfigError(
                 f"symmetry must be one of {', '.join(SYMMETRIES)}; got {self.symmetry!r}"

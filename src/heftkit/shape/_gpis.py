@@ -40,7 +40,11 @@ from numpy.typing import ArrayLike, NDArray
 from heftkit._validation import as_array, as_unit_vectors
 from heftkit.errors import CapacityError, InsufficientDataError, InvalidValueError, NotFittedError
 from heftkit.shape._config import GPISConfig
-from heftkit.shape._model.calibration import evidence_variance_scale, loo_variance_scale
+from heftkit.shape._model.calibration import (
+    evidence_variance_scale,
+    loo_quantile_variance_scale,
+    loo_variance_scale,
+)
 from heftkit.shape._model.checks import check_extent, check_normals
 from heftkit.shape._model.domain import make_domain, thin_contacts, voxel_subsample
 from heftkit.shape._model.factor import check_capacity, max_rows
@@ -391,8 +395,9 @@ class GPIS:
     def variance_scale_(self) -> float:
         """Factor on every reported σ²: 1 with ``variance_scale="model"``, the evidence scale
         ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"``, the leave-one-out
-        scale mean(α_i²/[K⁻¹]_ii) with ``"loo"`` (with mirror planes, at least the ĉ of the
-        real rows alone at the fit)."""
+        scale mean(α_i²/[K⁻¹]_ii) with ``"loo"``, or its quantile form with
+        ``variance_quantile`` (with mirror planes, at least the ĉ of the real rows alone at
+        the fit)."""
         post = self._fitted()
         if self.config.variance_scale == "model":
             return 1.0
@@ -403,7 +408,10 @@ class GPIS:
     def _object_scale(self, post: Posterior) -> float:
         """ĉ of ``post``'s training rows by the configured rule ("evidence" or "loo")."""
         if self.config.variance_scale == "loo":
-            return loo_variance_scale(post.alpha, post.factor.inverse(), post.training.contact)
+            args = (post.alpha, post.factor.inverse(), post.training.contact)
+            if self.config.variance_quantile is not None:
+                return loo_quantile_variance_scale(*args, self.config.variance_quantile)
+            return loo_variance_scale(*args)
         return evidence_variance_scale(post.z)
 
     # ================================================================ fitted attributes

@@ -23,14 +23,32 @@ log-likelihood over touches is largest at
     ĉ_LOO = Σ_B α_Bᵀ ([K⁻¹]_BB)⁻¹ α_B / Σ_B |B|,     [K⁻¹]_BB = (L⁻¹)_{:,B}ᵀ (L⁻¹)_{:,B},
 
 O(n² |B|) per touch from the kept ``L⁻¹``.
+
+ĉ_LOO matches the *mean* of the left-out rows' squared standardised residuals
+``z_i² = e_i² / C_ii`` (e = ([K⁻¹]_BB)⁻¹ α_B, C = ([K⁻¹]_BB)⁻¹). On thin members with few
+touches they are heavy-tailed: a touch of a member no other touch saw is predicted badly and
+most others well, so the mean is met while the tails are not, and 2σ bands hold too few
+true-surface points (session 7, docs/benchmarks-shape.md). With
+``GPISConfig.variance_quantile = q`` the scale is instead the least c >= ĉ_LOO under which a
+share q of the left-out rows lie in their central q band, ``z_i² <= c χ²₁(q)``:
+
+    ĉ_q = max(ĉ_LOO, Q_q(z²) / χ²₁(q)),     χ²₁(q) = Φ⁻¹((1 + q)/2)²,
+
+a cross-validated (split-conformal-like) calibration of the one amplitude, O(n) more.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.special import ndtri
 
-__all__ = ["evidence_variance_scale", "loo_variance_scale"]
+__all__ = [
+    "evidence_variance_scale",
+    "loo_quantile_variance_scale",
+    "loo_residuals",
+    "loo_variance_scale",
+]
 
 
 def evidence_variance_scale(z: NDArray[np.float64]) -> float:
@@ -54,10 +72,10 @@ def evidence_variance_scale(z: NDArray[np.float64]) -> float:
     return scale if scale > 0.0 else 1.0
 
 
-def loo_variance_scale(
+def loo_residuals(
     alpha: NDArray[np.float64], inv_L: NDArray[np.float64], groups: NDArray[np.intp]
-) -> float:
-    """The leave-one-touch-out scale: mean over touches of α_Bᵀ ([K⁻¹]_BB)⁻¹ α_B / |B|.
+) -> tuple[NDArray[np.float64], float]:
+    """Leave-one-touch-out standardised residuals and the pooled quadratic form.
 
     Parameters
     ----------
@@ -71,17 +89,74 @@ def loo_variance_scale(
 
     Returns
     -------
-    float
-        ĉ_LOO (dimensionless, > 0); 1.0 without any touch rows.
+    z2 : ndarray, shape (r,)
+        ``e_i² / C_ii`` of the r rows that belong to a touch (touch by touch), where e and C
+        are the residual and covariance of the touch's rows predicted without them
+        (dimensionless).
+    total : float
+        ``Σ_B α_Bᵀ ([K⁻¹]_BB)⁻¹ α_B = Σ_B eᵀ C⁻¹ e`` over the touches.
     """
-    total, rows = 0.0, 0
+    total, z2 = 0.0, []
     for g in np.unique(groups[groups >= 0]):
         B = np.flatnonzero(groups == g)
         cols = inv_L[:, B]
         block = cols.T @ cols  # [K⁻¹]_BB
-        total += float(alpha[B] @ np.linalg.solve(block, alpha[B]))
-        rows += B.size
-    if rows == 0:
+        resid = np.linalg.solve(block, alpha[B])  # e = ([K⁻¹]_BB)⁻¹ α_B
+        cov_diag = np.diag(np.linalg.inv(block))  # C_ii
+        total += float(alpha[B] @ resid)
+        z2.append(resid**2 / cov_diag)
+    out = np.concatenate(z2) if z2 else np.zeros(0)
+    return out, total
+
+
+def loo_variance_scale(
+    alpha: NDArray[np.float64], inv_L: NDArray[np.float64], groups: NDArray[np.intp]
+) -> float:
+    """The leave-one-touch-out scale: mean over touches of α_Bᵀ ([K⁻¹]_BB)⁻¹ α_B / |B|.
+
+    Parameters
+    ----------
+    alpha, inv_L, groups
+        As :func:`loo_residuals`: α (n,), ``L⁻¹`` (n, n), the touch id of each row (n,).
+
+    Returns
+    -------
+    float
+        ĉ_LOO (dimensionless, > 0); 1.0 without any touch rows.
+    """
+    z2, total = loo_residuals(alpha, inv_L, groups)
+    return _positive(total / z2.size if z2.size else 1.0)
+
+
+def loo_quantile_variance_scale(
+    alpha: NDArray[np.float64],
+    inv_L: NDArray[np.float64],
+    groups: NDArray[np.intp],
+    level: float,
+) -> float:
+    """The least scale >= ĉ_LOO that puts a share ``level`` of the left-out rows in their
+    central ``level`` band: ``max(ĉ_LOO, Q_level(z²) / χ²₁(level))``.
+
+    Parameters
+    ----------
+    alpha, inv_L, groups
+        As :func:`loo_residuals`.
+    level : float
+        The share q in (0, 1) (``GPISConfig.variance_quantile``).
+
+    Returns
+    -------
+    float
+        ĉ_q (dimensionless, > 0); 1.0 without any touch rows.
+    """
+    z2, total = loo_residuals(alpha, inv_L, groups)
+    if z2.size == 0:
         return 1.0
-    scale = total / rows
+    chi2 = float(ndtri(0.5 * (1.0 + level))) ** 2  # χ²₁ quantile at `level`
+    return _positive(max(total / z2.size, float(np.quantile(z2, level)) / chi2))
+
+
+def _positive(scale: float) -> float:
+    """``scale`` if finite and > 0, else 1.0 (an exactly interpolated zero residual would
+    give a zero σ: keep the model's)."""
     return scale if scale > 0.0 and np.isfinite(scale) else 1.0
