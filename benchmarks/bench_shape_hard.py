@@ -75,6 +75,7 @@ class Variant:
     config: GPISConfig
     free: str = "none"  # "none" | "missed" (missed probes) | "all" (+ approach paths)
     note: str = ""
+    rays: bool = False  # also every probe's free segment (GPIS.fit's free_rays_m)
 
 
 VARIANTS: dict[str, Variant] = {
@@ -102,6 +103,18 @@ VARIANTS: dict[str, Variant] = {
         GPISConfig(symmetry="detect", variance_scale="loo", variance_quantile=0.95),
         "all",
         "as symmetry+loo+free, σ² scaled to the 95 % quantile of the left-out touch rows",
+    ),
+    "symmetry+looq+rays": Variant(
+        GPISConfig(symmetry="detect", variance_scale="loo", variance_quantile=0.95),
+        "all",
+        "as symmetry+looq+free, and free points placed on every probe's free segment",
+        rays=True,
+    ),
+    "symmetry+loo+rays": Variant(
+        GPISConfig(symmetry="detect", variance_scale="loo"),
+        "all",
+        "as symmetry+loo+free, and free points placed on every probe's free segment",
+        rays=True,
     ),
     "local+evidence+free": Variant(
         GPISConfig(
@@ -149,14 +162,39 @@ def _free_of(p: ProbeResult, mode: str) -> np.ndarray | None:
     return p.free_m
 
 
-def fit(variant: Variant, contacts: np.ndarray, normals: np.ndarray, free: Any) -> GPIS:
+def free_segments(obj: SimObject, p: ProbeResult) -> np.ndarray:
+    """Each kept probe's free stretch (r, 2, 3), m: where it crosses the grown aim box, up to
+    ``approach_standoff_m`` before the contact for a hit, to the box's far side for a miss."""
+    cfg = ProbeConfig()
+    lo, hi = (np.asarray(b, dtype=float) for b in obj.mesh.bounds)
+    margin = cfg.aim_margin * float(np.linalg.norm(hi - lo))
+    o, d = p.ray_origins_m, p.ray_directions
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t0, t1 = (lo - margin - o) / d, (hi + margin - o) / d
+    t_in = np.maximum(np.nanmax(np.minimum(t0, t1), axis=1), 0.0)
+    t_end = np.nanmin(np.maximum(t0, t1), axis=1)
+    n_hit = p.contacts_m.shape[0]
+    t_hit = np.einsum("ij,ij->i", p.contacts_m - o[:n_hit], d[:n_hit])
+    t_end[:n_hit] = np.maximum(t_in[:n_hit], t_hit - cfg.approach_standoff_m)
+    keep = t_end > t_in
+    ends = np.stack([t_in, t_end], axis=1)[keep]
+    return o[keep, None, :] + ends[..., None] * d[keep, None, :]
+
+
+def fit(
+    variant: Variant,
+    contacts: np.ndarray,
+    normals: np.ndarray,
+    free: Any,
+    rays: np.ndarray | None = None,
+) -> GPIS:
     try:
-        return GPIS(variant.config).fit(contacts, normals, free_m=free)
+        return GPIS(variant.config).fit(contacts, normals, free_m=free, free_rays_m=rays)
     except PlausibilityError:
         # A few touches of an open tub's or crate's inner walls face the contacts' centroid
         # (their outward normals do): the input check is for flipped signs, not for these.
         cfg = replace(variant.config, max_inward_fraction=1.0)
-        return GPIS(cfg).fit(contacts, normals, free_m=free)
+        return GPIS(cfg).fit(contacts, normals, free_m=free, free_rays_m=rays)
 
 
 def _chamfer_pct(obj: SimObject, mesh: trimesh.Trimesh, n: int, seed: int) -> float:
@@ -187,7 +225,8 @@ def accuracy(
                     p = probe(obj, n, seed)
                     for name in names:
                         v = VARIANTS[name]
-                        gp = fit(v, p.contacts_m, p.normals, _free_of(p, v.free))
+                        rays = free_segments(obj, p) if v.rays else None
+                        gp = fit(v, p.contacts_m, p.normals, _free_of(p, v.free), rays)
                         cd, cov = score(gp, obj, resolution, seed)
                         rows.append(Row(name, obj.name, part, seed, n, cd, cov))
     return rows

@@ -201,6 +201,14 @@ class GPISConfig:
     free_min_precision: float = 1e-3
     """Sites whose precision, relative to the inverse posterior variance, is below this add
     too little to be worth a row and are skipped. 1e-3."""
+    free_ray_samples: int = 64
+    """Points sampled evenly along each free segment given to :meth:`GPIS.fit` (``free_rays_m``)
+    or :meth:`GPIS.add_free_rays`; a round places at most one free point per segment, at the
+    sample the posterior most puts inside (:mod:`heftkit.shape._model.free_rays`). 64."""
+    free_ray_rounds: int = 4
+    """Rounds of that placement (each after the posterior has absorbed the last round's
+    points, so it opens the next worst crossing of the mean along the path); 0 ignores free
+    segments. Session 7 measured 2 and 4 on the dev set (docs/benchmarks-shape.md). 4."""
     cloud_voxel_m: float = 0.01
     """Voxel size of the point-cloud subsampling grid, m (one point per voxel). 0.01."""
     cloud_max_points: int = 400
@@ -313,6 +321,8 @@ class GPISConfig:
             ("min_contacts", 1),
             ("free_max_sites", 0),
             ("free_sweeps", 0),
+            ("free_ray_samples", 1),
+            ("free_ray_rounds", 0),
             ("cloud_max_points", 1),
             ("max_contacts", 1),
             ("max_factor_bytes", 2**16),

@@ -38,7 +38,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array, as_unit_vectors
-from heftkit.errors import CapacityError, InsufficientDataError, InvalidValueError, NotFittedError
+from heftkit.errors import (
+    CapacityError,
+    InsufficientDataError,
+    InvalidValueError,
+    NotFittedError,
+    ShapeError,
+)
 from heftkit.shape._config import GPISConfig
 from heftkit.shape._model.calibration import (
     evidence_variance_scale,
@@ -48,6 +54,7 @@ from heftkit.shape._model.calibration import (
 from heftkit.shape._model.checks import check_extent, check_normals
 from heftkit.shape._model.domain import make_domain, thin_contacts, voxel_subsample
 from heftkit.shape._model.factor import check_capacity, max_rows
+from heftkit.shape._model.free_rays import ray_free_points, ray_samples
 from heftkit.shape._model.kernel import kernel_for
 from heftkit.shape._model.posterior import Contact, Posterior
 from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
@@ -131,6 +138,7 @@ class GPIS:
         normals: ArrayLike,
         free_m: ArrayLike | None = None,
         cloud_m: ArrayLike | None = None,
+        free_rays_m: ArrayLike | None = None,
     ) -> GPIS:
         """Fit the GPIS from scratch.
 
@@ -145,6 +153,12 @@ class GPIS:
             Points known to lie outside the object (probing motions without contact), m.
         cloud_m : array_like, shape (p, 3), optional
             Surface points from a depth sensor, m; voxel-subsampled to bound n.
+        free_rays_m : array_like, shape (r, 2, 3), optional
+            Free segments (start, end), m: stretches of probing motions known to have met
+            nothing (a miss's path, a hit's approach short of the contact). Each of
+            ``config.free_ray_rounds`` rounds adds, per segment, the free point where the
+            posterior most puts the segment inside (:meth:`add_free_rays`), before mirror
+            planes are looked for.
 
         Returns
         -------
@@ -173,6 +187,7 @@ class GPIS:
             )
         free = _optional_points(free_m, "free_m")
         cloud = _optional_points(cloud_m, "cloud_m")
+        rays = _optional_rays(free_rays_m)
         extent = check_extent(contacts, self.config)
         if cloud.shape[0]:
             check_extent(np.vstack([contacts, cloud]), self.config, "contact and cloud point")
@@ -182,6 +197,9 @@ class GPIS:
         keep = thin_contacts(contacts, cfg.max_contacts)
         contacts, nrm = contacts[keep], nrm[keep]
         post = _build_posterior(contacts, nrm, free, cloud, cfg)
+        if rays.shape[0]:
+            placed = _place_on_rays(post, rays)
+            free = np.vstack([free, placed])
         self._real_scale = 0.0
         if cfg.symmetry == "detect":
             self._planes = _detect(post, contacts, nrm)
@@ -293,6 +311,29 @@ class GPIS:
         if self._planes:
             pts = mirror_copies(pts, self._planes, None)[0]
         post.add_free(pts - post.domain.center)
+        return self
+
+    def add_free_rays(self, rays_m: ArrayLike) -> GPIS:
+        """Add free segments: stretches of probing motions that met nothing.
+
+        Each of ``config.free_ray_rounds`` rounds samples every segment at
+        ``config.free_ray_samples`` points and adds, per segment, the one the current posterior
+        most puts inside (if ``P(φ <= δ) > config.free_inclusion_prob``) as a free point
+        (:meth:`add_free`; with mirror planes, with its copies), so sites land where the mean
+        crosses zero between members rather than where random points along the path fall.
+
+        Parameters
+        ----------
+        rays_m : array_like, shape (r, 2, 3)
+            Segments (start, end), m, input frame.
+        """
+        post = self._fitted()
+        rays = _optional_rays(rays_m)
+        for _ in range(self.config.free_ray_rounds):
+            points = _ray_round(post, rays - post.domain.center)
+            if points.shape[0] == 0:
+                break
+            self.add_free(points + post.domain.center)
         return self
 
     def remove_contact(self, index: int) -> GPIS:
@@ -553,6 +594,43 @@ def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
     if value is None:
         return np.zeros((0, 3))
     return as_array(value, (None, 3), name)
+
+
+def _optional_rays(value: ArrayLike | None) -> NDArray[np.float64]:
+    """Optional free segments (r, 2, 3), m; empty (0, 2, 3) when None."""
+    if value is None:
+        return np.zeros((0, 2, 3))
+    shape = np.shape(value)
+    if len(shape) != 3 or tuple(shape[1:]) != (2, 3):
+        raise ShapeError(f"free_rays_m must have shape (r, 2, 3), got {shape}")
+    flat = as_array(np.reshape(value, (-1, 3)), (None, 3), "free_rays_m")  # finite, float
+    return flat.reshape(-1, 2, 3)
+
+
+def _ray_round(post: Posterior, rays_c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One round of :func:`ray_free_points` on ``post`` for segments (r, 2, 3), centred frame."""
+
+    def predict(q_c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        at = post.at(np.ascontiguousarray(q_c), True, False)
+        assert at.var is not None
+        return at.mean, at.var
+
+    samples = ray_samples(rays_c, post.config.free_ray_samples)
+    return ray_free_points(samples, predict, post.domain.contains, post.config)
+
+
+def _place_on_rays(post: Posterior, rays_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The free points (k, 3), input frame, that ``config.free_ray_rounds`` rounds place on
+    the segments (r, 2, 3) of ``post``; each round's points are absorbed before the next."""
+    placed = []
+    center = post.domain.center
+    for _ in range(post.config.free_ray_rounds):
+        points_c = _ray_round(post, rays_m - center)
+        if points_c.shape[0] == 0:
+            break
+        post.add_free(points_c)
+        placed.append(points_c + center)
+    return np.vstack(placed) if placed else np.zeros((0, 3))
 
 
 def _build_posterior(
