@@ -54,7 +54,7 @@ from heftkit.shape._model.calibration import (
 from heftkit.shape._model.checks import check_extent, check_normals
 from heftkit.shape._model.domain import make_domain, thin_contacts, voxel_subsample
 from heftkit.shape._model.factor import check_capacity, max_rows
-from heftkit.shape._model.free_rays import ray_free_points, ray_samples
+from heftkit.shape._model.free_rays import place_on_rays, ray_round
 from heftkit.shape._model.kernel import kernel_for
 from heftkit.shape._model.posterior import Contact, Posterior
 from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
@@ -198,7 +198,7 @@ class GPIS:
         contacts, nrm = contacts[keep], nrm[keep]
         post = _build_posterior(contacts, nrm, free, cloud, cfg)
         if rays.shape[0]:
-            placed = _place_on_rays(post, rays)
+            placed = place_on_rays(post, rays)
             free = np.vstack([free, placed])
         self._real_scale = 0.0
         if cfg.symmetry == "detect":
@@ -330,7 +330,7 @@ class GPIS:
         post = self._fitted()
         rays = _optional_rays(rays_m)
         for _ in range(self.config.free_ray_rounds):
-            points = _ray_round(post, rays - post.domain.center)
+            points = ray_round(post, rays - post.domain.center)
             if points.shape[0] == 0:
                 break
             self.add_free(points + post.domain.center)
@@ -605,32 +605,6 @@ def _optional_rays(value: ArrayLike | None) -> NDArray[np.float64]:
         raise ShapeError(f"free_rays_m must have shape (r, 2, 3), got {shape}")
     flat = as_array(np.reshape(value, (-1, 3)), (None, 3), "free_rays_m")  # finite, float
     return flat.reshape(-1, 2, 3)
-
-
-def _ray_round(post: Posterior, rays_c: NDArray[np.float64]) -> NDArray[np.float64]:
-    """One round of :func:`ray_free_points` on ``post`` for segments (r, 2, 3), centred frame."""
-
-    def predict(q_c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        at = post.at(np.ascontiguousarray(q_c), True, False)
-        assert at.var is not None
-        return at.mean, at.var
-
-    samples = ray_samples(rays_c, post.config.free_ray_samples)
-    return ray_free_points(samples, predict, post.domain.contains, post.config)
-
-
-def _place_on_rays(post: Posterior, rays_m: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The free points (k, 3), input frame, that ``config.free_ray_rounds`` rounds place on
-    the segments (r, 2, 3) of ``post``; each round's points are absorbed before the next."""
-    placed = []
-    center = post.domain.center
-    for _ in range(post.config.free_ray_rounds):
-        points_c = _ray_round(post, rays_m - center)
-        if points_c.shape[0] == 0:
-            break
-        post.add_free(points_c)
-        placed.append(points_c + center)
-    return np.vstack(placed) if placed else np.zeros((0, 3))
 
 
 def _build_posterior(

@@ -23,8 +23,9 @@ from numpy.typing import NDArray
 from scipy.special import ndtr
 
 from heftkit.shape._config import GPISConfig
+from heftkit.shape._model.posterior import Posterior
 
-__all__ = ["ray_free_points", "ray_samples"]
+__all__ = ["place_on_rays", "ray_free_points", "ray_round", "ray_samples"]
 
 #: Posterior variances below this floor (m²) count as this floor in P(φ <= δ): a point with
 #: zero variance is decided by its mean alone.
@@ -78,3 +79,30 @@ def ray_free_points(
     chosen = p_in[rows, worst] > cfg.free_inclusion_prob
     out: NDArray[np.float64] = samples[rows[chosen], worst[chosen]]
     return out
+
+
+def ray_round(post: Posterior, rays_c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One round of :func:`ray_free_points` on ``post`` for segments (r, 2, 3), centred frame:
+    the points (k, 3) to add, centred frame, m."""
+
+    def predict(q_c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        at = post.at(np.ascontiguousarray(q_c), True, False)
+        assert at.var is not None
+        return at.mean, at.var
+
+    samples = ray_samples(rays_c, post.config.free_ray_samples)
+    return ray_free_points(samples, predict, post.domain.contains, post.config)
+
+
+def place_on_rays(post: Posterior, rays_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The free points (k, 3), input frame, that ``config.free_ray_rounds`` rounds place on
+    the segments (r, 2, 3) of ``post``; each round's points are absorbed before the next."""
+    placed = []
+    center = post.domain.center
+    for _ in range(post.config.free_ray_rounds):
+        points_c = ray_round(post, rays_m - center)
+        if points_c.shape[0] == 0:
+            break
+        post.add_free(points_c)
+        placed.append(points_c + center)
+    return np.vstack(placed) if placed else np.zeros((0, 3))
