@@ -111,6 +111,14 @@ class GPISConfig:
     noise for this object; the mean and the fit are unchanged) or ``"loo"`` (times the
     leave-one-out cross-validation scale mean(α_i²/[K⁻¹]_ii), more robust when the kernel is
     misspecified). See :mod:`heftkit.shape._model.calibration`."""
+    variance_quantile: float | None = None
+    """With ``variance_scale="loo"``: None (default) takes the mean rule ĉ_LOO; a share q in
+    (0, 1) takes the least scale >= ĉ_LOO under which a share q of the left-out touch rows
+    lie in their central q band (``max(ĉ_LOO, Q_q(z²)/χ²₁(q))``, z the rows' leave-one-touch-
+    out standardised residuals, dimensionless): on thin members the residuals are heavy-tailed
+    and the mean rule leaves 2σ bands too narrow (session 7, docs/benchmarks-shape.md, chose
+    0.95 on the dev set). See :func:`~heftkit.shape._model.calibration.
+    loo_quantile_variance_scale`."""
     symmetry: Symmetry = "none"
     """Mirror symmetry: ``"none"`` (the paper) or ``"detect"``: planes the touches support
     (:mod:`heftkit.shape._model.symmetry`) mirror every contact and free point, so touches of
@@ -193,6 +201,14 @@ class GPISConfig:
     free_min_precision: float = 1e-3
     """Sites whose precision, relative to the inverse posterior variance, is below this add
     too little to be worth a row and are skipped. 1e-3."""
+    free_ray_samples: int = 64
+    """Points sampled evenly along each free segment given to :meth:`GPIS.fit` (``free_rays_m``)
+    or :meth:`GPIS.add_free_rays`; a round places at most one free point per segment, at the
+    sample the posterior most puts inside (:mod:`heftkit.shape._model.free_rays`). 64."""
+    free_ray_rounds: int = 4
+    """Rounds of that placement (each after the posterior has absorbed the last round's
+    points, so it opens the next worst crossing of the mean along the path); 0 ignores free
+    segments. Session 7 measured 2 and 4 on the dev set (docs/benchmarks-shape.md). 4."""
     cloud_voxel_m: float = 0.01
     """Voxel size of the point-cloud subsampling grid, m (one point per voxel). 0.01."""
     cloud_max_points: int = 400
@@ -305,6 +321,8 @@ class GPISConfig:
             ("min_contacts", 1),
             ("free_max_sites", 0),
             ("free_sweeps", 0),
+            ("free_ray_samples", 1),
+            ("free_ray_rounds", 0),
             ("cloud_max_points", 1),
             ("max_contacts", 1),
             ("max_factor_bytes", 2**16),
@@ -336,6 +354,20 @@ class GPISConfig:
                 f"variance_scale must be one of {', '.join(VARIANCE_SCALES)}; "
                 f"got {self.variance_scale!r}"
             )
+        if self.variance_quantile is not None:
+            q = float(self.variance_quantile)
+            if not (0.0 < q < 1.0):
+                raise ConfigError(
+                    f"variance_quantile must be None or lie in (0, 1), got "
+                    f"{self.variance_quantile!r}"
+                )
+            if self.variance_scale != "loo":
+                raise ConfigError(
+                    f"variance_quantile needs variance_scale='loo' (it calibrates the "
+                    f"leave-one-touch-out scale), got variance_scale={self.variance_scale!r}; "
+                    f"valid: variance_scale='loo' with variance_quantile in (0, 1), or "
+                    f"variance_quantile=None"
+                )
         if self.symmetry not in SYMMETRIES:
             raise ConfigError(
                 f"symmetry must be one of {', '.join(SYMMETRIES)}; got {self.symmetry!r}"

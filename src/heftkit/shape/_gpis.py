@@ -38,12 +38,23 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from heftkit._validation import as_array, as_unit_vectors
-from heftkit.errors import CapacityError, InsufficientDataError, InvalidValueError, NotFittedError
+from heftkit.errors import (
+    CapacityError,
+    InsufficientDataError,
+    InvalidValueError,
+    NotFittedError,
+    ShapeError,
+)
 from heftkit.shape._config import GPISConfig
-from heftkit.shape._model.calibration import evidence_variance_scale, loo_variance_scale
+from heftkit.shape._model.calibration import (
+    evidence_variance_scale,
+    loo_quantile_variance_scale,
+    loo_variance_scale,
+)
 from heftkit.shape._model.checks import check_extent, check_normals
 from heftkit.shape._model.domain import make_domain, thin_contacts, voxel_subsample
 from heftkit.shape._model.factor import check_capacity, max_rows
+from heftkit.shape._model.free_rays import place_on_rays, ray_round
 from heftkit.shape._model.kernel import kernel_for
 from heftkit.shape._model.posterior import Contact, Posterior
 from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
@@ -127,6 +138,7 @@ class GPIS:
         normals: ArrayLike,
         free_m: ArrayLike | None = None,
         cloud_m: ArrayLike | None = None,
+        free_rays_m: ArrayLike | None = None,
     ) -> GPIS:
         """Fit the GPIS from scratch.
 
@@ -141,6 +153,12 @@ class GPIS:
             Points known to lie outside the object (probing motions without contact), m.
         cloud_m : array_like, shape (p, 3), optional
             Surface points from a depth sensor, m; voxel-subsampled to bound n.
+        free_rays_m : array_like, shape (r, 2, 3), optional
+            Free segments (start, end), m: stretches of probing motions known to have met
+            nothing (a miss's path, a hit's approach short of the contact). Each of
+            ``config.free_ray_rounds`` rounds adds, per segment, the free point where the
+            posterior most puts the segment inside (:meth:`add_free_rays`), before mirror
+            planes are looked for.
 
         Returns
         -------
@@ -169,6 +187,7 @@ class GPIS:
             )
         free = _optional_points(free_m, "free_m")
         cloud = _optional_points(cloud_m, "cloud_m")
+        rays = _optional_rays(free_rays_m)
         extent = check_extent(contacts, self.config)
         if cloud.shape[0]:
             check_extent(np.vstack([contacts, cloud]), self.config, "contact and cloud point")
@@ -178,6 +197,9 @@ class GPIS:
         keep = thin_contacts(contacts, cfg.max_contacts)
         contacts, nrm = contacts[keep], nrm[keep]
         post = _build_posterior(contacts, nrm, free, cloud, cfg)
+        if rays.shape[0]:
+            placed = place_on_rays(post, rays)
+            free = np.vstack([free, placed])
         self._real_scale = 0.0
         if cfg.symmetry == "detect":
             self._planes = _detect(post, contacts, nrm)
@@ -291,6 +313,29 @@ class GPIS:
         post.add_free(pts - post.domain.center)
         return self
 
+    def add_free_rays(self, rays_m: ArrayLike) -> GPIS:
+        """Add free segments: stretches of probing motions that met nothing.
+
+        Each of ``config.free_ray_rounds`` rounds samples every segment at
+        ``config.free_ray_samples`` points and adds, per segment, the one the current posterior
+        most puts inside (if ``P(φ <= δ) > config.free_inclusion_prob``) as a free point
+        (:meth:`add_free`; with mirror planes, with its copies), so sites land where the mean
+        crosses zero between members rather than where random points along the path fall.
+
+        Parameters
+        ----------
+        rays_m : array_like, shape (r, 2, 3)
+            Segments (start, end), m, input frame.
+        """
+        post = self._fitted()
+        rays = _optional_rays(rays_m)
+        for _ in range(self.config.free_ray_rounds):
+            points = ray_round(post, rays - post.domain.center)
+            if points.shape[0] == 0:
+                break
+            self.add_free(points + post.domain.center)
+        return self
+
     def remove_contact(self, index: int) -> GPIS:
         """Remove contact ``index`` (e.g. a suspect touch) and its normal points.
 
@@ -391,8 +436,9 @@ class GPIS:
     def variance_scale_(self) -> float:
         """Factor on every reported σ²: 1 with ``variance_scale="model"``, the evidence scale
         ĉ = rᵀK⁻¹r/n of the current training rows with ``"evidence"``, the leave-one-out
-        scale mean(α_i²/[K⁻¹]_ii) with ``"loo"`` (with mirror planes, at least the ĉ of the
-        real rows alone at the fit)."""
+        scale mean(α_i²/[K⁻¹]_ii) with ``"loo"``, or its quantile form with
+        ``variance_quantile`` (with mirror planes, at least the ĉ of the real rows alone at
+        the fit)."""
         post = self._fitted()
         if self.config.variance_scale == "model":
             return 1.0
@@ -403,7 +449,10 @@ class GPIS:
     def _object_scale(self, post: Posterior) -> float:
         """ĉ of ``post``'s training rows by the configured rule ("evidence" or "loo")."""
         if self.config.variance_scale == "loo":
-            return loo_variance_scale(post.alpha, post.factor.inverse(), post.training.contact)
+            args = (post.alpha, post.factor.inverse(), post.training.contact)
+            if self.config.variance_quantile is not None:
+                return loo_quantile_variance_scale(*args, self.config.variance_quantile)
+            return loo_variance_scale(*args)
         return evidence_variance_scale(post.z)
 
     # ================================================================ fitted attributes
@@ -545,6 +594,17 @@ def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
     if value is None:
         return np.zeros((0, 3))
     return as_array(value, (None, 3), name)
+
+
+def _optional_rays(value: ArrayLike | None) -> NDArray[np.float64]:
+    """Optional free segments (r, 2, 3), m; empty (0, 2, 3) when None."""
+    if value is None:
+        return np.zeros((0, 2, 3))
+    shape = np.shape(value)
+    if len(shape) != 3 or tuple(shape[1:]) != (2, 3):
+        raise ShapeError(f"free_rays_m must have shape (r, 2, 3), got {shape}")
+    flat = as_array(np.reshape(value, (-1, 3)), (None, 3), "free_rays_m")  # finite, float
+    return flat.reshape(-1, 2, 3)
 
 
 def _build_posterior(
