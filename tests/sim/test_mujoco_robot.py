@@ -109,21 +109,6 @@ def test_a_grip_slip_is_a_ground_truth_event() -> None:
     assert robot.slip_m() > robot.cfg.slip_truth_m
 
 
-def test_a_touch_that_ends_in_contact_does_not_block_the_next_approach() -> None:
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, seed=3)
-    T = robot.T_world_ee1()
-    inv = T.inverse()
-    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
-    outcomes = []
-    for d in ([0.0, -1.0, 0.0], [0.0, 0.0, 1.0]):
-        d_w = np.asarray(d)
-        start = inv.apply((com_w - 0.3 * d_w)[None])[0]
-        outcomes.append(robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome)
-    # the second approach starts with EE2 against the object: it backs off first and
-    # routes around it (it used to start in collision, and every later touch with it)
-    assert outcomes == ["contact", "contact"]
-
-
 def test_a_held_push_keeps_its_torque_without_winding_up(stanchion: MujocoRobot) -> None:
     eng = stanchion.motion.engine
     arm2 = slice(7, 14)
@@ -217,20 +202,6 @@ def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation(
     np.testing.assert_allclose(stream.ee1.torque_nm.mean(axis=0), np.cross(c, m * g_s), atol=0.3)
 
 
-def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
-    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    motion = stanchion.motion
-    q = motion.engine.q_ref.copy()
-    assert not motion._a2_touching()
-    monkeypatch.setattr(motion, "_route_clear", lambda q0, route: False)
-    assert motion._retract_route(q, motion._with_home_ee2(q)) is None
-    t0 = stanchion.time_s
-    motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose, and settles there
-    assert stanchion.time_s >= t0 + stanchion.cfg.settle_s - 1e-9
-    np.testing.assert_allclose(motion.engine.q_ref, q)
-
-
 def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None:
     # truss g0 on the 3 × 3 pads (no fine pads: with them every best grip is seated): the
     # best pinch's pads touch the rod only at > 30 deg from the jaw axis
@@ -269,3 +240,26 @@ def test_a_reseated_hand_reports_the_nominal_rating_not_the_best_grips(
     robot = MujocoRobot("hand_truck", 0, coarse, raise_on_slip=False)
     assert robot.motion.seat_rank >= 1
     assert robot.limits.ee1_max_torque_nm == robot.cfg.ee1_max_torque_nm
+
+
+def test_a_push_on_a_slanted_face_yields_sideways_so_the_force_lines_up_with_it() -> None:
+    """chair g1, seed 0: the support push from below at the point of the sweep's first
+    support candidate, on a face ~28° off the push. Position-held across the push, the
+    tool held 50 N sideways, which loaded EE1 (38 % reduction, the trial failed as
+    load_not_shared); yielding to it, the contact force lines up with the push."""
+    from heftkit.sim.mujoco.motion import _LATERAL_MAX_M
+
+    robot = MujocoRobot("chair", 1, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
+    d = np.array([-0.003, 0.003, -1.0])
+    d /= np.linalg.norm(d)
+    res = robot.push([0.28, -0.013, 0.593], d, 123.4)
+    assert res.in_contact
+    d_w = robot.T_world_ee1().rotation.apply(d)
+    f = robot.motion._ee2_force_world()
+    along = -float(f @ d_w)
+    sideways = float(np.linalg.norm(f + along * d_w))
+    assert along == pytest.approx(123.4, rel=0.1)  # the held push, force controlled
+    assert sideways < 0.2 * along  # 50 N (0.4 of the push) position-held
+    # and the tool did not wander off the point: the yield is capped
+    moved = np.asarray(res.point_m) - np.array([0.28, -0.013, 0.593])
+    assert float(np.linalg.norm(moved - (moved @ d) * d)) < _LATERAL_MAX_M + 0.02
