@@ -16,7 +16,7 @@ from heftkit.behaviour.probes import (
     worst_torque_nm,
 )
 from heftkit.behaviour.shape_probes import _column_move, initial_shape_probes
-from heftkit.behaviour.trial import Trial
+from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.estimation import PayloadEstimate
 from heftkit.sim.objects import get_object
 from heftkit.sim.statics import StaticsConfig, StaticsRobot
@@ -241,3 +241,36 @@ def test_a_later_com_probe_keeps_within_the_torque_the_grip_held(later: bool) ->
         assert probe["predicted_torque_nm"] <= held
     else:  # the same turn without the later ceiling goes past what the grip held
         assert probe["predicted_torque_nm"] > 1.1 * held
+
+
+def _lifted(**cfg: object) -> Trial:
+    trial = _trial("hand_truck", 0, **cfg)
+    trial.read(1.5, dwell=True)
+    trial.R_lift = trial.robot.T_world_ee1().rotation
+    trial.fit_estimate()
+    # the grip trusted with barely the hold's own torque: even a 1° turn may pass it
+    trial.torque_ceiling_nm = 1.001 * float(np.linalg.norm(trial.last.tau1_nm))  # type: ignore[union-attr]
+    return trial
+
+
+def test_a_grip_that_allows_no_probe_turn_stops_with_grip_limit() -> None:
+    """MuJoCo hand_truck grasp 1 (rated 4.1 N·m): no turn fitted the ceiling, the shape
+    probes went on with the COM's height unknown and its injected slip was reported only
+    by the robot's own stop 112.6 s later."""
+    trial = _lifted()
+    with pytest.raises(TrialStop) as stop:
+        com_probe(trial, 2)
+    assert stop.value.reason == "grip_limit"
+    assert "no COM-probe turn fits the grip" in stop.value.detail
+    assert trial.wrist_turns == 0
+    assert trial.log.of_kind("com_probe_exhausted")
+
+
+def test_no_grip_limit_stop_when_disabled_or_after_a_slip() -> None:
+    trial = _lifted(stop_unprobed_grip=False)
+    assert com_probe(trial, 2) == 0
+    assert trial.log.of_kind("com_probe_exhausted")
+    # after a slip the settled ceiling is a cautious guess: the trial probes on
+    trial = _lifted()
+    trial.slip_recoveries = 1
+    assert com_probe(trial, 2) == 0

@@ -70,6 +70,12 @@ class SlipConfig:
     """The smoothed change must stay above threshold this long before it is a slip: longer
     than a kick's pulse (a kick is short and returns, its wobble crosses zero; a slip
     persists), s. Default 0.25, so a slip is reported ~0.3 s after it shows."""
+    turn_lag_s: float = 0.15
+    """During a wrist turn the COM is fitted from the turn's samples up to this long before
+    each sample judged (:mod:`.slip_turn`; frozen while a run of evidence goes, so a slip's
+    own samples never enter the fit), s: at least ``window_s``, so the smoothed residual
+    is judged on samples the fit has not taken; short, so the fit knows the COM's height
+    soon after the turn starts. Default 0.15."""
     reference_s: float = 0.1
     """Length of the still reading each watch compares against (its first samples), s:
     short, so a slip that starts with the reading is mostly after it. Default 0.1."""
@@ -147,6 +153,7 @@ class SlipConfig:
             "kick_force_n",
             "free_force_n",
             "motion_lag_s",
+            "turn_lag_s",
         )
         check_positive_fields(
             self,
@@ -156,6 +163,11 @@ class SlipConfig:
             "settle_after_s",
             allow_zero=True,
         )
+        if self.turn_lag_s < self.window_s:
+            raise ConfigError(
+                f"SlipConfig.turn_lag_s must be at least window_s ({self.window_s:g} s), "
+                f"got {self.turn_lag_s!r}"
+            )
         _count(self, "max_recoveries")
         _choice(self, "action", SLIP_ACTIONS)
 
@@ -270,6 +282,16 @@ class BehaviourConfig:
     """Before the COM is observed along a direction, the torque a wrist pose is predicted to
     cause is taken at its worst with the COM up to this far along it (3σ where it is
     observed), m: the objects are ≤ ~1 m. Default 1.0."""
+    stop_unprobed_grip: bool = True
+    """When, before any slip, the grip's torque ceiling leaves no COM-probe turn at all
+    (every candidate, shortened down to a degree, has a worst-case torque above it; none
+    refused by reach)
+    while the COM's height along gravity is still unknown (std above ``com_std_target_m``),
+    stop with ``grip_limit`` (the moment, the ceiling and the smallest turn's worst case in
+    the detail) instead of probing the shape with the COM unknown along gravity: nothing
+    then shows a slip but the robot's own stop (MuJoCo hand_truck grasp 1, rated 4.1 N·m:
+    its injected slip was reported only 112.6 s later) and the shape probes end
+    ``shape_not_confident`` (statics truss grasp 1, seeds 5, 13, 14). Default True."""
     initial_probes: int = 4
     """Guarded moves toward the COM estimate before the first plan (a GPIS needs four
     contacts). Default 4."""

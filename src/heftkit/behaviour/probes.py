@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from heftkit.behaviour.trial import Trial
+from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.errors import InsufficientDataError, ReachLimitError
 from heftkit.estimation import (
     NextPoseConfig,
@@ -110,8 +110,46 @@ def com_probe(trial: Trial, n_turns: int, *, later: bool = False) -> int:
             break
         if not turned:
             trial.emit("com_probe_exhausted", reason="no admissible wrist pose left")
+            if refused == 0 and too_strong and trial.slip_recoveries == 0:
+                _stop_if_unprobed(trial, est, R_now, too_strong[0][1], ceiling)
             break
     return made
+
+
+def _stop_if_unprobed(
+    trial: Trial, est: PayloadEstimate, R_now: Rotation, rotvec: Array, ceiling_nm: float
+) -> None:
+    """Stop with ``grip_limit`` when the torque ceiling left no COM-probe turn before any
+    slip and the COM's height along gravity is unknown (``BehaviourConfig.stop_unprobed_grip``;
+    after a slip the ceiling is the settled grip's cautious guess, and the shape probes
+    without the height may still find a support: MuJoCo chair g3, seed 0): the turn
+    ``rotvec`` (3,) (EE1, rad, the best-ranked candidate) shortened to the smallest turn
+    that tells anything still loads the grip past ``ceiling_nm`` in the worst case.
+
+    Raises
+    ------
+    TrialStop
+        ``grip_limit``, with the moment, the ceiling and the smallest turn's worst case.
+    """
+    cfg = trial.config
+    if not cfg.stop_unprobed_grip:
+        return
+    g_s = trial.gravity_ee1()
+    up = g_s / float(np.linalg.norm(g_s))
+    height_std = float(np.sqrt(max(float(up @ est.com_cov_m2 @ up), 0.0)))
+    if height_std <= cfg.com_std_target_m:
+        return
+    angle = float(np.linalg.norm(rotvec))
+    least = rotvec * (_MIN_TURN_RAD / angle) if angle > 0 else rotvec
+    g_least = (R_now * Rotation.from_rotvec(least)).inv().apply([0.0, 0.0, -est.gravity_mps2])
+    worst = worst_torque_nm(trial, est, g_least, anchored=trial.slip_recoveries > 0)
+    raise TrialStop(
+        "grip_limit",
+        f"at t = {trial.t_s:.2f} s no COM-probe turn fits the grip: even a "
+        f"{np.degrees(_MIN_TURN_RAD):.0f}° turn may load EE1 with {worst:.1f} N·m, above the "
+        f"{ceiling_nm:.1f} N·m the grip is trusted with, and the COM's height along gravity "
+        f"is unknown (σ {height_std:.2f} m): grasp tighter or nearer the centre of mass",
+    )
 
 
 def _turn_candidates(

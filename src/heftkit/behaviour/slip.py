@@ -32,6 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
 from heftkit.behaviour.robot import WrenchStream
+from heftkit.behaviour.slip_turn import turn_change
 
 __all__ = ["SlipEvidence", "SlipWatch"]
 
@@ -257,18 +258,23 @@ class SlipWatch:
         com_cov_m2: Array,
         gravity_world_mps2: Array,
         still_before: tuple[Array, Array] | None = None,
+        force_before_n: Array | None = None,
     ) -> SlipEvidence | None:
         """A slip while the holding wrist turned: ``stream`` is what the robot recorded
         during the turn, with EE1's orientation at each sample.
 
-        The estimate predicts the torque change from the turn's start, ``c × m Δg_s``
-        (``Δg_s`` gravity's change in the sensor frame); what the reading does beyond it is
-        judged against the prediction's own spread (the COM covariance through ``m [Δg_s]×``,
-        plus a floor of ``(torque_change_nm / torque_sigmas)²`` per axis): a slip when its
-        rolling median passes ``torque_change_nm`` and ``torque_sigmas`` in Mahalanobis
-        distance for ``persist_s``, in one sense and without falling back (a kick or the
-        wobble as the wrist stops are none). Before the COM is known along gravity (the
-        first turn) the spread is large and only a large slip shows.
+        The torque change from the turn's start is ``c × m Δg_s`` (``Δg_s`` gravity's
+        change in the sensor frame) for a rigid hold. The COM ``c`` is fitted from the
+        estimate (``com_m`` (3,), ``com_cov_m2`` (3, 3) as its prior) and the turn's own
+        samples up to ``turn_lag_s`` before each sample, and what the reading does beyond
+        the fit is judged against the fit's spread (``[m Δg_s]× P [m Δg_s]×ᵀ`` plus a floor
+        of ``(torque_change_nm / torque_sigmas)²`` per axis): a slip when its rolling median
+        passes ``torque_change_nm`` and ``torque_sigmas`` in Mahalanobis distance for
+        ``persist_s``, in one sense and without falling back (a kick or the wobble as the
+        wrist stops are none) — :func:`heftkit.behaviour.slip_turn.turn_change`. Before the
+        first turn the estimate does not know the COM along gravity; the turn's samples
+        pin it (a slip in the first turn read as "another COM" against the estimate alone:
+        MuJoCo stanchion g0 found 6.0 s late, truss g0 2.2 s).
 
         ``still_before``: the torque (3,) (N·m, the median of the still reading just before
         the turn, EE2 off the object) and gravity (3,) (m/s²) in the sensor frame at the
@@ -277,7 +283,10 @@ class SlipWatch:
         the object's return to its steady load after the pulse look like a persistent
         change (seed 3, chair grasp 5: a false alarm on the first 5° turn, the simulator
         recorded no slip); a whole still reading's median is not moved by a pulse of a
-        fraction of its length."""
+        fraction of its length. ``force_before_n`` (3,), N: that reading's force; samples
+        whose force is more than ``max(kick_force_n, torque_sigmas · σ_f)`` off its weight
+        turned with gravity are kicks (left out of the fit, holding a run; without it the
+        offset is the turn's median)."""
         cfg = self.config
         if not cfg.enabled:
             return None
@@ -290,41 +299,40 @@ class SlipWatch:
             return None
         R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
         g_s = R1.inv().apply(np.asarray(gravity_world_mps2, dtype=float))
-        resid = e1.torque_nm[ok] - np.cross(np.asarray(com_m, dtype=float), mass_kg * g_s)
+        tau, f = e1.torque_nm[ok], e1.force_n[ok]
+        start = 0
         if still_before is not None:
-            tau_before = np.asarray(still_before[0], dtype=float)
+            tau0 = np.asarray(still_before[0], dtype=float)
             g0 = np.asarray(still_before[1], dtype=float)
-            r0 = tau_before - np.cross(np.asarray(com_m, dtype=float), mass_kg * g0)
-            ref = np.zeros(len(t), dtype=bool)
         else:
             ref = t <= t[0] + cfg.reference_s
             if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
                 return None
-            r0 = np.median(resid[ref], axis=0)
+            tau0 = np.median(tau[ref], axis=0)
             g0 = np.median(g_s[ref], axis=0)
-        dt = float(np.median(np.diff(t)))
-        need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
-        lo = np.searchsorted(t, t - cfg.window_s, side="right")
-        floor = (cfg.torque_change_nm / cfg.torque_sigmas) ** 2
-        cov_c = np.asarray(com_cov_m2, dtype=float)
-        run = _Run()
-        for i in np.flatnonzero(~ref):
-            if i + 1 - lo[i] < need:
-                continue
-            change = np.median(resid[lo[i] : i + 1], axis=0) - r0
-            size = float(np.linalg.norm(change))
-            w = mass_kg * (g_s[i] - g0)
-            W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-            cov = W @ cov_c @ W.T + floor * np.eye(3)
-            # the change the prediction does not explain, whitened by its spread: a run's
-            # sense and fall-back are judged on it (the explained part grows with the turn
-            # and kept a kick's run going through its wobble: seed 9, stanchion 3)
-            white = np.linalg.solve(np.linalg.cholesky(cov), change)
-            distance = float(np.linalg.norm(white))
-            flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas
-            if run.update(float(t[i]), white, distance, flagged) >= cfg.persist_s:
-                return SlipEvidence(float(t[i]), run.start_s, size, float("nan"), "turn")
-        return None
+            start = int(ref.sum())
+        weight = mass_kg * g_s
+        if force_before_n is not None:
+            offset = np.asarray(force_before_n, dtype=float) - mass_kg * g0
+        else:
+            offset = np.median(f - weight, axis=0)
+        push = np.linalg.norm(f - weight - offset, axis=1)
+        sigma_f = float(np.linalg.norm(_step_spread(f))) / np.sqrt(2.0)
+        kicked = push > max(cfg.kick_force_n, cfg.torque_sigmas * sigma_f)
+        found = turn_change(
+            t,
+            tau - tau0,
+            weight - mass_kg * g0,
+            kicked,
+            np.asarray(com_m, dtype=float),
+            np.asarray(com_cov_m2, dtype=float),
+            cfg,
+            _Run(cfg.persist_s),
+            start=start,
+        )
+        if found is None:
+            return None
+        return SlipEvidence(found.t_s, found.onset_t_s, found.size_nm, float("nan"), "turn")
 
     def against_estimate(
         self,

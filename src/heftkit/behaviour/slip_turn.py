@@ -1,0 +1,149 @@
+"""The slip watch during a wrist turn: a change of the COM in the hand, tested against the
+COM the turn's own readings pin down.
+
+While the wrist turns, a rigid hold reads ``τ(t) = c × m g_s(t) + b_τ`` (``g_s`` gravity in
+the sensor frame, from EE1's orientation; ``b_τ`` the sensor's torque bias). Taken from the
+still reading just before the turn (``τ₀`` at ``g₀``), the bias drops out:
+
+    y(t) = τ(t) − τ₀ = c × m (g_s(t) − g₀) = A(t) c,   A(t) = −[m (g_s(t) − g₀)]×.
+
+The estimate before the first turn knows ``c`` across gravity but not along it (the lift is
+one orientation): a prediction from it alone has a spread that grows with the turn along
+the one direction a slip driven by the turn's own moment also takes, and a slip in the
+first turn read as "another COM" until the second turn (MuJoCo, issue 10: stanchion g0 found
+6.0 s late, truss g0 2.2 s). But once gravity has turned in the sensor frame the readings
+are over-determined: each sample adds three equations in the same three unknowns. So
+:func:`turn_change` fits ``c`` from the estimate (its mean and covariance as a Gaussian
+prior) and the turn's samples up to ``turn_lag_s`` before each sample (weighted least squares,
+information form, one 3 × 3 solve per sample), and tests the sample's rolling median
+residual ``y − A c`` against the fit's own prediction spread ``[w]× P [w]×ᵀ`` plus the noise
+floor. A rigid hold keeps the residual at the noise; a slip steps it away and keeps it
+there. While a run of evidence goes the fit takes no new samples, so a slip's own samples
+never enter the COM they are judged against; the lag (≥ the smoothing window) keeps the
+judged window's samples out of the fit, and is short so the height is pinned soon after
+the turn starts. A slip in the first ~15 % of a small turn's time (gravity turned by under
+~2°: nothing has shown the height yet) is found later, ~0.55 s (tests/behaviour/
+test_slip_turn.py).
+
+Kicks (the statics simulator's pulses) push the force off the weight: samples whose force
+is more than ``max(kick_force_n, …)`` off ``m g_s(t)`` plus the offset before the turn are
+left out of the fit and hold a run going instead of ending or restarting it
+(:class:`heftkit.behaviour.slip._Run`), like a still reading's kicks. The wobble as the
+wrist stops swings the residual back and forth and falls back: no run survives it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit.behaviour.config import SlipConfig
+
+if TYPE_CHECKING:
+    from heftkit.behaviour.slip import _Run
+
+__all__ = ["TurnChange", "turn_change"]
+
+Array = NDArray[np.float64]
+
+#: Eigenvalues of the prior COM covariance are clipped to at least this, m² (a COM axis
+#: the estimate claims to know exactly is still only known to a tenth of a millimetre).
+_MIN_PRIOR_VAR_M2 = 1e-8
+
+
+class TurnChange:
+    """The first persistent change a turn shows: time, onset and size (N·m)."""
+
+    def __init__(self, t_s: float, onset_t_s: float, size_nm: float) -> None:
+        self.t_s = t_s
+        self.onset_t_s = onset_t_s
+        self.size_nm = size_nm
+
+
+def _cross_matrix(v: Array) -> Array:
+    """``[v]×`` (3, 3): ``[v]× x = v × x``."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def turn_change(
+    t: Array,
+    tau: Array,
+    w: Array,
+    kicked: NDArray[np.bool_],
+    com_m: Array,
+    com_cov_m2: Array,
+    cfg: SlipConfig,
+    run: _Run,
+    *,
+    start: int = 0,
+) -> TurnChange | None:
+    """The first slip a turn's readings show against a COM fitted from them (module doc).
+
+    Parameters
+    ----------
+    t
+        Sample times (n,), s.
+    tau
+        Torque change from the still reading before the turn, ``y = τ − τ₀`` (n, 3), N·m.
+    w
+        Load change ``m (g_s − g₀)`` (n, 3), N, sensor frame.
+    kicked
+        Samples pushed from outside (n,): left out of the fit, holding a run.
+    com_m, com_cov_m2
+        The estimate's COM (3,), m, and its covariance (3, 3), m², EE1 frame: the prior.
+    cfg
+        Thresholds: ``torque_change_nm``, ``torque_sigmas`` (the floor of
+        ``torque_change_nm / torque_sigmas`` per axis is the noise the fit weighs samples
+        with), ``window_s``, ``persist_s``, ``turn_lag_s``.
+    run
+        The run tracker (its ``max_hold_s`` bounds how long kicks hold a run).
+    start
+        First sample judged (those before it only feed the fit).
+
+    Returns
+    -------
+    TurnChange or None
+        The detection, at the sample where the change had persisted ``persist_s``.
+    """
+    n = len(t)
+    floor_nm = cfg.torque_change_nm / cfg.torque_sigmas
+    var, axes = np.linalg.eigh(0.5 * (com_cov_m2 + com_cov_m2.T))
+    prior_info = (axes / np.clip(var, _MIN_PRIOR_VAR_M2, None)) @ axes.T
+    info = prior_info.copy()
+    eta = prior_info @ np.asarray(com_m, dtype=float)
+    # A_jᵀ A_j and A_jᵀ y_j of every sample, summed as the fit's lag passes them
+    A = np.stack([-_cross_matrix(wj) for wj in w]) if n else np.zeros((0, 3, 3))
+    AtA = np.einsum("nji,njk->nik", A, A) / floor_nm**2
+    Aty = np.einsum("nji,nj->ni", A, tau) / floor_nm**2
+    dt = float(np.median(np.diff(t))) if n > 1 else cfg.window_s
+    need = max(1, int(0.5 * cfg.window_s / max(dt, 1e-9)))
+    lo = np.searchsorted(t, t - cfg.window_s, side="right")
+    fed = 0  # samples [0, fed) are in the fit
+    for i in range(start, n):
+        horizon = t[i] - cfg.turn_lag_s
+        # while a run goes, the fit stays where it was when the run began: a slip's own
+        # samples never enter the COM they are judged against
+        while fed < n and t[fed] <= horizon and not np.isfinite(run.start_s):
+            if not kicked[fed]:
+                info += AtA[fed]
+                eta += Aty[fed]
+            fed += 1
+        if i + 1 - lo[i] < need:
+            continue
+        P = np.linalg.inv(info)
+        c = P @ eta
+        window = slice(lo[i], i + 1)
+        resid = tau[window] - np.cross(c, w[window])
+        change = np.median(resid, axis=0)
+        size = float(np.linalg.norm(change))
+        W = _cross_matrix(w[i])
+        cov = W @ P @ W.T + floor_nm**2 * np.eye(3)
+        white = np.linalg.solve(np.linalg.cholesky(cov), change)
+        distance = float(np.linalg.norm(white))
+        flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas
+        held = bool(np.any(kicked[window]))
+        if run.update(float(t[i]), white, distance, flagged, held) >= cfg.persist_s:
+            return TurnChange(float(t[i]), run.start_s, size)
+    return None

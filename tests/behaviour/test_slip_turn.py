@@ -1,0 +1,172 @@
+"""The slip watch during a wrist turn, against the COM the turn's own samples pin down: a slip
+in the first turn (the COM's height along gravity unknown) is found within 0.5 s; a rigid
+turn with the wobble as the wrist stops, noise and a kick is none."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from heftkit.behaviour import SlipConfig
+from heftkit.behaviour.robot import SensorStream, WrenchStream
+from heftkit.behaviour.slip import SlipWatch, _Run
+from heftkit.behaviour.slip_turn import turn_change
+from heftkit.errors import ConfigError
+
+G_WORLD = np.array([0.0, 0.0, -9.81])
+RATE_HZ = 100.0
+MASS_KG = 25.0
+#: The estimate from the lift: the COM across gravity to a millimetre, along it not at all.
+PRIOR_COV_M2 = np.diag([1e-6, 1e-6, 1.0])
+
+
+def _first_turn(
+    *,
+    angle_deg: float = 20.0,
+    axis: tuple[float, float, float] = (0.7, -0.7, 0.1),
+    com_m: tuple[float, float, float] = (0.16, 0.14, -0.33),
+    slip_t_s: float | None = None,
+    slip_rad: float = 0.05,
+    wobble_nm: float = 0.8,
+    seed: int = 0,
+) -> tuple[WrenchStream, np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray]:
+    """The first COM-probe turn of a 25 kg object (min-jerk, 0.25 rad/s on average, from
+    t = 1.5 s), then 0.5 s still with the wrist's stop wobble (a damped 4 Hz swing of
+    ``wobble_nm`` N·m and 3 N). With ``slip_t_s`` the object turns ``slip_rad`` in the hand
+    about the turn's own axis over 0.15 s from then (the grip giving to the moment the turn
+    adds: the torque change lies along the direction the unknown COM height also moves).
+    Returns the stream, the estimate's COM (3,) (height unknown: 0), the still reading
+    before the turn (torque (3,), gravity (3,)) and its force (3,)."""
+    rng = np.random.default_rng(seed)
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    angle = np.deg2rad(angle_deg)
+    t0, duration = 1.5, angle / 0.25
+    t = t0 + np.arange(1, int((duration + 0.5) * RATE_HZ) + 1) / RATE_HZ
+    n = len(t)
+    s = np.clip((t - t0) / duration, 0.0, 1.0)
+    share = 10 * s**3 - 15 * s**4 + 6 * s**5  # min-jerk
+    R = Rotation.from_rotvec(share[:, None] * angle * a[None])
+    g_s = R.inv().apply(G_WORLD)
+    com = np.tile(np.asarray(com_m, dtype=float), (n, 1))
+    if slip_t_s is not None:
+        k = np.clip((t - slip_t_s) / 0.15, 0.0, 1.0)
+        com = Rotation.from_rotvec(k[:, None] * slip_rad * a[None]).apply(com)
+    f1 = MASS_KG * g_s
+    tau1 = np.cross(com, f1)
+    after = np.clip(t - (t0 + duration), 0.0, None)
+    ring = np.where(t > t0 + duration, np.exp(-after / 0.15) * np.sin(2 * np.pi * 4.0 * after), 0)
+    u = rng.normal(size=3)
+    tau1 = tau1 + wobble_nm * ring[:, None] * (u / np.linalg.norm(u))[None]
+    f1 = f1 + 3.0 * ring[:, None] * np.array([0.0, 0.6, 0.8])[None]
+    bias_f, bias_t = np.array([1.0, -0.5, 0.8]), np.array([0.05, 0.02, -0.03])
+    noise = rng.normal(size=(n, 6))
+    stream = WrenchStream(
+        t,
+        SensorStream(
+            f1 + bias_f + 0.3 * noise[:, :3],
+            tau1 + bias_t + 0.02 * noise[:, 3:],
+            R.as_quat(scalar_first=True),
+        ),
+        SensorStream(np.zeros((n, 3)), np.zeros((n, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))),
+    )
+    est_com = np.array([com_m[0], com_m[1], 0.0]) + 1e-3
+    w0 = MASS_KG * G_WORLD
+    before = (np.cross(np.asarray(com_m), w0) + bias_t, G_WORLD.copy())
+    return stream, est_com, before, w0 + bias_f
+
+
+def _old_watch(stream: WrenchStream, com: np.ndarray, before: tuple[np.ndarray, np.ndarray]):
+    """The watch before session 7: the change beyond the estimate's prediction, judged
+    against the estimate's own spread only (:func:`turn_change` with a lag the turn never
+    reaches: the fit takes no sample of the turn — the same test as the old code's)."""
+    cfg = SlipConfig(turn_lag_s=1e3)
+    return SlipWatch(cfg).during_turn(stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before)
+
+
+@pytest.mark.parametrize("slip_t_s", [2.0, 2.3, 2.6])
+def test_a_slip_in_the_first_turn_is_found_within_half_a_second(slip_t_s: float) -> None:
+    """MuJoCo stanchion g0 and truss g0 (seed 0): the injected slip came in the first probe
+    turn, read as "another COM height" against the lift's estimate and was found only 6.0
+    and 2.2 s later, in the second turn. The turn's own samples pin the height."""
+    stream, com, before, f0 = _first_turn(slip_t_s=slip_t_s)
+    old = _old_watch(stream, com, before)
+    assert old is None or old.t_s - slip_t_s > 0.5
+    ev = SlipWatch(SlipConfig()).during_turn(
+        stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0
+    )
+    assert ev is not None and ev.source == "turn"
+    assert slip_t_s < ev.t_s <= slip_t_s + 0.5
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_rigid_first_turn_with_its_stop_wobble_is_no_slip(seed: int) -> None:
+    stream, com, before, f0 = _first_turn(seed=seed)
+    watch = SlipWatch(SlipConfig())
+    assert watch.during_turn(stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0) is None
+    # ... nor without the force before (the offset from the turn's own samples)
+    assert watch.during_turn(stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before) is None
+
+
+def test_a_kick_during_the_first_turn_is_no_slip() -> None:
+    """A kick (a 0.2 s push of 50 N at 0.3 m from the COM) is no change of the COM: its
+    samples are left out of the fit and hold, not start, a run."""
+    stream, com, before, f0 = _first_turn()
+    t = stream.t_s
+    pulse = ((t >= 2.2) & (t < 2.4)).astype(float)
+    force = pulse[:, None] * np.array([30.0, -40.0, 0.0])[None]
+    lever = np.array([0.16, 0.44, -0.33])
+    kicked = WrenchStream(
+        t,
+        SensorStream(
+            stream.ee1.force_n + force,
+            stream.ee1.torque_nm + np.cross(lever, force),
+            stream.ee1.quat_world_sensor_wxyz,
+        ),
+        stream.ee2,
+    )
+    watch = SlipWatch(SlipConfig())
+    assert watch.during_turn(kicked, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0) is None
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    angle_deg=st.floats(12.0, 30.0),
+    height_m=st.floats(-0.5, -0.1),
+    slip_share=st.floats(0.3, 0.8),
+    seed=st.integers(0, 10_000),
+)
+def test_first_turn_slips_found_and_rigid_turns_quiet(
+    angle_deg: float, height_m: float, slip_share: float, seed: int
+) -> None:
+    """Property: whatever the turn's size and the unknown COM height, a rigid turn raises
+    no alarm and a 0.05 rad slip in its middle part is found within 0.5 s."""
+    com = (0.12, -0.1, height_m)
+    clean, est, before, f0 = _first_turn(angle_deg=angle_deg, com_m=com, seed=seed)
+    watch = SlipWatch(SlipConfig())
+    assert watch.during_turn(clean, MASS_KG, est, PRIOR_COV_M2, G_WORLD, before, f0) is None
+    t0, duration = 1.5, np.deg2rad(angle_deg) / 0.25
+    slip_t = t0 + slip_share * duration
+    slipped, est, before, f0 = _first_turn(
+        angle_deg=angle_deg, com_m=com, slip_t_s=slip_t, seed=seed
+    )
+    ev = watch.during_turn(slipped, MASS_KG, est, PRIOR_COV_M2, G_WORLD, before, f0)
+    assert ev is not None and slip_t < ev.t_s <= slip_t + 0.5
+
+
+def test_turn_change_reports_the_onset_and_holds_no_run_without_samples() -> None:
+    cfg = SlipConfig()
+    empty = np.zeros((0, 3))
+    assert (
+        turn_change(
+            np.zeros(0), empty, empty, np.zeros(0, bool), np.zeros(3), np.eye(3), cfg, _Run()
+        )
+        is None
+    )
+
+
+def test_turn_lag_must_cover_the_smoothing_window() -> None:
+    with pytest.raises(ConfigError, match="turn_lag_s"):
+        SlipConfig(turn_lag_s=0.05, window_s=0.1)
