@@ -7,7 +7,9 @@ injected slip (one per object: 5), runs them on the MuJoCo backend
 (:data:`heftkit.sweep.mujoco.MUJOCO`) in parallel processes and prints per trial: the
 detection delay from the slip's start (s; the robot's own slip stop counts when the
 behaviour found nothing), the outcome, the failure reason and detail, the false alarms and
-the robot-clock duration; then how many were found within ``--within`` (default 0.5 s).
+the ground-truth slips, the robot-clock duration; then how many were found within
+``--within`` (default 0.5 s), of all and of those whose object really slipped (a trial the
+behaviour stopped before the slip's start, e.g. ``grip_limit`` at the lift, has none).
 
 ``--events DIR`` writes each trial's event log there (``<trial>.jsonl``).
 
@@ -70,21 +72,31 @@ def main() -> None:
         done = [f.result() for f in futures]
     wall = time.perf_counter() - t0
     print(f"seed {args.seed}: {len(specs)} injected-slip trials, {args.workers} workers")
-    print("| trial | detected after s | outcome | reason | false alarms | duration s | wall s |")
-    print("|---|---|---|---|---|---|---|")
-    prompt = 0
+    print(
+        "| trial | detected after s | outcome | reason | true slips | false alarms "
+        "| duration s | wall s |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    prompt = slipped = 0
     for (res, w), spec in zip(done, specs, strict=True):
         delay = res.slip_detected_s
         prompt += int(math.isfinite(delay) and delay <= args.within)
-        shown = f"{delay:.2f}" if math.isfinite(delay) else "not found"
+        slipped += int(res.slips_true > 0)
+        if math.isfinite(delay):
+            shown = f"{delay:.2f}"
+        else:
+            shown = "not found" if res.slips_true > 0 else "no slip (stopped before it)"
         reason = res.failure_reason or "–"
         print(
             f"| {spec.object} g{spec.grasp} | {shown} | {res.outcome} | {reason} | "
-            f"{res.false_alarms} | {res.duration_s:.1f} | {w:.0f} |"
+            f"{res.slips_true} | {res.false_alarms} | {res.duration_s:.1f} | {w:.0f} |"
         )
         if res.failure_detail:
-            print(f"|   | {res.failure_detail} | | | | | |")
-    print(f"found within {args.within:g} s: {prompt}/{len(specs)}; wall {wall:.0f} s")
+            print(f"|   | {res.failure_detail} | | | | | | |")
+    print(
+        f"found within {args.within:g} s: {prompt}/{len(specs)} trials "
+        f"({prompt}/{slipped} of those whose object slipped); wall {wall:.0f} s"
+    )
 
 
 if __name__ == "__main__":

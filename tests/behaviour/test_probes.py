@@ -243,8 +243,13 @@ def test_a_later_com_probe_keeps_within_the_torque_the_grip_held(later: bool) ->
         assert probe["predicted_torque_nm"] > 1.1 * held
 
 
-def _lifted(**cfg: object) -> Trial:
-    trial = _trial("hand_truck", 0, **cfg)
+def _lifted(grip_rating_nm: float = 31.0, **cfg: object) -> Trial:
+    """Hand-truck grasp 0 lifted (a 28.4 N·m hold), the grip rated ``grip_rating_nm`` (a 1°
+    turn with the COM up to 1 m along gravity may load it with ~34 N·m)."""
+    robot = StaticsRobot(
+        get_object("hand_truck"), 0, StaticsConfig(ee1_max_torque_nm=grip_rating_nm), seed=3
+    )
+    trial = Trial(robot, BehaviourConfig(**cfg), EventLog())  # type: ignore[arg-type]
     trial.read(1.5, dwell=True)
     trial.R_lift = trial.robot.T_world_ee1().rotation
     trial.fit_estimate()
@@ -266,11 +271,15 @@ def test_a_grip_that_allows_no_probe_turn_stops_with_grip_limit() -> None:
     assert trial.log.of_kind("com_probe_exhausted")
 
 
-def test_no_grip_limit_stop_when_disabled_or_after_a_slip() -> None:
+def test_no_grip_limit_stop_when_disabled_after_a_slip_or_under_the_rating() -> None:
     trial = _lifted(stop_unprobed_grip=False)
     assert com_probe(trial, 2) == 0
     assert trial.log.of_kind("com_probe_exhausted")
     # after a slip the settled ceiling is a cautious guess: the trial probes on
     trial = _lifted()
     trial.slip_recoveries = 1
+    assert com_probe(trial, 2) == 0
+    # a turn kept out only by the cautious ceiling, well under the grip's rating, is no
+    # grip limit (statics pallet grasps 2 and 4: supported without a turn)
+    trial = _lifted(grip_rating_nm=200.0)
     assert com_probe(trial, 2) == 0

@@ -285,13 +285,13 @@ class BehaviourConfig:
     stop_unprobed_grip: bool = True
     """When, before any slip, the grip's torque ceiling leaves no COM-probe turn at all
     (every candidate, shortened down to a degree, has a worst-case torque above it; none
-    refused by reach)
-    while the COM's height along gravity is still unknown (std above ``com_std_target_m``),
-    stop with ``grip_limit`` (the moment, the ceiling and the smallest turn's worst case in
-    the detail) instead of probing the shape with the COM unknown along gravity: nothing
-    then shows a slip but the robot's own stop (MuJoCo hand_truck grasp 1, rated 4.1 N·m:
-    its injected slip was reported only 112.6 s later) and the shape probes end
-    ``shape_not_confident`` (statics truss grasp 1, seeds 5, 13, 14). Default True."""
+    refused by reach), the COM's height along gravity is still unknown (std above
+    ``com_std_target_m``) and even a 1° turn may load EE1 past ``limits.ee1_max_torque_nm``
+    (the grip's rating) in the worst case, stop with ``grip_limit`` (the moment, the rating
+    and the turn's worst case in the detail) instead of probing the shape with the COM
+    unknown along gravity: nothing then shows a slip but the robot's own stop (MuJoCo
+    hand_truck grasp 1, rated 4.1 N·m: its injected slip was reported only 112.6 s later).
+    Default True."""
     initial_probes: int = 4
     """Guarded moves toward the COM estimate before the first plan (a GPIS needs four
     contacts). Default 4."""

@@ -119,19 +119,23 @@ def com_probe(trial: Trial, n_turns: int, *, later: bool = False) -> int:
 def _stop_if_unprobed(
     trial: Trial, est: PayloadEstimate, R_now: Rotation, rotvec: Array, ceiling_nm: float
 ) -> None:
-    """Stop with ``grip_limit`` when the torque ceiling left no COM-probe turn before any
-    slip and the COM's height along gravity is unknown (``BehaviourConfig.stop_unprobed_grip``;
-    after a slip the ceiling is the settled grip's cautious guess, and the shape probes
-    without the height may still find a support: MuJoCo chair g3, seed 0): the turn
-    ``rotvec`` (3,) (EE1, rad, the best-ranked candidate) shortened to the smallest turn
-    that tells anything still loads the grip past ``ceiling_nm`` in the worst case.
+    """Stop with ``grip_limit`` when, before any slip, the torque ceiling left no COM-probe
+    turn, the COM's height along gravity is unknown and even the smallest turn that tells
+    anything (the best-ranked candidate ``rotvec`` (3,), EE1, rad, shortened to a degree)
+    may load the grip past its rated limit, ``limits.ee1_max_torque_nm``, in the worst case
+    (``BehaviourConfig.stop_unprobed_grip``). A turn kept out only by the cautious ceiling
+    ``ceiling_nm`` (``grip_margin`` of the rating, ``torque_growth`` of the hold) is no stop:
+    the shape probes then find a support without the height (statics pallet grasps 2 and 4,
+    seed 0: a hold at 51 N·m, a 1° turn's worst case 66 N·m against the 64 N·m ceiling and
+    the 80 N·m rating). After a slip the ceiling is the settled grip's cautious guess, and
+    the shape probes may find a support too (MuJoCo chair g3, seed 0).
 
     Raises
     ------
     TrialStop
-        ``grip_limit``, with the moment, the ceiling and the smallest turn's worst case.
+        ``grip_limit``, with the moment, the rating and the smallest turn's worst case.
     """
-    cfg = trial.config
+    cfg, limits = trial.config, trial.limits
     if not cfg.stop_unprobed_grip:
         return
     g_s = trial.gravity_ee1()
@@ -142,13 +146,16 @@ def _stop_if_unprobed(
     angle = float(np.linalg.norm(rotvec))
     least = rotvec * (_MIN_TURN_RAD / angle) if angle > 0 else rotvec
     g_least = (R_now * Rotation.from_rotvec(least)).inv().apply([0.0, 0.0, -est.gravity_mps2])
-    worst = worst_torque_nm(trial, est, g_least, anchored=trial.slip_recoveries > 0)
+    worst = worst_torque_nm(trial, est, g_least)
+    if worst <= limits.ee1_max_torque_nm:
+        return
     raise TrialStop(
         "grip_limit",
         f"at t = {trial.t_s:.2f} s no COM-probe turn fits the grip: even a "
         f"{np.degrees(_MIN_TURN_RAD):.0f}° turn may load EE1 with {worst:.1f} N·m, above the "
-        f"{ceiling_nm:.1f} N·m the grip is trusted with, and the COM's height along gravity "
-        f"is unknown (σ {height_std:.2f} m): grasp tighter or nearer the centre of mass",
+        f"grip's rated {limits.ee1_max_torque_nm:.1f} N·m (turns are kept under "
+        f"{ceiling_nm:.1f} N·m), and the COM's height along gravity is unknown "
+        f"(σ {height_std:.2f} m): grasp tighter or nearer the centre of mass",
     )
 
 
