@@ -11,7 +11,8 @@ the ground-truth slips, the robot-clock duration; then how many were found withi
 ``--within`` (default 0.5 s), of all and of those whose object really slipped (a trial the
 behaviour stopped before the slip's start, e.g. ``grip_limit`` at the lift, has none).
 
-``--events DIR`` writes each trial's event log there (``<trial>.jsonl``).
+``--events DIR`` writes each trial's event log there (``<trial>.jsonl``); ``--trials
+object:grasp,...`` runs those trials of the seed instead (clean ones too, for false alarms).
 
 Run: ``nice -n 5 .venv/bin/python benchmarks/bench_mujoco_injected_slips.py [--seed 0]
 [--workers 2]`` (about 1-3 min per trial on one core).
@@ -33,12 +34,17 @@ from heftkit.sweep.spec import TrialSpec, plan_trials
 PROMPT_S = 0.5
 
 
-def injected_specs(seed: int, policy: str = "heftkit") -> list[TrialSpec]:
-    """The seed's trials with an injected slip, in sweep order."""
+def injected_specs(seed: int, policy: str = "heftkit", trials: str = "") -> list[TrialSpec]:
+    """The seed's trials with an injected slip, in sweep order; with ``trials``
+    (``object:grasp,...``) those trials instead, each as the sweep plans it (with or
+    without its injected slip)."""
     from heftkit.sweep.mujoco import MUJOCO
 
     objects = [MUJOCO.builtin_object(name) for name in MUJOCO.object_names()]
     specs = plan_trials(objects, seed=seed, policies=(policy,))
+    if trials:
+        wanted = {(o, int(g)) for o, g in (item.split(":") for item in trials.split(","))}
+        return [s for s in specs if (s.object, s.grasp) in wanted]
     return [s for s in specs if s.slip_injected]
 
 
@@ -64,14 +70,16 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--within", type=float, default=PROMPT_S, help="prompt detection bar, s")
     ap.add_argument("--events", default=None, help="folder for the trials' event logs")
+    ap.add_argument("--trials", default="", help="object:grasp,... instead of the injected")
     args = ap.parse_args()
-    specs = injected_specs(args.seed)
+    specs = injected_specs(args.seed, trials=args.trials)
     t0 = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.workers) as pool:
         futures = [pool.submit(run_one, s, args.events) for s in specs]
         done = [f.result() for f in futures]
     wall = time.perf_counter() - t0
-    print(f"seed {args.seed}: {len(specs)} injected-slip trials, {args.workers} workers")
+    what = "chosen" if args.trials else "injected-slip"
+    print(f"seed {args.seed}: {len(specs)} {what} trials, {args.workers} workers")
     print(
         "| trial | detected after s | outcome | reason | true slips | false alarms "
         "| duration s | wall s |"

@@ -34,6 +34,7 @@ wrist stops swings the residual back and forth and falls back: no run survives i
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -48,18 +49,26 @@ __all__ = ["TurnChange", "turn_change"]
 
 Array = NDArray[np.float64]
 
+#: A rolling window is judged only when it holds at least this share of its samples (as
+#: in :mod:`heftkit.behaviour.slip`).
+_MIN_WINDOW_FILL = 0.5
+#: Smallest sample spacing the window fill is counted with, s (guards a zero spacing).
+_MIN_DT_S = 1e-9
 #: Eigenvalues of the prior COM covariance are clipped to at least this, m² (a COM axis
 #: the estimate claims to know exactly is still only known to a tenth of a millimetre).
 _MIN_PRIOR_VAR_M2 = 1e-8
 
 
+@dataclass(frozen=True)
 class TurnChange:
-    """The first persistent change a turn shows: time, onset and size (N·m)."""
+    """The first persistent change a turn shows."""
 
-    def __init__(self, t_s: float, onset_t_s: float, size_nm: float) -> None:
-        self.t_s = t_s
-        self.onset_t_s = onset_t_s
-        self.size_nm = size_nm
+    t_s: float
+    """Time of the detection (the sample where the change had persisted), s."""
+    onset_t_s: float
+    """Time the run of evidence began, s."""
+    size_nm: float
+    """Size of the smoothed residual at the detection, N·m."""
 
 
 def _cross_matrix(v: Array) -> Array:
@@ -118,7 +127,7 @@ def turn_change(
     AtA = np.einsum("nji,njk->nik", A, A) / floor_nm**2
     Aty = np.einsum("nji,nj->ni", A, tau) / floor_nm**2
     dt = float(np.median(np.diff(t))) if n > 1 else cfg.window_s
-    need = max(1, int(0.5 * cfg.window_s / max(dt, 1e-9)))
+    need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, _MIN_DT_S)))
     lo = np.searchsorted(t, t - cfg.window_s, side="right")
     fed = 0  # samples [0, fed) are in the fit
     for i in range(start, n):
