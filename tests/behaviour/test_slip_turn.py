@@ -110,6 +110,23 @@ def test_a_rigid_first_turn_with_its_stop_wobble_is_no_slip(seed: int) -> None:
     assert watch.during_turn(stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before) is None
 
 
+@pytest.mark.slow
+def test_statics_seed_9_hand_truck_1_raises_no_false_alarm() -> None:
+    """Statics seed 9, hand_truck grasp 1 (no slip in the simulator): the model was off by
+    ~0.2 N·m in a turn's first samples, a fit weighted with the 0.05 N·m floor alone took
+    the COM height from them too surely and its extrapolation read 3.7 N·m off mid-turn (a
+    false alarm, both policies). The fit's own misfit now scales its spread."""
+    from heftkit.behaviour.events import EventLog
+    from heftkit.sweep.spec import TrialSpec
+    from heftkit.sweep.statics import STATICS
+
+    spec = TrialSpec("hand_truck", 1, 9, "heftkit", slip_injected=False)
+    result = STATICS.run_trial(spec, EventLog()).result
+    assert result.slips_true == 0
+    assert result.false_alarms == 0
+    assert result.outcome == "success"
+
+
 def test_a_kick_during_the_first_turn_is_no_slip() -> None:
     """A kick (a 0.2 s push of 50 N at 0.3 m from the COM) is no change of the COM: its
     samples are left out of the fit and hold, not start, a run."""

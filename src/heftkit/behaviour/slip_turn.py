@@ -128,6 +128,7 @@ def turn_change(
     Aty = np.einsum("nji,nj->ni", A, tau) / floor_nm**2
     dt = float(np.median(np.diff(t))) if n > 1 else cfg.window_s
     need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, _MIN_DT_S)))
+
     lo = np.searchsorted(t, t - cfg.window_s, side="right")
     fed = 0  # samples [0, fed) are in the fit
     for i in range(start, n):
@@ -143,6 +144,15 @@ def turn_change(
             continue
         P = np.linalg.inv(info)
         c = P @ eta
+        if fed:
+            # the fit's own misfit scales its spread when above the floor: errors of the
+            # model at the turn's start (a wobble left from the motion before, a drift:
+            # 0.2 N·m on statics seed 9, hand_truck grasp 1) made a fit weighted with the
+            # floor alone too sure of the height, and its extrapolation a false alarm
+            done = ~kicked[:fed]
+            r_fit = tau[:fed][done] - np.cross(c, w[:fed][done])
+            misfit = float(np.mean(np.sum(r_fit**2, axis=1))) / 3.0 if done.any() else 0.0
+            P = P * max(1.0, misfit / floor_nm**2)
         window = slice(lo[i], i + 1)
         resid = tau[window] - np.cross(c, w[window])
         change = np.median(resid, axis=0)
