@@ -17,13 +17,16 @@ are over-determined: each sample adds three equations in the same three unknowns
 prior) and the turn's samples up to ``turn_lag_s`` before each sample (weighted least squares,
 information form, one 3 × 3 solve per sample), and tests the sample's rolling median
 residual ``y − A c`` against the fit's own prediction spread ``[w]× P [w]×ᵀ`` plus the noise
-floor. A rigid hold keeps the residual at the noise; a slip steps it away and keeps it
+floor — ``P`` scaled up by the fit's own misfit (mean squared residual of the fitted
+samples over the floor², when above 1: a model error at the turn's start, e.g. a wobble
+left from the motion before, would otherwise make the fit too sure of the height). A rigid hold keeps the residual at the noise; a slip steps it away and keeps it
 there. While a run of evidence goes the fit takes no new samples, so a slip's own samples
 never enter the COM they are judged against; the lag (≥ the smoothing window) keeps the
 judged window's samples out of the fit, and is short so the height is pinned soon after
-the turn starts. A slip in the first ~15 % of a small turn's time (gravity turned by under
+the turn starts. A slip in the first ~20 % of a small turn's time (gravity turned by under
 ~2°: nothing has shown the height yet) is found later, ~0.55 s (tests/behaviour/
-test_slip_turn.py).
+test_slip_turn.py). It needs the robot to stream the turn (the statics simulator does; the
+MuJoCo robot returns no readings of a motion, docs/benchmarks.md, MuJoCo, session 7).
 
 Kicks (the statics simulator's pulses) push the force off the weight: samples whose force
 is more than ``max(kick_force_n, …)`` off ``m g_s(t)`` plus the offset before the turn are
