@@ -20,8 +20,9 @@ residual ``y − A c`` against the fit's own prediction spread ``[w]× P [w]×�
 floor — ``P`` scaled up by the fit's own misfit (mean squared residual of the fitted
 samples over the floor², when above 1: a model error at the turn's start, e.g. a wobble
 left from the motion before, would otherwise make the fit too sure of the height). A
-rigid hold keeps the residual at the noise; a slip steps it away and keeps it there. While a run of evidence goes the fit takes no new samples, so a slip's own samples
-never enter the COM they are judged against; the lag (≥ the smoothing window) keeps the
+rigid hold keeps the residual at the noise; a slip steps it away and keeps it there.
+While a run of evidence goes the fit takes no new samples, so a slip's own samples never
+enter the COM they are judged against; the lag (≥ the smoothing window) keeps the
 judged window's samples out of the fit, and is short so the height is pinned soon after
 the turn starts. A slip in the first ~20 % of a small turn's time (gravity turned by under
 ~2°: nothing has shown the height yet) is found later, ~0.55 s (tests/behaviour/
