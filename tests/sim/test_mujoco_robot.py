@@ -9,19 +9,12 @@ import pytest
 
 from heftkit.behaviour.robot import Robot
 from heftkit.errors import CollisionError, ForceLimitError, InvalidValueError
-from heftkit.sim.logs import SensorNoise
 from heftkit.sim.mujoco import GraspSlipError, MujocoRobot
-from heftkit.sim.statics.config import WristSensorConfig
+from sensors import quiet_sensor
 
 pytestmark = pytest.mark.slow
 
-QUIET = WristSensorConfig(
-    noise=SensorNoise(force_std_n=1e-9, torque_std_nm=1e-9),
-    force_bias_max_n=0.0,
-    torque_bias_max_nm=0.0,
-    force_drift_max_n_s=0.0,
-    torque_drift_max_nm_s=0.0,
-)
+QUIET = quiet_sensor(1e-9)
 
 
 @pytest.fixture(scope="module")

@@ -8,19 +8,12 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from heftkit.sim.logs import SensorNoise
 from heftkit.sim.mujoco import MujocoRobot
 from heftkit.sim.mujoco.routes import frame
 from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
-from heftkit.sim.statics.config import WristSensorConfig
+from sensors import quiet_sensor
 
-QUIET = WristSensorConfig(
-    noise=SensorNoise(force_std_n=1e-9, torque_std_nm=1e-9),
-    force_bias_max_n=0.0,
-    torque_bias_max_nm=0.0,
-    force_drift_max_n_s=0.0,
-    torque_drift_max_nm_s=0.0,
-)
+QUIET = quiet_sensor(1e-9)
 
 _unit = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).filter(
     lambda v: float(np.linalg.norm(v)) > 1e-2

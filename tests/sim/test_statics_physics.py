@@ -19,14 +19,9 @@ from heftkit.sim.statics import (
     limb_length_m,
 )
 from heftkit.sim.statics.grip import grip_utilisation
+from sensors import quiet_sensor
 
-QUIET = WristSensorConfig(
-    noise=SensorNoise(force_std_n=0.0, torque_std_nm=0.0),
-    force_bias_max_n=0.0,
-    torque_bias_max_nm=0.0,
-    force_drift_max_n_s=0.0,
-    torque_drift_max_nm_s=0.0,
-)
+QUIET = quiet_sensor()
 
 
 def _cfg(**kw: object) -> StaticsConfig:

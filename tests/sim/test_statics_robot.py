@@ -7,17 +7,11 @@ import pytest
 
 from heftkit.behaviour.robot import Robot
 from heftkit.errors import CollisionError, ForceLimitError, InvalidValueError, ReachLimitError
-from heftkit.sim.logs import SensorNoise
 from heftkit.sim.objects import get_object
-from heftkit.sim.statics import StaticsConfig, StaticsRobot, WristSensorConfig
+from heftkit.sim.statics import StaticsConfig, StaticsRobot
+from sensors import quiet_sensor
 
-QUIET = WristSensorConfig(
-    noise=SensorNoise(force_std_n=0.0, torque_std_nm=0.0),
-    force_bias_max_n=0.0,
-    torque_bias_max_nm=0.0,
-    force_drift_max_n_s=0.0,
-    torque_drift_max_nm_s=0.0,
-)
+QUIET = quiet_sensor()
 EXACT = StaticsConfig(
     ee1_sensor=QUIET, ee2_sensor=QUIET, contact_point_noise_m=0.0, contact_normal_noise_rad=0.0
 )

@@ -33,6 +33,7 @@ from scipy.spatial.transform import Rotation
 from heftkit.behaviour.config import SlipConfig
 from heftkit.behaviour.robot import WrenchStream
 from heftkit.behaviour.slip_turn import turn_change
+from heftkit.spatial import skew
 
 __all__ = ["SlipEvidence", "SlipWatch"]
 
@@ -363,7 +364,7 @@ class SlipWatch:
         w = mass_kg * np.asarray(gravity_sensor_mps2, dtype=float)
         pred = np.cross(com_m, w) + (0.0 if torque_bias_nm is None else torque_bias_nm)
         # τ = −[w]× c, so cov τ = [w]× Σ_c [w]×ᵀ.
-        W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+        W = skew(w)
         floor = (self.config.torque_change_nm / self.config.torque_sigmas) ** 2
         cov = W @ com_cov_m2 @ W.T + floor * np.eye(3)
 

@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.behaviour.config import SlipConfig
+from heftkit.spatial import skew
 
 if TYPE_CHECKING:
     from heftkit.behaviour.slip import _Run
@@ -73,11 +74,6 @@ class TurnChange:
     """Time the run of evidence began, s."""
     size_nm: float
     """Size of the smoothed residual at the detection, N·m."""
-
-
-def _cross_matrix(v: Array) -> Array:
-    """``[v]×`` (3, 3): ``[v]× x = v × x``."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def turn_change(
@@ -127,7 +123,7 @@ def turn_change(
     info = prior_info.copy()
     eta = prior_info @ np.asarray(com_m, dtype=float)
     # A_jᵀ A_j and A_jᵀ y_j of every sample, summed as the fit's lag passes them
-    A = np.stack([-_cross_matrix(wj) for wj in w]) if n else np.zeros((0, 3, 3))
+    A = np.stack([-skew(wj) for wj in w]) if n else np.zeros((0, 3, 3))
     AtA = np.einsum("nji,njk->nik", A, A) / floor_nm**2
     Aty = np.einsum("nji,nj->ni", A, tau) / floor_nm**2
     dt = float(np.median(np.diff(t))) if n > 1 else cfg.window_s
@@ -161,7 +157,7 @@ def turn_change(
         resid = tau[window] - np.cross(c, w[window])
         change = np.median(resid, axis=0)
         size = float(np.linalg.norm(change))
-        W = _cross_matrix(w[i])
+        W = skew(w[i])
         cov = W @ P @ W.T + floor_nm**2 * np.eye(3)
         white = np.linalg.solve(np.linalg.cholesky(cov), change)
         distance = float(np.linalg.norm(white))
