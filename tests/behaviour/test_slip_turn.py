@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 from heftkit.behaviour import SlipConfig
 from heftkit.behaviour.robot import SensorStream, WrenchStream
 from heftkit.behaviour.slip import SlipWatch, _Run
-from heftkit.behaviour.slip_turn import turn_change
+from heftkit.behaviour.slip_turn import inertial_regressor, turn_change
 from heftkit.errors import ConfigError
 
 G_WORLD = np.array([0.0, 0.0, -9.81])
@@ -32,18 +32,23 @@ def _first_turn(
     slip_rad: float = 0.05,
     wobble_nm: float = 0.8,
     seed: int = 0,
+    inertia_kgm2: float = 0.0,
+    speed_rad_s: float = 0.25,
 ) -> tuple[WrenchStream, np.ndarray, tuple[np.ndarray, np.ndarray], np.ndarray]:
     """The first COM-probe turn of a 25 kg object (min-jerk, 0.25 rad/s on average, from
     t = 1.5 s), then 0.5 s still with the wrist's stop wobble (a damped 4 Hz swing of
     ``wobble_nm`` N·m and 3 N). With ``slip_t_s`` the object turns ``slip_rad`` in the hand
     about the turn's own axis over 0.15 s from then (the grip giving to the moment the turn
     adds: the torque change lies along the direction the unknown COM height also moves).
-    Returns the stream, the estimate's COM (3,) (height unknown: 0), the still reading
-    before the turn (torque (3,), gravity (3,)) and its force (3,)."""
+    With ``inertia_kgm2`` the object also has that inertia about the turn's axis: the
+    sensor reads ``−J θ̈ â`` more torque and ``−m θ̈ â × c`` more force (the COM's
+    acceleration), as MuJoCo's turns do. Returns the stream, the estimate's COM (3,)
+    (height unknown: 0), the still reading before the turn (torque (3,), gravity (3,)) and
+    its force (3,)."""
     rng = np.random.default_rng(seed)
     a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
     angle = np.deg2rad(angle_deg)
-    t0, duration = 1.5, angle / 0.25
+    t0, duration = 1.5, angle / speed_rad_s
     t = t0 + np.arange(1, int((duration + 0.5) * RATE_HZ) + 1) / RATE_HZ
     n = len(t)
     s = np.clip((t - t0) / duration, 0.0, 1.0)
@@ -56,6 +61,11 @@ def _first_turn(
         com = Rotation.from_rotvec(k[:, None] * slip_rad * a[None]).apply(com)
     f1 = MASS_KG * g_s
     tau1 = np.cross(com, f1)
+    if inertia_kgm2 > 0:
+        inside = (t > t0) & (t < t0 + duration)
+        accel = np.where(inside, (60 * s - 180 * s**2 + 120 * s**3) * angle / duration**2, 0.0)
+        tau1 = tau1 - inertia_kgm2 * accel[:, None] * a[None]
+        f1 = f1 - MASS_KG * accel[:, None] * np.cross(a[None], com)
     after = np.clip(t - (t0 + duration), 0.0, None)
     ring = np.where(t > t0 + duration, np.exp(-after / 0.15) * np.sin(2 * np.pi * 4.0 * after), 0)
     u = rng.normal(size=3)
@@ -187,3 +197,39 @@ def test_turn_change_reports_the_onset_and_holds_no_run_without_samples() -> Non
 def test_turn_lag_must_cover_the_smoothing_window() -> None:
     with pytest.raises(ConfigError, match="turn_lag_s"):
         SlipConfig(turn_lag_s=0.05, window_s=0.1)
+
+
+def test_the_inertial_regressor_is_minus_the_turns_angular_acceleration() -> None:
+    t = np.arange(50) / RATE_HZ
+    axis = np.array([0.6, 0.0, 0.8])
+    B = inertial_regressor(t, (1.5 * t**2)[:, None] * axis[None])  # θ̈ = 3 rad/s²
+    assert B is not None and B.shape == (50, 3, 3)
+    # second differences, exact inside (one-sided at the two ends)
+    np.testing.assert_allclose(B[2:-2], np.broadcast_to(-3.0 * np.eye(3), (46, 3, 3)), atol=1e-9)
+    assert inertial_regressor(t, np.zeros((50, 3))) is None  # no turn: no term
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_rigid_turn_with_the_objects_inertia_is_no_slip(seed: int) -> None:
+    """A 20° turn at 0.4 rad/s of an object with 2.5 kg·m² about the turn's axis (MuJoCo
+    stanchion g0 read 2.4 kg·m², 3.8 N·m at the turn's peak acceleration): the quasi-static
+    fit alone reads the inertial torque as a slip; with the inertial term, none."""
+    stream, com, before, f0 = _first_turn(inertia_kgm2=2.5, speed_rad_s=0.4, seed=seed)
+    quasi_static = SlipWatch(SlipConfig(turn_inertia_radius_m=0.0))
+    assert quasi_static.during_turn(stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0)
+    watch = SlipWatch(SlipConfig())
+    assert watch.during_turn(stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0) is None
+
+
+@pytest.mark.parametrize("slip_t_s", [2.2, 2.5])
+def test_a_slip_in_a_turn_with_the_objects_inertia_is_found_within_half_a_second(
+    slip_t_s: float,
+) -> None:
+    stream, com, before, f0 = _first_turn(
+        inertia_kgm2=2.5, speed_rad_s=0.4, slip_t_s=slip_t_s, slip_rad=0.1
+    )
+    ev = SlipWatch(SlipConfig()).during_turn(
+        stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0
+    )
+    assert ev is not None and ev.source == "turn"
+    assert slip_t_s < ev.t_s <= slip_t_s + 0.5

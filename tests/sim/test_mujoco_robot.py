@@ -174,13 +174,10 @@ def test_a_weakened_grip_during_a_turn_still_stops_the_robot() -> None:
     assert robot.slip_m() > robot.cfg.slip_tolerance_m
 
 
-def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation(
-    stanchion: MujocoRobot,
-) -> None:
+def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation() -> None:
     from heftkit.sim.mujoco import MujocoConfig
 
-    assert stanchion.turn_wrist([0.05, 0.0, 0.0]) is None  # by default: no stream
-    cfg = MujocoConfig(turn_stream_s=0.2)
+    cfg = MujocoConfig(turn_stream_s=0.2, stream_turns=False)
     robot = MujocoRobot("stanchion", 0, cfg, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
     t0 = robot.time_s
     stream = robot.turn_wrist([0.2, 0.0, 0.0])
@@ -193,6 +190,78 @@ def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation(
     g_s = robot.T_world_ee1().rotation.inv().apply(robot.limits.gravity_world_mps2)
     m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
     np.testing.assert_allclose(stream.ee1.torque_nm.mean(axis=0), np.cross(c, m * g_s), atol=0.3)
+    off = MujocoRobot("stanchion", 0, MujocoConfig(stream_turns=False), ee1_sensor=QUIET, seed=3)
+    assert off.turn_wrist([0.05, 0.0, 0.0]) is None  # neither stream: nothing
+
+
+def test_a_turn_streams_its_motion_smoothly_the_rigid_load_plus_the_inertia() -> None:
+    """By default a turn returns its own readings, from its first step to its settling,
+    each with EE1's orientation then. The arm follows a smooth joint path: what the
+    readings hold beyond the rigid load ``c × m Δg_s`` is the object's inertia, ``−J α``
+    along the turn axis (stanchion g0, 20° about x: 3.8 N·m at the peak acceleration;
+    17 N·m when the path's points were joined by straight lines), and a fit of that term
+    leaves under 0.6 N·m."""
+    from scipy.spatial.transform import Rotation
+
+    from heftkit.behaviour.slip_turn import inertial_regressor
+
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
+    still = robot.read_wrenches(0.5)
+    tau0 = np.median(still.ee1.torque_nm, axis=0)
+    R0 = robot.T_world_ee1().rotation
+    t0 = robot.time_s
+    stream = robot.turn_wrist([0.35, 0.0, 0.0])
+    assert stream is not None
+    t = stream.t_s
+    # 100 Hz from the turn's start (a sample falls due at the end of a physics chunk: at
+    # most one 2 ms step late)
+    assert np.all(np.diff(t) > 0.01 - 1e-9) and np.all(np.diff(t) < 0.01 + 0.002 + 1e-9)
+    assert t[0] == pytest.approx(t0 + 0.01) and t[-1] == pytest.approx(robot.time_s)
+    R = Rotation.from_quat(stream.ee1.quat_world_sensor_wxyz, scalar_first=True)
+    assert (R0.inv() * R[0]).magnitude() < 1e-3  # the first sample at the start pose
+    np.testing.assert_allclose((R0.inv() * R[-1]).as_rotvec(), [0.35, 0.0, 0.0], atol=2e-3)
+    g = robot.limits.gravity_world_mps2
+    m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
+    rigid = tau0 + np.cross(c, m * (R.inv().apply(g) - R0.inv().apply(g)))
+    resid = stream.ee1.torque_nm - rigid
+    assert 2.0 < float(np.max(np.linalg.norm(resid, axis=1))) < 6.0
+    B = inertial_regressor(t, (R0.inv() * R).as_rotvec())
+    assert B is not None
+    j, *_ = np.linalg.lstsq(B.reshape(-1, 3), resid.reshape(-1), rcond=None)
+    assert 1.5 < j[0] < 3.5  # the stanchion's inertia about the turn axis, kg·m²
+    left = resid - B @ j
+    assert float(np.max(np.linalg.norm(left, axis=1))) < 0.6
+
+
+def test_ee2_motions_return_ee1_readings_from_when_ee2_is_off_the_object() -> None:
+    """A guarded move, a push and a retract of EE2 return both wrists' readings (100 Hz,
+    EE1 still): the holding hand reads the rigid load while EE2 moves free; the
+    readings of a push hold the push; a retract's start only once EE2 has let go."""
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    g_s = robot.T_world_ee1().rotation.inv().apply(robot.limits.gravity_world_mps2)
+    m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
+    rigid = np.cross(c, m * g_s)
+    T = robot.T_world_ee1()
+    com_w = T.apply(c[None])[0]
+    d_w = np.array([0.0, 0.0, 1.0])  # up, from below the COM
+    inv = T.inverse()
+    start = inv.apply((com_w - 0.25 * d_w)[None])[0]
+    t0 = robot.time_s
+    move = robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0)
+    stream = move.wrenches
+    assert stream is not None and stream.t_s[0] > t0
+    assert np.all(np.diff(stream.t_s) < 0.01 + 0.002 + 1e-9)
+    assert stream.t_s[-1] == pytest.approx(robot.time_s, abs=0.011)
+    free = np.linalg.norm(stream.ee2.force_n, axis=1) < 1.0
+    assert free.sum() > 50
+    np.testing.assert_allclose(np.median(stream.ee1.torque_nm[free], axis=0), rigid, atol=0.3)
+    res = robot.push(move.end_m, inv.rotation.apply(d_w), 40.0)
+    assert res.in_contact and res.wrenches is not None
+    assert float(np.max(np.linalg.norm(res.wrenches.ee2.force_n, axis=1))) > 30.0
+    back = robot.retract()
+    assert back is not None
+    # the retract's readings begin with EE2 off the object: no push left in them
+    assert float(np.linalg.norm(back.ee2.force_n[0])) < 5.0
 
 
 def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None:

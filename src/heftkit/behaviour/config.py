@@ -76,6 +76,19 @@ class SlipConfig:
     own samples never enter the fit), s: at least ``window_s``, so the smoothed residual
     is judged on samples the fit has not taken; short, so the fit knows the COM's height
     soon after the turn starts. Default 0.15."""
+    turn_inertia_radius_m: float = 1.0
+    """During a wrist turn the load on EE1 also holds the torque that turns the object,
+    ``J α + ω × J ω`` (``J`` its inertia about the sensor origin, α and ω the turn's from
+    EE1's orientations): the fit takes ``J â`` (â the turn's axis) as three more unknowns
+    with a prior of zero and spread ``mass · radius²`` (kg·m²) per axis, the object's mass
+    within this radius of the sensor, m (:mod:`.slip_turn`; a MuJoCo 20° probe turn of
+    stanchion g0 at 0.25 rad/s read 3.8 N·m of it). Default 1.0 (the objects are ≤ ~1 m);
+    0: the quasi-static model alone."""
+    turn_inertia_tol: float = 0.3
+    """... and the fitted inertial torque ``B j`` may be off by this share of itself (the
+    hand's give and the arm's servo lag the turn's acceleration: on MuJoCo the first
+    samples of a turn read ``j`` 10-25 % above the whole turn's fit), added to the
+    prediction's spread per axis. Default 0.3."""
     reference_s: float = 0.1
     """Length of the still reading each watch compares against (its first samples), s:
     short, so a slip that starts with the reading is mostly after it. Default 0.1."""
@@ -161,6 +174,8 @@ class SlipConfig:
             "contact_point_tol_m",
             "push_force_tol",
             "settle_after_s",
+            "turn_inertia_radius_m",
+            "turn_inertia_tol",
             allow_zero=True,
         )
         if self.turn_lag_s < self.window_s:

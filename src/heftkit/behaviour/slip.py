@@ -32,7 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
 from heftkit.behaviour.robot import WrenchStream
-from heftkit.behaviour.slip_turn import turn_change
+from heftkit.behaviour.slip_turn import inertial_regressor, turn_change
 from heftkit.spatial import skew
 
 __all__ = ["SlipEvidence", "SlipWatch"]
@@ -319,7 +319,16 @@ class SlipWatch:
             offset = np.median(f - weight, axis=0)
         push = np.linalg.norm(f - weight - offset, axis=1)
         sigma_f = float(np.linalg.norm(_step_spread(f))) / np.sqrt(2.0)
-        kicked = push > max(cfg.kick_force_n, cfg.torque_sigmas * sigma_f)
+        kick_n = np.full(len(t), max(cfg.kick_force_n, cfg.torque_sigmas * sigma_f))
+        inertia = None
+        if cfg.turn_inertia_radius_m > 0:
+            B = inertial_regressor(t, (R1[0].inv() * R1).as_rotvec())
+            if B is not None:
+                inertia = (B, (mass_kg * cfg.turn_inertia_radius_m**2) ** 2)
+                # the COM's own acceleration, |α| |c| ≤ |α| · radius, moves the force off
+                # the weight too: no kick (MuJoCo stanchion g0, 20° at 0.25 rad/s: ~19 N)
+                kick_n = kick_n + mass_kg * cfg.turn_inertia_radius_m * np.abs(B[:, 0, 0])
+        kicked = push > kick_n
         found = turn_change(
             t,
             tau - tau0,
@@ -330,6 +339,7 @@ class SlipWatch:
             cfg,
             _Run(cfg.persist_s),
             start=start,
+            inertia=inertia,
         )
         if found is None:
             return None

@@ -50,7 +50,7 @@ from heftkit.spatial import skew
 if TYPE_CHECKING:
     from heftkit.behaviour.slip import _Run
 
-__all__ = ["TurnChange", "turn_change"]
+__all__ = ["TurnChange", "inertial_regressor", "turn_change"]
 
 Array = NDArray[np.float64]
 
@@ -76,6 +76,32 @@ class TurnChange:
     """Size of the smoothed residual at the detection, N·m."""
 
 
+def inertial_regressor(t: Array, rotvec_m: Array) -> Array | None:
+    """The torque a turn's angular acceleration needs, as a linear map of ``j = J â``.
+
+    ``rotvec_m`` (n, 3) is EE1's rotation from a fixed orientation at each sample (sensor
+    frame, rad; a turn about a fixed axis â of EE1, ``θ(t) â``), ``t`` (n,) the times, s.
+    Euler's equation about the sensor origin (which the turn holds still) in the sensor
+    frame, where the held object is fixed: the object needs ``J θ̈ â + θ̇² â × J â``, which
+    the sensor reads with the opposite sign. Only the first term is taken, ``B(t) j`` with
+    ``B = −θ̈ I`` (n, 3, 3): the second is small at a probe turn's rates (θ̇² ≤ 0.4 s⁻²
+    against θ̈ up to 1.5 s⁻² on MuJoCo) and constant while the wrist turns steadily, where
+    it would let the fit explain away a constant model error at the turn's start (statics
+    seed 9, hand_truck grasp 1: the false alarm the misfit scaling removed came back). θ̈
+    is a second finite difference of θ. None when the stream does not turn (its last
+    rotation vector is zero) or holds fewer than three samples."""
+    n = len(t)
+    if n < 3:
+        return None
+    turned = float(np.linalg.norm(rotvec_m[-1]))
+    if not turned > 0:
+        return None
+    theta = rotvec_m @ (rotvec_m[-1] / turned)
+    accel = np.gradient(np.gradient(theta, t), t)
+    out: Array = -accel[:, None, None] * np.eye(3)
+    return out
+
+
 def turn_change(
     t: Array,
     tau: Array,
@@ -87,6 +113,7 @@ def turn_change(
     run: _Run,
     *,
     start: int = 0,
+    inertia: tuple[Array, float] | None = None,
 ) -> TurnChange | None:
     """The first slip a turn's readings show against a COM fitted from them (module doc).
 
@@ -110,6 +137,12 @@ def turn_change(
         The run tracker (its ``max_hold_s`` bounds how long kicks hold a run).
     start
         First sample judged (those before it only feed the fit).
+    inertia
+        ``(B, var)``: the turn's inertial regressor (n, 3, 3), the torque of the object's
+        inertia being ``B j`` with ``j = J â`` (:func:`inertial_regressor`), and the prior
+        variance of each component of ``j``, (kg·m²)²: ``j`` is fitted with ``c``
+        (a prior of zero), and ``cfg.turn_inertia_tol`` of the fitted ``B j`` is added to
+        the spread. None: the quasi-static model alone.
 
     Returns
     -------
@@ -120,10 +153,19 @@ def turn_change(
     floor_nm = cfg.torque_change_nm / cfg.torque_sigmas
     var, axes = np.linalg.eigh(0.5 * (com_cov_m2 + com_cov_m2.T))
     prior_info = (axes / np.clip(var, _MIN_PRIOR_VAR_M2, None)) @ axes.T
-    info = prior_info.copy()
-    eta = prior_info @ np.asarray(com_m, dtype=float)
+    mean = np.asarray(com_m, dtype=float)
     # A_jᵀ A_j and A_jᵀ y_j of every sample, summed as the fit's lag passes them
     A = np.stack([-skew(wj) for wj in w]) if n else np.zeros((0, 3, 3))
+    if inertia is not None:
+        # the unknowns are (c, j): the regressor of each sample is [A_j, B_j]
+        B, j_var = inertia
+        A = np.concatenate([A, np.asarray(B, dtype=float).reshape(n, 3, 3)], axis=2)
+        prior_info = np.block(
+            [[prior_info, np.zeros((3, 3))], [np.zeros((3, 3)), np.eye(3) / j_var]]
+        )
+        mean = np.concatenate([mean, np.zeros(3)])
+    info = prior_info.copy()
+    eta = prior_info @ mean
     AtA = np.einsum("nji,njk->nik", A, A) / floor_nm**2
     Aty = np.einsum("nji,nj->ni", A, tau) / floor_nm**2
     dt = float(np.median(np.diff(t))) if n > 1 else cfg.window_s
@@ -143,22 +185,25 @@ def turn_change(
         if i + 1 - lo[i] < need:
             continue
         P = np.linalg.inv(info)
-        c = P @ eta
+        theta = P @ eta
         if fed:
             # the fit's own misfit scales its spread when above the floor: errors of the
             # model at the turn's start (a wobble left from the motion before, a drift:
             # 0.2 N·m on statics seed 9, hand_truck grasp 1) made a fit weighted with the
             # floor alone too sure of the height, and its extrapolation a false alarm
             done = ~kicked[:fed]
-            r_fit = tau[:fed][done] - np.cross(c, w[:fed][done])
+            r_fit = tau[:fed][done] - A[:fed][done] @ theta
             misfit = float(np.mean(np.sum(r_fit**2, axis=1))) / 3.0 if done.any() else 0.0
             P = P * max(1.0, misfit / floor_nm**2)
         window = slice(lo[i], i + 1)
-        resid = tau[window] - np.cross(c, w[window])
+        resid = tau[window] - A[window] @ theta
         change = np.median(resid, axis=0)
         size = float(np.linalg.norm(change))
-        W = skew(w[i])
-        cov = W @ P @ W.T + floor_nm**2 * np.eye(3)
+        cov = A[i] @ P @ A[i].T + floor_nm**2 * np.eye(3)
+        if inertia is not None:
+            # the rigid body's inertial torque is a model: off by a share of itself
+            model_nm = float(np.linalg.norm(A[i, :, 3:] @ theta[3:]))
+            cov += (cfg.turn_inertia_tol * model_nm) ** 2 * np.eye(3)
         white = np.linalg.solve(np.linalg.cholesky(cov), change)
         distance = float(np.linalg.norm(white))
         flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas

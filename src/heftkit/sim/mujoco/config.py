@@ -95,6 +95,14 @@ class MujocoConfig:
     watch takes as the new pose's load) gained no early slip detection on the seed-0 sweep
     (docs/benchmarks.md, MuJoCo, session 6). Never the motion itself: its inertial load
     and settling ring read as slips."""
+    stream_turns: bool = True
+    """Return both wrists' readings during a wrist turn and its settling
+    (``turn_wrist``), for the behaviour's turn watch (default True; False: only the
+    ``turn_stream_s`` still reading, as before session 8)."""
+    stream_motions: bool = True
+    """Return both wrists' readings during EE2's guarded moves, pushes and retracts (EE1
+    held still; ``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), for the
+    behaviour's slip watch (default True; False: None, as before session 8)."""
     settle_s: float = 0.6
     """Settling time after each motion before it returns, s."""
     max_push_force_n: float = 150.0

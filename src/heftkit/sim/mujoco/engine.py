@@ -7,6 +7,10 @@ stable. The proportional term is MuJoCo's own (an affine actuator, every step, i
 feed-forward and integral terms are refreshed from Python once per servo tick, so holds
 step ``SERVO_TICK_STEPS`` at a time without Python in the loop. The references come from
 the motion code as joint paths.
+
+A :class:`Recorder` started on the engine (:meth:`Engine.start_recording`) samples both
+wrist sensors on a fixed period as the physics steps, whatever motion code steps it: how
+the robot streams EE1's readings during motions of the second hand.
 """
 
 from __future__ import annotations
@@ -16,13 +20,14 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
+from scipy.interpolate import CubicSpline
 
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.scene import ARM_PREFIXES
 from heftkit.sim.mujoco.sensors import to_heftkit_wrench
 from heftkit.spatial import Transform
 
-__all__ = ["Engine"]
+__all__ = ["Engine", "Recorder"]
 
 Array = NDArray[np.float64]
 #: Joints per arm.
@@ -30,6 +35,48 @@ ARM_DOF = 7
 #: Physics steps per refresh of the servo's feed-forward and integral terms (10 ms at the
 #: default 2 ms step; the proportional term acts every step).
 SERVO_TICK_STEPS = 5
+#: A sample is due when the clock is within this share of a physics step of its time
+#: (floating-point sums of the step).
+_DUE_SHARE = 0.5
+
+
+class Recorder:
+    """Noise-free readings of both wrist sensors, one every ``period_s`` of simulated time,
+    from the first step after it starts (see :meth:`Engine.start_recording`)."""
+
+    def __init__(self, engine: Engine, period_s: float) -> None:
+        self.engine = engine
+        self.period_s = period_s
+        self.next_t_s = float(engine.data.time) + period_s
+        self.t_s: list[float] = []
+        self.rows: dict[str, list[tuple[Array, Array, Array]]] = {p: [] for p in ARM_PREFIXES}
+        self.touching: dict[str, list[bool]] = {p: [] for p in ARM_PREFIXES}
+        """Per sample and arm: whether a geom of the arm other than EE1's hand (its pads
+        and fingers) touched the object."""
+
+    def poll(self) -> None:
+        """Take a sample when one is due (called after each physics chunk)."""
+        eng = self.engine
+        now = float(eng.data.time)
+        slack = _DUE_SHARE * float(eng.model.opt.timestep)
+        if now + slack < self.next_t_s:
+            return
+        self.t_s.append(now)
+        touching = eng.arms_touching()
+        for p, rows in self.rows.items():
+            rows.append(eng.wrench(p))
+            self.touching[p].append(p in touching)
+        # on the grid when on time; never two samples in one step when late
+        self.next_t_s = max(self.next_t_s + self.period_s, now + self.period_s - slack)
+
+    def arrays(self, prefix: str) -> tuple[Array, Array, Array]:
+        """Force (n, 3) N, torque (n, 3) N·m and orientation (n, 4) quaternion (w, x, y, z)
+        of the ``prefix`` sensor's samples (heftkit's convention, noise-free)."""
+        rows = self.rows[prefix]
+        if not rows:
+            return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 4))
+        f, tau, q = (np.array([r[k] for r in rows]) for k in range(3))
+        return f, tau, q
 
 
 class Engine:
@@ -82,6 +129,8 @@ class Engine:
         self.gravity = np.array(model.opt.gravity, dtype=float)
         self.servo_tick_steps = SERVO_TICK_STEPS
         """Physics steps per servo refresh (1: every step, as in round 2)."""
+        self.recorder: Recorder | None = None
+        """The running recorder, if any (:meth:`start_recording`)."""
 
     # --- state -----------------------------------------------------------------------
     @property
@@ -135,6 +184,19 @@ class Engine:
             self._servo(k)
             mujoco.mj_step(self.model, self.data, nstep=k)
             left -= k
+            if self.recorder is not None:
+                self.recorder.poll()
+
+    def start_recording(self, period_s: float) -> Recorder:
+        """Sample both wrist sensors every ``period_s`` (s) of simulated time from now on,
+        as the physics steps (whatever steps it), until :meth:`stop_recording`."""
+        self.recorder = Recorder(self, period_s)
+        return self.recorder
+
+    def stop_recording(self) -> Recorder | None:
+        """Stop the running recorder and return it (None when none ran)."""
+        rec, self.recorder = self.recorder, None
+        return rec
 
     def _servo(self, k: int) -> None:
         """Put the servo's feed-forward (bias forces), integral and velocity terms into
@@ -173,19 +235,25 @@ class Engine:
         every: int = 5,
     ) -> None:
         """Track the joint path ``path`` (k, 14) over ``duration_s``, calling ``watch``
-        every ``every`` steps (it may raise to abort)."""
+        every ``every`` steps (it may raise to abort).
+
+        The path's points are equally spaced in time and joined by a cubic spline with
+        zero velocity at both ends: the reference's velocity and acceleration are
+        continuous (joined by straight lines, the velocity jumped at every point and the
+        arm rang with it: a 20° probe turn of stanchion g0 read up to 17 N·m off the rigid
+        load at the wrist, 2-3 N·m when smooth)."""
         n = self.steps_for(duration_s)
         k = len(path)
-        s = np.linspace(0.0, k - 1, n)
-        dt = self.model.opt.timestep
-        prev = self.q_ref.copy()
+        t = (np.arange(n) + 1.0) * (duration_s / n)
+        if k < 2:
+            q_all = np.repeat(np.asarray(path, dtype=float).reshape(1, -1), n, axis=0)
+            qd_all = np.zeros_like(q_all)
+        else:
+            spline = CubicSpline(np.linspace(0.0, duration_s, k), path, bc_type="clamped")
+            q_all, qd_all = spline(t), spline(t, 1)
         for i in range(n):
-            j = int(np.floor(s[i]))
-            f = s[i] - j
-            q = path[j] if j >= k - 1 else (1 - f) * path[j] + f * path[j + 1]
-            self.qd_ref[:] = (q - prev) / dt
-            self.q_ref[:] = q
-            prev = q
+            self.qd_ref[:] = qd_all[i]
+            self.q_ref[:] = q_all[i]
             self.step()
             if watch is not None and i % every == 0:
                 watch()
@@ -219,6 +287,18 @@ class Engine:
                 out.append((g2, g1))
             elif g2 in self.object_geoms and g1 not in self.object_geoms:
                 out.append((g1, g2))
+        return out
+
+    def arms_touching(self) -> set[str]:
+        """Prefixes of the arms with a geom other than EE1's hand (pads, fingers) in
+        contact with the object now."""
+        out = set()
+        for g, _ in self.object_contacts():
+            if g in self.pad_geoms:
+                continue
+            for p, geoms in self.arm_geoms.items():
+                if g in geoms and not self.geom_name(g).startswith("a1_finger"):
+                    out.add(p)
         return out
 
     def pad_seat(self, jaw_axis_world: Array, max_angle_rad: float) -> dict[str, int]:

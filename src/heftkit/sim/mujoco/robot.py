@@ -8,6 +8,14 @@ moves and pushes are straight Cartesian lines tracked by differential IK; the pu
 admittance loop on the EE2 wrist force. Every motion watches for robot–object contact
 other than the one sought (:class:`~heftkit.errors.CollisionError`) and for the object
 moving in the hand (:class:`GraspSlipError`).
+
+While EE1 is meant to be still — a guarded move, a push or a retract of EE2 — the robot
+records both wrists at ``sample_rate_hz`` (:class:`~heftkit.sim.mujoco.engine.Recorder`,
+the sensor model on top) and returns the readings with the motion
+(``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), as the statics robot
+does, so the behaviour's slip watch runs during them; the samples while EE2 still leaves
+an earlier contact are left out (the watch takes EE2's push about the motion's own contact
+point only).
 """
 
 from __future__ import annotations
@@ -35,6 +43,7 @@ from heftkit.errors import (
     RobotError,
 )
 from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.engine import Recorder
 from heftkit.sim.mujoco.motion import Motion
 from heftkit.sim.mujoco.placement import EE2_REACH_M
 from heftkit.sim.mujoco.rating import grip_rating_nm
@@ -45,6 +54,26 @@ from heftkit.sim.statics.slip import SlipEvent
 from heftkit.spatial import Transform
 
 __all__ = ["GraspSlipError", "MujocoRobot"]
+
+
+def _concat(streams: list[WrenchStream | None]) -> WrenchStream | None:
+    """The streams of one motion's parts as one (None when none holds a sample)."""
+    parts = [s for s in streams if s is not None and len(s.t_s)]
+    if not parts:
+        return None
+    if len(parts) == 1:
+        return parts[0]
+
+    def side(name: str) -> SensorStream:
+        sensors = [getattr(p, name) for p in parts]
+        return SensorStream(
+            np.vstack([x.force_n for x in sensors]),
+            np.vstack([x.torque_nm for x in sensors]),
+            np.vstack([x.quat_world_sensor_wxyz for x in sensors]),
+        )
+
+    return WrenchStream(np.concatenate([p.t_s for p in parts]), side("ee1"), side("ee2"))
+
 
 Array = NDArray[np.float64]
 
@@ -166,6 +195,33 @@ class MujocoRobot:
         duration = check_duration(duration_s)
         return self._sample(max(round(duration * self.cfg.sample_rate_hz), 1))
 
+    def _start_stream(self) -> None:
+        """Record both wrists from now on, while EE1 is meant to be still (EE2 moves)."""
+        if self.cfg.stream_motions:
+            self.motion.engine.start_recording(1.0 / self.cfg.sample_rate_hz)
+
+    def _end_stream(self) -> WrenchStream | None:
+        """What the recording since :meth:`_start_stream` holds, the sensor model on top,
+        from the first sample with EE2 off the object on (the samples before it, EE2
+        leaving an earlier contact, carry a push about another point than the motion's);
+        None when nothing was recorded."""
+        rec = self.motion.engine.stop_recording()
+        if rec is None:
+            return None
+        return self._measured(rec, int(np.argmin(rec.touching["a2_"] + [False])))
+
+    def _measured(self, rec: Recorder, first: int) -> WrenchStream | None:
+        """Samples ``first:`` of ``rec`` with the sensors' imperfections (None if none)."""
+        t = np.asarray(rec.t_s[first:], dtype=float)
+        if len(t) == 0:
+            return None
+        streams = []
+        for p in ("a1_", "a2_"):
+            f, tau, q = (x[first:] for x in rec.arrays(p))
+            y = self.sensors[p].measure(t, np.hstack([f, tau]))
+            streams.append(SensorStream(y[:, :3], y[:, 3:], q))
+        return WrenchStream(t, streams[0], streams[1])
+
     def _sample(self, n: int) -> WrenchStream:
         """``n`` samples of both wrist sensors at ``sample_rate_hz`` while holding still,
         the object watched at each (imperfections of the sensor model on top)."""
@@ -189,13 +245,12 @@ class MujocoRobot:
         return self.motion.engine.site_pose("a1_")
 
     def turn_wrist(self, rotvec_ee1_rad: ArrayLike) -> WrenchStream | None:
-        """Turn EE1 by the rotation vector (3,) (EE1 frame, rad) about its origin, settle,
-        and return both wrists' readings over ``MujocoConfig.turn_stream_s`` once it has
-        settled (the arm still, EE1 at its new orientation, timestamped on the robot's
-        clock): what the turn left, for the behaviour's slip watch. The readings while the
-        arm moves are not returned: they carry the object's inertial load and the arm's
-        settling ring (returned at 100 Hz they gave 18 false slip alarms in 21 clean
-        trials, docs/benchmarks.md). None when ``turn_stream_s`` is 0."""
+        """Turn EE1 by the rotation vector (3,) (EE1 frame, rad) about its origin and
+        settle. Returns both wrists' readings during the turn and its settling, each with
+        EE1's orientation at that sample (``MujocoConfig.stream_turns``; the arm follows
+        a smooth joint path, so the readings are the rigid load plus the object's inertia,
+        which the behaviour's turn watch fits), then ``MujocoConfig.turn_stream_s`` of
+        still reading; None when neither is on."""
         rv = as_array(rotvec_ee1_rad, (3,), "rotvec_ee1_rad")
         angle = float(np.linalg.norm(rv))
         if angle > self._limits.max_wrist_turn_rad:
@@ -205,9 +260,18 @@ class MujocoRobot:
             )
         T = self.T_world_ee1()
         target = Transform(T.rotation * Rotation.from_rotvec(rv), T.translation_m)
-        self.motion.move_ee1(target)
+        eng = self.motion.engine
+        if self.cfg.stream_turns:
+            eng.start_recording(1.0 / self.cfg.sample_rate_hz)
+        try:
+            self.motion.move_ee1(target)
+        finally:
+            rec = eng.stop_recording()
+        parts = [] if rec is None else [self._measured(rec, 0)]
         n = round(self.cfg.turn_stream_s * self.cfg.sample_rate_hz)
-        return self._sample(n) if n > 0 else None
+        if n > 0:
+            parts.append(self._sample(n))
+        return _concat(parts)
 
     def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:
         """Mask (k,) of the points (k, 3) (EE1 frame) within EE2's reach shell and clear of
@@ -249,19 +313,23 @@ class MujocoRobot:
             raise CollisionError(
                 f"guarded move start {start.tolist()} (EE1) lies inside the object"
             )
-        self.motion.approach(start_w, d_w)
-        # only now: a refused approach moved nothing, and the retract must not back off
-        # along a line EE2 never took (three chair retracts ran EE2 into the chair so)
-        self._last_direction_world = d_w
-        hit = self.motion.line(start_w, d_w, max_distance_m, contact_force_n)
+        self._start_stream()
+        try:
+            self.motion.approach(start_w, d_w)
+            # only now: a refused approach moved nothing, and the retract must not back off
+            # along a line EE2 never took (three chair retracts ran EE2 into the chair so)
+            self._last_direction_world = d_w
+            hit = self.motion.line(start_w, d_w, max_distance_m, contact_force_n)
+        finally:
+            stream = self._end_stream()
         T = self.T_world_ee1()
         inv = T.inverse()
         if hit is None:
             end_w = start_w + max_distance_m * d_w
-            return GuardedMove("free", start, inv.apply(end_w[None])[0], None)
+            return GuardedMove("free", start, inv.apply(end_w[None])[0], None, stream)
         point_w, normal_w = hit
         return GuardedMove(
-            "contact", start, inv.apply(point_w[None])[0], inv.rotation.apply(normal_w)
+            "contact", start, inv.apply(point_w[None])[0], inv.rotation.apply(normal_w), stream
         )
 
     def push(self, point_ee1_m: ArrayLike, direction_ee1: ArrayLike, force_n: float) -> PushResult:
@@ -280,26 +348,41 @@ class MujocoRobot:
             raise CollisionError(
                 f"push approach start (EE1 {point.tolist()}) lies inside the object"
             )
-        self.motion.approach(start_w, d_w)
-        self._last_direction_world = d_w  # after the approach: see guarded_move
-        hit = self.motion.line(
-            start_w, d_w, _PUSH_STANDOFF_M + _PUSH_OVERTRAVEL_M, self._limits.min_contact_force_n
-        )
-        if hit is None:
+        self._start_stream()
+        try:
+            self.motion.approach(start_w, d_w)
+            self._last_direction_world = d_w  # after the approach: see guarded_move
+            hit = self.motion.line(
+                start_w,
+                d_w,
+                _PUSH_STANDOFF_M + _PUSH_OVERTRAVEL_M,
+                self._limits.min_contact_force_n,
+            )
+            pressed = None if hit is None else self.motion.press(d_w, force_n)
+        finally:
+            stream = self._end_stream()
+        if pressed is None:
             end = (
                 self.T_world_ee1()
                 .inverse()
                 .apply((start_w + (_PUSH_STANDOFF_M + _PUSH_OVERTRAVEL_M) * d_w)[None])[0]
             )
-            return PushResult(end, 0.0, False)
-        contact_w, reached = self.motion.press(d_w, force_n)
+            return PushResult(end, 0.0, False, wrenches=stream)
+        contact_w, reached = pressed
         inv = self.T_world_ee1().inverse()
-        return PushResult(inv.apply(contact_w[None])[0], reached, reached > 0.0)
+        return PushResult(inv.apply(contact_w[None])[0], reached, reached > 0.0, wrenches=stream)
 
-    def retract(self) -> None:
-        """Back EE2 off the object along the last approach, then to its home pose."""
-        self.motion.retract(self._last_direction_world, _RETRACT_BACKOFF_M)
+    def retract(self) -> WrenchStream | None:
+        """Back EE2 off the object along the last approach, then to its home pose; both
+        wrists' readings from when EE2 has left the object (``MujocoConfig.stream_motions``;
+        None without)."""
+        self._start_stream()
+        try:
+            self.motion.retract(self._last_direction_world, _RETRACT_BACKOFF_M)
+        finally:
+            stream = self._end_stream()
         self._last_direction_world = None  # at home: a second retract backs off nothing
+        return stream
 
     # --- simulator extras -------------------------------------------------------------
     def inject_slip(
