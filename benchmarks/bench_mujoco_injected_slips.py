@@ -7,7 +7,8 @@ injected slip (one per object: 5), runs them on the MuJoCo backend
 (:data:`heftkit.sweep.mujoco.MUJOCO`) in parallel processes and prints per trial: the
 detection delay from the slip's start (s; the robot's own slip stop counts when the
 behaviour found nothing), the outcome, the failure reason and detail, the false alarms and
-the ground-truth slips, the robot-clock duration; then how many were found within
+the ground-truth slips, the robot-clock duration, the watch that made the behaviour's
+first detection (``by``: ``turn``, ``motion``, ``stream``, ``prediction``, ...); then how many were found within
 ``--within`` (default 0.5 s), of all and of those whose object really slipped (a trial the
 behaviour stopped before the slip's start, e.g. ``grip_limit`` at the lift, has none).
 
@@ -48,8 +49,10 @@ def injected_specs(seed: int, policy: str = "heftkit", trials: str = "") -> list
     return [s for s in specs if s.slip_injected]
 
 
-def run_one(spec: TrialSpec, events_dir: str | None) -> tuple[TrialResult, float]:
-    """One trial on the MuJoCo backend; its result and wall time (s)."""
+def run_one(spec: TrialSpec, events_dir: str | None) -> tuple[TrialResult, float, str]:
+    """One trial on the MuJoCo backend; its result, wall time (s) and the source of the
+    behaviour's first slip detection (``turn``, ``motion``, ``stream``, ``prediction``,
+    ...; "–" when it detected none)."""
     from heftkit.sweep.mujoco import MUJOCO
 
     path = None if events_dir is None else Path(events_dir) / f"{spec.name}.jsonl"
@@ -61,7 +64,9 @@ def run_one(spec: TrialSpec, events_dir: str | None) -> tuple[TrialResult, float
         out = MUJOCO.run_trial(spec, log)
     finally:
         log.close()
-    return out.result, time.perf_counter() - t0
+    slips = log.of_kind("slip")
+    source = str(slips[0].get("source", "?")) if slips else "–"
+    return out.result, time.perf_counter() - t0, source
 
 
 def main() -> None:
@@ -81,12 +86,12 @@ def main() -> None:
     what = "chosen" if args.trials else "injected-slip"
     print(f"seed {args.seed}: {len(specs)} {what} trials, {args.workers} workers")
     print(
-        "| trial | detected after s | outcome | reason | true slips | false alarms "
+        "| trial | detected after s | by | outcome | reason | true slips | false alarms "
         "| duration s | wall s |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     prompt = slipped = 0
-    for (res, w), spec in zip(done, specs, strict=True):
+    for (res, w, source), spec in zip(done, specs, strict=True):
         delay = res.slip_detected_s
         prompt += int(math.isfinite(delay) and delay <= args.within)
         slipped += int(res.slips_true > 0)
@@ -96,11 +101,11 @@ def main() -> None:
             shown = "not found" if res.slips_true > 0 else "no slip (stopped before it)"
         reason = res.failure_reason or "–"
         print(
-            f"| {spec.object} g{spec.grasp} | {shown} | {res.outcome} | {reason} | "
+            f"| {spec.object} g{spec.grasp} | {shown} | {source} | {res.outcome} | {reason} | "
             f"{res.slips_true} | {res.false_alarms} | {res.duration_s:.1f} | {w:.0f} |"
         )
         if res.failure_detail:
-            print(f"|   | {res.failure_detail} | | | | | | |")
+            print(f"|   | {res.failure_detail} | | | | | | | |")
     print(
         f"found within {args.within:g} s: {prompt}/{len(specs)} trials "
         f"({prompt}/{slipped} of those whose object slipped); wall {wall:.0f} s"

@@ -169,10 +169,27 @@ def test_first_turn_slips_found_and_rigid_turns_quiet(
     angle_deg: float, height_m: float, slip_share: float, seed: int
 ) -> None:
     """Property: whatever the turn's size and the unknown COM height, a rigid turn raises
-    no alarm and a 0.05 rad slip in its middle part is found within 0.5 s."""
+    no alarm and a 0.05 rad slip in its middle part is found within 0.5 s by the
+    quasi-static fit (a robot whose turns load the sensor with gravity alone); with the
+    inertial term (the default) within 0.6 s: one more unknown the first samples of a
+    min-jerk turn must pin (slowest 0.56 s, a slip at 30 % of a 12° turn)."""
     com = (0.12, -0.1, height_m)
-    clean, est, before, f0 = _first_turn(angle_deg=angle_deg, com_m=com, seed=seed)
-    watch = SlipWatch(SlipConfig())
+    clean = _first_turn(angle_deg=angle_deg, com_m=com, seed=seed)[0]
+    for cfg, bound_s in ((SlipConfig(turn_inertia_radius_m=0.0), 0.5), (SlipConfig(), 0.6)):
+        _turn_found_within(cfg, bound_s, angle_deg, com, slip_share, seed, clean)
+
+
+def _turn_found_within(
+    cfg: SlipConfig,
+    bound_s: float,
+    angle_deg: float,
+    com: tuple[float, float, float],
+    slip_share: float,
+    seed: int,
+    clean: WrenchStream,
+) -> None:
+    est, before, f0 = _first_turn(angle_deg=angle_deg, com_m=com, seed=seed)[1:]
+    watch = SlipWatch(cfg)
     assert watch.during_turn(clean, MASS_KG, est, PRIOR_COV_M2, G_WORLD, before, f0) is None
     t0, duration = 1.5, np.deg2rad(angle_deg) / 0.25
     slip_t = t0 + slip_share * duration
@@ -180,7 +197,7 @@ def test_first_turn_slips_found_and_rigid_turns_quiet(
         angle_deg=angle_deg, com_m=com, slip_t_s=slip_t, seed=seed
     )
     ev = watch.during_turn(slipped, MASS_KG, est, PRIOR_COV_M2, G_WORLD, before, f0)
-    assert ev is not None and slip_t < ev.t_s <= slip_t + 0.5
+    assert ev is not None and slip_t < ev.t_s <= slip_t + bound_s
 
 
 def test_turn_change_reports_the_onset_and_holds_no_run_without_samples() -> None:
@@ -203,18 +220,19 @@ def test_the_inertial_regressor_is_minus_the_turns_angular_acceleration() -> Non
     t = np.arange(50) / RATE_HZ
     axis = np.array([0.6, 0.0, 0.8])
     B = inertial_regressor(t, (1.5 * t**2)[:, None] * axis[None])  # θ̈ = 3 rad/s²
-    assert B is not None and B.shape == (50, 3, 3)
+    assert B is not None and B.shape == (50, 3, 1)
     # second differences, exact inside (one-sided at the two ends)
-    np.testing.assert_allclose(B[2:-2], np.broadcast_to(-3.0 * np.eye(3), (46, 3, 3)), atol=1e-9)
+    np.testing.assert_allclose(B[2:-2, :, 0], np.tile(-3.0 * axis, (46, 1)), atol=1e-9)
     assert inertial_regressor(t, np.zeros((50, 3))) is None  # no turn: no term
 
 
 @pytest.mark.parametrize("seed", range(3))
 def test_a_rigid_turn_with_the_objects_inertia_is_no_slip(seed: int) -> None:
-    """A 20° turn at 0.4 rad/s of an object with 2.5 kg·m² about the turn's axis (MuJoCo
-    stanchion g0 read 2.4 kg·m², 3.8 N·m at the turn's peak acceleration): the quasi-static
-    fit alone reads the inertial torque as a slip; with the inertial term, none."""
-    stream, com, before, f0 = _first_turn(inertia_kgm2=2.5, speed_rad_s=0.4, seed=seed)
+    """A 30° turn (min-jerk, 0.25 rad/s: MuJoCo's first probe turn) of an object with
+    2.5 kg·m² about the turn's axis (MuJoCo stanchion g0 read 2.4 kg·m², 3.8 N·m at a 20°
+    turn's peak acceleration): the quasi-static fit alone reads the inertial torque as a
+    slip; with the inertial term, none."""
+    stream, com, before, f0 = _first_turn(inertia_kgm2=2.5, angle_deg=30.0, seed=seed)
     quasi_static = SlipWatch(SlipConfig(turn_inertia_radius_m=0.0))
     assert quasi_static.during_turn(stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0)
     watch = SlipWatch(SlipConfig())
@@ -226,7 +244,7 @@ def test_a_slip_in_a_turn_with_the_objects_inertia_is_found_within_half_a_second
     slip_t_s: float,
 ) -> None:
     stream, com, before, f0 = _first_turn(
-        inertia_kgm2=2.5, speed_rad_s=0.4, slip_t_s=slip_t_s, slip_rad=0.1
+        inertia_kgm2=2.5, angle_deg=30.0, slip_t_s=slip_t_s, slip_rad=0.1
     )
     ev = SlipWatch(SlipConfig()).during_turn(
         stream, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0

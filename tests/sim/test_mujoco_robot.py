@@ -227,16 +227,17 @@ def test_a_turn_streams_its_motion_smoothly_the_rigid_load_plus_the_inertia() ->
     assert 2.0 < float(np.max(np.linalg.norm(resid, axis=1))) < 6.0
     B = inertial_regressor(t, (R0.inv() * R).as_rotvec())
     assert B is not None
-    j, *_ = np.linalg.lstsq(B.reshape(-1, 3), resid.reshape(-1), rcond=None)
+    j, *_ = np.linalg.lstsq(B.reshape(-1, 1), resid.reshape(-1), rcond=None)
     assert 1.5 < j[0] < 3.5  # the stanchion's inertia about the turn axis, kg·m²
-    left = resid - B @ j
+    left = resid - B[:, :, 0] * j[0]
     assert float(np.max(np.linalg.norm(left, axis=1))) < 0.6
 
 
 def test_ee2_motions_return_ee1_readings_from_when_ee2_is_off_the_object() -> None:
     """A guarded move, a push and a retract of EE2 return both wrists' readings (100 Hz,
-    EE1 still): the holding hand reads the rigid load while EE2 moves free; the
-    readings of a push hold the push; a retract's start only once EE2 has let go."""
+    EE1 still): the holding hand reads the rigid load while EE2 moves free, and a guarded
+    move's end where its contact begins; the readings of a push hold the push; a
+    retract's start only once EE2 has let go."""
     robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
     g_s = robot.T_world_ee1().rotation.inv().apply(robot.limits.gravity_world_mps2)
     m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
@@ -251,7 +252,9 @@ def test_ee2_motions_return_ee1_readings_from_when_ee2_is_off_the_object() -> No
     stream = move.wrenches
     assert stream is not None and stream.t_s[0] > t0
     assert np.all(np.diff(stream.t_s) < 0.01 + 0.002 + 1e-9)
-    assert stream.t_s[-1] == pytest.approx(robot.time_s, abs=0.011)
+    # it ends where the contact begins (the settle pressing on the object, 0.6 s, is out)
+    assert move.contact and stream.t_s[-1] < robot.time_s - 0.5
+    assert float(np.max(np.linalg.norm(stream.ee2.force_n, axis=1))) < 5.0
     free = np.linalg.norm(stream.ee2.force_n, axis=1) < 1.0
     assert free.sum() > 50
     np.testing.assert_allclose(np.median(stream.ee1.torque_nm[free], axis=0), rigid, atol=0.3)

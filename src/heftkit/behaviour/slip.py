@@ -287,7 +287,13 @@ class SlipWatch:
         fraction of its length. ``force_before_n`` (3,), N: that reading's force; samples
         whose force is more than ``max(kick_force_n, torque_sigmas · σ_f)`` off its weight
         turned with gravity are kicks (left out of the fit, holding a run; without it the
-        offset is the turn's median)."""
+        offset is the turn's median).
+
+        The object's inertia: with ``turn_inertia_radius_m`` > 0 the fit also takes
+        ``J â`` (θ̈ from the stream's orientations, :func:`~heftkit.behaviour.slip_turn.
+        inertial_regressor`), and a force off the weight by up to ``mass · radius · |θ̈|``
+        is the COM's acceleration, no kick (MuJoCo's smooth 20° turn of stanchion g0 read
+        3.8 N·m and ~19 N of it)."""
         cfg = self.config
         if not cfg.enabled:
             return None
@@ -327,7 +333,8 @@ class SlipWatch:
                 inertia = (B, (mass_kg * cfg.turn_inertia_radius_m**2) ** 2)
                 # the COM's own acceleration, |α| |c| ≤ |α| · radius, moves the force off
                 # the weight too: no kick (MuJoCo stanchion g0, 20° at 0.25 rad/s: ~19 N)
-                kick_n = kick_n + mass_kg * cfg.turn_inertia_radius_m * np.abs(B[:, 0, 0])
+                accel = np.linalg.norm(B[:, :, 0], axis=1)
+                kick_n = kick_n + mass_kg * cfg.turn_inertia_radius_m * accel
         kicked = push > kick_n
         found = turn_change(
             t,

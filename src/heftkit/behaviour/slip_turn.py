@@ -26,8 +26,15 @@ enter the COM they are judged against; the lag (≥ the smoothing window) keeps 
 judged window's samples out of the fit, and is short so the height is pinned soon after
 the turn starts. A slip in the first ~20 % of a small turn's time (gravity turned by under
 ~2°: nothing has shown the height yet) is found later, ~0.55 s (tests/behaviour/
-test_slip_turn.py). It needs the robot to stream the turn (the statics simulator does; the
-MuJoCo robot returns no readings of a motion, docs/benchmarks.md, MuJoCo, session 7).
+test_slip_turn.py). It needs the robot to stream the turn (the statics simulator and,
+since session 8, the MuJoCo robot do).
+
+A real turn also loads the sensor with the torque that accelerates the object,
+``−J θ̈ â`` (θ̈ the turn's angular acceleration about its axis â): with ``inertia`` the
+fit takes ``j = J â`` as three more unknowns (:func:`inertial_regressor`; prior zero,
+spread ``mass · SlipConfig.turn_inertia_radius_m²``), and ``turn_inertia_tol`` of the
+fitted ``B j`` joins the spread (the rigid body is a model: a soft hand and a servo lag
+the acceleration). On a quasi-static robot θ̈ is zero mid-turn and the term is idle.
 
 Kicks (the statics simulator's pulses) push the force off the weight: samples whose force
 is more than ``max(kick_force_n, …)`` off ``m g_s(t)`` plus the offset before the turn are
@@ -77,28 +84,31 @@ class TurnChange:
 
 
 def inertial_regressor(t: Array, rotvec_m: Array) -> Array | None:
-    """The torque a turn's angular acceleration needs, as a linear map of ``j = J â``.
+    """The torque a turn's angular acceleration needs, as a linear map of the object's
+    inertia about the turn's axis.
 
     ``rotvec_m`` (n, 3) is EE1's rotation from a fixed orientation at each sample (sensor
     frame, rad; a turn about a fixed axis â of EE1, ``θ(t) â``), ``t`` (n,) the times, s.
     Euler's equation about the sensor origin (which the turn holds still) in the sensor
     frame, where the held object is fixed: the object needs ``J θ̈ â + θ̇² â × J â``, which
-    the sensor reads with the opposite sign. Only the first term is taken, ``B(t) j`` with
-    ``B = −θ̈ I`` (n, 3, 3): the second is small at a probe turn's rates (θ̇² ≤ 0.4 s⁻²
-    against θ̈ up to 1.5 s⁻² on MuJoCo) and constant while the wrist turns steadily, where
-    it would let the fit explain away a constant model error at the turn's start (statics
-    seed 9, hand_truck grasp 1: the false alarm the misfit scaling removed came back). θ̈
-    is a second finite difference of θ. None when the stream does not turn (its last
-    rotation vector is zero) or holds fewer than three samples."""
+    the sensor reads with the opposite sign. Only the first term's share along the axis is
+    taken, ``B(t) J_aa`` with ``B = −θ̈ â`` (n, 3, 1) and ``J_aa = âᵀ J â`` (kg·m²): the
+    cross terms of ``J â`` and the centripetal term are small for a probe turn (MuJoCo
+    stanchion g0, a 20° turn about x: ``J â`` = (2.44, 0.01, −0.00) kg·m²; ``θ̇² ≤ 0.4``
+    against ``θ̈`` up to 1.5 s⁻²), and each unknown more lets the fit explain away more of
+    a slip early in a turn or a constant model error (the centripetal term brought back
+    the statics seed 9 hand_truck 1 false alarm). θ̈ is a second finite difference of θ.
+    None when the stream does not turn (its last rotation vector is zero) or holds fewer
+    than three samples."""
     n = len(t)
     if n < 3:
         return None
     turned = float(np.linalg.norm(rotvec_m[-1]))
     if not turned > 0:
         return None
-    theta = rotvec_m @ (rotvec_m[-1] / turned)
-    accel = np.gradient(np.gradient(theta, t), t)
-    out: Array = -accel[:, None, None] * np.eye(3)
+    axis = rotvec_m[-1] / turned
+    accel = np.gradient(np.gradient(rotvec_m @ axis, t), t)
+    out: Array = -accel[:, None, None] * axis[None, :, None]
     return out
 
 
@@ -159,11 +169,13 @@ def turn_change(
     if inertia is not None:
         # the unknowns are (c, j): the regressor of each sample is [A_j, B_j]
         B, j_var = inertia
-        A = np.concatenate([A, np.asarray(B, dtype=float).reshape(n, 3, 3)], axis=2)
+        B = np.asarray(B, dtype=float).reshape(n, 3, -1)
+        k = B.shape[2]
+        A = np.concatenate([A, B], axis=2)
         prior_info = np.block(
-            [[prior_info, np.zeros((3, 3))], [np.zeros((3, 3)), np.eye(3) / j_var]]
+            [[prior_info, np.zeros((3, k))], [np.zeros((k, 3)), np.eye(k) / j_var]]
         )
-        mean = np.concatenate([mean, np.zeros(3)])
+        mean = np.concatenate([mean, np.zeros(k)])
     info = prior_info.copy()
     eta = prior_info @ mean
     AtA = np.einsum("nji,njk->nik", A, A) / floor_nm**2

@@ -90,11 +90,10 @@ class MujocoConfig:
     """Largest angle between a seated pad contact's normal and the jaw axis, rad (default
     0.52, 30°: the slipping rod pinches touched at 40-55°, docs/benchmarks.md)."""
     turn_stream_s: float = 0.0
-    """Still reading a wrist turn returns once the arm has settled, s (0: none, the
-    default). 0.2 (20 samples at 100 Hz, twice the least settled tail the behaviour's slip
-    watch takes as the new pose's load) gained no early slip detection on the seed-0 sweep
-    (docs/benchmarks.md, MuJoCo, session 6). Never the motion itself: its inertial load
-    and settling ring read as slips."""
+    """Still reading a wrist turn returns once the arm has settled, after the turn's own
+    readings (``stream_turns``), s (0: none, the default). 0.2 (20 samples at 100 Hz)
+    gained no early slip detection on the seed-0 sweep (docs/benchmarks.md, MuJoCo,
+    session 6)."""
     stream_turns: bool = True
     """Return both wrists' readings during a wrist turn and its settling
     (``turn_wrist``), for the behaviour's turn watch (default True; False: only the

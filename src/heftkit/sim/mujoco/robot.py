@@ -15,7 +15,7 @@ the sensor model on top) and returns the readings with the motion
 (``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), as the statics robot
 does, so the behaviour's slip watch runs during them; the samples while EE2 still leaves
 an earlier contact are left out (the watch takes EE2's push about the motion's own contact
-point only).
+point only), and a guarded move's end where its contact begins.
 """
 
 from __future__ import annotations
@@ -200,24 +200,35 @@ class MujocoRobot:
         if self.cfg.stream_motions:
             self.motion.engine.start_recording(1.0 / self.cfg.sample_rate_hz)
 
-    def _end_stream(self) -> WrenchStream | None:
+    def _end_stream(self, *, free_only: bool = False) -> WrenchStream | None:
         """What the recording since :meth:`_start_stream` holds, the sensor model on top,
         from the first sample with EE2 off the object on (the samples before it, EE2
         leaving an earlier contact, carry a push about another point than the motion's);
-        None when nothing was recorded."""
+        with ``free_only`` up to the first sample after that with EE2 on the object again
+        (a guarded move's stream ends where its contact begins, as the statics robot's
+        does: the tool's impact swings the object in the soft grip, 2-7 N·m at EE1 that
+        the static push compensation does not hold, which read as slips in 5 of 10 clean
+        seed-0 trials). None when nothing was recorded."""
         rec = self.motion.engine.stop_recording()
         if rec is None:
             return None
-        return self._measured(rec, int(np.argmin(rec.touching["a2_"] + [False])))
+        touching = np.asarray(rec.touching["a2_"] + [False], dtype=bool)
+        first = int(np.argmin(touching))
+        last = len(rec.t_s)
+        if free_only:
+            again = np.flatnonzero(touching[first:last])
+            last = first + int(again[0]) if len(again) else last
+        return self._measured(rec, first, last)
 
-    def _measured(self, rec: Recorder, first: int) -> WrenchStream | None:
-        """Samples ``first:`` of ``rec`` with the sensors' imperfections (None if none)."""
-        t = np.asarray(rec.t_s[first:], dtype=float)
+    def _measured(self, rec: Recorder, first: int, last: int) -> WrenchStream | None:
+        """Samples ``first:last`` of ``rec`` with the sensors' imperfections (None if
+        none)."""
+        t = np.asarray(rec.t_s[first:last], dtype=float)
         if len(t) == 0:
             return None
         streams = []
         for p in ("a1_", "a2_"):
-            f, tau, q = (x[first:] for x in rec.arrays(p))
+            f, tau, q = (x[first:last] for x in rec.arrays(p))
             y = self.sensors[p].measure(t, np.hstack([f, tau]))
             streams.append(SensorStream(y[:, :3], y[:, 3:], q))
         return WrenchStream(t, streams[0], streams[1])
@@ -267,7 +278,7 @@ class MujocoRobot:
             self.motion.move_ee1(target)
         finally:
             rec = eng.stop_recording()
-        parts = [] if rec is None else [self._measured(rec, 0)]
+        parts = [] if rec is None else [self._measured(rec, 0, len(rec.t_s))]
         n = round(self.cfg.turn_stream_s * self.cfg.sample_rate_hz)
         if n > 0:
             parts.append(self._sample(n))
@@ -321,7 +332,7 @@ class MujocoRobot:
             self._last_direction_world = d_w
             hit = self.motion.line(start_w, d_w, max_distance_m, contact_force_n)
         finally:
-            stream = self._end_stream()
+            stream = self._end_stream(free_only=True)
         T = self.T_world_ee1()
         inv = T.inverse()
         if hit is None:
