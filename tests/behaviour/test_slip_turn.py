@@ -220,9 +220,9 @@ def test_the_inertial_regressor_is_minus_the_turns_angular_acceleration() -> Non
     t = np.arange(50) / RATE_HZ
     axis = np.array([0.6, 0.0, 0.8])
     B = inertial_regressor(t, (1.5 * t**2)[:, None] * axis[None])  # θ̈ = 3 rad/s²
-    assert B is not None and B.shape == (50, 3, 1)
+    assert B is not None and B.shape == (50, 3, 3)
     # second differences, exact inside (one-sided at the two ends)
-    np.testing.assert_allclose(B[2:-2, :, 0], np.tile(-3.0 * axis, (46, 1)), atol=1e-9)
+    np.testing.assert_allclose(B[2:-2], np.broadcast_to(-3.0 * np.eye(3), (46, 3, 3)), atol=1e-9)
     assert inertial_regressor(t, np.zeros((50, 3))) is None  # no turn: no term
 
 

@@ -227,9 +227,9 @@ def test_a_turn_streams_its_motion_smoothly_the_rigid_load_plus_the_inertia() ->
     assert 2.0 < float(np.max(np.linalg.norm(resid, axis=1))) < 6.0
     B = inertial_regressor(t, (R0.inv() * R).as_rotvec())
     assert B is not None
-    j, *_ = np.linalg.lstsq(B.reshape(-1, 1), resid.reshape(-1), rcond=None)
+    j, *_ = np.linalg.lstsq(B.reshape(-1, 3), resid.reshape(-1), rcond=None)
     assert 1.5 < j[0] < 3.5  # the stanchion's inertia about the turn axis, kg·m²
-    left = resid - B[:, :, 0] * j[0]
+    left = resid - B @ j
     assert float(np.max(np.linalg.norm(left, axis=1))) < 0.6
 
 

@@ -333,7 +333,7 @@ class SlipWatch:
                 inertia = (B, (mass_kg * cfg.turn_inertia_radius_m**2) ** 2)
                 # the COM's own acceleration, |α| |c| ≤ |α| · radius, moves the force off
                 # the weight too: no kick (MuJoCo stanchion g0, 20° at 0.25 rad/s: ~19 N)
-                accel = np.linalg.norm(B[:, :, 0], axis=1)
+                accel = np.abs(B[:, 0, 0])
                 kick_n = kick_n + mass_kg * cfg.turn_inertia_radius_m * accel
         kicked = push > kick_n
         found = turn_change(

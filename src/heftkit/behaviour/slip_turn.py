@@ -84,20 +84,20 @@ class TurnChange:
 
 
 def inertial_regressor(t: Array, rotvec_m: Array) -> Array | None:
-    """The torque a turn's angular acceleration needs, as a linear map of the object's
-    inertia about the turn's axis.
+    """The torque a turn's angular acceleration needs, as a linear map of ``j = J â``.
 
     ``rotvec_m`` (n, 3) is EE1's rotation from a fixed orientation at each sample (sensor
     frame, rad; a turn about a fixed axis â of EE1, ``θ(t) â``), ``t`` (n,) the times, s.
     Euler's equation about the sensor origin (which the turn holds still) in the sensor
     frame, where the held object is fixed: the object needs ``J θ̈ â + θ̇² â × J â``, which
-    the sensor reads with the opposite sign. Only the first term's share along the axis is
-    taken, ``B(t) J_aa`` with ``B = −θ̈ â`` (n, 3, 1) and ``J_aa = âᵀ J â`` (kg·m²): the
-    cross terms of ``J â`` and the centripetal term are small for a probe turn (MuJoCo
-    stanchion g0, a 20° turn about x: ``J â`` = (2.44, 0.01, −0.00) kg·m²; ``θ̇² ≤ 0.4``
-    against ``θ̈`` up to 1.5 s⁻²), and each unknown more lets the fit explain away more of
-    a slip early in a turn or a constant model error (the centripetal term brought back
-    the statics seed 9 hand_truck 1 false alarm). θ̈ is a second finite difference of θ.
+    the sensor reads with the opposite sign. Only the first term is taken, ``B(t) j`` with
+    ``B = −θ̈ I`` (n, 3, 3): all three components of ``j``, since an inertia's cross terms
+    put part of it across the axis (MuJoCo chair g0, a 20° turn about x: 9.2 kg·m² along
+    it and ±4 N·m across it, which a fit along the axis alone read as a slip). The
+    centripetal term is small at a probe turn's rates (``θ̇² ≤ 0.4`` against ``θ̈`` up to
+    1.5 s⁻² on MuJoCo) and constant while the wrist turns steadily, where it let the fit
+    explain away a constant model error (statics seed 9, hand_truck grasp 1: the false
+    alarm the misfit scaling removed came back). θ̈ is a second finite difference of θ.
     None when the stream does not turn (its last rotation vector is zero) or holds fewer
     than three samples."""
     n = len(t)
@@ -106,9 +106,9 @@ def inertial_regressor(t: Array, rotvec_m: Array) -> Array | None:
     turned = float(np.linalg.norm(rotvec_m[-1]))
     if not turned > 0:
         return None
-    axis = rotvec_m[-1] / turned
-    accel = np.gradient(np.gradient(rotvec_m @ axis, t), t)
-    out: Array = -accel[:, None, None] * axis[None, :, None]
+    theta = rotvec_m @ (rotvec_m[-1] / turned)
+    accel = np.gradient(np.gradient(theta, t), t)
+    out: Array = -accel[:, None, None] * np.eye(3)
     return out
 
 
