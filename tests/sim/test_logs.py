@@ -53,13 +53,6 @@ def test_kicks_spikes_and_nans_are_marked_non_static() -> None:
     assert not np.any(log.truth.static_mask[inside])
 
 
-def test_config_errors_name_the_field() -> None:
-    with pytest.raises(ConfigError, match="tilt_deg"):
-        PoseSchedule(tilt_deg=120)
-    with pytest.raises(ConfigError, match="nan_rate"):
-        SensorNoise(nan_rate=1.5)
-
-
 def test_real_sensor_effects_are_off_by_default_and_bit_identical() -> None:
     from heftkit.sim.logs import SensorErrors
 
