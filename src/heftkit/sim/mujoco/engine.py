@@ -129,6 +129,10 @@ class Engine:
         self.gravity = np.array(model.opt.gravity, dtype=float)
         self.servo_tick_steps = SERVO_TICK_STEPS
         """Physics steps per servo refresh (1: every step, as in round 2)."""
+        self.smooth_paths = True
+        """Join a followed path's points by a cubic spline (True, default) or by straight
+        lines (False: the set-up's lift, on which the grip ratings of
+        :mod:`heftkit.sim.mujoco.rating` were measured)."""
         self.recorder: Recorder | None = None
         """The running recorder, if any (:meth:`start_recording`)."""
 
@@ -245,7 +249,14 @@ class Engine:
         n = self.steps_for(duration_s)
         k = len(path)
         t = (np.arange(n) + 1.0) * (duration_s / n)
-        if k < 2:
+        if not self.smooth_paths:
+            s = np.linspace(0.0, k - 1, n)
+            j = np.minimum(np.floor(s).astype(int), k - 1)
+            nxt = np.minimum(j + 1, k - 1)
+            frac = (s - j)[:, None]
+            q_all = (1 - frac) * path[j] + frac * path[nxt]
+            qd_all = np.diff(np.vstack([self.q_ref, q_all]), axis=0) / self.model.opt.timestep
+        elif k < 2:
             q_all = np.repeat(np.asarray(path, dtype=float).reshape(1, -1), n, axis=0)
             qd_all = np.zeros_like(q_all)
         else:

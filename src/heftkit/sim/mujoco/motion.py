@@ -232,7 +232,9 @@ class Motion(Ee2Routes):
         lifted = Transform(
             lift.rotation, lift.translation_m + np.array([0.0, 0.0, cfg.lift_height_m])
         )
+        eng.smooth_paths = False  # the lift the grip ratings were measured on (rating.py)
         self.move_ee1(lifted, check_slip=False)
+        eng.smooth_paths = True
         eng.support_enabled(False)
         eng.step(eng.steps_for(cfg.settle_s))
         self._T_sensor_object_ref = eng.site_pose("a1_").inverse() @ eng.object_pose()
