@@ -235,9 +235,9 @@ def test_a_turn_streams_its_motion_smoothly_the_rigid_load_plus_the_inertia() ->
 
 def test_ee2_motions_return_ee1_readings_from_when_ee2_is_off_the_object() -> None:
     """A guarded move, a push and a retract of EE2 return both wrists' readings (100 Hz,
-    EE1 still): the holding hand reads the rigid load while EE2 moves free, and a guarded
-    move's end where its contact begins; the readings of a push hold the push; a
-    retract's start only once EE2 has let go."""
+    EE1 still): the holding hand reads the rigid load while EE2 moves free; a guarded
+    move's and a push's end where the contact begins; a retract's start only once EE2
+    has let go."""
     robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
     g_s = robot.T_world_ee1().rotation.inv().apply(robot.limits.gravity_world_mps2)
     m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
@@ -260,7 +260,9 @@ def test_ee2_motions_return_ee1_readings_from_when_ee2_is_off_the_object() -> No
     np.testing.assert_allclose(np.median(stream.ee1.torque_nm[free], axis=0), rigid, atol=0.3)
     res = robot.push(move.end_m, inv.rotation.apply(d_w), 40.0)
     assert res.in_contact and res.wrenches is not None
-    assert float(np.max(np.linalg.norm(res.wrenches.ee2.force_n, axis=1))) > 30.0
+    # a push's readings end where its contact begins too (the admittance ramp is out)
+    assert float(np.max(np.linalg.norm(res.wrenches.ee2.force_n, axis=1))) < 5.0
+    assert res.wrenches.t_s[-1] < robot.time_s - 0.5
     back = robot.retract()
     assert back is not None
     # the retract's readings begin with EE2 off the object: no push left in them

@@ -15,7 +15,7 @@ the sensor model on top) and returns the readings with the motion
 (``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), as the statics robot
 does, so the behaviour's slip watch runs during them; the samples while EE2 still leaves
 an earlier contact are left out (the watch takes EE2's push about the motion's own contact
-point only), and a guarded move's end where its contact begins.
+point only), and a guarded move's and a push's end where the contact begins.
 """
 
 from __future__ import annotations
@@ -205,10 +205,11 @@ class MujocoRobot:
         from the first sample with EE2 off the object on (the samples before it, EE2
         leaving an earlier contact, carry a push about another point than the motion's);
         with ``free_only`` up to the first sample after that with EE2 on the object again
-        (a guarded move's stream ends where its contact begins, as the statics robot's
-        does: the tool's impact swings the object in the soft grip, 2-7 N·m at EE1 that
-        the static push compensation does not hold, which read as slips in 5 of 10 clean
-        seed-0 trials). None when nothing was recorded."""
+        (a guarded move's or a push's stream ends where its contact begins, as the statics
+        robot's guarded move does: the tool's impact swings the object in the soft grip,
+        2-7 N·m at EE1 that the static push compensation does not hold, which read as
+        slips in 5 of 10 clean seed-0 trials; a push's admittance ramp read 1.8 N·m,
+        stanchion g0 seed 0). None when nothing was recorded."""
         rec = self.motion.engine.stop_recording()
         if rec is None:
             return None
@@ -371,7 +372,7 @@ class MujocoRobot:
             )
             pressed = None if hit is None else self.motion.press(d_w, force_n)
         finally:
-            stream = self._end_stream()
+            stream = self._end_stream(free_only=True)
         if pressed is None:
             end = (
                 self.T_world_ee1()
