@@ -20,7 +20,7 @@ class MujocoConfig:
 
     timestep_s: float = 0.002
     """Physics time step, s (``implicitfast`` integrator)."""
-    noslip_iterations: int = 10
+    noslip_iterations: int = 30
     """Iterations of MuJoCo's no-slip solver (stops creep of friction grips). Default 10:
     the same in-hand motion and static-hold readings as 50 at about half the step cost
     (``benchmarks/bench_mujoco_step.py``)."""
@@ -32,6 +32,25 @@ class MujocoConfig:
     2.3 mm at 100 (``benchmarks/bench_mujoco_grasps.py``, docs/benchmarks.md)."""
     pad_friction: float = 1.5
     """Sliding friction coefficient of the grip pads against the object."""
+    pad_condim: int = 6
+    """MuJoCo contact dimensionality of the pad contacts (``condim``): 3 (sliding), 4
+    (+ torsional friction about the normal) or 6 (+ rolling friction). Default 4."""
+    pad_torsional_friction_m: float = 0.02
+    """Torsional friction of the pads (MuJoCo's second ``friction`` coefficient, m: the
+    largest torque about a contact normal per N of normal force). Default 0.02."""
+    pad_rolling_friction_m: float = 0.01
+    """Rolling friction of the pads (MuJoCo's third ``friction`` coefficient, m; acts only
+    with ``pad_condim`` 6). Default 0.001."""
+    pad_solref_s: float = 0.004
+    """Time constant of the pad contacts' constraint (MuJoCo ``solref``, damping ratio 1),
+    s. Default 0.004 (the scene's default for every contact; at least 2 time steps)."""
+    pad_nub_height_m: float = 0.003
+    """How far the flat pads' spheres (10 mm across) stand proud of the pad's flat backing,
+    m: a textured rubber pad, nubs on a solid face. Default 0.003 (session 8): a part that
+    sinks 3 mm between the spheres rests on the face (a ball at the pad's edge was squeezed
+    out sideways between two sphere rows: stanchion g1); a flat face or a rod on the fine
+    pads (sinking ≤ 1.2 mm) touches the spheres only. 0.01 or more: no backing (the
+    session-7 pads). Grooved pads have none."""
     grooved_pads: bool = False
     """Grip round members (cylinders up to ``scene.MAX_GROOVE_RADIUS_M``) with grooved pads
     that wrap the rod (``scene.Groove``). Default False (flat pads for every grasp): on the
@@ -49,6 +68,12 @@ class MujocoConfig:
     """Squeeze force of each jaw of the holding hand, N. Default 6000: rod pinches carry up
     to ~100 N·m about the jaw axis by pad friction over a 70 mm pad (truss g1); at 3000 the
     end contacts saturate their friction cones during the probe turns."""
+    jaw_damping_ns_per_m: float = 20000.0
+    """Damping of each jaw slide, N·s/m (a non-backdrivable drive; the jaws close at
+    0.3 m/s under the full squeeze). Default 20000 (session 8): at 5000 the closed jaws,
+    a 10 kg drive on 5000 N·s/m against stiff pad contacts, rang in a 25 Hz limit cycle
+    (hand_truck g2: EE1 reading swinging 0.9 N·m peak to peak at rest, 20-250 N·m on the
+    session-7 hand, the seat losing one jaw's pads), 0.1 N·m at 20000."""
     object_friction: float = 0.8
     """Sliding friction coefficient of the object against the floor and EE2."""
     joint_kp_nm_per_rad: float = 4000.0
@@ -128,7 +153,10 @@ class MujocoConfig:
             "timestep_s",
             "impratio",
             "pad_friction",
+            "pad_solref_s",
+            "pad_nub_height_m",
             "grip_force_n",
+            "jaw_damping_ns_per_m",
             "object_friction",
             "joint_kp_nm_per_rad",
             "joint_damping_nms_per_rad",
@@ -153,11 +181,20 @@ class MujocoConfig:
             "slip_truth_m",
         ):
             check_positive(float(getattr(self, name)), f"MujocoConfig.{name}")
-        for name in ("joint_ki_nm_per_rad_s", "turn_stream_s"):
+        for name in (
+            "joint_ki_nm_per_rad_s",
+            "turn_stream_s",
+            "pad_torsional_friction_m",
+            "pad_rolling_friction_m",
+        ):
             check_positive(float(getattr(self, name)), f"MujocoConfig.{name}", allow_zero=True)
         for name in ("reseat_grips", "seat_min_contacts"):
             if int(getattr(self, name)) < 0:
                 raise ConfigError(f"MujocoConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if self.pad_condim not in (3, 4, 6):
+            raise ConfigError(
+                f"MujocoConfig.pad_condim must be one of (3, 4, 6), got {self.pad_condim}"
+            )
         if self.noslip_iterations < 0:
             raise ConfigError(
                 f"MujocoConfig.noslip_iterations must be >= 0, got {self.noslip_iterations}"

@@ -73,30 +73,25 @@ _STEPS_PER_UPDATE = 10
 #: (``MujocoConfig`` defaults when measured).
 RATED_CONFIG: dict[str, float | int | bool] = {
     "timestep_s": 0.002,
-    "noslip_iterations": 10,
+    "noslip_iterations": 30,
     "impratio": 100.0,
     "pad_friction": 1.5,
+    "pad_condim": 6,
+    "pad_torsional_friction_m": 0.02,
+    "pad_rolling_friction_m": 0.01,
+    "pad_solref_s": 0.004,
+    "pad_nub_height_m": 0.003,
     "grooved_pads": False,
     "fine_pads": True,
     "grip_force_n": 6000.0,
+    "jaw_damping_ns_per_m": 20000.0,
 }
 
 #: Measured grip ratings, N·m (EE1 torque magnitude at the sensor origin), per
 #: (object name, grasp index), for the hand of :data:`RATED_CONFIG`; grasps missing here
 #: gave in no direction (or were not measured) and get the nominal rating.
 GRIP_RATINGS_NM: dict[tuple[str, int], float] = {
-    # benchmarks/bench_mujoco_grip_ratings.py, session 7 (16 Dec 2026, fine pads for line
-    # grips); the other 21 grasps held through every turn (docs/benchmarks.md, MuJoCo,
-    # session 7). hand_truck g0 and truss g2 (3 × 3 pads, the same grips and ratings as
-    # session 6) re-seat and their re-seated grips held. hand_truck g2: its grip chatters
-    # (the EE1 reading swings 20-250 N·m, one jaw's pads lose the rod after the lift) and
-    # "gives" at the first peak above 200;
-    # truss g0 gives at its own hold (83 N·m), so the behaviour stops at the lift.
-    ("hand_truck", 0): 33.8,
-    ("hand_truck", 2): 159.8,
-    ("hand_truck", 3): 70.4,
-    ("truss", 0): 66.5,
-    ("truss", 2): 23.3,
+    # TEMP: being re-measured for the session-8 hand
 }
 
 #: The same for a hand re-seated on a next-best grip (``Motion.seat_rank`` > 0, the seat

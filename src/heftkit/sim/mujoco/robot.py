@@ -345,7 +345,9 @@ class MujocoRobot:
             raise ConfigError(f"grip share must be in (0, 1], got {share}")
         eng = self.motion.engine
         pads = sorted(eng.pad_geoms)
-        eng.model.geom_friction[pads, 0] = share * self.cfg.pad_friction
+        c = self.cfg  # sliding, torsional and rolling friction alike
+        base = (c.pad_friction, c.pad_torsional_friction_m, c.pad_rolling_friction_m)
+        eng.model.geom_friction[pads] = share * np.array(base)
         self.motion.grip_n = share * self.cfg.grip_force_n
         eng.set_grip(self.motion.grip_n)
 

@@ -119,8 +119,6 @@ _FINGER_LENGTH_M = 0.13
 _FINGER_HALF_THICKNESS_M = 0.004
 _FINGER_HALF_WIDTH_M = 0.035
 _FINGER_MASS_KG = 0.15
-#: Damping of the jaw slides, N·s/m (closing at ~0.3 m/s under full grip, no tunnelling).
-_FINGER_DAMPING_NS_PER_M = 5000.0
 #: Armature (reflected drive mass) of each jaw slide, kg: a heavy drive keeps the stiff
 #: squeeze from chattering at the physics rate.
 _FINGER_ARMATURE_KG = 10.0
@@ -389,7 +387,13 @@ def pad_sphere_positions(groove: Groove | None, *, fine: bool = False) -> NDArra
 
 
 def _gripper_hand(
-    prefix: str, with_joints: bool, groove: Groove | None = None, *, fine: bool = False
+    prefix: str,
+    with_joints: bool,
+    groove: Groove | None = None,
+    *,
+    fine: bool = False,
+    jaw_damping_ns_per_m: float = 20000.0,
+    pad_nub_height_m: float = 2 * _PAD_SPHERE_RADIUS_M,
 ) -> str:
     ph = PALM_HALF_M
     lines = [
@@ -406,7 +410,7 @@ def _gripper_hand(
             lines.append(
                 f'<joint name="{body}_slide" type="slide" axis="{-sign:.1f} 0 0" '
                 f'range="0 {JAW_HALF_OPEN_M - 0.003:.6g}" limited="true" '
-                f'damping="{_FINGER_DAMPING_NS_PER_M}" armature="{_FINGER_ARMATURE_KG}"/>'
+                f'damping="{jaw_damping_ns_per_m:.6g}" armature="{_FINGER_ARMATURE_KG}"/>'
             )
         lines.append(
             _inertial(
@@ -422,6 +426,15 @@ def _gripper_hand(
                 f'{0.5 * _FINGER_LENGTH_M:.6g}"',
             )
         )
+        if groove is None and pad_nub_height_m < 2 * _PAD_SPHERE_RADIUS_M:
+            # the pad's flat backing: the spheres stand pad_nub_height_m proud of it
+            back = 2 * _PAD_SPHERE_RADIUS_M - pad_nub_height_m
+            lines.append(
+                f'<geom name="{body}_pad_backing" class="pad" type="box" '
+                f'size="{0.5 * back:.6g} {_FINGER_HALF_WIDTH_M} '
+                f'{PAD_HALF_LENGTH_M + _PAD_SPHERE_RADIUS_M:.6g}" '
+                f'pos="{sign * (pad_nub_height_m + 0.5 * back):.6g} 0 {pad_z:.6g}"/>'
+            )
         for i, (x, y, z) in enumerate(pads):
             lines.append(
                 f'<geom name="{body}_pad{i}" class="pad" type="sphere" '
@@ -531,14 +544,30 @@ def build_mjcf(spec: SceneSpec, cfg: MujocoConfig) -> str:
     solimp="0.95 0.99 0.001"/>
   <default class="object"><geom rgba="0.7 0.5 0.3 1"/></default>
   <default class="pad"><geom contype="{_ROBOT_BITS[0]}" conaffinity="{_ROBOT_BITS[1]}"
-    friction="{cfg.pad_friction:.6g} 0.02 0.001" condim="4" rgba="0.1 0.1 0.1 1"/></default>
+    friction="{cfg.pad_friction:.6g} {cfg.pad_torsional_friction_m:.6g} {
+        cfg.pad_rolling_friction_m:.6g}"
+    condim="{cfg.pad_condim}" solref="{cfg.pad_solref_s:.6g} 1" rgba="0.1 0.1 0.1 1"/></default>
 </default>
 <worldbody>
 {support}
 <body name="torso" pos="{_fmt(TORSO_POSE.translation_m)}" quat="{_fmt(TORSO_POSE.quat_wxyz())}">
 {_inertial(_TORSO_MASS_KG, _TORSO_COM_M, _TORSO_INERTIA)}
 {torso_geoms}
-{_limb(a1, False, cfg, _gripper_hand(a1, joints, spec.groove, fine=fine))}
+{
+        _limb(
+            a1,
+            False,
+            cfg,
+            _gripper_hand(
+                a1,
+                joints,
+                spec.groove,
+                fine=fine,
+                jaw_damping_ns_per_m=cfg.jaw_damping_ns_per_m,
+                pad_nub_height_m=cfg.pad_nub_height_m,
+            ),
+        )
+    }
 {_limb(a2, True, cfg, _tool_hand(a2))}
 </body>
 {obj_body}
