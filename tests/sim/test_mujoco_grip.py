@@ -33,7 +33,7 @@ def _pad_geoms(model: mujoco.MjModel) -> int:
     names = (
         mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(model.ngeom)
     )
-    return sum("_pad" in n for n in names)
+    return sum("_pad" in n and not n.endswith("_backing") for n in names)  # the spheres
 
 
 def test_fine_pad_spheres_cover_the_same_pad_more_densely() -> None:
@@ -131,3 +131,51 @@ def test_a_weakened_line_grip_still_really_slips() -> None:
     robot.read_wrenches(1.0)
     assert robot.slip_m() > 0.02
     assert [e.cause for e in robot.slip_events] == ["grip"]
+
+
+@pytest.mark.slow
+def test_a_ball_pinched_at_the_pads_edge_holds_on_the_backing() -> None:
+    # stanchion g1: the ball cap's centre lies 3.7 mm past the pads' outer sphere column;
+    # without a backing the squeeze pushed it out between two spheres (contacts 21 -> 50
+    # deg off the jaw axis) and it slipped 10.8 mm in the probe turns of the seed-0 sweep
+    from heftkit.errors import ReachLimitError
+    from heftkit.sim.mujoco import MujocoRobot
+
+    robot = MujocoRobot("stanchion", 1)
+    assert not robot.motion.grasp.line_grip  # 3 x 3 pads, with their backing
+    after = []
+    for rv in PROBE_TURNS_RAD:
+        try:
+            robot.turn_wrist(rv)  # GraspSlipError past 10 mm
+        except ReachLimitError:
+            continue
+        robot.read_wrenches(0.5)
+        after.append(robot.slip_m())
+    assert len(after) >= 2
+    assert max(after) < 0.006
+    assert [e.cause for e in robot.slip_events] == []
+
+
+def _ee1_torque_swing_nm(robot: object, n: int = 100) -> float:
+    eng = robot.motion.engine  # type: ignore[attr-defined]
+    norms = []
+    for _ in range(n):
+        robot.motion.hold(5)  # type: ignore[attr-defined]
+        norms.append(float(np.linalg.norm(eng.wrench("a1_")[1])))
+    return float(np.ptp(norms))
+
+
+@pytest.mark.slow
+def test_the_closed_jaws_hold_a_thin_bar_without_ringing() -> None:
+    # hand_truck g2's bar closes the jaws to 89 of 97 mm; a 10 kg jaw drive on 5000 N·s/m
+    # rang against the stiff pad contacts (25 Hz), which the behaviour's estimator read as
+    # a sustained disturbance and the session-7 hand as a chattering seat
+    from heftkit.sim.mujoco import MujocoRobot
+
+    damped = MujocoRobot("hand_truck", 2, raise_on_slip=False)
+    swing = _ee1_torque_swing_nm(damped)
+    assert swing < 0.3
+    ringing = MujocoRobot(
+        "hand_truck", 2, MujocoConfig(jaw_damping_ns_per_m=5000.0), raise_on_slip=False
+    )
+    assert _ee1_torque_swing_nm(ringing) > 2 * swing

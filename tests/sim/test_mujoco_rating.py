@@ -22,42 +22,61 @@ def test_the_rated_config_is_the_default_hand() -> None:
     assert {name: getattr(cfg, name) for name in RATED_CONFIG} == RATED_CONFIG
 
 
-def test_a_measured_grasp_reports_its_rating_below_the_nominal() -> None:
+#: A grasp and rating put into the table by the tests (the session-8 hand held every
+#: paper grasp through every gravity turn, so the shipped table may be empty).
+_WEAK = ("truss", 0)
+_WEAK_NM = 66.5
+
+
+@pytest.fixture
+def weak_table(monkeypatch: pytest.MonkeyPatch) -> None:
+    from heftkit.sim.mujoco import rating
+
+    monkeypatch.setitem(rating.GRIP_RATINGS_NM, _WEAK, _WEAK_NM)
+
+
+def test_a_measured_grasp_reports_its_rating_below_the_nominal(weak_table: None) -> None:
     cfg = MujocoConfig()
     for (name, grasp), rating in GRIP_RATINGS_NM.items():
         assert 0 < rating < cfg.ee1_max_torque_nm
         assert grip_rating_nm(name, grasp, cfg) == rating
+    assert grip_rating_nm(*_WEAK, cfg) == _WEAK_NM
 
 
-def test_an_unmeasured_grasp_or_another_hand_gets_the_nominal_rating() -> None:
+def test_an_unmeasured_grasp_or_another_hand_gets_the_nominal_rating(weak_table: None) -> None:
     cfg = MujocoConfig()
     assert ("pallet", 0) not in GRIP_RATINGS_NM
     assert grip_rating_nm("pallet", 0, cfg) == cfg.ee1_max_torque_nm
-    weak = next(iter(GRIP_RATINGS_NM))
     for change in (
         {"grip_force_n": 3000.0},
         {"pad_friction": 1.0},
         {"impratio": 10.0},
         {"fine_pads": False},
+        {"pad_condim": 4},
+        {"pad_rolling_friction_m": 0.001},
+        {"noslip_iterations": 10},
+        {"jaw_damping_ns_per_m": 5000.0},
+        {"pad_nub_height_m": 0.01},
     ):
         other = dataclasses.replace(cfg, **change)
-        assert grip_rating_nm(*weak, other) == other.ee1_max_torque_nm
+        assert grip_rating_nm(*_WEAK, other) == other.ee1_max_torque_nm
 
 
-def test_the_rating_never_exceeds_the_nominal() -> None:
-    weak, rating = next(iter(GRIP_RATINGS_NM.items()))
-    low = dataclasses.replace(MujocoConfig(), ee1_max_torque_nm=0.5 * rating)
-    assert grip_rating_nm(*weak, low) == 0.5 * rating
+def test_the_rating_never_exceeds_the_nominal(weak_table: None) -> None:
+    low = dataclasses.replace(MujocoConfig(), ee1_max_torque_nm=0.5 * _WEAK_NM)
+    assert grip_rating_nm(*_WEAK, low) == 0.5 * _WEAK_NM
 
 
 @pytest.mark.slow
-def test_a_weak_grip_measures_near_its_table_rating_and_the_robot_reports_it() -> None:
+def test_a_weak_grip_gives_in_the_gravity_turns_and_the_robot_is_restored() -> None:
     from heftkit.sim.mujoco import MujocoRobot
     from heftkit.sim.mujoco.rating import measure_grip_rating
 
-    # truss g0 (a rod pinch on fine pads) creeps already at its own hold, 83 N·m
-    robot = MujocoRobot("truss", 0, raise_on_slip=False)
-    assert robot.limits.ee1_max_torque_nm == GRIP_RATINGS_NM[("truss", 0)]
+    # truss g0 (a rod pinch on fine pads) with a tenth of the squeeze: it gives in the
+    # turns (the full hand holds it through every one)
+    weak = MujocoConfig(grip_force_n=600.0)
+    robot = MujocoRobot("truss", 0, weak, raise_on_slip=False)
+    assert robot.limits.ee1_max_torque_nm == weak.ee1_max_torque_nm  # not the rated hand
     pose, t0 = robot.motion.T_sensor_object(), robot.time_s
     g0 = robot.motion.engine.gravity.copy()
     res = measure_grip_rating(robot)
@@ -65,7 +84,7 @@ def test_a_weak_grip_measures_near_its_table_rating_and_the_robot_reports_it() -
     assert res.rating_nm is not None
     gave = [v for v in res.gave_nm if v is not None]
     assert res.rating_nm == pytest.approx(RATING_SHARE * min(gave))
-    assert res.rating_nm == pytest.approx(GRIP_RATINGS_NM[("truss", 0)], abs=1.0)
+    assert min(gave) >= res.hold_nm > 0
     # the robot is back where it was: same time, gravity and object pose in the hand
     assert robot.time_s == t0
     np.testing.assert_array_equal(robot.motion.engine.gravity, g0)
@@ -97,4 +116,5 @@ def test_a_reseated_grip_gets_its_own_rating_or_the_nominal(
     assert grip_rating_nm("truss", 0, cfg, 2) == 12.5
     # the best grip's table does not hold for another seat
     assert grip_rating_nm("truss", 0, cfg, 3) == cfg.ee1_max_torque_nm
-    assert grip_rating_nm("truss", 0, cfg, 0) == GRIP_RATINGS_NM[("truss", 0)]
+    monkeypatch.setitem(rating.GRIP_RATINGS_NM, ("truss", 0), 40.0)
+    assert grip_rating_nm("truss", 0, cfg, 0) == 40.0

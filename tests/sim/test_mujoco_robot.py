@@ -200,7 +200,8 @@ def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None
     # best pinch's pads touch the rod only at > 30 deg from the jaw axis
     from heftkit.sim.mujoco.config import MujocoConfig
 
-    coarse = MujocoConfig(fine_pads=False)
+    # the session-7 pads: no flat backing (on it the rod rests seated)
+    coarse = MujocoConfig(fine_pads=False, pad_nub_height_m=0.01)
     plain = MujocoRobot(
         "truss", 0, dataclasses.replace(coarse, reseat_grips=0), raise_on_slip=False
     )
@@ -224,8 +225,9 @@ def test_a_reseated_hand_reports_the_nominal_rating_not_the_best_grips(
     from heftkit.sim.mujoco.config import MujocoConfig
 
     monkeypatch.setitem(rating.RATED_CONFIG, "fine_pads", False)
+    monkeypatch.setitem(rating.RATED_CONFIG, "pad_nub_height_m", 0.01)
     monkeypatch.setitem(rating.GRIP_RATINGS_NM, ("hand_truck", 0), 33.8)
-    coarse = MujocoConfig(fine_pads=False)
+    coarse = MujocoConfig(fine_pads=False, pad_nub_height_m=0.01)
     plain = MujocoRobot(
         "hand_truck", 0, dataclasses.replace(coarse, reseat_grips=0), raise_on_slip=False
     )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -179,3 +181,31 @@ def test_hand_grasps_rejects_a_count_below_one() -> None:
 def test_seat_check_settings_must_not_be_negative(field: str) -> None:
     with pytest.raises(ConfigError, match=f"{field} must be >= 0, got -1"):
         MujocoConfig(**{field: -1})
+
+
+def test_flat_pads_have_a_backing_face_under_nubs_of_the_configured_height() -> None:
+    from heftkit.sim.mujoco.scene import JAW_HALF_OPEN_M
+
+    obj = get_object("truss")
+    spec = SceneSpec(obj, Transform.identity(), 0.0)
+    cfg = MujocoConfig()
+    model = mujoco.MjModel.from_xml_string(build_mjcf(spec, cfg))
+    for side, sign in (("a", 1.0), ("b", -1.0)):
+        back = model.geom(f"a1_finger_{side}_pad_backing")
+        sphere = model.geom(f"a1_finger_{side}_pad0")
+        # the backing's inner face, along the jaw axis (hand x), against the sphere tops
+        face = sign * back.pos[0] - back.size[0]
+        tops = sign * sphere.pos[0] - sphere.size[0]
+        assert face - tops == pytest.approx(cfg.pad_nub_height_m)
+        assert tops == pytest.approx(0.0)  # the pad plane of the finger at the open jaw
+        assert back.condim[0] == cfg.pad_condim == 6
+        np.testing.assert_allclose(
+            back.friction,
+            [cfg.pad_friction, cfg.pad_torsional_friction_m, cfg.pad_rolling_friction_m],
+        )
+        assert abs(model.body(f"a1_finger_{side}").pos[0]) == pytest.approx(JAW_HALF_OPEN_M)
+    # nubs as tall as the spheres: no backing (the session-7 pads); grooved pads: none
+    none = dataclasses.replace(cfg, pad_nub_height_m=0.01)
+    plain = mujoco.MjModel.from_xml_string(build_mjcf(spec, none))
+    names = [plain.geom(i).name for i in range(plain.ngeom)]
+    assert not any(n.endswith("_backing") for n in names)

@@ -91,7 +91,12 @@ RATED_CONFIG: dict[str, float | int | bool] = {
 #: (object name, grasp index), for the hand of :data:`RATED_CONFIG`; grasps missing here
 #: gave in no direction (or were not measured) and get the nominal rating.
 GRIP_RATINGS_NM: dict[tuple[str, int], float] = {
-    # TEMP: being re-measured for the session-8 hand
+    # benchmarks/bench_mujoco_grip_ratings.py, session 8 (16 Dec 2026, patch-contact pads:
+    # condim 6, a flat backing under 3 mm nubs, noslip 30, damped jaws): hand_truck,
+    # pallet, stanchion and truss, all 20 grasps, held through every gravity turn, and so
+    # did chair g0-g5 (measured with the pads but before the backing and jaw damping).
+    # Session 7's table (the point-contact pads): hand_truck g0 33.8, g2 159.8, g3 70.4,
+    # truss g0 66.5, g2 23.3 N·m (docs/benchmarks.md, MuJoCo, session 8).
 }
 
 #: The same for a hand re-seated on a next-best grip (``Motion.seat_rank`` > 0, the seat
