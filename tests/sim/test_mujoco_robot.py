@@ -219,20 +219,20 @@ def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None
 def test_a_reseated_hand_reports_the_nominal_rating_not_the_best_grips(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    # hand_truck g0 on the 3 × 3 pads (session 6's rated hand): the table's 33.8 N·m is the
-    # best grip's, which fails the seat check; its re-seated grip held through every turn
+    # truss g0 on the session-7 3 × 3 pads (no backing): its best grip fails the seat
+    # check; a rating measured for that grip must not be reported for the re-seated one
     from heftkit.sim.mujoco import rating
     from heftkit.sim.mujoco.config import MujocoConfig
 
     monkeypatch.setitem(rating.RATED_CONFIG, "fine_pads", False)
     monkeypatch.setitem(rating.RATED_CONFIG, "pad_nub_height_m", 0.01)
-    monkeypatch.setitem(rating.GRIP_RATINGS_NM, ("hand_truck", 0), 33.8)
+    monkeypatch.setitem(rating.GRIP_RATINGS_NM, ("truss", 0), 23.3)
     coarse = MujocoConfig(fine_pads=False, pad_nub_height_m=0.01)
     plain = MujocoRobot(
-        "hand_truck", 0, dataclasses.replace(coarse, reseat_grips=0), raise_on_slip=False
+        "truss", 0, dataclasses.replace(coarse, reseat_grips=0), raise_on_slip=False
     )
-    assert plain.limits.ee1_max_torque_nm == 33.8
-    robot = MujocoRobot("hand_truck", 0, coarse, raise_on_slip=False)
+    assert plain.limits.ee1_max_torque_nm == 23.3
+    robot = MujocoRobot("truss", 0, coarse, raise_on_slip=False)
     assert robot.motion.seat_rank >= 1
     assert robot.limits.ee1_max_torque_nm == robot.cfg.ee1_max_torque_nm
 

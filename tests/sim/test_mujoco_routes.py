@@ -79,7 +79,9 @@ def test_an_approach_no_joint_line_reaches_comes_in_along_its_line() -> None:
     reach); coming in along the approach line from a backed-off point reaches it."""
     robot = MujocoRobot("stanchion", 4, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
     motion = robot.motion
-    point = np.array([0.021, -0.924, 0.108])
+    # the touch's point on the object (object frame; (0.021, -0.924, 0.108) m in EE1 on
+    # the session-7 hand, which held the post 2 mm further along the jaw axis)
+    point = motion.T_sensor_object().apply(np.array([[-0.0466, 0.0188, -0.0722]]))[0]
     d = np.array([-0.004, 1.0, 0.004])
     d /= np.linalg.norm(d)
     T = robot.T_world_ee1()
