@@ -21,9 +21,10 @@ class MujocoConfig:
     timestep_s: float = 0.002
     """Physics time step, s (``implicitfast`` integrator)."""
     noslip_iterations: int = 30
-    """Iterations of MuJoCo's no-slip solver (stops creep of friction grips). Default 10:
-    the same in-hand motion and static-hold readings as 50 at about half the step cost
-    (``benchmarks/bench_mujoco_step.py``)."""
+    """Iterations of MuJoCo's no-slip solver (stops creep of friction grips). Default 30
+    (session 8; 10 before): with the patch-contact pads (``pad_condim`` 6) 10 still let
+    hand_truck g2's bar creep out in the probe turns and 20 stanchion g1's ball cap, 30 held
+    every paper grasp (docs/benchmarks.md, MuJoCo, session 8)."""
     impratio: float = 100.0
     """MuJoCo's ratio of frictional to normal constraint impedance (``opt.impratio``,
     elliptic cones). Default 100: friction contacts stiffer than normal ones; at 1
@@ -34,16 +35,25 @@ class MujocoConfig:
     """Sliding friction coefficient of the grip pads against the object."""
     pad_condim: int = 6
     """MuJoCo contact dimensionality of the pad contacts (``condim``): 3 (sliding), 4
-    (+ torsional friction about the normal) or 6 (+ rolling friction). Default 4."""
+    (+ torsional friction about the normal) or 6 (+ rolling friction). Default 6
+    (session 8; 4 before): each pad sphere stands for a rubber patch 1-2 cm across, which
+    resists a rod rolling or tipping on it; on point contacts (4) rod pinches crept at a
+    constant 32 N·m (truss g0: 1.8 -> 10 mm in 1.2 s), with 3 every slipping grasp slipped
+    sooner."""
     pad_torsional_friction_m: float = 0.02
     """Torsional friction of the pads (MuJoCo's second ``friction`` coefficient, m: the
-    largest torque about a contact normal per N of normal force). Default 0.02."""
+    largest torque about a contact normal per N of normal force). Default 0.02 (a patch of
+    ~1.5 cm radius at μ 1.5)."""
     pad_rolling_friction_m: float = 0.01
-    """Rolling friction of the pads (MuJoCo's third ``friction`` coefficient, m; acts only
-    with ``pad_condim`` 6). Default 0.001."""
+    """Rolling friction of the pads (MuJoCo's third ``friction`` coefficient, m: the
+    largest rolling torque per N of normal force; acts only with ``pad_condim`` 6).
+    Default 0.01 (session 8): about the half-width of the patch a 6000 N squeeze makes on
+    a 10-20 mm rod in a rubber pad (~2 cm wide); 0.005 let stanchion g1 and hand_truck
+    g2 slip."""
     pad_solref_s: float = 0.004
     """Time constant of the pad contacts' constraint (MuJoCo ``solref``, damping ratio 1),
-    s. Default 0.004 (the scene's default for every contact; at least 2 time steps)."""
+    s. Default 0.004 (the scene's default for every contact; at least 2 time steps): 0.01
+    (softer) let truss g0 and hand_truck g3 slip."""
     pad_nub_height_m: float = 0.003
     """How far the flat pads' spheres (10 mm across) stand proud of the pad's flat backing,
     m: a textured rubber pad, nubs on a solid face. Default 0.003 (session 8): a part that

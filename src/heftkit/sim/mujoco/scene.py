@@ -8,7 +8,9 @@ each limb, and past each sensor
 
 * on limb 1 (EE1) a two-jaw friction hand: two slide-jointed fingers squeezed by force
   actuators, each with a pad made of a grid of small spheres (stable patch contact; with
-  the no-slip solver it holds by friction alone, so a large moment really slips it); a
+  the no-slip solver it holds by friction alone, so a large moment really slips it)
+  standing ``MujocoConfig.pad_nub_height_m`` proud of a flat backing face (a textured
+  rubber pad: a part that sinks between the spheres rests on the face); a
   grip whose contact is a line (a rod or tube lying across the pads) gets fine pads, a
   denser grid of the same spheres (:data:`FINE_PAD_ROWS` × :data:`FINE_PAD_COLS`), so the
   rod rests on sphere tops wherever it lies. For a grip on a round member the pads may
