@@ -110,6 +110,17 @@ VARIANTS: dict[str, Variant] = {
         "as symmetry+looq+free, and free points placed on every probe's free segment",
         rays=True,
     ),
+    "symmetry+looq+rays+nofallback": Variant(
+        GPISConfig(
+            symmetry="detect",
+            variance_scale="loo",
+            variance_quantile=0.95,
+            symmetry_fallback_score=0.0,
+        ),
+        "all",
+        "as symmetry+looq+rays without the best-plane fallback (session 7's detector)",
+        rays=True,
+    ),
     "symmetry+loo+rays": Variant(
         GPISConfig(symmetry="detect", variance_scale="loo"),
         "all",

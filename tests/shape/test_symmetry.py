@@ -229,3 +229,44 @@ def test_detected_planes_are_the_accepted_candidates() -> None:
     loose = replace(DETECT, symmetry_max_score=1e9, symmetry_max_outliers=1.0)
     loose = replace(loose, symmetry_max_contradicted=0.0)
     assert all(plane_accepted(pl, loose) for pl in planes)
+
+
+def test_fallback_takes_the_best_plane_when_none_passes_the_tests() -> None:
+    """A chair probed 15 times: its left-right plane (y = 0) fails the score test (session 8)
+    but scores best of the candidates, so the fallback accepts it, and only it."""
+    _, p = _probe(34, 15)
+    off = GPIS(replace(DETECT, symmetry_fallback_score=0.0))
+    assert off.fit(p.contacts_m, p.normals, free_m=p.free_m).symmetry_planes_.shape == (0, 4)
+    planes = GPIS(DETECT).fit(p.contacts_m, p.normals, free_m=p.free_m).symmetry_planes_
+    assert planes.shape == (1, 4)
+    assert abs(planes[0, 1]) > 0.999 and abs(planes[0, 3]) < 0.01  # y = 0: the true plane
+    # below the best candidate's score the fallback takes nothing
+    strict = GPIS(replace(DETECT, symmetry_fallback_score=1.0))
+    assert strict.fit(p.contacts_m, p.normals, free_m=p.free_m).symmetry_planes_.shape == (0, 4)
+
+
+def test_fallback_takes_one_plane_only_when_on_and_nothing_passes() -> None:
+    from heftkit.shape._model.symmetry import detect_planes
+
+    x = np.array([[0.3, 0.0, 0.0], [-0.3, 0.05, 0.0], [0.0, 0.2, 0.1], [0.0, -0.2, -0.1]])
+    n = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
+
+    def predict(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # mean 0 everywhere, tiny σ: every mirrored normal point (target ±ε) is an outlier
+        return np.zeros(len(q)), np.full(len(q), 1e-12)
+
+    def everywhere(q: np.ndarray) -> np.ndarray:
+        return np.ones(len(q), dtype=bool)
+
+    cfg = replace(DETECT, symmetry_max_score=1e-9)  # nothing passes the tests
+    planes = detect_planes(x, n, predict, everywhere, replace(cfg, symmetry_fallback_score=9.0))
+    assert len(planes) == 1
+    assert detect_planes(x, n, predict, everywhere, replace(cfg, symmetry_fallback_score=0.0)) == []
+    loose = replace(DETECT, symmetry_max_score=1e9, symmetry_max_outliers=1.0)
+    loose = replace(loose, symmetry_max_contradicted=0.0)
+    assert len(detect_planes(x, n, predict, everywhere, loose)) == 3  # no fallback needed
+
+
+def test_negative_fallback_score_is_refused() -> None:
+    with pytest.raises(ConfigError, match="symmetry_fallback_score"):
+        GPISConfig(symmetry_fallback_score=-1.0)

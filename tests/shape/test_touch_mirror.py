@@ -15,8 +15,9 @@ from heftkit.shape._touch_mirror import mirror_due, mirror_touch, undecided_plan
 from heftkit.sim.probe import ProbeConfig, probe_object
 from heftkit.sim.shapes import generated_object
 
-#: Symmetry detection on, but no plane can pass the score test: every candidate is undecided.
-NEVER_ACCEPT = GPISConfig(symmetry="detect", symmetry_max_score=1e-9)
+#: Symmetry detection on, but no plane can pass the score test (and no best-plane fallback):
+#: every candidate is undecided.
+NEVER_ACCEPT = GPISConfig(symmetry="detect", symmetry_max_score=1e-9, symmetry_fallback_score=0.0)
 
 
 @pytest.fixture(scope="module")

@@ -170,6 +170,15 @@ class GPISConfig:
     symmetry_confirm_radius: float = 10.0
     """Radius of the patch round a touch within which a mirror image can confirm it, as a
     multiple of ε (10 × 1 cm = 10 cm). 10.0."""
+    symmetry_fallback_score: float = 6.0
+    """When no candidate plane passes the tests, still accept the best-scoring one if its
+    score (mean of min(z², c²) over its mirrored contact rows, dimensionless; at most c² = 9)
+    is at most this; 0 turns the fallback off (the session-7 detector). Most furniture has
+    at least one mirror plane, and on 15 touches of thin members the true one often fails
+    the score, outlier or support test by a little (chairs, stools, brackets: scores 4-5.5,
+    30-47 % outliers) while scoring best of the candidates. Only that one plane is taken.
+    Chosen on the dev set of ``heftkit.sim.shapes`` (5 / 5.5 / 6 / 6.5 / 7 / 8 tried: 6 is
+    where the 15-contact mean stops falling; docs/benchmarks-shape.md, session 8). 6.0."""
     noise_contact: float = 1e-6
     """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
     noise_normal: float = 4e-6
@@ -300,6 +309,7 @@ class GPISConfig:
             "symmetry_offset_tolerance",
             "symmetry_refine_deg",
             "symmetry_max_contradicted",
+            "symmetry_fallback_score",
         ):
             check_positive(float(getattr(self, name)), name, allow_zero=True)
         if self.boundary_value is not None:

@@ -286,6 +286,10 @@ def detect_planes(
     """
     candidates = candidate_planes(contacts, normals, predict, in_domain, cfg)
     accepted = [p for p in candidates if plane_accepted(p, cfg)]
+    if not accepted and candidates and cfg.symmetry_fallback_score > 0.0:
+        best = min(candidates, key=lambda p: p.score)
+        if best.score <= cfg.symmetry_fallback_score:
+            accepted = [best]
     accepted.sort(key=lambda p: p.score)
     return _orthogonalised(accepted[: cfg.symmetry_max_planes])
 
