@@ -20,6 +20,12 @@ the same way); a plane with at least ``symmetry_min_contradicted`` contradicted 
 more than r × (confirmed + 1) of them is refused. Unsupported planes are those whose images
 land where the touches say otherwise and never where a touch saw the same face.
 
+On 15 touches of thin members the true plane often fails these tests by a little (its
+images land on untouched members, where the model's σ is too small) while still scoring
+best of the candidates. When **no** candidate passes, the best-scoring one is accepted if its
+score is at most ``GPISConfig.symmetry_fallback_score`` (6 by default; 0 turns the fallback
+off): most furniture has a mirror plane (docs/benchmarks-shape.md, session 8).
+
 Candidate normals u are the eigenvectors of ``Σ n nᵀ`` over the contact normals (the
 object's principal face directions, e.g. the three axes of a box-like piece of furniture);
 the offset d is searched on a grid about the middle of the contacts' extent along u. An
@@ -282,7 +288,9 @@ def detect_planes(
     Returns
     -------
     list of MirrorPlane
-        Accepted planes; mutually orthogonal (they are eigenvectors of one matrix).
+        Accepted planes; mutually orthogonal (they are eigenvectors of one matrix). When
+        none passes :func:`plane_accepted`, the best-scoring candidate alone if its score is
+        at most ``cfg.symmetry_fallback_score`` (> 0).
     """
     candidates = candidate_planes(contacts, normals, predict, in_domain, cfg)
     accepted = [p for p in candidates if plane_accepted(p, cfg)]
