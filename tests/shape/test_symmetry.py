@@ -259,8 +259,12 @@ def test_fallback_takes_one_plane_only_when_on_and_nothing_passes() -> None:
         return np.ones(len(q), dtype=bool)
 
     cfg = replace(DETECT, symmetry_max_score=1e-9)  # nothing passes the tests
-    planes = detect_planes(x, n, predict, everywhere, replace(cfg, symmetry_fallback_score=9.0))
-    assert len(planes) == 1
+    on = replace(cfg, symmetry_fallback_score=9.0, symmetry_fallback_max_outliers=1.0)
+    assert len(detect_planes(x, n, predict, everywhere, on)) == 1
+    # two thirds of every candidate's mirrored rows are outliers: more than half, so the
+    # default outlier bound refuses the fallback
+    half = replace(on, symmetry_fallback_max_outliers=0.5)
+    assert detect_planes(x, n, predict, everywhere, half) == []
     assert detect_planes(x, n, predict, everywhere, replace(cfg, symmetry_fallback_score=0.0)) == []
     loose = replace(DETECT, symmetry_max_score=1e9, symmetry_max_outliers=1.0)
     loose = replace(loose, symmetry_max_contradicted=0.0)
@@ -270,3 +274,5 @@ def test_fallback_takes_one_plane_only_when_on_and_nothing_passes() -> None:
 def test_negative_fallback_score_is_refused() -> None:
     with pytest.raises(ConfigError, match="symmetry_fallback_score"):
         GPISConfig(symmetry_fallback_score=-1.0)
+    with pytest.raises(ConfigError, match="symmetry_fallback_max_outliers"):
+        GPISConfig(symmetry_fallback_max_outliers=1.5)

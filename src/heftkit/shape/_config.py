@@ -173,12 +173,19 @@ class GPISConfig:
     symmetry_fallback_score: float = 6.0
     """When no candidate plane passes the tests, still accept the best-scoring one if its
     score (mean of min(z², c²) over its mirrored contact rows, dimensionless; at most c² = 9)
-    is at most this; 0 turns the fallback off (the session-7 detector). Most furniture has
-    at least one mirror plane, and on 15 touches of thin members the true one often fails
-    the score, outlier or support test by a little (chairs, stools, brackets: scores 4-5.5,
-    30-47 % outliers) while scoring best of the candidates. Only that one plane is taken.
-    Chosen on the dev set of ``heftkit.sim.shapes`` (5 / 5.5 / 6 / 6.5 / 7 / 8 tried: 6 is
-    where the 15-contact mean stops falling; docs/benchmarks-shape.md, session 8). 6.0."""
+    is at most this and at most ``symmetry_fallback_max_outliers`` of those rows have
+    |z| > c; 0 turns the fallback off (the session-7 detector). Most furniture has at least
+    one mirror plane, and on 15 touches of thin members the true one often fails the score,
+    outlier or support test by a little (chairs, stools, brackets: scores 4-5.5, 30-47 %
+    outliers) while scoring best of the candidates. Only that one plane is taken. Chosen on
+    the dev set of ``heftkit.sim.shapes`` (5 / 5.5 / 6 / 6.5 / 7 / 8 tried on probe seed 0,
+    then seeds 1-2; docs/benchmarks-shape.md, session 8). 6.0."""
+    symmetry_fallback_max_outliers: float = 0.5
+    """Largest share of the fallback plane's mirrored contact rows with |z| > c: the
+    majority of its images must not be contradicted. Without it (1.0) the fallback took
+    false planes on probe seeds 1-2 of the dev set (tilted ladder planes, a bracket's
+    top-bottom plane, 53-58 % outliers) and the 15-contact mean rose there; 0.45 / 0.5 / 0.55
+    tried (session 8). 0.5."""
     noise_contact: float = 1e-6
     """Observation noise variance of a contact point (φ = 0), m². 1e-6."""
     noise_normal: float = 4e-6
@@ -387,10 +394,9 @@ class GPISConfig:
                 f"symmetry_candidates must be one of {', '.join(SYMMETRY_CANDIDATES)}; "
                 f"got {self.symmetry_candidates!r}"
             )
-        if not (0.0 <= float(self.symmetry_max_outliers) <= 1.0):
-            raise ConfigError(
-                f"symmetry_max_outliers must lie in [0, 1], got {self.symmetry_max_outliers!r}"
-            )
+        for name in ("symmetry_max_outliers", "symmetry_fallback_max_outliers"):
+            if not (0.0 <= float(getattr(self, name)) <= 1.0):
+                raise ConfigError(f"{name} must lie in [0, 1], got {getattr(self, name)!r}")
         if self.prior_mean not in ("zero", "sphere"):
             raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")
 

@@ -24,7 +24,8 @@ On 15 touches of thin members the true plane often fails these tests by a little
 images land on untouched members, where the model's σ is too small) while still scoring
 best of the candidates. When **no** candidate passes, the best-scoring one is accepted if its
 score is at most ``GPISConfig.symmetry_fallback_score`` (6 by default; 0 turns the fallback
-off): most furniture has a mirror plane (docs/benchmarks-shape.md, session 8).
+off) and at most ``symmetry_fallback_max_outliers`` (half) of its images are contradicted:
+most furniture has a mirror plane (docs/benchmarks-shape.md, session 8).
 
 Candidate normals u are the eigenvectors of ``Σ n nᵀ`` over the contact normals (the
 object's principal face directions, e.g. the three axes of a box-like piece of furniture);
@@ -290,13 +291,17 @@ def detect_planes(
     list of MirrorPlane
         Accepted planes; mutually orthogonal (they are eigenvectors of one matrix). When
         none passes :func:`plane_accepted`, the best-scoring candidate alone if its score is
-        at most ``cfg.symmetry_fallback_score`` (> 0).
+        at most ``cfg.symmetry_fallback_score`` (> 0) and its outlier fraction at most
+        ``cfg.symmetry_fallback_max_outliers``.
     """
     candidates = candidate_planes(contacts, normals, predict, in_domain, cfg)
     accepted = [p for p in candidates if plane_accepted(p, cfg)]
     if not accepted and candidates and cfg.symmetry_fallback_score > 0.0:
         best = min(candidates, key=lambda p: p.score)
-        if best.score <= cfg.symmetry_fallback_score:
+        if (
+            best.score <= cfg.symmetry_fallback_score
+            and best.outlier_fraction <= cfg.symmetry_fallback_max_outliers
+        ):
             accepted = [best]
     accepted.sort(key=lambda p: p.score)
     return _orthogonalised(accepted[: cfg.symmetry_max_planes])
