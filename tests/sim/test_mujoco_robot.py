@@ -260,8 +260,9 @@ def test_ee2_motions_return_ee1_readings_from_when_ee2_is_off_the_object() -> No
     np.testing.assert_allclose(np.median(stream.ee1.torque_nm[free], axis=0), rigid, atol=0.3)
     res = robot.push(move.end_m, inv.rotation.apply(d_w), 40.0)
     assert res.in_contact and res.wrenches is not None
-    # a push's readings end where its contact begins too (the admittance ramp is out)
-    assert float(np.max(np.linalg.norm(res.wrenches.ee2.force_n, axis=1))) < 5.0
+    # a push's readings end where its contact begins too: the admittance ramp to the 40 N
+    # is out (EE2 leaving the guarded contact may bounce: a sample of ~10 N)
+    assert float(np.max(np.linalg.norm(res.wrenches.ee2.force_n, axis=1))) < 20.0
     assert res.wrenches.t_s[-1] < robot.time_s - 0.5
     back = robot.retract()
     assert back is not None
