@@ -32,7 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
 from heftkit.behaviour.robot import WrenchStream
-from heftkit.behaviour.slip_turn import turn_change
+from heftkit.behaviour.slip_turn import inertial_regressor, turn_change
 from heftkit.spatial import skew
 
 __all__ = ["SlipEvidence", "SlipWatch"]
@@ -287,7 +287,13 @@ class SlipWatch:
         fraction of its length. ``force_before_n`` (3,), N: that reading's force; samples
         whose force is more than ``max(kick_force_n, torque_sigmas · σ_f)`` off its weight
         turned with gravity are kicks (left out of the fit, holding a run; without it the
-        offset is the turn's median)."""
+        offset is the turn's median).
+
+        The object's inertia: with ``turn_inertia_radius_m`` > 0 the fit also takes
+        ``J â`` (θ̈ from the stream's orientations, :func:`~heftkit.behaviour.slip_turn.
+        inertial_regressor`), and a force off the weight by up to ``mass · radius · |θ̈|``
+        is the COM's acceleration, no kick (MuJoCo's smooth 20° turn of stanchion g0 read
+        3.8 N·m and ~19 N of it)."""
         cfg = self.config
         if not cfg.enabled:
             return None
@@ -319,7 +325,17 @@ class SlipWatch:
             offset = np.median(f - weight, axis=0)
         push = np.linalg.norm(f - weight - offset, axis=1)
         sigma_f = float(np.linalg.norm(_step_spread(f))) / np.sqrt(2.0)
-        kicked = push > max(cfg.kick_force_n, cfg.torque_sigmas * sigma_f)
+        kick_n = np.full(len(t), max(cfg.kick_force_n, cfg.torque_sigmas * sigma_f))
+        inertia = None
+        if cfg.turn_inertia_radius_m > 0:
+            B = inertial_regressor(t, (R1[0].inv() * R1).as_rotvec())
+            if B is not None:
+                inertia = (B, (mass_kg * cfg.turn_inertia_radius_m**2) ** 2)
+                # the COM's own acceleration, |α| |c| ≤ |α| · radius, moves the force off
+                # the weight too: no kick (MuJoCo stanchion g0, 20° at 0.25 rad/s: ~19 N)
+                accel = np.abs(B[:, 0, 0])
+                kick_n = kick_n + mass_kg * cfg.turn_inertia_radius_m * accel
+        kicked = push > kick_n
         found = turn_change(
             t,
             tau - tau0,
@@ -330,6 +346,7 @@ class SlipWatch:
             cfg,
             _Run(cfg.persist_s),
             start=start,
+            inertia=inertia,
         )
         if found is None:
             return None

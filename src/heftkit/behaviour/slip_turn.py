@@ -26,8 +26,15 @@ enter the COM they are judged against; the lag (≥ the smoothing window) keeps 
 judged window's samples out of the fit, and is short so the height is pinned soon after
 the turn starts. A slip in the first ~20 % of a small turn's time (gravity turned by under
 ~2°: nothing has shown the height yet) is found later, ~0.55 s (tests/behaviour/
-test_slip_turn.py). It needs the robot to stream the turn (the statics simulator does; the
-MuJoCo robot returns no readings of a motion, docs/benchmarks.md, MuJoCo, session 7).
+test_slip_turn.py). It needs the robot to stream the turn (the statics simulator and,
+since session 8, the MuJoCo robot do).
+
+A real turn also loads the sensor with the torque that accelerates the object,
+``−J θ̈ â`` (θ̈ the turn's angular acceleration about its axis â): with ``inertia`` the
+fit takes ``j = J â`` as three more unknowns (:func:`inertial_regressor`; prior zero,
+spread ``mass · SlipConfig.turn_inertia_radius_m²``), and ``turn_inertia_tol`` of the
+fitted ``B j`` joins the spread (the rigid body is a model: a soft hand and a servo lag
+the acceleration). On a quasi-static robot θ̈ is zero mid-turn and the term is idle.
 
 Kicks (the statics simulator's pulses) push the force off the weight: samples whose force
 is more than ``max(kick_force_n, …)`` off ``m g_s(t)`` plus the offset before the turn are
@@ -50,7 +57,7 @@ from heftkit.spatial import skew
 if TYPE_CHECKING:
     from heftkit.behaviour.slip import _Run
 
-__all__ = ["TurnChange", "turn_change"]
+__all__ = ["TurnChange", "inertial_regressor", "turn_change"]
 
 Array = NDArray[np.float64]
 
@@ -76,6 +83,35 @@ class TurnChange:
     """Size of the smoothed residual at the detection, N·m."""
 
 
+def inertial_regressor(t: Array, rotvec_m: Array) -> Array | None:
+    """The torque a turn's angular acceleration needs, as a linear map of ``j = J â``.
+
+    ``rotvec_m`` (n, 3) is EE1's rotation from a fixed orientation at each sample (sensor
+    frame, rad; a turn about a fixed axis â of EE1, ``θ(t) â``), ``t`` (n,) the times, s.
+    Euler's equation about the sensor origin (which the turn holds still) in the sensor
+    frame, where the held object is fixed: the object needs ``J θ̈ â + θ̇² â × J â``, which
+    the sensor reads with the opposite sign. Only the first term is taken, ``B(t) j`` with
+    ``B = −θ̈ I`` (n, 3, 3): all three components of ``j``, since an inertia's cross terms
+    put part of it across the axis (MuJoCo chair g0, a 20° turn about x: 9.2 kg·m² along
+    it and ±4 N·m across it, which a fit along the axis alone read as a slip). The
+    centripetal term is small at a probe turn's rates (``θ̇² ≤ 0.4`` against ``θ̈`` up to
+    1.5 s⁻² on MuJoCo) and constant while the wrist turns steadily, where it let the fit
+    explain away a constant model error (statics seed 9, hand_truck grasp 1: the false
+    alarm the misfit scaling removed came back). θ̈ is a second finite difference of θ.
+    None when the stream does not turn (its last rotation vector is zero) or holds fewer
+    than three samples."""
+    n = len(t)
+    if n < 3:
+        return None
+    turned = float(np.linalg.norm(rotvec_m[-1]))
+    if not turned > 0:
+        return None
+    theta = rotvec_m @ (rotvec_m[-1] / turned)
+    accel = np.gradient(np.gradient(theta, t), t)
+    out: Array = -accel[:, None, None] * np.eye(3)
+    return out
+
+
 def turn_change(
     t: Array,
     tau: Array,
@@ -87,6 +123,7 @@ def turn_change(
     run: _Run,
     *,
     start: int = 0,
+    inertia: tuple[Array, float] | None = None,
 ) -> TurnChange | None:
     """The first slip a turn's readings show against a COM fitted from them (module doc).
 
@@ -110,6 +147,12 @@ def turn_change(
         The run tracker (its ``max_hold_s`` bounds how long kicks hold a run).
     start
         First sample judged (those before it only feed the fit).
+    inertia
+        ``(B, var)``: the turn's inertial regressor (n, 3, 3), the torque of the object's
+        inertia being ``B j`` with ``j = J â`` (:func:`inertial_regressor`), and the prior
+        variance of each component of ``j``, (kg·m²)²: ``j`` is fitted with ``c``
+        (a prior of zero), and ``cfg.turn_inertia_tol`` of the fitted ``B j`` is added to
+        the spread. None: the quasi-static model alone.
 
     Returns
     -------
@@ -120,10 +163,21 @@ def turn_change(
     floor_nm = cfg.torque_change_nm / cfg.torque_sigmas
     var, axes = np.linalg.eigh(0.5 * (com_cov_m2 + com_cov_m2.T))
     prior_info = (axes / np.clip(var, _MIN_PRIOR_VAR_M2, None)) @ axes.T
-    info = prior_info.copy()
-    eta = prior_info @ np.asarray(com_m, dtype=float)
+    mean = np.asarray(com_m, dtype=float)
     # A_jᵀ A_j and A_jᵀ y_j of every sample, summed as the fit's lag passes them
     A = np.stack([-skew(wj) for wj in w]) if n else np.zeros((0, 3, 3))
+    if inertia is not None:
+        # the unknowns are (c, j): the regressor of each sample is [A_j, B_j]
+        B, j_var = inertia
+        B = np.asarray(B, dtype=float).reshape(n, 3, -1)
+        k = B.shape[2]
+        A = np.concatenate([A, B], axis=2)
+        prior_info = np.block(
+            [[prior_info, np.zeros((3, k))], [np.zeros((k, 3)), np.eye(k) / j_var]]
+        )
+        mean = np.concatenate([mean, np.zeros(k)])
+    info = prior_info.copy()
+    eta = prior_info @ mean
     AtA = np.einsum("nji,njk->nik", A, A) / floor_nm**2
     Aty = np.einsum("nji,nj->ni", A, tau) / floor_nm**2
     dt = float(np.median(np.diff(t))) if n > 1 else cfg.window_s
@@ -143,22 +197,25 @@ def turn_change(
         if i + 1 - lo[i] < need:
             continue
         P = np.linalg.inv(info)
-        c = P @ eta
+        theta = P @ eta
         if fed:
             # the fit's own misfit scales its spread when above the floor: errors of the
             # model at the turn's start (a wobble left from the motion before, a drift:
             # 0.2 N·m on statics seed 9, hand_truck grasp 1) made a fit weighted with the
             # floor alone too sure of the height, and its extrapolation a false alarm
             done = ~kicked[:fed]
-            r_fit = tau[:fed][done] - np.cross(c, w[:fed][done])
+            r_fit = tau[:fed][done] - A[:fed][done] @ theta
             misfit = float(np.mean(np.sum(r_fit**2, axis=1))) / 3.0 if done.any() else 0.0
             P = P * max(1.0, misfit / floor_nm**2)
         window = slice(lo[i], i + 1)
-        resid = tau[window] - np.cross(c, w[window])
+        resid = tau[window] - A[window] @ theta
         change = np.median(resid, axis=0)
         size = float(np.linalg.norm(change))
-        W = skew(w[i])
-        cov = W @ P @ W.T + floor_nm**2 * np.eye(3)
+        cov = A[i] @ P @ A[i].T + floor_nm**2 * np.eye(3)
+        if inertia is not None:
+            # the rigid body's inertial torque is a model: off by a share of itself
+            model_nm = float(np.linalg.norm(A[i, :, 3:] @ theta[3:]))
+            cov += (cfg.turn_inertia_tol * model_nm) ** 2 * np.eye(3)
         white = np.linalg.solve(np.linalg.cholesky(cov), change)
         distance = float(np.linalg.norm(white))
         flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas
