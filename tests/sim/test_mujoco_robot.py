@@ -240,7 +240,7 @@ def test_a_push_on_a_slanted_face_yields_sideways_so_the_force_lines_up_with_it(
     support candidate, on a face ~28° off the push. Position-held across the push, the
     tool held 50 N sideways, which loaded EE1 (38 % reduction, the trial failed as
     load_not_shared); yielding to it, the contact force lines up with the push."""
-    from heftkit.sim.mujoco.motion import _LATERAL_MAX_M
+    from heftkit.sim.mujoco.cartesian import _LATERAL_MAX_M
 
     robot = MujocoRobot("chair", 1, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
     d = np.array([-0.003, 0.003, -1.0])

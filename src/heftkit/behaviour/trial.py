@@ -240,6 +240,7 @@ class Trial:
         )
         load = self.still_load
         still_before = None if load is None else (load[1], load[2])
+        force_before = None if load is None else load[0]
         stream = self.robot.turn_wrist(rotvec_ee1_rad)
         self.wrist_turns += 1
         self.still_load = None  # a new pose
@@ -256,6 +257,7 @@ class Trial:
                 est.com_cov_m2,
                 self.limits.gravity_world_mps2,
                 still_before,
+                force_before,
             )
             if evidence is not None:
                 raise SlipDetected(evidence)

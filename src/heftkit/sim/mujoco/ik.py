@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.errors import ReachLimitError
+from heftkit.sim.mujoco.engine import ARM_DOF
 from heftkit.spatial import Transform
 
 __all__ = ["ArmIK", "IKResult"]
@@ -34,6 +35,9 @@ _SOLVER = "daqp"
 #: Collision limit: keep this far from the object, m, watching from this distance, m.
 _MIN_CLEARANCE_M = 0.01
 _DETECT_DISTANCE_M = 0.06
+#: IK restarts from perturbed seeds (:meth:`ArmIK.solve_seeded`), and their spread, rad.
+_IK_RESTARTS = 6
+_IK_SEED_SPREAD_RAD = 0.4
 
 
 @dataclass(frozen=True)
@@ -165,6 +169,50 @@ class ArmIK:
                 raise ReachLimitError(f"IK for {site}: no solution ({exc})") from exc
             cfg.integrate_inplace(vel, _IK_DT_S)
         return IKResult(np.array(cfg.q, dtype=float), pos_err, rot_err)
+
+    def solve_seeded(
+        self,
+        q: Array,
+        site: str,
+        target: Transform,
+        joint_limit_rad: float,
+        *,
+        avoid: str | None = None,
+        orientation: bool = True,
+        iters: int | None = None,
+    ) -> Array | None:
+        """Converged joint angles (14,) putting ``site`` at ``target`` (world), or None.
+
+        Solves from ``q`` (14,), then from :data:`_IK_RESTARTS` seeds perturbed by up to
+        :data:`_IK_SEED_SPREAD_RAD` (a fixed RNG: the same call gives the same answer),
+        each clipped to ±``joint_limit_rad``; the other arm's joints stay those of ``q``.
+        With ``iters`` only the first seed is tried, for that many iterations.
+        """
+        rng = np.random.default_rng(0)
+        seeds = [q] + [
+            q + rng.uniform(-_IK_SEED_SPREAD_RAD, _IK_SEED_SPREAD_RAD, q.shape)
+            for _ in range(_IK_RESTARTS)
+        ]
+        prefix = site[:3]
+        other = slice(ARM_DOF, 2 * ARM_DOF) if prefix == "a1_" else slice(0, ARM_DOF)
+        for s in seeds:
+            s = s.copy()
+            s[other] = q[other]
+            s = np.clip(s, -joint_limit_rad, joint_limit_rad)
+            kw = {"max_iters": iters} if iters else {}
+            try:
+                res = self.solve(s, site, target, avoid=avoid, orientation=orientation, **kw)
+            except ReachLimitError:  # the QP had no solution from this seed
+                if iters:
+                    return None
+                continue
+            if res.converged:
+                out = res.q
+                out[other] = q[other]
+                return out
+            if iters:
+                return None
+        return None
 
 
 def _pose_matrix(pos: Array, xmat: Array) -> Array:

@@ -1,6 +1,9 @@
-"""Motions of the MuJoCo robot: the initial grasp and lift, IK moves, Cartesian lines with
-a force guard, the admittance push, and the watches that turn contacts and slip into errors.
-EE2's routes (approach, back-off, retract) are in :mod:`heftkit.sim.mujoco.routes`.
+"""Motions of the MuJoCo robot: the scene's set-up (the grip, its seat check and the lift),
+the watched joint-space moves and their settling, EE1's moves carrying the object, and the
+watches that turn contacts and slip into errors. The placement search is in
+:mod:`heftkit.sim.mujoco.placement`, EE2's guarded lines and pushes in
+:mod:`heftkit.sim.mujoco.cartesian`, its routes (approach, back-off, retract) in
+:mod:`heftkit.sim.mujoco.routes`.
 """
 
 from __future__ import annotations
@@ -13,18 +16,14 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from heftkit.errors import CollisionError, ReachLimitError
+from heftkit.sim.mujoco.cartesian import A2_LINKS, Ee2Cartesian
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.grip import HandGrasp, hand_grasps
 from heftkit.sim.mujoco.ik import ArmIK
-from heftkit.sim.mujoco.placement import ee2_reach_share, placements
-from heftkit.sim.mujoco.routes import TICK_S as _TICK_S
+from heftkit.sim.mujoco.placement import choose_placement
 from heftkit.sim.mujoco.routes import Ee2Routes, frame
-from heftkit.sim.mujoco.scene import (
-    TOOL_RADIUS_M,
-    SceneSpec,
-    build_mjcf,
-)
+from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
 
@@ -38,41 +37,10 @@ _HOME_AXIS = (1.0, 0.0, 0.0)
 #: Grip ramp and hold times at the start, s.
 _GRIP_RAMP_S = 0.3
 _REST_S = 0.3
-#: IK iterations per tick of a Cartesian loop.
-_TICK_IK_ITERS = 3
-#: Admittance of the push, m/s per N of force error, its speed cap (m/s), tolerance (N),
-#: and how long the force must stay within tolerance (s) / may take at most (s).
-_ADMITTANCE_MPS_PER_N = 0.002
-_PRESS_SPEED_MPS = 0.05
-_PRESS_TOL_N = 1.5
-_PRESS_HOLD_S = 0.5
-_PRESS_MAX_S = 6.0
-#: Admittance of the push across its direction while it builds up, m/s per N of sideways
-#: force (the tool yields to it, so the contact force lines up with the push), and the
-#: farthest the tool may so move sideways, m.
-_LATERAL_ADMITTANCE_MPS_PER_N = 0.001
-_LATERAL_MAX_M = 0.03
-#: Clearance the robot (torso, arm links, EE2) keeps from the object at the grasp, after the
-#: lift and at the probe's wrist turns, when a placement is chosen, m.
-_PLACEMENT_CLEARANCE_M = 0.02
-#: Wrist turns (rotation vectors, EE1 frame, rad) a placement must allow: 20 deg about x, y.
-_CHECK_TURNS_RAD = ((0.35, 0.0, 0.0), (-0.35, 0.0, 0.0), (0.0, 0.35, 0.0), (0.0, -0.35, 0.0))
-#: Points along each checked joint path (share of the way) where the clearance is checked
-#: too: the arm moves on straight joint-space lines, and the ends alone can pass while the
-#: middle of a turn sweeps a link through the object.
-_PATH_CHECK_SHARES = (1.0 / 3.0, 2.0 / 3.0)
 #: Clearance the carried object must keep from the torso and the arms' links along an EE1
 #: motion of the behaviour (checked before it starts, at these shares of the way), m.
 _CARRY_CLEARANCE_M = 0.005
 _CARRY_CHECK_SHARES = (0.25, 0.5, 0.75, 1.0)
-#: Placements that pass compared before the best is kept: the most of the object's
-#: underside in EE2's reach (share of its area), plus this weight per rad of joint-limit
-#: margin.
-_PLACEMENTS_COMPARED = 6
-_MARGIN_WEIGHT_PER_RAD = 0.05
-#: Key of the IK collision limit that keeps EE2's links (not its tool) off the object: the
-#: Cartesian lines (guarded moves, pushes) track with it, so the tool may touch.
-_A2_LINKS = "a2_links"
 #: Adaptive settling after a joint-space move: chunk (s), EE1 turn per chunk below which
 #: it is still (rad), and the longest extra settling (s).
 _SETTLE_CHUNK_S = 0.1
@@ -82,9 +50,6 @@ _SETTLE_FORCE_N = 0.5
 _SETTLE_MAX_S = 3.0
 #: Shortest joint-space move, s.
 _MIN_MOVE_S = 0.5
-#: IK restarts from perturbed seeds, and their spread, rad.
-_IK_RESTARTS = 6
-_IK_SEED_SPREAD_RAD = 0.4
 
 
 class _BadSeat(Exception):
@@ -103,7 +68,7 @@ def _link_geoms(prefix: str) -> list[str]:
     return [f"{prefix}link{k}_g" for k in (2, 4, 6, 7)] + [f"{prefix}ft_g"]
 
 
-class Motion(Ee2Routes):
+class Motion(Ee2Cartesian, Ee2Routes):
     """The scene for one object and grasp, and the robot's motion primitives."""
 
     def __init__(self, obj: SimObject, grasp: int, cfg: MujocoConfig) -> None:
@@ -167,7 +132,7 @@ class Motion(Ee2Routes):
         self.ik = ArmIK(
             ik_model,
             obj_geoms,
-            {"a2_": a2_geoms, "a1_": self._a1_links, _A2_LINKS: _link_geoms("a2_")},
+            {"a2_": a2_geoms, "a1_": self._a1_links, A2_LINKS: _link_geoms("a2_")},
         )
         q = np.zeros(2 * ARM_DOF) + 0.1
         home = self._solve(
@@ -179,27 +144,14 @@ class Motion(Ee2Routes):
         if home is None:
             raise ReachLimitError("EE2 home pose out of reach")
         self._clear_geoms = ["torso_g0", "torso_g1", *self._a1_links, *a2_geoms]
-        chosen: tuple[float, Transform, Array] | None = None
-        passing = 0
-        shoulder = self.ik.body_position(home, "a2_link2")
-        for T_world_object in placements(self.obj, self.grasp):
-            found = self._placement_margin(T_world_object, home)
-            if found is None:
-                continue
-            passing += 1
-            share = ee2_reach_share(self.obj, T_world_object, shoulder, cfg.lift_height_m)
-            score = share + _MARGIN_WEIGHT_PER_RAD * found[0]
-            if chosen is None or score > chosen[0]:
-                chosen = (score, T_world_object, found[1])
-            if passing >= _PLACEMENTS_COMPARED:
-                break
+        chosen = choose_placement(self.obj, self.grasp, self.ik, home, self._clear_geoms, cfg)
         if chosen is None:
             raise ReachLimitError(
                 f"{self.obj.name} grasp {grasp} ({self.grasp.label}): no placement lets EE1 "
                 "grip, lift and turn the object within reach, joint limits and clear of the "
                 "robot"
             )
-        _, T_world_object, q_start = chosen
+        T_world_object, q_start = chosen
         verts = T_world_object.apply(self.obj.mesh.vertices)
         support_z = float(verts[:, 2].min())
         model = mujoco.MjModel.from_xml_string(
@@ -237,51 +189,6 @@ class Motion(Ee2Routes):
         eng.step(eng.steps_for(cfg.settle_s))
         self._T_sensor_object_ref = eng.site_pose("a1_").inverse() @ eng.object_pose()
 
-    def _placement_margin(
-        self, T_world_object: Transform, home: Array
-    ) -> tuple[float, Array] | None:
-        """(joint-limit margin rad, grasp joint angles (14,)) when the arm grips the object
-        placed at ``T_world_object``, lifts it and turns the wrist by the probe's turns, all
-        within reach and joint limits and with the robot clear of the object; else None."""
-        lim = self.cfg.joint_limit_rad
-        T_sensor = T_world_object @ self.grasp.T_object_sensor
-        T_sensor_object = self.grasp.T_object_sensor.inverse()
-        self.ik.set_object_pose(T_world_object)
-        q = self._solve(home, "a1_sensor", T_sensor, avoid="a1_")
-        if q is None or self.ik.collisions(q, self._clear_geoms, _PLACEMENT_CLEARANCE_M):
-            return None
-        q_grasp = q
-        margin = lim - float(np.max(np.abs(q[:ARM_DOF])))
-        lifted = Transform(
-            T_sensor.rotation, T_sensor.translation_m + np.array([0.0, 0.0, self.cfg.lift_height_m])
-        )
-        poses = [lifted] + [
-            Transform(lifted.rotation * Rotation.from_rotvec(rv), lifted.translation_m)
-            for rv in _CHECK_TURNS_RAD
-        ]
-        q_lift = q
-        for i, pose in enumerate(poses):
-            self.ik.set_object_pose(pose @ T_sensor_object)
-            q = self._solve(q_lift, "a1_sensor", pose)
-            if q is None or self.ik.collisions(q, self._clear_geoms, _PLACEMENT_CLEARANCE_M):
-                return None
-            if not self._path_clear(q_lift, q, T_sensor_object):
-                return None
-            if i == 0:
-                q_lift = q
-            margin = min(margin, lim - float(np.max(np.abs(q[:ARM_DOF]))))
-        return margin, q_grasp
-
-    def _path_clear(self, q0: Array, q1: Array, T_sensor_object: Transform) -> bool:
-        """Whether the robot stays clear of the carried object at the inner points of the
-        joint-space line from ``q0`` (14,) to ``q1`` (14,) (the object rides on EE1)."""
-        for share in _PATH_CHECK_SHARES:
-            q = q0 + share * (q1 - q0)
-            self.ik.set_object_pose(self.ik.frame_pose(q, "a1_sensor") @ T_sensor_object)
-            if self.ik.collisions(q, self._clear_geoms, _PLACEMENT_CLEARANCE_M):
-                return False
-        return True
-
     # --- IK helpers -----------------------------------------------------------------
     def _solve(
         self,
@@ -293,31 +200,15 @@ class Motion(Ee2Routes):
         orientation: bool = True,
         iters: int | None = None,
     ) -> Array | None:
-        rng = np.random.default_rng(0)
-        seeds = [q] + [
-            q + rng.uniform(-_IK_SEED_SPREAD_RAD, _IK_SEED_SPREAD_RAD, q.shape)
-            for _ in range(_IK_RESTARTS)
-        ]
-        prefix = site[:3]
-        other = slice(ARM_DOF, 2 * ARM_DOF) if prefix == "a1_" else slice(0, ARM_DOF)
-        for s in seeds:
-            s = s.copy()
-            s[other] = q[other]
-            s = np.clip(s, -self.cfg.joint_limit_rad, self.cfg.joint_limit_rad)
-            kw = {"max_iters": iters} if iters else {}
-            try:
-                res = self.ik.solve(s, site, target, avoid=avoid, orientation=orientation, **kw)
-            except ReachLimitError:  # the QP had no solution from this seed
-                if iters:
-                    return None
-                continue
-            if res.converged:
-                out = res.q
-                out[other] = q[other]
-                return out
-            if iters:
-                return None
-        return None
+        return self.ik.solve_seeded(
+            q,
+            site,
+            target,
+            self.cfg.joint_limit_rad,
+            avoid=avoid,
+            orientation=orientation,
+            iters=iters,
+        )
 
     def shoulder_world(self, prefix: str) -> Array:
         """World position of the arm's second joint (its shoulder), m."""
@@ -467,139 +358,3 @@ class Motion(Ee2Routes):
             return []
         finally:
             self.ik.set_object_pose(self.engine.object_pose())
-
-    def _ee2_force_world(self) -> Array:
-        f, _, _ = self.engine.wrench("a2_")
-        return self.engine.site_pose("a2_").rotation.apply(f)
-
-    def line(
-        self, start_w: Array, d_w: Array, distance_m: float, threshold_n: float
-    ) -> tuple[Array, Array] | None:
-        """Move EE2's sphere front from ``start_w`` along ``d_w`` until the wrist force
-        exceeds ``threshold_n`` (returns contact point and outward normal, world) or
-        ``distance_m`` is travelled (returns None).
-
-        A link running into the object raises CollisionError after EE2 has gone back along
-        the line to ``start_w`` and settled (the protocol's "settled where it was": left
-        pressing its rod on the object, the holding hand read that push, 5 N·m, as a slip
-        in the next still reading)."""
-        eng = self.engine
-        self._last_line_w = d_w
-        tick = eng.steps_for(_TICK_S)
-        step = self.cfg.guarded_speed_mps * _TICK_S
-        n = int(np.ceil(distance_m / step))
-        for i in range(1, n + 1):
-            p = start_w + min(i * step, distance_m) * d_w
-            self._track(self._tool_target(p, d_w))
-            eng.step(tick)
-            try:
-                self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the guarded move")
-            except CollisionError:
-                for k in range(i - 1, -1, -1):
-                    self._track(self._tool_target(start_w + min(k * step, distance_m) * d_w, d_w))
-                    eng.step(tick)
-                self._settle()
-                raise
-            self.watch_slip()
-            f = self._ee2_force_world()
-            if np.linalg.norm(f) > threshold_n:
-                eng.q_ref[:] = eng.q
-                eng.step(eng.steps_for(self.cfg.settle_s))
-                f = self._ee2_force_world()
-                fn = np.linalg.norm(f)
-                normal = f / fn if fn > 0 else -d_w
-                centre = eng.site_pose("a2_", "tool_center").translation_m
-                return centre + TOOL_RADIUS_M * (-normal), normal
-        eng.step(eng.steps_for(self.cfg.settle_s))
-        return None
-
-    def _track(self, target: Transform) -> None:
-        eng = self.engine
-        q = eng.q_ref.copy()
-        res = self.ik.solve(
-            q,
-            "a2_tool_center",
-            target,
-            avoid=_A2_LINKS,
-            orientation=False,
-            max_iters=_TICK_IK_ITERS,
-        )
-        new = res.q
-        new[:ARM_DOF] = q[:ARM_DOF]
-        eng.q_ref[:] = new
-
-    def press(self, d_w: Array, force_n: float) -> tuple[Array, float]:
-        """Admittance push along ``d_w`` to ``force_n``; returns contact point (world) and
-        the force reached along the push, N."""
-        eng = self.engine
-        tick = eng.steps_for(_TICK_S)
-        centre = eng.site_pose("a2_", "tool_center").translation_m
-        start = centre.copy()
-        held = 0.0
-        for _ in range(int(_PRESS_MAX_S / _TICK_S)):
-            f_push = -float(self._ee2_force_world() @ d_w)
-            err = force_n - f_push
-            held = held + _TICK_S if abs(err) < _PRESS_TOL_N else 0.0
-            if held >= _PRESS_HOLD_S:
-                break
-            v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
-            centre = centre + v * _TICK_S * d_w + self._yield_sideways(d_w, centre - start)
-            self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
-            eng.step(tick)
-            self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
-            self.watch_slip()
-        # hold the force: the reference where the arm is, so the servo's integral stops
-        # winding up against the object (the push crept ~1-3 N/s and the behaviour's slip
-        # watch read the load moving on EE1 as a slip)
-        eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
-        self._push_hold = (d_w, force_n, centre)
-        self._settle()  # the holding arm settles under its lighter load too
-        f = self._ee2_force_world()
-        fn = float(np.linalg.norm(f))
-        normal = f / fn if fn > 0 else -d_w
-        point = eng.site_pose("a2_", "tool_center").translation_m - TOOL_RADIUS_M * normal
-        return point, max(-float(f @ d_w), 0.0)
-
-    def _yield_sideways(self, d_w: Array, moved_w: Array) -> Array:
-        """One tick's sideways step (3,) of the tool, m: along the sideways part of the
-        force the object puts on it (the push on a slanted face, the object swinging under
-        the changing load, held by friction), capped at :data:`_PRESS_SPEED_MPS`, while the
-        tool has moved less than :data:`_LATERAL_MAX_M` sideways (``moved_w`` (3,), since
-        the push began, m). Position-held sideways, the tool had loaded EE1 with it: chair
-        g1 of the seed-0 sweep read 55 N across the push on EE1, 37 % reduction instead of
-        the ≥ 40 % an upright push gives there."""
-        f = self._ee2_force_world()
-        lateral = f - (f @ d_w) * d_w
-        across = moved_w - (moved_w @ d_w) * d_w
-        if float(np.linalg.norm(across)) >= _LATERAL_MAX_M:
-            return np.zeros(3)
-        v = _LATERAL_ADMITTANCE_MPS_PER_N * lateral
-        speed = float(np.linalg.norm(v))
-        if speed > _PRESS_SPEED_MPS:
-            v = v * (_PRESS_SPEED_MPS / speed)
-        step: Array = v * _TICK_S
-        return step
-
-    def hold(self, n_steps: int) -> None:
-        """``n_steps`` physics steps holding still; a push EE2 holds stays force
-        controlled along its direction (the admittance of :meth:`press`, one tick per
-        10 ms), so the push does not creep while the wrists are read (position-held it
-        crept: 4.8 N·m on EE1 over 2 s with the object still in the hand; force-held
-        about 1 N·m of wander remains, the sideways friction load settling; relieving it
-        too made it ring)."""
-        eng = self.engine
-        if self._push_hold is None:
-            eng.step(n_steps)
-            return
-        d_w, force_n, centre = self._push_hold
-        tick = eng.steps_for(_TICK_S)
-        left = n_steps
-        while left > 0:
-            k = min(tick, left)
-            err = force_n + float(self._ee2_force_world() @ d_w)
-            v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS) * d_w
-            centre = centre + v * (k * eng.model.opt.timestep)
-            self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
-            eng.step(k)
-            left -= k
-        self._push_hold = (d_w, force_n, centre)

@@ -109,11 +109,9 @@ class Ee2Routes(ABC):
     def _settle(self) -> None:
         """Settle where the robot is (adaptive, see ``Motion``)."""
 
+    @abstractmethod
     def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
-        """Tool-centre pose whose sphere touches ``point_w`` when moving along ``d_w``."""
-        R_now = self.engine.site_pose("a2_").rotation
-        R = frame(d_w, R_now.apply([1.0, 0.0, 0.0]))
-        return Transform(R, point_w - TOOL_RADIUS_M * d_w)
+        """Tool-centre pose whose sphere touches ``point_w`` (3,) moving along ``d_w`` (3,)."""
 
     def approach(self, start_w: Array, d_w: Array) -> None:
         """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``.

@@ -1,0 +1,207 @@
+"""EE2's Cartesian motions under force: the guarded line that stops on the wrist force, the
+admittance push and the force-held hold of a push, each a straight line of the tool tracked
+by differential IK one control tick (:data:`~heftkit.sim.mujoco.routes.TICK_S`) at a time.
+
+:class:`Ee2Cartesian` is a base of :class:`~heftkit.sim.mujoco.motion.Motion`, which sets
+the scene's attributes and implements the watches and the settling these call.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit.errors import CollisionError
+from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.engine import ARM_DOF, Engine
+from heftkit.sim.mujoco.ik import ArmIK
+from heftkit.sim.mujoco.routes import TICK_S, frame
+from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
+from heftkit.spatial import Transform
+
+__all__ = ["A2_LINKS", "Ee2Cartesian"]
+
+Array = NDArray[np.float64]
+
+#: IK iterations per tick of a Cartesian loop.
+_TICK_IK_ITERS = 3
+#: Admittance of the push, m/s per N of force error, its speed cap (m/s), tolerance (N),
+#: and how long the force must stay within tolerance (s) / may take at most (s).
+_ADMITTANCE_MPS_PER_N = 0.002
+_PRESS_SPEED_MPS = 0.05
+_PRESS_TOL_N = 1.5
+_PRESS_HOLD_S = 0.5
+_PRESS_MAX_S = 6.0
+#: Admittance of the push across its direction while it builds up, m/s per N of sideways
+#: force (the tool yields to it, so the contact force lines up with the push), and the
+#: farthest the tool may so move sideways, m.
+_LATERAL_ADMITTANCE_MPS_PER_N = 0.001
+_LATERAL_MAX_M = 0.03
+#: Key of the IK collision limit that keeps EE2's links (not its tool) off the object: the
+#: Cartesian lines (guarded moves, pushes) track with it, so the tool may touch.
+A2_LINKS = "a2_links"
+
+
+class Ee2Cartesian(ABC):
+    """EE2's guarded line, push and held push (a base of ``Motion``, which sets these
+    attributes when it builds the scene and implements the watches below)."""
+
+    cfg: MujocoConfig
+    engine: Engine
+    ik: ArmIK
+    watch_slip: Callable[[], None]
+    _last_line_w: Array | None
+    _push_hold: tuple[Array, float, Array] | None
+
+    @abstractmethod
+    def _check_collisions(self, *, allow_ee1_hand: bool, allow_ee2: bool, what: str) -> None:
+        """Raise ``CollisionError`` for a robot-object contact not allowed now."""
+
+    @abstractmethod
+    def _settle(self) -> None:
+        """Settle where the robot is (adaptive, see ``Motion``)."""
+
+    def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
+        """Tool-centre pose whose sphere touches ``point_w`` when moving along ``d_w``."""
+        R_now = self.engine.site_pose("a2_").rotation
+        R = frame(d_w, R_now.apply([1.0, 0.0, 0.0]))
+        return Transform(R, point_w - TOOL_RADIUS_M * d_w)
+
+    def _ee2_force_world(self) -> Array:
+        f, _, _ = self.engine.wrench("a2_")
+        return self.engine.site_pose("a2_").rotation.apply(f)
+
+    def line(
+        self, start_w: Array, d_w: Array, distance_m: float, threshold_n: float
+    ) -> tuple[Array, Array] | None:
+        """Move EE2's sphere front from ``start_w`` along ``d_w`` until the wrist force
+        exceeds ``threshold_n`` (returns contact point and outward normal, world) or
+        ``distance_m`` is travelled (returns None).
+
+        A link running into the object raises CollisionError after EE2 has gone back along
+        the line to ``start_w`` and settled (the protocol's "settled where it was": left
+        pressing its rod on the object, the holding hand read that push, 5 N·m, as a slip
+        in the next still reading)."""
+        eng = self.engine
+        self._last_line_w = d_w
+        tick = eng.steps_for(TICK_S)
+        step = self.cfg.guarded_speed_mps * TICK_S
+        n = int(np.ceil(distance_m / step))
+        for i in range(1, n + 1):
+            p = start_w + min(i * step, distance_m) * d_w
+            self._track(self._tool_target(p, d_w))
+            eng.step(tick)
+            try:
+                self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the guarded move")
+            except CollisionError:
+                for k in range(i - 1, -1, -1):
+                    self._track(self._tool_target(start_w + min(k * step, distance_m) * d_w, d_w))
+                    eng.step(tick)
+                self._settle()
+                raise
+            self.watch_slip()
+            f = self._ee2_force_world()
+            if np.linalg.norm(f) > threshold_n:
+                eng.q_ref[:] = eng.q
+                eng.step(eng.steps_for(self.cfg.settle_s))
+                f = self._ee2_force_world()
+                fn = np.linalg.norm(f)
+                normal = f / fn if fn > 0 else -d_w
+                centre = eng.site_pose("a2_", "tool_center").translation_m
+                return centre + TOOL_RADIUS_M * (-normal), normal
+        eng.step(eng.steps_for(self.cfg.settle_s))
+        return None
+
+    def _track(self, target: Transform) -> None:
+        eng = self.engine
+        q = eng.q_ref.copy()
+        res = self.ik.solve(
+            q,
+            "a2_tool_center",
+            target,
+            avoid=A2_LINKS,
+            orientation=False,
+            max_iters=_TICK_IK_ITERS,
+        )
+        new = res.q
+        new[:ARM_DOF] = q[:ARM_DOF]
+        eng.q_ref[:] = new
+
+    def press(self, d_w: Array, force_n: float) -> tuple[Array, float]:
+        """Admittance push along ``d_w`` to ``force_n``; returns contact point (world) and
+        the force reached along the push, N."""
+        eng = self.engine
+        tick = eng.steps_for(TICK_S)
+        centre = eng.site_pose("a2_", "tool_center").translation_m
+        start = centre.copy()
+        held = 0.0
+        for _ in range(int(_PRESS_MAX_S / TICK_S)):
+            f_push = -float(self._ee2_force_world() @ d_w)
+            err = force_n - f_push
+            held = held + TICK_S if abs(err) < _PRESS_TOL_N else 0.0
+            if held >= _PRESS_HOLD_S:
+                break
+            v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
+            centre = centre + v * TICK_S * d_w + self._yield_sideways(d_w, centre - start)
+            self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(tick)
+            self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
+            self.watch_slip()
+        # hold the force: the reference where the arm is, so the servo's integral stops
+        # winding up against the object (the push crept ~1-3 N/s and the behaviour's slip
+        # watch read the load moving on EE1 as a slip)
+        eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
+        self._push_hold = (d_w, force_n, centre)
+        self._settle()  # the holding arm settles under its lighter load too
+        f = self._ee2_force_world()
+        fn = float(np.linalg.norm(f))
+        normal = f / fn if fn > 0 else -d_w
+        point = eng.site_pose("a2_", "tool_center").translation_m - TOOL_RADIUS_M * normal
+        return point, max(-float(f @ d_w), 0.0)
+
+    def _yield_sideways(self, d_w: Array, moved_w: Array) -> Array:
+        """One tick's sideways step (3,) of the tool, m: along the sideways part of the
+        force the object puts on it (the push on a slanted face, the object swinging under
+        the changing load, held by friction), capped at :data:`_PRESS_SPEED_MPS`, while the
+        tool has moved less than :data:`_LATERAL_MAX_M` sideways (``moved_w`` (3,), since
+        the push began, m). Position-held sideways, the tool had loaded EE1 with it: chair
+        g1 of the seed-0 sweep read 55 N across the push on EE1, 37 % reduction instead of
+        the ≥ 40 % an upright push gives there."""
+        f = self._ee2_force_world()
+        lateral = f - (f @ d_w) * d_w
+        across = moved_w - (moved_w @ d_w) * d_w
+        if float(np.linalg.norm(across)) >= _LATERAL_MAX_M:
+            return np.zeros(3)
+        v = _LATERAL_ADMITTANCE_MPS_PER_N * lateral
+        speed = float(np.linalg.norm(v))
+        if speed > _PRESS_SPEED_MPS:
+            v = v * (_PRESS_SPEED_MPS / speed)
+        step: Array = v * TICK_S
+        return step
+
+    def hold(self, n_steps: int) -> None:
+        """``n_steps`` physics steps holding still; a push EE2 holds stays force
+        controlled along its direction (the admittance of :meth:`press`, one tick per
+        10 ms), so the push does not creep while the wrists are read (position-held it
+        crept: 4.8 N·m on EE1 over 2 s with the object still in the hand; force-held
+        about 1 N·m of wander remains, the sideways friction load settling; relieving it
+        too made it ring)."""
+        eng = self.engine
+        if self._push_hold is None:
+            eng.step(n_steps)
+            return
+        d_w, force_n, centre = self._push_hold
+        tick = eng.steps_for(TICK_S)
+        left = n_steps
+        while left > 0:
+            k = min(tick, left)
+            err = force_n + float(self._ee2_force_world() @ d_w)
+            v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS) * d_w
+            centre = centre + v * (k * eng.model.opt.timestep)
+            self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(k)
+            left -= k
+        self._push_hold = (d_w, force_n, centre)
