@@ -4,15 +4,23 @@ a plate at the bottom of the arm's reach."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import trimesh
 from doubles import DoubleRobot, Solid
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour import BehaviourConfig, EventLog
-from heftkit.behaviour.shape_probes import _beside_targets, initial_shape_probes
+from heftkit.behaviour.shape_probes import (
+    _aim_after_slip,
+    _beside_targets,
+    initial_shape_probes,
+)
 from heftkit.behaviour.trial import Trial
 from heftkit.estimation import PayloadEstimate
 
@@ -122,3 +130,69 @@ def test_no_rows_beside_once_a_column_from_below_met_the_object(offset: float) -
     aims = np.array(_beside_targets(trial, trial.estimate))  # type: ignore[arg-type]
     for s in later:  # refining touches may follow, but not the rows' columns
         assert not np.any(np.linalg.norm(aims[:, :2] - s[:2], axis=1) < 1e-9)
+
+
+def _after_slip(trial: Trial, before: Array | None) -> PayloadEstimate:
+    """The trial after a slip whose one-pose estimate knows the COM across gravity only
+    (its height along gravity at the hand's, σ 1 m), with ``before`` (3,) as the COM
+    estimated before the slip (None: no estimate before it)."""
+    up = np.array([0.0, 0.0, -1.0])
+    c_h = COM - (COM @ up) * up
+    trial.slip_recoveries = 1
+    trial.com_before_slip = None if before is None else (before, np.eye(3) * 1e-6)
+    est = PayloadEstimate(
+        mass_kg=14.6,
+        mass_std_kg=0.5,
+        com_m=c_h,
+        com_cov_m2=np.diag([1e-6, 1e-6, 1.0]),
+        gravity_mps2=9.81,
+        n_used=150,
+    )
+    trial.estimate = est
+    return est
+
+
+def test_after_a_slip_the_aims_take_the_com_height_from_before_the_slip() -> None:
+    trial = _trial(_frame(plate=False))
+    shift = np.array([0.01, -0.02, 0.02])  # what the slip moved the COM by, m
+    est = _after_slip(trial, COM + shift)
+    aimed = _aim_after_slip(trial, est)
+    # on the one-pose estimate's line (along gravity), at the height before the slip
+    np.testing.assert_allclose(aimed.com_m[:2], est.com_m[:2], atol=1e-12)
+    assert aimed.com_m[2] == pytest.approx(COM[2] + shift[2], abs=1e-3)
+    assert float(np.sqrt(aimed.com_cov_m2[2, 2])) == pytest.approx(0.03)
+    # and the first touches meet the bar from below (the columns aimed at the hand's
+    # height instead start above the bar when the height is taken as known)
+    found = initial_shape_probes(trial)
+    assert found >= 1
+    assert [e for e in trial.log.of_kind("probe_aim_after_slip")]
+    pts, _ = trial.contact_arrays()
+    assert np.any(np.abs(pts[:, 2] - 0.55) < 0.013)
+
+
+@pytest.mark.parametrize("case", ["no_slip", "no_estimate_before", "same_line"])
+def test_the_aims_keep_the_estimate_where_the_slip_says_nothing(case: str) -> None:
+    trial = _trial(_frame(plate=False))
+    est = _after_slip(trial, None if case == "no_estimate_before" else COM)
+    if case == "no_slip":
+        trial.slip_recoveries = 0
+    if case == "same_line":  # unknown along gravity before the slip too
+        trial.com_before_slip = (COM, np.diag([1e-6, 1e-6, 1.0]))
+    assert _aim_after_slip(trial, est) is est
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.lists(st.floats(-0.5, 0.5), min_size=3, max_size=3),
+    st.lists(st.floats(-0.5, 0.5), min_size=3, max_size=3),
+)
+def test_the_aim_after_a_slip_lies_on_the_line_of_the_estimate(
+    before: list[float], across: list[float]
+) -> None:
+    trial = _trial(_frame(plate=False))
+    est = _after_slip(trial, np.asarray(before))
+    est = dataclasses.replace(est, com_m=np.array([across[0], across[1], 0.0]))
+    aimed = _aim_after_slip(trial, est)
+    np.testing.assert_allclose(aimed.com_m[:2], est.com_m[:2], atol=1e-9)
+    # the point of the line nearest the COM before the slip (isotropic spread)
+    assert aimed.com_m[2] == pytest.approx(before[2], abs=1e-6)

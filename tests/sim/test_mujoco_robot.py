@@ -256,3 +256,27 @@ def test_a_push_on_a_slanted_face_yields_sideways_so_the_force_lines_up_with_it(
     # and the tool did not wander off the point: the yield is capped
     moved = np.asarray(res.point_m) - np.array([0.28, -0.013, 0.593])
     assert float(np.linalg.norm(moved - (moved @ d) * d)) < _LATERAL_MAX_M + 0.02
+
+
+def test_letting_go_of_a_push_ramps_its_force_down_and_backs_off_out_of_the_contact() -> None:
+    """chair g1, seed 0, the slanted face of the test above: the retract first lets the
+    held push go gently (the tool follows the object back), then backs off along the
+    contact force it measured (out of the face), not along the push."""
+    robot = MujocoRobot("chair", 1, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
+    d = np.array([-0.003, 0.003, -1.0])
+    d /= np.linalg.norm(d)
+    assert robot.push([0.28, -0.013, 0.593], d, 123.4).in_contact
+    motion = robot.motion
+    d_w = robot.T_world_ee1().rotation.apply(d)
+    f_before = motion._ee2_force_world()
+    away = motion.unload()
+    assert away is not None
+    assert float(np.linalg.norm(away)) == pytest.approx(1.0)
+    np.testing.assert_allclose(away, f_before / np.linalg.norm(f_before), atol=1e-12)
+    assert float(away @ d_w) < 0.0  # out of the contact, against the push
+    assert motion._push_hold is None
+    # the force came down with the ramp: at most a fraction of the push is left
+    assert float(np.linalg.norm(motion._ee2_force_world())) < 0.5 * 123.4
+    assert motion.unload() is None  # nothing held any more
+    robot.retract()  # backs off and goes home clear of the chair
+    assert not motion._a2_touching()

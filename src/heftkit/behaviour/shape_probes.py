@@ -12,6 +12,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -73,6 +75,15 @@ _BESIDE_M = 0.015
 _BESIDE_STEPS = 2
 #: Initial probes start at most this share of the guarded-move limit from their aim.
 _START_SHARE = 0.9
+#: How far a slip the watch caught is taken to have moved the COM in the hand, m (the
+#: robot stops a slip within centimetres): the spread added to the COM estimate from
+#: before the slip where it fixes the height of the one-pose estimate after it, and the
+#: height's standard deviation the aims then take.
+_SLIP_SHIFT_M = 0.03
+#: ... done only when that height is pinned to within this standard deviation, m (the
+#: line of the one-pose estimate crosses the COM's place before the slip, or the one
+#: before the slip was known along it).
+_SLIP_HEIGHT_MAX_STD_M = 0.1
 
 
 def _directions(trial: Trial) -> list[Array]:
@@ -147,6 +158,42 @@ def _beside_targets(trial: Trial, est: PayloadEstimate) -> list[Array]:
     return [aim + d * side for aim in first[::-1] for d in steps]
 
 
+def _aim_after_slip(trial: Trial, est: PayloadEstimate) -> PayloadEstimate:
+    """The estimate the initial probes aim with: ``est`` itself, or, after a slip whose
+    one-pose estimate leaves the COM's height unknown (σ along gravity above
+    ``_AIM_OFFSET_M / _COM_SIGMAS``), ``est`` with its COM moved along gravity to the
+    point of that line nearest (Mahalanobis) the COM estimated before the slip
+    (:attr:`Trial.com_before_slip`, its covariance plus ``_SLIP_SHIFT_M``² per axis) and
+    the height's variance ``_SLIP_SHIFT_M``², when that point is pinned within
+    ``_SLIP_HEIGHT_MAX_STD_M``.
+
+    A slip moves the object a little in the hand, so the COM before it lies near the
+    line after it; with the height unknown the columns from below were aimed at the
+    height of the hand (stanchion grasp 0, MuJoCo seed 0: after a slip in the 42° probe
+    turn, with no admissible turn left, every touch aimed 0.36 m above the post's base
+    met nothing, and the trial ran out of time)."""
+    before = trial.com_before_slip
+    if trial.slip_recoveries == 0 or before is None:
+        return est
+    g = trial.gravity_ee1()
+    up = -g / np.linalg.norm(g)
+    cov = np.asarray(est.com_cov_m2, dtype=float)
+    var_up = max(float(up @ cov @ up), 0.0)
+    if _COM_SIGMAS * np.sqrt(var_up) <= _AIM_OFFSET_M:
+        return est
+    com0, cov0 = before
+    W = np.linalg.inv(np.asarray(cov0, dtype=float) + _SLIP_SHIFT_M**2 * np.eye(3))
+    c = np.asarray(est.com_m, dtype=float)
+    info = float(up @ W @ up)
+    if info <= 0.0 or 1.0 / info > _SLIP_HEIGHT_MAX_STD_M**2:
+        return est
+    h = float(up @ W @ (np.asarray(com0, dtype=float) - c)) / info
+    com = c + h * up
+    aimed = cov + (_SLIP_SHIFT_M**2 - var_up) * np.outer(up, up)
+    trial.emit("probe_aim_after_slip", com_m=com, height_shift_m=h, height_std_m=info**-0.5)
+    return dataclasses.replace(est, com_m=com, com_cov_m2=aimed)
+
+
 def initial_shape_probes(trial: Trial) -> int:
     """Guarded moves until ``initial_probes`` contacts are known: first up from below at
     the places a support would balance the object (:func:`_below_targets`), then toward
@@ -158,6 +205,7 @@ def initial_shape_probes(trial: Trial) -> int:
     est = trial.estimate
     if est is None:
         raise InsufficientDataError("shape probes aim at the COM estimate: estimate first")
+    est = _aim_after_slip(trial, est)
     # Starts no farther from the aim than a guarded move can travel.
     reach = trial.limits.max_guarded_distance_m
     back = min(cfg.probe_start_m, _START_SHARE * reach)

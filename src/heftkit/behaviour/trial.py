@@ -85,6 +85,11 @@ class Trial:
         self.slip_watch = SlipWatch(config.slip)
         self.slip: SlipEvidence | None = None
         self.slip_recoveries = 0
+        self.com_before_slip: tuple[Array, Array] | None = None
+        """The COM (3,) (EE1 frame, m) and its covariance (3, 3) (m²) of the estimate the
+        last slip made :meth:`forget_object` drop (None before any slip, or when there was
+        none): a slip moves the object a little in the hand, so the shape probes aim with
+        it where a one-pose estimate after the slip leaves the COM's height unknown."""
         self.in_contact = False
         self.still_load: tuple[Array, Array, Array] | None = None
         """The EE1 force (3,) N, torque (3,) N·m (medians) and gravity (3,) m/s², sensor
@@ -369,7 +374,13 @@ class Trial:
 
     def forget_object(self) -> None:
         """After a slip: the object moved in the hand, so dwells, contacts and the
-        estimate no longer describe it."""
+        estimate no longer describe it (the estimate's COM is kept as
+        :attr:`com_before_slip`)."""
+        if self.estimate is not None:
+            self.com_before_slip = (
+                np.array(self.estimate.com_m, dtype=float),
+                np.array(self.estimate.com_cov_m2, dtype=float),
+            )
         self.dwells, self.contacts, self.normals, self.free = [], [], [], []
         self.estimate = None
         self.still_load = None

@@ -40,6 +40,9 @@ _PRESS_MAX_S = 6.0
 #: farthest the tool may so move sideways, m.
 _LATERAL_ADMITTANCE_MPS_PER_N = 0.001
 _LATERAL_MAX_M = 0.03
+#: A held push is let go by ramping its force down to zero over this long, s, the tool
+#: following the object under the hold's admittance, before EE2 backs off.
+_UNLOAD_S = 0.5
 #: Key of the IK collision limit that keeps EE2's links (not its tool) off the object: the
 #: Cartesian lines (guarded moves, pushes) track with it, so the tool may touch.
 A2_LINKS = "a2_links"
@@ -205,3 +208,28 @@ class Ee2Cartesian(ABC):
             eng.step(k)
             left -= k
         self._push_hold = (d_w, force_n, centre)
+
+    def unload(self) -> Array | None:
+        """Let go of a held push: its force ramps down to zero over :data:`_UNLOAD_S`
+        under the admittance of :meth:`hold` (the tool follows the object back instead
+        of the object springing back onto the arm), watched for slip; returns the
+        direction (3,) (world, unit) of the contact force on EE2 measured before, when
+        it was at least ``min_contact_force_n`` (the way out of the contact), else None;
+        None as well, and nothing done, when no push is held."""
+        if self._push_hold is None:
+            return None
+        f = self._ee2_force_world()
+        fn = float(np.linalg.norm(f))
+        d_w, force_n, centre = self._push_hold
+        tick = self.engine.steps_for(TICK_S)
+        ticks = max(round(_UNLOAD_S / TICK_S), 1)
+        for i in range(1, ticks + 1):
+            self._push_hold = (d_w, force_n * (1.0 - i / ticks), centre)
+            self.hold(tick)
+            centre = self._push_hold[2]
+            self.watch_slip()
+        self._push_hold = None
+        if fn < self.cfg.min_contact_force_n:
+            return None
+        out: Array = f / fn
+        return out

@@ -274,7 +274,14 @@ class Motion(Ee2Cartesian, Ee2Routes):
         allow_ee2: bool = False,
         check_slip: bool = True,
         speed_rad_s: float | None = None,
+        settle: bool = True,
     ) -> None:
+        """A joint-space move to ``q_goal`` (14,) on a min-jerk path, watched for
+        collisions (and slip, with ``check_slip``); a collision sends the arm back to
+        where it started, settled, and raises. Then :meth:`_settle`, unless ``settle``
+        is False (a via point of an EE2 route: the path ends at rest and the next one
+        starts from there; settling there cost 0.6-1 s per via point, with the held
+        object untouched)."""
         eng = self.engine
         q0 = eng.q_ref.copy()
         dq = float(np.max(np.abs(q_goal - q0)))
@@ -298,7 +305,8 @@ class Motion(Ee2Cartesian, Ee2Routes):
             raise
         finally:
             self.moving = False
-        self._settle()
+        if settle:
+            self._settle()
         if check_slip:
             self.watch_slip()
 

@@ -102,12 +102,18 @@ class Ee2Routes(ABC):
         allow_ee2: bool = False,
         check_slip: bool = True,
         speed_rad_s: float | None = None,
+        settle: bool = True,
     ) -> None:
-        """A watched joint-space move to ``q_goal`` (14,), then settling."""
+        """A watched joint-space move to ``q_goal`` (14,), then settling (unless not
+        ``settle``)."""
 
     @abstractmethod
     def _settle(self) -> None:
         """Settle where the robot is (adaptive, see ``Motion``)."""
+
+    @abstractmethod
+    def unload(self) -> Array | None:
+        """Let go of a held push; the contact force's direction (3,) before, or None."""
 
     @abstractmethod
     def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
@@ -170,8 +176,8 @@ class Ee2Routes(ABC):
         # the way back, should the retract find no clear route of its own
         self._way_back = [*reversed([q_now, *route[:-1]])]
         self._line_start_q = q.copy()
-        for waypoint in route:
-            self._move_q(waypoint, "the EE2 approach")
+        for k, waypoint in enumerate(route, start=1):
+            self._move_q(waypoint, "the EE2 approach", settle=k == len(route))
 
     def _with_home_ee2(self, q: Array) -> Array:
         out = q.copy()
@@ -298,15 +304,25 @@ class Ee2Routes(ABC):
         eng.step(eng.steps_for(_LEAVE_CONTACT_SETTLE_S))
 
     def retract(self, d_w: Array | None, backoff_m: float) -> None:
-        """Back EE2 off along ``-d_w`` then return it to its home pose."""
+        """Let go of a held push (:meth:`unload`), back EE2 off by ``backoff_m`` (m) out
+        of the contact, then return it to its home pose.
+
+        The back-off goes along the contact force EE2 measured before letting go (the
+        way out of the surface) when it points back against ``d_w`` (3,), the last
+        approach; else along ``-d_w``. Back along the push alone, a push that ended 60°
+        off its line dragged the tool along the face it pressed on, and the sensor body
+        behind it ran into the chair's frame (chair grasp 4, seed 0: a ``collision`` at
+        the retract)."""
+        away_w = self.unload()
         self._push_hold = None
         eng = self.engine
         if d_w is not None:
+            back_w = -d_w if away_w is None or float(away_w @ d_w) >= 0.0 else away_w
             centre = eng.site_pose("a2_", "tool_center").translation_m
             tick = eng.steps_for(TICK_S)
             n = int(np.ceil(backoff_m / (self.cfg.move_speed_mps * TICK_S)))
             for i in range(1, n + 1):
-                p = centre - (i / n) * backoff_m * d_w
+                p = centre + (i / n) * backoff_m * back_w
                 self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
                 eng.step(tick)
         self.ik.set_object_pose(eng.object_pose())
@@ -320,8 +336,8 @@ class Ee2Routes(ABC):
             # read as a slip in the next reading: hand_truck g3, seed 1, session 6)
             self._settle()
             return
-        for waypoint in route:
-            self._move_q(waypoint, "the EE2 retract", allow_ee2=True)
+        for k, waypoint in enumerate(route, start=1):
+            self._move_q(waypoint, "the EE2 retract", allow_ee2=True, settle=k == len(route))
 
     def _retract_route(self, q0: Array, home: Array) -> list[Array] | None:
         """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
