@@ -1,6 +1,7 @@
-"""EE2's Cartesian motions under force: the guarded line that stops on the wrist force, the
-admittance push and the force-held hold of a push, each a straight line of the tool tracked
-by differential IK one control tick (:data:`~heftkit.sim.mujoco.routes.TICK_S`) at a time.
+"""EE2's Cartesian motions under force: the guarded line that stops on the wrist force (and
+the trace of where it went, :class:`LineTrace`), the admittance push, the force-held hold of
+a push and its letting go, and the back-off from a contact, each a straight line of the tool
+tracked by differential IK one control tick (:data:`TICK_S`) at a time.
 
 :class:`Ee2Cartesian` is a base of :class:`~heftkit.sim.mujoco.motion.Motion`, which sets
 the scene's attributes and implements the watches and the settling these call.
@@ -10,21 +11,33 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from heftkit.errors import CollisionError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.ik import ArmIK
-from heftkit.sim.mujoco.routes import TICK_S, frame
 from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from heftkit.spatial import Transform
 
-__all__ = ["A2_LINKS", "Ee2Cartesian"]
+__all__ = ["A2_LINKS", "LINE_SAMPLE_M", "TICK_S", "Ee2Cartesian", "LineTrace", "frame"]
 
 Array = NDArray[np.float64]
+
+#: Control tick of the Cartesian loops (differential IK, force checks), s.
+TICK_S = 0.01
+#: Spacing (m) of the joint samples kept along each guarded line since EE1 last moved
+#: (:class:`LineTrace`: an approach may come the way a line went).
+LINE_SAMPLE_M = 0.03
+#: EE2 backs off a contact at most this far (m), then this much farther (m), and settles
+#: (s), before an approach.
+_LEAVE_CONTACT_MAX_M = 0.08
+_LEAVE_CONTACT_EXTRA_M = 0.04
+_LEAVE_CONTACT_SETTLE_S = 0.1
 
 #: IK iterations per tick of a Cartesian loop.
 _TICK_IK_ITERS = 3
@@ -53,6 +66,32 @@ _UNLOAD_S = 0.5
 A2_LINKS = "a2_links"
 
 
+def frame(z: Array, x_hint: Array) -> Rotation:
+    """The rotation whose z axis is ``z`` (3,) and whose x axis is ``x_hint`` (3,) made
+    normal to it (any normal axis when they are parallel)."""
+    z = z / np.linalg.norm(z)
+    x = x_hint - (x_hint @ z) * z
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(z, [0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.cross(z, [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    return Rotation.from_matrix(np.column_stack([x, np.cross(z, x), z]))
+
+
+@dataclass(frozen=True)
+class LineTrace:
+    """Where one guarded line of EE2 went (world, while EE1 held still)."""
+
+    start_w: Array
+    """Start of the sphere front (3,), m."""
+    d_w: Array
+    """Direction of the line (3,), unit."""
+    q_start: Array
+    """Both arms' joint angles (14,) at the start, rad."""
+    samples: tuple[tuple[Array, Array], ...]
+    """Sphere-front position (3,) (m) and joint angles (14,) (rad) every
+    :data:`LINE_SAMPLE_M` along the line, until it met the object or ended."""
+
+
 class Ee2Cartesian(ABC):
     """EE2's guarded line, push and held push (a base of ``Motion``, which sets these
     attributes when it builds the scene and implements the watches below)."""
@@ -63,6 +102,8 @@ class Ee2Cartesian(ABC):
     watch_slip: Callable[[], None]
     _last_line_w: Array | None
     _push_hold: tuple[Array, float, Array] | None
+    _line_start_q: Array | None
+    _lines: list[LineTrace]
 
     @abstractmethod
     def _check_collisions(self, *, allow_ee1_hand: bool, allow_ee2: bool, what: str) -> None:
@@ -98,6 +139,8 @@ class Ee2Cartesian(ABC):
         tick = eng.steps_for(TICK_S)
         step = self.cfg.guarded_speed_mps * TICK_S
         n = int(np.ceil(distance_m / step))
+        every = max(round(LINE_SAMPLE_M / step), 1)
+        samples: list[tuple[Array, Array]] = []
         for i in range(1, n + 1):
             p = start_w + min(i * step, distance_m) * d_w
             self._track(self._tool_target(p, d_w))
@@ -113,6 +156,7 @@ class Ee2Cartesian(ABC):
             self.watch_slip()
             f = self._ee2_force_world()
             if np.linalg.norm(f) > threshold_n:
+                self.remember_line(start_w, d_w, samples)
                 eng.q_ref[:] = eng.q
                 eng.step(eng.steps_for(self.cfg.settle_s))
                 f = self._ee2_force_world()
@@ -120,6 +164,9 @@ class Ee2Cartesian(ABC):
                 normal = f / fn if fn > 0 else -d_w
                 centre = eng.site_pose("a2_", "tool_center").translation_m
                 return centre + TOOL_RADIUS_M * (-normal), normal
+            if i % every == 0:
+                samples.append((p.copy(), eng.q_ref.copy()))
+        self.remember_line(start_w, d_w, samples)
         eng.step(eng.steps_for(self.cfg.settle_s))
         return None
 
@@ -238,3 +285,40 @@ class Ee2Cartesian(ABC):
             return None
         out: Array = f / fn
         return out
+
+    def remember_line(self, start_w: Array, d_w: Array, samples: list[tuple[Array, Array]]) -> None:
+        """Keep where a guarded line from ``start_w`` (3,) along ``d_w`` (3,) went
+        (``samples``: sphere front (3,), joint angles (14,)), for
+        :meth:`_earlier_line_route`; nothing before the first approach."""
+        if self._line_start_q is not None and samples:
+            self._lines.append(
+                LineTrace(start_w.copy(), d_w.copy(), self._line_start_q.copy(), tuple(samples))
+            )
+
+    def _a2_touching(self) -> bool:
+        eng = self.engine
+        return any(eng.geom_name(g).startswith("a2_") for g, _ in eng.object_contacts())
+
+    def _leave_contact(self) -> None:
+        """Back EE2 off the object along the last line's direction while it touches it."""
+        d_w = self._last_line_w
+        if d_w is None or not self._a2_touching():
+            return
+        eng = self.engine
+        tick = eng.steps_for(TICK_S)
+        step = self.cfg.guarded_speed_mps * TICK_S
+        centre = eng.site_pose("a2_", "tool_center").translation_m
+        p = centre
+        for i in range(1, int(np.ceil(_LEAVE_CONTACT_MAX_M / step)) + 1):
+            p = centre - i * step * d_w
+            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(tick)
+            self.watch_slip()
+            if not self._a2_touching():
+                break
+        for _ in range(int(np.ceil(_LEAVE_CONTACT_EXTRA_M / step))):
+            p = p - step * d_w
+            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
+            eng.step(tick)
+        eng.q_ref[:] = eng.q
+        eng.step(eng.steps_for(_LEAVE_CONTACT_SETTLE_S))

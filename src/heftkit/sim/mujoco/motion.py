@@ -16,13 +16,13 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from heftkit.errors import CollisionError, ReachLimitError
-from heftkit.sim.mujoco.cartesian import A2_LINKS, Ee2Cartesian
+from heftkit.sim.mujoco.cartesian import A2_LINKS, Ee2Cartesian, LineTrace, frame
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.grip import HandGrasp, hand_grasps
 from heftkit.sim.mujoco.ik import ArmIK
 from heftkit.sim.mujoco.placement import choose_placement
-from heftkit.sim.mujoco.routes import Ee2Routes, frame
+from heftkit.sim.mujoco.routes import Ee2Routes
 from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
@@ -88,6 +88,8 @@ class Motion(Ee2Cartesian, Ee2Routes):
         self._push_hold: tuple[Array, float, Array] | None = None
         self._way_back: list[Array] = []
         self._line_start_q: Array | None = None
+        self._lines: list[LineTrace] = []
+        """Where EE2's guarded lines went since EE1 last moved (``Ee2Routes``)."""
         self._seat(grasp)
 
     def _seat(self, grasp: int) -> None:
@@ -330,7 +332,9 @@ class Motion(Ee2Cartesian, Ee2Routes):
                 break
 
     def move_ee1(self, target: Transform, *, check_slip: bool = True) -> None:
-        """Move the EE1 sensor to ``target`` (world) and settle."""
+        """Move the EE1 sensor to ``target`` (world) and settle (EE2's guarded lines so
+        far no longer lie where the object is)."""
+        self._lines.clear()
         self.ik.set_object_pose(self.engine.object_pose())
         q = self._solve(self.engine.q_ref.copy(), "a1_sensor", target)
         if q is None:

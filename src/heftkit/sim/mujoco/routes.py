@@ -15,9 +15,9 @@ from itertools import pairwise
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from heftkit.errors import ReachLimitError
+from heftkit.sim.mujoco.cartesian import TICK_S, LineTrace
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.ik import ArmIK
@@ -25,12 +25,10 @@ from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
 
-__all__ = ["TICK_S", "Ee2Routes", "frame"]
+__all__ = ["Ee2Routes"]
 
 Array = NDArray[np.float64]
 
-#: Control tick of the Cartesian loops (differential IK, force checks), s.
-TICK_S = 0.01
 #: Back-offs along the approach (m) of the via points an EE2 approach may route through.
 _APPROACH_BACKOFFS_M = (0.15, 0.3)
 #: Back-offs along the approach (m) from which an approach may come in along its line, and
@@ -41,22 +39,10 @@ _LINE_IN_STEP_M = 0.03
 #: clearance is checked, and that clearance, m.
 _ROUTE_CHECK_STEP_RAD = 0.1
 _ROUTE_CLEARANCE_M = 0.005
-#: EE2 backs off a contact at most this far (m), then this much farther (m), and settles
-#: (s), before an approach.
-_LEAVE_CONTACT_MAX_M = 0.08
-_LEAVE_CONTACT_EXTRA_M = 0.04
-_LEAVE_CONTACT_SETTLE_S = 0.1
-
-
-def frame(z: Array, x_hint: Array) -> Rotation:
-    """The rotation whose z axis is ``z`` (3,) and whose x axis is ``x_hint`` (3,) made
-    normal to it (any normal axis when they are parallel)."""
-    z = z / np.linalg.norm(z)
-    x = x_hint - (x_hint @ z) * z
-    if np.linalg.norm(x) < 1e-6:
-        x = np.cross(z, [0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.cross(z, [1.0, 0.0, 0.0])
-    x /= np.linalg.norm(x)
-    return Rotation.from_matrix(np.column_stack([x, np.cross(z, x), z]))
+_FOLLOW_NEAR_M = 0.04
+#: How near (m) a sample of an earlier guarded line (``cartesian.LineTrace``) must have
+#: come to an approach start for the approach to come the way that line went.
+_FOLLOW_NEAR_M = 0.04
 
 
 class Ee2Routes(ABC):
@@ -75,6 +61,7 @@ class Ee2Routes(ABC):
     _push_hold: tuple[Array, float, Array] | None
     _way_back: list[Array]
     _line_start_q: Array | None
+    _lines: list[LineTrace]
 
     @abstractmethod
     def _solve(
@@ -110,6 +97,14 @@ class Ee2Routes(ABC):
     @abstractmethod
     def _settle(self) -> None:
         """Settle where the robot is (adaptive, see ``Motion``)."""
+
+    @abstractmethod
+    def _leave_contact(self) -> None:
+        """Back EE2 off the object along the last line while it touches it."""
+
+    @abstractmethod
+    def _a2_touching(self) -> bool:
+        """Whether EE2 touches the object now."""
 
     @abstractmethod
     def unload(self) -> Array | None:
@@ -168,10 +163,16 @@ class Ee2Routes(ABC):
             route = self._line_in_route(q_now, start_w, d_w)
             q = route[-1] if route is not None else q
         if route is None:
+            # the start may lie on the way an earlier guarded line went (a support push at
+            # a point a touch found: chair g4 of seed 0 refused its push at the point its
+            # touch from below had reached)
+            route = self._earlier_line_route(q_now, start_w, d_w)
+            q = route[-1] if route is not None else q
+        if route is None:
             raise ReachLimitError(
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world): no route of the "
-                "arm to it stays clear of the object (straight, by home, or by a backed-off "
-                "point)"
+                "arm to it stays clear of the object (straight, by home, by a backed-off "
+                "point, or along an earlier guarded line)"
             )
         # the way back, should the retract find no clear route of its own
         self._way_back = [*reversed([q_now, *route[:-1]])]
@@ -227,6 +228,37 @@ class Ee2Routes(ABC):
                         return [*head, *line]
         return None
 
+    def _earlier_line_route(self, q0: Array, start_w: Array, d_w: Array) -> list[Array] | None:
+        """Waypoints (each (14,)) from ``q0`` to EE2 at ``start_w`` (3,) moving along
+        ``d_w`` (3,) the way an earlier guarded line went: to the start of the line one of
+        whose samples came nearest ``start_w`` (within :data:`_FOLLOW_NEAR_M`; straight or
+        by the routes of :meth:`_clear_route`), along its samples to that one, then to
+        ``start_w`` (IK seeded there); None when no line came so near or the route is not
+        clear."""
+        best: tuple[float, LineTrace, int] | None = None
+        for trace in self._lines:
+            for k, (front_w, _) in enumerate(trace.samples):
+                gap = float(np.linalg.norm(front_w - start_w))
+                if gap <= _FOLLOW_NEAR_M and (best is None or gap < best[0]):
+                    best = (gap, trace, k)
+        if best is None:
+            return None
+        _, trace, k = best
+        along = [self._keep_ee1(q, q0) for _, q in trace.samples[: k + 1]]
+        end = self._tool_ik(along[-1], start_w, d_w)
+        if end is None:
+            return None
+        q_start = self._keep_ee1(trace.q_start, q0)
+        heads = [[q_start]]
+        head = self._clear_route(q0, q_start, trace.start_w, trace.d_w)
+        if head is not None:
+            heads.append(head)
+        for h in heads:
+            route = [*h, *along, end]
+            if self._route_clear(q0, route):
+                return route
+        return None
+
     def _line_in(self, q: Array, from_w: Array, to_w: Array, d_w: Array) -> list[Array] | None:
         """IK solutions (each (14,)) along the straight line of EE2's sphere front from
         ``from_w`` to ``to_w`` (world, m), each seeded by the one before (the first by
@@ -274,34 +306,6 @@ class Ee2Routes(ABC):
             if self.ik.collisions(q, self._a2_geoms, _ROUTE_CLEARANCE_M):
                 return False
         return True
-
-    def _a2_touching(self) -> bool:
-        eng = self.engine
-        return any(eng.geom_name(g).startswith("a2_") for g, _ in eng.object_contacts())
-
-    def _leave_contact(self) -> None:
-        """Back EE2 off the object along the last line's direction while it touches it."""
-        d_w = self._last_line_w
-        if d_w is None or not self._a2_touching():
-            return
-        eng = self.engine
-        tick = eng.steps_for(TICK_S)
-        step = self.cfg.guarded_speed_mps * TICK_S
-        centre = eng.site_pose("a2_", "tool_center").translation_m
-        p = centre
-        for i in range(1, int(np.ceil(_LEAVE_CONTACT_MAX_M / step)) + 1):
-            p = centre - i * step * d_w
-            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
-            eng.step(tick)
-            self.watch_slip()
-            if not self._a2_touching():
-                break
-        for _ in range(int(np.ceil(_LEAVE_CONTACT_EXTRA_M / step))):
-            p = p - step * d_w
-            self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
-            eng.step(tick)
-        eng.q_ref[:] = eng.q
-        eng.step(eng.steps_for(_LEAVE_CONTACT_SETTLE_S))
 
     def retract(self, d_w: Array | None, backoff_m: float) -> None:
         """Let go of a held push (:meth:`unload`), back EE2 off by ``backoff_m`` (m) out
