@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from heftkit.sim.mujoco import MujocoRobot
-from heftkit.sim.mujoco.routes import frame
+from heftkit.sim.mujoco.cartesian import frame
 from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from sensors import quiet_sensor
 
@@ -88,3 +88,37 @@ def test_an_approach_no_joint_line_reaches_comes_in_along_its_line() -> None:
     tool_w = motion.engine.site_pose("a2_", "tool_center").translation_m
     np.testing.assert_allclose(tool_w + TOOL_RADIUS_M * d_w, start_w, atol=0.01)
     assert not motion._a2_touching()
+
+
+@pytest.mark.slow
+def test_an_approach_can_come_the_way_an_earlier_guarded_line_went() -> None:
+    """A guarded line leaves its trace (joint samples 3 cm apart); an approach to a point
+    on it is routed along that trace and ends with the sphere front there, clear of the
+    object; an EE1 move forgets the traces (the object moved with it)."""
+    from heftkit.sim.mujoco.cartesian import LINE_SAMPLE_M
+
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    motion = robot.motion
+    T = robot.T_world_ee1()
+    inv = T.inverse()
+    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    d_w = np.array([0.0, -1.0, 0.0])
+    start = inv.apply((com_w - 0.3 * d_w)[None])[0]
+    assert robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome == "contact"
+    (trace,) = motion._lines
+    fronts = np.array([p for p, _ in trace.samples])
+    gaps = np.linalg.norm(np.diff(fronts, axis=0), axis=1)
+    np.testing.assert_allclose(gaps, LINE_SAMPLE_M, atol=1e-9)
+    target_w = fronts[len(fronts) // 2] + np.array([0.0, 0.0, 0.01])
+    q_now = motion.engine.q_ref.copy()
+    route = motion._earlier_line_route(q_now, target_w, d_w)
+    assert route is not None
+    assert motion._route_clear(q_now, route)
+    end = motion.ik.frame_pose(route[-1], "a2_tool_center").translation_m
+    np.testing.assert_allclose(end + TOOL_RADIUS_M * d_w, target_w, atol=3e-3)
+    # nothing came near a point far off the line
+    assert motion._earlier_line_route(q_now, target_w + np.array([0.0, 0.0, 0.2]), d_w) is None
+    robot.retract()
+    assert motion._lines  # EE2's own moves keep the traces
+    robot.turn_wrist([0.05, 0.0, 0.0])
+    assert motion._lines == []
