@@ -280,19 +280,3 @@ def test_letting_go_of_a_push_ramps_its_force_down_and_backs_off_out_of_the_cont
     assert motion.unload() is None  # nothing held any more
     robot.retract()  # backs off and goes home clear of the chair
     assert not motion._a2_touching()
-
-
-def test_the_cartesian_tracking_keeps_ee2s_rod_but_not_its_tool_off_the_object(
-    stanchion: MujocoRobot,
-) -> None:
-    """The rod's orientation is free in the position-only tracking of guarded moves and
-    pushes: without it in the collision limit a rod swung across the line met the object
-    before the sphere (stanchion g0, g4 of the seed-0 sweep); the sphere must touch."""
-    from heftkit.sim.mujoco.cartesian import A2_LINKS
-
-    ik = stanchion.motion.ik
-    (limit,) = [lim for lim in ik._limits[A2_LINKS] if hasattr(lim, "geom_id_pairs")]
-    kept = {int(g) for pair in limit.geom_id_pairs for g in pair}
-    assert ik.model.geom("a2_rod").id in kept
-    assert ik.model.geom("a2_tool").id not in kept
-    assert ik.model.geom("a2_link7_g").id in kept

@@ -56,13 +56,10 @@ _LATERAL_MAX_M = 0.03
 #: A held push is let go by ramping its force down to zero over this long, s, the tool
 #: following the object under the hold's admittance, before EE2 backs off.
 _UNLOAD_S = 0.5
-#: Key of the IK collision limit that keeps EE2's links and its rod (not its tool sphere)
-#: off the object: the Cartesian lines (guarded moves, pushes) track with it, so the tool
-#: may touch. The rod is in it since session 8: its orientation is free in the tracking
-#: (position-only IK), and a rod swung across the line met the object before the sphere
-#: did (stanchion grasps 0 and 4 of seed 0: 3-6 guarded moves per trial ended as
-#: ``a2_rod`` collisions, g4's every support push; with the rod kept clear g4 was supported,
-#: 52.7 %, EE2/EE1 0.92, and g0's touches from below met the base).
+#: Key of the IK collision limit that keeps EE2's links (not its rod and tool) off the
+#: object: the Cartesian lines (guarded moves, pushes) track with it, so the tool may
+#: touch. The rod in it too was tried (session 8): stanchion g4 of seed 0 was supported
+#: (its rod collisions gone), but truss g4 and chair g5 failed, each run alone.
 A2_LINKS = "a2_links"
 
 

@@ -134,7 +134,7 @@ class Motion(Ee2Cartesian, Ee2Routes):
         self.ik = ArmIK(
             ik_model,
             obj_geoms,
-            {"a2_": a2_geoms, "a1_": self._a1_links, A2_LINKS: [*_link_geoms("a2_"), "a2_rod"]},
+            {"a2_": a2_geoms, "a1_": self._a1_links, A2_LINKS: _link_geoms("a2_")},
         )
         q = np.zeros(2 * ARM_DOF) + 0.1
         home = self._solve(
