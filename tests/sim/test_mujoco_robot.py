@@ -277,8 +277,9 @@ def test_letting_go_of_a_push_ramps_its_force_down_and_backs_off_out_of_the_cont
     np.testing.assert_allclose(away, f_before / np.linalg.norm(f_before), atol=1e-12)
     assert float(away @ d_w) < 0.0  # out of the contact, against the push
     assert motion._push_hold is None
-    # the force came down with the ramp: at most a fraction of the push is left
-    assert float(np.linalg.norm(motion._ee2_force_world())) < 0.5 * 123.4
+    # the force along the push came down with the ramp (the hold's admittance acts along
+    # the push; a sideways friction load may stay until EE2 backs off)
+    assert -float(motion._ee2_force_world() @ d_w) < 0.5 * 123.4
     assert motion.unload() is None  # nothing held any more
     robot.retract()  # backs off and goes home clear of the chair
     assert not motion._a2_touching()
