@@ -48,7 +48,7 @@ from heftkit.sweep.statics import (
 )
 from heftkit.sweep.trace import TrialOutput, TrialTrace, not_run
 
-#: Largest wrist turn a placement is checked for (``sim.mujoco.motion``), rad.
+#: Largest wrist turn a placement is checked for (``sim.mujoco.placement``), rad.
 CHECKED_TURN_RAD = 0.35
 
 if TYPE_CHECKING:
