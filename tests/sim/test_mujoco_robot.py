@@ -195,7 +195,7 @@ def test_a_turn_returns_a_settled_still_stream_at_its_new_orientation() -> None:
 
 
 def test_a_turn_streams_its_motion_smoothly_the_rigid_load_plus_the_inertia() -> None:
-    """By default a turn returns its own readings, from its first step to its settling,
+    """With ``stream_turns`` a turn returns its own readings, from its first step to its settling,
     each with EE1's orientation then. The arm follows a smooth joint path: what the
     readings hold beyond the rigid load ``c × m Δg_s`` is the object's inertia, ``−J α``
     along the turn axis (stanchion g0, 20° about x: 3.8 N·m at the peak acceleration;
@@ -204,8 +204,10 @@ def test_a_turn_streams_its_motion_smoothly_the_rigid_load_plus_the_inertia() ->
     from scipy.spatial.transform import Rotation
 
     from heftkit.behaviour.slip_turn import inertial_regressor
+    from heftkit.sim.mujoco import MujocoConfig
 
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
+    cfg = MujocoConfig(stream_turns=True)
+    robot = MujocoRobot("stanchion", 0, cfg, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
     still = robot.read_wrenches(0.5)
     tau0 = np.median(still.ee1.torque_nm, axis=0)
     R0 = robot.T_world_ee1().rotation
@@ -238,7 +240,10 @@ def test_ee2_motions_return_ee1_readings_from_when_ee2_is_off_the_object() -> No
     EE1 still): the holding hand reads the rigid load while EE2 moves free; a guarded
     move's and a push's end where the contact begins; a retract's start only once EE2
     has let go."""
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    from heftkit.sim.mujoco import MujocoConfig
+
+    cfg = MujocoConfig(stream_motions=True)
+    robot = MujocoRobot("stanchion", 0, cfg, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
     g_s = robot.T_world_ee1().rotation.inv().apply(robot.limits.gravity_world_mps2)
     m, c = robot.obj.mass_kg, robot.truth_com_ee1_m()
     rigid = np.cross(c, m * g_s)
@@ -266,8 +271,10 @@ def test_ee2_motions_return_ee1_readings_from_when_ee2_is_off_the_object() -> No
     assert res.wrenches.t_s[-1] < robot.time_s - 0.5
     back = robot.retract()
     assert back is not None
-    # the retract's readings begin with EE2 off the object: no push left in them
-    assert float(np.linalg.norm(back.ee2.force_n[0])) < 5.0
+    # the retract's readings begin with EE2 off the object: none of the 40 N push is left
+    # in them (what EE2 reads then is its own tool accelerating as the gentle unload's
+    # back-off starts: 5.4 N here since mjmotion's unload)
+    assert float(np.linalg.norm(back.ee2.force_n[0])) < 10.0
 
 
 def test_a_grip_touching_off_the_jaw_axis_is_reseated_on_the_next_grip() -> None:
