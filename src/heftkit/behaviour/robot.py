@@ -42,6 +42,7 @@ __all__ = [
     "RobotLimits",
     "SensorStream",
     "WrenchStream",
+    "concat_streams",
 ]
 
 Array = NDArray[np.float64]
@@ -303,3 +304,23 @@ def check_duration(duration_s: float) -> float:
     """``duration_s`` as a float, finite and > 0 (for drivers' ``read_wrenches``)."""
     check_positive(duration_s, "duration_s")
     return float(duration_s)
+
+
+def concat_streams(streams: list[WrenchStream | None]) -> WrenchStream | None:
+    """The streams of one motion's segments as one, in order (for drivers that record a
+    motion in parts); None and empty segments are skipped, None when none holds a sample."""
+    parts = [s for s in streams if s is not None and len(s.t_s)]
+    if not parts:
+        return None
+    if len(parts) == 1:
+        return parts[0]
+
+    def side(name: str) -> SensorStream:
+        sensors = [getattr(p, name) for p in parts]
+        return SensorStream(
+            np.vstack([x.force_n for x in sensors]),
+            np.vstack([x.torque_nm for x in sensors]),
+            np.vstack([x.quat_world_sensor_wxyz for x in sensors]),
+        )
+
+    return WrenchStream(np.concatenate([p.t_s for p in parts]), side("ee1"), side("ee2"))

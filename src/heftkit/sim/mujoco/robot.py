@@ -34,6 +34,7 @@ from heftkit.behaviour.robot import (
     SensorStream,
     WrenchStream,
     check_duration,
+    concat_streams,
 )
 from heftkit.errors import (
     CollisionError,
@@ -54,25 +55,6 @@ from heftkit.sim.statics.slip import SlipEvent
 from heftkit.spatial import Transform
 
 __all__ = ["GraspSlipError", "MujocoRobot"]
-
-
-def _concat(streams: list[WrenchStream | None]) -> WrenchStream | None:
-    """The streams of one motion's parts as one (None when none holds a sample)."""
-    parts = [s for s in streams if s is not None and len(s.t_s)]
-    if not parts:
-        return None
-    if len(parts) == 1:
-        return parts[0]
-
-    def side(name: str) -> SensorStream:
-        sensors = [getattr(p, name) for p in parts]
-        return SensorStream(
-            np.vstack([x.force_n for x in sensors]),
-            np.vstack([x.torque_nm for x in sensors]),
-            np.vstack([x.quat_world_sensor_wxyz for x in sensors]),
-        )
-
-    return WrenchStream(np.concatenate([p.t_s for p in parts]), side("ee1"), side("ee2"))
 
 
 Array = NDArray[np.float64]
@@ -283,7 +265,7 @@ class MujocoRobot:
         n = round(self.cfg.turn_stream_s * self.cfg.sample_rate_hz)
         if n > 0:
             parts.append(self._sample(n))
-        return _concat(parts)
+        return concat_streams(parts)
 
     def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:
         """Mask (k,) of the points (k, 3) (EE1 frame) within EE2's reach shell and clear of

@@ -29,6 +29,7 @@ from heftkit.behaviour.robot import (
     SensorStream,
     WrenchStream,
     check_duration,
+    concat_streams,
 )
 from heftkit.errors import (
     CollisionError,
@@ -55,25 +56,6 @@ DIRECTION_TOLERANCE = 1e-6
 PATH_CHECK_STEP_M = 0.02
 #: Rounding allowance when counting the samples that fall in a motion (in samples).
 _CLOCK_EPS = 1e-9
-
-
-def _concat(streams: list[WrenchStream | None]) -> WrenchStream | None:
-    """The streams of a motion's segments as one (None when none holds a sample)."""
-    parts = [s for s in streams if s is not None]
-    if not parts:
-        return None
-    if len(parts) == 1:
-        return parts[0]
-
-    def side(name: str) -> SensorStream:
-        sensors = [getattr(p, name) for p in parts]
-        return SensorStream(
-            np.vstack([x.force_n for x in sensors]),
-            np.vstack([x.torque_nm for x in sensors]),
-            np.vstack([x.quat_world_sensor_wxyz for x in sensors]),
-        )
-
-    return WrenchStream(np.concatenate([p.t_s for p in parts]), side("ee1"), side("ee2"))
 
 
 @dataclass
@@ -268,7 +250,7 @@ class StaticsRobot:
         self._wobble_dir = d / np.linalg.norm(d)
         segments.append(self._record(self._t + self.config.settle_s))
         self._check_grip()
-        return _concat(segments)
+        return concat_streams(segments)
 
     def reachable(self, points_ee1_m: ArrayLike) -> NDArray[np.bool_]:
         """Mask (k,) of the points (k, 3) (EE1, m) the second hand reaches now, outside the
@@ -320,11 +302,11 @@ class StaticsRobot:
             end = start + travel * u
             self._p_world_ee2 = self.T_world_ee1().apply(end)
             self._push = None
-            return GuardedMove("free", start, end, None, _concat(segments))
+            return GuardedMove("free", start, end, None, concat_streams(segments))
         point, normal = self._measured(hit)
         self._p_world_ee2 = self.T_world_ee1().apply(hit.point_ee1_m)
         self._press(hit.point_ee1_m, contact_force_n * u)
-        return GuardedMove("contact", start, point, normal, _concat(segments))
+        return GuardedMove("contact", start, point, normal, concat_streams(segments))
 
     def push(self, point_ee1_m: ArrayLike, direction_ee1: ArrayLike, force_n: float) -> PushResult:
         """Push EE2 at the point along the direction with ``force_n`` N (force control).
@@ -367,21 +349,25 @@ class StaticsRobot:
             self._p_world_ee2 = self.T_world_ee1().apply(start + travel * d)
             self._push = None
             segments.append(self._record(self._t + settle))
-            return PushResult(start + travel * d, 0.0, False, wrenches=_concat(segments))
+            return PushResult(start + travel * d, 0.0, False, wrenches=concat_streams(segments))
         support = self._geometry.push_force(hit, d, force_n, self._T_now(), self.config)
         self._p_world_ee2 = self.T_world_ee1().apply(support.point_ee1_m)
         if support.force_ee1_n is None:
             self._push = None
             segments.append(self._record(self._t + settle))
             return PushResult(
-                support.point_ee1_m, 0.0, False, slid=support.slid, wrenches=_concat(segments)
+                support.point_ee1_m,
+                0.0,
+                False,
+                slid=support.slid,
+                wrenches=concat_streams(segments),
             )
         self._press(support.point_ee1_m, support.force_ee1_n)
         segments.append(self._record(self._t + settle))
         self._check_grip()
         size = float(np.linalg.norm(support.force_ee1_n))
         return PushResult(
-            support.point_ee1_m, size, True, slid=support.slid, wrenches=_concat(segments)
+            support.point_ee1_m, size, True, slid=support.slid, wrenches=concat_streams(segments)
         )
 
     def retract(self) -> WrenchStream | None:
@@ -405,7 +391,7 @@ class StaticsRobot:
         )
         self._p_world_ee2 = home
         self._R_world_ee2 = Rotation.identity()
-        return _concat(segments)
+        return concat_streams(segments)
 
     # ---- internals ------------------------------------------------------------------------
     def _slip_rotation(self, t: Array) -> Rotation:
