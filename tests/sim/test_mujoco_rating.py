@@ -72,9 +72,10 @@ def test_a_weak_grip_gives_in_the_gravity_turns_and_the_robot_is_restored() -> N
     from heftkit.sim.mujoco import MujocoRobot
     from heftkit.sim.mujoco.rating import measure_grip_rating
 
-    # truss g0 (a rod pinch on fine pads) with a tenth of the squeeze: it gives in the
-    # turns (the full hand holds it through every one)
-    weak = MujocoConfig(grip_force_n=600.0)
+    # truss g0 (a rod pinch on fine pads) with a twentieth of the squeeze: it gives in
+    # the turns (the full hand holds it through every one; with session 9's wider rolling
+    # patch a tenth, 600 N, held through every turn too)
+    weak = MujocoConfig(grip_force_n=300.0)
     robot = MujocoRobot("truss", 0, weak, raise_on_slip=False)
     assert robot.limits.ee1_max_torque_nm == weak.ee1_max_torque_nm  # not the rated hand
     pose, t0 = robot.motion.T_sensor_object(), robot.time_s
@@ -118,3 +119,33 @@ def test_a_reseated_grip_gets_its_own_rating_or_the_nominal(
     assert grip_rating_nm("truss", 0, cfg, 3) == cfg.ee1_max_torque_nm
     monkeypatch.setitem(rating.GRIP_RATINGS_NM, ("truss", 0), 40.0)
     assert grip_rating_nm("truss", 0, cfg, 0) == 40.0
+
+
+def test_the_rest_creep_test_refuses_a_hold_that_is_not_positive() -> None:
+    from heftkit.errors import InvalidValueError
+    from heftkit.sim.mujoco.rating import measure_rest_creep
+
+    with pytest.raises(InvalidValueError, match=r"-1\.0"):
+        measure_rest_creep(None, hold_s=-1.0)  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+def test_the_rod_pinch_that_crept_at_rest_holds_with_the_wider_rolling_patch() -> None:
+    from heftkit.sim.mujoco import MujocoRobot
+    from heftkit.sim.mujoco.rating import REST_CREEP_MPS, measure_rest_creep
+
+    # truss g4 (the bottom chord on fine pads, ~80 N·m at rest): the session-8 pads'
+    # rolling friction (0.01 m) let the rod roll 0.16 mm/s; the default's does not
+    old = MujocoConfig(pad_rolling_friction_m=0.01)
+    crept = measure_rest_creep(MujocoRobot("truss", 4, old, raise_on_slip=False), hold_s=3.0)
+    assert crept.creeps and crept.rate_mps > 5 * REST_CREEP_MPS
+    assert crept.moved_m == pytest.approx(3.0 * crept.rate_mps)
+    robot = MujocoRobot("truss", 4, raise_on_slip=False)
+    pose, t0 = robot.motion.T_sensor_object(), robot.time_s
+    held = measure_rest_creep(robot, hold_s=3.0)
+    assert not held.creeps
+    assert held.hold_nm > 60.0  # the sustained moment that made the old pads creep
+    # the robot is back where it was
+    assert robot.time_s == t0
+    after = robot.motion.T_sensor_object()
+    np.testing.assert_allclose(after.translation_m, pose.translation_m, atol=1e-12)

@@ -44,12 +44,19 @@ class MujocoConfig:
     """Torsional friction of the pads (MuJoCo's second ``friction`` coefficient, m: the
     largest torque about a contact normal per N of normal force). Default 0.02 (a patch of
     ~1.5 cm radius at μ 1.5)."""
-    pad_rolling_friction_m: float = 0.01
+    pad_rolling_friction_m: float = 0.02
     """Rolling friction of the pads (MuJoCo's third ``friction`` coefficient, m: the
     largest rolling torque per N of normal force; acts only with ``pad_condim`` 6).
-    Default 0.01 (session 8): about the half-width of the patch a 6000 N squeeze makes on
-    a 10-20 mm rod in a rubber pad (~2 cm wide); 0.005 let stanchion g1 and hand_truck
-    g2 slip."""
+    Default 0.02 (session 9; 0.01 in session 8, 0.005 let stanchion g1 and hand_truck g2
+    slip): a rubber patch 2-4 cm wide around a 10-20 mm rod under a 6000 N squeeze. At
+    0.01 the rod pinches crept at rest although their sliding friction carried ~20 % of
+    its cone: MuJoCo's elliptic cone shares one budget between sliding and rolling, and
+    the two jaws' pads locked in an internal loop of opposing rolling torques and shear
+    (truss g4: 11-12 N·m a contact, every contact's cone at 1.00, sliding couple and
+    rolling torques cancelling but for the 50 N·m load) that used it up; the rod rolled
+    0.16 mm/s at 80 N·m (10 mm in a trial). At 0.02: 0.000 mm/s (truss g4, g3, g1,
+    stanchion g0), hand_truck g3 0.125 -> 0.002, g2 0.041 -> 0.021
+    (``rating.measure_rest_creep``; docs/benchmarks.md, MuJoCo, session 9)."""
     pad_solref_s: float = 0.004
     """Time constant of the pad contacts' constraint (MuJoCo ``solref``, damping ratio 1),
     s. Default 0.004 (the scene's default for every contact; at least 2 time steps): 0.01
@@ -104,8 +111,13 @@ class MujocoConfig:
     """How far EE1 lifts the object off its support at the start, m."""
     move_speed_mps: float = 0.15
     """Cartesian speed of the free moves, m/s."""
-    guarded_speed_mps: float = 0.05
-    """Speed of guarded moves and of the final approach of a push, m/s."""
+    guarded_speed_mps: float = 0.075
+    """Speed of guarded moves and of the final approach of a push, m/s. Default 0.075
+    (session 9; 0.05 before): guarded lines were ~40 % of a long trial's robot time (most
+    of them through free space: stanchion g1 126 of 341 s, truss g1 132 of 263 s). On
+    stanchion g1's first contact line the touch point moved ≤ 2.5 mm at 0.065-0.085 m/s
+    from 0.05's; at 0.1 the tracking's own jolts (the wrist reads the tool's inertia)
+    crossed the 3 N contact threshold 51 mm before the object, at 0.15 and 0.25 sooner."""
     joint_speed_rad_s: float = 0.5
     """Joint speed of joint-space moves, rad/s (the public model's velocity limit)."""
     carry_speed_rad_s: float = 0.25
@@ -142,8 +154,11 @@ class MujocoConfig:
     held still; ``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), for the
     behaviour's slip watch (True), or None (False, the default; opt-in for the same reason
     as ``stream_turns``)."""
-    settle_s: float = 0.6
-    """Settling time after each motion before it returns, s."""
+    settle_s: float = 0.4
+    """Settling time after each motion before it returns, s (then on while EE1 still
+    turns: ``motion._settle``). Default 0.4 (session 9; 0.6 before): the arm settles
+    within 0.3 s at ``joint_damping_nms_per_rad`` 600; 20-30 settles a trial cost 12-17 s
+    of robot time."""
     max_push_force_n: float = 150.0
     """Largest push force of EE2, N (``RobotLimits.ee2_max_force_n``)."""
     ee1_max_force_n: float = 400.0

@@ -18,6 +18,13 @@ where the object's COM creeps in the hand faster than :data:`CREEP_M` per
 magnitude (sensor origin) at which any direction gave, times :data:`RATING_SHARE` (the
 arm's own motion, which the measurement leaves out, makes the grip yield more). A grasp
 whose grip gives in no direction gets the nominal rating.
+
+The turns last seconds, so they miss a grip that holds every moment briefly but creeps
+slowly under a sustained one (truss g4, session 8: 0.07-0.16 mm/s at 80 N·m, 10 mm after
+100 s of EE2's touches). :func:`measure_rest_creep` holds the lifted object still for
+:data:`REST_HOLD_S` and reports the creep rate; a grip creeping faster than
+:data:`REST_CREEP_MPS` would move ``MujocoConfig.slip_truth_m`` within a trial of the
+behaviour's cap (``BehaviourConfig.max_duration_s``).
 """
 
 from __future__ import annotations
@@ -31,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from heftkit.errors import InvalidValueError
 from heftkit.sim.mujoco.config import MujocoConfig
 
 if TYPE_CHECKING:
@@ -43,13 +51,18 @@ __all__ = [
     "RATED_CONFIG",
     "RATING_SHARE",
     "RESEATED_GRIP_RATINGS_NM",
+    "REST_CREEP_MPS",
+    "REST_HOLD_S",
+    "REST_SETTLE_S",
     "SLIP_M",
     "TURN_AXES",
     "TURN_RATE_RAD_S",
     "WINDOW_S",
     "GripRating",
+    "RestCreep",
     "grip_rating_nm",
     "measure_grip_rating",
+    "measure_rest_creep",
 ]
 
 Array = NDArray[np.float64]
@@ -66,6 +79,12 @@ WINDOW_S = 0.5
 SLIP_M = 0.005
 #: Share of the measured giving torque reported as the rating.
 RATING_SHARE = 0.8
+#: The rest-creep test: still hold after the lift (s), settling skipped at its start (s),
+#: and the largest creep rate a grip may show, m/s (0.02 mm/s: 4.8 mm over a 240 s trial,
+#: just under the 5 mm counted as a true slip).
+REST_HOLD_S = 10.0
+REST_SETTLE_S = 1.0
+REST_CREEP_MPS = 2e-5
 #: Physics steps between the gravity updates of the measurement.
 _STEPS_PER_UPDATE = 10
 
@@ -78,7 +97,7 @@ RATED_CONFIG: dict[str, float | int | bool] = {
     "pad_friction": 1.5,
     "pad_condim": 6,
     "pad_torsional_friction_m": 0.02,
-    "pad_rolling_friction_m": 0.01,
+    "pad_rolling_friction_m": 0.02,
     "pad_solref_s": 0.004,
     "pad_nub_height_m": 0.003,
     "grooved_pads": False,
@@ -185,3 +204,43 @@ def measure_grip_rating(robot: MujocoRobot) -> GripRating:
     given = [v for v in gave if v is not None]
     rating = RATING_SHARE * min(given) if given else None
     return GripRating(tuple(gave), hold_nm, rating)
+
+
+@dataclass(frozen=True)
+class RestCreep:
+    """What :func:`measure_rest_creep` found for one grasp."""
+
+    rate_mps: float
+    """Mean speed of the object's COM in the EE1 frame over the hold (after
+    :data:`REST_SETTLE_S`), m/s."""
+    moved_m: float
+    """COM displacement in the EE1 frame over the hold (after the settling), m."""
+    hold_nm: float
+    """EE1 torque magnitude of the hold (sensor origin, noise-free), N·m."""
+
+    @property
+    def creeps(self) -> bool:
+        """Whether the grip creeps faster than :data:`REST_CREEP_MPS`."""
+        return self.rate_mps > REST_CREEP_MPS
+
+
+def measure_rest_creep(robot: MujocoRobot, hold_s: float = REST_HOLD_S) -> RestCreep:
+    """Hold the object of ``robot`` (after the lift) still for :data:`REST_SETTLE_S` +
+    ``hold_s`` (s) and measure how fast it creeps in the hand (module docstring); the
+    robot's state is restored afterwards."""
+    if not hold_s > 0:
+        raise InvalidValueError(f"hold_s must be > 0, got {hold_s!r}")
+    eng = robot.motion.engine
+    model, data = eng.model, eng.data
+    saved = copy.deepcopy(data)
+    ctrl = (eng.q_ref.copy(), eng.qd_ref.copy(), eng.integral.copy())
+    try:
+        robot.motion.hold(eng.steps_for(REST_SETTLE_S))
+        T_ref = robot.motion.T_sensor_object()
+        robot.motion.hold(eng.steps_for(hold_s))
+        moved, _ = robot.motion.in_hand_change(T_ref)
+        hold_nm = float(np.linalg.norm(eng.wrench("a1_")[1]))
+    finally:
+        mujoco.mj_copyData(data, model, saved)
+        eng.q_ref[:], eng.qd_ref[:], eng.integral[:] = ctrl
+    return RestCreep(moved / hold_s, moved, hold_nm)
