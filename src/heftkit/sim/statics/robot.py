@@ -40,10 +40,11 @@ from heftkit.errors import (
 from heftkit.sim.objects import Grasp, SimObject
 from heftkit.sim.statics.config import StaticsConfig
 from heftkit.sim.statics.contact import Contact, SupportGeometry
+from heftkit.sim.statics.disturbance import Disturbances
 from heftkit.sim.statics.grip import LoadFn, settle_rotation
 from heftkit.sim.statics.placement import forward_yaw, resolve_grasp
-from heftkit.sim.statics.sensor import SensorState, kick_profile
-from heftkit.sim.statics.slip import SlipEvent
+from heftkit.sim.statics.sensor import SensorState
+from heftkit.sim.statics.slip import SlipEvent, injected_slip
 from heftkit.spatial import Transform
 
 __all__ = ["StaticsRobot"]
@@ -137,9 +138,7 @@ class StaticsRobot:
         self._p_world_ee2 = np.asarray(cfg.ee2_home_world_m, dtype=float)
         self._R_world_ee2 = Rotation.identity()
         self._push: _Push | None = None
-        self._turn_end_s = -np.inf
-        self._wobble_dir = np.zeros(3)
-        self._kicks = self._draw_kicks(streams[3])
+        self._disturbances = Disturbances(cfg, obj.com_m, streams[3])
         # The lift itself: a grasp that cannot hold the object upright lets it settle first.
         lift = settle_rotation(self._load_fn(), cfg.grip)
         self.lift_slip_rad = 0.0
@@ -178,7 +177,7 @@ class StaticsRobot:
     @property
     def kick_times_s(self) -> Array:
         """Start times (k,) of the injected kicks on the robot's clock, s, in order."""
-        return np.array([t0 for t0, _, _ in self._kicks], dtype=float)
+        return self._disturbances.kick_times_s
 
     def sensor_bias(self) -> tuple[Array, Array]:
         """The EE1 and EE2 sensors' offsets (6,) each, (f, τ), now (bias plus drift)."""
@@ -245,9 +244,8 @@ class StaticsRobot:
             segments.append(self._sample(n, path))
         self._advance(t_start + duration)
         self._R_world_ee1 = R_new
-        self._turn_end_s = self._t
         d = self._contact_rng.normal(size=3)
-        self._wobble_dir = d / np.linalg.norm(d)
+        self._disturbances.start_wobble(self._t, d / np.linalg.norm(d))
         segments.append(self._record(self._t + self.config.settle_s))
         self._check_grip()
         return concat_streams(segments)
@@ -526,18 +524,6 @@ class StaticsRobot:
         self._mass_kg = 0.0
         self._push = None
 
-    def _draw_kicks(self, rng: np.random.Generator) -> list[tuple[float, Array, Array]]:
-        """(time, peak force (3,) in the world, point (3,) in the object frame) per kick."""
-        k = self.config.kicks
-        out = []
-        for _ in range(k.n_kicks):
-            t0 = float(rng.uniform(1.0, self.config.kick_window_s))
-            d = rng.normal(size=3)
-            peak = float(rng.uniform(*k.force_range_n))
-            point = self.object.com_m + rng.uniform(-k.lever_m, k.lever_m, size=3)
-            out.append((t0, peak * d / np.linalg.norm(d), point))
-        return sorted(out, key=lambda kick: kick[0])
-
     def _advance(self, t_new: float) -> None:
         """Move the clock to ``t_new``, starting the injected slips it passes."""
         while self._pending and self._pending[0].t_s <= t_new:
@@ -545,20 +531,9 @@ class StaticsRobot:
             t0 = max(inj.t_s, self._t)
             if self.dropped:
                 continue
-            if inj.axis_ee1 is not None:
-                axis = np.asarray(inj.axis_ee1, dtype=float)
-            else:
-                com = self.T_ee1_object(t0).apply(self.object.com_m)
-                g = self._R_world_ee1.inv().apply(self._g_world)
-                axis = np.cross(com, g)
-                if np.linalg.norm(axis) < 1e-12:
-                    axis = (
-                        np.cross(g, [1.0, 0.0, 0.0])
-                        if abs(g[0]) < abs(g[2])
-                        else np.cross(g, [0.0, 0.0, 1.0])
-                    )
-            axis = axis / np.linalg.norm(axis)
-            self._slips.append(SlipEvent(t0, inj.angle_rad, axis, inj.rate_rad_s, "injected"))
+            com = self.T_ee1_object(t0).apply(self.object.com_m)
+            g = self._R_world_ee1.inv().apply(self._g_world)
+            self._slips.append(injected_slip(inj, t0, com, g))
         self._t = t_new
 
     def _loads(self, t: Array, path: Rotation | None = None) -> tuple[Array, Array]:
@@ -587,24 +562,7 @@ class StaticsRobot:
             w2[:, 3:] = np.cross(lever, R2.apply(-push.force_world_n))
         if not self.dropped:
             weight = self._mass_kg * float(np.linalg.norm(self._g_world))
-            dt = np.maximum(t - self._turn_end_s, 0.0) if np.isfinite(self._turn_end_s) else None
-            wobble = (
-                np.zeros(n)
-                if dt is None
-                else self.config.settle_share
-                * weight
-                * np.exp(-dt / self.config.settle_tau_s)
-                * np.sin(2 * np.pi * self.config.settle_hz * dt)
-            )
-            f_extra = np.outer(wobble, self._wobble_dir)
-            tau_extra = np.cross(com, f_extra)
-            for t0, peak_world, point_object in self._kicks:
-                share = kick_profile(t, t0, self.config.kicks)
-                if not np.any(share):
-                    continue
-                F = share[:, None] * R1.apply(peak_world)
-                f_extra += F
-                tau_extra += np.cross(S.apply(T0.apply(point_object)), F)
+            f_extra, tau_extra = self._disturbances.loads(t, com, R1, S, T0, weight)
             f1 = f1 + f_extra
             tau1 = tau1 + tau_extra
         return np.hstack([f1, tau1]), w2

@@ -9,7 +9,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-__all__ = ["SlipEvent"]
+from heftkit.sim.statics.config import SlipInjection
+
+__all__ = ["SlipEvent", "injected_slip"]
 
 Array = NDArray[np.float64]
 
@@ -38,3 +40,35 @@ class SlipEvent:
         """The slip's rotation at the times (n,)."""
         theta = np.clip((t_s - self.t_s) * self.rate_rad_s, 0.0, self.angle_rad)
         return Rotation.from_rotvec(theta[:, None] * self.axis_ee1[None, :])
+
+
+def injected_slip(
+    injection: SlipInjection, t_s: float, com_ee1_m: Array, g_ee1_mps2: Array
+) -> SlipEvent:
+    """The slip an injection starts at ``t_s``.
+
+    Parameters
+    ----------
+    injection
+        The configured slip (its axis, or None for the axis that swings the COM toward
+        gravity, the way a real grasp gives).
+    t_s
+        When it starts on the robot's clock, s.
+    com_ee1_m
+        The object's COM (3,) in EE1 at ``t_s``, m.
+    g_ee1_mps2
+        Gravity (3,) in EE1 at ``t_s``, m/s².
+    """
+    if injection.axis_ee1 is not None:
+        axis = np.asarray(injection.axis_ee1, dtype=float)
+    else:
+        axis = np.cross(com_ee1_m, g_ee1_mps2)
+        if np.linalg.norm(axis) < 1e-12:  # the COM on the gravity line: any horizontal axis
+            g = g_ee1_mps2
+            axis = (
+                np.cross(g, [1.0, 0.0, 0.0])
+                if abs(g[0]) < abs(g[2])
+                else np.cross(g, [0.0, 0.0, 1.0])
+            )
+    axis = axis / np.linalg.norm(axis)
+    return SlipEvent(t_s, injection.angle_rad, axis, injection.rate_rad_s, "injected")
