@@ -15,8 +15,10 @@ from surfaces import SurfacePoints, sample_surface
 
 # No per-example deadline: the first example of a test pays numba's compile (or load) of the
 # loops it reaches, and a shared CI core can stall any example; correctness, not time, is
-# what these properties check.
-settings.register_profile("heftkit", deadline=None)
+# what these properties check. Derandomised: every run (CI's included) draws the same
+# examples, like the seeded generators below, so a green run is reproducible; widen a
+# property's search by raising its ``max_examples``, not by rerunning.
+settings.register_profile("heftkit", deadline=None, derandomize=True)
 settings.load_profile("heftkit")
 
 

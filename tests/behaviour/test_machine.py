@@ -346,3 +346,45 @@ def test_the_turn_streams_tail_is_the_steady_load_after_the_turn() -> None:
     # the tail's load is the new pose's still load (noise aside)
     assert np.allclose(tail[1], np.median(still.ee1.torque_nm, axis=0), atol=0.1)
     assert np.allclose(tail[0], np.median(still.ee1.force_n, axis=0), atol=0.5)
+
+
+class _BadFirstReads(DoubleRobot):
+    """The first ``bad`` readings are unusable: every EE1 row NaN (``mode="nan"``: the
+    reading has no finite sample) or all but one (``mode="dropout"``: it summarises, but
+    the payload fit has nothing to fit)."""
+
+    def __init__(self, *, bad: int, mode: str, **kw: Any) -> None:
+        solid = box_solid([0.0, 0.0, 0.3], [0.3, 0.3, 0.6])
+        super().__init__(solid=solid, mass_kg=10.0, com_ee1_m=np.array([0.0, 0.0, 0.3]), **kw)
+        self.bad = bad
+        self.mode = mode
+        self.reads = 0
+
+    def read_wrenches(self, duration_s: float) -> Any:
+        stream = super().read_wrenches(duration_s)
+        self.reads += 1
+        if self.reads > self.bad:
+            return stream
+        stream.ee1.force_n[: None if self.mode == "nan" else -1] = np.nan
+        return stream
+
+
+@pytest.mark.parametrize("mode", ["nan", "dropout"])
+def test_unusable_lift_readings_are_read_again(mode: str) -> None:
+    robot = _BadFirstReads(bad=2, mode=mode)
+    rep, log = _run(robot)
+    assert len(log.of_kind("lift_reread")) == 2
+    # The reference kept is the clean third reading: the weight alone, no swing.
+    ref = log.of_kind("reference")[-1]
+    assert abs(np.linalg.norm(ref["f1_n"]) - 10.0 * 9.81) < 1.0
+    est = log.of_kind("estimate")[0]
+    assert abs(est["mass_kg"] - 10.0) < 0.5
+    assert rep.outcome == "success", rep.failure_detail
+
+
+@pytest.mark.parametrize("mode", ["nan", "dropout"])
+def test_a_lift_that_never_reads_clean_stops_with_a_reason(mode: str) -> None:
+    rep, log = _run(_BadFirstReads(bad=10, mode=mode))
+    assert rep.failure_reason == "com_not_confident"
+    assert "none of 3 lift readings" in rep.failure_detail
+    assert len(log.of_kind("lift_reread")) == 2

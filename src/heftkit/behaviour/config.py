@@ -251,6 +251,11 @@ class BehaviourConfig:
     """Longest trial on the robot's clock, s (checked between actions). Default 240."""
     lift_dwell_s: float = 1.5
     """Reading after the lift, before anything moves, s. Default 1.5."""
+    lift_rereads: int = 2
+    """Further lift readings, each ``lift_dwell_s`` long, when a lift reading gives the
+    payload fit nothing to keep (no finite sample, or every sample rejected: a sensor that
+    rings or fails); the rejected reading is dropped. After that many the trial stops as
+    ``com_not_confident``. Default 2."""
     dwell_s: float = 1.0
     """Reading after each wrist turn, s. Default 1.0."""
     turn_settle_s: float = 0.5
@@ -349,7 +354,7 @@ class BehaviourConfig:
 
     def __post_init__(self) -> None:
         _count(self, "max_touches", "max_wrist_turns", "min_wrist_turns", "initial_probes")
-        _count(self, "free_points_per_move", minimum=0)
+        _count(self, "free_points_per_move", "lift_rereads", minimum=0)
         _count(self, "reach_grid", minimum=2)
         check_positive_fields(
             self,

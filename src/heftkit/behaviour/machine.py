@@ -51,6 +51,7 @@ from heftkit.errors import (
     ConfigError,
     ForceLimitError,
     HeftkitError,
+    InsufficientDataError,
     ReachLimitError,
     RobotError,
 )
@@ -67,13 +68,45 @@ _POLICIES: dict[str, Callable[[Trial], WrenchSummary]] = {
 
 
 def _lift(trial: Trial) -> None:
-    cfg, limits = trial.config, trial.limits
+    cfg = trial.config
     trial.enter("lift")
-    first = trial.read(cfg.lift_dwell_s, dwell=True)
-    if trial.initial is None:
-        trial.initial = first
-        trial.emit("reference", **first.as_event(limits))
-        trial.R_lift = trial.robot.T_world_ee1().rotation
+    new_reference = trial.initial is None
+    for attempt in range(cfg.lift_rereads + 1):
+        last = attempt == cfg.lift_rereads
+        try:
+            first = trial.read(cfg.lift_dwell_s, dwell=True)
+        except InsufficientDataError as exc:
+            if last:
+                raise _unusable_lift(trial, exc) from None
+            trial.emit("lift_reread", attempt=attempt + 1, error=str(exc))
+            continue
+        if new_reference:
+            trial.initial = first
+            trial.emit("reference", **first.as_event(trial.limits))
+            trial.R_lift = trial.robot.T_world_ee1().rotation
+        _check_hold(trial, first)
+        try:
+            trial.fit_estimate()
+        except InsufficientDataError as exc:
+            if len(trial.dwells) > 1:
+                raise
+            trial.dwells.pop()  # the rejected reading: nothing of it is kept
+            if last:
+                raise _unusable_lift(trial, exc) from None
+            trial.emit("lift_reread", attempt=attempt + 1, error=str(exc))
+            continue
+        break
+    torque = float(np.linalg.norm(first.tau1_nm))
+    # What the grip has shown it holds bounds the COM probe's wrist poses (the grip's own
+    # limit is not queryable); after a slip the object settled where the grip gave.
+    settled = trial.slip_recoveries > 0
+    ceiling = torque_ceiling_nm(trial, torque, settled=settled)
+    trial.torque_ceiling_nm = min(trial.torque_ceiling_nm, ceiling)
+
+
+def _check_hold(trial: Trial, first: WrenchSummary) -> None:
+    """Stop when the hold alone loads EE1 past its limits."""
+    limits = trial.limits
     force = float(np.linalg.norm(first.f1_n))
     torque = float(np.linalg.norm(first.tau1_nm))
     if force > limits.ee1_max_force_n or torque > limits.ee1_max_torque_nm:
@@ -83,12 +116,16 @@ def _lift(trial: Trial) -> None:
             f"{limits.ee1_max_force_n:.0f} N / {limits.ee1_max_torque_nm:.0f} N·m: grasp "
             "nearer the centre of mass",
         )
-    trial.fit_estimate()
-    # What the grip has shown it holds bounds the COM probe's wrist poses (the grip's own
-    # limit is not queryable); after a slip the object settled where the grip gave.
-    settled = trial.slip_recoveries > 0
-    ceiling = torque_ceiling_nm(trial, torque, settled=settled)
-    trial.torque_ceiling_nm = min(trial.torque_ceiling_nm, ceiling)
+
+
+def _unusable_lift(trial: Trial, exc: InsufficientDataError) -> TrialStop:
+    n = trial.config.lift_rereads + 1
+    return TrialStop(
+        "com_not_confident",
+        f"none of {n} lift readings of {trial.config.lift_dwell_s:g} s gave the payload fit a "
+        f"sample to keep ({exc}): the wrist sensor rings or fails; check it and let the arm "
+        "settle",
+    )
 
 
 def _map_error(exc: BaseException) -> tuple[str, str]:
