@@ -114,6 +114,8 @@ GRIP_RATINGS_NM: dict[tuple[str, int], float] = {
     # condim 6, a flat backing under 3 mm nubs, noslip 30, damped jaws): hand_truck,
     # pallet, stanchion and truss, all 20 grasps, held through every gravity turn, and so
     # did chair g0-g5 (measured with the pads but before the backing and jaw damping).
+    # Measured at pad_rolling_friction_m 0.01; session 9's 0.02 (RATED_CONFIG) only adds
+    # room to the pads' friction cones and was not measured again.
     # Session 7's table (the point-contact pads): hand_truck g0 33.8, g2 159.8, g3 70.4,
     # truss g0 66.5, g2 23.3 N·m (docs/benchmarks.md, MuJoCo, session 8).
 }
