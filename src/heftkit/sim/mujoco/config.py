@@ -154,11 +154,10 @@ class MujocoConfig:
     held still; ``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), for the
     behaviour's slip watch (True), or None (False, the default; opt-in for the same reason
     as ``stream_turns``)."""
-    settle_s: float = 0.4
-    """Settling time after each motion before it returns, s (then on while EE1 still
-    turns: ``motion._settle``). Default 0.4 (session 9; 0.6 before): the arm settles
-    within 0.3 s at ``joint_damping_nms_per_rad`` 600; 20-30 settles a trial cost 12-17 s
-    of robot time."""
+    settle_s: float = 0.6
+    """Settling time after each motion before it returns, s. (0.4 was tried in session 9:
+    12-17 s of robot time a trial less, but EE2's motion streams then dropped a sample
+    after the approach and held the line's settle: ``tests/sim/test_mujoco_robot.py``.)"""
     max_push_force_n: float = 150.0
     """Largest push force of EE2, N (``RobotLimits.ee2_max_force_n``)."""
     ee1_max_force_n: float = 400.0
