@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from heftkit.errors import ForceLimitError, ReachLimitError
 from heftkit.sim.mujoco import MujocoRobot
 from heftkit.sim.mujoco.cartesian import frame
 from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
@@ -124,3 +125,115 @@ def test_an_approach_can_come_the_way_an_earlier_guarded_line_went() -> None:
     assert motion._lines  # EE2's own moves keep the traces
     robot.turn_wrist([0.05, 0.0, 0.0])
     assert motion._lines == []
+
+
+@pytest.mark.slow
+def test_an_approach_can_go_back_the_way_the_arm_went() -> None:
+    """chair g0 of seed 0: a support push at the point a touch had reached was refused, no
+    clear joint line leading from where EE2 was to that touch's line. The roadmap keeps
+    every completed approach and guarded line; an approach to a point on an earlier line
+    is routed along travelled edges, clear of the object, even with every other route
+    family refused; an EE1 move forgets the roadmap (the object moved with it)."""
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    motion = robot.motion
+    T = robot.T_world_ee1()
+    inv = T.inverse()
+    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    d_w = np.array([0.0, -1.0, 0.0])
+    start = inv.apply((com_w - 0.3 * d_w)[None])[0]
+    assert robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome == "contact"
+    assert len(motion._roadmap) >= 3  # the approach's waypoints and the line's samples
+    robot.retract()
+    (trace,) = motion._lines
+    target_w = trace.samples[len(trace.samples) // 2][0]
+    q_now = motion.engine.q_ref.copy()
+    route = motion._roadmap_route(q_now, target_w, d_w)
+    assert route is not None
+    assert motion._route_clear(q_now, route)
+    end = motion.ik.frame_pose(route[-1], "a2_tool_center").translation_m
+    np.testing.assert_allclose(end + TOOL_RADIUS_M * d_w, target_w, atol=3e-3)
+    # nowhere near anything travelled: no roadmap route
+    assert motion._roadmap_route(q_now, target_w + np.array([0.0, 0.0, 0.5]), d_w) is None
+    robot.turn_wrist([0.05, 0.0, 0.0])
+    assert len(motion._roadmap) == 0
+
+
+@pytest.mark.slow
+def test_an_unroutable_start_is_approached_from_farther_back_on_its_line(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    motion = stanchion.motion
+    T = stanchion.T_world_ee1()
+    com_w = T.apply(stanchion.truth_com_ee1_m()[None])[0]
+    d_w = np.array([0.0, -1.0, 0.0])
+    start_w = com_w - 0.3 * d_w
+    q_now = motion.engine.q_ref.copy()
+    asked: list[np.ndarray] = []
+
+    def only_backed_off(q0: np.ndarray, s_w: np.ndarray, d: np.ndarray) -> tuple:
+        asked.append(s_w.copy())
+        if float((start_w - s_w) @ d) < 0.05:
+            raise ReachLimitError(f"no route to {s_w}")
+        return [q_now], q_now
+
+    monkeypatch.setattr(motion, "_route_to", only_backed_off)
+    used = motion.approach(start_w, d_w)
+    backs = [float((start_w - s) @ d_w) for s in asked]
+    np.testing.assert_allclose(backs, [0.0, 0.04, 0.1], atol=1e-12)
+    np.testing.assert_allclose(used, start_w - 0.1 * d_w, atol=1e-12)
+    # a start whose backed-off line would pass through the object keeps its own refusal
+    asked.clear()
+    monkeypatch.setattr(motion, "_outside_object", lambda a, b: False)
+    with pytest.raises(ReachLimitError, match="no route to"):
+        motion.approach(start_w, d_w)
+    assert len(asked) == 1
+
+
+@pytest.mark.slow
+def test_a_push_stops_on_the_whole_contact_force(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """chair g4 of seed 0: 149 N along the push, 428 N of contact force on a steep face.
+    The push raises ForceLimitError when the whole force reaches max_push_force_n, and
+    holds where it is (the retract lets it go)."""
+    motion = stanchion.motion
+    cap = stanchion.cfg.max_push_force_n
+    d_w = np.array([0.0, 0.0, 1.0])
+    # the face pushes back mostly across the push: 10 N along it, cap + 5 N in all
+    across = np.sqrt((cap + 5.0) ** 2 - 10.0**2)
+    monkeypatch.setattr(motion, "_ee2_force_world", lambda: np.array([across, 0.0, -10.0]))
+    with pytest.raises(ForceLimitError, match="whole contact force") as err:
+        motion.press(d_w, 100.0)
+    assert f"{cap + 5.0:.1f} N" in str(err.value)
+    assert motion._push_hold is not None
+    assert motion._push_hold[1] == pytest.approx(10.0)
+    monkeypatch.undo()
+    motion._push_hold = None
+
+
+@pytest.mark.slow
+def test_ik_passes_over_solutions_accept_rejects(stanchion: MujocoRobot) -> None:
+    motion = stanchion.motion
+    q = motion.engine.q_ref.copy()
+    target = motion.ik.frame_pose(q, "a2_tool_center")
+    lim = stanchion.cfg.joint_limit_rad
+    first = motion.ik.solve_seeded(q, "a2_tool_center", target, lim, orientation=False)
+    assert first is not None
+    seen: list[np.ndarray] = []
+
+    def not_first(sol: np.ndarray) -> bool:
+        seen.append(sol.copy())
+        return len(seen) > 1
+
+    other = motion.ik.solve_seeded(
+        q, "a2_tool_center", target, lim, orientation=False, accept=not_first
+    )
+    assert len(seen) == 2  # the first converged solution was passed over
+    assert other is not None
+    np.testing.assert_allclose(other, seen[1])
+    assert (
+        motion.ik.solve_seeded(
+            q, "a2_tool_center", target, lim, orientation=False, accept=lambda s: False
+        )
+        is None
+    )

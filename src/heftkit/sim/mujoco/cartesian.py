@@ -17,10 +17,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from heftkit.errors import CollisionError
+from heftkit.errors import CollisionError, ForceLimitError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.ik import ArmIK
+from heftkit.sim.mujoco.roadmap import Roadmap
 from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from heftkit.spatial import Transform
 
@@ -101,6 +102,7 @@ class Ee2Cartesian(ABC):
     _push_hold: tuple[Array, float, Array] | None
     _line_start_q: Array | None
     _lines: list[LineTrace]
+    _roadmap: Roadmap
 
     @abstractmethod
     def _check_collisions(self, *, allow_ee1_hand: bool, allow_ee2: bool, what: str) -> None:
@@ -184,14 +186,33 @@ class Ee2Cartesian(ABC):
 
     def press(self, d_w: Array, force_n: float) -> tuple[Array, float]:
         """Admittance push along ``d_w`` to ``force_n``; returns contact point (world) and
-        the force reached along the push, N."""
+        the force reached along the push, N.
+
+        Raises
+        ------
+        ForceLimitError
+            When the whole contact force on EE2 (not only its part along the push) reaches
+            ``MujocoConfig.max_push_force_n`` first: a face steep to the push takes most
+            of the force across it (chair g4 of seed 0: 149 N along the push, 428 N in
+            all). The push is then held where it is, to be let go by the retract."""
         eng = self.engine
         tick = eng.steps_for(TICK_S)
         centre = eng.site_pose("a2_", "tool_center").translation_m
         start = centre.copy()
         held = 0.0
+        cap_n = self.cfg.max_push_force_n
         for _ in range(int(_PRESS_MAX_S / TICK_S)):
-            f_push = -float(self._ee2_force_world() @ d_w)
+            f = self._ee2_force_world()
+            f_push = -float(f @ d_w)
+            total_n = float(np.linalg.norm(f))
+            if total_n >= cap_n and f_push < force_n - _PRESS_TOL_N:
+                eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
+                self._push_hold = (d_w, max(f_push, 0.0), centre)
+                raise ForceLimitError(
+                    f"the push reached {f_push:.1f} N of the {force_n:.1f} N asked along its "
+                    f"line when the whole contact force on EE2 reached {total_n:.1f} N, the "
+                    f"limit max_push_force_n {cap_n:g} N (a face steep to the push)"
+                )
             err = force_n - f_push
             held = held + TICK_S if abs(err) < _PRESS_TOL_N else 0.0
             if held >= _PRESS_HOLD_S:
@@ -250,7 +271,11 @@ class Ee2Cartesian(ABC):
         left = n_steps
         while left > 0:
             k = min(tick, left)
-            err = force_n + float(self._ee2_force_world() @ d_w)
+            f = self._ee2_force_world()
+            # along the push to its force, but never past the limit on the whole force
+            err = min(
+                force_n + float(f @ d_w), self.cfg.max_push_force_n - float(np.linalg.norm(f))
+            )
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS) * d_w
             centre = centre + v * (k * eng.model.opt.timestep)
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
@@ -286,11 +311,13 @@ class Ee2Cartesian(ABC):
     def remember_line(self, start_w: Array, d_w: Array, samples: list[tuple[Array, Array]]) -> None:
         """Keep where a guarded line from ``start_w`` (3,) along ``d_w`` (3,) went
         (``samples``: sphere front (3,), joint angles (14,)), for
-        :meth:`_earlier_line_route`; nothing before the first approach."""
+        :meth:`_earlier_line_route`, and as a path of the roadmap (the arm went along it
+        clear of the object); nothing before the first approach."""
         if self._line_start_q is not None and samples:
             self._lines.append(
                 LineTrace(start_w.copy(), d_w.copy(), self._line_start_q.copy(), tuple(samples))
             )
+            self._roadmap.add_path([self._line_start_q, *(q for _, q in samples)])
 
     def _a2_touching(self) -> bool:
         eng = self.engine

@@ -8,6 +8,7 @@ limit keeps the chosen arm's geoms off the object while it solves. Joint limits 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mink
@@ -180,13 +181,17 @@ class ArmIK:
         avoid: str | None = None,
         orientation: bool = True,
         iters: int | None = None,
+        accept: Callable[[Array], bool] | None = None,
     ) -> Array | None:
         """Converged joint angles (14,) putting ``site`` at ``target`` (world), or None.
 
         Solves from ``q`` (14,), then from :data:`_IK_RESTARTS` seeds perturbed by up to
         :data:`_IK_SEED_SPREAD_RAD` (a fixed RNG: the same call gives the same answer),
         each clipped to ±``joint_limit_rad``; the other arm's joints stay those of ``q``.
-        With ``iters`` only the first seed is tried, for that many iterations.
+        With ``iters`` only the first seed is tried, for that many iterations. With
+        ``accept``, a converged solution it rejects is passed over for the next seed
+        (the collision limit keeps the arm off the object while it moves, but a solution
+        may still end with a link a few millimetres off it).
         """
         rng = np.random.default_rng(0)
         seeds = [q] + [
@@ -209,7 +214,8 @@ class ArmIK:
             if res.converged:
                 out = res.q
                 out[other] = q[other]
-                return out
+                if accept is None or accept(out):
+                    return out
             if iters:
                 return None
         return None

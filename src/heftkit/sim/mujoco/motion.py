@@ -22,7 +22,8 @@ from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.grip import HandGrasp, hand_grasps
 from heftkit.sim.mujoco.ik import ArmIK
 from heftkit.sim.mujoco.placement import choose_placement
-from heftkit.sim.mujoco.routes import Ee2Routes
+from heftkit.sim.mujoco.roadmap import Roadmap
+from heftkit.sim.mujoco.routes import ROADMAP_SAME_RAD, Ee2Routes
 from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
@@ -90,6 +91,8 @@ class Motion(Ee2Cartesian, Ee2Routes):
         self._line_start_q: Array | None = None
         self._lines: list[LineTrace] = []
         """Where EE2's guarded lines went since EE1 last moved (``Ee2Routes``)."""
+        self._roadmap = Roadmap(ROADMAP_SAME_RAD)
+        """EE2's travelled joint paths since EE1 last moved (``Ee2Routes``)."""
         self._seat(grasp)
 
     def _seat(self, grasp: int) -> None:
@@ -203,6 +206,7 @@ class Motion(Ee2Cartesian, Ee2Routes):
         avoid: str | None = None,
         orientation: bool = True,
         iters: int | None = None,
+        accept: Callable[[Array], bool] | None = None,
     ) -> Array | None:
         return self.ik.solve_seeded(
             q,
@@ -212,6 +216,7 @@ class Motion(Ee2Cartesian, Ee2Routes):
             avoid=avoid,
             orientation=orientation,
             iters=iters,
+            accept=accept,
         )
 
     def shoulder_world(self, prefix: str) -> Array:
@@ -337,6 +342,7 @@ class Motion(Ee2Cartesian, Ee2Routes):
         """Move the EE1 sensor to ``target`` (world) and settle (EE2's guarded lines so
         far no longer lie where the object is)."""
         self._lines.clear()
+        self._roadmap.clear()
         self.ik.set_object_pose(self.engine.object_pose())
         q = self._solve(self.engine.q_ref.copy(), "a1_sensor", target)
         if q is None:

@@ -309,11 +309,13 @@ class MujocoRobot:
             )
         self._start_stream()
         try:
-            self.motion.approach(start_w, d_w)
+            # the approach may start farther back on the line (a start EE2 reaches)
+            from_w = self.motion.approach(start_w, d_w)
             # only now: a refused approach moved nothing, and the retract must not back off
             # along a line EE2 never took (three chair retracts ran EE2 into the chair so)
             self._last_direction_world = d_w
-            hit = self.motion.line(start_w, d_w, max_distance_m, contact_force_n)
+            back_m = float((start_w - from_w) @ d_w)
+            hit = self.motion.line(from_w, d_w, max_distance_m + back_m, contact_force_n)
         finally:
             stream = self._end_stream(free_only=True)
         T = self.T_world_ee1()
@@ -344,12 +346,13 @@ class MujocoRobot:
             )
         self._start_stream()
         try:
-            self.motion.approach(start_w, d_w)
+            from_w = self.motion.approach(start_w, d_w)  # maybe farther back on the line
             self._last_direction_world = d_w  # after the approach: see guarded_move
+            back_m = float((start_w - from_w) @ d_w)
             hit = self.motion.line(
-                start_w,
+                from_w,
                 d_w,
-                _PUSH_STANDOFF_M + _PUSH_OVERTRAVEL_M,
+                _PUSH_STANDOFF_M + _PUSH_OVERTRAVEL_M + back_m,
                 self._limits.min_contact_force_n,
             )
             pressed = None if hit is None else self.motion.press(d_w, force_n)

@@ -21,6 +21,7 @@ from heftkit.sim.mujoco.cartesian import TICK_S, LineTrace
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.ik import ArmIK
+from heftkit.sim.mujoco.roadmap import Roadmap
 from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
@@ -39,10 +40,28 @@ _LINE_IN_STEP_M = 0.03
 #: clearance is checked, and that clearance, m.
 _ROUTE_CHECK_STEP_RAD = 0.1
 _ROUTE_CLEARANCE_M = 0.005
-_FOLLOW_NEAR_M = 0.04
 #: How near (m) a sample of an earlier guarded line (``cartesian.LineTrace``) must have
 #: come to an approach start for the approach to come the way that line went.
 _FOLLOW_NEAR_M = 0.04
+#: Two configurations this close (rad, largest joint) are one node of the travelled
+#: roadmap (``roadmap.Roadmap``): the end of one motion and the start of the next.
+ROADMAP_SAME_RAD = 1e-3
+#: Roadmap nodes tried as the way onto it (nearest EE2's joints first) and as the way off
+#: it (nearest the approach start first), and how near (m) the tool centre of a way off
+#: must lie to the start's.
+_ROADMAP_TRIES = 8
+_ROADMAP_NEAR_M = 0.15
+#: Starts backed off along the approach line (m) an approach goes to when no route reaches
+#: the asked start, and the spacing (m) of the points checked outside the object on the
+#: line from there to the asked start.
+_START_BACKOFFS_M = (0.04, 0.1)
+_OUTSIDE_STEP_M = 0.01
+#: Edges of the roadmap, travelled already, are checked again only for contact (the
+#: object may have settled a little in the hand since), m.
+_TRAVELLED_CLEARANCE_M = 0.0
+#: A roadmap route's via points are joined past their neighbours where the joint line is
+#: clear: the farthest of this many evenly spaced later points is tried first.
+_SHORTCUT_TRIES = 4
 
 
 class Ee2Routes(ABC):
@@ -62,6 +81,7 @@ class Ee2Routes(ABC):
     _way_back: list[Array]
     _line_start_q: Array | None
     _lines: list[LineTrace]
+    _roadmap: Roadmap
 
     @abstractmethod
     def _solve(
@@ -73,8 +93,10 @@ class Ee2Routes(ABC):
         avoid: str | None = None,
         orientation: bool = True,
         iters: int | None = None,
+        accept: Callable[[Array], bool] | None = None,
     ) -> Array | None:
-        """IK for ``site`` at ``target`` from ``q`` (14,) and perturbed seeds, or None."""
+        """IK for ``site`` at ``target`` from ``q`` (14,) and perturbed seeds (the first
+        converged solution ``accept`` takes, when given), or None."""
 
     @abstractmethod
     def _track(self, target: Transform) -> None:
@@ -114,27 +136,87 @@ class Ee2Routes(ABC):
     def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
         """Tool-centre pose whose sphere touches ``point_w`` (3,) moving along ``d_w`` (3,)."""
 
-    def approach(self, start_w: Array, d_w: Array) -> None:
-        """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``.
+    def approach(self, start_w: Array, d_w: Array) -> Array:
+        """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``
+        (3,), to move on along ``d_w`` (3,), or farther back on that line; returns the
+        start (3,) (world, m) it went to.
 
         EE2 first backs off any contact it still has (a guarded move ends touching the
         object), then follows a joint-space route whose inner points keep the arm clear of
         the object: straight, else by its home pose, else by home and a point backed off
         along the approach, else to that point and in; each for the IK solution from
-        where EE2 is, then for the one from its home. No clear route:
-        :class:`ReachLimitError`, after the back-off only (no approach motion)."""
+        where EE2 is, then for the one from its home; then in along the approach line, the
+        way an earlier guarded line went, or back the way the arm went
+        (:meth:`_roadmap_route`). When none reaches ``start_w``, the same for starts
+        backed off along the line by :data:`_START_BACKOFFS_M` while the line from there
+        to ``start_w`` stays outside the object (the motion that follows comes in along
+        it: chair g0 of seed 0, shape probes and support pushes refused because the IK
+        solution at the start itself left a link within 5 mm of the frame). No clear
+        route: :class:`ReachLimitError` (the one for ``start_w``), after the back-off only
+        (no approach motion)."""
         self._push_hold = None
         self._leave_contact()
         eng = self.engine
         self.ik.set_object_pose(eng.object_pose())
         q_now = eng.q_ref.copy()
-        q = self._solve(
-            q_now,
+        first: ReachLimitError | None = None
+        for back_m in (0.0, *_START_BACKOFFS_M):
+            s_w = start_w - back_m * d_w
+            if back_m > 0.0 and not self._outside_object(s_w, start_w):
+                break
+            try:
+                route, q = self._route_to(q_now, s_w, d_w)
+            except ReachLimitError as exc:
+                first = first or exc
+                continue
+            # the way back, should the retract find no clear route of its own
+            self._way_back = [*reversed([q_now, *route[:-1]])]
+            self._line_start_q = q.copy()
+            self._travel(route, "the EE2 approach")
+            return s_w
+        assert first is not None
+        raise first
+
+    def _start_ik(self, q: Array, start_w: Array, d_w: Array) -> Array | None:
+        """Joint angles (14,) from ``q`` (14,) with EE2's sphere front at ``start_w`` (3,)
+        moving along ``d_w`` (3,): the first IK solution, unless it leaves the arm nearer
+        the object than :data:`_ROUTE_CLEARANCE_M`, then the first that does not (a route
+        ends there: its last joint line's inner points lie as near; chair g0 and
+        hand_truck g0 of seed 0 refused most approaches so, a link 1-5 mm off the
+        object at the start's first solution); None when none converges."""
+        target = self._tool_target(start_w, d_w)
+        q1 = self._solve(q, "a2_tool_center", target, avoid="a2_", orientation=False)
+        if q1 is None or not self.ik.collisions(q1, self._a2_geoms, _ROUTE_CLEARANCE_M):
+            return q1
+        clear = self._solve(
+            q,
             "a2_tool_center",
-            self._tool_target(start_w, d_w),
+            target,
             avoid="a2_",
             orientation=False,
+            accept=lambda q2: not self.ik.collisions(q2, self._a2_geoms, _ROUTE_CLEARANCE_M),
         )
+        return q1 if clear is None else clear
+
+    def _outside_object(self, a_w: Array, b_w: Array) -> bool:
+        """Whether the segment ``a_w`` → ``b_w`` (each (3,), world, m) lies outside the
+        object at points :data:`_OUTSIDE_STEP_M` apart."""
+        n = max(int(np.ceil(float(np.linalg.norm(b_w - a_w)) / _OUTSIDE_STEP_M)), 1)
+        pts = a_w + np.linspace(0.0, 1.0, n + 1)[:, None] * (b_w - a_w)
+        local = self.engine.object_pose().inverse().apply(pts)
+        return not bool(np.any(self.obj.contains(local)))
+
+    def _route_to(self, q_now: Array, start_w: Array, d_w: Array) -> tuple[list[Array], Array]:
+        """The route (waypoints, each (14,)) from ``q_now`` (14,) to EE2 at ``start_w``
+        (3,) moving along ``d_w`` (3,) and its last joint angles (14,) (the families of
+        :meth:`approach`).
+
+        Raises
+        ------
+        ReachLimitError
+            No IK solution at the start, or no clear route to it.
+        """
+        q = self._start_ik(q_now, start_w, d_w)
         if q is None:
             raise ReachLimitError(
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world) is out of reach "
@@ -145,13 +227,7 @@ class Ee2Routes(ABC):
             # the IK from where EE2 is may end in an arm configuration no clear route
             # reaches; the one from EE2's home may (chair g0 of the seed-0 sweep: each
             # support push refused after the touches, the same push from home was clear)
-            q_home = self._solve(
-                self._with_home_ee2(q_now),
-                "a2_tool_center",
-                self._tool_target(start_w, d_w),
-                avoid="a2_",
-                orientation=False,
-            )
+            q_home = self._start_ik(self._with_home_ee2(q_now), start_w, d_w)
             if q_home is not None:
                 route = self._clear_route(q_now, q_home, start_w, d_w)
                 q = q_home if route is not None else q
@@ -169,16 +245,29 @@ class Ee2Routes(ABC):
             route = self._earlier_line_route(q_now, start_w, d_w)
             q = route[-1] if route is not None else q
         if route is None:
+            # the way the arm went before: back along the motions it made since EE1 last
+            # moved (each clear, as travelled) to the one nearest the start (chair g0 of
+            # seed 0: every support push at the point its first touch had reached was
+            # refused, that touch's line clear at every sample but its start not reachable
+            # on one clear joint line from where a refused shape probe had left EE2)
+            route = self._roadmap_route(q_now, start_w, d_w)
+            q = route[-1] if route is not None else q
+        if route is None:
             raise ReachLimitError(
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world): no route of the "
                 "arm to it stays clear of the object (straight, by home, by a backed-off "
-                "point, or along an earlier guarded line)"
+                "point, along an earlier guarded line, or the way the arm went before)"
             )
-        # the way back, should the retract find no clear route of its own
-        self._way_back = [*reversed([q_now, *route[:-1]])]
-        self._line_start_q = q.copy()
+        return route, q
+
+    def _travel(self, route: list[Array], what: str, *, allow_ee2: bool = False) -> None:
+        """Joint-space moves through ``route`` (each (14,)), settling at the last only;
+        each move completed is an edge of the roadmap (a collision ends the route there,
+        and leaves none)."""
         for k, waypoint in enumerate(route, start=1):
-            self._move_q(waypoint, "the EE2 approach", settle=k == len(route))
+            before = self.engine.q_ref.copy()
+            self._move_q(waypoint, what, allow_ee2=allow_ee2, settle=k == len(route))
+            self._roadmap.add_path([before, waypoint])
 
     def _with_home_ee2(self, q: Array) -> Array:
         out = q.copy()
@@ -259,6 +348,84 @@ class Ee2Routes(ABC):
                 return route
         return None
 
+    def _roadmap_route(self, q0: Array, start_w: Array, d_w: Array) -> list[Array] | None:
+        """Waypoints (each (14,)) from ``q0`` to EE2 at ``start_w`` (3,) moving along
+        ``d_w`` (3,) by the roadmap: onto it at one of the :data:`_ROADMAP_TRIES` nodes
+        nearest ``q0`` on a clear joint line (or at ``q0``'s own node), along travelled
+        edges (each checked again for contact only) to a node whose tool centre lies
+        within :data:`_ROADMAP_NEAR_M` of the start's, then on a clear joint line to the
+        start (IK seeded there); via points joined past their neighbours where clear
+        (:meth:`_shortcut`). None when no such path is found."""
+        rm = self._roadmap
+        if not len(rm):
+            return None
+        entries = []
+        for i in rm.nearest(q0, _ROADMAP_TRIES):
+            node = rm.nodes[i]
+            gap = float(np.max(np.abs(node - q0)))
+            if gap <= rm.same_rad or self._segment_clear(q0, node):
+                entries.append(i)
+        if not entries:
+            return None
+        centre_w = start_w - TOOL_RADIUS_M * d_w
+        centres = np.array(
+            [self.ik.frame_pose(q, "a2_tool_center").translation_m for q in rm.nodes]
+        )
+        gaps = np.linalg.norm(centres - centre_w, axis=1)
+        for j in np.argsort(gaps, kind="stable")[:_ROADMAP_TRIES]:
+            if gaps[j] > _ROADMAP_NEAR_M:
+                break
+            exit_q = self._keep_ee1(rm.nodes[int(j)], q0)
+            end = self._tool_ik(exit_q, start_w, d_w)
+            if end is None or not self._segment_clear(exit_q, end):
+                continue
+            path = self._travelled_path(entries, int(j))
+            if path is None:
+                continue
+            points = [q0, *(self._keep_ee1(rm.nodes[i], q0) for i in path)]
+            if float(np.max(np.abs(points[1] - q0))) <= rm.same_rad:
+                points.pop(1)
+            return [*self._shortcut(points)[1:], end]
+        return None
+
+    def _travelled_path(self, entries: list[int], goal: int) -> list[int] | None:
+        """Roadmap nodes of the shortest path from one of ``entries`` to ``goal`` whose
+        edges are still free of contact (:data:`_TRAVELLED_CLEARANCE_M`; an edge that is
+        not is dropped and the search runs again), or None."""
+        rm = self._roadmap
+        while True:
+            path = rm.shortest(entries, goal)
+            if path is None:
+                return None
+            bad = next(
+                (
+                    (a, b)
+                    for a, b in pairwise(path)
+                    if not self._segment_clear(rm.nodes[a], rm.nodes[b], _TRAVELLED_CLEARANCE_M)
+                ),
+                None,
+            )
+            if bad is None:
+                return path
+            rm.remove_edge(*bad)
+
+    def _shortcut(self, points: list[Array]) -> list[Array]:
+        """``points`` (each (14,)), a path whose consecutive points are joined clear, with
+        via points dropped where a clear joint line joins farther ones (up to
+        :data:`_SHORTCUT_TRIES` later points tried from each, the farthest first)."""
+        out = [points[0]]
+        i = 0
+        while i < len(points) - 1:
+            later = np.unique(np.linspace(i + 1, len(points) - 1, _SHORTCUT_TRIES).round())
+            nxt = i + 1
+            for j in (int(k) for k in later[::-1]):
+                if j == i + 1 or self._segment_clear(points[i], points[j]):
+                    nxt = j
+                    break
+            out.append(points[nxt])
+            i = nxt
+        return out
+
     def _line_in(self, q: Array, from_w: Array, to_w: Array, d_w: Array) -> list[Array] | None:
         """IK solutions (each (14,)) along the straight line of EE2's sphere front from
         ``from_w`` to ``to_w`` (world, m), each seeded by the one before (the first by
@@ -297,13 +464,13 @@ class Ee2Routes(ABC):
         """Whether every joint-space line of ``q0`` then ``route`` keeps EE2 clear."""
         return all(self._segment_clear(a, b) for a, b in pairwise([q0, *route]))
 
-    def _segment_clear(self, q0: Array, q1: Array) -> bool:
-        """Whether EE2's arm stays clear of the object (fixed, held by EE1) at the inner
-        points of the joint-space line ``q0`` → ``q1`` (both (14,))."""
+    def _segment_clear(self, q0: Array, q1: Array, clearance_m: float = _ROUTE_CLEARANCE_M) -> bool:
+        """Whether EE2's arm stays ``clearance_m`` (m) clear of the object (fixed, held by
+        EE1) at the inner points of the joint-space line ``q0`` → ``q1`` (both (14,))."""
         n = max(int(np.ceil(float(np.max(np.abs(q1 - q0))) / _ROUTE_CHECK_STEP_RAD)), 1)
         for share in np.arange(1, n) / n:
             q = q0 + share * (q1 - q0)
-            if self.ik.collisions(q, self._a2_geoms, _ROUTE_CLEARANCE_M):
+            if self.ik.collisions(q, self._a2_geoms, clearance_m):
                 return False
         return True
 
@@ -340,8 +507,7 @@ class Ee2Routes(ABC):
             # read as a slip in the next reading: hand_truck g3, seed 1, session 6)
             self._settle()
             return
-        for k, waypoint in enumerate(route, start=1):
-            self._move_q(waypoint, "the EE2 retract", allow_ee2=True, settle=k == len(route))
+        self._travel(route, "the EE2 retract", allow_ee2=True)
 
     def _retract_route(self, q0: Array, home: Array) -> list[Array] | None:
         """Waypoints (each (14,)) from ``q0`` to EE2's home that keep the arm clear of the
