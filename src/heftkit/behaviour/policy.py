@@ -2,7 +2,7 @@
 
 * :func:`run_heftkit` — paper Fig. 8, extended: COM probe → initial shape probes → plan; if
   the plan is confident, confirm an off-contact support by touch, then support and balance
-  (:func:`~heftkit.behaviour.balance.balance_at`); otherwise the α rule (the planner's
+  (:func:`~heftkit.behaviour.support.support_at`); otherwise the α rule (the planner's
   decision) picks a COM probe or a shape probe at the most informative place, and loops.
 * :func:`run_symmetric` — the paper's experimental policy (Sec. V-E/VI): after the COM
   probe EE2 moves to contact so that the COM lies midway between the hands, pushes with
@@ -17,7 +17,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.behaviour.balance import BalanceOutcome, balance_at
 from heftkit.behaviour.probes import com_probe, return_to_lift
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.shape_probes import (
@@ -27,10 +26,9 @@ from heftkit.behaviour.shape_probes import (
     informative_shape_probe,
     initial_shape_probes,
 )
+from heftkit.behaviour.support import support_at
 from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.errors import (
-    CollisionError,
-    ForceLimitError,
     InsufficientDataError,
     KernelRangeError,
     NumericalError,
@@ -300,70 +298,6 @@ def _ranked_supports(
     return [(p, d, f) for _, p, d, f in rows]
 
 
-def _support(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> WrenchSummary:
-    """Support and balance at the candidates in turn; the verified final reading."""
-    cfg = trial.config
-    bal = cfg.balance
-    if not candidates:
-        raise TrialStop(
-            "out_of_reach",
-            "no measured contact EE2 can reach and push on: grasp the object so that its "
-            "underside faces the second arm",
-        )
-    assert trial.initial is not None
-    initial_norm = trial.initial.norms(trial.limits, bal.norm)[0]
-    last: BalanceOutcome | None = None
-    for k, (point, direction, force) in enumerate(candidates[: bal.max_points]):
-        trial.enter("support", point_m=point, direction=direction, force_n=force, candidate=k)
-        before = trial.read(cfg.push_dwell_s)
-        try:
-            last = balance_at(
-                trial,
-                point,
-                direction,
-                force,
-                before,
-                initial_norm,
-                bal,
-                cfg.push_dwell_s,
-                max_ee1_torque_nm=max(
-                    trial.torque_ceiling_nm, float(np.linalg.norm(before.tau1_nm))
-                ),
-            )
-        except (ForceLimitError, ReachLimitError, CollisionError) as exc:
-            trial.emit("support_refused", error=str(exc), error_type=type(exc).__name__)
-            trial.retract()
-            continue
-        if last.shared:
-            trial.enter("verify")
-            final = trial.read(cfg.push_dwell_s)
-            n1, n2 = final.norms(trial.limits, bal.norm)
-            lo, hi = bal.ratio_band
-            trial.emit("verify", ratio=n2 / n1, norm_ee1=n1, norm_ee2=n2)
-            if lo <= n2 / n1 <= hi:
-                return final
-            last = BalanceOutcome(
-                False,
-                final,
-                last.force_n,
-                last.pushes,
-                "not_converged",
-                f"the load moved back to EE2/EE1 = {n2 / n1:.2f} on verification",
-            )
-        trial.emit("support_failed", reason=last.reason, detail=last.detail)
-        trial.retract()
-    if last is None:
-        raise TrialStop(
-            "out_of_reach", "every support point was refused by the arm (reach or force limits)"
-        )
-    if last.reason == "force_limit":
-        raise TrialStop("no_support_within_force_limits", last.detail)
-    raise TrialStop(
-        "load_not_shared",
-        f"{min(len(candidates), bal.max_points)} support points tried; last: {last.detail}",
-    )
-
-
 def run_heftkit(trial: Trial) -> WrenchSummary:
     """Fig. 8 with the planner (module docstring); the final verified reading."""
     cfg = trial.config
@@ -398,7 +332,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
                     f"{trial.touches} touches ({exc}): raise max_touches or grasp the object "
                     "so more of it faces the second arm",
                 ) from None
-            return _support(trial, _ranked_supports(trial, planner, None))
+            return support_at(trial, _ranked_supports(trial, planner, None))
         if plan.decision == "grasp":
             target = plan.confirm_touch
             confirm_cap = cfg.planner.confirmation.max_touches
@@ -412,7 +346,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
                 approach = cfg.planner.confirmation.approach_m
                 guarded_touch(trial, target.start_m(approach), target.direction, 2.0 * approach)
                 continue
-            return _support(trial, _ranked_supports(trial, planner, plan))
+            return support_at(trial, _ranked_supports(trial, planner, plan))
         if plan.decision == "probe_com" and trial.wrist_turns < cfg.max_wrist_turns:
             trial.enter("com_probe", phase="alpha")
             if com_probe(trial, 1, later=True):
@@ -436,7 +370,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
                 "(raise the caps or lower PlannerConfig.decision.h_threshold)",
             )
         trial.emit("decision", action="commit_at_cap", confidence=plan.confidence)
-        return _support(trial, _ranked_supports(trial, planner, plan))
+        return support_at(trial, _ranked_supports(trial, planner, plan))
 
 
 def _symmetric_approaches(up: Array) -> list[Array]:

@@ -1,0 +1,125 @@
+"""Support and balance at ranked support candidates in turn (the end of the heftkit
+policy, :func:`~heftkit.behaviour.policy.run_heftkit`).
+
+Each candidate is a measured contact with a push direction and a first force; the robot
+may refuse one (out of reach, no clear route, a collision, a force limit). A candidate
+near one the arm refused as out of reach along about the same push asks the arm for the
+same approach again, so it is passed over without counting towards
+``BalanceConfig.max_points``: the touches that refine a contact from below leave
+neighbours 1-2 cm apart, and chair g0 and hand_truck g0 of the MuJoCo seed-0 sweep spent
+all three tries on one such cluster the arm could not route to, while other contacts
+were left untried.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from heftkit.behaviour.balance import BalanceOutcome, balance_at
+from heftkit.behaviour.readings import WrenchSummary
+from heftkit.behaviour.trial import Trial, TrialStop
+from heftkit.errors import CollisionError, ForceLimitError, ReachLimitError
+
+__all__ = ["REFUSED_NEAR_M", "REFUSED_SAME_COS", "support_at"]
+
+Array = NDArray[np.float64]
+
+#: A candidate within this distance (m) of a point the arm refused as out of reach ...
+REFUSED_NEAR_M = 0.03
+#: ... with its push within this cosine of that point's (about 18°) is passed over.
+REFUSED_SAME_COS = 0.95
+
+
+def _near_refused(point: Array, direction: Array, refused: list[tuple[Array, Array]]) -> bool:
+    """Whether ``point`` (3,) pushed along ``direction`` (3,) (EE1 frame) lies within
+    :data:`REFUSED_NEAR_M` of a refused (point, direction) with a push as alike as
+    :data:`REFUSED_SAME_COS`."""
+    return any(
+        float(np.linalg.norm(point - p)) <= REFUSED_NEAR_M
+        and float(direction @ d) >= REFUSED_SAME_COS
+        for p, d in refused
+    )
+
+
+def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> WrenchSummary:
+    """Support and balance at ``candidates`` (point (3,) m, push direction (3,), force N;
+    EE1 frame; best first) in turn, up to ``BalanceConfig.max_points`` tried; the verified
+    final reading.
+
+    Raises
+    ------
+    TrialStop
+        ``out_of_reach`` (no candidates, or every one refused by the arm),
+        ``no_support_within_force_limits`` or ``load_not_shared`` (the last tried).
+    """
+    cfg = trial.config
+    bal = cfg.balance
+    if not candidates:
+        raise TrialStop(
+            "out_of_reach",
+            "no measured contact EE2 can reach and push on: grasp the object so that its "
+            "underside faces the second arm",
+        )
+    assert trial.initial is not None
+    initial_norm = trial.initial.norms(trial.limits, bal.norm)[0]
+    last: BalanceOutcome | None = None
+    refused: list[tuple[Array, Array]] = []
+    tried = 0
+    for k, (point, direction, force) in enumerate(candidates):
+        if tried >= bal.max_points:
+            break
+        if _near_refused(point, direction, refused):
+            trial.emit("support_skipped", point_m=point, candidate=k, why="near a refused point")
+            continue
+        tried += 1
+        trial.enter("support", point_m=point, direction=direction, force_n=force, candidate=k)
+        before = trial.read(cfg.push_dwell_s)
+        try:
+            last = balance_at(
+                trial,
+                point,
+                direction,
+                force,
+                before,
+                initial_norm,
+                bal,
+                cfg.push_dwell_s,
+                max_ee1_torque_nm=max(
+                    trial.torque_ceiling_nm, float(np.linalg.norm(before.tau1_nm))
+                ),
+            )
+        except (ForceLimitError, ReachLimitError, CollisionError) as exc:
+            trial.emit("support_refused", error=str(exc), error_type=type(exc).__name__)
+            if isinstance(exc, ReachLimitError):
+                refused.append((point, direction))
+            trial.retract()
+            continue
+        if last.shared:
+            trial.enter("verify")
+            final = trial.read(cfg.push_dwell_s)
+            n1, n2 = final.norms(trial.limits, bal.norm)
+            lo, hi = bal.ratio_band
+            trial.emit("verify", ratio=n2 / n1, norm_ee1=n1, norm_ee2=n2)
+            if lo <= n2 / n1 <= hi:
+                return final
+            last = BalanceOutcome(
+                False,
+                final,
+                last.force_n,
+                last.pushes,
+                "not_converged",
+                f"the load moved back to EE2/EE1 = {n2 / n1:.2f} on verification",
+            )
+        trial.emit("support_failed", reason=last.reason, detail=last.detail)
+        trial.retract()
+    if last is None:
+        raise TrialStop(
+            "out_of_reach", "every support point was refused by the arm (reach or force limits)"
+        )
+    if last.reason == "force_limit":
+        raise TrialStop("no_support_within_force_limits", last.detail)
+    raise TrialStop(
+        "load_not_shared",
+        f"{tried} support points tried; last: {last.detail}",
+    )

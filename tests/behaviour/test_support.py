@@ -1,0 +1,98 @@
+"""Support at ranked candidates in turn (heftkit.behaviour.support)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import pytest
+
+import heftkit.behaviour.support as support
+from heftkit.behaviour.balance import BalanceOutcome
+from heftkit.behaviour.config import BehaviourConfig
+from heftkit.behaviour.trial import TrialStop
+from heftkit.errors import CollisionError, ReachLimitError
+
+
+class _Reading:
+    tau1_nm = np.zeros(3)
+
+    def norms(self, limits: object, norm: str) -> tuple[float, float]:
+        return 100.0, 0.0
+
+
+class _Trial:
+    """The few parts of a Trial ``support_at`` uses, logging what it is asked."""
+
+    def __init__(self) -> None:
+        self.config = BehaviourConfig()
+        self.initial = _Reading()
+        self.limits = SimpleNamespace()
+        self.torque_ceiling_nm = 100.0
+        self.events: list[tuple[str, dict[str, Any]]] = []
+        self.retracts = 0
+
+    def enter(self, state: str, **data: Any) -> None:
+        self.events.append((state, data))
+
+    def emit(self, kind: str, **data: Any) -> None:
+        self.events.append((kind, data))
+
+    def read(self, duration_s: float) -> _Reading:
+        return _Reading()
+
+    def retract(self) -> None:
+        self.retracts += 1
+
+
+def _candidates(points: list[list[float]]) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    up = np.array([0.0, 0.0, 1.0])
+    return [(np.array(p, dtype=float), up, 50.0) for p in points]
+
+
+def test_neighbours_of_a_point_out_of_reach_are_passed_over(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    pushed: list[list[float]] = []
+
+    def balance(trial: object, point: np.ndarray, *args: object, **kw: object) -> BalanceOutcome:
+        pushed.append(point.tolist())
+        if point[0] < 0.1:  # the cluster near x = 0 has no route
+            raise ReachLimitError(f"no route to {point.tolist()}")
+        return BalanceOutcome(False, None, 50.0, 1, "not_converged", "not shared")
+
+    monkeypatch.setattr(support, "balance_at", balance)
+    trial = _Trial()
+    # three refined touches 1-2 cm apart, then two contacts elsewhere
+    cands = _candidates([[0.0, 0, 0], [0.015, 0, 0], [0.0, 0.02, 0], [0.3, 0, 0], [0.5, 0, 0]])
+    with pytest.raises(TrialStop) as stop:
+        support.support_at(trial, cands)  # type: ignore[arg-type]
+    # the cluster's first refusal skips its neighbours; the three tries go elsewhere
+    assert pushed == [[0.0, 0, 0], [0.3, 0, 0], [0.5, 0, 0]]
+    assert stop.value.reason == "load_not_shared"
+    assert "3 support points tried" in stop.value.detail
+    skipped = [d["candidate"] for k, d in trial.events if k == "support_skipped"]
+    assert skipped == [1, 2]
+
+
+def test_a_collision_does_not_pass_over_its_neighbours(monkeypatch: pytest.MonkeyPatch) -> None:
+    pushed: list[list[float]] = []
+
+    def balance(trial: object, point: np.ndarray, *args: object, **kw: object) -> BalanceOutcome:
+        pushed.append(point.tolist())
+        raise CollisionError("the rod touched the frame")
+
+    monkeypatch.setattr(support, "balance_at", balance)
+    trial = _Trial()
+    with pytest.raises(TrialStop) as stop:
+        support.support_at(trial, _candidates([[0.0, 0, 0], [0.015, 0, 0], [0.3, 0, 0]]))  # type: ignore[arg-type]
+    assert len(pushed) == 3  # a collision depends on the route taken, not the place
+    assert stop.value.reason == "out_of_reach"
+    assert trial.retracts == 3
+
+
+def test_no_candidates_is_out_of_reach() -> None:
+    with pytest.raises(TrialStop, match="no measured contact") as stop:
+        support.support_at(_Trial(), [])  # type: ignore[arg-type]
+    assert stop.value.reason == "out_of_reach"
