@@ -2,7 +2,7 @@
 
 * :func:`run_heftkit` — paper Fig. 8, extended: COM probe → initial shape probes → plan; if
   the plan is confident, confirm an off-contact support by touch, then support and balance
-  (:func:`~heftkit.behaviour.support.support_at`); otherwise the α rule (the planner's
+  (:func:`~heftkit.behaviour.supports.support_at`); otherwise the α rule (the planner's
   decision) picks a COM probe or a shape probe at the most informative place, and loops.
 * :func:`run_symmetric` — the paper's experimental policy (Sec. V-E/VI): after the COM
   probe EE2 moves to contact so that the COM lies midway between the hands, pushes with
@@ -26,7 +26,7 @@ from heftkit.behaviour.shape_probes import (
     informative_shape_probe,
     initial_shape_probes,
 )
-from heftkit.behaviour.support import support_at
+from heftkit.behaviour.supports import support_at
 from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.errors import (
     InsufficientDataError,

@@ -1,4 +1,4 @@
-"""Support at ranked candidates in turn (heftkit.behaviour.support)."""
+"""Support at ranked candidates in turn (heftkit.behaviour.supports)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-import heftkit.behaviour.support as support
+import heftkit.behaviour.supports as support
 from heftkit.behaviour.balance import BalanceOutcome
 from heftkit.behaviour.config import BehaviourConfig
 from heftkit.behaviour.trial import TrialStop
