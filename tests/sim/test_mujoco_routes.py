@@ -194,8 +194,9 @@ def test_a_push_stops_on_the_whole_contact_force(
     stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """chair g4 of seed 0: 149 N along the push, 428 N of contact force on a steep face.
-    The push raises ForceLimitError when the whole force reaches max_push_force_n, and
-    holds where it is (the retract lets it go)."""
+    The push does not press the whole force past max_push_force_n, and raises
+    ForceLimitError when it ends short of its force along the line there, held where it
+    is (the retract lets it go)."""
     motion = stanchion.motion
     cap = stanchion.cfg.max_push_force_n
     d_w = np.array([0.0, 0.0, 1.0])

@@ -191,29 +191,29 @@ class Ee2Cartesian(ABC):
         Raises
         ------
         ForceLimitError
-            When the whole contact force on EE2 (not only its part along the push) reaches
-            ``MujocoConfig.max_push_force_n`` first: a face steep to the push takes most
-            of the force across it (chair g4 of seed 0: 149 N along the push, 428 N in
-            all). The push is then held where it is, to be let go by the retract."""
+            When the push ends short of ``force_n`` along its line with the whole contact
+            force on EE2 at ``MujocoConfig.max_push_force_n``: the push never presses
+            the whole force past that limit (a face steep to the push takes most of it
+            across the line: chair g4 of seed 0, 149 N along the push and 428 N in all);
+            a transient over it while the tool still yields sideways only holds the push
+            back (chair g1 of seed 0: 159 N in all at 121 N along, then aligned). The push
+            is then held where it is, to be let go by the retract."""
         eng = self.engine
         tick = eng.steps_for(TICK_S)
         centre = eng.site_pose("a2_", "tool_center").translation_m
         start = centre.copy()
         held = 0.0
         cap_n = self.cfg.max_push_force_n
+        f_push = total_n = 0.0
         for _ in range(int(_PRESS_MAX_S / TICK_S)):
             f = self._ee2_force_world()
             f_push = -float(f @ d_w)
             total_n = float(np.linalg.norm(f))
-            if total_n >= cap_n and f_push < force_n - _PRESS_TOL_N:
-                eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
-                self._push_hold = (d_w, max(f_push, 0.0), centre)
-                raise ForceLimitError(
-                    f"the push reached {f_push:.1f} N of the {force_n:.1f} N asked along its "
-                    f"line when the whole contact force on EE2 reached {total_n:.1f} N, the "
-                    f"limit max_push_force_n {cap_n:g} N (a face steep to the push)"
-                )
+            # toward the force along the push, but no farther in while the whole force is
+            # at the limit (the sideways yield may still line it up)
             err = force_n - f_push
+            if total_n >= cap_n:
+                err = min(err, 0.0)
             held = held + TICK_S if abs(err) < _PRESS_TOL_N else 0.0
             if held >= _PRESS_HOLD_S:
                 break
@@ -223,6 +223,14 @@ class Ee2Cartesian(ABC):
             eng.step(tick)
             self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
             self.watch_slip()
+        if f_push < force_n - _PRESS_TOL_N and total_n >= cap_n - _PRESS_TOL_N:
+            eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
+            self._push_hold = (d_w, max(f_push, 0.0), centre)
+            raise ForceLimitError(
+                f"the push reached {f_push:.1f} N of the {force_n:.1f} N asked along its "
+                f"line with the whole contact force on EE2 at {total_n:.1f} N, the limit "
+                f"max_push_force_n {cap_n:g} N (a face steep to the push)"
+            )
         # hold the force: the reference where the arm is, so the servo's integral stops
         # winding up against the object (the push crept ~1-3 N/s and the behaviour's slip
         # watch read the load moving on EE1 as a slip)

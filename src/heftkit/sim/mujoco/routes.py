@@ -1,7 +1,9 @@
 """EE2's routes around the held object: the approach to a touch or push start, the back-off
 from a contact, and the retract home, each on joint-space lines whose inner points keep
 EE2's arm clear of the object (straight, by home, by points backed off along the approach
-or the last line, or the way the last approach came).
+or the last line, the way an earlier guarded line went, back along the joint paths the arm
+travelled since EE1 last moved (:class:`~heftkit.sim.mujoco.roadmap.Roadmap`), or the way
+the last approach came).
 
 :class:`Ee2Routes` is a base of :class:`~heftkit.sim.mujoco.motion.Motion`: the routes
 plan with its IK and move with its joint-space moves and Cartesian tracking.
