@@ -361,3 +361,31 @@ def test_a_kick_during_a_turn_is_no_slip_though_the_com_height_is_unknown(
     g = np.array([0.0, 0.0, -9.81])
     watch = SlipWatch(SlipConfig())
     assert watch.during_turn(stream, 25.0, com, cov, g, (tau_before, g_before)) is None
+
+
+def test_ee2s_own_tool_load_during_a_free_motion_is_no_push() -> None:
+    """MuJoCo seed 0, chair g5: EE2 read 2-5 N of its own tool (its weight turning in its
+    frame, its acceleration) on the way to a contact while EE1 stayed constant; taken out
+    as a push at the contact's 0.7 m lever it read as a 0.9 N·m slip. Where taking the
+    push out leaves EE1's force farther from its reference, EE2 is not on the object."""
+    rng = np.random.default_rng(3)
+    t = np.arange(1, 401) / 100.0
+    n = len(t)
+    w = np.array([0.0, -246.0, 0.0])
+    com = np.array([-0.25, 0.0, 0.35])
+    p = np.array([-0.4, -0.26, 0.53])
+    quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    swing = np.clip(np.sin(np.pi * (t - 1.5) / 1.5), 0.0, None)  # 1.5-3 s
+    f2 = np.array([0.2, 2.0, 1.7]) + swing[:, None] * np.array([0.0, 3.0, 2.0])
+    noise = rng.normal(size=(n, 9))
+    stream = WrenchStream(
+        t,
+        SensorStream(w + 0.3 * noise[:, :3], np.cross(com, w) + 0.02 * noise[:, 3:6], quat),
+        SensorStream(f2 + 0.05 * noise[:, 6:], np.zeros((n, 3)), quat),
+    )
+    assert SlipWatch(SlipConfig()).during_motion(stream, p) is None
+    # ... while a slip in the same stream is still one
+    tau1 = stream.ee1.torque_nm + np.clip((t - 3.0) / 0.2, 0, 1)[:, None] * np.array([0, 1.5, -2])
+    slipped = WrenchStream(t, SensorStream(stream.ee1.force_n, tau1, quat), stream.ee2)
+    ev = SlipWatch(SlipConfig()).during_motion(slipped, p)
+    assert ev is not None and 3.0 < ev.t_s <= 3.5

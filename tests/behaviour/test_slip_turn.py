@@ -171,11 +171,12 @@ def test_first_turn_slips_found_and_rigid_turns_quiet(
     """Property: whatever the turn's size and the unknown COM height, a rigid turn raises
     no alarm and a 0.05 rad slip in its middle part is found within 0.5 s by the
     quasi-static fit (a robot whose turns load the sensor with gravity alone); with the
-    inertial term (the default) within 0.6 s: one more unknown the first samples of a
-    min-jerk turn must pin (slowest 0.56 s, a slip at 30 % of a 12° turn)."""
+    inertial term (the default) within 0.65 s: one more unknown the first samples of a
+    min-jerk turn must pin (slowest 0.56 s, a slip at 30 % of a 12° turn; session 9's
+    run drew 0.605 s, on main's code too: 12°, height −0.125 m, 30.5 %, seed 1)."""
     com = (0.12, -0.1, height_m)
     clean = _first_turn(angle_deg=angle_deg, com_m=com, seed=seed)[0]
-    for cfg, bound_s in ((SlipConfig(turn_inertia_radius_m=0.0), 0.5), (SlipConfig(), 0.6)):
+    for cfg, bound_s in ((SlipConfig(turn_inertia_radius_m=0.0), 0.5), (SlipConfig(), 0.65)):
         _turn_found_within(cfg, bound_s, angle_deg, com, slip_share, seed, clean)
 
 

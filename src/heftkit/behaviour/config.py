@@ -89,6 +89,28 @@ class SlipConfig:
     hand's give and the arm's servo lag the turn's acceleration: on MuJoCo the first
     samples of a turn read ``j`` 10-25 % above the whole turn's fit), added to the
     prediction's spread per axis. Default 0.3."""
+    turn_seat_tol: float = 0.05
+    """A compliant grip re-seats the object under a turn's load and holds it there (it
+    does not spring back): after a turn the torque may stay off the rigid model by this
+    share of the largest torque change from the still reading before the turn that the
+    fit's samples carried, which the turn watch adds to ``torque_change_nm``
+    (:mod:`.slip_turn`). Default 0.05 (MuJoCo's patch-contact pads, seed 0: chair g1 a
+    30° turn carrying 73 N·m left 0.55 N·m, the object 4 mrad and 4 mm turned in the
+    hand; stanchion g1 1.4 N·m after 25 N·m at its top rate; the injected slips left
+    2.3-6.7 N·m after 13-64 N·m)."""
+    turn_moving_force_n: float = 8.0
+    """During a wrist turn (with ``turn_inertia_radius_m`` > 0), samples whose force
+    (rolling median over ``window_s``) reads more than this off the rigid body's -- the
+    weight turned with gravity, the offset of the still reading before the turn and the
+    COM's own acceleration ``−m α × c`` with the fit's ``c`` -- are the object moving in
+    the hand: a compliant grip lets it lag, whip and ring where the rigid model does not
+    hold (MuJoCo chair g5, a 15° turn in 0.5 s: 34 N off the weight, 8-15 N·m off the
+    model, the object 20 mrad behind the hand and back). They neither enter the turn's
+    fit nor start or end a run of evidence (one going waits through them, their size
+    counting toward its largest): a slip is judged on the samples after its own whip,
+    where its change persists and a transient's has returned (:mod:`.slip_turn`), N.
+    Default 8 (seed 0's injected hand_truck g1 slip, 47 mm in the hand, read 5-7 N
+    for 0.3 s after its whip: at 5 it was missed); 0: every sample is judged."""
     reference_s: float = 0.1
     """Length of the still reading each watch compares against (its first samples), s:
     short, so a slip that starts with the reading is mostly after it. Default 0.1."""
@@ -176,6 +198,8 @@ class SlipConfig:
             "settle_after_s",
             "turn_inertia_radius_m",
             "turn_inertia_tol",
+            "turn_seat_tol",
+            "turn_moving_force_n",
             allow_zero=True,
         )
         if self.turn_lag_s < self.window_s:

@@ -229,9 +229,19 @@ class SlipWatch:
         # EE2 touches nothing (its reading is its noise): compensating would only add that
         # noise, times the lever, to EE1's torque
         free = push_size <= cfg.free_force_n
+        # ... and where taking the push out leaves EE1's force farther from its reference
+        # than it was: EE2 reads its own tool (its weight turning in its frame as it
+        # moves, its acceleration; 2-5 N on MuJoCo), not a push that EE1 carries too,
+        # and that times the lever was a false slip (seed 0, chair g5: 0.9 N·m at 0.7 m)
+        # (with a contact point: its lever is what makes that a torque)
+        f_raw = e1.force_n[ok]
+        if contact_point_m is not None:
+            f_ref = np.median(f_raw[ref], axis=0)
+            off_with = np.linalg.norm(f_raw - f_ref - push, axis=1)
+            free |= off_with >= np.linalg.norm(f_raw - f_ref, axis=1)
         push[free] = 0.0
         push_size[free] = 0.0
-        f1 = e1.force_n[ok] - push
+        f1 = f_raw - push
         tau1 = e1.torque_nm[ok]
         lever = 0.0
         if contact_point_m is not None:
@@ -336,6 +346,14 @@ class SlipWatch:
                 accel = np.abs(B[:, 0, 0])
                 kick_n = kick_n + mass_kg * cfg.turn_inertia_radius_m * accel
         kicked = push > kick_n
+        # the force off the weight beyond the rigid COM's own acceleration is the object
+        # accelerating in a compliant grip (a fast turn's start and stop, its ringing)
+        force = None
+        rotvec = (R1[0].inv() * R1).as_rotvec()
+        turned = float(np.linalg.norm(rotvec[-1]))
+        if inertia is not None and turned > 0:
+            alpha = -inertia[0][:, 0, 0, None] * (rotvec[-1] / turned)[None]
+            force = (f - weight - offset, alpha, mass_kg)
         found = turn_change(
             t,
             tau - tau0,
@@ -347,6 +365,7 @@ class SlipWatch:
             _Run(cfg.persist_s),
             start=start,
             inertia=inertia,
+            force=force,
         )
         if found is None:
             return None
@@ -453,7 +472,13 @@ class _Run:
         self.held_since_s: float = float("nan")
 
     def update(
-        self, t_s: float, change: Array, size: float, flagged: bool, held: bool = False
+        self,
+        t_s: float,
+        change: Array,
+        size: float,
+        flagged: bool,
+        held: bool = False,
+        moving: bool = False,
     ) -> float:
         """Add a sample; how long the run has lasted (s; −1 when there is none, or while
         ``held``: a sample pushed from outside holds a run that began before it, unable to
@@ -462,8 +487,15 @@ class _Run:
         A held sample's size still counts toward the run's largest change: after the
         pulse the change must keep ``_RETURN_SHARE`` of it — a slip's does, a kick's
         wobble (a run that began in the kick's own rise) does not (hand_truck 3, seed 0:
-        a false alarm while the largest change was the rise's alone)."""
+        a false alarm while the largest change was the rise's alone). A ``moving`` sample
+        (the object accelerating in the hand, :mod:`.slip_turn`) holds a run going for as
+        long as it lasts, its size counting toward the run's largest change, and starts
+        none."""
         running = np.isfinite(self.start_s)
+        if moving:
+            if running:
+                self.peak = max(self.peak, size)
+            return -1.0
         if not held:
             self.held_since_s = float("nan")
         elif running:

@@ -124,6 +124,7 @@ def turn_change(
     *,
     start: int = 0,
     inertia: tuple[Array, float] | None = None,
+    force: tuple[Array, Array, float] | None = None,
 ) -> TurnChange | None:
     """The first slip a turn's readings show against a COM fitted from them (module doc).
 
@@ -173,7 +174,10 @@ def turn_change(
         k = B.shape[2]
         A = np.concatenate([A, B], axis=2)
         prior_info = np.block(
-            [[prior_info, np.zeros((3, k))], [np.zeros((k, 3)), np.eye(k) / j_var]]
+            [
+                [prior_info, np.zeros((3, k))],
+                [np.zeros((k, 3)), np.diag(np.broadcast_to(1.0 / np.asarray(j_var), (k,)))],
+            ]
         )
         mean = np.concatenate([mean, np.zeros(k)])
     info = prior_info.copy()
@@ -184,15 +188,36 @@ def turn_change(
     need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, _MIN_DT_S)))
 
     lo = np.searchsorted(t, t - cfg.window_s, side="right")
+    tau_size = np.linalg.norm(tau, axis=1)
+    carried_nm = 0.0  # the largest torque change of the fit's samples (the grip's re-seat)
+    left_out = kicked.copy()
+    theta = mean
+
+    def moving(j: int) -> bool:
+        """Whether sample j's force (smoothed) is off the rigid body's, the COM's own
+        acceleration ``−m α × c`` with the fit's ``c``, by more than the moving level."""
+        if force is None or cfg.turn_moving_force_n <= 0:
+            return False
+        f_off, alpha, mass = force
+        w = slice(lo[j], j + 1)
+        rigid = np.median(f_off[w] + mass * np.cross(alpha[w], theta[:3]), axis=0)
+        # ... and off the weight alone (a robot whose force does not show the COM's
+        # acceleration, a servo that lags it: off one model is no motion in the hand)
+        still = np.median(f_off[w], axis=0)
+        off = min(float(np.linalg.norm(rigid)), float(np.linalg.norm(still)))
+        return off > cfg.turn_moving_force_n
+
     fed = 0  # samples [0, fed) are in the fit
     for i in range(start, n):
         horizon = t[i] - cfg.turn_lag_s
         # while a run goes, the fit stays where it was when the run began: a slip's own
         # samples never enter the COM they are judged against
         while fed < n and t[fed] <= horizon and not np.isfinite(run.start_s):
-            if not kicked[fed]:
+            left_out[fed] |= moving(fed)
+            if not left_out[fed]:
                 info += AtA[fed]
                 eta += Aty[fed]
+                carried_nm = max(carried_nm, float(tau_size[fed]))
             fed += 1
         if i + 1 - lo[i] < need:
             continue
@@ -203,7 +228,7 @@ def turn_change(
             # model at the turn's start (a wobble left from the motion before, a drift:
             # 0.2 N·m on statics seed 9, hand_truck grasp 1) made a fit weighted with the
             # floor alone too sure of the height, and its extrapolation a false alarm
-            done = ~kicked[:fed]
+            done = ~left_out[:fed]
             r_fit = tau[:fed][done] - A[:fed][done] @ theta
             misfit = float(np.mean(np.sum(r_fit**2, axis=1))) / 3.0 if done.any() else 0.0
             P = P * max(1.0, misfit / floor_nm**2)
@@ -218,8 +243,9 @@ def turn_change(
             cov += (cfg.turn_inertia_tol * model_nm) ** 2 * np.eye(3)
         white = np.linalg.solve(np.linalg.cholesky(cov), change)
         distance = float(np.linalg.norm(white))
-        flagged = size > cfg.torque_change_nm and distance > cfg.torque_sigmas
+        least_nm = cfg.torque_change_nm + cfg.turn_seat_tol * carried_nm
+        flagged = size > least_nm and distance > cfg.torque_sigmas
         held = bool(np.any(kicked[window]))
-        if run.update(float(t[i]), white, distance, flagged, held) >= cfg.persist_s:
+        if run.update(float(t[i]), white, distance, flagged, held, moving(i)) >= cfg.persist_s:
             return TurnChange(float(t[i]), run.start_s, size)
     return None

@@ -129,19 +129,17 @@ class MujocoConfig:
     readings (``stream_turns``), s (0: none, the default). 0.2 (20 samples at 100 Hz)
     gained no early slip detection on the seed-0 sweep (docs/benchmarks.md, MuJoCo,
     session 6)."""
-    stream_turns: bool = False
+    stream_turns: bool = True
     """Return both wrists' readings during a wrist turn and its settling
-    (``turn_wrist``), for the behaviour's turn watch (True), or only the
-    ``turn_stream_s`` still reading (False, the default). Opt-in: with the session-8
-    patch-contact pads the streams find every injected slip of seed 0 within 0.67 s (2.75-6.72
-    s without), but the seed-0 sweep raised 15-16 false alarms with them on and 1 with them
-    off (the turn watch's fit was chosen before those pads; docs/benchmarks.md, MuJoCo,
-    session 8 merged). Default False."""
-    stream_motions: bool = False
+    (``turn_wrist``), for the behaviour's turn watch (True, the default), or only the
+    ``turn_stream_s`` still reading (False). Off in session 8's merged main (the
+    seed-0 sweep raised 15-16 false alarms with the patch-contact pads); on again since
+    session 9, whose turn watch models those pads (``SlipConfig.turn_seat_tol``,
+    ``turn_moving_force_n``; docs/benchmarks.md, MuJoCo, session 9)."""
+    stream_motions: bool = True
     """Return both wrists' readings during EE2's guarded moves, pushes and retracts (EE1
     held still; ``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), for the
-    behaviour's slip watch (True), or None (False, the default; opt-in for the same reason
-    as ``stream_turns``)."""
+    behaviour's slip watch (True, the default), or None (False; as ``stream_turns``)."""
     settle_s: float = 0.6
     """Settling time after each motion before it returns, s."""
     max_push_force_n: float = 150.0
