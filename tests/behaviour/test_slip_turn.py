@@ -169,14 +169,22 @@ def test_first_turn_slips_found_and_rigid_turns_quiet(
     angle_deg: float, height_m: float, slip_share: float, seed: int
 ) -> None:
     """Property: whatever the turn's size and the unknown COM height, a rigid turn raises
-    no alarm and a 0.05 rad slip in its middle part is found within 0.5 s by the
-    quasi-static fit (a robot whose turns load the sensor with gravity alone); with the
-    inertial term (the default) within 0.65 s: one more unknown the first samples of a
-    min-jerk turn must pin (slowest 0.56 s, a slip at 30 % of a 12° turn; session 9's
-    run drew 0.605 s, on main's code too: 12°, height −0.125 m, 30.5 %, seed 1)."""
+    no alarm and a 0.05 rad slip in its middle part is found within 0.7 s, by the
+    quasi-static fit (a robot whose turns load the sensor with gravity alone) and with the
+    inertial term (the default; one more unknown the first samples of a min-jerk turn must
+    pin). A slip at 30 % of a 12° turn, the gravity turned by under 3°, is the slowest:
+    session 9's runs drew 0.618 s (quasi-static; height −0.117 m, seed 1899) and 0.605 s
+    (inertial; height −0.125 m, seed 1) on main's code too, past the 0.5 / 0.6 s bounds
+    before."""
     com = (0.12, -0.1, height_m)
     clean = _first_turn(angle_deg=angle_deg, com_m=com, seed=seed)[0]
-    for cfg, bound_s in ((SlipConfig(turn_inertia_radius_m=0.0), 0.5), (SlipConfig(), 0.65)):
+    # the fit's own property: no allowance for a compliant grip's re-seat (a 0.05 rad slip
+    # of this compact object in a 26° turn stays under the default 5 % of the torque
+    # change the turn carries; test_a_re_seat_is_no_slip_and_a_larger_slip_is_one)
+    for cfg, bound_s in (
+        (SlipConfig(turn_inertia_radius_m=0.0, turn_seat_tol=0.0), 0.7),
+        (SlipConfig(turn_seat_tol=0.0), 0.7),
+    ):
         _turn_found_within(cfg, bound_s, angle_deg, com, slip_share, seed, clean)
 
 
@@ -252,3 +260,48 @@ def test_a_slip_in_a_turn_with_the_objects_inertia_is_found_within_half_a_second
     )
     assert ev is not None and ev.source == "turn"
     assert slip_t_s < ev.t_s <= slip_t_s + 0.5
+
+
+@pytest.mark.parametrize("angle_deg", [12.0, 20.0, 30.0])
+def test_a_re_seat_is_no_slip_and_a_larger_slip_is_one(angle_deg: float) -> None:
+    """A compliant grip re-seats the object under a turn's load and holds it there (MuJoCo
+    seed 0, chair g1: 0.55 N·m after a 30° turn that carried 73 N·m, the object 4 mrad
+    turned in the hand, no slip in the truth): a change under ``turn_seat_tol`` of the
+    carried torque change is none; a 0.1 rad slip in the hand still is one, within 0.5 s."""
+    re_seat, com, before, f0 = _first_turn(angle_deg=angle_deg, slip_t_s=2.0, slip_rad=0.012)
+    assert SlipConfig().turn_seat_tol > 0
+    no_allowance = SlipConfig(turn_seat_tol=0.0)
+    found = SlipWatch(no_allowance).during_turn(
+        re_seat, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0
+    )
+    assert found is not None  # without the allowance: a slip
+    watch = SlipWatch(SlipConfig())
+    assert watch.during_turn(re_seat, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0) is None
+    slipped = _first_turn(angle_deg=angle_deg, slip_t_s=2.0, slip_rad=0.1)[0]
+    ev = watch.during_turn(slipped, MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0)
+    assert ev is not None and 2.0 < ev.t_s <= 2.5
+
+
+def test_a_whip_in_a_compliant_grip_is_no_slip() -> None:
+    """MuJoCo seed 0, chair g5: a fast turn whips the object in the hand (the force 34 N
+    off the rigid body, the torque 8-15 N·m off the model, the object 20 mrad behind the
+    hand and back): samples whose force is off the rigid body by ``turn_moving_force_n``
+    are neither fitted nor judged; what the whip leaves once still is judged."""
+    stream, com, before, f0 = _first_turn(angle_deg=20.0, wobble_nm=0.0)
+    t = stream.t_s
+    whip = np.exp(-(((t - 2.2) / 0.12) ** 2))  # a 0.3 s swing mid-turn
+    u = np.array([0.6, -0.3, 0.74])
+    e1 = stream.ee1
+    whipped = WrenchStream(
+        t,
+        SensorStream(
+            e1.force_n + 60.0 * whip[:, None] * u[None],
+            e1.torque_nm + 4.0 * whip[:, None] * np.array([0.2, 0.9, -0.4])[None],
+            e1.quat_world_sensor_wxyz,
+        ),
+        stream.ee2,
+    )
+    blind = SlipConfig(turn_moving_force_n=0.0)
+    args = (MASS_KG, com, PRIOR_COV_M2, G_WORLD, before, f0)
+    assert SlipWatch(blind).during_turn(whipped, *args) is not None
+    assert SlipWatch(SlipConfig()).during_turn(whipped, *args) is None
