@@ -129,17 +129,21 @@ class MujocoConfig:
     readings (``stream_turns``), s (0: none, the default). 0.2 (20 samples at 100 Hz)
     gained no early slip detection on the seed-0 sweep (docs/benchmarks.md, MuJoCo,
     session 6)."""
-    stream_turns: bool = True
+    stream_turns: bool = False
     """Return both wrists' readings during a wrist turn and its settling
-    (``turn_wrist``), for the behaviour's turn watch (True, the default), or only the
-    ``turn_stream_s`` still reading (False). Off in session 8's merged main (the
-    seed-0 sweep raised 15-16 false alarms with the patch-contact pads); on again since
-    session 9, whose turn watch models those pads (``SlipConfig.turn_seat_tol``,
-    ``turn_moving_force_n``; docs/benchmarks.md, MuJoCo, session 9)."""
-    stream_motions: bool = True
+    (``turn_wrist``), for the behaviour's turn watch (True), or only the
+    ``turn_stream_s`` still reading (False, the default). Opt-in: session 8's merged
+    seed-0 sweep raised 15-16 false alarms with the streams on the patch-contact pads;
+    session 9's turn watch models those pads (``SlipConfig.turn_seat_tol``,
+    ``turn_moving_force_n``) and raised none from the turn and motion watches in the 13
+    clean seed-0 trials it ran, but seed 1's clean trials were not run and the
+    payload fit's ``fit_rejects`` still fires on a re-seat (docs/benchmarks.md, MuJoCo,
+    session 9). Default False."""
+    stream_motions: bool = False
     """Return both wrists' readings during EE2's guarded moves, pushes and retracts (EE1
     held still; ``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), for the
-    behaviour's slip watch (True, the default), or None (False; as ``stream_turns``)."""
+    behaviour's slip watch (True), or None (False, the default; opt-in as
+    ``stream_turns``)."""
     settle_s: float = 0.6
     """Settling time after each motion before it returns, s."""
     max_push_force_n: float = 150.0
