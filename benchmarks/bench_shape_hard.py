@@ -40,6 +40,7 @@ import numpy as np
 import trimesh
 from rich.console import Console
 from rich.table import Table
+from scipy.spatial import cKDTree
 
 from heftkit.errors import PlausibilityError
 from heftkit.shape import (
@@ -66,6 +67,10 @@ N_COVERAGE_POINTS = 1000
 RAY_FREE_SPACING_M = 0.03
 RANDOM_APPROACH_POINTS = 12
 ORACLE_CHOICES = 8
+ORACLE_RESOLUTION = 32
+ORACLE_CHAMFER_SAMPLES = 1000
+PLANE_TRUTH_SAMPLES = 20000
+PLANE_TRUTH_STRIDE = 10
 
 
 @dataclass(frozen=True)
@@ -225,21 +230,65 @@ def score(gp: GPIS, obj: SimObject, resolution: int, seed: int) -> tuple[float, 
     return cd, float(np.sum(covered)) / len(pts)
 
 
+class PlaneTruth:
+    """How far a plane is from a true mirror plane of an object: the mean distance of the
+    reflected true surface from the true surface, % of the bounding-box diagonal (< 1 % is
+    a true plane, docs/benchmarks-shape.md session 8). Uses the truth: diagnostics only."""
+
+    def __init__(self, obj: SimObject) -> None:
+        pts = trimesh.sample.sample_surface(obj.mesh, PLANE_TRUTH_SAMPLES, seed=0)[0]
+        self._tree = cKDTree(pts)
+        self._pts = pts[::PLANE_TRUTH_STRIDE]
+        self._diag = obj.bbox_diagonal_m
+
+    def error_pct(self, normal: np.ndarray, offset_m: float) -> float:
+        u = np.asarray(normal, dtype=float)
+        x = self._pts
+        xr = x - 2.0 * ((x @ u) - offset_m)[:, None] * u
+        return float(100.0 * np.mean(self._tree.query(xr)[0]) / self._diag)
+
+
+def plane_extras(gp: GPIS, truth: PlaneTruth) -> dict[str, Any]:
+    """The fit's accepted planes and every scored candidate, each with its truth error."""
+    acc = [
+        {"u": [round(float(c), 4) for c in r[:3]], "err": round(truth.error_pct(r[:3], r[3]), 2)}
+        for r in np.asarray(gp.symmetry_planes_)
+    ]
+    cands = [
+        {
+            "u": [round(float(c), 4) for c in p.normal],
+            "score": round(p.score, 3),
+            "out": round(p.outlier_fraction, 3),
+            "conf": p.confirmed,
+            "contra": p.contradicted,
+            "err": round(truth.error_pct(p.normal, p.offset_m), 2),
+        }
+        for p in gp.symmetry_candidates_
+    ]
+    return {"planes": acc, "candidates": cands}
+
+
 def accuracy(
-    names: list[str], objs: dict[str, list[SimObject]], seeds: int, resolution: int
+    names: list[str],
+    objs: dict[str, list[SimObject]],
+    seeds: list[int],
+    resolution: int,
+    counts: tuple[int, ...] = CONTACT_COUNTS,
 ) -> list[Row]:
     rows = []
     for part, group in objs.items():
         for obj in group:
-            for n in CONTACT_COUNTS:
-                for seed in range(seeds):
+            truth = PlaneTruth(obj)
+            for n in counts:
+                for seed in seeds:
                     p = probe(obj, n, seed)
                     for name in names:
                         v = VARIANTS[name]
                         rays = free_segments(obj, p) if v.rays else None
                         gp = fit(v, p.contacts_m, p.normals, _free_of(p, v.free), rays)
                         cd, cov = score(gp, obj, resolution, seed)
-                        rows.append(Row(name, obj.name, part, seed, n, cd, cov))
+                        extras = plane_extras(gp, truth) if v.config.symmetry == "detect" else {}
+                        rows.append(Row(name, obj.name, part, seed, n, cd, cov, extras))
     return rows
 
 
@@ -278,12 +327,15 @@ def touches_to_target(
     standoff_m: float = 0.05,
     touch_config: dict[str, Any] | None = None,
     trace: list[tuple[float, bool]] | None = None,
+    oracle_choices: int = ORACLE_CHOICES,
+    picks: list[dict[str, Any]] | None = None,
 ) -> int:
     """Touches (random start included) until the mesh is within TOUCH_TARGET_PCT Chamfer.
 
     ``trace``, when given, receives (Chamfer %, whether the touch before it hit) per fit."""
     rng = np.random.default_rng(seed + 1000)
-    pool = max_touches * (ORACLE_CHOICES if rule == "oracle" else 1)
+    pool = max_touches * (oracle_choices if rule == "oracle" else 1)
+    judge = TrueChamfer(obj, seed) if rule in ("oracle", "oracle_probes") else None
     p = probe_object(
         obj,
         ProbeConfig(n_contacts=pool, n_free_rays=0, approach_free_points=RANDOM_APPROACH_POINTS),
@@ -310,7 +362,9 @@ def touches_to_target(
         if cd <= TOUCH_TARGET_PCT or n_touch >= max_touches:
             return n_touch
         if rule == "oracle":
-            j = _oracle_pick(obj, variant, contacts, normals, free, p, order[random_next:], seed)
+            unused = order[random_next:][:oracle_choices]
+            cands = [(p.contacts_m[k], p.normals[k], _approach_free(p, k)) for k in unused]
+            j = _oracle_pick(judge, variant, contacts, normals, free, cands, gp, picks)
             order[random_next], order[random_next + j] = order[random_next + j], order[random_next]
         if rule in ("random", "oracle"):
             k = order[random_next]
@@ -319,6 +373,20 @@ def touches_to_target(
             free.append(_approach_free(p, k))
             random_next += 1
             n_touch += 1
+            continue
+        if rule == "oracle_probes":
+            # best of oracle_choices random probes by the true Chamfer of the refit; a miss
+            # costs a touch and adds its ray as free space, like random_probes
+            rays = [_random_ray(obj, rng) for _ in range(oracle_choices)]
+            shots = [_execute(obj, a, d) for a, d in rays]
+            j = _oracle_pick(judge, variant, contacts, normals, free, shots, gp, picks)
+            hit, normal, fpts = shots[j]
+            n_touch += 1
+            last_hit = hit is not None
+            free.append(fpts)
+            if hit is not None and normal is not None:
+                contacts.append(hit)
+                normals.append(normal)
             continue
         if rule == "random_probes":
             start, approach = _random_ray(obj, rng)
@@ -369,31 +437,79 @@ def _approach_free(p: ProbeResult, k: int) -> np.ndarray:
     return p.free_m[k * RANDOM_APPROACH_POINTS : (k + 1) * RANDOM_APPROACH_POINTS]
 
 
+class TrueChamfer:
+    """The bench's Chamfer % against one object's true mesh, with the truth's samples and
+    nearest-point index built once (the oracles score hundreds of refits per object)."""
+
+    def __init__(self, obj: SimObject, seed: int, n: int = ORACLE_CHAMFER_SAMPLES) -> None:
+        self._pa = trimesh.sample.sample_surface(obj.mesh, n, seed=seed)[0]
+        self._qa = cKDTree(trimesh.sample.sample_surface(obj.mesh, 4 * n, seed=seed + 2)[0])
+        self._n, self._seed, self._diag = n, seed, obj.bbox_diagonal_m
+
+    def __call__(self, mesh: trimesh.Trimesh) -> float:
+        pb = trimesh.sample.sample_surface(mesh, self._n, seed=self._seed + 1)[0]
+        qb = cKDTree(trimesh.sample.sample_surface(mesh, 4 * self._n, seed=self._seed + 3)[0])
+        cd = 0.5 * float(np.mean(qb.query(self._pa)[0]) + np.mean(self._qa.query(pb)[0]))
+        return 100.0 * cd / self._diag
+
+
+Shot = tuple[np.ndarray | None, np.ndarray | None, np.ndarray]
+
+
 def _oracle_pick(
-    obj: SimObject,
+    judge: TrueChamfer | None,
     variant: Variant,
     contacts: list[np.ndarray],
     normals: list[np.ndarray],
     free: list[np.ndarray],
-    p: ProbeResult,
-    unused: list[int],
-    seed: int,
+    shots: list[Shot],
+    gp: GPIS,
+    picks: list[dict[str, Any]] | None = None,
 ) -> int:
-    """Upper bound on selection (uses the truth): of the next ORACLE_CHOICES unused random
-    touches, the position (in ``unused``) of the one whose refit has the smallest Chamfer."""
-    best, best_cd = 0, np.inf
-    for j, k in enumerate(unused[:ORACLE_CHOICES]):
-        gp = fit(
-            variant,
-            np.vstack([contacts, p.contacts_m[k]]),
-            np.vstack([normals, p.normals[k]]),
-            np.concatenate([*free, _approach_free(p, k)]),
-        )
-        mesh = extract_mesh(gp, None, MeshConfig(resolution=32, with_sigma=False))
-        cd = _chamfer_pct(obj, mesh, 1000, seed)
-        if cd < best_cd:
-            best, best_cd = j, cd
+    """Upper bound on selection (uses the truth): of the candidate ``shots`` (contact or
+    None for a miss, its normal, its free points), the index of the one whose refit has
+    the smallest true Chamfer. ``picks`` receives what the pick and the pool looked like
+    under the current model ``gp`` (hit, |μ|/σ and σ at the contact, distance to the
+    nearest touch, Chamfer after)."""
+    assert judge is not None
+    cds = []
+    for hit, normal, fpts in shots:
+        c = contacts if hit is None else [*contacts, hit]
+        n = normals if normal is None else [*normals, normal]
+        g = fit(variant, np.array(c), np.array(n), np.concatenate([*free, fpts]))
+        mesh = extract_mesh(g, None, MeshConfig(resolution=ORACLE_RESOLUTION, with_sigma=False))
+        cds.append(judge(mesh))
+    best = int(np.argmin(cds))
+    if picks is not None:
+        picks.append(_pick_stats(gp, contacts, shots, cds, best))
     return best
+
+
+def _pick_stats(
+    gp: GPIS, contacts: list[np.ndarray], shots: list[Shot], cds: list[float], best: int
+) -> dict[str, Any]:
+    """The oracle's pick beside its candidate pool, under the model before the touch."""
+    hits = [i for i, s in enumerate(shots) if s[0] is not None]
+    x = np.array([shots[i][0] for i in hits]).reshape(-1, 3)
+    stats: dict[str, Any] = {"best": best, "hit": shots[best][0] is not None}
+    stats["cd_best"] = round(cds[best], 3)
+    stats["cd_median"] = round(float(np.median(cds)), 3)
+    stats["hit_share"] = round(len(hits) / len(shots), 3)
+    if hits:
+        inside = gp.in_domain(x)
+        pred = gp.predict(np.where(inside[:, None], x, gp.center_m_), return_var=True)
+        sig = np.sqrt(np.maximum(np.asarray(pred.var), 1e-30))
+        z = np.abs(np.asarray(pred.mean)) / sig
+        dist = np.min(np.linalg.norm(x[:, None, :] - np.array(contacts)[None], axis=2), axis=1)
+        rank = {i: r for r, i in enumerate(hits)}
+        stats["pool"] = {
+            "z": [round(float(v), 2) for v in z],
+            "sigma_m": [round(float(v), 4) for v in sig],
+            "dist_m": [round(float(v), 3) for v in dist],
+            "cd": [round(cds[i], 3) for i in hits],
+        }
+        stats["pick_index_in_hits"] = rank.get(best)
+    return stats
 
 
 @dataclass(frozen=True)
@@ -412,10 +528,85 @@ def _max_sigma(gp: GPIS, mesh: trimesh.Trimesh, standoff_m: float = 0.05) -> _Ca
     return _Cand(verts[i] + standoff_m * n, -n)
 
 
+def _mean(rows: list[Row], name: str, part: str, n: int, seed: int | None, attr: str) -> float:
+    """Mean of ``attr`` over the rows of one variant, part and contact count (and seed)."""
+    vals = [
+        getattr(r, attr)
+        for r in rows
+        if r.variant == name
+        and r.part == part
+        and r.n_contacts == n
+        and (seed is None or r.seed == seed)
+    ]
+    return float(np.mean(vals)) if vals else float("nan")
+
+
+def summary_table(
+    rows: list[Row],
+    names: list[str],
+    objs: dict[str, list[SimObject]],
+    seeds: list[int],
+    counts: tuple[int, ...],
+    resolution: int,
+) -> Table:
+    """Mean Chamfer % and 2σ coverage per variant and part, over all seeds and per seed."""
+    table = Table(title=f"generated set, probe seeds {seeds}, {resolution}³ mesh")
+    for col in ("variant", "part", "seed", "objects"):
+        table.add_column(col, justify="right")
+    for n in counts:
+        table.add_column(f"CD% {n}", justify="right")
+    for n in counts:
+        table.add_column(f"2σ cover {n}", justify="right")
+    for name in names:
+        for part in objs:
+            for seed in [None, *seeds] if len(seeds) > 1 else [None]:
+                cd = [_mean(rows, name, part, n, seed, "chamfer_pct") for n in counts]
+                cov = [_mean(rows, name, part, n, seed, "coverage") for n in counts]
+                table.add_row(
+                    name,
+                    part,
+                    "all" if seed is None else str(seed),
+                    str(len(objs[part])),
+                    *[f"{c:.2f}" for c in cd],
+                    *[f"{100 * c:.1f} %" for c in cov],
+                )
+    return table
+
+
+def family_table(rows: list[Row], names: list[str], counts: tuple[int, ...]) -> Table:
+    """Mean Chamfer % per object family (all parts and seeds)."""
+    table = Table(title="per family, CD% " + " / ".join(str(n) for n in counts) + " (all parts)")
+    table.add_column("family")
+    for name in names:
+        table.add_column(name, justify="right")
+    for fam in sorted({r.shape.rsplit("-", 1)[0] for r in rows}):
+        cells = []
+        for name in names:
+            vals = [
+                np.mean(
+                    [
+                        r.chamfer_pct
+                        for r in rows
+                        if r.variant == name
+                        and r.n_contacts == n
+                        and r.shape.rsplit("-", 1)[0] == fam
+                    ]
+                )
+                for n in counts
+            ]
+            cells.append(" / ".join(f"{v:.2f}" for v in vals))
+        table.add_row(fam, *cells)
+    return table
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--variants", default="paper,paper+free", help="comma list")
     parser.add_argument("--seeds", type=int, default=3, help="probe seeds per shape (3)")
+    parser.add_argument(
+        "--seed-list", default="", help="comma list of probe seeds (overrides --seeds)"
+    )
+    parser.add_argument("--contacts", default="15,40", help="comma list of contact counts (15,40)")
     parser.add_argument("--n-objects", type=int, default=44, help="generated objects (44)")
     parser.add_argument("--set-seed", type=int, default=DEFAULT_SEED)
     parser.add_argument(
@@ -427,6 +618,12 @@ def main() -> None:
     parser.add_argument("--touch-variant", default="paper+free")
     parser.add_argument("--touch-rules", default="random,max_sigma,path_information")
     parser.add_argument("--max-touches", type=int, default=60)
+    parser.add_argument(
+        "--oracle-choices",
+        type=int,
+        default=ORACLE_CHOICES,
+        help=f"candidates per step of the oracles ({ORACLE_CHOICES})",
+    )
     parser.add_argument(
         "--touch-config", default="{}", help="JSON of NextTouchConfig fields for the rules"
     )
@@ -457,57 +654,27 @@ def main() -> None:
     names = args.variants.split(",")
     out: dict[str, Any] = {"args": vars(args)}
     if not args.no_accuracy:
-        rows = accuracy(names, objs, args.seeds, args.resolution)
-        table = Table(title=f"generated set, {args.seeds} seeds, {args.resolution}³ mesh")
-        for col in ("variant", "part", "objects", "CD% 15", "CD% 40", "2σ cover 15", "cover 40"):
-            table.add_column(col, justify="right")
-        summary = []
-        for name in names:
-            for part in objs:
-                sel = {
-                    n: [
-                        r
-                        for r in rows
-                        if r.variant == name and r.part == part and r.n_contacts == n
-                    ]
-                    for n in CONTACT_COUNTS
-                }
-                cd = {n: float(np.mean([r.chamfer_pct for r in sel[n]])) for n in CONTACT_COUNTS}
-                cov = {n: float(np.mean([r.coverage for r in sel[n]])) for n in CONTACT_COUNTS}
-                summary.append({"variant": name, "part": part, "chamfer_pct": cd, "coverage": cov})
-                table.add_row(
-                    name,
-                    part,
-                    str(len(objs[part])),
-                    f"{cd[15]:.2f}",
-                    f"{cd[40]:.2f}",
-                    f"{100 * cov[15]:.1f} %",
-                    f"{100 * cov[40]:.1f} %",
-                )
-        console.print(table)
-        per_family = Table(title="per family, CD% 15 / 40 (all parts)")
-        per_family.add_column("family")
-        for name in names:
-            per_family.add_column(name, justify="right")
-        fams = sorted({r.shape.rsplit("-", 1)[0] for r in rows})
-        for fam in fams:
-            cells = []
-            for name in names:
-                vals = [
-                    np.mean(
-                        [
-                            r.chamfer_pct
-                            for r in rows
-                            if r.variant == name
-                            and r.n_contacts == n
-                            and r.shape.rsplit("-", 1)[0] == fam
-                        ]
-                    )
-                    for n in CONTACT_COUNTS
-                ]
-                cells.append(f"{vals[0]:.2f} / {vals[1]:.2f}")
-            per_family.add_row(fam, *cells)
-        console.print(per_family)
+        seeds = (
+            [int(x) for x in args.seed_list.split(",")]
+            if args.seed_list
+            else list(range(args.seeds))
+        )
+        counts = tuple(int(x) for x in args.contacts.split(","))
+        rows = accuracy(names, objs, seeds, args.resolution, counts)
+        console.print(summary_table(rows, names, objs, seeds, counts, args.resolution))
+        console.print(family_table(rows, names, counts))
+        summary = [
+            {
+                "variant": name,
+                "part": part,
+                "seed": seed,
+                "chamfer_pct": {n: _mean(rows, name, part, n, seed, "chamfer_pct") for n in counts},
+                "coverage": {n: _mean(rows, name, part, n, seed, "coverage") for n in counts},
+            }
+            for name in names
+            for part in objs
+            for seed in [None, *seeds]
+        ]
         out["rows"] = [r.__dict__ for r in rows]
         out["summary"] = summary
     if args.touches:
@@ -519,6 +686,7 @@ def main() -> None:
                 for seed in range(args.seeds):
                     for rule in rules:
                         trace: list[tuple[float, bool]] = []
+                        picks: list[dict[str, Any]] = []
                         k = touches_to_target(
                             obj,
                             rule,
@@ -528,6 +696,8 @@ def main() -> None:
                             variant,
                             touch_config=json.loads(args.touch_config),
                             trace=trace,
+                            oracle_choices=args.oracle_choices,
+                            picks=picks,
                         )
                         touch_rows.append(
                             {
@@ -538,6 +708,7 @@ def main() -> None:
                                 "touches": k,
                                 "misses": sum(not h for _, h in trace),
                                 "trace": [c for c, _ in trace],
+                                "picks": picks,
                             }
                         )
         table = Table(

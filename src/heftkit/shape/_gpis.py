@@ -58,7 +58,12 @@ from heftkit.shape._model.free_rays import place_on_rays, ray_round
 from heftkit.shape._model.kernel import kernel_for
 from heftkit.shape._model.posterior import Contact, Posterior
 from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
-from heftkit.shape._model.symmetry import MirrorPlane, detect_planes, mirror_copies
+from heftkit.shape._model.symmetry import (
+    MirrorPlane,
+    candidate_planes,
+    choose_planes,
+    mirror_copies,
+)
 from heftkit.shape._model.training import RowBlock, RowKind, contact_rows, uniform_rows
 
 __all__ = ["GPIS", "GPISPrediction"]
@@ -122,6 +127,7 @@ class GPIS:
         self.config = GPISConfig() if config is None else config
         self._posterior: Posterior | None = None
         self._planes: list[MirrorPlane] = []
+        self._candidates: list[MirrorPlane] = []
         self._real_scale = 0.0
         """With mirror planes, the evidence scale of the real rows alone; 0 otherwise."""
         self._source: list[int] = []
@@ -193,7 +199,7 @@ class GPIS:
             check_extent(np.vstack([contacts, cloud]), self.config, "contact and cloud point")
         check_normals(contacts, nrm, self.config)
         cfg = self.config.for_extent(extent)  # ε, offsets, padding scaled to small objects
-        self._planes = []
+        self._planes, self._candidates = [], []
         keep = thin_contacts(contacts, cfg.max_contacts)
         contacts, nrm = contacts[keep], nrm[keep]
         post = _build_posterior(contacts, nrm, free, cloud, cfg)
@@ -202,7 +208,11 @@ class GPIS:
             free = np.vstack([free, placed])
         self._real_scale = 0.0
         if cfg.symmetry == "detect":
-            self._planes = _detect(post, contacts, nrm)
+            self._candidates = _candidates(post, contacts, nrm)
+            self._planes = [
+                p.shifted(-post.domain.center) for p in choose_planes(self._candidates, post.config)
+            ]
+            self._candidates = [p.shifted(-post.domain.center) for p in self._candidates]
             self._real_scale = self._object_scale(post) if self._planes else 0.0
         if self._planes:
             copies = 2 ** len(self._planes)
@@ -532,6 +542,13 @@ class GPIS:
         return np.array([[*p.normal, p.offset_m] for p in self._planes]).reshape(-1, 4)
 
     @property
+    def symmetry_candidates_(self) -> list[MirrorPlane]:
+        """Every candidate mirror plane the detector scored at the last fit, accepted or not,
+        input frame (empty with ``symmetry="none"``): diagnostics for the plane tests."""
+        self._fitted()
+        return list(self._candidates)
+
+    @property
     def prior_center_m_(self) -> NDArray[np.float64]:
         post = self._fitted()
         return post.prior.center + post.domain.center
@@ -651,10 +668,11 @@ def _build_posterior(
     return post
 
 
-def _detect(
+def _candidates(
     post: Posterior, contacts: NDArray[np.float64], nrm: NDArray[np.float64]
 ) -> list[MirrorPlane]:
-    """Mirror planes (input frame) supported by the posterior of the real evidence."""
+    """Every candidate mirror plane, scored by the posterior of the real evidence, in the
+    posterior's (centred) frame (:func:`~heftkit.shape._model.symmetry.candidate_planes`)."""
 
     def predict(q_c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         at = post.at(np.ascontiguousarray(q_c), True, False)
@@ -662,5 +680,4 @@ def _detect(
         return at.mean, at.var
 
     center = post.domain.center
-    planes = detect_planes(contacts - center, nrm, predict, post.domain.contains, post.config)
-    return [p.shifted(-center) for p in planes]
+    return candidate_planes(contacts - center, nrm, predict, post.domain.contains, post.config)

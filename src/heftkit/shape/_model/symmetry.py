@@ -47,6 +47,7 @@ from heftkit.shape._config import GPISConfig
 __all__ = [
     "MirrorPlane",
     "candidate_planes",
+    "choose_planes",
     "detect_planes",
     "mirror_copies",
     "plane_accepted",
@@ -294,7 +295,12 @@ def detect_planes(
         at most ``cfg.symmetry_fallback_score`` (> 0) and its outlier fraction at most
         ``cfg.symmetry_fallback_max_outliers``.
     """
-    candidates = candidate_planes(contacts, normals, predict, in_domain, cfg)
+    return choose_planes(candidate_planes(contacts, normals, predict, in_domain, cfg), cfg)
+
+
+def choose_planes(candidates: list[MirrorPlane], cfg: GPISConfig) -> list[MirrorPlane]:
+    """The planes :func:`detect_planes` accepts of scored ``candidates``
+    (:func:`candidate_planes`), best first, orthogonalised (see :func:`detect_planes`)."""
     accepted = [p for p in candidates if plane_accepted(p, cfg)]
     if not accepted and candidates and cfg.symmetry_fallback_score > 0.0:
         best = min(candidates, key=lambda p: p.score)
