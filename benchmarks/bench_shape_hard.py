@@ -257,6 +257,7 @@ def plane_extras(gp: GPIS, truth: PlaneTruth) -> dict[str, Any]:
     cands = [
         {
             "u": [round(float(c), 4) for c in p.normal],
+            "d": round(p.offset_m, 5),
             "score": round(p.score, 3),
             "out": round(p.outlier_fraction, 3),
             "conf": p.confirmed,
@@ -711,6 +712,8 @@ def main() -> None:
                                 "picks": picks,
                             }
                         )
+                        if args.json:  # so far, in case a long oracle run is stopped
+                            _write_json(args.json, {**out, "touches": touch_rows})
         table = Table(
             title=f"touches until ≤ {TOUCH_TARGET_PCT} % Chamfer (cap {args.max_touches})"
         )
@@ -727,8 +730,12 @@ def main() -> None:
         out["touches"] = touch_rows
     console.print(f"total {time.perf_counter() - t0:.0f} s")
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(out, fh, indent=2)
+        _write_json(args.json, out)
+
+
+def _write_json(path: str, out: dict[str, Any]) -> None:
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(out, fh, indent=2)
 
 
 if __name__ == "__main__":

@@ -276,3 +276,21 @@ def test_negative_fallback_score_is_refused() -> None:
         GPISConfig(symmetry_fallback_score=-1.0)
     with pytest.raises(ConfigError, match="symmetry_fallback_max_outliers"):
         GPISConfig(symmetry_fallback_max_outliers=1.5)
+
+
+def test_fit_keeps_its_scored_candidates_and_accepts_what_choose_planes_does() -> None:
+    """symmetry_candidates_ (input frame) are the planes the fit chose from: choose_planes
+    on them gives the accepted planes; "none" keeps no candidates."""
+    from heftkit.shape._model.symmetry import choose_planes
+
+    _, p = _probe(34, 15)
+    gp = GPIS(DETECT).fit(p.contacts_m, p.normals, free_m=p.free_m)
+    cands = gp.symmetry_candidates_
+    assert len(cands) >= 3
+    chosen = choose_planes(cands, DETECT)
+    got = np.array([[*pl.normal, pl.offset_m] for pl in chosen]).reshape(-1, 4)
+    np.testing.assert_allclose(got, gp.symmetry_planes_, atol=1e-12)
+    # the chair's left-right plane y = 0 is a candidate in the input frame
+    assert any(abs(pl.normal[1]) > 0.999 and abs(pl.offset_m) < 0.01 for pl in cands)
+    plain = GPIS().fit(p.contacts_m, p.normals, free_m=p.free_m)
+    assert plain.symmetry_candidates_ == []
