@@ -16,12 +16,19 @@ time by a rule -- ``random`` (the next *hit* of a random probe: its misses are f
 unseen), ``random_probes`` (random rays drawn the same way, a miss costs a touch and adds its
 ray as free space), the paper's ``max_sigma`` vertex, :func:`next_touches` (its rule; ``path_mirror``: with
 ``mirror_every``, one in k touches at a candidate mirror plane's image of a contact) or the
-truth-using ``oracle`` -- until the mesh is within 3 % Chamfer (capped at ``--max-touches``);
+truth-using oracles -- ``oracle`` (of the next ``--oracle-choices`` random hits, the one whose
+refit has the smallest true Chamfer; misses free) and ``oracle_probes`` (of as many random
+probes, misses paid as touches, their rays free space) -- until the mesh is within 3 %
+Chamfer (capped at ``--max-touches``);
 the JSON keeps each run's misses and its Chamfer trace. ``--part catalogue`` scores
 heftkit's own objects instead of the generated ones. A chosen
 touch is executed as a probe: a ray from the candidate's start point along its approach; if
 it hits the true mesh, the hit and the true normal are the contact, and its free approach
 path is free space; if it misses, the whole ray is free space.
+
+``--seed-list 0,1,2`` picks the probe seeds (else ``range(--seeds)``), ``--contacts 15`` the
+contact counts; every accuracy row's ``extras`` lists the fit's accepted mirror planes and
+every scored candidate with its distance from a true plane (:class:`PlaneTruth`).
 
 Run:  .venv/bin/python benchmarks/bench_shape_hard.py [--variants paper,default] [--seeds 3]
       [--n-objects 44] [--part dev|held|both] [--touches] [--json OUT.json]
