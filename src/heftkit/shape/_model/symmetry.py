@@ -299,8 +299,23 @@ def detect_planes(
 
 
 def choose_planes(candidates: list[MirrorPlane], cfg: GPISConfig) -> list[MirrorPlane]:
-    """The planes :func:`detect_planes` accepts of scored ``candidates``
-    (:func:`candidate_planes`), best first, orthogonalised (see :func:`detect_planes`)."""
+    """The planes :func:`detect_planes` accepts of already scored candidates.
+
+    Parameters
+    ----------
+    candidates : list of MirrorPlane
+        Scored and counted candidates, one per candidate normal (:func:`candidate_planes`),
+        all in one frame.
+    cfg : GPISConfig
+        The ``symmetry_*`` settings (tests, fallback, most planes).
+
+    Returns
+    -------
+    list of MirrorPlane
+        Those passing :func:`plane_accepted` (or the fallback plane alone when none does),
+        best score first, at most ``cfg.symmetry_max_planes``, orthogonalised; in the
+        candidates' frame.
+    """
     accepted = [p for p in candidates if plane_accepted(p, cfg)]
     if not accepted and candidates and cfg.symmetry_fallback_score > 0.0:
         best = min(candidates, key=lambda p: p.score)
