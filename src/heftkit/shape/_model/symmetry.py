@@ -47,6 +47,7 @@ from heftkit.shape._config import GPISConfig
 __all__ = [
     "MirrorPlane",
     "candidate_planes",
+    "choose_planes",
     "detect_planes",
     "mirror_copies",
     "plane_accepted",
@@ -294,7 +295,27 @@ def detect_planes(
         at most ``cfg.symmetry_fallback_score`` (> 0) and its outlier fraction at most
         ``cfg.symmetry_fallback_max_outliers``.
     """
-    candidates = candidate_planes(contacts, normals, predict, in_domain, cfg)
+    return choose_planes(candidate_planes(contacts, normals, predict, in_domain, cfg), cfg)
+
+
+def choose_planes(candidates: list[MirrorPlane], cfg: GPISConfig) -> list[MirrorPlane]:
+    """The planes :func:`detect_planes` accepts of already scored candidates.
+
+    Parameters
+    ----------
+    candidates : list of MirrorPlane
+        Scored and counted candidates, one per candidate normal (:func:`candidate_planes`),
+        all in one frame.
+    cfg : GPISConfig
+        The ``symmetry_*`` settings (tests, fallback, most planes).
+
+    Returns
+    -------
+    list of MirrorPlane
+        Those passing :func:`plane_accepted` (or the fallback plane alone when none does),
+        best score first, at most ``cfg.symmetry_max_planes``, orthogonalised; in the
+        candidates' frame.
+    """
     accepted = [p for p in candidates if plane_accepted(p, cfg)]
     if not accepted and candidates and cfg.symmetry_fallback_score > 0.0:
         best = min(candidates, key=lambda p: p.score)
