@@ -144,16 +144,18 @@ class MujocoConfig:
     stream_turns: bool = False
     """Return both wrists' readings during a wrist turn and its settling
     (``turn_wrist``), for the behaviour's turn watch (True), or only the
-    ``turn_stream_s`` still reading (False, the default). Opt-in: with the session-8
-    patch-contact pads the streams find every injected slip of seed 0 within 0.67 s (2.75-6.72
-    s without), but the seed-0 sweep raised 15-16 false alarms with them on and 1 with them
-    off (the turn watch's fit was chosen before those pads; docs/benchmarks.md, MuJoCo,
-    session 8 merged). Default False."""
+    ``turn_stream_s`` still reading (False, the default). Opt-in: session 8's merged
+    seed-0 sweep raised 15-16 false alarms with the streams on the patch-contact pads;
+    session 9's turn watch models those pads (``SlipConfig.turn_seat_tol``,
+    ``turn_moving_force_n``) and raised none from the turn and motion watches in the 13
+    clean seed-0 trials it ran, but seed 1's clean trials were not run and the
+    payload fit's ``fit_rejects`` still fires on a re-seat (docs/benchmarks.md, MuJoCo,
+    session 9). Default False."""
     stream_motions: bool = False
     """Return both wrists' readings during EE2's guarded moves, pushes and retracts (EE1
     held still; ``GuardedMove.wrenches``, ``PushResult.wrenches``, ``retract()``), for the
-    behaviour's slip watch (True), or None (False, the default; opt-in for the same reason
-    as ``stream_turns``)."""
+    behaviour's slip watch (True), or None (False, the default; opt-in as
+    ``stream_turns``)."""
     settle_s: float = 0.6
     """Settling time after each motion before it returns, s. (0.4 was tried in session 9:
     12-17 s of robot time a trial less, but EE2's motion streams then dropped a sample
