@@ -365,3 +365,30 @@ def test_letting_go_of_a_push_ramps_its_force_down_and_backs_off_out_of_the_cont
     assert motion.unload() is None  # nothing held any more
     robot.retract()  # backs off and goes home clear of the chair
     assert not motion._a2_touching()
+
+
+def test_the_holding_hand_touching_its_object_is_no_ee2_collision(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """After a slip the object may rest on EE1's palm: no EE2 motion caused that, so the
+    motion watch lets the holding hand's palm, fingers and pads touch it (seed 1 hand_truck
+    grasp 2 failed every approach on 'a1_palm touches obj_2'); any other geom is a
+    collision, EE2's own links included."""
+    from heftkit.errors import CollisionError
+
+    motion = stanchion.motion
+    eng = motion.engine
+    obj = next(g for g in range(eng.model.ngeom) if eng.geom_name(g).startswith("obj_"))
+    palm = eng.model.geom("a1_palm").id
+    link = next(
+        g
+        for g in range(eng.model.ngeom)
+        if eng.geom_name(g).startswith("a2_") and eng.geom_name(g) not in ("a2_tool",)
+    )
+    monkeypatch.setattr(eng, "object_contacts", lambda: [(palm, obj)])
+    motion._check_collisions(allow_ee1_hand=True, allow_ee2=False, what="the EE2 approach")
+    with pytest.raises(CollisionError, match="a1_palm"):
+        motion._check_collisions(allow_ee1_hand=False, allow_ee2=False, what="the lift")
+    monkeypatch.setattr(eng, "object_contacts", lambda: [(link, obj)])
+    with pytest.raises(CollisionError, match=eng.geom_name(link)):
+        motion._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the EE2 approach")

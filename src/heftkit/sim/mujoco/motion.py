@@ -265,7 +265,9 @@ class Motion(Ee2Cartesian, Ee2Routes):
             name = eng.geom_name(g)
             if name == "support":
                 continue
-            ee1_hand = g in eng.pad_geoms or name.startswith("a1_finger")
+            # The holding hand (pads, fingers, palm) touches what it holds: after a slip the
+            # object may rest on the palm, which no EE2 motion caused.
+            ee1_hand = g in eng.pad_geoms or name.startswith(("a1_finger", "a1_palm"))
             if ee1_hand and allow_ee1_hand:
                 continue
             if allow_ee2 and name in ("a2_tool",):
