@@ -388,3 +388,25 @@ def test_a_lift_that_never_reads_clean_stops_with_a_reason(mode: str) -> None:
     assert rep.failure_reason == "com_not_confident"
     assert "none of 3 lift readings" in rep.failure_detail
     assert len(log.of_kind("lift_reread")) == 2
+
+
+class _RefuseEveryApproach(DoubleRobot):
+    """Every guarded move is refused before it moves (its start out of reach)."""
+
+    def guarded_move(
+        self, start_ee1_m: Any, direction_ee1: Any, max_distance_m: float, contact_force_n: float
+    ) -> Any:
+        from heftkit.errors import ReachLimitError
+
+        raise ReachLimitError(f"start {np.round(start_ee1_m, 3).tolist()} out of reach")
+
+
+def test_no_touch_made_says_the_approaches_were_refused() -> None:
+    solid = box_solid([0.0, 0.0, 0.3], [0.3, 0.3, 0.6])
+    robot = _RefuseEveryApproach(solid=solid, mass_kg=10.0, com_ee1_m=np.array([0.0, 0.0, 0.3]))
+    rep, log = _run(robot)
+    assert rep.failure_reason == "shape_not_confident"
+    assert rep.touches == 0
+    assert log.of_kind("touch_refused")  # the probes were tried and refused
+    assert "refused by the arm or collided" in rep.failure_detail
+    assert "first 0 touches" not in rep.failure_detail

@@ -306,6 +306,13 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
     return_to_lift(trial)
     trial.enter("shape_probe", phase="initial")
     found = initial_shape_probes(trial)
+    if found == 0 and trial.touches == 0:
+        raise TrialStop(
+            "shape_not_confident",
+            "every approach of the first shape probes (from below, around the hand, toward "
+            "the COM) was refused by the arm or collided: no touch was made; grasp the object "
+            "so more of it faces the second arm, within its reach",
+        )
     if found == 0:
         raise TrialStop(
             "shape_not_confident",
