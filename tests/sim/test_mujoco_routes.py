@@ -93,6 +93,19 @@ def test_an_approach_no_joint_line_reaches_comes_in_along_its_line() -> None:
     assert not motion._a2_touching()
 
 
+def _after_a_guarded_line() -> tuple[MujocoRobot, np.ndarray]:
+    """The stanchion robot after one guarded line of EE2 that met the post (0.3 m out along
+    world −y toward the COM); the line's direction (3,) in the world."""
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    T = robot.T_world_ee1()
+    inv = T.inverse()
+    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    d_w = np.array([0.0, -1.0, 0.0])
+    start = inv.apply((com_w - 0.3 * d_w)[None])[0]
+    assert robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome == "contact"
+    return robot, d_w
+
+
 @pytest.mark.slow
 def test_an_approach_can_come_the_way_an_earlier_guarded_line_went() -> None:
     """A guarded line leaves its trace (joint samples 3 cm apart); an approach to a point
@@ -100,14 +113,8 @@ def test_an_approach_can_come_the_way_an_earlier_guarded_line_went() -> None:
     object; an EE1 move forgets the traces (the object moved with it)."""
     from heftkit.sim.mujoco.cartesian import LINE_SAMPLE_M
 
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    robot, d_w = _after_a_guarded_line()
     motion = robot.motion
-    T = robot.T_world_ee1()
-    inv = T.inverse()
-    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
-    d_w = np.array([0.0, -1.0, 0.0])
-    start = inv.apply((com_w - 0.3 * d_w)[None])[0]
-    assert robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome == "contact"
     (trace,) = motion._lines
     fronts = np.array([p for p, _ in trace.samples])
     gaps = np.linalg.norm(np.diff(fronts, axis=0), axis=1)
@@ -134,14 +141,8 @@ def test_an_approach_can_go_back_the_way_the_arm_went() -> None:
     every completed approach and guarded line; an approach to a point on an earlier line
     is routed along travelled edges, clear of the object, even with every other route
     family refused; an EE1 move forgets the roadmap (the object moved with it)."""
-    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    robot, d_w = _after_a_guarded_line()
     motion = robot.motion
-    T = robot.T_world_ee1()
-    inv = T.inverse()
-    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
-    d_w = np.array([0.0, -1.0, 0.0])
-    start = inv.apply((com_w - 0.3 * d_w)[None])[0]
-    assert robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome == "contact"
     assert len(motion._roadmap) >= 3  # the approach's waypoints and the line's samples
     robot.retract()
     (trace,) = motion._lines
