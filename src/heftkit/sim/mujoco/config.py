@@ -160,6 +160,16 @@ class MujocoConfig:
     """Settling time after each motion before it returns, s. (0.4 was tried in session 9:
     12-17 s of robot time a trial less, but EE2's motion streams then dropped a sample
     after the approach and held the line's settle: ``tests/sim/test_mujoco_robot.py``.)"""
+    route_plan_time_s: float = 1.0
+    """Longest search of EE2's joint-space planner (OMPL RRTConnect,
+    ``joint_planner.JointPlanner``) for one route, s; a query it does not solve within
+    this is a "no route" refusal. Default 1.0 (session 10)."""
+    route_max_step_rad: float = 0.01
+    """Largest joint step between the checked states of a route's joint-space lines,
+    rad (EE2's links, sensor, rod and tool ``routes.ROUTE_CLEARANCE_M`` clear of the
+    object and the robot's other bodies). Default 0.01 (session 10; ~1 cm of tool motion
+    at the arm's 1 m reach): session 9 checked every 0.1 rad, ~8 cm of tool motion, and
+    stanchion g1 of seed 0 ran its tool into the object on 12 approaches so."""
     max_push_force_n: float = 150.0
     """Largest push force of EE2, N (``RobotLimits.ee2_max_force_n``)."""
     ee1_max_force_n: float = 400.0
@@ -208,6 +218,8 @@ class MujocoConfig:
             "carry_speed_rad_s",
             "seat_max_angle_rad",
             "settle_s",
+            "route_plan_time_s",
+            "route_max_step_rad",
             "max_push_force_n",
             "ee1_max_force_n",
             "ee1_max_torque_nm",

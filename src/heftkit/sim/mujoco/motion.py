@@ -21,9 +21,10 @@ from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.grip import HandGrasp, hand_grasps
 from heftkit.sim.mujoco.ik import ArmIK
+from heftkit.sim.mujoco.joint_planner import JointPlanner
 from heftkit.sim.mujoco.placement import choose_placement
 from heftkit.sim.mujoco.roadmap import Roadmap
-from heftkit.sim.mujoco.routes import ROADMAP_SAME_RAD, Ee2Routes
+from heftkit.sim.mujoco.routes import ROADMAP_SAME_RAD, ROUTE_CLEARANCE_M, Ee2Routes
 from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
@@ -72,9 +73,11 @@ def _link_geoms(prefix: str) -> list[str]:
 class Motion(Ee2Cartesian, Ee2Routes):
     """The scene for one object and grasp, and the robot's motion primitives."""
 
-    def __init__(self, obj: SimObject, grasp: int, cfg: MujocoConfig) -> None:
+    def __init__(self, obj: SimObject, grasp: int, cfg: MujocoConfig, *, seed: int = 0) -> None:
         self.obj = obj
         self.cfg = cfg
+        self.seed = seed
+        """Seed of EE2's joint planner (the trial's: its routes are reproducible)."""
         self.grips = hand_grasps(obj, grasp, grooves=cfg.grooved_pads, count=1 + cfg.reseat_grips)
         self.grasp: HandGrasp = self.grips[0]
         self.seat_rank = 0
@@ -149,6 +152,23 @@ class Motion(Ee2Cartesian, Ee2Routes):
         if home is None:
             raise ReachLimitError("EE2 home pose out of reach")
         self._clear_geoms = ["torso_g0", "torso_g1", *self._a1_links, *a2_geoms]
+        robot_geoms = [
+            name
+            for g in range(ik_model.ngeom)
+            if (name := ik_model.geom(g).name).startswith(("torso", "a1_"))
+        ]
+        self.planner = JointPlanner(
+            ik_model,
+            dofs=slice(ARM_DOF, 2 * ARM_DOF),
+            moving_geoms=a2_geoms,
+            obstacle_geoms=[*obj_geoms, *robot_geoms],
+            q_rest=home,
+            clearance_m=ROUTE_CLEARANCE_M,
+            max_step_rad=cfg.route_max_step_rad,
+            joint_limit_rad=cfg.joint_limit_rad,
+            time_s=cfg.route_plan_time_s,
+            seed=self.seed,
+        )
         chosen = choose_placement(self.obj, self.grasp, self.ik, home, self._clear_geoms, cfg)
         if chosen is None:
             raise ReachLimitError(

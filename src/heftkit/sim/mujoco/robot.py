@@ -144,7 +144,7 @@ class MujocoRobot:
             "a2_": SensorState(ee2_sensor or WristSensorConfig(), streams[1]),
         }
         self.raise_on_slip = raise_on_slip
-        self.motion = Motion(self.obj, grasp, self.cfg)
+        self.motion = Motion(self.obj, grasp, self.cfg, seed=seed)
         self._sample_every = max(round(1.0 / (self.cfg.sample_rate_hz * self.cfg.timestep_s)), 1)
         self._last_direction_world: Array | None = None
         self._limits = RobotLimits(

@@ -23,6 +23,7 @@ from heftkit.sim.mujoco.cartesian import TICK_S, LineTrace
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.ik import ArmIK
+from heftkit.sim.mujoco.joint_planner import JointPlanner
 from heftkit.sim.mujoco.roadmap import Roadmap
 from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from heftkit.sim.objects import SimObject
@@ -38,10 +39,10 @@ _APPROACH_BACKOFFS_M = (0.15, 0.3)
 #: the spacing of that line's IK points, m.
 _LINE_IN_BACKOFFS_M = (0.06, 0.15, 0.3)
 _LINE_IN_STEP_M = 0.03
-#: Joint-space spacing (rad, largest joint) of the points where an approach route's
-#: clearance is checked, and that clearance, m.
-_ROUTE_CHECK_STEP_RAD = 0.1
-_ROUTE_CLEARANCE_M = 0.005
+#: Least distance of EE2's arm (links, sensor, rod and tool) from the object and the robot's
+#: other bodies on a route, m (``joint_planner.JointPlanner``; its lines are checked at
+#: ``MujocoConfig.route_max_step_rad``).
+ROUTE_CLEARANCE_M = 0.005
 #: How near (m) a sample of an earlier guarded line (``cartesian.LineTrace``) must have
 #: come to an approach start for the approach to come the way that line went.
 _FOLLOW_NEAR_M = 0.04
@@ -74,6 +75,8 @@ class Ee2Routes(ABC):
     cfg: MujocoConfig
     engine: Engine
     ik: ArmIK
+    planner: JointPlanner
+    """EE2's joint-space planner; its checks are every route's (:meth:`_segment_clear`)."""
     q_home: Array
     """Both arms' joint angles (14,) with EE2 at its home pose, rad."""
     watch_slip: Callable[[], None]
@@ -159,7 +162,7 @@ class Ee2Routes(ABC):
         self._push_hold = None
         self._leave_contact()
         eng = self.engine
-        self.ik.set_object_pose(eng.object_pose())
+        self._sync_object()
         q_now = eng.q_ref.copy()
         first: ReachLimitError | None = None
         for back_m in (0.0, *_START_BACKOFFS_M):
@@ -182,13 +185,13 @@ class Ee2Routes(ABC):
     def _start_ik(self, q: Array, start_w: Array, d_w: Array) -> Array | None:
         """Joint angles (14,) from ``q`` (14,) with EE2's sphere front at ``start_w`` (3,)
         moving along ``d_w`` (3,): the first IK solution, unless it leaves the arm nearer
-        the object than :data:`_ROUTE_CLEARANCE_M`, then the first that does not (a route
+        the object than :data:`ROUTE_CLEARANCE_M`, then the first that does not (a route
         ends there: its last joint line's inner points lie as near; chair g0 and
         hand_truck g0 of seed 0 refused most approaches so, a link 1-5 mm off the
         object at the start's first solution); None when none converges."""
         target = self._tool_target(start_w, d_w)
         q1 = self._solve(q, "a2_tool_center", target, avoid="a2_", orientation=False)
-        if q1 is None or not self.ik.collisions(q1, self._a2_geoms, _ROUTE_CLEARANCE_M):
+        if q1 is None or self.planner.valid(q1):
             return q1
         clear = self._solve(
             q,
@@ -196,7 +199,7 @@ class Ee2Routes(ABC):
             target,
             avoid="a2_",
             orientation=False,
-            accept=lambda q2: not self.ik.collisions(q2, self._a2_geoms, _ROUTE_CLEARANCE_M),
+            accept=self.planner.valid,
         )
         return q1 if clear is None else clear
 
@@ -225,6 +228,7 @@ class Ee2Routes(ABC):
                 "or not clear of the object"
             )
         route = self._clear_route(q_now, q, start_w, d_w)
+        q_home: Array | None = None
         if route is None:
             # the IK from where EE2 is may end in an arm configuration no clear route
             # reaches; the one from EE2's home may (chair g0 of the seed-0 sweep: each
@@ -233,6 +237,14 @@ class Ee2Routes(ABC):
             if q_home is not None:
                 route = self._clear_route(q_now, q_home, start_w, d_w)
                 q = q_home if route is not None else q
+        if route is None:
+            # no hand-made route: plan one (OMPL RRTConnect, session 10), to either
+            # IK solution (hand_truck g0, g1, g3 of seed 0 refused most shape probes and
+            # every support push as unroutable)
+            for goal in (q, q_home):
+                if goal is not None and (planned := self._planned(q_now, goal)) is not None:
+                    route, q = planned, planned[-1]
+                    break
         if route is None:
             # both IK solutions may sit in arm configurations that no joint-space line
             # from a clear pose reaches: come in along the approach line instead, each
@@ -466,15 +478,29 @@ class Ee2Routes(ABC):
         """Whether every joint-space line of ``q0`` then ``route`` keeps EE2 clear."""
         return all(self._segment_clear(a, b) for a, b in pairwise([q0, *route]))
 
-    def _segment_clear(self, q0: Array, q1: Array, clearance_m: float = _ROUTE_CLEARANCE_M) -> bool:
-        """Whether EE2's arm stays ``clearance_m`` (m) clear of the object (fixed, held by
-        EE1) at the inner points of the joint-space line ``q0`` → ``q1`` (both (14,))."""
-        n = max(int(np.ceil(float(np.max(np.abs(q1 - q0))) / _ROUTE_CHECK_STEP_RAD)), 1)
-        for share in np.arange(1, n) / n:
-            q = q0 + share * (q1 - q0)
-            if self.ik.collisions(q, self._a2_geoms, clearance_m):
-                return False
-        return True
+    def _segment_clear(self, q0: Array, q1: Array, clearance_m: float = ROUTE_CLEARANCE_M) -> bool:
+        """Whether EE2's arm (links, sensor, rod, tool) stays ``clearance_m`` (m) clear of
+        the object (fixed, held by EE1) and the robot's other bodies along the joint-space
+        line ``q0`` → ``q1`` (both (14,)), at points ``MujocoConfig.route_max_step_rad``
+        apart (:meth:`JointPlanner.line_clear`; session 9 checked the object only, every
+        0.1 rad: stanchion g1 of seed 0 ran its tool into the object on 12 approaches
+        whose routes had passed that check)."""
+        return self.planner.line_clear(q0, q1, clearance_m)
+
+    def _sync_object(self) -> None:
+        """Put the object of the IK model and of the planner where it is now."""
+        pose = self.engine.object_pose()
+        self.ik.set_object_pose(pose)
+        self.planner.set_object_pose(pose)
+
+    def _planned(self, q0: Array, q1: Array) -> list[Array] | None:
+        """The joint planner's clear path from ``q0`` to ``q1`` (each (14,); its
+        waypoints after ``q0``, EE1's joints those of ``q0``), or None when it finds none
+        within ``MujocoConfig.route_plan_time_s``."""
+        try:
+            return self.planner.plan(q0, self._keep_ee1(q1, q0))
+        except ReachLimitError:
+            return None
 
     def retract(self, d_w: Array | None, backoff_m: float) -> None:
         """Let go of a held push (:meth:`unload`), back EE2 off by ``backoff_m`` (m) out
@@ -498,7 +524,7 @@ class Ee2Routes(ABC):
                 p = centre + (i / n) * backoff_m * back_w
                 self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
                 eng.step(tick)
-        self.ik.set_object_pose(eng.object_pose())
+        self._sync_object()
         q_now = eng.q_ref.copy()
         home = self._with_home_ee2(q_now)
         route = self._retract_route(q_now, home)
@@ -516,7 +542,7 @@ class Ee2Routes(ABC):
         object: straight, else by points backed off farther along the last line, or away
         from the object's COM, down or toward EE2's side, else back the way the last
         approach came (its line's start, its via points). When none is found clear: None
-        if EE2's arm is clear of the object where it is (:data:`_ROUTE_CLEARANCE_M`; it
+        if EE2's arm is clear of the object where it is (:data:`ROUTE_CLEARANCE_M`; it
         stays there: hand_truck g3 of the seed-0 sweep, round 6, ran its rod into the
         frame on the way back and ended the trial as a collision), else the way back (it
         was clear on the way in; the collision watch still acts)."""
@@ -538,9 +564,10 @@ class Ee2Routes(ABC):
         for route in routes:
             if self._route_clear(q0, route):
                 return route
-        if not self._a2_touching() and not self.ik.collisions(
-            q0, self._a2_geoms, _ROUTE_CLEARANCE_M
-        ):
+        planned = self._planned(q0, home)  # session 10: a planned way home
+        if planned is not None:
+            return planned
+        if not self._a2_touching() and self.planner.valid(q0):
             return None
         return way_back
 
