@@ -72,12 +72,15 @@ class JointPlanner:
         The planned arm's joints in the 14-joint configuration (7 of them).
     moving_geoms
         The planned arm's geoms that must stay clear.
-    obstacle_geoms
-        Geoms they must stay clear of (the object's and the robot's other bodies').
+    object_geoms
+        The object's geoms, which they must stay clear of.
+    robot_geoms
+        The robot's other bodies' geoms (torso, the other arm), which they must stay clear
+        of too, but for the pairs already within ``clearance_m`` at ``q_rest``.
     q_rest
-        A configuration (14,) at which robot obstacles within ``clearance_m`` of a moving
-        geom are taken as neighbours by construction (e.g. the shoulder link and the torso)
-        and that pair is not checked, rad.
+        A configuration (14,) at which a moving geom within ``clearance_m`` of a robot geom
+        is its neighbour by construction (a shoulder link and the torso): that pair is not
+        checked, rad.
     clearance_m
         Least distance of a moving geom from an obstacle, m (> 0).
     max_step_rad
@@ -96,7 +99,8 @@ class JointPlanner:
         *,
         dofs: slice,
         moving_geoms: list[str],
-        obstacle_geoms: list[str],
+        object_geoms: list[str],
+        robot_geoms: list[str],
         q_rest: Array,
         clearance_m: float,
         max_step_rad: float,
@@ -118,7 +122,7 @@ class JointPlanner:
         m.geom_contype[:] = 0
         m.geom_conaffinity[:] = 0
         self._moving = {m.geom(g).id for g in moving_geoms}
-        self._obstacles = {m.geom(g).id for g in obstacle_geoms}
+        self._obstacles = {m.geom(g).id for g in [*object_geoms, *robot_geoms]}
         for g in self._moving:
             m.geom_contype[g], m.geom_conaffinity[g] = _MOVING_BITS
             m.geom_margin[g] = clearance_m
@@ -134,7 +138,8 @@ class JointPlanner:
         self.stats: list[PlanStats] = []
         """Every query so far, in order."""
         self._ignored: set[tuple[int, int]] = set()
-        self._ignored = {pair for pair in self._close_pairs(q_rest, clearance_m)}
+        robot = {m.geom(g).id for g in robot_geoms}
+        self._ignored = {p for p in self._close_pairs(q_rest, clearance_m) if p[1] in robot}
         self._queries = 0
 
     # --- validity -------------------------------------------------------------------

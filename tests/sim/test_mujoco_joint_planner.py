@@ -1,0 +1,170 @@
+"""EE2's joint-space planner (OMPL RRTConnect, MuJoCo collision checks) on a small scene: a
+two-link planar arm beside a mocap obstacle."""
+
+from __future__ import annotations
+
+from itertools import pairwise
+
+import mujoco
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from heftkit.errors import InvalidValueError, ReachLimitError
+from heftkit.sim.mujoco.joint_planner import JointPlanner
+from heftkit.spatial import Transform
+
+CLEARANCE_M = 0.005
+STEP_RAD = 0.01
+LIMIT_RAD = 2.5
+
+#: Link 1 (0.6 m) and link 2 (0.6 m) of a planar arm turning about z at the origin; the
+#: obstacle (the mocap "object") a small box 1.0 m out along x: the arm's tip (1.2 m) sweeps
+#: through it when the arm swings past x stretched out, folded it passes under.
+_XML = f"""
+<mujoco>
+  <worldbody>
+    <geom name="torso_g0" type="box" size="0.05 0.05 0.05" pos="-0.3 0 0"/>
+    <body name="link1">
+      <joint name="j1" type="hinge" axis="0 0 1"/>
+      <geom name="l1" type="capsule" fromto="0.08 0 0 0.6 0 0" size="0.02"
+            margin="{CLEARANCE_M}"/>
+      <body name="link2" pos="0.6 0 0">
+        <joint name="j2" type="hinge" axis="0 0 1"/>
+        <geom name="l2" type="capsule" fromto="0.05 0 0 0.6 0 0" size="0.02"
+              margin="{CLEARANCE_M}"/>
+      </body>
+    </body>
+    <body name="object" mocap="true" pos="1.0 0 0">
+      <geom name="obj_0" type="box" size="0.04 0.04 0.1"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+@pytest.fixture(scope="module")
+def model() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_string(_XML)
+
+
+def _planner(model: mujoco.MjModel, *, seed: int = 3, time_s: float = 2.0) -> JointPlanner:
+    return JointPlanner(
+        model,
+        dofs=slice(0, 2),
+        moving_geoms=["l1", "l2"],
+        object_geoms=["obj_0"],
+        robot_geoms=["torso_g0"],
+        q_rest=np.zeros(2),
+        clearance_m=CLEARANCE_M,
+        max_step_rad=STEP_RAD,
+        joint_limit_rad=LIMIT_RAD,
+        time_s=time_s,
+        seed=seed,
+    )
+
+
+def _clear_by_mj_collision(model: mujoco.MjModel, q: np.ndarray) -> bool:
+    """Independent check on the scene's own model: no arm-obstacle contact nearer than the
+    clearance (the arm's geoms carry it as their margin)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    arm = {model.geom("l1").id, model.geom("l2").id}
+    for c in data.contact[: data.ncon]:
+        if (c.geom1 in arm) != (c.geom2 in arm) and c.dist < CLEARANCE_M:
+            return False
+    return True
+
+
+def _states(q0: np.ndarray, path: list[np.ndarray]) -> list[np.ndarray]:
+    out = [q0]
+    for a, b in pairwise([q0, *path]):
+        n = max(int(np.ceil(float(np.max(np.abs(b - a))) / STEP_RAD)), 1)
+        out += [a + (k / n) * (b - a) for k in range(1, n + 1)]
+    return out
+
+
+def test_the_planner_goes_around_the_obstacle_and_every_state_is_clear(
+    model: mujoco.MjModel,
+) -> None:
+    planner = _planner(model)
+    q0, q1 = np.array([-0.5, 0.0]), np.array([0.5, 0.0])
+    # the straight swing runs the tip through the box
+    assert not planner.line_clear(q0, q1)
+    assert not _clear_by_mj_collision(model, np.array([0.0, 0.0]))
+    path = planner.plan(q0, q1)
+    assert np.array_equal(path[-1], q1)
+    states = _states(q0, path)
+    assert all(_clear_by_mj_collision(model, q) for q in states)
+    # it went around: some state folds the elbow away from the straight swing
+    assert max(abs(q[1]) for q in states) > 0.1
+    assert planner.stats[-1].solved and planner.stats[-1].waypoints == len(path)
+
+
+def test_a_goal_no_path_reaches_is_refused_within_the_time_bound(model: mujoco.MjModel) -> None:
+    # the box moved in to 0.3 m blocks the first link at 0 rad, and within ±2.5 rad it
+    # cannot go round the other way: the two halves of the joint space are disconnected
+    planner = _planner(model, time_s=0.2)
+    planner.set_object_pose(Transform(Rotation.identity(), np.array([0.3, 0.0, 0.0])))
+    assert not planner.valid(np.array([0.0, 2.0]))
+    with pytest.raises(ReachLimitError, match=r"no clear joint-space path found within 0\.2 s"):
+        planner.plan(np.array([-1.2, 0.0]), np.array([1.2, 0.0]))
+    assert not planner.stats[-1].solved
+
+
+def test_a_goal_in_collision_is_refused_naming_the_geom(model: mujoco.MjModel) -> None:
+    planner = _planner(model)
+    with pytest.raises(ReachLimitError, match=r"goal .* not clear .*l2"):
+        planner.plan(np.array([-0.5, 0.0]), np.array([0.0, 0.0]))
+
+
+def test_the_same_seed_plans_the_same_path(model: mujoco.MjModel) -> None:
+    q0, q1 = np.array([-0.5, 0.0]), np.array([0.5, 0.0])
+    a = _planner(model, seed=11).plan(q0, q1)
+    b = _planner(model, seed=11).plan(q0, q1)
+    assert len(a) == len(b)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+
+
+def test_bad_settings_are_refused_with_the_value(model: mujoco.MjModel) -> None:
+    with pytest.raises(InvalidValueError, match=r"max_step_rad must be > 0, got 0\.0"):
+        JointPlanner(
+            model,
+            dofs=slice(0, 2),
+            moving_geoms=["l1", "l2"],
+            object_geoms=["obj_0"],
+            robot_geoms=[],
+            q_rest=np.zeros(2),
+            clearance_m=CLEARANCE_M,
+            max_step_rad=0.0,
+            joint_limit_rad=LIMIT_RAD,
+            time_s=1.0,
+            seed=0,
+        )
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    st.floats(-2.4, -0.4),
+    st.floats(-2.4, 2.4),
+    st.floats(0.4, 2.4),
+    st.floats(-2.4, 2.4),
+    st.integers(0, 1000),
+)
+def test_paths_keep_joint_limits_and_the_exact_start_and_goal(
+    a1: float, a2: float, b1: float, b2: float, seed: int
+) -> None:
+    model = mujoco.MjModel.from_xml_string(_XML)
+    planner = _planner(model, seed=seed)
+    q0, q1 = np.array([a1, a2]), np.array([b1, b2])
+    if not (planner.valid(q0) and planner.valid(q1)):
+        return
+    path = planner.plan(q0, q1)
+    assert np.array_equal(path[-1], q1)
+    states = np.array(_states(q0, path))
+    assert np.array_equal(states[0], q0)
+    assert np.all(np.abs(states) <= LIMIT_RAD)
+    assert all(planner.valid(q) for q in states)
