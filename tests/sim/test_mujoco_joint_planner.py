@@ -115,9 +115,9 @@ def test_a_goal_no_path_reaches_is_refused_within_the_time_bound(model: mujoco.M
     assert not planner.stats[-1].solved
 
 
-def test_a_goal_in_collision_is_refused_naming_the_geom(model: mujoco.MjModel) -> None:
+def test_a_goal_touching_the_obstacle_is_refused_naming_the_geom(model: mujoco.MjModel) -> None:
     planner = _planner(model)
-    with pytest.raises(ReachLimitError, match=r"goal .* not clear .*l2"):
+    with pytest.raises(ReachLimitError, match=r"goal .* touches \(l2\)"):
         planner.plan(np.array([-0.5, 0.0]), np.array([0.0, 0.0]))
 
 

@@ -40,6 +40,11 @@ Array = NDArray[np.float64]
 #: the other).
 _MOVING_BITS = (1, 0)
 _OBSTACLE_BITS = (0, 1)
+#: States this near either end of a query or line (rad, largest joint) need only be free
+#: of contact, not the whole clearance: a touch or push starts with the tool millimetres
+#: off the surface (and the arm may end a motion as near), and its last few centimetres in
+#: (or first out) come as near (session 9's routes did not check their ends at all).
+END_SLACK_RAD = 0.05
 #: OMPL seeds must be positive and fit its 32-bit seed generator.
 _SEED_MODULUS = 2**31 - 1
 #: Spread of consecutive queries' OMPL seeds (a prime, so trial seeds do not overlap).
@@ -178,11 +183,32 @@ class JointPlanner:
         cl = self.clearance_m if clearance_m is None else min(clearance_m, self.clearance_m)
         return not self._close_pairs(q, cl)
 
-    def line_clear(self, q0: Array, q1: Array, clearance_m: float | None = None) -> bool:
+    def valid_between(
+        self, q: Array, ends: tuple[Array, Array], clearance_m: float | None = None
+    ) -> bool:
+        """Whether ``q`` (14,) is clear (:meth:`valid`), or, within :data:`END_SLACK_RAD`
+        of one of ``ends`` (each (14,)), free of contact."""
+        near = min(float(np.max(np.abs(q - e))) for e in ends) <= END_SLACK_RAD
+        return self.valid(q, 0.0 if near else clearance_m)
+
+    def line_clear(
+        self,
+        q0: Array,
+        q1: Array,
+        clearance_m: float | None = None,
+        *,
+        ends: tuple[Array, Array] | None = None,
+    ) -> bool:
         """Whether the joint-space line ``q0`` → ``q1`` (each (14,)) is clear at its inner
-        points and ``q1``, checked at most :attr:`max_step_rad` apart in every joint."""
+        points and ``q1`` (:meth:`valid_between` the ``ends`` of the whole route, each
+        (14,); default the line's own), checked at most :attr:`max_step_rad` apart in every
+        joint."""
         n = max(int(np.ceil(float(np.max(np.abs(q1 - q0))) / self.max_step_rad)), 1)
-        return all(self.valid(q0 + (k / n) * (q1 - q0), clearance_m) for k in range(1, n + 1))
+        between = (q0, q1) if ends is None else ends
+        return all(
+            self.valid_between(q0 + (k / n) * (q1 - q0), between, clearance_m)
+            for k in range(1, n + 1)
+        )
 
     # --- planning -------------------------------------------------------------------
     def plan(self, q0: Array, q1: Array) -> list[Array]:
@@ -193,7 +219,7 @@ class JointPlanner:
         Raises
         ------
         ReachLimitError
-            ``q0`` or ``q1`` not clear, or no path found within :attr:`time_s`.
+            ``q0`` or ``q1`` touches an obstacle, or no path found within :attr:`time_s`.
         """
         t0 = time.perf_counter()
         self._queries += 1
@@ -211,10 +237,10 @@ class JointPlanner:
         goal_q = q0.copy()
         goal_q[dofs] = q1[dofs]
         for what, q in (("start", q0), ("goal", goal_q)):
-            if not self.valid(q):
+            if not self.valid(q, 0.0):
                 raise ReachLimitError(
-                    f"joint planner: the {what} {np.round(q[dofs], 3).tolist()} (rad) is not "
-                    f"clear ({', '.join(self.collisions(q))} within {self.clearance_m} m)"
+                    f"joint planner: the {what} {np.round(q[dofs], 3).tolist()} (rad) "
+                    f"touches ({', '.join(self.collisions(q, 0.0))})"
                 )
         space = ob.RealVectorStateSpace(n)
         bounds = ob.RealVectorBounds(n)
@@ -223,11 +249,12 @@ class JointPlanner:
         space.setBounds(bounds)
         ss = og.SimpleSetup(space)
         base = q0.copy()
+        ends = (q0, goal_q)
 
         def state_valid(s: ob.State) -> bool:
             q = base.copy()
             q[dofs] = [s[i] for i in range(n)]
-            return self.valid(q)
+            return self.valid_between(q, ends)
 
         ss.setStateValidityChecker(state_valid)
         si = ss.getSpaceInformation()
@@ -260,6 +287,6 @@ class JointPlanner:
             q[dofs] = [s[i] for i in range(n)]
             out.append(q)
         out[-1] = goal_q
-        if not all(self.line_clear(a, b) for a, b in pairwise([q0, *out])):
+        if not all(self.line_clear(a, b, ends=ends) for a, b in pairwise([q0, *out])):
             raise ReachLimitError("joint planner: the simplified path is not clear")
         return out

@@ -475,8 +475,10 @@ class Ee2Routes(ABC):
         return out
 
     def _route_clear(self, q0: Array, route: list[Array]) -> bool:
-        """Whether every joint-space line of ``q0`` then ``route`` keeps EE2 clear."""
-        return all(self._segment_clear(a, b) for a, b in pairwise([q0, *route]))
+        """Whether every joint-space line of ``q0`` then ``route`` keeps EE2 clear (near
+        its two ends free of contact only: ``joint_planner.END_SLACK_RAD``)."""
+        ends = (q0, route[-1])
+        return all(self.planner.line_clear(a, b, ends=ends) for a, b in pairwise([q0, *route]))
 
     def _segment_clear(self, q0: Array, q1: Array, clearance_m: float = ROUTE_CLEARANCE_M) -> bool:
         """Whether EE2's arm (links, sensor, rod, tool) stays ``clearance_m`` (m) clear of
