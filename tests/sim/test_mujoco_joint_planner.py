@@ -3,6 +3,8 @@ two-link planar arm beside a mocap obstacle."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from itertools import pairwise
 
 import mujoco
@@ -168,3 +170,12 @@ def test_paths_keep_joint_limits_and_the_exact_start_and_goal(
     assert np.array_equal(states[0], q0)
     assert np.all(np.abs(states) <= LIMIT_RAD)
     assert all(planner.valid(q) for q in states)
+
+
+def test_the_cli_does_not_import_ompl_to_start() -> None:
+    code = (
+        "import sys; import heftkit.cli as c; c.build_parser(); import heftkit.sim.logs; "
+        "print('ompl' in sys.modules, 'heftkit.sim.mujoco.joint_planner' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]
