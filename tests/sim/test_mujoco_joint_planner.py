@@ -169,7 +169,7 @@ def test_paths_keep_joint_limits_and_the_exact_start_and_goal(
     states = np.array(_states(q0, path))
     assert np.array_equal(states[0], q0)
     assert np.all(np.abs(states) <= LIMIT_RAD)
-    assert all(planner.valid(q) for q in states)
+    assert all(planner.valid_between(q, (q0, q1)) for q in states)
 
 
 def test_the_cli_does_not_import_ompl_to_start() -> None:

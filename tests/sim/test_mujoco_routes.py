@@ -3,6 +3,8 @@ from a contact, the retract home."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -11,6 +13,9 @@ from hypothesis import strategies as st
 from heftkit.errors import ForceLimitError, ReachLimitError
 from heftkit.sim.mujoco import MujocoRobot
 from heftkit.sim.mujoco.cartesian import frame
+from heftkit.sim.mujoco.engine import ARM_DOF
+from heftkit.sim.mujoco.joint_planner import END_SLACK_RAD
+from heftkit.sim.mujoco.motion import Motion
 from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from sensors import quiet_sensor
 
@@ -65,11 +70,83 @@ def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
     q = motion.engine.q_ref.copy()
     assert not motion._a2_touching()
     monkeypatch.setattr(motion, "_route_clear", lambda q0, route: False)
+    monkeypatch.setattr(motion, "_planned", lambda q0, q1: None)
     assert motion._retract_route(q, motion._with_home_ee2(q)) is None
     t0 = stanchion.time_s
     motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose, and settles there
     assert stanchion.time_s >= t0 + stanchion.cfg.settle_s - 1e-9
     np.testing.assert_allclose(motion.engine.q_ref, q)
+
+
+def _recording_plans(motion: Motion, monkeypatch: pytest.MonkeyPatch) -> list[list[np.ndarray]]:
+    """The planner's returned paths, each with its start first, as they are planned."""
+    paths: list[list[np.ndarray]] = []
+    plan = motion.planner.plan
+
+    def recorded(q0: np.ndarray, q1: np.ndarray) -> list[np.ndarray]:
+        path = plan(q0, q1)
+        paths.append([q0, *path])
+        return path
+
+    monkeypatch.setattr(motion.planner, "plan", recorded)
+    return paths
+
+
+def _assert_clear_by_geom_distance(motion: Motion, path: list[np.ndarray]) -> None:
+    """Every state of ``path`` (0.01 rad apart) free of contact with the object by the IK
+    model's ``mj_geomDistance`` (not the planner's ``mj_collision``), and 4 mm clear (the
+    planner's 5 mm, less a millimetre for the two distance routines) away from its ends."""
+    ends = (path[0], path[-1])
+    for a, b in itertools.pairwise(path):
+        n = max(int(np.ceil(float(np.max(np.abs(b - a))) / 0.01)), 1)
+        for k in range(n + 1):
+            q = a + (k / n) * (b - a)
+            near = min(float(np.max(np.abs(q - e))) for e in ends) <= END_SLACK_RAD
+            assert not motion.ik.collisions(q, motion._a2_geoms, 0.0 if near else 0.004)
+
+
+@pytest.mark.slow
+def test_an_approach_no_hand_made_route_reaches_is_planned(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """With every hand-made route refused, EE2 still reaches a start below the post by
+    the joint planner's path, which is clear at every state."""
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    motion = robot.motion
+    for family in ("_clear_route", "_line_in_route", "_earlier_line_route", "_roadmap_route"):
+        monkeypatch.setattr(motion, family, lambda *args: None)
+    paths = _recording_plans(motion, monkeypatch)
+    T = robot.T_world_ee1()
+    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    d_w = np.array([0.0, 0.0, 1.0])
+    start_w = com_w - 0.35 * d_w
+    went = motion.approach(start_w, d_w)
+    tool_w = motion.engine.site_pose("a2_", "tool_center").translation_m
+    np.testing.assert_allclose(tool_w + TOOL_RADIUS_M * d_w, went, atol=0.01)
+    assert not motion._a2_touching()
+    assert paths and motion.planner.stats[-1].solved
+    _assert_clear_by_geom_distance(motion, paths[-1])
+    np.testing.assert_allclose(motion.engine.q_ref, paths[-1][-1])
+
+
+@pytest.mark.slow
+def test_a_retract_with_no_hand_made_route_goes_home_by_the_planner(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    motion = stanchion.motion
+    T = stanchion.T_world_ee1()
+    com_w = T.apply(stanchion.truth_com_ee1_m()[None])[0]
+    d_w = np.array([0.0, -1.0, 0.0])
+    motion.approach(com_w - 0.3 * d_w, d_w)
+    q = motion.engine.q_ref.copy()
+    home = motion._with_home_ee2(q)
+    assert float(np.max(np.abs(q - home))) > 0.1
+    monkeypatch.setattr(motion, "_route_clear", lambda q0, route: False)
+    paths = _recording_plans(motion, monkeypatch)
+    motion.retract(None, 0.1)
+    assert paths, "the retract did not plan"
+    _assert_clear_by_geom_distance(motion, paths[-1])
+    np.testing.assert_allclose(motion.engine.q_ref[ARM_DOF:], home[ARM_DOF:], atol=1e-9)
 
 
 @pytest.mark.slow

@@ -59,6 +59,10 @@ _ROADMAP_NEAR_M = 0.15
 #: line from there to the asked start.
 _START_BACKOFFS_M = (0.04, 0.1)
 _OUTSIDE_STEP_M = 0.01
+#: Largest lag (rad, any joint) of the arm behind its reference at the end of the
+#: retract's back-off with which the retract's joint route starts at once (more: it settles
+#: first; the back-off leaves a just released push's arm springing back).
+_RETRACT_LAG_RAD = 0.01
 #: Edges of the roadmap, travelled already, are checked again only for contact (the
 #: object may have settled a little in the hand since), m.
 _TRAVELLED_CLEARANCE_M = 0.0
@@ -526,6 +530,12 @@ class Ee2Routes(ABC):
                 p = centre + (i / n) * backoff_m * back_w
                 self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
                 eng.step(tick)
+            if float(np.max(np.abs(eng.q - eng.q_ref))) > _RETRACT_LAG_RAD:
+                # the arm lags its reference at the back-off's end, and the route's checks
+                # hold for the reference: settle onto it first (hand_truck g3 of seed 0,
+                # session 10: 27 mrad behind, link 7 met the nose plate 22 ms into the
+                # route, 12 mm off it on the reference; a collision ending the trial)
+                self._settle()
         self._sync_object()
         q_now = eng.q_ref.copy()
         home = self._with_home_ee2(q_now)
