@@ -12,7 +12,8 @@ from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour import SlipConfig
 from heftkit.behaviour.robot import SensorStream, WrenchStream
-from heftkit.behaviour.slip import SlipWatch, _Run
+from heftkit.behaviour.slip import SlipWatch
+from heftkit.behaviour.slip_change import ChangeRun
 from heftkit.behaviour.slip_turn import inertial_regressor, turn_change
 from heftkit.errors import ConfigError
 
@@ -214,7 +215,7 @@ def test_turn_change_reports_the_onset_and_holds_no_run_without_samples() -> Non
     empty = np.zeros((0, 3))
     assert (
         turn_change(
-            np.zeros(0), empty, empty, np.zeros(0, bool), np.zeros(3), np.eye(3), cfg, _Run()
+            np.zeros(0), empty, empty, np.zeros(0, bool), np.zeros(3), np.eye(3), cfg, ChangeRun()
         )
         is None
     )

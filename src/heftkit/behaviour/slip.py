@@ -32,24 +32,17 @@ from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
 from heftkit.behaviour.robot import WrenchStream
-from heftkit.behaviour.slip_turn import inertial_regressor, turn_change
+from heftkit.behaviour.slip_change import (
+    PersistentChange,
+    persistent_change,
+)
+from heftkit.behaviour.slip_turn import stream_turn_change
 from heftkit.spatial import skew
 
 __all__ = ["SlipEvidence", "SlipWatch"]
 
 Array = NDArray[np.float64]
 
-#: A rolling window is judged only when it holds at least this share of its samples.
-_MIN_WINDOW_FILL = 0.5
-#: MAD → σ for normal noise.
-_MAD_TO_SIGMA = 1.4826
-#: A flagged torque change keeps its run going only while it points within this cosine of
-#: the run's first change (a slip moves the load one way, a wobble swings it back).
-_SAME_SENSE_COS = 0.5
-#: ... and while it stays above this share of the run's largest change (a slip's load
-#: stays where the object settled; a kick's falls back to its wobble, ~5 % of the pulse in
-#: the simulator's model, while a slip under a kick keeps a sizeable share).
-_RETURN_SHARE = 0.15
 #: EE2's offset during a motion is taken from this share of its samples with the smallest
 #: force (it moves free for most of a motion).
 _QUIET_SHARE = 0.25
@@ -177,16 +170,18 @@ class SlipWatch:
             lever = float(np.linalg.norm(self._contact_m))
             extra_nm, extra_deg = _compensation_slack(change, lever, f[ref], cfg)
         steady = self._steady if self._contact_m is None else None
-        return _persistent_change(
-            t,
-            f,
-            np.vstack(self._tau),
-            extra_nm,
-            cfg,
+        return _evidence(
+            persistent_change(
+                t,
+                f,
+                np.vstack(self._tau),
+                extra_nm,
+                cfg,
+                extra_deg,
+                steady=steady,
+                hold_kicks=self._contact_m is None,
+            ),
             "stream",
-            extra_deg,
-            steady=steady,
-            hold_kicks=self._contact_m is None,
         )
 
     def during_motion(
@@ -249,16 +244,18 @@ class SlipWatch:
             tau1 = tau1 - np.cross(p, push)
             lever = float(np.linalg.norm(p))
         extra_nm, extra_deg = _compensation_slack(push_size, lever, f1[ref], cfg)
-        return _persistent_change(
-            t,
-            f1,
-            tau1,
-            extra_nm,
-            cfg,
+        return _evidence(
+            persistent_change(
+                t,
+                f1,
+                tau1,
+                extra_nm,
+                cfg,
+                extra_deg,
+                lag_s=cfg.motion_lag_s,
+                steady=self._steady,
+            ),
             "motion",
-            extra_deg,
-            lag_s=cfg.motion_lag_s,
-            steady=self._steady,
         )
 
     def during_turn(
@@ -304,68 +301,17 @@ class SlipWatch:
         inertial_regressor`), and a force off the weight by up to ``mass · radius · |θ̈|``
         is the COM's acceleration, no kick (MuJoCo's smooth 20° turn of stanchion g0 read
         3.8 N·m and ~19 N of it)."""
-        cfg = self.config
-        if not cfg.enabled:
+        if not self.config.enabled:
             return None
-        e1 = stream.ee1
-        ok = np.isfinite(stream.t_s)
-        for x in (e1.force_n, e1.torque_nm, e1.quat_world_sensor_wxyz):
-            ok &= np.all(np.isfinite(x), axis=1)
-        t = stream.t_s[ok]
-        if len(t) < 4:
-            return None
-        R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
-        g_s = R1.inv().apply(np.asarray(gravity_world_mps2, dtype=float))
-        tau, f = e1.torque_nm[ok], e1.force_n[ok]
-        start = 0
-        if still_before is not None:
-            tau0 = np.asarray(still_before[0], dtype=float)
-            g0 = np.asarray(still_before[1], dtype=float)
-        else:
-            ref = t <= t[0] + cfg.reference_s
-            if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
-                return None
-            tau0 = np.median(tau[ref], axis=0)
-            g0 = np.median(g_s[ref], axis=0)
-            start = int(ref.sum())
-        weight = mass_kg * g_s
-        if force_before_n is not None:
-            offset = np.asarray(force_before_n, dtype=float) - mass_kg * g0
-        else:
-            offset = np.median(f - weight, axis=0)
-        push = np.linalg.norm(f - weight - offset, axis=1)
-        sigma_f = float(np.linalg.norm(_step_spread(f))) / np.sqrt(2.0)
-        kick_n = np.full(len(t), max(cfg.kick_force_n, cfg.torque_sigmas * sigma_f))
-        inertia = None
-        if cfg.turn_inertia_radius_m > 0:
-            B = inertial_regressor(t, (R1[0].inv() * R1).as_rotvec())
-            if B is not None:
-                inertia = (B, (mass_kg * cfg.turn_inertia_radius_m**2) ** 2)
-                # the COM's own acceleration, |α| |c| ≤ |α| · radius, moves the force off
-                # the weight too: no kick (MuJoCo stanchion g0, 20° at 0.25 rad/s: ~19 N)
-                accel = np.abs(B[:, 0, 0])
-                kick_n = kick_n + mass_kg * cfg.turn_inertia_radius_m * accel
-        kicked = push > kick_n
-        # the force off the weight beyond the rigid COM's own acceleration is the object
-        # accelerating in a compliant grip (a fast turn's start and stop, its ringing)
-        force = None
-        rotvec = (R1[0].inv() * R1).as_rotvec()
-        turned = float(np.linalg.norm(rotvec[-1]))
-        if inertia is not None and turned > 0:
-            alpha = -inertia[0][:, 0, 0, None] * (rotvec[-1] / turned)[None]
-            force = (f - weight - offset, alpha, mass_kg)
-        found = turn_change(
-            t,
-            tau - tau0,
-            weight - mass_kg * g0,
-            kicked,
+        found = stream_turn_change(
+            stream,
+            mass_kg,
             np.asarray(com_m, dtype=float),
             np.asarray(com_cov_m2, dtype=float),
-            cfg,
-            _Run(cfg.persist_s),
-            start=start,
-            inertia=inertia,
-            force=force,
+            np.asarray(gravity_world_mps2, dtype=float),
+            self.config,
+            still_before=still_before,
+            force_before_n=force_before_n,
         )
         if found is None:
             return None
@@ -461,64 +407,6 @@ class SlipWatch:
         return SlipEvidence(t_s, t_s, float("nan"), float("nan"), "com_jump")
 
 
-class _Run:
-    """A run of flagged samples that keeps one sense and does not fall back."""
-
-    def __init__(self, max_hold_s: float = 0.0) -> None:
-        self.start_s: float = float("nan")
-        self.sense = np.zeros(3)
-        self.peak = 0.0
-        self.max_hold_s = max_hold_s
-        self.held_since_s: float = float("nan")
-
-    def update(
-        self,
-        t_s: float,
-        change: Array,
-        size: float,
-        flagged: bool,
-        held: bool = False,
-        moving: bool = False,
-    ) -> float:
-        """Add a sample; how long the run has lasted (s; −1 when there is none, or while
-        ``held``: a sample pushed from outside holds a run that began before it, unable to
-        end in a detection, instead of restarting or ending it — for at most
-        ``max_hold_s`` in a row, a kick's pulse; a push that lasts is judged as before).
-        A held sample's size still counts toward the run's largest change: after the
-        pulse the change must keep ``_RETURN_SHARE`` of it — a slip's does, a kick's
-        wobble (a run that began in the kick's own rise) does not (hand_truck 3, seed 0:
-        a false alarm while the largest change was the rise's alone). A ``moving`` sample
-        (the object accelerating in the hand, :mod:`.slip_turn`) holds a run going for as
-        long as it lasts, its size counting toward the run's largest change, and starts
-        none."""
-        running = np.isfinite(self.start_s)
-        if moving:
-            if running:
-                self.peak = max(self.peak, size)
-            return -1.0
-        if not held:
-            self.held_since_s = float("nan")
-        elif running:
-            if not np.isfinite(self.held_since_s):
-                self.held_since_s = t_s
-            if t_s - self.held_since_s <= self.max_hold_s:
-                self.peak = max(self.peak, size)
-                return -1.0
-        if flagged and running:
-            swung = float(change @ self.sense) < _SAME_SENSE_COS * size
-            if swung or size < _RETURN_SHARE * self.peak:
-                running = False  # it swung round or fell back: a kick and its wobble
-        if not flagged:
-            self.start_s = float("nan")
-            return -1.0
-        if not running:
-            self.start_s = t_s
-            self.sense = change / size if size > 0 else np.zeros(3)
-            self.peak = 0.0
-        self.peak = max(self.peak, size)
-        return t_s - self.start_s
-
-
 def _push_in_ee1(stream: WrenchStream, ok: NDArray[np.bool_], f_ee2: Array) -> Array:
     """EE2's push on the object in EE1's sensor frame (n, 3), N: ``−R_ee1ᵀ R_ee2 f_ee2``
     (EE2 reads the push's reaction) at the samples ``ok`` of ``stream``."""
@@ -542,90 +430,10 @@ def _compensation_slack(
     return extra_nm, extra_deg
 
 
-def _step_spread(x: Array) -> Array:
-    """Robust σ (3,) of the successive differences of samples x (n, 3): 1.4826 × their MAD
-    per axis (a difference of two samples has √2 × a sample's σ)."""
-    steps = np.diff(x, axis=0)
-    out: Array = _MAD_TO_SIGMA * np.median(np.abs(steps - np.median(steps, axis=0)), axis=0)
-    return out
-
-
-def _persistent_change(
-    t: Array,
-    f: Array,
-    tau: Array,
-    extra_nm: Array,
-    cfg: SlipConfig,
-    source: str,
-    extra_deg: Array | None = None,
-    lag_s: float | None = None,
-    steady: tuple[Array, Array] | None = None,
-    hold_kicks: bool = False,
-) -> SlipEvidence | None:
-    """The first persistent change of a still load (t (n,), f and τ (n, 3)): a rolling
-    per-axis median's torque change above ``max(torque_change_nm, torque_sigmas · σ) +
-    extra_nm`` (extra (n,), N·m) or force-direction turn above ``gravity_turn_deg +
-    extra_deg`` (extra (n,), deg), held for ``persist_s`` *in one sense* and without
-    falling back to under ``_RETURN_SHARE`` (15 %) of its largest size (a kick's pulse
-    returns and its wobble swings the torque back and forth; a slip moves it one way and
-    leaves it there).
-
-    The change is taken from the stream's first ``reference_s``, or with ``lag_s`` from the
-    ``reference_s`` ending ``lag_s`` before each sample (a long motion: slow drifts and
-    settling stay out, a slip still shows for ``lag_s``). With ``steady`` (force (3,), torque
-    (3,): the object's load before the stream), a sample is flagged only if its change
-    against that load passes the same thresholds too: the stream's first samples may lie in
-    a kick, the load before it does not. With ``hold_kicks`` (EE2 off the object), samples
-    whose force differs from the reference's by more than ``max(kick_force_n,
-    torque_sigmas · σ_f)`` (pushed from outside) hold a run already going (:class:`_Run`)."""
-    ref = t <= t[0] + cfg.reference_s
-    if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
+def _evidence(change: PersistentChange | None, source: str) -> SlipEvidence | None:
+    """A still reading's persistent change as slip evidence from ``source``."""
+    if change is None:
         return None
-    ref_tau = np.median(tau[ref], axis=0)
-    ref_f = np.median(f[ref], axis=0)
-    # the noise from successive differences: a slip's ramp or a settling wobble inside the
-    # reference would inflate a spread about the median (and the threshold with it)
-    sigma = _step_spread(tau[ref]) / np.sqrt(2.0)
-    threshold = max(cfg.torque_change_nm, cfg.torque_sigmas * float(np.linalg.norm(sigma)))
-    sigma_f = _step_spread(f[ref])
-    kick_n = max(cfg.kick_force_n, cfg.torque_sigmas * float(np.linalg.norm(sigma_f)) / np.sqrt(2))
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else cfg.window_s
-    need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, 1e-9)))
-    lo = np.searchsorted(t, t - cfg.window_s, side="right")
-    run = _Run(cfg.persist_s)  # persist_s is longer than a kick's pulse
-    for i in np.flatnonzero(~ref):
-        if i + 1 - lo[i] < need:
-            continue
-        r_tau, r_f = ref_tau, ref_f
-        if lag_s is not None and t[i] - lag_s > t[0] + cfg.reference_s:
-            j0, j1 = np.searchsorted(t, [t[i] - lag_s - cfg.reference_s, t[i] - lag_s])
-            if j1 - j0 >= need:
-                r_tau = np.median(tau[j0:j1], axis=0)
-                r_f = np.median(f[j0:j1], axis=0)
-        change = np.median(tau[lo[i] : i + 1], axis=0) - r_tau
-        d_tau = float(np.linalg.norm(change))
-        turn = _angle_deg(np.median(f[lo[i] : i + 1], axis=0), r_f)
-        turn_limit = cfg.gravity_turn_deg + (
-            0.0 if extra_deg is None else float(np.max(extra_deg[lo[i] : i + 1]))
-        )
-        tau_limit = threshold + float(np.max(extra_nm[lo[i] : i + 1]))
-        flagged = d_tau > tau_limit or turn > turn_limit
-        if flagged and steady is not None:
-            off_tau = float(np.linalg.norm(np.median(tau[lo[i] : i + 1], axis=0) - steady[1]))
-            off_turn = _angle_deg(np.median(f[lo[i] : i + 1], axis=0), steady[0])
-            flagged = off_tau > tau_limit or off_turn > turn_limit
-        held = False
-        if hold_kicks:
-            pushed = float(np.linalg.norm(np.median(f[lo[i] : i + 1], axis=0) - r_f))
-            held = pushed > kick_n
-        if run.update(float(t[i]), change, d_tau, flagged, held) >= cfg.persist_s:
-            return SlipEvidence(float(t[i]), run.start_s, d_tau, turn, source)
-    return None
-
-
-def _angle_deg(a: Array, b: Array) -> float:
-    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
-    if na == 0 or nb == 0:
-        return 0.0
-    c = float(np.clip(a @ b / (na * nb), -1.0, 1.0))
-    return float(np.degrees(np.arccos(c)))
+    return SlipEvidence(
+        change.t_s, change.onset_t_s, change.torque_change_nm, change.gravity_turn_deg, source
+    )

@@ -39,31 +39,27 @@ the acceleration). On a quasi-static robot θ̈ is zero mid-turn and the term is
 Kicks (the statics simulator's pulses) push the force off the weight: samples whose force
 is more than ``max(kick_force_n, …)`` off ``m g_s(t)`` plus the offset before the turn are
 left out of the fit and hold a run going instead of ending or restarting it
-(:class:`heftkit.behaviour.slip._Run`), like a still reading's kicks. The wobble as the
+(:class:`heftkit.behaviour.slip_change.ChangeRun`), like a still reading's kicks. The wobble as the
 wrist stops swings the residual back and forth and falls back: no run survives it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
+from heftkit.behaviour.robot import WrenchStream
+from heftkit.behaviour.slip_change import MIN_WINDOW_FILL, ChangeRun, step_spread
 from heftkit.spatial import skew
 
-if TYPE_CHECKING:
-    from heftkit.behaviour.slip import _Run
-
-__all__ = ["TurnChange", "inertial_regressor", "turn_change"]
+__all__ = ["TurnChange", "inertial_regressor", "stream_turn_change", "turn_change"]
 
 Array = NDArray[np.float64]
 
-#: A rolling window is judged only when it holds at least this share of its samples (as
-#: in :mod:`heftkit.behaviour.slip`).
-_MIN_WINDOW_FILL = 0.5
 #: Smallest sample spacing the window fill is counted with, s (guards a zero spacing).
 _MIN_DT_S = 1e-9
 #: Eigenvalues of the prior COM covariance are clipped to at least this, m² (a COM axis
@@ -120,7 +116,7 @@ def turn_change(
     com_m: Array,
     com_cov_m2: Array,
     cfg: SlipConfig,
-    run: _Run,
+    run: ChangeRun,
     *,
     start: int = 0,
     inertia: tuple[Array, float] | None = None,
@@ -185,7 +181,7 @@ def turn_change(
     AtA = np.einsum("nji,njk->nik", A, A) / floor_nm**2
     Aty = np.einsum("nji,nj->ni", A, tau) / floor_nm**2
     dt = float(np.median(np.diff(t))) if n > 1 else cfg.window_s
-    need = max(1, int(_MIN_WINDOW_FILL * cfg.window_s / max(dt, _MIN_DT_S)))
+    need = max(1, int(MIN_WINDOW_FILL * cfg.window_s / max(dt, _MIN_DT_S)))
 
     lo = np.searchsorted(t, t - cfg.window_s, side="right")
     tau_size = np.linalg.norm(tau, axis=1)
@@ -249,3 +245,82 @@ def turn_change(
         if run.update(float(t[i]), white, distance, flagged, held, moving(i)) >= cfg.persist_s:
             return TurnChange(float(t[i]), run.start_s, size)
     return None
+
+
+def stream_turn_change(
+    stream: WrenchStream,
+    mass_kg: float,
+    com_m: Array,
+    com_cov_m2: Array,
+    gravity_world_mps2: Array,
+    cfg: SlipConfig,
+    *,
+    still_before: tuple[Array, Array] | None = None,
+    force_before_n: Array | None = None,
+) -> TurnChange | None:
+    """The first persistent change a wrist turn's recorded ``stream`` shows against the
+    estimate (mass ``mass_kg``, COM ``com_m`` (3,) with covariance ``com_cov_m2`` (3, 3),
+    sensor frame) under gravity ``gravity_world_mps2`` (3,), m/s² (world):
+    :meth:`heftkit.behaviour.slip.SlipWatch.during_turn` describes the test,
+    ``still_before`` and ``force_before_n``. Samples with a non-finite force, torque or
+    orientation (w, x, y, z) are left out; None with fewer than four left."""
+    e1 = stream.ee1
+    ok = np.isfinite(stream.t_s)
+    for x in (e1.force_n, e1.torque_nm, e1.quat_world_sensor_wxyz):
+        ok &= np.all(np.isfinite(x), axis=1)
+    t = stream.t_s[ok]
+    if len(t) < 4:
+        return None
+    R1 = Rotation.from_quat(e1.quat_world_sensor_wxyz[ok], scalar_first=True)
+    g_s = R1.inv().apply(gravity_world_mps2)
+    tau, f = e1.torque_nm[ok], e1.force_n[ok]
+    start = 0
+    if still_before is not None:
+        tau0 = np.asarray(still_before[0], dtype=float)
+        g0 = np.asarray(still_before[1], dtype=float)
+    else:
+        ref = t <= t[0] + cfg.reference_s
+        if ref.sum() < 3 or t[-1] - t[0] <= cfg.reference_s:
+            return None
+        tau0 = np.median(tau[ref], axis=0)
+        g0 = np.median(g_s[ref], axis=0)
+        start = int(ref.sum())
+    weight = mass_kg * g_s
+    if force_before_n is not None:
+        offset = np.asarray(force_before_n, dtype=float) - mass_kg * g0
+    else:
+        offset = np.median(f - weight, axis=0)
+    push = np.linalg.norm(f - weight - offset, axis=1)
+    sigma_f = float(np.linalg.norm(step_spread(f))) / np.sqrt(2.0)
+    kick_n = np.full(len(t), max(cfg.kick_force_n, cfg.torque_sigmas * sigma_f))
+    inertia = None
+    if cfg.turn_inertia_radius_m > 0:
+        B = inertial_regressor(t, (R1[0].inv() * R1).as_rotvec())
+        if B is not None:
+            inertia = (B, (mass_kg * cfg.turn_inertia_radius_m**2) ** 2)
+            # the COM's own acceleration, |α| |c| ≤ |α| · radius, moves the force off
+            # the weight too: no kick (MuJoCo stanchion g0, 20° at 0.25 rad/s: ~19 N)
+            accel = np.abs(B[:, 0, 0])
+            kick_n = kick_n + mass_kg * cfg.turn_inertia_radius_m * accel
+    kicked = push > kick_n
+    # the force off the weight beyond the rigid COM's own acceleration is the object
+    # accelerating in a compliant grip (a fast turn's start and stop, its ringing)
+    force = None
+    rotvec = (R1[0].inv() * R1).as_rotvec()
+    turned = float(np.linalg.norm(rotvec[-1]))
+    if inertia is not None and turned > 0:
+        alpha = -inertia[0][:, 0, 0, None] * (rotvec[-1] / turned)[None]
+        force = (f - weight - offset, alpha, mass_kg)
+    return turn_change(
+        t,
+        tau - tau0,
+        weight - mass_kg * g0,
+        kicked,
+        com_m,
+        com_cov_m2,
+        cfg,
+        ChangeRun(cfg.persist_s),
+        start=start,
+        inertia=inertia,
+        force=force,
+    )
