@@ -11,7 +11,12 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
+from heftkit.sim.offscreen import use_offscreen_gl
 from surfaces import SurfacePoints, sample_surface
+
+# MuJoCo picks its OpenGL back end when first imported (no test module has yet): offscreen
+# EGL for the frame tests, as ``heftkit reproduce --render`` asks for it.
+use_offscreen_gl()
 
 # No per-example deadline: the first example of a test pays numba's compile (or load) of the
 # loops it reaches, and a shared CI core can stall any example; correctness, not time, is

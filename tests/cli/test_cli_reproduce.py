@@ -110,3 +110,37 @@ def test_foreign_trials_csv_is_one_line(tmp_path: Path, capsys) -> None:
     (tmp_path / "trials.csv").write_text("name,value\nx,1\n")
     err = _err(capsys, ["reproduce", "--out", str(tmp_path), "--quiet", "--jobs", "1"])
     assert "trials.csv: line 1: not a heftkit trials.csv header" in err
+
+
+def test_render_needs_the_mujoco_scene(tmp_path: Path, capsys) -> None:
+    err = _err(capsys, ["reproduce", "--out", str(tmp_path), "--quiet", "--render"])
+    assert "--render needs --sim mujoco (the statics simulator has no scene to render)" in err
+
+
+def test_render_without_offscreen_gl_says_so_once_and_runs_without_frames(
+    monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    import argparse
+
+    # a back end MuJoCo refuses at import: the probe (a fresh interpreter) reports it
+    monkeypatch.setenv("MUJOCO_GL", "no-such-gl")
+    args = argparse.Namespace(render=True, sim="mujoco")
+    assert cli_reproduce._render(args) is False
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith("heftkit reproduce: --render: ")
+    assert "no-such-gl" in err and err.rstrip().endswith("frames skipped")
+
+
+def test_render_where_offscreen_gl_works_plans_rendered_trials(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import argparse
+
+    from heftkit.sweep.spec import plan_trials
+
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    assert cli_reproduce._render(argparse.Namespace(render=True, sim="mujoco")) is True
+    assert cli_reproduce._render(argparse.Namespace(render=False, sim="mujoco")) is False
+    plan = plan_trials([sweep_fakes.FAKE.builtin_object("rod")], render=True)
+    assert plan and all(spec.render for spec in plan)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from types import TracebackType
 from typing import IO, Any
@@ -60,6 +60,7 @@ class EventLog:
         self.path = None if path is None else Path(path)
         self.events: list[dict[str, Any]] = []
         """Every event emitted so far, as written."""
+        self._listeners: list[Callable[[dict[str, Any]], None]] = []
         self._fh: IO[str] | None = None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -83,7 +84,14 @@ class EventLog:
             self._fh.write(json.dumps(event, separators=(",", ":")) + "\n")
             self._fh.flush()
             os.fsync(self._fh.fileno())
+        for listener in self._listeners:
+            listener(event)
         return event
+
+    def subscribe(self, listener: Callable[[dict[str, Any]], None]) -> None:
+        """Call ``listener(event)`` after each later event is written (e.g. to render a
+        frame of the scene at every state change); listeners run in the order given."""
+        self._listeners.append(listener)
 
     def of_kind(self, kind: str) -> list[dict[str, Any]]:
         """The events of one kind, in order."""

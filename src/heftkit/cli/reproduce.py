@@ -64,6 +64,12 @@ def register(sub: Any) -> None:
         "--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder ({DEFAULT_OUT})"
     )
     p.add_argument("--no-figures", action="store_true", help="write the tables only")
+    p.add_argument(
+        "--render",
+        action="store_true",
+        help="MuJoCo: write an offscreen frame of each trial's scene at every state change "
+        "to DIR/frames/<trial>/ (EGL; skipped with a message where it is not available)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -95,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
         what = repr(bad[0]) if bad else repr(args.policy)
         fail(f"--policy: unknown policy {what}; valid: {', '.join(POLICIES)}")
     backend = load_backend(args.sim)
+    render = _render(args)
     if args.objects is not None:
         from heftkit.sim.objects import canonical_object_name
 
@@ -105,8 +112,45 @@ def run(args: argparse.Namespace) -> int:
         fail(f"--objects: no object given; valid: {', '.join(backend.object_names())}")
     sources = [backend.builtin_object(n) for n in names]
     sources += [backend.file_object(path) for path in args.object_file]
-    plan = plan_trials(sources, seed=args.seed, policies=policies, max_grasps=args.grasps)
+    plan = plan_trials(
+        sources, seed=args.seed, policies=policies, max_grasps=args.grasps, render=render
+    )
     return _sweep(args, backend, plan, jobs)
+
+
+#: Runs in a fresh interpreter: why offscreen frames cannot be made there ("" if they can).
+_PROBE = (
+    "from heftkit.sim.offscreen import offscreen_problem, use_offscreen_gl\n"
+    "use_offscreen_gl()\n"
+    "print(offscreen_problem() or '')\n"
+)
+
+
+def _render(args: argparse.Namespace) -> bool:
+    """Whether the trials render frames: ``--render`` on a simulator with a scene, where
+    offscreen rendering works (probed in a fresh interpreter, so this process and the
+    workers it forks start no GL context); else a one-line message and no frames."""
+    if not args.render:
+        return False
+    if args.sim != "mujoco":
+        fail(f"--render needs --sim mujoco (the {args.sim} simulator has no scene to render)")
+    import subprocess
+
+    from heftkit.sim.offscreen import use_offscreen_gl
+
+    use_offscreen_gl()  # inherited by the workers
+    probe = subprocess.run(
+        [sys.executable, "-c", _PROBE], capture_output=True, text=True, check=False
+    )
+    lines = probe.stdout.strip().splitlines()
+    problem = lines[-1] if lines else ""
+    if probe.returncode != 0:
+        err = probe.stderr.strip().splitlines()
+        problem = err[-1] if err else f"the probe exited with status {probe.returncode}"
+    if problem:
+        sys.stderr.write(f"heftkit reproduce: --render: {problem}; frames skipped\n")
+        return False
+    return True
 
 
 def _sweep(args: argparse.Namespace, backend: Backend, plan: list[Any], jobs: int) -> int:

@@ -25,6 +25,7 @@ the COM-probe figures run without a kick. ``mujoco`` is imported only inside the
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -53,8 +54,12 @@ CHECKED_TURN_RAD = 0.35
 
 if TYPE_CHECKING:
     from heftkit.sim.mujoco import MujocoRobot
+    from heftkit.sim.mujoco.frames import FrameRecorder
 
-__all__ = ["MUJOCO", "SLIP_GRIP_SHARE", "SLIP_START_S", "run_trial"]
+#: Folder of the rendered trials' frames in a sweep's output folder.
+FRAMES_DIR = "frames"
+
+__all__ = ["FRAMES_DIR", "MUJOCO", "SLIP_GRIP_SHARE", "SLIP_START_S", "frames_dir", "run_trial"]
 
 #: Share of the grip force and pad friction left while an injected slip lasts: the friction
 #: still carries the weight (no drop) but not the moment, so the object turns in the hand.
@@ -91,17 +96,56 @@ def _build(spec: TrialSpec, events: EventLog) -> MujocoRobot | TrialOutput:
         raise  # pragma: no cover - every caught kind is listed
 
 
+def frames_dir(events: EventLog, spec: TrialSpec) -> Path | None:
+    """Where a rendered trial's frames go: ``DIR/frames/<trial>/`` beside the sweep's
+    ``DIR/events/<trial>.jsonl`` (None for an in-memory event log)."""
+    if events.path is None:
+        return None
+    return events.path.parent.parent / FRAMES_DIR / spec.name
+
+
+def _recorder(robot: MujocoRobot, spec: TrialSpec, events: EventLog) -> FrameRecorder | None:
+    """The trial's frame recorder subscribed to ``events``, or None (a ``render_skipped``
+    event says why when frames were asked for)."""
+    from heftkit.sim.mujoco.frames import FrameRecorder
+
+    out = frames_dir(events, spec)
+    if out is None:
+        events.emit("render_skipped", robot.time_s, "start", reason="the event log is in memory")
+        return None
+    engine = robot.motion.engine
+    focus = (engine.object_body, *engine.hand_bodies.values())
+    try:
+        recorder = FrameRecorder(engine.model, engine.data, out, focus)
+    except Exception as exc:  # no GL context: the trial runs on without frames
+        events.emit("render_skipped", robot.time_s, "start", reason=str(exc).splitlines()[0])
+        return None
+    recorder.capture(robot.time_s, "start")
+    events.subscribe(recorder.on_event)
+    return recorder
+
+
 def run_trial(spec: TrialSpec, events: EventLog) -> TrialOutput:
-    """One trial of the Fig. 8 behaviour on the MuJoCo robot."""
+    """One trial of the Fig. 8 behaviour on the MuJoCo robot (with ``spec.render``, a frame
+    of the scene at each state change in :func:`frames_dir`)."""
     from heftkit.behaviour import run_behaviour, to_trial_result
 
+    if spec.render:
+        from heftkit.sim.offscreen import use_offscreen_gl
+
+        use_offscreen_gl()
     built = _build(spec, events)
     if isinstance(built, TrialOutput):
         return built
     robot = built
     if spec.slip_injected:
         robot.inject_slip(robot.time_s + SLIP_START_S, grip_share=SLIP_GRIP_SHARE)
-    report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
+    recorder = _recorder(robot, spec, events) if spec.render else None
+    try:
+        report = run_behaviour(robot, events=events, policy=spec.policy, seed=spec.seed)
+    finally:
+        if recorder is not None:
+            recorder.close()
     slips = robot.slip_events
     slip_start, alarms = score_slips(slips, report.slip_detections_t_s)
     result = to_trial_result(

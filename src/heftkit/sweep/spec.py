@@ -62,6 +62,9 @@ class TrialSpec:
     """Whether the simulator makes the object slip in the hand during the trial."""
     object_file: str | None = None
     """Object file to load the object from; None for a built-in object."""
+    render: bool = False
+    """Whether the trial writes offscreen frames of its scene beside its event log
+    (``frames/<trial>/``; simulators with a scene to render, i.e. MuJoCo)."""
 
     def __post_init__(self) -> None:
         if self.policy not in POLICIES:
@@ -103,6 +106,7 @@ def plan_trials(
     policies: Sequence[str] = POLICIES,
     max_grasps: int | None = None,
     inject_slip: bool = True,
+    render: bool = False,
 ) -> list[TrialSpec]:
     """Every object from every grasp (capped at ``max_grasps``) under every policy.
 
@@ -151,6 +155,7 @@ def plan_trials(
                         policy=policy,
                         slip_injected=grasp == slipping,
                         object_file=obj.file,
+                        render=render,
                     )
                 )
     return specs

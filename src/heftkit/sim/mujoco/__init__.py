@@ -9,6 +9,7 @@ checks; see ``docs/mujoco.md``. Importing this package imports ``mujoco`` and ``
 from __future__ import annotations
 
 from heftkit.sim.mujoco.config import MujocoConfig
+from heftkit.sim.mujoco.frames import FrameConfig, FrameRecorder
 from heftkit.sim.mujoco.robot import GraspSlipError, MujocoRobot
 
-__all__ = ["GraspSlipError", "MujocoConfig", "MujocoRobot"]
+__all__ = ["FrameConfig", "FrameRecorder", "GraspSlipError", "MujocoConfig", "MujocoRobot"]
