@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from heftkit.errors import InvalidValueError, ReachLimitError
-from heftkit.sim.mujoco.joint_planner import JointPlanner
+from heftkit.sim.mujoco.joint_planner import END_SLACK_RAD, JointPlanner
 from heftkit.spatial import Transform
 
 CLEARANCE_M = 0.005
@@ -179,3 +179,23 @@ def test_the_cli_does_not_import_ompl_to_start() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+def test_a_goal_nearer_than_the_clearance_but_free_is_planned(model: mujoco.MjModel) -> None:
+    """A push starts with the tool millimetres off the surface: within END_SLACK_RAD of a
+    route's end a state need only be free of contact."""
+    planner = _planner(model)
+    goal = None
+    for theta in np.arange(0.5, 0.0, -0.0005):
+        q = np.array([theta, 0.0])
+        if not planner.valid(q):
+            goal = q
+            break
+    assert goal is not None and planner.valid(goal, 0.0)
+    start = np.array([-0.5, 0.0])
+    path = planner.plan(start, goal)
+    assert np.array_equal(path[-1], goal)
+    # away from the ends every state keeps the whole clearance
+    for q in _states(start, path):
+        if min(np.max(np.abs(q - goal)), np.max(np.abs(q - start))) > END_SLACK_RAD:
+            assert planner.valid(q)
