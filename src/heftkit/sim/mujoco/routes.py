@@ -3,7 +3,9 @@ from a contact, and the retract home, each on joint-space lines whose inner poin
 EE2's arm clear of the object (straight, by home, by points backed off along the approach
 or the last line, the way an earlier guarded line went, back along the joint paths the arm
 travelled since EE1 last moved (:class:`~heftkit.sim.mujoco.roadmap.Roadmap`), or the way
-the last approach came).
+the last approach came), and, where none of those is clear, a path planned by
+:class:`~heftkit.sim.mujoco.joint_planner.JointPlanner` (OMPL RRTConnect), whose collision
+checks every route's lines share.
 
 :class:`Ee2Routes` is a base of :class:`~heftkit.sim.mujoco.motion.Motion`: the routes
 plan with its IK and move with its joint-space moves and Cartesian tracking.
@@ -154,7 +156,8 @@ class Ee2Routes(ABC):
         object), then follows a joint-space route whose inner points keep the arm clear of
         the object: straight, else by its home pose, else by home and a point backed off
         along the approach, else to that point and in; each for the IK solution from
-        where EE2 is, then for the one from its home; then in along the approach line, the
+        where EE2 is, then for the one from its home; then a path the joint planner finds
+        to either solution (:meth:`_planned`); then in along the approach line, the
         way an earlier guarded line went, or back the way the arm went
         (:meth:`_roadmap_route`). When none reaches ``start_w``, the same for starts
         backed off along the line by :data:`_START_BACKOFFS_M` while the line from there
