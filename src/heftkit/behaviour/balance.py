@@ -11,11 +11,18 @@ limit. The
 loop stops when a reading lies in the band with EE1 reduced enough (success), when the
 model says the band cannot be reached below the force limit, when the force would not
 change, or after ``max_iterations`` pushes.
+
+The model is in the force *reached*; a robot whose force control misses the command
+(MuJoCo seed-0 chair g4: 142.5 N commanded, 130.8 N reached, EE2/EE1 0.79 with the model's
+best force at the cap) is commanded the model's force scaled by the last command over what
+it reached, up to the hand's force limit, so the push gets to where the model says. A
+balance may go on from an earlier one's pushes (``history``: the supports' re-balance when
+the verifying reading drifted out of the band).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -25,13 +32,14 @@ from heftkit.behaviour.config import BalanceConfig
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.robot import PushResult, RobotLimits
 
-__all__ = ["BalanceOutcome", "BalanceSession", "balance_at"]
+__all__ = ["BalanceOutcome", "BalanceSession", "balance_at", "with_reading"]
 
 Array = NDArray[np.float64]
 
 #: Forces tried on the fitted model between the smallest push and the limit.
 _FORCE_GRID = 400
-#: A new force this close to the last one (N) would not change the reading.
+#: A new force this close to the last one (N) would not change the reading; a push that
+#: reached within this of its command needs no correction of the next command.
 _FORCE_STEP_MIN_N = 0.25
 
 
@@ -73,6 +81,23 @@ class BalanceOutcome:
     ``"not_converged"``."""
     detail: str
     """One line on why."""
+    forces_n: tuple[float, ...] = ()
+    """Forces reached by the pushes made, N, in order (k,)."""
+    readings: tuple[Array, ...] = ()
+    """The still reading after each push (k,) of (12,): f1, τ1, f2, τ2 (N, N·m)."""
+    command_n: float = 0.0
+    """Last push force commanded, N (0 when none was)."""
+
+
+def with_reading(outcome: BalanceOutcome, reading: WrenchSummary) -> BalanceOutcome:
+    """``outcome`` with one more still reading at its last force (the verification),
+    as the ``history`` a re-balance at the same point starts from."""
+    return replace(
+        outcome,
+        summary=reading,
+        forces_n=(*outcome.forces_n, outcome.force_n),
+        readings=(*outcome.readings, _vector(reading)),
+    )
 
 
 def _norm_pair(s: WrenchSummary, limits: RobotLimits, norm: str) -> tuple[float, float]:
@@ -101,6 +126,15 @@ def _vector(s: WrenchSummary) -> Array:
     return np.concatenate([s.f1_n, s.tau1_nm, s.f2_n, s.tau2_nm])
 
 
+def _command(target_n: float, commanded_n: float, reached_n: float, cap_n: float) -> float:
+    """The command (N) expected to reach ``target_n``: scaled by how the last push of
+    ``commanded_n`` fell short of or passed it (``reached_n``), when it missed by more than
+    ``_FORCE_STEP_MIN_N``; at most ``cap_n`` (the hand's limit)."""
+    if reached_n > 0 and abs(reached_n - commanded_n) > _FORCE_STEP_MIN_N:
+        return float(min(target_n * commanded_n / reached_n, cap_n))
+    return target_n
+
+
 def balance_at(
     session: BalanceSession,
     point_m: Array,
@@ -111,6 +145,7 @@ def balance_at(
     config: BalanceConfig,
     dwell_s: float,
     max_ee1_torque_nm: float = float("inf"),
+    history: BalanceOutcome | None = None,
 ) -> BalanceOutcome:
     """Push at ``point_m`` (3,) along ``direction`` (3,) (EE1 frame) and adjust the force
     until the measured load is shared (module docstring).
@@ -122,7 +157,8 @@ def balance_at(
     point_m, direction
         Support point, m, and unit push direction into the object.
     force_n
-        First push force, N (clipped to the limits).
+        First push force, N (clipped to the limits); with ``history``, the force of the
+        push still on (its last command).
     before
         The reading with EE2 off the object (``s = 0``).
     initial_ee1_norm
@@ -134,6 +170,9 @@ def balance_at(
     max_ee1_torque_nm
         Forces whose modelled EE1 torque exceeds this are not commanded (the grip's known
         hold, :attr:`~heftkit.behaviour.trial.Trial.torque_ceiling_nm`), N·m.
+    history
+        An earlier balance at this point whose pushes (``forces_n``, ``readings``) the
+        model starts from; the first force is then the model's, not ``force_n``.
 
     Raises
     ------
@@ -148,16 +187,37 @@ def balance_at(
     readings: list[Array] = [_vector(before)]
     last: WrenchSummary | None = None
     reached = 0.0
+    if history is not None and history.forces_n:
+        forces += list(history.forces_n)
+        readings += list(history.readings)
+        reached = history.forces_n[-1]
+        last = history.summary
+        s = history.command_n or float(force_n)
+        n1, n2 = _norm_pair(last, limits, config.norm) if last is not None else (1.0, 0.0)
+        step = _next_force(
+            forces, readings, s, reached, initial_ee1_norm, config, limits, max_ee1_torque_nm,
+            (n2 / n1 if n1 > 0 else float("inf"), 1.0 - n1 / initial_ee1_norm),
+        )  # fmt: skip
+        if isinstance(step, tuple):
+            return _outcome(False, last, reached, 0, step, forces, readings, s)
+        s = step
+    commanded = s
     for k in range(config.max_iterations):
         res = session.push(point_m, direction, s)
+        commanded = s
         if not res.in_contact:
-            return BalanceOutcome(
+            return _outcome(
                 False,
                 last,
                 reached,
                 k + 1,
-                "lost_contact",
-                f"EE2 found no surface at {np.round(point_m, 3).tolist()} m (EE1 frame)",
+                (
+                    "lost_contact",
+                    f"EE2 found no surface at {np.round(point_m, 3).tolist()} m (EE1 frame)",
+                ),
+                forces,
+                readings,
+                s,
             )
         reached = float(res.force_n)
         last = session.read(dwell_s)
@@ -175,58 +235,102 @@ def balance_at(
             ratio=ratio,
             ee1_reduction=reduction,
         )
-        if lo <= ratio <= hi and reduction >= config.min_ee1_reduction:
-            return BalanceOutcome(True, last, reached, k + 1, "shared", "")
         forces.append(reached)
         readings.append(_vector(last))
-        grid = np.linspace(config.min_force_n, s_max, _FORCE_GRID)
-        model = _predict(np.array(forces), np.array(readings), grid)
-        m1, m2 = _model_norms(model, limits, config.norm)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r = np.where(m1 > 0, m2 / m1, np.inf)
-        in_band = (r >= lo) & (r <= hi)
-        in_band &= np.linalg.norm(model[:, 3:6], axis=1) <= max_ee1_torque_nm
-        if not np.any(in_band):
-            best = int(np.argmin(np.abs(np.log(np.maximum(r, 1e-12)))))
-            why = "force_limit" if r[-1] < lo else "not_converged"
-            return BalanceOutcome(
-                False,
-                last,
-                reached,
-                k + 1,
-                why,
-                f"at this point EE2/EE1 cannot reach [{lo}, {hi}] below "
-                f"{s_max:.0f} N (model ratio {r[best]:.2f} at {grid[best]:.0f} N)",
-            )
-        # In the band, the force that makes the larger hand load smallest.
-        larger = np.where(in_band, np.maximum(m1, m2), np.inf)
-        best = int(np.argmin(larger))
-        best_red = 1.0 - float(m1[best]) / initial_ee1_norm
-        if best_red < config.min_ee1_reduction and reduction < config.min_ee1_reduction:
-            return BalanceOutcome(
-                False,
-                last,
-                reached,
-                k + 1,
-                "no_reduction",
-                f"balanced here EE1 would drop only {100 * best_red:.0f} % "
-                f"(< {100 * config.min_ee1_reduction:.0f} %)",
-            )
-        if abs(float(grid[best]) - s) < _FORCE_STEP_MIN_N:
-            return BalanceOutcome(
-                False,
-                last,
-                reached,
-                k + 1,
-                "not_converged",
-                f"the push stays at {s:.1f} N but EE2/EE1 is {ratio:.2f}",
-            )
-        s = float(grid[best])
-    return BalanceOutcome(
+        if lo <= ratio <= hi and reduction >= config.min_ee1_reduction:
+            return _outcome(True, last, reached, k + 1, ("shared", ""), forces, readings, s)
+        step = _next_force(
+            forces, readings, s, reached, initial_ee1_norm, config, limits, max_ee1_torque_nm,
+            (ratio, reduction),
+        )  # fmt: skip
+        if isinstance(step, tuple):
+            return _outcome(False, last, reached, k + 1, step, forces, readings, s)
+        s = step
+    return _outcome(
         False,
         last,
         reached,
         config.max_iterations,
-        "not_converged",
-        f"EE2/EE1 not in [{lo}, {hi}] after {config.max_iterations} pushes",
+        ("not_converged", f"EE2/EE1 not in [{lo}, {hi}] after {config.max_iterations} pushes"),
+        forces,
+        readings,
+        commanded,
     )
+
+
+def _outcome(
+    shared: bool,
+    last: WrenchSummary | None,
+    reached: float,
+    pushes: int,
+    why: tuple[str, str],
+    forces: list[float],
+    readings: list[Array],
+    command_n: float,
+) -> BalanceOutcome:
+    """The outcome with the pushes made (the ``s = 0`` reading left out)."""
+    return BalanceOutcome(
+        shared,
+        last,
+        reached,
+        pushes,
+        why[0],
+        why[1],
+        tuple(forces[1:]),
+        tuple(readings[1:]),
+        command_n,
+    )
+
+
+def _next_force(
+    forces: list[float],
+    readings: list[Array],
+    commanded_n: float,
+    reached_n: float,
+    initial_ee1_norm: float,
+    config: BalanceConfig,
+    limits: RobotLimits,
+    max_ee1_torque_nm: float,
+    measured: tuple[float, float],
+) -> float | tuple[str, str]:
+    """The next command, N, on the affine model of ``readings`` (k, 12) in ``forces``
+    (k,) (the module docstring's rule), or (reason, detail) when the loop should stop:
+    ``force_limit``/``not_converged`` (no force below the cap is modelled in the band),
+    ``no_reduction`` (balanced, EE1 would not drop enough, nor did it at the last
+    reading), ``not_converged`` (the command would not change). ``measured`` is the last
+    reading's (EE2/EE1 ratio, EE1 reduction)."""
+    ratio, reduction = measured
+    s_max = config.force_fraction_limit * limits.ee2_max_force_n
+    lo, hi = config.ratio_band
+    grid = np.linspace(config.min_force_n, s_max, _FORCE_GRID)
+    model = _predict(np.array(forces), np.array(readings), grid)
+    m1, m2 = _model_norms(model, limits, config.norm)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(m1 > 0, m2 / m1, np.inf)
+    in_band = (r >= lo) & (r <= hi)
+    in_band &= np.linalg.norm(model[:, 3:6], axis=1) <= max_ee1_torque_nm
+    if not np.any(in_band):
+        best = int(np.argmin(np.abs(np.log(np.maximum(r, 1e-12)))))
+        why = "force_limit" if r[-1] < lo else "not_converged"
+        return (
+            why,
+            f"at this point EE2/EE1 cannot reach [{lo}, {hi}] below "
+            f"{s_max:.0f} N (model ratio {r[best]:.2f} at {grid[best]:.0f} N)",
+        )
+    # In the band, the force that makes the larger hand load smallest.
+    larger = np.where(in_band, np.maximum(m1, m2), np.inf)
+    best = int(np.argmin(larger))
+    best_red = 1.0 - float(m1[best]) / initial_ee1_norm
+    if best_red < config.min_ee1_reduction and reduction < config.min_ee1_reduction:
+        return (
+            "no_reduction",
+            f"balanced here EE1 would drop only {100 * best_red:.0f} % "
+            f"(< {100 * config.min_ee1_reduction:.0f} %)",
+        )
+    command = _command(float(grid[best]), commanded_n, reached_n, limits.ee2_max_force_n)
+    if abs(command - commanded_n) < _FORCE_STEP_MIN_N:
+        return (
+            "not_converged",
+            f"the push stays at {commanded_n:.1f} N but EE2/EE1 is {ratio:.2f}",
+        )
+    return command

@@ -9,19 +9,30 @@ same approach again, so it is passed over without counting towards
 neighbours 1-2 cm apart, and chair g0 and hand_truck g0 of the MuJoCo seed-0 sweep spent
 all three tries on one such cluster the arm could not route to, while other contacts
 were left untried.
+
+A point where EE2 pushed and the measured load refuted it (no surface along the push, or
+balanced there EE1 would not drop enough, or the band out of reach below the force cap)
+passes over its neighbours pushed the same way too: the next point tried differs from it
+(MuJoCo seed-0 chair g4 spent its last try 2 cm from a point whose measured model needed
+more than the cap). When the verifying reading has drifted out of the band, the balance
+goes on at the same point from its pushes and that reading (``VERIFY_REBALANCES`` times)
+before the next point: held-out seed 1 stanchion g0 read 1.22 after its push and 1.29 on
+verification, then failed at a point where EE2 found no surface.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.behaviour.balance import BalanceOutcome, balance_at
+from heftkit.behaviour.balance import BalanceOutcome, balance_at, with_reading
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.errors import CollisionError, ForceLimitError, ReachLimitError
 
-__all__ = ["REFUSED_NEAR_M", "REFUSED_SAME_COS", "support_at"]
+__all__ = ["REFUSED_NEAR_M", "REFUSED_SAME_COS", "VERIFY_REBALANCES", "support_at"]
 
 Array = NDArray[np.float64]
 
@@ -29,6 +40,8 @@ Array = NDArray[np.float64]
 REFUSED_NEAR_M = 0.03
 #: ... with its push within this cosine of that point's (about 18°) is passed over.
 REFUSED_SAME_COS = 0.95
+#: Re-balances at a point whose verifying reading drifted out of the band.
+VERIFY_REBALANCES = 1
 
 
 def _near_refused(point: Array, direction: Array, refused: list[tuple[Array, Array]]) -> bool:
@@ -65,6 +78,7 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
     initial_norm = trial.initial.norms(trial.limits, bal.norm)[0]
     last: BalanceOutcome | None = None
     refused: list[tuple[Array, Array]] = []
+    refuted: list[tuple[Array, Array]] = []
     tried = 0
     for k, (point, direction, force) in enumerate(candidates):
         if tried >= bal.max_points:
@@ -72,45 +86,50 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
         if _near_refused(point, direction, refused):
             trial.emit("support_skipped", point_m=point, candidate=k, why="near a refused point")
             continue
+        if _near_refused(point, direction, refuted):
+            trial.emit(
+                "support_skipped",
+                point_m=point,
+                candidate=k,
+                why="near a point the measured load refuted",
+            )
+            continue
         tried += 1
         trial.enter("support", point_m=point, direction=direction, force_n=force, candidate=k)
         before = trial.read(cfg.push_dwell_s)
+        ceiling = max(trial.torque_ceiling_nm, float(np.linalg.norm(before.tau1_nm)))
+        history: BalanceOutcome | None = None
         try:
-            last = balance_at(
-                trial,
-                point,
-                direction,
-                force,
-                before,
-                initial_norm,
-                bal,
-                cfg.push_dwell_s,
-                max_ee1_torque_nm=max(
-                    trial.torque_ceiling_nm, float(np.linalg.norm(before.tau1_nm))
-                ),
-            )
+            for _ in range(1 + VERIFY_REBALANCES):
+                last = balance_at(
+                    trial,
+                    point,
+                    direction,
+                    force,
+                    before,
+                    initial_norm,
+                    bal,
+                    cfg.push_dwell_s,
+                    max_ee1_torque_nm=ceiling,
+                    history=history,
+                )
+                if not last.shared:
+                    break
+                final, last = _verify(trial, last)
+                if final is not None:
+                    return final
+                history = with_reading(last, last.summary) if last.summary else None
+                if history is None:
+                    break
+                trial.enter("support", point_m=point, rebalance=True, candidate=k)
         except (ForceLimitError, ReachLimitError, CollisionError) as exc:
             trial.emit("support_refused", error=str(exc), error_type=type(exc).__name__)
             if isinstance(exc, ReachLimitError):
                 refused.append((point, direction))
             trial.retract()
             continue
-        if last.shared:
-            trial.enter("verify")
-            final = trial.read(cfg.push_dwell_s)
-            n1, n2 = final.norms(trial.limits, bal.norm)
-            lo, hi = bal.ratio_band
-            trial.emit("verify", ratio=n2 / n1, norm_ee1=n1, norm_ee2=n2)
-            if lo <= n2 / n1 <= hi:
-                return final
-            last = BalanceOutcome(
-                False,
-                final,
-                last.force_n,
-                last.pushes,
-                "not_converged",
-                f"the load moved back to EE2/EE1 = {n2 / n1:.2f} on verification",
-            )
+        assert last is not None
+        refuted.append((point, direction))
         trial.emit("support_failed", reason=last.reason, detail=last.detail)
         trial.retract()
     if last is None:
@@ -123,3 +142,24 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
         "load_not_shared",
         f"{tried} support points tried; last: {last.detail}",
     )
+
+
+def _verify(trial: Trial, outcome: BalanceOutcome) -> tuple[WrenchSummary | None, BalanceOutcome]:
+    """Read again with the push on: (the reading, ``outcome``) when EE2/EE1 is still in
+    the band, else (None, ``outcome`` failed ``not_converged`` with that reading)."""
+    bal = trial.config.balance
+    trial.enter("verify")
+    final = trial.read(trial.config.push_dwell_s)
+    n1, n2 = final.norms(trial.limits, bal.norm)
+    lo, hi = bal.ratio_band
+    trial.emit("verify", ratio=n2 / n1, norm_ee1=n1, norm_ee2=n2)
+    if lo <= n2 / n1 <= hi:
+        return final, outcome
+    failed = replace(
+        outcome,
+        shared=False,
+        summary=final,
+        reason="not_converged",
+        detail=f"the load moved back to EE2/EE1 = {n2 / n1:.2f} on verification",
+    )
+    return None, failed
