@@ -96,3 +96,73 @@ def test_no_candidates_is_out_of_reach() -> None:
     with pytest.raises(TrialStop, match="no measured contact") as stop:
         support.support_at(_Trial(), [])  # type: ignore[arg-type]
     assert stop.value.reason == "out_of_reach"
+
+
+def test_neighbours_of_a_point_the_load_refuted_are_passed_over(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    pushed: list[list[float]] = []
+
+    def balance(trial: object, point: np.ndarray, *args: object, **kw: object) -> BalanceOutcome:
+        pushed.append(point.tolist())
+        return BalanceOutcome(
+            False, None, 50.0, 1, "no_reduction", "balanced here EE1 would drop only 10 %"
+        )
+
+    monkeypatch.setattr(support, "balance_at", balance)
+    trial = _Trial()
+    cands = _candidates([[0.0, 0, 0], [0.015, 0, 0], [0.3, 0, 0]])
+    cands[2] = (cands[2][0], np.array([1.0, 0.0, 0.0]), 50.0)
+    # the same place pushed another way is a different measurement
+    cands.insert(2, (np.array([0.0, 0.01, 0.0]), np.array([0.0, 1.0, 0.0]), 50.0))
+    with pytest.raises(TrialStop) as stop:
+        support.support_at(trial, cands)  # type: ignore[arg-type]
+    assert pushed == [[0.0, 0, 0], [0.0, 0.01, 0.0], [0.3, 0, 0]]
+    why = [d["why"] for k, d in trial.events if k == "support_skipped"]
+    assert why == ["near a point the measured load refuted"]
+    assert stop.value.reason == "load_not_shared"
+    assert "drop only 10 %" in stop.value.detail
+
+
+class _RigTrial(_Trial):
+    """A support rig: EE1 holds 200 N straight down, EE2's push of ``s`` up takes ``s``
+    off it; the reads listed in ``drift`` add that to EE2's reading (a settling load)."""
+
+    def __init__(self, drift: dict[int, float]) -> None:
+        super().__init__()
+        self.limits = SimpleNamespace(ee2_max_force_n=150.0)
+        self.s = 0.0
+        self.reads = 0
+        self.drift = drift
+        self.commands: list[float] = []
+
+    def push(self, point_m: np.ndarray, direction: np.ndarray, force_n: float) -> Any:
+        self.commands.append(force_n)
+        self.s = force_n
+        return SimpleNamespace(in_contact=True, force_n=force_n, point_m=point_m)
+
+    def read(self, duration_s: float) -> Any:  # type: ignore[override]
+        extra = self.drift.get(self.reads, 0.0)
+        self.reads += 1
+        return SimpleNamespace(
+            tau1_nm=np.zeros(3),
+            f1_n=np.array([0.0, 0.0, 200.0 - self.s]),
+            tau2_nm=np.zeros(3),
+            f2_n=np.array([0.0, 0.0, self.s + extra]),
+            norms=lambda limits, norm: (200.0 - self.s, self.s + extra),
+        )
+
+
+def test_a_drifted_verification_rebalances_at_the_same_point() -> None:
+    trial = _RigTrial(drift={2: 60.0})  # reads: 0 before, 1 first push, 2 verify (drifted)
+    trial.initial = SimpleNamespace(norms=lambda limits, norm: (200.0, 0.0))  # type: ignore[assignment]
+    up = np.array([0.0, 0.0, 1.0])
+    far = np.array([0.5, 0.0, 0.0])
+    final = support.support_at(trial, [(np.zeros(3), up, 100.0), (far, up, 100.0)])  # type: ignore[arg-type]
+    n1, n2 = final.norms(None, "paper")
+    assert 0.8 <= n2 / n1 <= 1.25
+    ratios = [d["ratio"] for k, d in trial.events if k == "verify" and "ratio" in d]
+    assert len(ratios) == 2 and ratios[0] > 1.25  # drifted, re-balanced, verified again
+    assert not any(k == "support" and d.get("candidate") == 1 for k, d in trial.events)
+    assert len(trial.commands) >= 2 and trial.commands[1] != trial.commands[0]
+    assert trial.retracts == 0
