@@ -142,3 +142,11 @@ def test_the_command_never_passes_the_cap_and_is_the_target_when_reached(
     assert _command(target, commanded, commanded, 150.0) == target
     if reached > 0 and abs(reached - commanded) > 0.25:
         assert np.isclose(c, min(target * commanded / reached, 150.0))
+
+
+def test_a_force_limit_says_what_was_measured_at_the_last_push() -> None:
+    rig = Rig(400.0)  # the band needs 178 N of the 142.5 N cap
+    out = run(rig, 140.0)
+    assert out.reason == "force_limit"
+    assert "below 142 N" in out.detail
+    assert "measured 0.54 and EE1 35 % lower at 140 N" in out.detail

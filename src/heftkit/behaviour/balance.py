@@ -315,7 +315,8 @@ def _next_force(
         return (
             why,
             f"at this point EE2/EE1 cannot reach [{lo}, {hi}] below "
-            f"{s_max:.0f} N (model ratio {r[best]:.2f} at {grid[best]:.0f} N)",
+            f"{s_max:.0f} N (model ratio {r[best]:.2f} at {grid[best]:.0f} N; measured "
+            f"{ratio:.2f} and EE1 {100 * reduction:.0f} % lower at {reached_n:.0f} N)",
         )
     # In the band, the force that makes the larger hand load smallest.
     larger = np.where(in_band, np.maximum(m1, m2), np.inf)
