@@ -131,11 +131,13 @@ def test_a_kick_during_a_motion_is_no_slip(kick_t_s: float) -> None:
 
 
 def _held_push_stream(
-    slip_t_s: float | None = None, seed: int = 0
+    slip_t_s: float | None = None, seed: int = 0, ring_n: float = 0.0
 ) -> tuple[WrenchStream, np.ndarray]:
     """2 s of a still reading while EE2 holds a 75 N push at p (0.57 m from EE1) whose force
     wanders: it steps by 4 N at t = 0.8 s and creeps 2 N more (a force-held contact
-    settling, as on the MuJoCo robot); the object stays put in the hand."""
+    settling, as on the MuJoCo robot); the object stays put in the hand. ``ring_n``: EE2
+    also reads its own tool ringing on the contact, two samples in three off by up to that
+    along the push, growing over the reading (EE1 does not carry it)."""
     rng = np.random.default_rng(seed)
     t = np.arange(1, 201) / 100.0
     n = len(t)
@@ -151,6 +153,8 @@ def _held_push_stream(
         tau1 = tau1 + share[:, None] * np.array([0.0, 1.5, -2.0])
     quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
     f2 = -push + np.array([0.8, -0.5, 1.2])  # the reaction, plus EE2's bias
+    ring = ring_n * (np.arange(n) % 3 != 0) * np.linspace(0.3, 1.0, n)
+    f2 = f2 - ring[:, None] * np.array([1.0, -0.3, 0.1])
     noise = rng.normal(size=(n, 9))
     stream = WrenchStream(
         t,
@@ -168,6 +172,23 @@ def test_a_held_push_wandering_is_no_slip(seed: int) -> None:
     assert watch.feed(stream) is None
     # uncompensated (the watch not told of the push) the wander reads as a slip
     assert SlipWatch(SlipConfig()).feed(stream) is not None
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_ee2_ringing_on_its_contact_is_no_slip(seed: int) -> None:
+    stream, p = _held_push_stream(seed=seed, ring_n=12.0)
+    watch = SlipWatch(SlipConfig())
+    watch.reset(p)
+    assert watch.feed(stream) is None
+
+
+def test_a_slip_under_a_ringing_push_is_still_detected() -> None:
+    stream, p = _held_push_stream(slip_t_s=1.2, ring_n=12.0)
+    watch = SlipWatch(SlipConfig())
+    watch.reset(p)
+    ev = watch.feed(stream)
+    assert ev is not None and ev.source == "stream"
+    assert 1.2 < ev.t_s <= 1.7
 
 
 def test_a_slip_under_a_held_push_is_detected_within_half_a_second() -> None:

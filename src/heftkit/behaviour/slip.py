@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.ndimage import median_filter
 from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
@@ -35,6 +36,7 @@ from heftkit.behaviour.robot import WrenchStream
 from heftkit.behaviour.slip_change import (
     PersistentChange,
     persistent_change,
+    step_spread,
 )
 from heftkit.behaviour.slip_turn import stream_turn_change
 from heftkit.spatial import skew
@@ -51,6 +53,10 @@ _QUIET_SHARE = 0.25
 _LATE_SHARE = 0.5
 #: Smallest EE1 load the force-direction tolerance is taken against, N.
 _TINY_N = 1e-9
+#: Smallest lever a torque tolerance is turned into a force with, m.
+_TINY_M = 1e-9
+#: Smallest sample spacing a window is counted in samples with, s.
+_TINY_S = 1e-9
 
 
 @dataclass(frozen=True)
@@ -144,8 +150,6 @@ class SlipWatch:
             f1, tau1 = e1.force_n[ok], e1.torque_nm[ok]
             # EE2's bias stays in the push: constant, it cancels against the reference
             push = _push_in_ee1(stream, ok, e2.force_n[ok])
-            f1 = f1 - push
-            tau1 = tau1 - np.cross(self._contact_m, push)
         self._t.append(stream.t_s[ok])
         self._f.append(f1)
         self._tau.append(tau1)
@@ -158,23 +162,27 @@ class SlipWatch:
             return None
         cfg = self.config
         f = np.vstack(self._f)
+        tau = np.vstack(self._tau)
         extra_nm = np.zeros(len(t))
         extra_deg: Array | None = None
         if self._contact_m is not None:
+            ref = t <= t[0] + cfg.reference_s
+            push_ref = np.median(np.vstack(self._push)[ref], axis=0)
+            lever = float(np.linalg.norm(self._contact_m))
+            push = _carried_push(np.vstack(self._push), push_ref, f, t, ref, lever, cfg)
+            f = f - push
+            tau = tau - np.cross(self._contact_m, push)
             # the compensation is off by contact_point_tol_m in the lever and by
             # push_force_tol of the push; against the reference only the push's change
             # since then counts
-            push = np.vstack(self._push)
-            ref = t <= t[0] + cfg.reference_s
-            change = np.linalg.norm(push - np.median(push[ref], axis=0), axis=1)
-            lever = float(np.linalg.norm(self._contact_m))
+            change = np.linalg.norm(push - push_ref, axis=1)
             extra_nm, extra_deg = _compensation_slack(change, lever, f[ref], cfg)
         steady = self._steady if self._contact_m is None else None
         return _evidence(
             persistent_change(
                 t,
                 f,
-                np.vstack(self._tau),
+                tau,
                 extra_nm,
                 cfg,
                 extra_deg,
@@ -413,6 +421,44 @@ def _push_in_ee1(stream: WrenchStream, ok: NDArray[np.bool_], f_ee2: Array) -> A
     R1 = Rotation.from_quat(stream.ee1.quat_world_sensor_wxyz[ok], scalar_first=True)
     R2 = Rotation.from_quat(stream.ee2.quat_world_sensor_wxyz[ok], scalar_first=True)
     out: Array = -R1.inv().apply(R2.apply(f_ee2))
+    return out
+
+
+def _carried_push(
+    push_n: Array,
+    push_ref_n: Array,
+    f1_n: Array,
+    t_s: Array,
+    ref: NDArray[np.bool_],
+    lever_m: float,
+    cfg: SlipConfig,
+) -> Array:
+    """EE2's push (n, 3) in EE1's frame, N, while EE2's reading of it can be trusted, else
+    the push EE1 carries at every sample: the reference's push ``push_ref_n`` (3,) plus the
+    change of EE1's raw force ``f1_n`` (n, 3) at the times ``t_s`` (n,) since its reference
+    (``ref`` (n,) marks the reference's samples), smoothed over ``window_s``. A slip turns
+    the object in the hand but leaves EE1's force as it was (the weight in a still sensor
+    frame, plus the push), so that change is the push's. EE2's reading is not trusted once
+    the two changes differ, at any sample, by more than ``torque_sigmas`` σ of EE1's force
+    noise, or than what makes ``torque_change_nm`` at the contact's lever ``lever_m`` (m)
+    if that is more: EE2 then reads its own tool ringing on the contact, not a push the
+    object passes to the hand (MuJoCo pallet g0, seed 0, clean: EE2 held on its last touch
+    read 2.5-15 N from sample to sample while EE1's force moved 3 N, and the "compensated"
+    torque, that swing times a 0.5 m lever, was a 7 N·m false slip)."""
+    change = push_n - push_ref_n
+    f_change = f1_n - np.median(f1_n[ref], axis=0)
+    # EE1's own noise: EE2's spread would count its ringing as noise
+    sigma_n = float(np.linalg.norm(step_spread(f1_n[ref]))) / np.sqrt(2.0)
+    gate_n = max(cfg.torque_sigmas * sigma_n, cfg.torque_change_nm / max(lever_m, _TINY_M))
+    if not np.any(np.linalg.norm(change - f_change, axis=1) > gate_n):
+        return push_n
+    # one reading EE1 does not carry and EE2's whole stream is suspect: a mix of the two
+    # estimates, sample by sample, would itself swing the compensated torque. EE1's force
+    # is smoothed over ``window_s`` first (a held push settles slowly; its noise times the
+    # lever would raise the torque threshold past a slip's change)
+    size = max(1, round(cfg.window_s / max(float(np.median(np.diff(t_s))), _TINY_S)))
+    smooth = median_filter(f1_n, size=(size, 1), mode="nearest")
+    out: Array = push_ref_n + smooth - np.median(f1_n[ref], axis=0)
     return out
 
 
