@@ -136,8 +136,8 @@ def _held_push_stream(
     """2 s of a still reading while EE2 holds a 75 N push at p (0.57 m from EE1) whose force
     wanders: it steps by 4 N at t = 0.8 s and creeps 2 N more (a force-held contact
     settling, as on the MuJoCo robot); the object stays put in the hand. ``ring_n``: EE2
-    also reads its own tool ringing on the contact, two samples in three off by up to that
-    along the push, growing over the reading (EE1 does not carry it)."""
+    also reads its own tool ringing on the contact from t = 0.4 s, two samples in three off
+    by up to that along the push, growing over a second (EE1 does not carry it)."""
     rng = np.random.default_rng(seed)
     t = np.arange(1, 201) / 100.0
     n = len(t)
@@ -153,7 +153,7 @@ def _held_push_stream(
         tau1 = tau1 + share[:, None] * np.array([0.0, 1.5, -2.0])
     quat = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
     f2 = -push + np.array([0.8, -0.5, 1.2])  # the reaction, plus EE2's bias
-    ring = ring_n * (np.arange(n) % 3 != 0) * np.linspace(0.3, 1.0, n)
+    ring = ring_n * (np.arange(n) % 3 != 0) * np.clip((t - 0.4) / 1.0, 0.0, 1.0)
     f2 = f2 - ring[:, None] * np.array([1.0, -0.3, 0.1])
     noise = rng.normal(size=(n, 9))
     stream = WrenchStream(
