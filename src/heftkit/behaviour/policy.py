@@ -305,8 +305,16 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
     com_probe(trial, cfg.min_wrist_turns)
     return_to_lift(trial)
     trial.enter("shape_probe", phase="initial")
+    touches_before = trial.touches  # after a slip the trial probes anew: count this pass
     found = initial_shape_probes(trial)
-    if found == 0 and trial.touches == 0:
+    made = trial.touches - touches_before
+    if found == 0 and made == 0 and trial.touches >= cfg.max_touches:
+        raise TrialStop(
+            "shape_not_confident",
+            f"the touch cap ({cfg.max_touches}, BehaviourConfig.max_touches) was spent before "
+            "the object moved in the hand: no touch was left to probe it again",
+        )
+    if found == 0 and made == 0:
         raise TrialStop(
             "shape_not_confident",
             "every approach of the first shape probes (from below, around the hand, toward "
@@ -316,7 +324,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
     if found == 0:
         raise TrialStop(
             "shape_not_confident",
-            f"none of the first {trial.touches} touches (from below, around the hand, toward "
+            f"none of the first {made} touches (from below, around the hand, toward "
             "the COM) met the object: grasp it so more of it faces the second arm",
         )
     planner = SupportPlanner(cfg.planner)
