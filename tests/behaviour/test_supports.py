@@ -32,6 +32,7 @@ class _Trial:
         self.torque_ceiling_nm = 100.0
         self.events: list[tuple[str, dict[str, Any]]] = []
         self.retracts = 0
+        self.in_contact = False
 
     def enter(self, state: str, **data: Any) -> None:
         self.events.append((state, data))
@@ -40,10 +41,12 @@ class _Trial:
         self.events.append((kind, data))
 
     def read(self, duration_s: float) -> _Reading:
+        assert not self.in_contact, "the balance's reading is taken with EE2 off the object"
         return _Reading()
 
     def retract(self) -> None:
         self.retracts += 1
+        self.in_contact = False
 
 
 def _candidates(points: list[list[float]]) -> list[tuple[np.ndarray, np.ndarray, float]]:
@@ -166,3 +169,18 @@ def test_a_drifted_verification_rebalances_at_the_same_point() -> None:
     assert not any(k == "support" and d.get("candidate") == 1 for k, d in trial.events)
     assert len(trial.commands) >= 2 and trial.commands[1] != trial.commands[0]
     assert trial.retracts == 0
+
+
+def test_the_last_touchs_contact_is_left_before_the_balances_reading(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def balance(trial: object, point: np.ndarray, *args: object, **kw: object) -> BalanceOutcome:
+        raise ReachLimitError("out of reach")
+
+    monkeypatch.setattr(support, "balance_at", balance)
+    trial = _Trial()
+    trial.in_contact = True  # the last shape touch left EE2 pressing on the object
+    with pytest.raises(TrialStop):
+        support.support_at(trial, _candidates([[0.0, 0.0, 0.0]]))  # type: ignore[arg-type]
+    # retracted before the reading (which asserts EE2 is off), and after the refusal
+    assert trial.retracts == 2

@@ -96,6 +96,11 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
             continue
         tried += 1
         trial.enter("support", point_m=point, direction=direction, force_n=force, candidate=k)
+        if trial.in_contact:
+            # the balance's reading is EE2 off the object: the last shape touch left it
+            # pressing there (MuJoCo chair g1, seed 1: that reading, EE2's contact chattering
+            # 1-23 N, was a false slip)
+            trial.retract()
         before = trial.read(cfg.push_dwell_s)
         ceiling = max(trial.torque_ceiling_nm, float(np.linalg.norm(before.tau1_nm)))
         history: BalanceOutcome | None = None
