@@ -150,3 +150,11 @@ def test_a_force_limit_says_what_was_measured_at_the_last_push() -> None:
     assert out.reason == "force_limit"
     assert "below 142 N" in out.detail
     assert "measured 0.54 and EE1 35 % lower at 140 N" in out.detail
+
+
+def test_a_rise_of_ee1s_load_reads_as_higher_not_a_negative_lower() -> None:
+    from heftkit.behaviour.balance import _change_text
+
+    assert _change_text(0.35) == "35 % lower"
+    assert _change_text(-0.87) == "87 % higher"
+    assert _change_text(0.0) == "0 % lower"

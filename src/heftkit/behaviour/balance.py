@@ -312,11 +312,12 @@ def _next_force(
     if not np.any(in_band):
         best = int(np.argmin(np.abs(np.log(np.maximum(r, 1e-12)))))
         why = "force_limit" if r[-1] < lo else "not_converged"
+        change = _change_text(reduction)
         return (
             why,
             f"at this point EE2/EE1 cannot reach [{lo}, {hi}] below "
             f"{s_max:.0f} N (model ratio {r[best]:.2f} at {grid[best]:.0f} N; measured "
-            f"{ratio:.2f} and EE1 {100 * reduction:.0f} % lower at {reached_n:.0f} N)",
+            f"{ratio:.2f} and EE1 {change} at {reached_n:.0f} N)",
         )
     # In the band, the force that makes the larger hand load smallest.
     larger = np.where(in_band, np.maximum(m1, m2), np.inf)
@@ -335,3 +336,9 @@ def _next_force(
             f"the push stays at {commanded_n:.1f} N but EE2/EE1 is {ratio:.2f}",
         )
     return command
+
+
+def _change_text(reduction: float) -> str:
+    """A share by which EE1's load fell (negative: rose), as words: "35 % lower", "87 %
+    higher" (a negative reduction read "EE1 -87 % lower")."""
+    return f"{abs(100 * reduction):.0f} % {'lower' if reduction >= 0 else 'higher'}"
