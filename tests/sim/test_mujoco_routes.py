@@ -51,7 +51,7 @@ def test_a_touch_that_ends_in_contact_does_not_block_the_next_approach() -> None
     robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, seed=3)
     T = robot.T_world_ee1()
     inv = T.inverse()
-    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    com_w = _com_world(robot)
     outcomes = []
     for d in ([0.0, -1.0, 0.0], [0.0, 0.0, 1.0]):
         d_w = np.asarray(d)
@@ -76,6 +76,13 @@ def test_a_retract_with_no_clear_route_stays_where_it_is_clear(
     motion.retract(None, 0.1)  # no move: EE2 stays in its clear pose, and settles there
     assert stanchion.time_s >= t0 + stanchion.cfg.settle_s - 1e-9
     np.testing.assert_allclose(motion.engine.q_ref, q)
+
+
+def _com_world(robot: MujocoRobot) -> np.ndarray:
+    """The held object's true COM (3,) in the world, m."""
+    T = robot.T_world_ee1()
+    com: np.ndarray = T.apply(robot.truth_com_ee1_m()[None])[0]
+    return com
 
 
 def _recording_plans(motion: Motion, monkeypatch: pytest.MonkeyPatch) -> list[list[np.ndarray]]:
@@ -116,8 +123,7 @@ def test_an_approach_no_hand_made_route_reaches_is_planned(
     for family in ("_clear_route", "_line_in_route", "_earlier_line_route", "_roadmap_route"):
         monkeypatch.setattr(motion, family, lambda *args: None)
     paths = _recording_plans(motion, monkeypatch)
-    T = robot.T_world_ee1()
-    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    com_w = _com_world(robot)
     d_w = np.array([0.0, 0.0, 1.0])
     start_w = com_w - 0.35 * d_w
     went = motion.approach(start_w, d_w)
@@ -134,8 +140,7 @@ def test_a_retract_with_no_hand_made_route_goes_home_by_the_planner(
     stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     motion = stanchion.motion
-    T = stanchion.T_world_ee1()
-    com_w = T.apply(stanchion.truth_com_ee1_m()[None])[0]
+    com_w = _com_world(stanchion)
     d_w = np.array([0.0, -1.0, 0.0])
     motion.approach(com_w - 0.3 * d_w, d_w)
     q = motion.engine.q_ref.copy()
@@ -176,7 +181,7 @@ def _after_a_guarded_line() -> tuple[MujocoRobot, np.ndarray]:
     robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
     T = robot.T_world_ee1()
     inv = T.inverse()
-    com_w = T.apply(robot.truth_com_ee1_m()[None])[0]
+    com_w = _com_world(robot)
     d_w = np.array([0.0, -1.0, 0.0])
     start = inv.apply((com_w - 0.3 * d_w)[None])[0]
     assert robot.guarded_move(start, inv.rotation.apply(d_w), 0.4, 5.0).outcome == "contact"
@@ -241,8 +246,7 @@ def test_an_unroutable_start_is_approached_from_farther_back_on_its_line(
     stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     motion = stanchion.motion
-    T = stanchion.T_world_ee1()
-    com_w = T.apply(stanchion.truth_com_ee1_m()[None])[0]
+    com_w = _com_world(stanchion)
     d_w = np.array([0.0, -1.0, 0.0])
     start_w = com_w - 0.3 * d_w
     q_now = motion.engine.q_ref.copy()

@@ -446,7 +446,8 @@ def _carried_push(
     read 2.5-15 N from sample to sample while EE1's force moved 3 N, and the "compensated"
     torque, that swing times a 0.5 m lever, was a 7 N·m false slip)."""
     change = push_n - push_ref_n
-    f_change = f1_n - np.median(f1_n[ref], axis=0)
+    f_ref = np.median(f1_n[ref], axis=0)
+    f_change = f1_n - f_ref
     # EE1's own noise: EE2's spread would count its ringing as noise
     sigma_n = float(np.linalg.norm(step_spread(f1_n[ref]))) / np.sqrt(2.0)
     gate_n = max(cfg.torque_sigmas * sigma_n, cfg.torque_change_nm / max(lever_m, _TINY_M))
@@ -458,7 +459,7 @@ def _carried_push(
     # lever would raise the torque threshold past a slip's change)
     size = max(1, round(cfg.window_s / max(float(np.median(np.diff(t_s))), _TINY_S)))
     smooth = median_filter(f1_n, size=(size, 1), mode="nearest")
-    out: Array = push_ref_n + smooth - np.median(f1_n[ref], axis=0)
+    out: Array = push_ref_n + smooth - f_ref
     return out
 
 

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from heftkit._validation import check_positive_fields
 from heftkit.errors import ConfigError
 from heftkit.io import atomic_path
 
@@ -56,10 +57,7 @@ class FrameConfig:
             value = getattr(self, name)
             if not 16 <= value <= 4096:
                 raise ConfigError(f"FrameConfig.{name} must be in [16, 4096], got {value}")
-        if not (np.isfinite(self.distance_m) and self.distance_m > 0):
-            raise ConfigError(
-                f"FrameConfig.distance_m must be finite and > 0, got {self.distance_m}"
-            )
+        check_positive_fields(self, "distance_m")
         for name in ("azimuth_deg", "elevation_deg"):
             if not np.isfinite(getattr(self, name)):
                 raise ConfigError(f"FrameConfig.{name} must be finite, got {getattr(self, name)}")

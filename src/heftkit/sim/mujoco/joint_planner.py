@@ -171,17 +171,19 @@ class JointPlanner:
                 out.append(pair)
         return out
 
+    def _cl(self, clearance_m: float | None) -> float:
+        """A clearance asked for (m), at most the planner's (its default)."""
+        return self.clearance_m if clearance_m is None else min(clearance_m, self.clearance_m)
+
     def collisions(self, q: Array, clearance_m: float | None = None) -> list[str]:
         """Names of the moving geoms nearer than ``clearance_m`` (default the planner's)
         to an obstacle at ``q`` (14,)."""
-        cl = self.clearance_m if clearance_m is None else min(clearance_m, self.clearance_m)
-        names = {self.model.geom(a).name for a, _ in self._close_pairs(q, cl)}
+        names = {self.model.geom(a).name for a, _ in self._close_pairs(q, self._cl(clearance_m))}
         return sorted(names)
 
     def valid(self, q: Array, clearance_m: float | None = None) -> bool:
         """Whether the arm is clear (``clearance_m``, default the planner's) at ``q`` (14,)."""
-        cl = self.clearance_m if clearance_m is None else min(clearance_m, self.clearance_m)
-        return not self._close_pairs(q, cl)
+        return not self._close_pairs(q, self._cl(clearance_m))
 
     def valid_between(
         self, q: Array, ends: tuple[Array, Array], clearance_m: float | None = None
