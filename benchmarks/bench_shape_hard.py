@@ -122,12 +122,24 @@ VARIANTS: dict[str, Variant] = {
         "as symmetry+looq+free, and free points placed on every probe's free segment",
         rays=True,
     ),
+    "symmetry+looq+rays+at_once": Variant(
+        GPISConfig(
+            symmetry="detect",
+            variance_scale="loo",
+            variance_quantile=0.95,
+            symmetry_acceptance="at_once",
+        ),
+        "all",
+        "as symmetry+looq+rays, planes accepted at once on the real evidence (sessions 3-9)",
+        rays=True,
+    ),
     "symmetry+looq+rays+nofallback": Variant(
         GPISConfig(
             symmetry="detect",
             variance_scale="loo",
             variance_quantile=0.95,
             symmetry_fallback_score=0.0,
+            symmetry_acceptance="at_once",
         ),
         "all",
         "as symmetry+looq+rays without the best-plane fallback (session 7's detector)",

@@ -17,6 +17,9 @@ KernelName = Literal["thin_plate", "thin_plate_local"]
 VarianceScale = Literal["model", "evidence", "loo"]
 Symmetry = Literal["none", "detect"]
 SymmetryCandidates = Literal["normals", "normals+extent"]
+SymmetryAcceptance = Literal["greedy", "at_once"]
+#: The valid values of :attr:`GPISConfig.symmetry_acceptance`.
+SYMMETRY_ACCEPTANCES: tuple[str, ...] = ("greedy", "at_once")
 #: The valid values of :attr:`GPISConfig.symmetry_candidates`.
 SYMMETRY_CANDIDATES: tuple[str, ...] = ("normals", "normals+extent")
 #: The valid values of :attr:`GPISConfig.symmetry`.
@@ -127,6 +130,14 @@ class GPISConfig:
     """Candidate plane normals: ``"normals"`` (the eigenvectors of Σ n nᵀ over the contact
     normals, default) or ``"normals+extent"`` (also the principal axes of the contacts where
     they differ, e.g. for objects of round members)."""
+    symmetry_acceptance: SymmetryAcceptance = "greedy"
+    """How the accepted planes are chosen: ``"greedy"`` (default) keeps the plane the
+    at-once test accepts best (or its fallback plane), then tests the other candidates again
+    with the copies of the kept planes in the model, one plane at a time
+    (:mod:`heftkit.shape._model.symmetry_greedy`; one mirrored fit more per plane kept
+    beyond the first); ``"at_once"`` accepts every candidate that passes the tests with the
+    model of the real evidence alone (sessions 3-9). Chosen on the dev set of
+    ``heftkit.sim.shapes``, probe seeds 0-2 (docs/benchmarks-shape.md, session 11)."""
     symmetry_z_cap: float = 3.0
     """Standardised residual c at which a mirrored contact row counts as contradicted (and
     its z² is capped). 3.0."""
@@ -388,6 +399,11 @@ class GPISConfig:
         if self.symmetry not in SYMMETRIES:
             raise ConfigError(
                 f"symmetry must be one of {', '.join(SYMMETRIES)}; got {self.symmetry!r}"
+            )
+        if self.symmetry_acceptance not in SYMMETRY_ACCEPTANCES:
+            raise ConfigError(
+                f"symmetry_acceptance must be one of {', '.join(SYMMETRY_ACCEPTANCES)}; "
+                f"got {self.symmetry_acceptance!r}"
             )
         if self.symmetry_candidates not in SYMMETRY_CANDIDATES:
             raise ConfigError(

@@ -32,7 +32,7 @@ see :attr:`~heftkit.shape.GPISConfig.R_factor`). Queries outside the ball raise
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,25 +46,19 @@ from heftkit.errors import (
     ShapeError,
 )
 from heftkit.shape._config import GPISConfig
+from heftkit.shape._model.build import build_posterior, mirrored_posterior, scored_candidates
 from heftkit.shape._model.calibration import (
     evidence_variance_scale,
     loo_quantile_variance_scale,
     loo_variance_scale,
 )
 from heftkit.shape._model.checks import check_extent, check_normals
-from heftkit.shape._model.domain import make_domain, thin_contacts, voxel_subsample
-from heftkit.shape._model.factor import check_capacity, max_rows
+from heftkit.shape._model.domain import thin_contacts
 from heftkit.shape._model.free_rays import place_on_rays, ray_round
-from heftkit.shape._model.kernel import kernel_for
-from heftkit.shape._model.posterior import Contact, Posterior
-from heftkit.shape._model.prior import PriorMean, fibonacci_sphere, fit_sphere
-from heftkit.shape._model.symmetry import (
-    MirrorPlane,
-    candidate_planes,
-    choose_planes,
-    mirror_copies,
-)
-from heftkit.shape._model.training import RowBlock, RowKind, contact_rows, uniform_rows
+from heftkit.shape._model.posterior import Posterior
+from heftkit.shape._model.symmetry import MirrorPlane, choose_planes, mirror_copies
+from heftkit.shape._model.symmetry_greedy import greedy_planes
+from heftkit.shape._model.training import RowKind
 
 __all__ = ["GPIS", "GPISPrediction"]
 
@@ -202,28 +196,21 @@ class GPIS:
         self._planes, self._candidates = [], []
         keep = thin_contacts(contacts, cfg.max_contacts)
         contacts, nrm = contacts[keep], nrm[keep]
-        post = _build_posterior(contacts, nrm, free, cloud, cfg)
+        post = build_posterior(contacts, nrm, free, cloud, cfg)
         if rays.shape[0]:
             placed = place_on_rays(post, rays)
             free = np.vstack([free, placed])
         self._real_scale = 0.0
         if cfg.symmetry == "detect":
-            self._candidates = _candidates(post, contacts, nrm)
-            self._planes = [
-                p.shifted(-post.domain.center) for p in choose_planes(self._candidates, post.config)
-            ]
-            self._candidates = [p.shifted(-post.domain.center) for p in self._candidates]
+            cands = scored_candidates(post, contacts, nrm)  # centred frame
+            back = -post.domain.center
+            self._planes = [p.shifted(back) for p in choose_planes(cands, post.config)]
+            self._candidates = [p.shifted(back) for p in cands]
+            if self._planes and cfg.symmetry_acceptance == "greedy":
+                self._planes = greedy_planes(self._planes[0], contacts, nrm, free, cloud, cfg)
             self._real_scale = self._object_scale(post) if self._planes else 0.0
         if self._planes:
-            copies = 2 ** len(self._planes)
-            keep = thin_contacts(contacts, max(cfg.min_contacts, cfg.max_contacts // copies))
-            contacts, nrm = contacts[keep], nrm[keep]
-            all_c, all_n = mirror_copies(contacts, self._planes, nrm)
-            assert all_n is not None
-            all_f = mirror_copies(free, self._planes, None)[0]
-            scale = np.full(all_c.shape[0], cfg.symmetry_noise_scale)
-            scale[: contacts.shape[0]] = 1.0
-            post = _build_posterior(all_c, all_n, all_f, cloud, cfg, scale)
+            contacts, nrm, post = mirrored_posterior(contacts, nrm, free, cloud, self._planes, cfg)
         self._posterior = post
         m = len(post.contacts) >> len(self._planes)
         self._source = list(range(m)) * (2 ** len(self._planes))
@@ -622,62 +609,3 @@ def _optional_rays(value: ArrayLike | None) -> NDArray[np.float64]:
         raise ShapeError(f"free_rays_m must have shape (r, 2, 3), got {shape}")
     flat = as_array(np.reshape(value, (-1, 3)), (None, 3), "free_rays_m")  # finite, float
     return flat.reshape(-1, 2, 3)
-
-
-def _build_posterior(
-    contacts: NDArray[np.float64],
-    nrm: NDArray[np.float64],
-    free: NDArray[np.float64],
-    cloud: NDArray[np.float64],
-    cfg: GPISConfig,
-    noise_scale: NDArray[np.float64] | None = None,
-) -> Posterior:
-    """The posterior of contacts (m, 3), unit normals (m, 3), free and cloud points (input
-    frame, m) under ``cfg`` (already scaled to the object's extent); ``noise_scale`` (m,)
-    multiplies the noise variances of each contact's rows (mirror copies)."""
-    if cloud.shape[0]:
-        cloud = voxel_subsample(cloud, cfg.cloud_voxel_m, cfg.cloud_max_points)
-    domain = make_domain(np.vstack([contacts, cloud]), cfg)
-    kernel = kernel_for(domain.R, cfg)
-    contacts_c, cloud_c = contacts - domain.center, cloud - domain.center
-    if cfg.prior_mean == "sphere":
-        prior = PriorMean.sphere(*fit_sphere(contacts_c, nrm, domain.s_radius))
-    else:
-        prior = PriorMean.zero()
-
-    S = fibonacci_sphere(cfg.n_boundary, domain.s_radius)
-    if cfg.boundary_value is not None:
-        y_s = np.full(len(S), float(cfg.boundary_value))
-    elif cfg.prior_mean == "sphere":
-        y_s = prior(S)  # S pins the far field without bending the surface
-    else:
-        y_s = np.full(len(S), domain.s_radius)
-    touched = contact_rows(contacts_c, nrm, 0, cfg)
-    if noise_scale is not None:
-        per_contact = touched.n // contacts.shape[0]
-        touched = replace(touched, noise=touched.noise * np.repeat(noise_scale, per_contact))
-    blocks = [uniform_rows(S, y_s, cfg.noise_boundary, RowKind.BOUNDARY), touched]
-    if cloud_c.shape[0]:
-        blocks.append(uniform_rows(cloud_c, np.zeros(len(cloud_c)), cfg.noise_cloud, RowKind.CLOUD))
-    seed = [Contact(p, n) for p, n in zip(contacts_c, nrm, strict=True)]
-    rows = RowBlock.concat(blocks)
-    check_capacity(rows.n + cfg.free_max_sites, max_rows(cfg.max_factor_bytes))
-    post = Posterior(cfg, domain, kernel, prior, rows, seed)
-    if free.shape[0]:
-        post.add_free(free - domain.center)
-    return post
-
-
-def _candidates(
-    post: Posterior, contacts: NDArray[np.float64], nrm: NDArray[np.float64]
-) -> list[MirrorPlane]:
-    """Every candidate mirror plane, scored by the posterior of the real evidence, in the
-    posterior's (centred) frame (:func:`~heftkit.shape._model.symmetry.candidate_planes`)."""
-
-    def predict(q_c: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        at = post.at(np.ascontiguousarray(q_c), True, False)
-        assert at.var is not None
-        return at.mean, at.var
-
-    center = post.domain.center
-    return candidate_planes(contacts - center, nrm, predict, post.domain.contains, post.config)

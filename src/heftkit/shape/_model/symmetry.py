@@ -45,11 +45,13 @@ from numpy.typing import NDArray
 from heftkit.shape._config import GPISConfig
 
 __all__ = [
+    "MAX_NORMAL_COS",
     "MirrorPlane",
     "candidate_planes",
     "choose_planes",
     "detect_planes",
     "mirror_copies",
+    "orthogonalised",
     "plane_accepted",
     "reflect_points",
     "reflect_vectors",
@@ -325,7 +327,7 @@ def choose_planes(candidates: list[MirrorPlane], cfg: GPISConfig) -> list[Mirror
         ):
             accepted = [best]
     accepted.sort(key=lambda p: p.score)
-    return _orthogonalised(accepted[: cfg.symmetry_max_planes])
+    return orthogonalised(accepted[: cfg.symmetry_max_planes])
 
 
 #: Halvings of the refinement step (e.g. 8°, 4°, 2°).
@@ -353,14 +355,14 @@ def _refine(
     return plane
 
 
-def _orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
+def orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
     """The planes in order, each kept only if its normal is within a few degrees of
-    orthogonal to the kept ones (|cos| < :data:`_MAX_NORMAL_COS`), then made exactly
+    orthogonal to the kept ones (|cos| < :data:`MAX_NORMAL_COS`), then made exactly
     orthogonal (Gram-Schmidt), so that their reflections commute and generate 2^k copies."""
     out: list[MirrorPlane] = []
     for p in planes:
         u = p.normal.copy()
-        if any(abs(float(u @ q.normal)) >= _MAX_NORMAL_COS for q in out):
+        if any(abs(float(u @ q.normal)) >= MAX_NORMAL_COS for q in out):
             continue
         for q in out:
             u -= (u @ q.normal) * q.normal
@@ -373,7 +375,7 @@ def _orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
 
 #: Planes whose normals have |cos| at or above this (more than ~6° off orthogonal) do not
 #: both generate copies: the worse-scoring one is dropped.
-_MAX_NORMAL_COS = 0.1
+MAX_NORMAL_COS = 0.1
 #: A mirror image confirms a touch only if their normals are within 30°.
 _CONFIRM_COS = float(np.cos(np.deg2rad(30.0)))
 #: An extent eigenvector within ~10° of a normal-tensor eigenvector is the same candidate.
