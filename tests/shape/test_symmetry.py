@@ -279,15 +279,17 @@ def test_negative_fallback_score_is_refused() -> None:
 
 
 def test_fit_keeps_its_scored_candidates_and_accepts_what_choose_planes_does() -> None:
-    """symmetry_candidates_ (input frame) are the planes the fit chose from: choose_planes
-    on them gives the accepted planes; "none" keeps no candidates."""
+    """symmetry_candidates_ (input frame) are the planes the fit chose from: with
+    ``symmetry_acceptance="at_once"``, choose_planes on them gives the accepted planes;
+    "none" keeps no candidates."""
     from heftkit.shape._model.symmetry import choose_planes
 
     _, p = _probe(34, 15)
-    gp = GPIS(DETECT).fit(p.contacts_m, p.normals, free_m=p.free_m)
+    at_once = replace(DETECT, symmetry_acceptance="at_once")  # greedy may add planes
+    gp = GPIS(at_once).fit(p.contacts_m, p.normals, free_m=p.free_m)
     cands = gp.symmetry_candidates_
     assert len(cands) >= 3
-    chosen = choose_planes(cands, DETECT)
+    chosen = choose_planes(cands, at_once)
     got = np.array([[*pl.normal, pl.offset_m] for pl in chosen]).reshape(-1, 4)
     np.testing.assert_allclose(got, gp.symmetry_planes_, atol=1e-12)
     # the chair's left-right plane y = 0 is a candidate in the input frame

@@ -32,6 +32,11 @@ object's principal face directions, e.g. the three axes of a box-like piece of f
 the offset d is searched on a grid about the middle of the contacts' extent along u. An
 accepted set of (mutually orthogonal) planes generates 2^k copies of every contact and every
 free point; the GPIS is then fitted to all of them.
+
+:func:`choose_planes` accepts every passing candidate at once (``GPISConfig.
+symmetry_acceptance="at_once"``); by default the GPIS keeps only its first plane and tests
+the others again with that plane's copies in the model, one at a time
+(:mod:`.symmetry_greedy`).
 """
 
 from __future__ import annotations
