@@ -41,3 +41,30 @@ def test_tables_only(tmp_path: Path) -> None:
     report = write_report(tmp_path, plan, run.results, sweep_fakes.FAKE, figures=False)
     assert {p.name for p in report.files} == {"table1.csv", "table1.md", "targets.csv"}
     assert not (tmp_path / FIGURES[0]).exists()
+
+
+def test_a_physics_report_scores_forced_slips_apart(tmp_path: Path) -> None:
+    import csv
+    import dataclasses
+
+    plan = plan_trials([ObjectSource("cube", 3), ObjectSource("rod", 2)], seed=0)
+    run = run_sweep(plan, tmp_path, sweep_fakes.run_trial)
+    forced = [r for r in run.results if r.slip_injected and r.policy == "heftkit"]
+    assert forced  # the fake sweep forces a slip per object
+    physics = dataclasses.replace(sweep_fakes.FAKE, physics=True)
+    report = write_report(tmp_path, plan, run.results, physics, figures=False)
+    rows = {(r.object, r.policy): r for r in read_table1(tmp_path / "table1.csv")}
+    for obj in ("cube", "rod"):
+        n = sum(1 for s in plan if s.object == obj and s.policy == "heftkit")
+        n_forced = sum(1 for r in forced if r.object == obj)
+        assert rows[(obj, "heftkit")].runs == n - n_forced  # forced slips left out
+    md = (tmp_path / "table1.md").read_text()
+    assert "## Targets on physics (issue 10 §4)" in md and "never as successes" in md
+    names = [row["name"] for row in csv.DictReader(open(tmp_path / "targets.csv"))]
+    assert names[-3:] == ["physics_failures", "physics_load_shared", "forced_slip_reported"]
+    assert [c.name for c in report.targets][-3:] == names[-3:]
+    # the statics report is unchanged: every trial in Table I, no physics targets
+    write_report(tmp_path, plan, run.results, sweep_fakes.FAKE, figures=False)
+    rows = {(r.object, r.policy): r for r in read_table1(tmp_path / "table1.csv")}
+    assert rows[("cube", "heftkit")].runs == 3
+    assert "physics" not in (tmp_path / "targets.csv").read_text()

@@ -18,6 +18,7 @@ from heftkit.io._atomic import atomic_write_text
 from heftkit.report.figures import MeshPanel, plot_fig3, plot_fig4c, plot_fig6, plot_fig9
 from heftkit.report.table import table1, table1_markdown, write_table1
 from heftkit.report.targets import TargetCheck, check_targets, targets_markdown, write_targets
+from heftkit.report.targets_physics import check_physics_targets, scored_trials
 from heftkit.sweep.backend import Backend
 from heftkit.sweep.runner import event_log_path
 from heftkit.sweep.spec import TrialSpec
@@ -45,7 +46,7 @@ class Report:
     files: tuple[Path, ...]
     """Every file written."""
     targets: tuple[TargetCheck, ...]
-    """The §7 verdicts."""
+    """The §7 verdicts (and, on physics, issue 10's after them)."""
     markdown: str
     """Table I and the targets, as written to ``table1.md``."""
 
@@ -104,21 +105,35 @@ def write_report(
         Their results, in plan order.
     backend
         The simulator (true meshes, COM probes); None or ``figures=False`` skips figures.
+        On a physics backend (``Backend.physics``) Table I leaves out the trials with a
+        forced slip (reported apart, never as successes) and the targets of issue 10 §4
+        follow the §7 ones.
     """
     out = Path(out_dir)
-    rows = table1(results)
+    physics = backend is not None and backend.physics
+    rows = table1(scored_trials(results) if physics else results)
     checks = check_targets(results)
+    extra = check_physics_targets(results) if physics else []
     write_table1(out / "table1.csv", rows)
-    write_targets(out / "targets.csv", checks)
+    write_targets(out / "targets.csv", [*checks, *extra])
+    forced = (
+        " Trials with a forced slip (grip weakened) are left out: they are reported apart, in "
+        "the targets below and in trials.csv, never as successes."
+        if physics
+        else ""
+    )
     md = (
         "# Table I, reproduced\n\n"
         "Per object and policy: % reduction of EE1's wrench norm and % increase of EE2's "
         "(of EE1's initial norm), over the trials where EE2 supported the object; the "
-        "paper's values (Kaiser et al., Table I) beside.\n\n"
+        f"paper's values (Kaiser et al., Table I) beside.{forced}\n\n"
         + table1_markdown(rows)
         + "\n## Targets (issue 9 §7)\n\n"
         + targets_markdown(checks)
     )
+    if extra:
+        md += "\n## Targets on physics (issue 10 §4)\n\n" + targets_markdown(extra)
+        checks = [*checks, *extra]
     atomic_write_text(out / "table1.md", md)
     files = [out / "table1.csv", out / "table1.md", out / "targets.csv"]
     if figures and backend is not None and plan:

@@ -51,3 +51,7 @@ class Backend:
     """The object's true mesh in the trial's EE1 frame at its grasp (Fig. 6)."""
     com_probe: Callable[[TrialSpec, bool], ComProbeRun]
     """A COM probe of the trial's robot, with a kick or without (Figs. 3, 4c)."""
+    physics: bool = False
+    """Whether the simulator is independent physics (default False): the report then also
+    judges issue 10's targets and scores a forced slip's trial apart, never in Table I
+    (:mod:`heftkit.report.targets_physics`)."""

@@ -237,4 +237,5 @@ MUJOCO = Backend(
     run_trial=run_trial,
     true_mesh_ee1=_true_mesh_ee1,
     com_probe=_com_probe,
+    physics=True,
 )
