@@ -67,12 +67,6 @@ _PATH_CHECK_SHARES = (1.0 / 3.0, 2.0 / 3.0)
 #: margin.
 _PLACEMENTS_COMPARED = 6
 _MARGIN_WEIGHT_PER_RAD = 0.05
-#: ... unless the best of them leaves less than this share of the underside in EE2's
-#: reach: then every candidate placement is compared (a stanchion held by its cap hangs
-#: its base below EE2's reach at the first six, all at share 0, and the trial ended with
-#: no contact EE2 could push on, MuJoCo seed 0; two yaws further a placement passes with
-#: 0.29 of the underside in reach).
-_MIN_REACH_SHARE = 0.25
 
 
 def _preferred_yaw(obj: SimObject, grasp: HandGrasp) -> float:
@@ -131,13 +125,10 @@ def choose_placement(
     Of the first :data:`_PLACEMENTS_COMPARED` of :func:`placements` that pass
     :func:`_placement_margin` (from the arms at ``home`` (14,), rad, with ``clear_geoms``
     kept clear), the one with the largest :func:`ee2_reach_share` (EE2's shoulder where
-    ``home`` puts it) plus :data:`_MARGIN_WEIGHT_PER_RAD` per rad of joint-limit margin;
-    when that one leaves less than :data:`_MIN_REACH_SHARE` of the underside in reach, the
-    best of the later passing placements that reach that share instead, if any. None when
-    none passes.
+    ``home`` puts it) plus :data:`_MARGIN_WEIGHT_PER_RAD` per rad of joint-limit margin.
+    None when none passes.
     """
-    chosen: tuple[float, Transform, Array, float] | None = None
-    further: tuple[float, Transform, Array, float] | None = None
+    chosen: tuple[float, Transform, Array] | None = None
     passing = 0
     shoulder = ik.body_position(home, "a2_link2")
     for T_world_object in placements(obj, grasp):
@@ -146,17 +137,11 @@ def choose_placement(
             continue
         passing += 1
         share = ee2_reach_share(obj, T_world_object, shoulder, cfg.lift_height_m)
-        entry = (share + _MARGIN_WEIGHT_PER_RAD * found[0], T_world_object, found[1], share)
-        if passing <= _PLACEMENTS_COMPARED:
-            if chosen is None or entry[0] > chosen[0]:
-                chosen = entry
-        elif share >= _MIN_REACH_SHARE and (further is None or entry[0] > further[0]):
-            further = entry
-        if passing >= _PLACEMENTS_COMPARED and chosen is not None:
-            if chosen[3] >= _MIN_REACH_SHARE:
-                break
-    if further is not None:
-        chosen = further
+        score = share + _MARGIN_WEIGHT_PER_RAD * found[0]
+        if chosen is None or score > chosen[0]:
+            chosen = (score, T_world_object, found[1])
+        if passing >= _PLACEMENTS_COMPARED:
+            break
     return None if chosen is None else (chosen[1], chosen[2])
 
 
