@@ -10,17 +10,16 @@ import pytest
 
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.grip import LINE_PATCH_SHARE, hand_grasp, hand_grasps
-from heftkit.sim.mujoco.scene import (
+from heftkit.sim.mujoco.hands import (
     FINE_PAD_COLS,
     FINE_PAD_ROWS,
     PAD_COLS,
     PAD_HALF_LENGTH_M,
     PAD_HALF_WIDTH_M,
     PAD_ROWS,
-    SceneSpec,
-    build_mjcf,
     pad_sphere_positions,
 )
+from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf
 from heftkit.sim.objects import get_object
 from heftkit.spatial import Transform
 

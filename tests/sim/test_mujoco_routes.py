@@ -14,9 +14,9 @@ from heftkit.errors import ForceLimitError, ReachLimitError
 from heftkit.sim.mujoco import MujocoRobot
 from heftkit.sim.mujoco.cartesian import frame
 from heftkit.sim.mujoco.engine import ARM_DOF
+from heftkit.sim.mujoco.hands import TOOL_RADIUS_M
 from heftkit.sim.mujoco.joint_planner import END_SLACK_RAD
 from heftkit.sim.mujoco.motion import Motion
-from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from sensors import quiet_sensor
 
 QUIET = quiet_sensor(1e-9)

@@ -12,8 +12,9 @@ from scipy.spatial.transform import Rotation
 from heftkit.errors import ConfigError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.grip import hand_grasps
+from heftkit.sim.mujoco.object_body import object_inertia
 from heftkit.sim.mujoco.placement import hand_grasp
-from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf, object_inertia
+from heftkit.sim.mujoco.scene import SceneSpec, build_mjcf
 from heftkit.sim.mujoco.sensors import to_heftkit_wrench
 from heftkit.sim.objects import get_object
 from heftkit.spatial import Transform
@@ -89,10 +90,10 @@ def test_reach_share_counts_the_underside_within_ee2s_shell() -> None:
 
 @pytest.mark.parametrize("axis", ["y", "z"])
 def test_grooved_pad_spheres_lie_on_an_arc_around_the_rod(axis: str) -> None:
-    from heftkit.sim.mujoco.scene import (
-        _PAD_SPHERE_RADIUS_M,
+    from heftkit.sim.mujoco.hands import (
         GROOVE_ANGLES_RAD,
         GROOVE_LINES,
+        PAD_SPHERE_RADIUS_M,
         Groove,
         pad_sphere_positions,
     )
@@ -104,16 +105,16 @@ def test_grooved_pad_spheres_lie_on_an_arc_around_the_rod(axis: str) -> None:
     # pad plane (x = 0), at the pad centre; every sphere touches the rod's surface.
     across = 2 if axis == "y" else 1
     radial = np.hypot(pts[:, 0] + groove.radius_m, pts[:, across])
-    np.testing.assert_allclose(radial, groove.radius_m + _PAD_SPHERE_RADIUS_M, atol=1e-12)
+    np.testing.assert_allclose(radial, groove.radius_m + PAD_SPHERE_RADIUS_M, atol=1e-12)
     assert np.ptp(pts[:, 1 if axis == "y" else 2]) > 0.05  # lines run along the rod
-    assert pts[:, 0].min() == pytest.approx(_PAD_SPHERE_RADIUS_M - groove.depth_m)
+    assert pts[:, 0].min() == pytest.approx(PAD_SPHERE_RADIUS_M - groove.depth_m)
     flat = pad_sphere_positions(None)
-    np.testing.assert_allclose(flat[:, 0], _PAD_SPHERE_RADIUS_M)
+    np.testing.assert_allclose(flat[:, 0], PAD_SPHERE_RADIUS_M)
 
 
 def test_groove_rejects_a_bad_axis_or_radius() -> None:
     from heftkit.errors import ConfigError
-    from heftkit.sim.mujoco.scene import MAX_GROOVE_RADIUS_M, Groove
+    from heftkit.sim.mujoco.hands import MAX_GROOVE_RADIUS_M, Groove
 
     with pytest.raises(ConfigError, match="one of"):
         Groove("x", 0.01)
@@ -122,7 +123,7 @@ def test_groove_rejects_a_bad_axis_or_radius() -> None:
 
 
 def test_a_chord_of_the_truss_gets_grooved_pads_centred_on_it() -> None:
-    from heftkit.sim.mujoco.scene import HAND_PAD_DEPTH_M
+    from heftkit.sim.mujoco.hands import HAND_PAD_DEPTH_M
     from heftkit.sim.objects import CylinderPart
 
     obj = get_object("truss")
@@ -149,7 +150,7 @@ def test_a_chord_of_the_truss_gets_grooved_pads_centred_on_it() -> None:
     model = mujoco.MjModel.from_xml_string(
         build_mjcf(SceneSpec(obj, T, 0.0, groove=g.groove), MujocoConfig())
     )
-    from heftkit.sim.mujoco.scene import GROOVE_ANGLES_RAD, GROOVE_LINES
+    from heftkit.sim.mujoco.hands import GROOVE_ANGLES_RAD, GROOVE_LINES
 
     pads = [model.geom(i).name for i in range(model.ngeom) if "_pad" in model.geom(i).name]
     assert len(pads) == 2 * len(GROOVE_ANGLES_RAD) * GROOVE_LINES
@@ -184,7 +185,7 @@ def test_seat_check_settings_must_not_be_negative(field: str) -> None:
 
 
 def test_flat_pads_have_a_backing_face_under_nubs_of_the_configured_height() -> None:
-    from heftkit.sim.mujoco.scene import JAW_HALF_OPEN_M
+    from heftkit.sim.mujoco.hands import JAW_HALF_OPEN_M
 
     obj = get_object("truss")
     spec = SceneSpec(obj, Transform.identity(), 0.0)

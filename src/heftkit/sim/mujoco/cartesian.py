@@ -20,9 +20,9 @@ from scipy.spatial.transform import Rotation
 from heftkit.errors import CollisionError, ForceLimitError, LineCollisionError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
+from heftkit.sim.mujoco.hands import TOOL_RADIUS_M
 from heftkit.sim.mujoco.ik import ArmIK
 from heftkit.sim.mujoco.roadmap import Roadmap
-from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from heftkit.spatial import Transform
 
 __all__ = ["A2_LINKS", "LINE_SAMPLE_M", "TICK_S", "Ee2Cartesian", "LineTrace", "frame"]

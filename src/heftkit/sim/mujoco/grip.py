@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from heftkit.errors import ConfigError
-from heftkit.sim.mujoco.scene import (
+from heftkit.sim.mujoco.hands import (
     FINE_PAD_COLS,
     FINE_PAD_ROWS,
     FINGER_INNER_END_M,

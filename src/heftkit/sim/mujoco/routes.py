@@ -24,10 +24,10 @@ from heftkit.errors import ReachLimitError
 from heftkit.sim.mujoco.cartesian import TICK_S, LineTrace
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
+from heftkit.sim.mujoco.hands import TOOL_RADIUS_M
 from heftkit.sim.mujoco.ik import ArmIK
 from heftkit.sim.mujoco.joint_planner import JointPlanner
 from heftkit.sim.mujoco.roadmap import Roadmap
-from heftkit.sim.mujoco.scene import TOOL_RADIUS_M
 from heftkit.sim.objects import SimObject
 from heftkit.spatial import Transform
 
