@@ -19,7 +19,6 @@ __all__ = [
     "InsufficientDataError",
     "InvalidValueError",
     "KernelRangeError",
-    "LineCollisionError",
     "NotFittedError",
     "NumericalError",
     "PlausibilityError",
@@ -89,13 +88,6 @@ class ReachLimitError(RobotError):
 class CollisionError(RobotError):
     """A commanded motion would start in, or run into, a collision other than the guarded
     contact it looks for (e.g. a guarded move that starts inside the object)."""
-
-
-class LineCollisionError(CollisionError):
-    """A :class:`CollisionError` on the straight line of a guarded move or push itself
-    (after the route to its start): it depends on the place and the direction of the
-    line, not on the route the arm took, so a neighbouring point approached the same way
-    will likely collide too."""
 
 
 class ForceLimitError(RobotError):

@@ -12,7 +12,7 @@ import heftkit.behaviour.supports as support
 from heftkit.behaviour.balance import BalanceOutcome
 from heftkit.behaviour.config import BehaviourConfig
 from heftkit.behaviour.trial import TrialStop
-from heftkit.errors import CollisionError, LineCollisionError, ReachLimitError
+from heftkit.errors import CollisionError, ReachLimitError
 
 
 class _Reading:
@@ -93,27 +93,6 @@ def test_a_collision_does_not_pass_over_its_neighbours(monkeypatch: pytest.Monke
     assert len(pushed) == 3  # a collision depends on the route taken, not the place
     assert stop.value.reason == "out_of_reach"
     assert trial.retracts == 3
-
-
-def test_a_collision_on_the_line_passes_over_its_neighbours(
-    monkeypatch: pytest.MonkeyPatch,
-) -> None:
-    pushed: list[list[float]] = []
-
-    def balance(trial: object, point: np.ndarray, *args: object, **kw: object) -> BalanceOutcome:
-        pushed.append(point.tolist())
-        raise LineCollisionError("the rod touched the base's rim during the guarded move")
-
-    monkeypatch.setattr(support, "balance_at", balance)
-    trial = _Trial()
-    cands = _candidates([[0.0, 0, 0], [0.01, 0, 0], [0.02, 0, 0], [0.3, 0, 0]])
-    with pytest.raises(TrialStop) as stop:
-        support.support_at(trial, cands)  # type: ignore[arg-type]
-    # the line to a place and its push direction collided: its neighbours are passed over
-    assert pushed == [[0.0, 0, 0], [0.3, 0, 0]]
-    assert stop.value.reason == "out_of_reach"
-    skipped = [d["candidate"] for k, d in trial.events if k == "support_skipped"]
-    assert skipped == [1, 2]
 
 
 def test_no_candidates_is_out_of_reach() -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from heftkit.behaviour.robot import Robot
-from heftkit.errors import CollisionError, ForceLimitError, InvalidValueError, LineCollisionError
+from heftkit.errors import CollisionError, ForceLimitError, InvalidValueError
 from heftkit.sim.mujoco import GraspSlipError, MujocoRobot
 from sensors import quiet_sensor
 
@@ -138,8 +138,7 @@ def test_a_guarded_move_that_collides_goes_back_to_its_start(
         check(**kw)  # type: ignore[arg-type]
 
     monkeypatch.setattr(motion, "_check_collisions", scripted)
-    with pytest.raises(LineCollisionError, match="scripted"):
-        # on the line itself: a place-and-direction collision (the support loop's cue)
+    with pytest.raises(CollisionError, match="scripted"):
         robot.guarded_move(inv.apply(start_w[None])[0], inv.rotation.apply(d_w), 0.4, 5.0)
     back = motion.engine.site_pose("a2_", "tool_center").translation_m
     # 60 ticks of the guarded speed out (30 mm), then back to within 5 mm of the start

@@ -8,11 +8,7 @@ same approach again, so it is passed over without counting towards
 ``BalanceConfig.max_points``: the touches that refine a contact from below leave
 neighbours 1-2 cm apart, and chair g0 and hand_truck g0 of the MuJoCo seed-0 sweep spent
 all three tries on one such cluster the arm could not route to, while other contacts
-were left untried. A collision on the straight line of the approach or the push itself
-(:class:`~heftkit.errors.LineCollisionError`) passes over the neighbours too: held-out
-MuJoCo seed 1 stanchion g4 ran EE2's rod into the base's rim on all three tries, at
-contacts 1 cm apart pushed the same way. A collision on the route to the line's start
-depends on the route, not the place, and passes over nothing.
+were left untried.
 
 A point where EE2 pushed and the measured load refuted it (no surface along the push, or
 balanced there EE1 would not drop enough, or the band out of reach below the force cap)
@@ -34,14 +30,13 @@ from numpy.typing import NDArray
 from heftkit.behaviour.balance import BalanceOutcome, balance_at, with_reading
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
-from heftkit.errors import CollisionError, ForceLimitError, LineCollisionError, ReachLimitError
+from heftkit.errors import CollisionError, ForceLimitError, ReachLimitError
 
 __all__ = ["REFUSED_NEAR_M", "REFUSED_SAME_COS", "VERIFY_REBALANCES", "support_at"]
 
 Array = NDArray[np.float64]
 
-#: A candidate within this distance (m) of a point the arm refused as out of reach (or
-#: collided on the line to) ...
+#: A candidate within this distance (m) of a point the arm refused as out of reach ...
 REFUSED_NEAR_M = 0.03
 #: ... with its push within this cosine of that point's (about 18°) is passed over.
 REFUSED_SAME_COS = 0.95
@@ -134,7 +129,7 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
                 trial.enter("support", point_m=point, rebalance=True, candidate=k)
         except (ForceLimitError, ReachLimitError, CollisionError) as exc:
             trial.emit("support_refused", error=str(exc), error_type=type(exc).__name__)
-            if isinstance(exc, ReachLimitError | LineCollisionError):
+            if isinstance(exc, ReachLimitError):
                 refused.append((point, direction))
             trial.retract()
             continue

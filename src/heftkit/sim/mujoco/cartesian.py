@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from heftkit.errors import CollisionError, ForceLimitError, LineCollisionError
+from heftkit.errors import CollisionError, ForceLimitError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.hands import TOOL_RADIUS_M
@@ -146,12 +146,12 @@ class Ee2Cartesian(ABC):
             eng.step(tick)
             try:
                 self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the guarded move")
-            except CollisionError as exc:
+            except CollisionError:
                 for k in range(i - 1, -1, -1):
                     self._track(self._tool_target(start_w + min(k * step, distance_m) * d_w, d_w))
                     eng.step(tick)
                 self._settle()
-                raise LineCollisionError(str(exc)) from None
+                raise
             self.watch_slip()
             f = self._ee2_force_world()
             if np.linalg.norm(f) > threshold_n:
@@ -221,10 +221,7 @@ class Ee2Cartesian(ABC):
             centre = centre + v * TICK_S * d_w + self._yield_sideways(d_w, centre - start)
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
             eng.step(tick)
-            try:
-                self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
-            except CollisionError as exc:
-                raise LineCollisionError(str(exc)) from None
+            self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the push")
             self.watch_slip()
         if f_push < force_n - _PRESS_TOL_N and total_n >= cap_n - _PRESS_TOL_N:
             eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
