@@ -20,8 +20,9 @@ each limb, and past each sensor
 
 Both hands are built in :mod:`heftkit.sim.mujoco.hands`. The object
 (:mod:`heftkit.sim.mujoco.object_body`) is one free body with the catalogue mass, centre of
-mass and the inertia of its solid primitives (the primitives are its collision geoms too). It rests on a support plane
-placed under it; the plane stops colliding once the object is lifted.
+mass and the inertia of its solid primitives (the primitives are its collision geoms too).
+It rests on a support plane placed under it; the plane stops colliding once the object is
+lifted.
 
 Frames: the world is z up; each hand's sensor site has z along the hand's approach axis
 (out of the wrist), and on EE1 x is the jaw (closing) axis.
