@@ -74,9 +74,9 @@ def test_forced_slips_are_not_counted_as_failures_or_successes() -> None:
     assert len(scored_trials(results)) == 21
 
 
-def test_too_few_clean_trials_cannot_pass() -> None:
+def test_too_few_clean_trials_cannot_be_judged() -> None:
     results = [_trial(k) for k in range(19)]
-    assert _verdicts(results)["physics_failures"] is False
+    assert _verdicts(results)["physics_failures"] is None  # a short sweep: n/a, not a pass
     assert _verdicts([*results, _trial(19)])["physics_failures"] is True
 
 

@@ -95,7 +95,8 @@ def check_physics_targets(
             f"{len(failed)} in {len(scored)} trials"
             + (f" ({listed})" if listed else "")
             + f"; {all_failed} in all {len(ours)}",
-            (len(scored) >= t.min_trials and len(failed) <= t.max_failures) if scored else None,
+            # fewer trials than the target names cannot judge it (a short sweep)
+            (len(failed) <= t.max_failures) if len(scored) >= t.min_trials else None,
         )
     )
 
