@@ -78,6 +78,10 @@ ORACLE_RESOLUTION = 32
 ORACLE_CHAMFER_SAMPLES = 1000
 PLANE_TRUTH_SAMPLES = 20000
 PLANE_TRUTH_STRIDE = 10
+#: Kernel range of the recommended opt-in model (``symmetry+looq+rays``): on the whole dev
+#: part, probe seeds 0-2, 1.7 gave 2.96 % at 15 contacts against 3.01 at the default 1.4
+#: (session 11b); GPISConfig's default stays 1.4.
+RECOMMENDED_R_FACTOR = 1.7
 
 
 @dataclass(frozen=True)
@@ -116,12 +120,30 @@ VARIANTS: dict[str, Variant] = {
         "all",
         "as symmetry+loo+free, σ² scaled to the 95 % quantile of the left-out touch rows",
     ),
+    # The recommended opt-in model (docs/benchmarks-shape.md, session 11b): kernel range
+    # R_factor 1.7, not GPISConfig's default 1.4 (the paper's form and the behaviour keep it).
     "symmetry+looq+rays": Variant(
-        GPISConfig(symmetry="detect", variance_scale="loo", variance_quantile=0.95),
+        GPISConfig(
+            symmetry="detect",
+            variance_scale="loo",
+            variance_quantile=0.95,
+            R_factor=RECOMMENDED_R_FACTOR,
+        ),
         "all",
-        "as symmetry+looq+free, and free points placed on every probe's free segment",
+        "as symmetry+looq+free, free points on every probe's free segment, R_factor 1.7",
         rays=True,
     ),
+    **{
+        f"symmetry+looq+rays+R{factor:g}": Variant(
+            GPISConfig(
+                symmetry="detect", variance_scale="loo", variance_quantile=0.95, R_factor=factor
+            ),
+            "all",
+            f"as symmetry+looq+rays with R_factor {factor:g} (the default 1.4: session 11)",
+            rays=True,
+        )
+        for factor in (GPISConfig().R_factor, 2.0)
+    },
     "symmetry+looq+rays+at_once": Variant(
         GPISConfig(
             symmetry="detect",
@@ -130,7 +152,7 @@ VARIANTS: dict[str, Variant] = {
             symmetry_acceptance="at_once",
         ),
         "all",
-        "as symmetry+looq+rays, planes accepted at once on the real evidence (sessions 3-9)",
+        "as symmetry+looq+rays+R1.4, planes accepted at once on the real evidence (sessions 3-9)",
         rays=True,
     ),
     "symmetry+looq+rays+nofallback": Variant(
@@ -142,7 +164,7 @@ VARIANTS: dict[str, Variant] = {
             symmetry_acceptance="at_once",
         ),
         "all",
-        "as symmetry+looq+rays without the best-plane fallback (session 7's detector)",
+        "as symmetry+looq+rays+R1.4 without the best-plane fallback (session 7's detector)",
         rays=True,
     ),
     "symmetry+loo+rays": Variant(
