@@ -238,6 +238,17 @@ class BalanceConfig:
     slide. The margin covers the measured normal's error (a 0.8 share of μ = 0.5 keeps
     pushes within 21.8° of the normal, 4.8° inside the 26.6° cone). Dimensionless, in
     [0, 1] (0: always along the normal). Default 0.8."""
+    verify_rebalances: int = 1
+    """Re-balances at a point whose verifying reading drifted out of the band or below
+    ``min_ee1_reduction``, from its pushes and that reading, before the next point is
+    tried (0: none). Default 1."""
+    refused_near_m: float = 0.03
+    """A support candidate within this distance of a point the arm refused as out of reach
+    (or where the measured load refuted the support), pushed within ``refused_same_cos``
+    of it, is passed over without counting towards ``max_points``, m. Default 0.03."""
+    refused_same_cos: float = 0.95
+    """Least cosine between a candidate's push and a refused point's for it to be passed
+    over (0.95: about 18°), in [-1, 1]. Default 0.95."""
 
     def __post_init__(self) -> None:
         lo, hi = self.ratio_band
@@ -260,6 +271,12 @@ class BalanceConfig:
         if not 0 <= self.friction_share <= 1:
             raise ConfigError(
                 f"BalanceConfig.friction_share must be in [0, 1], got {self.friction_share!r}"
+            )
+        _count(self, "verify_rebalances", minimum=0)
+        check_positive_fields(self, "refused_near_m")
+        if not -1 <= self.refused_same_cos <= 1:
+            raise ConfigError(
+                f"BalanceConfig.refused_same_cos must be in [-1, 1], got {self.refused_same_cos!r}"
             )
 
 

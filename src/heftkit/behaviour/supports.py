@@ -15,9 +15,13 @@ balanced there EE1 would not drop enough, or the band out of reach below the for
 passes over its neighbours pushed the same way too: the next point tried differs from it
 (MuJoCo seed-0 chair g4 spent its last try 2 cm from a point whose measured model needed
 more than the cap). When the verifying reading has drifted out of the band, the balance
-goes on at the same point from its pushes and that reading (``VERIFY_REBALANCES`` times)
-before the next point: held-out seed 1 stanchion g0 read 1.22 after its push and 1.29 on
-verification, then failed at a point where EE2 found no surface.
+goes on at the same point from its pushes and that reading
+(``BalanceConfig.verify_rebalances`` times) before the next point: held-out seed 1
+stanchion g0 read 1.22 after its push and 1.29 on verification, then failed at a point
+where EE2 found no surface. The verifying reading must also keep EE1 reduced by
+``BalanceConfig.min_ee1_reduction``, as the balance's own reading had to: MuJoCo seed-0
+stanchion g0 balanced at 41.3 % and verified at 35.6 % (EE2/EE1 1.00, in the band), and was
+scored a success below the floor.
 """
 
 from __future__ import annotations
@@ -28,29 +32,25 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.behaviour.balance import BalanceOutcome, balance_at, with_reading
+from heftkit.behaviour.config import BalanceConfig
 from heftkit.behaviour.readings import WrenchSummary
 from heftkit.behaviour.trial import Trial, TrialStop
 from heftkit.errors import CollisionError, ForceLimitError, ReachLimitError
 
-__all__ = ["REFUSED_NEAR_M", "REFUSED_SAME_COS", "VERIFY_REBALANCES", "support_at"]
+__all__ = ["support_at"]
 
 Array = NDArray[np.float64]
 
-#: A candidate within this distance (m) of a point the arm refused as out of reach ...
-REFUSED_NEAR_M = 0.03
-#: ... with its push within this cosine of that point's (about 18°) is passed over.
-REFUSED_SAME_COS = 0.95
-#: Re-balances at a point whose verifying reading drifted out of the band.
-VERIFY_REBALANCES = 1
 
-
-def _near_refused(point: Array, direction: Array, refused: list[tuple[Array, Array]]) -> bool:
+def _near_refused(
+    point: Array, direction: Array, refused: list[tuple[Array, Array]], bal: BalanceConfig
+) -> bool:
     """Whether ``point`` (3,) pushed along ``direction`` (3,) (EE1 frame) lies within
-    :data:`REFUSED_NEAR_M` of a refused (point, direction) with a push as alike as
-    :data:`REFUSED_SAME_COS`."""
+    ``bal.refused_near_m`` of a refused (point, direction) with a push as alike as
+    ``bal.refused_same_cos``."""
     return any(
-        float(np.linalg.norm(point - p)) <= REFUSED_NEAR_M
-        and float(direction @ d) >= REFUSED_SAME_COS
+        float(np.linalg.norm(point - p)) <= bal.refused_near_m
+        and float(direction @ d) >= bal.refused_same_cos
         for p, d in refused
     )
 
@@ -83,10 +83,10 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
     for k, (point, direction, force) in enumerate(candidates):
         if tried >= bal.max_points:
             break
-        if _near_refused(point, direction, refused):
+        if _near_refused(point, direction, refused, bal):
             trial.emit("support_skipped", point_m=point, candidate=k, why="near a refused point")
             continue
-        if _near_refused(point, direction, refuted):
+        if _near_refused(point, direction, refuted, bal):
             trial.emit(
                 "support_skipped",
                 point_m=point,
@@ -105,7 +105,7 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
         ceiling = max(trial.torque_ceiling_nm, float(np.linalg.norm(before.tau1_nm)))
         history: BalanceOutcome | None = None
         try:
-            for _ in range(1 + VERIFY_REBALANCES):
+            for _ in range(1 + bal.verify_rebalances):
                 last = balance_at(
                     trial,
                     point,
@@ -120,7 +120,7 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
                 )
                 if not last.shared:
                     break
-                final, last = _verify(trial, last)
+                final, last = _verify(trial, last, initial_norm)
                 if final is not None:
                     return final
                 history = with_reading(last, last.summary) if last.summary else None
@@ -149,22 +149,28 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
     )
 
 
-def _verify(trial: Trial, outcome: BalanceOutcome) -> tuple[WrenchSummary | None, BalanceOutcome]:
+def _verify(
+    trial: Trial, outcome: BalanceOutcome, initial_norm: float
+) -> tuple[WrenchSummary | None, BalanceOutcome]:
     """Read again with the push on: (the reading, ``outcome``) when EE2/EE1 is still in
-    the band, else (None, ``outcome`` failed ``not_converged`` with that reading)."""
+    the band and EE1 still reduced by ``min_ee1_reduction`` from ``initial_norm`` (EE1's
+    norm holding alone), else (None, ``outcome`` failed ``not_converged`` with that
+    reading)."""
     bal = trial.config.balance
     trial.enter("verify")
     final = trial.read(trial.config.push_dwell_s)
     n1, n2 = final.norms(trial.limits, bal.norm)
     lo, hi = bal.ratio_band
-    trial.emit("verify", ratio=n2 / n1, norm_ee1=n1, norm_ee2=n2)
-    if lo <= n2 / n1 <= hi:
+    reduction = 1.0 - n1 / initial_norm
+    trial.emit("verify", ratio=n2 / n1, norm_ee1=n1, norm_ee2=n2, ee1_reduction=reduction)
+    if lo <= n2 / n1 <= hi and reduction >= bal.min_ee1_reduction:
         return final, outcome
-    failed = replace(
-        outcome,
-        shared=False,
-        summary=final,
-        reason="not_converged",
-        detail=f"the load moved back to EE2/EE1 = {n2 / n1:.2f} on verification",
-    )
+    if lo <= n2 / n1 <= hi:
+        detail = (
+            f"EE1's load rose back to {100 * reduction:.1f} % below its hold on verification "
+            f"(< {100 * bal.min_ee1_reduction:.0f} %; EE2/EE1 {n2 / n1:.2f})"
+        )
+    else:
+        detail = f"the load moved back to EE2/EE1 = {n2 / n1:.2f} on verification"
+    failed = replace(outcome, shared=False, summary=final, reason="not_converged", detail=detail)
     return None, failed

@@ -100,6 +100,9 @@ class Ee2Cartesian(ABC):
     watch_slip: Callable[[], None]
     _last_line_w: Array | None
     _push_hold: tuple[Array, float, Array] | None
+    #: Where the tool centre was when the held push began to press (world, m): the
+    #: sideways yield of :meth:`hold` counts from it, as :meth:`press`'s does.
+    _push_start_w: Array | None = None
     _line_start_q: Array | None
     _lines: list[LineTrace]
     _roadmap: Roadmap
@@ -202,6 +205,7 @@ class Ee2Cartesian(ABC):
         tick = eng.steps_for(TICK_S)
         centre = eng.site_pose("a2_", "tool_center").translation_m
         start = centre.copy()
+        self._push_start_w = start
         held = 0.0
         cap_n = self.cfg.max_push_force_n
         f_push = total_n = 0.0
@@ -286,6 +290,10 @@ class Ee2Cartesian(ABC):
             )
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS) * d_w
             centre = centre + v * (k * eng.model.opt.timestep)
+            if self._push_start_w is not None:
+                centre = centre + self._yield_sideways(d_w, centre - self._push_start_w) * (
+                    k / tick
+                )
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
             eng.step(k)
             left -= k
