@@ -158,3 +158,26 @@ def test_a_rise_of_ee1s_load_reads_as_higher_not_a_negative_lower() -> None:
     assert _change_text(0.35) == "35 % lower"
     assert _change_text(-0.87) == "87 % higher"
     assert _change_text(0.0) == "0 % lower"
+
+
+class SlidingRig(Rig):
+    """The rig, where the hand slides along the surface on the first push (a robot that
+    reports it: ``PushResult.slid``) and comes to rest 0.2 m along it."""
+
+    def push(self, point_m: np.ndarray, direction: np.ndarray, force_n: float) -> PushResult:
+        self.commands.append(force_n)
+        self.s = 0.4 * force_n
+        return PushResult(point_m + 0.2 * direction, self.s, True, slid=True)
+
+
+def test_a_push_that_slid_along_the_surface_fails_the_point_without_a_reading() -> None:
+    """MuJoCo seed-0 hand_truck g3: the push ran 0.21 m up a bar, jammed on the frame and
+    loaded EE1 87 % more; balancing went on from that reading's model."""
+    rig = SlidingRig(weight_n=200.0)
+    out = run(rig, 100.0)
+    assert not out.shared
+    assert out.reason == "lost_contact"
+    assert "slid along the surface" in out.detail
+    assert rig.commands == [100.0]  # no second push at the point
+    assert rig.reads == 1  # only the reading before: none taken on the slid push
+    assert out.forces_n == ()

@@ -10,7 +10,7 @@ import pytest
 
 import heftkit.behaviour.supports as support
 from heftkit.behaviour.balance import BalanceOutcome
-from heftkit.behaviour.config import BehaviourConfig
+from heftkit.behaviour.config import BalanceConfig, BehaviourConfig
 from heftkit.behaviour.trial import TrialStop
 from heftkit.errors import CollisionError, ReachLimitError
 
@@ -142,7 +142,7 @@ class _RigTrial(_Trial):
     def push(self, point_m: np.ndarray, direction: np.ndarray, force_n: float) -> Any:
         self.commands.append(force_n)
         self.s = force_n
-        return SimpleNamespace(in_contact=True, force_n=force_n, point_m=point_m)
+        return SimpleNamespace(in_contact=True, force_n=force_n, point_m=point_m, slid=False)
 
     def read(self, duration_s: float) -> Any:  # type: ignore[override]
         extra = self.drift.get(self.reads, 0.0)
@@ -184,3 +184,51 @@ def test_the_last_touchs_contact_is_left_before_the_balances_reading(
         support.support_at(trial, _candidates([[0.0, 0.0, 0.0]]))  # type: ignore[arg-type]
     # retracted before the reading (which asserts EE2 is off), and after the refusal
     assert trial.retracts == 2
+
+
+class _SaggingRigTrial(_RigTrial):
+    """The rig, where the reads listed in ``sag`` add that to both hands' loads (EE2/EE1
+    stays in the band while EE1's load rises back)."""
+
+    def __init__(self, sag: dict[int, float]) -> None:
+        super().__init__(drift={})
+        self.sag = sag
+
+    def read(self, duration_s: float) -> Any:  # type: ignore[override]
+        extra = self.sag.get(self.reads, 0.0)
+        self.reads += 1
+        n1, n2 = 200.0 - self.s + extra, self.s + extra
+        return SimpleNamespace(
+            tau1_nm=np.zeros(3),
+            f1_n=np.array([0.0, 0.0, n1]),
+            tau2_nm=np.zeros(3),
+            f2_n=np.array([0.0, 0.0, n2]),
+            norms=lambda limits, norm: (n1, n2),
+        )
+
+
+def test_a_verification_in_the_band_below_the_reduction_floor_is_not_a_support() -> None:
+    """MuJoCo seed-0 stanchion g0: the push read 41.3 % and EE2/EE1 1.06, the verifying
+    reading 35.6 % and 1.00; the band alone passed it and the trial was scored a success
+    under the 40 % floor."""
+    trial = _SaggingRigTrial(sag={2: 35.0})  # reads: 0 before, 1 push, 2 verify (sagged)
+    trial.initial = SimpleNamespace(norms=lambda limits, norm: (200.0, 0.0))  # type: ignore[assignment]
+    up = np.array([0.0, 0.0, 1.0])
+    final = support.support_at(trial, [(np.zeros(3), up, 100.0)])  # type: ignore[arg-type]
+    n1, n2 = final.norms(None, "paper")
+    assert 0.8 <= n2 / n1 <= 1.25
+    assert 1.0 - n1 / 200.0 >= trial.config.balance.min_ee1_reduction
+    verifies = [d for k, d in trial.events if k == "verify" and "ratio" in d]
+    assert len(verifies) == 2  # the sagged one, then the re-balanced one
+    assert 0.8 <= verifies[0]["ratio"] <= 1.25 and verifies[0]["ee1_reduction"] < 0.4
+    assert any(k == "support" and d.get("rebalance") for k, d in trial.events)
+
+
+def test_without_rebalances_a_sagged_verification_fails_the_point() -> None:
+    trial = _SaggingRigTrial(sag={2: 35.0})
+    trial.initial = SimpleNamespace(norms=lambda limits, norm: (200.0, 0.0))  # type: ignore[assignment]
+    trial.config = BehaviourConfig(balance=BalanceConfig(verify_rebalances=0))
+    with pytest.raises(TrialStop) as stop:
+        support.support_at(trial, [(np.zeros(3), np.array([0.0, 0.0, 1.0]), 100.0)])  # type: ignore[arg-type]
+    assert stop.value.reason == "load_not_shared"
+    assert "32.5 % below its hold on verification" in stop.value.detail

@@ -7,7 +7,8 @@ in the force actually reached (the reading before the first push is ``s = 0``), 
 exact for a frictionless rigid contact and a good local model with friction. On that
 *measured* model the next force is, among those whose predicted EE2/EE1 norm ratio lies in
 the band, the one that makes the larger of the two loads smallest, within the hand's force
-limit. The
+limit; when the last reading was in the band with EE1 not reduced enough (a verifying
+reading that sagged), the force in the band that leaves EE1 the least instead. The
 loop stops when a reading lies in the band with EE1 reduced enough (success), when the
 model says the band cannot be reached below the force limit, when the force would not
 change, or after ``max_iterations`` pushes.
@@ -219,6 +220,24 @@ def balance_at(
                 readings,
                 s,
             )
+        if res.slid:
+            # the hand slid along the surface: the point does not hold the push (a robot
+            # reports it; MuJoCo seed-0 hand_truck g3 ran 0.21 m up a bar and jammed)
+            return _outcome(
+                False,
+                last,
+                reached,
+                k + 1,
+                (
+                    "lost_contact",
+                    f"EE2 slid along the surface from {np.round(point_m, 3).tolist()} m to "
+                    f"{np.round(res.point_m, 3).tolist()} m (EE1 frame) at "
+                    f"{float(res.force_n):.0f} N of {s:.0f} N",
+                ),
+                forces,
+                readings,
+                s,
+            )
         reached = float(res.force_n)
         last = session.read(dwell_s)
         n1, n2 = _norm_pair(last, limits, config.norm)
@@ -319,8 +338,15 @@ def _next_force(
             f"{s_max:.0f} N (model ratio {r[best]:.2f} at {grid[best]:.0f} N; measured "
             f"{ratio:.2f} and EE1 {change} at {reached_n:.0f} N)",
         )
-    # In the band, the force that makes the larger hand load smallest.
-    larger = np.where(in_band, np.maximum(m1, m2), np.inf)
+    if lo <= ratio <= hi and reduction < config.min_ee1_reduction:
+        # The load is shared but EE1 is not reduced enough: the model is optimistic on
+        # EE1 here (a verifying reading that sagged), so the force in the band that
+        # leaves EE1 the least (MuJoCo seed-0 stanchion g0: 41.3 % on the push, 35.6 %
+        # verified at EE2/EE1 1.00, where the band allowed up to 1.25).
+        larger = np.where(in_band, m1, np.inf)
+    else:
+        # In the band, the force that makes the larger hand load smallest.
+        larger = np.where(in_band, np.maximum(m1, m2), np.inf)
     best = int(np.argmin(larger))
     best_red = 1.0 - float(m1[best]) / initial_ee1_norm
     if best_red < config.min_ee1_reduction and reduction < config.min_ee1_reduction:

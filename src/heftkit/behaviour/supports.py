@@ -74,6 +74,12 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
             "no measured contact EE2 can reach and push on: grasp the object so that its "
             "underside faces the second arm",
         )
+    trial.emit(
+        "support_candidates",
+        points_m=[p for p, _, _ in candidates],
+        directions=[d for _, d, _ in candidates],
+        forces_n=[f for _, _, f in candidates],
+    )
     assert trial.initial is not None
     initial_norm = trial.initial.norms(trial.limits, bal.norm)[0]
     last: BalanceOutcome | None = None

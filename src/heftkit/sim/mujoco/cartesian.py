@@ -54,6 +54,14 @@ _PRESS_MAX_S = 6.0
 #: farthest the tool may so move sideways, m.
 _LATERAL_ADMITTANCE_MPS_PER_N = 0.001
 _LATERAL_MAX_M = 0.03
+#: Farthest the press may advance along the push past where the tool met the object, m,
+#: while the force along it stays short of the command: beyond it the tool is sliding
+#: along the surface or off its edge (seed-0 hand_truck g3: a push 32.6° off a bar's
+#: measured normal ran 0.21 m up the bar and jammed on the frame, 148 N at 76° to the
+#: push, EE1's load 87 % higher), and the push stops there, reported as slid. Past the
+#: line's 0.08 m overtravel that finds the surface, the supported pushes of both seed-0
+#: and seed-1 session-10 sweeps advanced at most 0.012 m.
+_PRESS_MAX_ADVANCE_M = 0.05
 #: A held push is let go by ramping its force down to zero over this long, s, the tool
 #: following the object under the hold's admittance, before EE2 backs off.
 _UNLOAD_S = 0.5
@@ -103,6 +111,8 @@ class Ee2Cartesian(ABC):
     #: Where the tool centre was when the held push began to press (world, m): the
     #: sideways yield of :meth:`hold` counts from it, as :meth:`press`'s does.
     _push_start_w: Array | None = None
+    #: Whether the last press stopped sliding (:data:`_PRESS_MAX_ADVANCE_M`).
+    push_slid: bool = False
     _line_start_q: Array | None
     _lines: list[LineTrace]
     _roadmap: Roadmap
@@ -189,7 +199,9 @@ class Ee2Cartesian(ABC):
 
     def press(self, d_w: Array, force_n: float) -> tuple[Array, float]:
         """Admittance push along ``d_w`` to ``force_n``; returns contact point (world) and
-        the force reached along the push, N.
+        the force reached along the push, N. A press that advances more than
+        :data:`_PRESS_MAX_ADVANCE_M` short of its force stops there and sets
+        :attr:`push_slid` (held at the force it had).
 
         Raises
         ------
@@ -206,6 +218,7 @@ class Ee2Cartesian(ABC):
         centre = eng.site_pose("a2_", "tool_center").translation_m
         start = centre.copy()
         self._push_start_w = start
+        self.push_slid = False
         held = 0.0
         cap_n = self.cfg.max_push_force_n
         f_push = total_n = 0.0
@@ -220,6 +233,9 @@ class Ee2Cartesian(ABC):
                 err = min(err, 0.0)
             held = held + TICK_S if abs(err) < _PRESS_TOL_N else 0.0
             if held >= _PRESS_HOLD_S:
+                break
+            if err > _PRESS_TOL_N and float((centre - start) @ d_w) > _PRESS_MAX_ADVANCE_M:
+                self.push_slid = True  # the surface gives way along the push: sliding
                 break
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
             centre = centre + v * TICK_S * d_w + self._yield_sideways(d_w, centre - start)
@@ -239,7 +255,7 @@ class Ee2Cartesian(ABC):
         # winding up against the object (the push crept ~1-3 N/s and the behaviour's slip
         # watch read the load moving on EE1 as a slip)
         eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
-        self._push_hold = (d_w, force_n, centre)
+        self._push_hold = (d_w, max(f_push, 0.0) if self.push_slid else force_n, centre)
         self._settle()  # the holding arm settles under its lighter load too
         f = self._ee2_force_world()
         fn = float(np.linalg.norm(f))

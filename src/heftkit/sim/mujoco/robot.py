@@ -367,7 +367,13 @@ class MujocoRobot:
             return PushResult(end, 0.0, False, wrenches=stream)
         contact_w, reached = pressed
         inv = self.T_world_ee1().inverse()
-        return PushResult(inv.apply(contact_w[None])[0], reached, reached > 0.0, wrenches=stream)
+        return PushResult(
+            inv.apply(contact_w[None])[0],
+            reached,
+            reached > 0.0,
+            slid=self.motion.push_slid,
+            wrenches=stream,
+        )
 
     def retract(self) -> WrenchStream | None:
         """Back EE2 off the object along the last approach, then to its home pose; both
