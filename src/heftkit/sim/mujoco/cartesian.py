@@ -54,14 +54,14 @@ _PRESS_MAX_S = 6.0
 #: farthest the tool may so move sideways, m.
 _LATERAL_ADMITTANCE_MPS_PER_N = 0.001
 _LATERAL_MAX_M = 0.03
-#: Farthest the press may advance along the push past where the tool met the object, m,
-#: while the force along it stays short of the command: beyond it the tool is sliding
-#: along the surface or off its edge (seed-0 hand_truck g3: a push 32.6° off a bar's
+#: Farthest the press may advance along the push while the tool touches the object (the
+#: whole contact force at least ``min_contact_force_n``) short of its force, m: beyond it
+#: the tool is sliding along the surface (seed-0 hand_truck g3: a push 32.6° off a bar's
 #: measured normal ran 0.21 m up the bar and jammed on the frame, 148 N at 76° to the
-#: push, EE1's load 87 % higher), and the push stops there, reported as slid. Past the
-#: line's 0.08 m overtravel that finds the surface, the supported pushes of both seed-0
-#: and seed-1 session-10 sweeps advanced at most 0.012 m.
-_PRESS_MAX_ADVANCE_M = 0.05
+#: push, EE1's load 87 % higher), and the push stops there, reported as slid. Advancing
+#: free (the line met the object on a graze) does not count: seed-0 hand_truck g0's
+#: supported push advanced 0.065 m in all.
+_PRESS_MAX_ADVANCE_M = 0.08
 #: A held push is let go by ramping its force down to zero over this long, s, the tool
 #: following the object under the hold's admittance, before EE2 backs off.
 _UNLOAD_S = 0.5
@@ -113,6 +113,8 @@ class Ee2Cartesian(ABC):
     _push_start_w: Array | None = None
     #: Whether the last press stopped sliding (:data:`_PRESS_MAX_ADVANCE_M`).
     push_slid: bool = False
+    #: How far the last press advanced along the push while touching the object, m.
+    _press_advance_m: float = 0.0
     _line_start_q: Array | None
     _lines: list[LineTrace]
     _roadmap: Roadmap
@@ -219,6 +221,7 @@ class Ee2Cartesian(ABC):
         start = centre.copy()
         self._push_start_w = start
         self.push_slid = False
+        self._press_advance_m = 0.0
         held = 0.0
         cap_n = self.cfg.max_push_force_n
         f_push = total_n = 0.0
@@ -234,10 +237,12 @@ class Ee2Cartesian(ABC):
             held = held + TICK_S if abs(err) < _PRESS_TOL_N else 0.0
             if held >= _PRESS_HOLD_S:
                 break
-            if err > _PRESS_TOL_N and float((centre - start) @ d_w) > _PRESS_MAX_ADVANCE_M:
-                self.push_slid = True  # the surface gives way along the push: sliding
+            if err > _PRESS_TOL_N and self._press_advance_m > _PRESS_MAX_ADVANCE_M:
+                self.push_slid = True  # touching, the surface gives way along the push
                 break
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
+            if total_n >= self.cfg.min_contact_force_n:
+                self._press_advance_m += max(float(v), 0.0) * TICK_S
             centre = centre + v * TICK_S * d_w + self._yield_sideways(d_w, centre - start)
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
             eng.step(tick)
