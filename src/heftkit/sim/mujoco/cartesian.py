@@ -55,13 +55,15 @@ _PRESS_MAX_S = 6.0
 _LATERAL_ADMITTANCE_MPS_PER_N = 0.001
 _LATERAL_MAX_M = 0.03
 #: Farthest the press may advance along the push while the tool touches the object (the
-#: whole contact force at least ``min_contact_force_n``) short of its force, m: beyond it
-#: the tool is sliding along the surface (seed-0 hand_truck g3: a push 32.6° off a bar's
-#: measured normal ran 0.21 m up the bar and jammed on the frame, 148 N at 76° to the
-#: push, EE1's load 87 % higher), and the push stops there, reported as slid. Advancing
-#: free (the line met the object on a graze) does not count: seed-0 hand_truck g0's
-#: supported push advanced 0.065 m in all.
-_PRESS_MAX_ADVANCE_M = 0.08
+#: whole contact force at least ``min_contact_force_n``) short of its force, measured in
+#: the holding hand's frame (the arm holding the object rises as the push unloads it), m:
+#: beyond it the tool is sliding along the surface (seed-0 hand_truck g3: a push 32.6° off
+#: a bar's measured normal ran 0.21 m up the bar and jammed on the frame, 148 N at 76° to
+#: the push, EE1's load 87 % higher), and the push stops there, reported as slid. Pushes
+#: that hold advance up to ~0.06 m so (the object turns in the compliant grip: chair g1's
+#: slanted face, pushed 50° off its push in four directions, 0.035-0.059 m, all reaching
+#: their force); advancing free (the line met the object on a graze) does not count.
+_PRESS_MAX_ADVANCE_M = 0.1
 #: A held push is let go by ramping its force down to zero over this long, s, the tool
 #: following the object under the hold's admittance, before EE2 backs off.
 _UNLOAD_S = 0.5
@@ -113,7 +115,8 @@ class Ee2Cartesian(ABC):
     _push_start_w: Array | None = None
     #: Whether the last press stopped sliding (:data:`_PRESS_MAX_ADVANCE_M`).
     push_slid: bool = False
-    #: How far the last press advanced along the push while touching the object, m.
+    #: How far the last press advanced along the push while touching the object (in
+    #: EE1's frame, from where it began), m.
     _press_advance_m: float = 0.0
     _line_start_q: Array | None
     _lines: list[LineTrace]
@@ -222,6 +225,9 @@ class Ee2Cartesian(ABC):
         self._push_start_w = start
         self.push_slid = False
         self._press_advance_m = 0.0
+        T0_ee1 = eng.site_pose("a1_")
+        d_ee1 = T0_ee1.rotation.inv().apply(d_w)
+        start_ee1 = T0_ee1.inverse().apply(centre[None])[0]
         held = 0.0
         cap_n = self.cfg.max_push_force_n
         f_push = total_n = 0.0
@@ -241,8 +247,15 @@ class Ee2Cartesian(ABC):
                 self.push_slid = True  # touching, the surface gives way along the push
                 break
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
-            if total_n >= self.cfg.min_contact_force_n:
-                self._press_advance_m += max(float(v), 0.0) * TICK_S
+            if total_n >= self.cfg.min_contact_force_n:  # touching: how far in, held-hand frame
+                now_ee1 = (
+                    eng.site_pose("a1_")
+                    .inverse()
+                    .apply(eng.site_pose("a2_", "tool_center").translation_m[None])[0]
+                )
+                self._press_advance_m = max(
+                    self._press_advance_m, float((now_ee1 - start_ee1) @ d_ee1)
+                )
             centre = centre + v * TICK_S * d_w + self._yield_sideways(d_w, centre - start)
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
             eng.step(tick)
