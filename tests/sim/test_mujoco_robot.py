@@ -367,6 +367,27 @@ def test_a_held_push_yields_sideways_when_the_object_moves_under_it() -> None:
     assert sideways < 10.0  # position-held: 34 N and growing
 
 
+@pytest.mark.parametrize(("tilt_deg", "slides"), [(50.0, False), (75.0, True)])
+def test_a_press_that_runs_along_the_surface_reports_the_push_as_slid(
+    tilt_deg: float, slides: bool
+) -> None:
+    """The face of the tests above, the push turned off its line: at 50° it still holds
+    its force (the press advances 0.035 m from the hand, the object turning in the grip),
+    at 75° the tool runs along the face (seed-0 hand_truck g3 ran 0.21 m up a bar and
+    jammed on the frame, which the balance then modelled) and the push is reported slid."""
+    from scipy.spatial.transform import Rotation
+
+    robot = MujocoRobot("chair", 1, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
+    d = np.array([-0.003, 0.003, -1.0])
+    d = Rotation.from_rotvec(np.radians(tilt_deg) * np.array([1.0, 0.0, 0.0])).apply(d)
+    res = robot.push([0.28, -0.013, 0.593], d / np.linalg.norm(d), 100.0)
+    assert res.slid is slides
+    if slides:
+        assert res.force_n < 50.0
+    else:
+        assert res.in_contact and res.force_n == pytest.approx(100.0, rel=0.1)
+
+
 def test_letting_go_of_a_push_ramps_its_force_down_and_backs_off_out_of_the_contact() -> None:
     """chair g1, seed 0, the slanted face of the test above: the retract first lets the
     held push go gently (the tool follows the object back), then backs off along the
