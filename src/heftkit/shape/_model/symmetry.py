@@ -32,6 +32,11 @@ object's principal face directions, e.g. the three axes of a box-like piece of f
 the offset d is searched on a grid about the middle of the contacts' extent along u. An
 accepted set of (mutually orthogonal) planes generates 2^k copies of every contact and every
 free point; the GPIS is then fitted to all of them.
+
+:func:`choose_planes` accepts every passing candidate at once (``GPISConfig.
+symmetry_acceptance="at_once"``); by default the GPIS keeps only its first plane and tests
+the others again with that plane's copies in the model, one at a time
+(:mod:`.symmetry_greedy`).
 """
 
 from __future__ import annotations
@@ -45,11 +50,13 @@ from numpy.typing import NDArray
 from heftkit.shape._config import GPISConfig
 
 __all__ = [
+    "MAX_NORMAL_COS",
     "MirrorPlane",
     "candidate_planes",
     "choose_planes",
     "detect_planes",
     "mirror_copies",
+    "orthogonalised",
     "plane_accepted",
     "reflect_points",
     "reflect_vectors",
@@ -325,7 +332,7 @@ def choose_planes(candidates: list[MirrorPlane], cfg: GPISConfig) -> list[Mirror
         ):
             accepted = [best]
     accepted.sort(key=lambda p: p.score)
-    return _orthogonalised(accepted[: cfg.symmetry_max_planes])
+    return orthogonalised(accepted[: cfg.symmetry_max_planes])
 
 
 #: Halvings of the refinement step (e.g. 8°, 4°, 2°).
@@ -353,14 +360,14 @@ def _refine(
     return plane
 
 
-def _orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
+def orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
     """The planes in order, each kept only if its normal is within a few degrees of
-    orthogonal to the kept ones (|cos| < :data:`_MAX_NORMAL_COS`), then made exactly
+    orthogonal to the kept ones (|cos| < :data:`MAX_NORMAL_COS`), then made exactly
     orthogonal (Gram-Schmidt), so that their reflections commute and generate 2^k copies."""
     out: list[MirrorPlane] = []
     for p in planes:
         u = p.normal.copy()
-        if any(abs(float(u @ q.normal)) >= _MAX_NORMAL_COS for q in out):
+        if any(abs(float(u @ q.normal)) >= MAX_NORMAL_COS for q in out):
             continue
         for q in out:
             u -= (u @ q.normal) * q.normal
@@ -373,7 +380,7 @@ def _orthogonalised(planes: list[MirrorPlane]) -> list[MirrorPlane]:
 
 #: Planes whose normals have |cos| at or above this (more than ~6° off orthogonal) do not
 #: both generate copies: the worse-scoring one is dropped.
-_MAX_NORMAL_COS = 0.1
+MAX_NORMAL_COS = 0.1
 #: A mirror image confirms a touch only if their normals are within 30°.
 _CONFIRM_COS = float(np.cos(np.deg2rad(30.0)))
 #: An extent eigenvector within ~10° of a normal-tensor eigenvector is the same candidate.
