@@ -54,6 +54,16 @@ _PRESS_MAX_S = 6.0
 #: farthest the tool may so move sideways, m.
 _LATERAL_ADMITTANCE_MPS_PER_N = 0.001
 _LATERAL_MAX_M = 0.03
+#: Farthest the press may advance along the push while the tool touches the object (the
+#: whole contact force at least ``min_contact_force_n``) short of its force, measured in
+#: the holding hand's frame (the arm holding the object rises as the push unloads it), m:
+#: beyond it the tool is sliding along the surface (seed-0 hand_truck g3: a push 32.6° off
+#: a bar's measured normal ran 0.21 m up the bar and jammed on the frame, 148 N at 76° to
+#: the push, EE1's load 87 % higher), and the push stops there, reported as slid. Pushes
+#: that hold advance up to ~0.06 m so (the object turns in the compliant grip: chair g1's
+#: slanted face, pushed 50° off its push in four directions, 0.035-0.059 m, all reaching
+#: their force); advancing free (the line met the object on a graze) does not count.
+_PRESS_MAX_ADVANCE_M = 0.1
 #: A held push is let go by ramping its force down to zero over this long, s, the tool
 #: following the object under the hold's admittance, before EE2 backs off.
 _UNLOAD_S = 0.5
@@ -100,6 +110,14 @@ class Ee2Cartesian(ABC):
     watch_slip: Callable[[], None]
     _last_line_w: Array | None
     _push_hold: tuple[Array, float, Array] | None
+    #: Where the tool centre was when the held push began to press (world, m): the
+    #: sideways yield of :meth:`hold` counts from it, as :meth:`press`'s does.
+    _push_start_w: Array | None = None
+    #: Whether the last press stopped sliding (:data:`_PRESS_MAX_ADVANCE_M`).
+    push_slid: bool = False
+    #: How far the last press advanced along the push while touching the object (in
+    #: EE1's frame, from where it began), m.
+    _press_advance_m: float = 0.0
     _line_start_q: Array | None
     _lines: list[LineTrace]
     _roadmap: Roadmap
@@ -186,7 +204,9 @@ class Ee2Cartesian(ABC):
 
     def press(self, d_w: Array, force_n: float) -> tuple[Array, float]:
         """Admittance push along ``d_w`` to ``force_n``; returns contact point (world) and
-        the force reached along the push, N.
+        the force reached along the push, N. A press that advances more than
+        :data:`_PRESS_MAX_ADVANCE_M` short of its force stops there and sets
+        :attr:`push_slid` (held at the force it had).
 
         Raises
         ------
@@ -202,6 +222,12 @@ class Ee2Cartesian(ABC):
         tick = eng.steps_for(TICK_S)
         centre = eng.site_pose("a2_", "tool_center").translation_m
         start = centre.copy()
+        self._push_start_w = start
+        self.push_slid = False
+        self._press_advance_m = 0.0
+        T0_ee1 = eng.site_pose("a1_")
+        d_ee1 = T0_ee1.rotation.inv().apply(d_w)
+        start_ee1 = T0_ee1.inverse().apply(centre[None])[0]
         held = 0.0
         cap_n = self.cfg.max_push_force_n
         f_push = total_n = 0.0
@@ -217,7 +243,19 @@ class Ee2Cartesian(ABC):
             held = held + TICK_S if abs(err) < _PRESS_TOL_N else 0.0
             if held >= _PRESS_HOLD_S:
                 break
+            if err > _PRESS_TOL_N and self._press_advance_m > _PRESS_MAX_ADVANCE_M:
+                self.push_slid = True  # touching, the surface gives way along the push
+                break
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
+            if total_n >= self.cfg.min_contact_force_n:  # touching: how far in, held-hand frame
+                now_ee1 = (
+                    eng.site_pose("a1_")
+                    .inverse()
+                    .apply(eng.site_pose("a2_", "tool_center").translation_m[None])[0]
+                )
+                self._press_advance_m = max(
+                    self._press_advance_m, float((now_ee1 - start_ee1) @ d_ee1)
+                )
             centre = centre + v * TICK_S * d_w + self._yield_sideways(d_w, centre - start)
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
             eng.step(tick)
@@ -235,7 +273,7 @@ class Ee2Cartesian(ABC):
         # winding up against the object (the push crept ~1-3 N/s and the behaviour's slip
         # watch read the load moving on EE1 as a slip)
         eng.hold_torque(slice(ARM_DOF, 2 * ARM_DOF))
-        self._push_hold = (d_w, force_n, centre)
+        self._push_hold = (d_w, max(f_push, 0.0) if self.push_slid else force_n, centre)
         self._settle()  # the holding arm settles under its lighter load too
         f = self._ee2_force_world()
         fn = float(np.linalg.norm(f))
@@ -286,6 +324,10 @@ class Ee2Cartesian(ABC):
             )
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS) * d_w
             centre = centre + v * (k * eng.model.opt.timestep)
+            if self._push_start_w is not None:
+                centre = centre + self._yield_sideways(d_w, centre - self._push_start_w) * (
+                    k / tick
+                )
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
             eng.step(k)
             left -= k
