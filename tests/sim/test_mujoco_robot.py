@@ -342,18 +342,24 @@ def test_a_push_on_a_slanted_face_yields_sideways_so_the_force_lines_up_with_it(
     assert float(np.linalg.norm(moved - (moved @ d) * d)) < _LATERAL_MAX_M + 0.02
 
 
+def _chair_g1_pushed() -> tuple[MujocoRobot, np.ndarray]:
+    """chair g1, seed 0: EE2 pressing 123.4 N nearly straight up on the seat's slanted
+    face; the robot and the push direction in the world."""
+    robot = MujocoRobot("chair", 1, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
+    d = np.array([-0.003, 0.003, -1.0])
+    d /= np.linalg.norm(d)
+    assert robot.push([0.28, -0.013, 0.593], d, 123.4).in_contact
+    return robot, robot.T_world_ee1().rotation.apply(d)
+
+
 def test_a_held_push_yields_sideways_when_the_object_moves_under_it() -> None:
     """The face of the test above: the object moving across the push after the press (a
     compliant grip settling under its lighter load) loads a tool position-held across the
     push sideways, and EE1 carries that (seed-0 MuJoCo sweep, session 10: the force on
     EE1 turned 18-40° off the push in ten supports, chair g4 read EE2/EE1 0.81 → 0.72 on
     verification and ran out of time). Held, the tool yields to it as the press does."""
-    robot = MujocoRobot("chair", 1, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
-    d = np.array([-0.003, 0.003, -1.0])
-    d /= np.linalg.norm(d)
-    assert robot.push([0.28, -0.013, 0.593], d, 123.4).in_contact
+    robot, d_w = _chair_g1_pushed()
     motion = robot.motion
-    d_w = robot.T_world_ee1().rotation.apply(d)
     assert motion._push_hold is not None
     d_hold, force_n, centre = motion._push_hold
     across = np.cross(d_w, [1.0, 0.0, 0.0])
@@ -392,12 +398,8 @@ def test_letting_go_of_a_push_ramps_its_force_down_and_backs_off_out_of_the_cont
     """chair g1, seed 0, the slanted face of the test above: the retract first lets the
     held push go gently (the tool follows the object back), then backs off along the
     contact force it measured (out of the face), not along the push."""
-    robot = MujocoRobot("chair", 1, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=0)
-    d = np.array([-0.003, 0.003, -1.0])
-    d /= np.linalg.norm(d)
-    assert robot.push([0.28, -0.013, 0.593], d, 123.4).in_contact
+    robot, d_w = _chair_g1_pushed()
     motion = robot.motion
-    d_w = robot.T_world_ee1().rotation.apply(d)
     f_before = motion._ee2_force_world()
     away = motion.unload()
     assert away is not None

@@ -206,37 +206,20 @@ def balance_at(
     for k in range(config.max_iterations):
         res = session.push(point_m, direction, s)
         commanded = s
+        lost = None
         if res.slid:
             # the hand slid along the surface: the point does not hold the push (a robot
             # reports it; MuJoCo seed-0 hand_truck g3 ran 0.21 m up a bar and jammed)
-            return _outcome(
-                False,
-                last,
-                reached,
-                k + 1,
-                (
-                    "lost_contact",
-                    f"EE2 slid along the surface from {np.round(point_m, 3).tolist()} m to "
-                    f"{np.round(res.point_m, 3).tolist()} m (EE1 frame) at "
-                    f"{float(res.force_n):.0f} N of {s:.0f} N",
-                ),
-                forces,
-                readings,
-                s,
+            lost = (
+                f"EE2 slid along the surface from {np.round(point_m, 3).tolist()} m to "
+                f"{np.round(res.point_m, 3).tolist()} m (EE1 frame) at "
+                f"{float(res.force_n):.0f} N of {s:.0f} N"
             )
-        if not res.in_contact:
+        elif not res.in_contact:
+            lost = f"EE2 found no surface at {np.round(point_m, 3).tolist()} m (EE1 frame)"
+        if lost is not None:
             return _outcome(
-                False,
-                last,
-                reached,
-                k + 1,
-                (
-                    "lost_contact",
-                    f"EE2 found no surface at {np.round(point_m, 3).tolist()} m (EE1 frame)",
-                ),
-                forces,
-                readings,
-                s,
+                False, last, reached, k + 1, ("lost_contact", lost), forces, readings, s
             )
         reached = float(res.force_n)
         last = session.read(dwell_s)
