@@ -115,7 +115,8 @@ def write_report(
     checks = check_targets(results)
     extra = check_physics_targets(results) if physics else []
     write_table1(out / "table1.csv", rows)
-    write_targets(out / "targets.csv", [*checks, *extra])
+    verdicts = [*checks, *extra]
+    write_targets(out / "targets.csv", verdicts)
     forced = (
         " Trials with a forced slip (grip weakened) are left out: they are reported apart, in "
         "the targets below and in trials.csv, never as successes."
@@ -133,7 +134,6 @@ def write_report(
     )
     if extra:
         md += "\n## Targets on physics (issue 10 §4)\n\n" + targets_markdown(extra)
-        checks = [*checks, *extra]
     atomic_write_text(out / "table1.md", md)
     files = [out / "table1.csv", out / "table1.md", out / "targets.csv"]
     if figures and backend is not None and plan:
@@ -151,4 +151,4 @@ def write_report(
         plot_fig4c(out / FIGURES[2], clean.probe, kicked.probe, kicked.kick_span_s)
         plot_fig6(out / FIGURES[3], _fig6_panels(out, plan, traces, backend))
         files += [out / f for f in FIGURES]
-    return Report(files=tuple(files), targets=tuple(checks), markdown=md)
+    return Report(files=tuple(files), targets=tuple(verdicts), markdown=md)

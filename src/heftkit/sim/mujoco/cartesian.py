@@ -115,9 +115,6 @@ class Ee2Cartesian(ABC):
     _push_start_w: Array | None = None
     #: Whether the last press stopped sliding (:data:`_PRESS_MAX_ADVANCE_M`).
     push_slid: bool = False
-    #: How far the last press advanced along the push while touching the object (in
-    #: EE1's frame, from where it began), m.
-    _press_advance_m: float = 0.0
     _line_start_q: Array | None
     _lines: list[LineTrace]
     _roadmap: Roadmap
@@ -224,7 +221,7 @@ class Ee2Cartesian(ABC):
         start = centre.copy()
         self._push_start_w = start
         self.push_slid = False
-        self._press_advance_m = 0.0
+        advance_m = 0.0  # along the push while touching, in EE1's frame, from the start
         T0_ee1 = eng.site_pose("a1_")
         d_ee1 = T0_ee1.rotation.inv().apply(d_w)
         start_ee1 = T0_ee1.inverse().apply(centre[None])[0]
@@ -243,7 +240,7 @@ class Ee2Cartesian(ABC):
             held = held + TICK_S if abs(err) < _PRESS_TOL_N else 0.0
             if held >= _PRESS_HOLD_S:
                 break
-            if err > _PRESS_TOL_N and self._press_advance_m > _PRESS_MAX_ADVANCE_M:
+            if err > _PRESS_TOL_N and advance_m > _PRESS_MAX_ADVANCE_M:
                 self.push_slid = True  # touching, the surface gives way along the push
                 break
             v = np.clip(_ADMITTANCE_MPS_PER_N * err, -_PRESS_SPEED_MPS, _PRESS_SPEED_MPS)
@@ -253,9 +250,7 @@ class Ee2Cartesian(ABC):
                     .inverse()
                     .apply(eng.site_pose("a2_", "tool_center").translation_m[None])[0]
                 )
-                self._press_advance_m = max(
-                    self._press_advance_m, float((now_ee1 - start_ee1) @ d_ee1)
-                )
+                advance_m = max(advance_m, float((now_ee1 - start_ee1) @ d_ee1))
             centre = centre + v * TICK_S * d_w + self._yield_sideways(d_w, centre - start)
             self._track(self._tool_target(centre + TOOL_RADIUS_M * d_w, d_w))
             eng.step(tick)
