@@ -144,6 +144,15 @@ class Ee2Cartesian(ABC):
         exceeds ``threshold_n`` (returns contact point and outward normal, world) or
         ``distance_m`` is travelled (returns None).
 
+        A contact is the wrist force over ``threshold_n`` still there once the arm is held
+        where it is for ``MujocoConfig.settle_s``: the wrist reads the tool's own
+        acceleration too (its weight alone is taken out), and near the edge of its reach,
+        where the arm lags its line by a few cm and its joints whip, that read 3-5 N with
+        nothing touched (seed-0 hand_truck g3: four of its eight contacts, each 0.1-0.3 N
+        once held, their "normals" that noise; the first, 0.19 m under the nose plate,
+        looked like the underside that balances the object). A force that is gone once
+        held is no contact, and the line goes on.
+
         A link running into the object raises CollisionError after EE2 has gone back along
         the line to ``start_w`` and settled (the protocol's "settled where it was": left
         pressing its rod on the object, the holding hand read that push, 5 N·m, as a slip
@@ -170,14 +179,17 @@ class Ee2Cartesian(ABC):
             self.watch_slip()
             f = self._ee2_force_world()
             if np.linalg.norm(f) > threshold_n:
-                self.remember_line(start_w, d_w, samples)
                 eng.q_ref[:] = eng.q
                 eng.step(eng.steps_for(self.cfg.settle_s))
                 f = self._ee2_force_world()
-                fn = np.linalg.norm(f)
-                normal = f / fn if fn > 0 else -d_w
-                centre = eng.site_pose("a2_", "tool_center").translation_m
-                return centre + TOOL_RADIUS_M * (-normal), normal
+                fn = float(np.linalg.norm(f))
+                if fn > threshold_n:
+                    self.remember_line(start_w, d_w, samples)
+                    normal = f / fn
+                    centre = eng.site_pose("a2_", "tool_center").translation_m
+                    return centre + TOOL_RADIUS_M * (-normal), normal
+                # held still the wrist reads nothing: it read the tool's own motion (see the
+                # docstring), not a contact; the line goes on from where the arm is
             if i % every == 0:
                 samples.append((p.copy(), eng.q_ref.copy()))
         self.remember_line(start_w, d_w, samples)
