@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from heftkit.errors import CollisionError, ForceLimitError
+from heftkit.errors import CollisionError, ForceLimitError, ReachLimitError
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.hands import TOOL_RADIUS_M
@@ -67,6 +67,12 @@ _PRESS_MAX_ADVANCE_M = 0.1
 #: A held push is let go by ramping its force down to zero over this long, s, the tool
 #: following the object under the hold's admittance, before EE2 backs off.
 _UNLOAD_S = 0.5
+#: Wrist forces over a guarded line's threshold that are gone once the arm is held
+#: (:meth:`Ee2Cartesian.line`) after which the line is given up as one the arm cannot
+#: follow. Lines that ended free or on a contact read up to 7 such forces near the edge of
+#: the reach (seed-0 truss g3); lines that ran into the object after 75 and 116 had spent
+#: 52 and 82 s of robot time on them.
+_UNCONFIRMED_MAX = 10
 #: Key of the IK collision limit that keeps EE2's links (not its rod and tool) off the
 #: object: the Cartesian lines (guarded moves, pushes) track with it, so the tool may
 #: touch. The rod in it too was tried (session 8): stanchion g4 of seed 0 was supported
@@ -151,7 +157,11 @@ class Ee2Cartesian(ABC):
         nothing touched (seed-0 hand_truck g3: four of its eight contacts, each 0.1-0.3 N
         once held, their "normals" that noise; the first, 0.19 m under the nose plate,
         looked like the underside that balances the object). A force that is gone once
-        held is no contact, and the line goes on.
+        held is no contact, and the line goes on; after :data:`_UNCONFIRMED_MAX` such
+        forces on one line the arm strains along all of it (it cannot follow the line) and
+        the line raises ReachLimitError, after going back to ``start_w`` as below (seed-0
+        truss g3: two lines read 75 and 116 such forces, each held for ``settle_s``, 52 and
+        82 s of robot time, before a link ran into the truss).
 
         A link running into the object raises CollisionError after EE2 has gone back along
         the line to ``start_w`` and settled (the protocol's "settled where it was": left
@@ -164,6 +174,7 @@ class Ee2Cartesian(ABC):
         n = int(np.ceil(distance_m / step))
         every = max(round(LINE_SAMPLE_M / step), 1)
         samples: list[tuple[Array, Array]] = []
+        unconfirmed = 0
         for i in range(1, n + 1):
             p = start_w + min(i * step, distance_m) * d_w
             self._track(self._tool_target(p, d_w))
@@ -171,10 +182,7 @@ class Ee2Cartesian(ABC):
             try:
                 self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the guarded move")
             except CollisionError:
-                for k in range(i - 1, -1, -1):
-                    self._track(self._tool_target(start_w + min(k * step, distance_m) * d_w, d_w))
-                    eng.step(tick)
-                self._settle()
+                self._back_to_start(start_w, d_w, i, step, distance_m)
                 raise
             self.watch_slip()
             f = self._ee2_force_world()
@@ -190,11 +198,32 @@ class Ee2Cartesian(ABC):
                     return centre + TOOL_RADIUS_M * (-normal), normal
                 # held still the wrist reads nothing: it read the tool's own motion (see the
                 # docstring), not a contact; the line goes on from where the arm is
+                unconfirmed += 1
+                if unconfirmed >= _UNCONFIRMED_MAX:
+                    self._back_to_start(start_w, d_w, i, step, distance_m)
+                    raise ReachLimitError(
+                        f"EE2 cannot follow its line from {np.round(start_w, 3).tolist()} "
+                        f"(world) along {np.round(d_w, 3).tolist()}: {unconfirmed} wrist "
+                        f"forces over {threshold_n:g} N in {i * step:.2f} m were gone once "
+                        "the arm was held (the arm straining at the edge of its reach)"
+                    )
             if i % every == 0:
                 samples.append((p.copy(), eng.q_ref.copy()))
         self.remember_line(start_w, d_w, samples)
         eng.step(eng.steps_for(self.cfg.settle_s))
         return None
+
+    def _back_to_start(
+        self, start_w: Array, d_w: Array, i: int, step: float, distance_m: float
+    ) -> None:
+        """Go back along a guarded line from its ``i``-th tick (``step`` m a tick) to
+        ``start_w`` (3,), along ``d_w`` (3,), and settle there."""
+        eng = self.engine
+        tick = eng.steps_for(TICK_S)
+        for k in range(i - 1, -1, -1):
+            self._track(self._tool_target(start_w + min(k * step, distance_m) * d_w, d_w))
+            eng.step(tick)
+        self._settle()
 
     def _track(self, target: Transform) -> None:
         eng = self.engine
