@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -112,3 +114,42 @@ def test_mean_only_blocks_equal_one_block(threads: int) -> None:
         grad, np.concatenate([g for _, g in parts if g is not None]), atol=1e-12
     )
     np.testing.assert_allclose(mean_g, mean, atol=1e-12)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize(("n", "nq"), [(37, 1), (130, 1001), (300, 777)])
+def test_fused_chunks_equal_separate_blas_calls(threads: int, n: int, nq: int) -> None:
+    """The one-call chunk (fill, ``dgemv``, ``dtrmm`` on the factor's row-major buffer,
+    sum of squares) gives, to the last bit, what the separate calls give on a Fortran copy
+    of ``L⁻¹``: ``K α`` by numpy, ``trmm_left_lower`` and ``k0 − rowsum(V²)``."""
+    rng = np.random.default_rng(n)
+    X = rng.uniform(-0.2, 0.2, (n, 3))
+    Xt = np.ascontiguousarray(X.T)
+    qc = np.ascontiguousarray(rng.uniform(-0.2, 0.2, (nq, 3)))
+    kern = ThinPlateKernel(0.9)
+    K = kern(X, check=False) + 1e-4 * np.eye(n)
+    buf = np.zeros((n + 9, n + 9))  # L⁻¹ as the factor keeps it: a view into a wider buffer
+    buf[:n, :n] = np.linalg.inv(np.linalg.cholesky(K))
+    Li = buf[:n, :n]
+    alpha = rng.standard_normal(n)
+    k0 = kern.variance
+    plan = _engine.ChunkPlan(2**13, 1, threads)
+    mean, var = _engine.mean_var(qc, Xt, kern.params, Li, alpha, k0, plan)
+    LiF = np.asfortranarray(Li)
+    ref_mean, ref_var = np.empty(nq), np.empty(nq)
+    n_blocks = max(1, min(plan.n_chunks(n, nq), nq))
+    edges = [nq * b // n_blocks for b in range(n_blocks + 1)]  # run_blocks' chunks
+    for s, e in itertools.pairwise(edges):
+        Kc = np.empty((e - s, n))
+        _engine.kernel_fill(qc[s:e], Xt, kern.params, Kc)
+        ref_mean[s:e] = Kc @ alpha
+        _engine.row_sumsq(_engine.trmm_left_lower(LiF, Kc.T).T, k0, -1.0, ref_var[s:e])
+    np.maximum(ref_var, 0.0, out=ref_var)
+    assert np.array_equal(mean, ref_mean)
+    assert np.array_equal(var, ref_var)
+    Kq = kern(qc, X, check=False)  # and the dense formulas, to rounding
+    np.testing.assert_allclose(mean, Kq @ alpha, rtol=0, atol=1e-12)
+    dense_var = np.maximum(k0 - np.sum((np.tril(Li) @ Kq.T) ** 2, axis=0), 0.0)
+    np.testing.assert_allclose(var, dense_var, rtol=0, atol=1e-10 * k0)
+    with pytest.raises(ValueError, match="contiguous float64 rows"):
+        _engine.mean_var(qc, Xt, kern.params, np.asfortranarray(Li), alpha, k0, plan)

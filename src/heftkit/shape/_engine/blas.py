@@ -1,21 +1,23 @@
-"""``dtrmm`` that releases the GIL, so query chunks can run on two Python threads.
+"""``dtrmm`` and ``dgemv`` without the GIL, so query chunks can run on two Python threads.
 
 scipy's ``scipy.linalg.blas.dtrmm`` (f2py) holds the GIL for the whole product, which would
-serialise the chunks of :mod:`.query`. The same routine is exported, GIL-free, by
-``scipy.linalg.cython_blas`` (scipy's public Cython BLAS API); a ctypes ``CFUNCTYPE`` call to
-its address releases the GIL for the duration of the call (a few µs of call overhead per
-~1 MiB chunk).
+serialise the chunks of :mod:`.query`. The same routines are exported, GIL-free, by
+``scipy.linalg.cython_blas`` (scipy's public Cython BLAS API). :func:`trmm_left_lower` calls
+``dtrmm`` through a ctypes ``CFUNCTYPE``, which releases the GIL for the call;
+:func:`blas_pointers` hands both routines, as ctypes function objects with ``void *``
+arguments, to compiled loops, which call them with no Python in between (numba passes a
+ctypes function argument by address, so the loops still cache to disk).
 """
 
 from __future__ import annotations
 
 import ctypes
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["trmm_left_lower"]
+__all__ = ["BlasPointers", "blas_pointers", "trmm_left_lower"]
 
 _c_int_p = ctypes.POINTER(ctypes.c_int)
 _c_dbl_p = ctypes.POINTER(ctypes.c_double)
@@ -35,6 +37,32 @@ _PROTO = ctypes.CFUNCTYPE(
     _c_int_p,  # ldb
 )
 _dtrmm: Any = None
+#: Eleven ``void *`` arguments: how :func:`blas_pointers` types ``dtrmm`` and ``dgemv``.
+_VOID_PROTO = ctypes.CFUNCTYPE(None, *([ctypes.c_void_p] * 11))
+_pointers: BlasPointers | None = None
+
+
+class BlasPointers(NamedTuple):
+    """scipy's ``dtrmm`` and ``dgemv`` (Fortran BLAS: every argument by address) as ctypes
+    function objects taking eleven ``void *``, for compiled code to call without the GIL."""
+
+    dtrmm: Any
+    """``dtrmm(side, uplo, transa, diag, m, n, alpha, a, lda, b, ldb)``."""
+    dgemv: Any
+    """``dgemv(trans, m, n, alpha, a, lda, x, incx, beta, y, incy)``."""
+
+
+def blas_pointers() -> BlasPointers:
+    """scipy's ``dtrmm`` and ``dgemv`` for compiled loops (looked up once per process)."""
+    global _pointers
+    if _pointers is None:
+        from numba.extending import get_cython_function_address
+
+        def fn(name: str) -> Any:
+            return _VOID_PROTO(get_cython_function_address("scipy.linalg.cython_blas", name))
+
+        _pointers = BlasPointers(fn("dtrmm"), fn("dgemv"))
+    return _pointers
 
 
 def _load() -> Any:

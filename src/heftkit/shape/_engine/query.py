@@ -8,6 +8,14 @@ of about 1 MiB keep the block in cache between the three steps. They are shared 
 calling thread and helpers (:func:`.parallel.run_blocks`, ``ChunkPlan.n_threads`` threads),
 each running single-threaded BLAS: one threading layer, so OpenBLAS's own pool never wakes
 (its workers spin-wait after each call and would then compete with the next update).
+
+A mean + variance chunk is one compiled call (:func:`_mean_var_chunk`: the fill, BLAS's
+``dgemv`` and ``dtrmm`` through :func:`.blas.blas_pointers`, the sum of squares), so a chunk
+takes the GIL once, for its dispatch, and ``trmm`` reads ``L⁻¹`` where the factor keeps it:
+its row-major buffer is, to Fortran BLAS, the upper-triangular ``L⁻ᵀ`` (``uplo='U'``,
+``transa='T'``, ``lda`` = the buffer's row length), so no per-query copy of ``L⁻¹`` is made.
+The numbers are those of the separate calls, bit for bit (the same routines on the same
+chunks; tests/shape/test_gpis_query.py).
 """
 
 from __future__ import annotations
@@ -18,10 +26,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 from scipy.linalg import blas
 
-from heftkit.shape._engine.blas import trmm_left_lower
+from heftkit.shape._engine.blas import blas_pointers, trmm_left_lower
 from heftkit.shape._engine.fills import kernel_fill, kernel_mean, kernel_mean_grad, row_sumsq
 from heftkit.shape._engine.parallel import run_blocks, single_blas_thread
 
@@ -58,6 +67,86 @@ class ChunkPlan:
         return max(1, min(nq, max(by_size, CHUNKS_PER_THREAD * self.n_threads)))
 
 
+#: Fortran BLAS option characters, as bytes for the compiled chunk (``'T'``, ``'L'``, ``'U'``,
+#: ``'N'``).
+_T, _L, _U, _N = (ord(ch) for ch in "TLUN")
+
+
+@njit(cache=True, nogil=True)
+def _mean_var_chunk(  # pragma: no cover - compiled
+    qc: NDArray[np.float64],
+    Xt: NDArray[np.float64],
+    params: tuple[float, ...],
+    Li: NDArray[np.float64],
+    alpha: NDArray[np.float64],
+    k0: float,
+    K: NDArray[np.float64],
+    dtrmm: Any,
+    dgemv: Any,
+    mean: NDArray[np.float64],
+    var: NDArray[np.float64],
+) -> None:
+    """One chunk of :func:`mean_var`: ``K(qc, X)`` into ``K[:c]``, ``mean = K α`` (for c ≥ 2;
+    ``mean`` is not written for one row), then ``K ← (L⁻¹ Kᵀ)ᵀ`` and
+    ``var = k0 − rowsum(K ∘ K)``, for qc (c, 3).
+
+    ``Li`` (n, n) is ``L⁻¹`` with contiguous rows (any row stride): to Fortran BLAS an
+    upper-triangular matrix with ``lda`` = the row stride whose transpose is ``L⁻¹``. ``K``
+    (≥ c, n) is C-ordered scratch, ``dtrmm``/``dgemv`` scipy's routines
+    (:func:`.blas.blas_pointers`). BLAS sees exactly the operands of ``Kc @ α`` and of
+    :func:`.blas.trmm_left_lower` on a Fortran copy of ``L⁻¹`` (same results to the bit)."""
+    c, n = qc.shape[0], Xt.shape[1]
+    Kc = K[:c]
+    kernel_fill(qc, Xt, params, Kc)
+    ch = np.empty(4, np.uint8)
+    ch[0], ch[1], ch[2], ch[3] = _T, _L, _U, _N
+    ints = np.empty(4, np.int32)
+    ints[0], ints[1], ints[2], ints[3] = n, c, Li.strides[0] // 8, 1
+    dbl = np.empty(2)
+    dbl[0], dbl[1] = 1.0, 0.0
+    p_ch, p_int, p_dbl = ch.ctypes.data, ints.ctypes.data, dbl.ctypes.data
+    # mean = Kc α: Kc is, to Fortran, the (n, c) matrix Kcᵀ, so dgemv('T'). numpy computes
+    # a one-row product without BLAS (other rounding): the caller does that one.
+    if c > 1:
+        dgemv(
+            p_ch,
+            p_int,
+            p_int + 4,
+            p_dbl,
+            Kc.ctypes.data,
+            p_int,
+            alpha.ctypes.data,
+            p_int + 12,
+            p_dbl + 8,
+            mean.ctypes.data,
+            p_int + 12,
+        )
+    # Kcᵀ ← L⁻¹ Kcᵀ in place: dtrmm('L', 'U', 'T', 'N') on the buffer's L⁻ᵀ
+    dtrmm(
+        p_ch + 1,
+        p_ch + 2,
+        p_ch,
+        p_ch + 3,
+        p_int,
+        p_int + 4,
+        p_dbl,
+        Li.ctypes.data,
+        p_int + 8,
+        Kc.ctypes.data,
+        p_int,
+    )
+    row_sumsq(Kc, k0, -1.0, var)
+
+
+def _scratch(buffers: threading.local, c: int, n: int) -> NDArray[np.float64]:
+    """This thread's reused (≥ c, n) float64 buffer (no page faults per chunk)."""
+    buf: NDArray[np.float64] | None = getattr(buffers, "K", None)
+    if buf is None or buf.shape[0] < c or buf.shape[1] != n:
+        buf = np.empty((c, n))
+        buffers.K = buf
+    return buf
+
+
 def _kernel_block(
     buffers: threading.local,
     qc: NDArray[np.float64],
@@ -66,12 +155,7 @@ def _kernel_block(
 ) -> NDArray[np.float64]:
     """``K(qc, X)`` (c, n) in this thread's reused buffer (no page faults per chunk)."""
 
-    c, n = qc.shape[0], Xt.shape[1]
-    buf: NDArray[np.float64] | None = getattr(buffers, "K", None)
-    if buf is None or buf.shape[0] < c:
-        buf = np.empty((c, n))
-        buffers.K = buf
-    Kc = buf[:c]
+    Kc = _scratch(buffers, qc.shape[0], Xt.shape[1])[: qc.shape[0]]
     kernel_fill(qc, Xt, params, Kc)
     return Kc
 
@@ -116,7 +200,9 @@ def mean_var(
     params : tuple
         The kernel's parameters (``ThinPlateKernel.params``).
     Li : ndarray, shape (n, n)
-        ``L⁻¹``, Fortran order (float32 when ``float32``).
+        ``L⁻¹`` (lower triangular; the upper triangle is not read), float64, contiguous
+        rows with any row stride (a C-ordered view into a larger buffer, as
+        ``IncrementalCholesky.inverse`` gives).
     alpha : ndarray, shape (n,)
         ``K⁻¹ (y − m(X))``.
     k0 : float
@@ -124,7 +210,7 @@ def mean_var(
     plan : ChunkPlan
         Chunking.
     float32 : bool
-        Run the triangular product in float32.
+        Run the triangular product in float32 (on a float32 Fortran copy of ``Li``).
 
     Returns
     -------
@@ -133,21 +219,37 @@ def mean_var(
     var : ndarray, shape (q,)
         Latent posterior variance, m², clipped at 0.
     """
-    nq = qc.shape[0]
+    nq, n = qc.shape[0], Xt.shape[1]
     mean = np.empty(nq)
     var = np.empty(nq)
     if nq == 0:
         return mean, var
+    if float32:
+        Li32 = np.asfortranarray(Li, dtype=np.float32)
 
-    def chunk(s: int, e: int, Kc: NDArray[np.float64]) -> None:
-        mean[s:e] = Kc @ alpha
-        if float32:
-            V = blas.strmm(1.0, Li, Kc.T.astype(np.float32, order="F"), lower=1, overwrite_b=1)
+        def chunk32(s: int, e: int, Kc: NDArray[np.float64]) -> None:
+            mean[s:e] = Kc @ alpha
+            V = blas.strmm(1.0, Li32, Kc.T.astype(np.float32, order="F"), lower=1, overwrite_b=1)
             var[s:e] = k0 - np.einsum("ij,ij->j", V, V, dtype=np.float64)
-        else:
-            row_sumsq(trmm_left_lower(Li, Kc.T).T, k0, -1.0, var[s:e])
 
-    _over_chunks(qc, Xt, params, plan, chunk)
+        _over_chunks(qc, Xt, params, plan, chunk32)
+    else:
+        if Li.dtype != np.float64 or Li.shape != (n, n) or Li.strides[1] != Li.itemsize:
+            raise ValueError(f"mean_var: L⁻¹ needs contiguous float64 rows, got {Li.strides}")
+        dtrmm, dgemv = blas_pointers()
+        buffers = threading.local()
+
+        def chunk(s: int, e: int) -> None:
+            K = _scratch(buffers, e - s, n)
+            if e - s == 1:  # numpy's product, as for any other query (see _mean_var_chunk)
+                kernel_fill(qc[s:e], Xt, params, K[:1])
+                mean[s:e] = K[:1] @ alpha
+            _mean_var_chunk(
+                qc[s:e], Xt, params, Li, alpha, k0, K, dtrmm, dgemv, mean[s:e], var[s:e]
+            )
+
+        with single_blas_thread():
+            run_blocks(chunk, nq, plan.n_chunks(n, nq), plan.n_threads)
     np.maximum(var, 0.0, out=var)
     return mean, var
 

@@ -310,7 +310,7 @@ class Posterior:
         var = None
         if return_var:
             f32 = self.config.float32_variance
-            Li = np.asfortranarray(self.factor.inverse(), dtype=np.float32 if f32 else np.float64)
+            Li = self.factor.inverse()  # a view: the engine reads the buffer as it is
             k_mean, var = _engine.mean_var(qc, Xt, params, Li, alpha, self.k0, plan, f32)
         elif not return_grad:
             k_mean = _engine.mean_grad(qc, Xt, params, alpha, False, plan)[0]
