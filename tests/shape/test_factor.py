@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -101,3 +103,24 @@ def test_delete_then_append_matches_batch() -> None:
     L = np.linalg.cholesky(Kk)
     np.testing.assert_allclose(f.L, L, atol=1e-9)
     np.testing.assert_allclose(f.inverse() @ L, np.eye(37), atol=1e-7)
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="counts minor page faults (getrusage)")
+def test_appends_after_a_growth_fault_in_no_pages() -> None:
+    """The buffers are written when they are allocated, so appending rows into the room
+    they leave touches no fresh page: without that, each 6-row append at n ≈ 500 faulted
+    in 12-14 pages (two buffers, rows of ~4.6 KiB), inside the add."""
+    import resource
+
+    n0, k, steps = 500, 6, 12
+    K = kernel_matrix(n0 + k * steps, 8)
+    f = IncrementalCholesky(1e-3, 1.5**3 / 12)
+    f.reset(K[:n0, :n0], np.full(n0, NOISE))
+    f.append(K[:n0, n0 : n0 + k], K[n0 : n0 + k, n0 : n0 + k], np.full(k, NOISE))  # grows
+    assert f._buf.shape[0] >= n0 + k * steps  # room for every later append
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for s in range(n0 + k, n0 + k * steps, k):
+        f.append(K[:s, s : s + k], K[s : s + k, s : s + k], np.full(k, NOISE))
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+    assert faults < 2 * (steps - 1)  # lazily mapped buffers: >= 12 per append
+    np.testing.assert_allclose(f.L @ f.L.T, K[: f.n, : f.n], atol=1e-10)

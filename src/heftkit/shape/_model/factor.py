@@ -72,6 +72,18 @@ def check_capacity(n_total: int, limit_rows: int | None) -> None:
     )
 
 
+def _touched_zeros(cap: int) -> NDArray[np.float64]:
+    """A zeroed (cap, cap) buffer with every page written now.
+
+    ``np.zeros`` maps pages lazily: each appended row would then fault in fresh pages inside
+    the add (12-14 minor faults per 6-row contact at n ≈ 500, counted with ``getrusage``;
+    docs/benchmarks-gpis.md, session 12). Writing the zeros here moves that cost to the
+    growth, which copies the factor anyway."""
+    buf = np.empty((cap, cap))
+    buf.fill(0.0)
+    return buf
+
+
 class IncrementalCholesky:
     """Lower Cholesky factor of a symmetric positive-definite matrix that grows by rows.
 
@@ -91,8 +103,8 @@ class IncrementalCholesky:
         self.pivot_tolerance = float(pivot_tolerance)
         self.max_rows = max_rows(max_bytes)
         self.rounding_floor = ROUNDING_FACTOR * float(np.finfo(np.float64).eps) * float(scale)
-        self._buf: NDArray[np.float64] = np.zeros((_INITIAL_CAPACITY, _INITIAL_CAPACITY))
-        self._inv: NDArray[np.float64] = np.zeros_like(self._buf)  # L⁻¹, same layout
+        self._buf: NDArray[np.float64] = _touched_zeros(_INITIAL_CAPACITY)
+        self._inv: NDArray[np.float64] = _touched_zeros(_INITIAL_CAPACITY)  # L⁻¹, same layout
         self.n = 0
 
     # -- access -------------------------------------------------------------------------
@@ -141,10 +153,10 @@ class IncrementalCholesky:
         cap = max(n_total, int(np.ceil(GROWTH * cap)))
         if self.max_rows is not None:
             cap = min(cap, self.max_rows)
-        new = np.zeros((cap, cap))
+        new = _touched_zeros(cap)
         new[: self.n, : self.n] = self.L
         self._buf = new
-        new_inv = np.zeros((cap, cap))
+        new_inv = _touched_zeros(cap)
         new_inv[: self.n, : self.n] = self._inv[: self.n, : self.n]
         self._inv = new_inv
 
