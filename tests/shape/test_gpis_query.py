@@ -153,3 +153,29 @@ def test_fused_chunks_equal_separate_blas_calls(threads: int, n: int, nq: int) -
     np.testing.assert_allclose(var, dense_var, rtol=0, atol=1e-10 * k0)
     with pytest.raises(ValueError, match="contiguous float64 rows"):
         _engine.mean_var(qc, Xt, kern.params, np.asfortranarray(Li), alpha, k0, plan)
+
+
+def test_repeated_cold_queries_allocate_no_factor_sized_memory() -> None:
+    """A cold mean + variance query reads ``L⁻¹`` where the factor keeps it and fills its
+    kernel blocks into scratch kept per thread: after the first query, a query allocates its
+    inputs' and outputs' size, far less than ``L⁻¹`` (n² float64). The per-query Fortran copy
+    of ``L⁻¹`` and fresh 1 MiB blocks (~950 page faults per 10,000-point query at n = 500)
+    allocated 4 MiB here."""
+    import tracemalloc
+
+    rng = np.random.default_rng(12)
+    gp = _model(rng, 80, n_boundary=20, n_threads=2)  # n = 20 + 6 · 80 = 500 rows
+    n = gp.n_train_
+    lo, hi = gp.bounds_m_
+    q = rng.uniform(lo, hi, (6000, 3))
+    q = q[gp.in_domain(q)]
+    first = gp.predict(q)
+    tracemalloc.start()
+    try:
+        again = gp.predict(q)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert again.var is not None and first.var is not None
+    assert np.array_equal(again.var, first.var) and np.array_equal(again.mean, first.mean)
+    assert peak < 8 * n * n // 2, peak

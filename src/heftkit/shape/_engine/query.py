@@ -138,24 +138,32 @@ def _mean_var_chunk(  # pragma: no cover - compiled
     row_sumsq(Kc, k0, -1.0, var)
 
 
-def _scratch(buffers: threading.local, c: int, n: int) -> NDArray[np.float64]:
-    """This thread's reused (≥ c, n) float64 buffer (no page faults per chunk)."""
-    buf: NDArray[np.float64] | None = getattr(buffers, "K", None)
-    if buf is None or buf.shape[0] < c or buf.shape[1] != n:
-        buf = np.empty((c, n))
-        buffers.K = buf
-    return buf
+#: Each thread's scratch for kernel blocks, kept between queries: a fresh block per query was
+#: a fresh mapping, whose pages then faulted in (with the old per-query Fortran copy of L⁻¹,
+#: ~950 minor faults per 10,000-point query at n = 500; docs/benchmarks-gpis.md, session 12).
+_SCRATCH = threading.local()
+
+
+def _scratch(c: int, n: int) -> NDArray[np.float64]:
+    """This thread's (c, n) float64 scratch block: a view of a buffer kept for the thread
+    and grown, written once, when a larger block is asked for (a chunk holds about
+    ``ChunkPlan.chunk_bytes``, so this is that much per thread)."""
+    buf: NDArray[np.float64] | None = getattr(_SCRATCH, "buf", None)
+    if buf is None or buf.size < c * n:
+        buf = np.empty(c * n)
+        buf.fill(0.0)
+        _SCRATCH.buf = buf
+    return buf[: c * n].reshape(c, n)
 
 
 def _kernel_block(
-    buffers: threading.local,
     qc: NDArray[np.float64],
     Xt: NDArray[np.float64],
     params: tuple[float, ...],
 ) -> NDArray[np.float64]:
     """``K(qc, X)`` (c, n) in this thread's reused buffer (no page faults per chunk)."""
 
-    Kc = _scratch(buffers, qc.shape[0], Xt.shape[1])[: qc.shape[0]]
+    Kc = _scratch(qc.shape[0], Xt.shape[1])
     kernel_fill(qc, Xt, params, Kc)
     return Kc
 
@@ -169,10 +177,9 @@ def _over_chunks(
 ) -> None:
     """``body(s, e, K(qc[s:e], X))`` for each chunk of the plan, on its threads, with BLAS
     capped at one thread; each thread fills its kernel blocks into one reused buffer."""
-    buffers = threading.local()
 
     def chunk(s: int, e: int) -> None:
-        body(s, e, _kernel_block(buffers, qc[s:e], Xt, params))
+        body(s, e, _kernel_block(qc[s:e], Xt, params))
 
     nq = qc.shape[0]
     with single_blas_thread():
@@ -237,10 +244,9 @@ def mean_var(
         if Li.dtype != np.float64 or Li.shape != (n, n) or Li.strides[1] != Li.itemsize:
             raise ValueError(f"mean_var: L⁻¹ needs contiguous float64 rows, got {Li.strides}")
         dtrmm, dgemv = blas_pointers()
-        buffers = threading.local()
 
         def chunk(s: int, e: int) -> None:
-            K = _scratch(buffers, e - s, n)
+            K = _scratch(e - s, n)
             if e - s == 1:  # numpy's product, as for any other query (see _mean_var_chunk)
                 kernel_fill(qc[s:e], Xt, params, K[:1])
                 mean[s:e] = K[:1] @ alpha
