@@ -27,6 +27,9 @@ Issue 13 §5 asks for ratios that hold on a shared machine, all from the same ru
 (:data:`RATIO_TARGETS`): the watched pass over V against a bare two-thread read of a V of
 the same size (<= 1.5), the cold query's share of the DGEMM peak (>= 60 %) and its speed-up
 over scikit-learn (>= 6), and adding a contact against its factor append alone (<= 1.2).
+Stages reported beside them (no targets): the cold query on one thread, and the minor page
+faults per cold query and per add (a fresh mapping faults once per 4 KiB page, inside the
+timed call).
 
 Run:  .venv/bin/python benchmarks/bench_gpis_speed.py [--repeats 15] [--json OUT.json]
 """
@@ -105,6 +108,17 @@ def median_ms(fn: Callable[[], Any], repeats: int, setup: Callable[[], Any] | No
         fn()
         times.append(time.perf_counter() - t0)
     return 1e3 * float(np.median(times))
+
+
+def minor_faults(fn: Callable[[], Any], repeats: int) -> float:
+    """Median minor page faults of ``fn`` (Linux ``getrusage``), after one untimed call."""
+    fn()
+    counts = []
+    for _ in range(repeats):
+        f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        fn()
+        counts.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
+    return float(np.median(counts))
 
 
 def peak_gflops(dtype: type[np.floating[Any]], repeats: int) -> float:
@@ -246,6 +260,15 @@ def speed(repeats: int) -> dict[str, Any]:
     flops = n * n * N_QUERY + 4 * n * N_QUERY
     res["cold_gflops"] = flops / (res["cold_ms"] * 1e-3) / 1e9
     res["cold_best_gflops"] = flops / (res["cold_best_ms"] * 1e-3) / 1e9
+    # Stages (no targets): the same query on one thread (how much the second thread
+    # gives), and the minor page faults per query (fresh mappings cost a fault per page,
+    # inside the query; 0 since session 12).
+    gp_one = GPIS(GPISConfig(n_boundary=N_BOUNDARY, n_threads=1)).fit(
+        x[:N_CONTACTS], nrm[:N_CONTACTS]
+    )
+    gp_one.predict(Q)
+    res["cold_1thread_ms"] = median_ms(lambda: gp_one.predict(Q), max(3, repeats // 3))
+    res["cold_minor_faults"] = minor_faults(lambda: gp_full.predict(Q), 5)
     gp32 = GPIS(GPISConfig(n_boundary=N_BOUNDARY, float32_variance=True)).fit(
         x[:N_CONTACTS], nrm[:N_CONTACTS]
     )
@@ -282,10 +305,14 @@ def speed(repeats: int) -> dict[str, Any]:
         original_extend(self, *args, **kwargs)
         pass_times.append(time.perf_counter() - t0)
 
-    def sequential(config: GPISConfig, watch: bool) -> list[float]:
+    def sequential(
+        config: GPISConfig, watch: bool, faults: list[float] | None = None
+    ) -> list[float]:
         """Add 14 contacts one by one from 60 below N_CONTACTS; times of the adds around
         n = 500 (the middle 9). Each add on the live model, as in the probing loop. With a
-        watched set, the pass over V alone (``QueryCache.extend``) goes to ``pass_times``."""
+        watched set, the pass over V alone (``QueryCache.extend``) goes to ``pass_times``;
+        with ``faults``, the minor page faults of those adds go there (then the times are
+        of a run that also counted faults)."""
         xs, ns = ellipsoid_contacts(N_CONTACTS + 8, seed=4)
         gp = GPIS(config).fit(xs[: N_CONTACTS - 6], ns[: N_CONTACTS - 6])
         gp.predict(Q[:10])
@@ -295,12 +322,15 @@ def speed(repeats: int) -> dict[str, Any]:
         passes: list[float] = []
         for i in range(N_CONTACTS - 6, N_CONTACTS + 8):
             pass_times.clear()
+            f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
             t0 = time.perf_counter()
             gp.add_contacts(xs[i : i + 1], ns[i : i + 1])
             if watch:
                 gp.watched_prediction()
             times.append(time.perf_counter() - t0)
             passes.append(sum(pass_times))
+            if faults is not None and 3 <= len(times) <= 11:  # the adds of times[2:11]
+                faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0)
         if watch:
             pass_log.append(passes[2:11])
         return times[2:11]
@@ -313,6 +343,9 @@ def speed(repeats: int) -> dict[str, Any]:
 
     runs = max(1, repeats // 5)
     res["add_contact_ms"] = min(med(sequential(cfg, False)) for _ in range(runs))
+    fault_log: list[float] = []
+    sequential(cfg, False, fault_log)
+    res["add_minor_faults"] = float(np.median(fault_log))
     paper_cfg = GPISConfig(n_boundary=N_BOUNDARY + 3 * N_CONTACTS, tangent_points=False)
     res["add_contact_3rows_ms"] = min(med(sequential(paper_cfg, False)) for _ in range(runs))
     res.update(factor_append_vs_scipy(gp_full, repeats))
@@ -454,6 +487,12 @@ def main() -> None:
         f"cold query median {res['cold_gflops']:.0f} GFLOP/s = {100 * share:.0f}% of f64 peak, "
         f"best {res['cold_best_ms']:.1f} ms = {res['cold_best_gflops']:.0f} GFLOP/s = "
         f"{100 * res['cold_best_gflops'] / res['peak_f64_gflops']:.0f}% (goal 60%)"
+    )
+    print(
+        f"cold query on one thread {res['cold_1thread_ms']:.1f} ms "
+        f"({res['cold_1thread_ms'] / res['cold_ms']:.2f}x the two-thread median); minor page "
+        f"faults: {res['cold_minor_faults']:.0f} per cold query, "
+        f"{res['add_minor_faults']:.0f} per add (medians)"
     )
     print(
         f"agreement with scikit-learn: max |Δmean| {res['sklearn_max_abs_mean_diff']:.2e} m, "

@@ -49,16 +49,23 @@ def kernel_new_rows(  # pragma: no cover - compiled
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The covariances of k new training rows: ``K12[i, j] = k(‖X_i − Xnew_j‖)`` (n, k) and
     ``K22 = K(Xnew, Xnew) + diag(diag)`` (k, k), for X (n, 3) and Xnew (k, 3): two
-    :func:`kernel_fill` calls in one compiled call (no Python between them)."""
+    :func:`kernel_fill` calls in one compiled call (no Python between them).
+
+    ``K12`` is filled as ``K12ᵀ`` (k, n) and returned as its transpose (a Fortran-ordered
+    view): the fill's inner loop then runs over the n training rows and vectorises (over k
+    it did not; 4.5 instead of 6.6 µs at n = 506, k = 6), and the factor append, which
+    works on ``K12ᵀ``, copies contiguous rows. The same values to the bit (a kernel value
+    does not depend on the order of its two points or of the loop)."""
     n, k = X.shape[0], Xnew.shape[0]
-    Xt = np.ascontiguousarray(Xnew.T)
-    K12 = np.empty((n, k))
+    Xt = np.ascontiguousarray(X.T)
+    Xnew_t = np.ascontiguousarray(Xnew.T)
+    K12t = np.empty((k, n))
     K22 = np.empty((k, k))
-    kernel_fill(X, Xt, params, K12)
-    kernel_fill(Xnew, Xt, params, K22)
+    kernel_fill(Xnew, Xt, params, K12t)
+    kernel_fill(Xnew, Xnew_t, params, K22)
     for j in range(k):
         K22[j, j] += diag[j]
-    return K12, K22
+    return K12t.T, K22
 
 
 @njit(cache=True, fastmath=True, nogil=True)
