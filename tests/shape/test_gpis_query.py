@@ -158,9 +158,10 @@ def test_fused_chunks_equal_separate_blas_calls(threads: int, n: int, nq: int) -
 def test_repeated_cold_queries_allocate_no_factor_sized_memory() -> None:
     """A cold mean + variance query reads ``L⁻¹`` where the factor keeps it and fills its
     kernel blocks into scratch kept per thread: after the first query, a query allocates its
-    inputs' and outputs' size, far less than ``L⁻¹`` (n² float64). The per-query Fortran copy
-    of ``L⁻¹`` and fresh 1 MiB blocks (~950 page faults per 10,000-point query at n = 500)
-    allocated 4 MiB here."""
+    inputs' and outputs' size (and a helper thread that took no chunk before sizes its 1 MiB
+    scratch), less than one copy of ``L⁻¹`` (n² float64). The per-query Fortran copy of
+    ``L⁻¹`` and fresh 1 MiB blocks (~950 page faults per 10,000-point query at n = 500)
+    allocated 4.4 MB here."""
     import tracemalloc
 
     rng = np.random.default_rng(12)
@@ -178,4 +179,4 @@ def test_repeated_cold_queries_allocate_no_factor_sized_memory() -> None:
         tracemalloc.stop()
     assert again.var is not None and first.var is not None
     assert np.array_equal(again.var, first.var) and np.array_equal(again.mean, first.mean)
-    assert peak < 8 * n * n // 2, peak
+    assert peak < 8 * n * n, peak  # a helper's first chunk may still size its scratch

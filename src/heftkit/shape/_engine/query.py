@@ -245,8 +245,11 @@ def mean_var(
             raise ValueError(f"mean_var: L⁻¹ needs contiguous float64 rows, got {Li.strides}")
         dtrmm, dgemv = blas_pointers()
 
+        n_chunks = plan.n_chunks(n, nq)
+        rows = -(-nq // n_chunks)  # the largest chunk: a thread's scratch then fits them all
+
         def chunk(s: int, e: int) -> None:
-            K = _scratch(e - s, n)
+            K = _scratch(rows, n)
             if e - s == 1:  # numpy's product, as for any other query (see _mean_var_chunk)
                 kernel_fill(qc[s:e], Xt, params, K[:1])
                 mean[s:e] = K[:1] @ alpha
@@ -255,7 +258,7 @@ def mean_var(
             )
 
         with single_blas_thread():
-            run_blocks(chunk, nq, plan.n_chunks(n, nq), plan.n_threads)
+            run_blocks(chunk, nq, n_chunks, plan.n_threads)
     np.maximum(var, 0.0, out=var)
     return mean, var
 
