@@ -60,6 +60,7 @@ def test_a_physics_report_scores_forced_slips_apart(tmp_path: Path) -> None:
         assert rows[(obj, "heftkit")].runs == n - n_forced  # forced slips left out
     md = (tmp_path / "table1.md").read_text()
     assert "## Targets on physics (issue 10 §4)" in md and "never as successes" in md
+    assert "set for the statics simulator" in md  # the issue-9 targets are labelled
     names = [row["name"] for row in csv.DictReader(open(tmp_path / "targets.csv"))]
     assert names[-3:] == ["physics_failures", "physics_load_shared", "forced_slip_reported"]
     assert [c.name for c in report.targets][-3:] == names[-3:]
@@ -68,3 +69,4 @@ def test_a_physics_report_scores_forced_slips_apart(tmp_path: Path) -> None:
     rows = {(r.object, r.policy): r for r in read_table1(tmp_path / "table1.csv")}
     assert rows[("cube", "heftkit")].runs == 3
     assert "physics" not in (tmp_path / "targets.csv").read_text()
+    assert "set for the statics simulator" not in (tmp_path / "table1.md").read_text()

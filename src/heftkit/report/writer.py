@@ -85,6 +85,13 @@ def _fig6_panels(
     return panels
 
 
+_STATICS_TARGETS_NOTE = (
+    "These targets were set for the statics simulator; on physics they are reported for "
+    "comparison, and the issue's own targets on physics follow them.\n\n"
+)
+"""The line that tells a physics report's reader which targets are the physics issue's."""
+
+
 def write_report(
     out_dir: str | os.PathLike[str],
     plan: Sequence[TrialSpec],
@@ -130,6 +137,7 @@ def write_report(
         f"paper's values (Kaiser et al., Table I) beside.{forced}\n\n"
         + table1_markdown(rows)
         + "\n## Targets (issue 9 §7)\n\n"
+        + (_STATICS_TARGETS_NOTE if physics else "")
         + targets_markdown(checks)
     )
     if extra:
