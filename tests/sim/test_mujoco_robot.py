@@ -84,6 +84,9 @@ def test_injected_slip_turns_the_object_then_the_grip_holds_again() -> None:
     assert event.t_s == pytest.approx(robot.time_s - 2.0 + 0.1, abs=0.02)
     moved, rotvec = robot.motion.in_hand_change(before)
     assert moved > 0.02 and np.linalg.norm(rotvec) > 0.03  # it really moved in the hand
+    # the slip truth's per-tick displacement (engine arrays) is the transforms' one
+    assert robot.motion.com_moved_m(before) == pytest.approx(moved, rel=1e-12, abs=1e-15)
+    assert robot.motion.slip_moved_m() == pytest.approx(robot.slip_m(), rel=1e-9, abs=1e-15)
     assert robot.motion.grip_n == robot.cfg.grip_force_n  # the full grip is back
     assert robot.slip_m() < 1e-3  # and holds it where it went
     moved_late, _ = robot.motion.in_hand_change(before)

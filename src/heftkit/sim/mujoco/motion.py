@@ -216,6 +216,8 @@ class Motion(Ee2Cartesian, Ee2Routes):
         eng.support_enabled(False)
         eng.step(eng.steps_for(cfg.settle_s))
         self._T_sensor_object_ref = eng.site_pose("a1_").inverse() @ eng.object_pose()
+        self._com_ref: tuple[Transform, Array] | None = None
+        """The reference pose of :meth:`com_moved_m` and its COM (3,) in the sensor frame."""
 
     # --- IK helpers -----------------------------------------------------------------
     def _solve(
@@ -264,6 +266,26 @@ class Motion(Ee2Cartesian, Ee2Routes):
         moved = float(np.linalg.norm(now.apply(c) - T_ref.apply(c)))
         rotvec = (now.rotation * T_ref.rotation.inv()).as_rotvec()
         return moved, np.asarray(rotvec, dtype=float)
+
+    def com_moved_m(self, T_ref: Transform) -> float:
+        """The COM displacement of :meth:`in_hand_change` alone, m, on the engine's arrays
+        (no rotation objects: the slip truth asks it at every control tick, where
+        building the two poses as transforms took 29 % of a trial's time)."""
+        eng = self.engine
+        if self._com_ref is None or self._com_ref[0] is not T_ref:
+            self._com_ref = (T_ref, T_ref.apply(self.obj.com_m[None])[0])
+        a = eng.object_qadr
+        R_world_object = np.empty(9)
+        mujoco.mju_quat2Mat(R_world_object, eng.data.qpos[a + 3 : a + 7])
+        com_world = R_world_object.reshape(3, 3) @ self.obj.com_m + eng.data.qpos[a : a + 3]
+        sid = eng.sites["a1_"]
+        R_world_sensor = eng.data.site_xmat[sid].reshape(3, 3)
+        com_sensor = R_world_sensor.T @ (com_world - eng.data.site_xpos[sid])
+        return float(np.linalg.norm(com_sensor - self._com_ref[1]))
+
+    def slip_moved_m(self) -> float:
+        """:meth:`com_moved_m` since the reference of :meth:`slip_change`, m."""
+        return self.com_moved_m(self._T_sensor_object_ref)
 
     def rebase_slip(self) -> None:
         """Take the object's pose in the hand now as the reference of :meth:`slip_m`."""

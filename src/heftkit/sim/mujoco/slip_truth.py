@@ -205,16 +205,17 @@ class SlipTruth:
             self._run_injection(inj)
             if inj.start_s is not None:
                 return  # the injected slip is running: not a grip failure
-        s, rotvec = self.motion.slip_change()
+        # the displacement alone at every tick; the rotation only for an event
+        s = self.motion.slip_moved_m()
         if s > self.cfg.slip_truth_m and not self._grip_slip_open and not self.motion.moving:
             self._grip_slip_open = True
-            self._slips.append(self._event(self.time_s, rotvec, "grip"))
+            self._slips.append(self._event(self.time_s, self.motion.slip_change()[1], "grip"))
         moving = self.motion.moving
         tolerance = self.cfg.moving_slip_tolerance_m if moving else self.cfg.slip_tolerance_m
         if self.raise_on_slip and s > tolerance:
             if not self._grip_slip_open:  # past the tolerance it is a slip, moving or not
                 self._grip_slip_open = True
-                self._slips.append(self._event(self.time_s, rotvec, "grip"))
+                self._slips.append(self._event(self.time_s, self.motion.slip_change()[1], "grip"))
             raise GraspSlipError(
                 f"slip: the object moved {1000 * s:.1f} mm in the holding hand at "
                 f"t = {self.time_s:.2f} s (grip {self.motion.grip_n:.0f} N per jaw, "
