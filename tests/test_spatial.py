@@ -83,3 +83,18 @@ def test_bad_inputs_raise_named_errors() -> None:
         rotation_from_quat_wxyz([2.0, 0, 0, 0])
     with pytest.raises(InvalidValueError):
         Transform(Rotation.random(2, random_state=0))
+
+
+@given(quat, vec3, st.floats(-1e-3, 1e-3), st.integers(0, 3))
+@settings(max_examples=60)
+def test_from_matrix_checks_the_last_row_as_allclose_does(
+    q: np.ndarray, t: np.ndarray, off: float, k: int
+) -> None:
+    m = make(q, t).as_matrix()
+    m[3, k] += off
+    if np.allclose(m[3], [0.0, 0.0, 0.0, 1.0]):
+        T = Transform.from_matrix(m)
+        np.testing.assert_allclose(T.as_matrix()[:3], m[:3], atol=1e-12)
+    else:
+        with pytest.raises(InvalidValueError, match="last row"):
+            Transform.from_matrix(m)

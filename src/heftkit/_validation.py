@@ -34,11 +34,11 @@ def as_array(
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise InvalidValueError(f"{name} must be numeric: {exc}") from None
-    dims = ", ".join("n" if s is None else str(s) for s in shape)
-    expected = f"({dims},)" if len(shape) == 1 else f"({dims})"
     if arr.ndim != len(shape) or any(
         s is not None and a != s for a, s in zip(arr.shape, shape, strict=True)
     ):
+        dims = ", ".join("n" if s is None else str(s) for s in shape)
+        expected = f"({dims},)" if len(shape) == 1 else f"({dims})"
         raise ShapeError(f"{name} must have shape {expected}, got {arr.shape}")
     if finite:
         check_finite(arr, name)
@@ -47,8 +47,9 @@ def as_array(
 
 def check_finite(arr: NDArray[Any], name: str) -> None:
     """Raise :class:`InvalidValueError` naming the first non-finite entry of ``arr``."""
-    bad = ~np.isfinite(arr)
-    if np.any(bad):
+    finite = np.isfinite(arr)
+    if not finite.all():
+        bad = ~finite
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         raise InvalidValueError(
             f"{name} holds {int(bad.sum())} non-finite value(s), first at index {idx}: {arr[idx]!r}"

@@ -118,6 +118,12 @@ class Wrench:
         return cls(f, np.cross(p, f))
 
 
+#: The last row of a homogeneous matrix, and how far each entry may be from it
+#: (``np.allclose``'s defaults: 1e-8 + 1e-5 · |entry|).
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_LAST_ROW_TOL = 1e-8 + 1e-5 * np.abs(_LAST_ROW)
+
+
 @dataclass(frozen=True)
 class Transform:
     """A rigid transform ``T_a_b`` in SE(3): the pose of frame *b* in frame *a*."""
@@ -153,7 +159,9 @@ class Transform:
     def from_matrix(cls, matrix: ArrayLike) -> Transform:
         """From a homogeneous matrix (4, 4)."""
         m = as_array(matrix, (4, 4), "matrix")
-        if not np.allclose(m[3], [0.0, 0.0, 0.0, 1.0]):
+        # np.allclose's test (rtol 1e-5, atol 1e-8) without its overhead: site poses are
+        # built from matrices at every control tick of the MuJoCo robot
+        if not bool(np.all(np.abs(m[3] - _LAST_ROW) <= _LAST_ROW_TOL)):
             raise InvalidValueError(
                 f"last row of a homogeneous matrix must be (0, 0, 0, 1), got {m[3]}"
             )
