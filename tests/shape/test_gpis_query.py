@@ -180,3 +180,23 @@ def test_repeated_cold_queries_allocate_no_factor_sized_memory() -> None:
     assert again.var is not None and first.var is not None
     assert np.array_equal(again.var, first.var) and np.array_equal(again.mean, first.mean)
     assert peak < 8 * n * n, peak  # a helper's first chunk may still size its scratch
+
+
+def test_trmm_lower_rows_reads_a_row_major_view_in_place() -> None:
+    """``trmm_lower_rows`` on a strided row-major view gives what ``trmm_left_lower`` gives
+    on a Fortran copy, to the bit, and refuses a layout it cannot read in place."""
+    rng = np.random.default_rng(5)
+    buf = rng.standard_normal((45, 45))
+    Li = buf[:37, :37]  # rows of stride 45, as the factor's buffer
+    B0 = rng.standard_normal((37, 300))
+    B = np.asfortranarray(B0)
+    ref = _engine.trmm_left_lower(np.asfortranarray(Li), B.copy(order="F"))
+    out = _engine.trmm_lower_rows(Li, B)
+    assert out is B
+    assert np.array_equal(out, ref)
+    np.testing.assert_allclose(out, np.tril(Li) @ B0, rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="contiguous float64 rows"):
+        _engine.trmm_lower_rows(np.asfortranarray(Li), B)
+    with pytest.raises(ValueError, match="Fortran-ordered"):
+        _engine.trmm_lower_rows(Li, np.ascontiguousarray(B))
+    assert _engine.trmm_lower_rows(Li, np.zeros((37, 0), order="F")).shape == (37, 0)

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from heftkit.shape._engine.add_contacts import ADD_OK, append_contacts
-    from heftkit.shape._engine.blas import trmm_left_lower
+    from heftkit.shape._engine.blas import trmm_left_lower, trmm_lower_rows
     from heftkit.shape._engine.contacts import contact_points
     from heftkit.shape._engine.factor_loops import append_rows, lower_inverse, new_rows_solve
     from heftkit.shape._engine.fills import (
@@ -50,6 +50,7 @@ _HOMES = {
     "ADD_OK": "add_contacts",
     "append_contacts": "add_contacts",
     "trmm_left_lower": "blas",
+    "trmm_lower_rows": "blas",
     "contact_points": "contacts",
     "append_rows": "factor_loops",
     "lower_inverse": "factor_loops",
@@ -96,6 +97,7 @@ __all__ = [
     "solve_columns",
     "thread_count",
     "trmm_left_lower",
+    "trmm_lower_rows",
     "usable_cores",
     "watch_extend",
 ]

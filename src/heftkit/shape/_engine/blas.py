@@ -17,7 +17,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["BlasPointers", "blas_pointers", "trmm_left_lower"]
+__all__ = ["BlasPointers", "blas_pointers", "trmm_left_lower", "trmm_lower_rows"]
 
 _c_int_p = ctypes.POINTER(ctypes.c_int)
 _c_dbl_p = ctypes.POINTER(ctypes.c_double)
@@ -99,4 +99,38 @@ def trmm_left_lower(A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[n
     mm, cc, ld = ctypes.c_int(m), ctypes.c_int(c), ctypes.c_int(m)
     one = ctypes.c_double(1.0)
     _load()(b"L", b"L", b"N", b"N", mm, cc, one, A.ctypes.data, ld, B.ctypes.data, ld)
+    return B
+
+
+def trmm_lower_rows(Li: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``B ← Li B`` in place for lower-triangular ``Li`` stored by rows, without the GIL.
+
+    To Fortran BLAS a row-major ``Li`` (contiguous rows, any row stride, e.g. a view into
+    the factor's buffer) is the upper-triangular ``Liᵀ`` with ``lda`` = the row stride, so
+    this is ``dtrmm('L', 'U', 'T', 'N')`` on it: no copy of ``Li``, and the same results to
+    the bit as :func:`trmm_left_lower` on a Fortran copy (tests/shape/test_gpis_query.py).
+
+    Parameters
+    ----------
+    Li : ndarray, shape (m, m)
+        Lower triangular (the upper triangle is not read), float64, unit column stride.
+    B : ndarray, shape (m, c)
+        float64, Fortran order; overwritten.
+
+    Returns
+    -------
+    ndarray, shape (m, c)
+        ``B`` itself.
+    """
+    m, c = B.shape
+    if Li.dtype != np.float64 or Li.shape != (m, m) or Li.strides[1] != Li.itemsize:
+        raise ValueError(f"trmm_lower_rows: L⁻¹ needs contiguous float64 rows, got {Li.strides}")
+    if B.dtype != np.float64 or not B.flags.f_contiguous:
+        raise ValueError(f"trmm_lower_rows: B must be Fortran-ordered float64, got {B.dtype}")
+    if m == 0 or c == 0:
+        return B
+    mm, cc = ctypes.c_int(m), ctypes.c_int(c)
+    lda = ctypes.c_int(Li.strides[0] // Li.itemsize)
+    one = ctypes.c_double(1.0)
+    _load()(b"L", b"U", b"T", b"N", mm, cc, one, Li.ctypes.data, lda, B.ctypes.data, mm)
     return B

@@ -30,7 +30,7 @@ from numba import njit
 from numpy.typing import NDArray
 from scipy.linalg import blas
 
-from heftkit.shape._engine.blas import blas_pointers, trmm_left_lower
+from heftkit.shape._engine.blas import blas_pointers, trmm_lower_rows
 from heftkit.shape._engine.fills import kernel_fill, kernel_mean, kernel_mean_grad, row_sumsq
 from heftkit.shape._engine.parallel import run_blocks, single_blas_thread
 
@@ -327,7 +327,8 @@ def solve_columns(
     params : tuple
         The kernel's parameters (``ThinPlateKernel.params``).
     Li : ndarray, shape (n, n)
-        ``L⁻¹``, Fortran order.
+        ``L⁻¹`` (lower triangular), float64, contiguous rows with any row stride (as
+        ``IncrementalCholesky.inverse`` gives; read in place, :func:`.blas.trmm_lower_rows`).
     z : ndarray, shape (n,)
         ``L⁻¹ (y − m(X))``.
     V_out : ndarray, shape (n, q)
@@ -347,7 +348,7 @@ def solve_columns(
     sumsq = np.empty(nq)
 
     def chunk(s: int, e: int, Kc: NDArray[np.float64]) -> None:
-        V = trmm_left_lower(Li, Kc.T)  # (n, c), Fortran
+        V = trmm_lower_rows(Li, Kc.T)  # (n, c), Fortran
         V_out[:, s:e] = V
         mean[s:e] = z @ V
         row_sumsq(V.T, 0.0, 1.0, sumsq[s:e])

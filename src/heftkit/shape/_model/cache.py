@@ -126,7 +126,7 @@ class QueryCache:
             return cls.empty()
         n = X.shape[0]
         buf = _buffer(_capacity(n), Q.shape[0])
-        Li = np.asfortranarray(factor.inverse())
+        Li = factor.inverse()  # a view: the engine reads the buffer in place
         Xt = np.ascontiguousarray(X.T)
         Qc = np.ascontiguousarray(Q, dtype=np.float64)
         mean, sumsq = _engine.solve_columns(Qc, Xt, kernel.params, Li, z, buf[:n], plan)
