@@ -209,7 +209,7 @@ def balance_at(
         lost = None
         if res.slid:
             # the hand slid along the surface: the point does not hold the push (a robot
-            # reports it; MuJoCo seed-0 hand_truck g3 ran 0.21 m up a bar and jammed)
+            # reports it; MuJoCo seed-0 hand_truck g3 ran 0.21 m up a wheel's face and jammed)
             lost = (
                 f"EE2 slid along the surface from {np.round(point_m, 3).tolist()} m to "
                 f"{np.round(res.point_m, 3).tolist()} m (EE1 frame) at "

@@ -58,8 +58,9 @@ _LATERAL_MAX_M = 0.03
 #: whole contact force at least ``min_contact_force_n``) short of its force, measured in
 #: the holding hand's frame (the arm holding the object rises as the push unloads it), m:
 #: beyond it the tool is sliding along the surface (seed-0 hand_truck g3: a push 32.6° off
-#: a bar's measured normal ran 0.21 m up the bar and jammed on the frame, 148 N at 76° to
-#: the push, EE1's load 87 % higher), and the push stops there, reported as slid. Pushes
+#: a measured normal ran 0.21 m up the wheel's outer face, a vertical face whose normal the
+#: touch had measured 35° off by friction, and jammed on the frame, 148 N at 76° to the
+#: push, EE1's load 87 % higher), and the push stops there, reported as slid. Pushes
 #: that hold advance up to ~0.06 m so (the object turns in the compliant grip: chair g1's
 #: slanted face, pushed 50° off its push in four directions, 0.035-0.059 m, all reaching
 #: their force); advancing free (the line met the object on a graze) does not count.
