@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -410,3 +411,51 @@ def test_no_touch_made_says_the_approaches_were_refused() -> None:
     assert log.of_kind("touch_refused")  # the probes were tried and refused
     assert "refused by the arm or collided" in rep.failure_detail
     assert "first 0 touches" not in rep.failure_detail
+
+
+@dataclass
+class _ClockedRobot(DoubleRobot):
+    """The double telling its own clock (a ``RobotClock``); its motions return no readings
+    and its guarded moves take ``touch_s`` each."""
+
+    touch_s: float = 0.5
+
+    @property
+    def time_s(self) -> float:
+        return self.t
+
+    def guarded_move(self, *args: Any, **kw: Any) -> GuardedMove:
+        self.t += self.touch_s - 0.5  # the double's own 0.5 s, made touch_s
+        return super().guarded_move(*args, **kw)
+
+
+def _clocked_box(touch_s: float) -> _ClockedRobot:
+    """``box_robot()``'s box on the clocked double."""
+    solid = box_solid([0.0, 0.0, 0.3], [0.3, 0.3, 0.6])
+    return _ClockedRobot(solid, 10.0, np.array([0.0, 0.0, 0.3]), touch_s=touch_s)
+
+
+def test_the_clock_follows_a_robot_clock_through_motions_without_readings() -> None:
+    from heftkit.behaviour import RobotClock
+
+    robot = _clocked_box(7.0)
+    assert isinstance(robot, RobotClock) and not isinstance(box_robot(), RobotClock)
+    _, log = _run(robot)
+    touches = [e["t_s"] for e in log.of_kind("touch")]
+    assert len(touches) >= 2
+    # each touch's event carries the robot time it ended at: 7 s apart at least
+    assert all(b - a >= 7.0 - 1e-9 for a, b in itertools.pairwise(touches))
+    times = [e["t_s"] for e in log.events]
+    assert times == sorted(times)  # the clock never runs back
+    # the plain double (no clock): touches between two readings share one time
+    _, plain = _run(box_robot())
+    plain_touches = [e["t_s"] for e in plain.of_kind("touch")]
+    assert len(set(plain_touches)) < len(plain_touches)
+
+
+def test_the_time_cap_counts_touches_that_return_no_readings() -> None:
+    robot = _clocked_box(40.0)
+    config = BehaviourConfig(max_duration_s=100.0)
+    rep, _ = _run(robot, config)
+    assert rep.outcome == "failure" and rep.failure_reason == "time_limit"
+    assert rep.touches <= 3  # stopped at the first action past 100 s, not at a later read

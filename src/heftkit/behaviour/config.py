@@ -288,8 +288,13 @@ class BehaviourConfig:
     """Most guarded moves of EE2 (shape probes and confirming touches). Default 12."""
     max_wrist_turns: int = 6
     """Most wrist turns of EE1 (COM probes). Default 6."""
-    max_duration_s: float = 240.0
-    """Longest trial on the robot's clock, s (checked between actions). Default 240."""
+    max_duration_s: float = 360.0
+    """Longest trial on the robot's clock, s (checked between actions; with a
+    :class:`~heftkit.behaviour.robot.RobotClock` driver on its clock, also through motions
+    that return no readings). Default 360: what the behaviour's own caps need on a robot
+    with RoboSimian-like speeds (the MuJoCo robot: 12 touches at 14-19 s each, 6 wrist turns
+    at ~3.5 s, up to 3 support points' pushes) before any refused attempt. Until session 12 it
+    was 240 s, judged on a clock that stood still through motions without readings."""
     lift_dwell_s: float = 1.5
     """Reading after the lift, before anything moves, s. Default 1.5."""
     lift_rereads: int = 2

@@ -39,6 +39,7 @@ __all__ = [
     "MoveOutcome",
     "PushResult",
     "Robot",
+    "RobotClock",
     "RobotLimits",
     "SensorStream",
     "WrenchStream",
@@ -232,6 +233,21 @@ class PushResult:
     wrenches: WrenchStream | None = None
     """Both wrist sensors' readings during the push (approach, push, settling), when the
     driver records them (None otherwise): watched for slips during the motion."""
+
+
+@runtime_checkable
+class RobotClock(Protocol):
+    """A driver that also tells its own clock (optional beside :class:`Robot`).
+
+    With it the behaviour's clock (event times, the trial's time cap) follows the robot's
+    through motions that return no readings (a driver that records none during its motions);
+    without it the clock advances with the readings' sample times only.
+    """
+
+    @property
+    def time_s(self) -> float:
+        """The robot's clock now, s (the readings' time base)."""
+        ...
 
 
 @runtime_checkable

@@ -26,7 +26,14 @@ from heftkit.behaviour.readings import (
     summarise,
     to_samples,
 )
-from heftkit.behaviour.robot import GuardedMove, PushResult, Robot, RobotLimits, WrenchStream
+from heftkit.behaviour.robot import (
+    GuardedMove,
+    PushResult,
+    Robot,
+    RobotClock,
+    RobotLimits,
+    WrenchStream,
+)
 from heftkit.behaviour.slip import SlipEvidence, SlipWatch
 from heftkit.errors import ImplausibleEstimateError, InsufficientDataError
 from heftkit.estimation import JointPayloadEstimator, PayloadConfig, PayloadEstimate
@@ -119,8 +126,17 @@ class Trial:
         previous, self.state = self.state, state
         self.emit("state", previous=previous, **data)
 
+    def sync_clock(self) -> None:
+        """Move the clock to the robot's own (a :class:`RobotClock`), when it is ahead:
+        motions that return no readings take robot time too (with the MuJoCo robot's
+        motion streams off, the clock stood still through every touch before, and the cap
+        was judged at the next still reading)."""
+        if isinstance(self.robot, RobotClock):
+            self.t_s = max(self.t_s, float(self.robot.time_s))
+
     def check_time(self) -> None:
         """Stop with ``time_limit`` past ``config.max_duration_s`` of robot time."""
+        self.sync_clock()
         if self.t0_s is not None and self.t_s - self.t0_s > self.config.max_duration_s:
             raise TrialStop(
                 "time_limit",
@@ -151,7 +167,7 @@ class Trial:
         stream = self.robot.read_wrenches(duration_s)
         if self.t0_s is None:
             self.t0_s = float(stream.t_s[0])
-        self.t_s = float(stream.t_s[-1])
+        self.t_s = max(self.t_s, float(stream.t_s[-1]))
         self.series_t.append(stream.t_s)
         self.series_ee1.append(per_sample_paper_norm(stream.ee1))
         self.series_ee2.append(per_sample_paper_norm(stream.ee2))
@@ -247,6 +263,7 @@ class Trial:
         still_before = None if load is None else (load[1], load[2])
         force_before = None if load is None else load[0]
         stream = self.robot.turn_wrist(rotvec_ee1_rad)
+        self.sync_clock()
         self.wrist_turns += 1
         self.still_load = None  # a new pose
         self.slip_watch.reset(None, _settled_tail(stream))
@@ -293,6 +310,7 @@ class Trial:
         if move.contact and move.normal is not None:
             self.contacts.append(move.end_m.copy())
             self.normals.append(move.normal.copy())
+        self.sync_clock()
         self.emit(
             "touch",
             outcome=move.outcome,
@@ -313,6 +331,7 @@ class Trial:
         # while EE2 holds the push, the watch takes what EE2 measures out of EE1's reading
         self.slip_watch.reset(res.point_m if res.in_contact else None, self._steady_load())
         self._watch_motion(res.wrenches, res.point_m if res.in_contact else None)
+        self.sync_clock()
         self.emit(
             "push",
             point_m=res.point_m,
@@ -328,11 +347,12 @@ class Trial:
         stream = self.robot.retract()
         self.in_contact = False
         self.slip_watch.reset(None, self._steady_load())
-        self.emit("retract")
         if watch:
             self._watch_motion(stream, None)
         elif stream is not None and len(stream.t_s):
-            self.t_s = float(stream.t_s[-1])
+            self.t_s = max(self.t_s, float(stream.t_s[-1]))
+        self.sync_clock()
+        self.emit("retract")
 
     def _steady_load(self) -> tuple[Array, Array] | None:
         """EE1's force (3,) and torque (3,) of :attr:`still_load`, for the slip watch."""
@@ -355,8 +375,9 @@ class Trial:
             raise SlipDetected(evidence)
 
     def _record_stream(self, stream: WrenchStream) -> None:
-        """A motion's readings into the Fig. 9 series; the clock to its end."""
-        self.t_s = float(stream.t_s[-1])
+        """A motion's readings into the Fig. 9 series; the clock to its end (never back:
+        :meth:`sync_clock` may have moved it to the robot's)."""
+        self.t_s = max(self.t_s, float(stream.t_s[-1]))
         self.series_t.append(stream.t_s)
         self.series_ee1.append(per_sample_paper_norm(stream.ee1))
         self.series_ee2.append(per_sample_paper_norm(stream.ee2))
