@@ -347,12 +347,12 @@ class Trial:
         stream = self.robot.retract()
         self.in_contact = False
         self.slip_watch.reset(None, self._steady_load())
+        self.sync_clock()
+        self.emit("retract")  # logged before a slip its readings may show
         if watch:
             self._watch_motion(stream, None)
         elif stream is not None and len(stream.t_s):
             self.t_s = max(self.t_s, float(stream.t_s[-1]))
-        self.sync_clock()
-        self.emit("retract")
 
     def _steady_load(self) -> tuple[Array, Array] | None:
         """EE1's force (3,) and torque (3,) of :attr:`still_load`, for the slip watch."""
