@@ -132,7 +132,11 @@ class Trial:
         motion streams off, the clock stood still through every touch before, and the cap
         was judged at the next still reading)."""
         if isinstance(self.robot, RobotClock):
-            self.t_s = max(self.t_s, float(self.robot.time_s))
+            self._clock_to(float(self.robot.time_s))
+
+    def _clock_to(self, t_s: float) -> None:
+        """Move the clock to ``t_s`` (s) unless it is already later: it never runs back."""
+        self.t_s = max(self.t_s, t_s)
 
     def check_time(self) -> None:
         """Stop with ``time_limit`` past ``config.max_duration_s`` of robot time."""
@@ -167,7 +171,7 @@ class Trial:
         stream = self.robot.read_wrenches(duration_s)
         if self.t0_s is None:
             self.t0_s = float(stream.t_s[0])
-        self.t_s = max(self.t_s, float(stream.t_s[-1]))
+        self._clock_to(float(stream.t_s[-1]))
         self.series_t.append(stream.t_s)
         self.series_ee1.append(per_sample_paper_norm(stream.ee1))
         self.series_ee2.append(per_sample_paper_norm(stream.ee2))
@@ -352,7 +356,7 @@ class Trial:
         if watch:
             self._watch_motion(stream, None)
         elif stream is not None and len(stream.t_s):
-            self.t_s = max(self.t_s, float(stream.t_s[-1]))
+            self._clock_to(float(stream.t_s[-1]))
 
     def _steady_load(self) -> tuple[Array, Array] | None:
         """EE1's force (3,) and torque (3,) of :attr:`still_load`, for the slip watch."""
@@ -377,7 +381,7 @@ class Trial:
     def _record_stream(self, stream: WrenchStream) -> None:
         """A motion's readings into the Fig. 9 series; the clock to its end (never back:
         :meth:`sync_clock` may have moved it to the robot's)."""
-        self.t_s = max(self.t_s, float(stream.t_s[-1]))
+        self._clock_to(float(stream.t_s[-1]))
         self.series_t.append(stream.t_s)
         self.series_ee1.append(per_sample_paper_norm(stream.ee1))
         self.series_ee2.append(per_sample_paper_norm(stream.ee2))

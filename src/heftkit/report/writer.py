@@ -37,6 +37,11 @@ FIGURES: tuple[str, ...] = (
 FIG4_OBJECT = "pallet"
 #: Grid nodes per axis of the Fig. 6 GPIS meshes (a figure, not a measurement).
 FIG6_RESOLUTION = 40
+#: The line that tells a physics report's reader which targets are the physics issue's.
+_STATICS_TARGETS_NOTE = (
+    "These targets were set for the statics simulator; on physics they are reported for "
+    "comparison, and the issue's own targets on physics follow them.\n\n"
+)
 
 
 @dataclass(frozen=True)
@@ -83,13 +88,6 @@ def _fig6_panels(
         title = f"{obj} g{best.grasp} ({len(tr.contacts_m)} touches)"
         panels.append(MeshPanel(title, vertices, faces, gv, gf, tr.contacts_m))
     return panels
-
-
-_STATICS_TARGETS_NOTE = (
-    "These targets were set for the statics simulator; on physics they are reported for "
-    "comparison, and the issue's own targets on physics follow them.\n\n"
-)
-"""The line that tells a physics report's reader which targets are the physics issue's."""
 
 
 def write_report(
