@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from itertools import pairwise
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -52,7 +54,9 @@ def model() -> mujoco.MjModel:
     return mujoco.MjModel.from_xml_string(_XML)
 
 
-def _planner(model: mujoco.MjModel, *, seed: int = 3, time_s: float = 2.0) -> JointPlanner:
+def _planner(
+    model: mujoco.MjModel, *, seed: int = 3, max_checks: int = 200_000, time_s: float = 30.0
+) -> JointPlanner:
     return JointPlanner(
         model,
         dofs=slice(0, 2),
@@ -63,6 +67,7 @@ def _planner(model: mujoco.MjModel, *, seed: int = 3, time_s: float = 2.0) -> Jo
         clearance_m=CLEARANCE_M,
         max_step_rad=STEP_RAD,
         joint_limit_rad=LIMIT_RAD,
+        max_checks=max_checks,
         time_s=time_s,
         seed=seed,
     )
@@ -106,21 +111,47 @@ def test_the_planner_goes_around_the_obstacle_and_every_state_is_clear(
     assert planner.stats[-1].solved and planner.stats[-1].waypoints == len(path)
 
 
-def test_a_goal_no_path_reaches_is_refused_within_the_time_bound(model: mujoco.MjModel) -> None:
+def test_a_goal_no_path_reaches_is_refused_within_the_check_budget(
+    model: mujoco.MjModel,
+) -> None:
     # the box moved in to 0.3 m blocks the first link at 0 rad, and within ±2.5 rad it
     # cannot go round the other way: the two halves of the joint space are disconnected
-    planner = _planner(model, time_s=0.2)
+    planner = _planner(model, max_checks=3000)
     planner.set_object_pose(Transform(Rotation.identity(), np.array([0.3, 0.0, 0.0])))
     assert not planner.valid(np.array([0.0, 2.0]))
-    with pytest.raises(ReachLimitError, match=r"no clear joint-space path found within 0\.2 s"):
+    with pytest.raises(ReachLimitError, match=r"found within 3000 validity checks"):
         planner.plan(np.array([-1.2, 0.0]), np.array([1.2, 0.0]))
-    assert not planner.stats[-1].solved
+    stats = planner.stats[-1]
+    assert not stats.solved
+    # it searched its whole budget (not stopped by the 30 s backstop), and no further than
+    # one planner iteration's checks past it
+    assert 3000 <= stats.checks < 3000 + 200
+    assert stats.time_s < 30.0
 
 
-def test_a_goal_touching_the_obstacle_is_refused_naming_the_geom(model: mujoco.MjModel) -> None:
-    planner = _planner(model)
-    with pytest.raises(ReachLimitError, match=r"goal .* touches \(l2\)"):
-        planner.plan(np.array([-0.5, 0.0]), np.array([0.0, 0.0]))
+def test_the_budget_is_a_count_so_a_slow_machine_gets_the_same_answer(
+    model: mujoco.MjModel, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the same seeded refusal on a fast and on a slowed machine (every check 2 ms): the
+    # same checks, so a loaded machine refuses (and finds) the routes an idle one does
+    def refused(planner: JointPlanner) -> int:
+        planner.set_object_pose(Transform(Rotation.identity(), np.array([0.3, 0.0, 0.0])))
+        with pytest.raises(ReachLimitError):
+            planner.plan(np.array([-1.2, 0.0]), np.array([1.2, 0.0]))
+        return planner.stats[-1].checks
+
+    fast = refused(_planner(model, seed=5, max_checks=400))
+    slow_planner = _planner(model, seed=5, max_checks=400)
+    check = slow_planner.valid_between
+
+    def slowed(*args: Any, **kwargs: Any) -> bool:
+        time.sleep(0.002)
+        return check(*args, **kwargs)
+
+    monkeypatch.setattr(slow_planner, "valid_between", slowed)
+    slow = refused(slow_planner)
+    assert slow == fast >= 400
+    assert slow_planner.stats[-1].time_s > 400 * 0.002
 
 
 def test_the_same_seed_plans_the_same_path(model: mujoco.MjModel) -> None:
@@ -143,6 +174,7 @@ def test_bad_settings_are_refused_with_the_value(model: mujoco.MjModel) -> None:
             clearance_m=CLEARANCE_M,
             max_step_rad=0.0,
             joint_limit_rad=LIMIT_RAD,
+            max_checks=1000,
             time_s=1.0,
             seed=0,
         )

@@ -160,10 +160,16 @@ class MujocoConfig:
     """Settling time after each motion before it returns, s. (0.4 was tried in session 9:
     12-17 s of robot time a trial less, but EE2's motion streams then dropped a sample
     after the approach and held the line's settle: ``tests/sim/test_mujoco_robot.py``.)"""
-    route_plan_time_s: float = 1.0
-    """Longest search of EE2's joint-space planner (OMPL RRTConnect,
-    ``joint_planner.JointPlanner``) for one route, s; a query it does not solve within
-    this is a "no route" refusal. Default 1.0 (session 10)."""
+    route_plan_checks: int = 16_000
+    """Most state validity checks of EE2's joint-space planner (OMPL RRTConnect,
+    ``joint_planner.JointPlanner``) for one route; a query it does not solve within this
+    is a "no route" refusal. A count, not a time, so a trial's routes do not depend on the
+    machine's load: session 10's 1 s budget was wall-clock, and hand_truck g3 of seed 0
+    failed one way alone and another in a sweep. Default 16,000: what 1 s searched on an
+    idle core (14,500-16,300 checks per CPU second, session 13)."""
+    route_plan_time_s: float = 30.0
+    """Wall-clock backstop of one route's search, s, far above what
+    ``route_plan_checks`` takes (about 1 s idle); a query it stops is not reproducible."""
     route_max_step_rad: float = 0.01
     """Largest joint step between the checked states of a route's joint-space lines,
     rad (EE2's links, sensor, rod and tool ``routes.ROUTE_CLEARANCE_M`` clear of the
@@ -218,6 +224,7 @@ class MujocoConfig:
             "carry_speed_rad_s",
             "seat_max_angle_rad",
             "settle_s",
+            "route_plan_checks",
             "route_plan_time_s",
             "route_max_step_rad",
             "max_push_force_n",

@@ -63,6 +63,8 @@ class PlanStats:
     """Wall time of the query (search, simplification and validation), s."""
     waypoints: int
     """Waypoints of the returned path after the start (0 when not solved)."""
+    checks: int = 0
+    """State validity checks of the search (OMPL's calls of the validity checker)."""
 
 
 class JointPlanner:
@@ -92,8 +94,14 @@ class JointPlanner:
         Largest joint step between checked states of a joint-space line, rad (> 0).
     joint_limit_rad
         Symmetric joint range ± of the planned joints, rad (> 0).
+    max_checks
+        Most state validity checks of one query's search (> 0): the search's budget. A
+        count, not a time, so a query gets the same answer on a loaded machine as on an
+        idle one (a wall-clock budget made the same trial refuse routes under load that it
+        found alone).
     time_s
-        Longest search of one query, s (> 0).
+        Wall-clock backstop of one query's search, s (> 0), far above what ``max_checks``
+        takes; a query it stops is not reproducible.
     seed
         Seed of the queries' random numbers (the trial's).
     """
@@ -110,6 +118,7 @@ class JointPlanner:
         clearance_m: float,
         max_step_rad: float,
         joint_limit_rad: float,
+        max_checks: int,
         time_s: float,
         seed: int,
     ) -> None:
@@ -117,6 +126,7 @@ class JointPlanner:
             ("clearance_m", clearance_m),
             ("max_step_rad", max_step_rad),
             ("joint_limit_rad", joint_limit_rad),
+            ("max_checks", max_checks),
             ("time_s", time_s),
         ):
             if not value > 0:
@@ -138,6 +148,7 @@ class JointPlanner:
         self.clearance_m = clearance_m
         self.max_step_rad = max_step_rad
         self.joint_limit_rad = joint_limit_rad
+        self.max_checks = int(max_checks)
         self.time_s = time_s
         self.seed = seed
         self.stats: list[PlanStats] = []
@@ -146,6 +157,7 @@ class JointPlanner:
         robot = {m.geom(g).id for g in robot_geoms}
         self._ignored = {p for p in self._close_pairs(q_rest, clearance_m) if p[1] in robot}
         self._queries = 0
+        self._checks = 0
 
     # --- validity -------------------------------------------------------------------
     def set_object_pose(self, T_world_object: Transform) -> None:
@@ -221,16 +233,18 @@ class JointPlanner:
         Raises
         ------
         ReachLimitError
-            ``q0`` or ``q1`` touches an obstacle, or no path found within :attr:`time_s`.
+            ``q0`` or ``q1`` touches an obstacle, or no path found within
+            :attr:`max_checks` validity checks (or the :attr:`time_s` backstop).
         """
         t0 = time.perf_counter()
         self._queries += 1
+        self._checks = 0
         try:
             path = self._plan(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float))
         except ReachLimitError:
-            self.stats.append(PlanStats(False, time.perf_counter() - t0, 0))
+            self.stats.append(PlanStats(False, time.perf_counter() - t0, 0, self._checks))
             raise
-        self.stats.append(PlanStats(True, time.perf_counter() - t0, len(path)))
+        self.stats.append(PlanStats(True, time.perf_counter() - t0, len(path), self._checks))
         return path
 
     def _plan(self, q0: Array, q1: Array) -> list[Array]:
@@ -254,6 +268,7 @@ class JointPlanner:
         ends = (q0, goal_q)
 
         def state_valid(s: ob.State) -> bool:
+            self._checks += 1
             q = base.copy()
             q[dofs] = [s[i] for i in range(n)]
             return self.valid_between(q, ends)
@@ -271,11 +286,16 @@ class JointPlanner:
         ss.setPlanner(og.RRTConnect(si))
         seed = (self.seed * _SEED_STRIDE + self._queries) % _SEED_MODULUS + 1
         ou.RNG.setSeed(seed)  # resets OMPL's seed generator: the same query, the same path
-        status = ss.solve(self.time_s)
+        budget = ob.PlannerTerminationCondition(lambda: self._checks >= self.max_checks)
+        status = ss.solve(
+            ob.plannerOrTerminationCondition(
+                budget, ob.timedPlannerTerminationCondition(self.time_s)
+            )
+        )
         if not ss.haveExactSolutionPath():
             raise ReachLimitError(
-                f"joint planner: no clear joint-space path found within {self.time_s} s "
-                f"({status.asString()})"
+                "joint planner: no clear joint-space path found within "
+                f"{self.max_checks} validity checks ({status.asString()})"
             )
         path = ss.getSolutionPath()
         simplifier = og.PathSimplifier(si)

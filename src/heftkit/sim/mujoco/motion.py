@@ -167,6 +167,7 @@ class Motion(Ee2Cartesian, Ee2Routes):
             clearance_m=ROUTE_CLEARANCE_M,
             max_step_rad=cfg.route_max_step_rad,
             joint_limit_rad=cfg.joint_limit_rad,
+            max_checks=cfg.route_plan_checks,
             time_s=cfg.route_plan_time_s,
             seed=self.seed,
         )
