@@ -125,3 +125,48 @@ def test_a_line_the_arm_strains_along_is_given_up_back_at_its_start() -> None:
         line.line(np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.3, 3.0)
     assert line.tracks == 2 * _UNCONFIRMED_MAX  # out and back, one tick each
     np.testing.assert_allclose(line.centre + TOOL_RADIUS_M * np.array([0, 0, 1.0]), 0.0)
+
+
+class _LaggingLine(_Line):
+    """The tool lags its target by ``lag_m`` along the line while the line moves, and catches
+    up once the arm is held (a settle): the arm behind its line at the edge of its reach."""
+
+    def __init__(self, lag_m: float) -> None:
+        super().__init__(set(), 0.0)
+        self.lag_m = lag_m
+        self.target = np.zeros(3)
+        outer = self
+
+        class _Clock(_Engine):
+            def step(self, n: int = 1) -> None:
+                super().step(n)
+                lag = 0.0 if n > self.steps_for(TICK_S) else outer.lag_m
+                outer.centre = outer.target - lag * np.array([0.0, 0.0, 1.0])
+
+        self.engine = _Clock(self.cfg.timestep_s)  # type: ignore[assignment]
+
+    def _track(self, target: Transform) -> None:
+        self.tracks += 1
+        self.target = target.translation_m.copy()
+        self.moved_at = self.engine.steps
+
+
+def test_a_surface_the_lagging_arm_meets_as_it_settles_at_the_end_is_a_contact() -> None:
+    """The line's last target is 2 mm into the surface, but the tool, 10 mm behind it while
+    moving, meets it only while the arm settles at the end: the wrist then holds ~10 N.
+    Before, the line called that free, and the next motion backed the tool off the object
+    (seed-0 hand_truck g3: the holding hand read the load it had carried as a slip)."""
+    line = _LaggingLine(0.01)
+    line.engine.site_pose = line.site_pose  # type: ignore[attr-defined]
+    hit = line.line(np.zeros(3), np.array([0.0, 0.0, 1.0]), WALL_Z_M + 0.002, 3.0)
+    assert hit is not None
+    point, normal = hit
+    assert abs(point[2] - (WALL_Z_M + 0.002)) < 1e-9  # the settled front, 2 mm in
+    np.testing.assert_allclose(normal, [0.0, 0.0, -1.0], atol=1e-9)
+
+
+def test_a_line_that_ends_short_of_the_surface_once_settled_is_free() -> None:
+    """The same lag, the line's end 5 mm short of the surface: free once settled too."""
+    line = _LaggingLine(0.01)
+    line.engine.site_pose = line.site_pose  # type: ignore[attr-defined]
+    assert line.line(np.zeros(3), np.array([0.0, 0.0, 1.0]), WALL_Z_M - 0.005, 3.0) is None

@@ -149,7 +149,8 @@ class Ee2Cartesian(ABC):
     ) -> tuple[Array, Array] | None:
         """Move EE2's sphere front from ``start_w`` along ``d_w`` until the wrist force
         exceeds ``threshold_n`` (returns contact point and outward normal, world) or
-        ``distance_m`` is travelled (returns None).
+        ``distance_m`` is travelled (returns None; a contact, should the wrist read over
+        ``threshold_n`` once the arm has settled at the end).
 
         A contact is the wrist force over ``threshold_n`` still there once the arm is held
         where it is for ``MujocoConfig.settle_s``: the wrist reads the tool's own
@@ -212,6 +213,17 @@ class Ee2Cartesian(ABC):
                 samples.append((p.copy(), eng.q_ref.copy()))
         self.remember_line(start_w, d_w, samples)
         eng.step(eng.steps_for(self.cfg.settle_s))
+        # the arm lags its line (a few cm at the edge of its reach) and catches up while it
+        # settles at the end: a surface just past the last tick's reach is met then, and
+        # the wrist holds that force (seed-0 hand_truck g3: a "free" line ended pressing
+        # the frame; the next motion backed the tool off it, and the holding hand read
+        # the load it had carried, 7 N·m, as a slip)
+        f = self._ee2_force_world()
+        fn = float(np.linalg.norm(f))
+        if fn > threshold_n:
+            normal = f / fn
+            centre = eng.site_pose("a2_", "tool_center").translation_m
+            return centre + TOOL_RADIUS_M * (-normal), normal
         return None
 
     def _back_to_start(
