@@ -175,6 +175,48 @@ def test_an_approach_no_joint_line_reaches_comes_in_along_its_line() -> None:
     assert not motion._a2_touching()
 
 
+def _route_starts(motion: Motion, monkeypatch: pytest.MonkeyPatch) -> list[np.ndarray]:
+    """Record where each retract's route home starts (joint references, each (14,))."""
+    starts: list[np.ndarray] = []
+    route = motion._retract_route
+
+    def recording(q0: np.ndarray, home: np.ndarray) -> list[np.ndarray] | None:
+        starts.append(q0.copy())
+        return route(q0, home)
+
+    monkeypatch.setattr(motion, "_retract_route", recording)
+    return starts
+
+
+@pytest.mark.slow
+def test_a_retract_with_nothing_held_or_touched_starts_its_routes_where_ee2_is(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Nothing to back off from (a line given up at the edge of the reach went back to its
+    start): the retract's routes start where EE2 is. Backing off unchecked along the last
+    line first ran hand_truck g3's tool into the frame (seed 0, session 13)."""
+    motion = stanchion.motion
+    starts = _route_starts(motion, monkeypatch)
+    q = motion.engine.q_ref.copy()
+    assert not motion._a2_touching() and motion._push_hold is None
+    motion.retract(np.array([0.0, 0.0, 1.0]), 0.12)
+    np.testing.assert_array_equal(starts[0], q)
+
+
+@pytest.mark.slow
+def test_a_retract_from_a_contact_backs_off_it_first(monkeypatch: pytest.MonkeyPatch) -> None:
+    """After a guarded line that met the post, the retract backs off out of the contact
+    (0.12 m back along the line) before its routes home start."""
+    robot, d_w = _after_a_guarded_line()
+    motion = robot.motion
+    assert motion._a2_touching()
+    starts = _route_starts(motion, monkeypatch)
+    before = motion.engine.site_pose("a2_", "tool_center").translation_m
+    robot.retract()
+    backed = motion.ik.frame_pose(starts[0], "a2_tool_center").translation_m
+    assert float((before - backed) @ d_w) > 0.1
+
+
 def _after_a_guarded_line() -> tuple[MujocoRobot, np.ndarray]:
     """The stanchion robot after one guarded line of EE2 that met the post (0.3 m out along
     world −y toward the COM); the line's direction (3,) in the world."""
