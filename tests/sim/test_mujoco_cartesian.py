@@ -123,8 +123,12 @@ def test_a_line_the_arm_strains_along_is_given_up_back_at_its_start() -> None:
     line.engine.site_pose = line.site_pose  # type: ignore[attr-defined]
     with pytest.raises(ReachLimitError, match="cannot follow its line"):
         line.line(np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.3, 3.0)
-    assert line.tracks == 2 * _UNCONFIRMED_MAX  # out and back, one tick each
+    # out one tick per spike, each restart ramping up from where the arm was held (so the
+    # ten ticks went 1 + 9 · 0.1 ticks' worth of line), and back at a tick a line step
+    step = line.cfg.guarded_speed_mps * TICK_S
+    assert line.tracks == _UNCONFIRMED_MAX + int(np.ceil(1.0 + 0.1 * (_UNCONFIRMED_MAX - 1)))
     np.testing.assert_allclose(line.centre + TOOL_RADIUS_M * np.array([0, 0, 1.0]), 0.0)
+    assert step > 0
 
 
 class _LaggingLine(_Line):
@@ -170,3 +174,61 @@ def test_a_line_that_ends_short_of_the_surface_once_settled_is_free() -> None:
     line = _LaggingLine(0.01)
     line.engine.site_pose = line.site_pose  # type: ignore[attr-defined]
     assert line.line(np.zeros(3), np.array([0.0, 0.0, 1.0]), WALL_Z_M - 0.005, 3.0) is None
+
+
+class _HeldWhereItLags(_Line):
+    """The tool lags its target by ``lag_m`` at the line's speed (less, slower), and a hold
+    keeps it where it is (the reference set to the arm); a target more than 1.5 line steps
+    from the last reference jerks the arm: the wrist reads ``jerk_n`` on that tick. A phantom
+    force on tick ``spike_tick`` (the tool's own motion) starts the first hold."""
+
+    def __init__(self, lag_m: float, spike_tick: int, jerk_n: float) -> None:
+        super().__init__({spike_tick}, 4.0)
+        self.lag_m, self.jerk_n = lag_m, jerk_n
+        self.step_m = self.cfg.guarded_speed_mps * TICK_S
+        # at rest at the line's start (the sphere's front at the origin)
+        self.centre = np.array([0.0, 0.0, -TOOL_RADIUS_M])
+        self.reference = self.centre.copy()
+        self.target = self.centre.copy()
+        self.jerked = False
+        outer = self
+
+        class _Clock(_Engine):
+            def step(self, n: int = 1) -> None:
+                super().step(n)
+                if n > self.steps_for(TICK_S):  # held: stays, the reference where it is
+                    outer.reference = outer.centre.copy()
+                    outer.jerked = False
+                    return
+                jump = float(np.linalg.norm(outer.target - outer.reference))
+                outer.jerked = jump > 1.5 * outer.step_m
+                speed = min(jump / outer.step_m, 1.0)
+                outer.centre = outer.target - outer.lag_m * speed * np.array([0.0, 0.0, 1.0])
+                outer.reference = outer.target.copy()
+
+        self.engine = _Clock(self.cfg.timestep_s)  # type: ignore[assignment]
+
+    def _track(self, target: Transform) -> None:
+        self.tracks += 1
+        self.target = target.translation_m.copy()
+        self.moved_at = self.engine.steps
+
+    def _ee2_force_world(self) -> Array:
+        f = super()._ee2_force_world()
+        if self.jerked:
+            f = f + np.array([self.jerk_n, 0.0, 0.0])
+        return f
+
+
+def test_after_a_hold_the_line_resumes_from_the_held_arm_without_a_jerk() -> None:
+    """A phantom force 4 cm up holds the arm 2 cm behind its line. Resumed at the line's own
+    point, each restart jerked the arm (a 5 N reading), held it again, and the line gave up
+    after ten (seed-0 hand_truck g3: a support push after 0.02 m); resumed from the held arm
+    and ramped up, it goes on to the surface 0.1 m up."""
+    line = _HeldWhereItLags(0.02, 53, 5.0)
+    line.engine.site_pose = line.site_pose  # type: ignore[attr-defined]
+    hit = line.line(np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.3, 3.0)
+    assert hit is not None
+    point, normal = hit
+    assert abs(point[2] - WALL_Z_M) < 0.005
+    np.testing.assert_allclose(normal, [0.0, 0.0, -1.0], atol=1e-9)

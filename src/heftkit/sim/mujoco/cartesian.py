@@ -74,6 +74,10 @@ _UNLOAD_S = 0.5
 #: the reach (seed-0 truss g3); lines that ran into the object after 75 and 116 had spent
 #: 52 and 82 s of robot time on them.
 _UNCONFIRMED_MAX = 10
+#: Ticks over which a guarded line's reference ramps back up to the line's speed after the
+#: arm was held on a force that was gone (0.1 s: the tool's acceleration then stays well
+#: under the line's thresholds).
+_RESUME_TICKS = 10
 #: Key of the IK collision limit that keeps EE2's links (not its rod and tool) off the
 #: object: the Cartesian lines (guarded moves, pushes) track with it, so the tool may
 #: touch. The rod in it too was tried (session 8): stanchion g4 of seed 0 was supported
@@ -173,18 +177,23 @@ class Ee2Cartesian(ABC):
         self._last_line_w = d_w
         tick = eng.steps_for(TICK_S)
         step = self.cfg.guarded_speed_mps * TICK_S
-        n = int(np.ceil(distance_m / step))
         every = max(round(LINE_SAMPLE_M / step), 1)
         samples: list[tuple[Array, Array]] = []
         unconfirmed = 0
-        for i in range(1, n + 1):
-            p = start_w + min(i * step, distance_m) * d_w
+        # the reference's distance along the line: ``base_m`` plus ``step`` a tick from
+        # tick ``base_i``, ramped up over ``ramp`` ticks after a hold (none at the start)
+        base_m, base_i, ramp = 0.0, 0, 0
+        i, s_m = 0, 0.0
+        while s_m < distance_m:
+            i += 1
+            s_m = min(base_m + step * _ramped_ticks(i - base_i, ramp), distance_m)
+            p = start_w + s_m * d_w
             self._track(self._tool_target(p, d_w))
             eng.step(tick)
             try:
                 self._check_collisions(allow_ee1_hand=True, allow_ee2=True, what="the guarded move")
             except CollisionError:
-                self._back_to_start(start_w, d_w, i, step, distance_m)
+                self._back_to_start(start_w, d_w, s_m, step)
                 raise
             self.watch_slip()
             f = self._ee2_force_world()
@@ -202,13 +211,20 @@ class Ee2Cartesian(ABC):
                 # docstring), not a contact; the line goes on from where the arm is
                 unconfirmed += 1
                 if unconfirmed >= _UNCONFIRMED_MAX:
-                    self._back_to_start(start_w, d_w, i, step, distance_m)
+                    self._back_to_start(start_w, d_w, s_m, step)
                     raise ReachLimitError(
                         f"EE2 cannot follow its line from {np.round(start_w, 3).tolist()} "
                         f"(world) along {np.round(d_w, 3).tolist()}: {unconfirmed} wrist "
-                        f"forces over {threshold_n:g} N in {i * step:.2f} m were gone once "
+                        f"forces over {threshold_n:g} N in {s_m:.2f} m were gone once "
                         "the arm was held (the arm straining at the edge of its reach)"
                     )
+                # ... and from where the held arm is, its reference ramping back up to the
+                # line's speed: restarted at the line's own point, a few cm ahead of the
+                # lagging arm, the first tick's jump was itself a force over the threshold
+                # (seed-0 hand_truck g3: a support push gave up after 0.02 m of ten such)
+                front = eng.site_pose("a2_", "tool_center").translation_m + TOOL_RADIUS_M * d_w
+                base_m = float(np.clip((front - start_w) @ d_w, 0.0, distance_m))
+                base_i, ramp = i, _RESUME_TICKS
             if i % every == 0:
                 samples.append((p.copy(), eng.q_ref.copy()))
         self.remember_line(start_w, d_w, samples)
@@ -226,15 +242,13 @@ class Ee2Cartesian(ABC):
             return centre + TOOL_RADIUS_M * (-normal), normal
         return None
 
-    def _back_to_start(
-        self, start_w: Array, d_w: Array, i: int, step: float, distance_m: float
-    ) -> None:
-        """Go back along a guarded line from its ``i``-th tick (``step`` m a tick) to
-        ``start_w`` (3,), along ``d_w`` (3,), and settle there."""
+    def _back_to_start(self, start_w: Array, d_w: Array, s_m: float, step: float) -> None:
+        """Go back along a guarded line from ``s_m`` (m along it) to ``start_w`` (3,),
+        along ``d_w`` (3,), ``step`` m a tick, and settle there."""
         eng = self.engine
         tick = eng.steps_for(TICK_S)
-        for k in range(i - 1, -1, -1):
-            self._track(self._tool_target(start_w + min(k * step, distance_m) * d_w, d_w))
+        for k in range(int(np.ceil(s_m / step - 1e-9)) - 1, -1, -1):
+            self._track(self._tool_target(start_w + min(k * step, s_m) * d_w, d_w))
             eng.step(tick)
         self._settle()
 
@@ -445,3 +459,14 @@ class Ee2Cartesian(ABC):
             eng.step(tick)
         eng.q_ref[:] = eng.q
         eng.step(eng.steps_for(_LEAVE_CONTACT_SETTLE_S))
+
+
+def _ramped_ticks(k: int, ramp: int) -> float:
+    """Ticks' worth of line travelled ``k`` ticks after a start whose speed ramps up
+    linearly over ``ramp`` ticks: ``sum(min(1, m / ramp) for m in 1..k)`` (``k`` when
+    ``ramp`` is 0)."""
+    if ramp <= 0:
+        return float(k)
+    if k <= ramp:
+        return k * (k + 1) / (2.0 * ramp)
+    return (ramp + 1) / 2.0 + (k - ramp)
