@@ -204,6 +204,23 @@ def test_a_retract_with_nothing_held_or_touched_starts_its_routes_where_ee2_is(
 
 
 @pytest.mark.slow
+def test_a_retract_with_the_arm_nearer_than_the_clearance_backs_off_first(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Nothing held or touched, but the arm within the routes' clearance of the object (the
+    planner says not clear; truss g0 of seed 1 after a guarded line that met the truss with
+    its rod): the retract backs off before its routes start (no route home was clear from
+    there, and the unchecked way back ran the rod into the truss)."""
+    motion = stanchion.motion
+    starts = _route_starts(motion, monkeypatch)
+    monkeypatch.setattr(motion.planner, "valid", lambda q, clearance_m=None: False)
+    q = motion.engine.q_ref.copy()
+    assert not motion._a2_touching() and motion._push_hold is None
+    motion.retract(np.array([0.0, 0.0, 1.0]), 0.12)
+    assert float(np.max(np.abs(starts[0] - q))) > 0.01
+
+
+@pytest.mark.slow
 def test_a_retract_from_a_contact_backs_off_it_first(monkeypatch: pytest.MonkeyPatch) -> None:
     """After a guarded line that met the post, the retract backs off out of the contact
     (0.12 m back along the line) before its routes home start."""

@@ -350,18 +350,24 @@ class Ee2Routes(FallbackRoutes):
         approach; else along ``-d_w``. Back along the push alone, a push that ended 60°
         off its line dragged the tool along the face it pressed on, and the sensor body
         behind it ran into the chair's frame (chair grasp 4, seed 0: a ``collision`` at
-        the retract). Without a held push or a contact there is nothing to back off from
-        (a line given up at the edge of the reach went back to its start, which its
-        approach reached clear): the routes home start where EE2 is, their backed-off
-        family checked like the rest. Backing off unchecked from there, hand_truck g3 of
-        seed 0 (session 13) ran its tool into the frame 0.12 m under its approach start;
-        no route from there was clear, and the unchecked way back ran link 6 into the
-        frame (a collision ending the trial)."""
+        the retract). Without a held push or a contact, with the arm clear of the object
+        (``ROUTE_CLEARANCE_M``; a line given up at the edge of the reach went back to its
+        start, which its approach reached clear), there is nothing to back off from: the
+        routes home start where EE2 is, their backed-off family checked like the rest.
+        Backing off unchecked from there, hand_truck g3 of seed 0 (session 13) ran its
+        tool into the frame 0.12 m under its approach start; no route from there was
+        clear, and the unchecked way back ran link 6 into the frame (a collision ending
+        the trial). An arm nearer the object than the clearance still backs off first
+        (truss g0 of seed 1, after a guarded line that ran its rod into the truss and
+        went back: without the back-off no route home was clear, and the unchecked way
+        back ran the rod into it)."""
         held = self._push_hold is not None
         away_w = self.unload()
         self._push_hold = None
         eng = self.engine
-        if d_w is not None and (held or self._a2_touching()):
+        if d_w is not None and (
+            held or self._a2_touching() or not self.planner.valid(eng.q_ref.copy())
+        ):
             back_w = -d_w if away_w is None or float(away_w @ d_w) >= 0.0 else away_w
             centre = eng.site_pose("a2_", "tool_center").translation_m
             tick = eng.steps_for(TICK_S)
