@@ -459,3 +459,7 @@ def test_the_time_cap_counts_touches_that_return_no_readings() -> None:
     rep, _ = _run(robot, config)
     assert rep.outcome == "failure" and rep.failure_reason == "time_limit"
     assert rep.touches <= 3  # stopped at the first action past 100 s, not at a later read
+    # its length is the robot clock's, past the cap, not the span of its readings (which
+    # end before the touches)
+    assert rep.duration_s > 100.0
+    assert rep.duration_s > float(rep.series_t_s[-1] - rep.series_t_s[0]) + 40.0

@@ -253,7 +253,10 @@ def run_behaviour(
     if supported and pushes:
         support_point = np.asarray(pushes[-1]["point_m"], dtype=float)
         support_force = float(pushes[-1]["force_n"])
-    duration = float(t[-1] - t[0]) if len(t) else 0.0
+    # the robot clock from the first reading to the end (the readings' own span stops at
+    # the last reading: a trial that ended after touches without readings, at the time
+    # cap, read 16 s for 368 s of robot time)
+    duration = float(trial.t_s - trial.t0_s) if trial.t0_s is not None else 0.0
     report = BehaviourReport(
         outcome="success" if supported else "failure",
         failure_reason=None if supported else reason,  # type: ignore[arg-type]
