@@ -24,20 +24,14 @@ previous one, in metres and in its standard deviations).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import median_filter
-from scipy.spatial.transform import Rotation
 
 from heftkit.behaviour.config import SlipConfig
 from heftkit.behaviour.robot import WrenchStream
-from heftkit.behaviour.slip_change import (
-    PersistentChange,
-    persistent_change,
-    step_spread,
-)
+from heftkit.behaviour.slip_change import persistent_change
+from heftkit.behaviour.slip_evidence import SlipEvidence, _evidence
+from heftkit.behaviour.slip_push import _carried_push, _compensation_slack, _push_in_ee1
 from heftkit.behaviour.slip_turn import stream_turn_change
 from heftkit.spatial import skew
 
@@ -51,31 +45,6 @@ _QUIET_SHARE = 0.25
 #: The prediction check confirms on the samples after this share of the reading, which a
 #: kick's pulse (0.2 s) that filled its first samples has left.
 _LATE_SHARE = 0.5
-#: Smallest EE1 load the force-direction tolerance is taken against, N.
-_TINY_N = 1e-9
-#: Smallest lever a torque tolerance is turned into a force with, m.
-_TINY_M = 1e-9
-#: Smallest sample spacing a window is counted in samples with, s.
-_TINY_S = 1e-9
-
-
-@dataclass(frozen=True)
-class SlipEvidence:
-    """A detected slip."""
-
-    t_s: float
-    """Robot-clock time of the detection, s."""
-    onset_t_s: float
-    """Time the persistent change began (first flagged sample), s."""
-    torque_change_nm: float
-    """Change of the smoothed EE1 torque from the reference, N·m."""
-    gravity_turn_deg: float
-    """Turn of the smoothed force direction from the reference, deg."""
-    source: str
-    """``"stream"`` (within a still reading), ``"motion"`` (in the readings a motion of
-    the second hand recorded), ``"turn"`` (in those of a wrist turn), ``"prediction"``
-    (the first reading after a turn against the estimate), ``"fit_rejects"`` (the payload
-    fit dropped the newest dwell) or ``"com_jump"`` (between estimates)."""
 
 
 class SlipWatch:
@@ -413,74 +382,3 @@ class SlipWatch:
         if size <= self.config.com_jump_sigmas * std:
             return None
         return SlipEvidence(t_s, t_s, float("nan"), float("nan"), "com_jump")
-
-
-def _push_in_ee1(stream: WrenchStream, ok: NDArray[np.bool_], f_ee2: Array) -> Array:
-    """EE2's push on the object in EE1's sensor frame (n, 3), N: ``−R_ee1ᵀ R_ee2 f_ee2``
-    (EE2 reads the push's reaction) at the samples ``ok`` of ``stream``."""
-    R1 = Rotation.from_quat(stream.ee1.quat_world_sensor_wxyz[ok], scalar_first=True)
-    R2 = Rotation.from_quat(stream.ee2.quat_world_sensor_wxyz[ok], scalar_first=True)
-    out: Array = -R1.inv().apply(R2.apply(f_ee2))
-    return out
-
-
-def _carried_push(
-    push_n: Array,
-    push_ref_n: Array,
-    f1_n: Array,
-    t_s: Array,
-    ref: NDArray[np.bool_],
-    lever_m: float,
-    cfg: SlipConfig,
-) -> Array:
-    """EE2's push (n, 3) in EE1's frame, N, while EE2's reading of it can be trusted, else
-    the push EE1 carries at every sample: the reference's push ``push_ref_n`` (3,) plus the
-    change of EE1's raw force ``f1_n`` (n, 3) at the times ``t_s`` (n,) since its reference
-    (``ref`` (n,) marks the reference's samples), smoothed over ``window_s``. A slip turns
-    the object in the hand but leaves EE1's force as it was (the weight in a still sensor
-    frame, plus the push), so that change is the push's. EE2's reading is not trusted once
-    the two changes differ, at any sample, by more than ``torque_sigmas`` σ of EE1's force
-    noise, or than what makes ``torque_change_nm`` at the contact's lever ``lever_m`` (m)
-    if that is more: EE2 then reads its own tool ringing on the contact, not a push the
-    object passes to the hand (MuJoCo pallet g0, seed 0, clean: EE2 held on its last touch
-    read 2.5-15 N from sample to sample while EE1's force moved 3 N, and the "compensated"
-    torque, that swing times a 0.5 m lever, was a 7 N·m false slip)."""
-    change = push_n - push_ref_n
-    f_ref = np.median(f1_n[ref], axis=0)
-    f_change = f1_n - f_ref
-    # EE1's own noise: EE2's spread would count its ringing as noise
-    sigma_n = float(np.linalg.norm(step_spread(f1_n[ref]))) / np.sqrt(2.0)
-    gate_n = max(cfg.torque_sigmas * sigma_n, cfg.torque_change_nm / max(lever_m, _TINY_M))
-    if not np.any(np.linalg.norm(change - f_change, axis=1) > gate_n):
-        return push_n
-    # one reading EE1 does not carry and EE2's whole stream is suspect: a mix of the two
-    # estimates, sample by sample, would itself swing the compensated torque. EE1's force
-    # is smoothed over ``window_s`` first (a held push settles slowly; its noise times the
-    # lever would raise the torque threshold past a slip's change)
-    size = max(1, round(cfg.window_s / max(float(np.median(np.diff(t_s))), _TINY_S)))
-    smooth = median_filter(f1_n, size=(size, 1), mode="nearest")
-    out: Array = push_ref_n + smooth - f_ref
-    return out
-
-
-def _compensation_slack(
-    push_n: Array, lever_m: float, f_ref_n: Array, cfg: SlipConfig
-) -> tuple[Array, Array]:
-    """What taking a push of size ``push_n`` (n,) out of EE1's reading may be off by: the
-    contact point by ``contact_point_tol_m`` and the push by ``push_force_tol`` of itself.
-
-    Returns the extra torque threshold (n,), N·m, and the extra force-direction turn (n,),
-    degrees, against the reference load ``f_ref_n`` (m, 3)."""
-    extra_nm = (cfg.contact_point_tol_m + cfg.push_force_tol * lever_m) * push_n
-    weight = max(float(np.median(np.linalg.norm(f_ref_n, axis=1))), _TINY_N)
-    extra_deg = np.degrees(np.arctan(cfg.push_force_tol * push_n / weight))
-    return extra_nm, extra_deg
-
-
-def _evidence(change: PersistentChange | None, source: str) -> SlipEvidence | None:
-    """A still reading's persistent change as slip evidence from ``source``."""
-    if change is None:
-        return None
-    return SlipEvidence(
-        change.t_s, change.onset_t_s, change.torque_change_nm, change.gravity_turn_deg, source
-    )
