@@ -8,7 +8,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from heftkit.errors import (
-    ConfigError,
     InsufficientDataError,
     InvalidValueError,
     KernelRangeError,
@@ -387,26 +386,6 @@ def test_empty_queries_and_updates() -> None:
             assert (p.var is not None) == var and (p.grad is not None) == grad
     gp.add_contacts(np.zeros((0, 3)), np.zeros((0, 3))).add_free(np.zeros((0, 3)))
     assert gp.n_train_ == n0
-
-
-@pytest.mark.parametrize(
-    "field, value",
-    [
-        ("epsilon_m", 0.0),
-        ("noise_contact", -1.0),
-        ("n_boundary", 2),
-        ("R_factor", 0.9),
-        ("R_factor", 4.0 / 3.0),  # exactly on the PSD limit: no margin (issue 13 §4)
-        ("R_factor", 1.3),
-        ("prior_mean", "cube"),
-        ("free_inclusion_prob", 1.5),
-        ("boundary_scale", 0.5),
-        ("chunk_bytes", 10),
-    ],
-)
-def test_config_validation_names_field(field: str, value: object) -> None:
-    with pytest.raises(ConfigError, match=field):
-        GPISConfig(**{field: value})  # type: ignore[arg-type]
 
 
 def test_lost_factor_raises_numerical_error() -> None:

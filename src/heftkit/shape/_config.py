@@ -3,43 +3,22 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Literal
 
-import numpy as np
-
-from heftkit._validation import UNIT_TOLERANCE, check_positive
-from heftkit.errors import ConfigError
+from heftkit._validation import UNIT_TOLERANCE
+from heftkit.shape._config_checks import (
+    PSD_DIAMETER_FRACTION,
+    R_FACTOR_MARGIN,
+    R_FACTOR_MIN,
+    KernelName,
+    PriorMean,
+    Symmetry,
+    SymmetryAcceptance,
+    SymmetryCandidates,
+    VarianceScale,
+    check_gpis_config,
+)
 
 __all__ = ["PSD_DIAMETER_FRACTION", "R_FACTOR_MARGIN", "R_FACTOR_MIN", "GPISConfig"]
-
-PriorMean = Literal["zero", "sphere"]
-KernelName = Literal["thin_plate", "thin_plate_local"]
-VarianceScale = Literal["model", "evidence", "loo"]
-Symmetry = Literal["none", "detect"]
-SymmetryCandidates = Literal["normals", "normals+extent"]
-SymmetryAcceptance = Literal["greedy", "at_once"]
-#: The valid values of :attr:`GPISConfig.symmetry_acceptance`.
-SYMMETRY_ACCEPTANCES: tuple[str, ...] = ("greedy", "at_once")
-#: The valid values of :attr:`GPISConfig.symmetry_candidates`.
-SYMMETRY_CANDIDATES: tuple[str, ...] = ("normals", "normals+extent")
-#: The valid values of :attr:`GPISConfig.symmetry`.
-SYMMETRIES: tuple[str, ...] = ("none", "detect")
-#: The valid values of :attr:`GPISConfig.variance_scale`.
-VARIANCE_SCALES: tuple[str, ...] = ("model", "evidence", "loo")
-#: The valid values of :attr:`GPISConfig.kernel`.
-KERNELS: tuple[str, ...] = ("thin_plate", "thin_plate_local")
-
-#: In 3-D the thin-plate kernel (2d³ − 3Rd² + R³)/12 is positive semi-definite on every point
-#: set of diameter <= 3R/4 and not beyond (issue 13 §4: 1,800 points on six shells in the outer
-#: 10 % of a ball give a smallest eigenvalue of +2.9e-7 k(0) at 0.75 R, −1.3e-6 at 0.78 R,
-#: −3.4e-5 at 0.80 R, −9 % at R; tests/shape/test_kernels.py builds the same sets).
-PSD_DIAMETER_FRACTION = 0.75
-#: Relative margin kept below that limit, so rounding near the limit cannot make the kernel
-#: matrix indefinite: the domain diameter is at most R / R_FACTOR_MIN = 0.714 R.
-R_FACTOR_MARGIN = 0.05
-#: Smallest accepted :attr:`GPISConfig.R_factor`: (1 / 0.75) · 1.05 = 1.4 (rounded to 12
-#: digits, so that a typed 1.4 is accepted).
-R_FACTOR_MIN = round((1.0 + R_FACTOR_MARGIN) / PSD_DIAMETER_FRACTION, 12)
 
 
 @dataclass(frozen=True)
@@ -288,133 +267,7 @@ class GPISConfig:
     on the calling thread. Results do not depend on it beyond rounding (~1e-12)."""
 
     def __post_init__(self) -> None:
-        for name in (
-            "epsilon_m",
-            "boundary_scale",
-            "noise_contact",
-            "noise_normal",
-            "noise_tangent",
-            "tangent_scale",
-            "noise_boundary",
-            "noise_cloud",
-            "cloud_voxel_m",
-            "local_sigma_m",
-            "local_length_m",
-            "symmetry_z_cap",
-            "symmetry_max_score",
-            "symmetry_offset_range",
-            "symmetry_noise_scale",
-            "symmetry_confirm_radius",
-        ):
-            check_positive(float(getattr(self, name)), name)
-        for name in ("length_fraction", "max_extent_m", "min_extent_m"):
-            check_positive(float(getattr(self, name)), name)
-        if not self.min_extent_m < self.max_extent_m:
-            raise ConfigError(
-                f"min_extent_m must be < max_extent_m, got {self.min_extent_m!r} and "
-                f"{self.max_extent_m!r}"
-            )
-        if not (0.0 <= float(self.max_inward_fraction) <= 1.0):
-            raise ConfigError(
-                f"max_inward_fraction must lie in [0, 1], got {self.max_inward_fraction!r}"
-            )
-        for name in (
-            "pad_fraction",
-            "min_pad_m",
-            "R_margin",
-            "jitter",
-            "free_margin_m",
-            "symmetry_offset_tolerance",
-            "symmetry_refine_deg",
-            "symmetry_max_contradicted",
-            "symmetry_fallback_score",
-        ):
-            check_positive(float(getattr(self, name)), name, allow_zero=True)
-        if self.boundary_value is not None:
-            check_positive(float(self.boundary_value), "boundary_value")
-        if self.R_m is not None:
-            check_positive(float(self.R_m), "R_m")
-        check_positive(float(self.R_factor), "R_factor")
-        if not self.R_factor >= R_FACTOR_MIN:
-            raise ConfigError(
-                f"R_factor must be >= {R_FACTOR_MIN:.6g} (the thin-plate kernel is a valid "
-                f"covariance in 3-D only on point sets of diameter <= "
-                f"{PSD_DIAMETER_FRACTION:g} R, kept with a {R_FACTOR_MARGIN:.0%} margin), "
-                f"got {self.R_factor!r}"
-            )
-        if self.boundary_scale < 1.0:
-            raise ConfigError(f"boundary_scale must be >= 1, got {self.boundary_scale!r}")
-        for name, low in (
-            ("n_boundary", 4),
-            ("min_contacts", 1),
-            ("free_max_sites", 0),
-            ("free_sweeps", 0),
-            ("free_ray_samples", 1),
-            ("free_ray_rounds", 0),
-            ("cloud_max_points", 1),
-            ("max_contacts", 1),
-            ("max_factor_bytes", 2**16),
-            ("chunk_bytes", 1024),
-            ("min_chunk_rows", 1),
-            ("symmetry_offset_steps", 0),
-            ("symmetry_max_planes", 1),
-            ("symmetry_min_contradicted", 0),
-        ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-                raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
-        for name in ("pivot_tolerance", "free_inclusion_prob"):
-            value = float(getattr(self, name))
-            if not (0.0 < value < 1.0):
-                raise ConfigError(f"{name} must lie in (0, 1), got {value!r}")
-        if self.n_threads is not None and (
-            isinstance(self.n_threads, bool)
-            or not isinstance(self.n_threads, int | np.integer)
-            or self.n_threads < 1
-        ):
-            raise ConfigError(f"n_threads must be None or an integer >= 1, got {self.n_threads!r}")
-        check_positive(float(self.normal_tolerance), "normal_tolerance")
-        check_positive(float(self.free_min_precision), "free_min_precision")
-        if self.kernel not in KERNELS:
-            raise ConfigError(f"kernel must be one of {', '.join(KERNELS)}; got {self.kernel!r}")
-        if self.variance_scale not in VARIANCE_SCALES:
-            raise ConfigError(
-                f"variance_scale must be one of {', '.join(VARIANCE_SCALES)}; "
-                f"got {self.variance_scale!r}"
-            )
-        if self.variance_quantile is not None:
-            q = float(self.variance_quantile)
-            if not (0.0 < q < 1.0):
-                raise ConfigError(
-                    f"variance_quantile must be None or lie in (0, 1), got "
-                    f"{self.variance_quantile!r}"
-                )
-            if self.variance_scale != "loo":
-                raise ConfigError(
-                    f"variance_quantile needs variance_scale='loo' (it calibrates the "
-                    f"leave-one-touch-out scale), got variance_scale={self.variance_scale!r}; "
-                    f"valid: variance_scale='loo' with variance_quantile in (0, 1), or "
-                    f"variance_quantile=None"
-                )
-        if self.symmetry not in SYMMETRIES:
-            raise ConfigError(
-                f"symmetry must be one of {', '.join(SYMMETRIES)}; got {self.symmetry!r}"
-            )
-        if self.symmetry_acceptance not in SYMMETRY_ACCEPTANCES:
-            raise ConfigError(
-                f"symmetry_acceptance must be one of {', '.join(SYMMETRY_ACCEPTANCES)}; "
-                f"got {self.symmetry_acceptance!r}"
-            )
-        if self.symmetry_candidates not in SYMMETRY_CANDIDATES:
-            raise ConfigError(
-                f"symmetry_candidates must be one of {', '.join(SYMMETRY_CANDIDATES)}; "
-                f"got {self.symmetry_candidates!r}"
-            )
-        for name in ("symmetry_max_outliers", "symmetry_fallback_max_outliers"):
-            if not (0.0 <= float(getattr(self, name)) <= 1.0):
-                raise ConfigError(f"{name} must lie in [0, 1], got {getattr(self, name)!r}")
-        if self.prior_mean not in ("zero", "sphere"):
-            raise ConfigError(f"prior_mean must be 'zero' or 'sphere', got {self.prior_mean!r}")
+        check_gpis_config(self)
 
     def length_scale(self, extent_m: float) -> float:
         """The factor s <= 1 the absolute lengths shrink by on an object of bounding-box
