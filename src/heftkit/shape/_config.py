@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from heftkit._validation import UNIT_TOLERANCE
+from heftkit.shape._config_checks import KERNELS as KERNELS
 from heftkit.shape._config_checks import (
     PSD_DIAMETER_FRACTION,
     R_FACTOR_MARGIN,
@@ -17,6 +18,10 @@ from heftkit.shape._config_checks import (
     VarianceScale,
     check_gpis_config,
 )
+from heftkit.shape._config_checks import SYMMETRIES as SYMMETRIES
+from heftkit.shape._config_checks import SYMMETRY_ACCEPTANCES as SYMMETRY_ACCEPTANCES
+from heftkit.shape._config_checks import SYMMETRY_CANDIDATES as SYMMETRY_CANDIDATES
+from heftkit.shape._config_checks import VARIANCE_SCALES as VARIANCE_SCALES
 
 __all__ = ["PSD_DIAMETER_FRACTION", "R_FACTOR_MARGIN", "R_FACTOR_MIN", "GPISConfig"]
 

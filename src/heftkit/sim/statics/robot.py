@@ -15,8 +15,6 @@ frame (the mesh's), EE2 (the second hand's sensor, z along its last motion).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
@@ -26,7 +24,6 @@ from heftkit.behaviour.robot import (
     GuardedMove,
     PushResult,
     RobotLimits,
-    SensorStream,
     WrenchStream,
     check_duration,
     concat_streams,
@@ -39,12 +36,15 @@ from heftkit.errors import (
 )
 from heftkit.sim.objects import Grasp, SimObject
 from heftkit.sim.statics.config import StaticsConfig
-from heftkit.sim.statics.contact import Contact, SupportGeometry
+from heftkit.sim.statics.contact import SupportGeometry
 from heftkit.sim.statics.disturbance import Disturbances
-from heftkit.sim.statics.grip import LoadFn, settle_rotation
+from heftkit.sim.statics.grip import settle_rotation
+from heftkit.sim.statics.hand import PATH_CHECK_STEP_M as PATH_CHECK_STEP_M
+from heftkit.sim.statics.hand import _SecondHand
 from heftkit.sim.statics.placement import forward_yaw, resolve_grasp
 from heftkit.sim.statics.sensor import SensorState
-from heftkit.sim.statics.slip import SlipEvent, injected_slip
+from heftkit.sim.statics.slip import SlipEvent
+from heftkit.sim.statics.world import _CLOCK_EPS, _Push
 from heftkit.spatial import Transform
 
 __all__ = ["StaticsRobot"]
@@ -53,21 +53,9 @@ Array = NDArray[np.float64]
 
 #: Directions given to the robot must be unit vectors within this.
 DIRECTION_TOLERANCE = 1e-6
-#: Spacing of the reach checks along a path, m.
-PATH_CHECK_STEP_M = 0.02
-#: Rounding allowance when counting the samples that fall in a motion (in samples).
-_CLOCK_EPS = 1e-9
 
 
-@dataclass
-class _Push:
-    point_object_m: Array
-    """Contact point (3,) in the object frame (it moves with the object), m."""
-    force_world_n: Array
-    """Force (3,) of the hand on the object in the world (held by force control), N."""
-
-
-class StaticsRobot:
+class StaticsRobot(_SecondHand):
     """A dual-arm robot holding ``obj`` at ``grasp`` in EE1, by statics.
 
     Parameters
@@ -390,179 +378,3 @@ class StaticsRobot:
         self._p_world_ee2 = home
         self._R_world_ee2 = Rotation.identity()
         return concat_streams(segments)
-
-    # ---- internals ------------------------------------------------------------------------
-    def _slip_rotation(self, t: Array) -> Rotation:
-        R = Rotation.from_rotvec(np.zeros((len(t), 3)))
-        for slip in self._slips:
-            R = slip.rotations(t) * R
-        return R
-
-    def _T_now(self) -> Transform:
-        return self.T_ee1_object()
-
-    def _to_object(self, p_ee1: Array) -> Array:
-        return self._T_now().inverse().apply(p_ee1)
-
-    def _world_to_ee1(self, p_world: Array, R_world_ee1: Rotation) -> Array:
-        return np.asarray(R_world_ee1.inv().apply(p_world - self._p_world_ee1), dtype=float)
-
-    def _cast(self, start: Array, u: Array, reach_m: float) -> Contact | None:
-        clearance = self.config.reach.clearance_m
-        if float(np.linalg.norm(start)) < clearance:
-            raise CollisionError(
-                f"start {np.round(start, 3).tolist()} (EE1) lies in the holding hand's "
-                f"clearance ball ({clearance} m)"
-            )
-        if not self.reachable(start[None])[0]:
-            raise ReachLimitError(f"start {np.round(start, 3).tolist()} (EE1) is out of reach")
-        if self.dropped:
-            return None
-        return self._geometry.cast(start, u, reach_m, self._T_now())
-
-    def _check_path(self, start: Array, u: Array, travel_m: float) -> None:
-        s = float(np.clip(-(start @ u), 0.0, travel_m))
-        if float(np.linalg.norm(start + s * u)) < self.config.reach.clearance_m:
-            raise CollisionError(
-                "the path runs through the holding hand's clearance ball; nothing moved"
-            )
-        k = max(int(np.ceil(travel_m / PATH_CHECK_STEP_M)), 1)
-        pts = start + np.linspace(0.0, travel_m, k + 1)[:, None] * u
-        ok = self.reachable(pts)
-        if not ok.all():
-            bad = pts[int(np.argmin(ok))]
-            raise ReachLimitError(
-                f"the path leaves the second arm's reach at {np.round(bad, 3).tolist()} (EE1)"
-            )
-
-    def _transit_to(self, start_ee1: Array) -> WrenchStream | None:
-        target = self.T_world_ee1().apply(start_ee1)
-        self._push = None
-        dist = float(np.linalg.norm(target - self._p_world_ee2))
-        stream = self._record(self._t + dist / self.config.hand_speed_m_s)
-        self._p_world_ee2 = target
-        return stream
-
-    def _sample(self, n: int, path: Rotation | None = None) -> WrenchStream:
-        """Both sensors' next ``n`` samples on the stream's clock (the state as it is now;
-        ``path``: EE1's orientation (n) at each sample, while the wrist turns)."""
-        rate = self.config.sample_rate_hz
-        t: Array = self._t + (np.arange(n, dtype=float) + 1.0) / rate
-        self._advance(float(t[-1]))
-        w1, w2 = self._loads(t, path)
-        y1 = self._ee1.measure(t, w1)
-        y2 = self._ee2.measure(t, w2)
-        q1 = (
-            np.tile(self._R_world_ee1.as_quat(scalar_first=True), (n, 1))
-            if path is None
-            else path.as_quat(scalar_first=True)
-        )
-        q2 = np.tile(self._R_world_ee2.as_quat(scalar_first=True), (n, 1))
-        return WrenchStream(
-            t, SensorStream(y1[:, :3], y1[:, 3:], q1), SensorStream(y2[:, :3], y2[:, 3:], q2)
-        )
-
-    def _record(self, t_end_s: float) -> WrenchStream | None:
-        """The samples a motion that lasts until ``t_end_s`` produces while the state stays
-        as it is now (None when none falls in it); the clock ends at ``t_end_s``."""
-        n = int(np.floor((t_end_s - self._t) * self.config.sample_rate_hz + _CLOCK_EPS))
-        stream = self._sample(n) if n > 0 else None
-        self._advance(max(t_end_s, self._t))
-        return stream
-
-    def _orient_ee2(self, u_ee1: Array) -> None:
-        u_world = self._R_world_ee1.apply(u_ee1)
-        self._R_world_ee2 = Rotation.align_vectors([u_world], [[0.0, 0.0, 1.0]])[0]
-
-    def _measured(self, hit: Contact) -> tuple[Array, Array]:
-        cfg = self.config
-        point = hit.point_ee1_m + self._contact_rng.normal(size=3) * cfg.contact_point_noise_m
-        tilt = self._contact_rng.normal(size=3) * cfg.contact_normal_noise_rad
-        normal = Rotation.from_rotvec(tilt).apply(hit.normal_ee1)
-        return point, normal / np.linalg.norm(normal)
-
-    def _press(self, point_ee1: Array, force_ee1: Array) -> None:
-        f_world = np.asarray(self._R_world_ee1.apply(force_ee1), dtype=float)
-        self._push = _Push(self._to_object(point_ee1), f_world)
-
-    def _load_fn(self) -> LoadFn:
-        """The EE1 load now as a function of a further turn of the object in the hand."""
-        T = self._T_now()
-        com = T.apply(self.object.com_m)
-        g = self._R_world_ee1.inv().apply(self._g_world)
-        f_g = self._mass_kg * g
-        push = self._push
-        if push is None:
-            p2, f2 = np.zeros(3), np.zeros(3)
-        else:
-            p2 = T.apply(push.point_object_m)
-            f2 = self._R_world_ee1.inv().apply(push.force_world_n)
-
-        def load(R: Rotation) -> tuple[Array, Array]:
-            f = f_g + f2
-            tau = np.cross(R.apply(com), f_g) + np.cross(R.apply(p2), f2)
-            return f, tau
-
-        return load
-
-    def _check_grip(self) -> None:
-        """Start a grip slip now when the load passed the grip limit (or drop the object)."""
-        if self.dropped:
-            return
-        R = settle_rotation(self._load_fn(), self.config.grip)
-        if R is None:
-            self._drop()
-            return
-        angle = float(R.magnitude())
-        if angle > 0:
-            axis = R.as_rotvec() / angle
-            rate = self.config.grip.slip_rate_rad_s
-            self._slips.append(SlipEvent(self._t, angle, axis, rate, "grip"))
-
-    def _drop(self) -> None:
-        self.dropped = True
-        self._mass_kg = 0.0
-        self._push = None
-
-    def _advance(self, t_new: float) -> None:
-        """Move the clock to ``t_new``, starting the injected slips it passes."""
-        while self._pending and self._pending[0].t_s <= t_new:
-            inj = self._pending.pop(0)
-            t0 = max(inj.t_s, self._t)
-            if self.dropped:
-                continue
-            com = self.T_ee1_object(t0).apply(self.object.com_m)
-            g = self._R_world_ee1.inv().apply(self._g_world)
-            self._slips.append(injected_slip(inj, t0, com, g))
-        self._t = t_new
-
-    def _loads(self, t: Array, path: Rotation | None = None) -> tuple[Array, Array]:
-        """True loads (n, 6) on the EE1 and EE2 sensors at the times (n,), own frames
-        (``path``: EE1's orientation (n) at each sample; else the present one)."""
-        n = len(t)
-        S = self._slip_rotation(t)
-        T0 = self._T_ee1_object_lift
-        com = S.apply(T0.apply(self.object.com_m))
-        R1 = self._R_world_ee1.inv() if path is None else path.inv()
-        g = R1.apply(self._g_world)
-        f1 = np.broadcast_to(self._mass_kg * g, (n, 3)).copy()
-        tau1 = np.cross(com, f1)
-        w2 = np.zeros((n, 6))
-        if self._push is not None:
-            push = self._push
-            p2 = S.apply(T0.apply(push.point_object_m))
-            f2 = self._R_world_ee1.inv().apply(push.force_world_n)
-            f1 = f1 + f2
-            tau1 = tau1 + np.cross(p2, f2)
-            # EE2 feels the reaction of the object at its fingertip, about its own sensor
-            # origin ``ee2_tool_length_m`` behind the tip along its z (it follows the contact).
-            R2 = self._R_world_ee2.inv()
-            lever = np.array([0.0, 0.0, self.config.ee2_tool_length_m])
-            w2[:, :3] = R2.apply(-push.force_world_n)
-            w2[:, 3:] = np.cross(lever, R2.apply(-push.force_world_n))
-        if not self.dropped:
-            weight = self._mass_kg * float(np.linalg.norm(self._g_world))
-            f_extra, tau_extra = self._disturbances.loads(t, com, R1, S, T0, weight)
-            f1 = f1 + f_extra
-            tau1 = tau1 + tau_extra
-        return np.hstack([f1, tau1]), w2
