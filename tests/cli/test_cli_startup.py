@@ -12,3 +12,15 @@ def test_parser_and_estimation_do_not_import_trimesh_or_matplotlib() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_mujoco_is_not_imported_to_parse_or_plan_the_default_mujoco_sweep() -> None:
+    """MuJoCo is the default of ``reproduce``, yet only its trials import ``mujoco``."""
+    code = (
+        "import sys; import heftkit.cli as c; from heftkit.cli import reproduce as r; "
+        "p = c.build_parser(); p.parse_args(['estimate', 'x.csv']); "
+        "backend, plan = r.plan_sweep(p.parse_args(['reproduce'])); "
+        "print(backend.name, len(plan), 'mujoco' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["mujoco", "10", "False"]

@@ -37,7 +37,7 @@ def _err(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
 
 @pytest.mark.slow
 def test_dask_local_cluster_writes_the_local_pools_tables(tmp_path: Path, capsys) -> None:
-    common = ["reproduce", "--quiet", "--no-figures"]
+    common = ["reproduce", "--sim", "statics", "--quiet", "--no-figures"]
     assert main([*common, "--out", str(tmp_path / "local"), "--workers", "2"]) == 0
     capsys.readouterr()
     argv = [*common, "--out", str(tmp_path / "dask"), "--executor", "dask", "--workers", "2"]
@@ -68,4 +68,6 @@ def test_dask_local_cluster_writes_the_local_pools_tables(tmp_path: Path, capsys
 def test_bad_executor_options_are_one_line(
     tmp_path: Path, capsys, args: list[str], needle: str
 ) -> None:
-    assert needle in _err(capsys, ["reproduce", "--out", str(tmp_path), "--quiet", *args])
+    assert needle in _err(
+        capsys, ["reproduce", "--sim", "statics", "--out", str(tmp_path), "--quiet", *args]
+    )

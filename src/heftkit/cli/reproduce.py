@@ -1,9 +1,12 @@
 """``heftkit reproduce``: run the paper's experiment in simulation and write Table I and figures.
 
-Every object from every operator grasp, under heftkit's planner and the paper's symmetric
-policy, on the statics simulator; writes ``trials.csv``, ``table1.csv``/``table1.md`` (beside
-the paper's values), ``targets.csv``, the figures (Figs. 3, 4c, 6, 9) and the event logs to
-``--out``. An interrupted sweep resumes: trials already in ``trials.csv`` are not redone.
+The paper's objects under heftkit's planner and the paper's symmetric policy, on MuJoCo
+physics by default (``--sim mujoco``: the short sweep, the first operator grasp of each
+object; ``--full`` runs every grasp) or on the statics simulator (``--sim statics``: every
+grasp); ``--grasps N`` runs the first N. Writes ``trials.csv``, ``table1.csv``/``table1.md``
+(beside the paper's values), ``targets.csv``, the figures (Figs. 3, 4c, 6, 9) and the event
+logs to ``--out``. An interrupted sweep resumes: trials already in ``trials.csv`` are not
+redone.
 """
 
 from __future__ import annotations
@@ -17,14 +20,29 @@ from heftkit.cli._common import fail
 
 if TYPE_CHECKING:
     from heftkit.sweep.backend import Backend
+    from heftkit.sweep.spec import TrialSpec
 
-__all__ = ["SIMULATORS", "register", "run"]
+__all__ = [
+    "DEFAULT_SIM",
+    "SHORT_SWEEP_GRASPS",
+    "SIMULATORS",
+    "grasps_per_object",
+    "load_backend",
+    "plan_sweep",
+    "register",
+    "run",
+]
 
 #: ``--sim`` choices and the module attribute holding each one's backend.
 SIMULATORS: dict[str, str] = {
     "statics": "heftkit.sweep.statics:STATICS",
     "mujoco": "heftkit.sweep.mujoco:MUJOCO",
 }
+#: The ``--sim`` a plain ``heftkit reproduce`` runs: MuJoCo, an embedded engine (issue 10 §4).
+DEFAULT_SIM = "mujoco"
+#: Grasps per object that a simulator runs when neither ``--grasps`` nor ``--full`` is given
+#: (its short sweep); a simulator not named here runs every grasp.
+SHORT_SWEEP_GRASPS: dict[str, int] = {"mujoco": 1}
 #: Default output folder.
 DEFAULT_OUT = "reproduce-out"
 
@@ -33,10 +51,17 @@ def register(sub: Any) -> None:
     """Add the ``reproduce`` sub-command."""
     p: argparse.ArgumentParser = sub.add_parser(
         "reproduce",
-        help="run the paper's experiment in simulation; write Table I, figures, trials.csv",
+        help="run the paper's experiment in simulation (MuJoCo by default, one grasp per "
+        "object); write Table I, figures, trials.csv",
         description=__doc__.split("\n\n")[1] if __doc__ else None,
     )
-    p.add_argument("--sim", choices=tuple(SIMULATORS), default="statics", help="simulator")
+    p.add_argument(
+        "--sim",
+        choices=tuple(SIMULATORS),
+        default=DEFAULT_SIM,
+        help="simulator: mujoco, a RoboSimian-like robot on MuJoCo physics, or statics, the "
+        f"statics robot (default: {DEFAULT_SIM})",
+    )
     p.add_argument(
         "--objects",
         metavar="A,B,…",
@@ -50,7 +75,19 @@ def register(sub: Any) -> None:
         metavar="OBJ.json",
         help="also run the object described in OBJ.json (docs/formats-object.md); repeatable",
     )
-    p.add_argument("--grasps", type=int, help="run at most N grasps per object (default: all)")
+    grasps = p.add_mutually_exclusive_group()
+    grasps.add_argument(
+        "--grasps",
+        type=int,
+        metavar="N",
+        help="run at most N grasps per object, the first N (default: mujoco 1, the short "
+        "sweep; statics all)",
+    )
+    grasps.add_argument(
+        "--full",
+        action="store_true",
+        help="run every grasp of each object (mujoco's full sweep; statics does by default)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of every trial (default 0)")
     p.add_argument(
         "--policy",
@@ -90,11 +127,37 @@ def _split(text: str) -> list[str]:
 def run(args: argparse.Namespace) -> int:
     """Plan, run (resuming), report; prints Table I and the targets. Exit status 0."""
     from heftkit.sweep.executor import default_jobs
-    from heftkit.sweep.spec import POLICIES, plan_trials
 
     if args.grasps is not None and args.grasps < 1:
         fail(f"--grasps must be >= 1, got {args.grasps}")
     jobs = _jobs(args, default_jobs)
+    backend, plan = plan_sweep(args)
+    return _sweep(args, backend, plan, jobs)
+
+
+def grasps_per_object(args: argparse.Namespace) -> int | None:
+    """The most grasps per object the sweep runs (None: every grasp).
+
+    ``--grasps N`` caps explicitly; ``--full`` runs every grasp; otherwise the simulator's
+    short sweep (:data:`SHORT_SWEEP_GRASPS`: MuJoCo's first grasp of each object), and
+    every grasp on a simulator without one (statics).
+    """
+    if args.grasps is not None:
+        return int(args.grasps)
+    if args.full:
+        return None
+    return SHORT_SWEEP_GRASPS.get(args.sim)
+
+
+def plan_sweep(args: argparse.Namespace) -> tuple[Backend, list[TrialSpec]]:
+    """The backend of ``--sim`` and the trials the command would run, in plan order.
+
+    Nothing runs: the objects are looked up (bad names exit 2 with one line) and the
+    trials planned (:func:`heftkit.sweep.spec.plan_trials`) with
+    :func:`grasps_per_object`'s cap, so a plain MuJoCo run plans the short sweep.
+    """
+    from heftkit.sweep.spec import POLICIES, plan_trials
+
     policies = _split(args.policy)
     bad = [p for p in policies if p not in POLICIES]
     if bad or not policies:
@@ -113,9 +176,13 @@ def run(args: argparse.Namespace) -> int:
     sources = [backend.builtin_object(n) for n in names]
     sources += [backend.file_object(path) for path in args.object_file]
     plan = plan_trials(
-        sources, seed=args.seed, policies=policies, max_grasps=args.grasps, render=render
+        sources,
+        seed=args.seed,
+        policies=policies,
+        max_grasps=grasps_per_object(args),
+        render=render,
     )
-    return _sweep(args, backend, plan, jobs)
+    return backend, plan
 
 
 #: Runs in a fresh interpreter: why offscreen frames cannot be made there ("" if they can).
