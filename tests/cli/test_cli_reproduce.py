@@ -234,6 +234,6 @@ def test_help_says_what_the_default_is(capsys) -> None:
         main(["reproduce", "--help"])
     assert exc.value.code == 0
     out = " ".join(capsys.readouterr().out.split())
-    assert "(default: mujoco)" in out
+    assert "--sim {mujoco,statics}" in out and "(default: mujoco)" in out
     assert "on MuJoCo physics by default" in out and "--full runs every grasp" in out
     assert "--grasps N" in out and "(default: mujoco 1, the short sweep; statics all)" in out

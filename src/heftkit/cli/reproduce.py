@@ -33,10 +33,10 @@ __all__ = [
     "run",
 ]
 
-#: ``--sim`` choices and the module attribute holding each one's backend.
+#: ``--sim`` choices (the default first) and the module attribute holding each one's backend.
 SIMULATORS: dict[str, str] = {
-    "statics": "heftkit.sweep.statics:STATICS",
     "mujoco": "heftkit.sweep.mujoco:MUJOCO",
+    "statics": "heftkit.sweep.statics:STATICS",
 }
 #: The ``--sim`` a plain ``heftkit reproduce`` runs: MuJoCo, an embedded engine (issue 10 §4).
 DEFAULT_SIM = "mujoco"
