@@ -136,11 +136,19 @@ def run(args: argparse.Namespace) -> int:
 
 
 def grasps_per_object(args: argparse.Namespace) -> int | None:
-    """The most grasps per object the sweep runs (None: every grasp).
+    """The most grasps per object the sweep runs.
 
-    ``--grasps N`` caps explicitly; ``--full`` runs every grasp; otherwise the simulator's
-    short sweep (:data:`SHORT_SWEEP_GRASPS`: MuJoCo's first grasp of each object), and
-    every grasp on a simulator without one (statics).
+    Parameters
+    ----------
+    args
+        The parsed ``reproduce`` options (``sim``, ``grasps``, ``full``).
+
+    Returns
+    -------
+    int or None
+        ``--grasps N``: N; ``--full``: None (every grasp); otherwise the simulator's short
+        sweep (:data:`SHORT_SWEEP_GRASPS`: MuJoCo's first grasp of each object), or None
+        on a simulator without one (statics).
     """
     if args.grasps is not None:
         return int(args.grasps)
@@ -152,9 +160,24 @@ def grasps_per_object(args: argparse.Namespace) -> int | None:
 def plan_sweep(args: argparse.Namespace) -> tuple[Backend, list[TrialSpec]]:
     """The backend of ``--sim`` and the trials the command would run, in plan order.
 
-    Nothing runs: the objects are looked up (bad names exit 2 with one line) and the
-    trials planned (:func:`heftkit.sweep.spec.plan_trials`) with
+    No trial runs (with ``--render``, the offscreen probe does): the objects are looked up
+    and the trials planned (:func:`heftkit.sweep.spec.plan_trials`) with
     :func:`grasps_per_object`'s cap, so a plain MuJoCo run plans the short sweep.
+
+    Parameters
+    ----------
+    args
+        The parsed ``reproduce`` options.
+
+    Returns
+    -------
+    tuple of Backend and list of TrialSpec
+        The simulator's backend and the planned trials.
+
+    Raises
+    ------
+    SystemExit
+        Status 2 with one line on stderr for an unknown policy or object, or no object.
     """
     from heftkit.sweep.spec import POLICIES, plan_trials
 
