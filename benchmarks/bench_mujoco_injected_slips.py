@@ -1,7 +1,7 @@
 """The injected-slip MuJoCo trials of one seed: how soon the behaviour's slip watch finds
 each injected slip (issue 10, "a forced slip detected and reported").
 
-Builds the seed's trials the way ``heftkit reproduce --sim mujoco --policy heftkit`` does
+Builds the seed's trials the way ``heftkit reproduce --sim mujoco --full --policy heftkit`` does
 (:func:`heftkit.sweep.spec.plan_trials` over the paper objects), keeps the ones with an
 injected slip (one per object: 5), runs them on the MuJoCo backend
 (:data:`heftkit.sweep.mujoco.MUJOCO`) in parallel processes and prints per trial: the

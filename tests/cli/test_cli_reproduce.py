@@ -170,8 +170,8 @@ def _grasps(backend: Backend) -> dict[str, int]:
     return {name: backend.builtin_object(name).n_grasps for name in backend.object_names()}
 
 
-def test_a_plain_run_plans_mujocos_short_sweep_first_grasp_each_both_policies() -> None:
-    backend, plan = _planned([])
+def test_a_mujoco_run_plans_its_short_sweep_first_grasp_each_both_policies() -> None:
+    backend, plan = _planned(["--sim", "mujoco"])
     assert backend is MUJOCO
     assert [(s.object, s.grasp, s.policy) for s in plan] == [
         (name, 0, policy) for name in PAPER_OBJECTS for policy in ("heftkit", "symmetric")
@@ -183,7 +183,7 @@ def test_a_plain_run_plans_mujocos_short_sweep_first_grasp_each_both_policies() 
 
 
 def test_full_plans_every_grasp_of_every_object() -> None:
-    backend, plan = _planned(["--full"])
+    backend, plan = _planned(["--sim", "mujoco", "--full"])
     assert backend is MUJOCO
     grasps = _grasps(MUJOCO)
     assert {(s.object, s.grasp) for s in plan} == {
@@ -196,7 +196,7 @@ def test_full_plans_every_grasp_of_every_object() -> None:
 
 
 def test_grasps_still_caps_a_mujoco_run_explicitly() -> None:
-    _, plan = _planned(["--grasps", "2", "--policy", "heftkit"])
+    _, plan = _planned(["--sim", "mujoco", "--grasps", "2", "--policy", "heftkit"])
     assert [(s.object, s.grasp) for s in plan] == [(n, g) for n in PAPER_OBJECTS for g in (0, 1)]
 
 
@@ -205,6 +205,10 @@ def test_statics_runs_every_grasp_by_default_as_before() -> None:
     assert backend is sweep_fakes.FAKE
     assert len(plan) == 2 * sum(_grasps(sweep_fakes.FAKE).values()) == 10
     assert plan == _planned(["--sim", "statics", "--full"])[1]
+    # ... and statics is what a plain run plans (MuJoCo becomes the default once it meets
+    # issue 10's targets on both seeds)
+    plain_backend, plain = _planned([])
+    assert plain_backend is sweep_fakes.FAKE and plain == plan
 
 
 @pytest.mark.parametrize(
@@ -234,6 +238,6 @@ def test_help_says_what_the_default_is(capsys) -> None:
         main(["reproduce", "--help"])
     assert exc.value.code == 0
     out = " ".join(capsys.readouterr().out.split())
-    assert "--sim {mujoco,statics}" in out and "(default: mujoco)" in out
-    assert "on MuJoCo physics by default" in out and "--full runs every grasp" in out
-    assert "--grasps N" in out and "(default: mujoco 1, the short sweep; statics all)" in out
+    assert "--sim {statics,mujoco}" in out and "(default: statics)" in out
+    assert "on the statics simulator by default" in out and "--full runs every grasp" in out
+    assert "--grasps N" in out and "(default: statics all; mujoco 1, the short sweep)" in out
