@@ -200,13 +200,10 @@ class Ee2Cartesian(ABC):
             if np.linalg.norm(f) > threshold_n:
                 eng.q_ref[:] = eng.q
                 eng.step(eng.steps_for(self.cfg.settle_s))
-                f = self._ee2_force_world()
-                fn = float(np.linalg.norm(f))
-                if fn > threshold_n:
+                hit = self._held_contact(threshold_n)
+                if hit is not None:
                     self.remember_line(start_w, d_w, samples)
-                    normal = f / fn
-                    centre = eng.site_pose("a2_", "tool_center").translation_m
-                    return centre + TOOL_RADIUS_M * (-normal), normal
+                    return hit
                 # held still the wrist reads nothing: it read the tool's own motion (see the
                 # docstring), not a contact; the line goes on from where the arm is
                 unconfirmed += 1
@@ -234,13 +231,18 @@ class Ee2Cartesian(ABC):
         # the wrist holds that force (seed-0 hand_truck g3: a "free" line ended pressing
         # the frame; the next motion backed the tool off it, and the holding hand read
         # the load it had carried, 7 N·m, as a slip)
+        return self._held_contact(threshold_n)
+
+    def _held_contact(self, threshold_n: float) -> tuple[Array, Array] | None:
+        """The contact point and outward normal (each (3,), world) the held arm's wrist
+        reads now, when its force is over ``threshold_n`` N; else None."""
         f = self._ee2_force_world()
         fn = float(np.linalg.norm(f))
-        if fn > threshold_n:
-            normal = f / fn
-            centre = eng.site_pose("a2_", "tool_center").translation_m
-            return centre + TOOL_RADIUS_M * (-normal), normal
-        return None
+        if not fn > threshold_n:
+            return None
+        normal = f / fn
+        centre = self.engine.site_pose("a2_", "tool_center").translation_m
+        return centre + TOOL_RADIUS_M * (-normal), normal
 
     def _back_to_start(self, start_w: Array, d_w: Array, s_m: float, step: float) -> None:
         """Go back along a guarded line from ``s_m`` (m along it) to ``start_w`` (3,),
