@@ -24,7 +24,7 @@ from heftkit.behaviour import (
     run_behaviour,
     to_trial_result,
 )
-from heftkit.errors import ConfigError
+from heftkit.errors import ConfigError, ReachLimitError
 from heftkit.planning import DecisionConfig, PlannerConfig
 
 
@@ -107,6 +107,20 @@ def test_not_confident_probes_shape_then_commits_at_cap() -> None:
     assert rep.touches == 14
     assert log.of_kind("decision")[-1]["action"] == "commit_at_cap"
     assert rep.outcome == "success"
+
+
+def test_not_confident_commits_when_only_the_support_reserve_is_left() -> None:
+    # MuJoCo seed-0 truss g2 probed without a confident plan until its 360 s were spent
+    # and ended time_limit; with less than support_reserve_s left it supports instead.
+    never = PlannerConfig(decision=DecisionConfig(h_threshold=1.0))
+    rep, log = _run(box_robot(), BehaviourConfig(max_touches=14, planner=never))
+    assert rep.touches == 14  # the double's clock leaves time: the touch cap comes first
+    late = BehaviourConfig(max_touches=14, support_reserve_s=359.0, planner=never)
+    rep, log = _run(box_robot(), late)
+    assert log.of_kind("decision")[-1]["action"] == "commit_at_time"
+    assert not any(e.get("phase") == "alpha" for e in log.of_kind("state"))
+    assert rep.touches < 14
+    assert rep.outcome == "success", rep.failure_detail
 
 
 def test_not_confident_without_commit_fails_with_reason() -> None:
@@ -329,6 +343,59 @@ def test_implausible_gpis_normals_support_at_measured_contacts(
     rep, log = _run(box_robot())
     assert log.of_kind("plan_failed")
     assert rep.outcome == "success", rep.failure_detail
+
+
+@dataclass
+class _StrainedRobot(DoubleRobot):
+    """Refuses its first ``refusals`` guarded moves for reach, as the MuJoCo arm refuses a
+    line it cannot follow at the edge of its reach."""
+
+    refusals: int = 0
+
+    def guarded_move(
+        self,
+        start_ee1_m: Any,
+        direction_ee1: Any,
+        max_distance_m: float,
+        contact_force_n: float,
+    ) -> GuardedMove:
+        if self.refusals > 0:
+            self.refusals -= 1
+            raise ReachLimitError("EE2 cannot follow its line (the arm straining)")
+        return super().guarded_move(start_ee1_m, direction_ee1, max_distance_m, contact_force_n)
+
+
+@pytest.mark.parametrize("refusals", [0, 2])
+def test_no_shape_model_and_no_shared_load_is_out_of_reach_when_touches_were_refused(
+    monkeypatch: pytest.MonkeyPatch, refusals: int
+) -> None:
+    # MuJoCo seed-0 stanchion g1: the touches toward the base were refused at the edge of
+    # EE2's reach, the two contacts it met gave no shape model, and the support at them
+    # would change EE1 by -2 %. That is the paper's out of reach, not a failed balance.
+    import heftkit.behaviour.policy as policy
+    from heftkit.behaviour.trial import TrialStop
+    from heftkit.errors import InsufficientDataError
+
+    def too_few(trial: object) -> None:
+        raise InsufficientDataError("GPIS needs at least 4 contacts, got 2")
+
+    def not_shared(trial: object, candidates: object) -> None:
+        raise TrialStop("load_not_shared", "balanced here EE1 would drop only -2 % (< 40 %)")
+
+    monkeypatch.setattr(policy, "fit_surface", too_few)
+    monkeypatch.setattr(policy, "support_at", not_shared)
+    solid = box_solid([0.0, 0.0, 0.3], [0.3, 0.3, 0.6])
+    robot = _StrainedRobot(solid=solid, mass_kg=10.0, com_ee1_m=np.array([0.0, 0.0, 0.3]))
+    robot.refusals = refusals
+    rep, log = _run(robot)
+    assert log.of_kind("plan_failed")
+    assert rep.outcome == "failure"
+    if refusals:
+        assert rep.failure_reason == "out_of_reach", rep.failure_detail
+        assert f"EE2 refused {refusals} touches for its reach" in rep.failure_detail
+        assert "-2 %" in rep.failure_detail
+    else:
+        assert rep.failure_reason == "load_not_shared", rep.failure_detail
 
 
 def test_the_turn_streams_tail_is_the_steady_load_after_the_turn() -> None:

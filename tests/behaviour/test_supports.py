@@ -79,7 +79,11 @@ def test_neighbours_of_a_point_out_of_reach_are_passed_over(
     assert skipped == [1, 2]
 
 
-def test_a_collision_does_not_pass_over_its_neighbours(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_neighbours_of_a_point_that_collided_are_passed_over(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # MuJoCo seed-1 hand_truck g3: two underside contacts 2 cm apart, pushed the same way,
+    # both ran EE2's rod into the cross bar and used two of the three tries.
     pushed: list[list[float]] = []
 
     def balance(trial: object, point: np.ndarray, *args: object, **kw: object) -> BalanceOutcome:
@@ -88,9 +92,14 @@ def test_a_collision_does_not_pass_over_its_neighbours(monkeypatch: pytest.Monke
 
     monkeypatch.setattr(support, "balance_at", balance)
     trial = _Trial()
+    cands = _candidates([[0.0, 0, 0], [0.015, 0, 0], [0.3, 0, 0]])
+    # the same place pushed another way is another approach
+    cands.insert(2, (np.array([0.0, 0.01, 0.0]), np.array([0.0, 1.0, 0.0]), 50.0))
     with pytest.raises(TrialStop) as stop:
-        support.support_at(trial, _candidates([[0.0, 0, 0], [0.015, 0, 0], [0.3, 0, 0]]))  # type: ignore[arg-type]
-    assert len(pushed) == 3  # a collision depends on the route taken, not the place
+        support.support_at(trial, cands)  # type: ignore[arg-type]
+    assert pushed == [[0.0, 0, 0], [0.0, 0.01, 0.0], [0.3, 0, 0]]
+    why = [d["why"] for k, d in trial.events if k == "support_skipped"]
+    assert why == ["near a refused point"]
     assert stop.value.reason == "out_of_reach"
     assert trial.retracts == 3
 

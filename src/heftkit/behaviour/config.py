@@ -244,8 +244,9 @@ class BalanceConfig:
     tried (0: none). Default 1."""
     refused_near_m: float = 0.03
     """A support candidate within this distance of a point the arm refused as out of reach
-    (or where the measured load refuted the support), pushed within ``refused_same_cos``
-    of it, is passed over without counting towards ``max_points``, m. Default 0.03."""
+    or collided at (or where the measured load refuted the support), pushed within
+    ``refused_same_cos`` of it, is passed over without counting towards ``max_points``, m.
+    Default 0.03."""
     refused_same_cos: float = 0.95
     """Least cosine between a candidate's push and a refused point's for it to be passed
     over (0.95: about 18°), in [-1, 1]. Default 0.95."""
@@ -384,10 +385,15 @@ class BehaviourConfig:
     reach_grid: int = 7
     """Points per axis of the grid the workspace is cut to reach on. Default 7."""
     commit_at_cap: bool = True
-    """When the touch or wrist-turn cap is reached without a confident plan, support at the
-    best reachable measured contact anyway (the balance step still verifies it by
-    measurement); False fails with ``shape_not_confident``/``com_not_confident``. Default
-    True."""
+    """When the touch or wrist-turn cap is reached without a confident plan, or less than
+    ``support_reserve_s`` of ``max_duration_s`` is left, support at the best reachable
+    measured contact anyway (the balance step still verifies it by measurement); False fails
+    with ``shape_not_confident``/``com_not_confident``. Default True."""
+    support_reserve_s: float = 60.0
+    """Robot time kept for the support at the end of ``max_duration_s``, s: with less left,
+    the α loop stops probing and commits (``commit_at_cap``). Default 60: three support
+    points took 45 s on the MuJoCo robot (seed-1 hand_truck g3), and seed-0 truss g2 spent
+    its whole 360 s on refused touches without a confident plan and ended ``time_limit``."""
     symmetric_force_fraction: float = 0.5
     """The symmetric baseline pushes with this share of the estimated weight (the paper's
     half). Default 0.5."""
@@ -413,6 +419,7 @@ class BehaviourConfig:
             "contact_force_n",
             "standoff_m",
             "workspace_margin_m",
+            "support_reserve_s",
             "torque_growth",
             "com_extent_m",
         )

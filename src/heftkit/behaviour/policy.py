@@ -168,7 +168,7 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
                     f"{trial.touches} touches ({exc}): raise max_touches or grasp the object "
                     "so more of it faces the second arm",
                 ) from None
-            return support_at(trial, _ranked_supports(trial, planner, None))
+            return _support_without_model(trial, planner, exc)
         if plan.decision == "grasp":
             target = plan.confirm_touch
             confirm_cap = cfg.planner.confirmation.max_touches
@@ -182,6 +182,9 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
                 approach = cfg.planner.confirmation.approach_m
                 guarded_touch(trial, target.start_m(approach), target.direction, 2.0 * approach)
                 continue
+            return support_at(trial, _ranked_supports(trial, planner, plan))
+        if trial.time_left_s() < cfg.support_reserve_s and cfg.commit_at_cap:
+            trial.emit("decision", action="commit_at_time", confidence=plan.confidence)
             return support_at(trial, _ranked_supports(trial, planner, plan))
         if plan.decision == "probe_com" and trial.wrist_turns < cfg.max_wrist_turns:
             trial.enter("com_probe", phase="alpha")
@@ -207,6 +210,28 @@ def run_heftkit(trial: Trial) -> WrenchSummary:
             )
         trial.emit("decision", action="commit_at_cap", confidence=plan.confidence)
         return support_at(trial, _ranked_supports(trial, planner, plan))
+
+
+def _support_without_model(trial: Trial, planner: SupportPlanner, why: Exception) -> WrenchSummary:
+    """Support at the measured contacts when no shape model could be fitted (``why``).
+
+    When the contacts could not share the load and the arm had refused touches for its
+    reach, the trial fails ``out_of_reach``, the paper's class: the shape that would have
+    given a support lay where EE2 could not touch it (MuJoCo seed-0 stanchion g1: the
+    touches toward the base strained the arm at the edge of its reach, two contacts on
+    the pole were all it met, and the best of them would have changed EE1 by -2 %).
+    """
+    try:
+        return support_at(trial, _ranked_supports(trial, planner, None))
+    except TrialStop as stop:
+        if stop.reason != "load_not_shared" or trial.reach_refusals == 0:
+            raise
+        raise TrialStop(
+            "out_of_reach",
+            f"{len(trial.contacts)} contacts, too few for a shape model ({why}): "
+            f"EE2 refused {trial.reach_refusals} touches for its reach, and at the contacts it "
+            f"reached the load was not shared ({stop.detail})",
+        ) from None
 
 
 def _symmetric_approaches(up: Array) -> list[Array]:

@@ -8,7 +8,9 @@ same approach again, so it is passed over without counting towards
 ``BalanceConfig.max_points``: the touches that refine a contact from below leave
 neighbours 1-2 cm apart, and chair g0 and hand_truck g0 of the MuJoCo seed-0 sweep spent
 all three tries on one such cluster the arm could not route to, while other contacts
-were left untried.
+were left untried. A point whose approach or push collided passes over its neighbours the
+same way: MuJoCo seed-1 hand_truck g3 spent two of its three tries on two underside
+contacts 2 cm apart whose pushes both ran EE2's rod into the cross bar.
 
 A point where EE2 pushed and the measured load refuted it (no surface along the push, or
 balanced there EE1 would not drop enough, or the band out of reach below the force cap)
@@ -135,7 +137,7 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
                 trial.enter("support", point_m=point, rebalance=True, candidate=k)
         except (ForceLimitError, ReachLimitError, CollisionError) as exc:
             trial.emit("support_refused", error=str(exc), error_type=type(exc).__name__)
-            if isinstance(exc, ReachLimitError):
+            if isinstance(exc, (ReachLimitError, CollisionError)):
                 refused.append((point, direction))
             trial.retract()
             continue

@@ -35,7 +35,7 @@ from heftkit.behaviour.robot import (
     WrenchStream,
 )
 from heftkit.behaviour.slip import SlipEvidence, SlipWatch
-from heftkit.errors import ImplausibleEstimateError, InsufficientDataError
+from heftkit.errors import ImplausibleEstimateError, InsufficientDataError, ReachLimitError
 from heftkit.estimation import JointPayloadEstimator, PayloadConfig, PayloadEstimate
 
 __all__ = ["SlipDetected", "Trial", "TrialStop"]
@@ -77,6 +77,9 @@ class Trial:
         self.t_s = 0.0
         self.t0_s: float | None = None
         self.touches = 0
+        self.reach_refusals = 0
+        """Guarded moves the arm refused for its reach (``ReachLimitError``: no clear route
+        to the start, a line it cannot follow at the edge of its reach)."""
         self.wrist_turns = 0
         self.pushes = 0
         self.series_t: list[Array] = []
@@ -138,10 +141,18 @@ class Trial:
         """Move the clock to ``t_s`` (s) unless it is already later: it never runs back."""
         self.t_s = max(self.t_s, t_s)
 
+    def time_left_s(self) -> float:
+        """Robot time left of ``config.max_duration_s``, s (all of it before the first
+        reading)."""
+        self.sync_clock()
+        if self.t0_s is None:
+            return self.config.max_duration_s
+        return self.config.max_duration_s - (self.t_s - self.t0_s)
+
     def check_time(self) -> None:
         """Stop with ``time_limit`` past ``config.max_duration_s`` of robot time."""
-        self.sync_clock()
-        if self.t0_s is not None and self.t_s - self.t0_s > self.config.max_duration_s:
+        if self.time_left_s() < 0.0:
+            assert self.t0_s is not None
             raise TrialStop(
                 "time_limit",
                 f"the trial used {self.t_s - self.t0_s:.0f} s of robot time, above the cap of "
@@ -299,7 +310,11 @@ class Trial:
         threshold = max(self.config.contact_force_n, self.limits.min_contact_force_n)
         distance = min(distance_m, self.limits.max_guarded_distance_m)
         self.emit("touch_start", start_m=start_m, direction=direction, max_distance_m=distance)
-        move = self.robot.guarded_move(start_m, direction, distance, threshold)
+        try:
+            move = self.robot.guarded_move(start_m, direction, distance, threshold)
+        except ReachLimitError:
+            self.reach_refusals += 1
+            raise
         self.touches += 1  # a refused move (an exception above) moved nothing
         self.in_contact = move.contact  # a contact leaves EE2 pressing on the object
         # ... as a held push
