@@ -119,6 +119,9 @@ class Ee2Cartesian(ABC):
     engine: Engine
     ik: ArmIK
     watch_slip: Callable[[], None]
+    #: Whether EE2's arm, at its reference, keeps the routes' clearance from the object
+    #: (``Ee2Routes._arm_clear``).
+    _arm_clear: Callable[[], bool]
     _last_line_w: Array | None
     _push_hold: tuple[Array, float, Array] | None
     #: Where the tool centre was when the held push began to press (world, m): the
@@ -439,9 +442,13 @@ class Ee2Cartesian(ABC):
         return any(eng.geom_name(g).startswith("a2_") for g, _ in eng.object_contacts())
 
     def _leave_contact(self) -> None:
-        """Back EE2 off the object along the last line's direction while it touches it."""
+        """Back EE2 off the object along the last line's direction while it touches it,
+        or while its arm is nearer the object than the routes' clearance: a free line may
+        end beside a member, and no route of the next approach starts clear from there
+        (seed-0 truss g2: a shape probe's free line ended with the arm 5 mm off the truss,
+        and every support push after it was refused as unroutable)."""
         d_w = self._last_line_w
-        if d_w is None or not self._a2_touching():
+        if d_w is None or (not self._a2_touching() and self._arm_clear()):
             return
         eng = self.engine
         tick = eng.steps_for(TICK_S)
@@ -453,7 +460,7 @@ class Ee2Cartesian(ABC):
             self._track(self._tool_target(p + TOOL_RADIUS_M * d_w, d_w))
             eng.step(tick)
             self.watch_slip()
-            if not self._a2_touching():
+            if not self._a2_touching() and self._arm_clear():
                 break
         for _ in range(int(np.ceil(_LEAVE_CONTACT_EXTRA_M / step))):
             p = p - step * d_w

@@ -199,6 +199,12 @@ class Ee2Routes(FallbackRoutes):
         local = self.engine.object_pose().inverse().apply(pts)
         return not bool(np.any(self.obj.contains(local)))
 
+    def _arm_clear(self) -> bool:
+        """Whether EE2's arm at its reference keeps :data:`ROUTE_CLEARANCE_M` from the
+        object where it is now (the joint planner's validity check)."""
+        self._sync_object()
+        return bool(self.planner.valid(self.engine.q_ref.copy()))
+
     def _route_to(self, q_now: Array, start_w: Array, d_w: Array) -> tuple[list[Array], Array]:
         """The route (waypoints, each (14,)) from ``q_now`` (14,) to EE2 at ``start_w``
         (3,) moving along ``d_w`` (3,) and its last joint angles (14,) (the families of
@@ -366,7 +372,7 @@ class Ee2Routes(FallbackRoutes):
         self._push_hold = None
         eng = self.engine
         if d_w is not None and (
-            held or self._a2_touching() or not self.planner.valid(eng.q_ref.copy())
+            held or self._a2_touching() or not self._arm_clear()
         ):
             back_w = -d_w if away_w is None or float(away_w @ d_w) >= 0.0 else away_w
             centre = eng.site_pose("a2_", "tool_center").translation_m
