@@ -234,6 +234,34 @@ def test_a_retract_from_a_contact_backs_off_it_first(monkeypatch: pytest.MonkeyP
     assert float((before - backed) @ d_w) > 0.1
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("clear", [True, False])
+def test_an_approach_backs_off_a_free_line_that_ended_near_the_object(
+    monkeypatch: pytest.MonkeyPatch, clear: bool
+) -> None:
+    """A free line may end with the arm nearer the object than the routes' clearance, and
+    no route starts clear from there (seed-0 truss g2: every support push after such a
+    shape probe was refused as unroutable): the next approach backs EE2 off along that
+    line first, as it backs off a contact; an arm that is clear does not move."""
+    robot = MujocoRobot("stanchion", 0, ee1_sensor=QUIET, ee2_sensor=QUIET, seed=3)
+    T = robot.T_world_ee1()
+    inv = T.inverse()
+    d_w = np.array([0.0, -1.0, 0.0])
+    start = inv.apply((_com_world(robot) - 0.3 * d_w)[None])[0]
+    assert robot.guarded_move(start, inv.rotation.apply(d_w), 0.1, 5.0).outcome == "free"
+    motion = robot.motion
+    assert not motion._a2_touching()
+    monkeypatch.setattr(motion, "_arm_clear", lambda: clear)
+    before = motion.engine.site_pose("a2_", "tool_center").translation_m
+    motion._leave_contact()
+    after = motion.engine.site_pose("a2_", "tool_center").translation_m
+    backed = float((before - after) @ d_w)
+    if clear:
+        assert abs(backed) < 1e-9
+    else:  # the whole back-off (0.08 m), then 0.04 m more
+        assert backed > 0.1
+
+
 def _after_a_guarded_line() -> tuple[MujocoRobot, np.ndarray]:
     """The stanchion robot after one guarded line of EE2 that met the post (0.3 m out along
     world −y toward the COM); the line's direction (3,) in the world."""
