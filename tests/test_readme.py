@@ -5,7 +5,9 @@ run line by line with the installed ``heftkit`` in a fresh folder (``examples/``
 as the README's commands are run from the repository root); Python blocks are ``exec``-ed in
 a fresh folder the same way. The quickstart's ``pip install …`` steps are the environment
 this test already runs in, and its ``pytest`` is this suite, so those two are not re-run.
-Blocks that run the behaviour or the whole reproduction are marked slow.
+Blocks that run the behaviour or the whole reproduction are marked slow. The quickstart's
+``heftkit reproduce --out reproduce-out`` runs as written, on purpose: MuJoCo's short sweep
+(10 trials, about 2.5 min on 2 idle cores; longer on a loaded machine).
 """
 
 from __future__ import annotations

@@ -205,10 +205,13 @@ def test_statics_runs_every_grasp_by_default_as_before() -> None:
     assert backend is sweep_fakes.FAKE
     assert len(plan) == 2 * sum(_grasps(sweep_fakes.FAKE).values()) == 10
     assert plan == _planned(["--sim", "statics", "--full"])[1]
-    # ... and statics is what a plain run plans (MuJoCo becomes the default once it meets
-    # issue 10's targets on both seeds)
-    plain_backend, plain = _planned([])
-    assert plain_backend is sweep_fakes.FAKE and plain == plan
+
+
+def test_a_plain_run_plans_the_mujoco_short_sweep() -> None:
+    # MuJoCo met issue 10's targets on both seeds (session 14): it is the default
+    backend, plain = _planned([])
+    assert backend is MUJOCO
+    assert plain == _planned(["--sim", "mujoco"])[1]
 
 
 @pytest.mark.parametrize(
@@ -238,6 +241,6 @@ def test_help_says_what_the_default_is(capsys) -> None:
         main(["reproduce", "--help"])
     assert exc.value.code == 0
     out = " ".join(capsys.readouterr().out.split())
-    assert "--sim {statics,mujoco}" in out and "(default: statics)" in out
-    assert "on the statics simulator by default" in out and "--full runs every grasp" in out
-    assert "--grasps N" in out and "(default: statics all; mujoco 1, the short sweep)" in out
+    assert "--sim {mujoco,statics}" in out and "(default: mujoco)" in out
+    assert "on MuJoCo physics by default" in out and "--full runs every grasp" in out
+    assert "--grasps N" in out and "(default: mujoco 1, the short sweep; statics all)" in out

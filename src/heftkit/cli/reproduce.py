@@ -1,9 +1,9 @@
 """``heftkit reproduce``: run the paper's experiment in simulation and write Table I and figures.
 
-The paper's objects under heftkit's planner and the paper's symmetric policy, on the statics
-simulator by default (every operator grasp) or on MuJoCo physics (``--sim mujoco``: the
-short sweep, the first operator grasp of each object; ``--full`` runs every grasp);
-``--grasps N`` runs the first N. Writes ``trials.csv``, ``table1.csv``/``table1.md``
+The paper's objects under heftkit's planner and the paper's symmetric policy, on MuJoCo
+physics by default (a RoboSimian-like robot; the short sweep, the first operator grasp of
+each object; ``--full`` runs every grasp) or on the statics simulator (``--sim statics``,
+every operator grasp); ``--grasps N`` runs the first N. Writes ``trials.csv``, ``table1.csv``/``table1.md``
 (beside the paper's values), ``targets.csv``, the figures (Figs. 3, 4c, 6, 9) and the event
 logs to ``--out``. An interrupted sweep resumes: trials already in ``trials.csv`` are not
 redone.
@@ -35,13 +35,12 @@ __all__ = [
 
 #: ``--sim`` choices (the default first) and the module attribute holding each one's backend.
 SIMULATORS: dict[str, str] = {
-    "statics": "heftkit.sweep.statics:STATICS",
     "mujoco": "heftkit.sweep.mujoco:MUJOCO",
+    "statics": "heftkit.sweep.statics:STATICS",
 }
-#: The ``--sim`` a plain ``heftkit reproduce`` runs: statics, until MuJoCo meets issue 10
-#: §4's targets on the dev and the held-out seed (it becomes the default then; session 13:
-#: each seed misses ``physics_load_shared`` by one or two trials, docs/benchmarks.md).
-DEFAULT_SIM = "statics"
+#: The ``--sim`` a plain ``heftkit reproduce`` runs: MuJoCo, since it met issue 10 §4's
+#: targets on the dev and the held-out seed (session 14, docs/benchmarks.md).
+DEFAULT_SIM = "mujoco"
 #: Grasps per object that a simulator runs when neither ``--grasps`` nor ``--full`` is given
 #: (its short sweep); a simulator not named here runs every grasp.
 SHORT_SWEEP_GRASPS: dict[str, int] = {"mujoco": 1}
@@ -53,16 +52,16 @@ def register(sub: Any) -> None:
     """Add the ``reproduce`` sub-command."""
     p: argparse.ArgumentParser = sub.add_parser(
         "reproduce",
-        help="run the paper's experiment in simulation (statics by default; MuJoCo one grasp "
-        "per object, or --full); write Table I, figures, trials.csv",
+        help="run the paper's experiment in simulation (MuJoCo by default, one grasp per "
+        "object, or --full; --sim statics); write Table I, figures, trials.csv",
         description=__doc__.split("\n\n")[1] if __doc__ else None,
     )
     p.add_argument(
         "--sim",
         choices=tuple(SIMULATORS),
         default=DEFAULT_SIM,
-        help="simulator: statics, the statics robot, or mujoco, a RoboSimian-like robot on "
-        f"MuJoCo physics (default: {DEFAULT_SIM})",
+        help="simulator: mujoco, a RoboSimian-like robot on MuJoCo physics, or statics, the "
+        f"statics robot (default: {DEFAULT_SIM})",
     )
     p.add_argument(
         "--objects",
@@ -82,8 +81,8 @@ def register(sub: Any) -> None:
         "--grasps",
         type=int,
         metavar="N",
-        help="run at most N grasps per object, the first N (default: statics all; mujoco 1, "
-        "the short sweep)",
+        help="run at most N grasps per object, the first N (default: mujoco 1, the short "
+        "sweep; statics all)",
     )
     grasps.add_argument(
         "--full",
