@@ -3,10 +3,10 @@
 The paper's objects under heftkit's planner and the paper's symmetric policy, on MuJoCo
 physics by default (a RoboSimian-like robot; the short sweep, the first operator grasp of
 each object; ``--full`` runs every grasp) or on the statics simulator (``--sim statics``,
-every operator grasp); ``--grasps N`` runs the first N. Writes ``trials.csv``, ``table1.csv``/``table1.md``
-(beside the paper's values), ``targets.csv``, the figures (Figs. 3, 4c, 6, 9) and the event
-logs to ``--out``. An interrupted sweep resumes: trials already in ``trials.csv`` are not
-redone.
+every operator grasp); ``--grasps N`` runs the first N. Writes ``trials.csv``,
+``table1.csv``/``table1.md`` (beside the paper's values), ``targets.csv``, the figures
+(Figs. 3, 4c, 6, 9) and the event logs to ``--out``. An interrupted sweep resumes: trials
+already in ``trials.csv`` are not redone.
 """
 
 from __future__ import annotations

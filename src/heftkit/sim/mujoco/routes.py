@@ -371,9 +371,7 @@ class Ee2Routes(FallbackRoutes):
         away_w = self.unload()
         self._push_hold = None
         eng = self.engine
-        if d_w is not None and (
-            held or self._a2_touching() or not self._arm_clear()
-        ):
+        if d_w is not None and (held or self._a2_touching() or not self._arm_clear()):
             back_w = -d_w if away_w is None or float(away_w @ d_w) >= 0.0 else away_w
             centre = eng.site_pose("a2_", "tool_center").translation_m
             tick = eng.steps_for(TICK_S)
