@@ -26,7 +26,8 @@ of repeated runs (best of a few medians would be fairer on a shared machine: run
 Issue 13 §5 asks for ratios that hold on a shared machine, all from the same run
 (:data:`RATIO_TARGETS`): the watched pass over V against a bare two-thread read of a V of
 the same size (<= 1.5), the cold query's share of the DGEMM peak (>= 60 %) and its speed-up
-over scikit-learn (>= 6), and adding a contact against its factor append alone (<= 1.2).
+over scikit-learn (>= 6; the median ratio of alternated pairs, one query of each back to
+back), and adding a contact against its factor append alone (<= 1.2).
 Stages reported beside them (no targets): the cold query on one thread, and the minor page
 faults per cold query and per add (a fresh mapping faults once per 4 KiB page, inside the
 timed call).
@@ -161,11 +162,14 @@ RATIO_TARGETS: dict[str, tuple[str, float, str]] = {
 
 def ratios(res: dict[str, Any]) -> dict[str, float]:
     """The issue 13 §5 ratios from one run's figures, plus (no target) adding a contact
-    against the compiled append loop alone (``add_contact_vs_append_kernel``)."""
+    against the compiled append loop alone (``add_contact_vs_append_kernel``) and the
+    scikit-learn speed-up as the ratio of the two medians (``…_medians``, sessions 7-13's
+    figure; the target is judged on alternated pairs since session 14)."""
     return {
         "watch_pass_vs_bare_read": res["watch_pass_ms"] / res["bare_read_ms"],
         "cold_share_of_dgemm_peak": res["cold_gflops"] / res["peak_f64_gflops"],
-        "cold_speedup_vs_sklearn": res["sklearn_cold_ms"] / res["cold_ms"],
+        "cold_speedup_vs_sklearn": res["sklearn_pair_ratio"],
+        "cold_speedup_vs_sklearn_medians": res["sklearn_cold_ms"] / res["cold_ms"],
         "add_contact_vs_append": res["add_contact_ms"] / res["append_ms"],
         "add_contact_vs_append_kernel": res["add_contact_ms"] / res["append_kernel_ms"],
     }
@@ -288,6 +292,18 @@ def speed(repeats: int) -> dict[str, Any]:
     res["sklearn_max_abs_std_diff"] = float(np.max(np.abs(std_s - np.sqrt(p64.var))))
     sk_reps = max(3, repeats // 3)
     res["sklearn_cold_ms"] = median_ms(lambda: skl.predict(Q, return_std=True), sk_reps)
+    # The speed-up from alternated pairs (heftkit's query, then scikit-learn's, back to
+    # back; the median of the pairs' ratios): the two medians above are taken tens of
+    # seconds apart, and the host's share of the cores drifts between them.
+    pair_ratios = []
+    for _ in range(sk_reps):
+        t0 = time.perf_counter()
+        gp_full.predict(Q)
+        t1 = time.perf_counter()
+        skl.predict(Q, return_std=True)
+        t2 = time.perf_counter()
+        pair_ratios.append((t2 - t1) / (t1 - t0))
+    res["sklearn_pair_ratio"] = float(np.median(pair_ratios))
     res["sklearn_fit_ms"] = median_ms(lambda: skl.fit(X, y), sk_reps)
 
     def sk_refit_predict() -> None:
