@@ -155,7 +155,7 @@ def bare_read_ms(V: NDArray[np.float64], n_threads: int, repeats: int) -> float:
 RATIO_TARGETS: dict[str, tuple[str, float, str]] = {
     "watch_pass_vs_bare_read": ("<=", 1.5, "watched pass over V / bare 2-thread read of V"),
     "cold_share_of_dgemm_peak": (">=", 0.60, "cold mean+var 10k GFLOP/s / DGEMM peak"),
-    "cold_speedup_vs_sklearn": (">=", 6.0, "sklearn predict(return_std) / cold mean+var"),
+    "cold_speedup_vs_sklearn": (">=", 6.0, "sklearn predict(return_std) / cold mean+var, pairs"),
     "add_contact_vs_append": ("<=", 1.2, "add one contact / its factor append alone"),
 }
 
@@ -532,6 +532,11 @@ def main() -> None:
     print(
         f"ratio add_contact_vs_append_kernel = {res['ratios']['add_contact_vs_append_kernel']:.3g}"
         "  [add one contact / the compiled append loop alone; no target]"
+    )
+    print(
+        "ratio cold_speedup_vs_sklearn_medians = "
+        f"{res['ratios']['cold_speedup_vs_sklearn_medians']:.3g}"
+        "  [the two medians' ratio, as sessions 7-13 judged it; no target]"
     )
     if args.json:
         with open(args.json, "w") as fh:
