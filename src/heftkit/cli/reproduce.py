@@ -39,7 +39,8 @@ SIMULATORS: dict[str, str] = {
     "statics": "heftkit.sweep.statics:STATICS",
 }
 #: The ``--sim`` a plain ``heftkit reproduce`` runs: MuJoCo, since it met issue 10 §4's
-#: targets on the dev and the held-out seed (session 14, docs/benchmarks.md).
+#: targets on the dev and the held-out seed (session 14, docs/benchmarks.md; a third seed
+#: misses the failure count by one).
 DEFAULT_SIM = "mujoco"
 #: Grasps per object that a simulator runs when neither ``--grasps`` nor ``--full`` is given
 #: (its short sweep); a simulator not named here runs every grasp.
