@@ -70,3 +70,41 @@ def test_a_physics_report_scores_forced_slips_apart(tmp_path: Path) -> None:
     assert rows[("cube", "heftkit")].runs == 3
     assert "physics" not in (tmp_path / "targets.csv").read_text()
     assert "set for the statics simulator" not in (tmp_path / "table1.md").read_text()
+
+
+class _CountingExecutor:
+    """Runs each submitted call at once in this process, counting them."""
+
+    def __init__(self) -> None:
+        self.calls: list[str] = []
+
+    def submit(self, fn, *args):  # type: ignore[no-untyped-def]
+        from concurrent.futures import Future
+
+        self.calls.append(getattr(fn, "__name__", repr(fn)))
+        future: Future[object] = Future()
+        future.set_result(fn(*args))
+        return future
+
+
+def test_the_figures_simulator_runs_go_to_the_executor_with_the_same_figures(
+    tmp_path: Path,
+) -> None:
+    # On MuJoCo the true meshes and COM probes take seconds each: the report sends them to
+    # the sweep's workers while it draws, and the figures stay byte for byte the same.
+    import dataclasses
+
+    plan = plan_trials([ObjectSource("cube", 2), ObjectSource("rod", 2)], seed=0)
+    run = run_sweep(plan, tmp_path, sweep_fakes.run_trial)
+    write_report(tmp_path, plan, run.results, sweep_fakes.FAKE)
+    serial = {name: (tmp_path / name).read_bytes() for name in FIGURES}
+    pool = _CountingExecutor()
+    write_report(tmp_path, plan, run.results, sweep_fakes.FAKE, executor=pool)
+    assert {name: (tmp_path / name).read_bytes() for name in FIGURES} == serial
+    probes = [c for c in pool.calls if c == sweep_fakes.FAKE.com_probe.__name__]
+    assert len(probes) == 2 and len(pool.calls) == 2 + 2  # clean + kicked, a mesh per object
+    # a backend without a kick model (MuJoCo) runs its probe once
+    pool = _CountingExecutor()
+    no_kick = dataclasses.replace(sweep_fakes.FAKE, kick_model=False)
+    write_report(tmp_path, plan, run.results, no_kick, executor=pool)
+    assert pool.calls.count(sweep_fakes.FAKE.com_probe.__name__) == 1

@@ -271,9 +271,14 @@ def _sweep(args: argparse.Namespace, backend: Backend, plan: list[Any], jobs: in
             "run the same command again to resume\n"
         )
         return 130
-    executor.shutdown(wait=True)
     elapsed_trials = time.perf_counter() - start
-    report = write_report(args.out, plan, sweep.results, backend, figures=not args.no_figures)
+    try:
+        # the figures' simulator runs (true meshes, COM probes) go to the same workers
+        report = write_report(
+            args.out, plan, sweep.results, backend, figures=not args.no_figures, executor=executor
+        )
+    finally:
+        executor.shutdown(wait=True)
     elapsed = time.perf_counter() - start
     sys.stdout.write(report.markdown)
     sys.stdout.write(

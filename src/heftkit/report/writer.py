@@ -7,9 +7,11 @@ logs' traces), so a resumed sweep writes the same report as an uninterrupted one
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, Future
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar
 
 from heftkit.behaviour.events import read_events
 from heftkit.behaviour.result import TrialResult
@@ -19,7 +21,7 @@ from heftkit.report.figures import MeshPanel, plot_fig3, plot_fig4c, plot_fig6, 
 from heftkit.report.table import table1, table1_markdown, write_table1
 from heftkit.report.targets import TargetCheck, check_targets, targets_markdown, write_targets
 from heftkit.report.targets_physics import check_physics_targets, scored_trials
-from heftkit.sweep.backend import Backend
+from heftkit.sweep.backend import Backend, MeshArrays
 from heftkit.sweep.runner import event_log_path
 from heftkit.sweep.spec import TrialSpec
 from heftkit.sweep.trace import TrialTrace
@@ -44,6 +46,18 @@ _STATICS_TARGETS_NOTE = (
 )
 
 
+_T = TypeVar("_T")
+
+
+def _later(executor: Executor | None, fn: Callable[..., _T], *args: Any) -> Callable[[], _T]:
+    """``fn(*args)`` on ``executor`` (started now; the result when called), or in this
+    process when called (no executor)."""
+    if executor is None:
+        return lambda: fn(*args)
+    future: Future[_T] = executor.submit(fn, *args)
+    return future.result
+
+
 @dataclass(frozen=True)
 class Report:
     """What :func:`write_report` wrote."""
@@ -62,19 +76,35 @@ def load_trace(out_dir: str | os.PathLike[str], spec: TrialSpec) -> TrialTrace:
     return TrialTrace.from_events(read_events(path), str(path))
 
 
+def _fig6_runs(plan: Sequence[TrialSpec], traces: dict[TrialSpec, TrialTrace]) -> list[TrialSpec]:
+    """The trial each object's Fig. 6 panel is drawn from: heftkit's, with the most
+    contacts, the lowest grasp."""
+    best = []
+    for obj in dict.fromkeys(s.object for s in plan):
+        runs = [s for s in plan if s.object == obj and s in traces]
+        if runs:
+            best.append(
+                max(
+                    runs, key=lambda s: (s.policy == "heftkit", len(traces[s].contacts_m), -s.grasp)
+                )
+            )
+    return best
+
+
 def _fig6_panels(
-    out_dir: Path, plan: Sequence[TrialSpec], traces: dict[TrialSpec, TrialTrace], backend: Backend
+    runs: Sequence[TrialSpec],
+    traces: dict[TrialSpec, TrialTrace],
+    meshes: Sequence[Callable[[], MeshArrays]],
 ) -> list[MeshPanel]:
+    """The Fig. 6 panels of ``runs`` (:func:`_fig6_runs`), the true mesh of each from
+    ``meshes`` (one pending result per run)."""
     from heftkit.shape import GPIS, GPISConfig, MeshConfig, extract_mesh
 
     panels = []
-    for obj in dict.fromkeys(s.object for s in plan):
-        runs = [s for s in plan if s.object == obj and s in traces]
-        if not runs:
-            continue
-        best = max(runs, key=lambda s: (s.policy == "heftkit", len(traces[s].contacts_m), -s.grasp))
+    for best, true_mesh in zip(runs, meshes, strict=True):
+        obj = best.object
         tr = traces[best]
-        vertices, faces = backend.true_mesh_ee1(best)
+        vertices, faces = true_mesh()
         gv = gf = None
         if len(tr.contacts_m):
             try:
@@ -97,6 +127,7 @@ def write_report(
     backend: Backend | None,
     *,
     figures: bool = True,
+    executor: Executor | None = None,
 ) -> Report:
     """Write ``table1.csv``, ``table1.md``, ``targets.csv`` and (``figures``) the PNGs.
 
@@ -113,6 +144,9 @@ def write_report(
         On a physics backend (``Backend.physics``) Table I leaves out the trials with a
         forced slip (reported apart, never as successes) and the targets of issue 10 §4
         follow the §7 ones.
+    executor
+        Where the figures' simulator runs go (the true meshes, the COM probes: seconds
+        each on MuJoCo), while this process draws; None runs them here, in turn.
     """
     out = Path(out_dir)
     physics = backend is not None and backend.physics
@@ -144,17 +178,25 @@ def write_report(
     files = [out / "table1.csv", out / "table1.md", out / "targets.csv"]
     if figures and backend is not None and plan:
         traces = {s: load_trace(out, s) for s in plan}
+        # the simulator's runs first, on the executor, while this process draws
+        probe_spec = next((s for s in plan if s.object == FIG4_OBJECT), plan[0])
+        clean_run = _later(executor, backend.com_probe, probe_spec, False)
+        kicked_run = (
+            _later(executor, backend.com_probe, probe_spec, True)
+            if backend.kick_model
+            else clean_run
+        )
+        runs = _fig6_runs(plan, traces)
+        meshes = [_later(executor, backend.true_mesh_ee1, s) for s in runs]
         objects = list(dict.fromkeys(s.object for s in plan))
         policies = list(dict.fromkeys(s.policy for s in plan))
         grouped: dict[tuple[str, str], list[tuple[str, TrialTrace]]] = {}
         for s in plan:
             grouped.setdefault((s.object, s.policy), []).append((f"g{s.grasp}", traces[s]))
         plot_fig9(out / FIGURES[0], grouped, objects, policies)
-        probe_spec = next((s for s in plan if s.object == FIG4_OBJECT), plan[0])
-        clean = backend.com_probe(probe_spec, False)
-        kicked = backend.com_probe(probe_spec, True)
+        clean, kicked = clean_run(), kicked_run()
         plot_fig3(out / FIGURES[1], clean.probe)
         plot_fig4c(out / FIGURES[2], clean.probe, kicked.probe, kicked.kick_span_s)
-        plot_fig6(out / FIGURES[3], _fig6_panels(out, plan, traces, backend))
+        plot_fig6(out / FIGURES[3], _fig6_panels(runs, traces, meshes))
         files += [out / f for f in FIGURES]
     return Report(files=tuple(files), targets=tuple(verdicts), markdown=md)

@@ -55,3 +55,6 @@ class Backend:
     """Whether the simulator is independent physics (default False): the report then also
     judges issue 10's targets and scores a forced slip's trial apart, never in Table I
     (:mod:`heftkit.report.targets_physics`)."""
+    kick_model: bool = True
+    """Whether ``com_probe``'s kick argument adds a kick (default True). False (MuJoCo: no
+    kick model): the kicked probe is the clean one, and the report does not run it twice."""

@@ -238,4 +238,5 @@ MUJOCO = Backend(
     true_mesh_ee1=_true_mesh_ee1,
     com_probe=_com_probe,
     physics=True,
+    kick_model=False,
 )
