@@ -104,7 +104,6 @@ def _fig6_panels(
     for best, true_mesh in zip(runs, meshes, strict=True):
         obj = best.object
         tr = traces[best]
-        vertices, faces = true_mesh()
         gv = gf = None
         if len(tr.contacts_m):
             try:
@@ -115,6 +114,7 @@ def _fig6_panels(
                 gv, gf = mesh.vertices.copy(), mesh.faces.copy()
             except HeftkitError:
                 gv = gf = None  # too few touches for a zero level set: the panel says so
+        vertices, faces = true_mesh()  # after the fit: the workers' runs overlap it
         title = f"{obj} g{best.grasp} ({len(tr.contacts_m)} touches)"
         panels.append(MeshPanel(title, vertices, faces, gv, gf, tr.contacts_m))
     return panels
