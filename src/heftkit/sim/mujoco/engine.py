@@ -25,7 +25,7 @@ from scipy.interpolate import CubicSpline
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.scene import ARM_PREFIXES
 from heftkit.sim.mujoco.sensors import to_heftkit_wrench
-from heftkit.spatial import Transform
+from heftkit.spatial import Transform, rotation_from_orthonormal
 
 __all__ = ["Engine", "Recorder"]
 
@@ -154,10 +154,9 @@ class Engine:
     def site_pose(self, prefix: str, site: str = "sensor") -> Transform:
         """World pose of the site ``prefix + site``."""
         sid = self.sites[prefix] if site == "sensor" else self.model.site(prefix + site).id
-        m = np.eye(4)
-        m[:3, :3] = self.data.site_xmat[sid].reshape(3, 3)
-        m[:3, 3] = self.data.site_xpos[sid]
-        return Transform.from_matrix(m)
+        # MuJoCo's site matrix is orthonormal to rounding: no check, no orthogonalisation
+        R = rotation_from_orthonormal(self.data.site_xmat[sid].reshape(3, 3))
+        return Transform(R, self.data.site_xpos[sid].copy())
 
     def object_pose(self) -> Transform:
         """World pose of the object frame."""
