@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from heftkit import InvalidValueError, ShapeError, Transform, Wrench, adjoint, transform_wrench
-from heftkit.spatial import rotation_from_quat_wxyz, skew
+from heftkit.spatial import rotation_from_orthonormal, rotation_from_quat_wxyz, skew
 
 vec3 = st.lists(st.floats(-2.0, 2.0), min_size=3, max_size=3).map(np.array)
 quat = (
@@ -98,3 +98,52 @@ def test_from_matrix_checks_the_last_row_as_allclose_does(
     else:
         with pytest.raises(InvalidValueError, match="last row"):
             Transform.from_matrix(m)
+
+
+_UNIT = st.floats(-1.0, 1.0, allow_nan=False)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(_UNIT, _UNIT, _UNIT, _UNIT), st.tuples(_UNIT, _UNIT, _UNIT, _UNIT))
+def test_rotation_from_orthonormal_is_from_matrix_to_the_bit_on_mujoco_matrices(
+    qa: tuple[float, float, float, float], qb: tuple[float, float, float, float]
+) -> None:
+    # The MuJoCo robot's site poses and line frames skip SciPy's check (7x faster); on
+    # the matrices MuJoCo builds (from quaternions, and their products) the quaternion
+    # must be the same to the bit, or every MuJoCo trial's row would move.
+    import mujoco
+
+    mats = []
+    for q in (qa, qb):
+        q_arr = np.asarray(q, dtype=float)
+        if np.linalg.norm(q_arr) < 0.1:
+            q_arr = np.array([1.0, 0.0, 0.0, 0.0])
+        m = np.zeros(9)
+        mujoco.mju_quat2Mat(m, q_arr / np.linalg.norm(q_arr))
+        mats.append(m.reshape(3, 3))
+    for m in (mats[0], mats[0] @ mats[1]):
+        np.testing.assert_array_equal(
+            rotation_from_orthonormal(m).as_quat(), Rotation.from_matrix(m).as_quat()
+        )
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(_UNIT, _UNIT, _UNIT), st.tuples(_UNIT, _UNIT, _UNIT))
+def test_rotation_from_orthonormal_is_from_matrix_to_the_bit_on_unit_axis_frames(
+    z: tuple[float, float, float], x_hint: tuple[float, float, float]
+) -> None:
+    # EE2's line frames (sim.mujoco.cartesian.frame): z, x made normal to it, z × x
+    from heftkit.sim.mujoco.cartesian import frame
+
+    zz, xx = np.asarray(z, dtype=float), np.asarray(x_hint, dtype=float)
+    if np.linalg.norm(zz) < 0.1:
+        zz = np.array([0.0, 0.0, 1.0])
+    R = frame(zz, xx)
+    m = R.as_matrix()
+    u = zz / np.linalg.norm(zz)
+    x = xx - (xx @ u) * u
+    if np.linalg.norm(x) >= 1e-6:
+        x /= np.linalg.norm(x)
+        built = np.column_stack([x, np.cross(u, x), u])
+        np.testing.assert_array_equal(R.as_quat(), Rotation.from_matrix(built).as_quat())
+    np.testing.assert_allclose(m[:, 2], u, atol=1e-12)
