@@ -7,7 +7,7 @@ a fresh folder the same way. The quickstart's ``pip install …`` steps are the 
 this test already runs in, and its ``pytest`` is this suite, so those two are not re-run.
 Blocks that run the behaviour or the whole reproduction are marked slow. The quickstart's
 ``heftkit reproduce --out reproduce-out`` runs as written, on purpose: MuJoCo's short sweep
-(10 trials, about 2.7 min on 2 idle cores; longer on a loaded machine).
+(10 trials, about 2.2 min on 2 idle cores; longer on a loaded machine).
 """
 
 from __future__ import annotations
