@@ -125,25 +125,3 @@ def test_rotation_from_orthonormal_is_from_matrix_to_the_bit_on_mujoco_matrices(
         np.testing.assert_array_equal(
             rotation_from_orthonormal(m).as_quat(), Rotation.from_matrix(m).as_quat()
         )
-
-
-@settings(max_examples=300, deadline=None)
-@given(st.tuples(_UNIT, _UNIT, _UNIT), st.tuples(_UNIT, _UNIT, _UNIT))
-def test_rotation_from_orthonormal_is_from_matrix_to_the_bit_on_unit_axis_frames(
-    z: tuple[float, float, float], x_hint: tuple[float, float, float]
-) -> None:
-    # EE2's line frames (sim.mujoco.cartesian.frame): z, x made normal to it, z × x
-    from heftkit.sim.mujoco.cartesian import frame
-
-    zz, xx = np.asarray(z, dtype=float), np.asarray(x_hint, dtype=float)
-    if np.linalg.norm(zz) < 0.1:
-        zz = np.array([0.0, 0.0, 1.0])
-    R = frame(zz, xx)
-    m = R.as_matrix()
-    u = zz / np.linalg.norm(zz)
-    x = xx - (xx @ u) * u
-    if np.linalg.norm(x) >= 1e-6:
-        x /= np.linalg.norm(x)
-        built = np.column_stack([x, np.cross(u, x), u])
-        np.testing.assert_array_equal(R.as_quat(), Rotation.from_matrix(built).as_quat())
-    np.testing.assert_allclose(m[:, 2], u, atol=1e-12)

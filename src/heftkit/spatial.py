@@ -64,12 +64,14 @@ _ASSUME_VALID = _takes_assume_valid()
 
 
 def rotation_from_orthonormal(matrix: NDArray[np.float64]) -> Rotation:
-    """The rotation of a matrix (3, 3) that is orthonormal with det +1 to rounding: one a
-    simulator computed from quaternions (MuJoCo's ``site_xmat``) or one built from unit
-    axes. SciPy's validity check and orthogonalisation are skipped where SciPy can
-    (``assume_valid``, 1.17+): 30 against 230 µs a call, the same quaternion to the bit on
-    such matrices (40,000 MuJoCo products and unit-axis frames checked; tested). A matrix
-    from elsewhere goes through :meth:`Transform.from_matrix`, which checks it."""
+    """The rotation of a matrix (3, 3) that is orthonormal with det +1 to rounding, as a
+    simulator computes it from quaternions (MuJoCo's ``site_xmat``: a product of
+    quaternion matrices). SciPy's validity check and orthogonalisation are skipped where
+    SciPy can (``assume_valid``, 1.17+): 30 against 230 µs a call, the same quaternion to
+    the bit on such matrices (20,000 MuJoCo products checked; tested). A matrix built from
+    axes that were made orthogonal numerically is not one (a cancellation leaves ~1e-12:
+    SciPy's orthogonalisation then moves the bits), nor is one from elsewhere: those go
+    through ``Rotation.from_matrix`` or :meth:`Transform.from_matrix`, which check it."""
     if _ASSUME_VALID:
         return Rotation.from_matrix(matrix, assume_valid=True)
     return Rotation.from_matrix(matrix)

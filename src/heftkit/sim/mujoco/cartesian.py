@@ -23,7 +23,7 @@ from heftkit.sim.mujoco.engine import ARM_DOF, Engine
 from heftkit.sim.mujoco.hands import TOOL_RADIUS_M
 from heftkit.sim.mujoco.ik import ArmIK
 from heftkit.sim.mujoco.roadmap import Roadmap
-from heftkit.spatial import Transform, rotation_from_orthonormal
+from heftkit.spatial import Transform
 
 __all__ = ["A2_LINKS", "LINE_SAMPLE_M", "TICK_S", "Ee2Cartesian", "LineTrace", "frame"]
 
@@ -93,7 +93,9 @@ def frame(z: Array, x_hint: Array) -> Rotation:
     if np.linalg.norm(x) < 1e-6:
         x = np.cross(z, [0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.cross(z, [1.0, 0.0, 0.0])
     x /= np.linalg.norm(x)
-    return rotation_from_orthonormal(np.column_stack([x, np.cross(z, x), z]))
+    # SciPy's checked conversion: with x_hint nearly along z, x keeps a cancellation error
+    # and the matrix is orthonormal only to ~1e-12 (rotation_from_orthonormal would differ)
+    return Rotation.from_matrix(np.column_stack([x, np.cross(z, x), z]))
 
 
 @dataclass(frozen=True)
