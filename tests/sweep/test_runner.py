@@ -14,7 +14,7 @@ import sweep_fakes
 from heftkit.behaviour.events import read_events
 from heftkit.report.writer import load_trace, write_report
 from heftkit.sweep.executor import SerialExecutor, make_executor
-from heftkit.sweep.runner import event_log_path, run_sweep
+from heftkit.sweep.runner import event_log_path, run_sweep, submission_order
 from heftkit.sweep.spec import ObjectSource, plan_trials
 from heftkit.sweep.store import read_trials
 
@@ -80,7 +80,8 @@ def test_interrupted_sweep_resumes_with_only_the_rest(tmp_path: Path) -> None:
     sweep_fakes.STOP_AT.clear()
     sweep_fakes.CALLS.clear()
     res2 = run_sweep(plan, part, sweep_fakes.run_trial)
-    assert sweep_fakes.CALLS == [s.name for s in plan[3:]]  # the interrupted one and the rest
+    rest = submission_order(plan)[3:]
+    assert sweep_fakes.CALLS == [s.name for s in rest]  # the interrupted one and the rest
     assert res2.skipped == 3
     write_report(part, plan, res2.results, sweep_fakes.FAKE, figures=False)
     assert _tables(part) == _tables(full)
@@ -131,7 +132,8 @@ def test_process_pool_gives_the_serial_results(tmp_path: Path) -> None:
     finally:
         pool.shutdown()
     assert [r.as_row() for r in par.results] == [r.as_row() for r in serial.results]
-    assert sweep_fakes.CALLS == [s.name for s in plan]  # the pool's workers ran the pool's
+    order = [s.name for s in submission_order(plan)]
+    assert sweep_fakes.CALLS == order  # the pool's workers ran the pool's
     assert (tmp_path / "pool" / "trials.csv").read_bytes() == (
         tmp_path / "serial" / "trials.csv"
     ).read_bytes()
@@ -149,12 +151,13 @@ def test_a_crashing_trial_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> N
 
     run = run_sweep(plan, tmp_path, boom)
     assert len(run.results) == len(plan)
-    bad = run.results[1]
+    second = submission_order(plan)[1]
+    bad = run.results[plan.index(second)]
     assert (
         bad.failure_reason == "internal_error"
         and "RuntimeError: bug in trial" in bad.failure_detail
     )
-    events = read_events(event_log_path(tmp_path, plan[1]))
+    events = read_events(event_log_path(tmp_path, second))
     assert events[0]["kind"] == "crash" and "Traceback" in events[0]["traceback"]
     from heftkit.report.targets import check_targets
 
@@ -166,3 +169,20 @@ def test_executor_jobs_must_be_positive() -> None:
 
     with pytest.raises(ConfigError, match="--jobs must be >= 1, got 0"):
         make_executor(0)
+
+
+def test_longer_policies_run_first_and_rows_keep_the_plan_order(tmp_path: Path) -> None:
+    plan = _plan()
+    assert {s.policy for s in plan} == {"heftkit", "symmetric"}
+    run = run_sweep(plan, tmp_path, sweep_fakes.run_trial)
+    ran = [s.policy for s in run.ran]
+    n = sum(p == "heftkit" for p in ran)
+    assert ran == ["heftkit"] * n + ["symmetric"] * (len(ran) - n)  # submitted first
+    assert sweep_fakes.CALLS == [s.name for s in submission_order(plan)]
+    assert [s.name for s in submission_order(plan) if s.policy == "heftkit"] == [
+        s.name for s in plan if s.policy == "heftkit"
+    ]
+    rows = read_trials(tmp_path / "trials.csv")
+    assert [(r.object, r.grasp, r.policy) for r in rows] == [
+        (s.object, s.grasp, s.policy) for s in plan
+    ]

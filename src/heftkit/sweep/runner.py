@@ -34,7 +34,13 @@ __all__ = [
     "event_log_path",
     "execute_trial",
     "run_sweep",
+    "submission_order",
 ]
+
+#: Policies whose trials are submitted first, in this order (others follow in plan order):
+#: the behaviour probes, plans and balances, the symmetric baseline pushes once, so its
+#: trials are the short ones.
+SUBMIT_FIRST: tuple[str, ...] = ("heftkit",)
 
 #: Folder of the event logs inside a sweep's output folder.
 EVENTS_DIR = "events"
@@ -92,6 +98,19 @@ class SweepRun:
     """The trials run this time, in the order they finished."""
     skipped: int
     """Planned trials found finished in ``trials.csv`` and not redone."""
+
+
+def submission_order(plan: Sequence[TrialSpec]) -> list[TrialSpec]:
+    """The trials in the order a sweep submits them: those of :data:`SUBMIT_FIRST`'s
+    policies first, then the rest, each group in plan order.
+
+    Longest first: the short trials then fill the workers at the end of a sweep instead of
+    one long trial running alone (the MuJoCo full sweep of seed 0, in plan order, ended
+    with truss g4 of heftkit alone on a worker for its last 60 s). The rows and their
+    order in ``trials.csv`` stay the plan's.
+    """
+    rank = {p: i for i, p in enumerate(SUBMIT_FIRST)}
+    return sorted(plan, key=lambda s: rank.get(s.policy, len(rank)))
 
 
 def run_sweep(
@@ -154,7 +173,7 @@ def run_sweep(
     window = 1 if isinstance(ex, SerialExecutor) else max_in_flight
     pending: dict[Future[TrialResult], TrialSpec] = {}
     ran: list[TrialSpec] = []
-    queue = list(reversed(todo))
+    queue = list(reversed(submission_order(todo)))
     try:
         while queue or pending:
             while queue and len(pending) < window:

@@ -61,6 +61,17 @@ class IKResult:
         )
 
 
+class _Configuration(mink.Configuration):
+    """mink's configuration without its per-iteration limit check: with
+    ``safety_break=False`` (how :func:`mink.solve_ik` is called here) that check only logs
+    at debug level, and the :class:`mink.ConfigurationLimit` in every solve keeps the
+    joints in range; it took 34 µs of each iteration's ~500 µs."""
+
+    def check_limits(self, tol: float = 1e-6, safety_break: bool = True) -> None:
+        if safety_break:
+            super().check_limits(tol, safety_break)
+
+
 class ArmIK:
     """Differential IK of either arm's frames (sites) on the kinematic IK model."""
 
@@ -68,7 +79,7 @@ class ArmIK:
         self, model: mujoco.MjModel, object_geoms: list[str], arm_geoms: dict[str, list[str]]
     ) -> None:
         self.model = model
-        self.configuration = mink.Configuration(model)
+        self.configuration: mink.Configuration = _Configuration(model)
         self._object_ids = [model.geom(g).id for g in object_geoms]
         self._limits: dict[str, list[mink.Limit]] = {}
         base: list[mink.Limit] = [mink.ConfigurationLimit(model)]
@@ -85,6 +96,43 @@ class ArmIK:
             ]
         self._base = base
         self._posture = mink.PostureTask(model, cost=_POSTURE_COST)
+        self._reach: dict[str, tuple[Array, float]] = {}
+
+    def reach_bound(self, site: str) -> tuple[Array, float]:
+        """The anchor (3,) of the first joint that moves ``site`` (world, m) and an upper
+        bound on the distance from it to ``site`` over every joint angle, m.
+
+        The chain's joints are hinges: each turns everything after it about an axis
+        through its anchor, so the distance from one joint's anchor to the next (and from
+        the last to the site) is the same at every configuration, and their sum bounds
+        the reach (the triangle inequality). The first anchor is fixed: the torso is
+        welded to the world.
+        """
+        if site not in self._reach:
+            model = self.model
+            data = mujoco.MjData(model)
+            mujoco.mj_kinematics(model, data)
+            sid = model.site(site).id
+            joints: list[int] = []
+            body = int(model.site_bodyid[sid])
+            while body > 0:
+                adr, num = int(model.body_jntadr[body]), int(model.body_jntnum[body])
+                joints = list(range(adr, adr + num)) + joints
+                body = int(model.body_parentid[body])
+            if not joints or any(model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE for j in joints):
+                raise ValueError(f"site {site!r} is not moved by hinge joints alone")
+            pts = np.array([*(data.xanchor[j] for j in joints), data.site_xpos[sid]])
+            reach = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+            self._reach[site] = (pts[0].copy(), reach)
+        return self._reach[site]
+
+    def out_of_reach(self, site: str, target: Transform) -> bool:
+        """Whether no joint angles can bring ``site`` within :data:`IK_POSITION_TOL_M` of
+        ``target``'s position (:meth:`reach_bound`): then no solve can converge, as the
+        position error of the frame task (a body twist) is never below the distance."""
+        anchor, reach = self.reach_bound(site)
+        distance = float(np.linalg.norm(np.asarray(target.translation_m) - anchor))
+        return distance > reach + IK_POSITION_TOL_M
 
     def set_object_pose(self, T_world_object: Transform) -> None:
         """Move the object (mocap) to its current pose."""
@@ -191,8 +239,11 @@ class ArmIK:
         With ``iters`` only the first seed is tried, for that many iterations. With
         ``accept``, a converged solution it rejects is passed over for the next seed
         (the collision limit keeps the arm off the object while it moves, but a solution
-        may still end with a link a few millimetres off it).
+        may still end with a link a few millimetres off it). A target beyond the arm's
+        reach (:meth:`out_of_reach`) gives None at once, as every seed would.
         """
+        if self.out_of_reach(site, target):
+            return None
         rng = np.random.default_rng(0)
         seeds = [q] + [
             q + rng.uniform(-_IK_SEED_SPREAD_RAD, _IK_SEED_SPREAD_RAD, q.shape)
