@@ -100,8 +100,30 @@ def test_neighbours_of_a_point_that_collided_are_passed_over(
     assert pushed == [[0.0, 0, 0], [0.0, 0.01, 0.0], [0.3, 0, 0]]
     why = [d["why"] for k, d in trial.events if k == "support_skipped"]
     assert why == ["near a refused point"]
-    assert stop.value.reason == "out_of_reach"
+    assert stop.value.reason == "collision"  # every point tried collided: the paper's class
+    assert "3 support points it tried (3 for a robot-object collision)" in stop.value.detail
     assert trial.retracts == 3
+
+
+def test_points_refused_for_reach_and_collision_name_each_cause(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # MuJoCo seed-2 truss g4: the first push could not follow its line (the arm straining
+    # at its reach), the second ran the rod into the truss; the detail said "reach or force
+    # limits" for both
+    def balance(trial: object, point: np.ndarray, *args: object, **kw: object) -> BalanceOutcome:
+        if point[0] < 0.1:
+            raise ReachLimitError("EE2 cannot follow its line")
+        raise CollisionError("a2_rod touches obj_12 at t = 282.65 s")
+
+    monkeypatch.setattr(support, "balance_at", balance)
+    with pytest.raises(TrialStop) as stop:
+        support.support_at(_Trial(), _candidates([[0.0, 0, 0], [0.3, 0, 0]]))  # type: ignore[arg-type]
+    assert stop.value.reason == "out_of_reach"
+    assert stop.value.detail == (
+        "the arm refused each of the 2 support points it tried (1 for its reach, 1 for a "
+        "robot-object collision); last: a2_rod touches obj_12 at t = 282.65 s"
+    )
 
 
 def test_no_candidates_is_out_of_reach() -> None:

@@ -87,6 +87,7 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
     last: BalanceOutcome | None = None
     refused: list[tuple[Array, Array]] = []
     refuted: list[tuple[Array, Array]] = []
+    refusals: list[Exception] = []
     tried = 0
     for k, (point, direction, force) in enumerate(candidates):
         if tried >= bal.max_points:
@@ -137,6 +138,7 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
                 trial.enter("support", point_m=point, rebalance=True, candidate=k)
         except (ForceLimitError, ReachLimitError, CollisionError) as exc:
             trial.emit("support_refused", error=str(exc), error_type=type(exc).__name__)
+            refusals.append(exc)
             if isinstance(exc, (ReachLimitError, CollisionError)):
                 refused.append((point, direction))
             trial.retract()
@@ -146,14 +148,35 @@ def support_at(trial: Trial, candidates: list[tuple[Array, Array, float]]) -> Wr
         trial.emit("support_failed", reason=last.reason, detail=last.detail)
         trial.retract()
     if last is None:
-        raise TrialStop(
-            "out_of_reach", "every support point was refused by the arm (reach or force limits)"
-        )
+        raise _all_refused(refusals)
     if last.reason == "force_limit":
         raise TrialStop("no_support_within_force_limits", last.detail)
     raise TrialStop(
         "load_not_shared",
         f"{tried} support points tried; last: {last.detail}",
+    )
+
+
+def _all_refused(refusals: list[Exception]) -> TrialStop:
+    """The stop when the arm refused every support point it tried (``refusals``, in
+    order): ``collision`` when each was a robot-object collision, else ``out_of_reach``
+    (the paper's classes); the detail counts each cause and quotes the last refusal (a
+    collision's names the links and the moment)."""
+    causes = (
+        (ReachLimitError, "for its reach"),
+        (CollisionError, "for a robot-object collision"),
+        (ForceLimitError, "for its force limits"),
+    )
+    counts = [
+        f"{n} {what}" for kind, what in causes if (n := sum(isinstance(e, kind) for e in refusals))
+    ]
+    if not refusals:  # max_points >= 1, so a tried point refused or measured: not reached
+        return TrialStop("out_of_reach", "no support point was tried")
+    every_collision = all(isinstance(e, CollisionError) for e in refusals)
+    return TrialStop(
+        "collision" if every_collision else "out_of_reach",
+        f"the arm refused each of the {len(refusals)} support points it tried "
+        f"({', '.join(counts)}); last: {refusals[-1]}",
     )
 
 
