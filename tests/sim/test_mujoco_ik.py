@@ -91,29 +91,3 @@ def test_the_configuration_still_raises_when_asked_to_break(arm_ik: ArmIK) -> No
     cfg.check_limits(safety_break=False)  # only logged by mink: skipped
     with pytest.raises(mink.NotWithinConfigurationLimits):
         cfg.check_limits(safety_break=True)
-
-
-def test_a_solve_that_stalls_short_of_its_target_ends_early(
-    arm_ik: ArmIK, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    iterations: list[int] = []
-    real = mink.solve_ik
-
-    def counted(*args: object, **kwargs: object) -> object:
-        iterations.append(1)
-        return real(*args, **kwargs)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(ik_module.mink, "solve_ik", counted)
-    anchor, reach = arm_ik.reach_bound("a2_tool_center")
-    q = np.zeros(2 * ARM_DOF) + 0.1
-    start = arm_ik.frame_pose(q, "a2_tool_center")
-    direction = (start.translation_m - anchor) / np.linalg.norm(start.translation_m - anchor)
-    beyond = Transform(start.rotation, anchor + (reach + 0.05) * direction)
-    res = arm_ik.solve(q, "a2_tool_center", beyond, orientation=False)
-    assert not res.converged and res.position_error_m >= 0.05 - 1e-9
-    assert ik_module._STALL_ITERS <= len(iterations) < ik_module._IK_MAX_ITERS
-    # a reachable target still converges
-    iterations.clear()
-    q_goal = q + 0.2
-    goal = arm_ik.frame_pose(q_goal, "a2_tool_center")
-    assert arm_ik.solve(q, "a2_tool_center", goal).converged

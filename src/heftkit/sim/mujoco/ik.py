@@ -36,13 +36,6 @@ _SOLVER = "daqp"
 #: Collision limit: keep this far from the object, m, watching from this distance, m.
 _MIN_CLEARANCE_M = 0.01
 _DETECT_DISTANCE_M = 0.06
-#: A solve stops (not converged) when its error, in units of the tolerances, has not fallen
-#: below this share of what it was this many iterations before: it has stalled against a
-#: limit (joint, collision) or the edge of the reach. Over 726 seeded solves of MuJoCo
-#: chair g0 and truss g1 (seed 0) this cut 43 % of their iterations and no solve that would
-#: have converged (the slowest converged in 47 iterations; 20 iterations cut two of them).
-_STALL_ITERS = 30
-_STALL_RATIO = 0.99
 #: IK restarts from perturbed seeds (:meth:`ArmIK.solve_seeded`), and their spread, rad.
 _IK_RESTARTS = 6
 _IK_SEED_SPREAD_RAD = 0.4
@@ -192,9 +185,7 @@ class ArmIK:
     ) -> IKResult:
         """Joint angles that put ``site`` at ``target`` (world), from ``q_start`` (14,).
 
-        ``avoid`` names the arm prefix whose geoms must keep clear of the object. A solve
-        whose error stalls (:data:`_STALL_ITERS`, :data:`_STALL_RATIO`) ends early,
-        unconverged.
+        ``avoid`` names the arm prefix whose geoms must keep clear of the object.
         """
         cfg = self.configuration
         cfg.update(q_start)
@@ -213,16 +204,12 @@ class ArmIK:
         self._posture.set_target(np.asarray(q_start, dtype=float))
         limits = self._limits[avoid] if avoid else self._base
         pos_err = rot_err = float("inf")
-        scores: list[float] = []
-        for k in range(max_iters):
+        for _ in range(max_iters):
             err = task.compute_error(cfg)
             pos_err = float(np.linalg.norm(err[:3]))
             rot_err = float(np.linalg.norm(err[3:])) if orientation else 0.0
             if pos_err <= IK_POSITION_TOL_M and rot_err <= IK_ORIENTATION_TOL_RAD:
                 break
-            scores.append(max(pos_err / IK_POSITION_TOL_M, rot_err / IK_ORIENTATION_TOL_RAD))
-            if k >= _STALL_ITERS and scores[k] > _STALL_RATIO * scores[k - _STALL_ITERS]:
-                break  # stalled
             try:
                 vel = mink.solve_ik(
                     cfg, [task, self._posture], _IK_DT_S, _SOLVER, damping=1e-3, limits=limits
