@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+from heftkit.errors import ConfigError
 from heftkit.sim.mujoco import ik as ik_module
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import ARM_DOF
@@ -91,3 +92,12 @@ def test_the_configuration_still_raises_when_asked_to_break(arm_ik: ArmIK) -> No
     cfg.check_limits(safety_break=False)  # only logged by mink: skipped
     with pytest.raises(mink.NotWithinConfigurationLimits):
         cfg.check_limits(safety_break=True)
+
+
+def test_a_site_moved_by_other_joints_has_no_reach_bound() -> None:
+    model = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body><joint type="slide"/><geom size="0.1"/>'
+        '<site name="tip"/></body></worldbody></mujoco>'
+    )
+    with pytest.raises(ConfigError, match=r"site 'tip' must be moved by hinge joints alone"):
+        ArmIK(model, [], {}).reach_bound("tip")

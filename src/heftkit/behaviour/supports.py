@@ -167,11 +167,11 @@ def _all_refused(refusals: list[Exception]) -> TrialStop:
         (CollisionError, "for a robot-object collision"),
         (ForceLimitError, "for its force limits"),
     )
+    if not refusals:  # max_points >= 1, so a tried point refused or measured: not reached
+        return TrialStop("out_of_reach", "no support point was tried")
     counts = [
         f"{n} {what}" for kind, what in causes if (n := sum(isinstance(e, kind) for e in refusals))
     ]
-    if not refusals:  # max_points >= 1, so a tried point refused or measured: not reached
-        return TrialStop("out_of_reach", "no support point was tried")
     every_collision = all(isinstance(e, CollisionError) for e in refusals)
     return TrialStop(
         "collision" if every_collision else "out_of_reach",

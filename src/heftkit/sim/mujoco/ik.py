@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from heftkit.errors import ReachLimitError
+from heftkit.errors import ConfigError, ReachLimitError
 from heftkit.sim.mujoco.engine import ARM_DOF
 from heftkit.spatial import Transform
 
@@ -120,7 +120,10 @@ class ArmIK:
                 joints = list(range(adr, adr + num)) + joints
                 body = int(model.body_parentid[body])
             if not joints or any(model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE for j in joints):
-                raise ValueError(f"site {site!r} is not moved by hinge joints alone")
+                kinds = [int(model.jnt_type[j]) for j in joints]
+                raise ConfigError(
+                    f"site {site!r} must be moved by hinge joints alone, got joint types {kinds}"
+                )
             pts = np.array([*(data.xanchor[j] for j in joints), data.site_xpos[sid]])
             reach = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
             self._reach[site] = (pts[0].copy(), reach)
