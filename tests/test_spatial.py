@@ -108,9 +108,10 @@ _UNIT = st.floats(-1.0, 1.0, allow_nan=False)
 def test_rotation_from_orthonormal_is_from_matrix_to_the_bit_on_mujoco_matrices(
     qa: tuple[float, float, float, float], qb: tuple[float, float, float, float]
 ) -> None:
-    # The MuJoCo robot's site poses and line frames skip SciPy's check (7x faster); on
-    # the matrices MuJoCo builds (from quaternions, and their products) the quaternion
-    # must be the same to the bit, or every MuJoCo trial's row would move.
+    # The MuJoCo robot's site poses skip SciPy's check (7x faster; EE2's line frames keep
+    # it, see cartesian.frame); on the matrices MuJoCo builds (from quaternions, and their
+    # products) the quaternion must be the same to the bit, or every MuJoCo trial's row
+    # would move.
     import mujoco
 
     mats = []
