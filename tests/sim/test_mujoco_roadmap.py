@@ -105,3 +105,44 @@ def test_shortest_matches_dijkstra_on_the_travelled_graph(
     assert path[0] == ids[source] and path[-1] == ids[goal]
     cost = sum(float(np.max(np.abs(rm.nodes[a] - rm.nodes[b]))) for a, b in pairwise(path))
     assert cost == pytest.approx(want, abs=1e-9)
+
+
+def test_the_trail_joins_one_motion_to_the_next() -> None:
+    """Ticks that move the reference between two recorded motions leave nodes every
+    ``step_rad``, joined in order: the path from the first motion to the second exists
+    only through them (seed-3 truss g0, session 16: ten unjoined pieces)."""
+
+    def motions(joined: bool) -> Roadmap:
+        rm = Roadmap(1e-3)
+        rm.add_path([_q(0.0), _q(1.0)])  # an approach
+        for x in np.linspace(1.0, 2.0, 101)[1:]:  # ticks of a back-off, 0.01 rad each
+            rm.trail(_q(float(x)), 0.25)
+        if joined:
+            rm.trail(_q(2.5), 0.0)  # the next route's start, as ``routes._travel`` joins it
+        rm.add_path([_q(2.5), _q(3.0)])
+        return rm
+
+    apart = motions(joined=False)
+    assert apart.shortest([apart.node(_q(0.0))], apart.node(_q(3.0))) is None
+    rm = motions(joined=True)
+    path = rm.shortest([rm.node(_q(0.0))], rm.node(_q(3.0)))
+    assert path is not None
+    xs = [float(rm.nodes[i][0]) for i in path]
+    # the approach, the ticks' nodes about every 0.25 rad, the join, the next route
+    assert xs == pytest.approx([0.0, 1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0], abs=0.011)
+    # ticks nearer than step_rad to the last node leave no node
+    n = len(rm)
+    rm.trail(_q(3.1), 0.25)
+    assert len(rm) == n
+
+
+def test_the_trail_starts_afresh_after_clear() -> None:
+    rm = Roadmap(1e-3)
+    rm.add_path([_q(0.0), _q(1.0)])
+    rm.clear()
+    rm.trail(_q(5.0), 0.1)  # EE1 moved: the first tick only records where the arm is
+    rm.trail(_q(5.2), 0.1)
+    assert len(rm) == 2
+    assert rm.shortest([0], 1) == [0, 1]
+    with pytest.raises(InvalidValueError, match=r"-0\.5"):
+        rm.trail(_q(5.0), -0.5)

@@ -78,6 +78,9 @@ _UNCONFIRMED_MAX = 10
 #: arm was held on a force that was gone (0.1 s: the tool's acceleration then stays well
 #: under the line's thresholds).
 _RESUME_TICKS = 10
+#: Spacing (rad, largest joint) of the nodes the roadmap keeps along EE2's Cartesian ticks
+#: (``Roadmap.trail``): about a line sample's (:data:`LINE_SAMPLE_M`) worth of joint motion.
+ROADMAP_TRAIL_RAD = 0.05
 #: Key of the IK collision limit that keeps EE2's links (not its rod and tool) off the
 #: object: the Cartesian lines (guarded moves, pushes) track with it, so the tool may
 #: touch. The rod in it too was tried (session 8): stanchion g4 of seed 0 was supported
@@ -273,6 +276,7 @@ class Ee2Cartesian(ABC):
         new = res.q
         new[:ARM_DOF] = q[:ARM_DOF]
         eng.q_ref[:] = new
+        self._roadmap.trail(new, ROADMAP_TRAIL_RAD)
 
     def press(self, d_w: Array, force_n: float) -> tuple[Array, float]:
         """Admittance push along ``d_w`` to ``force_n``; returns contact point (world) and

@@ -1,9 +1,11 @@
 """Where EE2's arm has been: a graph of the joint configurations its motions went through
 since EE1 last moved, joined where the arm really travelled between them.
 
-Every approach route EE2 completed, and every guarded line's samples, are joint-space
-paths the real arm followed without touching the object (a collision ends the motion and
-leaves no edge). With the object held still, travelling them again is as clear as it was,
+Every approach route EE2 completed, every guarded line's samples, and the trail of its
+reference between them (:meth:`Roadmap.trail`: the Cartesian ticks of back-offs, pushes and
+retracts that join one motion to the next) are joint-space paths the real arm followed
+(an edge is checked again for contact before it is used: a line that ran into the object
+left one that touches). With the object held still, travelling them again is as clear as it was,
 so an approach may go there by the graph when no single route of
 :class:`~heftkit.sim.mujoco.routes.Ee2Routes` is clear: chair g0 of the seed-0 sweep
 refused every support push at a point its first touch had reached, the touch's line clear
@@ -46,6 +48,9 @@ class Roadmap:
         self.same_rad = same_rad
         self._nodes: list[Array] = []
         self._edges: dict[int, set[int]] = {}
+        #: The node the arm's reference was last recorded at (:meth:`trail`,
+        #: :meth:`add_path`), or None.
+        self._last: int | None = None
 
     def __len__(self) -> int:
         return len(self._nodes)
@@ -60,6 +65,7 @@ class Roadmap:
         longer lie where it is)."""
         self._nodes.clear()
         self._edges.clear()
+        self._last = None
 
     def node(self, q: Array) -> int:
         """Index of the node at ``q`` (n,), added when no node lies within ``same_rad``."""
@@ -78,9 +84,35 @@ class Roadmap:
         an edge between each consecutive pair (none for a single configuration)."""
         ids = [self.node(q) for q in qs]
         for a, b in pairwise(ids):
-            if a != b:
-                self._edges[a].add(b)
-                self._edges[b].add(a)
+            self._join(a, b)
+        if ids:
+            self._last = ids[-1]
+
+    def trail(self, q: Array, step_rad: float) -> None:
+        """The arm's reference moved on to ``q`` (n,): when it lies ``step_rad`` (rad, ≥ 0)
+        or more (largest joint difference) from the node last recorded (here or by
+        :meth:`add_path`), ``q`` becomes a node joined to that one (the first call only
+        records it). Without it, the roadmap of the seed-3 truss g0 trial (session 16)
+        was ten pieces, one per touch, each joined to the next by Cartesian ticks it did
+        not keep; EE2, left by a shape probe's retract inside the truss's web with no
+        clear joint line home, found no travelled way to the touches below the truss
+        that had found its support points, and all three support pushes were refused."""
+        if not step_rad >= 0:
+            raise InvalidValueError(f"Roadmap.trail step_rad must be >= 0, got {step_rad!r}")
+        q = np.asarray(q, dtype=float)
+        if self._last is not None:
+            if float(np.max(np.abs(q - self._nodes[self._last]))) < max(step_rad, self.same_rad):
+                return
+            i = self.node(q)
+            self._join(self._last, i)
+            self._last = i
+        else:
+            self._last = self.node(q)
+
+    def _join(self, a: int, b: int) -> None:
+        if a != b:
+            self._edges[a].add(b)
+            self._edges[b].add(a)
 
     def remove_edge(self, a: int, b: int) -> None:
         """Forget the edge between nodes ``a`` and ``b`` (absent: nothing)."""

@@ -271,9 +271,10 @@ class Ee2Routes(FallbackRoutes):
     def _travel(self, route: list[Array], what: str, *, allow_ee2: bool = False) -> None:
         """Joint-space moves through ``route`` (each (14,)), settling at the last only;
         each move completed is an edge of the roadmap (a collision ends the route there,
-        and leaves none)."""
+        and leaves none), the first joined to the last node the roadmap recorded."""
         for k, waypoint in enumerate(route, start=1):
             before = self.engine.q_ref.copy()
+            self._roadmap.trail(before, 0.0)  # joined to where the ticks left the arm
             self._move_q(waypoint, what, allow_ee2=allow_ee2, settle=k == len(route))
             self._roadmap.add_path([before, waypoint])
 
