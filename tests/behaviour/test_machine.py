@@ -123,6 +123,19 @@ def test_not_confident_commits_when_only_the_support_reserve_is_left() -> None:
     assert rep.outcome == "success", rep.failure_detail
 
 
+def test_a_zero_support_reserve_keeps_no_reserve() -> None:
+    """``support_reserve_s=0`` is valid (sessions 14-15 noted it was refused): no commit
+    for time, the touch cap ends the probing; a negative reserve names its value."""
+    never = PlannerConfig(decision=DecisionConfig(h_threshold=1.0))
+    rep, log = _run(
+        box_robot(), BehaviourConfig(max_touches=14, support_reserve_s=0.0, planner=never)
+    )
+    assert rep.touches == 14
+    assert log.of_kind("decision")[-1]["action"] == "commit_at_cap"
+    with pytest.raises(ConfigError, match=r"support_reserve_s.*-1"):
+        BehaviourConfig(support_reserve_s=-1.0)
+
+
 def test_not_confident_without_commit_fails_with_reason() -> None:
     cfg = BehaviourConfig(
         max_touches=6,

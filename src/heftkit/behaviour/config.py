@@ -393,7 +393,8 @@ class BehaviourConfig:
     """Robot time kept for the support at the end of ``max_duration_s``, s: with less left,
     the α loop stops probing and commits (``commit_at_cap``). Default 60: three support
     points took 45 s on the MuJoCo robot (seed-1 hand_truck g3), and seed-0 truss g2 spent
-    its whole 360 s on refused touches without a confident plan and ended ``time_limit``."""
+    its whole 360 s on refused touches without a confident plan and ended ``time_limit``;
+    0 keeps no reserve (the α loop probes until a cap or the time limit)."""
     symmetric_force_fraction: float = 0.5
     """The symmetric baseline pushes with this share of the estimated weight (the paper's
     half). Default 0.5."""
@@ -419,11 +420,12 @@ class BehaviourConfig:
             "contact_force_n",
             "standoff_m",
             "workspace_margin_m",
-            "support_reserve_s",
             "torque_growth",
             "com_extent_m",
         )
-        check_positive_fields(self, "free_standoff_m", "turn_settle_s", allow_zero=True)
+        check_positive_fields(
+            self, "free_standoff_m", "turn_settle_s", "support_reserve_s", allow_zero=True
+        )
         grasp = tuple(self.grasp_point_ee1_m)
         if len(grasp) != 3 or not all(math.isfinite(float(v)) for v in grasp):
             raise ConfigError(
