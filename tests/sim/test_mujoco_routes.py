@@ -407,3 +407,55 @@ def test_ik_passes_over_solutions_accept_rejects(stanchion: MujocoRobot) -> None
         )
         is None
     )
+
+
+@pytest.mark.slow
+def test_a_push_line_into_the_object_would_run_the_rod_into_it(stanchion: MujocoRobot) -> None:
+    """The line check tracks the sphere front as the push's ticks do (position only, the
+    links kept off the object): a line that ends deep in the post takes the rod into it,
+    a line ending short of the post keeps it clear."""
+    motion = stanchion.motion
+    motion._sync_object()
+    com_w = _com_world(stanchion)
+    d_w = np.array([0.0, -1.0, 0.0])
+    start_w = com_w - 0.3 * d_w
+    q = motion._start_ik(motion.engine.q_ref.copy(), start_w, d_w)
+    assert q is not None
+    assert motion._push_line_clear(q, start_w, start_w + 0.1 * d_w, d_w)
+    assert not motion._push_line_clear(q, start_w, com_w + 0.15 * d_w, d_w)
+
+
+@pytest.mark.slow
+def test_a_push_start_is_chosen_so_the_rod_stays_clear_on_its_line(
+    stanchion: MujocoRobot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """seed-3 and seed-1 stanchion g4 (session 15): support pushes up under the base disc
+    refused as the rod, angled up from the tool, met the rim. A start whose line keeps
+    the rod clear is the same choice as before; one whose line does not is replaced by
+    the first clear solution whose line does, where one converges."""
+    motion = stanchion.motion
+    motion._sync_object()
+    com_w = _com_world(stanchion)
+    d_w = np.array([0.0, -1.0, 0.0])
+    start_w = com_w - 0.3 * d_w
+    push_to_w = com_w - 0.2 * d_w
+    q_now = motion.engine.q_ref.copy()
+    plain = motion._start_ik(q_now, start_w, d_w)
+    assert plain is not None
+    np.testing.assert_array_equal(motion._start_ik(q_now, start_w, d_w, push_to_w), plain)
+    checked: list[np.ndarray] = []
+
+    def not_plain(q: np.ndarray, a_w: np.ndarray, b_w: np.ndarray, d: np.ndarray) -> bool:
+        checked.append(q.copy())
+        return not np.array_equal(q, plain)
+
+    monkeypatch.setattr(motion, "_push_line_clear", not_plain)
+    other = motion._start_ik(q_now, start_w, d_w, push_to_w)
+    assert other is not None and not np.array_equal(other, plain)
+    assert motion.planner.valid(other)
+    np.testing.assert_array_equal(checked[0], plain)
+    front = motion.ik.frame_pose(other, "a2_tool_center").translation_m + TOOL_RADIUS_M * d_w
+    np.testing.assert_allclose(front, start_w, atol=3e-3)
+    # no clear line from any solution: the first choice, as before
+    monkeypatch.setattr(motion, "_push_line_clear", lambda q, a, b, d: False)
+    np.testing.assert_array_equal(motion._start_ik(q_now, start_w, d_w, push_to_w), plain)

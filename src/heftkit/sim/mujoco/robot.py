@@ -313,7 +313,8 @@ class MujocoRobot:
             )
         self._start_stream()
         try:
-            from_w = self.motion.approach(start_w, d_w)  # maybe farther back on the line
+            # maybe farther back on the line; the rod kept clear on the line to the point
+            from_w = self.motion.approach(start_w, d_w, push_to_w=point_w)
             self._last_direction_world = d_w  # after the approach: see guarded_move
             back_m = float((start_w - from_w) @ d_w)
             hit = self.motion.line(

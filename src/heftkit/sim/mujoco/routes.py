@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.errors import ReachLimitError
-from heftkit.sim.mujoco.cartesian import TICK_S, LineTrace
+from heftkit.sim.mujoco.cartesian import A2_LINKS, TICK_S, LineTrace
 from heftkit.sim.mujoco.config import MujocoConfig
 from heftkit.sim.mujoco.engine import Engine
 from heftkit.sim.mujoco.hands import TOOL_RADIUS_M
@@ -48,6 +48,9 @@ ROADMAP_SAME_RAD = 1e-3
 #: line from there to the asked start.
 _START_BACKOFFS_M = (0.04, 0.1)
 _OUTSIDE_STEP_M = 0.01
+#: Spacing (m) of the IK points on which a support push's line is checked for the rod
+#: before the approach (``Ee2Routes._push_line_clear``).
+_PUSH_CHECK_STEP_M = 0.02
 #: Largest lag (rad, any joint) of the arm behind its reference at the end of the
 #: retract's back-off with which the retract's joint route starts at once (more: it settles
 #: first; the back-off leaves a just released push's arm springing back).
@@ -128,10 +131,12 @@ class Ee2Routes(FallbackRoutes):
     def _tool_target(self, point_w: Array, d_w: Array) -> Transform:
         """Tool-centre pose whose sphere touches ``point_w`` (3,) moving along ``d_w`` (3,)."""
 
-    def approach(self, start_w: Array, d_w: Array) -> Array:
+    def approach(self, start_w: Array, d_w: Array, *, push_to_w: Array | None = None) -> Array:
         """Move EE2 (clear of the object) to where its sphere's front is at ``start_w``
         (3,), to move on along ``d_w`` (3,), or farther back on that line; returns the
-        start (3,) (world, m) it went to.
+        start (3,) (world, m) it went to. ``push_to_w`` (3,), a support push's point: the
+        arm configuration at the start is chosen so that its rod stays clear along the
+        line to it where one does (:meth:`_start_ik`).
 
         EE2 first backs off any contact it still has (a guarded move ends touching the
         object), then follows a joint-space route whose inner points keep the arm clear of
@@ -158,7 +163,7 @@ class Ee2Routes(FallbackRoutes):
             if back_m > 0.0 and not self._outside_object(s_w, start_w):
                 break
             try:
-                route, q = self._route_to(q_now, s_w, d_w)
+                route, q = self._route_to(q_now, s_w, d_w, push_to_w)
             except ReachLimitError as exc:
                 first = first or exc
                 continue
@@ -170,26 +175,74 @@ class Ee2Routes(FallbackRoutes):
         assert first is not None
         raise first
 
-    def _start_ik(self, q: Array, start_w: Array, d_w: Array) -> Array | None:
+    def _start_ik(
+        self, q: Array, start_w: Array, d_w: Array, push_to_w: Array | None = None
+    ) -> Array | None:
         """Joint angles (14,) from ``q`` (14,) with EE2's sphere front at ``start_w`` (3,)
         moving along ``d_w`` (3,): the first IK solution, unless it leaves the arm nearer
         the object than :data:`ROUTE_CLEARANCE_M`, then the first that does not (a route
         ends there: its last joint line's inner points lie as near; chair g0 and
         hand_truck g0 of seed 0 refused most approaches so, a link 1-5 mm off the
-        object at the start's first solution); None when none converges."""
+        object at the start's first solution); None when none converges.
+
+        With ``push_to_w`` (3,), a support push's point: when that choice would run the
+        rod into the object on the line to the point (:meth:`_push_line_clear`), the first
+        clear solution whose line keeps the rod clear, where one converges (else the same
+        choice). The lines track the tool's position only, their IK keeping the links (not
+        the rod) off the object, so the configuration at the start decides where the rod
+        goes: seed-3 stanchion g4 and seed-1 stanchion g4 (session 15) refused two and
+        three support pushes up under the base disc, the rod, angled up from the tool,
+        meeting the disc's rim."""
         target = self._tool_target(start_w, d_w)
         q1 = self._solve(q, "a2_tool_center", target, avoid="a2_", orientation=False)
         if q1 is None or self.planner.valid(q1):
-            return q1
-        clear = self._solve(
-            q,
-            "a2_tool_center",
-            target,
-            avoid="a2_",
-            orientation=False,
-            accept=self.planner.valid,
+            chosen = q1
+        else:
+            clear = self._solve(
+                q,
+                "a2_tool_center",
+                target,
+                avoid="a2_",
+                orientation=False,
+                accept=self.planner.valid,
+            )
+            chosen = q1 if clear is None else clear
+        if push_to_w is None or chosen is None:
+            return chosen
+        if self._push_line_clear(chosen, start_w, push_to_w, d_w):
+            return chosen
+
+        def clear_line(q_try: Array) -> bool:
+            return bool(self.planner.valid(q_try)) and self._push_line_clear(
+                q_try, start_w, push_to_w, d_w
+            )
+
+        better = self._solve(
+            q, "a2_tool_center", target, avoid="a2_", orientation=False, accept=clear_line
         )
-        return q1 if clear is None else clear
+        return chosen if better is None else better
+
+    def _push_line_clear(self, q: Array, start_w: Array, end_w: Array, d_w: Array) -> bool:
+        """Whether EE2's rod keeps :data:`ROUTE_CLEARANCE_M` from the object on the line
+        of its sphere front from ``start_w`` to ``end_w`` (each (3,), world, m) along
+        ``d_w`` (3,), started from ``q`` (14,): IK points :data:`_PUSH_CHECK_STEP_M` apart,
+        each from the one before, solved as the line's ticks track (position only, the
+        links kept off the object). True where a point does not converge (the line then
+        strains and says so itself)."""
+        length = float((end_w - start_w) @ d_w)
+        n = max(int(np.ceil(length / _PUSH_CHECK_STEP_M)), 1)
+        for k in range(1, n + 1):
+            target = self._tool_target(start_w + (k / n) * length * d_w, d_w)
+            try:
+                res = self.ik.solve(q, "a2_tool_center", target, avoid=A2_LINKS, orientation=False)
+            except ReachLimitError:  # the QP had no solution there
+                return True
+            if not res.converged:
+                return True
+            q = self._keep_ee1(res.q, q)
+            if self.ik.collisions(q, ["a2_rod"], ROUTE_CLEARANCE_M):
+                return False
+        return True
 
     def _outside_object(self, a_w: Array, b_w: Array) -> bool:
         """Whether the segment ``a_w`` → ``b_w`` (each (3,), world, m) lies outside the
@@ -205,17 +258,19 @@ class Ee2Routes(FallbackRoutes):
         self._sync_object()
         return bool(self.planner.valid(self.engine.q_ref.copy()))
 
-    def _route_to(self, q_now: Array, start_w: Array, d_w: Array) -> tuple[list[Array], Array]:
+    def _route_to(
+        self, q_now: Array, start_w: Array, d_w: Array, push_to_w: Array | None = None
+    ) -> tuple[list[Array], Array]:
         """The route (waypoints, each (14,)) from ``q_now`` (14,) to EE2 at ``start_w``
         (3,) moving along ``d_w`` (3,) and its last joint angles (14,) (the families of
-        :meth:`approach`).
+        :meth:`approach`; ``push_to_w`` as there).
 
         Raises
         ------
         ReachLimitError
             No IK solution at the start, or no clear route to it.
         """
-        q = self._start_ik(q_now, start_w, d_w)
+        q = self._start_ik(q_now, start_w, d_w, push_to_w)
         if q is None:
             raise ReachLimitError(
                 f"EE2 approach start {np.round(start_w, 3).tolist()} (world) is out of reach "
@@ -227,7 +282,7 @@ class Ee2Routes(FallbackRoutes):
             # the IK from where EE2 is may end in an arm configuration no clear route
             # reaches; the one from EE2's home may (chair g0 of the seed-0 sweep: each
             # support push refused after the touches, the same push from home was clear)
-            q_home = self._start_ik(self._with_home_ee2(q_now), start_w, d_w)
+            q_home = self._start_ik(self._with_home_ee2(q_now), start_w, d_w, push_to_w)
             if q_home is not None:
                 route = self._clear_route(q_now, q_home, start_w, d_w)
                 q = q_home if route is not None else q
