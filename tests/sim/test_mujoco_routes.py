@@ -339,7 +339,9 @@ def test_an_unroutable_start_is_approached_from_farther_back_on_its_line(
     q_now = motion.engine.q_ref.copy()
     asked: list[np.ndarray] = []
 
-    def only_backed_off(q0: np.ndarray, s_w: np.ndarray, d: np.ndarray) -> tuple:
+    def only_backed_off(
+        q0: np.ndarray, s_w: np.ndarray, d: np.ndarray, push_to_w: np.ndarray | None
+    ) -> tuple:
         asked.append(s_w.copy())
         if float((start_w - s_w) @ d) < 0.05:
             raise ReachLimitError(f"no route to {s_w}")
