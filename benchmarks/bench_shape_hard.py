@@ -17,8 +17,9 @@ unseen), ``random_probes`` (random rays drawn the same way, a miss costs a touch
 ray as free space), the paper's ``max_sigma`` vertex, :func:`next_touches` (its rule; ``path_mirror``: with
 ``mirror_every``, one in k touches at a candidate mirror plane's image of a contact) or the
 truth-using oracles -- ``oracle`` (of the next ``--oracle-choices`` random hits, the one whose
-refit has the smallest true Chamfer; misses free) and ``oracle_probes`` (of as many random
-probes, misses paid as touches, their rays free space) -- until the mesh is within 3 %
+refit has the smallest true Chamfer; misses free), ``oracle_probes`` (of as many random
+probes, misses paid as touches, their rays free space) and ``oracle_path`` (the same over the
+path rule's ``--oracle-choices`` best touches) -- until the mesh is within 3 %
 Chamfer (capped at ``--max-touches``);
 the JSON keeps each run's misses and its Chamfer trace. ``--part catalogue`` scores
 heftkit's own objects instead of the generated ones. A chosen
@@ -52,6 +53,7 @@ from scipy.spatial import cKDTree
 from heftkit.errors import PlausibilityError
 from heftkit.shape import (
     GPIS,
+    THIN_MEMBERS_R_FACTOR,
     GPISConfig,
     MeshConfig,
     NextTouchConfig,
@@ -73,6 +75,8 @@ APPROACH_FREE_POINTS = 12
 N_COVERAGE_POINTS = 1000
 RAY_FREE_SPACING_M = 0.03
 RANDOM_APPROACH_POINTS = 12
+#: The truth-using touch rules (bench-only upper bounds on selection).
+ORACLE_RULES = ("oracle", "oracle_probes", "oracle_path")
 ORACLE_CHOICES = 8
 ORACLE_RESOLUTION = 32
 ORACLE_CHAMFER_SAMPLES = 1000
@@ -81,7 +85,7 @@ PLANE_TRUTH_STRIDE = 10
 #: Kernel range of the recommended opt-in model (``symmetry+looq+rays``): on the whole dev
 #: part, probe seeds 0-2, 1.7 gave 2.96 % at 15 contacts against 3.01 at the default 1.4
 #: (session 11b); GPISConfig's default stays 1.4.
-RECOMMENDED_R_FACTOR = 1.7
+RECOMMENDED_R_FACTOR = THIN_MEMBERS_R_FACTOR  # session 11b; the preset holds it
 
 
 @dataclass(frozen=True)
@@ -120,17 +124,19 @@ VARIANTS: dict[str, Variant] = {
         "all",
         "as symmetry+loo+free, σ² scaled to the 95 % quantile of the left-out touch rows",
     ),
-    # The recommended opt-in model (docs/benchmarks-shape.md, session 11b): kernel range
-    # R_factor 1.7, not GPISConfig's default 1.4 (the paper's form and the behaviour keep it).
+    # The recommended model (docs/benchmarks-shape.md, session 11b): GPISConfig's
+    # "thin_members" preset (kernel range 1.7, not the paper's 1.4), with the probes' rays.
     "symmetry+looq+rays": Variant(
-        GPISConfig(
-            symmetry="detect",
-            variance_scale="loo",
-            variance_quantile=0.95,
-            R_factor=RECOMMENDED_R_FACTOR,
-        ),
+        GPISConfig.preset("thin_members"),
         "all",
-        "as symmetry+looq+free, free points on every probe's free segment, R_factor 1.7",
+        "GPISConfig.preset('thin_members'): as symmetry+looq+free, free points on every "
+        "probe's free segment, R_factor 1.7",
+        rays=True,
+    ),
+    "paper+rays": Variant(
+        GPISConfig(),
+        "all",
+        "the paper's model with the same evidence as symmetry+looq+rays (free segments)",
         rays=True,
     ),
     **{
@@ -377,7 +383,7 @@ def touches_to_target(
     ``trace``, when given, receives (Chamfer %, whether the touch before it hit) per fit."""
     rng = np.random.default_rng(seed + 1000)
     pool = max_touches * (oracle_choices if rule == "oracle" else 1)
-    judge = TrueChamfer(obj, seed) if rule in ("oracle", "oracle_probes") else None
+    judge = TrueChamfer(obj, seed) if rule in ORACLE_RULES else None
     p = probe_object(
         obj,
         ProbeConfig(n_contacts=pool, n_free_rays=0, approach_free_points=RANDOM_APPROACH_POINTS),
@@ -416,10 +422,21 @@ def touches_to_target(
             random_next += 1
             n_touch += 1
             continue
-        if rule == "oracle_probes":
-            # best of oracle_choices random probes by the true Chamfer of the refit; a miss
-            # costs a touch and adds its ray as free space, like random_probes
-            rays = [_random_ray(obj, rng) for _ in range(oracle_choices)]
+        if rule in ("oracle_probes", "oracle_path"):
+            # best of oracle_choices probes by the true Chamfer of the refit; a miss costs a
+            # touch and adds its ray as free space, like random_probes. oracle_probes draws
+            # them at random; oracle_path takes the path rule's oracle_choices best touches
+            # (next_touches(count=...), each ranked after fantasising the ones before)
+            if rule == "oracle_probes":
+                rays = [_random_ray(obj, rng) for _ in range(oracle_choices)]
+            else:
+                cfg = NextTouchConfig(
+                    count=oracle_choices, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m
+                )
+                rays = [
+                    (c.start_m if c.path_start_m is None else c.path_start_m, c.approach)
+                    for c in next_touches(gp, mesh, cfg)
+                ]
             shots = [_execute(obj, a, d) for a, d in rays]
             j = _oracle_pick(judge, variant, contacts, normals, free, shots, gp, picks)
             hit, normal, fpts = shots[j]

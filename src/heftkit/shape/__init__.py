@@ -2,7 +2,8 @@
 
 The public names, each importable from here only:
 
-* the model: :class:`GPIS` (fit, update, predict), :class:`GPISConfig`,
+* the model: :class:`GPIS` (fit, update, predict), :class:`GPISConfig` (and its named
+  models :meth:`GPISConfig.preset`, :data:`GPIS_PRESETS`, :data:`THIN_MEMBERS_R_FACTOR`),
   :class:`GPISPrediction`, :class:`ThinPlateKernel`;
 * meshing: :func:`extract_mesh`, :func:`export_mesh`, :func:`read_mesh`, :class:`MeshConfig`,
   :data:`MESH_FORMATS`, :data:`R_GLTF_FRAME` (GLB files are y-up), and the one σ colouring
@@ -17,7 +18,7 @@ engine room :mod:`._engine` (numba loops, BLAS without the GIL, threads; loaded 
 so this import does not load numba).
 """
 
-from heftkit.shape._config import GPISConfig
+from heftkit.shape._config import GPIS_PRESETS, THIN_MEMBERS_R_FACTOR, GPISConfig
 from heftkit.shape._gpis import GPIS, GPISPrediction
 from heftkit.shape._mesh import (
     MESH_FORMATS,
@@ -35,9 +36,11 @@ from heftkit.shape._next_touch import NextTouchConfig, TouchCandidate, next_touc
 
 __all__ = [
     "GPIS",
+    "GPIS_PRESETS",
     "MESH_FORMATS",
     "R_GLTF_FRAME",
     "SIGMA_COLOUR_MAX_M",
+    "THIN_MEMBERS_R_FACTOR",
     "GPISConfig",
     "GPISPrediction",
     "MeshConfig",

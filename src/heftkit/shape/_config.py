@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from dataclasses import fields as dataclass_fields
 
 from heftkit._validation import UNIT_TOLERANCE
+from heftkit.errors import ConfigError
 from heftkit.shape._config_checks import KERNELS as KERNELS
 from heftkit.shape._config_checks import (
     PSD_DIAMETER_FRACTION,
@@ -23,7 +25,23 @@ from heftkit.shape._config_checks import SYMMETRY_ACCEPTANCES as SYMMETRY_ACCEPT
 from heftkit.shape._config_checks import SYMMETRY_CANDIDATES as SYMMETRY_CANDIDATES
 from heftkit.shape._config_checks import VARIANCE_SCALES as VARIANCE_SCALES
 
-__all__ = ["PSD_DIAMETER_FRACTION", "R_FACTOR_MARGIN", "R_FACTOR_MIN", "GPISConfig"]
+__all__ = [
+    "GPIS_PRESETS",
+    "PSD_DIAMETER_FRACTION",
+    "R_FACTOR_MARGIN",
+    "R_FACTOR_MIN",
+    "THIN_MEMBERS_R_FACTOR",
+    "GPISConfig",
+]
+
+#: Names :meth:`GPISConfig.preset` accepts: ``"paper"`` (the paper's model, ``GPISConfig()``)
+#: and ``"thin_members"`` (the model chosen on generated furniture, issue 13).
+GPIS_PRESETS = ("paper", "thin_members")
+#: Kernel range of the ``"thin_members"`` preset, × the domain diameter (docs/benchmarks-
+#: shape.md, session 11b: 1.4 / 1.7 / 2.0 measured on the dev set, 1.7 best at 15 and 40).
+THIN_MEMBERS_R_FACTOR = 1.7
+#: The ``"thin_members"`` preset's leave-one-touch-out σ quantile (session 7 chose 0.95).
+THIN_MEMBERS_VARIANCE_QUANTILE = 0.95
 
 
 @dataclass(frozen=True)
@@ -273,6 +291,52 @@ class GPISConfig:
 
     def __post_init__(self) -> None:
         check_gpis_config(self)
+
+    @classmethod
+    def preset(cls, name: str, **fields: object) -> GPISConfig:
+        """A named model, with ``fields`` replaced (any :class:`GPISConfig` field).
+
+        Parameters
+        ----------
+        name : {"paper", "thin_members"}
+            ``"paper"``: the paper's model (Sec. IV; the same as ``GPISConfig()``: no
+            symmetry, the GP's own σ, kernel range 1.4 × the domain diameter), the one the
+            behaviour's shape probe fits after every touch. ``"thin_members"``: the model
+            chosen by measurement on generated furniture with legs, rails, slats and thin
+            plates (issue 13, ``benchmarks/bench_shape_hard.py``): mirror planes detected from
+            the touches (``symmetry="detect"``, greedy acceptance), σ² scaled by the
+            leave-one-touch-out 95 % quantile (``variance_scale="loo"``,
+            ``variance_quantile=0.95``) and kernel range :data:`THIN_MEMBERS_R_FACTOR`. With
+            the probes' free segments (``GPIS.fit(free_rays_m=...)``) it measured 2.96 / 2.93 /
+            2.51 % mean Chamfer (of the bounding-box diagonal) at 15 contacts on the
+            development, held-out and catalogue parts, 1.48 / 1.65 / 1.34 % at 40, 2σ band
+            coverage 94 %; the paper's model 4.25 / 4.34 / 3.24 % and 2.40 / 2.47 / 1.73 %
+            (docs/benchmarks-shape.md). It costs a second, mirrored fit per accepted plane
+            (median 0.19 s against 0.085 s at 15 contacts).
+        **fields
+            :class:`GPISConfig` fields to set on top of the preset.
+
+        Raises
+        ------
+        ConfigError
+            ``name`` is not one of :data:`GPIS_PRESETS` (the message lists them), or a field
+            is unknown or invalid.
+        """
+        if name not in GPIS_PRESETS:
+            raise ConfigError(f"GPIS preset must be one of {GPIS_PRESETS}, got {name!r}")
+        base: dict[str, object] = {}
+        if name == "thin_members":
+            base = {
+                "symmetry": "detect",
+                "symmetry_acceptance": "greedy",
+                "variance_scale": "loo",
+                "variance_quantile": THIN_MEMBERS_VARIANCE_QUANTILE,
+                "R_factor": THIN_MEMBERS_R_FACTOR,
+            }
+        unknown = sorted(set(fields) - {f.name for f in dataclass_fields(cls)})
+        if unknown:
+            raise ConfigError(f"GPISConfig has no field(s) {', '.join(unknown)}")
+        return cls(**{**base, **fields})  # type: ignore[arg-type]
 
     def length_scale(self, extent_m: float) -> float:
         """The factor s <= 1 the absolute lengths shrink by on an object of bounding-box
