@@ -386,9 +386,10 @@ def test_simulate_probe_writes_its_true_glb_y_up_like_shape(tmp_path: Path) -> N
     assert np.allclose(read_mesh(true_glb).bounds, in_frame.bounds, atol=1e-6)
 
 
-def test_symmetry_detect_reaches_shape_and_next_touch(tmp_path: Path) -> None:
-    """``--symmetry detect`` fits the mirrored model: a table's two vertical planes land in
-    SUMMARY.json (none by default), and next-touch accepts the option too."""
+def test_the_default_model_detects_mirror_planes_and_paper_does_not(tmp_path: Path) -> None:
+    """The default ``--model thin-members`` fits the mirrored model: a table's two vertical
+    planes land in SUMMARY.json; ``--model paper`` and ``--symmetry none`` fit none;
+    ``--symmetry detect`` adds them to the paper's model; next-touch takes both options."""
     from heftkit.sim.shapes import generated_object
 
     obj = generated_object(24)  # a table: mirror-symmetric about x = 0 and y = 0
@@ -396,19 +397,49 @@ def test_symmetry_detect_reaches_shape_and_next_touch(tmp_path: Path) -> None:
     result = probe_object(obj, cfg, seed=0)
     csv_path = tmp_path / "CONTACTS.csv"
     write_probe_set(result, csv_path, tmp_path / "TRUTH.json", obj=obj, seed=0, config=cfg)
-    planes = {}
-    for choice in ("none", "detect"):
-        out = tmp_path / f"{choice}.json"
-        argv = ["shape", str(csv_path), "--out", str(tmp_path / f"{choice}.ply")]
-        assert main([*argv, "--resolution", "24", "--json", str(out), "--symmetry", choice]) == 0
-        planes[choice] = np.asarray(json.loads(out.read_text())["symmetry_planes"])
-    assert planes["none"].size == 0
-    axes = sorted(int(np.argmax(np.abs(row[:3]))) for row in planes["detect"])
-    assert axes == [0, 1]
-    nxt = tmp_path / "NEXT.json"
-    argv = ["next-touch", str(csv_path), "--count", "2", "--resolution", "24"]
-    assert main([*argv, "--out", str(nxt), "--symmetry", "detect"]) == 0
-    assert len(json.loads(nxt.read_text())["touches"]) == 2
+    runs = {
+        "default": [],
+        "paper": ["--model", "paper"],
+        "no-symmetry": ["--symmetry", "none"],
+        "paper+detect": ["--model", "paper", "--symmetry", "detect"],
+    }
+    planes, models = {}, {}
+    for name, extra in runs.items():
+        out = tmp_path / f"{name}.json"
+        argv = ["shape", str(csv_path), "--out", str(tmp_path / f"{name}.ply")]
+        assert main([*argv, "--resolution", "24", "--json", str(out), *extra]) == 0
+        info = json.loads(out.read_text())
+        planes[name] = np.asarray(info["symmetry_planes"])
+        models[name] = info["model"]
+    assert models == {
+        "default": "thin-members",
+        "paper": "paper",
+        "no-symmetry": "thin-members",
+        "paper+detect": "paper",
+    }
+    assert planes["paper"].size == 0 and planes["no-symmetry"].size == 0
+    for name in ("default", "paper+detect"):
+        axes = sorted(int(np.argmax(np.abs(row[:3]))) for row in planes[name])
+        assert axes == [0, 1], name
+    for extra in ([], ["--model", "paper"]):
+        nxt = tmp_path / "NEXT.json"
+        argv = ["next-touch", str(csv_path), "--count", "2", "--resolution", "24", *extra]
+        assert main([*argv, "--out", str(nxt)]) == 0
+        doc = json.loads(nxt.read_text())
+        assert len(doc["touches"]) == 2
+        assert doc["model"] == (extra[-1] if extra else "thin-members")
+
+
+def test_model_choices_are_gpis_presets() -> None:
+    from heftkit.cli.shape import DEFAULT_MODEL, MODEL_CHOICES, model_config
+    from heftkit.errors import ConfigError
+    from heftkit.shape import GPIS_PRESETS, GPISConfig
+
+    assert sorted(c.replace("-", "_") for c in MODEL_CHOICES) == sorted(GPIS_PRESETS)
+    assert model_config(DEFAULT_MODEL) == GPISConfig.preset("thin_members")
+    assert model_config("paper") == GPISConfig()
+    with pytest.raises(ConfigError, match=r"thin-members, paper.*'blob'"):
+        model_config("blob")
 
 
 def test_symmetry_choices_are_gpisconfigs() -> None:

@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
     )
     keep_out_m = np.array(keep_out) if keep_out else None
     with working(f"fitting the GPIS to {data.n_contacts} contacts, ranking touches"):
-        gp = fit_contacts(data, symmetry=args.symmetry)
+        gp = fit_contacts(data, symmetry=args.symmetry, model=args.model)
         surface = extract_mesh(gp, None, MeshConfig(resolution=resolution, with_sigma=False))
         touches = next_touches(gp, surface, config, keep_out_m=keep_out_m)
     emit_json(
@@ -81,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
             "frame_id": "EE1",
             "n_contacts": data.n_contacts,
             "n_free": data.n_free,
+            "model": args.model,
             "rule": config.rule,
             "keep_out_m": keep_out,
             "keep_out_radius_m": args.keep_out_radius,

@@ -34,8 +34,20 @@ MESH_SUFFIXES = (".ply", ".obj", ".glb")
 #: ``GPISConfig.symmetry``'s values, spelt out so the parser does not import heftkit.shape
 #: (trimesh) at start-up; a test keeps them equal.
 SYMMETRY_CHOICES = ("none", "detect")
+#: ``--model``'s values: :data:`heftkit.shape.GPIS_PRESETS` with hyphens (a test keeps them
+#: equal). The default is the model chosen by measurement on thin-member furniture.
+MODEL_CHOICES = ("thin-members", "paper")
+DEFAULT_MODEL = "thin-members"
 
-__all__ = ["component_volumes_m3", "fit_contacts", "register", "run", "summary", "working"]
+__all__ = [
+    "component_volumes_m3",
+    "fit_contacts",
+    "model_config",
+    "register",
+    "run",
+    "summary",
+    "working",
+]
 
 #: Accepted ``--resolution`` range (grid nodes per axis).
 RESOLUTION_RANGE = (8, 256)
@@ -65,29 +77,51 @@ def working(what: str) -> Iterator[None]:
 
 
 def add_symmetry_argument(parser: argparse.ArgumentParser) -> None:
-    """The ``--symmetry`` option shared by ``shape`` and ``next-touch``."""
+    """The ``--model`` and ``--symmetry`` options shared by ``shape`` and ``next-touch``."""
+    parser.add_argument(
+        "--model",
+        choices=MODEL_CHOICES,
+        default=DEFAULT_MODEL,
+        help="'thin-members' (default): mirror planes the touches support, σ from "
+        "leave-one-touch-out cross-validation, kernel range 1.7 (GPISConfig.preset"
+        "('thin_members'); docs/benchmarks-shape.md: 4.25 → 2.96 %% Chamfer at 15 touches on "
+        "generated furniture); 'paper': the paper's GPIS, one fit, faster",
+    )
     parser.add_argument(
         "--symmetry",
         choices=SYMMETRY_CHOICES,
-        default="none",
-        help="'detect': mirror planes the touches support make touches of one side count for "
-        "the other (docs/benchmarks-shape.md: 4.25 → 3.16 %% Chamfer at 15 touches on the "
-        "generated furniture); 'none' (default): the paper's model",
+        default=None,
+        help="override the model's mirror symmetry: 'detect' (mirror planes the touches "
+        "support count touches of one side for the other) or 'none'",
     )
 
 
+def model_config(model: str = DEFAULT_MODEL) -> GPISConfig:
+    """The :class:`~heftkit.shape.GPISConfig` of a ``--model`` choice (hyphens or
+    underscores); ConfigError listing the valid choices otherwise."""
+    from heftkit.shape import GPISConfig
+
+    if model.replace("_", "-") not in MODEL_CHOICES:
+        raise ConfigError(f"--model must be one of {', '.join(MODEL_CHOICES)}, got {model!r}")
+    return GPISConfig.preset(model.replace("-", "_"))
+
+
 def fit_contacts(
-    data: ContactSet, config: GPISConfig | None = None, symmetry: str | None = None
+    data: ContactSet,
+    config: GPISConfig | None = None,
+    symmetry: str | None = None,
+    model: str = DEFAULT_MODEL,
 ) -> GPIS:
     """Fit a GPIS to a CONTACTS.csv data set (contacts, normals and free points).
 
-    ``symmetry`` (``"none"`` | ``"detect"``), when given, replaces ``config.symmetry``.
+    ``config`` (default: the ``model`` preset, see :func:`model_config`) is the fit's
+    settings; ``symmetry`` (``"none"`` | ``"detect"``), when given, replaces its symmetry.
     """
     import dataclasses
 
-    from heftkit.shape import GPIS, GPISConfig
+    from heftkit.shape import GPIS
 
-    cfg = config or GPISConfig()
+    cfg = config or model_config(model)
     if symmetry is not None:
         cfg = dataclasses.replace(cfg, symmetry=symmetry)  # type: ignore[arg-type]
     return GPIS(cfg).fit(data.contacts_m, data.normals, free_m=data.free_m if data.n_free else None)
@@ -190,11 +224,11 @@ def run(args: argparse.Namespace) -> int:
     data = read_contacts(args.contacts)
     cfg = MeshConfig(resolution=resolution)
     with working(f"fitting the GPIS to {data.n_contacts} contacts, meshing at {resolution}³"):
-        gp = fit_contacts(data, symmetry=args.symmetry)
+        gp = fit_contacts(data, symmetry=args.symmetry, model=args.model)
         mesh = extract_mesh(gp, None, cfg)
     export_mesh(mesh, args.out)
     info = summary(gp, data, mesh, resolution, cfg, suffix)
-    info.update(contacts_csv=str(args.contacts), mesh=str(args.out))
+    info.update(contacts_csv=str(args.contacts), mesh=str(args.out), model=args.model)
     for line in info["warnings"]:
         warn(line)
     if args.json is not None:
