@@ -19,7 +19,9 @@ ray as free space), the paper's ``max_sigma`` vertex, :func:`next_touches` (its 
 truth-using oracles -- ``oracle`` (of the next ``--oracle-choices`` random hits, the one whose
 refit has the smallest true Chamfer; misses free), ``oracle_probes`` (of as many random
 probes, misses paid as touches, their rays free space) and ``oracle_path`` (the same over the
-path rule's ``--oracle-choices`` best touches) -- until the mesh is within 3 %
+path rule's ``--oracle-choices`` best touches), and ``path_refit`` (no truth: of the path
+rule's REFIT_CHOICES best touches, the one whose fantasised contact leaves the least mean σ
+on the current surface after a full refit) -- until the mesh is within 3 %
 Chamfer (capped at ``--max-touches``);
 the JSON keeps each run's misses and its Chamfer trace. ``--part catalogue`` scores
 heftkit's own objects instead of the generated ones. A chosen
@@ -50,7 +52,7 @@ from rich.console import Console
 from rich.table import Table
 from scipy.spatial import cKDTree
 
-from heftkit.errors import PlausibilityError
+from heftkit.errors import HeftkitError, PlausibilityError
 from heftkit.shape import (
     GPIS,
     THIN_MEMBERS_R_FACTOR,
@@ -132,6 +134,12 @@ VARIANTS: dict[str, Variant] = {
         "GPISConfig.preset('thin_members'): as symmetry+looq+free, free points on every "
         "probe's free segment, R_factor 1.7",
         rays=True,
+    ),
+    "thin_members+free": Variant(
+        GPISConfig.preset("thin_members"),
+        "all",
+        "GPISConfig.preset('thin_members') with free points but no free segments: what "
+        "CONTACTS.csv carries, so what heftkit shape fits by default",
     ),
     "paper+rays": Variant(
         GPISConfig(),
@@ -450,6 +458,9 @@ def touches_to_target(
         if rule == "random_probes":
             start, approach = _random_ray(obj, rng)
             cand = _Cand(start, approach)
+        elif rule == "path_refit":
+            cand = _refit_pick(variant, contacts, normals, free, gp, mesh, rng, standoff_m)
+            start = cand.start_m
         elif rule == "max_sigma":
             cand = _max_sigma(gp, mesh, standoff_m)
             start = cand.start_m
@@ -475,6 +486,54 @@ def touches_to_target(
         if hit is not None:
             contacts.append(hit)
             normals.append(normal)
+
+
+#: ``path_refit``: candidates (the path rule's best touches) refitted per step, and the
+#: surface points their refit's σ is averaged over.
+REFIT_CHOICES = 12
+REFIT_EVAL_POINTS = 800
+
+
+def _refit_pick(
+    variant: Variant,
+    contacts: list[np.ndarray],
+    normals: list[np.ndarray],
+    free: list[np.ndarray],
+    gp: GPIS,
+    mesh: trimesh.Trimesh,
+    rng: np.random.Generator,
+    standoff_m: float,
+) -> _Cand:
+    """Of the path rule's REFIT_CHOICES best touches, the one whose fantasised contact (its
+    predicted point and normal, its free path) leaves the smallest mean σ over the current
+    surface after a full refit -- mirror planes included, which a rank-one fantasy misses."""
+    cfg = NextTouchConfig(
+        count=REFIT_CHOICES, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m
+    )
+    cands = next_touches(gp, mesh, cfg)
+    verts = np.asarray(mesh.vertices, dtype=float)
+    ev = verts[rng.choice(len(verts), size=min(REFIT_EVAL_POINTS, len(verts)), replace=False)]
+    best, best_val = cands[0], np.inf
+    for c in cands:
+        start = c.start_m if c.path_start_m is None else c.path_start_m
+        t_end = float(np.linalg.norm(c.point_m - start)) - 0.02
+        t = np.arange(0.0, max(t_end, 0.0), RAY_FREE_SPACING_M)
+        fpts = start + t[:, None] * c.approach
+        try:
+            g = fit(
+                variant,
+                np.array([*contacts, c.point_m]),
+                np.array([*normals, c.normal]),
+                np.concatenate([*free, fpts]),
+            )
+            inside = g.in_domain(ev)
+            val = float(np.mean(np.sqrt(np.maximum(g.predict(ev[inside], return_var=True).var, 0))))
+        except HeftkitError:
+            continue
+        if val < best_val:
+            best, best_val = c, val
+    start = best.start_m if best.path_start_m is None else best.path_start_m
+    return _Cand(start, best.approach)
 
 
 def _random_ray(obj: SimObject, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
