@@ -84,7 +84,7 @@ def add_symmetry_argument(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_MODEL,
         help="'thin-members' (default): mirror planes the touches support, σ from "
         "leave-one-touch-out cross-validation, kernel range 1.7 (GPISConfig.preset"
-        "('thin_members'); docs/benchmarks-shape.md: 4.25 → 2.96 %% Chamfer at 15 touches on "
+        "('thin_members'); docs/benchmarks-shape.md: 4.29 → 2.96 %% Chamfer at 15 touches on "
         "generated furniture); 'paper': the paper's GPIS, one fit, faster",
     )
     parser.add_argument(

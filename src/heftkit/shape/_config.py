@@ -310,8 +310,9 @@ class GPISConfig:
             the probes' free segments (``GPIS.fit(free_rays_m=...)``) it measured 2.96 / 2.93 /
             2.51 % mean Chamfer (of the bounding-box diagonal) at 15 contacts on the
             development, held-out and catalogue parts, 1.48 / 1.65 / 1.34 % at 40, 2σ band
-            coverage 94 %; the paper's model 4.25 / 4.34 / 3.24 % and 2.40 / 2.47 / 1.73 %
-            (docs/benchmarks-shape.md). It costs a second, mirrored fit per accepted plane
+            coverage 93-94 % at 15; the paper's model, given the same evidence, 4.29 / 4.24 /
+            3.23 % and 2.34 / 2.28 / 1.68 %, coverage 64-70 % (probe seeds 0-2,
+            docs/benchmarks-shape.md, session 17). It costs a second, mirrored fit per accepted plane
             (median 0.19 s against 0.085 s at 15 contacts).
         **fields
             :class:`GPISConfig` fields to set on top of the preset.
