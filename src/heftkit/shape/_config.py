@@ -312,8 +312,8 @@ class GPISConfig:
             development, held-out and catalogue parts, 1.48 / 1.65 / 1.34 % at 40, 2σ band
             coverage 93-94 % at 15; the paper's model, given the same evidence, 4.29 / 4.24 /
             3.23 % and 2.34 / 2.28 / 1.68 %, coverage 64-70 % (probe seeds 0-2,
-            docs/benchmarks-shape.md, session 17). It costs a second, mirrored fit per accepted plane
-            (median 0.19 s against 0.085 s at 15 contacts).
+            docs/benchmarks-shape.md, session 17). It costs a second, mirrored fit per
+            accepted plane (median 0.19 s against 0.085 s at 15 contacts).
         **fields
             :class:`GPISConfig` fields to set on top of the preset.
 
