@@ -233,25 +233,6 @@ def _free_of(p: ProbeResult, mode: str) -> np.ndarray | None:
     return p.free_m
 
 
-def free_segments(obj: SimObject, p: ProbeResult) -> np.ndarray:
-    """Each kept probe's free stretch (r, 2, 3), m: where it crosses the grown aim box, up to
-    ``approach_standoff_m`` before the contact for a hit, to the box's far side for a miss."""
-    cfg = ProbeConfig()
-    lo, hi = (np.asarray(b, dtype=float) for b in obj.mesh.bounds)
-    margin = cfg.aim_margin * float(np.linalg.norm(hi - lo))
-    o, d = p.ray_origins_m, p.ray_directions
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t0, t1 = (lo - margin - o) / d, (hi + margin - o) / d
-    t_in = np.maximum(np.nanmax(np.minimum(t0, t1), axis=1), 0.0)
-    t_end = np.nanmin(np.maximum(t0, t1), axis=1)
-    n_hit = p.contacts_m.shape[0]
-    t_hit = np.einsum("ij,ij->i", p.contacts_m - o[:n_hit], d[:n_hit])
-    t_end[:n_hit] = np.maximum(t_in[:n_hit], t_hit - cfg.approach_standoff_m)
-    keep = t_end > t_in
-    ends = np.stack([t_in, t_end], axis=1)[keep]
-    return o[keep, None, :] + ends[..., None] * d[keep, None, :]
-
-
 def fit(
     variant: Variant,
     contacts: np.ndarray,
@@ -340,7 +321,7 @@ def accuracy(
                     p = probe(obj, n, seed)
                     for name in names:
                         v = VARIANTS[name]
-                        rays = free_segments(obj, p) if v.rays else None
+                        rays = p.free_segments_m if v.rays else None
                         gp = fit(v, p.contacts_m, p.normals, _free_of(p, v.free), rays)
                         cd, cov = score(gp, obj, resolution, seed)
                         extras = plane_extras(gp, truth) if v.config.symmetry == "detect" else {}

@@ -449,3 +449,35 @@ def test_symmetry_choices_are_gpisconfigs() -> None:
     from heftkit.shape._config import Symmetry
 
     assert SYMMETRY_CHOICES == get_args(Symmetry)
+
+
+@pytest.mark.parametrize("command", ["shape", "next-touch"])
+def test_free_segments_reach_the_fit(
+    command: str,
+    tmp_path: Path,
+    probed_box: tuple[Path, trimesh.Trimesh],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """CONTACTS.csv's free_segment rows are the fit's free_rays_m, and SUMMARY.json /
+    NEXT.json count them."""
+    from heftkit.shape import GPIS
+
+    csv_path, _ = probed_box
+    data = read_contacts(csv_path)
+    assert data.n_free_segments > 0  # simulate-probe writes them
+    seen: list[np.ndarray | None] = []
+    real_fit = GPIS.fit
+
+    def spy(self: GPIS, *args: object, **kwargs: object) -> GPIS:
+        seen.append(kwargs.get("free_rays_m"))  # type: ignore[arg-type]
+        return real_fit(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(GPIS, "fit", spy)
+    out = tmp_path / "OUT.json"
+    extra = ["--out", str(tmp_path / "m.ply"), "--json", str(out)] if command == "shape" else []
+    if command == "next-touch":
+        extra = ["--out", str(out), "--count", "1"]
+    assert main([command, str(csv_path), "--resolution", "16", *extra]) == 0
+    assert seen and seen[0] is not None
+    assert np.array_equal(seen[0], data.free_segments_m)
+    assert json.loads(out.read_text())["n_free_segments"] == data.n_free_segments

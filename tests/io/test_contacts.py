@@ -13,6 +13,7 @@ from hypothesis.extra.numpy import arrays
 from heftkit.errors import DataFormatError, InsufficientDataError, ShapeError
 from heftkit.io._contacts import (
     CONTACT_COLUMNS,
+    SEGMENT_END_COLUMNS,
     ContactSet,
     format_contacts,
     parse_contacts,
@@ -195,3 +196,60 @@ def test_a_nan_row_names_the_file_and_line(tmp_path: Path) -> None:
     path.write_text(_body(*CONTACTS4, "nan,0,0,1,0,0,contact"))
     with pytest.raises(DataFormatError, match=rf"{path.name} line 6: column 'x' is not finite"):
         read_contacts(path)
+
+
+def _seg_body(*rows: str) -> str:
+    ends = [f"{r},,," for r in CONTACTS4]
+    return "\n".join(["x,y,z,nx,ny,nz,kind,x_end,y_end,z_end", *ends, *rows]) + "\n"
+
+
+def test_free_segments_are_read_with_their_far_ends() -> None:
+    data = parse_contacts(_seg_body("0.5,0.5,0.5,,,,free_segment,0.6,0.7,0.8", "1,2,3,,,,FREE,,,"))
+    assert data.n_free_segments == 1 and data.n_free == 1
+    assert np.array_equal(data.free_segments_m, [[[0.5, 0.5, 0.5], [0.6, 0.7, 0.8]]])
+    # files without segments need no end columns, and have none
+    plain = parse_contacts(GOOD)
+    assert plain.free_segments_m.shape == (0, 2, 3)
+    assert format_contacts(plain).splitlines()[0] == ",".join(CONTACT_COLUMNS)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        (
+            _body(*CONTACTS4, "0,0,0,,,,free_segment"),
+            r"line 6: a free_segment row needs the column\(s\) x_end, y_end, z_end",
+        ),
+        (_seg_body("0,0,0,,,,free_segment,1,nan,0"), r"line 6: .*y_end"),
+        (_seg_body("0,0,0,,,,free_segment,1,,0"), r"line 6: .*y_end"),
+    ],
+)
+def test_bad_free_segments_are_named(text: str, match: str) -> None:
+    with pytest.raises(DataFormatError, match=match):
+        parse_contacts(text)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    points=_coords,
+    segments=arrays(
+        np.float64,
+        st.tuples(st.integers(1, 5), st.just(2), st.just(3)),
+        elements=st.floats(-1e3, 1e3, allow_nan=False),
+    ),
+)
+def test_free_segments_round_trip_bit_exact(points: np.ndarray, segments: np.ndarray) -> None:
+    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    data = ContactSet(points, normals, np.zeros((1, 3)), segments)
+    text = format_contacts(data)
+    assert text.splitlines()[0] == ",".join([*CONTACT_COLUMNS, *SEGMENT_END_COLUMNS])
+    back = parse_contacts(text)
+    assert np.array_equal(back.free_segments_m, segments)
+    assert np.array_equal(back.contacts_m, points) and back.n_free == 1
+
+
+def test_contact_set_checks_the_segments_shape() -> None:
+    with pytest.raises(ShapeError, match=r"free_segments_m must have shape \(n, 2, 3\)"):
+        ContactSet(
+            np.zeros((4, 3)), np.tile([1.0, 0, 0], (4, 1)), np.zeros((0, 3)), np.zeros((2, 3))
+        )

@@ -10,6 +10,8 @@ import heftkit.shape as shape
 DOCUMENTED = {
     "GPIS",
     "GPISConfig",
+    "GPIS_PRESETS",
+    "THIN_MEMBERS_R_FACTOR",
     "GPISPrediction",
     "ThinPlateKernel",
     "MESH_FORMATS",

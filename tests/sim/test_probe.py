@@ -109,9 +109,11 @@ def test_write_probe_set_round_trips_and_records_truth(tmp_path) -> None:  # typ
     assert np.array_equal(data.contacts_m, r.contacts_m)
     assert np.array_equal(data.normals, r.normals)
     assert np.array_equal(data.free_m, r.free_m)
+    assert np.array_equal(data.free_segments_m, r.free_segments_m) and data.n_free_segments > 0
     truth = json.loads(truth_path.read_text())
     assert truth["shape"] == "chair" and truth["mass_kg"] == 25.0 and truth["seed"] == 5
     assert truth["n_contacts"] == 15 and truth["n_free"] == 12
+    assert truth["n_free_segments"] == data.n_free_segments
     assert np.allclose(truth["T_frame_object"], T.as_matrix())
     true_mesh = trimesh.load(mesh_path, force="mesh")
     _, dist, _ = true_mesh.nearest.on_surface(data.contacts_m)
@@ -146,3 +148,31 @@ def test_mesh_path_without_an_object_is_a_config_error(tmp_path: Path) -> None:
     result = probe_object(get_object("box"), ProbeConfig(n_contacts=3), seed=0)
     with pytest.raises(ConfigError, match="needs obj"):
         write_probe_set(result, tmp_path / "c.csv", mesh_path=tmp_path / "m.ply")
+
+
+def test_free_segments_stay_outside_and_stop_short_of_their_contacts() -> None:
+    obj = get_object("stool")
+    cfg = ProbeConfig(n_contacts=20, n_free_rays=5)
+    r = probe_object(obj, cfg, seed=2)
+    seg = r.free_segments_m
+    assert seg.ndim == 3 and seg.shape[1:] == (2, 3) and 20 <= len(seg) <= 25
+    t = np.linspace(0.0, 1.0, 50)[None, :, None]
+    samples = (seg[:, :1] + t * (seg[:, 1:] - seg[:, :1])).reshape(-1, 3)
+    assert not np.any(obj.contains(samples))  # every segment is free space
+    # a hit's segment ends approach_standoff_m before its contact, on the probe's line
+    end, contact = seg[:20, 1], r.contacts_m
+    assert np.allclose(np.linalg.norm(contact - end, axis=1), cfg.approach_standoff_m)
+    d = r.ray_directions[:20]
+    assert np.allclose(np.einsum("ij,ij->i", contact - end, d), cfg.approach_standoff_m)
+    assert r.as_contact_set().n_free_segments == len(seg)
+
+
+def test_free_segments_move_with_the_frame() -> None:
+    obj = get_object("l_bracket")
+    T = Transform(Rotation.from_euler("xyz", [0.3, -0.2, 1.0]), np.array([0.1, -0.5, 0.2]))
+    local = probe_object(obj, seed=4)
+    moved = probe_object(obj, seed=4, T_frame_object=T)
+    assert moved.free_segments_m.shape == local.free_segments_m.shape
+    assert np.allclose(
+        moved.free_segments_m, T.apply(local.free_segments_m.reshape(-1, 3)).reshape(-1, 2, 3)
+    )

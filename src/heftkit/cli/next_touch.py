@@ -81,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
             "frame_id": "EE1",
             "n_contacts": data.n_contacts,
             "n_free": data.n_free,
+            "n_free_segments": data.n_free_segments,
             "model": args.model,
             "rule": config.rule,
             "keep_out_m": keep_out,

@@ -112,7 +112,7 @@ def fit_contacts(
     symmetry: str | None = None,
     model: str = DEFAULT_MODEL,
 ) -> GPIS:
-    """Fit a GPIS to a CONTACTS.csv data set (contacts, normals and free points).
+    """Fit a GPIS to a CONTACTS.csv data set (contacts, normals, free points and segments).
 
     ``config`` (default: the ``model`` preset, see :func:`model_config`) is the fit's
     settings; ``symmetry`` (``"none"`` | ``"detect"``), when given, replaces its symmetry.
@@ -124,7 +124,12 @@ def fit_contacts(
     cfg = config or model_config(model)
     if symmetry is not None:
         cfg = dataclasses.replace(cfg, symmetry=symmetry)  # type: ignore[arg-type]
-    return GPIS(cfg).fit(data.contacts_m, data.normals, free_m=data.free_m if data.n_free else None)
+    return GPIS(cfg).fit(
+        data.contacts_m,
+        data.normals,
+        free_m=data.free_m if data.n_free else None,
+        free_rays_m=data.free_segments_m if data.n_free_segments else None,
+    )
 
 
 def component_volumes_m3(mesh: trimesh.Trimesh) -> list[tuple[float, list[float]]]:
@@ -180,6 +185,7 @@ def summary(
         "n_contacts": data.n_contacts,
         "n_contacts_used": int(gp.n_contacts_),
         "n_free": data.n_free,
+        "n_free_segments": data.n_free_segments,
         "n_free_sites": int(gp.n_free_sites_),
         "n_train": int(gp.n_train_),
         "symmetry_planes": np.asarray(gp.symmetry_planes_).tolist(),

@@ -3,9 +3,10 @@
 The contract (``docs/formats-contacts.md``; external tools depend on it):
 
 * a header row naming the columns; ``x,y,z,nx,ny,nz,kind`` are required, others ignored;
-* ``kind`` is ``contact`` (a point on the surface with its outward unit normal ``nx,ny,nz``)
-  or ``free`` (a point known to lie outside the object; the normal columns are left empty and
-  ignored);
+* ``kind`` is ``contact`` (a point on the surface with its outward unit normal ``nx,ny,nz``),
+  ``free`` (a point known to lie outside the object; the normal columns are left empty and
+  ignored) or ``free_segment`` (a straight stretch known to lie outside, e.g. a probe's path:
+  from ``x,y,z`` to ``x_end,y_end,z_end``, columns required only when such rows exist);
 * metres, one frame for every row.
 
 :func:`read_contacts` validates everything and names the offending line (1 = the header);
@@ -17,7 +18,7 @@ from __future__ import annotations
 import csv
 import io
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +30,7 @@ from heftkit.io._atomic import atomic_write_text
 __all__ = [
     "CONTACT_COLUMNS",
     "CONTACT_KINDS",
+    "SEGMENT_END_COLUMNS",
     "ContactSet",
     "decode_contacts",
     "format_contacts",
@@ -40,7 +42,9 @@ __all__ = [
 #: Required columns of CONTACTS.csv, in the order the writer emits them.
 CONTACT_COLUMNS: tuple[str, ...] = ("x", "y", "z", "nx", "ny", "nz", "kind")
 #: Valid values of the ``kind`` column.
-CONTACT_KINDS: tuple[str, ...] = ("contact", "free")
+CONTACT_KINDS: tuple[str, ...] = ("contact", "free", "free_segment")
+#: The far end of a ``free_segment`` row: optional columns, required when such a row exists.
+SEGMENT_END_COLUMNS: tuple[str, ...] = ("x_end", "y_end", "z_end")
 
 
 @dataclass(frozen=True)
@@ -53,6 +57,9 @@ class ContactSet:
     """Outward unit normals (n, 3) at the contacts."""
     free_m: NDArray[np.float64]
     """Points known to be outside the object (k, 3), m; may be empty (0, 3)."""
+    free_segments_m: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 2, 3)))
+    """Straight stretches known to be outside the object, e.g. probes' paths short of their
+    contacts (s, 2, 3): start and end, m; may be empty (0, 2, 3), the default."""
 
     def __post_init__(self) -> None:
         contacts = as_array(self.contacts_m, (None, 3), "contacts_m")
@@ -66,6 +73,11 @@ class ContactSet:
         object.__setattr__(self, "contacts_m", contacts)
         object.__setattr__(self, "normals", normals)
         object.__setattr__(self, "free_m", free)
+        seg = np.asarray(self.free_segments_m, dtype=np.float64)
+        seg = as_array(
+            seg.reshape(-1, 2, 3) if seg.size == 0 else seg, (None, 2, 3), "free_segments_m"
+        )
+        object.__setattr__(self, "free_segments_m", seg)
 
     @property
     def n_contacts(self) -> int:
@@ -76,6 +88,11 @@ class ContactSet:
     def n_free(self) -> int:
         """Number of free-space rows."""
         return len(self.free_m)
+
+    @property
+    def n_free_segments(self) -> int:
+        """Number of free-segment rows."""
+        return len(self.free_segments_m)
 
 
 def _number(text: str, column: str, line: int, source: str) -> float:
@@ -141,10 +158,15 @@ def parse_contacts(
         raise DataFormatError(
             f"{source}: missing column(s) {', '.join(missing)}; header is {','.join(header)}"
         )
-    col = {name: header.index(name) for name in CONTACT_COLUMNS}
+    col = {
+        name: header.index(name)
+        for name in (*CONTACT_COLUMNS, *SEGMENT_END_COLUMNS)
+        if name in header
+    }
     contacts: list[list[float]] = []
     normals: list[list[float]] = []
     free: list[list[float]] = []
+    segments: list[list[list[float]]] = []
     for row in reader:
         line = reader.line_num
         if not any(cell.strip() for cell in row):
@@ -162,6 +184,16 @@ def parse_contacts(
         point = [_number(row[col[c]], c, line, source) for c in ("x", "y", "z")]
         if kind == "free":
             free.append(point)
+            continue
+        if kind == "free_segment":
+            absent = [c for c in SEGMENT_END_COLUMNS if c not in col]
+            if absent:
+                raise DataFormatError(
+                    f"{source} line {line}: a free_segment row needs the column(s) "
+                    f"{', '.join(absent)} (its far end); header is {','.join(header)}"
+                )
+            end = [_number(row[col[c]], c, line, source) for c in SEGMENT_END_COLUMNS]
+            segments.append([point, end])
             continue
         cells = [row[col[c]].strip() for c in ("nx", "ny", "nz")]
         if not all(cells):
@@ -185,7 +217,10 @@ def parse_contacts(
             f"{source}: {len(contacts)} contact row(s), at least {min_contacts} are needed"
         )
     return ContactSet(
-        np.array(contacts), np.array(normals), np.array(free, dtype=float).reshape(-1, 3)
+        np.array(contacts),
+        np.array(normals),
+        np.array(free, dtype=float).reshape(-1, 3),
+        np.array(segments, dtype=float).reshape(-1, 2, 3),
     )
 
 
@@ -211,7 +246,8 @@ def read_contacts(
     Returns
     -------
     ContactSet
-        Contacts (n, 3) m with unit normals (n, 3), and free points (k, 3) m. Normals are
+        Contacts (n, 3) m with unit normals (n, 3), free points (k, 3) m and free segments
+        (s, 2, 3) m. Normals are
         returned as written (within the tolerance of unit length);
         :meth:`heftkit.shape.GPIS.fit` renormalises them to unit length.
 
@@ -219,8 +255,9 @@ def read_contacts(
     ------
     DataFormatError
         Not UTF-8 text (binary, another encoding; a UTF-8 byte-order mark is fine), empty
-        file, missing column, unknown kind, a non-numeric or non-finite number, or a
-        missing or non-unit normal on a contact row; the message names the line.
+        file, missing column, unknown kind, a non-numeric or non-finite number, a
+        missing or non-unit normal on a contact row, or a free_segment row without its end
+        columns; the message names the line.
     InsufficientDataError
         Fewer than ``min_contacts`` contact rows.
     OSError
@@ -241,7 +278,9 @@ def format_contacts(
     normals: ArrayLike | None = None,
     free_m: ArrayLike | None = None,
 ) -> str:
-    """CONTACTS.csv text for contacts (n, 3) m, normals (n, 3), free points (k, 3) m."""
+    """CONTACTS.csv text for contacts (n, 3) m, normals (n, 3), free points (k, 3) m (or a
+    :class:`ContactSet`, with its free segments). The header is :data:`CONTACT_COLUMNS`, plus
+    :data:`SEGMENT_END_COLUMNS` only when there are free segments."""
     data = (
         contacts_m
         if isinstance(contacts_m, ContactSet)
@@ -253,11 +292,18 @@ def format_contacts(
     )
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(CONTACT_COLUMNS)
+    ends = ["", "", ""] if data.n_free_segments else []
+    writer.writerow([*CONTACT_COLUMNS, *(SEGMENT_END_COLUMNS if ends else ())])
     for p, n in zip(data.contacts_m, data.normals, strict=True):
-        writer.writerow([*(repr(float(v)) for v in p), *(repr(float(v)) for v in n), "contact"])
+        writer.writerow(
+            [*(repr(float(v)) for v in p), *(repr(float(v)) for v in n), "contact", *ends]
+        )
     for p in data.free_m:
-        writer.writerow([*(repr(float(v)) for v in p), "", "", "", "free"])
+        writer.writerow([*(repr(float(v)) for v in p), "", "", "", "free", *ends])
+    for a, b in data.free_segments_m:
+        writer.writerow(
+            [*(repr(float(v)) for v in a), "", "", "", "free_segment"] + [repr(float(v)) for v in b]
+        )
     return buf.getvalue()
 
 

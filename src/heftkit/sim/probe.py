@@ -17,7 +17,7 @@ JSON with :func:`write_probe_set`.
 from __future__ import annotations
 
 import os
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -96,10 +96,15 @@ class ProbeResult:
     """Unit directions (r, 3) of the kept probes."""
     n_rays_cast: int
     """How many rays were cast in total (kept or not)."""
+    free_segments_m: NDArray[np.float64] = field(default_factory=lambda: np.empty((0, 2, 3)))
+    """Each kept probe's free stretch (s, 2, 3), start and end, m: from where it enters the
+    grown aim box to ``approach_standoff_m`` before its (measured) contact for a hit, to where
+    it leaves the box for a miss (the evidence ``GPIS.fit(free_rays_m=...)`` takes); a hit
+    that starts closer than that gives none. Empty (0, 2, 3) by default."""
 
     def as_contact_set(self) -> ContactSet:
-        """The touches as a :class:`~heftkit.io.ContactSet`."""
-        return ContactSet(self.contacts_m, self.normals, self.free_m)
+        """The touches as a :class:`~heftkit.io.ContactSet` (with the free segments)."""
+        return ContactSet(self.contacts_m, self.normals, self.free_m, self.free_segments_m)
 
     def transformed(self, T_frame_object: Transform) -> ProbeResult:
         """The same result expressed in another frame: ``p_frame = T_frame_object · p``."""
@@ -111,6 +116,9 @@ class ProbeResult:
             ray_origins_m=T_frame_object.apply(self.ray_origins_m),
             ray_directions=rot.apply(self.ray_directions).reshape(-1, 3),
             n_rays_cast=self.n_rays_cast,
+            free_segments_m=T_frame_object.apply(self.free_segments_m.reshape(-1, 3)).reshape(
+                -1, 2, 3
+            ),
         )
 
 
@@ -237,14 +245,38 @@ def probe_mesh(
     if cfg.position_noise_m > 0:
         contacts = contacts + rng.normal(scale=cfg.position_noise_m, size=contacts.shape)
     normals = _tilt(normals, cfg.normal_noise_rad, rng)
+    origins_all = np.concatenate([stack(hit_o), stack(miss_o)])
+    dirs_all = np.concatenate([stack(hit_d), stack(miss_d)])
     return ProbeResult(
         contacts_m=contacts,
         normals=normals,
         free_m=np.concatenate([stack(free), stack(approach)]),
-        ray_origins_m=np.concatenate([stack(hit_o), stack(miss_o)]),
-        ray_directions=np.concatenate([stack(hit_d), stack(miss_d)]),
+        ray_origins_m=origins_all,
+        ray_directions=dirs_all,
         n_rays_cast=cast,
+        free_segments_m=_free_segments(
+            origins_all, dirs_all, contacts, lo_aim, hi_aim, cfg.approach_standoff_m
+        ),
     )
+
+
+def _free_segments(
+    origins: NDArray[np.float64],
+    dirs: NDArray[np.float64],
+    contacts: NDArray[np.float64],
+    lo_aim: NDArray[np.float64],
+    hi_aim: NDArray[np.float64],
+    standoff_m: float,
+) -> NDArray[np.float64]:
+    """The free stretch (s, 2, 3) of each probe (hits first, ``len(contacts)`` of them, then
+    misses) inside the aim box: to ``standoff_m`` before the contact, or through the box."""
+    t_in, t_end = _box_chord(origins, dirs, lo_aim, hi_aim)
+    n_hit = len(contacts)
+    t_hit = np.einsum("ij,ij->i", contacts - origins[:n_hit], dirs[:n_hit])
+    t_end[:n_hit] = np.maximum(t_in[:n_hit], t_hit - standoff_m)
+    keep = t_end > t_in
+    ends = np.stack([t_in, t_end], axis=1)[keep]
+    return np.asarray(origins[keep, None, :] + ends[..., None] * dirs[keep, None, :], dtype=float)
 
 
 def probe_object(
@@ -302,6 +334,7 @@ def write_probe_set(
         "T_frame_object": T.as_matrix().tolist(),
         "n_contacts": len(result.contacts_m),
         "n_free": len(result.free_m),
+        "n_free_segments": len(result.free_segments_m),
         "n_rays_cast": result.n_rays_cast,
         "seed": seed,
         "probe_config": asdict(config) if config is not None else None,
