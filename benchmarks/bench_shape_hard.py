@@ -21,7 +21,9 @@ refit has the smallest true Chamfer; misses free), ``oracle_probes`` (of as many
 probes, misses paid as touches, their rays free space) and ``oracle_path`` (the same over the
 path rule's ``--oracle-choices`` best touches), and ``path_refit`` (no truth: of the path
 rule's REFIT_CHOICES best touches, the one whose fantasised contact leaves the least mean σ
-on the current surface after a full refit) -- until the mesh is within 3 %
+on the current surface after a full refit) and ``path_committee`` (no truth: of the path
+rule's best, the one along which the mirrored model and the paper's disagree most about where
+the surface is) -- until the mesh is within 3 %
 Chamfer (capped at ``--max-touches``);
 the JSON keeps each run's misses and its Chamfer trace. ``--part catalogue`` scores
 heftkit's own objects instead of the generated ones. A chosen
@@ -439,6 +441,9 @@ def touches_to_target(
         if rule == "random_probes":
             start, approach = _random_ray(obj, rng)
             cand = _Cand(start, approach)
+        elif rule == "path_committee":
+            cand = _committee_pick(variant, contacts, normals, free, gp, mesh, rng, standoff_m)
+            start = cand.start_m
         elif rule == "path_refit":
             cand = _refit_pick(variant, contacts, normals, free, gp, mesh, rng, standoff_m)
             start = cand.start_m
@@ -513,6 +518,64 @@ def _refit_pick(
             continue
         if val < best_val:
             best, best_val = c, val
+    start = best.start_m if best.path_start_m is None else best.path_start_m
+    return _Cand(start, best.approach)
+
+
+#: ``path_committee``: the path rule's best touches the committee rule chooses from, and the
+#: spacing of the samples along each, m.
+COMMITTEE_CHOICES = 32
+COMMITTEE_STEP_M = 0.01
+
+
+def _first_crossing(g: GPIS, start: np.ndarray, u: np.ndarray, length: float) -> float:
+    """Distance along the ray to the model's first μ <= 0 sample (``length`` if none)."""
+    t = np.arange(0.0, length, COMMITTEE_STEP_M)
+    pts = start + t[:, None] * u
+    inside = g.in_domain(pts)
+    mu = np.full(len(t), np.inf)
+    if inside.any():
+        mu[inside] = np.asarray(g.predict(pts[inside], return_var=False).mean, dtype=float)
+    below = np.flatnonzero(mu <= 0.0)
+    return float(t[below[0]]) if len(below) else length
+
+
+def _committee_pick(
+    variant: Variant,
+    contacts: list[np.ndarray],
+    normals: list[np.ndarray],
+    free: list[np.ndarray],
+    gp: GPIS,
+    mesh: trimesh.Trimesh,
+    rng: np.random.Generator,
+    standoff_m: float,
+) -> _Cand:
+    """Of the path rule's COMMITTEE_CHOICES best touches, the one along which the mirrored
+    model and the paper's model (no planes) disagree most about where the surface is: the
+    touch that tests the mirror planes hardest (query by committee); the path rule's first
+    on a tie."""
+    cfg = NextTouchConfig(
+        count=COMMITTEE_CHOICES, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m
+    )
+    cands = next_touches(gp, mesh, cfg)
+    plain = fit(
+        Variant(replace(variant.config, symmetry="none"), variant.free),
+        np.array(contacts),
+        np.array(normals),
+        np.concatenate(free),
+    )
+    best, best_gap = cands[0], 0.0
+    for c in cands:
+        start = c.start_m if c.path_start_m is None else c.path_start_m
+        length = float(np.linalg.norm(c.point_m - start)) + 0.5 * float(
+            np.linalg.norm(mesh.extents)
+        )
+        gap = abs(
+            _first_crossing(gp, start, c.approach, length)
+            - _first_crossing(plain, start, c.approach, length)
+        )
+        if gap > best_gap:
+            best, best_gap = c, gap
     start = best.start_m if best.path_start_m is None else best.path_start_m
     return _Cand(start, best.approach)
 

@@ -115,3 +115,23 @@ def test_free_rays_input_and_config_are_checked() -> None:
     for name, value in (("free_ray_samples", 0), ("free_ray_rounds", -1)):
         with pytest.raises(ConfigError, match=f"{name} must be an integer"):
             replace(GPISConfig(), **{name: value})
+
+
+def test_large_segment_sets_are_thinned_evenly_to_free_max_rays() -> None:
+    """A fit uses at most ``free_max_rays`` segments, evenly spaced in input order: the 5
+    segments repeated 40 times (200) fit as the same 5 repeated 8 times (40, the cap), and
+    below the cap nothing is thinned."""
+    pts, nrm, rays = _two_posts()
+    many = np.tile(rays, (40, 1, 1))  # 200 segments, input order 0..4, 0..4, ...
+    cfg = GPISConfig(free_max_rays=40)
+    idx = np.unique(np.linspace(0, len(many) - 1, 40).round().astype(int))
+    capped = GPIS(cfg).fit(pts, nrm, free_rays_m=many)
+    explicit = GPIS(cfg).fit(pts, nrm, free_rays_m=many[idx])
+    q = ray_samples(rays, 16).reshape(-1, 3)
+    np.testing.assert_array_equal(capped.predict(q).mean, explicit.predict(q).mean)
+    np.testing.assert_array_equal(
+        GPIS().fit(pts, nrm, free_rays_m=rays).predict(q).mean,
+        GPIS(GPISConfig(free_max_rays=5)).fit(pts, nrm, free_rays_m=rays).predict(q).mean,
+    )
+    with pytest.raises(ConfigError, match="free_max_rays"):
+        GPISConfig(free_max_rays=0)

@@ -296,3 +296,32 @@ def test_fit_keeps_its_scored_candidates_and_accepts_what_choose_planes_does() -
     assert any(abs(pl.normal[1]) > 0.999 and abs(pl.offset_m) < 0.01 for pl in cands)
     plain = GPIS().fit(p.contacts_m, p.normals, free_m=p.free_m)
     assert plain.symmetry_candidates_ == []
+
+
+def test_planes_are_scored_on_at_most_symmetry_score_max_contacts(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Scoring predicts 3 rows per contact per offset per candidate normal: with 120 touches
+    and a cap of 40 every predict call holds at most 3 · 40 · (2 · steps + 1) rows, and the
+    table still gets its two vertical planes."""
+    from heftkit.shape._model import symmetry as sym
+
+    _, p = _probe(24, 120)
+    cfg = replace(DETECT, symmetry_score_max_contacts=40)
+    sizes: list[int] = []
+    real = sym.candidate_planes
+
+    def counting(contacts, normals, predict, in_domain, c):  # type: ignore[no-untyped-def]
+        def wrapped(q):  # type: ignore[no-untyped-def]
+            sizes.append(len(q))
+            return predict(q)
+
+        return real(contacts, normals, wrapped, in_domain, c)
+
+    monkeypatch.setattr("heftkit.shape._model.build.candidate_planes", counting)
+    gp = GPIS(cfg).fit(p.contacts_m, p.normals, free_m=p.free_m)
+    assert sizes and max(sizes) <= 3 * 40 * (2 * cfg.symmetry_offset_steps + 1)
+    axes = sorted(int(np.argmax(np.abs(row[:3]))) for row in gp.symmetry_planes_)
+    assert axes == [0, 1]
+    with pytest.raises(ConfigError, match="symmetry_score_max_contacts"):
+        GPISConfig(symmetry_score_max_contacts=0)

@@ -168,6 +168,12 @@ class GPISConfig:
     Chamfer at 1 and 10 (100 is worse) and 10 the most honest σ. 10.0."""
     symmetry_max_planes: int = 3
     """Most planes accepted (2^k copies of every contact). 3."""
+    symmetry_score_max_contacts: int = 64
+    """Candidate mirror planes are scored, and their support counted, on at most this many
+    contacts, evenly spaced in input order: each contact's three rows are mirrored at
+    ``2 · symmetry_offset_steps + 1`` offsets per candidate normal and predicted with their
+    variance, so the cost grows with contacts × training rows (300 touches: 48 s of a 55 s
+    fit, session 17). The touch counts the model was chosen on (15, 40) are below it. 64."""
     symmetry_max_contradicted: float = 2.0
     """A plane is also refused when the touches do not *support* it: when more than this
     many contacts' mirror images are contradicted by the model (a row with |z| > c) per
@@ -238,6 +244,12 @@ class GPISConfig:
     """Rounds of that placement (each after the posterior has absorbed the last round's
     points, so it opens the next worst crossing of the mean along the path); 0 ignores free
     segments. Session 7 measured 2 and 4 on the dev set (docs/benchmarks-shape.md). 4."""
+    free_max_rays: int = 128
+    """Most free segments a fit (``free_rays_m``) or :meth:`GPIS.add_free_rays` uses; more
+    are thinned to this many, evenly spaced in input order. Each round predicts every
+    segment at ``free_ray_samples`` points with its variance, so the cost grows with their
+    number (2,010 segments took ~100 s of a 2,000-touch fit, session 17); the touch counts
+    the model was chosen on give 25-50. 128."""
     cloud_voxel_m: float = 0.01
     """Voxel size of the point-cloud subsampling grid, m (one point per voxel). 0.01."""
     cloud_max_points: int = 400

@@ -128,6 +128,8 @@ def check_gpis_config(config: GPISConfig) -> None:
         ("free_sweeps", 0),
         ("free_ray_samples", 1),
         ("free_ray_rounds", 0),
+        ("free_max_rays", 1),
+        ("symmetry_score_max_contacts", 1),
         ("cloud_max_points", 1),
         ("max_contacts", 1),
         ("max_factor_bytes", 2**16),

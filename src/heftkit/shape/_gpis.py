@@ -187,7 +187,7 @@ class GPIS:
             )
         free = _optional_points(free_m, "free_m")
         cloud = _optional_points(cloud_m, "cloud_m")
-        rays = _optional_rays(free_rays_m)
+        rays = _thin_rays(_optional_rays(free_rays_m), self.config.free_max_rays)
         extent = check_extent(contacts, self.config)
         if cloud.shape[0]:
             check_extent(np.vstack([contacts, cloud]), self.config, "contact and cloud point")
@@ -325,7 +325,7 @@ class GPIS:
             Segments (start, end), m, input frame.
         """
         post = self._fitted()
-        rays = _optional_rays(rays_m)
+        rays = _thin_rays(_optional_rays(rays_m), self.config.free_max_rays)
         for _ in range(self.config.free_ray_rounds):
             points = ray_round(post, rays - post.domain.center)
             if points.shape[0] == 0:
@@ -598,6 +598,14 @@ def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
     if value is None:
         return np.zeros((0, 3))
     return as_array(value, (None, 3), name)
+
+
+def _thin_rays(rays: NDArray[np.float64], limit: int) -> NDArray[np.float64]:
+    """At most ``limit`` segments (r, 2, 3), evenly spaced in input order."""
+    if rays.shape[0] <= limit:
+        return rays
+    idx = np.unique(np.linspace(0, rays.shape[0] - 1, limit).round().astype(np.intp))
+    return rays[idx]
 
 
 def _optional_rays(value: ArrayLike | None) -> NDArray[np.float64]:

@@ -212,6 +212,16 @@ def plane_accepted(plane: MirrorPlane, cfg: GPISConfig) -> bool:
     )
 
 
+def _scored_subset(
+    contacts: NDArray[np.float64], normals: NDArray[np.float64], limit: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """At most ``limit`` of the contacts and their normals, evenly spaced in input order."""
+    if contacts.shape[0] <= limit:
+        return contacts, normals
+    idx = np.unique(np.linspace(0, contacts.shape[0] - 1, limit).round().astype(np.intp))
+    return contacts[idx], normals[idx]
+
+
 def candidate_planes(
     contacts: NDArray[np.float64],
     normals: NDArray[np.float64],
@@ -231,6 +241,8 @@ def candidate_planes(
         One per candidate normal, with its score, outlier fraction and support counts; not
         orthogonalised.
     """
+    all_contacts, all_normals = contacts, normals  # the candidate normals use every contact
+    contacts, normals = _scored_subset(contacts, normals, cfg.symmetry_score_max_contacts)
     m = contacts.shape[0]
     eps = cfg.epsilon_m
     y = np.concatenate([np.zeros(m), np.full(m, eps), np.full(m, -eps)])
@@ -266,7 +278,8 @@ def candidate_planes(
         return replace(plane, confirmed=conf, contradicted=contra)
 
     out: list[MirrorPlane] = []
-    for u in _candidate_normals(contacts, normals, cfg.symmetry_candidates == "normals+extent"):
+    extent = cfg.symmetry_candidates == "normals+extent"
+    for u in _candidate_normals(all_contacts, all_normals, extent):
         plane = best_plane(u)
         if cfg.symmetry_refine_deg > 0.0 and plane.score <= 2.0 * cfg.symmetry_max_score:
             plane = _refine(plane, best_plane, np.deg2rad(cfg.symmetry_refine_deg))
