@@ -61,6 +61,7 @@ from heftkit.shape import (
     GPISConfig,
     MeshConfig,
     NextTouchConfig,
+    TouchCandidate,
     chamfer_distance,
     extract_mesh,
     next_touches,
@@ -421,12 +422,9 @@ def touches_to_target(
             if rule == "oracle_probes":
                 rays = [_random_ray(obj, rng) for _ in range(oracle_choices)]
             else:
-                cfg = NextTouchConfig(
-                    count=oracle_choices, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m
-                )
                 rays = [
-                    (c.start_m if c.path_start_m is None else c.path_start_m, c.approach)
-                    for c in next_touches(gp, mesh, cfg)
+                    (_probe_start(c), c.approach)
+                    for c in _path_candidates(gp, mesh, rng, standoff_m, oracle_choices)
                 ]
             shots = [_execute(obj, a, d) for a, d in rays]
             j = _oracle_pick(judge, variant, contacts, normals, free, shots, gp, picks)
@@ -463,7 +461,7 @@ def touches_to_target(
                 **opts,
             )
             best = next_touches(gp, mesh, cfg)[0]
-            start = best.start_m if best.path_start_m is None else best.path_start_m
+            start = _probe_start(best)
             cand = _Cand(start, best.approach)
         hit, normal, fpts = _execute(obj, start, cand.approach)
         n_touch += 1
@@ -472,6 +470,21 @@ def touches_to_target(
         if hit is not None:
             contacts.append(hit)
             normals.append(normal)
+
+
+def _probe_start(c: TouchCandidate) -> np.ndarray:
+    """Where a probe of candidate ``c`` starts: the far start of its scored ray when the rule
+    gives one (the whole path is evidence), else its standoff start."""
+    return c.start_m if c.path_start_m is None else c.path_start_m
+
+
+def _path_candidates(
+    gp: GPIS, mesh: trimesh.Trimesh, rng: np.random.Generator, standoff_m: float, count: int
+) -> list[TouchCandidate]:
+    """The path rule's ``count`` best touches (each ranked after fantasising the ones
+    before), seeded from ``rng``."""
+    cfg = NextTouchConfig(count=count, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m)
+    return next_touches(gp, mesh, cfg)
 
 
 #: ``path_refit``: candidates (the path rule's best touches) refitted per step, and the
@@ -493,15 +506,12 @@ def _refit_pick(
     """Of the path rule's REFIT_CHOICES best touches, the one whose fantasised contact (its
     predicted point and normal, its free path) leaves the smallest mean σ over the current
     surface after a full refit -- mirror planes included, which a rank-one fantasy misses."""
-    cfg = NextTouchConfig(
-        count=REFIT_CHOICES, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m
-    )
-    cands = next_touches(gp, mesh, cfg)
+    cands = _path_candidates(gp, mesh, rng, standoff_m, REFIT_CHOICES)
     verts = np.asarray(mesh.vertices, dtype=float)
     ev = verts[rng.choice(len(verts), size=min(REFIT_EVAL_POINTS, len(verts)), replace=False)]
     best, best_val = cands[0], np.inf
     for c in cands:
-        start = c.start_m if c.path_start_m is None else c.path_start_m
+        start = _probe_start(c)
         t_end = float(np.linalg.norm(c.point_m - start)) - 0.02
         t = np.arange(0.0, max(t_end, 0.0), RAY_FREE_SPACING_M)
         fpts = start + t[:, None] * c.approach
@@ -518,8 +528,7 @@ def _refit_pick(
             continue
         if val < best_val:
             best, best_val = c, val
-    start = best.start_m if best.path_start_m is None else best.path_start_m
-    return _Cand(start, best.approach)
+    return _Cand(_probe_start(best), best.approach)
 
 
 #: ``path_committee``: the path rule's best touches the committee rule chooses from, and the
@@ -554,10 +563,7 @@ def _committee_pick(
     model and the paper's model (no planes) disagree most about where the surface is: the
     touch that tests the mirror planes hardest (query by committee); the path rule's first
     on a tie."""
-    cfg = NextTouchConfig(
-        count=COMMITTEE_CHOICES, seed=int(rng.integers(1 << 30)), standoff_m=standoff_m
-    )
-    cands = next_touches(gp, mesh, cfg)
+    cands = _path_candidates(gp, mesh, rng, standoff_m, COMMITTEE_CHOICES)
     plain = fit(
         Variant(replace(variant.config, symmetry="none"), variant.free),
         np.array(contacts),
@@ -566,7 +572,7 @@ def _committee_pick(
     )
     best, best_gap = cands[0], 0.0
     for c in cands:
-        start = c.start_m if c.path_start_m is None else c.path_start_m
+        start = _probe_start(c)
         length = float(np.linalg.norm(c.point_m - start)) + 0.5 * float(
             np.linalg.norm(mesh.extents)
         )
@@ -576,8 +582,7 @@ def _committee_pick(
         )
         if gap > best_gap:
             best, best_gap = c, gap
-    start = best.start_m if best.path_start_m is None else best.path_start_m
-    return _Cand(start, best.approach)
+    return _Cand(_probe_start(best), best.approach)
 
 
 def _random_ray(obj: SimObject, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:

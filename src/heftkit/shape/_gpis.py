@@ -53,7 +53,7 @@ from heftkit.shape._model.calibration import (
     loo_variance_scale,
 )
 from heftkit.shape._model.checks import check_extent, check_normals
-from heftkit.shape._model.domain import thin_contacts
+from heftkit.shape._model.domain import evenly_spaced, thin_contacts
 from heftkit.shape._model.free_rays import place_on_rays, ray_round
 from heftkit.shape._model.posterior import Posterior
 from heftkit.shape._model.symmetry import MirrorPlane, choose_planes, mirror_copies
@@ -187,7 +187,8 @@ class GPIS:
             )
         free = _optional_points(free_m, "free_m")
         cloud = _optional_points(cloud_m, "cloud_m")
-        rays = _thin_rays(_optional_rays(free_rays_m), self.config.free_max_rays)
+        rays = _optional_rays(free_rays_m)
+        rays = rays[evenly_spaced(rays.shape[0], self.config.free_max_rays)]
         extent = check_extent(contacts, self.config)
         if cloud.shape[0]:
             check_extent(np.vstack([contacts, cloud]), self.config, "contact and cloud point")
@@ -325,7 +326,8 @@ class GPIS:
             Segments (start, end), m, input frame.
         """
         post = self._fitted()
-        rays = _thin_rays(_optional_rays(rays_m), self.config.free_max_rays)
+        rays = _optional_rays(rays_m)
+        rays = rays[evenly_spaced(rays.shape[0], self.config.free_max_rays)]
         for _ in range(self.config.free_ray_rounds):
             points = ray_round(post, rays - post.domain.center)
             if points.shape[0] == 0:
@@ -598,14 +600,6 @@ def _optional_points(value: ArrayLike | None, name: str) -> NDArray[np.float64]:
     if value is None:
         return np.zeros((0, 3))
     return as_array(value, (None, 3), name)
-
-
-def _thin_rays(rays: NDArray[np.float64], limit: int) -> NDArray[np.float64]:
-    """At most ``limit`` segments (r, 2, 3), evenly spaced in input order."""
-    if rays.shape[0] <= limit:
-        return rays
-    idx = np.unique(np.linspace(0, rays.shape[0] - 1, limit).round().astype(np.intp))
-    return rays[idx]
 
 
 def _optional_rays(value: ArrayLike | None) -> NDArray[np.float64]:

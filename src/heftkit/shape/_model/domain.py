@@ -23,6 +23,7 @@ __all__ = [
     "THIN_FIRST_VOXEL",
     "THIN_VOXEL_GROWTH",
     "Domain",
+    "evenly_spaced",
     "make_domain",
     "thin_contacts",
     "voxel_subsample",
@@ -126,6 +127,15 @@ def voxel_subsample(
 THIN_VOXEL_GROWTH = 1.25
 #: The first voxel of :func:`thin_contacts`, as a fraction of the points' bounding-box diagonal.
 THIN_FIRST_VOXEL = 1e-3
+
+
+def evenly_spaced(n: int, limit: int) -> NDArray[np.intp]:
+    """Indices of at most ``limit`` of ``n`` items, evenly spaced in input order (the first
+    and the last kept); all of them when n <= limit. For sets whose order carries no
+    geometry to voxel by (free segments, a subset of contacts to score planes on)."""
+    if n <= limit:
+        return np.arange(n, dtype=np.intp)
+    return np.unique(np.linspace(0, n - 1, limit).round().astype(np.intp))
 
 
 def thin_contacts(points: NDArray[np.float64], max_points: int) -> NDArray[np.intp]:

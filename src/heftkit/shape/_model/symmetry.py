@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from heftkit.shape._config import GPISConfig
+from heftkit.shape._model.domain import evenly_spaced
 
 __all__ = [
     "MAX_NORMAL_COS",
@@ -212,16 +213,6 @@ def plane_accepted(plane: MirrorPlane, cfg: GPISConfig) -> bool:
     )
 
 
-def _scored_subset(
-    contacts: NDArray[np.float64], normals: NDArray[np.float64], limit: int
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """At most ``limit`` of the contacts and their normals, evenly spaced in input order."""
-    if contacts.shape[0] <= limit:
-        return contacts, normals
-    idx = np.unique(np.linspace(0, contacts.shape[0] - 1, limit).round().astype(np.intp))
-    return contacts[idx], normals[idx]
-
-
 def candidate_planes(
     contacts: NDArray[np.float64],
     normals: NDArray[np.float64],
@@ -242,7 +233,8 @@ def candidate_planes(
         orthogonalised.
     """
     all_contacts, all_normals = contacts, normals  # the candidate normals use every contact
-    contacts, normals = _scored_subset(contacts, normals, cfg.symmetry_score_max_contacts)
+    scored = evenly_spaced(contacts.shape[0], cfg.symmetry_score_max_contacts)
+    contacts, normals = contacts[scored], normals[scored]
     m = contacts.shape[0]
     eps = cfg.epsilon_m
     y = np.concatenate([np.zeros(m), np.full(m, eps), np.full(m, -eps)])
